@@ -1,0 +1,1 @@
+//! Schema runtime of Dynamic Schema Hierarchies: schemas, levels, arbitration, clocks, trace.

@@ -1,0 +1,16 @@
+//! Python bindings: the `dsh._core` extension module.
+//!
+//! Only binding code lives here; the logic is in the plain Rust crates. Each area has its own
+//! file with a `register` function, called from the one `#[pymodule]` below.
+use pyo3::prelude::*;
+
+mod pioneer;
+mod sim;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    sim::register(m)?;
+    pioneer::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,1 @@
+//! Pioneer world simulator: ARIA maps, differential drive, sonar, laser, bumpers, odometry, camera.
