@@ -1,0 +1,58 @@
+# dsh: every target documents itself; `make help` lists them.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PIP := $(VENV)/bin/pip
+DEMO_ARGS ?=
+STAMP := $(VENV)/.deps-stamp
+
+.DEFAULT_GOAL := help
+
+.PHONY: help  ## List the targets
+help:
+	@grep -E '^\.PHONY: [a-z-]+  ## ' $(MAKEFILE_LIST) | sed -E 's/^\.PHONY: ([a-z-]+)  ## (.*)/  \1\t\2/'
+
+$(STAMP): pyproject.toml
+	python3 -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+	$(PIP) install --quiet "maturin>=1.9.4,<2" "numpy>=2" "pytest>=8" "pytest-timeout>=2" "ruff>=0.6"
+	touch $(STAMP)
+
+.PHONY: venv  ## Create the local virtual environment with the build and test tools
+venv: $(STAMP)
+
+.PHONY: build  ## Build dsh._core (release) into the virtual environment, editable
+build: $(STAMP)
+	rm -f python/dsh/_core*.so
+	$(PIP) install --quiet --no-build-isolation -e .
+
+.PHONY: demo  ## Run the main job: the demo (pass options with DEMO_ARGS="...")
+demo: build
+	$(VENV)/bin/dsh demo $(DEMO_ARGS)
+
+.PHONY: test-rust  ## Run the Rust test suites of the plain crates
+test-rust:
+	cargo test --workspace --exclude dsh-py
+
+.PHONY: test-python  ## Run the Python test suite against the built module
+test-python: build
+	$(PY) -m pytest -q
+
+.PHONY: test  ## Run every test: Rust crates, then Python
+test: test-rust test-python
+
+.PHONY: lint  ## cargo fmt --check, clippy with warnings as errors, ruff
+lint: $(STAMP)
+	cargo fmt --all -- --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	$(VENV)/bin/ruff check python tests examples
+	$(VENV)/bin/ruff format --check python tests examples
+
+.PHONY: format  ## Format Rust and Python sources in place
+format: $(STAMP)
+	cargo fmt --all
+	$(VENV)/bin/ruff format python tests examples
+
+.PHONY: bench  ## Run the benchmarks (release build); prints figures beside their baselines
+bench: build
+	$(VENV)/bin/dsh bench all
