@@ -1,1 +1,35 @@
-//! Schema runtime of Dynamic Schema Hierarchies: schemas, levels, arbitration, clocks, trace.
+//! The schema runtime of Dynamic Schema Hierarchies (Cañas & Matellán, 2002).
+//!
+//! Schemas are iterative, suspendable flows of execution, each on its own OS thread, parked
+//! while SLEPT. Perceptual schemas publish timestamped stimuli; motor schemas compete in
+//! levels (the children woken by one parent): each child iteration evaluates the activation
+//! region its parent gave it, and the one child whose region matches becomes ACTIVE. On
+//! overlap or absence the parent's arbitration decides, or escalates upwards. Only ACTIVE
+//! motor schemas run their body, and leaving ACTIVE releases the subtree they woke.
+//!
+//! Two clocks share one scheduler: the wall clock, and a virtual clock under which the thread
+//! calling [`Runtime::run`] grants due iterations one at a time, in order of due time then
+//! schema id, so that runs are deterministic. Every decision lands in a trace.
+
+mod conflict;
+mod error;
+mod host;
+mod pool;
+mod runtime;
+mod schema;
+mod state;
+mod time;
+mod trace;
+mod value;
+mod worker;
+
+pub use conflict::{Competition, Sibling, Situation, compete, default_rule};
+pub use error::{CallbackError, Error, Result};
+pub use host::{Host, NoHost, measure_reacquire};
+pub use pool::WakeOptions;
+pub use runtime::{ClockKind, Context, ErrorReport, Runtime, SchemaInfo};
+pub use schema::{CallbackResult, Conflict, Decision, Region, Schema};
+pub use state::{Kind, State};
+pub use time::{Time, period_from_secs};
+pub use trace::{Arbitration, Event, EventKind, Name, WallTiming};
+pub use value::{Opaque, Value};

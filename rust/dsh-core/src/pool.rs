@@ -1,0 +1,473 @@
+//! The pool of schemas and the bookkeeping of the hierarchy: who woke whom, levels, states,
+//! schedules. Everything here runs under the runtime's one lock and never calls user code.
+
+use std::any::Any;
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap, HashMap};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use crossbeam_utils::sync::Unparker;
+
+use crate::conflict::Sibling;
+use crate::error::{Error, Result};
+use crate::schema::{Region, Schema};
+use crate::state::{Kind, State};
+use crate::time::Time;
+use crate::trace::{EventKind, Name, Trace};
+use crate::value::Value;
+
+/// Objects replaced under the lock; dropped after it is released, because dropping a host
+/// object (a Python callable) may run arbitrary code that calls back into the runtime.
+pub(crate) type Garbage = Vec<Box<dyn Any + Send>>;
+
+/// One schema of the pool.
+pub(crate) struct Slot {
+    pub name: Name,
+    pub kind: Kind,
+    pub schema: Arc<dyn Schema>,
+    /// Its thread runs inside the host (attached to the interpreter).
+    pub hosted: bool,
+    pub period: Duration,
+    pub params: BTreeMap<String, Value>,
+    pub state: State,
+    /// The motor schema's waker: the parent of its level.
+    pub parent: Option<usize>,
+    /// Started by the runtime itself; a level of its own.
+    pub root: bool,
+    /// Perceptual schemas: every awake schema that holds it (the reference count).
+    pub holders: Vec<usize>,
+    pub region: Option<Arc<dyn Region>>,
+    pub default: bool,
+    /// The last value of its activation region.
+    pub wants: bool,
+    /// It has evaluated its region since it was woken (until then its level does not decide,
+    /// so a freshly woken level does not start with a false absence).
+    pub evaluated: bool,
+    /// A callback failed: it does not compete or iterate until it sleeps and is woken again.
+    pub faulted: bool,
+    /// Schemas this one woke, in wake order; for motor children this is its level.
+    pub children: Vec<usize>,
+    /// The ACTIVE child of the level this schema parents.
+    pub active_child: Option<usize>,
+    /// When its next turn is due; `None` while it has nothing to do.
+    pub due: Option<Time>,
+    /// Virtual clock: the time master granted it the current turn.
+    pub granted: bool,
+    pub last_start: Option<Time>,
+    pub pending_activate: bool,
+    pub pending_deactivate: bool,
+    pub stimuli: BTreeMap<String, (Value, Time)>,
+    pub iterations: u64,
+    pub unparker: Unparker,
+    /// Serializes the bodies of this schema's children and the arbitration of their level.
+    pub level_lock: Arc<Mutex<()>>,
+}
+
+/// What a parent passes when it wakes (or re-modulates) a child.
+#[derive(Default)]
+pub struct WakeOptions {
+    pub region: Option<Arc<dyn Region>>,
+    pub default: bool,
+    pub period: Option<Duration>,
+    pub params: Vec<(String, Value)>,
+}
+
+pub(crate) struct World {
+    pub slots: Vec<Slot>,
+    pub by_name: HashMap<Name, usize>,
+    /// Virtual clock: due turns as (due time, schema id), earliest first, ties by id.
+    pub queue: BinaryHeap<Reverse<(Time, usize)>>,
+    pub virtual_clock: bool,
+    pub stopping: bool,
+    pub now: Time,
+}
+
+/// Whether `id` is awake and still in the position the caller saw.
+pub(crate) fn same_parent(w: &World, id: usize, parent: Option<usize>) -> bool {
+    w.slots[id].state != State::Slept && w.slots[id].parent == parent
+}
+
+impl World {
+    pub fn id(&self, name: &str) -> Result<usize> {
+        self.by_name
+            .get(name)
+            .copied()
+            .ok_or_else(|| Error::UnknownSchema(name.to_string()))
+    }
+
+    fn name_of(&self, id: Option<usize>) -> Option<Name> {
+        id.map(|i| self.slots[i].name.clone())
+    }
+
+    pub fn set_state(&mut self, tr: &Mutex<Trace>, id: usize, to: State, by: Option<usize>) {
+        let from = self.slots[id].state;
+        if from == to {
+            return;
+        }
+        self.slots[id].state = to;
+        let event = EventKind::State {
+            schema: self.slots[id].name.clone(),
+            from,
+            to,
+            by: self.name_of(by),
+        };
+        push(tr, self.now, event);
+    }
+
+    /// Makes `id` take a turn now.
+    pub fn schedule_now(&mut self, id: usize) {
+        let now = self.now;
+        self.schedule_at(id, now);
+    }
+
+    pub fn schedule_at(&mut self, id: usize, t: Time) {
+        self.slots[id].due = Some(t);
+        if self.virtual_clock {
+            self.queue.push(Reverse((t, id)));
+        }
+        self.slots[id].unparker.unpark();
+    }
+
+    /// The children of `parent` that form its level, as seen by the level decision.
+    /// Whether every child of `parent`'s level has evaluated its region since it was woken.
+    pub fn level_evaluated(&self, parent: usize) -> bool {
+        self.slots[parent].children.iter().all(|&c| {
+            self.slots[c].kind != Kind::Motor || self.slots[c].evaluated || self.slots[c].faulted
+        })
+    }
+
+    pub fn level(&self, parent: usize) -> Vec<Sibling> {
+        let active = self.slots[parent].active_child;
+        self.slots[parent]
+            .children
+            .iter()
+            .filter(|&&c| self.slots[c].kind == Kind::Motor)
+            .map(|&c| {
+                let s = &self.slots[c];
+                Sibling {
+                    id: c,
+                    wants: s.wants,
+                    active: active == Some(c),
+                    default: s.default,
+                    faulted: s.faulted,
+                }
+            })
+            .collect()
+    }
+
+    /// Wakes `target` on behalf of `waker` (`None`: the runtime starts a root), or re-modulates
+    /// it if `waker` already holds it.
+    pub fn wake(
+        &mut self,
+        tr: &Mutex<Trace>,
+        waker: Option<usize>,
+        target: usize,
+        opts: WakeOptions,
+        garbage: &mut Garbage,
+    ) -> Result<()> {
+        if let Some(w) = waker {
+            let ws = &self.slots[w];
+            let allowed = match ws.kind {
+                Kind::Motor => ws.state == State::Active,
+                Kind::Perceptual => {
+                    ws.state == State::Active && self.slots[target].kind == Kind::Perceptual
+                }
+            };
+            if !allowed {
+                return Err(Error::NotAllowed(format!(
+                    "{} ({} schema, {}) cannot wake {:?}: only ACTIVE motor schemas wake others, \
+                     and perceptual schemas wake only perceptual ones",
+                    ws.name,
+                    ws.kind.as_str(),
+                    ws.state,
+                    self.slots[target].name
+                )));
+            }
+            if w == target {
+                return Err(Error::NotAllowed(format!("{} cannot wake itself", ws.name)));
+            }
+        }
+        let was_slept = self.slots[target].state == State::Slept;
+        match self.slots[target].kind {
+            Kind::Perceptual => {
+                if let Some(w) = waker
+                    && !self.slots[target].holders.contains(&w)
+                {
+                    self.slots[target].holders.push(w);
+                    self.slots[w].children.push(target);
+                }
+                if waker.is_none() {
+                    self.slots[target].root = true;
+                }
+                if was_slept {
+                    self.slots[target].pending_activate = true;
+                    self.set_state(tr, target, State::Active, waker);
+                }
+            }
+            Kind::Motor => {
+                let current = self.slots[target].parent;
+                if !was_slept && (current != waker || (waker.is_none() && !self.slots[target].root))
+                {
+                    return Err(Error::Busy {
+                        schema: self.slots[target].name.to_string(),
+                        parent: self
+                            .name_of(current)
+                            .map_or_else(|| "the runtime".into(), |n| n.to_string()),
+                    });
+                }
+                if was_slept {
+                    self.slots[target].parent = waker;
+                    self.slots[target].root = waker.is_none();
+                    if let Some(w) = waker {
+                        self.slots[w].children.push(target);
+                    }
+                    self.slots[target].wants = false;
+                    self.slots[target].evaluated = false;
+                    self.set_state(tr, target, State::Checking, waker);
+                }
+                if let Some(region) = opts.region
+                    && let Some(old) = self.slots[target].region.replace(region)
+                {
+                    garbage.push(Box::new(old));
+                }
+                self.slots[target].default = opts.default;
+            }
+        }
+        if let Some(period) = opts.period {
+            self.set_period(tr, waker, target, period);
+        }
+        for (key, value) in opts.params {
+            self.set_param(tr, waker, target, key, value, garbage);
+        }
+        if was_slept {
+            self.schedule_now(target);
+        }
+        Ok(())
+    }
+
+    pub fn set_param(
+        &mut self,
+        tr: &Mutex<Trace>,
+        by: Option<usize>,
+        target: usize,
+        key: String,
+        value: Value,
+        garbage: &mut Garbage,
+    ) {
+        if self.slots[target].params.get(&key) == Some(&value) {
+            garbage.push(Box::new(value));
+            return;
+        }
+        let event = EventKind::Param {
+            schema: self.slots[target].name.clone(),
+            by: self.name_of(by),
+            key: key.clone(),
+            value: value.clone(),
+        };
+        push(tr, self.now, event);
+        if let Some(old) = self.slots[target].params.insert(key, value) {
+            garbage.push(Box::new(old));
+        }
+    }
+
+    /// Changes a schema's period; a waiting schema is rescheduled from its last start.
+    pub fn set_period(
+        &mut self,
+        tr: &Mutex<Trace>,
+        by: Option<usize>,
+        target: usize,
+        period: Duration,
+    ) {
+        if self.slots[target].period == period {
+            return;
+        }
+        self.slots[target].period = period;
+        let event = EventKind::Period {
+            schema: self.slots[target].name.clone(),
+            by: self.name_of(by),
+            period,
+        };
+        push(tr, self.now, event);
+        let slot = &self.slots[target];
+        if slot.state != State::Slept
+            && !slot.granted
+            && let (Some(due), Some(last)) = (slot.due, slot.last_start)
+        {
+            let next = (last + period).max(self.now);
+            if next != due {
+                self.schedule_at(target, next);
+            }
+        }
+    }
+
+    /// `holder` lets go of `target`; the target sleeps when nobody holds it any more.
+    pub fn release(
+        &mut self,
+        tr: &Mutex<Trace>,
+        holder: Option<usize>,
+        target: usize,
+        garbage: &mut Garbage,
+    ) {
+        if let Some(h) = holder {
+            self.slots[h].children.retain(|&c| c != target);
+        }
+        let slot = &mut self.slots[target];
+        let keep_awake = match slot.kind {
+            Kind::Perceptual => {
+                match holder {
+                    Some(h) => slot.holders.retain(|&x| x != h),
+                    None => slot.root = false,
+                }
+                slot.root || !slot.holders.is_empty()
+            }
+            Kind::Motor => slot.parent != holder || (holder.is_none() && !slot.root),
+        };
+        if !keep_awake {
+            self.sleep(tr, target, holder, garbage);
+        }
+    }
+
+    /// Puts `id` in the pool, releasing everything it woke.
+    pub fn sleep(
+        &mut self,
+        tr: &Mutex<Trace>,
+        id: usize,
+        by: Option<usize>,
+        garbage: &mut Garbage,
+    ) {
+        if self.slots[id].state == State::Slept {
+            return;
+        }
+        let was_active = self.slots[id].state == State::Active;
+        if let Some(p) = self.slots[id].parent.take() {
+            if self.slots[p].active_child == Some(id) {
+                self.slots[p].active_child = None;
+            }
+            self.slots[p].children.retain(|&c| c != id);
+        }
+        for h in std::mem::take(&mut self.slots[id].holders) {
+            self.slots[h].children.retain(|&c| c != id);
+        }
+        let slot = &mut self.slots[id];
+        slot.root = false;
+        slot.wants = false;
+        slot.faulted = false;
+        slot.default = false;
+        slot.pending_activate = false;
+        if let Some(region) = slot.region.take() {
+            garbage.push(Box::new(region));
+        }
+        self.set_state(tr, id, State::Slept, by);
+        self.release_children(tr, id, garbage);
+        if was_active {
+            self.slots[id].pending_deactivate = true;
+        }
+        if self.slots[id].pending_deactivate {
+            // One more turn, so `on_deactivate` runs in the schema's own thread.
+            self.schedule_now(id);
+        } else {
+            self.slots[id].due = None;
+            self.slots[id].unparker.unpark();
+        }
+    }
+
+    pub fn release_children(&mut self, tr: &Mutex<Trace>, id: usize, garbage: &mut Garbage) {
+        for child in std::mem::take(&mut self.slots[id].children) {
+            self.release(tr, Some(id), child, garbage);
+        }
+        self.slots[id].active_child = None;
+    }
+
+    /// Takes `id` out of ACTIVE but keeps it awake: its subtree is released.
+    pub fn demote(
+        &mut self,
+        tr: &Mutex<Trace>,
+        id: usize,
+        by: Option<usize>,
+        garbage: &mut Garbage,
+    ) {
+        if self.slots[id].state != State::Active {
+            return;
+        }
+        if let Some(p) = self.slots[id].parent
+            && self.slots[p].active_child == Some(id)
+        {
+            self.slots[p].active_child = None;
+        }
+        let to = if self.slots[id].wants && !self.slots[id].faulted {
+            State::Ready
+        } else {
+            State::Checking
+        };
+        self.set_state(tr, id, to, by);
+        self.release_children(tr, id, garbage);
+        self.slots[id].pending_activate = false;
+        self.slots[id].pending_deactivate = true;
+        if self.slots[id].due.is_none() {
+            self.schedule_now(id);
+        }
+    }
+
+    /// Gives the control of `parent`'s level to `winner` (or to nobody).
+    pub fn set_active(
+        &mut self,
+        tr: &Mutex<Trace>,
+        parent: usize,
+        winner: Option<usize>,
+        by: Option<usize>,
+        garbage: &mut Garbage,
+    ) {
+        let old = self.slots[parent].active_child;
+        if old == winner {
+            return;
+        }
+        if let Some(o) = old {
+            self.demote(tr, o, by, garbage);
+        }
+        if let Some(w) = winner {
+            self.slots[parent].active_child = Some(w);
+            self.slots[w].pending_activate = true;
+            self.set_state(tr, w, State::Active, by);
+            if self.slots[w].due.is_none() {
+                self.schedule_now(w);
+            }
+        }
+    }
+
+    /// Marks `id` as failed: it leaves control and stops competing until it sleeps.
+    pub fn fault(&mut self, tr: &Mutex<Trace>, id: usize, garbage: &mut Garbage) {
+        self.slots[id].faulted = true;
+        self.slots[id].wants = false;
+        match self.slots[id].kind {
+            Kind::Motor => self.demote(tr, id, None, garbage),
+            Kind::Perceptual => {}
+        }
+    }
+
+    /// The scalar stimuli of the perceptual schemas `parent` holds: the situation of its level.
+    pub fn situation(&self, parent: usize) -> Vec<(Name, String, Value)> {
+        let mut out = Vec::new();
+        for &c in &self.slots[parent].children {
+            let s = &self.slots[c];
+            if s.kind != Kind::Perceptual {
+                continue;
+            }
+            for (key, (value, _)) in &s.stimuli {
+                if matches!(
+                    value,
+                    Value::Bool(_) | Value::Int(_) | Value::Float(_) | Value::Str(_)
+                ) {
+                    out.push((s.name.clone(), key.clone(), value.clone()));
+                }
+            }
+        }
+        out
+    }
+}
+
+pub(crate) fn push(tr: &Mutex<Trace>, t: Time, kind: EventKind) {
+    if let Ok(mut trace) = tr.lock() {
+        trace.push(t, kind, None);
+    }
+}

@@ -1,0 +1,352 @@
+//! The trace: every state change, arbitration, parameter change, iteration and error.
+//!
+//! Each event has a deterministic part (sequence number, runtime time, what happened) and an
+//! optional `wall` part with wall-clock measurements, so two virtual-clock runs of the same
+//! program can be compared by dropping `wall`.
+
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Duration;
+
+use crate::conflict::Situation;
+use crate::state::State;
+use crate::time::Time;
+use crate::value::{Value, write_json_str};
+
+/// One entry of the trace.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    pub seq: u64,
+    pub t: Time,
+    pub kind: EventKind,
+    pub wall: Option<WallTiming>,
+}
+
+/// Wall-clock measurements of one iteration; not reproducible, kept apart.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct WallTiming {
+    /// How late the iteration started against its due time (wall clock only).
+    pub lateness: Duration,
+    pub duration: Duration,
+    /// Time spent waiting to re-acquire the interpreter before the iteration.
+    pub gil_wait: Duration,
+}
+
+pub type Name = Arc<str>;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum EventKind {
+    State {
+        schema: Name,
+        from: State,
+        to: State,
+        by: Option<Name>,
+    },
+    Arbitration(Box<Arbitration>),
+    Param {
+        schema: Name,
+        by: Option<Name>,
+        key: String,
+        value: Value,
+    },
+    Period {
+        schema: Name,
+        by: Option<Name>,
+        period: Duration,
+    },
+    Iteration {
+        schema: Name,
+    },
+    Error {
+        schema: Name,
+        callback: &'static str,
+        message: String,
+        traceback: String,
+    },
+}
+
+/// A fine-grained arbitration: the situation, who competed, and who decided what.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Arbitration {
+    pub level: Name,
+    pub situation: Situation,
+    pub reporter: Name,
+    pub candidates: Vec<Name>,
+    /// Each child of the level with its activation-region value.
+    pub regions: Vec<(Name, bool)>,
+    /// Scalar stimuli of the perceptual schemas the parent holds: (schema, key, value).
+    pub stimuli: Vec<(Name, String, Value)>,
+    pub decision: Option<Name>,
+    /// The schema whose arbitration decided, or "default" for the default rules.
+    pub decider: Name,
+    /// The schemas that escalated the conflict on its way to the decider.
+    pub escalated_by: Vec<Name>,
+}
+
+/// The event store plus an optional JSON Lines sink.
+pub(crate) struct Trace {
+    events: Vec<Event>,
+    capacity: usize,
+    dropped: u64,
+    next_seq: u64,
+    sink: Option<BufWriter<File>>,
+    sink_error: Option<String>,
+}
+
+impl Trace {
+    pub fn new(capacity: usize) -> Trace {
+        Trace {
+            events: Vec::new(),
+            capacity,
+            dropped: 0,
+            next_seq: 0,
+            sink: None,
+            sink_error: None,
+        }
+    }
+
+    pub fn push(&mut self, t: Time, kind: EventKind, wall: Option<WallTiming>) {
+        let event = Event {
+            seq: self.next_seq,
+            t,
+            kind,
+            wall,
+        };
+        self.next_seq += 1;
+        if let Some(sink) = &mut self.sink {
+            let mut line = event.to_json();
+            line.push('\n');
+            if let Err(e) = sink.write_all(line.as_bytes()) {
+                self.sink_error = Some(e.to_string());
+                self.sink = None;
+            }
+        }
+        if self.events.len() >= self.capacity {
+            // Keep the newest events: the live view wants the present, and the file has the rest.
+            let half = self.capacity / 2;
+            self.events.drain(..half.max(1));
+            self.dropped += half.max(1) as u64;
+        }
+        self.events.push(event);
+    }
+
+    /// Events with `seq >= since`, oldest first.
+    pub fn since(&self, since: u64) -> Vec<Event> {
+        let start = self.events.partition_point(|e| e.seq < since);
+        self.events[start..].to_vec()
+    }
+
+    pub fn dropped(&self) -> u64 {
+        self.dropped
+    }
+
+    /// Writes every stored event to `path` and keeps appending new ones until `close_sink`.
+    pub fn write_to(&mut self, path: &Path) -> std::io::Result<()> {
+        let mut sink = BufWriter::new(File::create(path)?);
+        for event in &self.events {
+            sink.write_all(event.to_json().as_bytes())?;
+            sink.write_all(b"\n")?;
+        }
+        self.sink = Some(sink);
+        self.sink_error = None;
+        Ok(())
+    }
+
+    /// Flushes the sink; reports the first write error met since it was opened.
+    pub fn flush(&mut self) -> std::result::Result<(), String> {
+        if let Some(sink) = &mut self.sink {
+            sink.flush().map_err(|e| e.to_string())?;
+        }
+        match self.sink_error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+fn push_field(out: &mut String, key: &str) {
+    out.push(',');
+    write_json_str(out, key);
+    out.push(':');
+}
+
+fn push_str_field(out: &mut String, key: &str, value: &str) {
+    push_field(out, key);
+    write_json_str(out, value);
+}
+
+fn push_names(out: &mut String, key: &str, names: &[Name]) {
+    push_field(out, key);
+    out.push('[');
+    for (i, n) in names.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        write_json_str(out, n);
+    }
+    out.push(']');
+}
+
+fn push_opt_name(out: &mut String, key: &str, name: &Option<Name>) {
+    match name {
+        Some(n) => push_str_field(out, key, n),
+        None => {
+            push_field(out, key);
+            out.push_str("null");
+        }
+    }
+}
+
+fn micros(d: Duration) -> f64 {
+    d.as_nanos() as f64 / 1000.0
+}
+
+impl Event {
+    /// The event type as it appears in the JSON `type` field.
+    pub fn type_name(&self) -> &'static str {
+        match &self.kind {
+            EventKind::State { .. } => "state",
+            EventKind::Arbitration(_) => "arbitration",
+            EventKind::Param { .. } => "param",
+            EventKind::Period { .. } => "period",
+            EventKind::Iteration { .. } => "iteration",
+            EventKind::Error { .. } => "error",
+        }
+    }
+
+    /// One JSON object, without a trailing newline.
+    pub fn to_json(&self) -> String {
+        let mut out = String::with_capacity(128);
+        out.push_str(&format!(
+            "{{\"seq\":{},\"t\":{:?}",
+            self.seq,
+            self.t.as_secs_f64()
+        ));
+        push_str_field(&mut out, "type", self.type_name());
+        match &self.kind {
+            EventKind::State {
+                schema,
+                from,
+                to,
+                by,
+            } => {
+                push_str_field(&mut out, "schema", schema);
+                push_str_field(&mut out, "from", from.as_str());
+                push_str_field(&mut out, "to", to.as_str());
+                push_opt_name(&mut out, "by", by);
+            }
+            EventKind::Arbitration(a) => {
+                push_str_field(&mut out, "level", &a.level);
+                push_str_field(&mut out, "situation", a.situation.as_str());
+                push_str_field(&mut out, "reporter", &a.reporter);
+                push_names(&mut out, "candidates", &a.candidates);
+                push_field(&mut out, "regions");
+                out.push('{');
+                for (i, (n, v)) in a.regions.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    write_json_str(&mut out, n);
+                    out.push_str(if *v { ":true" } else { ":false" });
+                }
+                out.push('}');
+                push_field(&mut out, "stimuli");
+                out.push('[');
+                for (i, (s, k, v)) in a.stimuli.iter().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    out.push('[');
+                    write_json_str(&mut out, s);
+                    out.push(',');
+                    write_json_str(&mut out, k);
+                    out.push(',');
+                    v.write_json(&mut out);
+                    out.push(']');
+                }
+                out.push(']');
+                push_opt_name(&mut out, "decision", &a.decision);
+                push_str_field(&mut out, "decider", &a.decider);
+                push_names(&mut out, "escalated_by", &a.escalated_by);
+            }
+            EventKind::Param {
+                schema,
+                by,
+                key,
+                value,
+            } => {
+                push_str_field(&mut out, "schema", schema);
+                push_opt_name(&mut out, "by", by);
+                push_str_field(&mut out, "key", key);
+                push_field(&mut out, "value");
+                value.write_json(&mut out);
+            }
+            EventKind::Period { schema, by, period } => {
+                push_str_field(&mut out, "schema", schema);
+                push_opt_name(&mut out, "by", by);
+                out.push_str(&format!(",\"period\":{:?}", period.as_secs_f64()));
+            }
+            EventKind::Iteration { schema } => push_str_field(&mut out, "schema", schema),
+            EventKind::Error {
+                schema,
+                callback,
+                message,
+                traceback,
+            } => {
+                push_str_field(&mut out, "schema", schema);
+                push_str_field(&mut out, "callback", callback);
+                push_str_field(&mut out, "message", message);
+                push_str_field(&mut out, "traceback", traceback);
+            }
+        }
+        if let Some(w) = &self.wall {
+            out.push_str(&format!(
+                ",\"wall\":{{\"lateness_us\":{:.1},\"duration_us\":{:.1},\"gil_wait_us\":{:.1}}}",
+                micros(w.lateness),
+                micros(w.duration),
+                micros(w.gil_wait)
+            ));
+        }
+        out.push('}');
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn state_event_json() {
+        let mut tr = Trace::new(10);
+        tr.push(
+            Time::from_secs_f64(0.5),
+            EventKind::State {
+                schema: "stop".into(),
+                from: State::Checking,
+                to: State::Active,
+                by: None,
+            },
+            None,
+        );
+        assert_eq!(
+            tr.since(0)[0].to_json(),
+            r#"{"seq":0,"t":0.5,"type":"state","schema":"stop","from":"CHECKING","to":"ACTIVE","by":null}"#
+        );
+    }
+
+    #[test]
+    fn capacity_keeps_the_newest_events_and_counts_the_rest() {
+        let mut tr = Trace::new(4);
+        for i in 0..10u64 {
+            tr.push(Time(i), EventKind::Iteration { schema: "a".into() }, None);
+        }
+        let kept = tr.since(0);
+        assert!(kept.len() <= 4);
+        assert_eq!(kept.last().map(|e| e.seq), Some(9));
+        assert_eq!(tr.dropped() + kept.len() as u64, 10);
+        assert_eq!(tr.since(8).len(), 2);
+    }
+}

@@ -1,0 +1,213 @@
+//! The runtime under real threads and the wall clock: the one-ACTIVE-per-level invariant
+//! under stress, clean shutdown, no thread leaks.
+
+mod common;
+
+use std::collections::HashMap;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use common::*;
+use dsh_core::*;
+
+fn wall_rt() -> Runtime {
+    Runtime::new(ClockKind::Wall, 0, Arc::new(NoHost))
+}
+
+/// A shared xorshift stream, so every thread draws fresh coin flips.
+fn coin(state: &AtomicU64) -> bool {
+    let mut x = state.load(Ordering::Relaxed);
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    state.store(x, Ordering::Relaxed);
+    x & 1 == 1
+}
+
+#[test]
+fn never_two_active_motor_schemas_in_one_level_under_real_threads() {
+    const LEVELS: usize = 4;
+    const CHILDREN: usize = 8;
+    let rt = wall_rt();
+    let rng = Arc::new(AtomicU64::new(0x9E3779B97F4A7C15));
+    let violations = Arc::new(AtomicUsize::new(0));
+    let mut in_body = Vec::new();
+    for l in 0..LEVELS {
+        let busy = Arc::new(AtomicUsize::new(0));
+        in_body.push(busy.clone());
+        for c in 0..CHILDREN {
+            let busy = busy.clone();
+            let v = violations.clone();
+            add(
+                &rt,
+                &format!("c{l}_{c}"),
+                Kind::Motor,
+                Duration::from_micros(300),
+                FnSchema::body(move |_| {
+                    // Bodies of one level never overlap, not even across a hand-over.
+                    if busy.fetch_add(1, Ordering::SeqCst) != 0 {
+                        v.fetch_add(1, Ordering::SeqCst);
+                    }
+                    std::thread::yield_now();
+                    busy.fetch_sub(1, Ordering::SeqCst);
+                    Ok(())
+                }),
+            );
+        }
+        let rng_body = rng.clone();
+        let rng_arb = rng.clone();
+        let parent = FnSchema::body(move |cx| {
+            for c in 0..CHILDREN {
+                let r = rng_body.clone();
+                let region: Arc<dyn Region> = Arc::new(move |_: &Context| Ok(coin(&r)));
+                cx.wake(
+                    &format!("c{l}_{c}"),
+                    WakeOptions {
+                        region: Some(region),
+                        default: c == 0,
+                        ..Default::default()
+                    },
+                )?;
+            }
+            Ok(())
+        })
+        .with_arb(move |_, conflict| {
+            Ok(match (coin(&rng_arb), conflict.candidates.last()) {
+                (true, Some(c)) => Decision::Winner(c.clone()),
+                (false, _) if coin(&rng_arb) => Decision::NoWinner,
+                _ => Decision::Default,
+            })
+        });
+        add(
+            &rt,
+            &format!("p{l}"),
+            Kind::Motor,
+            Duration::from_millis(1),
+            parent,
+        );
+        rt.start(&format!("p{l}"), vec![]).unwrap();
+    }
+    rt.run(Some(Duration::from_millis(1500)), &mut || false)
+        .unwrap();
+    rt.stop();
+    assert_eq!(
+        violations.load(Ordering::SeqCst),
+        0,
+        "two bodies of one level overlapped"
+    );
+
+    // Replay every state transition in trace order and check the invariant after each one.
+    let trace = rt.trace_since(0);
+    assert_eq!(rt.trace_dropped(), 0);
+    let mut active: HashMap<String, Option<String>> = HashMap::new();
+    let (mut transitions, mut decisions) = (0, 0);
+    for e in &trace {
+        match &e.kind {
+            EventKind::State {
+                schema, from, to, ..
+            } if schema.starts_with('c') => {
+                let level = schema.split('_').next().unwrap().to_string();
+                let slot = active.entry(level).or_default();
+                if *to == State::Active {
+                    assert!(
+                        slot.is_none(),
+                        "seq {}: {schema} became ACTIVE while {slot:?} was",
+                        e.seq
+                    );
+                    *slot = Some(schema.to_string());
+                } else if *from == State::Active {
+                    assert_eq!(slot.as_deref(), Some(&**schema));
+                    *slot = None;
+                }
+                transitions += 1;
+            }
+            EventKind::Arbitration(_) => decisions += 1,
+            _ => {}
+        }
+    }
+    assert!(
+        transitions > 500,
+        "only {transitions} transitions: the stress did not stress"
+    );
+    assert!(decisions > 200, "only {decisions} arbitrations");
+}
+
+fn thread_count() -> usize {
+    std::fs::read_dir("/proc/self/task")
+        .map(|d| d.count())
+        .unwrap_or(0)
+}
+
+#[test]
+fn start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods() {
+    let before = thread_count();
+    for cycle in 0..30 {
+        let rt = wall_rt();
+        for i in 0..10 {
+            // Long periods: stop must interrupt the wait, not sit it out.
+            let kind = if i % 2 == 0 {
+                Kind::Perceptual
+            } else {
+                Kind::Motor
+            };
+            add(
+                &rt,
+                &format!("s{i}"),
+                kind,
+                Duration::from_secs(30),
+                FnSchema::default(),
+            );
+        }
+        for i in 0..5 {
+            rt.start(&format!("s{i}"), vec![]).unwrap();
+        }
+        rt.run(Some(Duration::from_millis(5)), &mut || false)
+            .unwrap();
+        let t0 = Instant::now();
+        rt.stop();
+        // A hang detector, not a speed claim: a stuck thread would block here for 30 s.
+        assert!(
+            t0.elapsed() < Duration::from_secs(10),
+            "cycle {cycle}: stop waited for a period"
+        );
+        assert!(rt.is_stopped());
+        assert!(matches!(rt.start("s1", vec![]), Err(Error::Stopped)));
+    }
+    assert_eq!(
+        thread_count(),
+        before,
+        "schema threads outlived their runtime"
+    );
+}
+
+#[test]
+fn slept_schemas_do_not_iterate() {
+    let rt = wall_rt();
+    let n = Arc::new(AtomicUsize::new(0));
+    let n2 = n.clone();
+    add(
+        &rt,
+        "p",
+        Kind::Perceptual,
+        Duration::from_millis(1),
+        FnSchema::body(move |_| {
+            n2.fetch_add(1, Ordering::SeqCst);
+            Ok(())
+        }),
+    );
+    rt.run(Some(Duration::from_millis(50)), &mut || false)
+        .unwrap();
+    assert_eq!(n.load(Ordering::SeqCst), 0);
+    rt.start("p", vec![]).unwrap();
+    rt.run(Some(Duration::from_millis(100)), &mut || false)
+        .unwrap();
+    assert!(n.load(Ordering::SeqCst) > 5);
+    rt.release("p").unwrap();
+    rt.run(Some(Duration::from_millis(20)), &mut || false)
+        .unwrap();
+    let after = n.load(Ordering::SeqCst);
+    rt.run(Some(Duration::from_millis(100)), &mut || false)
+        .unwrap();
+    assert_eq!(n.load(Ordering::SeqCst), after, "a SLEPT schema iterated");
+}
