@@ -37,13 +37,22 @@ fn sync_and_open_bytes() {
     assert_eq!(Command::Sync1.to_bytes(), hex("FA FB 03 01 00 01"));
     assert_eq!(Command::Sync2.to_bytes(), hex("FA FB 03 02 00 02"));
     assert_eq!(Command::Open(None).to_bytes(), hex("FA FB 03 01 00 01"));
-    assert_eq!(Command::Open(Some(1)).to_bytes(), hex("FA FB 06 01 3B 01 00 02 3B"));
+    assert_eq!(
+        Command::Open(Some(1)).to_bytes(),
+        hex("FA FB 06 01 3B 01 00 02 3B")
+    );
     // The same bytes mean SYNC1 or OPEN depending on the phase.
     let p = decode_one(&hex("FA FB 06 01 3B 01 00 02 3B"));
     assert_eq!(Command::from_packet(&p, Phase::Sync), Ok(Command::Sync1));
-    assert_eq!(Command::from_packet(&p, Phase::Connected), Ok(Command::Open(Some(1))));
+    assert_eq!(
+        Command::from_packet(&p, Phase::Connected),
+        Ok(Command::Open(Some(1)))
+    );
     let p = decode_one(&hex("FA FB 03 00 00 00"));
-    assert_eq!(Command::from_packet(&p, Phase::Connected), Ok(Command::Pulse));
+    assert_eq!(
+        Command::from_packet(&p, Phase::Connected),
+        Ok(Command::Pulse)
+    );
 }
 
 #[test]
@@ -63,9 +72,16 @@ fn motion_command_bytes() {
 #[test]
 fn sim_set_pose_bytes() {
     let bytes = hex("FA FB 10 E0 3B E8 03 00 00 0C FE FF FF 5A 00 00 00 2F 3B");
-    let pose = Command::SimSetPose { x_mm: 1000, y_mm: -500, th_deg: 90 };
+    let pose = Command::SimSetPose {
+        x_mm: 1000,
+        y_mm: -500,
+        th_deg: 90,
+    };
     assert_eq!(pose.to_bytes(), bytes);
-    assert_eq!(Command::from_packet(&decode_one(&bytes), Phase::Connected), Ok(pose));
+    assert_eq!(
+        Command::from_packet(&decode_one(&bytes), Phase::Connected),
+        Ok(pose)
+    );
 }
 
 #[test]
@@ -73,9 +89,18 @@ fn sim_message_string_argument() {
     let bytes = hex("FA FB 07 EE 2B 02 68 69 F0 FA");
     let p = decode_one(&bytes);
     assert_eq!(p.kind, 238);
-    assert_eq!(dsh_proto::p2os::Arg::parse(&p.payload), Ok(dsh_proto::p2os::Arg::Str(b"hi".to_vec())));
+    assert_eq!(
+        dsh_proto::p2os::Arg::parse(&p.payload),
+        Ok(dsh_proto::p2os::Arg::Str(b"hi".to_vec()))
+    );
     let command = Command::from_packet(&p, Phase::Connected).expect("decodes");
-    assert_eq!(command, Command::Unknown { command: 238, payload: hex("2B 02 68 69") });
+    assert_eq!(
+        command,
+        Command::Unknown {
+            command: 238,
+            payload: hex("2B 02 68 69")
+        }
+    );
     assert_eq!(command.to_bytes(), bytes);
 }
 
@@ -98,12 +123,18 @@ fn laser_request_commands_as_aria_sends_them() {
     let p = Packet::new(36, vec![0x1B, 90, 0]);
     assert_eq!(
         Command::from_packet(&p, Phase::Connected),
-        Ok(Command::LrfFovStart { deg: -90, via: LrfVia::Old })
+        Ok(Command::LrfFovStart {
+            deg: -90,
+            via: LrfVia::Old
+        })
     );
     let p = Packet::new(230, vec![0x3B, 2, 0, 1]);
     assert_eq!(
         Command::from_packet(&p, Phase::Connected),
-        Ok(Command::LrfEnable { mode: 2, via: LrfVia::Sim { index: Some(1) } })
+        Ok(Command::LrfEnable {
+            mode: 2,
+            via: LrfVia::Sim { index: Some(1) }
+        })
     );
 }
 
@@ -136,17 +167,30 @@ fn sip_example_bytes() {
         sonar: vec![(3, 1500)],
         digin: 0xFF,
         digout: 0xFF,
-        tail: Some(SipTail { battery_x10: 130, temperature: -127, ..SipTail::default() }),
+        tail: Some(SipTail {
+            battery_x10: 130,
+            temperature: -127,
+            ..SipTail::default()
+        }),
         ..Sip::default()
     };
     assert_eq!(bytes.len(), 44);
     assert_eq!(sip.to_packet().to_bytes(), bytes);
-    assert_eq!(ServerPacket::from_packet(&decode_one(&bytes)), Ok(ServerPacket::Sip(sip)));
+    assert_eq!(
+        ServerPacket::from_packet(&decode_one(&bytes)),
+        Ok(ServerPacket::Sip(sip))
+    );
 }
 
 #[test]
 fn p2os_length_sip_has_no_tail() {
-    let sip = Sip { x: 0x7FFF, y: 12, th: -2048, sonar: vec![(0, 1), (15, 5000)], ..Sip::default() };
+    let sip = Sip {
+        x: 0x7FFF,
+        y: 12,
+        th: -2048,
+        sonar: vec![(0, 1), (15, 5000)],
+        ..Sip::default()
+    };
     let packet = sip.to_packet();
     // 18 fixed bytes + count + 2 readings + 5 bytes to DIGOUT.
     assert_eq!(packet.payload.len(), 18 + 1 + 6 + 5);
@@ -155,7 +199,10 @@ fn p2os_length_sip_has_no_tail() {
 
 #[test]
 fn sip_positions_wrap_modulo_0x8000() {
-    let sip = Sip { x: 0x8005, ..Sip::default() };
+    let sip = Sip {
+        x: 0x8005,
+        ..Sip::default()
+    };
     let decoded = Sip::from_packet(&sip.to_packet()).expect("decodes");
     assert_eq!(decoded.x, 5);
 }

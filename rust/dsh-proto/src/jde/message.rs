@@ -92,31 +92,73 @@ pub enum Message {
     Subscribe(Stream),
     Unsubscribe(Stream),
     /// 1: (disc index, range mm) pairs.
-    Sonars { tag: u64, readings: Vec<(u32, f64)> },
+    Sonars {
+        tag: u64,
+        readings: Vec<(u32, f64)>,
+    },
     /// 7: (bumper index, touching) pairs.
-    Bumpers { tag: u64, contacts: Vec<(u32, bool)> },
+    Bumpers {
+        tag: u64,
+        contacts: Vec<(u32, bool)>,
+    },
     /// 10: odometry, mm and degrees, time in µs.
-    Encoders { tag: u64, x_mm: f64, y_mm: f64, theta_deg: f64, time_us: u64 },
+    Encoders {
+        tag: u64,
+        x_mm: f64,
+        y_mm: f64,
+        theta_deg: f64,
+        time_us: u64,
+    },
     /// 13: battery voltage.
-    Battery { tag: u64, volts: f64 },
+    Battery {
+        tag: u64,
+        volts: f64,
+    },
     /// 22: translational speed, mm/s; clients send `acc` as 0.0.
-    DriveSpeed { v_mm_s: f64, acc: f64 },
+    DriveSpeed {
+        v_mm_s: f64,
+        acc: f64,
+    },
     /// 23: rotational speed, deg/s; clients send `acc` as 0.0.
-    SteerSpeed { w_deg_s: f64, acc: f64 },
+    SteerSpeed {
+        w_deg_s: f64,
+        acc: f64,
+    },
     /// 24: release the motors.
     Limp,
     /// 26: ranges in mm, index 0 the rightmost beam.
-    Laser { tag: u64, ranges_mm: Vec<i32> },
+    Laser {
+        tag: u64,
+        ranges_mm: Vec<i32>,
+    },
     /// 1003: pan-tilt position, degrees.
-    PantiltEncoders { tag: u64, pan_deg: f64, tilt_deg: f64 },
+    PantiltEncoders {
+        tag: u64,
+        pan_deg: f64,
+        tilt_deg: f64,
+    },
     /// 1004.
     PantiltLimitsQuery,
     /// 1005 (4.x layout, no tag): degrees and deg/s.
-    PantiltLimits { max_pan: f64, max_tilt: f64, min_pan: f64, min_tilt: f64, max_pan_speed: f64, max_tilt_speed: f64 },
+    PantiltLimits {
+        max_pan: f64,
+        max_tilt: f64,
+        min_pan: f64,
+        min_tilt: f64,
+        max_pan_speed: f64,
+        max_tilt_speed: f64,
+    },
     /// 1006: absolute target in degrees, with speeds (deg/s) in the four-argument form.
-    PantiltPosition { pan_deg: f64, tilt_deg: f64, speeds: Option<(f64, f64)> },
+    PantiltPosition {
+        pan_deg: f64,
+        tilt_deg: f64,
+        speeds: Option<(f64, f64)>,
+    },
     /// 1015 / 1017 / 1019: ask for one frame of a device.
-    ImageQuery { kind: ImageKind, device: u32 },
+    ImageQuery {
+        kind: ImageKind,
+        device: u32,
+    },
     /// 1016 / 1018 / 1020: the header of a frame; its raw bytes follow.
     ImageHeader(ImageHeader),
 }
@@ -157,14 +199,20 @@ impl<'a> Fields<'a> {
 
     fn num<T: std::str::FromStr>(&mut self, field: &'static str) -> Result<T, JdeError> {
         let text = self.token(field)?;
-        text.parse().map_err(|_| JdeError::BadNumber { field, text: text.to_owned() })
+        text.parse().map_err(|_| JdeError::BadNumber {
+            field,
+            text: text.to_owned(),
+        })
     }
 
     fn float(&mut self, field: &'static str) -> Result<f64, JdeError> {
         let text = self.token(field)?;
         match text.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
-            _ => Err(JdeError::BadNumber { field, text: text.to_owned() }),
+            _ => Err(JdeError::BadNumber {
+                field,
+                text: text.to_owned(),
+            }),
         }
     }
 
@@ -177,7 +225,10 @@ impl<'a> Fields<'a> {
     }
 
     /// All remaining fields, each parsed by `item` (which may consume several tokens).
-    fn rest<T>(&mut self, mut item: impl FnMut(&mut Self) -> Result<T, JdeError>) -> Result<Vec<T>, JdeError> {
+    fn rest<T>(
+        &mut self,
+        mut item: impl FnMut(&mut Self) -> Result<T, JdeError>,
+    ) -> Result<Vec<T>, JdeError> {
         let mut out = Vec::new();
         while self.0.clone().next().is_some() {
             out.push(item(self)?);
@@ -209,7 +260,10 @@ impl Message {
             return Ok(Some(Message::Unsubscribe(*s)));
         }
         if let Some(kind) = ImageKind::ALL.iter().copied().find(|k| k.codes().0 == code) {
-            return Ok(Some(Message::ImageQuery { kind, device: f.num("device")? }));
+            return Ok(Some(Message::ImageQuery {
+                kind,
+                device: f.num("device")?,
+            }));
         }
         if let Some(kind) = ImageKind::ALL.iter().copied().find(|k| k.codes().1 == code) {
             return Ok(Some(Message::ImageHeader(ImageHeader {
@@ -239,11 +293,23 @@ impl Message {
                 theta_deg: f.float("theta")?,
                 time_us: f.num("time")?,
             },
-            13 => Message::Battery { tag: f.num("tag")?, volts: f.float("volts")? },
-            22 => Message::DriveSpeed { v_mm_s: f.float("v")?, acc: f.opt_float("acc")?.unwrap_or(0.0) },
-            23 => Message::SteerSpeed { w_deg_s: f.float("w")?, acc: f.opt_float("acc")?.unwrap_or(0.0) },
+            13 => Message::Battery {
+                tag: f.num("tag")?,
+                volts: f.float("volts")?,
+            },
+            22 => Message::DriveSpeed {
+                v_mm_s: f.float("v")?,
+                acc: f.opt_float("acc")?.unwrap_or(0.0),
+            },
+            23 => Message::SteerSpeed {
+                w_deg_s: f.float("w")?,
+                acc: f.opt_float("acc")?.unwrap_or(0.0),
+            },
             24 => Message::Limp,
-            26 => Message::Laser { tag: f.num("tag")?, ranges_mm: f.rest(|f| f.num("range"))? },
+            26 => Message::Laser {
+                tag: f.num("tag")?,
+                ranges_mm: f.rest(|f| f.num("range"))?,
+            },
             1003 => Message::PantiltEncoders {
                 tag: f.num("tag")?,
                 pan_deg: f.float("pan")?,
@@ -265,7 +331,11 @@ impl Message {
                     Some(pan_speed) => Some((pan_speed, f.float("tilt_speed")?)),
                     None => None,
                 };
-                Message::PantiltPosition { pan_deg, tilt_deg, speeds }
+                Message::PantiltPosition {
+                    pan_deg,
+                    tilt_deg,
+                    speeds,
+                }
             }
             other => return Err(JdeError::UnknownCode(other)),
         };
@@ -289,13 +359,23 @@ impl Message {
             Message::Unsubscribe(st) => write!(s, "{}", st.codes().1),
             Message::Sonars { tag, readings } => {
                 write!(s, "1 {tag}")?;
-                readings.iter().try_for_each(|(i, mm)| write!(s, " {i} {:.1}", finite(*mm)))
+                readings
+                    .iter()
+                    .try_for_each(|(i, mm)| write!(s, " {i} {:.1}", finite(*mm)))
             }
             Message::Bumpers { tag, contacts } => {
                 write!(s, "7 {tag}")?;
-                contacts.iter().try_for_each(|(i, on)| write!(s, " {i} {}", u8::from(*on)))
+                contacts
+                    .iter()
+                    .try_for_each(|(i, on)| write!(s, " {i} {}", u8::from(*on)))
             }
-            Message::Encoders { tag, x_mm, y_mm, theta_deg, time_us } => write!(
+            Message::Encoders {
+                tag,
+                x_mm,
+                y_mm,
+                theta_deg,
+                time_us,
+            } => write!(
                 s,
                 "10 {tag} {:.1} {:.1} {:.5} {time_us}",
                 finite(*x_mm),
@@ -303,24 +383,55 @@ impl Message {
                 finite(*theta_deg)
             ),
             Message::Battery { tag, volts } => write!(s, "13 {tag} {:.1}", finite(*volts)),
-            Message::DriveSpeed { v_mm_s, acc } => write!(s, "22 {:.1} {:.1}", finite(*v_mm_s), finite(*acc)),
-            Message::SteerSpeed { w_deg_s, acc } => write!(s, "23 {:.1} {:.1}", finite(*w_deg_s), finite(*acc)),
+            Message::DriveSpeed { v_mm_s, acc } => {
+                write!(s, "22 {:.1} {:.1}", finite(*v_mm_s), finite(*acc))
+            }
+            Message::SteerSpeed { w_deg_s, acc } => {
+                write!(s, "23 {:.1} {:.1}", finite(*w_deg_s), finite(*acc))
+            }
             Message::Limp => write!(s, "24"),
             Message::Laser { tag, ranges_mm } => {
                 write!(s, "26 {tag}")?;
                 ranges_mm.iter().try_for_each(|r| write!(s, " {r}"))
             }
-            Message::PantiltEncoders { tag, pan_deg, tilt_deg } => {
-                write!(s, "1003 {tag} {:.6} {:.6}", finite(*pan_deg), finite(*tilt_deg))
+            Message::PantiltEncoders {
+                tag,
+                pan_deg,
+                tilt_deg,
+            } => {
+                write!(
+                    s,
+                    "1003 {tag} {:.6} {:.6}",
+                    finite(*pan_deg),
+                    finite(*tilt_deg)
+                )
             }
             Message::PantiltLimitsQuery => write!(s, "1004"),
-            Message::PantiltLimits { max_pan, max_tilt, min_pan, min_tilt, max_pan_speed, max_tilt_speed } => {
+            Message::PantiltLimits {
+                max_pan,
+                max_tilt,
+                min_pan,
+                min_tilt,
+                max_pan_speed,
+                max_tilt_speed,
+            } => {
                 write!(s, "1005")?;
-                [max_pan, max_tilt, min_pan, min_tilt, max_pan_speed, max_tilt_speed]
-                    .iter()
-                    .try_for_each(|v| write!(s, " {:.6}", finite(**v)))
+                [
+                    max_pan,
+                    max_tilt,
+                    min_pan,
+                    min_tilt,
+                    max_pan_speed,
+                    max_tilt_speed,
+                ]
+                .iter()
+                .try_for_each(|v| write!(s, " {:.6}", finite(**v)))
             }
-            Message::PantiltPosition { pan_deg, tilt_deg, speeds } => {
+            Message::PantiltPosition {
+                pan_deg,
+                tilt_deg,
+                speeds,
+            } => {
                 write!(s, "1006 {:.1} {:.1}", finite(*pan_deg), finite(*tilt_deg))?;
                 match speeds {
                     Some((p, t)) => write!(s, " {:.1} {:.1}", finite(*p), finite(*t)),

@@ -34,7 +34,9 @@ impl Arg {
             NEGATIVE => Ok(Arg::Int(-i32::from(r.u16("integer argument")?))),
             STRING => {
                 let len = r.u8("string length")?;
-                Ok(Arg::Str(r.bytes(usize::from(len), "string argument")?.to_vec()))
+                Ok(Arg::Str(
+                    r.bytes(usize::from(len), "string argument")?.to_vec(),
+                ))
             }
             other => Err(DecodeError::BadArgType(other)),
         }

@@ -99,23 +99,45 @@ pub enum Command {
     /// Stop translation and rotation with normal deceleration.
     Stop,
     /// Wheel velocities in Vel2Divisor units (mm/s ÷ 20 on Pioneers).
-    Vel2 { left: i8, right: i8 },
+    Vel2 {
+        left: i8,
+        right: i8,
+    },
     /// Stop with maximum deceleration.
     EStop,
     /// Move the true pose (odometry unchanged): mm, mm, degrees.
-    SimSetPose { x_mm: i32, y_mm: i32, th_deg: i32 },
+    SimSetPose {
+        x_mm: i32,
+        y_mm: i32,
+        th_deg: i32,
+    },
     /// True pose back to the start, odometry to zero.
     SimReset,
     /// Laser stream: 0 off, 1 old packets (0x60), 2 extended packets (0x61).
-    LrfEnable { mode: i32, via: LrfVia },
+    LrfEnable {
+        mode: i32,
+        via: LrfVia,
+    },
     /// Laser field-of-view start, degrees.
-    LrfFovStart { deg: i32, via: LrfVia },
+    LrfFovStart {
+        deg: i32,
+        via: LrfVia,
+    },
     /// Laser field-of-view end, degrees.
-    LrfFovEnd { deg: i32, via: LrfVia },
+    LrfFovEnd {
+        deg: i32,
+        via: LrfVia,
+    },
     /// Laser increment in hundredths of a degree (MobileSim divides both forms by 100).
-    LrfRes { centideg: i32, via: LrfVia },
+    LrfRes {
+        centideg: i32,
+        via: LrfVia,
+    },
     /// Any other command, kept raw. A known number here re-decodes as that command.
-    Unknown { command: u8, payload: Vec<u8> },
+    Unknown {
+        command: u8,
+        payload: Vec<u8>,
+    },
 }
 
 impl Command {
@@ -132,7 +154,9 @@ impl Command {
         let opt_int = || Ok::<_, DecodeError>(arg()?.int());
         let sim = || -> Result<LrfVia, DecodeError> {
             // The optional index byte follows the three bytes of the integer argument.
-            Ok(LrfVia::Sim { index: payload.get(3).copied() })
+            Ok(LrfVia::Sim {
+                index: payload.get(3).copied(),
+            })
         };
         Ok(match (packet.kind, phase) {
             (SYNC0_PULSE, Phase::Sync) => Command::Sync0,
@@ -160,7 +184,10 @@ impl Command {
                 // ARIA packs (left << 8) + right into one signed 16-bit value, sent as sign +
                 // magnitude: rebuild the 16 bits, then split them.
                 let [left, right] = (int()? as i16).to_be_bytes();
-                Command::Vel2 { left: left as i8, right: right as i8 }
+                Command::Vel2 {
+                    left: left as i8,
+                    right: right as i8,
+                }
             }
             (ESTOP, _) => Command::EStop,
             (SIM_SET_POSE, _) => {
@@ -173,15 +200,42 @@ impl Command {
                 }
             }
             (SIM_RESET, _) => Command::SimReset,
-            (OLD_LRF_ENABLE, _) => Command::LrfEnable { mode: int()?, via: LrfVia::Old },
-            (OLD_LRF_CFG_START, _) => Command::LrfFovStart { deg: int()?, via: LrfVia::Old },
-            (OLD_LRF_CFG_END, _) => Command::LrfFovEnd { deg: int()?, via: LrfVia::Old },
-            (OLD_LRF_CFG_INC, _) => Command::LrfRes { centideg: int()?, via: LrfVia::Old },
-            (SIM_LRF_ENABLE, _) => Command::LrfEnable { mode: int()?, via: sim()? },
-            (SIM_LRF_SET_FOV_START, _) => Command::LrfFovStart { deg: int()?, via: sim()? },
-            (SIM_LRF_SET_FOV_END, _) => Command::LrfFovEnd { deg: int()?, via: sim()? },
-            (SIM_LRF_SET_RES, _) => Command::LrfRes { centideg: int()?, via: sim()? },
-            (command, _) => Command::Unknown { command, payload: payload.to_vec() },
+            (OLD_LRF_ENABLE, _) => Command::LrfEnable {
+                mode: int()?,
+                via: LrfVia::Old,
+            },
+            (OLD_LRF_CFG_START, _) => Command::LrfFovStart {
+                deg: int()?,
+                via: LrfVia::Old,
+            },
+            (OLD_LRF_CFG_END, _) => Command::LrfFovEnd {
+                deg: int()?,
+                via: LrfVia::Old,
+            },
+            (OLD_LRF_CFG_INC, _) => Command::LrfRes {
+                centideg: int()?,
+                via: LrfVia::Old,
+            },
+            (SIM_LRF_ENABLE, _) => Command::LrfEnable {
+                mode: int()?,
+                via: sim()?,
+            },
+            (SIM_LRF_SET_FOV_START, _) => Command::LrfFovStart {
+                deg: int()?,
+                via: sim()?,
+            },
+            (SIM_LRF_SET_FOV_END, _) => Command::LrfFovEnd {
+                deg: int()?,
+                via: sim()?,
+            },
+            (SIM_LRF_SET_RES, _) => Command::LrfRes {
+                centideg: int()?,
+                via: sim()?,
+            },
+            (command, _) => Command::Unknown {
+                command,
+                payload: payload.to_vec(),
+            },
         })
     }
 
@@ -242,7 +296,9 @@ impl Command {
             Command::LrfFovStart { deg, via } => {
                 laser(OLD_LRF_CFG_START, SIM_LRF_SET_FOV_START, *deg, via)
             }
-            Command::LrfFovEnd { deg, via } => laser(OLD_LRF_CFG_END, SIM_LRF_SET_FOV_END, *deg, via),
+            Command::LrfFovEnd { deg, via } => {
+                laser(OLD_LRF_CFG_END, SIM_LRF_SET_FOV_END, *deg, via)
+            }
             Command::LrfRes { centideg, via } => {
                 laser(OLD_LRF_CFG_INC, SIM_LRF_SET_RES, *centideg, via)
             }

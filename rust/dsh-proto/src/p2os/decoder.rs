@@ -92,9 +92,7 @@ impl Decoder {
                 continue;
             }
             let total = usize::from(count) + 3;
-            let Some(frame) = avail.get(..total) else {
-                return None;
-            };
+            let frame = avail.get(..total)?;
             let body = &frame[3..total - 2];
             let sent = u16::from_be_bytes([frame[total - 2], frame[total - 1]]);
             if checksum(body) != sent {

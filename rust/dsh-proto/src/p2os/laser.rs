@@ -116,7 +116,10 @@ impl LaserPacket {
                 } else {
                     0
                 };
-                Ok(LaserReading { range_mm, reflectance })
+                Ok(LaserReading {
+                    range_mm,
+                    reflectance,
+                })
             })
             .collect::<Result<_, DecodeError>>()?;
         let format = match pose {
@@ -126,6 +129,11 @@ impl LaserPacket {
                 moved: r.u8("flags")? & 1 != 0,
             },
         };
-        Ok(LaserPacket { format, total, first, readings })
+        Ok(LaserPacket {
+            format,
+            total,
+            first,
+            readings,
+        })
     }
 }

@@ -17,7 +17,8 @@ pub use frame::{HEADER, MAX_PAYLOAD, Packet, checksum};
 pub use laser::{LaserFormat, LaserPacket, LaserReading, MAX_LASER_READINGS_PER_PACKET};
 pub use server::{ServerPacket, SyncReply};
 pub use sip::{
-    FLAG_MOTORS, FLAG_SONAR, STALL_LEFT, STALL_RIGHT, Sip, SipTail, front_bumper_bit, rear_bumper_bit,
+    FLAG_MOTORS, FLAG_SONAR, STALL_LEFT, STALL_RIGHT, Sip, SipTail, front_bumper_bit,
+    rear_bumper_bit,
 };
 pub use wire::DecodeError;
 

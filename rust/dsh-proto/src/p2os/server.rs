@@ -44,7 +44,9 @@ impl ServerPacket {
                 })
             }
             types::SIP_STOPPED | types::SIP_MOVING => ServerPacket::Sip(Sip::from_packet(packet)?),
-            types::CONFIG => ServerPacket::Config(Box::new(ConfigPac::from_payload(&packet.payload))),
+            types::CONFIG => {
+                ServerPacket::Config(Box::new(ConfigPac::from_payload(&packet.payload)))
+            }
             types::LASER_OLD | types::LASER_EXTENDED => {
                 ServerPacket::Laser(LaserPacket::from_packet(packet)?)
             }

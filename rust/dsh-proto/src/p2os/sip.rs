@@ -100,7 +100,13 @@ impl Sip {
             p.put_u8(index);
             p.put_u16(range);
         }
-        for b in [self.grip_state, self.anport, self.analog, self.digin, self.digout] {
+        for b in [
+            self.grip_state,
+            self.anport,
+            self.analog,
+            self.digin,
+            self.digout,
+        ] {
             p.put_u8(b);
         }
         if let Some(t) = &self.tail {

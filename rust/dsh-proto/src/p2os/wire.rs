@@ -46,7 +46,10 @@ impl<'a> Reader<'a> {
     }
 
     fn take<const N: usize>(&mut self, field: &'static str) -> Result<[u8; N], DecodeError> {
-        let (head, rest) = self.buf.split_first_chunk::<N>().ok_or(DecodeError::Short(field))?;
+        let (head, rest) = self
+            .buf
+            .split_first_chunk::<N>()
+            .ok_or(DecodeError::Short(field))?;
         self.buf = rest;
         Ok(*head)
     }
