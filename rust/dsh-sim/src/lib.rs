@@ -1,1 +1,46 @@
 //! Pioneer world simulator: ARIA maps, differential drive, sonar, laser, bumpers, odometry, camera.
+//!
+//! Plain Rust, no sockets; deterministic for a given seed; fixed step; SI units (metres,
+//! radians, seconds; x forward, y left, angles counter-clockwise).
+//!
+//! ```
+//! use dsh_sim::{World, WorldConfig, RobotModel};
+//! let mut world = World::office(WorldConfig::default());
+//! let id = world.add_robot_at_home(RobotModel::default()).unwrap();
+//! world.set_velocity(id, 0.3, 0.0).unwrap();
+//! world.step_n(100);
+//! let robot = world.robot(id).unwrap();
+//! assert!(robot.pose().x > 1.5);
+//! ```
+
+pub mod bench;
+mod bumpers;
+pub mod camera;
+mod crowd;
+pub mod default_world;
+mod drive;
+mod error;
+pub mod geometry;
+mod grid;
+pub mod laser;
+pub mod map;
+pub mod model;
+pub mod odometry;
+pub mod rng;
+mod robot;
+mod scene;
+pub mod sonar;
+mod world;
+
+pub use bumpers::Bumpers;
+pub use camera::{CameraConfig, Image};
+pub use drive::{RotCommand, TransCommand};
+pub use error::SimError;
+pub use geometry::{Pose, Segment, Vec2};
+pub use laser::{LaserConfig, LaserScan};
+pub use map::{Goal, Map, MapError, MapObject, load_map, parse_map};
+pub use model::{ConversionFactors, MotionLimits, RobotModel, SonarDisc};
+pub use odometry::{OdometryConfig, OdometryErrorMode};
+pub use robot::{Robot, Stall};
+pub use sonar::{SonarConfig, SonarCursor, SonarMode, SonarReading, SonarTiming};
+pub use world::{HitTarget, RayHit, RobotId, World, WorldConfig};

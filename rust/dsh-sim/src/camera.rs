@@ -1,0 +1,184 @@
+//! A synthetic colour camera: one ray per image column over walls and robots, wall spans sized
+//! by perpendicular depth (no fisheye), floor and ceiling shaded by row, as an RGB buffer.
+
+use crate::error::SimError;
+use crate::geometry::Vec2;
+use crate::world::{RobotId, World};
+
+/// Camera settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraConfig {
+    /// Image width (pixels).
+    pub width: usize,
+    /// Image height (pixels).
+    pub height: usize,
+    /// Horizontal field of view (rad). The 2002 webcam's is unknown; 48 degrees is typical of
+    /// USB webcams of the time (an assumption).
+    pub hfov: f64,
+    /// Pan angle of the camera relative to the robot heading (rad, counter-clockwise).
+    pub pan: f64,
+    /// Walls farther than this are not drawn (m).
+    pub max_range: f64,
+    /// Height of walls (m).
+    pub wall_height: f64,
+    /// Height of other robots (m).
+    pub robot_height: f64,
+}
+
+impl Default for CameraConfig {
+    fn default() -> Self {
+        Self {
+            width: 320,
+            height: 240,
+            hfov: 48_f64.to_radians(),
+            pan: 0.0,
+            max_range: 30.0,
+            wall_height: 2.5,
+            robot_height: 0.25,
+        }
+    }
+}
+
+/// An RGB image, row-major, 3 bytes per pixel (H x W x 3).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Image {
+    /// Width (pixels).
+    pub width: usize,
+    /// Height (pixels).
+    pub height: usize,
+    /// `height * width * 3` bytes, R, G, B per pixel.
+    pub data: Vec<u8>,
+}
+
+impl Image {
+    /// The colour of pixel (row, column), or None outside the image.
+    pub fn pixel(&self, row: usize, col: usize) -> Option<[u8; 3]> {
+        if row >= self.height || col >= self.width {
+            return None;
+        }
+        let i = (row * self.width + col) * 3;
+        Some([self.data[i], self.data[i + 1], self.data[i + 2]])
+    }
+}
+
+const CEILING: [f64; 3] = [225.0, 225.0, 215.0];
+const FLOOR: [f64; 3] = [120.0, 100.0, 80.0];
+const ROBOT_COLOUR: [f64; 3] = [200.0, 30.0, 30.0];
+/// Largest image side accepted, so a bad request cannot allocate gigabytes.
+const MAX_SIDE: usize = 4096;
+
+/// One column's spans: rows `[top, bottom)` and colour, for the wall and for a nearer robot.
+#[derive(Clone, Copy, Default)]
+struct Column {
+    wall: (usize, usize, [u8; 3]),
+    robot: (usize, usize, [u8; 3]),
+}
+
+impl World {
+    /// Renders robot `id`'s camera view into a new image.
+    pub fn camera_image(&self, id: RobotId, config: &CameraConfig) -> Result<Image, SimError> {
+        let mut img = Image::default();
+        self.render_camera(id, config, &mut img)?;
+        Ok(img)
+    }
+
+    /// Renders robot `id`'s camera view into `image`, reusing its buffer.
+    pub fn render_camera(
+        &self,
+        id: RobotId,
+        config: &CameraConfig,
+        image: &mut Image,
+    ) -> Result<(), SimError> {
+        let r = self.robot(id)?;
+        let (w, h) = (config.width, config.height);
+        if w == 0 || h == 0 || w > MAX_SIDE || h > MAX_SIDE {
+            return Err(SimError::BadValue {
+                what: "camera image size",
+                value: (w.max(h)) as f64,
+            });
+        }
+        if !(config.hfov.is_finite() && config.hfov > 0.0 && config.hfov < std::f64::consts::PI) {
+            return Err(SimError::BadValue {
+                what: "camera field of view",
+                value: config.hfov,
+            });
+        }
+        if !config.pan.is_finite()
+            || !config.max_range.is_finite()
+            || !config.wall_height.is_finite()
+        {
+            return Err(SimError::BadValue {
+                what: "camera pan, range or wall height",
+                value: config.pan,
+            });
+        }
+        let mut mount = r.pose.compose(&r.model.camera_pose);
+        mount.theta += config.pan;
+        let cam_h = r.model.camera_height;
+        let f = (w as f64 / 2.0) / (config.hfov / 2.0).tan();
+        let cy = h as f64 / 2.0;
+        let fwd = Vec2::from_angle(mount.theta);
+        let left = fwd.perp();
+        let origin = mount.position();
+        let span = |z: f64, top_height: f64| {
+            let top = (cy - f * (top_height - cam_h) / z).clamp(0.0, h as f64) as usize;
+            let bottom = (cy + f * cam_h / z).clamp(0.0, h as f64) as usize;
+            (top, bottom.max(top))
+        };
+        let columns: Vec<Column> = (0..w)
+            .map(|c| {
+                let u = (w as f64 / 2.0 - (c as f64 + 0.5)) / f;
+                let ray = fwd + left * u;
+                let norm = ray.length();
+                let dir = ray * (1.0 / norm);
+                let mut col = Column::default();
+                let wall = self.scene().cast(origin, dir, config.max_range);
+                if let Some((s, t)) = wall {
+                    let z = t / norm;
+                    let seg = &self.scene().segments[s];
+                    let e = seg.b - seg.a;
+                    let n = e.perp() * (1.0 / e.length().max(1e-12));
+                    let shade = (0.55 + 0.45 * n.dot(dir).abs()) / (1.0 + 0.04 * z);
+                    let (top, bottom) = span(z, config.wall_height);
+                    col.wall = (
+                        top,
+                        bottom,
+                        scale(self.scene().colours[s].map(f64::from), shade),
+                    );
+                }
+                let limit = wall.map_or(config.max_range, |(_, t)| t);
+                if let Some((_, t)) = self.crowd().cast(origin, dir, limit, Some(id.0)) {
+                    let z = t / norm;
+                    let (top, bottom) = span(z, config.robot_height);
+                    col.robot = (top, bottom, scale(ROBOT_COLOUR, 1.0 / (1.0 + 0.04 * z)));
+                }
+                col
+            })
+            .collect();
+        image.width = w;
+        image.height = h;
+        image.data.resize(w * h * 3, 0);
+        for (row, line) in image.data.chunks_exact_mut(w * 3).enumerate() {
+            // Floor and ceiling darken toward the horizon, a cheap depth cue.
+            let dist_from_horizon = ((row as f64 + 0.5 - cy).abs() / cy).min(1.0);
+            let shade = 0.45 + 0.55 * dist_from_horizon;
+            let background = scale(if (row as f64) < cy { CEILING } else { FLOOR }, shade);
+            for (px, col) in line.chunks_exact_mut(3).zip(&columns) {
+                let inside = |s: (usize, usize, [u8; 3])| row >= s.0 && row < s.1;
+                let colour = if inside(col.robot) {
+                    col.robot.2
+                } else if inside(col.wall) {
+                    col.wall.2
+                } else {
+                    background
+                };
+                px.copy_from_slice(&colour);
+            }
+        }
+        Ok(())
+    }
+}
+
+fn scale(c: [f64; 3], k: f64) -> [u8; 3] {
+    c.map(|v| (v * k).clamp(0.0, 255.0) as u8)
+}

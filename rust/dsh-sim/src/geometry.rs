@@ -1,0 +1,369 @@
+//! Plain f64 2D geometry: vectors, poses, segments and the ray and overlap tests the world needs.
+
+use std::f64::consts::PI;
+use std::ops::{Add, Mul, Neg, Sub};
+
+/// A 2D vector or point in metres (x forward/right, y left/up).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vec2 {
+    /// x coordinate.
+    pub x: f64,
+    /// y coordinate.
+    pub y: f64,
+}
+
+impl Vec2 {
+    /// Builds a vector from its coordinates.
+    pub const fn new(x: f64, y: f64) -> Self {
+        Self { x, y }
+    }
+
+    /// The unit vector at angle `theta` (radians, counter-clockwise from +x).
+    pub fn from_angle(theta: f64) -> Self {
+        let (s, c) = theta.sin_cos();
+        Self::new(c, s)
+    }
+
+    /// Dot product.
+    pub fn dot(self, o: Self) -> f64 {
+        self.x * o.x + self.y * o.y
+    }
+
+    /// The z component of the 3D cross product (positive when `o` is counter-clockwise of `self`).
+    pub fn cross(self, o: Self) -> f64 {
+        self.x * o.y - self.y * o.x
+    }
+
+    /// Euclidean length.
+    pub fn length(self) -> f64 {
+        self.x.hypot(self.y)
+    }
+
+    /// This vector rotated counter-clockwise by `theta` radians.
+    pub fn rotated(self, theta: f64) -> Self {
+        let (s, c) = theta.sin_cos();
+        Self::new(c * self.x - s * self.y, s * self.x + c * self.y)
+    }
+
+    /// The vector turned a quarter turn counter-clockwise.
+    pub fn perp(self) -> Self {
+        Self::new(-self.y, self.x)
+    }
+}
+
+impl Add for Vec2 {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self::new(self.x + o.x, self.y + o.y)
+    }
+}
+
+impl Sub for Vec2 {
+    type Output = Self;
+    fn sub(self, o: Self) -> Self {
+        Self::new(self.x - o.x, self.y - o.y)
+    }
+}
+
+impl Mul<f64> for Vec2 {
+    type Output = Self;
+    fn mul(self, k: f64) -> Self {
+        Self::new(self.x * k, self.y * k)
+    }
+}
+
+impl Neg for Vec2 {
+    type Output = Self;
+    fn neg(self) -> Self {
+        Self::new(-self.x, -self.y)
+    }
+}
+
+/// A planar pose: position in metres and heading in radians (counter-clockwise from +x).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Pose {
+    /// x position (m).
+    pub x: f64,
+    /// y position (m).
+    pub y: f64,
+    /// Heading (rad), kept in (-pi, pi] by the simulator.
+    pub theta: f64,
+}
+
+impl Pose {
+    /// Builds a pose from position and heading.
+    pub const fn new(x: f64, y: f64, theta: f64) -> Self {
+        Self { x, y, theta }
+    }
+
+    /// The position part.
+    pub fn position(&self) -> Vec2 {
+        Vec2::new(self.x, self.y)
+    }
+
+    /// Maps a point given in this pose's frame into the parent frame.
+    pub fn transform_point(&self, p: Vec2) -> Vec2 {
+        self.position() + p.rotated(self.theta)
+    }
+
+    /// Composes `self` with a pose given in its frame (e.g. a sensor mount).
+    pub fn compose(&self, local: &Pose) -> Pose {
+        let p = self.transform_point(local.position());
+        Pose::new(p.x, p.y, normalize_angle(self.theta + local.theta))
+    }
+}
+
+/// Wraps an angle into (-pi, pi].
+pub fn normalize_angle(a: f64) -> f64 {
+    if a > -PI && a <= PI {
+        return a;
+    }
+    let r = a.rem_euclid(2.0 * PI);
+    if r > PI { r - 2.0 * PI } else { r }
+}
+
+/// A line segment from `a` to `b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    /// First end point.
+    pub a: Vec2,
+    /// Second end point.
+    pub b: Vec2,
+}
+
+impl Segment {
+    /// Builds a segment from its end points.
+    pub const fn new(a: Vec2, b: Vec2) -> Self {
+        Self { a, b }
+    }
+
+    /// Distance along the unit ray `origin + t * dir` to this segment, if it is hit at t >= 0.
+    ///
+    /// Rays parallel to the segment never hit it: a grazing ray along a wall sees past it, which
+    /// is what a sonar or laser beam does too.
+    pub fn ray_hit(&self, origin: Vec2, dir: Vec2) -> Option<f64> {
+        let e = self.b - self.a;
+        let denom = dir.cross(e);
+        if denom.abs() < 1e-12 {
+            return None;
+        }
+        let ao = self.a - origin;
+        let t = ao.cross(e) / denom;
+        let s = ao.cross(dir) / denom;
+        (t >= 0.0 && (0.0..=1.0).contains(&s)).then_some(t)
+    }
+
+    /// The point of this segment closest to `p`.
+    pub fn closest_point(&self, p: Vec2) -> Vec2 {
+        let e = self.b - self.a;
+        let len2 = e.dot(e);
+        if len2 <= 0.0 {
+            return self.a;
+        }
+        let s = ((p - self.a).dot(e) / len2).clamp(0.0, 1.0);
+        self.a + e * s
+    }
+
+    /// The axis-aligned box around the segment.
+    pub fn aabb(&self) -> Aabb {
+        Aabb::from_points(&[self.a, self.b])
+    }
+}
+
+/// An axis-aligned box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Lower corner.
+    pub min: Vec2,
+    /// Upper corner.
+    pub max: Vec2,
+}
+
+impl Aabb {
+    /// The smallest box holding all `points` (an inverted empty box when there are none).
+    pub fn from_points(points: &[Vec2]) -> Self {
+        let mut b = Self::empty();
+        for p in points {
+            b.include(*p);
+        }
+        b
+    }
+
+    /// A box that contains nothing; `include` grows it.
+    pub fn empty() -> Self {
+        Self {
+            min: Vec2::new(f64::INFINITY, f64::INFINITY),
+            max: Vec2::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+        }
+    }
+
+    /// Grows the box to hold `p`.
+    pub fn include(&mut self, p: Vec2) {
+        self.min = Vec2::new(self.min.x.min(p.x), self.min.y.min(p.y));
+        self.max = Vec2::new(self.max.x.max(p.x), self.max.y.max(p.y));
+    }
+
+    /// Grows the box to hold `o`.
+    pub fn union(&mut self, o: &Aabb) {
+        self.include(o.min);
+        self.include(o.max);
+    }
+
+    /// The box grown by `m` on every side.
+    pub fn inflated(&self, m: f64) -> Self {
+        Self {
+            min: Vec2::new(self.min.x - m, self.min.y - m),
+            max: Vec2::new(self.max.x + m, self.max.y + m),
+        }
+    }
+
+    /// True when the box holds at least one point.
+    pub fn is_valid(&self) -> bool {
+        self.min.x <= self.max.x && self.min.y <= self.max.y
+    }
+
+    /// True when the boxes share at least one point.
+    pub fn overlaps(&self, o: &Aabb) -> bool {
+        self.min.x <= o.max.x
+            && o.min.x <= self.max.x
+            && self.min.y <= o.max.y
+            && o.min.y <= self.max.y
+    }
+
+    /// The parameter interval `[t0, t1]` of the ray `origin + t * dir` inside the box, clipped to
+    /// `[0, max_t]`, or None when the ray misses it.
+    pub fn clip_ray(&self, origin: Vec2, dir: Vec2, max_t: f64) -> Option<(f64, f64)> {
+        let (mut t0, mut t1) = (0.0_f64, max_t);
+        for (o, d, lo, hi) in [
+            (origin.x, dir.x, self.min.x, self.max.x),
+            (origin.y, dir.y, self.min.y, self.max.y),
+        ] {
+            if d.abs() < 1e-300 {
+                if o < lo || o > hi {
+                    return None;
+                }
+            } else {
+                let (a, b) = ((lo - o) / d, (hi - o) / d);
+                let (a, b) = if a < b { (a, b) } else { (b, a) };
+                t0 = t0.max(a);
+                t1 = t1.min(b);
+                if t0 > t1 {
+                    return None;
+                }
+            }
+        }
+        Some((t0, t1))
+    }
+}
+
+/// True when two convex polygons (vertices in counter-clockwise order; a segment may be given as
+/// its two end points) overlap or touch, by the separating axis test.
+pub fn convex_overlap(a: &[Vec2], b: &[Vec2]) -> bool {
+    !has_separating_edge(a, b) && !has_separating_edge(b, a)
+}
+
+fn has_separating_edge(edges_of: &[Vec2], other: &[Vec2]) -> bool {
+    let n = edges_of.len();
+    (0..n).any(|i| {
+        let axis = (edges_of[(i + 1) % n] - edges_of[i]).perp();
+        let (amin, amax) = project(edges_of, axis);
+        let (bmin, bmax) = project(other, axis);
+        amax < bmin || bmax < amin
+    })
+}
+
+fn project(points: &[Vec2], axis: Vec2) -> (f64, f64) {
+    points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            let d = p.dot(axis);
+            (lo.min(d), hi.max(d))
+        })
+}
+
+/// Distance along the unit ray to a convex polygon given counter-clockwise (0 when the origin is
+/// inside it), by clipping the ray against each edge's half-plane.
+pub fn ray_convex_hit(poly: &[Vec2], origin: Vec2, dir: Vec2, max_t: f64) -> Option<f64> {
+    let (mut t_in, mut t_out) = (0.0_f64, max_t);
+    let n = poly.len();
+    for i in 0..n {
+        let (p, q) = (poly[i], poly[(i + 1) % n]);
+        // Outward normal of a counter-clockwise edge.
+        let normal = Vec2::new((q - p).y, -(q - p).x);
+        let num = normal.dot(p - origin);
+        let den = normal.dot(dir);
+        if den.abs() < 1e-15 {
+            if num < 0.0 {
+                return None;
+            }
+        } else {
+            let t = num / den;
+            if den < 0.0 {
+                t_in = t_in.max(t);
+            } else {
+                t_out = t_out.min(t);
+            }
+            if t_in > t_out {
+                return None;
+            }
+        }
+    }
+    Some(t_in)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ray_hits_segment_at_expected_distance() {
+        let s = Segment::new(Vec2::new(2.0, -1.0), Vec2::new(2.0, 1.0));
+        let t = s.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0));
+        assert!((t.unwrap() - 2.0).abs() < 1e-12);
+        assert!(
+            s.ray_hit(Vec2::new(0.0, 0.0), Vec2::new(-1.0, 0.0))
+                .is_none()
+        );
+        assert!(
+            s.ray_hit(Vec2::new(0.0, 1.5), Vec2::new(1.0, 0.0))
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn overlap_detects_contact_and_separation() {
+        let square = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(1.0, 0.0),
+            Vec2::new(1.0, 1.0),
+            Vec2::new(0.0, 1.0),
+        ];
+        let crossing = [Vec2::new(0.5, -1.0), Vec2::new(0.5, 2.0)];
+        let apart = [Vec2::new(1.5, -1.0), Vec2::new(1.5, 2.0)];
+        let diagonal_miss = [Vec2::new(1.2, 0.0), Vec2::new(2.0, 0.8)];
+        assert!(convex_overlap(&square, &crossing));
+        assert!(!convex_overlap(&square, &apart));
+        assert!(!convex_overlap(&square, &diagonal_miss));
+    }
+
+    #[test]
+    fn ray_enters_convex_polygon() {
+        let square = [
+            Vec2::new(1.0, -0.5),
+            Vec2::new(2.0, -0.5),
+            Vec2::new(2.0, 0.5),
+            Vec2::new(1.0, 0.5),
+        ];
+        let t = ray_convex_hit(&square, Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), 10.0);
+        assert!((t.unwrap() - 1.0).abs() < 1e-12);
+        assert!(ray_convex_hit(&square, Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), 0.5).is_none());
+        assert!(ray_convex_hit(&square, Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0), 10.0).is_none());
+    }
+
+    #[test]
+    fn angles_wrap_into_half_open_range() {
+        assert!((normalize_angle(3.0 * PI) - PI).abs() < 1e-12);
+        assert!((normalize_angle(-PI) - PI).abs() < 1e-12);
+        assert!((normalize_angle(0.25 - 4.0 * PI) - 0.25).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,255 @@
+//! A uniform grid over item bounding boxes, walked cell by cell along a ray (Amanatides-Woo), used
+//! to find walls and robots near rays and bodies without testing them all.
+
+use crate::geometry::{Aabb, Vec2};
+
+/// Most cells a grid may have, so a huge sparse world cannot exhaust memory.
+const MAX_CELLS: usize = 1 << 22;
+
+/// Items (by index) bucketed into square cells; a cell lists every item whose box meets it.
+#[derive(Clone, Debug)]
+pub struct Grid {
+    bounds: Aabb,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    /// Cell `c` holds `items[starts[c]..starts[c + 1]]` (compressed rows).
+    starts: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Grid {
+    /// Builds a grid with cells of about `cell` metres over the boxes in `boxes` (item i is
+    /// `boxes[i]`); `keep(i, cell_box)` may drop an item from a cell its box meets but it does
+    /// not (e.g. a diagonal wall).
+    pub fn build(boxes: &[Aabb], cell: f64, keep: impl Fn(usize, &Aabb) -> bool) -> Self {
+        let mut bounds = Aabb::empty();
+        for b in boxes {
+            bounds.union(b);
+        }
+        if !bounds.is_valid() {
+            bounds = Aabb::from_points(&[Vec2::new(0.0, 0.0)]);
+        }
+        let bounds = bounds.inflated(1e-6);
+        let (w, h) = (bounds.max.x - bounds.min.x, bounds.max.y - bounds.min.y);
+        let mut cell = if cell.is_finite() && cell > 0.0 {
+            cell
+        } else {
+            1.0
+        };
+        while ((w / cell).ceil() * (h / cell).ceil()) as usize > MAX_CELLS {
+            cell *= 2.0;
+        }
+        let nx = ((w / cell).ceil() as usize).max(1);
+        let ny = ((h / cell).ceil() as usize).max(1);
+        let mut grid = Self {
+            bounds,
+            cell,
+            nx,
+            ny,
+            starts: vec![0; nx * ny + 1],
+            items: Vec::new(),
+        };
+        // Two passes (count, then fill) so the buckets are one flat array.
+        let mut counts = vec![0_u32; nx * ny];
+        grid.for_each_kept_cell(boxes, &keep, |c, _| counts[c] += 1);
+        let mut acc = 0_u32;
+        for (c, n) in counts.iter().enumerate() {
+            grid.starts[c] = acc;
+            acc += n;
+        }
+        grid.starts[nx * ny] = acc;
+        grid.items = vec![0; acc as usize];
+        let mut fill = grid.starts.clone();
+        let mut items = std::mem::take(&mut grid.items);
+        grid.for_each_kept_cell(boxes, &keep, |c, i| {
+            items[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        });
+        grid.items = items;
+        grid
+    }
+
+    fn for_each_kept_cell(
+        &self,
+        boxes: &[Aabb],
+        keep: &impl Fn(usize, &Aabb) -> bool,
+        mut f: impl FnMut(usize, usize),
+    ) {
+        for (i, b) in boxes.iter().enumerate() {
+            let Some((x0, y0, x1, y1)) = self.cell_range(b) else {
+                continue;
+            };
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    if keep(i, &self.cell_box(cx, cy)) {
+                        f(cy * self.nx + cx, i);
+                    }
+                }
+            }
+        }
+    }
+
+    fn cell_box(&self, cx: usize, cy: usize) -> Aabb {
+        let min = Vec2::new(
+            self.bounds.min.x + cx as f64 * self.cell,
+            self.bounds.min.y + cy as f64 * self.cell,
+        );
+        Aabb {
+            min,
+            max: Vec2::new(min.x + self.cell, min.y + self.cell),
+        }
+    }
+
+    fn cell_of(&self, v: f64, lo: f64, n: usize) -> usize {
+        (((v - lo) / self.cell).floor().max(0.0) as usize).min(n - 1)
+    }
+
+    /// The inclusive cell index range covered by `b`, or None when it is outside the grid.
+    fn cell_range(&self, b: &Aabb) -> Option<(usize, usize, usize, usize)> {
+        if !b.is_valid() || !b.overlaps(&self.bounds) {
+            return None;
+        }
+        Some((
+            self.cell_of(b.min.x, self.bounds.min.x, self.nx),
+            self.cell_of(b.min.y, self.bounds.min.y, self.ny),
+            self.cell_of(b.max.x, self.bounds.min.x, self.nx),
+            self.cell_of(b.max.y, self.bounds.min.y, self.ny),
+        ))
+    }
+
+    fn cell_items(&self, c: usize) -> &[u32] {
+        &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
+    }
+
+    /// Calls `f` with every item listed in a cell that `b` meets (an item may come more than once).
+    pub fn query(&self, b: &Aabb, mut f: impl FnMut(usize)) {
+        let Some((x0, y0, x1, y1)) = self.cell_range(b) else {
+            return;
+        };
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                for &i in self.cell_items(cy * self.nx + cx) {
+                    f(i as usize);
+                }
+            }
+        }
+    }
+
+    /// The nearest hit along the unit ray `origin + t * dir` for t in `[0, max_t]`: `hit(i)` gives
+    /// the distance to item `i` if the ray meets it. Returns `(item, t)`.
+    pub fn cast(
+        &self,
+        origin: Vec2,
+        dir: Vec2,
+        max_t: f64,
+        mut hit: impl FnMut(usize) -> Option<f64>,
+    ) -> Option<(usize, f64)> {
+        let (t0, t1) = self.bounds.clip_ray(origin, dir, max_t)?;
+        let p = origin + dir * t0;
+        let (mut cx, mut cy) = (
+            self.cell_of(p.x, self.bounds.min.x, self.nx),
+            self.cell_of(p.y, self.bounds.min.y, self.ny),
+        );
+        let step = |d: f64| if d > 0.0 { 1_isize } else { -1 };
+        let (sx, sy) = (step(dir.x), step(dir.y));
+        // Ray parameter at which the next vertical / horizontal cell border is crossed.
+        let border = |c: usize, s: isize, lo: f64, o: f64, d: f64| {
+            if d.abs() < 1e-300 {
+                f64::INFINITY
+            } else {
+                let edge = lo + (c as f64 + if s > 0 { 1.0 } else { 0.0 }) * self.cell;
+                (edge - o) / d
+            }
+        };
+        let mut tx = border(cx, sx, self.bounds.min.x, origin.x, dir.x);
+        let mut ty = border(cy, sy, self.bounds.min.y, origin.y, dir.y);
+        let dtx = if dir.x.abs() < 1e-300 {
+            f64::INFINITY
+        } else {
+            self.cell / dir.x.abs()
+        };
+        let dty = if dir.y.abs() < 1e-300 {
+            f64::INFINITY
+        } else {
+            self.cell / dir.y.abs()
+        };
+        let mut best: Option<(usize, f64)> = None;
+        loop {
+            for &i in self.cell_items(cy * self.nx + cx) {
+                if let Some(t) = hit(i as usize)
+                    && t <= max_t
+                    && best.is_none_or(|(_, b)| t < b)
+                {
+                    best = Some((i as usize, t));
+                }
+            }
+            let exit = tx.min(ty);
+            if best.is_some_and(|(_, b)| b <= exit) || exit > t1 {
+                return best;
+            }
+            if tx < ty {
+                tx += dtx;
+                match cx.checked_add_signed(sx) {
+                    Some(n) if n < self.nx => cx = n,
+                    _ => return best,
+                }
+            } else {
+                ty += dty;
+                match cy.checked_add_signed(sy) {
+                    Some(n) if n < self.ny => cy = n,
+                    _ => return best,
+                }
+            }
+        }
+    }
+}
+
+/// True when segment `a`-`b` meets box `bx` (a slab test), used to keep diagonal walls out of
+/// cells their bounding box covers but the wall itself does not.
+pub fn segment_meets_box(a: Vec2, b: Vec2, bx: &Aabb) -> bool {
+    let d = b - a;
+    let len = d.length();
+    if len <= 0.0 {
+        return bx.overlaps(&Aabb::from_points(&[a]));
+    }
+    bx.clip_ray(a, d * (1.0 / len), len).is_some()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Segment;
+
+    #[test]
+    fn grid_cast_matches_brute_force() {
+        let mut rng = crate::rng::Rng::new(7);
+        let segs: Vec<Segment> = (0..300)
+            .map(|_| {
+                let a = Vec2::new(rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0));
+                let b = a + Vec2::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0));
+                Segment::new(a, b)
+            })
+            .collect();
+        let boxes: Vec<Aabb> = segs.iter().map(Segment::aabb).collect();
+        let grid = Grid::build(&boxes, 0.7, |i, c| {
+            segment_meets_box(segs[i].a, segs[i].b, c)
+        });
+        for _ in 0..2000 {
+            let o = Vec2::new(rng.uniform(-12.0, 12.0), rng.uniform(-12.0, 12.0));
+            let d = Vec2::from_angle(rng.uniform(-3.2, 3.2));
+            let fast = grid
+                .cast(o, d, 8.0, |i| segs[i].ray_hit(o, d))
+                .map(|(_, t)| t);
+            let slow = segs
+                .iter()
+                .filter_map(|s| s.ray_hit(o, d))
+                .filter(|t| *t <= 8.0)
+                .reduce(f64::min);
+            assert_eq!(fast.is_some(), slow.is_some());
+            if let (Some(f), Some(s)) = (fast, slow) {
+                assert!((f - s).abs() < 1e-9, "{f} vs {s}");
+            }
+        }
+    }
+}

@@ -1,0 +1,100 @@
+//! A SICK LMS-200 style laser: 181 readings over 180 degrees from the model's laser mount,
+//! seeing walls and other robots, with MobileSim's seeded range noise.
+
+use crate::error::SimError;
+use crate::geometry::Vec2;
+use crate::rng::{Rng, mix_seed};
+use crate::world::{RobotId, World};
+
+/// Laser settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LaserConfig {
+    /// Number of readings (181 for the LMS-200 at 1 degree).
+    pub readings: usize,
+    /// Full scan width (rad); readings go from right (-fov/2) to left (+fov/2).
+    pub fov: f64,
+    /// Longest range (m), reported when nothing is hit; MobileSim's LMS-200 uses 32.767.
+    pub max_range: f64,
+    /// Half-width of the uniform range noise (m); MobileSim uses 0.005.
+    pub noise: f64,
+}
+
+impl Default for LaserConfig {
+    fn default() -> Self {
+        Self {
+            readings: 181,
+            fov: std::f64::consts::PI,
+            max_range: 32.767,
+            noise: 0.005,
+        }
+    }
+}
+
+/// One laser scan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LaserScan {
+    /// Bearing of the first reading in the laser frame (rad).
+    pub start_angle: f64,
+    /// Angle between consecutive readings (rad).
+    pub step_angle: f64,
+    /// Ranges (m), right to left; `max_range` where nothing was hit.
+    pub ranges: Vec<f64>,
+    /// Simulated time of the scan (s).
+    pub time: f64,
+}
+
+/// Tag that separates the laser's noise stream from the other streams of a robot.
+const LASER_STREAM: u64 = 0x4C41_5345_52;
+
+impl World {
+    /// A laser scan from robot `id` in the current state. The noise depends only on the seed,
+    /// the robot and the step, so asking twice in a step gives the same scan.
+    pub fn laser_scan(&self, id: RobotId, config: &LaserConfig) -> Result<LaserScan, SimError> {
+        let r = self.robot(id)?;
+        if config.readings == 0 || config.readings > 100_000 {
+            return Err(SimError::BadValue {
+                what: "laser reading count",
+                value: config.readings as f64,
+            });
+        }
+        if !(config.fov.is_finite()
+            && config.fov >= 0.0
+            && config.max_range.is_finite()
+            && config.max_range > 0.0)
+        {
+            return Err(SimError::BadValue {
+                what: "laser field of view or range",
+                value: config.fov,
+            });
+        }
+        let mount = r.pose.compose(&r.model.laser_pose);
+        let mut rng = Rng::new(mix_seed(&[
+            self.config().seed,
+            id.0 as u64,
+            self.steps(),
+            LASER_STREAM,
+        ]));
+        let step_angle = if config.readings > 1 {
+            config.fov / (config.readings - 1) as f64
+        } else {
+            0.0
+        };
+        let start_angle = -config.fov / 2.0;
+        let ranges = (0..config.readings)
+            .map(|k| {
+                let dir = Vec2::from_angle(mount.theta + start_angle + step_angle * k as f64);
+                match self.cast_from(mount.position(), dir, config.max_range, Some(id.0)) {
+                    Some(hit) => (hit.distance + rng.uniform(-config.noise, config.noise))
+                        .clamp(0.0, config.max_range),
+                    None => config.max_range,
+                }
+            })
+            .collect();
+        Ok(LaserScan {
+            start_angle,
+            step_angle,
+            ranges,
+            time: self.time(),
+        })
+    }
+}

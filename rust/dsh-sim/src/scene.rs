@@ -1,0 +1,128 @@
+//! The static world as the sensors and the collision test see it: map lines, solid boxes and
+//! (optionally) DATA points, as segments in a uniform grid, each with a camera colour.
+
+use crate::geometry::{Aabb, Segment, Vec2, convex_overlap};
+use crate::grid::{Grid, segment_meets_box};
+use crate::map::Map;
+
+/// The colour boxes have in the camera image.
+const BOX_COLOUR: [u8; 3] = [40, 170, 60];
+/// The colour DATA points have in the camera image.
+const POINT_COLOUR: [u8; 3] = [150, 150, 150];
+
+/// Static obstacles ready for ray casts and overlap tests.
+#[derive(Clone, Debug)]
+pub(crate) struct Scene {
+    pub(crate) segments: Vec<Segment>,
+    pub(crate) colours: Vec<[u8; 3]>,
+    grid: Grid,
+}
+
+impl Scene {
+    /// Builds the scene of `map`; with `include_points`, each DATA point becomes a small cross of
+    /// the map's resolution (2 cm when none is given), as MobileSim treats points as obstacles.
+    pub(crate) fn new(map: &Map, include_points: bool) -> Self {
+        let mut segments = Vec::new();
+        let mut colours = Vec::new();
+        for (i, s) in map.lines.iter().enumerate() {
+            segments.push(*s);
+            colours.push(wall_colour(i));
+        }
+        for quad in map.boxes() {
+            for k in 0..4 {
+                segments.push(Segment::new(quad[k], quad[(k + 1) % 4]));
+                colours.push(BOX_COLOUR);
+            }
+        }
+        if include_points {
+            let h = if map.resolution > 0.0 {
+                map.resolution / 2.0
+            } else {
+                0.01
+            };
+            for p in &map.points {
+                for d in [Vec2::new(h, h), Vec2::new(h, -h)] {
+                    segments.push(Segment::new(*p - d, *p + d));
+                    colours.push(POINT_COLOUR);
+                }
+            }
+        }
+        let boxes: Vec<Aabb> = segments.iter().map(Segment::aabb).collect();
+        let cell = cell_size(&boxes);
+        let grid = Grid::build(&boxes, cell, |i, c| {
+            segment_meets_box(segments[i].a, segments[i].b, c)
+        });
+        Self {
+            segments,
+            colours,
+            grid,
+        }
+    }
+
+    /// The nearest segment hit by the unit ray within `max_t`: `(segment index, distance)`.
+    pub(crate) fn cast(&self, origin: Vec2, dir: Vec2, max_t: f64) -> Option<(usize, f64)> {
+        self.grid.cast(origin, dir, max_t, |i| {
+            self.segments[i].ray_hit(origin, dir)
+        })
+    }
+
+    /// The same answer as `cast`, by testing every segment: the baseline the grid is measured
+    /// against.
+    pub(crate) fn cast_brute_force(
+        &self,
+        origin: Vec2,
+        dir: Vec2,
+        max_t: f64,
+    ) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, s) in self.segments.iter().enumerate() {
+            if let Some(t) = s.ray_hit(origin, dir)
+                && t <= max_t
+                && best.is_none_or(|(_, b)| t < b)
+            {
+                best = Some((i, t));
+            }
+        }
+        best
+    }
+
+    /// True when the convex polygon `poly` meets any segment.
+    pub(crate) fn overlaps(&self, poly: &[Vec2]) -> bool {
+        let bounds = Aabb::from_points(poly);
+        let mut hit = false;
+        self.grid.query(&bounds, |i| {
+            if !hit {
+                let s = &self.segments[i];
+                hit = s.aabb().overlaps(&bounds) && convex_overlap(poly, &[s.a, s.b]);
+            }
+        });
+        hit
+    }
+}
+
+/// A cell size giving a few segments per cell: about the mean spacing of segments over the
+/// covered area, kept between 0.25 m and 4 m.
+fn cell_size(boxes: &[Aabb]) -> f64 {
+    let mut b = Aabb::empty();
+    boxes.iter().for_each(|x| b.union(x));
+    if !b.is_valid() || boxes.is_empty() {
+        return 1.0;
+    }
+    let area = ((b.max.x - b.min.x) * (b.max.y - b.min.y)).max(1.0);
+    (0.5 * (area / boxes.len() as f64).sqrt()).clamp(0.25, 4.0)
+}
+
+/// A distinct, fairly saturated colour per wall, so the camera shows wall boundaries.
+fn wall_colour(i: usize) -> [u8; 3] {
+    const PALETTE: [[u8; 3]; 8] = [
+        [200, 180, 150],
+        [170, 190, 210],
+        [210, 200, 120],
+        [190, 150, 150],
+        [150, 190, 160],
+        [180, 160, 200],
+        [220, 170, 110],
+        [140, 170, 190],
+    ];
+    PALETTE[i % PALETTE.len()]
+}

@@ -1,0 +1,432 @@
+//! The world: map geometry, robots, the fixed-step update (drive, collision, bumpers, odometry,
+//! sonar firing) and ray casts against walls and robots.
+
+use crate::crowd::Crowd;
+use crate::error::SimError;
+use crate::geometry::{Pose, Vec2, normalize_angle};
+use crate::map::Map;
+use crate::model::RobotModel;
+use crate::odometry::OdometryConfig;
+use crate::rng::{Rng, mix_seed};
+use crate::robot::{Robot, Stall};
+use crate::scene::Scene;
+use crate::sonar::{SonarConfig, ray_offsets};
+
+/// Index of a robot in its world, in the order robots were added (0, 1, ...).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct RobotId(pub usize);
+
+/// World settings; `WorldConfig::default()` is a 10 ms step, seed 0, MobileSim-like sensors.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WorldConfig {
+    /// Seed of every random stream (sonar noise, odometry error, laser noise).
+    pub seed: u64,
+    /// Step length (s).
+    pub dt: f64,
+    /// Sonar settings.
+    pub sonar: SonarConfig,
+    /// Odometry error settings.
+    pub odometry: OdometryConfig,
+    /// Treat the map's DATA points as obstacles (as MobileSim does); off by default because the
+    /// LINES already outline real maps and points multiply the geometry.
+    pub include_points: bool,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            dt: 0.01,
+            sonar: SonarConfig::default(),
+            odometry: OdometryConfig::default(),
+            include_points: false,
+        }
+    }
+}
+
+/// What a ray hit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HitTarget {
+    /// A static segment (wall, box side or point), by index in the world's segment list.
+    Wall(usize),
+    /// Another robot.
+    Robot(RobotId),
+}
+
+/// The nearest hit of a ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayHit {
+    /// Distance from the ray origin (m).
+    pub distance: f64,
+    /// What was hit.
+    pub target: HitTarget,
+}
+
+/// Most body outline vertices a model may have (Pioneer octagons use 8).
+const MAX_BODY_VERTICES: usize = 16;
+
+/// Binary-search steps used to move a blocked robot up to the obstacle.
+const CONTACT_SEARCH_STEPS: u32 = 10;
+
+/// A simulated world: one map and any number of robots, advanced by `step`.
+#[derive(Clone, Debug)]
+pub struct World {
+    map: Map,
+    config: WorldConfig,
+    scene: Scene,
+    robots: Vec<Robot>,
+    crowd: Crowd,
+    steps: u64,
+}
+
+impl World {
+    /// A world over `map` with no robots. A non-positive or non-finite `dt` becomes 10 ms.
+    pub fn new(map: Map, mut config: WorldConfig) -> Self {
+        if !(config.dt.is_finite() && config.dt > 0.0) {
+            config.dt = WorldConfig::default().dt;
+        }
+        let scene = Scene::new(&map, config.include_points);
+        Self {
+            map,
+            config,
+            scene,
+            robots: Vec::new(),
+            crowd: Crowd::empty(),
+            steps: 0,
+        }
+    }
+
+    /// A world over the built-in office map (see [`crate::default_world::office`]).
+    pub fn office(config: WorldConfig) -> Self {
+        Self::new(crate::default_world::office(), config)
+    }
+
+    /// The map this world was built from.
+    pub fn map(&self) -> &Map {
+        &self.map
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    /// The step length (s).
+    pub fn dt(&self) -> f64 {
+        self.config.dt
+    }
+
+    /// Simulated time since creation or the last `reset` (s).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.config.dt
+    }
+
+    /// Number of steps taken since creation or the last `reset`.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Number of static segments (walls, box sides, points) the sensors see.
+    pub fn segment_count(&self) -> usize {
+        self.scene.segments.len()
+    }
+
+    /// Adds a robot of `model` at `pose` and returns its id. A robot placed in contact with
+    /// something may still move, so it can get free.
+    pub fn add_robot(&mut self, model: RobotModel, pose: Pose) -> Result<RobotId, SimError> {
+        for (what, v) in [("x", pose.x), ("y", pose.y), ("heading", pose.theta)] {
+            if !v.is_finite() {
+                return Err(SimError::BadValue { what, value: v });
+            }
+        }
+        let id = self.robots.len();
+        let rng = Rng::new(mix_seed(&[self.config.seed, id as u64]));
+        let pose = Pose::new(pose.x, pose.y, normalize_angle(pose.theta));
+        self.robots
+            .push(Robot::new(model, pose, &self.config.odometry, rng));
+        self.rebuild_crowd();
+        Ok(RobotId(id))
+    }
+
+    /// Adds a robot at the map's home (first `RobotHome`, else `Dock`, else the origin).
+    pub fn add_robot_at_home(&mut self, model: RobotModel) -> Result<RobotId, SimError> {
+        let home = self.map.robot_home();
+        self.add_robot(model, home)
+    }
+
+    /// Number of robots.
+    pub fn robot_count(&self) -> usize {
+        self.robots.len()
+    }
+
+    /// All robots, indexed by `RobotId.0`.
+    pub fn robots(&self) -> &[Robot] {
+        &self.robots
+    }
+
+    /// The robot with this id.
+    pub fn robot(&self, id: RobotId) -> Result<&Robot, SimError> {
+        let count = self.robots.len();
+        self.robots
+            .get(id.0)
+            .ok_or(SimError::NoSuchRobot { id: id.0, count })
+    }
+
+    /// The robot with this id, for commands.
+    pub fn robot_mut(&mut self, id: RobotId) -> Result<&mut Robot, SimError> {
+        let count = self.robots.len();
+        self.robots
+            .get_mut(id.0)
+            .ok_or(SimError::NoSuchRobot { id: id.0, count })
+    }
+
+    /// Commands a robot's speeds (m/s, rad/s); shorthand for `robot_mut(id)?.set_velocity(v, w)`.
+    pub fn set_velocity(&mut self, id: RobotId, v: f64, w: f64) -> Result<(), SimError> {
+        self.robot_mut(id)?.set_velocity(v, w)
+    }
+
+    /// Moves a robot's true pose (odometry is untouched, as MobileSim's SIM_SET_POSE), stops
+    /// its wheels and clears its stall and bumper flags.
+    pub fn teleport(&mut self, id: RobotId, pose: Pose) -> Result<(), SimError> {
+        for (what, v) in [("x", pose.x), ("y", pose.y), ("heading", pose.theta)] {
+            if !v.is_finite() {
+                return Err(SimError::BadValue { what, value: v });
+            }
+        }
+        let r = self.robot_mut(id)?;
+        r.pose = Pose::new(pose.x, pose.y, normalize_angle(pose.theta));
+        r.drive.v = 0.0;
+        r.drive.w = 0.0;
+        r.stall = Stall::default();
+        r.bumpers = Default::default();
+        self.rebuild_crowd();
+        Ok(())
+    }
+
+    /// Puts one robot back at its start pose, stopped, with odometry at zero.
+    pub fn reset_robot(&mut self, id: RobotId) -> Result<(), SimError> {
+        let start = self.robot(id)?.start_pose;
+        self.teleport(id, start)?;
+        let r = self.robot_mut(id)?;
+        r.stop();
+        r.reset_odometry();
+        Ok(())
+    }
+
+    /// Restores the whole world to its state just after the robots were added: time zero, every
+    /// robot at its start pose with fresh sensors and re-seeded noise, so a run replays exactly.
+    pub fn reset(&mut self) {
+        self.steps = 0;
+        let seed = self.config.seed;
+        for (i, r) in self.robots.iter_mut().enumerate() {
+            *r = Robot::new(
+                r.model.clone(),
+                r.start_pose,
+                &self.config.odometry,
+                Rng::new(mix_seed(&[seed, i as u64])),
+            );
+        }
+        self.rebuild_crowd();
+    }
+
+    fn rebuild_crowd(&mut self) {
+        let dt = self.config.dt;
+        self.crowd.rebuild(self.robots.iter().map(|r| {
+            let reach = r.model.bounding_radius()
+                + r.limits.max_trans_vel * dt
+                + 2.0 * crate::bumpers::BUMPER_SKIN;
+            (r.pose, r.model.body.as_slice(), reach)
+        }));
+    }
+
+    /// Advances the world by one step: every robot moves (in id order) unless blocked, then the
+    /// sonar discs due in this step fire.
+    pub fn step(&mut self) {
+        let dt = self.config.dt;
+        self.rebuild_crowd();
+        for i in 0..self.robots.len() {
+            self.move_robot(i, dt);
+        }
+        self.steps += 1;
+        let t_end = self.time();
+        for i in 0..self.robots.len() {
+            self.fire_sonar(i, t_end);
+        }
+    }
+
+    /// Runs `n` steps.
+    pub fn step_n(&mut self, n: u64) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    fn blocked(&self, i: usize, pose: &Pose) -> bool {
+        let model_body = &self.robots[i].model.body;
+        // A stack buffer: this runs several times per robot per step.
+        let mut buf = [Vec2::default(); MAX_BODY_VERTICES];
+        let n = model_body.len().min(MAX_BODY_VERTICES);
+        for (b, p) in buf.iter_mut().zip(model_body) {
+            *b = pose.transform_point(*p);
+        }
+        let body = &buf[..n];
+        self.scene.overlaps(body) || self.crowd.overlaps(body, i)
+    }
+
+    fn move_robot(&mut self, i: usize, dt: f64) {
+        let r = &mut self.robots[i];
+        let (v, w) = r.drive.update(&r.limits, r.odometry.pose().theta, dt);
+        let start = r.pose;
+        let mut fraction = 1.0;
+        let mut stalled = false;
+        if v != 0.0 || w != 0.0 {
+            let target = advance(&start, v * dt, w * dt);
+            if self.blocked(i, &target) && !self.blocked(i, &start) {
+                // Move as far as the obstacle allows, so the bumpers end up touching it.
+                let (mut lo, mut hi) = (0.0, 1.0);
+                for _ in 0..CONTACT_SEARCH_STEPS {
+                    let mid = (lo + hi) / 2.0;
+                    if self.blocked(i, &advance(&start, v * dt * mid, w * dt * mid)) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                fraction = lo;
+                stalled = true;
+            }
+        }
+        let new_pose = advance(&start, v * dt * fraction, w * dt * fraction);
+        let config = self.config.odometry;
+        let r = &mut self.robots[i];
+        r.pose = new_pose;
+        r.odometry
+            .integrate(v * dt * fraction, w * dt * fraction, &config, &mut r.rng);
+        r.drive.travelled(v * dt * fraction);
+        r.drive.check_heading(r.odometry.pose().theta);
+        if stalled {
+            r.drive.v = 0.0;
+            r.drive.w = 0.0;
+        }
+        r.stall = Stall {
+            left: stalled,
+            right: stalled,
+        };
+        self.crowd.update(i, &new_pose, &self.robots[i].model.body);
+        let (scene, crowd) = (&self.scene, &self.crowd);
+        let bumpers = self.robots[i]
+            .bumper_ring
+            .pressed(&new_pose, |q| scene.overlaps(q) || crowd.overlaps(q, i));
+        self.robots[i].bumpers = bumpers;
+    }
+
+    fn fire_sonar(&mut self, i: usize, t_end: f64) {
+        let timing = self.config.sonar.timing;
+        let due = {
+            let r = &mut self.robots[i];
+            r.sonar.due(timing, &r.model.sonar_arrays, t_end)
+        };
+        if due.is_empty() {
+            return;
+        }
+        let offsets = ray_offsets(self.config.sonar.mode);
+        let noise = self.config.sonar.noise;
+        for (time, disc) in due {
+            let r = &self.robots[i];
+            let Some(mount) = r.model.sonar.get(disc) else {
+                continue;
+            };
+            let (min, max) = (r.model.sonar_min_range, r.model.sonar_max_range);
+            let origin = r.pose.compose(&mount.pose);
+            let nearest = offsets
+                .iter()
+                .filter_map(|off| {
+                    self.cast_from(
+                        origin.position(),
+                        Vec2::from_angle(origin.theta + off),
+                        max,
+                        Some(i),
+                    )
+                })
+                .map(|h| h.distance)
+                .reduce(f64::min);
+            let r = &mut self.robots[i];
+            let range = match nearest {
+                Some(d) => (d + r.rng.uniform(-noise, noise)).clamp(min, max),
+                None => max,
+            };
+            r.sonar.record(disc, range, time);
+        }
+    }
+
+    /// The nearest wall or robot (other than `exclude`) hit by a ray from `origin` along the unit
+    /// vector `dir`, within `max_range` metres.
+    pub fn cast_ray(
+        &self,
+        origin: Vec2,
+        dir: Vec2,
+        max_range: f64,
+        exclude: Option<RobotId>,
+    ) -> Option<RayHit> {
+        self.cast_from(origin, dir, max_range, exclude.map(|r| r.0))
+    }
+
+    pub(crate) fn cast_from(
+        &self,
+        origin: Vec2,
+        dir: Vec2,
+        max_t: f64,
+        exclude: Option<usize>,
+    ) -> Option<RayHit> {
+        let wall = self.scene.cast(origin, dir, max_t);
+        let limit = wall.map_or(max_t, |(_, t)| t);
+        match self.crowd.cast(origin, dir, limit, exclude) {
+            Some((j, t)) if wall.is_none_or(|(_, tw)| t < tw) => Some(RayHit {
+                distance: t,
+                target: HitTarget::Robot(RobotId(j)),
+            }),
+            _ => wall.map(|(s, t)| RayHit {
+                distance: t,
+                target: HitTarget::Wall(s),
+            }),
+        }
+    }
+
+    /// The wall-only cast by a loop over every segment: the brute-force baseline of the benchmark.
+    pub fn cast_ray_brute_force(&self, origin: Vec2, dir: Vec2, max_range: f64) -> Option<RayHit> {
+        self.scene
+            .cast_brute_force(origin, dir, max_range)
+            .map(|(s, t)| RayHit {
+                distance: t,
+                target: HitTarget::Wall(s),
+            })
+    }
+
+    /// The wall-only cast through the grid (the fast path the sensors use for walls).
+    pub fn cast_ray_walls(&self, origin: Vec2, dir: Vec2, max_range: f64) -> Option<RayHit> {
+        self.scene
+            .cast(origin, dir, max_range)
+            .map(|(s, t)| RayHit {
+                distance: t,
+                target: HitTarget::Wall(s),
+            })
+    }
+
+    pub(crate) fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    pub(crate) fn crowd(&self) -> &Crowd {
+        &self.crowd
+    }
+}
+
+/// The pose after driving `ds` metres and turning `dth` radians along an arc.
+fn advance(p: &Pose, ds: f64, dth: f64) -> Pose {
+    let mid = p.theta + dth / 2.0;
+    Pose::new(
+        p.x + ds * mid.cos(),
+        p.y + ds * mid.sin(),
+        normalize_angle(p.theta + dth),
+    )
+}
