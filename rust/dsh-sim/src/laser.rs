@@ -44,7 +44,7 @@ pub struct LaserScan {
 }
 
 /// Tag that separates the laser's noise stream from the other streams of a robot.
-const LASER_STREAM: u64 = 0x4C41_5345_52;
+const LASER_STREAM: u64 = 0x004C_4153_4552;
 
 impl World {
     /// A laser scan from robot `id` in the current state. The noise depends only on the seed,

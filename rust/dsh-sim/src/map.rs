@@ -285,14 +285,14 @@ fn header_line(map: &mut Map, s: &str, line: usize) -> Result<(), MapError> {
             let tokens = tokenize(rest, line)?;
             let is_sector = tokens.first().is_some_and(|t| t == "SectorType");
             let name = tokens.iter().find_map(|t| t.strip_prefix("Name="));
+            let solid = tokens
+                .iter()
+                .any(|t| t.eq_ignore_ascii_case("Sim.Obstacle=yes"));
             if is_sector
-                && tokens
-                    .iter()
-                    .any(|t| t.eq_ignore_ascii_case("Sim.Obstacle=yes"))
+                && solid
+                && let Some(name) = name
             {
-                if let Some(name) = name {
-                    map.solid_kinds.push(name.to_string());
-                }
+                map.solid_kinds.push(name.to_string());
             }
         }
         _ => {}

@@ -1,0 +1,28 @@
+//! Helpers shared by the integration tests: small hand-made maps and noise-free configs.
+#![allow(dead_code)]
+
+use dsh_sim::{
+    Map, OdometryConfig, OdometryErrorMode, SonarConfig, SonarTiming, WorldConfig, parse_map,
+};
+
+/// A map with one long wall along x = `x` metres (from y = -10 to 10).
+pub fn wall_at(x: f64) -> Map {
+    let mm = (x * 1000.0) as i64;
+    parse_map(&format!("2D-Map\nLINES\n{mm} -10000 {mm} 10000\n")).unwrap()
+}
+
+/// A config with no sonar/laser noise, no odometry error and every disc firing each step.
+pub fn exact() -> WorldConfig {
+    WorldConfig {
+        sonar: SonarConfig {
+            noise: 0.0,
+            timing: SonarTiming::EveryStep,
+            ..Default::default()
+        },
+        odometry: OdometryConfig {
+            mode: OdometryErrorMode::None,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}

@@ -1,0 +1,91 @@
+//! The real ARIA maps in `/work/shared/maps` (read in place, never copied) and the built-in office.
+
+use std::path::PathBuf;
+
+use dsh_sim::{RobotModel, World, WorldConfig, default_world, load_map};
+
+fn shared_maps() -> Option<Vec<PathBuf>> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/maps");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "map"))
+        .collect();
+    files.sort();
+    Some(files)
+}
+
+#[test]
+fn every_shared_map_loads_and_runs() {
+    let Some(files) = shared_maps() else {
+        eprintln!("skipping: ../shared/maps is absent");
+        return;
+    };
+    assert!(!files.is_empty());
+    for path in files {
+        let map = load_map(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(!map.lines.is_empty(), "{} has no lines", path.display());
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or_default()
+            .to_string();
+        match name.as_str() {
+            "columbia.map" => {
+                assert_eq!((map.lines.len(), map.points.len()), (470, 63311));
+                assert!(
+                    map.goals()
+                        .iter()
+                        .any(|g| g.name == "Lobby door" && g.has_heading)
+                );
+            }
+            "AMROffice.map" => {
+                assert_eq!(map.lines.len(), 243);
+                assert_eq!(map.boxes().len(), 5);
+            }
+            "triangle.map" => assert_eq!(map.lines.len(), 9),
+            _ => {}
+        }
+        let mut world = World::new(
+            map,
+            WorldConfig {
+                include_points: true,
+                ..Default::default()
+            },
+        );
+        let id = world.add_robot_at_home(RobotModel::default()).unwrap();
+        world.set_velocity(id, 0.3, 0.2).unwrap();
+        world.step_n(20);
+        let ranges = world.robot(id).unwrap().sonar_ranges();
+        assert!(
+            ranges.iter().all(|r| (0.1..=5.0).contains(r)),
+            "{name}: {ranges:?}"
+        );
+    }
+}
+
+#[test]
+fn the_office_has_home_goals_and_a_goal_behind_walls() {
+    let map = default_world::office();
+    let home = map.robot_home();
+    let names: Vec<String> = map.goals().into_iter().map(|g| g.name).collect();
+    for n in ["Kitchen", "Lab bench", "Far office", "Printer"] {
+        assert!(names.iter().any(|x| x == n), "missing {n}");
+    }
+    let mut world = World::office(WorldConfig::default());
+    world.add_robot_at_home(RobotModel::default()).unwrap();
+    let lab = map.goal("Lab bench").unwrap().pose.position();
+    let to_lab = lab - home.position();
+    let dir = to_lab * (1.0 / to_lab.length());
+    let hit = world.cast_ray(
+        home.position(),
+        dir,
+        to_lab.length(),
+        Some(dsh_sim::RobotId(0)),
+    );
+    assert!(
+        hit.is_some(),
+        "the straight line home -> Lab bench is blocked"
+    );
+    assert!(map.boxes().len() >= 4);
+}
