@@ -4,7 +4,7 @@ mod common;
 
 use dsh_sim::{
     CameraConfig, HitTarget, LaserConfig, Pose, RobotId, RobotModel, SonarCursor, SonarMode,
-    SonarTiming, Vec2, World, WorldConfig, parse_map,
+    SonarTiming, Vec2, World, WorldConfig,
 };
 
 #[test]
