@@ -24,7 +24,7 @@ venv: $(STAMP)
 .PHONY: build  ## Build dsh._core (release) into the virtual environment, editable
 build: $(STAMP)
 	rm -f python/dsh/_core*.so
-	$(PIP) install --quiet --no-build-isolation -e .
+	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin develop --release --quiet
 
 .PHONY: demo  ## Run the main job: the demo (pass options with DEMO_ARGS="...")
 demo: build

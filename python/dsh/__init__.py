@@ -1,5 +1,44 @@
-"""dsh: Dynamic Schema Hierarchies for robots."""
+"""dsh: Dynamic Schema Hierarchies for robots.
+
+Write perceptual and motor schemas as Python classes; the Rust core runs each on its own
+thread, parks SLEPT ones at zero CPU, and runs per-level action selection and arbitration.
+
+    import dsh
+
+    class Sensor(dsh.PerceptualSchema):
+        period = 0.1
+        def iteration(self):
+            self.publish(distance=read_sonar())
+
+    with dsh.Runtime(clock="virtual") as rt:
+        rt.add(Sensor("sensor"))
+        ...
+"""
 
 from dsh import _core
+from dsh._core import DshError, NotAllowedError, SchemaBusyError, StoppedError
+from dsh.conflict import ESCALATE, Conflict
+from dsh.runtime import Runtime, SchemaError, SchemaFailure, SchemaInfo
+from dsh.schema import MotorSchema, PerceptualSchema, Schema, Stimulus
+from dsh.state import State
 
 __version__: str = _core.__version__
+
+__all__ = [
+    "ESCALATE",
+    "Conflict",
+    "DshError",
+    "MotorSchema",
+    "NotAllowedError",
+    "PerceptualSchema",
+    "Runtime",
+    "Schema",
+    "SchemaBusyError",
+    "SchemaError",
+    "SchemaFailure",
+    "SchemaInfo",
+    "State",
+    "Stimulus",
+    "StoppedError",
+    "__version__",
+]

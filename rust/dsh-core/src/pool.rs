@@ -403,10 +403,9 @@ impl World {
         self.set_state(tr, id, to, by);
         self.release_children(tr, id, garbage);
         self.slots[id].pending_activate = false;
+        // `on_deactivate` runs at its next turn: every awake schema has one scheduled, or is
+        // in its turn now and gets one when it finishes.
         self.slots[id].pending_deactivate = true;
-        if self.slots[id].due.is_none() {
-            self.schedule_now(id);
-        }
     }
 
     /// Gives the control of `parent`'s level to `winner` (or to nobody).
@@ -429,9 +428,6 @@ impl World {
             self.slots[parent].active_child = Some(w);
             self.slots[w].pending_activate = true;
             self.set_state(tr, w, State::Active, by);
-            if self.slots[w].due.is_none() {
-                self.schedule_now(w);
-            }
         }
     }
 

@@ -130,6 +130,10 @@ impl Worker {
         let mut w = self.shared.lock();
         let now = w.now;
         let s = &w.slots[self.id];
+        if s.due.is_none() && s.pending_deactivate {
+            w.schedule_now(self.id); // a faulted schema still gets its `on_deactivate`
+        }
+        let s = &w.slots[self.id];
         let runs_again = s.due.is_none() && s.state != State::Slept && !s.faulted;
         if runs_again {
             let next = s.last_start.unwrap_or(now) + s.period;

@@ -4,12 +4,20 @@
 //! file with a `register` function, called from the one `#[pymodule]` below.
 use pyo3::prelude::*;
 
+mod convert;
+mod errors;
+mod host;
 mod pioneer;
+mod runtime;
+mod schema;
 mod sim;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    errors::register(m)?;
+    m.add_class::<runtime::PyRuntime>()?;
+    m.add_class::<schema::SchemaHandle>()?;
     sim::register(m)?;
     pioneer::register(m)?;
     Ok(())

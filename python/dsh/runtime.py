@@ -1,0 +1,223 @@
+"""The runtime: the pool of schemas, their threads, the clock and the trace."""
+
+from __future__ import annotations
+
+import atexit
+import dataclasses
+import json
+import logging
+import os
+import weakref
+from collections.abc import Callable, Iterator
+from typing import Any, Literal, TypeVar
+
+from dsh import _core
+from dsh.schema import MotorSchema, PerceptualSchema, Schema, overrides
+from dsh.state import State
+
+log = logging.getLogger("dsh")
+
+S = TypeVar("S", bound=Schema)
+
+
+@dataclasses.dataclass(frozen=True)
+class SchemaError:
+    """A callback that raised: the schema left control and the runtime went on."""
+
+    t: float
+    schema: str
+    callback: str
+    """Which callback raised: iteration, precondition, region, arbitrate, on_activate ..."""
+    message: str
+    traceback: str
+
+    def __str__(self) -> str:
+        return f"schema {self.schema!r} {self.callback} raised at t={self.t:.3f}s: {self.message}"
+
+
+class SchemaFailure(Exception):
+    """Raised by ``Runtime.run`` with ``on_error="raise"`` when callbacks failed."""
+
+    def __init__(self, errors: list[SchemaError]) -> None:
+        self.errors = errors
+        first = errors[0]
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        super().__init__(f"{first}{more}\n{first.traceback}")
+
+
+@dataclasses.dataclass(frozen=True)
+class SchemaInfo:
+    """One awake schema in a ``Runtime.hierarchy()`` snapshot."""
+
+    name: str
+    kind: Literal["perceptual", "motor"]
+    state: State
+    parent: str | None
+    """The motor parent, or a perceptual schema's first holder; None for roots."""
+    holders: list[str]
+    period: float
+    params: dict[str, Any]
+    default: bool
+    faulted: bool
+    iterations: int
+    depth: int
+
+
+_live: weakref.WeakSet[Runtime] = weakref.WeakSet()
+
+
+@atexit.register
+def _stop_all() -> None:
+    for rt in list(_live):
+        rt.stop()
+
+
+class Runtime:
+    """Holds the pool of schemas, starts roots, runs the clock and records the trace.
+
+    ``clock="wall"`` runs in real time; ``clock="virtual"`` grants due iterations one at a
+    time, so a run is deterministic (same program and seed, same trace) and as fast as the
+    callbacks allow. ``on_error`` says what happens when a callback raises: ``"log"`` (the
+    default) logs it with its traceback on the ``dsh`` logger, ``"raise"`` makes ``run``
+    raise ``SchemaFailure`` when it returns, or pass a callable taking a ``SchemaError``.
+    Either way the schema leaves control, the runtime keeps going and ``errors`` lists it.
+
+    Use it as a context manager, or call ``stop()``, to end every schema thread.
+    """
+
+    def __init__(
+        self,
+        clock: Literal["wall", "virtual"] = "wall",
+        seed: int = 0,
+        *,
+        on_error: Literal["log", "raise"] | Callable[[SchemaError], Any] = "log",
+    ) -> None:
+        if not (on_error in ("log", "raise") or callable(on_error)):
+            raise ValueError(f'on_error must be "log", "raise" or a callable, not {on_error!r}')
+        self._core = _core.Runtime(clock, seed)
+        self._schemas: dict[str, Schema] = {}
+        self._on_error = on_error
+        self.errors: list[SchemaError] = []
+        """Every callback failure so far."""
+        _live.add(self)
+
+    def __enter__(self) -> Runtime:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    def __repr__(self) -> str:
+        return f"<dsh.Runtime clock={self.clock} t={self.now:.3f}s schemas={len(self._schemas)}>"
+
+    @property
+    def clock(self) -> str:
+        return self._core.clock
+
+    @property
+    def seed(self) -> int:
+        """The run's seed: simulators and schemas that draw random numbers start from it."""
+        return self._core.seed
+
+    @property
+    def now(self) -> float:
+        """Runtime time in seconds."""
+        return self._core.now()
+
+    def add(self, schema: S) -> S:
+        """Add a schema to the pool (SLEPT, its thread parked). Returns the schema."""
+        if not isinstance(schema, PerceptualSchema | MotorSchema):
+            raise TypeError(f"expected a PerceptualSchema or MotorSchema, not {schema!r}")
+        if schema._handle is not None:
+            raise ValueError(f"schema {schema.name!r} is already in a runtime")
+        flags = {m: overrides(schema, m) for m in ("on_activate", "on_deactivate")}
+        if isinstance(schema, MotorSchema):
+            flags["precondition"] = overrides(schema, "precondition")
+            flags["arbitrate"] = overrides(schema, "arbitrate")
+        schema._handle = self._core.add(schema.name, schema.kind, schema._period, schema, **flags)
+        schema._runtime = self
+        self._schemas[schema.name] = schema
+        return schema
+
+    def __getitem__(self, name: str) -> Schema:
+        return self._schemas[name]
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._schemas
+
+    def __iter__(self) -> Iterator[Schema]:
+        return iter(list(self._schemas.values()))
+
+    def start(self, name: str | Schema, **params: Any) -> None:
+        """Wake a schema as a root of the hierarchy, with its modulation parameters."""
+        self._core.start(name.name if isinstance(name, Schema) else name, **params)
+
+    def release(self, name: str | Schema) -> None:
+        """Put a root back in the pool, with its whole subtree."""
+        self._core.release(name.name if isinstance(name, Schema) else name)
+
+    def state(self, name: str | Schema) -> State:
+        return State(self._core.state(name.name if isinstance(name, Schema) else name))
+
+    def run(self, duration: float | None = None, until: Callable[[], bool] | None = None) -> None:
+        """Run the clock for ``duration`` seconds, or until ``until()`` is true, or both.
+
+        ``until`` is checked between steps (each time the virtual clock advances; every 10 ms
+        under the wall clock). With neither, a wall-clock run goes on until ``stop()`` or
+        Ctrl-C, and a virtual one until no schema has anything left to do. Ctrl-C stops the
+        runtime and raises KeyboardInterrupt.
+        """
+        start = len(self.errors)
+        self._core.run(duration, until, self._report)
+        if self._on_error == "raise" and len(self.errors) > start:
+            raise SchemaFailure(self.errors[start:])
+
+    def _report(self, report: dict[str, Any]) -> None:
+        error = SchemaError(**report)
+        self.errors.append(error)
+        if self._on_error == "log":
+            log.error("%s\n%s", error, error.traceback.rstrip())
+        elif callable(self._on_error):
+            self._on_error(error)
+
+    def stop(self) -> None:
+        """End every schema thread and wait for them. Idempotent."""
+        self._core.stop()
+
+    @property
+    def stopped(self) -> bool:
+        return self._core.stopped
+
+    def hierarchy(self) -> list[SchemaInfo]:
+        """A snapshot of the awake schemas: roots first, each child under its parent."""
+        out = []
+        for d in self._core.hierarchy():
+            d["state"] = State(d["state"])
+            out.append(SchemaInfo(**d))
+        return out
+
+    def trace(self, since: int = 0) -> list[dict[str, Any]]:
+        """Trace events with sequence number >= ``since``: state changes, arbitrations,
+        parameter and period changes, iterations (with wall-clock timing under ``wall``) and
+        errors. The same fields as the JSON Lines file."""
+        return self._core.trace(since)
+
+    def trace_to(self, path: str | os.PathLike[str]) -> None:
+        """Write the trace so far to ``path`` as JSON Lines, and keep appending to it."""
+        self._core.trace_to(os.fspath(path))
+
+    def flush_trace(self) -> None:
+        self._core.flush_trace()
+
+    def trace_json(self, since: int = 0, *, wall: bool = True) -> list[str]:
+        """The trace as JSON lines; ``wall=False`` drops wall-clock timing, which leaves the
+        deterministic part (two virtual-clock runs of one program compare equal)."""
+        lines = self._core.trace_json(since)
+        if wall:
+            return lines
+        out = []
+        for line in lines:
+            event = json.loads(line)
+            event.pop("wall", None)
+            out.append(json.dumps(event, separators=(",", ":")))
+        return out

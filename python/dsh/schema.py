@@ -1,0 +1,241 @@
+"""The base classes users subclass: ``PerceptualSchema`` and ``MotorSchema``.
+
+A schema is an iterative, suspendable flow of execution with a target (paper, section 3). The
+runtime calls ``iteration()`` every ``period`` seconds on the schema's own thread while it is
+ACTIVE; a motor schema's ``precondition()`` (or the activation region its parent gave it) is
+evaluated every iteration while it is awake.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from dsh.conflict import ESCALATE, Conflict, _Escalate
+from dsh.state import State
+
+if TYPE_CHECKING:
+    from dsh import _core
+    from dsh.runtime import Runtime
+
+
+@dataclasses.dataclass(frozen=True)
+class Stimulus:
+    """A published piece of information, with when it was produced."""
+
+    value: Any
+    time: float
+    """Runtime time (seconds) when it was published."""
+    age: float
+    """Seconds since it was published: large when its schema is SLEPT (outdated)."""
+
+
+def _check_period(value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
+        raise ValueError(f"period must be a positive number of seconds, not {value!r}")
+    return float(value)
+
+
+def _default_name(cls: type) -> str:
+    return re.sub(r"(?<!^)(?=[A-Z])", "_", cls.__name__).lower()
+
+
+def _period_get(self: Schema) -> float:
+    if self._handle is not None:
+        return self._handle.period()
+    return self._period
+
+
+def _period_set(self: Schema, value: float) -> None:
+    value = _check_period(value)
+    if self._handle is not None:
+        self._handle.set_period(self.name, value)
+    else:
+        self._period = value
+
+
+_NOT_ADDED = "schema {!r} is not in a runtime: call runtime.add() first"
+
+_PERIOD = property(
+    _period_get,
+    _period_set,
+    doc="Seconds between iterations: a modulation parameter the parent may change while it runs.",
+)
+
+
+class Schema:
+    """Common part of perceptual and motor schemas. Subclass one of those, not this."""
+
+    kind: ClassVar[str] = ""
+    _default_period: ClassVar[float] = 0.1
+    period = _PERIOD
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        # `period = 0.05` in a subclass is the default period; keep `self.period` live.
+        declared = cls.__dict__.get("period")
+        if declared is not None and not isinstance(declared, property):
+            cls._default_period = _check_period(declared)
+            cls.period = _PERIOD
+
+    def __init__(self, name: str | None = None, *, period: float | None = None) -> None:
+        self.name: str = name if name is not None else _default_name(type(self))
+        if not self.name or not isinstance(self.name, str):
+            raise ValueError(f"a schema name must be a non-empty string, not {self.name!r}")
+        self._period: float = _check_period(period) if period is not None else self._default_period
+        self._handle: _core.SchemaHandle | None = None
+        self._runtime: Runtime | None = None
+
+    def __repr__(self) -> str:
+        state = self.state.value if self._handle is not None else "not added"
+        return f"<{type(self).__name__} {self.name!r} {state}>"
+
+    # -- what the runtime calls -------------------------------------------------------------
+
+    def iteration(self) -> None:
+        """One iteration. Override it."""
+
+    def on_activate(self) -> None:
+        """Called on the schema's thread before its first iteration after it becomes ACTIVE."""
+
+    def on_deactivate(self) -> None:
+        """Called on the schema's thread after it stops being ACTIVE."""
+
+    # -- what a schema does -----------------------------------------------------------------
+
+    @property
+    def _h(self) -> _core.SchemaHandle:
+        if self._handle is None:
+            raise RuntimeError(
+                f"schema {self.name!r} is not in a runtime: call runtime.add() first"
+            )
+        return self._handle
+
+    @property
+    def runtime(self) -> Runtime:
+        """The runtime this schema was added to."""
+        if self._runtime is None:
+            raise RuntimeError(
+                f"schema {self.name!r} is not in a runtime: call runtime.add() first"
+            )
+        return self._runtime
+
+    @property
+    def state(self) -> State:
+        return State(self._h.state())
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The modulation parameters its parent set (a fresh copy each time)."""
+        return self._h.params()
+
+    @property
+    def now(self) -> float:
+        """Runtime time in seconds (virtual or wall, as the runtime's clock)."""
+        return self._h.now()
+
+    def wake(
+        self,
+        name: str | Schema,
+        region: Callable[[], bool] | None = None,
+        default: bool = False,
+        period: float | None = None,
+        **params: Any,
+    ) -> None:
+        """Wake a schema as this one's child (motor) or input (perceptual), or re-modulate it.
+
+        ``region`` is the child's activation region: a callable with no arguments, evaluated
+        on the child's thread every child iteration; without one the child's own
+        ``precondition()`` is used. ``default=True`` marks the child that wins its level on
+        absence of control. ``period`` and ``params`` modulate the child. Calling ``wake``
+        again on an awake child only updates what is given.
+        """
+        target = name.name if isinstance(name, Schema) else name
+        self._h.wake(
+            target, region, default, None if period is None else _check_period(period), params
+        )
+
+    def release(self, name: str | Schema) -> None:
+        """Let go of a schema this one woke; it sleeps when nobody else holds it."""
+        self._h.release(name.name if isinstance(name, Schema) else name)
+
+    def release_all(self) -> None:
+        """Let go of every schema this one woke."""
+        self._h.release_all()
+
+    def set_period(self, name: str | Schema, period: float) -> None:
+        """Change the period of a child (or of this schema itself)."""
+        self._h.set_period(name.name if isinstance(name, Schema) else name, _check_period(period))
+
+    def publish(self, **stimuli: Any) -> None:
+        """Publish stimuli, all stamped with the current time."""
+        self._h.publish(stimuli)
+
+    def stimulus(self, schema_name: str | Schema, key: str) -> Stimulus | None:
+        """The last value of another schema's stimulus, or None if it was never published."""
+        name = schema_name.name if isinstance(schema_name, Schema) else schema_name
+        got = self._h.stimulus(name, key)
+        if got is None:
+            return None
+        value, t = got
+        return Stimulus(value=value, time=t, age=max(0.0, self._h.now() - t))
+
+    def state_of(self, name: str | Schema) -> State:
+        """The state of another schema of the pool."""
+        return State(self._h.state_of(name.name if isinstance(name, Schema) else name))
+
+
+class PerceptualSchema(Schema):
+    """Produces stimuli (``publish``) that other schemas read (``stimulus``).
+
+    Awake (ACTIVE) while at least one awake schema holds it; SLEPT otherwise, with its
+    stimuli kept but outdated.
+    """
+
+    kind: ClassVar[str] = "perceptual"
+
+
+class MotorSchema(Schema):
+    """Competes for control in its level; only while ACTIVE does its ``iteration`` run.
+
+    States: SLEPT, CHECKING (awake, region false), READY (region true), ACTIVE (won its level).
+    """
+
+    kind: ClassVar[str] = "motor"
+
+    def precondition(self) -> bool:
+        """The schema's own activation region, used when its parent gives none."""
+        return True
+
+    def arbitrate(self, conflict: Conflict) -> str | None | _Escalate:
+        """Fine-grained arbitration among this schema's children.
+
+        Return the winner's name, ``None`` for no winner, or ``dsh.ESCALATE``. It may also
+        change the children's parameters or regions (``wake`` again). When not overridden,
+        the default rules apply: on absence the default child wins; on overlap the ACTIVE
+        child keeps control, otherwise the first candidate in wake order.
+        """
+        return None
+
+    def _dsh_arbitrate(self, conflict: dict) -> tuple[str, str | None]:
+        answer = self.arbitrate(Conflict._from_core(conflict))
+        if answer is ESCALATE:
+            return ("escalate", None)
+        if answer is None:
+            return ("none", None)
+        if isinstance(answer, Schema):
+            return ("winner", answer.name)
+        if isinstance(answer, str):
+            return ("winner", answer)
+        raise TypeError(
+            f"{self.name}.arbitrate returned {answer!r}: "
+            "return a child's name, None or dsh.ESCALATE"
+        )
+
+
+def overrides(schema: Schema, method: str) -> bool:
+    """Whether the schema's class overrides a callback of its base class."""
+    base = MotorSchema if isinstance(schema, MotorSchema) else PerceptualSchema
+    return getattr(type(schema), method, None) is not getattr(base, method, None)

@@ -1,0 +1,278 @@
+//! The runtime as a Python class: adding schemas, running the clock, reading the trace.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Duration;
+
+use dsh_core::{ClockKind, Event, EventKind, Kind, Runtime};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert;
+use crate::errors::to_py;
+use crate::host::PyHost;
+use crate::schema::{Overrides, PySchema, SchemaHandle};
+
+#[pyclass(module = "dsh._core", name = "Runtime", frozen)]
+pub struct PyRuntime {
+    rt: Runtime,
+}
+
+fn duration_arg(secs: f64) -> PyResult<Duration> {
+    if secs.is_finite() && secs >= 0.0 {
+        Ok(Duration::from_secs_f64(secs))
+    } else {
+        Err(PyValueError::new_err(format!("duration must be a non-negative number of seconds, not {secs}")))
+    }
+}
+
+#[pymethods]
+impl PyRuntime {
+    #[new]
+    #[pyo3(signature = (clock="wall", seed=0))]
+    fn new(clock: &str, seed: u64) -> PyResult<PyRuntime> {
+        let clock = match clock {
+            "wall" => ClockKind::Wall,
+            "virtual" => ClockKind::Virtual,
+            other => return Err(PyValueError::new_err(format!("clock must be \"wall\" or \"virtual\", not {other:?}"))),
+        };
+        Ok(PyRuntime { rt: Runtime::new(clock, seed, Arc::new(PyHost)) })
+    }
+
+    #[getter]
+    fn clock(&self) -> &'static str {
+        match self.rt.clock() {
+            ClockKind::Wall => "wall",
+            ClockKind::Virtual => "virtual",
+        }
+    }
+
+    #[getter]
+    fn seed(&self) -> u64 {
+        self.rt.seed()
+    }
+
+    fn now(&self) -> f64 {
+        self.rt.now().as_secs_f64()
+    }
+
+    /// Adds a Python schema object; `kind` is "perceptual" or "motor".
+    #[pyo3(signature = (name, kind, period, obj, precondition=false, arbitrate=false, on_activate=false, on_deactivate=false))]
+    #[allow(clippy::too_many_arguments)] // one flag per overridable callback, named at the call site
+    fn add(
+        &self,
+        name: &str,
+        kind: &str,
+        period: f64,
+        obj: Py<PyAny>,
+        precondition: bool,
+        arbitrate: bool,
+        on_activate: bool,
+        on_deactivate: bool,
+    ) -> PyResult<SchemaHandle> {
+        let kind = match kind {
+            "perceptual" => Kind::Perceptual,
+            "motor" => Kind::Motor,
+            other => return Err(PyValueError::new_err(format!("unknown schema kind {other:?}"))),
+        };
+        let period = dsh_core::period_from_secs(period).ok_or_else(|| {
+            PyValueError::new_err(format!("schema {name:?}: period must be a positive number of seconds, not {period}"))
+        })?;
+        let overrides = Overrides { precondition, arbitrate, on_activate, on_deactivate };
+        let schema = Arc::new(PySchema { obj, overrides });
+        let cx = self.rt.add(name, kind, period, schema, true).map_err(to_py)?;
+        Ok(SchemaHandle { cx })
+    }
+
+    #[pyo3(signature = (name, **params))]
+    fn start(&self, name: &str, params: Option<&Bound<'_, PyDict>>) -> PyResult<()> {
+        self.rt.start(name, convert::params(params)?).map_err(to_py)
+    }
+
+    fn release(&self, name: &str) -> PyResult<()> {
+        self.rt.release(name).map_err(to_py)
+    }
+
+    fn state(&self, name: &str) -> PyResult<&'static str> {
+        self.rt.state(name).map(|s| s.as_str()).map_err(to_py)
+    }
+
+    /// Runs the clock. `until()` is checked between steps; `on_error(report)` receives each
+    /// callback failure as it happens. Ctrl-C stops the runtime and raises KeyboardInterrupt.
+    #[pyo3(signature = (duration=None, until=None, on_error=None))]
+    fn run(&self, py: Python<'_>, duration: Option<f64>, until: Option<Py<PyAny>>, on_error: Option<Py<PyAny>>) -> PyResult<()> {
+        let duration = duration.map(duration_arg).transpose()?;
+        let mut failure: Option<PyErr> = None;
+        let mut poll = || {
+            Python::attach(|py| {
+                let step = || -> PyResult<bool> {
+                    py.check_signals()?;
+                    if let Some(on_error) = &on_error {
+                        for report in self.rt.take_errors() {
+                            on_error.call1(py, (error_to_py(py, &report)?,))?;
+                        }
+                    }
+                    match &until {
+                        Some(until) => until.call0(py)?.bind(py).is_truthy(),
+                        None => Ok(false),
+                    }
+                };
+                step().unwrap_or_else(|e| {
+                    failure = Some(e);
+                    true
+                })
+            })
+        };
+        let result = py.detach(|| self.rt.run(duration, &mut poll));
+        if let Some(e) = failure {
+            if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                py.detach(|| self.rt.stop());
+            }
+            return Err(e);
+        }
+        if let Some(on_error) = &on_error {
+            for report in self.rt.take_errors() {
+                on_error.call1(py, (error_to_py(py, &report)?,))?;
+            }
+        }
+        result.map_err(to_py)
+    }
+
+    /// Ends every schema thread and waits for them (with the GIL released).
+    fn stop(&self, py: Python<'_>) {
+        py.detach(|| self.rt.stop());
+    }
+
+    #[getter]
+    fn stopped(&self) -> bool {
+        self.rt.is_stopped()
+    }
+
+    fn names(&self) -> Vec<String> {
+        self.rt.names()
+    }
+
+    fn hierarchy<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for info in self.rt.hierarchy() {
+            let d = PyDict::new(py);
+            d.set_item("name", info.name)?;
+            d.set_item("kind", info.kind.as_str())?;
+            d.set_item("state", info.state.as_str())?;
+            d.set_item("parent", info.parent)?;
+            d.set_item("holders", info.holders)?;
+            d.set_item("period", info.period.as_secs_f64())?;
+            d.set_item("params", convert::map_to_py(py, &info.params)?)?;
+            d.set_item("default", info.default)?;
+            d.set_item("faulted", info.faulted)?;
+            d.set_item("iterations", info.iterations)?;
+            d.set_item("depth", info.depth)?;
+            out.append(d)?;
+        }
+        Ok(out)
+    }
+
+    /// Trace events with `seq >= since`, as dicts (the same fields as the JSON Lines file).
+    #[pyo3(signature = (since=0))]
+    fn trace<'py>(&self, py: Python<'py>, since: u64) -> PyResult<Bound<'py, PyList>> {
+        let out = PyList::empty(py);
+        for event in self.rt.trace_since(since) {
+            out.append(event_to_py(py, &event)?)?;
+        }
+        Ok(out)
+    }
+
+    fn trace_json(&self, since: u64) -> Vec<String> {
+        self.rt.trace_since(since).iter().map(Event::to_json).collect()
+    }
+
+    fn trace_to(&self, path: PathBuf) -> PyResult<()> {
+        self.rt.trace_to(&path).map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
+    }
+
+    fn flush_trace(&self) -> PyResult<()> {
+        self.rt.flush_trace().map_err(pyo3::exceptions::PyOSError::new_err)
+    }
+}
+
+impl Drop for PyRuntime {
+    fn drop(&mut self) {
+        // Joining threads that may be waiting for the GIL must happen with the GIL released.
+        let rt = &self.rt;
+        match Python::try_attach(|py| py.detach(|| rt.stop())) {
+            Some(()) => {}
+            None => rt.stop(),
+        }
+    }
+}
+
+fn error_to_py<'py>(py: Python<'py>, r: &dsh_core::ErrorReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("t", r.t.as_secs_f64())?;
+    d.set_item("schema", &r.schema)?;
+    d.set_item("callback", r.callback)?;
+    d.set_item("message", &r.error.message)?;
+    d.set_item("traceback", &r.error.traceback)?;
+    Ok(d)
+}
+
+fn event_to_py<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("seq", e.seq)?;
+    d.set_item("t", e.t.as_secs_f64())?;
+    d.set_item("type", e.type_name())?;
+    match &e.kind {
+        EventKind::State { schema, from, to, by } => {
+            d.set_item("schema", &**schema)?;
+            d.set_item("from", from.as_str())?;
+            d.set_item("to", to.as_str())?;
+            d.set_item("by", by.as_deref())?;
+        }
+        EventKind::Arbitration(a) => {
+            d.set_item("level", &*a.level)?;
+            d.set_item("situation", a.situation.as_str())?;
+            d.set_item("reporter", &*a.reporter)?;
+            d.set_item("candidates", a.candidates.iter().map(|c| c.to_string()).collect::<Vec<_>>())?;
+            let regions = PyDict::new(py);
+            for (n, v) in &a.regions {
+                regions.set_item(&**n, v)?;
+            }
+            d.set_item("regions", regions)?;
+            let stimuli = PyList::empty(py);
+            for (s, k, v) in &a.stimuli {
+                stimuli.append((&**s, k, convert::to_py(py, v)?))?;
+            }
+            d.set_item("stimuli", stimuli)?;
+            d.set_item("decision", a.decision.as_deref())?;
+            d.set_item("decider", &*a.decider)?;
+            d.set_item("escalated_by", a.escalated_by.iter().map(|c| c.to_string()).collect::<Vec<_>>())?;
+        }
+        EventKind::Param { schema, by, key, value } => {
+            d.set_item("schema", &**schema)?;
+            d.set_item("by", by.as_deref())?;
+            d.set_item("key", key)?;
+            d.set_item("value", convert::to_py(py, value)?)?;
+        }
+        EventKind::Period { schema, by, period } => {
+            d.set_item("schema", &**schema)?;
+            d.set_item("by", by.as_deref())?;
+            d.set_item("period", period.as_secs_f64())?;
+        }
+        EventKind::Iteration { schema } => d.set_item("schema", &**schema)?,
+        EventKind::Error { schema, callback, message, traceback } => {
+            d.set_item("schema", &**schema)?;
+            d.set_item("callback", *callback)?;
+            d.set_item("message", message)?;
+            d.set_item("traceback", traceback)?;
+        }
+    }
+    if let Some(w) = &e.wall {
+        let wall = PyDict::new(py);
+        wall.set_item("lateness", w.lateness.as_secs_f64())?;
+        wall.set_item("duration", w.duration.as_secs_f64())?;
+        wall.set_item("gil_wait", w.gil_wait.as_secs_f64())?;
+        d.set_item("wall", wall)?;
+    }
+    Ok(d)
+}

@@ -1,0 +1,185 @@
+//! Python schemas seen from the runtime, and the handle a Python schema acts through.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use dsh_core::{CallbackResult, Conflict, Context, Decision, Region, Schema, WakeOptions};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+use crate::convert;
+use crate::errors::{callback_error, to_py};
+
+/// Which optional callbacks the Python class overrides; the others are not called at all.
+#[derive(Clone, Copy, Default)]
+pub struct Overrides {
+    pub precondition: bool,
+    pub arbitrate: bool,
+    pub on_activate: bool,
+    pub on_deactivate: bool,
+}
+
+/// A Python schema object driving a runtime schema.
+pub struct PySchema {
+    pub obj: Py<PyAny>,
+    pub overrides: Overrides,
+}
+
+fn call(obj: &Py<PyAny>, method: &str) -> CallbackResult<Py<PyAny>> {
+    Python::attach(|py| obj.call_method0(py, method).map_err(|e| callback_error(py, &e)))
+}
+
+impl Schema for PySchema {
+    fn iteration(&self, _cx: &Context) -> CallbackResult<()> {
+        call(&self.obj, "iteration").map(drop)
+    }
+
+    fn precondition(&self, _cx: &Context) -> CallbackResult<bool> {
+        if !self.overrides.precondition {
+            return Ok(true);
+        }
+        Python::attach(|py| {
+            let r = self.obj.call_method0(py, "precondition").map_err(|e| callback_error(py, &e))?;
+            r.bind(py).is_truthy().map_err(|e| callback_error(py, &e))
+        })
+    }
+
+    fn on_activate(&self, _cx: &Context) -> CallbackResult<()> {
+        if self.overrides.on_activate { call(&self.obj, "on_activate").map(drop) } else { Ok(()) }
+    }
+
+    fn on_deactivate(&self, _cx: &Context) -> CallbackResult<()> {
+        if self.overrides.on_deactivate { call(&self.obj, "on_deactivate").map(drop) } else { Ok(()) }
+    }
+
+    fn arbitrate(&self, _cx: &Context, conflict: &Conflict) -> CallbackResult<Decision> {
+        if !self.overrides.arbitrate {
+            return Ok(Decision::Default);
+        }
+        Python::attach(|py| {
+            let decide = || -> PyResult<Decision> {
+                let c = conflict_to_py(py, conflict)?;
+                // The Python base class turns the user's answer into (kind, name).
+                let (kind, name): (String, Option<String>) =
+                    self.obj.call_method1(py, "_dsh_arbitrate", (c,))?.extract(py)?;
+                Ok(match (kind.as_str(), name) {
+                    ("winner", Some(n)) => Decision::Winner(n),
+                    ("escalate", _) => Decision::Escalate,
+                    _ => Decision::NoWinner,
+                })
+            };
+            decide().map_err(|e| callback_error(py, &e))
+        })
+    }
+}
+
+fn conflict_to_py<'py>(py: Python<'py>, c: &Conflict) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("level", &c.level)?;
+    d.set_item("situation", c.situation.as_str())?;
+    d.set_item("candidates", PyList::new(py, &c.candidates)?)?;
+    let regions = PyDict::new(py);
+    for (name, value) in &c.regions {
+        regions.set_item(name, value)?;
+    }
+    d.set_item("regions", regions)?;
+    d.set_item("active", &c.active)?;
+    d.set_item("reporter", &c.reporter)?;
+    d.set_item("escalated_from", &c.escalated_from)?;
+    Ok(d)
+}
+
+/// An activation region given from Python: a callable with no arguments returning a truth value.
+pub struct PyRegion(pub Py<PyAny>);
+
+impl Region for PyRegion {
+    fn matches(&self, _cx: &Context) -> CallbackResult<bool> {
+        Python::attach(|py| {
+            let r = self.0.call0(py).map_err(|e| callback_error(py, &e))?;
+            r.bind(py).is_truthy().map_err(|e| callback_error(py, &e))
+        })
+    }
+}
+
+fn period_arg(period: f64) -> PyResult<Duration> {
+    dsh_core::period_from_secs(period).ok_or_else(|| {
+        pyo3::exceptions::PyValueError::new_err(format!("period must be a positive number of seconds, not {period}"))
+    })
+}
+
+/// What a Python schema acts through: its own context on the runtime.
+#[pyclass(module = "dsh._core", frozen)]
+pub struct SchemaHandle {
+    pub cx: Context,
+}
+
+#[pymethods]
+impl SchemaHandle {
+    #[getter]
+    fn name(&self) -> String {
+        self.cx.name()
+    }
+
+    #[pyo3(signature = (name, region=None, default=false, period=None, params=None))]
+    fn wake(
+        &self,
+        name: &str,
+        region: Option<Py<PyAny>>,
+        default: bool,
+        period: Option<f64>,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<()> {
+        let opts = WakeOptions {
+            region: region.map(|r| Arc::new(PyRegion(r)) as Arc<dyn Region>),
+            default,
+            period: period.map(period_arg).transpose()?,
+            params: convert::params(params)?,
+        };
+        self.cx.wake(name, opts).map_err(to_py)
+    }
+
+    fn release(&self, name: &str) -> PyResult<()> {
+        self.cx.release(name).map_err(to_py)
+    }
+
+    fn release_all(&self) {
+        self.cx.release_all()
+    }
+
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        convert::map_to_py(py, &self.cx.params())
+    }
+
+    fn period(&self) -> f64 {
+        self.cx.period().as_secs_f64()
+    }
+
+    fn set_period(&self, name: &str, period: f64) -> PyResult<()> {
+        self.cx.set_period(name, period_arg(period)?).map_err(to_py)
+    }
+
+    fn state(&self) -> &'static str {
+        self.cx.state().as_str()
+    }
+
+    fn state_of(&self, name: &str) -> PyResult<&'static str> {
+        self.cx.state_of(name).map(|s| s.as_str()).map_err(to_py)
+    }
+
+    fn now(&self) -> f64 {
+        self.cx.now().as_secs_f64()
+    }
+
+    fn publish(&self, stimuli: &Bound<'_, PyDict>) -> PyResult<()> {
+        self.cx.publish(convert::params(Some(stimuli))?);
+        Ok(())
+    }
+
+    /// `(value, time)` of a stimulus, or `None` if it was never published.
+    fn stimulus<'py>(&self, py: Python<'py>, schema: &str, key: &str) -> PyResult<Option<(Bound<'py, PyAny>, f64)>> {
+        match self.cx.stimulus(schema, key).map_err(to_py)? {
+            Some((value, t)) => Ok(Some((convert::to_py(py, &value)?, t.as_secs_f64()))),
+            None => Ok(None),
+        }
+    }
+}
