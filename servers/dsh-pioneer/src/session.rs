@@ -1,0 +1,411 @@
+//! One client session as a state machine, free of I/O: packets and clock ticks in, reply packets
+//! out, the robot commanded through the shared world. Follows pioneer-protocol.md section 4
+//! (SYNC handshake, OPEN, SIP stream, CLOSE) and section 7 (command semantics).
+use std::time::{Duration, Instant};
+
+use dsh_proto::p2os::{
+    Command, ConfigPac, LaserFormat, LaserPacket, LaserReading, LrfVia, Packet, Phase,
+    ServerPacket, SyncReply,
+};
+use dsh_sim::{MotionLimits, Pose, RobotId, RotCommand, SonarCursor, TransCommand, World};
+
+use crate::config::PortConfig;
+use crate::stats::Counters;
+use crate::units::{LaserRequest, SipFlags, build_sip, vel2_to_si};
+
+/// Whether the connection goes on after a packet.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Flow {
+    Continue,
+    Close,
+}
+
+/// The session of one client with one robot.
+pub(crate) struct Session {
+    robot: RobotId,
+    identity: SyncReply,
+    sip_cycle: Duration,
+    watchdog: Option<Duration>,
+    started: Instant,
+    phase: Phase,
+    /// The SYNC number expected next (MobileSim follows the client's number; this only counts).
+    next_sync: u8,
+    open: bool,
+    motors: bool,
+    sonar: bool,
+    laser: LaserRequest,
+    last_scan_pose: Option<Pose>,
+    cursor: SonarCursor,
+    next_sip: Instant,
+    last_packet: Instant,
+    /// Set-points saved when the watchdog stopped the robot, restored by the next packet.
+    held: Option<(TransCommand, RotCommand)>,
+}
+
+/// How long a client may take to finish the SYNC handshake (MobileSim gives up after 10 s).
+pub(crate) const HANDSHAKE_TIMEOUT: Duration = Duration::from_secs(10);
+
+impl Session {
+    pub(crate) fn new(robot: RobotId, subclass: &str, config: &PortConfig, now: Instant) -> Self {
+        Self {
+            robot,
+            identity: SyncReply {
+                name: config.name.clone(),
+                class: config.class.clone(),
+                subclass: subclass.to_owned(),
+            },
+            sip_cycle: config.sip_cycle,
+            watchdog: config.watchdog,
+            started: now,
+            phase: Phase::Sync,
+            next_sync: 0,
+            open: false,
+            // MobileSim's robots start enabled; clients send ENABLE anyway.
+            motors: true,
+            // "ARIA assumes sonar are on at start."
+            sonar: true,
+            laser: LaserRequest::default(),
+            last_scan_pose: None,
+            cursor: SonarCursor::default(),
+            next_sip: now,
+            last_packet: now,
+            held: None,
+        }
+    }
+
+    /// True once the handshake has run past its time limit without finishing.
+    pub(crate) fn handshake_expired(&self, now: Instant) -> bool {
+        self.phase == Phase::Sync && now.duration_since(self.started) > HANDSHAKE_TIMEOUT
+    }
+
+    /// When [`Session::on_tick`] next has work: a SIP or the watchdog.
+    pub(crate) fn next_deadline(&self) -> Option<Instant> {
+        if !self.open {
+            return None;
+        }
+        let watchdog = match (self.watchdog, &self.held) {
+            (Some(limit), None) => Some(self.last_packet + limit),
+            _ => None,
+        };
+        Some(watchdog.map_or(self.next_sip, |w| w.min(self.next_sip)))
+    }
+
+    /// Handles one checked packet; replies go to `out`.
+    pub(crate) fn on_packet(
+        &mut self,
+        packet: &Packet,
+        world: &mut World,
+        now: Instant,
+        stats: &Counters,
+        out: &mut Vec<Packet>,
+    ) -> Flow {
+        self.last_packet = now;
+        let command = match Command::from_packet(packet, self.phase) {
+            Ok(command) => command,
+            Err(_) => {
+                Counters::bump(&stats.bad_arguments);
+                return Flow::Continue;
+            }
+        };
+        if self.phase == Phase::Sync {
+            self.on_sync(&command, world, stats, out);
+            return Flow::Continue;
+        }
+        if let Some((trans, rot)) = self.held.take() {
+            self.restore(world, trans, rot);
+        }
+        self.on_command(command, world, now, stats, out)
+    }
+
+    fn on_sync(
+        &mut self,
+        command: &Command,
+        world: &mut World,
+        stats: &Counters,
+        out: &mut Vec<Packet>,
+    ) {
+        let number = match command {
+            Command::Sync0 => 0,
+            Command::Sync1 => 1,
+            Command::Sync2 => 2,
+            // Nothing but SYNCs means anything before the handshake; never answer.
+            _ => return,
+        };
+        if number != self.next_sync {
+            Counters::bump(&stats.out_of_sequence_syncs);
+        }
+        if number < 2 {
+            out.push(ServerPacket::SyncEcho(number).to_packet());
+            self.next_sync = number + 1;
+            return;
+        }
+        out.push(ServerPacket::SyncReply(self.identity.clone()).to_packet());
+        self.phase = Phase::Connected;
+        Counters::bump(&stats.handshakes);
+        // A new session: odometry from zero, the model's own limits, no motion left over.
+        if let Ok(robot) = world.robot_mut(self.robot) {
+            robot.reset_odometry();
+            robot.stop();
+            let limits = robot.model().limits;
+            robot.set_limits(limits).ok();
+        }
+    }
+
+    fn on_command(
+        &mut self,
+        command: Command,
+        world: &mut World,
+        now: Instant,
+        stats: &Counters,
+        out: &mut Vec<Packet>,
+    ) -> Flow {
+        let Ok(robot) = world.robot_mut(self.robot) else {
+            return Flow::Close;
+        };
+        let diff_conv = robot.model().conversion.diff;
+        let mm = |v: i32| f64::from(v) / 1000.0;
+        let rad = |v: i32| f64::from(v).to_radians();
+        // Motion set-points are ignored while the motors are disabled, as on ARCOS.
+        let drive = self.motors;
+        // Every value reaching dsh-sim here is finite (it came from a 16- or 32-bit integer),
+        // so its "not finite" errors cannot occur; `.ok()` keeps the session going regardless.
+        match command {
+            Command::Sync0 | Command::Sync1 | Command::Sync2 | Command::Pulse => {}
+            Command::Open(_) => {
+                if !self.open {
+                    self.open = true;
+                    self.next_sip = now;
+                    // Only readings taken from now on are fresh for this client.
+                    robot.fresh_sonar(&mut self.cursor);
+                }
+            }
+            Command::Close(_) => {
+                robot.stop();
+                self.motors = false;
+                self.open = false;
+                return Flow::Close;
+            }
+            Command::Enable(on) => {
+                self.motors = on;
+                if !on {
+                    robot.stop();
+                }
+            }
+            Command::SetV(v) => update_limits(robot, |l, m| {
+                l.max_trans_vel = positive(mm(v)).min(m.max_trans_vel)
+            }),
+            Command::SetRv(v) => update_limits(robot, |l, m| {
+                l.max_rot_vel = positive(rad(v)).min(m.max_rot_vel)
+            }),
+            Command::SetA(a) => update_limits(robot, |l, _| match a.signum() {
+                1 => l.trans_accel = mm(a),
+                -1 => l.trans_decel = -mm(a),
+                _ => {}
+            }),
+            Command::SetRa(a) => update_limits(robot, |l, _| match a.signum() {
+                1 => l.rot_accel = rad(a),
+                -1 => l.rot_decel = -rad(a),
+                _ => {}
+            }),
+            Command::SetO => robot.reset_odometry(),
+            Command::Vel(v) if drive => robot.set_trans_velocity(mm(v)).unwrap_or(()),
+            Command::RVel(w) | Command::Rotate(w) if drive => {
+                robot.set_rot_velocity(rad(w)).unwrap_or(())
+            }
+            Command::Vel2 { left, right } if drive => {
+                let (v, w) = vel2_to_si(left, right, diff_conv);
+                robot.set_velocity(v, w).unwrap_or(());
+            }
+            Command::Head(deg) if drive => robot.set_heading(rad(deg)).unwrap_or(()),
+            Command::DHead(deg) if drive => robot.turn_by(rad(deg)).unwrap_or(()),
+            Command::Move(d) if drive => robot.move_by(mm(d)).unwrap_or(()),
+            Command::Vel(_)
+            | Command::RVel(_)
+            | Command::Rotate(_)
+            | Command::Vel2 { .. }
+            | Command::Head(_)
+            | Command::DHead(_)
+            | Command::Move(_) => {}
+            Command::Stop | Command::EStop => robot.stop(),
+            Command::Sonar(on) => self.sonar = on != 0,
+            Command::Config(_) => out.push(self.config_packet(world)),
+            Command::SimSetPose { x_mm, y_mm, th_deg } => {
+                let pose = Pose::new(
+                    f64::from(x_mm) / 1000.0,
+                    f64::from(y_mm) / 1000.0,
+                    rad(th_deg),
+                );
+                world.teleport(self.robot, pose).unwrap_or(());
+            }
+            Command::SimReset => world.reset_robot(self.robot).unwrap_or(()),
+            Command::LrfEnable { mode, via } => {
+                self.laser.mode = mode;
+                self.laser_via(via);
+            }
+            Command::LrfFovStart { deg, .. } => self.laser.start_deg = f64::from(deg),
+            Command::LrfFovEnd { deg, .. } => self.laser.end_deg = f64::from(deg),
+            Command::LrfRes { centideg, .. } => {
+                self.laser.increment_deg = f64::from(centideg) / 100.0
+            }
+            Command::Unknown { .. } => Counters::bump(&stats.unknown_commands),
+        }
+        Flow::Continue
+    }
+
+    /// Only laser 0 exists; a request for another index is ignored.
+    fn laser_via(&mut self, via: LrfVia) {
+        if let LrfVia::Sim { index: Some(i) } = via
+            && i != 0
+        {
+            self.laser.mode = 0;
+        }
+    }
+
+    fn restore(&self, world: &mut World, trans: TransCommand, rot: RotCommand) {
+        let Ok(robot) = world.robot_mut(self.robot) else {
+            return;
+        };
+        match trans {
+            TransCommand::Velocity(v) => robot.set_trans_velocity(v),
+            TransCommand::Distance(d) => robot.move_by(d),
+        }
+        .unwrap_or(());
+        match rot {
+            RotCommand::Velocity(w) => robot.set_rot_velocity(w),
+            RotCommand::Heading(h) => robot.set_heading(h),
+        }
+        .unwrap_or(());
+    }
+
+    /// The CONFIGpac: MobileSim's values with this robot's model, name and current limits.
+    fn config_packet(&self, world: &World) -> Packet {
+        let mut config = ConfigPac::mobilesim();
+        config.robot_type = self.identity.class.clone();
+        config.robot_subtype = self.identity.subclass.clone();
+        config.name = self.identity.name.clone();
+        config.sip_cycle_ms = u8::try_from(self.sip_cycle.as_millis()).unwrap_or(u8::MAX);
+        config.watchdog_ms = self
+            .watchdog
+            .map_or(0, |w| u16::try_from(w.as_millis()).unwrap_or(u16::MAX));
+        config.front_bumps = 5;
+        config.rear_bumps = 5;
+        if let Ok(robot) = world.robot(self.robot) {
+            let l = robot.limits();
+            let units = |v: f64| v.round().clamp(0.0, 65535.0) as u16;
+            config.trans_vel_max = units(l.max_trans_vel * 1000.0);
+            config.trans_accel = units(l.trans_accel * 1000.0);
+            config.trans_decel = units(l.trans_decel * 1000.0);
+            config.rot_vel_max = units(l.max_rot_vel.to_degrees());
+            config.rot_accel = units(l.rot_accel.to_degrees());
+            config.rot_decel = units(l.rot_decel.to_degrees());
+        }
+        config.to_packet()
+    }
+
+    /// Time-driven work: the watchdog, then the SIP (and the laser scan right after it).
+    pub(crate) fn on_tick(
+        &mut self,
+        world: &mut World,
+        now: Instant,
+        stats: &Counters,
+        out: &mut Vec<Packet>,
+    ) {
+        if !self.open {
+            return;
+        }
+        if let Some(limit) = self.watchdog
+            && self.held.is_none()
+            && now.duration_since(self.last_packet) > limit
+            && let Ok(robot) = world.robot_mut(self.robot)
+        {
+            self.held = Some(robot.commands());
+            robot.stop();
+            Counters::bump(&stats.watchdog_stops);
+        }
+        if now < self.next_sip {
+            return;
+        }
+        // Keep the 100 ms rhythm, but do not burst to catch up after a stall.
+        self.next_sip += self.sip_cycle;
+        if self.next_sip <= now {
+            self.next_sip = now + self.sip_cycle;
+        }
+        let Ok(robot) = world.robot(self.robot) else {
+            return;
+        };
+        let fresh = robot.fresh_sonar(&mut self.cursor);
+        let flags = SipFlags {
+            motors: self.motors,
+            sonar: self.sonar,
+        };
+        out.push(build_sip(robot, flags, &fresh).to_packet());
+        Counters::bump(&stats.sips_sent);
+        let sent = self.laser_packets(world, out);
+        Counters::add(&stats.laser_packets_sent, sent);
+    }
+
+    fn laser_packets(&mut self, world: &World, out: &mut Vec<Packet>) -> u64 {
+        if !matches!(self.laser.mode, 1 | 2) {
+            return 0;
+        }
+        let (config, first, count) = self.laser.plan();
+        let Ok(robot) = world.robot(self.robot) else {
+            return 0;
+        };
+        let Ok(scan) = world.laser_scan(self.robot, &config) else {
+            return 0;
+        };
+        let pose = robot.pose();
+        let moved = self.last_scan_pose != Some(pose);
+        self.last_scan_pose = Some(pose);
+        let format = if self.laser.mode == 2 {
+            LaserFormat::Extended {
+                laser_index: 0,
+                moved,
+            }
+        } else {
+            let odometry = robot.odometry();
+            let clamp = |v: f64| v.round().clamp(-32768.0, 32767.0) as i16;
+            LaserFormat::Old {
+                x: clamp(odometry.x * 1000.0),
+                y: clamp(odometry.y * 1000.0),
+                th: clamp(odometry.theta.to_degrees()),
+            }
+        };
+        let readings: Vec<LaserReading> = scan
+            .ranges
+            .iter()
+            .skip(first)
+            .take(count)
+            .map(|r| LaserReading {
+                range_mm: (r * 1000.0).round().clamp(0.0, 65535.0) as u16,
+                reflectance: 0,
+            })
+            .collect();
+        let packets = LaserPacket::split_scan(format, &readings);
+        let n = packets.len() as u64;
+        out.extend(packets.iter().map(LaserPacket::to_packet));
+        n
+    }
+
+    /// The client has gone: leave the robot stopped.
+    pub(crate) fn end(&mut self, world: &mut World) {
+        if let Ok(robot) = world.robot_mut(self.robot) {
+            robot.stop();
+        }
+        self.open = false;
+    }
+}
+
+/// A limit must stay positive for dsh-sim; 0 or less becomes a tiny positive value.
+fn positive(v: f64) -> f64 {
+    v.max(1e-3)
+}
+
+/// Applies `f` to the robot's limits, with the model's own limits as the ceiling.
+fn update_limits(robot: &mut dsh_sim::Robot, f: impl FnOnce(&mut MotionLimits, &MotionLimits)) {
+    let ceiling = robot.model().limits;
+    let mut limits = robot.limits();
+    f(&mut limits, &ceiling);
+    robot.set_limits(limits).unwrap_or(());
+}
