@@ -57,17 +57,16 @@ impl BumperRing {
     /// obstacle.
     pub(crate) fn pressed(&self, pose: &Pose, mut touches: impl FnMut(&[Vec2]) -> bool) -> Bumpers {
         let mut out = Bumpers::default();
-        let envelope: Vec<Vec2> = self
-            .envelope
-            .iter()
-            .map(|p| pose.transform_point(*p))
-            .collect();
+        let envelope: Vec<Vec2> = pose.transform_points(&self.envelope).collect();
         if !touches(&envelope) {
             return out;
         }
         for (k, pieces) in self.segments.iter().enumerate() {
             let hit = pieces.iter().any(|q| {
-                let world = q.map(|p| pose.transform_point(p));
+                let mut world = [Vec2::default(); 4];
+                for (w, p) in world.iter_mut().zip(pose.transform_points(q)) {
+                    *w = p;
+                }
                 touches(&world)
             });
             if hit {

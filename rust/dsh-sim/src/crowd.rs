@@ -1,7 +1,7 @@
 //! The robots as obstacles: their world-frame bodies in a grid rebuilt once per step, with boxes
 //! padded by how far each robot can move in that step, so later moves within the step stay inside.
 
-use crate::geometry::{Aabb, Pose, Vec2, convex_overlap, ray_convex_hit};
+use crate::geometry::{Aabb, Pose, Vec2, bounding_circle, convex_overlap, ray_convex_hit};
 use crate::grid::Grid;
 
 /// Grid cell size for robots: about one robot diameter.
@@ -11,14 +11,19 @@ const CELL: f64 = 0.6;
 #[derive(Clone, Debug)]
 pub(crate) struct Crowd {
     bodies: Vec<Vec<Vec2>>,
+    /// Bounding circle of each body, for cheap rejection before the exact tests.
+    circles: Vec<(Vec2, f64)>,
     grid: Grid,
+    brute_force: bool,
 }
 
 impl Crowd {
     pub(crate) fn empty() -> Self {
         Self {
             bodies: Vec::new(),
+            circles: Vec::new(),
             grid: Grid::build(&[], CELL, |_, _| true),
+            brute_force: false,
         }
     }
 
@@ -28,13 +33,11 @@ impl Crowd {
         let mut boxes = Vec::new();
         let mut n = 0;
         for (pose, body, reach) in robots {
-            if n < self.bodies.len() {
-                set_world_body(&mut self.bodies[n], &pose, body);
-            } else {
-                let mut b = Vec::new();
-                set_world_body(&mut b, &pose, body);
-                self.bodies.push(b);
+            if n == self.bodies.len() {
+                self.bodies.push(Vec::new());
+                self.circles.push((Vec2::default(), 0.0));
             }
+            self.update(n, &pose, body);
             let c = pose.position();
             boxes.push(Aabb {
                 min: c - Vec2::new(reach, reach),
@@ -43,13 +46,23 @@ impl Crowd {
             n += 1;
         }
         self.bodies.truncate(n);
+        self.circles.truncate(n);
         self.grid = Grid::build(&boxes, CELL, |_, _| true);
+        self.grid.set_brute_force(self.brute_force);
+    }
+
+    /// Switches between the grid and a loop over every robot (the benchmark baseline).
+    pub(crate) fn set_brute_force(&mut self, on: bool) {
+        self.brute_force = on;
+        self.grid.set_brute_force(on);
     }
 
     /// Moves robot `i`'s body to `pose` (which must be within the reach given at rebuild).
     pub(crate) fn update(&mut self, i: usize, pose: &Pose, body: &[Vec2]) {
-        if let Some(b) = self.bodies.get_mut(i) {
-            set_world_body(b, pose, body);
+        if let (Some(b), Some(c)) = (self.bodies.get_mut(i), self.circles.get_mut(i)) {
+            b.clear();
+            b.extend(pose.transform_points(body));
+            *c = bounding_circle(b);
         }
     }
 
@@ -62,7 +75,10 @@ impl Crowd {
         exclude: Option<usize>,
     ) -> Option<(usize, f64)> {
         self.grid.cast(origin, dir, max_t, |i| {
-            if Some(i) == exclude {
+            let (c, r) = self.circles[i];
+            let off = c - origin;
+            // Skip bodies whose bounding circle the ray's line misses or that lie behind.
+            if Some(i) == exclude || off.cross(dir).abs() > r || off.dot(dir) < -r {
                 None
             } else {
                 ray_convex_hit(&self.bodies[i], origin, dir, max_t)
@@ -73,18 +89,16 @@ impl Crowd {
     /// True when `poly` meets the body of a robot other than `exclude`.
     pub(crate) fn overlaps(&self, poly: &[Vec2], exclude: usize) -> bool {
         let bounds = Aabb::from_points(poly);
+        let (centre, radius) = bounding_circle(poly);
         let mut hit = false;
         self.grid.query(&bounds, |i| {
             if !hit && i != exclude {
-                hit = convex_overlap(poly, &self.bodies[i]);
+                let (c, r) = self.circles[i];
+                let d = c - centre;
+                hit = d.dot(d) <= (r + radius) * (r + radius)
+                    && convex_overlap(poly, &self.bodies[i]);
             }
         });
         hit
     }
-}
-
-/// Writes `body` placed at `pose` into `out`.
-pub(crate) fn set_world_body(out: &mut Vec<Vec2>, pose: &Pose, body: &[Vec2]) {
-    out.clear();
-    out.extend(body.iter().map(|p| pose.transform_point(*p)));
 }

@@ -106,6 +106,19 @@ impl Pose {
         self.position() + p.rotated(self.theta)
     }
 
+    /// Maps many points given in this pose's frame into the parent frame, computing the
+    /// rotation once.
+    pub fn transform_points<'a>(
+        &self,
+        points: impl IntoIterator<Item = &'a Vec2>,
+    ) -> impl Iterator<Item = Vec2> {
+        let (s, c) = self.theta.sin_cos();
+        let origin = self.position();
+        points
+            .into_iter()
+            .map(move |p| origin + Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y))
+    }
+
     /// Composes `self` with a pose given in its frame (e.g. a sensor mount).
     pub fn compose(&self, local: &Pose) -> Pose {
         let p = self.transform_point(local.position());
@@ -254,6 +267,18 @@ impl Aabb {
         }
         Some((t0, t1))
     }
+}
+
+/// The centroid of `points` and the largest distance from it: a circle holding them all.
+pub fn bounding_circle(points: &[Vec2]) -> (Vec2, f64) {
+    let n = points.len().max(1) as f64;
+    let sum = points.iter().fold(Vec2::default(), |a, p| a + *p);
+    let c = sum * (1.0 / n);
+    let r2 = points
+        .iter()
+        .map(|p| (*p - c).dot(*p - c))
+        .fold(0.0, f64::max);
+    (c, r2.sqrt())
 }
 
 /// True when two convex polygons (vertices in counter-clockwise order; a segment may be given as

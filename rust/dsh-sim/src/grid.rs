@@ -16,6 +16,9 @@ pub struct Grid {
     /// Cell `c` holds `items[starts[c]..starts[c + 1]]` (compressed rows).
     starts: Vec<u32>,
     items: Vec<u32>,
+    item_count: usize,
+    /// Benchmark baseline: ignore the cells and visit every item.
+    brute_force: bool,
 }
 
 impl Grid {
@@ -49,6 +52,8 @@ impl Grid {
             ny,
             starts: vec![0; nx * ny + 1],
             items: Vec::new(),
+            item_count: boxes.len(),
+            brute_force: false,
         };
         // Two passes (count, then fill) so the buckets are one flat array.
         let mut counts = vec![0_u32; nx * ny];
@@ -122,8 +127,18 @@ impl Grid {
         &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
     }
 
+    /// Switches to visiting every item on every query and cast: the baseline the grid is
+    /// measured against.
+    pub fn set_brute_force(&mut self, on: bool) {
+        self.brute_force = on;
+    }
+
     /// Calls `f` with every item listed in a cell that `b` meets (an item may come more than once).
     pub fn query(&self, b: &Aabb, mut f: impl FnMut(usize)) {
+        if self.brute_force {
+            (0..self.item_count).for_each(f);
+            return;
+        }
         let Some((x0, y0, x1, y1)) = self.cell_range(b) else {
             return;
         };
@@ -145,6 +160,11 @@ impl Grid {
         max_t: f64,
         mut hit: impl FnMut(usize) -> Option<f64>,
     ) -> Option<(usize, f64)> {
+        if self.brute_force {
+            return (0..self.item_count)
+                .filter_map(|i| hit(i).filter(|t| *t <= max_t).map(|t| (i, t)))
+                .reduce(|a, b| if b.1 < a.1 { b } else { a });
+        }
         let (t0, t1) = self.bounds.clip_ray(origin, dir, max_t)?;
         let p = origin + dir * t0;
         let (mut cx, mut cy) = (

@@ -1,7 +1,7 @@
 //! The static world as the sensors and the collision test see it: map lines, solid boxes and
 //! (optionally) DATA points, as segments in a uniform grid, each with a camera colour.
 
-use crate::geometry::{Aabb, Segment, Vec2, convex_overlap};
+use crate::geometry::{Aabb, Segment, Vec2, bounding_circle, convex_overlap};
 use crate::grid::{Grid, segment_meets_box};
 use crate::map::Map;
 
@@ -66,34 +66,25 @@ impl Scene {
         })
     }
 
-    /// The same answer as `cast`, by testing every segment: the baseline the grid is measured
-    /// against.
-    pub(crate) fn cast_brute_force(
-        &self,
-        origin: Vec2,
-        dir: Vec2,
-        max_t: f64,
-    ) -> Option<(usize, f64)> {
-        let mut best: Option<(usize, f64)> = None;
-        for (i, s) in self.segments.iter().enumerate() {
-            if let Some(t) = s.ray_hit(origin, dir)
-                && t <= max_t
-                && best.is_none_or(|(_, b)| t < b)
-            {
-                best = Some((i, t));
-            }
-        }
-        best
+    /// Switches between the grid and a loop over every segment (the benchmark baseline).
+    pub(crate) fn set_brute_force(&mut self, on: bool) {
+        self.grid.set_brute_force(on);
     }
 
     /// True when the convex polygon `poly` meets any segment.
     pub(crate) fn overlaps(&self, poly: &[Vec2]) -> bool {
         let bounds = Aabb::from_points(poly);
+        let (centre, radius) = bounding_circle(poly);
         let mut hit = false;
         self.grid.query(&bounds, |i| {
             if !hit {
                 let s = &self.segments[i];
-                hit = s.aabb().overlaps(&bounds) && convex_overlap(poly, &[s.a, s.b]);
+                // Cheap rejections first; the separating-axis test is the costly part.
+                let near = s.aabb().overlaps(&bounds) && {
+                    let d = s.closest_point(centre) - centre;
+                    d.dot(d) <= radius * radius
+                };
+                hit = near && convex_overlap(poly, &[s.a, s.b]);
             }
         });
         hit

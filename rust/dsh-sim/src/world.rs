@@ -266,8 +266,8 @@ impl World {
         // A stack buffer: this runs several times per robot per step.
         let mut buf = [Vec2::default(); MAX_BODY_VERTICES];
         let n = model_body.len().min(MAX_BODY_VERTICES);
-        for (b, p) in buf.iter_mut().zip(model_body) {
-            *b = pose.transform_point(*p);
+        for (b, p) in buf.iter_mut().zip(pose.transform_points(model_body)) {
+            *b = p;
         }
         let body = &buf[..n];
         self.scene.overlaps(body) || self.crowd.overlaps(body, i)
@@ -392,24 +392,11 @@ impl World {
         }
     }
 
-    /// The wall-only cast by a loop over every segment: the brute-force baseline of the benchmark.
-    pub fn cast_ray_brute_force(&self, origin: Vec2, dir: Vec2, max_range: f64) -> Option<RayHit> {
-        self.scene
-            .cast_brute_force(origin, dir, max_range)
-            .map(|(s, t)| RayHit {
-                distance: t,
-                target: HitTarget::Wall(s),
-            })
-    }
-
-    /// The wall-only cast through the grid (the fast path the sensors use for walls).
-    pub fn cast_ray_walls(&self, origin: Vec2, dir: Vec2, max_range: f64) -> Option<RayHit> {
-        self.scene
-            .cast(origin, dir, max_range)
-            .map(|(s, t)| RayHit {
-                distance: t,
-                target: HitTarget::Wall(s),
-            })
+    /// Switches every ray cast and collision test between the grids (the default) and loops
+    /// over all segments and robots: the baseline the benchmark prints beside the fast path.
+    pub fn set_brute_force(&mut self, on: bool) {
+        self.scene.set_brute_force(on);
+        self.crowd.set_brute_force(on);
     }
 
     pub(crate) fn scene(&self) -> &Scene {
