@@ -114,6 +114,7 @@ pub(crate) fn serve_client(
     session.end(&mut lock(&shared.world));
     decoder.flush_partial();
     stats.add_decoder(decoder.stats(), &mut seen);
+    shared.busy[robot.0].store(false, Ordering::Release);
     stream.shutdown(Shutdown::Both).ok();
     info!("robot {}: {peer} left ({reason})", robot.0);
 }

@@ -28,6 +28,9 @@ pub(crate) struct Shared {
     pub(crate) world: Arc<Mutex<World>>,
     pub(crate) config: PortConfig,
     pub(crate) stats: Vec<Counters>,
+    /// Per robot: a session holds it. Cleared by the session before it closes its socket, so a
+    /// client that saw the close can reconnect at once.
+    pub(crate) busy: Vec<AtomicBool>,
     pub(crate) stop: AtomicBool,
 }
 
@@ -85,6 +88,7 @@ impl PioneerPort {
         let shared = Arc::new(Shared {
             world: Arc::new(Mutex::new(world)),
             stats: (0..robots).map(|_| Counters::default()).collect(),
+            busy: (0..robots).map(|_| AtomicBool::new(false)).collect(),
             config,
             stop: AtomicBool::new(false),
         });
@@ -165,7 +169,7 @@ fn accept_loop(listener: TcpListener, robot: RobotId, subclass: String, shared: 
                 continue;
             }
         };
-        if session.as_ref().is_some_and(|s| !s.is_finished()) {
+        if shared.busy[robot.0].load(Ordering::Acquire) {
             Counters::bump(&stats.refused);
             info!("robot {}: refused {peer}, a client is connected", robot.0);
             continue;
@@ -176,15 +180,19 @@ fn accept_loop(listener: TcpListener, robot: RobotId, subclass: String, shared: 
         if stream.set_nonblocking(false).is_err() {
             continue;
         }
+        shared.busy[robot.0].store(true, Ordering::Release);
         Counters::bump(&stats.connections);
         info!("robot {}: client {peer} connected", robot.0);
-        let (shared, subclass) = (Arc::clone(&shared), subclass.clone());
+        let (for_client, subclass) = (Arc::clone(&shared), subclass.clone());
         let spawned = thread::Builder::new()
             .name(format!("dsh-pioneer-{}-client", robot.0))
-            .spawn(move || serve_client(stream, robot, subclass, shared));
+            .spawn(move || serve_client(stream, robot, subclass, for_client));
         match spawned {
             Ok(handle) => session = Some(handle),
-            Err(e) => info!("robot {}: cannot start a session: {e}", robot.0),
+            Err(e) => {
+                shared.busy[robot.0].store(false, Ordering::Release);
+                info!("robot {}: cannot start a session: {e}", robot.0);
+            }
         }
     }
     if let Some(s) = session {
