@@ -12,6 +12,13 @@ macro_rules! counters {
             $( $(#[$doc])* pub $name: u64, )*
         }
 
+        impl PortStats {
+            /// Every counter with its name, in declaration order (for bindings and logs).
+            pub fn named(&self) -> Vec<(&'static str, u64)> {
+                vec![$( (stringify!($name), self.$name), )*]
+            }
+        }
+
         /// The live counters behind [`PortStats`].
         #[derive(Debug, Default)]
         pub(crate) struct Counters {
