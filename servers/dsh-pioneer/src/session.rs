@@ -100,6 +100,10 @@ impl Session {
         out: &mut Vec<Packet>,
     ) -> Flow {
         self.last_packet = now;
+        // Any packet, even one with a useless argument, is traffic: it ends a watchdog stop.
+        if let Some((trans, rot)) = self.held.take() {
+            self.restore(world, trans, rot);
+        }
         let command = match Command::from_packet(packet, self.phase) {
             Ok(command) => command,
             Err(_) => {
@@ -110,9 +114,6 @@ impl Session {
         if self.phase == Phase::Sync {
             self.on_sync(&command, world, stats, out);
             return Flow::Continue;
-        }
-        if let Some((trans, rot)) = self.held.take() {
-            self.restore(world, trans, rot);
         }
         self.on_command(command, world, now, stats, out)
     }
