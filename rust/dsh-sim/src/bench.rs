@@ -24,6 +24,8 @@ pub struct BenchOptions {
     pub budget: f64,
     /// Robot counts for the stepping benchmark.
     pub robot_counts: Vec<usize>,
+    /// Step lengths (s) for the stepping benchmark: the default 10 ms and MobileSim's 100 ms.
+    pub step_lengths: Vec<f64>,
 }
 
 impl Default for BenchOptions {
@@ -32,11 +34,12 @@ impl Default for BenchOptions {
             map: None,
             budget: 1.0,
             robot_counts: vec![1, 100, 1000],
+            step_lengths: vec![0.01, 0.1],
         }
     }
 }
 
-/// Sonar-style ray casts (16 discs at random free-space poses, 5 m) on one world.
+/// Sonar-style ray casts (16 discs at random poses in the map's bounds, 5 m) on one world.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RayFigures {
     /// Which world ("default office" or the map path).
@@ -47,6 +50,8 @@ pub struct RayFigures {
     pub rays_per_s: f64,
     /// Rays per second testing every segment.
     pub brute_rays_per_s: f64,
+    /// Rays per second through parry2d's BVH over the same segments (a `Polyline`), for scale.
+    pub parry_bvh_rays_per_s: f64,
     /// Rays where the two methods disagreed (should be 0).
     pub mismatches: u64,
 }
@@ -69,6 +74,8 @@ pub struct StepFigures {
 /// Camera rendering.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CameraFigures {
+    /// Which world.
+    pub world: String,
     /// Image width (pixels).
     pub width: usize,
     /// Image height (pixels).
@@ -86,8 +93,8 @@ pub struct BenchReport {
     pub rays: Vec<RayFigures>,
     /// Stepping, one entry per robot count.
     pub steps: Vec<StepFigures>,
-    /// Camera.
-    pub camera: CameraFigures,
+    /// Camera, default world first.
+    pub cameras: Vec<CameraFigures>,
 }
 
 /// Runs the whole benchmark. Fails only if the extra map cannot be loaded.
@@ -97,28 +104,34 @@ pub fn run(options: &BenchOptions) -> Result<BenchReport, MapError> {
     } else {
         1.0
     };
-    let mut rays = vec![ray_figures(
-        "default office",
+    let mut worlds = vec![(
+        "default office".to_string(),
         World::office(WorldConfig::default()),
-        budget,
     )];
     if let Some(path) = &options.map {
-        let map = load_map(path)?;
-        rays.push(ray_figures(
-            &path.display().to_string(),
-            World::new(map, WorldConfig::default()),
-            budget,
+        worlds.push((
+            path.display().to_string(),
+            World::new(load_map(path)?, WorldConfig::default()),
         ));
     }
-    let steps = options
-        .robot_counts
-        .iter()
-        .map(|&n| step_figures(n, budget))
+    let rays = worlds
+        .iter_mut()
+        .map(|(name, world)| ray_figures(name, world, budget))
         .collect();
+    let cameras = worlds
+        .iter_mut()
+        .map(|(name, world)| camera_figures(name, world, budget))
+        .collect();
+    let mut steps = Vec::new();
+    for &dt in &options.step_lengths {
+        for &n in &options.robot_counts {
+            steps.push(step_figures(n, dt, budget));
+        }
+    }
     Ok(BenchReport {
         rays,
         steps,
-        camera: camera_figures(budget),
+        cameras,
     })
 }
 
@@ -136,8 +149,8 @@ fn rate(seconds: f64, mut batch: impl FnMut() -> u64) -> f64 {
     }
 }
 
-fn ray_figures(name: &str, mut world: World, budget: f64) -> RayFigures {
-    let probes = sonar_probes(&world, 2000);
+fn ray_figures(name: &str, world: &mut World, budget: f64) -> RayFigures {
+    let probes = sonar_probes(world, 2000);
     let mut mismatches = 0;
     for &(o, d) in &probes {
         let fast = world.cast_ray(o, d, 5.0, None).map(|h| h.distance);
@@ -158,16 +171,44 @@ fn ray_figures(name: &str, mut world: World, budget: f64) -> RayFigures {
             probes.len() as u64
         })
     };
-    let rays_per_s = measure(&world, budget);
+    let rays_per_s = measure(world, budget);
     world.set_brute_force(true);
-    let brute_rays_per_s = measure(&world, budget / 5.0);
+    let brute_rays_per_s = measure(world, budget / 5.0);
+    world.set_brute_force(false);
+    let parry_bvh_rays_per_s = parry_rate(world, &probes, budget / 5.0);
     RayFigures {
         world: name.to_string(),
         segments: world.segment_count(),
         rays_per_s,
         brute_rays_per_s,
+        parry_bvh_rays_per_s,
         mismatches,
     }
+}
+
+/// The same probes through a parry2d `Polyline` (its BVH over disjoint segments, f32).
+fn parry_rate(world: &World, probes: &[(Vec2, Vec2)], seconds: f64) -> f64 {
+    use parry2d::math::Vector;
+    use parry2d::query::{Ray, RayCast};
+    let segments = &world.scene().segments;
+    if segments.is_empty() {
+        return 0.0;
+    }
+    let v = |p: Vec2| Vector::new(p.x as f32, p.y as f32);
+    let vertices = segments.iter().flat_map(|s| [v(s.a), v(s.b)]).collect();
+    let indices = (0..segments.len() as u32)
+        .map(|i| [2 * i, 2 * i + 1])
+        .collect();
+    let polyline = parry2d::shape::Polyline::new(vertices, Some(indices));
+    let rays: Vec<Ray> = probes.iter().map(|&(o, d)| Ray::new(v(o), v(d))).collect();
+    rate(seconds, || {
+        let hits = rays
+            .iter()
+            .filter(|r| polyline.cast_local_ray(r, 5.0, true).is_some())
+            .count();
+        std::hint::black_box(hits);
+        rays.len() as u64
+    })
 }
 
 /// `poses` random poses inside the map's bounds, 16 P2-DX sonar rays each.
@@ -225,11 +266,17 @@ fn office_campus(nx: usize, ny: usize) -> Map {
 }
 
 /// A world with `n` robots at random free poses (seeded).
-fn crowded_world(n: usize) -> World {
+fn crowded_world(n: usize, dt: f64) -> World {
     let tiles = n.div_ceil(150).max(1);
     let nx = (tiles as f64).sqrt().ceil() as usize;
     let ny = tiles.div_ceil(nx);
-    let mut world = World::new(office_campus(nx, ny), WorldConfig::default());
+    let mut world = World::new(
+        office_campus(nx, ny),
+        WorldConfig {
+            dt,
+            ..Default::default()
+        },
+    );
     let b = world.map().bounds();
     let model = RobotModel::default();
     let mut rng = Rng::new(2);
@@ -259,11 +306,16 @@ fn crowded_world(n: usize) -> World {
     world
 }
 
-/// A wander controller: go ahead, turn away when the front discs see something near.
+/// A wander controller: go ahead, turn away when the front discs see something near, back off
+/// when stalled.
 fn wander(world: &mut World) {
     for i in 0..world.robot_count() {
         let id = RobotId(i);
         let Ok(r) = world.robot(id) else { continue };
+        if r.stall().any() {
+            let _ = world.set_velocity(id, -0.1, 0.8);
+            continue;
+        }
         let s = r.sonar();
         let near = |k: usize| s.get(k).copied().flatten().is_some_and(|x| x.range < 0.7);
         let (v, w) = if near(2) || near(3) {
@@ -277,8 +329,8 @@ fn wander(world: &mut World) {
     }
 }
 
-fn step_figures(n: usize, budget: f64) -> StepFigures {
-    let mut world = crowded_world(n);
+fn step_figures(n: usize, dt: f64, budget: f64) -> StepFigures {
+    let mut world = crowded_world(n, dt);
     let robots = world.robot_count();
     let dt = world.dt();
     for _ in 0..10 {
@@ -304,30 +356,36 @@ fn step_figures(n: usize, budget: f64) -> StepFigures {
     }
 }
 
-fn camera_figures(budget: f64) -> CameraFigures {
-    let mut world = World::office(WorldConfig::default());
+fn camera_figures(name: &str, world: &mut World, budget: f64) -> CameraFigures {
     let config = CameraConfig::default();
-    let ids: Vec<RobotId> = [(1.5, 6.0, 0.0), (9.5, 8.0, 1.57), (12.0, 3.0, 2.5)]
+    // Three views from free poses, so the figure does not hinge on one lucky view.
+    let probes = sonar_probes(world, 64);
+    let id = world
+        .add_robot(RobotModel::default(), Pose::default())
+        .unwrap_or(RobotId(0));
+    let poses: Vec<Pose> = probes
         .iter()
-        .filter_map(|&(x, y, t)| {
-            world
-                .add_robot(RobotModel::default(), Pose::new(x, y, t))
-                .ok()
-        })
+        .step_by(16)
+        .map(|(o, d)| Pose::new(o.x, o.y, d.y.atan2(d.x)))
+        .filter(|p| !world.scene().overlaps(&world.body_polygon(id, p)))
+        .take(3)
         .collect();
     let mut image = Image::default();
-    let mut measure = |world: &World, seconds: f64| {
+    let mut measure = |world: &mut World, seconds: f64| {
         rate(seconds, || {
-            for id in &ids {
-                let _ = world.render_camera(*id, &config, &mut image);
+            for p in &poses {
+                let _ = world.teleport(id, *p);
+                let _ = world.render_camera(id, &config, &mut image);
             }
-            ids.len() as u64
+            poses.len().max(1) as u64
         })
     };
-    let frames_per_s = measure(&world, budget);
+    let frames_per_s = measure(world, budget);
     world.set_brute_force(true);
-    let brute_frames_per_s = measure(&world, budget / 5.0);
+    let brute_frames_per_s = measure(world, budget / 5.0);
+    world.set_brute_force(false);
     CameraFigures {
+        world: name.to_string(),
         width: config.width,
         height: config.height,
         frames_per_s,
@@ -352,12 +410,13 @@ impl fmt::Display for BenchReport {
         for r in &self.rays {
             writeln!(
                 f,
-                "  {:<40} {:>6} segments  {:>12.0} rays/s  brute {:>12.0} rays/s  x{:.1}  mismatches {}",
+                "  {:<40} {:>6} segments  grid {:>10.0} rays/s  brute {:>10.0} rays/s (x{:.1})  parry2d BVH {:>10.0} rays/s  mismatches {}",
                 r.world,
                 r.segments,
                 r.rays_per_s,
                 r.brute_rays_per_s,
                 ratio(r.rays_per_s, r.brute_rays_per_s),
+                r.parry_bvh_rays_per_s,
                 r.mismatches
             )?;
         }
@@ -377,15 +436,19 @@ impl fmt::Display for BenchReport {
                 ratio(s.real_time_factor, s.brute_real_time_factor)
             )?;
         }
-        let c = &self.camera;
-        writeln!(
-            f,
-            "camera {}x{}: {:.0} frames/s  brute {:.0} frames/s  x{:.1}",
-            c.width,
-            c.height,
-            c.frames_per_s,
-            c.brute_frames_per_s,
-            ratio(c.frames_per_s, c.brute_frames_per_s)
-        )
+        writeln!(f, "camera frames, grid vs brute force:")?;
+        for c in &self.cameras {
+            writeln!(
+                f,
+                "  {:<40} {}x{}  {:>8.0} frames/s  brute {:>8.0} frames/s (x{:.1})",
+                c.world,
+                c.width,
+                c.height,
+                c.frames_per_s,
+                c.brute_frames_per_s,
+                ratio(c.frames_per_s, c.brute_frames_per_s)
+            )?;
+        }
+        Ok(())
     }
 }

@@ -27,6 +27,9 @@ pub(crate) const BUMPER_SKIN: f64 = 0.002;
 
 const SEGMENT_WIDTH_DEG: f64 = 27.0;
 
+/// Most envelope vertices handled (a stack buffer; Pioneer bodies have 8).
+pub(crate) const MAX_ENVELOPE: usize = 16;
+
 /// The band pieces (convex quads in the robot frame) of every bumper segment: front 0..5, then
 /// rear 0..5.
 #[derive(Clone, Debug)]
@@ -53,20 +56,23 @@ impl BumperRing {
         Self { segments, envelope }
     }
 
-    /// The pressed segments at `pose`: `touches(quad)` says whether a world-frame quad meets an
-    /// obstacle.
+    /// The body envelope placed at `pose`: only obstacles meeting it can touch a bumper.
+    pub(crate) fn envelope_at(&self, pose: &Pose) -> ([Vec2; MAX_ENVELOPE], usize) {
+        let mut buf = [Vec2::default(); MAX_ENVELOPE];
+        for (b, p) in buf.iter_mut().zip(pose.transform_points(&self.envelope)) {
+            *b = p;
+        }
+        (buf, self.envelope.len().min(MAX_ENVELOPE))
+    }
+
+    /// The pressed segments at `pose`: `touches(quad)` says whether a world-frame bumper quad
+    /// meets an obstacle.
     pub(crate) fn pressed(&self, pose: &Pose, mut touches: impl FnMut(&[Vec2]) -> bool) -> Bumpers {
         let mut out = Bumpers::default();
-        let envelope: Vec<Vec2> = pose.transform_points(&self.envelope).collect();
-        if !touches(&envelope) {
-            return out;
-        }
+        let placement = pose.placement();
         for (k, pieces) in self.segments.iter().enumerate() {
             let hit = pieces.iter().any(|q| {
-                let mut world = [Vec2::default(); 4];
-                for (w, p) in world.iter_mut().zip(pose.transform_points(q)) {
-                    *w = p;
-                }
+                let world = q.map(|p| placement.apply(p));
                 touches(&world)
             });
             if hit {

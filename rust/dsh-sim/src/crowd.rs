@@ -4,8 +4,9 @@
 use crate::geometry::{Aabb, Pose, Vec2, bounding_circle, convex_overlap, ray_convex_hit};
 use crate::grid::Grid;
 
-/// Grid cell size for robots: about one robot diameter.
-const CELL: f64 = 0.6;
+/// Grid cell size for robots: larger than a padded robot box (about 0.65 m), so each box meets
+/// at most four cells.
+const CELL: f64 = 1.0;
 
 /// World-frame robot bodies and a grid over them.
 #[derive(Clone, Debug)]
@@ -27,26 +28,30 @@ impl Crowd {
         }
     }
 
-    /// Rebuilds from `(pose, local body, reach)` per robot, where `reach` bounds the body around
-    /// the pose including this step's motion.
-    pub(crate) fn rebuild<'a>(&mut self, robots: impl Iterator<Item = (Pose, &'a [Vec2], f64)>) {
-        let mut boxes = Vec::new();
+    /// Places every robot's body from `(pose, local body)`, in id order.
+    pub(crate) fn place_all<'a>(&mut self, robots: impl Iterator<Item = (Pose, &'a [Vec2])>) {
         let mut n = 0;
-        for (pose, body, reach) in robots {
+        for (pose, body) in robots {
             if n == self.bodies.len() {
                 self.bodies.push(Vec::new());
                 self.circles.push((Vec2::default(), 0.0));
             }
             self.update(n, &pose, body);
-            let c = pose.position();
-            boxes.push(Aabb {
-                min: c - Vec2::new(reach, reach),
-                max: c + Vec2::new(reach, reach),
-            });
             n += 1;
         }
         self.bodies.truncate(n);
         self.circles.truncate(n);
+    }
+
+    /// Rebuilds the grid from `(position, reach)` per robot, where `reach` bounds the body
+    /// around the position including the coming step's motion.
+    pub(crate) fn regrid(&mut self, robots: impl Iterator<Item = (Vec2, f64)>) {
+        let boxes: Vec<Aabb> = robots
+            .map(|(c, reach)| Aabb {
+                min: c - Vec2::new(reach, reach),
+                max: c + Vec2::new(reach, reach),
+            })
+            .collect();
         self.grid = Grid::build(&boxes, CELL, |_, _| true);
         self.grid.set_brute_force(self.brute_force);
     }
@@ -89,16 +94,32 @@ impl Crowd {
     /// True when `poly` meets the body of a robot other than `exclude`.
     pub(crate) fn overlaps(&self, poly: &[Vec2], exclude: usize) -> bool {
         let bounds = Aabb::from_points(poly);
-        let (centre, radius) = bounding_circle(poly);
+        let circle = bounding_circle(poly);
         let mut hit = false;
         self.grid.query(&bounds, |i| {
-            if !hit && i != exclude {
-                let (c, r) = self.circles[i];
-                let d = c - centre;
-                hit = d.dot(d) <= (r + radius) * (r + radius)
-                    && convex_overlap(poly, &self.bodies[i]);
-            }
+            hit = hit || (i != exclude && self.meets(i, poly, circle))
         });
         hit
+    }
+
+    /// Collects into `out` the robots other than `exclude` whose bodies meet `poly` (each once).
+    pub(crate) fn touching(&self, poly: &[Vec2], exclude: usize, out: &mut Vec<usize>) {
+        let circle = bounding_circle(poly);
+        self.grid.query(&Aabb::from_points(poly), |i| {
+            if i != exclude && !out.contains(&i) && self.meets(i, poly, circle) {
+                out.push(i);
+            }
+        });
+    }
+
+    /// True when robot `i`'s body meets `poly`.
+    pub(crate) fn body_meets(&self, i: usize, poly: &[Vec2]) -> bool {
+        self.meets(i, poly, bounding_circle(poly))
+    }
+
+    fn meets(&self, i: usize, poly: &[Vec2], (centre, radius): (Vec2, f64)) -> bool {
+        let (c, r) = self.circles[i];
+        let d = c - centre;
+        d.dot(d) <= (r + radius) * (r + radius) && convex_overlap(poly, &self.bodies[i])
     }
 }

@@ -112,17 +112,43 @@ impl Pose {
         &self,
         points: impl IntoIterator<Item = &'a Vec2>,
     ) -> impl Iterator<Item = Vec2> {
-        let (s, c) = self.theta.sin_cos();
-        let origin = self.position();
-        points
-            .into_iter()
-            .map(move |p| origin + Vec2::new(c * p.x - s * p.y, s * p.x + c * p.y))
+        let placement = self.placement();
+        points.into_iter().map(move |p| placement.apply(*p))
+    }
+
+    /// This pose as a precomputed rotation and translation, for placing many points.
+    pub fn placement(&self) -> Placement {
+        let (sin, cos) = self.theta.sin_cos();
+        Placement {
+            origin: self.position(),
+            cos,
+            sin,
+        }
     }
 
     /// Composes `self` with a pose given in its frame (e.g. a sensor mount).
     pub fn compose(&self, local: &Pose) -> Pose {
         let p = self.transform_point(local.position());
         Pose::new(p.x, p.y, normalize_angle(self.theta + local.theta))
+    }
+}
+
+/// A pose with its sine and cosine computed, for placing many points.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    origin: Vec2,
+    cos: f64,
+    sin: f64,
+}
+
+impl Placement {
+    /// Maps a point of the posed frame into the parent frame.
+    pub fn apply(&self, p: Vec2) -> Vec2 {
+        self.origin
+            + Vec2::new(
+                self.cos * p.x - self.sin * p.y,
+                self.sin * p.x + self.cos * p.y,
+            )
     }
 }
 
@@ -289,7 +315,9 @@ pub fn convex_overlap(a: &[Vec2], b: &[Vec2]) -> bool {
 
 fn has_separating_edge(edges_of: &[Vec2], other: &[Vec2]) -> bool {
     let n = edges_of.len();
-    (0..n).any(|i| {
+    // A segment's two "edges" share one axis.
+    let distinct = if n == 2 { 1 } else { n };
+    (0..distinct).any(|i| {
         let axis = (edges_of[(i + 1) % n] - edges_of[i]).perp();
         let (amin, amax) = project(edges_of, axis);
         let (bmin, bmax) = project(other, axis);

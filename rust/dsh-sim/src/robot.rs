@@ -40,6 +40,8 @@ pub struct Robot {
     pub(crate) sonar: SonarState,
     pub(crate) bumper_ring: BumperRing,
     pub(crate) rng: Rng,
+    /// The model's bounding radius, cached because every step needs it.
+    pub(crate) radius: f64,
 }
 
 fn finite(what: &'static str, value: f64) -> Result<f64, SimError> {
@@ -62,6 +64,7 @@ impl Robot {
             limits: model.limits,
             sonar: SonarState::new(model.sonar.len()),
             bumper_ring: BumperRing::new(&model.body),
+            radius: model.bounding_radius(),
             model,
             pose,
             start_pose: pose,

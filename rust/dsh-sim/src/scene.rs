@@ -73,21 +73,55 @@ impl Scene {
 
     /// True when the convex polygon `poly` meets any segment.
     pub(crate) fn overlaps(&self, poly: &[Vec2]) -> bool {
-        let bounds = Aabb::from_points(poly);
-        let (centre, radius) = bounding_circle(poly);
+        let probe = Probe::new(poly);
         let mut hit = false;
-        self.grid.query(&bounds, |i| {
-            if !hit {
-                let s = &self.segments[i];
-                // Cheap rejections first; the separating-axis test is the costly part.
-                let near = s.aabb().overlaps(&bounds) && {
-                    let d = s.closest_point(centre) - centre;
-                    d.dot(d) <= radius * radius
-                };
-                hit = near && convex_overlap(poly, &[s.a, s.b]);
+        self.grid
+            .query(&probe.bounds, |i| hit = hit || self.meets(i, &probe));
+        hit
+    }
+
+    /// Collects into `out` the segments that meet `poly` (each once).
+    pub(crate) fn touching(&self, poly: &[Vec2], out: &mut Vec<usize>) {
+        let probe = Probe::new(poly);
+        self.grid.query(&probe.bounds, |i| {
+            if !out.contains(&i) && self.meets(i, &probe) {
+                out.push(i);
             }
         });
-        hit
+    }
+
+    /// True when segment `i` meets `poly`.
+    pub(crate) fn segment_meets(&self, i: usize, poly: &[Vec2]) -> bool {
+        self.meets(i, &Probe::new(poly))
+    }
+
+    fn meets(&self, i: usize, probe: &Probe<'_>) -> bool {
+        let s = &self.segments[i];
+        // Cheap rejections first; the separating-axis test is the costly part.
+        let d = s.closest_point(probe.centre) - probe.centre;
+        s.aabb().overlaps(&probe.bounds)
+            && d.dot(d) <= probe.radius * probe.radius
+            && convex_overlap(probe.poly, &[s.a, s.b])
+    }
+}
+
+/// A convex polygon with its bounding box and circle, computed once per test.
+struct Probe<'a> {
+    poly: &'a [Vec2],
+    bounds: Aabb,
+    centre: Vec2,
+    radius: f64,
+}
+
+impl<'a> Probe<'a> {
+    fn new(poly: &'a [Vec2]) -> Self {
+        let (centre, radius) = bounding_circle(poly);
+        Self {
+            poly,
+            bounds: Aabb::from_points(poly),
+            centre,
+            radius,
+        }
     }
 }
 

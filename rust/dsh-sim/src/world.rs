@@ -1,6 +1,7 @@
 //! The world: map geometry, robots, the fixed-step update (drive, collision, bumpers, odometry,
 //! sonar firing) and ray casts against walls and robots.
 
+use crate::bumpers::Bumpers;
 use crate::crowd::Crowd;
 use crate::error::SimError;
 use crate::geometry::{Pose, Vec2, normalize_angle};
@@ -65,8 +66,8 @@ pub struct RayHit {
 /// Most body outline vertices a model may have (Pioneer octagons use 8).
 const MAX_BODY_VERTICES: usize = 16;
 
-/// Binary-search steps used to move a blocked robot up to the obstacle.
-const CONTACT_SEARCH_STEPS: u32 = 10;
+/// How close (m) a blocked robot is brought to the obstacle, well inside the bumper skin.
+const CONTACT_TOLERANCE: f64 = 0.0005;
 
 /// A simulated world: one map and any number of robots, advanced by `step`.
 #[derive(Clone, Debug)]
@@ -229,13 +230,24 @@ impl World {
         self.rebuild_crowd();
     }
 
+    /// Re-places every robot body (after robots were added, teleported or reset).
     fn rebuild_crowd(&mut self) {
+        self.crowd.place_all(
+            self.robots
+                .iter()
+                .map(|r| (r.pose, r.model.body.as_slice())),
+        );
+        self.regrid_crowd();
+    }
+
+    /// Re-buckets the robots for the coming step, each padded by how far it can move in it.
+    fn regrid_crowd(&mut self) {
         let dt = self.config.dt;
-        self.crowd.rebuild(self.robots.iter().map(|r| {
-            let reach = r.model.bounding_radius()
-                + r.limits.max_trans_vel * dt
-                + 2.0 * crate::bumpers::BUMPER_SKIN;
-            (r.pose, r.model.body.as_slice(), reach)
+        self.crowd.regrid(self.robots.iter().map(|r| {
+            (
+                r.pose.position(),
+                r.radius + r.limits.max_trans_vel * dt + 2.0 * crate::bumpers::BUMPER_SKIN,
+            )
         }));
     }
 
@@ -243,7 +255,7 @@ impl World {
     /// sonar discs due in this step fire.
     pub fn step(&mut self) {
         let dt = self.config.dt;
-        self.rebuild_crowd();
+        self.regrid_crowd();
         for i in 0..self.robots.len() {
             self.move_robot(i, dt);
         }
@@ -279,22 +291,28 @@ impl World {
         let start = r.pose;
         let mut fraction = 1.0;
         let mut stalled = false;
-        if v != 0.0 || w != 0.0 {
-            let target = advance(&start, v * dt, w * dt);
-            if self.blocked(i, &target) && !self.blocked(i, &start) {
-                // Move as far as the obstacle allows, so the bumpers end up touching it.
-                let (mut lo, mut hi) = (0.0, 1.0);
-                for _ in 0..CONTACT_SEARCH_STEPS {
-                    let mid = (lo + hi) / 2.0;
-                    if self.blocked(i, &advance(&start, v * dt * mid, w * dt * mid)) {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
+        let target = advance(&start, v * dt, w * dt);
+        // Fast path: nothing within the bumper envelope at the target, so the move is free and
+        // no bumper is pressed; most robot-steps end here.
+        let (envelope, n) = self.robots[i].bumper_ring.envelope_at(&target);
+        let clear = !self.scene.overlaps(&envelope[..n]) && !self.crowd.overlaps(&envelope[..n], i);
+        if !clear && (v != 0.0 || w != 0.0) && self.blocked(i, &target) && !self.blocked(i, &start)
+        {
+            // Move as far as the obstacle allows, so the bumpers end up touching it.
+            let (mut lo, mut hi) = (0.0, 1.0);
+            // Halve until the largest body displacement left is within the tolerance.
+            let extent = (v * dt).abs() + (w * dt).abs() * self.robots[i].radius;
+            let halvings = (extent / CONTACT_TOLERANCE).log2().ceil().clamp(1.0, 30.0) as u32;
+            for _ in 0..halvings {
+                let mid = (lo + hi) / 2.0;
+                if self.blocked(i, &advance(&start, v * dt * mid, w * dt * mid)) {
+                    hi = mid;
+                } else {
+                    lo = mid;
                 }
-                fraction = lo;
-                stalled = true;
             }
+            fraction = lo;
+            stalled = true;
         }
         let new_pose = advance(&start, v * dt * fraction, w * dt * fraction);
         let config = self.config.odometry;
@@ -313,10 +331,25 @@ impl World {
             right: stalled,
         };
         self.crowd.update(i, &new_pose, &self.robots[i].model.body);
+        if clear {
+            self.robots[i].bumpers = Bumpers::default();
+            return;
+        }
         let (scene, crowd) = (&self.scene, &self.crowd);
-        let bumpers = self.robots[i]
-            .bumper_ring
-            .pressed(&new_pose, |q| scene.overlaps(q) || crowd.overlaps(q, i));
+        let ring = &self.robots[i].bumper_ring;
+        let (envelope, n) = ring.envelope_at(&new_pose);
+        // Gather what is near once, then test the bumper quads against only that.
+        let (mut walls, mut others) = (Vec::new(), Vec::new());
+        scene.touching(&envelope[..n], &mut walls);
+        crowd.touching(&envelope[..n], i, &mut others);
+        let bumpers = if walls.is_empty() && others.is_empty() {
+            Bumpers::default()
+        } else {
+            ring.pressed(&new_pose, |quad| {
+                walls.iter().any(|&s| scene.segment_meets(s, quad))
+                    || others.iter().any(|&j| crowd.body_meets(j, quad))
+            })
+        };
         self.robots[i].bumpers = bumpers;
     }
 
@@ -397,6 +430,13 @@ impl World {
     pub fn set_brute_force(&mut self, on: bool) {
         self.scene.set_brute_force(on);
         self.crowd.set_brute_force(on);
+    }
+
+    /// Robot `id`'s body outline placed at `pose` (empty for an unknown id).
+    pub fn body_polygon(&self, id: RobotId, pose: &Pose) -> Vec<Vec2> {
+        self.robots
+            .get(id.0)
+            .map_or_else(Vec::new, |r| pose.transform_points(&r.model.body).collect())
     }
 
     pub(crate) fn scene(&self) -> &Scene {
