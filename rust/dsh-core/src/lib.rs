@@ -11,6 +11,7 @@
 //! calling [`Runtime::run`] grants due iterations one at a time, in order of due time then
 //! schema id, so that runs are deterministic. Every decision lands in a trace.
 
+pub mod bench;
 mod conflict;
 mod error;
 mod host;
@@ -19,6 +20,7 @@ mod runtime;
 mod schema;
 mod state;
 mod time;
+mod timer_slack;
 mod trace;
 mod value;
 mod worker;

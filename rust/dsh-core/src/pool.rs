@@ -81,6 +81,9 @@ pub(crate) struct World {
     pub virtual_clock: bool,
     pub stopping: bool,
     pub now: Time,
+    /// Threads to unpark once the lock is released (see `WorldGuard`), so a woken thread does
+    /// not run straight into the lock its waker still holds.
+    pub wakeups: Vec<usize>,
 }
 
 /// Whether `id` is awake and still in the position the caller saw.
@@ -126,7 +129,7 @@ impl World {
         if self.virtual_clock {
             self.queue.push(Reverse((t, id)));
         }
-        self.slots[id].unparker.unpark();
+        self.wakeups.push(id);
     }
 
     /// The children of `parent` that form its level, as seen by the level decision.
@@ -368,7 +371,7 @@ impl World {
             self.schedule_now(id);
         } else {
             self.slots[id].due = None;
-            self.slots[id].unparker.unpark();
+            self.wakeups.push(id);
         }
     }
 

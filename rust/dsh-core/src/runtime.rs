@@ -79,12 +79,12 @@ impl Shared {
 
     /// Locks the pool with its `now` brought up to date. A poisoned lock means a bug in the
     /// runtime itself panicked; the pool is still consistent enough to shut down, so go on.
-    pub fn lock(&self) -> MutexGuard<'_, World> {
+    pub fn lock(&self) -> WorldGuard<'_> {
         let mut w = self.world.lock().unwrap_or_else(|p| p.into_inner());
         if self.clock == ClockKind::Wall {
             w.now = self.now();
         }
-        w
+        WorldGuard(Some(w))
     }
 
     pub fn set_virtual_now(&self, w: &mut World, t: Time) {
@@ -126,6 +126,37 @@ impl Shared {
         } else {
             wait();
             Duration::ZERO
+        }
+    }
+}
+
+/// The locked pool; threads woken while it was held are unparked after it is released.
+pub(crate) struct WorldGuard<'a>(Option<MutexGuard<'a, World>>);
+
+impl std::ops::Deref for WorldGuard<'_> {
+    type Target = World;
+    fn deref(&self) -> &World {
+        self.0.as_deref().expect("held until drop")
+    }
+}
+
+impl std::ops::DerefMut for WorldGuard<'_> {
+    fn deref_mut(&mut self) -> &mut World {
+        self.0.as_deref_mut().expect("held until drop")
+    }
+}
+
+impl Drop for WorldGuard<'_> {
+    fn drop(&mut self) {
+        let Some(mut w) = self.0.take() else { return };
+        if w.wakeups.is_empty() {
+            return;
+        }
+        let ids = std::mem::take(&mut w.wakeups);
+        let wakeups: Vec<Unparker> = ids.iter().map(|&id| w.slots[id].unparker.clone()).collect();
+        drop(w);
+        for u in wakeups {
+            u.unpark();
         }
     }
 }
@@ -266,6 +297,7 @@ impl Runtime {
             virtual_clock: clock == ClockKind::Virtual,
             stopping: false,
             now: Time::ZERO,
+            wakeups: Vec::new(),
         };
         Runtime {
             shared: Arc::new(Shared {

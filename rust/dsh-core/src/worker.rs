@@ -34,6 +34,9 @@ pub(crate) fn thread_main(shared: Arc<Shared>, id: usize, parker: Parker) {
         parker.park();
     }
     let hosted = shared.lock().slots[id].hosted;
+    if shared.clock == ClockKind::Wall {
+        crate::timer_slack::tighten();
+    }
     let mut worker = Worker {
         shared: shared.clone(),
         id,
@@ -156,7 +159,7 @@ impl Worker {
 
     fn turn(&mut self, due: Time, gil_wait: Duration) {
         let started = Instant::now();
-        let (kind, schema, deactivate, awake, region, parent) = {
+        let (start, kind, schema, deactivate, awake, region, parent) = {
             let mut w = self.shared.lock();
             let now = w.now;
             let s = &mut w.slots[self.id];
@@ -168,6 +171,7 @@ impl Worker {
             }
             let deactivate = std::mem::take(&mut s.pending_deactivate);
             (
+                now,
                 s.kind,
                 s.schema.clone(),
                 deactivate,
@@ -217,9 +221,8 @@ impl Worker {
                 }
             }
         }
-        let t = self.shared.lock().now;
         let lateness = if self.shared.clock == ClockKind::Wall {
-            t.since(due)
+            start.since(due)
         } else {
             Duration::ZERO
         };
@@ -230,7 +233,7 @@ impl Worker {
         };
         let name = self.shared.lock().slots[self.id].name.clone();
         if let Ok(mut tr) = self.shared.trace.lock() {
-            tr.push(t, EventKind::Iteration { schema: name }, Some(wall));
+            tr.push(start, EventKind::Iteration { schema: name }, Some(wall));
         }
     }
 

@@ -14,14 +14,23 @@ pub fn to_value(obj: &Bound<'_, PyAny>) -> Value {
     } else if obj.is_instance_of::<PyBool>() {
         Value::Bool(obj.is_truthy().unwrap_or(false))
     } else if obj.is_instance_of::<PyInt>() {
-        obj.extract::<i64>().map_or_else(|_| opaque(obj), Value::Int)
+        obj.extract::<i64>()
+            .map_or_else(|_| opaque(obj), Value::Int)
     } else if obj.is_instance_of::<PyFloat>() {
-        obj.extract::<f64>().map_or_else(|_| opaque(obj), Value::Float)
+        obj.extract::<f64>()
+            .map_or_else(|_| opaque(obj), Value::Float)
     } else if let Ok(s) = obj.cast::<PyString>() {
-        s.to_str().map_or_else(|_| opaque(obj), |s| Value::Str(s.into()))
+        s.to_str()
+            .map_or_else(|_| opaque(obj), |s| Value::Str(s.into()))
     } else if obj.is_exact_instance_of::<PyList>() || obj.is_exact_instance_of::<PyTuple>() {
         match obj.try_iter() {
-            Ok(items) => Value::List(items.flatten().map(|i| to_value(&i)).collect::<Vec<_>>().into()),
+            Ok(items) => Value::List(
+                items
+                    .flatten()
+                    .map(|i| to_value(&i))
+                    .collect::<Vec<_>>()
+                    .into(),
+            ),
             Err(_) => opaque(obj),
         }
     } else if let Ok(dict) = obj.cast_exact::<PyDict>() {
@@ -39,8 +48,15 @@ pub fn to_value(obj: &Bound<'_, PyAny>) -> Value {
 }
 
 fn opaque(obj: &Bound<'_, PyAny>) -> Value {
-    let type_name = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "object".into());
-    Value::Opaque(Opaque { type_name: type_name.into(), object: Arc::new(obj.clone().unbind()) })
+    let type_name = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "object".into());
+    Value::Opaque(Opaque {
+        type_name: type_name.into(),
+        object: Arc::new(obj.clone().unbind()),
+    })
 }
 
 pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>> {
@@ -65,7 +81,10 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
     })
 }
 
-pub fn map_to_py<'py>(py: Python<'py>, map: &BTreeMap<String, Value>) -> PyResult<Bound<'py, PyDict>> {
+pub fn map_to_py<'py>(
+    py: Python<'py>,
+    map: &BTreeMap<String, Value>,
+) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
     for (k, v) in map {
         dict.set_item(k, to_py(py, v)?)?;

@@ -7,7 +7,12 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyKeyError, PyValueError};
 use pyo3::prelude::*;
 
-create_exception!(dsh._core, DshError, PyException, "Base class of the errors raised by dsh.");
+create_exception!(
+    dsh._core,
+    DshError,
+    PyException,
+    "Base class of the errors raised by dsh."
+);
 create_exception!(
     dsh._core,
     SchemaBusyError,
@@ -20,7 +25,12 @@ create_exception!(
     DshError,
     "The schema may not do this in its current state (e.g. wake others while not ACTIVE)."
 );
-create_exception!(dsh._core, StoppedError, DshError, "The runtime has been stopped.");
+create_exception!(
+    dsh._core,
+    StoppedError,
+    DshError,
+    "The runtime has been stopped."
+);
 
 /// The Python exception for a runtime error.
 pub fn to_py(e: dsh_core::Error) -> PyErr {
@@ -38,11 +48,20 @@ pub fn to_py(e: dsh_core::Error) -> PyErr {
 /// A Python exception as a callback error: its one-line message and its formatted traceback.
 pub fn callback_error(py: Python<'_>, err: &PyErr) -> dsh_core::CallbackError {
     let value = err.value(py);
-    let type_name = value.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "Exception".into());
+    let type_name = value
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "Exception".into());
     let message = format!("{type_name}: {value}");
     let traceback = py
         .import("traceback")
-        .and_then(|tb| tb.call_method1("format_exception", (value.get_type(), value, err.traceback(py))))
+        .and_then(|tb| {
+            tb.call_method1(
+                "format_exception",
+                (value.get_type(), value, err.traceback(py)),
+            )
+        })
         .and_then(|lines| lines.extract::<Vec<String>>())
         .map(|lines| lines.concat())
         .unwrap_or_default();

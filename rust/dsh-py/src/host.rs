@@ -17,6 +17,6 @@ impl Host for PyHost {
 
     fn blocking(&self, wait: &mut (dyn FnMut() + Send)) -> Duration {
         // The thread is attached already, so this attach only borrows the token.
-        Python::attach(|py| measure_reacquire(wait, |w| py.detach(|| w())))
+        Python::attach(|py| measure_reacquire(wait, |w| py.detach(w)))
     }
 }

@@ -4,6 +4,7 @@
 //! file with a `register` function, called from the one `#[pymodule]` below.
 use pyo3::prelude::*;
 
+mod bench;
 mod convert;
 mod errors;
 mod host;
@@ -18,6 +19,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     m.add_class::<runtime::PyRuntime>()?;
     m.add_class::<schema::SchemaHandle>()?;
+    bench::register(m)?;
     sim::register(m)?;
     pioneer::register(m)?;
     Ok(())

@@ -23,7 +23,9 @@ fn duration_arg(secs: f64) -> PyResult<Duration> {
     if secs.is_finite() && secs >= 0.0 {
         Ok(Duration::from_secs_f64(secs))
     } else {
-        Err(PyValueError::new_err(format!("duration must be a non-negative number of seconds, not {secs}")))
+        Err(PyValueError::new_err(format!(
+            "duration must be a non-negative number of seconds, not {secs}"
+        )))
     }
 }
 
@@ -35,9 +37,15 @@ impl PyRuntime {
         let clock = match clock {
             "wall" => ClockKind::Wall,
             "virtual" => ClockKind::Virtual,
-            other => return Err(PyValueError::new_err(format!("clock must be \"wall\" or \"virtual\", not {other:?}"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "clock must be \"wall\" or \"virtual\", not {other:?}"
+                )));
+            }
         };
-        Ok(PyRuntime { rt: Runtime::new(clock, seed, Arc::new(PyHost)) })
+        Ok(PyRuntime {
+            rt: Runtime::new(clock, seed, Arc::new(PyHost)),
+        })
     }
 
     #[getter]
@@ -74,14 +82,28 @@ impl PyRuntime {
         let kind = match kind {
             "perceptual" => Kind::Perceptual,
             "motor" => Kind::Motor,
-            other => return Err(PyValueError::new_err(format!("unknown schema kind {other:?}"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "unknown schema kind {other:?}"
+                )));
+            }
         };
         let period = dsh_core::period_from_secs(period).ok_or_else(|| {
-            PyValueError::new_err(format!("schema {name:?}: period must be a positive number of seconds, not {period}"))
+            PyValueError::new_err(format!(
+                "schema {name:?}: period must be a positive number of seconds, not {period}"
+            ))
         })?;
-        let overrides = Overrides { precondition, arbitrate, on_activate, on_deactivate };
+        let overrides = Overrides {
+            precondition,
+            arbitrate,
+            on_activate,
+            on_deactivate,
+        };
         let schema = Arc::new(PySchema { obj, overrides });
-        let cx = self.rt.add(name, kind, period, schema, true).map_err(to_py)?;
+        let cx = self
+            .rt
+            .add(name, kind, period, schema, true)
+            .map_err(to_py)?;
         Ok(SchemaHandle { cx })
     }
 
@@ -101,7 +123,13 @@ impl PyRuntime {
     /// Runs the clock. `until()` is checked between steps; `on_error(report)` receives each
     /// callback failure as it happens. Ctrl-C stops the runtime and raises KeyboardInterrupt.
     #[pyo3(signature = (duration=None, until=None, on_error=None))]
-    fn run(&self, py: Python<'_>, duration: Option<f64>, until: Option<Py<PyAny>>, on_error: Option<Py<PyAny>>) -> PyResult<()> {
+    fn run(
+        &self,
+        py: Python<'_>,
+        duration: Option<f64>,
+        until: Option<Py<PyAny>>,
+        on_error: Option<Py<PyAny>>,
+    ) -> PyResult<()> {
         let duration = duration.map(duration_arg).transpose()?;
         let mut failure: Option<PyErr> = None;
         let mut poll = || {
@@ -184,15 +212,23 @@ impl PyRuntime {
     }
 
     fn trace_json(&self, since: u64) -> Vec<String> {
-        self.rt.trace_since(since).iter().map(Event::to_json).collect()
+        self.rt
+            .trace_since(since)
+            .iter()
+            .map(Event::to_json)
+            .collect()
     }
 
     fn trace_to(&self, path: PathBuf) -> PyResult<()> {
-        self.rt.trace_to(&path).map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
+        self.rt
+            .trace_to(&path)
+            .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
     }
 
     fn flush_trace(&self) -> PyResult<()> {
-        self.rt.flush_trace().map_err(pyo3::exceptions::PyOSError::new_err)
+        self.rt
+            .flush_trace()
+            .map_err(pyo3::exceptions::PyOSError::new_err)
     }
 }
 
@@ -223,7 +259,12 @@ fn event_to_py<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> 
     d.set_item("t", e.t.as_secs_f64())?;
     d.set_item("type", e.type_name())?;
     match &e.kind {
-        EventKind::State { schema, from, to, by } => {
+        EventKind::State {
+            schema,
+            from,
+            to,
+            by,
+        } => {
             d.set_item("schema", &**schema)?;
             d.set_item("from", from.as_str())?;
             d.set_item("to", to.as_str())?;
@@ -233,7 +274,13 @@ fn event_to_py<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> 
             d.set_item("level", &*a.level)?;
             d.set_item("situation", a.situation.as_str())?;
             d.set_item("reporter", &*a.reporter)?;
-            d.set_item("candidates", a.candidates.iter().map(|c| c.to_string()).collect::<Vec<_>>())?;
+            d.set_item(
+                "candidates",
+                a.candidates
+                    .iter()
+                    .map(|c| c.to_string())
+                    .collect::<Vec<_>>(),
+            )?;
             let regions = PyDict::new(py);
             for (n, v) in &a.regions {
                 regions.set_item(&**n, v)?;
@@ -246,9 +293,20 @@ fn event_to_py<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> 
             d.set_item("stimuli", stimuli)?;
             d.set_item("decision", a.decision.as_deref())?;
             d.set_item("decider", &*a.decider)?;
-            d.set_item("escalated_by", a.escalated_by.iter().map(|c| c.to_string()).collect::<Vec<_>>())?;
+            d.set_item(
+                "escalated_by",
+                a.escalated_by
+                    .iter()
+                    .map(|c| c.to_string())
+                    .collect::<Vec<_>>(),
+            )?;
         }
-        EventKind::Param { schema, by, key, value } => {
+        EventKind::Param {
+            schema,
+            by,
+            key,
+            value,
+        } => {
             d.set_item("schema", &**schema)?;
             d.set_item("by", by.as_deref())?;
             d.set_item("key", key)?;
@@ -260,7 +318,12 @@ fn event_to_py<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> 
             d.set_item("period", period.as_secs_f64())?;
         }
         EventKind::Iteration { schema } => d.set_item("schema", &**schema)?,
-        EventKind::Error { schema, callback, message, traceback } => {
+        EventKind::Error {
+            schema,
+            callback,
+            message,
+            traceback,
+        } => {
             d.set_item("schema", &**schema)?;
             d.set_item("callback", *callback)?;
             d.set_item("message", message)?;

@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use dsh_core::{CallbackResult, Conflict, Context, Decision, Region, Schema, WakeOptions};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyString};
 
 use crate::convert;
 use crate::errors::{callback_error, to_py};
@@ -25,31 +25,48 @@ pub struct PySchema {
     pub overrides: Overrides,
 }
 
-fn call(obj: &Py<PyAny>, method: &str) -> CallbackResult<Py<PyAny>> {
-    Python::attach(|py| obj.call_method0(py, method).map_err(|e| callback_error(py, &e)))
+impl PySchema {
+    /// Calls a method of the Python object by its (interned) name.
+    fn call(&self, method: &Bound<'_, PyString>) -> CallbackResult<Py<PyAny>> {
+        let py = method.py();
+        self.obj
+            .call_method0(py, method)
+            .map_err(|e| callback_error(py, &e))
+    }
+
+    fn truth(&self, method: &Bound<'_, PyString>) -> CallbackResult<bool> {
+        let py = method.py();
+        self.call(method)?
+            .bind(py)
+            .is_truthy()
+            .map_err(|e| callback_error(py, &e))
+    }
 }
 
 impl Schema for PySchema {
     fn iteration(&self, _cx: &Context) -> CallbackResult<()> {
-        call(&self.obj, "iteration").map(drop)
+        Python::attach(|py| self.call(pyo3::intern!(py, "iteration")).map(drop))
     }
 
     fn precondition(&self, _cx: &Context) -> CallbackResult<bool> {
         if !self.overrides.precondition {
             return Ok(true);
         }
-        Python::attach(|py| {
-            let r = self.obj.call_method0(py, "precondition").map_err(|e| callback_error(py, &e))?;
-            r.bind(py).is_truthy().map_err(|e| callback_error(py, &e))
-        })
+        Python::attach(|py| self.truth(pyo3::intern!(py, "precondition")))
     }
 
     fn on_activate(&self, _cx: &Context) -> CallbackResult<()> {
-        if self.overrides.on_activate { call(&self.obj, "on_activate").map(drop) } else { Ok(()) }
+        if !self.overrides.on_activate {
+            return Ok(());
+        }
+        Python::attach(|py| self.call(pyo3::intern!(py, "on_activate")).map(drop))
     }
 
     fn on_deactivate(&self, _cx: &Context) -> CallbackResult<()> {
-        if self.overrides.on_deactivate { call(&self.obj, "on_deactivate").map(drop) } else { Ok(()) }
+        if !self.overrides.on_deactivate {
+            return Ok(());
+        }
+        Python::attach(|py| self.call(pyo3::intern!(py, "on_deactivate")).map(drop))
     }
 
     fn arbitrate(&self, _cx: &Context, conflict: &Conflict) -> CallbackResult<Decision> {
@@ -60,8 +77,9 @@ impl Schema for PySchema {
             let decide = || -> PyResult<Decision> {
                 let c = conflict_to_py(py, conflict)?;
                 // The Python base class turns the user's answer into (kind, name).
+                let method = pyo3::intern!(py, "_dsh_arbitrate");
                 let (kind, name): (String, Option<String>) =
-                    self.obj.call_method1(py, "_dsh_arbitrate", (c,))?.extract(py)?;
+                    self.obj.call_method1(py, method, (c,))?.extract(py)?;
                 Ok(match (kind.as_str(), name) {
                     ("winner", Some(n)) => Decision::Winner(n),
                     ("escalate", _) => Decision::Escalate,
@@ -103,7 +121,9 @@ impl Region for PyRegion {
 
 fn period_arg(period: f64) -> PyResult<Duration> {
     dsh_core::period_from_secs(period).ok_or_else(|| {
-        pyo3::exceptions::PyValueError::new_err(format!("period must be a positive number of seconds, not {period}"))
+        pyo3::exceptions::PyValueError::new_err(format!(
+            "period must be a positive number of seconds, not {period}"
+        ))
     })
 }
 
@@ -176,7 +196,12 @@ impl SchemaHandle {
     }
 
     /// `(value, time)` of a stimulus, or `None` if it was never published.
-    fn stimulus<'py>(&self, py: Python<'py>, schema: &str, key: &str) -> PyResult<Option<(Bound<'py, PyAny>, f64)>> {
+    fn stimulus<'py>(
+        &self,
+        py: Python<'py>,
+        schema: &str,
+        key: &str,
+    ) -> PyResult<Option<(Bound<'py, PyAny>, f64)>> {
         match self.cx.stimulus(schema, key).map_err(to_py)? {
             Some((value, t)) => Ok(Some((convert::to_py(py, &value)?, t.as_secs_f64()))),
             None => Ok(None),

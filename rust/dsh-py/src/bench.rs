@@ -1,0 +1,55 @@
+//! The Rust halves of `dsh bench scheduler` (the Python half measures Python schemas).
+
+use dsh_core::bench;
+use pyo3::prelude::*;
+
+use crate::errors::to_py;
+
+fn micros(samples: &[std::time::Duration]) -> Vec<f64> {
+    samples
+        .iter()
+        .map(|d| d.as_nanos() as f64 / 1000.0)
+        .collect()
+}
+
+/// Wake latencies in microseconds: (the runtime's parent-wakes-child, raw park/unpark).
+#[pyfunction]
+fn bench_wake_latency(py: Python<'_>, rounds: usize) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    py.detach(|| {
+        let runtime = bench::wake_latency(rounds).map_err(to_py)?;
+        let raw = bench::raw_park_latency(rounds);
+        Ok((micros(&runtime), micros(&raw)))
+    })
+}
+
+/// (wakes, lateness in seconds) of bare threads sleeping periodically: the OS floor.
+#[pyfunction]
+fn bench_timed_wait_floor(
+    py: Python<'_>,
+    threads: usize,
+    period: f64,
+    seconds: f64,
+) -> (u64, Vec<f64>) {
+    let (n, late) = py.detach(|| {
+        let period = std::time::Duration::from_secs_f64(period.max(1e-6));
+        bench::timed_wait_floor(
+            threads,
+            period,
+            std::time::Duration::from_secs_f64(seconds.max(0.0)),
+        )
+    });
+    (n, late.iter().map(|d| d.as_secs_f64()).collect())
+}
+
+/// Nanoseconds per level decision with `siblings` children.
+#[pyfunction]
+fn bench_decision(py: Python<'_>, siblings: usize, rounds: usize) -> f64 {
+    py.detach(|| bench::decision_nanos(siblings.max(1), rounds.max(1)))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(bench_wake_latency, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_decision, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_timed_wait_floor, m)?)?;
+    Ok(())
+}
