@@ -117,7 +117,8 @@ def summary(rt: dsh.Runtime) -> str:
     lines.append("times each schema became ACTIVE:")
     lines += [f"  {name:10s} {n}" for name, n in sorted(activations.items())]
     lines.append("arbitrations (level, situation, decided by):")
-    lines += [f"  {lv:8s} {sit:8s} {by:8s} {n}" for (lv, sit, by), n in sorted(arbitrations.items())]
+    for (lv, sit, by), n in sorted(arbitrations.items()):
+        lines.append(f"  {lv:8s} {sit:8s} {by:8s} {n}")
     lines.append("hierarchy now:")
     for info in rt.hierarchy():
         lines.append(f"  {'  ' * info.depth}{info.name} [{info.state}] every {info.period:g} s")
