@@ -26,9 +26,9 @@ build: $(STAMP)
 	rm -f python/dsh/_core*.so
 	VIRTUAL_ENV=$(abspath $(VENV)) PATH=$(abspath $(VENV))/bin:$$PATH $(VENV)/bin/maturin develop --release --quiet
 
-.PHONY: demo  ## Run the main job: the demo (pass options with DEMO_ARGS="...")
+.PHONY: demo  ## Run the main job (pass options with DEMO_ARGS="...")
 demo: build
-	$(VENV)/bin/dsh demo $(DEMO_ARGS)
+	$(PY) examples/levels.py $(DEMO_ARGS)
 
 .PHONY: test-rust  ## Run the Rust test suites of the plain crates
 test-rust:
