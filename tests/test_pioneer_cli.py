@@ -83,6 +83,7 @@ def _reader(stream, lines: queue.Queue[str]) -> None:
 
 @pytest.fixture
 def sim() -> Iterator[tuple[subprocess.Popen[str], list[tuple[str, int]]]]:
+    """``dsh sim`` with two p3dx robots on free ports, and the addresses it printed."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "dsh.cli", "sim", "--port", "0", "--robots", "2", "--model", "p3dx"],
         stdout=subprocess.PIPE,
@@ -90,7 +91,8 @@ def sim() -> Iterator[tuple[subprocess.Popen[str], list[tuple[str, int]]]]:
         text=True,
     )
     lines: queue.Queue[str] = queue.Queue()
-    threading.Thread(target=_reader, args=(proc.stdout, lines), daemon=True).start()
+    reader = threading.Thread(target=_reader, args=(proc.stdout, lines), daemon=True)
+    reader.start()
     addresses: list[tuple[str, int]] = []
     try:
         while len(addresses) < 2:
@@ -107,6 +109,10 @@ def sim() -> Iterator[tuple[subprocess.Popen[str], list[tuple[str, int]]]]:
         if proc.poll() is None:
             proc.kill()
         proc.wait(timeout=10)
+        reader.join(timeout=5)
+        assert proc.stdout is not None and proc.stderr is not None
+        proc.stdout.close()
+        proc.stderr.close()
 
 
 def test_sim_serves_each_robot_over_p2os(sim) -> None:
@@ -150,8 +156,9 @@ def test_sim_stops_on_ctrl_c(sim) -> None:
 
 
 def test_sim_reports_a_missing_map(tmp_path) -> None:
+    missing = str(tmp_path / "none.map")
     result = subprocess.run(
-        [sys.executable, "-m", "dsh.cli", "sim", "--port", "0", "--map", str(tmp_path / "none.map")],
+        [sys.executable, "-m", "dsh.cli", "sim", "--port", "0", "--map", missing],
         capture_output=True,
         text=True,
         timeout=60,
