@@ -129,7 +129,7 @@ impl Session {
             Command::Sync0 => 0,
             Command::Sync1 => 1,
             Command::Sync2 => 2,
-            // Nothing but SYNCs means anything before the handshake; never answer.
+            // Before the handshake only SYNCs are answered: nothing unsolicited in WAIT (4.1).
             _ => return,
         };
         if number != self.next_sync {
@@ -168,8 +168,8 @@ impl Session {
         let rad = |v: i32| f64::from(v).to_radians();
         // Motion set-points are ignored while the motors are disabled, as on ARCOS.
         let drive = self.motors;
-        // Every value reaching dsh-sim here is finite (it came from a 16- or 32-bit integer),
-        // so its "not finite" errors cannot occur; `.ok()` keeps the session going regardless.
+        // Every value reaching dsh-sim here is finite (it came from a 16- or 32-bit integer), so
+        // its "not finite" errors cannot occur; they are ignored rather than ending the session.
         match command {
             Command::Sync0 | Command::Sync1 | Command::Sync2 | Command::Pulse => {}
             Command::Open(_) => {
@@ -227,6 +227,7 @@ impl Session {
             | Command::Head(_)
             | Command::DHead(_)
             | Command::Move(_) => {}
+            // dsh-sim has no emergency deceleration: ESTOP slows down like STOP.
             Command::Stop | Command::EStop => robot.stop(),
             Command::Sonar(on) => self.sonar = on != 0,
             Command::Config(_) => out.push(self.config_packet(world)),
