@@ -1,6 +1,655 @@
-//! Bindings for the sim area (filled in by its issue).
-use pyo3::prelude::*;
+//! Bindings for the simulator (`dsh.sim`): a world over an ARIA map or the built-in office, its
+//! robots, their commands and sensors (numpy arrays), and the simulator benchmark.
+use std::path::PathBuf;
+use std::sync::{Mutex, MutexGuard};
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+use dsh_sim::bench::{BenchOptions, BenchReport};
+use dsh_sim::{
+    CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, OdometryConfig,
+    OdometryErrorMode, Pose, RobotId, RobotModel, SimError, SonarConfig, SonarCursor, SonarMode,
+    SonarTiming, Vec2, World, WorldConfig,
+};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
+use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyOSError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn sim_err(e: SimError) -> PyErr {
+    match e {
+        SimError::NoSuchRobot { .. } => PyIndexError::new_err(e.to_string()),
+        SimError::BadValue { .. } => PyValueError::new_err(e.to_string()),
+    }
+}
+
+fn map_err(e: MapError) -> PyErr {
+    match &e {
+        MapError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
+            PyFileNotFoundError::new_err(e.to_string())
+        }
+        MapError::Io { .. } => PyOSError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+fn value_err(what: &str, value: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(format!("invalid {what}: {value}"))
+}
+
+fn model_named(name: &str) -> PyResult<RobotModel> {
+    RobotModel::by_name(name).ok_or_else(|| {
+        value_err(
+            "robot model",
+            format!("{name:?} (choose p2dx, p3dx or p3at)"),
+        )
+    })
+}
+
+fn pose_tuple(p: Pose) -> (f64, f64, f64) {
+    (p.x, p.y, p.theta)
+}
+
+/// The world and one fresh-sonar cursor per robot for the Python consumer.
+struct State {
+    world: World,
+    cursors: Vec<SonarCursor>,
+}
+
+/// A simulated world: an ARIA map (or the built-in office) with Pioneer robots, advanced in fixed
+/// steps, deterministic for a seed. Robots are numbered 0, 1, ... in the order they are added.
+#[pyclass(module = "dsh._core", name = "SimWorld")]
+pub struct PySimWorld {
+    state: Mutex<State>,
+}
+
+impl PySimWorld {
+    fn lock(&self) -> MutexGuard<'_, State> {
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn with<T>(&self, f: impl FnOnce(&mut State) -> Result<T, SimError>) -> PyResult<T> {
+        f(&mut self.lock()).map_err(sim_err)
+    }
+
+    fn robot<T>(&self, robot: usize, f: impl FnOnce(&dsh_sim::Robot) -> T) -> PyResult<T> {
+        self.with(|s| s.world.robot(RobotId(robot)).map(f))
+    }
+
+    fn robot_mut<T>(
+        &self,
+        robot: usize,
+        f: impl FnOnce(&mut dsh_sim::Robot) -> Result<T, SimError>,
+    ) -> PyResult<T> {
+        self.with(|s| s.world.robot_mut(RobotId(robot)).and_then(f))
+    }
+}
+
+fn sonar_config(
+    mode: &str,
+    cone_rays: usize,
+    cone_fov: f64,
+    timing: &str,
+    noise: f64,
+) -> PyResult<SonarConfig> {
+    let mode = match mode {
+        "single" => SonarMode::Single,
+        "cone" if (1..=1000).contains(&cone_rays) && cone_fov.is_finite() && cone_fov >= 0.0 => {
+            SonarMode::Cone {
+                rays: cone_rays,
+                fov: cone_fov,
+            }
+        }
+        "cone" => {
+            return Err(value_err(
+                "sonar cone (rays 1..1000, fov >= 0)",
+                format!("{cone_rays} rays, {cone_fov} rad"),
+            ));
+        }
+        other => {
+            return Err(value_err(
+                "sonar mode (\"single\" or \"cone\")",
+                format!("{other:?}"),
+            ));
+        }
+    };
+    let timing = match timing {
+        "firmware" => SonarTiming::Firmware { cycle: 0.04 },
+        "every_step" => SonarTiming::EveryStep,
+        other => {
+            return Err(value_err(
+                "sonar timing (\"firmware\" or \"every_step\")",
+                format!("{other:?}"),
+            ));
+        }
+    };
+    if !(noise.is_finite() && noise >= 0.0) {
+        return Err(value_err("sonar noise", noise));
+    }
+    Ok(SonarConfig {
+        mode,
+        timing,
+        noise,
+    })
+}
+
+fn odometry_config(mode: &str, trans_error: f64, rot_error: f64) -> PyResult<OdometryConfig> {
+    let mode = match mode {
+        "none" => OdometryErrorMode::None,
+        "random_init" => OdometryErrorMode::RandomInit,
+        "each_update" => OdometryErrorMode::RandomEachUpdate,
+        other => {
+            return Err(value_err(
+                "odometry error mode (\"none\", \"random_init\" or \"each_update\")",
+                format!("{other:?}"),
+            ));
+        }
+    };
+    for (what, v) in [
+        ("translational odometry error", trans_error),
+        ("rotational odometry error", rot_error),
+    ] {
+        if !(v.is_finite() && (0.0..1.0).contains(&v)) {
+            return Err(value_err(what, v));
+        }
+    }
+    Ok(OdometryConfig {
+        mode,
+        trans_error,
+        rot_error,
+    })
+}
+
+#[pymethods]
+impl PySimWorld {
+    /// Builds a world over the ARIA map at ``map`` (the built-in office when None). Raises
+    /// FileNotFoundError/OSError if the file cannot be read and ValueError (with the line number)
+    /// if it is malformed.
+    #[new]
+    #[pyo3(signature = (map=None, *, seed=0, dt=0.01, sonar_mode="single", cone_rays=5, cone_fov=0.5235987755982988, sonar_timing="firmware", sonar_noise=0.0005, odometry_error="each_update", trans_error=0.0075, rot_error=0.0075, include_points=false))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        map: Option<PathBuf>,
+        seed: u64,
+        dt: f64,
+        sonar_mode: &str,
+        cone_rays: usize,
+        cone_fov: f64,
+        sonar_timing: &str,
+        sonar_noise: f64,
+        odometry_error: &str,
+        trans_error: f64,
+        rot_error: f64,
+        include_points: bool,
+    ) -> PyResult<Self> {
+        if !(dt.is_finite() && dt > 0.0 && dt <= 10.0) {
+            return Err(value_err("step length dt (0 < dt <= 10 s)", dt));
+        }
+        let config = WorldConfig {
+            seed,
+            dt,
+            sonar: sonar_config(sonar_mode, cone_rays, cone_fov, sonar_timing, sonar_noise)?,
+            odometry: odometry_config(odometry_error, trans_error, rot_error)?,
+            include_points,
+        };
+        let world = py.detach(move || -> Result<World, MapError> {
+            let map: Map = match map {
+                Some(path) => dsh_sim::load_map(&path)?,
+                None => dsh_sim::default_world::office(),
+            };
+            Ok(World::new(map, config))
+        });
+        let world = world.map_err(map_err)?;
+        Ok(Self {
+            state: Mutex::new(State {
+                world,
+                cursors: Vec::new(),
+            }),
+        })
+    }
+
+    /// Adds a robot of ``model`` ("p2dx", "p3dx", "p3at") at ``pose`` (x, y, theta), or at the
+    /// map's home when None; returns its index.
+    #[pyo3(signature = (model="p2dx", pose=None))]
+    fn add_robot(&self, model: &str, pose: Option<(f64, f64, f64)>) -> PyResult<usize> {
+        let model = model_named(model)?;
+        self.with(|s| {
+            let id = match pose {
+                Some((x, y, t)) => s.world.add_robot(model, Pose::new(x, y, t))?,
+                None => s.world.add_robot_at_home(model)?,
+            };
+            s.cursors.push(SonarCursor::default());
+            Ok(id.0)
+        })
+    }
+
+    /// Number of robots.
+    #[getter]
+    fn robot_count(&self) -> usize {
+        self.lock().world.robot_count()
+    }
+
+    /// Simulated time (s) since creation or the last reset.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.lock().world.time()
+    }
+
+    /// Step length (s).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.lock().world.dt()
+    }
+
+    /// Steps taken since creation or the last reset.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.lock().world.steps()
+    }
+
+    /// Number of static segments (walls, box sides, points) the sensors see.
+    #[getter]
+    fn segment_count(&self) -> usize {
+        self.lock().world.segment_count()
+    }
+
+    /// Advances ``n`` steps (the GIL is released meanwhile).
+    #[pyo3(signature = (n=1))]
+    fn step(&self, py: Python<'_>, n: u64) {
+        py.detach(|| self.lock().world.step_n(n));
+    }
+
+    /// Restores the world to just after the robots were added (time 0, start poses, re-seeded).
+    fn reset(&self) {
+        let mut s = self.lock();
+        s.world.reset();
+        s.cursors
+            .iter_mut()
+            .for_each(|c| *c = SonarCursor::default());
+    }
+
+    /// Puts one robot back at its start pose, stopped, odometry zero.
+    fn reset_robot(&self, robot: usize) -> PyResult<()> {
+        self.with(|s| s.world.reset_robot(RobotId(robot)))
+    }
+
+    /// Moves a robot's true pose (odometry untouched) and stops its wheels.
+    fn teleport(&self, robot: usize, x: f64, y: f64, theta: f64) -> PyResult<()> {
+        self.with(|s| s.world.teleport(RobotId(robot), Pose::new(x, y, theta)))
+    }
+
+    /// Commands translational (m/s) and rotational (rad/s) speed, clamped to the limits.
+    fn set_velocity(&self, robot: usize, v: f64, w: f64) -> PyResult<()> {
+        self.robot_mut(robot, |r| r.set_velocity(v, w))
+    }
+
+    /// Commands zero speed; the robot decelerates at its limits.
+    fn stop(&self, robot: usize) -> PyResult<()> {
+        self.robot_mut(robot, |r| {
+            r.stop();
+            Ok(())
+        })
+    }
+
+    /// Turns to an absolute odometry heading (rad).
+    fn set_heading(&self, robot: usize, theta: f64) -> PyResult<()> {
+        self.robot_mut(robot, |r| r.set_heading(theta))
+    }
+
+    /// Drives ``distance`` metres (negative: backwards), then stops.
+    fn move_by(&self, robot: usize, distance: f64) -> PyResult<()> {
+        self.robot_mut(robot, |r| r.move_by(distance))
+    }
+
+    /// The speed and acceleration limits as a dict (m/s, rad/s, m/s^2, rad/s^2).
+    fn limits<'py>(&self, py: Python<'py>, robot: usize) -> PyResult<Bound<'py, PyDict>> {
+        let l = self.robot(robot, |r| r.limits())?;
+        let d = PyDict::new(py);
+        d.set_item("max_trans_vel", l.max_trans_vel)?;
+        d.set_item("max_rot_vel", l.max_rot_vel)?;
+        d.set_item("trans_accel", l.trans_accel)?;
+        d.set_item("trans_decel", l.trans_decel)?;
+        d.set_item("rot_accel", l.rot_accel)?;
+        d.set_item("rot_decel", l.rot_decel)?;
+        Ok(d)
+    }
+
+    /// Changes some of the limits (each positive); the others stay.
+    #[pyo3(signature = (robot, *, max_trans_vel=None, max_rot_vel=None, trans_accel=None, trans_decel=None, rot_accel=None, rot_decel=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn set_limits(
+        &self,
+        robot: usize,
+        max_trans_vel: Option<f64>,
+        max_rot_vel: Option<f64>,
+        trans_accel: Option<f64>,
+        trans_decel: Option<f64>,
+        rot_accel: Option<f64>,
+        rot_decel: Option<f64>,
+    ) -> PyResult<()> {
+        self.robot_mut(robot, |r| {
+            let l = r.limits();
+            r.set_limits(MotionLimits {
+                max_trans_vel: max_trans_vel.unwrap_or(l.max_trans_vel),
+                max_rot_vel: max_rot_vel.unwrap_or(l.max_rot_vel),
+                trans_accel: trans_accel.unwrap_or(l.trans_accel),
+                trans_decel: trans_decel.unwrap_or(l.trans_decel),
+                rot_accel: rot_accel.unwrap_or(l.rot_accel),
+                rot_decel: rot_decel.unwrap_or(l.rot_decel),
+            })
+        })
+    }
+
+    /// The true pose (x, y, theta).
+    fn pose(&self, robot: usize) -> PyResult<(f64, f64, f64)> {
+        self.robot(robot, |r| pose_tuple(r.pose()))
+    }
+
+    /// The odometry pose (x, y, theta), with odometry error, in the robot's odometry frame.
+    fn odometry(&self, robot: usize) -> PyResult<(f64, f64, f64)> {
+        self.robot(robot, |r| pose_tuple(r.odometry()))
+    }
+
+    /// Sets the odometry pose.
+    fn set_odometry(&self, robot: usize, x: f64, y: f64, theta: f64) -> PyResult<()> {
+        self.robot_mut(robot, |r| r.set_odometry(Pose::new(x, y, theta)))
+    }
+
+    /// The actual translational (m/s) and rotational (rad/s) speed.
+    fn velocity(&self, robot: usize) -> PyResult<(f64, f64)> {
+        self.robot(robot, |r| r.velocity())
+    }
+
+    /// The stall flags (left, right).
+    fn stall(&self, robot: usize) -> PyResult<(bool, bool)> {
+        self.robot(robot, |r| (r.stall().left, r.stall().right))
+    }
+
+    /// The bumper bits (front, rear); bit i is segment i as ARIA numbers them.
+    fn bumpers(&self, robot: usize) -> PyResult<(u8, u8)> {
+        self.robot(robot, |r| (r.bumpers().front, r.bumpers().rear))
+    }
+
+    /// The battery voltage (V), constant.
+    fn battery_voltage(&self, robot: usize) -> PyResult<f64> {
+        self.robot(robot, |r| r.battery_voltage())
+    }
+
+    /// The robot's model name.
+    fn model_name(&self, robot: usize) -> PyResult<String> {
+        self.robot(robot, |r| r.model().name.clone())
+    }
+
+    /// The sonar mounts as an (n, 3) float array of (x, y, heading) in the robot frame.
+    fn sonar_poses<'py>(
+        &self,
+        py: Python<'py>,
+        robot: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self.robot(robot, |r| {
+            r.model()
+                .sonar
+                .iter()
+                .flat_map(|d| [d.pose.x, d.pose.y, d.pose.theta])
+                .collect()
+        })?;
+        let n = flat.len() / 3;
+        let a = Array2::from_shape_vec((n, 3), flat).map_err(|e| value_err("sonar table", e))?;
+        Ok(a.into_pyarray(py))
+    }
+
+    /// The latest range (m) of each sonar disc; the maximum range for discs not fired yet.
+    fn sonar<'py>(&self, py: Python<'py>, robot: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        Ok(PyArray1::from_vec(
+            py,
+            self.robot(robot, |r| r.sonar_ranges())?,
+        ))
+    }
+
+    /// The readings fired since the previous call for this robot: arrays (discs, ranges, times).
+    #[allow(clippy::type_complexity)]
+    fn sonar_fresh<'py>(
+        &self,
+        py: Python<'py>,
+        robot: usize,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<i64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    )> {
+        let fresh = self.with(|s| {
+            let State { world, cursors } = s;
+            let r = world.robot(RobotId(robot))?;
+            Ok(cursors
+                .get_mut(robot)
+                .map(|c| r.fresh_sonar(c))
+                .unwrap_or_default())
+        })?;
+        let discs = fresh.iter().map(|f| f.disc as i64).collect();
+        let ranges = fresh.iter().map(|f| f.range).collect();
+        let times = fresh.iter().map(|f| f.time).collect();
+        Ok((
+            PyArray1::from_vec(py, discs),
+            PyArray1::from_vec(py, ranges),
+            PyArray1::from_vec(py, times),
+        ))
+    }
+
+    /// A laser scan (ranges in m, right to left over ``fov``) from the robot's laser mount.
+    #[pyo3(signature = (robot, readings=181, fov=std::f64::consts::PI, max_range=32.767, noise=0.005))]
+    fn laser<'py>(
+        &self,
+        py: Python<'py>,
+        robot: usize,
+        readings: usize,
+        fov: f64,
+        max_range: f64,
+        noise: f64,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if !(noise.is_finite() && noise >= 0.0) {
+            return Err(value_err("laser noise", noise));
+        }
+        let config = LaserConfig {
+            readings,
+            fov,
+            max_range,
+            noise,
+        };
+        let scan = self.with(|s| s.world.laser_scan(RobotId(robot), &config))?;
+        Ok(PyArray1::from_vec(py, scan.ranges))
+    }
+
+    /// The robot's camera view as an (height, width, 3) uint8 RGB array; ``pan`` turns the
+    /// camera relative to the robot (rad).
+    #[pyo3(signature = (robot, width=320, height=240, hfov=48_f64.to_radians(), pan=0.0))]
+    fn camera<'py>(
+        &self,
+        py: Python<'py>,
+        robot: usize,
+        width: usize,
+        height: usize,
+        hfov: f64,
+        pan: f64,
+    ) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let config = CameraConfig {
+            width,
+            height,
+            hfov,
+            pan,
+            ..CameraConfig::default()
+        };
+        let image = py
+            .detach(|| self.lock().world.camera_image(RobotId(robot), &config))
+            .map_err(sim_err)?;
+        let a = Array3::from_shape_vec((image.height, image.width, 3), image.data)
+            .map_err(|e| value_err("camera image", e))?;
+        Ok(a.into_pyarray(py))
+    }
+
+    /// The nearest hit of a ray from (x, y) at heading ``theta`` within ``max_range``: None, or
+    /// (distance, "wall" or "robot", segment or robot index). ``exclude`` skips one robot.
+    #[pyo3(signature = (x, y, theta, max_range=30.0, exclude=None))]
+    fn cast_ray(
+        &self,
+        x: f64,
+        y: f64,
+        theta: f64,
+        max_range: f64,
+        exclude: Option<usize>,
+    ) -> PyResult<Option<(f64, &'static str, usize)>> {
+        if ![x, y, theta, max_range].iter().all(|v| v.is_finite()) {
+            return Err(value_err(
+                "ray (non-finite value)",
+                format!("{x}, {y}, {theta}, {max_range}"),
+            ));
+        }
+        let hit = self.lock().world.cast_ray(
+            Vec2::new(x, y),
+            Vec2::from_angle(theta),
+            max_range,
+            exclude.map(RobotId),
+        );
+        Ok(hit.map(|h| match h.target {
+            HitTarget::Wall(s) => (h.distance, "wall", s),
+            HitTarget::Robot(r) => (h.distance, "robot", r.0),
+        }))
+    }
+
+    /// The map's home pose (first RobotHome, else Dock, else the origin).
+    fn home(&self) -> (f64, f64, f64) {
+        pose_tuple(self.lock().world.map().robot_home())
+    }
+
+    /// The map's goals as a list of (name, x, y, theta, has_heading).
+    fn goals(&self) -> Vec<(String, f64, f64, f64, bool)> {
+        self.lock()
+            .world
+            .map()
+            .goals()
+            .into_iter()
+            .map(|g| (g.name, g.pose.x, g.pose.y, g.pose.theta, g.has_heading))
+            .collect()
+    }
+
+    /// The map's wall segments as an (n, 4) float array of (x1, y1, x2, y2).
+    fn lines<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self
+            .lock()
+            .world
+            .map()
+            .lines
+            .iter()
+            .flat_map(|s| [s.a.x, s.a.y, s.b.x, s.b.y])
+            .collect();
+        let a = Array2::from_shape_vec((flat.len() / 4, 4), flat)
+            .map_err(|e| value_err("map lines", e))?;
+        Ok(a.into_pyarray(py))
+    }
+
+    /// The map's solid boxes as an (n, 4, 2) float array of corners.
+    fn boxes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let flat: Vec<f64> = self
+            .lock()
+            .world
+            .map()
+            .boxes()
+            .iter()
+            .flatten()
+            .flat_map(|p| [p.x, p.y])
+            .collect();
+        let a = Array3::from_shape_vec((flat.len() / 8, 4, 2), flat)
+            .map_err(|e| value_err("map boxes", e))?;
+        Ok(a.into_pyarray(py))
+    }
+}
+
+fn report_dict<'py>(py: Python<'py>, report: &BenchReport) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let rays: Vec<Bound<'py, PyDict>> = report
+        .rays
+        .iter()
+        .map(|r| {
+            let e = PyDict::new(py);
+            e.set_item("world", &r.world)?;
+            e.set_item("segments", r.segments)?;
+            e.set_item("rays_per_s", r.rays_per_s)?;
+            e.set_item("brute_rays_per_s", r.brute_rays_per_s)?;
+            e.set_item("parry_bvh_rays_per_s", r.parry_bvh_rays_per_s)?;
+            e.set_item("mismatches", r.mismatches)?;
+            Ok(e)
+        })
+        .collect::<PyResult<_>>()?;
+    let steps: Vec<Bound<'py, PyDict>> = report
+        .steps
+        .iter()
+        .map(|s| {
+            let e = PyDict::new(py);
+            e.set_item("robots", s.robots)?;
+            e.set_item("dt", s.dt)?;
+            e.set_item("robot_steps_per_s", s.robot_steps_per_s)?;
+            e.set_item("real_time_factor", s.real_time_factor)?;
+            e.set_item("brute_real_time_factor", s.brute_real_time_factor)?;
+            Ok(e)
+        })
+        .collect::<PyResult<_>>()?;
+    let cameras: Vec<Bound<'py, PyDict>> = report
+        .cameras
+        .iter()
+        .map(|c| {
+            let e = PyDict::new(py);
+            e.set_item("world", &c.world)?;
+            e.set_item("width", c.width)?;
+            e.set_item("height", c.height)?;
+            e.set_item("frames_per_s", c.frames_per_s)?;
+            e.set_item("brute_frames_per_s", c.brute_frames_per_s)?;
+            Ok(e)
+        })
+        .collect::<PyResult<_>>()?;
+    d.set_item("rays", rays)?;
+    d.set_item("steps", steps)?;
+    d.set_item("cameras", cameras)?;
+    d.set_item("text", report.to_string())?;
+    Ok(d)
+}
+
+/// Runs the simulator benchmark (GIL released) and returns its figures as a dict with "rays",
+/// "steps", "cameras" (lists of dicts) and "text" (the printed table). ``budget`` is the
+/// wall-clock seconds per fast-path measurement.
+#[pyfunction]
+#[pyo3(signature = (map=None, *, budget=1.0, robot_counts=vec![1, 100, 1000], step_lengths=vec![0.01, 0.1]))]
+fn sim_bench<'py>(
+    py: Python<'py>,
+    map: Option<PathBuf>,
+    budget: f64,
+    robot_counts: Vec<usize>,
+    step_lengths: Vec<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    if !(budget.is_finite() && budget > 0.0 && budget <= 600.0) {
+        return Err(value_err("budget (0 < budget <= 600 s)", budget));
+    }
+    if let Some(n) = robot_counts.iter().find(|n| **n == 0 || **n > 100_000) {
+        return Err(value_err("robot count (1..100000)", n));
+    }
+    if let Some(dt) = step_lengths
+        .iter()
+        .find(|dt| !(dt.is_finite() && **dt > 0.0 && **dt <= 10.0))
+    {
+        return Err(value_err("step length (0 < dt <= 10 s)", dt));
+    }
+    let options = BenchOptions {
+        map,
+        budget,
+        robot_counts,
+        step_lengths,
+    };
+    let report = py
+        .detach(|| dsh_sim::bench::run(&options))
+        .map_err(map_err)?;
+    report_dict(py, &report)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PySimWorld>()?;
+    m.add_function(wrap_pyfunction!(sim_bench, m)?)?;
     Ok(())
 }

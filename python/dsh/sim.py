@@ -1,0 +1,428 @@
+"""The built-in Pioneer simulator, in process: ARIA maps, robots, sonar, laser, camera.
+
+Everything is in SI units (metres, radians, seconds; x forward, y left, angles
+counter-clockwise). The world advances in fixed steps and is deterministic for a seed.
+
+    from dsh import sim
+
+    world = sim.World()                     # the built-in office; or sim.World("my.map")
+    robot = world.add_robot()               # a 2002 Pioneer 2-DX at the map's RobotHome
+    robot.set_velocity(0.3, 0.1)            # m/s, rad/s
+    world.run(2.0)                          # two simulated seconds
+    print(robot.pose, robot.odometry, robot.sonar())
+    image = robot.camera()                  # (240, 320, 3) uint8 RGB
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from dsh import _core
+
+__all__ = [
+    "MODELS",
+    "Bumpers",
+    "Goal",
+    "Pose",
+    "RayHit",
+    "Robot",
+    "SonarReadings",
+    "Stall",
+    "World",
+    "bench",
+]
+
+#: Robot model names: the 2002 Saphira-era Pioneer 2-DX (default), the ARIA P3-DX and P3-AT.
+MODELS: tuple[str, ...] = ("p2dx", "p3dx", "p3at")
+
+#: Bumper segments per ring (front and rear).
+BUMPERS_PER_RING = 5
+
+
+class Pose(NamedTuple):
+    """A planar pose: position (m) and heading (rad, counter-clockwise from +x)."""
+
+    x: float
+    y: float
+    theta: float
+
+
+@dataclass(frozen=True)
+class Goal:
+    """A named place of the map (``Goal``, ``GoalWithHeading`` or ``Dock`` object)."""
+
+    name: str
+    pose: Pose
+    has_heading: bool
+
+
+@dataclass(frozen=True)
+class Bumpers:
+    """Which bumper segments touch something.
+
+    ``front[i]`` is front segment i counted from the left (+54 degrees), ``rear[i]`` rear
+    segment i counted from the right (-126 degrees), as ARIA numbers them.
+    """
+
+    front: tuple[bool, ...]
+    rear: tuple[bool, ...]
+
+    @classmethod
+    def from_bits(cls, front: int, rear: int) -> Bumpers:
+        """Builds the flags from the bit masks (bit i = segment i)."""
+        return cls(
+            front=tuple(bool(front >> i & 1) for i in range(BUMPERS_PER_RING)),
+            rear=tuple(bool(rear >> i & 1) for i in range(BUMPERS_PER_RING)),
+        )
+
+    @property
+    def any(self) -> bool:
+        """True when any segment is pressed."""
+        return any(self.front) or any(self.rear)
+
+
+@dataclass(frozen=True)
+class Stall:
+    """Wheel stall flags: set while a commanded move is blocked."""
+
+    left: bool
+    right: bool
+
+    @property
+    def any(self) -> bool:
+        """True when either wheel is stalled."""
+        return self.left or self.right
+
+
+@dataclass(frozen=True)
+class SonarReadings:
+    """Sonar readings fired since the previous query: disc indices, ranges (m), times (s)."""
+
+    discs: npt.NDArray[np.int64]
+    ranges: npt.NDArray[np.float64]
+    times: npt.NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return len(self.discs)
+
+
+@dataclass(frozen=True)
+class RayHit:
+    """The nearest thing a ray met: its distance (m), ``"wall"`` or ``"robot"``, and the index
+    of the wall segment or robot."""
+
+    distance: float
+    kind: str
+    index: int
+
+
+class World:
+    """A simulated world: one map (an ARIA ``.map`` file, or the built-in office when ``map`` is
+    None) and any number of robots, advanced by :meth:`step`.
+
+    ``seed`` fixes every noise stream; ``dt`` is the step length (s). Sonar: ``sonar_mode`` is
+    ``"single"`` (one ray, as MobileSim) or ``"cone"`` (closest of ``cone_rays`` rays over
+    ``cone_fov`` rad); ``sonar_timing`` is ``"firmware"`` (one disc per array every 40 ms) or
+    ``"every_step"``; ``sonar_noise`` is the uniform noise half-width (m). Odometry error:
+    ``odometry_error`` is ``"each_update"`` (MobileSim), ``"random_init"`` or ``"none"``, with
+    relative magnitudes ``trans_error`` and ``rot_error``. ``include_points`` makes the map's
+    DATA points obstacles.
+
+    Raises FileNotFoundError or OSError when the map cannot be read, ValueError (naming the
+    line) when it is malformed or a setting is invalid.
+    """
+
+    def __init__(
+        self,
+        map: str | os.PathLike[str] | None = None,
+        *,
+        seed: int = 0,
+        dt: float = 0.01,
+        sonar_mode: str = "single",
+        cone_rays: int = 5,
+        cone_fov: float = math.radians(30.0),
+        sonar_timing: str = "firmware",
+        sonar_noise: float = 0.0005,
+        odometry_error: str = "each_update",
+        trans_error: float = 0.0075,
+        rot_error: float = 0.0075,
+        include_points: bool = False,
+    ) -> None:
+        self._core: Any = _core.SimWorld(
+            None if map is None else os.fspath(map),
+            seed=seed,
+            dt=dt,
+            sonar_mode=sonar_mode,
+            cone_rays=cone_rays,
+            cone_fov=cone_fov,
+            sonar_timing=sonar_timing,
+            sonar_noise=sonar_noise,
+            odometry_error=odometry_error,
+            trans_error=trans_error,
+            rot_error=rot_error,
+            include_points=include_points,
+        )
+        self._robots: list[Robot] = []
+
+    def add_robot(
+        self, model: str = "p2dx", pose: Pose | tuple[float, float, float] | None = None
+    ) -> Robot:
+        """Adds a robot of ``model`` (one of :data:`MODELS`) at ``pose``, or at the map's home
+        (first RobotHome, else Dock, else the origin) when None."""
+        index = self._core.add_robot(model, None if pose is None else tuple(_pose_floats(pose)))
+        robot = Robot(self, index)
+        self._robots.append(robot)
+        return robot
+
+    @property
+    def robots(self) -> list[Robot]:
+        """The robots, in the order they were added."""
+        return list(self._robots)
+
+    def robot(self, index: int) -> Robot:
+        """The robot with this index (IndexError if there is none)."""
+        if not 0 <= index < len(self._robots):
+            raise IndexError(f"no robot {index}: the world has {len(self._robots)} robots")
+        return self._robots[index]
+
+    def step(self, n: int = 1) -> None:
+        """Advances ``n`` steps of :attr:`dt` seconds."""
+        if n < 0:
+            raise ValueError(f"invalid step count: {n}")
+        self._core.step(n)
+
+    def run(self, seconds: float) -> None:
+        """Advances by ``seconds`` of simulated time (rounded to whole steps)."""
+        if not math.isfinite(seconds) or seconds < 0:
+            raise ValueError(f"invalid duration: {seconds}")
+        self.step(round(seconds / self.dt))
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s) since creation or the last :meth:`reset`."""
+        return float(self._core.time)
+
+    @property
+    def dt(self) -> float:
+        """The step length (s)."""
+        return float(self._core.dt)
+
+    @property
+    def steps(self) -> int:
+        """Steps taken since creation or the last :meth:`reset`."""
+        return int(self._core.steps)
+
+    def reset(self) -> None:
+        """Restores the world to just after the robots were added: time zero, start poses,
+        fresh sensors and re-seeded noise, so a run replays exactly."""
+        self._core.reset()
+
+    @property
+    def home(self) -> Pose:
+        """The map's home pose, where :meth:`add_robot` puts robots by default."""
+        return Pose(*self._core.home())
+
+    def goals(self) -> list[Goal]:
+        """The map's goals (``Goal``, ``GoalWithHeading``, ``Dock``), in file order."""
+        return [Goal(name, Pose(x, y, t), bool(h)) for name, x, y, t, h in self._core.goals()]
+
+    def goal(self, name: str) -> Goal:
+        """The goal called ``name`` (KeyError if the map has none)."""
+        for g in self.goals():
+            if g.name == name:
+                return g
+        raise KeyError(f"no goal named {name!r}; the map has {[g.name for g in self.goals()]}")
+
+    def lines(self) -> npt.NDArray[np.float64]:
+        """The map's wall segments, an (n, 4) array of (x1, y1, x2, y2)."""
+        return self._core.lines()
+
+    def boxes(self) -> npt.NDArray[np.float64]:
+        """The map's solid boxes, an (n, 4, 2) array of corners."""
+        return self._core.boxes()
+
+    @property
+    def segment_count(self) -> int:
+        """Static segments the sensors see (walls, box sides, points)."""
+        return int(self._core.segment_count)
+
+    def cast_ray(
+        self,
+        origin: tuple[float, float],
+        theta: float,
+        max_range: float = 30.0,
+        exclude: Robot | None = None,
+    ) -> RayHit | None:
+        """The nearest wall or robot on the ray from ``origin`` at heading ``theta`` within
+        ``max_range``, skipping ``exclude``; None when nothing is hit."""
+        hit = self._core.cast_ray(
+            float(origin[0]),
+            float(origin[1]),
+            theta,
+            max_range,
+            None if exclude is None else exclude.index,
+        )
+        return None if hit is None else RayHit(*hit)
+
+
+class Robot:
+    """A robot of a :class:`World`: commands in, sensors out. Get one from
+    :meth:`World.add_robot`."""
+
+    def __init__(self, world: World, index: int) -> None:
+        self.world = world
+        self.index = index
+
+    def __repr__(self) -> str:
+        return f"<Robot {self.index} {self.model} at {self.pose}>"
+
+    @property
+    def _w(self) -> Any:
+        return self.world._core
+
+    @property
+    def model(self) -> str:
+        """The model name ("p2dx", "p3dx" or "p3at")."""
+        return str(self._w.model_name(self.index))
+
+    def set_velocity(self, v: float, w: float) -> None:
+        """Commands translational speed ``v`` (m/s) and rotational speed ``w`` (rad/s); they are
+        clamped to the limits and reached at the acceleration limits."""
+        self._w.set_velocity(self.index, v, w)
+
+    def stop(self) -> None:
+        """Commands zero speed; the robot decelerates at its limits."""
+        self._w.stop(self.index)
+
+    def set_heading(self, theta: float) -> None:
+        """Turns to the absolute odometry heading ``theta`` (rad), then stops turning."""
+        self._w.set_heading(self.index, theta)
+
+    def move_by(self, distance: float) -> None:
+        """Drives ``distance`` metres (negative: backwards), then stops."""
+        self._w.move_by(self.index, distance)
+
+    @property
+    def limits(self) -> dict[str, float]:
+        """Speed and acceleration limits: max_trans_vel, max_rot_vel, trans_accel, trans_decel,
+        rot_accel, rot_decel (SI units)."""
+        return dict(self._w.limits(self.index))
+
+    def set_limits(self, **limits: float) -> None:
+        """Changes some of the limits by name (see :attr:`limits`); each must be positive."""
+        self._w.set_limits(self.index, **limits)
+
+    @property
+    def velocity(self) -> tuple[float, float]:
+        """The actual translational (m/s) and rotational (rad/s) speed."""
+        v, w = self._w.velocity(self.index)
+        return float(v), float(w)
+
+    @property
+    def pose(self) -> Pose:
+        """The true pose in the world (ground truth)."""
+        return Pose(*self._w.pose(self.index))
+
+    @property
+    def odometry(self) -> Pose:
+        """The dead-reckoned pose, with odometry error, in the robot's odometry frame (it starts
+        at zero where the robot was added)."""
+        return Pose(*self._w.odometry(self.index))
+
+    def set_odometry(self, pose: Pose | tuple[float, float, float]) -> None:
+        """Sets the odometry pose."""
+        self._w.set_odometry(self.index, *_pose_floats(pose))
+
+    def teleport(self, pose: Pose | tuple[float, float, float]) -> None:
+        """Moves the true pose (odometry is untouched) and stops the wheels."""
+        self._w.teleport(self.index, *_pose_floats(pose))
+
+    def reset(self) -> None:
+        """Puts the robot back at its start pose, stopped, with odometry zero."""
+        self._w.reset_robot(self.index)
+
+    @property
+    def stall(self) -> Stall:
+        """The wheel stall flags of the last step."""
+        left, right = self._w.stall(self.index)
+        return Stall(bool(left), bool(right))
+
+    @property
+    def bumpers(self) -> Bumpers:
+        """The bumper segments touching something after the last step."""
+        return Bumpers.from_bits(*self._w.bumpers(self.index))
+
+    @property
+    def battery_voltage(self) -> float:
+        """Battery voltage (V); constant, the battery does not drain."""
+        return float(self._w.battery_voltage(self.index))
+
+    def sonar(self) -> npt.NDArray[np.float64]:
+        """The latest range (m) of each of the 16 sonar discs (the maximum, 5 m, when nothing
+        was hit or the disc has not fired yet)."""
+        return self._w.sonar(self.index)
+
+    def sonar_fresh(self) -> SonarReadings:
+        """The readings fired since the previous call (one per disc, the newest): with the
+        firmware timing, two discs every 40 ms."""
+        discs, ranges, times = self._w.sonar_fresh(self.index)
+        return SonarReadings(discs, ranges, times)
+
+    def sonar_poses(self) -> npt.NDArray[np.float64]:
+        """The sonar mounts, a (16, 3) array of (x, y, heading) in the robot frame."""
+        return self._w.sonar_poses(self.index)
+
+    def laser(
+        self,
+        readings: int = 181,
+        fov: float = math.pi,
+        max_range: float = 32.767,
+        noise: float = 0.005,
+    ) -> npt.NDArray[np.float64]:
+        """A SICK LMS-200 style scan: ``readings`` ranges (m) from right to left over ``fov``."""
+        return self._w.laser(self.index, readings, fov, max_range, noise)
+
+    def camera(
+        self,
+        width: int = 320,
+        height: int = 240,
+        hfov: float = math.radians(48.0),
+        pan: float = 0.0,
+    ) -> npt.NDArray[np.uint8]:
+        """The camera view, a (height, width, 3) uint8 RGB array; ``pan`` turns the camera
+        relative to the robot (rad)."""
+        return self._w.camera(self.index, width, height, hfov, pan)
+
+
+def _pose_floats(pose: Pose | tuple[float, float, float]) -> tuple[float, float, float]:
+    """A pose-like triple as three floats (ValueError if it is not three numbers)."""
+    values = tuple(float(v) for v in pose)
+    if len(values) != 3:
+        raise ValueError(f"a pose needs (x, y, theta), got {pose!r}")
+    return values[0], values[1], values[2]
+
+
+def bench(
+    map: str | os.PathLike[str] | None = None,
+    *,
+    budget: float = 1.0,
+    robot_counts: tuple[int, ...] = (1, 100, 1000),
+    step_lengths: tuple[float, ...] = (0.01, 0.1),
+) -> dict[str, Any]:
+    """Runs the simulator benchmark in Rust and returns its figures: ``rays``, ``steps`` and
+    ``cameras`` (lists of dicts, each with a brute-force baseline from the same run) and
+    ``text`` (the printed table). ``budget`` is the wall-clock seconds per measurement."""
+    return dict(
+        _core.sim_bench(
+            None if map is None else os.fspath(map),
+            budget=budget,
+            robot_counts=list(robot_counts),
+            step_lengths=list(step_lengths),
+        )
+    )
