@@ -61,7 +61,11 @@ impl PyPioneerPort {
             .map_err(|_| PyValueError::new_err(format!("bind: not an IP address: {bind:?}")))?;
         let watchdog = match watchdog {
             Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
-            Some(s) => return Err(PyValueError::new_err(format!("watchdog must be positive seconds, not {s}"))),
+            Some(s) => {
+                return Err(PyValueError::new_err(format!(
+                    "watchdog must be positive seconds, not {s}"
+                )));
+            }
             None => None,
         };
         let setup = SimSetup {
@@ -69,17 +73,30 @@ impl PyPioneerPort {
             robots,
             model: model.to_owned(),
             seed,
-            port: PortConfig { bind, base_port: port, watchdog, verbose, ..PortConfig::default() },
+            port: PortConfig {
+                bind,
+                base_port: port,
+                watchdog,
+                verbose,
+                ..PortConfig::default()
+            },
         };
         // Loading a large map takes a while; other Python threads may run meanwhile.
         let port = py.detach(|| dsh_pioneer::serve(&setup)).map_err(to_py)?;
-        Ok(Self { inner: Mutex::new(Some(port)) })
+        Ok(Self {
+            inner: Mutex::new(Some(port)),
+        })
     }
 
     /// ``(host, port)`` of each robot, robot 0 first.
     #[getter]
     fn addresses(&self) -> PyResult<Vec<(String, u16)>> {
-        self.with(|p| Ok(p.addresses().iter().map(|a| (a.ip().to_string(), a.port())).collect()))
+        self.with(|p| {
+            Ok(p.addresses()
+                .iter()
+                .map(|a| (a.ip().to_string(), a.port()))
+                .collect())
+        })
     }
 
     /// True until :meth:`stop`.
@@ -119,7 +136,9 @@ impl PyPioneerPort {
             if !self.running() {
                 return Ok(false);
             }
-            let nap = deadline.map_or(SIGNAL_POLL, |d| d.saturating_duration_since(Instant::now()).min(SIGNAL_POLL));
+            let nap = deadline.map_or(SIGNAL_POLL, |d| {
+                d.saturating_duration_since(Instant::now()).min(SIGNAL_POLL)
+            });
             if nap.is_zero() {
                 return Ok(true);
             }
