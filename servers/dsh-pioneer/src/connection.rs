@@ -21,12 +21,23 @@ const MAX_WAIT: Duration = Duration::from_millis(50);
 /// A client that does not take its SIPs for this long is dropped.
 const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
 
+/// Frees the robot's session slot when dropped, on every way out of a session (a panic
+/// included), so one broken session cannot leave the robot's port refusing clients for ever.
+struct Slot<'a>(&'a Shared, RobotId);
+
+impl Drop for Slot<'_> {
+    fn drop(&mut self) {
+        self.0.busy[self.1.0].store(false, Ordering::Release);
+    }
+}
+
 pub(crate) fn serve_client(
     mut stream: TcpStream,
     robot: RobotId,
     subclass: String,
     shared: Arc<Shared>,
 ) {
+    let slot = Slot(&shared, robot);
     let stats = &shared.stats[robot.0];
     let peer = stream
         .peer_addr()
@@ -114,7 +125,8 @@ pub(crate) fn serve_client(
     session.end(&mut lock(&shared.world));
     decoder.flush_partial();
     stats.add_decoder(decoder.stats(), &mut seen);
-    shared.busy[robot.0].store(false, Ordering::Release);
+    // Free the slot before closing, so a client that sees the close can reconnect at once.
+    drop(slot);
     stream.shutdown(Shutdown::Both).ok();
     info!("robot {}: {peer} left ({reason})", robot.0);
 }
