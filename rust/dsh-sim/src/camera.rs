@@ -57,7 +57,7 @@ impl Image {
             return None;
         }
         let i = (row * self.width + col) * 3;
-        Some([self.data[i], self.data[i + 1], self.data[i + 2]])
+        self.data.get(i..i + 3).and_then(|p| p.try_into().ok())
     }
 }
 

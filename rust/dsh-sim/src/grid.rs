@@ -5,6 +5,8 @@ use crate::geometry::{Aabb, Vec2};
 
 /// Most cells a grid may have, so a huge sparse world cannot exhaust memory.
 const MAX_CELLS: usize = 1 << 22;
+/// Most (item, cell) entries a grid may hold, so many long walls cannot exhaust memory or time.
+const MAX_ENTRIES: usize = 1 << 23;
 
 /// Items (by index) bucketed into square cells; a cell lists every item whose box meets it.
 #[derive(Clone, Debug)]
@@ -34,17 +36,7 @@ impl Grid {
             bounds = Aabb::from_points(&[Vec2::new(0.0, 0.0)]);
         }
         let bounds = bounds.inflated(1e-6);
-        let (w, h) = (bounds.max.x - bounds.min.x, bounds.max.y - bounds.min.y);
-        let mut cell = if cell.is_finite() && cell > 0.0 {
-            cell
-        } else {
-            1.0
-        };
-        while ((w / cell).ceil() * (h / cell).ceil()) as usize > MAX_CELLS {
-            cell *= 2.0;
-        }
-        let nx = ((w / cell).ceil() as usize).max(1);
-        let ny = ((h / cell).ceil() as usize).max(1);
+        let (cell, nx, ny) = choose_cells(boxes, &bounds, cell);
         let mut grid = Self {
             bounds,
             cell,
@@ -223,6 +215,43 @@ impl Grid {
             }
         }
     }
+}
+
+/// Cells along x and y for `bounds` at cell size `cell`, or None when there would be too many.
+fn dims(bounds: &Aabb, cell: f64) -> Option<(usize, usize)> {
+    let nx = ((bounds.max.x - bounds.min.x) / cell).ceil().max(1.0);
+    let ny = ((bounds.max.y - bounds.min.y) / cell).ceil().max(1.0);
+    (nx * ny <= MAX_CELLS as f64).then_some((nx as usize, ny as usize))
+}
+
+/// The cell size (starting from `wanted`, doubling) and grid size: the first that keeps both the
+/// cell count and the (item, cell) entries within their limits. Worlds too large for any finite
+/// cell get one cell, which degrades to testing every item but stays correct.
+fn choose_cells(boxes: &[Aabb], bounds: &Aabb, wanted: f64) -> (f64, usize, usize) {
+    let mut cell = if wanted.is_finite() && wanted > 0.0 {
+        wanted
+    } else {
+        1.0
+    };
+    while cell < f64::MAX / 4.0 {
+        if let Some((nx, ny)) = dims(bounds, cell) {
+            let span = |lo: f64, hi: f64, origin: f64| {
+                ((hi - origin) / cell).floor() - ((lo - origin) / cell).floor() + 1.0
+            };
+            let entries: f64 = boxes
+                .iter()
+                .filter(|b| b.is_valid())
+                .map(|b| {
+                    span(b.min.x, b.max.x, bounds.min.x) * span(b.min.y, b.max.y, bounds.min.y)
+                })
+                .sum();
+            if entries <= MAX_ENTRIES as f64 {
+                return (cell, nx, ny);
+            }
+        }
+        cell *= 2.0;
+    }
+    (f64::MAX, 1, 1)
 }
 
 /// True when segment `a`-`b` meets box `bx` (a slab test), used to keep diagonal walls out of

@@ -16,12 +16,19 @@ pub enum MapError {
         /// The underlying error.
         source: std::io::Error,
     },
+    /// The file is larger than [`MAX_MAP_BYTES`].
+    TooLarge {
+        /// The path that was being read.
+        path: PathBuf,
+        /// Its size in bytes.
+        bytes: u64,
+    },
     /// The first non-blank line is not `2D-Map` (or a `2D-Map-Ex` variant).
     BadIntro {
         /// Line number.
         line: usize,
     },
-    /// A field that must be a number is not one (or is not finite).
+    /// A field that must be a number is not one, or is not finite, or exceeds [`MAX_MAGNITUDE`].
     BadNumber {
         /// Line number.
         line: usize,
@@ -53,6 +60,13 @@ impl fmt::Display for MapError {
         match self {
             MapError::Io { path, source } => {
                 write!(f, "cannot read map {}: {source}", path.display())
+            }
+            MapError::TooLarge { path, bytes } => {
+                write!(
+                    f,
+                    "map {} is too large: {bytes} bytes (limit {MAX_MAP_BYTES})",
+                    path.display()
+                )
             }
             MapError::BadIntro { line } => {
                 write!(
@@ -149,6 +163,13 @@ pub struct Map {
     pub solid_kinds: Vec<String>,
 }
 
+/// Largest map file accepted (bytes): real maps are well under a megabyte.
+pub const MAX_MAP_BYTES: u64 = 256 * 1024 * 1024;
+
+/// Largest magnitude of any number in a map (millimetres or degrees): 1000 km, far beyond any
+/// building, so absurd values are reported instead of breaking the geometry.
+pub const MAX_MAGNITUDE: f64 = 1e9;
+
 /// The object type that MobileSim treats as a solid box.
 pub const BOX_OBSTACLE: &str = "Sim.BoxObstacle";
 
@@ -211,10 +232,18 @@ impl Map {
 
 /// Reads and parses the map file at `path`.
 pub fn load_map(path: &Path) -> Result<Map, MapError> {
-    let bytes = std::fs::read(path).map_err(|source| MapError::Io {
+    let io = |source| MapError::Io {
         path: path.to_owned(),
         source,
-    })?;
+    };
+    let size = std::fs::metadata(path).map_err(io)?.len();
+    if size > MAX_MAP_BYTES {
+        return Err(MapError::TooLarge {
+            path: path.to_owned(),
+            bytes: size,
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
     // Old map files may carry Latin-1 labels; a lossy decode keeps them loadable.
     parse_map(&String::from_utf8_lossy(&bytes))
 }
@@ -303,7 +332,7 @@ fn header_line(map: &mut Map, s: &str, line: usize) -> Result<(), MapError> {
 fn number(t: &str, line: usize) -> Result<f64, MapError> {
     t.parse::<f64>()
         .ok()
-        .filter(|v| v.is_finite())
+        .filter(|v| v.is_finite() && v.abs() <= MAX_MAGNITUDE)
         .ok_or_else(|| MapError::BadNumber {
             line,
             text: t.to_string(),
@@ -465,6 +494,7 @@ mod tests {
             2
         );
         assert_eq!(err_line("2D-Map\nResolution: fine\n"), 2);
+        assert_eq!(err_line("2D-Map\nLINES\n0 0 1e300 0\n"), 3);
         let msg = parse_map("2D-Map\nLINES\n1 2 3\n").unwrap_err().to_string();
         assert!(msg.contains("line 3"), "{msg}");
     }

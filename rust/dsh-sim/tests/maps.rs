@@ -89,3 +89,39 @@ fn the_office_has_home_goals_and_a_goal_behind_walls() {
     );
     assert!(map.boxes().len() >= 4);
 }
+
+#[test]
+fn extreme_maps_build_bounded_grids_and_never_panic() {
+    // Thousands of long diagonal walls over a 2000 km square: the grid must coarsen itself
+    // instead of listing millions of cells per wall.
+    let mut text = String::from("2D-Map\nLINES\n");
+    for k in 0..3000 {
+        let o = k as f64 * 300.0;
+        text.push_str(&format!(
+            "{} -1000000000 {} 1000000000\n",
+            -1e9 + o,
+            1e9 - o
+        ));
+    }
+    text.push_str("0 0 0 0\n");
+    let map = dsh_sim::parse_map(&text).unwrap();
+    let mut world = World::new(map, WorldConfig::default());
+    let id = world
+        .add_robot(RobotModel::default(), dsh_sim::Pose::new(0.0, 0.0, 0.3))
+        .unwrap();
+    world.set_velocity(id, 0.5, 0.5).unwrap();
+    world.step_n(20);
+    let far = dsh_sim::Pose::new(1e12, -1e12, 0.0);
+    world.teleport(id, far).unwrap();
+    world.step_n(5);
+    assert_eq!(world.robot(id).unwrap().sonar_ranges().len(), 16);
+    let img = world
+        .camera_image(id, &dsh_sim::CameraConfig::default())
+        .unwrap();
+    assert_eq!(img.data.len(), 240 * 320 * 3);
+    assert!(
+        world
+            .laser_scan(id, &dsh_sim::LaserConfig::default())
+            .is_ok()
+    );
+}
