@@ -95,11 +95,17 @@ def sim() -> Iterator[tuple[subprocess.Popen[str], list[tuple[str, int]]]]:
     reader.start()
     addresses: list[tuple[str, int]] = []
     try:
+        deadline = time.monotonic() + 60
         while len(addresses) < 2:
             try:
-                line = lines.get(timeout=30)
+                line = lines.get(timeout=0.2)
             except queue.Empty:
-                pytest.fail("dsh sim printed no addresses")
+                if proc.poll() is not None:
+                    assert proc.stderr is not None
+                    pytest.fail(f"dsh sim exited with {proc.returncode}: {proc.stderr.read()}")
+                if time.monotonic() > deadline:
+                    pytest.fail("dsh sim printed no addresses within 60 s")
+                continue
             m = ADDRESS.match(line)
             if m:
                 assert m.group(2) == "p3dx"
