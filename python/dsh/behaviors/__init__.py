@@ -1,0 +1,36 @@
+"""The robot schema library: perceptual and motor schemas that run on any ``dsh.robot.Robot``.
+
+The paper's ``gotopoint`` (section 4.1) is built from these: ``SonarEncoders`` and
+``ObstacleDistance`` (perceptual), ``Stop``, ``FollowWall`` and ``Advance`` (motor).
+``Navigate`` adds a deliberative level above it.
+"""
+
+from dsh.behaviors.gotopoint import GoToPoint, gotopoint_schemas
+from dsh.behaviors.motion import Advance, FollowWall, Stop
+from dsh.behaviors.navigate import Navigate, navigate_schemas
+from dsh.behaviors.perception import (
+    BumperContact,
+    CameraFrames,
+    LaserScan,
+    ObstacleDistance,
+    SonarEncoders,
+    sonar_points,
+)
+from dsh.behaviors.planner import GridPlanner
+
+__all__ = [
+    "Advance",
+    "BumperContact",
+    "CameraFrames",
+    "FollowWall",
+    "GoToPoint",
+    "GridPlanner",
+    "LaserScan",
+    "Navigate",
+    "ObstacleDistance",
+    "SonarEncoders",
+    "Stop",
+    "gotopoint_schemas",
+    "navigate_schemas",
+    "sonar_points",
+]

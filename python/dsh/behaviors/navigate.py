@@ -1,0 +1,116 @@
+"""``navigate``: a deliberative level above gotopoint.
+
+It plans a route on the map and keeps it as an internalized plan: every iteration it yields
+the next waypoint to gotopoint (the paper asks deliberative schemas for an action proposal
+each iteration). When gotopoint reports it is stuck, or escalates its level's conflict, the
+obstacles in view are added to the plan's grid and the route is planned again.
+"""
+
+from __future__ import annotations
+
+import math
+
+from dsh.behaviors.gotopoint import gotopoint_schemas
+from dsh.behaviors.planner import GridPlanner
+from dsh.conflict import Conflict
+from dsh.robot import Robot
+from dsh.schema import MotorSchema, Schema
+
+
+class Navigate(MotorSchema):
+    """Parameters: ``goal`` ([x, y], map frame), ``waypoint_tolerance`` (0.4 m),
+    ``tolerance`` (0.15 m at the goal), ``max_replans`` (8).
+
+    Publishes ``result`` ("running", "reached" or "unreachable"), ``waypoint``,
+    ``waypoints_left`` and ``replans``.
+    """
+
+    period = 0.2
+
+    def __init__(self, robot: Robot, planner: GridPlanner, name: str = "navigate") -> None:
+        super().__init__(name)
+        self.robot = robot
+        self.planner = planner
+        self.route: list[tuple[float, float]] | None = None
+        self._goal: tuple[float, float] | None = None
+        self._index = 0
+        self._replan = False
+        self.replans = 0
+        self.result = "running"
+
+    def iteration(self) -> None:
+        p = self.params
+        if "goal" not in p:
+            return
+        goal = (float(p["goal"][0]), float(p["goal"][1]))
+        self.wake("sensors")
+        pose = self.stimulus("sensors", "pose")
+        if pose is None:
+            return
+        here = (pose.value[0], pose.value[1])
+        if goal != self._goal:
+            self._goal, self.route, self.replans, self.result = goal, None, 0, "running"
+        if self.result != "running":
+            return
+        stuck = self.stimulus("gotopoint", "stuck")
+        if self._replan or (stuck is not None and stuck.value and stuck.age < 0.5):
+            self._replan = False
+            self._note_obstacles(pose.value)
+            self.route = None
+            self.replans += 1
+        if self.route is None:
+            if self.replans > int(p.get("max_replans", 8)):
+                return self._finish("unreachable")
+            self.route = self.planner.plan(here, goal)
+            self._index = 0
+            if self.route is None:
+                return self._finish("unreachable")
+        # Yield the next waypoint: skip those already reached.
+        reach = float(p.get("waypoint_tolerance", 0.4))
+        while self._index < len(self.route) - 1 and _dist(here, self.route[self._index]) < reach:
+            self._index += 1
+        final = self._index == len(self.route) - 1
+        waypoint = self.route[self._index]
+        tolerance = float(p.get("tolerance", 0.15)) if final else reach
+        done = self.stimulus("gotopoint", "done")
+        if final and _dist(here, goal) < tolerance + 0.05 and done is not None and done.value:
+            return self._finish("reached")
+        self.wake("gotopoint", target=list(waypoint), tolerance=tolerance)
+        self.publish(
+            result="running",
+            waypoint=list(waypoint),
+            waypoints_left=len(self.route) - self._index,
+            replans=self.replans,
+        )
+
+    def _finish(self, result: str) -> None:
+        self.result = result
+        self.release_all()
+        self.robot.stop()
+        self.publish(result=result, replans=self.replans)
+
+    def _note_obstacles(self, pose: list[float]) -> None:
+        """Put what the sonar sees now on the plan's map, so the new route avoids it."""
+        got = self.stimulus("sensors", "points")
+        if got is None:
+            return
+        x, y, theta = pose
+        c, s = math.cos(theta), math.sin(theta)
+        near = [(px, py) for px, py in got.value if math.hypot(px, py) < 2.0]
+        self.planner.add_obstacles((x + c * px - s * py, y + s * px + c * py) for px, py in near)
+
+    def arbitrate(self, conflict: Conflict) -> str | None:
+        if conflict.escalated_from == "gotopoint":
+            # gotopoint's level is stuck: stop there, and plan again around what is in view.
+            self._replan = True
+            return "stop"
+        return None
+
+
+def navigate_schemas(robot: Robot, planner: GridPlanner) -> list[Schema]:
+    """The pool of the three-level navigate hierarchy, in the order to add them."""
+    return [*gotopoint_schemas(robot), Navigate(robot, planner)]
+
+
+def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])

@@ -1,0 +1,136 @@
+"""Perceptual schemas over a robot: the sonar and encoder collector, obstacle distance in a
+direction, bumper contact, laser, camera frames."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from dsh.robot import Robot
+from dsh.schema import PerceptualSchema
+
+
+def sonar_points(ranges: npt.ArrayLike, poses: npt.ArrayLike, max_range: float = 4.9) -> np.ndarray:
+    """The echo points of the sonar readings in the robot frame, an (M, 2) array; readings at
+    or beyond ``max_range`` (no echo) are left out."""
+    r = np.asarray(ranges, dtype=np.float64)
+    p = np.asarray(poses, dtype=np.float64)
+    keep = np.isfinite(r) & (r < max_range)
+    r, p = r[keep], p[keep]
+    return np.column_stack((p[:, 0] + r * np.cos(p[:, 2]), p[:, 1] + r * np.sin(p[:, 2])))
+
+
+def distance_in_direction(
+    points: np.ndarray, direction: float, half_width: float, body_radius: float
+) -> float:
+    """Free distance (m) from the robot's body along ``direction`` (robot frame, rad) within a
+    corridor of ``half_width``: how far the robot could drive that way. ``inf`` when clear."""
+    if len(points) == 0:
+        return math.inf
+    c, s = math.cos(direction), math.sin(direction)
+    forward = points[:, 0] * c + points[:, 1] * s
+    lateral = -points[:, 0] * s + points[:, 1] * c
+    ahead = (forward > 0.0) & (np.abs(lateral) < half_width)
+    if not ahead.any():
+        return math.inf
+    return max(0.0, float(forward[ahead].min()) - body_radius)
+
+
+class SonarEncoders(PerceptualSchema):
+    """The paper's first perceptual schema: collects sonar and encoder data.
+
+    Publishes ``sonar`` (ranges, m), ``points`` (echo points in the robot frame), ``pose``
+    (odometry, [x, y, theta]), ``bumpers`` (10 booleans) and ``stalled``.
+    """
+
+    period = 0.1
+
+    def __init__(self, robot: Robot, name: str = "sensors") -> None:
+        super().__init__(name)
+        self.robot = robot
+
+    def iteration(self) -> None:
+        ranges = self.robot.sonar()
+        self.publish(
+            sonar=ranges,
+            points=sonar_points(ranges, self.robot.sonar_poses()),
+            pose=[float(v) for v in self.robot.odometry()],
+            bumpers=self.robot.bumpers(),
+            stalled=bool(self.robot.stalled()),
+        )
+
+
+class ObstacleDistance(PerceptualSchema):
+    """The paper's second perceptual schema: distance to the closest obstacle in a direction.
+
+    The direction (robot frame, rad) is a modulation parameter its parent sets, as gotopoint
+    sets it to the goal angle. Parameters: ``direction`` (0), ``half_width`` (0.3 m, the
+    corridor the robot needs). Publishes ``distance`` (m, ``inf`` when clear) and
+    ``direction``. Reads the collector's stimuli, and holds it.
+    """
+
+    period = 0.1
+
+    def __init__(self, robot: Robot, name: str = "obstacle", sensors: str = "sensors") -> None:
+        super().__init__(name)
+        self.sensors = sensors
+        poses = np.asarray(robot.sonar_poses())
+        # The sonar ring sits on the body's edge: distances are measured from it.
+        self.body_radius = float(np.hypot(poses[:, 0], poses[:, 1]).mean())
+
+    def iteration(self) -> None:
+        self.wake(self.sensors)
+        points = self.stimulus(self.sensors, "points")
+        if points is None:
+            return
+        direction = float(self.params.get("direction", 0.0))
+        half_width = float(self.params.get("half_width", 0.3))
+        d = distance_in_direction(points.value, direction, half_width, self.body_radius)
+        self.publish(distance=d, direction=direction)
+
+
+class BumperContact(PerceptualSchema):
+    """Publishes ``contact`` (any bumper pressed) and ``segments`` (10 booleans)."""
+
+    period = 0.1
+
+    def __init__(self, robot: Robot, name: str = "bumpers") -> None:
+        super().__init__(name)
+        self.robot = robot
+
+    def iteration(self) -> None:
+        segments = self.robot.bumpers()
+        self.publish(contact=bool(segments.any()), segments=[bool(s) for s in segments])
+
+
+class LaserScan(PerceptualSchema):
+    """Publishes ``ranges`` (m, right to left over 180 degrees) when the robot has a laser."""
+
+    period = 0.1
+
+    def __init__(self, robot: Robot, name: str = "laser") -> None:
+        super().__init__(name)
+        self.robot = robot
+
+    def iteration(self) -> None:
+        scan = self.robot.laser()
+        if scan is not None:
+            self.publish(ranges=scan)
+
+
+class CameraFrames(PerceptualSchema):
+    """Publishes ``frame`` (H x W x 3 RGB). Only while someone holds it: images cost, and
+    attention means nobody pays for stimuli nobody needs."""
+
+    period = 0.2
+
+    def __init__(self, robot: Robot, name: str = "camera") -> None:
+        super().__init__(name)
+        self.robot = robot
+
+    def iteration(self) -> None:
+        frame = self.robot.camera()
+        if frame is not None:
+            self.publish(frame=frame)

@@ -1,0 +1,192 @@
+"""A grid planner over a map: the internalized plan of the ``navigate`` schema.
+
+The map's walls, boxes and points are rasterized into an occupancy grid, inflated by the
+robot's clearance, and searched with A* (8-connected); the path is pruned to the waypoints
+that see each other. Obstacles met on the way can be added, and the route planned again.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Iterable
+
+import numpy as np
+import numpy.typing as npt
+
+SQRT2 = math.sqrt(2.0)
+
+
+class GridPlanner:
+    """Plans collision-free routes over a map's geometry (metres)."""
+
+    def __init__(
+        self,
+        segments: npt.ArrayLike,
+        points: npt.ArrayLike | None = None,
+        *,
+        resolution: float = 0.1,
+        clearance: float = 0.3,
+        margin: float = 1.0,
+    ) -> None:
+        seg = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
+        pts = np.zeros((0, 2)) if points is None else np.asarray(points, np.float64).reshape(-1, 2)
+        everything = np.vstack([seg[:, :2], seg[:, 2:], pts]) if len(seg) or len(pts) else None
+        if everything is None or len(everything) == 0:
+            raise ValueError("a planner needs some map geometry (segments or points)")
+        self.resolution = resolution
+        self.clearance = clearance
+        self.origin = everything.min(axis=0) - margin
+        size = np.ceil((everything.max(axis=0) + margin - self.origin) / resolution).astype(int) + 1
+        self.shape = (int(size[1]), int(size[0]))  # rows = y, cols = x
+        self.walls = np.zeros(self.shape, dtype=bool)
+        self._mark(_sample_segments(seg, resolution / 2))
+        self._mark(pts)
+        self._inflate()
+
+    @classmethod
+    def from_world(cls, world: object, **kwargs: float) -> GridPlanner:
+        """A planner over a ``dsh.sim.World``'s walls and boxes."""
+        lines = np.asarray(world.lines(), dtype=np.float64).reshape(-1, 4)  # type: ignore[attr-defined]
+        boxes = np.asarray(world.boxes(), dtype=np.float64).reshape(-1, 4, 2)  # type: ignore[attr-defined]
+        sides = [np.hstack([b, np.roll(b, -1, axis=0)]) for b in boxes]
+        return cls(np.vstack([lines, *sides]) if sides else lines, **kwargs)
+
+    def _cell(self, x: float, y: float) -> tuple[int, int]:
+        c = int(round((x - self.origin[0]) / self.resolution))
+        r = int(round((y - self.origin[1]) / self.resolution))
+        return r, c
+
+    def _xy(self, cell: tuple[int, int]) -> tuple[float, float]:
+        r, c = cell
+        return (
+            float(self.origin[0] + c * self.resolution),
+            float(self.origin[1] + r * self.resolution),
+        )
+
+    def _inside(self, cell: tuple[int, int]) -> bool:
+        return 0 <= cell[0] < self.shape[0] and 0 <= cell[1] < self.shape[1]
+
+    def _mark(self, points: npt.NDArray[np.float64]) -> None:
+        if len(points) == 0:
+            return
+        cells = np.round((points - self.origin) / self.resolution).astype(int)
+        ok = (cells[:, 0] >= 0) & (cells[:, 0] < self.shape[1])
+        ok &= (cells[:, 1] >= 0) & (cells[:, 1] < self.shape[0])
+        self.walls[cells[ok, 1], cells[ok, 0]] = True
+
+    def _inflate(self) -> None:
+        """Blocked cells: within ``clearance`` of a wall cell (a disc dilation)."""
+        k = int(math.ceil(self.clearance / self.resolution))
+        blocked = self.walls.copy()
+        rows, cols = self.shape
+        for dr in range(-k, k + 1):
+            for dc in range(-k, k + 1):
+                if dr * dr + dc * dc > k * k or (dr == 0 and dc == 0):
+                    continue
+                src = self.walls[max(0, -dr) : rows - max(0, dr), max(0, -dc) : cols - max(0, dc)]
+                blocked[max(0, dr) : rows - max(0, -dr), max(0, dc) : cols - max(0, -dc)] |= src
+        self.blocked = blocked
+
+    def add_obstacles(self, points: Iterable[tuple[float, float]]) -> None:
+        """Obstacles met on the way (map frame); later plans go round them."""
+        pts = np.asarray(list(points), dtype=np.float64).reshape(-1, 2)
+        self._mark(pts)
+        self._inflate()
+
+    def free(self, x: float, y: float) -> bool:
+        cell = self._cell(x, y)
+        return self._inside(cell) and not self.blocked[cell]
+
+    def plan(
+        self, start: tuple[float, float], goal: tuple[float, float]
+    ) -> list[tuple[float, float]] | None:
+        """Waypoints from ``start`` to ``goal`` (the goal last), or None if no route exists."""
+        s, g = self._cell(*start), self._cell(*goal)
+        if not (self._inside(s) and self._inside(g)) or self.blocked[g]:
+            return None
+        blocked = self.blocked.copy()
+        # The robot may start inside the inflated band next to a wall: let it out.
+        blocked[max(0, s[0] - 2) : s[0] + 3, max(0, s[1] - 2) : s[1] + 3] = False
+        cells = _astar(blocked, s, g)
+        if cells is None:
+            return None
+        waypoints = [self._xy(c) for c in _prune(blocked, cells)[1:]]
+        waypoints[-1] = (float(goal[0]), float(goal[1]))
+        return waypoints
+
+
+def _sample_segments(seg: npt.NDArray[np.float64], step: float) -> npt.NDArray[np.float64]:
+    if len(seg) == 0:
+        return np.zeros((0, 2))
+    out = []
+    for x1, y1, x2, y2 in seg:
+        n = max(2, int(math.hypot(x2 - x1, y2 - y1) / step) + 2)
+        t = np.linspace(0.0, 1.0, n)
+        out.append(np.column_stack((x1 + (x2 - x1) * t, y1 + (y2 - y1) * t)))
+    return np.vstack(out)
+
+
+def _astar(
+    blocked: npt.NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
+) -> list[tuple[int, int]] | None:
+    rows, cols = blocked.shape
+    steps = [
+        (-1, 0, 1.0),
+        (1, 0, 1.0),
+        (0, -1, 1.0),
+        (0, 1, 1.0),
+        (-1, -1, SQRT2),
+        (-1, 1, SQRT2),
+        (1, -1, SQRT2),
+        (1, 1, SQRT2),
+    ]
+
+    def h(c: tuple[int, int]) -> float:
+        dr, dc = abs(c[0] - goal[0]), abs(c[1] - goal[1])
+        return (dr + dc) + (SQRT2 - 2.0) * min(dr, dc)
+
+    best = {start: 0.0}
+    came: dict[tuple[int, int], tuple[int, int]] = {}
+    frontier = [(h(start), 0.0, start)]
+    while frontier:
+        _, cost, cell = heapq.heappop(frontier)
+        if cell == goal:
+            path = [cell]
+            while path[-1] in came:
+                path.append(came[path[-1]])
+            return path[::-1]
+        if cost > best.get(cell, math.inf):
+            continue
+        r, c = cell
+        for dr, dc, w in steps:
+            n = (r + dr, c + dc)
+            if not (0 <= n[0] < rows and 0 <= n[1] < cols) or blocked[n]:
+                continue
+            if dr and dc and (blocked[r + dr, c] or blocked[r, c + dc]):
+                continue  # no corner cutting
+            new = cost + w
+            if new < best.get(n, math.inf):
+                best[n], came[n] = new, cell
+                heapq.heappush(frontier, (new + h(n), new, n))
+    return None
+
+
+def _visible(blocked: npt.NDArray[np.bool_], a: tuple[int, int], b: tuple[int, int]) -> bool:
+    n = max(abs(b[0] - a[0]), abs(b[1] - a[1])) * 2 + 1
+    rs = np.round(np.linspace(a[0], b[0], n)).astype(int)
+    cs = np.round(np.linspace(a[1], b[1], n)).astype(int)
+    return not blocked[rs, cs].any()
+
+
+def _prune(blocked: npt.NDArray[np.bool_], cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """Keep only the cells where the straight line from the last kept one stops being free."""
+    kept = [cells[0]]
+    i = 0
+    while i < len(cells) - 1:
+        j = i + 1
+        while j + 1 < len(cells) and _visible(blocked, cells[i], cells[j + 1]):
+            j += 1
+        kept.append(cells[j])
+        i = j
+    return kept

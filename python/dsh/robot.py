@@ -1,0 +1,153 @@
+"""One robot interface for every backend: the in-process simulator, or the network servers.
+
+Robot schemas only use this interface, so the same behaviour runs on the simulator in-process
+(virtual or wall clock), on the simulator behind the socket servers, or on a real robot.
+Units are SI: metres, radians, seconds; x forward, y left, angles counter-clockwise.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from dsh.schema import PerceptualSchema
+
+if TYPE_CHECKING:
+    from dsh import sim
+    from dsh.runtime import Runtime
+
+
+class Pose(NamedTuple):
+    x: float
+    y: float
+    theta: float
+
+
+class Robot(abc.ABC):
+    """What robot schemas read and command."""
+
+    @abc.abstractmethod
+    def sonar(self) -> npt.NDArray[np.float64]:
+        """The latest range (m) of each sonar disc; the maximum range where nothing echoed."""
+
+    @abc.abstractmethod
+    def sonar_poses(self) -> npt.NDArray[np.float64]:
+        """The sonar mounts: an (N, 3) array of (x, y, heading) in the robot frame."""
+
+    @abc.abstractmethod
+    def odometry(self) -> Pose:
+        """The dead-reckoned pose."""
+
+    @abc.abstractmethod
+    def bumpers(self) -> npt.NDArray[np.bool_]:
+        """Bumper segments in contact: 5 front then 5 rear, as booleans."""
+
+    @abc.abstractmethod
+    def stalled(self) -> bool:
+        """Whether a wheel is stalled (pushing against something)."""
+
+    @abc.abstractmethod
+    def laser(self) -> npt.NDArray[np.float64] | None:
+        """A scan of ranges (m) from right to left over 180 degrees, or None without a laser."""
+
+    @abc.abstractmethod
+    def camera(self) -> npt.NDArray[np.uint8] | None:
+        """An (H, W, 3) RGB image, or None without a camera."""
+
+    @abc.abstractmethod
+    def set_velocity(self, v: float, w: float) -> None:
+        """Command the translational (m/s) and rotational (rad/s, CCW positive) velocity."""
+
+    def stop(self) -> None:
+        self.set_velocity(0.0, 0.0)
+
+    def attach(self, runtime: Runtime) -> None:  # noqa: B027 - most backends need nothing
+        """Called when the robot is used in a runtime: a simulator follows its clock."""
+
+    def close(self) -> None:  # noqa: B027 - most backends hold nothing
+        """Release the connection, if any."""
+
+
+class _Stepper(PerceptualSchema):
+    """Advances the in-process world with the runtime's clock (one schema per world)."""
+
+    def __init__(self, world: sim.World, period: float) -> None:
+        super().__init__(f"_world{id(world):x}", period=period)
+        self.world = world
+        self.steps = max(1, round(period / world.dt))
+
+    def iteration(self) -> None:
+        self.world.step(self.steps)
+
+
+class SimRobot(Robot):
+    """A robot of the in-process simulator (``dsh.sim``), stepped with the runtime's clock.
+
+    Its odometry starts at the robot's true start pose, so the odometry frame is the map's
+    frame until odometry error accumulates.
+    """
+
+    def __init__(self, robot: sim.Robot, *, step_period: float = 0.05) -> None:
+        self.robot = robot
+        self.world = robot.world
+        self.step_period = step_period
+        self.robot.set_odometry(self.robot.pose)
+        self._poses = np.asarray(self.robot.sonar_poses(), dtype=np.float64)
+
+    @classmethod
+    def create(
+        cls,
+        map: str | None = None,
+        *,
+        seed: int = 0,
+        model: str = "p2dx",
+        pose: tuple[float, float, float] | None = None,
+    ) -> SimRobot:
+        """A new world (the built-in office, or an ARIA map file) with one robot in it."""
+        from dsh import sim
+
+        world = sim.World(map, seed=seed)
+        return cls(world.add_robot(model, pose))
+
+    def attach(self, runtime: Runtime) -> None:
+        stepper = _Stepper(self.world, self.step_period)
+        if stepper.name not in runtime:
+            runtime.add(stepper)
+            runtime.start(stepper.name)
+
+    def sonar(self) -> npt.NDArray[np.float64]:
+        return self.robot.sonar()
+
+    def sonar_poses(self) -> npt.NDArray[np.float64]:
+        return self._poses
+
+    def odometry(self) -> Pose:
+        return Pose(*self.robot.odometry)
+
+    def true_pose(self) -> Pose:
+        return Pose(*self.robot.pose)
+
+    def bumpers(self) -> npt.NDArray[np.bool_]:
+        b = self.robot.bumpers
+        return np.array(b.front + b.rear, dtype=bool)
+
+    def stalled(self) -> bool:
+        return self.robot.stall.any
+
+    def laser(self) -> npt.NDArray[np.float64] | None:
+        return self.robot.laser()
+
+    def camera(self) -> npt.NDArray[np.uint8] | None:
+        return self.robot.camera()
+
+    def set_velocity(self, v: float, w: float) -> None:
+        self.robot.set_velocity(v, w)
+
+
+def wrap(angle: float) -> float:
+    """An angle in (-pi, pi]."""
+    return math.atan2(math.sin(angle), math.cos(angle))
