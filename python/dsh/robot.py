@@ -75,8 +75,8 @@ class Robot(abc.ABC):
 class _Stepper(PerceptualSchema):
     """Advances the in-process world with the runtime's clock (one schema per world)."""
 
-    def __init__(self, world: sim.World, period: float) -> None:
-        super().__init__(f"_world{id(world):x}", period=period)
+    def __init__(self, world: sim.World, period: float, name: str) -> None:
+        super().__init__(name, period=period)
         self.world = world
         self.steps = max(1, round(period / world.dt))
 
@@ -114,10 +114,13 @@ class SimRobot(Robot):
         return cls(world.add_robot(model, pose))
 
     def attach(self, runtime: Runtime) -> None:
-        stepper = _Stepper(self.world, self.step_period)
-        if stepper.name not in runtime:
-            runtime.add(stepper)
-            runtime.start(stepper.name)
+        steppers = [s for s in runtime if isinstance(s, _Stepper)]
+        if any(s.world is self.world for s in steppers):
+            return
+        # Named by order, not identity, so that two runs of one program trace the same.
+        stepper = _Stepper(self.world, self.step_period, f"sim{len(steppers)}")
+        runtime.add(stepper)
+        runtime.start(stepper.name)
 
     def sonar(self) -> npt.NDArray[np.float64]:
         return self.robot.sonar()

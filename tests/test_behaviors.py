@@ -1,0 +1,177 @@
+"""Robot schemas on the in-process simulator, under the virtual clock (deterministic)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+import dsh
+from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
+from dsh.robot import SimRobot
+
+LEVEL = ("stop", "followwall", "advance")
+
+
+class Recorder(dsh.PerceptualSchema):
+    """Watches the run: contacts, stalls, and which child of gotopoint's level is ACTIVE."""
+
+    period = 0.1
+
+    def __init__(self, robot: SimRobot) -> None:
+        super().__init__("recorder")
+        self.robot = robot
+        self.contacts = 0
+        self.switches: list[str] = []
+
+    def iteration(self) -> None:
+        if self.robot.bumpers().any() or self.robot.stalled():
+            self.contacts += 1
+        active = [n for n in LEVEL if self.state_of(n) is dsh.State.ACTIVE]
+        if active and (not self.switches or self.switches[-1] != active[0]):
+            self.switches.append(active[0])
+
+
+def run_gotopoint(robot: SimRobot, target: tuple[float, float], limit: float = 120.0, **params):
+    rt = dsh.Runtime(clock="virtual", seed=0)
+    robot.attach(rt)
+    for s in gotopoint_schemas(robot):
+        rt.add(s)
+    rec = rt.add(Recorder(robot))
+    rt.start("recorder")
+    rt.start("gotopoint", target=list(target), **params)
+    done = lambda: (s := rt["gotopoint"].stimulus("gotopoint", "done")) is not None and s.value  # noqa: E731
+    rt.run(limit, until=done)
+    return rt, rec, done()
+
+
+def test_gotopoint_detours_around_an_obstacle_as_the_paper_describes() -> None:
+    # Down the corridor of the default world, with its pillar (15.8-16.2, 5.8-6.2) in the way.
+    robot = SimRobot.create(seed=0, pose=(13.5, 6.0, 0.0))
+    goal = (18.5, 6.0)
+    rt, rec, done = run_gotopoint(robot, goal)
+    with rt:
+        assert done, f"not reached: at {robot.true_pose()}"
+        assert rec.contacts == 0
+        pose = robot.true_pose()
+        assert math.hypot(pose.x - goal[0], pose.y - goal[1]) < 0.3
+        # advance -> followwall -> advance, in that order, in the trace
+        seq = rec.switches
+        i = seq.index("advance")
+        j = seq.index("followwall", i)
+        assert "advance" in seq[j:], seq
+        assert rt.state("stop") is dsh.State.SLEPT, "over the target it released its children"
+        assert not rt.errors
+
+
+def test_stop_wins_when_an_obstacle_appears_within_20_cm() -> None:
+    robot = SimRobot.create(seed=0, pose=(2.0, 6.0, 0.0))
+    rt = dsh.Runtime(clock="virtual")
+    with rt:
+        robot.attach(rt)
+        for s in gotopoint_schemas(robot):
+            rt.add(s)
+        rt.start("gotopoint", target=[9.0, 6.0])
+        rt.run(3.0)
+        assert rt.state("advance") is dsh.State.ACTIVE
+        # A second robot steps in right in front of it.
+        x, y, _ = robot.true_pose()
+        robot.world.add_robot("p2dx", (x + 0.62, y, math.pi))
+        since = len(rt.trace())
+        rt.run(1.0)
+        assert rt.state("stop") is dsh.State.ACTIVE
+        arbs = [e for e in rt.trace(since) if e["type"] == "arbitration"]
+        assert any(e["decision"] == "stop" and e["decider"] == "gotopoint" for e in arbs)
+        v, w = robot.robot.velocity
+        assert abs(v) < 0.05
+
+
+def test_gotopoint_on_the_shared_maps(shared_maps: Path) -> None:
+    for name, offset in (("office.map", (2.0, 0.0)), ("triangle.map", (1.0, 1.0))):
+        robot = SimRobot.create(str(shared_maps / name), seed=0)
+        home = robot.world.home
+        target = (home.x + offset[0], home.y + offset[1])
+        rt, rec, done = run_gotopoint(robot, target, limit=60.0)
+        with rt:
+            assert done, f"{name}: not reached, at {robot.true_pose()}"
+            assert rec.contacts == 0, name
+
+
+def run_navigate(robot: SimRobot, goal: tuple[float, float], limit: float = 300.0):
+    rt = dsh.Runtime(clock="virtual", seed=0)
+    robot.attach(rt)
+    for s in navigate_schemas(robot, GridPlanner.from_world(robot.world)):
+        rt.add(s)
+    rec = rt.add(Recorder(robot))
+    rt.start("recorder")
+    rt.start("navigate", goal=list(goal))
+    rt.run(limit, until=lambda: rt["navigate"].result != "running")
+    return rt, rec
+
+
+def test_navigate_reaches_the_far_office_in_the_default_world() -> None:
+    robot = SimRobot.create(seed=0)
+    g = robot.world.goal("Far office").pose
+    rt, rec = run_navigate(robot, (g.x, g.y))
+    with rt:
+        assert rt["navigate"].result == "reached"
+        assert rec.contacts == 0
+        assert {e["schema"] for e in rt.trace() if e["type"] == "param" and e["key"] == "target"}
+        assert rt.state("gotopoint") is dsh.State.SLEPT
+
+
+def test_navigate_reaches_named_goals_of_a_real_map(shared_maps: Path) -> None:
+    for goal in ("room1", "room4"):
+        robot = SimRobot.create(str(shared_maps / "AMROffice.map"), seed=0)
+        g = robot.world.goal(goal).pose
+        rt, rec = run_navigate(robot, (g.x, g.y))
+        with rt:
+            assert rt["navigate"].result == "reached", goal
+            assert rec.contacts == 0, goal
+
+
+def test_an_unreachable_goal_ends_with_a_clear_result() -> None:
+    robot = SimRobot.create(seed=0)
+    rt, _ = run_navigate(robot, (30.0, 30.0), limit=60.0)  # outside the building
+    with rt:
+        assert rt["navigate"].result == "unreachable"
+        assert rt.now < 60.0, "it gave up, it did not hang"
+
+
+def _trace(seed: int) -> list[str]:
+    robot = SimRobot.create(seed=seed, pose=(13.5, 6.0, 0.0))
+    rt, _, _ = run_gotopoint(robot, (18.5, 6.0), limit=20.0)
+    with rt:
+        return rt.trace_json(wall=False)
+
+
+def test_same_seed_same_trace() -> None:
+    assert _trace(5) == _trace(5)
+
+
+def test_a_schema_that_raises_stops_the_robot_and_the_run_ends_cleanly() -> None:
+    robot = SimRobot.create(seed=0, pose=(2.0, 6.0, 0.0))
+    from dsh.behaviors import Advance
+
+    class Faulty(Advance):
+        calls = 0
+
+        def iteration(self) -> None:
+            Faulty.calls += 1
+            if Faulty.calls > 15:
+                raise RuntimeError("motor driver fault")
+            super().iteration()
+
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for s in gotopoint_schemas(robot):
+            rt.add(Faulty(robot) if s.name == "advance" else s)
+        rt.start("gotopoint", target=[9.0, 6.0])
+        rt.run(5.0)
+        assert [e.callback for e in rt.errors] == ["iteration"]
+        assert "motor driver fault" in rt.errors[0].traceback
+        assert rt.state("stop") is dsh.State.ACTIVE, "stop wins on absence"
+        v, _ = robot.robot.velocity
+        assert abs(v) < 0.05
+    assert rt.stopped
