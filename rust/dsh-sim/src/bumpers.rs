@@ -121,8 +121,9 @@ fn band(body: &[Vec2], from: f64, width: f64) -> Vec<[Vec2; 4]> {
     pts.extend(corners.into_iter().map(|(_, v)| v));
     pts.push(outline_point(body, from + width));
     let out = |p: Vec2| push_out(p, BUMPER_SKIN);
+    // Counter-clockwise, as the overlap test needs: out along the skin, back along the body.
     pts.windows(2)
-        .map(|w| [w[0], w[1], out(w[1]), out(w[0])])
+        .map(|w| [out(w[0]), out(w[1]), w[1], w[0]])
         .collect()
 }
 

@@ -307,31 +307,39 @@ pub fn bounding_circle(points: &[Vec2]) -> (Vec2, f64) {
     (c, r2.sqrt())
 }
 
-/// True when two convex polygons (vertices in counter-clockwise order; a segment may be given as
-/// its two end points) overlap or touch, by the separating axis test.
+/// True when two convex polygons overlap or touch, by the separating axis test. Polygons of
+/// three or more vertices must be counter-clockwise; a segment is given as its two end points.
 pub fn convex_overlap(a: &[Vec2], b: &[Vec2]) -> bool {
-    !has_separating_edge(a, b) && !has_separating_edge(b, a)
+    !separated_by_edges_of(a, b) && !separated_by_edges_of(b, a)
 }
 
-fn has_separating_edge(edges_of: &[Vec2], other: &[Vec2]) -> bool {
-    let n = edges_of.len();
-    // A segment's two "edges" share one axis.
-    let distinct = if n == 2 { 1 } else { n };
-    (0..distinct).any(|i| {
-        let axis = (edges_of[(i + 1) % n] - edges_of[i]).perp();
-        let (amin, amax) = project(edges_of, axis);
-        let (bmin, bmax) = project(other, axis);
-        amax < bmin || bmax < amin
-    })
-}
-
-fn project(points: &[Vec2], axis: Vec2) -> (f64, f64) {
-    points
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-            let d = p.dot(axis);
-            (lo.min(d), hi.max(d))
-        })
+/// True when an edge (or, for a segment, the normal) of `poly` separates it from `other`.
+fn separated_by_edges_of(poly: &[Vec2], other: &[Vec2]) -> bool {
+    match poly {
+        [] | [_] => false,
+        [p, q] => {
+            let axis = (*q - *p).perp();
+            let (lo, hi) = (p.dot(axis), q.dot(axis));
+            let (olo, ohi) = other
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                    let d = v.dot(axis);
+                    (l.min(d), h.max(d))
+                });
+            ohi < lo.min(hi) || olo > lo.max(hi)
+        }
+        _ => {
+            // For a counter-clockwise convex polygon the whole polygon lies on the inner side of
+            // each edge, so the edge separates exactly when `other` lies wholly outside it.
+            let last = poly[poly.len() - 1];
+            std::iter::once((last, poly[0]))
+                .chain(poly.windows(2).map(|w| (w[0], w[1])))
+                .any(|(p, q)| {
+                    let outward = Vec2::new((q - p).y, -(q - p).x);
+                    other.iter().all(|v| outward.dot(*v - p) > 0.0)
+                })
+        }
+    }
 }
 
 /// Distance along the unit ray to a convex polygon given counter-clockwise (0 when the origin is
@@ -397,6 +405,65 @@ mod tests {
         assert!(convex_overlap(&square, &crossing));
         assert!(!convex_overlap(&square, &apart));
         assert!(!convex_overlap(&square, &diagonal_miss));
+    }
+
+    /// Independent overlap check: an edge crossing, or a vertex of one inside the other.
+    fn overlap_by_edges(a: &[Vec2], b: &[Vec2]) -> bool {
+        let edges = |p: &[Vec2]| -> Vec<Segment> {
+            (0..p.len())
+                .map(|i| Segment::new(p[i], p[(i + 1) % p.len()]))
+                .collect()
+        };
+        let crosses = |s: &Segment, t: &Segment| {
+            let side = |o: Vec2, x: Vec2, y: Vec2| (x - o).cross(y - o);
+            side(s.a, s.b, t.a) * side(s.a, s.b, t.b) <= 0.0
+                && side(t.a, t.b, s.a) * side(t.a, t.b, s.b) <= 0.0
+        };
+        let inside = |p: Vec2, poly: &[Vec2]| {
+            poly.len() >= 3
+                && (0..poly.len())
+                    .all(|i| (poly[(i + 1) % poly.len()] - poly[i]).cross(p - poly[i]) >= 0.0)
+        };
+        edges(a)
+            .iter()
+            .any(|s| edges(b).iter().any(|t| crosses(s, t)))
+            || a.iter().any(|p| inside(*p, b))
+            || b.iter().any(|p| inside(*p, a))
+    }
+
+    #[test]
+    fn overlap_agrees_with_an_edge_crossing_check_on_random_shapes() {
+        let mut rng = crate::rng::Rng::new(9);
+        let octagon: Vec<Vec2> = (0..8)
+            .map(|k| Vec2::from_angle(k as f64 * PI / 4.0 + 0.3))
+            .collect();
+        let mut disagreements = 0;
+        for _ in 0..5000 {
+            let pose = Pose::new(
+                rng.uniform(-2.5, 2.5),
+                rng.uniform(-2.5, 2.5),
+                rng.uniform(-PI, PI),
+            );
+            let a: Vec<Vec2> = pose.transform_points(&octagon).collect();
+            let b: Vec<Vec2> = if rng.next_f64() < 0.5 {
+                let p = Vec2::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0));
+                vec![
+                    p,
+                    p + Vec2::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)),
+                ]
+            } else {
+                let q = Pose::new(
+                    rng.uniform(-2.0, 2.0),
+                    rng.uniform(-2.0, 2.0),
+                    rng.uniform(-PI, PI),
+                );
+                q.transform_points(&octagon).collect()
+            };
+            if convex_overlap(&a, &b) != overlap_by_edges(&a, &b) {
+                disagreements += 1;
+            }
+        }
+        assert_eq!(disagreements, 0);
     }
 
     #[test]
