@@ -48,7 +48,8 @@ impl Default for WorldConfig {
 /// What a ray hit.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum HitTarget {
-    /// A static segment (wall, box side or point), by index in the world's segment list.
+    /// A static segment, by index: the map's `LINES` first (so index i < `map.lines.len()` is
+    /// `map.lines[i]`), then the sides of the solid boxes, then the DATA point crosses.
     Wall(usize),
     /// Another robot.
     Robot(RobotId),
@@ -149,10 +150,31 @@ impl World {
         Ok(RobotId(id))
     }
 
-    /// Adds a robot at the map's home (first `RobotHome`, else `Dock`, else the origin).
+    /// Adds a robot at the map's home (first `RobotHome`, else `Dock`, else the origin); when
+    /// that spot is taken by a wall or another robot, at the nearest free spot on rings around
+    /// it (every 0.25 m out to 5 m), with the same heading.
     pub fn add_robot_at_home(&mut self, model: RobotModel) -> Result<RobotId, SimError> {
-        let home = self.map.robot_home();
-        self.add_robot(model, home)
+        let pose = self.free_pose_near(&model, self.map.robot_home());
+        self.add_robot(model, pose)
+    }
+
+    fn free_pose_near(&self, model: &RobotModel, pose: Pose) -> Pose {
+        let free = |p: &Pose| {
+            let body: Vec<Vec2> = p.transform_points(&model.body).collect();
+            !self.scene.overlaps(&body) && !self.crowd.overlaps(&body, usize::MAX)
+        };
+        let candidates = (1..=20_u32).flat_map(|ring| {
+            let n = 6 * ring;
+            (0..n).map(move |k| {
+                let a = pose.theta + std::f64::consts::TAU * f64::from(k) / f64::from(n);
+                let r = 0.25 * f64::from(ring);
+                Pose::new(pose.x + r * a.cos(), pose.y + r * a.sin(), pose.theta)
+            })
+        });
+        std::iter::once(pose)
+            .chain(candidates)
+            .find(free)
+            .unwrap_or(pose)
     }
 
     /// Number of robots.

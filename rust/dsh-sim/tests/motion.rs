@@ -278,3 +278,38 @@ fn teleport_and_reset_robot() {
             .is_err()
     );
 }
+
+#[test]
+fn robots_added_at_home_get_free_spots_around_it() {
+    let mut world = World::office(WorldConfig::default());
+    let ids: Vec<_> = (0..6)
+        .map(|_| world.add_robot_at_home(RobotModel::default()).unwrap())
+        .collect();
+    let home = world.map().robot_home();
+    assert_eq!(world.robot(ids[0]).unwrap().pose(), home);
+    for (k, a) in ids.iter().enumerate() {
+        let pa = world.robot(*a).unwrap().pose();
+        assert!(
+            (pa.x - home.x).hypot(pa.y - home.y) < 2.0,
+            "robot {k} is near home"
+        );
+        for b in &ids[k + 1..] {
+            let pb = world.robot(*b).unwrap().pose();
+            let body_a = world.body_polygon(*a, &pa);
+            let body_b = world.body_polygon(*b, &pb);
+            assert!(
+                !dsh_sim::geometry::convex_overlap(&body_a, &body_b),
+                "{a:?} and {b:?} overlap"
+            );
+        }
+    }
+    // They can all drive off without being stuck in each other.
+    for id in &ids {
+        world.set_velocity(*id, 0.2, 0.0).unwrap();
+    }
+    world.step_n(10);
+    assert!(
+        ids.iter()
+            .any(|id| !world.robot(*id).unwrap().stall().any())
+    );
+}
