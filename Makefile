@@ -28,7 +28,7 @@ build: $(STAMP)
 
 .PHONY: demo  ## Run the main job (pass options with DEMO_ARGS="...")
 demo: build
-	$(PY) examples/levels.py $(DEMO_ARGS)
+	$(VENV)/bin/dsh demo $(DEMO_ARGS)
 
 .PHONY: test-rust  ## Run the Rust test suites of the plain crates
 test-rust:

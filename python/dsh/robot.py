@@ -151,6 +151,21 @@ class SimRobot(Robot):
         self.robot.set_velocity(v, w)
 
 
+def open_robot(spec: str = "sim", *, seed: int = 0) -> Robot:
+    """A robot by configuration: ``"sim"`` (the built-in office), ``"sim:MAPFILE"``, or the
+    network servers ``"otos://HOST:3000"`` optionally followed by ``"+oculo://HOST:3001"``."""
+    if spec == "sim" or spec.startswith("sim:"):
+        return SimRobot.create(spec[4:] or None, seed=seed)
+    if spec.startswith("otos://"):
+        from dsh.network import NetworkRobot
+
+        robot, _, camera = spec.partition("+")
+        return NetworkRobot(robot=robot, camera=camera or None)
+    raise ValueError(
+        f"robot {spec!r}: expected sim, sim:MAPFILE or otos://HOST:PORT[+oculo://HOST:PORT]"
+    )
+
+
 def wrap(angle: float) -> float:
     """An angle in (-pi, pi]."""
     return math.atan2(math.sin(angle), math.cos(angle))

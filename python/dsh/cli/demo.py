@@ -1,0 +1,52 @@
+"""``dsh demo``: the main job, a robot driving to a goal with navigate over gotopoint."""
+
+from __future__ import annotations
+
+import argparse
+
+from dsh.demo import DEFAULT_GOAL, run_demo
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "demo",
+        help="drive a simulated robot to a goal with navigate over gotopoint",
+        description="Drive a simulated Pioneer from its home to a goal: navigate plans the "
+        "route, gotopoint (stop, followwall, advance) makes the detours.",
+    )
+    p.add_argument("--map", metavar="FILE", help="an ARIA .map file (default: the built-in office)")
+    p.add_argument(
+        "--goal",
+        default=DEFAULT_GOAL,
+        help=f"a goal's Cairn name, or X,Y in metres (default: {DEFAULT_GOAL!r})",
+    )
+    p.add_argument(
+        "--headless", action="store_true", help="no viewer: exit when the run ends, with a summary"
+    )
+    p.add_argument(
+        "--clock",
+        choices=["virtual", "wall"],
+        default="virtual",
+        help="virtual: as fast as possible (default); wall: real time",
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--limit", type=float, default=300.0, help="simulated seconds to give up after")
+    p.add_argument("--trace", metavar="FILE", help="write the trace as JSON Lines")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    try:
+        result = run_demo(
+            map=args.map,
+            goal=args.goal,
+            clock=args.clock,
+            seed=args.seed,
+            limit=args.limit,
+            trace=args.trace,
+        )
+    except (KeyError, ValueError, OSError) as e:
+        print(f"dsh demo: {e}")
+        return 2
+    print(result.summary())
+    return 0 if result.reached else 1

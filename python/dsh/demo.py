@@ -1,0 +1,151 @@
+"""The main job: a robot at home in the built-in office drives to a goal with ``navigate``.
+
+``navigate`` plans a route on the map and hands waypoints to the paper's ``gotopoint``, whose
+level (stop, followwall, advance) makes the local detours. The run prints its progress and
+ends with a summary; ``run_demo`` returns it for tests and other front ends (the viewer).
+"""
+
+from __future__ import annotations
+
+import collections
+import dataclasses
+import math
+import sys
+from collections.abc import Callable
+from typing import TextIO
+
+import dsh
+from dsh.behaviors import GridPlanner, navigate_schemas
+from dsh.robot import Robot, SimRobot
+
+DEFAULT_GOAL = "Lab bench"
+
+
+class Odometer(dsh.PerceptualSchema):
+    """Watches the run: path length, contacts, and the ACTIVE branch of the hierarchy."""
+
+    period = 0.1
+
+    def __init__(self, robot: Robot) -> None:
+        super().__init__("odometer")
+        self.robot = robot
+        self.length = 0.0
+        self.contacts = 0
+        self._last: tuple[float, float] | None = None
+        self._touching = False
+
+    def iteration(self) -> None:
+        x, y, _ = self.robot.odometry()
+        if self._last is not None:
+            self.length += math.hypot(x - self._last[0], y - self._last[1])
+        self._last = (x, y)
+        touching = bool(self.robot.bumpers().any() or self.robot.stalled())
+        if touching and not self._touching:
+            self.contacts += 1
+        self._touching = touching
+
+
+@dataclasses.dataclass
+class DemoResult:
+    result: str
+    """"reached", "unreachable" or "timeout"."""
+    goal: tuple[float, float]
+    simulated: float
+    path_length: float
+    collisions: int
+    arbitrations: dict[str, int]
+    errors: int
+
+    @property
+    def reached(self) -> bool:
+        return self.result == "reached"
+
+    def summary(self) -> str:
+        per_level = ", ".join(f"{k}: {v}" for k, v in sorted(self.arbitrations.items())) or "none"
+        return "\n".join(
+            [
+                f"result: {self.result} (goal at {self.goal[0]:.2f}, {self.goal[1]:.2f})",
+                f"simulated time: {self.simulated:.1f} s",
+                f"path length: {self.path_length:.2f} m",
+                f"collisions: {self.collisions}",
+                f"arbitrations per level: {per_level}",
+                f"callback errors: {self.errors}",
+            ]
+        )
+
+
+def parse_goal(world: object, goal: str) -> tuple[float, float]:
+    """A goal by its ``Cairn:`` name, or as ``X,Y`` in metres."""
+    if "," in goal:
+        try:
+            x, y = (float(v) for v in goal.split(","))
+        except ValueError:
+            raise ValueError(f"goal {goal!r}: expected a name or X,Y in metres") from None
+        return (x, y)
+    pose = world.goal(goal).pose  # type: ignore[attr-defined]
+    return (pose.x, pose.y)
+
+
+def active_branch(rt: dsh.Runtime) -> str:
+    return " > ".join(
+        i.name for i in rt.hierarchy() if i.kind == "motor" and i.state is dsh.State.ACTIVE
+    )
+
+
+def run_demo(
+    *,
+    map: str | None = None,
+    goal: str = DEFAULT_GOAL,
+    clock: str = "virtual",
+    seed: int = 0,
+    limit: float = 300.0,
+    progress_every: float = 2.0,
+    out: TextIO | None | bool = True,
+    trace: str | None = None,
+    on_start: Callable[[dsh.Runtime, SimRobot], None] | None = None,
+) -> DemoResult:
+    """Run the demo, printing progress to ``out`` (True: standard output; None: nowhere).
+    ``on_start`` is called with the runtime and robot before the clock runs (the viewer
+    attaches there)."""
+    if out is True:
+        out = sys.stdout
+    elif out is False:
+        out = None
+    robot = SimRobot.create(map, seed=seed)
+    target = parse_goal(robot.world, goal)
+    planner = GridPlanner.from_world(robot.world)
+    with dsh.Runtime(clock=clock, seed=seed) as rt:  # type: ignore[arg-type]
+        if trace:
+            rt.trace_to(trace)
+        robot.attach(rt)
+        for schema in navigate_schemas(robot, planner):
+            rt.add(schema)
+        odometer = rt.add(Odometer(robot))
+        navigate = rt["navigate"]
+        rt.start("odometer")
+        rt.start("navigate", goal=list(target))
+        if on_start is not None:
+            on_start(rt, robot)
+        while rt.now < limit and getattr(navigate, "result", "running") == "running":
+            rt.run(min(progress_every, limit - rt.now))
+            if out is not None:
+                x, y, _ = robot.odometry()
+                left = math.hypot(target[0] - x, target[1] - y)
+                print(
+                    f"t={rt.now:6.1f} s  to goal {left:5.2f} m  active: {active_branch(rt)}",
+                    file=out,
+                    flush=True,
+                )
+        result = getattr(navigate, "result", "running")
+        arbitrations = collections.Counter(
+            e["level"] for e in rt.trace() if e["type"] == "arbitration"
+        )
+        return DemoResult(
+            result="timeout" if result == "running" else result,
+            goal=target,
+            simulated=rt.now,
+            path_length=odometer.length,
+            collisions=odometer.contacts,
+            arbitrations=dict(arbitrations),
+            errors=len(rt.errors),
+        )

@@ -1,0 +1,40 @@
+"""The main job: ``dsh demo`` drives to its goal and says how it went."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from dsh.cli import main
+from dsh.demo import run_demo
+
+
+def test_demo_headless_reaches_the_goal_with_a_summary(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo", "--headless"]) == 0
+    out = capsys.readouterr().out
+    assert "result: reached" in out and "collisions: 0" in out
+    assert "active: navigate > gotopoint >" in out, "progress shows the ACTIVE branch"
+
+
+def test_demo_result_fields() -> None:
+    r = run_demo(goal="Far office", out=None)
+    assert r.reached and r.collisions == 0 and r.errors == 0
+    assert 10.0 < r.path_length < 40.0
+    assert r.simulated < 300.0
+
+
+def test_demo_exit_codes_for_unreachable_and_bad_goals(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo", "--headless", "--goal", "40,40", "--limit", "30"]) == 1
+    assert "result: unreachable" in capsys.readouterr().out
+    assert main(["demo", "--headless", "--goal", "Nowhere"]) == 2
+    assert "Nowhere" in capsys.readouterr().out
+    assert main(["demo", "--headless", "--goal", "1,x"]) == 2
+
+
+def test_demo_on_a_real_map(shared_maps: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert (
+        main(["demo", "--headless", "--map", str(shared_maps / "AMROffice.map"), "--goal", "room1"])
+        == 0
+    )
+    assert "result: reached" in capsys.readouterr().out
