@@ -196,6 +196,18 @@ def test_errors_are_python_exceptions(tmp_path: Path) -> None:
         world._core.pose(3)
 
 
+def test_robots_added_at_home_do_not_pile_up() -> None:
+    world = sim.World()
+    robots = [world.add_robot() for _ in range(4)]
+    assert robots[0].pose == world.home
+    assert len({(r.pose.x, r.pose.y) for r in robots}) == 4
+    for r in robots:
+        assert math.hypot(r.pose.x - world.home.x, r.pose.y - world.home.y) < 2.0
+    world.robot(0).set_velocity(0.2, 0.0)
+    world.run(0.5)
+    assert not world.robot(0).stall.any
+
+
 def test_cone_mode_and_many_robots() -> None:
     world = sim.World(sonar_mode="cone", cone_rays=5)
     robots = [world.add_robot(pose=(1.0 + 0.7 * k, 6.0, 0.0)) for k in range(20)]
