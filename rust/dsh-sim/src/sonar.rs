@@ -19,7 +19,8 @@ pub enum SonarMode {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SonarTiming {
     /// Each array fires its next disc every `cycle` seconds, all arrays at once (the Pioneer
-    /// firmware; 0.04 s by default), so a disc is refreshed every 8 cycles.
+    /// firmware; 0.04 s by default, 0.002..0.12 s allowed as by SONAR_CYCLE), so a disc of an
+    /// 8-disc array is refreshed every 8 cycles.
     Firmware {
         /// Seconds between two firings of an array.
         cycle: f64,

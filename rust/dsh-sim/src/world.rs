@@ -11,7 +11,7 @@ use crate::odometry::OdometryConfig;
 use crate::rng::{Rng, mix_seed};
 use crate::robot::{Robot, Stall};
 use crate::scene::Scene;
-use crate::sonar::{SonarConfig, ray_offsets};
+use crate::sonar::{SonarConfig, SonarTiming, ray_offsets};
 
 /// Index of a robot in its world, in the order robots were added (0, 1, ...).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -82,10 +82,18 @@ pub struct World {
 }
 
 impl World {
-    /// A world over `map` with no robots. A non-positive or non-finite `dt` becomes 10 ms.
+    /// A world over `map` with no robots. A non-positive or non-finite `dt` becomes 10 ms, and
+    /// a sonar cycle is kept within the firmware's 2..120 ms.
     pub fn new(map: Map, mut config: WorldConfig) -> Self {
         if !(config.dt.is_finite() && config.dt > 0.0) {
             config.dt = WorldConfig::default().dt;
+        }
+        if let SonarTiming::Firmware { cycle } = &mut config.sonar.timing {
+            *cycle = if cycle.is_finite() {
+                cycle.clamp(0.002, 0.12)
+            } else {
+                0.04
+            };
         }
         let scene = Scene::new(&map, config.include_points);
         Self {
@@ -262,13 +270,15 @@ impl World {
         self.regrid_crowd();
     }
 
-    /// Re-buckets the robots for the coming step, each padded by how far it can move in it.
+    /// Re-buckets the robots for the coming step, each padded by how far it can move in it (a
+    /// robot over a lowered speed limit is still slowing down, so its current speed counts too).
     fn regrid_crowd(&mut self) {
         let dt = self.config.dt;
         self.crowd.regrid(self.robots.iter().map(|r| {
+            let speed = r.limits.max_trans_vel.max(r.drive.v.abs());
             (
                 r.pose.position(),
-                r.radius + r.limits.max_trans_vel * dt + 2.0 * crate::bumpers::BUMPER_SKIN,
+                r.radius + speed * dt + 2.0 * crate::bumpers::BUMPER_SKIN,
             )
         }));
     }
