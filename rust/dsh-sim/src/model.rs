@@ -77,9 +77,10 @@ pub struct RobotModel {
 pub const BUMPERS_PER_RING: usize = 5;
 
 fn octagon(half_length: f64, half_width: f64, x_offset: f64) -> Vec<Vec2> {
-    // Chamfer proportions of the MobileSim/Stage Pioneer octagon: faces span 60 % of each side.
+    // The proportions of AMRISim's P3-DX octagon (0.511 x 0.4 m with corners at 0.12 m): the
+    // front and rear faces span 60 % of the width, the side faces 47 % of the length.
     let (l, w) = (half_length, half_width);
-    let (lc, wc) = (0.6 * l, 0.6 * w);
+    let (lc, wc) = (0.12 / 0.2555 * l, 0.12 / 0.2 * w);
     [
         (l, -wc),
         (l, wc),
