@@ -2,7 +2,7 @@
 //! -27, -54 degrees, the rear ring turned by 180 degrees), each a thin band just outside the body.
 
 use crate::geometry::{Pose, Vec2, normalize_angle};
-use crate::model::BUMPERS_PER_RING;
+use crate::model::{BUMPERS_PER_RING, MAX_BODY_VERTICES};
 
 /// Which bumper segments touch something. Bit i of `front` is front segment i counted from the
 /// left (+54 degrees); bit i of `rear` is rear segment i counted from the right (-126 degrees),
@@ -26,9 +26,6 @@ impl Bumpers {
 pub(crate) const BUMPER_SKIN: f64 = 0.002;
 
 const SEGMENT_WIDTH_DEG: f64 = 27.0;
-
-/// Most envelope vertices handled (a stack buffer; Pioneer bodies have 8).
-pub(crate) const MAX_ENVELOPE: usize = 16;
 
 /// The band pieces (convex quads in the robot frame) of every bumper segment: front 0..5, then
 /// rear 0..5.
@@ -57,12 +54,12 @@ impl BumperRing {
     }
 
     /// The body envelope placed at `pose`: only obstacles meeting it can touch a bumper.
-    pub(crate) fn envelope_at(&self, pose: &Pose) -> ([Vec2; MAX_ENVELOPE], usize) {
-        let mut buf = [Vec2::default(); MAX_ENVELOPE];
+    pub(crate) fn envelope_at(&self, pose: &Pose) -> ([Vec2; MAX_BODY_VERTICES], usize) {
+        let mut buf = [Vec2::default(); MAX_BODY_VERTICES];
         for (b, p) in buf.iter_mut().zip(pose.transform_points(&self.envelope)) {
             *b = p;
         }
-        (buf, self.envelope.len().min(MAX_ENVELOPE))
+        (buf, self.envelope.len().min(MAX_BODY_VERTICES))
     }
 
     /// The pressed segments at `pose`: `touches(quad)` says whether a world-frame bumper quad

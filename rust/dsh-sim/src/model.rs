@@ -47,7 +47,8 @@ pub struct ConversionFactors {
 pub struct RobotModel {
     /// Short name as used on the command line and in ARIA subclass strings ("p2dx", "p3dx", "p3at").
     pub name: String,
-    /// Body outline in the robot frame, counter-clockwise (an octagon).
+    /// Body outline in the robot frame: convex, counter-clockwise, at most 16 vertices (the
+    /// Pioneers are octagons).
     pub body: Vec<Vec2>,
     /// The 16 sonar discs, numbered as the firmware numbers them.
     pub sonar: Vec<SonarDisc>,
@@ -72,6 +73,10 @@ pub struct RobotModel {
     /// Battery voltage reported to clients (V); the battery does not drain.
     pub battery_voltage: f64,
 }
+
+/// Most body outline vertices the simulator uses (the Pioneer octagons have 8); a stack buffer
+/// of this size holds a placed body in the hot loop.
+pub const MAX_BODY_VERTICES: usize = 16;
 
 /// Bumper segments per ring (front and rear), as on ARIA's P2-DX/P3-DX.
 pub const BUMPERS_PER_RING: usize = 5;

@@ -6,7 +6,7 @@ use crate::crowd::Crowd;
 use crate::error::SimError;
 use crate::geometry::{Pose, Vec2, normalize_angle};
 use crate::map::Map;
-use crate::model::RobotModel;
+use crate::model::{MAX_BODY_VERTICES, RobotModel};
 use crate::odometry::OdometryConfig;
 use crate::rng::{Rng, mix_seed};
 use crate::robot::{Robot, Stall};
@@ -63,9 +63,6 @@ pub struct RayHit {
     /// What was hit.
     pub target: HitTarget,
 }
-
-/// Most body outline vertices a model may have (Pioneer octagons use 8).
-const MAX_BODY_VERTICES: usize = 16;
 
 /// How close (m) a blocked robot is brought to the obstacle, well inside the bumper skin.
 const CONTACT_TOLERANCE: f64 = 0.0005;
