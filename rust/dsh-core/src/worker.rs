@@ -263,27 +263,59 @@ impl Worker {
 
     /// The coarse-grained competition of this schema's level, with its new region value.
     fn compete(&self, parent: Option<usize>, wants: bool) -> Step {
-        let mut garbage = Garbage::new();
-        let tr = &self.shared.trace;
+        let Some(p) = parent else {
+            self.decide_root(wants);
+            return Step::Done;
+        };
+        {
+            let mut w = self.shared.lock();
+            if !same_parent(&w, self.id, parent) || w.slots[self.id].faulted {
+                return Step::Done;
+            }
+            w.slots[self.id].wants = wants;
+            w.slots[self.id].evaluated = true;
+            if !matches!(self.decide(&mut w, p, false), Step::Conflict { .. }) {
+                return Step::Done;
+            }
+        }
+        // Siblings' values are from their own last iterations, so a conflict may only be an
+        // artifact of their ages. Evaluate every sibling's region now, so the situation is one
+        // point of the perceptual space (paper, 3.2), and decide again.
+        self.refresh_siblings(p);
         let mut w = self.shared.lock();
         if !same_parent(&w, self.id, parent) || w.slots[self.id].faulted {
             return Step::Done;
         }
-        w.slots[self.id].wants = wants;
-        w.slots[self.id].evaluated = true;
+        self.decide(&mut w, p, true)
+    }
+
+    /// A root is a level of its own: its region alone decides.
+    fn decide_root(&self, wants: bool) {
+        let mut garbage = Garbage::new();
+        let tr = &self.shared.trace;
+        let mut w = self.shared.lock();
         let me = self.id;
-        let Some(p) = parent else {
-            // A root is a level of its own: its region alone decides.
-            match (wants, w.slots[me].state == State::Active) {
-                (true, false) => {
-                    w.slots[me].pending_activate = true;
-                    w.set_state(tr, me, State::Active, None);
-                }
-                (false, true) => w.demote(tr, me, None, &mut garbage),
-                _ => {}
+        if !same_parent(&w, me, None) || w.slots[me].faulted {
+            return;
+        }
+        w.slots[me].wants = wants;
+        w.slots[me].evaluated = true;
+        match (wants, w.slots[me].state == State::Active) {
+            (true, false) => {
+                w.slots[me].pending_activate = true;
+                w.set_state(tr, me, State::Active, None);
             }
-            return Step::Done;
-        };
+            (false, true) => w.demote(tr, me, None, &mut garbage),
+            _ => {}
+        }
+    }
+
+    /// One decision of level `p` on the values at hand. A conflict is returned for the
+    /// parent's arbitration; with `conflicts == false` it is only reported, nothing is set.
+    fn decide(&self, w: &mut crate::pool::World, p: usize, conflicts: bool) -> Step {
+        let mut garbage = Garbage::new();
+        let tr = &self.shared.trace;
+        let me = self.id;
         let level = w.level(p);
         let outcome = w.level_evaluated(p).then(|| compete(&level));
         let step = match outcome {
@@ -317,11 +349,73 @@ impl Worker {
                 }
             }
         };
-        if w.slots[me].state != State::Active {
-            let to = if wants { State::Ready } else { State::Checking };
-            w.set_state(tr, me, to, None);
+        if conflicts || matches!(step, Step::Done) {
+            self.settle_state(w);
         }
         step
+    }
+
+    /// READY or CHECKING by its region, unless it is the level's ACTIVE child.
+    fn settle_state(&self, w: &mut crate::pool::World) {
+        if w.slots[self.id].state != State::Active {
+            let to = if w.slots[self.id].wants {
+                State::Ready
+            } else {
+                State::Checking
+            };
+            w.set_state(&self.shared.trace, self.id, to, None);
+        }
+    }
+
+    /// Evaluates the region of every other child of level `p` on this thread, now.
+    fn refresh_siblings(&self, p: usize) {
+        let siblings: Vec<_> = {
+            let w = self.shared.lock();
+            w.level(p)
+                .iter()
+                .filter(|s| s.id != self.id && !s.faulted)
+                .map(|s| {
+                    (
+                        s.id,
+                        w.slots[s.id].region.clone(),
+                        w.slots[s.id].schema.clone(),
+                    )
+                })
+                .collect()
+        };
+        let values: Vec<_> = siblings
+            .into_iter()
+            .map(|(id, region, schema)| {
+                let cx = self.cx(id);
+                let value = match &region {
+                    Some(region) => region.matches(&cx).map_err(|e| (e, "region")),
+                    None => schema.precondition(&cx).map_err(|e| (e, "precondition")),
+                };
+                (id, value)
+            })
+            .collect();
+        let mut garbage = Garbage::new();
+        for (id, value) in values {
+            match value {
+                Ok(wants) => {
+                    let mut w = self.shared.lock();
+                    if same_parent(&w, id, Some(p)) && !w.slots[id].faulted {
+                        w.slots[id].wants = wants;
+                        w.slots[id].evaluated = true;
+                        if w.slots[id].state != State::Active {
+                            let to = if wants { State::Ready } else { State::Checking };
+                            w.set_state(&self.shared.trace, id, to, None);
+                        }
+                    }
+                }
+                Err((e, callback)) => {
+                    self.shared.record_error(id, callback, e);
+                    self.shared
+                        .lock()
+                        .fault(&self.shared.trace, id, &mut garbage);
+                }
+            }
+        }
     }
 
     /// Fine-grained arbitration: the parent decides, or escalates to its own parent.
