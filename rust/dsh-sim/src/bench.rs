@@ -223,17 +223,22 @@ fn sonar_probes(world: &World, poses: usize) -> Vec<(Vec2, Vec2)> {
     let mut rng = Rng::new(1);
     let mut out = Vec::with_capacity(poses * model.sonar.len());
     for _ in 0..poses {
-        let pose = Pose::new(
-            rng.uniform(b.min.x, b.max.x),
-            rng.uniform(b.min.y, b.max.y),
-            rng.uniform(-PI, PI),
-        );
+        let pose = random_pose(&mut rng, &b);
         for disc in &model.sonar {
             let p = pose.compose(&disc.pose);
             out.push((p.position(), Vec2::from_angle(p.theta)));
         }
     }
     out
+}
+
+/// A uniformly random pose inside `b`.
+fn random_pose(rng: &mut Rng, b: &Aabb) -> Pose {
+    Pose::new(
+        rng.uniform(b.min.x, b.max.x),
+        rng.uniform(b.min.y, b.max.y),
+        rng.uniform(-PI, PI),
+    )
 }
 
 /// The default office tiled `nx` x `ny` times, so a thousand robots fit without crowding.
@@ -284,11 +289,7 @@ fn crowded_world(n: usize, dt: f64) -> World {
     let mut attempts = 0;
     while placed.len() < n && attempts < 200 * n + 1000 {
         attempts += 1;
-        let pose = Pose::new(
-            rng.uniform(b.min.x, b.max.x),
-            rng.uniform(b.min.y, b.max.y),
-            rng.uniform(-PI, PI),
-        );
+        let pose = random_pose(&mut rng, &b);
         // Grown by 5 cm so robots do not start touching.
         let body: Vec<Vec2> = model
             .body

@@ -2,6 +2,8 @@
 
 use std::fmt;
 
+use crate::geometry::{Pose, normalize_angle};
+
 /// Why a world operation was refused. Map loading has its own [`crate::MapError`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum SimError {
@@ -33,3 +35,21 @@ impl fmt::Display for SimError {
 }
 
 impl std::error::Error for SimError {}
+
+/// `value` if it is finite, else a `BadValue` error naming `what`.
+pub(crate) fn finite(what: &'static str, value: f64) -> Result<f64, SimError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(SimError::BadValue { what, value })
+    }
+}
+
+/// `pose` with its heading wrapped into (-pi, pi], if all its parts are finite.
+pub(crate) fn checked_pose(pose: Pose) -> Result<Pose, SimError> {
+    Ok(Pose::new(
+        finite("x", pose.x)?,
+        finite("y", pose.y)?,
+        normalize_angle(finite("heading", pose.theta)?),
+    ))
+}

@@ -3,7 +3,7 @@
 
 use crate::bumpers::{BumperRing, Bumpers};
 use crate::drive::{Drive, RotCommand, TransCommand};
-use crate::error::SimError;
+use crate::error::{SimError, checked_pose, finite};
 use crate::geometry::{Pose, normalize_angle};
 use crate::model::{MotionLimits, RobotModel};
 use crate::odometry::{Odometry, OdometryConfig};
@@ -42,14 +42,6 @@ pub struct Robot {
     pub(crate) rng: Rng,
     /// The model's bounding radius, cached because every step needs it.
     pub(crate) radius: f64,
-}
-
-fn finite(what: &'static str, value: f64) -> Result<f64, SimError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(SimError::BadValue { what, value })
-    }
 }
 
 impl Robot {
@@ -98,10 +90,7 @@ impl Robot {
 
     /// Sets the odometry pose (e.g. the Pioneer SETO / SIM_SET_POSE commands).
     pub fn set_odometry(&mut self, pose: Pose) -> Result<(), SimError> {
-        finite("odometry x", pose.x)?;
-        finite("odometry y", pose.y)?;
-        finite("odometry heading", pose.theta)?;
-        self.odometry.set_pose(pose);
+        self.odometry.set_pose(checked_pose(pose)?);
         Ok(())
     }
 

@@ -3,7 +3,7 @@
 
 use crate::bumpers::Bumpers;
 use crate::crowd::Crowd;
-use crate::error::SimError;
+use crate::error::{SimError, checked_pose};
 use crate::geometry::{Pose, Vec2, normalize_angle};
 use crate::map::Map;
 use crate::model::{MAX_BODY_VERTICES, RobotModel};
@@ -141,14 +141,9 @@ impl World {
     /// Adds a robot of `model` at `pose` and returns its id. A robot placed in contact with
     /// something may still move, so it can get free.
     pub fn add_robot(&mut self, model: RobotModel, pose: Pose) -> Result<RobotId, SimError> {
-        for (what, v) in [("x", pose.x), ("y", pose.y), ("heading", pose.theta)] {
-            if !v.is_finite() {
-                return Err(SimError::BadValue { what, value: v });
-            }
-        }
+        let pose = checked_pose(pose)?;
         let id = self.robots.len();
         let rng = Rng::new(mix_seed(&[self.config.seed, id as u64]));
-        let pose = Pose::new(pose.x, pose.y, normalize_angle(pose.theta));
         self.robots
             .push(Robot::new(model, pose, &self.config.odometry, rng));
         self.rebuild_crowd();
@@ -216,13 +211,9 @@ impl World {
     /// Moves a robot's true pose (odometry is untouched, as MobileSim's SIM_SET_POSE), stops
     /// its wheels and clears its stall and bumper flags.
     pub fn teleport(&mut self, id: RobotId, pose: Pose) -> Result<(), SimError> {
-        for (what, v) in [("x", pose.x), ("y", pose.y), ("heading", pose.theta)] {
-            if !v.is_finite() {
-                return Err(SimError::BadValue { what, value: v });
-            }
-        }
+        let pose = checked_pose(pose)?;
         let r = self.robot_mut(id)?;
-        r.pose = Pose::new(pose.x, pose.y, normalize_angle(pose.theta));
+        r.pose = pose;
         r.drive.v = 0.0;
         r.drive.w = 0.0;
         r.stall = Stall::default();
