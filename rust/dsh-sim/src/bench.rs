@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use crate::camera::{CameraConfig, Image};
 use crate::default_world;
-use crate::geometry::{Aabb, Pose, Segment, Vec2, convex_overlap};
+use crate::geometry::{Aabb, Pose, Probe, Segment, Vec2, convex_overlap};
 use crate::map::{Map, MapError, MapObject, load_map};
 use crate::model::RobotModel;
 use crate::rng::Rng;
@@ -298,7 +298,7 @@ fn crowded_world(n: usize, dt: f64) -> World {
             .collect();
         let clear_of_robots = placed.iter().all(|o| !convex_overlap(&body, o));
         if clear_of_robots
-            && !world.scene().overlaps(&body)
+            && !world.scene().overlaps(&Probe::new(&body))
             && world.add_robot(model.clone(), pose).is_ok()
         {
             placed.push(body);
@@ -368,7 +368,11 @@ fn camera_figures(name: &str, world: &mut World, budget: f64) -> CameraFigures {
         .iter()
         .step_by(16)
         .map(|(o, d)| Pose::new(o.x, o.y, d.y.atan2(d.x)))
-        .filter(|p| !world.scene().overlaps(&world.body_polygon(id, p)))
+        .filter(|p| {
+            !world
+                .scene()
+                .overlaps(&Probe::new(&world.body_polygon(id, p)))
+        })
         .take(3)
         .collect();
     let mut image = Image::default();

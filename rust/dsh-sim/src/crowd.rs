@@ -1,7 +1,7 @@
 //! The robots as obstacles: their world-frame bodies in a grid rebuilt once per step, with boxes
 //! padded by how far each robot can move in that step, so later moves within the step stay inside.
 
-use crate::geometry::{Aabb, Pose, Vec2, bounding_circle, convex_overlap, ray_convex_hit};
+use crate::geometry::{Aabb, Pose, Probe, Vec2, bounding_circle, convex_overlap, ray_convex_hit};
 use crate::grid::Grid;
 
 /// Grid cell size for robots: larger than a padded robot box (about 0.65 m), so each box meets
@@ -91,35 +91,30 @@ impl Crowd {
         })
     }
 
-    /// True when `poly` meets the body of a robot other than `exclude`.
-    pub(crate) fn overlaps(&self, poly: &[Vec2], exclude: usize) -> bool {
-        let bounds = Aabb::from_points(poly);
-        let circle = bounding_circle(poly);
+    /// True when the probed polygon meets the body of a robot other than `exclude`.
+    pub(crate) fn overlaps(&self, probe: &Probe<'_>, exclude: usize) -> bool {
         let mut hit = false;
-        self.grid.query(&bounds, |i| {
-            hit = hit || (i != exclude && self.meets(i, poly, circle))
+        self.grid.query(&probe.bounds, |i| {
+            hit = hit || (i != exclude && self.meets(i, probe))
         });
         hit
     }
 
-    /// Collects into `out` the robots other than `exclude` whose bodies meet `poly` (each once).
-    pub(crate) fn touching(&self, poly: &[Vec2], exclude: usize, out: &mut Vec<usize>) {
-        let circle = bounding_circle(poly);
-        self.grid.query(&Aabb::from_points(poly), |i| {
-            if i != exclude && !out.contains(&i) && self.meets(i, poly, circle) {
+    /// Collects into `out` the robots other than `exclude` whose bodies meet the probed polygon
+    /// (each once).
+    pub(crate) fn touching(&self, probe: &Probe<'_>, exclude: usize, out: &mut Vec<usize>) {
+        self.grid.query(&probe.bounds, |i| {
+            if i != exclude && !out.contains(&i) && self.meets(i, probe) {
                 out.push(i);
             }
         });
     }
 
-    /// True when robot `i`'s body meets `poly`.
-    pub(crate) fn body_meets(&self, i: usize, poly: &[Vec2]) -> bool {
-        self.meets(i, poly, bounding_circle(poly))
-    }
-
-    fn meets(&self, i: usize, poly: &[Vec2], (centre, radius): (Vec2, f64)) -> bool {
+    /// True when robot `i`'s body meets the probed polygon.
+    pub(crate) fn meets(&self, i: usize, probe: &Probe<'_>) -> bool {
         let (c, r) = self.circles[i];
-        let d = c - centre;
-        d.dot(d) <= (r + radius) * (r + radius) && convex_overlap(poly, &self.bodies[i])
+        let d = c - probe.centre;
+        let reach = r + probe.radius;
+        d.dot(d) <= reach * reach && convex_overlap(probe.poly, &self.bodies[i])
     }
 }

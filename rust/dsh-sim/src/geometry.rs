@@ -307,6 +307,27 @@ pub fn bounding_circle(points: &[Vec2]) -> (Vec2, f64) {
     (c, r2.sqrt())
 }
 
+/// A convex polygon with its bounding box and circle, computed once and used for the cheap
+/// rejections before each exact overlap test.
+pub(crate) struct Probe<'a> {
+    pub(crate) poly: &'a [Vec2],
+    pub(crate) bounds: Aabb,
+    pub(crate) centre: Vec2,
+    pub(crate) radius: f64,
+}
+
+impl<'a> Probe<'a> {
+    pub(crate) fn new(poly: &'a [Vec2]) -> Self {
+        let (centre, radius) = bounding_circle(poly);
+        Self {
+            poly,
+            bounds: Aabb::from_points(poly),
+            centre,
+            radius,
+        }
+    }
+}
+
 /// True when two convex polygons overlap or touch, by the separating axis test. Polygons of
 /// three or more vertices must be counter-clockwise; a segment is given as its two end points.
 pub fn convex_overlap(a: &[Vec2], b: &[Vec2]) -> bool {

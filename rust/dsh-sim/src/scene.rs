@@ -1,7 +1,7 @@
 //! The static world as the sensors and the collision test see it: map lines, solid boxes and
 //! (optionally) DATA points, as segments in a uniform grid, each with a camera colour.
 
-use crate::geometry::{Aabb, Segment, Vec2, bounding_circle, convex_overlap};
+use crate::geometry::{Aabb, Probe, Segment, Vec2, convex_overlap};
 use crate::grid::{Grid, segment_meets_box};
 use crate::map::Map;
 
@@ -71,57 +71,31 @@ impl Scene {
         self.grid.set_brute_force(on);
     }
 
-    /// True when the convex polygon `poly` meets any segment.
-    pub(crate) fn overlaps(&self, poly: &[Vec2]) -> bool {
-        let probe = Probe::new(poly);
+    /// True when the probed polygon meets any segment.
+    pub(crate) fn overlaps(&self, probe: &Probe<'_>) -> bool {
         let mut hit = false;
         self.grid
-            .query(&probe.bounds, |i| hit = hit || self.meets(i, &probe));
+            .query(&probe.bounds, |i| hit = hit || self.meets(i, probe));
         hit
     }
 
-    /// Collects into `out` the segments that meet `poly` (each once).
-    pub(crate) fn touching(&self, poly: &[Vec2], out: &mut Vec<usize>) {
-        let probe = Probe::new(poly);
+    /// Collects into `out` the segments that meet the probed polygon (each once).
+    pub(crate) fn touching(&self, probe: &Probe<'_>, out: &mut Vec<usize>) {
         self.grid.query(&probe.bounds, |i| {
-            if !out.contains(&i) && self.meets(i, &probe) {
+            if !out.contains(&i) && self.meets(i, probe) {
                 out.push(i);
             }
         });
     }
 
-    /// True when segment `i` meets `poly`.
-    pub(crate) fn segment_meets(&self, i: usize, poly: &[Vec2]) -> bool {
-        self.meets(i, &Probe::new(poly))
-    }
-
-    fn meets(&self, i: usize, probe: &Probe<'_>) -> bool {
+    /// True when segment `i` meets the probed polygon.
+    pub(crate) fn meets(&self, i: usize, probe: &Probe<'_>) -> bool {
         let s = &self.segments[i];
         // Cheap rejections first; the separating-axis test is the costly part.
         let d = s.closest_point(probe.centre) - probe.centre;
         s.aabb().overlaps(&probe.bounds)
             && d.dot(d) <= probe.radius * probe.radius
             && convex_overlap(probe.poly, &[s.a, s.b])
-    }
-}
-
-/// A convex polygon with its bounding box and circle, computed once per test.
-struct Probe<'a> {
-    poly: &'a [Vec2],
-    bounds: Aabb,
-    centre: Vec2,
-    radius: f64,
-}
-
-impl<'a> Probe<'a> {
-    fn new(poly: &'a [Vec2]) -> Self {
-        let (centre, radius) = bounding_circle(poly);
-        Self {
-            poly,
-            bounds: Aabb::from_points(poly),
-            centre,
-            radius,
-        }
     }
 }
 

@@ -4,7 +4,7 @@
 use crate::bumpers::Bumpers;
 use crate::crowd::Crowd;
 use crate::error::{SimError, checked_pose};
-use crate::geometry::{Pose, Vec2, normalize_angle};
+use crate::geometry::{Pose, Probe, Vec2, normalize_angle};
 use crate::map::Map;
 use crate::model::{MAX_BODY_VERTICES, RobotModel};
 use crate::odometry::OdometryConfig;
@@ -161,7 +161,8 @@ impl World {
     fn free_pose_near(&self, model: &RobotModel, pose: Pose) -> Pose {
         let free = |p: &Pose| {
             let body: Vec<Vec2> = p.transform_points(&model.body).collect();
-            !self.scene.overlaps(&body) && !self.crowd.overlaps(&body, usize::MAX)
+            let probe = Probe::new(&body);
+            !self.scene.overlaps(&probe) && !self.crowd.overlaps(&probe, usize::MAX)
         };
         let candidates = (1..=20_u32).flat_map(|ring| {
             let n = 6 * ring;
@@ -301,8 +302,8 @@ impl World {
         for (b, p) in buf.iter_mut().zip(pose.transform_points(model_body)) {
             *b = p;
         }
-        let body = &buf[..n];
-        self.scene.overlaps(body) || self.crowd.overlaps(body, i)
+        let probe = Probe::new(&buf[..n]);
+        self.scene.overlaps(&probe) || self.crowd.overlaps(&probe, i)
     }
 
     fn move_robot(&mut self, i: usize, dt: f64) {
@@ -315,7 +316,8 @@ impl World {
         // Fast path: nothing within the bumper envelope at the target, so the move is free and
         // no bumper is pressed; most robot-steps end here.
         let (envelope, n) = self.robots[i].bumper_ring.envelope_at(&target);
-        let clear = !self.scene.overlaps(&envelope[..n]) && !self.crowd.overlaps(&envelope[..n], i);
+        let probe = Probe::new(&envelope[..n]);
+        let clear = !self.scene.overlaps(&probe) && !self.crowd.overlaps(&probe, i);
         if !clear && (v != 0.0 || w != 0.0) && self.blocked(i, &target) && !self.blocked(i, &start)
         {
             // Move as far as the obstacle allows, so the bumpers end up touching it.
@@ -360,14 +362,16 @@ impl World {
         let (envelope, n) = ring.envelope_at(&new_pose);
         // Gather what is near once, then test the bumper quads against only that.
         let (mut walls, mut others) = (Vec::new(), Vec::new());
-        scene.touching(&envelope[..n], &mut walls);
-        crowd.touching(&envelope[..n], i, &mut others);
+        let probe = Probe::new(&envelope[..n]);
+        scene.touching(&probe, &mut walls);
+        crowd.touching(&probe, i, &mut others);
         let bumpers = if walls.is_empty() && others.is_empty() {
             Bumpers::default()
         } else {
             ring.pressed(&new_pose, |quad| {
-                walls.iter().any(|&s| scene.segment_meets(s, quad))
-                    || others.iter().any(|&j| crowd.body_meets(j, quad))
+                let quad = Probe::new(quad);
+                walls.iter().any(|&s| scene.meets(s, &quad))
+                    || others.iter().any(|&j| crowd.meets(j, &quad))
             })
         };
         self.robots[i].bumpers = bumpers;
