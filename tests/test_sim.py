@@ -31,6 +31,7 @@ def test_default_world_has_home_goals_and_walls() -> None:
     assert world.goal("Far office").has_heading
     with pytest.raises(KeyError, match="Nowhere"):
         world.goal("Nowhere")
+    assert "0 robots" in repr(world)
     lines = world.lines()
     assert lines.shape[1] == 4 and len(lines) > 10
     assert world.boxes().shape[1:] == (4, 2)

@@ -170,6 +170,10 @@ class World:
         )
         self._robots: list[Robot] = []
 
+    def __repr__(self) -> str:
+        robots, segments = len(self._robots), self.segment_count
+        return f"<World t={self.time:.3f} s, {robots} robots, {segments} segments>"
+
     def add_robot(
         self, model: str = "p2dx", pose: Pose | tuple[float, float, float] | None = None
     ) -> Robot:
