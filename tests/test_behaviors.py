@@ -79,12 +79,18 @@ def test_stop_wins_when_an_obstacle_appears_within_20_cm() -> None:
         x, y, _ = robot.true_pose()
         robot.world.add_robot("p2dx", (x + 0.62, y, math.pi))
         since = len(rt.trace())
-        rt.run(1.0)
+        rt.run(0.3)
         assert rt.state("stop") is dsh.State.ACTIVE
         arbs = [e for e in rt.trace(since) if e["type"] == "arbitration"]
-        assert any(e["decision"] == "stop" and e["decider"] == "gotopoint" for e in arbs)
-        v, w = robot.robot.velocity
-        assert abs(v) < 0.05
+        won = [e for e in arbs if e["decision"] == "stop" and e["decider"] == "gotopoint"]
+        assert won and won[0]["situation"] == "overlap"
+        assert {"stop", "followwall"} <= set(won[0]["candidates"])
+        v0 = robot.robot.velocity[0]
+        rt.run(0.2)
+        assert robot.robot.velocity[0] < v0 - 0.05, "stop is braking the robot"
+        # Once the robot stands still, followwall gets control back to turn away on the spot.
+        rt.run(1.5)
+        assert rt.state("followwall") is dsh.State.ACTIVE
 
 
 def test_gotopoint_on_the_shared_maps(shared_maps: Path) -> None:

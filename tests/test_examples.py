@@ -49,3 +49,18 @@ def test_levels_main_runs_under_both_clocks(clock: str, capsys: pytest.CaptureFi
     out = capsys.readouterr().out
     assert f"on the {clock} clock" in out
     assert "mission [ACTIVE]" in out
+
+
+@pytest.mark.parametrize(
+    ("name", "argv", "expect"),
+    [
+        ("gotopoint", [], "reached after"),
+        ("followwall", ["--duration", "20"], "followed walls"),
+        ("navigate", ["--goal", "Printer"], "reached after"),
+    ],
+)
+def test_robot_examples_run_on_the_simulator(
+    name: str, argv: list[str], expect: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert load(name).main(argv) == 0
+    assert expect in capsys.readouterr().out

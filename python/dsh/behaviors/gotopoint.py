@@ -3,9 +3,14 @@
 A parent motor schema that activates two perceptual schemas (the sonar and encoder collector,
 and obstacle distance in the goal angle) and three motor ones with activation regions:
 obstacle closer than 1.0 m in the goal angle -> ``followwall``; closer than 0.2 m ->
-``stop`` (which also wins their overlap, and is the default on control absence); otherwise
-``advance``. It computes distance and angle to the target from odometry, and when the robot is
-over the target it releases its children and reports ``done``.
+``stop``; otherwise ``advance``; ``stop`` is the default on control absence. It computes
+distance and angle to the target from odometry, and when the robot is over the target it
+releases its children and reports ``done``.
+
+Its arbitration settles the overlap of stop and followwall below 0.2 m: a sudden obstacle
+makes stop win; once the robot stands still, followwall gets control back to turn away (it
+does not drive forward while its front is blocked). When the robot makes no progress for a
+while, gotopoint reports ``stuck`` and escalates its level's conflicts to its parent.
 """
 
 from __future__ import annotations
@@ -23,7 +28,8 @@ from dsh.state import State
 class GoToPoint(MotorSchema):
     """Parameters: ``target`` ([x, y], odometry frame), ``tolerance`` (0.15 m),
     ``follow_distance`` (1.0 m), ``stop_distance`` (0.2 m), ``speed`` (0.5 m/s),
-    ``stuck_time`` (4 s: stopped this long, it escalates to its parent).
+    ``settle_time`` (0.5 s stopped before followwall may turn away), ``stuck_time`` (15 s
+    without getting 0.3 m closer: stuck).
 
     Publishes ``done``, ``distance`` (to the target, m) and ``stuck``.
     """
@@ -34,8 +40,11 @@ class GoToPoint(MotorSchema):
         super().__init__(name)
         self.robot = robot
         self._target: tuple[float, float] | None = None
+        self._best = math.inf  # closest distance to the target so far ...
+        self._best_at = 0.0  # ... and when it was reached
         self._stopped_since: float | None = None
         self._side = "left"
+        self.stuck = False
 
     def _obstacle(self) -> float:
         s = self.stimulus("obstacle", "distance")
@@ -48,7 +57,7 @@ class GoToPoint(MotorSchema):
             return
         target = (float(p["target"][0]), float(p["target"][1]))
         if target != self._target:
-            self._target, self._stopped_since = target, None
+            self._target, self._best, self._best_at, self.stuck = target, math.inf, self.now, False
         self.wake("sensors")
         pose = self.stimulus("sensors", "pose")
         if pose is None:
@@ -61,17 +70,13 @@ class GoToPoint(MotorSchema):
             self.robot.stop()
             self.publish(done=True, distance=distance, stuck=False)
             return
+        self._track_progress(distance, float(p.get("stuck_time", 15.0)))
         goal_angle = math.atan2(target[1] - y, target[0] - x)
         relative = wrap(goal_angle - theta)
         follow = float(p.get("follow_distance", 1.0))
         stop = float(p.get("stop_distance", 0.2))
         if self.state_of("followwall") is not State.ACTIVE:
             self._side = self._detour_side(relative)
-        # How long the level has been stopped: a stop that lasts is a conflict it cannot solve.
-        if self.state_of("stop") is State.ACTIVE:
-            self._stopped_since = self.now if self._stopped_since is None else self._stopped_since
-        else:
-            self._stopped_since = None
         self.wake("obstacle", direction=relative)
         self.wake("stop", region=lambda: self._obstacle() < stop, default=True)
         self.wake("followwall", region=lambda: self._obstacle() < follow, side=self._side)
@@ -81,34 +86,45 @@ class GoToPoint(MotorSchema):
             heading=goal_angle,
             speed=float(p.get("speed", 0.5)),
         )
-        stuck = self._stopped_since is not None and (
-            self.now - self._stopped_since > float(p.get("stuck_time", 4.0))
-        )
-        self.publish(done=False, distance=distance, stuck=stuck)
+        self.publish(done=False, distance=distance, stuck=self.stuck)
+
+    def _track_progress(self, distance: float, stuck_time: float) -> None:
+        if distance < self._best - 0.3:
+            self._best, self._best_at = distance, self.now
+        self.stuck = self.now - self._best_at > stuck_time
+        stopped = self.state_of("stop") is State.ACTIVE
+        if not stopped:
+            self._stopped_since = None
+        elif self._stopped_since is None:
+            self._stopped_since = self.now
 
     def _detour_side(self, relative: float) -> str:
         """Go round by the freer side: keep the obstacle on the other one."""
         points = self.stimulus("sensors", "points")
         if points is None or len(points.value) == 0:
             return "left"
-        bearings = [wrap(math.atan2(py, px) - relative) for px, py in points.value]
-        ranges = [math.hypot(px, py) for px, py in points.value]
-        left = min((r for b, r in zip(bearings, ranges, strict=True) if 0 < b < 1.6), default=5.0)
-        right = min(
-            (r for b, r in zip(bearings, ranges, strict=True) if -1.6 < b <= 0), default=5.0
-        )
+        left, right = 5.0, 5.0
+        for px, py in points.value:
+            bearing = wrap(math.atan2(py, px) - relative)
+            r = math.hypot(px, py)
+            if 0 < bearing < 1.6:
+                left = min(left, r)
+            elif -1.6 < bearing <= 0:
+                right = min(right, r)
         return "left" if right >= left else "right"
 
     def arbitrate(self, conflict: Conflict) -> str | None | _Escalate:
-        # Safety first where followwall and stop overlap, and stop on absence of control;
-        # if stopping lasts, the level cannot solve it: escalate (reconfigure from above).
-        if conflict.overlap and "stop" not in conflict.candidates:
-            keep = conflict.active in conflict.candidates
-            return conflict.active if keep else conflict.candidates[0]
-        stuck_time = float(self.params.get("stuck_time", 4.0))
-        if self._stopped_since is not None and self.now - self._stopped_since > stuck_time:
-            return ESCALATE
-        return "stop"
+        if self.stuck:
+            return ESCALATE  # the level cannot solve it: reconfigure from above
+        if conflict.absence:
+            return "stop"
+        if "stop" in conflict.candidates and "followwall" in conflict.candidates:
+            settle = float(self.params.get("settle_time", 0.5))
+            settled = self._stopped_since is not None and self.now - self._stopped_since > settle
+            if conflict.active == "followwall" or settled:
+                return "followwall"  # it turns away on the spot
+            return "stop"
+        return conflict.active if conflict.active in conflict.candidates else conflict.candidates[0]
 
     def on_deactivate(self) -> None:
         self.robot.stop()
