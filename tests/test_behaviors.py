@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import pytest
-
 import dsh
 from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
 from dsh.robot import SimRobot
