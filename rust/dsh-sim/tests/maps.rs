@@ -65,6 +65,42 @@ fn every_shared_map_loads_and_runs() {
 }
 
 #[test]
+fn grid_casts_agree_with_brute_force_on_the_shared_maps() {
+    let Some(files) = shared_maps() else {
+        eprintln!("skipping: ../shared/maps is absent");
+        return;
+    };
+    for path in files {
+        let map = load_map(&path).unwrap();
+        let b = map.bounds();
+        let mut world = World::new(
+            map,
+            WorldConfig {
+                include_points: true,
+                ..Default::default()
+            },
+        );
+        let mut rng = dsh_sim::rng::Rng::new(4);
+        // Few rays: the brute-force side walks up to 127,000 segments per ray in a debug build.
+        for _ in 0..300 {
+            let o =
+                dsh_sim::Vec2::new(rng.uniform(b.min.x, b.max.x), rng.uniform(b.min.y, b.max.y));
+            let d = dsh_sim::Vec2::from_angle(rng.uniform(-3.2, 3.2));
+            let fast = world.cast_ray(o, d, 8.0, None);
+            world.set_brute_force(true);
+            let slow = world.cast_ray(o, d, 8.0, None);
+            world.set_brute_force(false);
+            assert_eq!(
+                fast.map(|h| h.distance),
+                slow.map(|h| h.distance),
+                "{} from {o:?}",
+                path.display()
+            );
+        }
+    }
+}
+
+#[test]
 fn the_office_has_home_goals_and_a_goal_behind_walls() {
     let map = default_world::office();
     let home = map.robot_home();
