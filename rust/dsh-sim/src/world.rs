@@ -272,8 +272,9 @@ impl World {
         }));
     }
 
-    /// Advances the world by one step: every robot moves (in id order) unless blocked, then the
-    /// sonar discs due in this step fire.
+    /// Advances the world by one step: every robot moves (in id order, each seeing the others
+    /// where they are at that moment) unless blocked, then the sonar discs due in this step fire
+    /// from the robots' new poses, stamped with their own firing times.
     pub fn step(&mut self) {
         let dt = self.config.dt;
         self.regrid_crowd();
