@@ -17,6 +17,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from dsh.behaviors.motion import Advance, FollowWall, Stop
 from dsh.behaviors.perception import ObstacleDistance, SonarEncoders
 from dsh.conflict import ESCALATE, Conflict, _Escalate
@@ -103,14 +105,13 @@ class GoToPoint(MotorSchema):
         points = self.stimulus("sensors", "points")
         if points is None or len(points.value) == 0:
             return "left"
-        left, right = 5.0, 5.0
-        for px, py in points.value:
-            bearing = wrap(math.atan2(py, px) - relative)
-            r = math.hypot(px, py)
-            if 0 < bearing < 1.6:
-                left = min(left, r)
-            elif -1.6 < bearing <= 0:
-                right = min(right, r)
+        pts = points.value
+        bearing = np.arctan2(pts[:, 1], pts[:, 0]) - relative
+        bearing = np.arctan2(np.sin(bearing), np.cos(bearing))
+        r = np.hypot(pts[:, 0], pts[:, 1])
+        on_left, on_right = (bearing > 0) & (bearing < 1.6), (bearing <= 0) & (bearing > -1.6)
+        left = float(r[on_left].min()) if on_left.any() else 5.0
+        right = float(r[on_right].min()) if on_right.any() else 5.0
         return "left" if right >= left else "right"
 
     def arbitrate(self, conflict: Conflict) -> str | None | _Escalate:

@@ -30,6 +30,39 @@ class Stop(MotorSchema):
         self.robot.stop()
 
 
+def advance_command(
+    theta: float, heading: float, free: float, speed: float = 0.5, clear: float = 1.5
+) -> tuple[float, float]:
+    """(v, w) towards ``heading`` from ``theta``: faster when the way is clear (``free`` m
+    ahead; top ``speed`` at ``clear`` m or more), turning on the spot when facing away."""
+    error = wrap(heading - theta)
+    v = speed * min(1.0, max(0.0, free / clear)) * max(0.0, math.cos(error)) ** 2
+    return v, clamp(1.5 * error, 1.2)
+
+
+def followwall_command(
+    points: np.ndarray, left: bool = True, keep: float = 0.5, speed: float = 0.3
+) -> tuple[float, float]:
+    """(v, w) along the closest obstacle among the echo ``points`` (robot frame), keeping it
+    ``keep`` m away on the left (or right) side."""
+    if len(points) == 0:
+        # Nothing around: curve gently towards the side the wall was on to find it.
+        return speed, 0.3 if left else -0.3
+    ranges = np.hypot(points[:, 0], points[:, 1])
+    i = int(np.argmin(ranges))
+    bearing = math.atan2(points[i, 1], points[i, 0])
+    gap = float(ranges[i]) - keep
+    # The wall runs perpendicular to the bearing of its closest point; steer along it, and
+    # towards or away from it to hold the distance.
+    along = wrap(bearing - math.pi / 2) if left else wrap(bearing + math.pi / 2)
+    correction = clamp(0.8 * gap, 0.6) * (1.0 if left else -1.0)
+    w = clamp(1.5 * wrap(along + correction), 1.0)
+    ahead = np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5
+    front = float(ranges[ahead].min()) if ahead.any() else 9.0
+    v = speed * min(1.0, max(0.0, (front - 0.3) / 0.5)) * max(0.0, math.cos(along))
+    return v, w
+
+
 class Advance(MotorSchema):
     """Moves towards a heading: faster when the way is clear, turning to get it if needed.
 
@@ -55,14 +88,15 @@ class Advance(MotorSchema):
         if pose is None:
             return
         p = self.params
-        error = wrap(float(p.get("heading", pose.value[2])) - pose.value[2])
+        theta = pose.value[2]
         free = self.stimulus(self.obstacle, "distance")
-        d = math.inf if free is None else free.value
-        top = float(p.get("speed", 0.5))
-        clear = float(p.get("clear", 1.5))
-        # Slow down as the way closes in, and turn on the spot when facing away.
-        v = top * min(1.0, max(0.0, d / clear)) * max(0.0, math.cos(error)) ** 2
-        w = clamp(1.5 * error, 1.2)
+        v, w = advance_command(
+            theta,
+            float(p.get("heading", theta)),
+            math.inf if free is None else free.value,
+            float(p.get("speed", 0.5)),
+            float(p.get("clear", 1.5)),
+        )
         self.robot.set_velocity(v, w)
 
 
@@ -83,25 +117,11 @@ class FollowWall(MotorSchema):
     def iteration(self) -> None:
         got = self.stimulus(self.sensors, "points")
         p = self.params
-        speed = float(p.get("speed", 0.3))
-        keep = float(p.get("distance", 0.5))
-        left = p.get("side", "left") == "left"
-        if got is None or len(got.value) == 0:
-            # Nothing around: curve gently towards the side the wall was on to find it.
-            self.robot.set_velocity(speed, 0.3 if left else -0.3)
-            return
-        points = got.value
-        ranges = np.hypot(points[:, 0], points[:, 1])
-        i = int(np.argmin(ranges))
-        bearing = math.atan2(points[i, 1], points[i, 0])
-        gap = float(ranges[i]) - keep
-        # The wall runs perpendicular to the bearing of its closest point; steer along it,
-        # and towards or away from it to hold the distance.
-        along = wrap(bearing - math.pi / 2) if left else wrap(bearing + math.pi / 2)
-        correction = clamp(0.8 * gap, 0.6) * (1.0 if left else -1.0)
-        w = clamp(1.5 * wrap(along + correction), 1.0)
-        front = float(
-            min(ranges[np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5], default=9.0)
+        points = np.zeros((0, 2)) if got is None else got.value
+        v, w = followwall_command(
+            points,
+            left=p.get("side", "left") == "left",
+            keep=float(p.get("distance", 0.5)),
+            speed=float(p.get("speed", 0.3)),
         )
-        v = speed * min(1.0, max(0.0, (front - 0.3) / 0.5)) * max(0.0, math.cos(along))
         self.robot.set_velocity(v, w)

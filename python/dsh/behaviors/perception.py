@@ -41,8 +41,8 @@ def distance_in_direction(
 class SonarEncoders(PerceptualSchema):
     """The paper's first perceptual schema: collects sonar and encoder data.
 
-    Publishes ``sonar`` (ranges, m), ``points`` (echo points in the robot frame), ``pose``
-    (odometry, [x, y, theta]), ``bumpers`` (10 booleans) and ``stalled``.
+    Publishes ``sonar`` (ranges, m), ``points`` (echo points in the robot frame) and ``pose``
+    (odometry, [x, y, theta]). Bumpers have their own schema (``BumperContact``).
     """
 
     period = 0.1
@@ -57,8 +57,6 @@ class SonarEncoders(PerceptualSchema):
             sonar=ranges,
             points=sonar_points(ranges, self.robot.sonar_poses()),
             pose=[float(v) for v in self.robot.odometry()],
-            bumpers=self.robot.bumpers(),
-            stalled=bool(self.robot.stalled()),
         )
 
 

@@ -584,7 +584,9 @@ impl Worker {
                 Ok(guard) => return guard,
                 Err(std::sync::TryLockError::Poisoned(p)) => return p.into_inner(),
                 Err(std::sync::TryLockError::WouldBlock) => {
-                    self.block(Wait::For(Duration::from_micros(50)));
+                    // Wait (without the interpreter) until the holder lets go, then try again
+                    // with it: the guard cannot leave the host's wait, it is not Send.
+                    self.shared.block(self.hosted, &mut || drop(lock.lock()));
                 }
             }
         }

@@ -1,0 +1,157 @@
+"""``dsh bench behaviors``: the virtual-clock speed of the gotopoint and navigate hierarchies
+on the in-process simulator, and the CPU per control cycle of gotopoint beside the same
+behaviour written with py_trees, ticked at the same rate (``pip install py_trees`` for it)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+import dsh
+from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
+from dsh.behaviors.motion import advance_command, followwall_command
+from dsh.behaviors.perception import distance_in_direction, sonar_points
+from dsh.benchmarks._stats import header, row
+from dsh.robot import SimRobot
+
+TARGET = (18.5, 6.0)  # down the corridor of the built-in office, past the crate and pillar
+
+
+def virtual_speed(kind: str, simulated: float) -> tuple[float, float, str]:
+    """(simulated seconds per wall second, CPU seconds per 0.1 s cycle, result) for one run
+    of a hierarchy under the virtual clock."""
+    robot = SimRobot.create(seed=0)
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        if kind == "gotopoint":
+            for s in gotopoint_schemas(robot):
+                rt.add(s)
+            rt.start("gotopoint", target=list(TARGET))
+            done = lambda: bool(getattr(rt["gotopoint"].stimulus("gotopoint", "done"), "value", 0))  # noqa: E731
+        else:
+            for s in navigate_schemas(robot, GridPlanner.from_world(robot.world)):
+                rt.add(s)
+            g = robot.world.goal("Far office").pose
+            rt.start("navigate", goal=[g.x, g.y])
+            done = lambda: rt["navigate"].result != "running"  # noqa: E731
+        t0, cpu0 = time.perf_counter(), time.process_time()
+        rt.run(simulated, until=done)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+        return rt.now / wall, cpu / (rt.now / 0.1), "reached" if done() else "not reached"
+
+
+def dsh_cpu_per_cycle(seconds: float) -> float:
+    """CPU seconds per 0.1 s control cycle of gotopoint under the wall clock."""
+    robot = SimRobot.create(seed=0)
+    with dsh.Runtime(clock="wall") as rt:
+        robot.attach(rt)
+        for s in gotopoint_schemas(robot):
+            rt.add(s)
+        rt.start("gotopoint", target=list(TARGET))
+        rt.run(0.5)
+        cpu0 = time.process_time()
+        rt.run(seconds)
+        return (time.process_time() - cpu0) / (seconds / 0.1)
+
+
+def py_trees_cpu_per_cycle(seconds: float) -> float | None:
+    """The same gotopoint as a py_trees tree, ticked at 10 Hz on one thread."""
+    try:
+        import py_trees
+    except ImportError:
+        return None
+    Status = py_trees.common.Status
+    robot = SimRobot.create(seed=0)
+    poses = robot.sonar_poses()
+    body = float(np.hypot(poses[:, 0], poses[:, 1]).mean())
+    seen: dict[str, object] = {}
+
+    class Sense(py_trees.behaviour.Behaviour):
+        def update(self) -> py_trees.common.Status:
+            x, y, theta = robot.odometry()
+            points = sonar_points(robot.sonar(), poses)
+            goal = math.atan2(TARGET[1] - y, TARGET[0] - x)
+            relative = math.atan2(math.sin(goal - theta), math.cos(goal - theta))
+            seen.update(
+                theta=theta,
+                goal=goal,
+                points=points,
+                distance=distance_in_direction(points, relative, 0.3, body),
+            )
+            return Status.SUCCESS
+
+    class Closer(py_trees.behaviour.Behaviour):
+        def __init__(self, name: str, limit: float) -> None:
+            super().__init__(name)
+            self.limit = limit
+
+        def update(self) -> py_trees.common.Status:
+            return Status.SUCCESS if seen["distance"] < self.limit else Status.FAILURE
+
+    class Act(py_trees.behaviour.Behaviour):
+        def __init__(self, name: str, command) -> None:  # noqa: ANN001
+            super().__init__(name)
+            self.command = command
+
+        def update(self) -> py_trees.common.Status:
+            robot.set_velocity(*self.command())
+            return Status.RUNNING
+
+    stop = Act("stop", lambda: (0.0, 0.0))
+    follow = Act("followwall", lambda: followwall_command(seen["points"]))
+    advance = Act("advance", lambda: advance_command(seen["theta"], seen["goal"], seen["distance"]))
+    choose = py_trees.composites.Selector(
+        "level",
+        memory=False,
+        children=[
+            py_trees.composites.Sequence(
+                "stop?", memory=False, children=[Closer("near", 0.2), stop]
+            ),
+            py_trees.composites.Sequence(
+                "follow?", memory=False, children=[Closer("close", 1.0), follow]
+            ),
+            advance,
+        ],
+    )
+    tree = py_trees.trees.BehaviourTree(
+        py_trees.composites.Sequence("gotopoint", memory=False, children=[Sense("sense"), choose])
+    )
+    world = robot.world
+    cycles = int(seconds / 0.1)
+    due = time.perf_counter()
+    cpu0 = time.process_time()
+    for _ in range(cycles):
+        world.step(10)  # the same simulated time per cycle as dsh's stepper
+        tree.tick()
+        due += 0.1
+        time.sleep(max(0.0, due - time.perf_counter()))
+    return (time.process_time() - cpu0) / cycles
+
+
+def run(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="dsh bench behaviors", description=__doc__)
+    p.add_argument("--seconds", type=float, default=10.0, help="wall-clock CPU runs (10 s each)")
+    args = p.parse_args(argv)
+    print(f"dsh {dsh.__version__} behaviours benchmark", flush=True)
+    header("virtual clock on the in-process simulator (target > 200x)", "result")
+    cycle = {}
+    for kind in ("gotopoint", "navigate"):
+        speed, cycle[kind], result = virtual_speed(kind, 300.0)
+        row(f"{kind}: simulated seconds per wall second", f"{speed:.0f}x", result)
+    header("gotopoint at 10 Hz, wall clock: CPU per control cycle (us)", "py_trees")
+    ours = dsh_cpu_per_cycle(args.seconds)
+    theirs = py_trees_cpu_per_cycle(args.seconds)
+    if theirs is None:
+        row("CPU per cycle", f"{ours * 1e6:.0f}", "not installed")
+        print("  (pip install py_trees to measure the baseline)")
+    else:
+        row(
+            "CPU per cycle (sim step included in both)",
+            f"{ours * 1e6:.0f}",
+            f"{theirs * 1e6:.0f}",
+            f"{theirs / ours:.2f}x",
+        )
+    return 0
