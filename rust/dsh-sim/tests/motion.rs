@@ -313,3 +313,52 @@ fn robots_added_at_home_get_free_spots_around_it() {
             .any(|id| !world.robot(*id).unwrap().stall().any())
     );
 }
+
+#[test]
+fn random_driving_never_puts_a_robot_into_a_wall_or_another_robot() {
+    use dsh_sim::geometry::convex_overlap;
+    let mut world = World::office(WorldConfig {
+        seed: 8,
+        ..Default::default()
+    });
+    let ids: Vec<_> = (0..25)
+        .map(|_| world.add_robot_at_home(RobotModel::default()).unwrap())
+        .collect();
+    let mut obstacles: Vec<Vec<dsh_sim::Vec2>> =
+        world.map().lines.iter().map(|s| vec![s.a, s.b]).collect();
+    obstacles.extend(world.map().boxes().iter().map(|q| q.to_vec()));
+    let mut rng = dsh_sim::rng::Rng::new(8);
+    let mut stalls = 0;
+    for step in 0..1500 {
+        if step % 50 == 0 {
+            for id in &ids {
+                world
+                    .set_velocity(*id, rng.uniform(-0.3, 0.75), rng.uniform(-1.5, 1.5))
+                    .unwrap();
+            }
+        }
+        world.step();
+        if step % 10 != 0 {
+            continue;
+        }
+        let bodies: Vec<_> = ids
+            .iter()
+            .map(|id| world.body_polygon(*id, &world.robot(*id).unwrap().pose()))
+            .collect();
+        for (k, body) in bodies.iter().enumerate() {
+            assert!(
+                !obstacles.iter().any(|o| convex_overlap(body, o)),
+                "robot {k} in a wall at step {step}"
+            );
+            assert!(
+                !bodies[k + 1..].iter().any(|o| convex_overlap(body, o)),
+                "robot {k} in a robot at step {step}"
+            );
+        }
+        stalls += ids
+            .iter()
+            .filter(|id| world.robot(**id).unwrap().stall().any())
+            .count();
+    }
+    assert!(stalls > 0, "the run should include blocked moves");
+}
