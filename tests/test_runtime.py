@@ -420,3 +420,33 @@ def _thread_name(tid: str) -> str:
             return f.read().strip()
     except OSError:
         return ""
+
+
+def test_each_schema_runs_on_its_own_thread_attached_once_for_its_life(wrt: dsh.Runtime) -> None:
+    local = threading.local()
+
+    class Probe(dsh.PerceptualSchema):
+        period = 0.01
+
+        def __init__(self, name: str) -> None:
+            super().__init__(name)
+            self.threads: set[int] = set()
+            self.fresh_states = 0
+
+        def iteration(self) -> None:
+            self.threads.add(threading.get_native_id())
+            # A thread that re-attached for each call would get a new thread state, and with
+            # it an empty threading.local, every time.
+            if not hasattr(local, "seen"):
+                local.seen = True
+                self.fresh_states += 1
+
+    probes = [wrt.add(Probe(f"p{i}")) for i in range(3)]
+    for p in probes:
+        wrt.start(p.name)
+    wrt.run(0.3)
+    for p in probes:
+        assert len(p.threads) == 1, "one OS thread per schema"
+        assert p.fresh_states == 1, "attached once for its life"
+    assert len({next(iter(p.threads)) for p in probes}) == 3
+    assert threading.get_native_id() not in {next(iter(p.threads)) for p in probes}
