@@ -7,11 +7,12 @@ from __future__ import annotations
 import argparse
 import math
 import time
+from typing import Any
 
 import numpy as np
 
 import dsh
-from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
+from dsh.behaviors import GridPlanner, Navigate, gotopoint_schemas, navigate_schemas
 from dsh.behaviors.motion import advance_command, followwall_command
 from dsh.behaviors.perception import distance_in_direction, sonar_points
 from dsh.benchmarks._stats import header, row
@@ -36,7 +37,9 @@ def virtual_speed(kind: str, simulated: float) -> tuple[float, float, str]:
                 rt.add(s)
             g = robot.world.goal("Far office").pose
             rt.start("navigate", goal=[g.x, g.y])
-            done = lambda: rt["navigate"].result != "running"  # noqa: E731
+            navigate = rt["navigate"]
+            assert isinstance(navigate, Navigate)
+            done = lambda: navigate.result != "running"  # noqa: E731
         t0, cpu0 = time.perf_counter(), time.process_time()
         rt.run(simulated, until=done)
         wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
@@ -67,7 +70,7 @@ def py_trees_cpu_per_cycle(seconds: float) -> float | None:
     robot = SimRobot.create(seed=0)
     poses = robot.sonar_poses()
     body = float(np.hypot(poses[:, 0], poses[:, 1]).mean())
-    seen: dict[str, object] = {}
+    seen: dict[str, Any] = {}
 
     class Sense(py_trees.behaviour.Behaviour):
         def update(self) -> py_trees.common.Status:
