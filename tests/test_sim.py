@@ -217,6 +217,9 @@ def test_cone_mode_and_many_robots() -> None:
     world.run(2.0)
     assert all(np.all((r.sonar() >= 0.1) & (r.sonar() <= 5.0)) for r in robots)
     assert len({r.pose for r in robots}) == 20
+    poses = world.poses()
+    assert poses.shape == (20, 3)
+    assert tuple(poses[7]) == robots[7].pose
 
 
 def test_every_shared_map_loads(shared_maps: Path) -> None:

@@ -195,6 +195,10 @@ class World:
             raise IndexError(f"no robot {index}: the world has {len(self._robots)} robots")
         return self._robots[index]
 
+    def poses(self) -> npt.NDArray[np.float64]:
+        """The true poses of all robots, an (n, 3) array of (x, y, theta) by robot index."""
+        return self._core.poses()
+
     def step(self, n: int = 1) -> None:
         """Advances ``n`` steps of :attr:`dt` seconds."""
         if n < 0:

@@ -340,6 +340,23 @@ impl PySimWorld {
         })
     }
 
+    /// The true poses of all robots, an (n, 3) float array of (x, y, theta) by robot index.
+    fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self
+            .lock()
+            .world
+            .robots()
+            .iter()
+            .flat_map(|r| {
+                let p = r.pose();
+                [p.x, p.y, p.theta]
+            })
+            .collect();
+        let a =
+            Array2::from_shape_vec((flat.len() / 3, 3), flat).map_err(|e| value_err("poses", e))?;
+        Ok(a.into_pyarray(py))
+    }
+
     /// The true pose (x, y, theta).
     fn pose(&self, robot: usize) -> PyResult<(f64, f64, f64)> {
         self.robot(robot, |r| pose_tuple(r.pose()))
