@@ -196,10 +196,18 @@ def run(argv: list[str]) -> int:
         f"{quantile(late_f, 0.5) * 1e6:.0f} / {quantile(late_f, 0.99) * 1e6:.0f}",
     )
 
-    header("one level decision in Rust (ns)", "BT.CPP/node")
+    # Published per-node tick costs (behavior-anchors.md): BehaviorTree.CPP ~0.13 us per
+    # node, py_trees ~5 us per node; a level of N children compares with N nodes ticked.
+    header("one level decision in Rust (ns)", "BT.CPP, N nodes")
     for siblings in (2, 8, 32):
         ns = _core.bench_decision(siblings, 2_000_000)
-        row(f"{siblings} siblings", f"{ns:.1f}", "~130 (doc)")
+        bt = 130.0 * siblings
+        row(
+            f"{siblings} siblings (py_trees: ~{5 * siblings} us)",
+            f"{ns:.1f}",
+            f"~{bt:.0f}",
+            f"{bt / ns:.0f}x less",
+        )
 
     header(f"{args.slept} SLEPT Python schemas")
     cpu, per_schema = slept_pool(args.slept, args.idle)
