@@ -1,0 +1,52 @@
+//! `dsh-camera-server [--source pattern|FILE] [--bind IP] [--port N] [--verbose]`: runs oculo
+//! until killed.
+use std::net::{IpAddr, SocketAddr};
+use std::path::Path;
+use std::process::ExitCode;
+
+use dsh_camera_server::{CameraServer, CameraServerConfig, FrameSource, Pattern, Still, file};
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("dsh-camera-server: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
+    let mut source = "pattern".to_owned();
+    let mut ip: IpAddr = [127, 0, 0, 1].into();
+    let mut port = 3001u16;
+    let mut verbose = false;
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = || args.next().ok_or(format!("{a} needs a value"));
+        match a.as_str() {
+            "--source" => source = value()?,
+            "--bind" => ip = value()?.parse().map_err(|e| format!("--bind: {e}"))?,
+            "--port" => port = value()?.parse().map_err(|e| format!("--port: {e}"))?,
+            "--verbose" => verbose = true,
+            other => return Err(format!("unknown option {other}")),
+        }
+    }
+    let source: Box<dyn FrameSource> = if source == "pattern" {
+        Box::new(Pattern::source())
+    } else {
+        Box::new(Still::new(
+            file::load(Path::new(&source)).map_err(|e| e.to_string())?,
+        ))
+    };
+    let config = CameraServerConfig {
+        bind: SocketAddr::new(ip, port),
+        verbose,
+        ..CameraServerConfig::default()
+    };
+    let server = CameraServer::start(config, source).map_err(|e| e.to_string())?;
+    println!("oculo: {}", server.address());
+    loop {
+        std::thread::park();
+    }
+}

@@ -1,0 +1,91 @@
+//! A frame in the bytes of each oculo image kind: 320×240 B,G,R (1018), 320×240 grey (1016,
+//! (B+G+R)/3 as JDE computes it), native-size B,G,R (1020). Other sizes are scaled to 320×240
+//! by nearest neighbour.
+use dsh_proto::jde::{ImageHeader, ImageKind, Message};
+
+use crate::source::Frame;
+
+/// The SIF-NTSC size of codes 1015-1018.
+pub const SIF: (usize, usize) = (320, 240);
+
+/// The pixel of `frame` that lands on (row, col) of a `w × h` image.
+fn sample(frame: &Frame, w: usize, h: usize, row: usize, col: usize) -> &[u8] {
+    let r = row * frame.height / h;
+    let c = col * frame.width / w;
+    let i = (r * frame.width + c) * 3;
+    &frame.rgb[i..i + 3]
+}
+
+/// The header line and raw bytes of `frame` as `kind`, as one message.
+pub fn encode(frame: &Frame, kind: ImageKind, device: u32, tag: u64) -> Vec<u8> {
+    let (w, h) = match kind {
+        ImageKind::Rgb => (frame.width, frame.height),
+        ImageKind::Grey | ImageKind::RgbSif => SIF,
+    };
+    let bpp = if kind == ImageKind::Grey { 1 } else { 3 };
+    let header = Message::ImageHeader(ImageHeader {
+        kind,
+        tag,
+        device,
+        columns: w as u32,
+        rows: h as u32,
+        bytes_per_pixel: bpp,
+    })
+    .to_line();
+    let mut out = Vec::with_capacity(header.len() + w * h * bpp as usize);
+    out.extend_from_slice(header.as_bytes());
+    let same = (w, h) == (frame.width, frame.height);
+    for row in 0..h {
+        for col in 0..w {
+            let p = if same {
+                let i = (row * w + col) * 3;
+                &frame.rgb[i..i + 3]
+            } else {
+                sample(frame, w, h, row, col)
+            };
+            if bpp == 1 {
+                out.push(((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2])) / 3) as u8);
+            } else {
+                out.extend_from_slice(&[p[2], p[1], p[0]]);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn body(bytes: &[u8]) -> (&str, &[u8]) {
+        let nl = bytes.iter().position(|&b| b == b'\n').expect("header");
+        (
+            std::str::from_utf8(&bytes[..nl]).expect("text"),
+            &bytes[nl + 1..],
+        )
+    }
+
+    #[test]
+    fn colour_is_bgr_and_grey_is_the_channel_mean() {
+        let f = Frame::new(2, 1, vec![10, 20, 30, 200, 100, 0]).expect("frame");
+        let bytes = encode(&f, ImageKind::Rgb, 0, 7);
+        let (header, data) = body(&bytes);
+        assert_eq!(header, "1020 7 0 2 1 3");
+        assert_eq!(data, &[30, 20, 10, 0, 100, 200]);
+        let bytes = encode(&f, ImageKind::Grey, 1, 8);
+        let (header, data) = body(&bytes);
+        assert_eq!(header, "1016 8 1 320 240 1");
+        assert_eq!(data.len(), 320 * 240);
+        // Left half from pixel 0, right half from pixel 1.
+        assert_eq!((data[0], data[319]), (20, 100));
+    }
+
+    #[test]
+    fn sif_colour_has_230400_bytes() {
+        let f = Frame::new(640, 480, vec![7; 640 * 480 * 3]).expect("frame");
+        let bytes = encode(&f, ImageKind::RgbSif, 0, 1);
+        let (header, data) = body(&bytes);
+        assert_eq!(header, "1018 1 0 320 240 3");
+        assert_eq!(data.len(), 230_400);
+    }
+}
