@@ -103,10 +103,16 @@ def run_demo(
     out: TextIO | None | bool = True,
     trace: str | None = None,
     on_start: Callable[[dsh.Runtime, SimRobot], None] | None = None,
+    pace: Callable[[], bool] | None = None,
+    again: Callable[[DemoResult], bool] | None = None,
 ) -> DemoResult:
     """Run the demo, printing progress to ``out`` (True: standard output; None: nowhere).
+
     ``on_start`` is called with the runtime and robot before the clock runs (the viewer
-    attaches there)."""
+    attaches there). ``pace`` is passed to ``Runtime.run`` as ``until`` (the viewer's pacing).
+    When a goal ends, ``again(result)`` may wait for a new goal (set on navigate meanwhile)
+    and return True to drive there, with ``limit`` seconds more; the last result is returned.
+    """
     if out is True:
         out = sys.stdout
     elif out is False:
@@ -126,26 +132,41 @@ def run_demo(
         rt.start("navigate", goal=list(target))
         if on_start is not None:
             on_start(rt, robot)
-        while rt.now < limit and getattr(navigate, "result", "running") == "running":
-            rt.run(min(progress_every, limit - rt.now))
-            if out is not None:
-                x, y, _ = robot.odometry()
-                left = math.hypot(target[0] - x, target[1] - y)
-                print(
-                    f"t={rt.now:6.1f} s  to goal {left:5.2f} m  active: {active_branch(rt)}",
-                    file=out,
-                    flush=True,
-                )
-        result = getattr(navigate, "result", "running")
-        arbitrations = collections.Counter(
-            e["level"] for e in rt.trace() if e["type"] == "arbitration"
-        )
-        return DemoResult(
-            result="timeout" if result == "running" else result,
-            goal=target,
-            simulated=rt.now,
-            path_length=odometer.length,
-            collisions=odometer.contacts,
-            arbitrations=dict(arbitrations),
-            errors=len(rt.errors),
-        )
+        deadline = limit
+        while True:
+            while rt.now < deadline and getattr(navigate, "result", "running") == "running":
+                rt.run(min(progress_every, deadline - rt.now), until=pace)
+                if out is not None:
+                    x, y, _ = robot.odometry()
+                    goal_now = _goal_of(navigate, target)
+                    left = math.hypot(goal_now[0] - x, goal_now[1] - y)
+                    print(
+                        f"t={rt.now:6.1f} s  to goal {left:5.2f} m  active: {active_branch(rt)}",
+                        file=out,
+                        flush=True,
+                    )
+            result = getattr(navigate, "result", "running")
+            arbitrations = collections.Counter(
+                e["level"] for e in rt.trace() if e["type"] == "arbitration"
+            )
+            summary = DemoResult(
+                result="timeout" if result == "running" else result,
+                goal=_goal_of(navigate, target),
+                simulated=rt.now,
+                path_length=odometer.length,
+                collisions=odometer.contacts,
+                arbitrations=dict(arbitrations),
+                errors=len(rt.errors),
+            )
+            if again is None or not again(summary):
+                return summary
+            # navigate notices its new goal on its next iteration: until then it still
+            # reports how the last one ended.
+            navigate.result = "running"
+            deadline = rt.now + limit
+
+
+def _goal_of(navigate: dsh.Schema, default: tuple[float, float]) -> tuple[float, float]:
+    """navigate's current goal (the viewer may have changed it)."""
+    goal = navigate.params.get("goal")
+    return (float(goal[0]), float(goal[1])) if goal else default

@@ -188,6 +188,13 @@ class Runtime:
     def stopped(self) -> bool:
         return self._core.stopped
 
+    def view(self, robot: Any = None, **kwargs: Any) -> Any:
+        """A browser viewer of this runtime and ``robot``: ``dsh.viewer.View(self, robot,
+        **kwargs)`` (port 8080 on 127.0.0.1 unless told otherwise; see its ``url``)."""
+        from dsh.viewer import View
+
+        return View(self, robot, **kwargs)
+
     def hierarchy(self) -> list[SchemaInfo]:
         """A snapshot of the awake schemas: roots first, each child under its parent."""
         out = []

@@ -1,10 +1,17 @@
-"""``dsh demo``: the main job, a robot driving to a goal with navigate over gotopoint."""
+"""``dsh demo``: the main job, a robot driving to a goal with navigate over gotopoint.
+
+With the viewer (the default) the run is paced for a human under the virtual clock, and when a
+goal ends the viewer stays up: set another goal there, or Ctrl-C to quit. ``--headless`` runs
+as fast as it can and exits with the summary.
+"""
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from dsh.demo import DEFAULT_GOAL, run_demo
+from dsh.cli.view import add_view_options, open_view
+from dsh.demo import DEFAULT_GOAL, DemoResult, run_demo
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -32,10 +39,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--limit", type=float, default=300.0, help="simulated seconds to give up after")
     p.add_argument("--trace", metavar="FILE", help="write the trace as JSON Lines")
+    add_view_options(p)
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
+    options: dict[str, Any] = {}
+    views: list[Any] = []
+    if not args.headless:
+
+        def attach(rt: Any, robot: Any) -> None:
+            views.append(open_view(rt, robot, args, world=args.map))
+
+        def again(result: DemoResult) -> bool:
+            print(result.summary())
+            print("set a new goal in the viewer, or Ctrl-C to quit", flush=True)
+            return views[0].wait_for_goal()
+
+        options = dict(on_start=attach, pace=lambda: views[0].until(), again=again)
     try:
         result = run_demo(
             map=args.map,
@@ -44,9 +65,13 @@ def _run(args: argparse.Namespace) -> int:
             seed=args.seed,
             limit=args.limit,
             trace=args.trace,
+            **options,
         )
     except (KeyError, ValueError, OSError) as e:
         print(f"dsh demo: {e}")
         return 2
+    finally:
+        for view in views:
+            view.close()
     print(result.summary())
     return 0 if result.reached else 1

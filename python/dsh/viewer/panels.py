@@ -1,0 +1,102 @@
+"""The side panels: run controls and goal, camera image, hierarchy, arbitrations, timeline.
+
+Each panel keeps what it last sent and updates its GUI element only when that changes.
+"""
+
+from __future__ import annotations
+
+import collections
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import viser
+
+from dsh.viewer.hierarchy import Rates, Timeline, arbitrations_html, hierarchy_html
+from dsh.viewer.pacing import MAX_SPEED, MIN_SPEED, Pacer
+from dsh.viewer.snapshot import Snapshot
+
+ARBITRATIONS_SHOWN = 8
+
+
+class Panels:
+    """GUI elements on ``server``; ``set_goal(text)`` is called with what the user typed and
+    returns a message to show (an error, or where the goal went)."""
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        pacer: Pacer,
+        *,
+        set_goal: Callable[[str], str] | None,
+        camera: bool,
+    ) -> None:
+        gui = server.gui
+        self._sent: dict[str, Any] = {}
+        self.rates = Rates()
+        self.timeline = Timeline()
+        self.arbitrations: collections.deque[dict[str, Any]] = collections.deque(
+            maxlen=ARBITRATIONS_SHOWN
+        )
+        with gui.add_folder("Run"):
+            self.status = gui.add_markdown("starting")
+            virtual = pacer.enabled
+            hint = None if virtual else "the wall clock cannot be paused"
+            self.pause = gui.add_checkbox("Pause", False, disabled=not virtual, hint=hint)
+            self.step = gui.add_button("Step 0.1 s", disabled=not virtual, hint=hint)
+            self.speed = gui.add_slider(
+                "Speed x", MIN_SPEED, MAX_SPEED, 0.05, pacer.speed, disabled=not virtual
+            )
+            self.pause.on_update(lambda _: pacer.pause() if self.pause.value else pacer.resume())
+            self.step.on_click(lambda _: self._step(pacer))
+            self.speed.on_update(lambda _: setattr(pacer, "speed", self.speed.value))
+            if set_goal is not None:
+                self.goal_text = gui.add_text("Goal x,y", "", hint="or click on the floor")
+                go = gui.add_button("Go")
+                go.on_click(
+                    lambda event: self._notify(event.client, set_goal(self.goal_text.value))
+                )
+        self.camera = None
+        if camera:
+            with gui.add_folder("Camera"):
+                self.camera = gui.add_image(np.zeros((240, 320, 3), dtype=np.uint8), label=None)
+        with gui.add_folder("Hierarchy"):
+            self.hierarchy = gui.add_html("")
+        with gui.add_folder("Arbitrations"):
+            self.arbitration_panel = gui.add_html(arbitrations_html([]))
+        with gui.add_folder("Timeline (ACTIVE per level)"):
+            self.timeline_panel = gui.add_html("")
+
+    def _step(self, pacer: Pacer) -> None:
+        self.pause.value = True
+        pacer.step()
+
+    @staticmethod
+    def _notify(client: Any, message: str) -> None:
+        if client is not None:
+            client.add_notification("Goal", message, auto_close_seconds=4.0)
+
+    def _set(self, key: str, handle: Any, attr: str, value: Any) -> None:
+        if self._sent.get(key) != value:
+            self._sent[key] = value
+            setattr(handle, attr, value)
+
+    def update(self, snap: Snapshot, clock: str, paused: bool) -> None:
+        self.timeline.learn(snap.hierarchy)
+        self.timeline.feed(snap.events, snap.t)
+        self.arbitrations.extendleft(e for e in snap.events if e.get("type") == "arbitration")
+        rates = {k: round(v, 1) for k, v in self.rates.update(snap.t, snap.hierarchy).items()}
+        state = "stopped" if snap.stopped else ("paused" if paused else "running")
+        status = f"**t = {snap.t:.1f} s** ({clock} clock, {state})"
+        if snap.goal is not None:
+            status += f"  \ngoal {snap.goal[0]:.2f}, {snap.goal[1]:.2f}"
+        self._set("status", self.status, "content", status)
+        self._set("hierarchy", self.hierarchy, "content", hierarchy_html(snap.hierarchy, rates))
+        self._set(
+            "arbitrations", self.arbitration_panel, "content", arbitrations_html(self.arbitrations)
+        )
+        self._set(
+            "timeline", self.timeline_panel, "content", self.timeline.html(round(snap.t * 4) / 4)
+        )
+        if self.camera is not None and snap.camera is not None:
+            self.camera.image = snap.camera

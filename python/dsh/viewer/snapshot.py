@@ -1,0 +1,85 @@
+"""What the viewer reads from the runtime and the robot at one instant, on its own thread.
+
+A snapshot only copies: it never commands the robot or changes the runtime. Readings that a
+backend does not have (the true pose over the network, a laser) are None.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from dsh.robot import Robot
+from dsh.runtime import Runtime, SchemaInfo
+
+
+@dataclasses.dataclass
+class Snapshot:
+    t: float
+    """Runtime time (s)."""
+    wall: float
+    """time.monotonic() when it was taken."""
+    hierarchy: list[SchemaInfo]
+    events: list[dict[str, Any]]
+    """Trace events since the previous snapshot."""
+    odometry: tuple[float, float, float] | None = None
+    true_pose: tuple[float, float, float] | None = None
+    sonar: npt.NDArray[np.float64] | None = None
+    laser: npt.NDArray[np.float64] | None = None
+    camera: npt.NDArray[np.uint8] | None = None
+    others: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
+    """True poses of the world's other robots."""
+    goal: tuple[float, float] | None = None
+    route: list[tuple[float, float]] | None = None
+    stopped: bool = False
+
+
+class Reader:
+    """Takes snapshots, remembering where it is in the trace so each event is read once."""
+
+    def __init__(self, runtime: Runtime, robot: Robot | None, navigate: str = "navigate") -> None:
+        self.runtime = runtime
+        self.robot = robot
+        self.navigate = navigate
+        self._seq = 0
+
+    def take(self, *, camera: bool) -> Snapshot:
+        rt = self.runtime
+        events = rt.trace(self._seq)
+        if events:
+            self._seq = events[-1]["seq"] + 1
+        snap = Snapshot(t=rt.now, wall=time.monotonic(), hierarchy=rt.hierarchy(), events=events)
+        snap.stopped = rt.stopped
+        robot = self.robot
+        if robot is not None and not snap.stopped:
+            snap.odometry = tuple(robot.odometry())  # type: ignore[assignment]
+            snap.sonar = np.asarray(robot.sonar(), dtype=np.float64)
+            laser = robot.laser()
+            snap.laser = None if laser is None else np.asarray(laser, dtype=np.float64)
+            if camera:
+                snap.camera = robot.camera()
+            true_pose = getattr(robot, "true_pose", None)
+            if callable(true_pose):
+                snap.true_pose = tuple(true_pose())  # type: ignore[assignment]
+            inner = getattr(robot, "robot", None)
+            world = getattr(robot, "world", None)
+            if world is not None and inner is not None:
+                snap.others = [tuple(r.pose) for r in world.robots if r.index != inner.index]
+        nav = next((i for i in snap.hierarchy if i.name == self.navigate), None)
+        if nav is not None:
+            snap.goal = _point(nav.params.get("goal"))
+            route = getattr(rt[self.navigate], "route", None)
+            snap.route = None if route is None else [(float(x), float(y)) for x, y in route]
+        return snap
+
+
+def _point(value: object) -> tuple[float, float] | None:
+    try:
+        x, y = value  # type: ignore[misc]
+        return (float(x), float(y))
+    except (TypeError, ValueError):
+        return None
