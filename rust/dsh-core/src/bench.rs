@@ -9,9 +9,11 @@ use std::time::{Duration, Instant};
 use crossbeam_utils::sync::Parker;
 
 use crate::conflict::{Competition, Sibling, compete, default_rule};
+use crate::context::Context;
 use crate::host::NoHost;
-use crate::runtime::{ClockKind, Context, Runtime};
+use crate::runtime::Runtime;
 use crate::schema::{CallbackResult, Schema};
+use crate::shared::ClockKind;
 use crate::state::{Kind, State};
 use crate::{Error, WakeOptions};
 

@@ -13,11 +13,13 @@
 
 pub mod bench;
 mod conflict;
+mod context;
 mod error;
 mod host;
 mod pool;
 mod runtime;
 mod schema;
+mod shared;
 mod state;
 mod time;
 mod timer_slack;
@@ -26,11 +28,13 @@ mod value;
 mod worker;
 
 pub use conflict::{Competition, Sibling, Situation, compete, default_rule};
+pub use context::Context;
 pub use error::{CallbackError, Error, Result};
 pub use host::{Host, NoHost, measure_reacquire};
 pub use pool::WakeOptions;
-pub use runtime::{ClockKind, Context, ErrorReport, Runtime, SchemaInfo};
+pub use runtime::{Runtime, SchemaInfo};
 pub use schema::{CallbackResult, Conflict, Decision, Region, Schema};
+pub use shared::{ClockKind, ErrorReport};
 pub use state::{Kind, State};
 pub use time::{Time, period_from_secs};
 pub use trace::{Arbitration, Event, EventKind, Name, WallTiming};

@@ -2,42 +2,23 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use crossbeam_utils::sync::{Parker, Unparker};
+use crossbeam_utils::sync::Parker;
 
-use crate::error::{CallbackError, Error, Result};
+use crate::context::Context;
+use crate::error::{Error, Result};
 use crate::host::Host;
-use crate::pool::{Garbage, Slot, WakeOptions, World, push};
+use crate::pool::{Garbage, Slot, WakeOptions, World};
 use crate::schema::Schema;
+use crate::shared::{ClockKind, ErrorReport, Shared};
 use crate::state::{Kind, State};
 use crate::time::Time;
-use crate::trace::{Event, EventKind, Trace};
+use crate::trace::Event;
 use crate::value::Value;
 use crate::worker;
-
-/// Which clock drives the schedule.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub enum ClockKind {
-    /// Real time: each schema thread sleeps until its next iteration is due.
-    Wall,
-    /// Simulated time: the thread calling `run` grants due iterations one at a time, in order
-    /// of due time then schema id, so a run is deterministic and as fast as the callbacks.
-    Virtual,
-}
-
-/// A failure of a user callback, as reported to the user.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ErrorReport {
-    pub t: Time,
-    pub schema: String,
-    pub callback: &'static str,
-    pub error: CallbackError,
-}
-
 /// A snapshot of one awake schema, for `hierarchy()`.
 #[derive(Clone, Debug)]
 pub struct SchemaInfo {
@@ -54,228 +35,6 @@ pub struct SchemaInfo {
     pub iterations: u64,
     /// Depth in the hierarchy: 0 for roots.
     pub depth: usize,
-}
-
-pub(crate) struct Shared {
-    pub world: Mutex<World>,
-    pub trace: Mutex<Trace>,
-    pub clock: ClockKind,
-    origin: Instant,
-    virtual_now: AtomicU64,
-    pub host: Arc<dyn Host>,
-    pub errors: Mutex<Vec<ErrorReport>>,
-    pub master: Mutex<Option<Unparker>>,
-}
-
-impl Shared {
-    pub fn now(&self) -> Time {
-        match self.clock {
-            ClockKind::Wall => {
-                Time(u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX))
-            }
-            ClockKind::Virtual => Time(self.virtual_now.load(Ordering::Acquire)),
-        }
-    }
-
-    /// Locks the pool with its `now` brought up to date. A poisoned lock means a bug in the
-    /// runtime itself panicked; the pool is still consistent enough to shut down, so go on.
-    pub fn lock(&self) -> WorldGuard<'_> {
-        let mut w = self.world.lock().unwrap_or_else(|p| p.into_inner());
-        if self.clock == ClockKind::Wall {
-            w.now = self.now();
-        }
-        WorldGuard(Some(w))
-    }
-
-    pub fn set_virtual_now(&self, w: &mut World, t: Time) {
-        w.now = t;
-        self.virtual_now.store(t.0, Ordering::Release);
-    }
-
-    pub fn record_error(&self, id: usize, callback: &'static str, error: CallbackError) {
-        let (t, schema) = {
-            let w = self.lock();
-            (w.now, w.slots[id].name.clone())
-        };
-        push(
-            &self.trace,
-            t,
-            EventKind::Error {
-                schema: schema.clone(),
-                callback,
-                message: error.message.clone(),
-                traceback: error.traceback.clone(),
-            },
-        );
-        let report = ErrorReport {
-            t,
-            schema: schema.to_string(),
-            callback,
-            error,
-        };
-        self.errors
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .push(report);
-    }
-
-    /// A blocking wait, released from the host if the thread is hosted.
-    pub fn block(&self, hosted: bool, wait: &mut (dyn FnMut() + Send)) -> Duration {
-        if hosted {
-            self.host.blocking(wait)
-        } else {
-            wait();
-            Duration::ZERO
-        }
-    }
-}
-
-/// The locked pool; threads woken while it was held are unparked after it is released.
-pub(crate) struct WorldGuard<'a>(Option<MutexGuard<'a, World>>);
-
-impl std::ops::Deref for WorldGuard<'_> {
-    type Target = World;
-    fn deref(&self) -> &World {
-        self.0.as_deref().expect("held until drop")
-    }
-}
-
-impl std::ops::DerefMut for WorldGuard<'_> {
-    fn deref_mut(&mut self) -> &mut World {
-        self.0.as_deref_mut().expect("held until drop")
-    }
-}
-
-impl Drop for WorldGuard<'_> {
-    fn drop(&mut self) {
-        let Some(mut w) = self.0.take() else { return };
-        if w.wakeups.is_empty() {
-            return;
-        }
-        let ids = std::mem::take(&mut w.wakeups);
-        let wakeups: Vec<Unparker> = ids.iter().map(|&id| w.slots[id].unparker.clone()).collect();
-        drop(w);
-        for u in wakeups {
-            u.unpark();
-        }
-    }
-}
-
-/// What a schema's callbacks use to act on the runtime: its own handle on the pool.
-#[derive(Clone)]
-pub struct Context {
-    pub(crate) shared: Arc<Shared>,
-    pub(crate) id: usize,
-}
-
-impl Context {
-    fn with<R>(&self, f: impl FnOnce(&mut World, &mut Garbage) -> R) -> R {
-        let mut garbage = Garbage::new();
-        let out = {
-            let mut w = self.shared.lock();
-            f(&mut w, &mut garbage)
-        };
-        drop(garbage);
-        out
-    }
-
-    pub fn name(&self) -> String {
-        self.shared.lock().slots[self.id].name.to_string()
-    }
-
-    pub fn now(&self) -> Time {
-        self.shared.now()
-    }
-
-    pub fn state(&self) -> State {
-        self.shared.lock().slots[self.id].state
-    }
-
-    pub fn period(&self) -> Duration {
-        self.shared.lock().slots[self.id].period
-    }
-
-    pub fn params(&self) -> BTreeMap<String, Value> {
-        self.shared.lock().slots[self.id].params.clone()
-    }
-
-    pub fn param(&self, key: &str) -> Option<Value> {
-        self.shared.lock().slots[self.id].params.get(key).cloned()
-    }
-
-    /// Wakes `name` as this schema's child (motor) or held input (perceptual), or re-modulates
-    /// it when this schema already woke it.
-    pub fn wake(&self, name: &str, opts: WakeOptions) -> Result<()> {
-        let tr = &self.shared.trace;
-        self.with(|w, g| {
-            let target = w.id(name)?;
-            w.wake(tr, Some(self.id), target, opts, g)
-        })
-    }
-
-    pub fn release(&self, name: &str) -> Result<()> {
-        let tr = &self.shared.trace;
-        self.with(|w, g| {
-            let target = w.id(name)?;
-            let holds = w.slots[self.id].children.contains(&target);
-            if !holds {
-                return Err(Error::NotAllowed(format!(
-                    "{} does not hold {name:?}, so it cannot release it",
-                    w.slots[self.id].name
-                )));
-            }
-            w.release(tr, Some(self.id), target, g);
-            Ok(())
-        })
-    }
-
-    /// Releases every schema this one woke.
-    pub fn release_all(&self) {
-        let tr = &self.shared.trace;
-        self.with(|w, g| w.release_children(tr, self.id, g));
-    }
-
-    /// Changes the period of a child this schema woke (the period is a modulation parameter).
-    pub fn set_period(&self, name: &str, period: Duration) -> Result<()> {
-        let tr = &self.shared.trace;
-        self.with(|w, _| {
-            let target = w.id(name)?;
-            if target != self.id && !w.slots[self.id].children.contains(&target) {
-                return Err(Error::NotAllowed(format!(
-                    "{} did not wake {name:?}, so it cannot change its period",
-                    w.slots[self.id].name
-                )));
-            }
-            w.set_period(tr, Some(self.id), target, period);
-            Ok(())
-        })
-    }
-
-    /// Publishes stimuli, all stamped with the current time.
-    pub fn publish(&self, stimuli: Vec<(String, Value)>) {
-        self.with(|w, g| {
-            let t = w.now;
-            let slot = &mut w.slots[self.id];
-            for (key, value) in stimuli {
-                if let Some(old) = slot.stimuli.insert(key, (value, t)) {
-                    g.push(Box::new(old));
-                }
-            }
-        });
-    }
-
-    /// The last value of a stimulus and when it was produced; `None` if never published.
-    pub fn stimulus(&self, schema: &str, key: &str) -> Result<Option<(Value, Time)>> {
-        let w = self.shared.lock();
-        let id = w.id(schema)?;
-        Ok(w.slots[id].stimuli.get(key).cloned())
-    }
-
-    /// The state of another schema of the pool.
-    pub fn state_of(&self, schema: &str) -> Result<State> {
-        let w = self.shared.lock();
-        Ok(w.slots[w.id(schema)?].state)
-    }
 }
 
 /// The pool, its threads and its clock.
@@ -300,16 +59,7 @@ impl Runtime {
             wakeups: Vec::new(),
         };
         Runtime {
-            shared: Arc::new(Shared {
-                world: Mutex::new(world),
-                trace: Mutex::new(Trace::new(1 << 20)),
-                clock,
-                origin: Instant::now(),
-                virtual_now: AtomicU64::new(0),
-                host,
-                errors: Mutex::new(Vec::new()),
-                master: Mutex::new(None),
-            }),
+            shared: Arc::new(Shared::new(clock, world, host)),
             threads: Mutex::new(Vec::new()),
             seed,
         }

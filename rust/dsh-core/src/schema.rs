@@ -1,8 +1,8 @@
 //! The user's side of a schema: the callbacks the runtime calls, and activation regions.
 
 use crate::conflict::Situation;
+use crate::context::Context;
 use crate::error::CallbackError;
-use crate::runtime::Context;
 
 /// The result of a user callback.
 pub type CallbackResult<T> = std::result::Result<T, CallbackError>;

@@ -1,0 +1,129 @@
+//! The handle a schema's callbacks act through: wake, release, modulate, publish, read.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::Duration;
+
+use crate::error::{Error, Result};
+use crate::pool::{Garbage, WakeOptions, World};
+use crate::shared::Shared;
+use crate::state::State;
+use crate::time::Time;
+use crate::value::Value;
+
+/// What a schema's callbacks use to act on the runtime: its own handle on the pool.
+#[derive(Clone)]
+pub struct Context {
+    pub(crate) shared: Arc<Shared>,
+    pub(crate) id: usize,
+}
+
+impl Context {
+    fn with<R>(&self, f: impl FnOnce(&mut World, &mut Garbage) -> R) -> R {
+        let mut garbage = Garbage::new();
+        let out = {
+            let mut w = self.shared.lock();
+            f(&mut w, &mut garbage)
+        };
+        drop(garbage);
+        out
+    }
+
+    pub fn name(&self) -> String {
+        self.shared.lock().slots[self.id].name.to_string()
+    }
+
+    pub fn now(&self) -> Time {
+        self.shared.now()
+    }
+
+    pub fn state(&self) -> State {
+        self.shared.lock().slots[self.id].state
+    }
+
+    pub fn period(&self) -> Duration {
+        self.shared.lock().slots[self.id].period
+    }
+
+    pub fn params(&self) -> BTreeMap<String, Value> {
+        self.shared.lock().slots[self.id].params.clone()
+    }
+
+    pub fn param(&self, key: &str) -> Option<Value> {
+        self.shared.lock().slots[self.id].params.get(key).cloned()
+    }
+
+    /// Wakes `name` as this schema's child (motor) or held input (perceptual), or re-modulates
+    /// it when this schema already woke it.
+    pub fn wake(&self, name: &str, opts: WakeOptions) -> Result<()> {
+        let tr = &self.shared.trace;
+        self.with(|w, g| {
+            let target = w.id(name)?;
+            w.wake(tr, Some(self.id), target, opts, g)
+        })
+    }
+
+    pub fn release(&self, name: &str) -> Result<()> {
+        let tr = &self.shared.trace;
+        self.with(|w, g| {
+            let target = w.id(name)?;
+            let holds = w.slots[self.id].children.contains(&target);
+            if !holds {
+                return Err(Error::NotAllowed(format!(
+                    "{} does not hold {name:?}, so it cannot release it",
+                    w.slots[self.id].name
+                )));
+            }
+            w.release(tr, Some(self.id), target, g);
+            Ok(())
+        })
+    }
+
+    /// Releases every schema this one woke.
+    pub fn release_all(&self) {
+        let tr = &self.shared.trace;
+        self.with(|w, g| w.release_children(tr, self.id, g));
+    }
+
+    /// Changes the period of a child this schema woke (the period is a modulation parameter).
+    pub fn set_period(&self, name: &str, period: Duration) -> Result<()> {
+        let tr = &self.shared.trace;
+        self.with(|w, _| {
+            let target = w.id(name)?;
+            if target != self.id && !w.slots[self.id].children.contains(&target) {
+                return Err(Error::NotAllowed(format!(
+                    "{} did not wake {name:?}, so it cannot change its period",
+                    w.slots[self.id].name
+                )));
+            }
+            w.set_period(tr, Some(self.id), target, period);
+            Ok(())
+        })
+    }
+
+    /// Publishes stimuli, all stamped with the current time.
+    pub fn publish(&self, stimuli: Vec<(String, Value)>) {
+        self.with(|w, g| {
+            let t = w.now;
+            let slot = &mut w.slots[self.id];
+            for (key, value) in stimuli {
+                if let Some(old) = slot.stimuli.insert(key, (value, t)) {
+                    g.push(Box::new(old));
+                }
+            }
+        });
+    }
+
+    /// The last value of a stimulus and when it was produced; `None` if never published.
+    pub fn stimulus(&self, schema: &str, key: &str) -> Result<Option<(Value, Time)>> {
+        let w = self.shared.lock();
+        let id = w.id(schema)?;
+        Ok(w.slots[id].stimuli.get(key).cloned())
+    }
+
+    /// The state of another schema of the pool.
+    pub fn state_of(&self, schema: &str) -> Result<State> {
+        let w = self.shared.lock();
+        Ok(w.slots[w.id(schema)?].state)
+    }
+}

@@ -1,0 +1,151 @@
+//! State shared by the runtime, its schema threads and the contexts: the pool behind its
+//! lock, the trace, the clock and the error reports.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use crossbeam_utils::sync::Unparker;
+
+use crate::error::CallbackError;
+use crate::host::Host;
+use crate::pool::{World, push};
+use crate::time::Time;
+use crate::trace::{EventKind, Trace};
+
+/// Which clock drives the schedule.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum ClockKind {
+    /// Real time: each schema thread sleeps until its next iteration is due.
+    Wall,
+    /// Simulated time: the thread calling `run` grants due iterations one at a time, in order
+    /// of due time then schema id, so a run is deterministic and as fast as the callbacks.
+    Virtual,
+}
+
+/// A failure of a user callback, as reported to the user.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ErrorReport {
+    pub t: Time,
+    pub schema: String,
+    pub callback: &'static str,
+    pub error: CallbackError,
+}
+
+pub(crate) struct Shared {
+    pub world: Mutex<World>,
+    pub trace: Mutex<Trace>,
+    pub clock: ClockKind,
+    origin: Instant,
+    virtual_now: AtomicU64,
+    pub host: Arc<dyn Host>,
+    pub errors: Mutex<Vec<ErrorReport>>,
+    pub master: Mutex<Option<Unparker>>,
+}
+
+impl Shared {
+    pub fn new(clock: ClockKind, world: World, host: Arc<dyn Host>) -> Shared {
+        Shared {
+            world: Mutex::new(world),
+            trace: Mutex::new(Trace::new(1 << 20)),
+            clock,
+            origin: Instant::now(),
+            virtual_now: AtomicU64::new(0),
+            host,
+            errors: Mutex::new(Vec::new()),
+            master: Mutex::new(None),
+        }
+    }
+
+    pub fn now(&self) -> Time {
+        match self.clock {
+            ClockKind::Wall => {
+                Time(u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX))
+            }
+            ClockKind::Virtual => Time(self.virtual_now.load(Ordering::Acquire)),
+        }
+    }
+
+    /// Locks the pool with its `now` brought up to date. A poisoned lock means a bug in the
+    /// runtime itself panicked; the pool is still consistent enough to shut down, so go on.
+    pub fn lock(&self) -> WorldGuard<'_> {
+        let mut w = self.world.lock().unwrap_or_else(|p| p.into_inner());
+        if self.clock == ClockKind::Wall {
+            w.now = self.now();
+        }
+        WorldGuard(Some(w))
+    }
+
+    pub fn set_virtual_now(&self, w: &mut World, t: Time) {
+        w.now = t;
+        self.virtual_now.store(t.0, Ordering::Release);
+    }
+
+    pub fn record_error(&self, id: usize, callback: &'static str, error: CallbackError) {
+        let (t, schema) = {
+            let w = self.lock();
+            (w.now, w.slots[id].name.clone())
+        };
+        push(
+            &self.trace,
+            t,
+            EventKind::Error {
+                schema: schema.clone(),
+                callback,
+                message: error.message.clone(),
+                traceback: error.traceback.clone(),
+            },
+        );
+        let report = ErrorReport {
+            t,
+            schema: schema.to_string(),
+            callback,
+            error,
+        };
+        self.errors
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(report);
+    }
+
+    /// A blocking wait, released from the host if the thread is hosted.
+    pub fn block(&self, hosted: bool, wait: &mut (dyn FnMut() + Send)) -> Duration {
+        if hosted {
+            self.host.blocking(wait)
+        } else {
+            wait();
+            Duration::ZERO
+        }
+    }
+}
+
+/// The locked pool; threads woken while it was held are unparked after it is released.
+pub(crate) struct WorldGuard<'a>(Option<MutexGuard<'a, World>>);
+
+impl std::ops::Deref for WorldGuard<'_> {
+    type Target = World;
+    fn deref(&self) -> &World {
+        self.0.as_deref().expect("held until drop")
+    }
+}
+
+impl std::ops::DerefMut for WorldGuard<'_> {
+    fn deref_mut(&mut self) -> &mut World {
+        self.0.as_deref_mut().expect("held until drop")
+    }
+}
+
+impl Drop for WorldGuard<'_> {
+    fn drop(&mut self) {
+        let Some(mut w) = self.0.take() else { return };
+        if w.wakeups.is_empty() {
+            return;
+        }
+        let ids = std::mem::take(&mut w.wakeups);
+        let wakeups: Vec<Unparker> = ids.iter().map(|&id| w.slots[id].unparker.clone()).collect();
+        drop(w);
+        for u in wakeups {
+            u.unpark();
+        }
+    }
+}
