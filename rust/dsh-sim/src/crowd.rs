@@ -91,6 +91,19 @@ impl Crowd {
         })
     }
 
+    /// The edge of robot `i`'s body nearest to `point` (e.g. a ray's hit point).
+    pub(crate) fn edge_near(&self, i: usize, point: Vec2) -> Option<(Vec2, Vec2)> {
+        let body = self.bodies.get(i)?;
+        let n = body.len();
+        (0..n).map(|k| (body[k], body[(k + 1) % n])).min_by(|x, y| {
+            let d = |(a, b): &(Vec2, Vec2)| {
+                let q = crate::geometry::Segment::new(*a, *b).closest_point(point) - point;
+                q.dot(q)
+            };
+            d(x).total_cmp(&d(y))
+        })
+    }
+
     /// True when the probed polygon meets the body of a robot other than `exclude`.
     pub(crate) fn overlaps(&self, probe: &Probe<'_>, exclude: usize) -> bool {
         let mut hit = false;

@@ -13,6 +13,13 @@ pub enum SonarMode {
         /// Full cone width (rad).
         fov: f64,
     },
+    /// One ray along the axis whose echo is lost (the maximum range is reported) when it meets
+    /// a surface more obliquely than `max_incidence` radians from the surface normal: a crude
+    /// specular-reflection model. The threshold is not sourced anywhere; tune it.
+    Specular {
+        /// Largest angle between the ray and the surface normal that still returns an echo.
+        max_incidence: f64,
+    },
 }
 
 /// When discs fire.
@@ -149,7 +156,7 @@ impl SonarState {
 /// Ray directions (relative to the disc axis) used by `mode`.
 pub(crate) fn ray_offsets(mode: SonarMode) -> Vec<f64> {
     match mode {
-        SonarMode::Single => vec![0.0],
+        SonarMode::Single | SonarMode::Specular { .. } => vec![0.0],
         SonarMode::Cone { rays, fov } => {
             let n = rays.max(1);
             if n == 1 {

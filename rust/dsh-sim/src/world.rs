@@ -11,7 +11,7 @@ use crate::odometry::OdometryConfig;
 use crate::rng::{Rng, mix_seed};
 use crate::robot::{Robot, Stall};
 use crate::scene::Scene;
-use crate::sonar::{SonarConfig, SonarTiming, ray_offsets};
+use crate::sonar::{SonarConfig, SonarMode, SonarTiming, ray_offsets};
 
 /// Index of a robot in its world, in the order robots were added (0, 1, ...).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -399,14 +399,11 @@ impl World {
             let nearest = offsets
                 .iter()
                 .filter_map(|off| {
-                    self.cast_from(
-                        origin.position(),
-                        Vec2::from_angle(origin.theta + off),
-                        max,
-                        Some(i),
-                    )
+                    let dir = Vec2::from_angle(origin.theta + off);
+                    let hit = self.cast_from(origin.position(), dir, max, Some(i))?;
+                    self.echoes(origin.position(), dir, &hit)
+                        .then_some(hit.distance)
                 })
-                .map(|h| h.distance)
                 .reduce(f64::min);
             let r = &mut self.robots[i];
             let range = match nearest {
@@ -414,6 +411,27 @@ impl World {
                 None => max,
             };
             r.sonar.record(disc, range, time);
+        }
+    }
+
+    /// Whether a sonar ray's hit returns an echo under the sonar mode (only the specular mode
+    /// loses echoes, on oblique surfaces).
+    fn echoes(&self, origin: Vec2, dir: Vec2, hit: &RayHit) -> bool {
+        let SonarMode::Specular { max_incidence } = self.config.sonar.mode else {
+            return true;
+        };
+        let point = origin + dir * hit.distance;
+        let normal = match hit.target {
+            HitTarget::Wall(s) => self.scene.segments.get(s).map(|s| (s.b - s.a).perp()),
+            HitTarget::Robot(r) => self
+                .crowd
+                .edge_near(r.0, point)
+                .map(|(a, b)| (b - a).perp()),
+        };
+        match normal {
+            // |cos| of the angle between the ray and the normal, against the threshold's.
+            Some(n) if n.length() > 0.0 => n.dot(dir).abs() / n.length() >= max_incidence.cos(),
+            _ => true,
         }
     }
 

@@ -75,6 +75,38 @@ fn sonar_clips_to_minimum_range_and_cone_mode_sees_wider() {
 }
 
 #[test]
+fn specular_mode_loses_echoes_from_oblique_walls_only() {
+    let ranges = |mode| {
+        let mut config = common::exact();
+        config.sonar.mode = mode;
+        let mut w = World::new(common::wall_at(2.0), config);
+        let id = w
+            .add_robot(RobotModel::p2dx_saphira(), Pose::new(0.0, 0.0, 0.0))
+            .unwrap();
+        // Another robot facing disc 7 (at x = 0.115, pointing -y) squarely, 0.65 m away.
+        w.add_robot(
+            RobotModel::p2dx_saphira(),
+            Pose::new(0.115, -1.0, std::f64::consts::FRAC_PI_2),
+        )
+        .unwrap();
+        w.step();
+        w.robot(id).unwrap().sonar_ranges()
+    };
+    let single = ranges(SonarMode::Single);
+    let specular = ranges(SonarMode::Specular {
+        max_incidence: 40_f64.to_radians(),
+    });
+    // Discs 3 and 2 meet the wall 10 and 30 degrees off its normal: echoes as in single mode.
+    assert_eq!(specular[3], single[3]);
+    assert_eq!(specular[2], single[2]);
+    // Disc 1 meets it 50 degrees off: lost, while the single ray sees it at 1.845 / cos 50.
+    assert!((single[1] - 1.845 / 50_f64.to_radians().cos()).abs() < 1e-9);
+    assert_eq!(specular[1], 5.0);
+    // Disc 7 meets the other robot's front face squarely: it still echoes.
+    assert!((specular[7] - 0.65).abs() < 1e-9, "{}", specular[7]);
+}
+
+#[test]
 fn firmware_timing_delivers_two_fresh_readings_per_40_ms() {
     let mut config = common::exact();
     config.sonar.timing = SonarTiming::Firmware { cycle: 0.04 };
