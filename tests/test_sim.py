@@ -76,6 +76,22 @@ def test_sonar_and_laser_against_a_wall(tmp_path: Path) -> None:
     assert scan[90] == pytest.approx(2.0 - 0.019)
 
 
+def test_specular_sonar_loses_oblique_echoes(tmp_path: Path) -> None:
+    wall = write_map(tmp_path, "LINES\n2000 -10000 2000 10000\n")
+
+    def ranges(mode: str) -> np.ndarray:
+        world = sim.World(wall, sonar_mode=mode, sonar_noise=0.0, sonar_timing="every_step")
+        robot = world.add_robot("p2dx", (0.0, 0.0, 0.0))
+        world.step()
+        return robot.sonar()
+
+    single, specular = ranges("single"), ranges("specular")
+    assert specular[3] == single[3] < 5.0  # 10 degrees off the wall's normal
+    assert single[1] < 5.0 and specular[1] == 5.0  # 50 degrees off: the echo is lost
+    with pytest.raises(ValueError, match="specular"):
+        sim.World(sonar_mode="specular", specular_incidence=3.0)
+
+
 def test_fresh_sonar_follows_the_firmware_timing() -> None:
     world = sim.World()
     robot = world.add_robot()

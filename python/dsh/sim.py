@@ -127,8 +127,10 @@ class World:
     None) and any number of robots, advanced by :meth:`step`.
 
     ``seed`` fixes every noise stream; ``dt`` is the step length (s). Sonar: ``sonar_mode`` is
-    ``"single"`` (one ray, as MobileSim) or ``"cone"`` (closest of ``cone_rays`` rays over
-    ``cone_fov`` rad); ``sonar_timing`` is ``"firmware"`` (one disc per array every 40 ms) or
+    ``"single"`` (one ray, as MobileSim), ``"cone"`` (closest of ``cone_rays`` rays over
+    ``cone_fov`` rad) or ``"specular"`` (one ray whose echo is lost on surfaces met more than
+    ``specular_incidence`` rad off their normal; an unsourced, tunable threshold);
+    ``sonar_timing`` is ``"firmware"`` (one disc per array every 40 ms) or
     ``"every_step"``; ``sonar_noise`` is the uniform noise half-width (m). Odometry error:
     ``odometry_error`` is ``"each_update"`` (MobileSim), ``"random_init"`` or ``"none"``, with
     relative magnitudes ``trans_error`` and ``rot_error``. ``include_points`` makes the map's
@@ -147,6 +149,7 @@ class World:
         sonar_mode: str = "single",
         cone_rays: int = 5,
         cone_fov: float = math.radians(30.0),
+        specular_incidence: float = math.radians(45.0),
         sonar_timing: str = "firmware",
         sonar_noise: float = 0.0005,
         odometry_error: str = "each_update",
@@ -161,6 +164,7 @@ class World:
             sonar_mode=sonar_mode,
             cone_rays=cone_rays,
             cone_fov=cone_fov,
+            specular_incidence=specular_incidence,
             sonar_timing=sonar_timing,
             sonar_noise=sonar_noise,
             odometry_error=odometry_error,

@@ -1,5 +1,6 @@
 //! Bindings for the simulator (`dsh.sim`): a world over an ARIA map or the built-in office, its
 //! robots, their commands and sensors (numpy arrays), and the simulator benchmark.
+use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
 
@@ -84,34 +85,44 @@ impl PySimWorld {
     }
 }
 
-fn sonar_config(
+fn sonar_mode_of(
     mode: &str,
     cone_rays: usize,
     cone_fov: f64,
-    timing: &str,
-    noise: f64,
-) -> PyResult<SonarConfig> {
-    let mode = match mode {
-        "single" => SonarMode::Single,
+    specular_incidence: f64,
+) -> PyResult<SonarMode> {
+    match mode {
+        "single" => Ok(SonarMode::Single),
         "cone" if (1..=1000).contains(&cone_rays) && cone_fov.is_finite() && cone_fov >= 0.0 => {
-            SonarMode::Cone {
+            Ok(SonarMode::Cone {
                 rays: cone_rays,
                 fov: cone_fov,
-            }
+            })
         }
-        "cone" => {
-            return Err(value_err(
-                "sonar cone (rays 1..1000, fov >= 0)",
-                format!("{cone_rays} rays, {cone_fov} rad"),
-            ));
+        "cone" => Err(value_err(
+            "sonar cone (rays 1..1000, fov >= 0)",
+            format!("{cone_rays} rays, {cone_fov} rad"),
+        )),
+        "specular"
+            if specular_incidence.is_finite()
+                && (0.0..=FRAC_PI_2).contains(&specular_incidence) =>
+        {
+            Ok(SonarMode::Specular {
+                max_incidence: specular_incidence,
+            })
         }
-        other => {
-            return Err(value_err(
-                "sonar mode (\"single\" or \"cone\")",
-                format!("{other:?}"),
-            ));
-        }
-    };
+        "specular" => Err(value_err(
+            "specular incidence (0..pi/2 rad)",
+            specular_incidence,
+        )),
+        other => Err(value_err(
+            "sonar mode (\"single\", \"cone\" or \"specular\")",
+            format!("{other:?}"),
+        )),
+    }
+}
+
+fn sonar_config(mode: SonarMode, timing: &str, noise: f64) -> PyResult<SonarConfig> {
     let timing = match timing {
         "firmware" => SonarTiming::Firmware { cycle: 0.04 },
         "every_step" => SonarTiming::EveryStep,
@@ -165,7 +176,7 @@ impl PySimWorld {
     /// FileNotFoundError/OSError if the file cannot be read and ValueError (with the line number)
     /// if it is malformed.
     #[new]
-    #[pyo3(signature = (map=None, *, seed=0, dt=0.01, sonar_mode="single", cone_rays=5, cone_fov=0.5235987755982988, sonar_timing="firmware", sonar_noise=0.0005, odometry_error="each_update", trans_error=0.0075, rot_error=0.0075, include_points=false))]
+    #[pyo3(signature = (map=None, *, seed=0, dt=0.01, sonar_mode="single", cone_rays=5, cone_fov=0.5235987755982988, specular_incidence=std::f64::consts::FRAC_PI_4, sonar_timing="firmware", sonar_noise=0.0005, odometry_error="each_update", trans_error=0.0075, rot_error=0.0075, include_points=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -175,6 +186,7 @@ impl PySimWorld {
         sonar_mode: &str,
         cone_rays: usize,
         cone_fov: f64,
+        specular_incidence: f64,
         sonar_timing: &str,
         sonar_noise: f64,
         odometry_error: &str,
@@ -188,7 +200,11 @@ impl PySimWorld {
         let config = WorldConfig {
             seed,
             dt,
-            sonar: sonar_config(sonar_mode, cone_rays, cone_fov, sonar_timing, sonar_noise)?,
+            sonar: sonar_config(
+                sonar_mode_of(sonar_mode, cone_rays, cone_fov, specular_incidence)?,
+                sonar_timing,
+                sonar_noise,
+            )?,
             odometry: odometry_config(odometry_error, trans_error, rot_error)?,
             include_points,
         };
