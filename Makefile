@@ -55,4 +55,5 @@ format: $(STAMP)
 
 .PHONY: bench  ## Run the benchmarks (release build); prints figures beside their baselines
 bench: build
+	$(PIP) install --quiet py_trees
 	$(VENV)/bin/dsh bench all
