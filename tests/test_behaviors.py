@@ -179,3 +179,18 @@ def test_a_schema_that_raises_stops_the_robot_and_the_run_ends_cleanly() -> None
         v, _ = robot.robot.velocity
         assert abs(v) < 0.05
     assert rt.stopped
+
+
+def test_a_blocked_door_escalates_to_navigate_which_replans_then_gives_up() -> None:
+    robot = SimRobot.create(seed=0)
+    robot.world.add_robot("p2dx", (18.5, 7.0, -math.pi / 2))  # parked in the office's door
+    g = robot.world.goal("Far office").pose
+    rt, _ = run_navigate(robot, (g.x, g.y), limit=600.0)
+    with rt:
+        escalated = [e for e in rt.trace() if e["type"] == "arbitration" and e["escalated_by"]]
+        assert escalated, "gotopoint's conflict reached navigate"
+        assert all(
+            e["escalated_by"] == ["gotopoint"] and e["decider"] == "navigate" for e in escalated
+        )
+        assert rt["navigate"].replans >= 1
+        assert rt["navigate"].result == "unreachable", "the only door is blocked"

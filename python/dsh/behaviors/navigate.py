@@ -2,8 +2,8 @@
 
 It plans a route on the map and keeps it as an internalized plan: every iteration it yields
 the next waypoint to gotopoint (the paper asks deliberative schemas for an action proposal
-each iteration). When gotopoint reports it is stuck, or escalates its level's conflict, the
-obstacles in view are added to the plan's grid and the route is planned again.
+each iteration). When gotopoint is stuck it escalates its level's absence of control to
+navigate, which adds the obstacles in view to the plan's grid and plans the route again.
 """
 
 from __future__ import annotations
@@ -52,8 +52,7 @@ class Navigate(MotorSchema):
             self._goal, self.route, self.replans, self.result = goal, None, 0, "running"
         if self.result != "running":
             return
-        stuck = self.stimulus("gotopoint", "stuck")
-        if self._replan or (stuck is not None and stuck.value and stuck.age < 0.5):
+        if self._replan:
             self._replan = False
             self._note_obstacles(pose.value)
             self.route = None
