@@ -23,6 +23,8 @@ pub struct CameraConfig {
     pub wall_height: f64,
     /// Height of other robots (m).
     pub robot_height: f64,
+    /// Height of the map's solid boxes (m), e.g. tables and crates.
+    pub box_height: f64,
 }
 
 impl Default for CameraConfig {
@@ -35,6 +37,7 @@ impl Default for CameraConfig {
             max_range: 30.0,
             wall_height: 2.5,
             robot_height: 0.25,
+            box_height: 0.75,
         }
     }
 }
@@ -67,11 +70,44 @@ const ROBOT_COLOUR: [f64; 3] = [200.0, 30.0, 30.0];
 /// Largest image side accepted, so a bad request cannot allocate gigabytes.
 const MAX_SIDE: usize = 4096;
 
-/// One column's spans: rows `[top, bottom)` and colour, for the wall and for a nearer robot.
+/// Rows `[top, bottom)` of one thing seen in a column, its colour and its distance.
+#[derive(Clone, Copy)]
+struct Span {
+    top: usize,
+    bottom: usize,
+    colour: [u8; 3],
+    distance: f64,
+}
+
+impl Span {
+    fn new((top, bottom): (usize, usize), colour: [u8; 3], distance: f64) -> Self {
+        Self {
+            top,
+            bottom,
+            colour,
+            distance,
+        }
+    }
+}
+
+impl Default for Span {
+    /// Nothing seen: no rows, infinitely far.
+    fn default() -> Self {
+        Self {
+            top: 0,
+            bottom: 0,
+            colour: [0; 3],
+            distance: f64::INFINITY,
+        }
+    }
+}
+
+/// What one image column shows: the wall that ends the view, and up to two nearer, lower
+/// things (a box and a robot), nearest first.
 #[derive(Clone, Copy, Default)]
 struct Column {
-    wall: (usize, usize, [u8; 3]),
-    robot: (usize, usize, [u8; 3]),
+    wall: Span,
+    near: [Span; 2],
 }
 
 impl World {
@@ -103,12 +139,18 @@ impl World {
                 value: config.hfov,
             });
         }
-        if !config.pan.is_finite()
-            || !config.max_range.is_finite()
-            || !config.wall_height.is_finite()
+        if ![
+            config.pan,
+            config.max_range,
+            config.wall_height,
+            config.robot_height,
+            config.box_height,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
         {
             return Err(SimError::BadValue {
-                what: "camera pan, range or wall height",
+                what: "camera pan, range or heights",
                 value: config.pan,
             });
         }
@@ -125,6 +167,14 @@ impl World {
             let bottom = (cy + f * cam_h / z).clamp(0.0, h as f64) as usize;
             (top, bottom.max(top))
         };
+        let scene = self.scene();
+        let shaded = |s: usize, dir: Vec2, z: f64| {
+            let seg = &scene.segments[s];
+            let e = seg.b - seg.a;
+            let n = e.perp() * (1.0 / e.length().max(1e-12));
+            let shade = (0.55 + 0.45 * n.dot(dir).abs()) / (1.0 + 0.04 * z);
+            scale(scene.colours[s].map(f64::from), shade)
+        };
         let columns: Vec<Column> = (0..w)
             .map(|c| {
                 let u = (w as f64 / 2.0 - (c as f64 + 0.5)) / f;
@@ -132,25 +182,25 @@ impl World {
                 let norm = ray.length();
                 let dir = ray * (1.0 / norm);
                 let mut col = Column::default();
-                let wall = self.scene().cast(origin, dir, config.max_range);
+                // The nearest full-height wall ends the view; lower boxes and robots in front of
+                // it are drawn over it, the nearer over the farther.
+                let wall = scene.cast_where(origin, dir, config.max_range, |s| !scene.is_box[s]);
+                let limit = wall.map_or(config.max_range, |(_, t)| t);
                 if let Some((s, t)) = wall {
                     let z = t / norm;
-                    let seg = &self.scene().segments[s];
-                    let e = seg.b - seg.a;
-                    let n = e.perp() * (1.0 / e.length().max(1e-12));
-                    let shade = (0.55 + 0.45 * n.dot(dir).abs()) / (1.0 + 0.04 * z);
-                    let (top, bottom) = span(z, config.wall_height);
-                    col.wall = (
-                        top,
-                        bottom,
-                        scale(self.scene().colours[s].map(f64::from), shade),
-                    );
+                    col.wall = Span::new(span(z, config.wall_height), shaded(s, dir, z), t);
                 }
-                let limit = wall.map_or(config.max_range, |(_, t)| t);
+                if let Some((s, t)) = scene.cast_where(origin, dir, limit, |s| scene.is_box[s]) {
+                    let z = t / norm;
+                    col.near[0] = Span::new(span(z, config.box_height), shaded(s, dir, z), t);
+                }
                 if let Some((_, t)) = self.crowd().cast(origin, dir, limit, Some(id.0)) {
                     let z = t / norm;
-                    let (top, bottom) = span(z, config.robot_height);
-                    col.robot = (top, bottom, scale(ROBOT_COLOUR, 1.0 / (1.0 + 0.04 * z)));
+                    let colour = scale(ROBOT_COLOUR, 1.0 / (1.0 + 0.04 * z));
+                    col.near[1] = Span::new(span(z, config.robot_height), colour, t);
+                }
+                if col.near[1].distance < col.near[0].distance {
+                    col.near.swap(0, 1);
                 }
                 col
             })
@@ -164,14 +214,10 @@ impl World {
             let shade = 0.45 + 0.55 * dist_from_horizon;
             let background = scale(if (row as f64) < cy { CEILING } else { FLOOR }, shade);
             for (px, col) in line.chunks_exact_mut(3).zip(&columns) {
-                let inside = |s: (usize, usize, [u8; 3])| row >= s.0 && row < s.1;
-                let colour = if inside(col.robot) {
-                    col.robot.2
-                } else if inside(col.wall) {
-                    col.wall.2
-                } else {
-                    background
-                };
+                let colour = [col.near[0], col.near[1], col.wall]
+                    .iter()
+                    .find(|s| row >= s.top && row < s.bottom)
+                    .map_or(background, |s| s.colour);
                 px.copy_from_slice(&colour);
             }
         }

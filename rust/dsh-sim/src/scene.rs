@@ -15,6 +15,8 @@ const POINT_COLOUR: [u8; 3] = [150, 150, 150];
 pub(crate) struct Scene {
     pub(crate) segments: Vec<Segment>,
     pub(crate) colours: Vec<[u8; 3]>,
+    /// Whether each segment is a side of a solid box (drawn lower than walls by the camera).
+    pub(crate) is_box: Vec<bool>,
     grid: Grid,
 }
 
@@ -24,14 +26,17 @@ impl Scene {
     pub(crate) fn new(map: &Map, include_points: bool) -> Self {
         let mut segments = Vec::new();
         let mut colours = Vec::new();
+        let mut is_box = Vec::new();
         for (i, s) in map.lines.iter().enumerate() {
             segments.push(*s);
             colours.push(wall_colour(i));
+            is_box.push(false);
         }
         for quad in map.boxes() {
             for k in 0..4 {
                 segments.push(Segment::new(quad[k], quad[(k + 1) % 4]));
                 colours.push(BOX_COLOUR);
+                is_box.push(true);
             }
         }
         if include_points {
@@ -44,6 +49,7 @@ impl Scene {
                 for d in [Vec2::new(h, h), Vec2::new(h, -h)] {
                     segments.push(Segment::new(*p - d, *p + d));
                     colours.push(POINT_COLOUR);
+                    is_box.push(false);
                 }
             }
         }
@@ -55,14 +61,30 @@ impl Scene {
         Self {
             segments,
             colours,
+            is_box,
             grid,
         }
     }
 
     /// The nearest segment hit by the unit ray within `max_t`: `(segment index, distance)`.
     pub(crate) fn cast(&self, origin: Vec2, dir: Vec2, max_t: f64) -> Option<(usize, f64)> {
+        self.cast_where(origin, dir, max_t, |_| true)
+    }
+
+    /// `cast` over only the segments `keep` accepts.
+    pub(crate) fn cast_where(
+        &self,
+        origin: Vec2,
+        dir: Vec2,
+        max_t: f64,
+        keep: impl Fn(usize) -> bool,
+    ) -> Option<(usize, f64)> {
         self.grid.cast(origin, dir, max_t, |i| {
-            self.segments[i].ray_hit(origin, dir)
+            if keep(i) {
+                self.segments[i].ray_hit(origin, dir)
+            } else {
+                None
+            }
         })
     }
 

@@ -266,3 +266,36 @@ fn camera_has_the_right_shape_and_a_wall_changes_the_pixels() {
             .is_err()
     );
 }
+
+#[test]
+fn camera_draws_a_box_in_front_of_a_wall_and_the_wall_above_it() {
+    let map = dsh_sim::parse_map(
+        "2D-Map\nCairn: Sim.BoxObstacle 0 0 0 \"\" ICON \"\" 1500 -1000 1800 1000\nLINES\n3000 -5000 3000 5000\n",
+    )
+    .unwrap();
+    let mut world = World::new(map, WorldConfig::default());
+    let id = world
+        .add_robot(RobotModel::default(), Pose::new(0.0, 0.0, 0.0))
+        .unwrap();
+    let img = world.camera_image(id, &CameraConfig::default()).unwrap();
+    let green = |p: [u8; 3]| p[1] > p[0] + 40 && p[1] > p[2] + 40;
+    // The 0.75 m box is 1.31 m from the camera: its top edge is at row 120 - 359 * 0.35 / 1.31.
+    let box_px = img.pixel(100, 160).unwrap();
+    assert!(green(box_px), "box expected at row 100, got {box_px:?}");
+    // Above it the 2.5 m wall behind still shows.
+    let wall_px = img.pixel(10, 160).unwrap();
+    assert!(!green(wall_px), "wall expected at row 10, got {wall_px:?}");
+    let mut open = World::new(dsh_sim::Map::default(), WorldConfig::default());
+    let id2 = open
+        .add_robot(RobotModel::default(), Pose::new(0.0, 0.0, 0.0))
+        .unwrap();
+    let ceiling = open
+        .camera_image(id2, &CameraConfig::default())
+        .unwrap()
+        .pixel(10, 160);
+    assert_ne!(
+        ceiling,
+        Some(wall_px),
+        "row 10 shows the wall, not the ceiling"
+    );
+}
