@@ -11,6 +11,7 @@ mod host;
 mod pioneer;
 mod runtime;
 mod schema;
+mod servers;
 mod sim;
 
 #[pymodule]
@@ -22,5 +23,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     bench::register(m)?;
     sim::register(m)?;
     pioneer::register(m)?;
+    servers::register(m)?;
     Ok(())
 }

@@ -132,9 +132,7 @@ fn decode_pnm(bytes: &[u8]) -> Result<Frame, ImageError> {
 fn decode_png(bytes: &[u8]) -> Result<Frame, ImageError> {
     let mut decoder = png::Decoder::new(Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::normalize_to_color8());
-    let mut reader = decoder
-        .read_info()
-        .map_err(|e| bad(format!("PNG: {e}")))?;
+    let mut reader = decoder.read_info().map_err(|e| bad(format!("PNG: {e}")))?;
     let (width, height) = {
         let info = reader.info();
         (info.width as usize, info.height as usize)
@@ -150,7 +148,10 @@ fn decode_png(bytes: &[u8]) -> Result<Frame, ImageError> {
     let data = &buf[..out.buffer_size()];
     let rgb: Vec<u8> = match out.color_type {
         png::ColorType::Rgb => data.to_vec(),
-        png::ColorType::Rgba => data.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect(),
+        png::ColorType::Rgba => data
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect(),
         png::ColorType::Grayscale => data.iter().flat_map(|&v| [v, v, v]).collect(),
         png::ColorType::GrayscaleAlpha => data.chunks_exact(2).flat_map(|p| [p[0]; 3]).collect(),
         png::ColorType::Indexed => return Err(bad("PNG: palette not expanded")),

@@ -48,7 +48,10 @@ fn a_colour_frame_is_a_header_and_230400_bytes_in_bgr_order() {
     let c = client(&server);
     let f = c.image(ImageKind::RgbSif, 0, WAIT).expect("frame");
     let h = f.header;
-    assert_eq!((h.device, h.columns, h.rows, h.bytes_per_pixel), (0, 320, 240, 3));
+    assert_eq!(
+        (h.device, h.columns, h.rows, h.bytes_per_pixel),
+        (0, 320, 240, 3)
+    );
     assert_eq!(f.data.len(), 230_400);
     // Bar 1 of 8 (columns 40..80) is yellow: R=255, G=255, B=0, sent as B, G, R.
     let px = |row: usize, col: usize| &f.data[(row * 320 + col) * 3..][..3];
@@ -102,7 +105,10 @@ fn files_are_served_repeatedly_at_their_size_and_scaled_to_sif() {
     assert_eq!(&b.data[230_397..], &[255, 0, 0]);
     assert!(b.header.tag > a.header.tag);
     // Device 1 does not exist: no frame, counted.
-    assert!(c.image(ImageKind::RgbSif, 1, Duration::from_millis(300)).is_err());
+    assert!(
+        c.image(ImageKind::RgbSif, 1, Duration::from_millis(300))
+            .is_err()
+    );
     assert_eq!(server.stats().unsupported, 1);
     c.close();
     let _ = std::fs::remove_dir_all(&dir);
@@ -133,7 +139,9 @@ fn the_pantilt_moves_at_its_speed_streams_encoders_and_pans_the_camera() {
     let mut last = first;
     let mut seen_between = false;
     while last.pan_deg < 40.0 {
-        let r = c.wait_pantilt(last.tag, WAIT).expect("readings keep coming");
+        let r = c
+            .wait_pantilt(last.tag, WAIT)
+            .expect("readings keep coming");
         assert!(r.pan_deg >= last.pan_deg);
         seen_between |= r.pan_deg > 0.0 && r.pan_deg < 40.0;
         last = r;
@@ -200,7 +208,11 @@ fn clients_that_vanish_mid_image_or_never_read_stall_nobody() {
     still_served(&watcher, 2);
     let _ = greedy.shutdown(Shutdown::Both);
     drop(greedy);
-    assert!(eventually(|| server.stats().active == 1), "{:?}", server.stats());
+    assert!(
+        eventually(|| server.stats().active == 1),
+        "{:?}",
+        server.stats()
+    );
     watcher.close();
 }
 

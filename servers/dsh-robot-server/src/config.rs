@@ -19,7 +19,10 @@ impl RobotLink {
     pub fn parse(spec: &str) -> Result<RobotLink, String> {
         if let Some(addr) = spec.strip_prefix("tcp:") {
             let addr = addr.trim_start_matches("//");
-            if addr.rsplit_once(':').is_none_or(|(_, p)| p.parse::<u16>().is_err()) {
+            if addr
+                .rsplit_once(':')
+                .is_none_or(|(_, p)| p.parse::<u16>().is_err())
+            {
                 return Err(format!("robot link {spec:?}: expected tcp:HOST:PORT"));
             }
             return Ok(RobotLink::Tcp(addr.to_owned()));
@@ -27,13 +30,17 @@ impl RobotLink {
         if let Some(rest) = spec.strip_prefix("serial:") {
             let (device, baud) = match rest.rsplit_once(':') {
                 Some((d, b)) if b.chars().all(|c| c.is_ascii_digit()) && !b.is_empty() => {
-                    let baud = b.parse().map_err(|_| format!("bad baud rate in {spec:?}"))?;
+                    let baud = b
+                        .parse()
+                        .map_err(|_| format!("bad baud rate in {spec:?}"))?;
                     (d, baud)
                 }
                 _ => (rest, 9600),
             };
             if device.is_empty() {
-                return Err(format!("robot link {spec:?}: expected serial:DEVICE[:BAUD]"));
+                return Err(format!(
+                    "robot link {spec:?}: expected serial:DEVICE[:BAUD]"
+                ));
             }
             return Ok(RobotLink::Serial {
                 device: device.into(),

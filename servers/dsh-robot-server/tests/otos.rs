@@ -17,7 +17,10 @@ fn each_subscribed_stream_is_pushed_in_the_protocol_formats() {
     for code in [2, 8, 11, 14, 27] {
         c.line(&code.to_string());
     }
-    let Some(Message::Encoders { x_mm, theta_deg, .. }) = c.next_of(10, WAIT) else {
+    let Some(Message::Encoders {
+        x_mm, theta_deg, ..
+    }) = c.next_of(10, WAIT)
+    else {
         panic!("no encoders");
     };
     assert!(x_mm.abs() < 5.0 && theta_deg.abs() < 1.0);
@@ -25,7 +28,11 @@ fn each_subscribed_stream_is_pushed_in_the_protocol_formats() {
         panic!("no sonar");
     };
     // The room's walls are 5 m away; the ring reads between the body and 5 m.
-    assert!(readings.iter().all(|(i, mm)| *i < 16 && *mm > 100.0 && *mm <= 5100.0));
+    assert!(
+        readings
+            .iter()
+            .all(|(i, mm)| *i < 16 && *mm > 100.0 && *mm <= 5100.0)
+    );
     let Some(Message::Bumpers { contacts, .. }) = c.next_of(7, WAIT) else {
         panic!("no bumpers");
     };
@@ -75,7 +82,10 @@ fn drive_moves_forward_and_positive_w_turns_counter_clockwise() {
         std::thread::sleep(SIP);
     }
     let (pose, _) = robot_state(&port);
-    assert!(pose.x > 0.2 && pose.y.abs() < 0.05, "after driving: {pose:?}");
+    assert!(
+        pose.x > 0.2 && pose.y.abs() < 0.05,
+        "after driving: {pose:?}"
+    );
     let s = client.wait_for(WAIT, |s| {
         s.encoders.as_ref().is_some_and(|e| e.value.0 > 150.0)
     });

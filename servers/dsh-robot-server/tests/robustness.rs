@@ -40,7 +40,9 @@ fn bad_lines_are_counted_and_dropped_and_everyone_is_still_served() {
     bad.send(b"still the same line\n");
     // After all that the same client is served normally.
     bad.line("11");
-    let m = bad.next_of(10, WAIT).expect("the bad client is still served");
+    let m = bad
+        .next_of(10, WAIT)
+        .expect("the bad client is still served");
     assert!(encoder_tag(&m).is_some());
     let s = server.stats();
     assert_eq!(s.unknown_codes, 2, "{s:?}");
@@ -122,10 +124,14 @@ fn hundreds_of_connect_disconnect_cycles_leave_no_client_behind() {
         }
         c.shutdown();
     }
-    assert!(eventually(Duration::from_secs(10), || {
-        let s = server.stats();
-        s.connections == 301 && s.disconnects == 300 && s.active == 1
-    }), "{:?}", server.stats());
+    assert!(
+        eventually(Duration::from_secs(10), || {
+            let s = server.stats();
+            s.connections == 301 && s.disconnects == 300 && s.active == 1
+        }),
+        "{:?}",
+        server.stats()
+    );
     let s = server.stats();
     assert_eq!(s.handshakes, 1 + 150);
     assert_eq!(s.name_failures, 150);

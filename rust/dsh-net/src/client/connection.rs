@@ -33,7 +33,10 @@ pub fn parse_address(spec: &str) -> io::Result<SocketAddr> {
     let rest = spec.split_once("://").map_or(spec, |(_, r)| r);
     let rest = rest.trim_end_matches('/');
     rest.to_socket_addrs()?.next().ok_or_else(|| {
-        io::Error::new(io::ErrorKind::InvalidInput, format!("no address for {spec:?}"))
+        io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("no address for {spec:?}"),
+        )
     })
 }
 

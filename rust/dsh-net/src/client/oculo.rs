@@ -109,7 +109,10 @@ pub struct OculoClient {
 }
 
 fn timed_out(what: &str) -> io::Error {
-    io::Error::new(io::ErrorKind::TimedOut, format!("no {what} within the timeout"))
+    io::Error::new(
+        io::ErrorKind::TimedOut,
+        format!("no {what} within the timeout"),
+    )
 }
 
 fn gone() -> io::Error {
@@ -135,7 +138,8 @@ impl OculoClient {
     pub fn image(&self, kind: ImageKind, device: u32, timeout: Duration) -> io::Result<Frame> {
         let _one = self.request.lock().unwrap_or_else(|p| p.into_inner());
         let before = self.state.lock().frames;
-        self.connection.send(&Message::ImageQuery { kind, device })?;
+        self.connection
+            .send(&Message::ImageQuery { kind, device })?;
         let s = self
             .state
             .wait_until(timeout, |s| s.frames > before || !s.connected);

@@ -46,7 +46,14 @@ impl Handler for OtosHandler {
             let stored = match message {
                 Message::Sonars { tag, readings } => {
                     for (i, mm) in readings {
-                        s.sonar.insert(i, Reading { tag, value: mm, seq });
+                        s.sonar.insert(
+                            i,
+                            Reading {
+                                tag,
+                                value: mm,
+                                seq,
+                            },
+                        );
                     }
                     true
                 }
@@ -129,8 +136,10 @@ impl OtosClient {
 
     /// Sends `22 v 0.0` and `23 w 0.0`: mm/s and deg/s, w counter-clockwise positive.
     pub fn drive(&self, v_mm_s: f64, w_deg_s: f64) -> io::Result<()> {
-        self.connection.send(&Message::DriveSpeed { v_mm_s, acc: 0.0 })?;
-        self.connection.send(&Message::SteerSpeed { w_deg_s, acc: 0.0 })
+        self.connection
+            .send(&Message::DriveSpeed { v_mm_s, acc: 0.0 })?;
+        self.connection
+            .send(&Message::SteerSpeed { w_deg_s, acc: 0.0 })
     }
 
     /// Sends `24`: release the motors.

@@ -71,7 +71,10 @@ pub(crate) fn connect(
                 "no robot answered the SYNC handshake",
             ));
         }
-        send(t, &[Command::Sync0, Command::Sync1, Command::Sync2][usize::from(k)])?;
+        send(
+            t,
+            &[Command::Sync0, Command::Sync1, Command::Sync2][usize::from(k)],
+        )?;
         match recv(t, decoder, step)? {
             Some(ServerPacket::SyncEcho(n)) if n == k && k < 2 => k += 1,
             Some(ServerPacket::SyncReply(reply)) if k == 2 => break reply,

@@ -208,8 +208,7 @@ fn drain(shared: &Shared, s: &mut Session) {
             }
             Ok(ServerPacket::Laser(laser)) => {
                 let out = s.readings.on_laser(&laser);
-                c.laser_scans
-                    .fetch_add(out.len() as u64, Ordering::Relaxed);
+                c.laser_scans.fetch_add(out.len() as u64, Ordering::Relaxed);
                 out
             }
             Ok(_) => Vec::new(),
