@@ -39,26 +39,36 @@ fn three_level(rt: &Runtime, dial: &Dial, parent: FnSchema) {
     add(rt, "parent", Kind::Motor, ms(100), parent);
 }
 
-fn standard_parent() -> FnSchema {
-    FnSchema::body(|cx| {
+/// A parent that wakes `sensor` and gives stop (the default), follow and advance regions
+/// over its stimulus `d`.
+fn parent_with(
+    stop: fn(f64) -> bool,
+    follow: fn(f64) -> bool,
+    advance: fn(f64) -> bool,
+) -> FnSchema {
+    FnSchema::body(move |cx| {
         cx.wake("sensor", WakeOptions::default())?;
-        cx.wake(
-            "stop",
-            wake_opts(Some(region("sensor", "d", |d| d < 0.2)), true),
-        )?;
+        cx.wake("stop", wake_opts(Some(region("sensor", "d", stop)), true))?;
         cx.wake(
             "follow",
-            wake_opts(
-                Some(region("sensor", "d", |d| (0.2..1.0).contains(&d))),
-                false,
-            ),
+            wake_opts(Some(region("sensor", "d", follow)), false),
         )?;
         cx.wake(
             "advance",
-            wake_opts(Some(region("sensor", "d", |d| d >= 1.0)), false),
+            wake_opts(Some(region("sensor", "d", advance)), false),
         )?;
         Ok(())
     })
+}
+
+/// Disjoint regions, as gotopoint's.
+fn standard_parent() -> FnSchema {
+    parent_with(|d| d < 0.2, |d| (0.2..1.0).contains(&d), |d| d >= 1.0)
+}
+
+/// follow's region covers stop's: they overlap below 0.2.
+fn overlapping_parent() -> FnSchema {
+    parent_with(|d| d < 0.2, |d| d < 1.0, |d| d >= 1.0)
 }
 
 #[test]
@@ -128,22 +138,7 @@ fn absence_gives_control_to_the_default_child() {
 fn overlap_keeps_the_active_child_by_default() {
     let rt = virtual_rt();
     let dial = Dial::new(0.5);
-    let parent = FnSchema::body(|cx| {
-        cx.wake("sensor", WakeOptions::default())?;
-        cx.wake(
-            "stop",
-            wake_opts(Some(region("sensor", "d", |d| d < 0.2)), true),
-        )?;
-        cx.wake(
-            "follow",
-            wake_opts(Some(region("sensor", "d", |d| d < 1.0)), false),
-        )?;
-        cx.wake(
-            "advance",
-            wake_opts(Some(region("sensor", "d", |d| d >= 1.0)), false),
-        )?;
-        Ok(())
-    });
+    let parent = overlapping_parent();
     three_level(&rt, &dial, parent);
     rt.start("parent", vec![]).unwrap();
     run_for(&rt, 1.0);
@@ -170,23 +165,7 @@ fn parent_arbitration_picks_the_winner_and_changes_children() {
     let dial = Dial::new(0.1);
     let calls = Arc::new(AtomicUsize::new(0));
     let c2 = calls.clone();
-    let parent = FnSchema::body(|cx| {
-        cx.wake("sensor", WakeOptions::default())?;
-        cx.wake(
-            "stop",
-            wake_opts(Some(region("sensor", "d", |d| d < 0.2)), true),
-        )?;
-        cx.wake(
-            "follow",
-            wake_opts(Some(region("sensor", "d", |d| d < 1.0)), false),
-        )?;
-        cx.wake(
-            "advance",
-            wake_opts(Some(region("sensor", "d", |d| d >= 1.0)), false),
-        )?;
-        Ok(())
-    })
-    .with_arb(move |cx, conflict| {
+    let parent = overlapping_parent().with_arb(move |cx, conflict| {
         c2.fetch_add(1, Ordering::SeqCst);
         assert_eq!(conflict.level, "parent");
         // Modulate a child from inside the arbitration, then pick the last candidate.
