@@ -88,6 +88,10 @@ impl Span {
             distance,
         }
     }
+
+    fn covers(&self, row: usize) -> bool {
+        row >= self.top && row < self.bottom
+    }
 }
 
 impl Default for Span {
@@ -184,13 +188,13 @@ impl World {
                 let mut col = Column::default();
                 // The nearest full-height wall ends the view; lower boxes and robots in front of
                 // it are drawn over it, the nearer over the farther.
-                let wall = scene.cast_where(origin, dir, config.max_range, |s| !scene.is_box[s]);
+                let (wall, nearer_box) = scene.cast_wall_and_box(origin, dir, config.max_range);
                 let limit = wall.map_or(config.max_range, |(_, t)| t);
                 if let Some((s, t)) = wall {
                     let z = t / norm;
                     col.wall = Span::new(span(z, config.wall_height), shaded(s, dir, z), t);
                 }
-                if let Some((s, t)) = scene.cast_where(origin, dir, limit, |s| scene.is_box[s]) {
+                if let Some((s, t)) = nearer_box {
                     let z = t / norm;
                     col.near[0] = Span::new(span(z, config.box_height), shaded(s, dir, z), t);
                 }
@@ -214,10 +218,15 @@ impl World {
             let shade = 0.45 + 0.55 * dist_from_horizon;
             let background = scale(if (row as f64) < cy { CEILING } else { FLOOR }, shade);
             for (px, col) in line.chunks_exact_mut(3).zip(&columns) {
-                let colour = [col.near[0], col.near[1], col.wall]
-                    .iter()
-                    .find(|s| row >= s.top && row < s.bottom)
-                    .map_or(background, |s| s.colour);
+                let colour = if col.near[0].covers(row) {
+                    col.near[0].colour
+                } else if col.near[1].covers(row) {
+                    col.near[1].colour
+                } else if col.wall.covers(row) {
+                    col.wall.colour
+                } else {
+                    background
+                };
                 px.copy_from_slice(&colour);
             }
         }

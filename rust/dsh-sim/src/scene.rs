@@ -10,6 +10,9 @@ const BOX_COLOUR: [u8; 3] = [40, 170, 60];
 /// The colour DATA points have in the camera image.
 const POINT_COLOUR: [u8; 3] = [150, 150, 150];
 
+/// A ray's hit on a segment: the segment's index and the distance along the ray.
+pub(crate) type SegmentHit = (usize, f64);
+
 /// Static obstacles ready for ray casts and overlap tests.
 #[derive(Clone, Debug)]
 pub(crate) struct Scene {
@@ -67,25 +70,34 @@ impl Scene {
     }
 
     /// The nearest segment hit by the unit ray within `max_t`: `(segment index, distance)`.
-    pub(crate) fn cast(&self, origin: Vec2, dir: Vec2, max_t: f64) -> Option<(usize, f64)> {
-        self.cast_where(origin, dir, max_t, |_| true)
+    pub(crate) fn cast(&self, origin: Vec2, dir: Vec2, max_t: f64) -> Option<SegmentHit> {
+        self.grid.cast(origin, dir, max_t, |i| {
+            self.segments[i].ray_hit(origin, dir)
+        })
     }
 
-    /// `cast` over only the segments `keep` accepts.
-    pub(crate) fn cast_where(
+    /// One walk along the ray giving the nearest wall (anything but a box side) and the nearest
+    /// box side before it, for the camera, which draws boxes lower than walls.
+    pub(crate) fn cast_wall_and_box(
         &self,
         origin: Vec2,
         dir: Vec2,
         max_t: f64,
-        keep: impl Fn(usize) -> bool,
-    ) -> Option<(usize, f64)> {
-        self.grid.cast(origin, dir, max_t, |i| {
-            if keep(i) {
-                self.segments[i].ray_hit(origin, dir)
-            } else {
-                None
+    ) -> (Option<SegmentHit>, Option<SegmentHit>) {
+        let mut nearest_box: Option<SegmentHit> = None;
+        // Box hits are recorded, not returned, so the walk goes on to the wall behind them.
+        let wall = self.grid.cast(origin, dir, max_t, |i| {
+            let t = self.segments[i].ray_hit(origin, dir)?;
+            if !self.is_box[i] {
+                return Some(t);
             }
-        })
+            if t <= max_t && nearest_box.is_none_or(|(_, b)| t < b) {
+                nearest_box = Some((i, t));
+            }
+            None
+        });
+        let limit = wall.map_or(max_t, |(_, t)| t);
+        (wall, nearest_box.filter(|(_, t)| *t < limit))
     }
 
     /// Switches between the grid and a loop over every segment (the benchmark baseline).
