@@ -3,6 +3,17 @@
 //! Plain Rust, no sockets; deterministic for a given seed; fixed step; SI units (metres,
 //! radians, seconds; x forward, y left, angles counter-clockwise).
 //!
+//! - [`load_map`] / [`parse_map`] read ARIA `.map` files into a [`Map`] (line-numbered
+//!   [`MapError`]s); [`default_world::office`] is the built-in office.
+//! - A [`World`] holds one map and any number of robots ([`RobotId`] indices, [`RobotModel`]s
+//!   `p2dx` (the 2002 Saphira-era P2-DX, default), `p3dx`, `p3at`) and advances by [`World::step`].
+//! - Each [`Robot`] takes velocity, heading and distance commands under [`MotionLimits`] and
+//!   reports its true pose, odometry (with seeded error), [`Stall`], [`Bumpers`] and sonar
+//!   ([`SonarReading`]s, fresh ones through a [`SonarCursor`]); the world renders laser scans
+//!   ([`World::laser_scan`]) and camera images ([`World::camera_image`]).
+//! - Rays and collisions go through uniform grids over walls and robots; [`mod@bench`] measures
+//!   them against brute force.
+//!
 //! ```
 //! use dsh_sim::{World, WorldConfig, RobotModel};
 //! let mut world = World::office(WorldConfig::default());
