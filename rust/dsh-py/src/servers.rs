@@ -1,6 +1,7 @@
 //! Bindings for the socket servers and their clients (`dsh serve`, `dsh.network`): otos and
 //! oculo servers alone or as the whole robot side over the simulator, the otos and oculo
-//! client connections, and the servers benchmark. Blocking calls release the GIL.
+//! client connections (`servers/clients.rs`), and the servers benchmark (`servers/bench.rs`).
+//! Blocking calls release the GIL.
 use std::net::SocketAddr;
 use std::path::Path;
 use std::sync::{Mutex, MutexGuard};
@@ -9,24 +10,24 @@ use std::time::{Duration, Instant};
 use dsh_camera_server::{
     Callback, CameraServer, CameraServerConfig, Frame, FrameSource, Pattern, Still, file,
 };
-use dsh_net::client::{OculoClient, OtosClient, parse_address};
 use dsh_pioneer::{PioneerPort, PortConfig, SimSetup};
-use dsh_proto::jde::{ImageKind, Stream};
 use dsh_robot_server::{RobotLink, RobotServer, RobotServerConfig};
 use dsh_sim::{CameraConfig, RobotId};
-use numpy::{IntoPyArray, PyArray3, ndarray::Array3};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+mod bench;
+mod clients;
+
 /// How long one GIL-free sleep of a `wait` lasts before signals are checked again.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
 
-fn os_err(e: impl std::fmt::Display) -> PyErr {
+pub(crate) fn os_err(e: impl std::fmt::Display) -> PyErr {
     PyOSError::new_err(e.to_string())
 }
 
-fn secs(s: f64, what: &str) -> PyResult<Duration> {
+pub(crate) fn secs(s: f64, what: &str) -> PyResult<Duration> {
     if s.is_finite() && s > 0.0 {
         Ok(Duration::from_secs_f64(s))
     } else {
@@ -48,10 +49,10 @@ fn pair(a: SocketAddr) -> (String, u16) {
 }
 
 /// A running thing held by a Python object until `stop`.
-struct Slot<T>(Mutex<Option<T>>);
+pub(crate) struct Slot<T>(Mutex<Option<T>>);
 
 impl<T> Slot<T> {
-    fn new(t: T) -> Self {
+    pub(crate) fn new(t: T) -> Self {
         Self(Mutex::new(Some(t)))
     }
 
@@ -59,14 +60,14 @@ impl<T> Slot<T> {
         self.0.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
+    pub(crate) fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
         match self.guard().as_ref() {
             Some(t) => f(t),
             None => Err(PyValueError::new_err("already stopped or closed")),
         }
     }
 
-    fn take(&self) -> Option<T> {
+    pub(crate) fn take(&self) -> Option<T> {
         self.guard().take()
     }
 
@@ -219,30 +220,61 @@ impl PyRobotServer {
     }
 }
 
-/// The oculo camera server over ``source``: "pattern" or an image file (PPM, PGM, PNG).
+/// A camera server and, for the "sim" source, the simulator world it renders.
+struct Camera {
+    server: CameraServer,
+    world: Option<PioneerPort>,
+}
+
+impl Camera {
+    fn stop(&mut self) {
+        self.server.stop();
+        if let Some(w) = self.world.as_mut() {
+            w.stop();
+        }
+    }
+}
+
+/// The oculo camera server over ``source``: "pattern", an image file (PPM, PGM, PNG), or
+/// "sim" (a simulator world of its own, the built-in office with one p2dx, rendered at the
+/// camera's pan).
 #[pyclass(module = "dsh._core", name = "CameraServer")]
-pub struct PyCameraServer(Slot<CameraServer>);
+pub struct PyCameraServer(Slot<Camera>);
 
 #[pymethods]
 impl PyCameraServer {
     #[new]
     #[pyo3(signature = (source="pattern", *, port=3001, bind="127.0.0.1", verbose=false))]
     fn new(py: Python<'_>, source: &str, port: u16, bind: &str, verbose: bool) -> PyResult<Self> {
-        let source = named_source(source)?;
         let config = camera_config(bind_addr(bind, port)?, verbose);
-        let server = py
-            .detach(|| CameraServer::start(config, source))
-            .map_err(os_err)?;
-        Ok(Self(Slot::new(server)))
+        let camera = py.detach(|| -> PyResult<Camera> {
+            let (source, world) = if source == "sim" {
+                let setup = SimSetup {
+                    port: PortConfig {
+                        base_port: 0,
+                        ..PortConfig::default()
+                    },
+                    ..SimSetup::default()
+                };
+                let world =
+                    dsh_pioneer::serve(&setup).map_err(|e| PyValueError::new_err(e.to_string()))?;
+                (sim_camera(&world), Some(world))
+            } else {
+                (named_source(source)?, None)
+            };
+            let server = CameraServer::start(config, source).map_err(os_err)?;
+            Ok(Camera { server, world })
+        })?;
+        Ok(Self(Slot::new(camera)))
     }
 
     #[getter]
     fn address(&self) -> PyResult<(String, u16)> {
-        self.0.with(|s| Ok(pair(s.address())))
+        self.0.with(|s| Ok(pair(s.server.address())))
     }
 
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.0.with(|s| stats_dict(py, s.stats().named()))
+        self.0.with(|s| stats_dict(py, s.server.stats().named()))
     }
 
     #[pyo3(signature = (timeout=None))]
@@ -424,234 +456,12 @@ impl PyRobotSide {
     }
 }
 
-fn stream_by_name(name: &str) -> PyResult<Stream> {
-    Ok(match name {
-        "sonar" => Stream::Sonar,
-        "bumpers" => Stream::Bumpers,
-        "encoders" => Stream::Encoders,
-        "battery" => Stream::Battery,
-        "laser" => Stream::Laser,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "unknown stream {other:?}: sonar, bumpers, encoders, battery or laser"
-            )));
-        }
-    })
-}
-
-/// A client connection to an otos server (``HOST:PORT`` or ``otos://HOST:PORT``): a background
-/// thread keeps the latest readings, in the protocol's units (mm, degrees, µs, volts).
-#[pyclass(module = "dsh._core", name = "OtosConnection")]
-pub struct PyOtosConnection(Slot<OtosClient>);
-
-#[pymethods]
-impl PyOtosConnection {
-    #[new]
-    #[pyo3(signature = (address, *, name="dsh", timeout=5.0))]
-    fn new(py: Python<'_>, address: &str, name: &str, timeout: f64) -> PyResult<Self> {
-        let timeout = secs(timeout, "timeout")?;
-        let client = py
-            .detach(|| OtosClient::connect(parse_address(address)?, name, timeout))
-            .map_err(os_err)?;
-        Ok(Self(Slot::new(client)))
-    }
-
-    /// Subscribes to each of ``streams`` ("sonar", "bumpers", "encoders", "battery", "laser").
-    fn subscribe(&self, streams: Vec<String>) -> PyResult<()> {
-        self.0.with(|c| {
-            for s in &streams {
-                c.subscribe(stream_by_name(s)?).map_err(os_err)?;
-            }
-            Ok(())
-        })
-    }
-
-    /// Sends ``22 v 0.0`` and ``23 w 0.0`` (mm/s, deg/s counter-clockwise positive).
-    fn drive(&self, v_mm_s: f64, w_deg_s: f64) -> PyResult<()> {
-        self.0.with(|c| c.drive(v_mm_s, w_deg_s).map_err(os_err))
-    }
-
-    fn limp(&self) -> PyResult<()> {
-        self.0.with(|c| c.limp().map_err(os_err))
-    }
-
-    /// Waits (GIL released) until more than ``after`` readings have arrived; the latest
-    /// readings as a dict: ``sonar`` {disc: mm}, ``encoders`` (x, y, theta_deg, time_us),
-    /// ``bumpers`` [(segment, contact)], ``battery`` volts, ``laser`` [mm], ``updates``,
-    /// ``connected``; missing readings are None.
-    #[pyo3(signature = (after=0, timeout=0.0))]
-    fn state<'py>(
-        &self,
-        py: Python<'py>,
-        after: u64,
-        timeout: f64,
-    ) -> PyResult<Bound<'py, PyDict>> {
-        let timeout = Duration::from_secs_f64(if timeout.is_finite() {
-            timeout.max(0.0)
-        } else {
-            0.0
-        });
-        let s = self.0.with(|c| {
-            Ok(py.detach(|| c.wait_for(timeout, |s| s.updates > after || !s.connected)))
-        })?;
-        let d = PyDict::new(py);
-        let sonar = PyDict::new(py);
-        for (i, r) in &s.sonar {
-            sonar.set_item(i, r.value)?;
-        }
-        d.set_item("sonar", sonar)?;
-        d.set_item("encoders", s.encoders.map(|r| r.value))?;
-        d.set_item("bumpers", s.bumpers.map(|r| r.value))?;
-        d.set_item("battery", s.battery.map(|r| r.value))?;
-        d.set_item("laser", s.laser.map(|r| r.value))?;
-        d.set_item("updates", s.updates)?;
-        d.set_item("connected", s.connected)?;
-        Ok(d)
-    }
-
-    /// Zero speeds, goodbye, close. Idempotent.
-    fn close(&self, py: Python<'_>) {
-        if let Some(c) = self.0.take() {
-            py.detach(move || c.close());
-        }
-    }
-}
-
-fn image_kind(kind: &str) -> PyResult<ImageKind> {
-    Ok(match kind {
-        "sif" => ImageKind::RgbSif,
-        "grey" => ImageKind::Grey,
-        "rgb" => ImageKind::Rgb,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "unknown image kind {other:?}: sif (1017), grey (1015) or rgb (1019)"
-            )));
-        }
-    })
-}
-
-/// A client connection to an oculo server (``HOST:PORT`` or ``oculo://HOST:PORT``).
-#[pyclass(module = "dsh._core", name = "OculoConnection")]
-pub struct PyOculoConnection(Slot<OculoClient>);
-
-#[pymethods]
-impl PyOculoConnection {
-    #[new]
-    #[pyo3(signature = (address, *, name="dsh", timeout=5.0))]
-    fn new(py: Python<'_>, address: &str, name: &str, timeout: f64) -> PyResult<Self> {
-        let timeout = secs(timeout, "timeout")?;
-        let client = py
-            .detach(|| OculoClient::connect(parse_address(address)?, name, timeout))
-            .map_err(os_err)?;
-        Ok(Self(Slot::new(client)))
-    }
-
-    /// One frame of ``device`` as a (rows, columns, bytes per pixel) uint8 array in the wire's
-    /// order (B, G, R for colour), and its tag. ``kind``: "sif", "grey" or "rgb".
-    #[pyo3(signature = (kind="sif", device=0, timeout=5.0))]
-    fn image<'py>(
-        &self,
-        py: Python<'py>,
-        kind: &str,
-        device: u32,
-        timeout: f64,
-    ) -> PyResult<(u64, Bound<'py, PyArray3<u8>>)> {
-        let kind = image_kind(kind)?;
-        let timeout = secs(timeout, "timeout")?;
-        let frame = self
-            .0
-            .with(|c| py.detach(|| c.image(kind, device, timeout)).map_err(os_err))?;
-        let h = frame.header;
-        let shape = (
-            h.rows as usize,
-            h.columns as usize,
-            h.bytes_per_pixel as usize,
-        );
-        let a = Array3::from_shape_vec(shape, frame.data).map_err(os_err)?;
-        Ok((h.tag, a.into_pyarray(py)))
-    }
-
-    /// Sends ``1006 pan tilt [pan_speed tilt_speed]`` (degrees, deg/s).
-    #[pyo3(signature = (pan_deg, tilt_deg, speeds=None))]
-    fn pantilt(&self, pan_deg: f64, tilt_deg: f64, speeds: Option<(f64, f64)>) -> PyResult<()> {
-        self.0.with(|c| {
-            c.pantilt_position(pan_deg, tilt_deg, speeds)
-                .map_err(os_err)
-        })
-    }
-
-    /// Subscribes to the pan-tilt encoders, then waits up to ``timeout`` for a reading newer
-    /// than tag ``after``: ``(tag, pan_deg, tilt_deg)`` or None.
-    #[pyo3(signature = (after=0, timeout=1.0))]
-    fn pantilt_reading(
-        &self,
-        py: Python<'_>,
-        after: u64,
-        timeout: f64,
-    ) -> PyResult<Option<(u64, f64, f64)>> {
-        let timeout = secs(timeout, "timeout")?;
-        self.0.with(|c| {
-            c.subscribe_pantilt().map_err(os_err)?;
-            Ok(py
-                .detach(|| c.wait_pantilt(after, timeout))
-                .map(|r| (r.tag, r.pan_deg, r.tilt_deg)))
-        })
-    }
-
-    fn close(&self, py: Python<'_>) {
-        if let Some(c) = self.0.take() {
-            py.detach(move || c.close());
-        }
-    }
-}
-
-/// The servers benchmark, measured in Rust: reading latency with ``clients`` encoder
-/// subscribers (``readings`` SIPs every ``period`` s), frames/s beside plain loopback TCP for
-/// ``budget`` s each, and resident memory per client over ``memory_clients`` clients.
-#[pyfunction]
-#[pyo3(signature = (*, clients=64, readings=200, period=0.005, budget=1.0, memory_clients=200))]
-fn bench_servers<'py>(
-    py: Python<'py>,
-    clients: usize,
-    readings: usize,
-    period: f64,
-    budget: f64,
-    memory_clients: usize,
-) -> PyResult<Bound<'py, PyDict>> {
-    let period = secs(period, "period")?;
-    let budget = secs(budget, "budget")?;
-    let (latency, frames, memory) = py
-        .detach(|| -> std::io::Result<_> {
-            Ok((
-                dsh_robot_server::bench::latency(clients, readings, period)?,
-                dsh_camera_server::bench::frames(budget)?,
-                dsh_robot_server::bench::memory_per_client(memory_clients)?,
-            ))
-        })
-        .map_err(os_err)?;
-    let d = PyDict::new(py);
-    d.set_item("clients", latency.clients)?;
-    d.set_item("readings", latency.readings)?;
-    d.set_item("samples", latency.samples_us.len())?;
-    d.set_item("latency_p50_us", latency.quantile(0.5))?;
-    d.set_item("latency_p99_us", latency.quantile(0.99))?;
-    d.set_item("latency_max_us", latency.quantile(1.0))?;
-    d.set_item("dropped", latency.dropped)?;
-    d.set_item("frame_bytes", frames.frame_bytes)?;
-    d.set_item("oculo_fps", frames.oculo_fps)?;
-    d.set_item("tcp_request_fps", frames.tcp_request_fps)?;
-    d.set_item("tcp_stream_fps", frames.tcp_stream_fps)?;
-    d.set_item("memory_clients", memory_clients)?;
-    d.set_item("bytes_per_client", memory)?;
-    Ok(d)
-}
-
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(bench_servers, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::bench_servers, m)?)?;
     m.add_class::<PyRobotServer>()?;
     m.add_class::<PyCameraServer>()?;
     m.add_class::<PyRobotSide>()?;
-    m.add_class::<PyOtosConnection>()?;
-    m.add_class::<PyOculoConnection>()?;
+    m.add_class::<clients::PyOtosConnection>()?;
+    m.add_class::<clients::PyOculoConnection>()?;
     Ok(())
 }

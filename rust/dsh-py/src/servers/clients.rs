@@ -1,0 +1,192 @@
+//! Bindings for the otos and oculo client connections that `dsh.network` builds on.
+use std::time::Duration;
+
+use dsh_net::client::{OculoClient, OtosClient, parse_address};
+use dsh_proto::jde::{ImageKind, Stream};
+use numpy::{IntoPyArray, PyArray3, ndarray::Array3};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::{Slot, os_err, secs};
+
+fn stream_by_name(name: &str) -> PyResult<Stream> {
+    Ok(match name {
+        "sonar" => Stream::Sonar,
+        "bumpers" => Stream::Bumpers,
+        "encoders" => Stream::Encoders,
+        "battery" => Stream::Battery,
+        "laser" => Stream::Laser,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown stream {other:?}: sonar, bumpers, encoders, battery or laser"
+            )));
+        }
+    })
+}
+
+/// A client connection to an otos server (``HOST:PORT`` or ``otos://HOST:PORT``): a background
+/// thread keeps the latest readings, in the protocol's units (mm, degrees, µs, volts).
+#[pyclass(module = "dsh._core", name = "OtosConnection")]
+pub struct PyOtosConnection(Slot<OtosClient>);
+
+#[pymethods]
+impl PyOtosConnection {
+    #[new]
+    #[pyo3(signature = (address, *, name="dsh", timeout=5.0))]
+    fn new(py: Python<'_>, address: &str, name: &str, timeout: f64) -> PyResult<Self> {
+        let timeout = secs(timeout, "timeout")?;
+        let client = py
+            .detach(|| OtosClient::connect(parse_address(address)?, name, timeout))
+            .map_err(os_err)?;
+        Ok(Self(Slot::new(client)))
+    }
+
+    /// Subscribes to each of ``streams`` ("sonar", "bumpers", "encoders", "battery", "laser").
+    fn subscribe(&self, streams: Vec<String>) -> PyResult<()> {
+        self.0.with(|c| {
+            for s in &streams {
+                c.subscribe(stream_by_name(s)?).map_err(os_err)?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Sends ``22 v 0.0`` and ``23 w 0.0`` (mm/s, deg/s counter-clockwise positive).
+    fn drive(&self, v_mm_s: f64, w_deg_s: f64) -> PyResult<()> {
+        self.0.with(|c| c.drive(v_mm_s, w_deg_s).map_err(os_err))
+    }
+
+    fn limp(&self) -> PyResult<()> {
+        self.0.with(|c| c.limp().map_err(os_err))
+    }
+
+    /// Waits (GIL released) until more than ``after`` readings have arrived; the latest
+    /// readings as a dict: ``sonar`` {disc: mm}, ``encoders`` (x, y, theta_deg, time_us),
+    /// ``bumpers`` [(segment, contact)], ``battery`` volts, ``laser`` [mm], ``updates``,
+    /// ``connected``; missing readings are None.
+    #[pyo3(signature = (after=0, timeout=0.0))]
+    fn state<'py>(
+        &self,
+        py: Python<'py>,
+        after: u64,
+        timeout: f64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let timeout = Duration::from_secs_f64(if timeout.is_finite() {
+            timeout.max(0.0)
+        } else {
+            0.0
+        });
+        let s = self.0.with(|c| {
+            Ok(py.detach(|| c.wait_for(timeout, |s| s.updates > after || !s.connected)))
+        })?;
+        let d = PyDict::new(py);
+        let sonar = PyDict::new(py);
+        for (i, r) in &s.sonar {
+            sonar.set_item(i, r.value)?;
+        }
+        d.set_item("sonar", sonar)?;
+        d.set_item("encoders", s.encoders.map(|r| r.value))?;
+        d.set_item("bumpers", s.bumpers.map(|r| r.value))?;
+        d.set_item("battery", s.battery.map(|r| r.value))?;
+        d.set_item("laser", s.laser.map(|r| r.value))?;
+        d.set_item("updates", s.updates)?;
+        d.set_item("connected", s.connected)?;
+        Ok(d)
+    }
+
+    /// Zero speeds, goodbye, close. Idempotent.
+    fn close(&self, py: Python<'_>) {
+        if let Some(c) = self.0.take() {
+            py.detach(move || c.close());
+        }
+    }
+}
+
+fn image_kind(kind: &str) -> PyResult<ImageKind> {
+    Ok(match kind {
+        "sif" => ImageKind::RgbSif,
+        "grey" => ImageKind::Grey,
+        "rgb" => ImageKind::Rgb,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "unknown image kind {other:?}: sif (1017), grey (1015) or rgb (1019)"
+            )));
+        }
+    })
+}
+
+/// A client connection to an oculo server (``HOST:PORT`` or ``oculo://HOST:PORT``).
+#[pyclass(module = "dsh._core", name = "OculoConnection")]
+pub struct PyOculoConnection(Slot<OculoClient>);
+
+#[pymethods]
+impl PyOculoConnection {
+    #[new]
+    #[pyo3(signature = (address, *, name="dsh", timeout=5.0))]
+    fn new(py: Python<'_>, address: &str, name: &str, timeout: f64) -> PyResult<Self> {
+        let timeout = secs(timeout, "timeout")?;
+        let client = py
+            .detach(|| OculoClient::connect(parse_address(address)?, name, timeout))
+            .map_err(os_err)?;
+        Ok(Self(Slot::new(client)))
+    }
+
+    /// One frame of ``device`` as a (rows, columns, bytes per pixel) uint8 array in the wire's
+    /// order (B, G, R for colour), and its tag. ``kind``: "sif", "grey" or "rgb".
+    #[pyo3(signature = (kind="sif", device=0, timeout=5.0))]
+    fn image<'py>(
+        &self,
+        py: Python<'py>,
+        kind: &str,
+        device: u32,
+        timeout: f64,
+    ) -> PyResult<(u64, Bound<'py, PyArray3<u8>>)> {
+        let kind = image_kind(kind)?;
+        let timeout = secs(timeout, "timeout")?;
+        let frame = self
+            .0
+            .with(|c| py.detach(|| c.image(kind, device, timeout)).map_err(os_err))?;
+        let h = frame.header;
+        let shape = (
+            h.rows as usize,
+            h.columns as usize,
+            h.bytes_per_pixel as usize,
+        );
+        let a = Array3::from_shape_vec(shape, frame.data).map_err(os_err)?;
+        Ok((h.tag, a.into_pyarray(py)))
+    }
+
+    /// Sends ``1006 pan tilt [pan_speed tilt_speed]`` (degrees, deg/s).
+    #[pyo3(signature = (pan_deg, tilt_deg, speeds=None))]
+    fn pantilt(&self, pan_deg: f64, tilt_deg: f64, speeds: Option<(f64, f64)>) -> PyResult<()> {
+        self.0.with(|c| {
+            c.pantilt_position(pan_deg, tilt_deg, speeds)
+                .map_err(os_err)
+        })
+    }
+
+    /// Subscribes to the pan-tilt encoders, then waits up to ``timeout`` for a reading newer
+    /// than tag ``after``: ``(tag, pan_deg, tilt_deg)`` or None.
+    #[pyo3(signature = (after=0, timeout=1.0))]
+    fn pantilt_reading(
+        &self,
+        py: Python<'_>,
+        after: u64,
+        timeout: f64,
+    ) -> PyResult<Option<(u64, f64, f64)>> {
+        let timeout = secs(timeout, "timeout")?;
+        self.0.with(|c| {
+            c.subscribe_pantilt().map_err(os_err)?;
+            Ok(py
+                .detach(|| c.wait_pantilt(after, timeout))
+                .map(|r| (r.tag, r.pan_deg, r.tilt_deg)))
+        })
+    }
+
+    fn close(&self, py: Python<'_>) {
+        if let Some(c) = self.0.take() {
+            py.detach(move || c.close());
+        }
+    }
+}
