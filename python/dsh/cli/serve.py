@@ -1,0 +1,113 @@
+"""``dsh serve``: the robot side of the paper's platform, as socket servers.
+
+``dsh serve`` starts, in one process, the simulator with its Pioneer port (P2OS, as
+``dsh sim``), the robot server (otos) connected to that port over TCP, as it would connect to a
+real robot, and the camera server (oculo) fed by the simulated robot's camera; it prints the
+three addresses. ``dsh serve robot --robot tcp:HOST:PORT`` (or ``serial:/dev/ttyS0``) runs the
+robot server alone, ``dsh serve camera --source sim|FILE|pattern`` the camera server alone.
+Everything binds 127.0.0.1 unless ``--bind`` says otherwise; a port of 0 picks a free one.
+Protocols and units: docs/servers.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+MODELS = ("p2dx", "p3dx", "p3at")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "serve",
+        help="run the robot (otos) and camera (oculo) servers, over the simulator or a robot",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "part",
+        nargs="?",
+        choices=("all", "robot", "camera"),
+        default="all",
+        help="all three (default), the robot server alone, or the camera server alone",
+    )
+    p.add_argument("--bind", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    p.add_argument("--port", type=int, help="port of 'robot' (3000) or 'camera' (3001) alone")
+    p.add_argument("--robot-port", type=int, default=3000, help="otos port (default 3000)")
+    p.add_argument("--camera-port", type=int, default=3001, help="oculo port (default 3001)")
+    p.add_argument("--sim-port", type=int, default=8101, help="Pioneer port (default 8101)")
+    p.add_argument("--robot", help="robot link of 'robot': tcp:HOST:PORT or serial:DEVICE[:BAUD]")
+    p.add_argument(
+        "--source", default="sim", help="frames of 'camera': sim, pattern or an image file"
+    )
+    p.add_argument("--map", type=Path, help="ARIA .map file (default: the built-in office)")
+    p.add_argument("--model", choices=MODELS, default="p2dx", help="robot model (default p2dx)")
+    p.add_argument("--seed", type=int, default=0, help="seed of sensor noise and odometry error")
+    p.add_argument(
+        "--watchdog", type=float, default=1.0, help="stop a silent commander after S s (1)"
+    )
+    p.add_argument("--verbose", action="store_true", help="log clients coming and going")
+    p.set_defaults(func=_run)
+
+
+def _ports_ok(*ports: int) -> bool:
+    return all(0 <= p <= 65535 for p in ports)
+
+
+def _start(args: argparse.Namespace):
+    from dsh import _core
+
+    if args.part == "robot":
+        if not args.robot:
+            raise ValueError("'dsh serve robot' needs --robot tcp:HOST:PORT or serial:DEVICE")
+        port = args.robot_port if args.port is None else args.port
+        server = _core.RobotServer(
+            args.robot, port=port, bind=args.bind, watchdog=args.watchdog, verbose=args.verbose
+        )
+        return server, [("robot (otos)", server.address)]
+    if args.part == "camera":
+        port = args.camera_port if args.port is None else args.port
+        source = str(args.source)
+        server = _core.CameraServer(source, port=port, bind=args.bind, verbose=args.verbose)
+        return server, [("camera (oculo)", server.address)]
+    side = _core.RobotSide(
+        map=args.map,
+        model=args.model,
+        seed=max(args.seed, 0),
+        bind=args.bind,
+        sim_port=args.sim_port,
+        robot_port=args.robot_port,
+        camera_port=args.camera_port,
+        watchdog=args.watchdog,
+        verbose=args.verbose,
+    )
+    a = side.addresses
+    return side, [
+        (f"sim ({args.model}, P2OS)", a["sim"]),
+        ("robot (otos)", a["robot"]),
+        ("camera (oculo)", a["camera"]),
+    ]
+
+
+def _run(args: argparse.Namespace) -> int:
+    ports = [args.robot_port, args.camera_port, args.sim_port]
+    if args.port is not None:
+        ports.append(args.port)
+    if not _ports_ok(*ports):
+        print("dsh serve: ports must be 0..65535", file=sys.stderr)
+        return 2
+    if args.watchdog <= 0:
+        print("dsh serve: --watchdog must be positive", file=sys.stderr)
+        return 2
+    try:
+        server, addresses = _start(args)
+    except (OSError, ValueError) as e:
+        print(f"dsh serve: {e}", file=sys.stderr)
+        return 1
+    with server:
+        for what, (host, number) in addresses:
+            print(f"{what}: {host}:{number}", flush=True)
+        print("serving; Ctrl-C to stop", flush=True)
+        server.wait()
+    return 0

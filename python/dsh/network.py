@@ -1,0 +1,204 @@
+"""The network backend: a robot behind the otos (robot) and oculo (camera) servers.
+
+``NetworkRobot`` speaks the JDE protocols through the Rust clients of ``dsh._core`` (a
+background thread per connection keeps the latest readings) and offers the same ``Robot``
+interface as the in-process simulator, in SI units. ``open_robot`` picks the backend from a
+string, so a schema program switches between the simulator and the servers by configuration
+only::
+
+    robot = open_robot("sim")                                  # in-process simulator
+    robot = open_robot("otos://127.0.0.1:3000+oculo://127.0.0.1:3001")  # dsh serve, or a robot
+
+Units on the wire are mm, degrees and microseconds; w is counter-clockwise positive.
+"""
+
+from __future__ import annotations
+
+import collections
+import functools
+import math
+import threading
+import time
+
+import numpy as np
+import numpy.typing as npt
+
+from dsh.robot import Pose, Robot, SimRobot, wrap
+
+#: JDE's motors schema resends its command every 100 ms; otos stops a silent commander.
+RESEND_PERIOD = 0.1
+#: Sonar range reported for a disc not heard from yet (the Pioneer's 5 m).
+SONAR_MAX_RANGE = 5.0
+#: A wheel counts as stalled when, commanded at least this fast (m/s) for STALL_TIME, the
+#: encoders show under a fifth of the commanded progress.
+STALL_MIN_SPEED = 0.05
+STALL_TIME = 0.5
+
+
+@functools.cache
+def _sonar_poses(model: str) -> npt.NDArray[np.float64]:
+    """The sonar mounts of ``model``, read from the simulator's model table."""
+    from dsh import sim
+
+    world = sim.World()
+    return np.asarray(world.add_robot(model).sonar_poses(), dtype=np.float64)
+
+
+class NetworkRobot(Robot):
+    """A robot served by otos (``robot``) and, optionally, oculo (``camera``).
+
+    ``model`` gives the sonar mounts (the protocol does not carry them). Odometry is in the
+    robot's start frame (the protocol's); ``origin``, the start pose in a map frame, puts it
+    in that frame instead, as ``SimRobot``'s odometry is. The constructor waits up to
+    ``timeout`` seconds for the first odometry reading, so readings are valid at once.
+    """
+
+    def __init__(
+        self,
+        robot: str = "otos://127.0.0.1:3000",
+        camera: str | None = "oculo://127.0.0.1:3001",
+        *,
+        model: str = "p2dx",
+        name: str = "dsh",
+        timeout: float = 5.0,
+        origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    ) -> None:
+        from dsh._core import OculoConnection, OtosConnection
+
+        self._origin = Pose(*origin)
+        self._otos = OtosConnection(robot, name=name, timeout=timeout)
+        self._oculo = None
+        try:
+            self._otos.subscribe(["sonar", "bumpers", "encoders", "laser"])
+            if camera is not None:
+                self._oculo = OculoConnection(camera, name=name, timeout=timeout)
+            self._poses = _sonar_poses(model)
+            state = self._otos.state(after=0, timeout=timeout)
+            deadline = time.monotonic() + timeout
+            while state["encoders"] is None and time.monotonic() < deadline:
+                state = self._otos.state(after=state["updates"], timeout=0.1)
+            if state["encoders"] is None:
+                raise TimeoutError(f"no odometry from {robot} within {timeout} s")
+        except BaseException:
+            self.close()
+            raise
+        self._command = (0.0, 0.0)
+        self._commanded_since = time.monotonic()
+        self._samples: collections.deque[tuple[float, float, float]] = collections.deque(
+            maxlen=round(2 * STALL_TIME / RESEND_PERIOD)
+        )
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._resender = threading.Thread(target=self._resend, name="dsh-motors", daemon=True)
+        self._resender.start()
+
+    def _state(self) -> dict:
+        return self._otos.state()
+
+    def sonar(self) -> npt.NDArray[np.float64]:
+        out = np.full(len(self._poses), SONAR_MAX_RANGE)
+        for disc, mm in self._state()["sonar"].items():
+            if 0 <= disc < len(out):
+                out[disc] = mm / 1000.0
+        return out
+
+    def sonar_poses(self) -> npt.NDArray[np.float64]:
+        return self._poses
+
+    def odometry(self) -> Pose:
+        x, y, theta_deg, _ = self._state()["encoders"]
+        x, y, o = x / 1000.0, y / 1000.0, self._origin
+        c, s = math.cos(o.theta), math.sin(o.theta)
+        return Pose(
+            o.x + c * x - s * y, o.y + s * x + c * y, wrap(o.theta + math.radians(theta_deg))
+        )
+
+    def bumpers(self) -> npt.NDArray[np.bool_]:
+        out = np.zeros(10, dtype=bool)
+        for segment, contact in self._state()["bumpers"] or []:
+            if 0 <= segment < len(out):
+                out[segment] = contact
+        return out
+
+    def stalled(self) -> bool:
+        """Estimated from the encoders, as otos carries no stall flags: commanded to move for
+        at least ``STALL_TIME`` but covering under a fifth of the commanded distance in the
+        last ``STALL_TIME``."""
+        now = time.monotonic()
+        with self._lock:
+            v, _ = self._command
+            since = self._commanded_since
+            window = [s for s in self._samples if s[0] >= now - STALL_TIME]
+        if abs(v) < STALL_MIN_SPEED or now - since < STALL_TIME or len(window) < 2:
+            return False
+        (t0, x0, y0), (t1, x1, y1) = window[0], window[-1]
+        moved = math.hypot(x1 - x0, y1 - y0) / 1000.0
+        return moved < 0.2 * abs(v) * (t1 - t0)
+
+    def laser(self) -> npt.NDArray[np.float64] | None:
+        ranges = self._state()["laser"]
+        if ranges is None:
+            return None
+        return np.asarray(ranges, dtype=np.float64) / 1000.0
+
+    def camera(self) -> npt.NDArray[np.uint8] | None:
+        if self._oculo is None:
+            return None
+        _, bgr = self._oculo.image("sif")
+        return np.ascontiguousarray(bgr[:, :, ::-1])
+
+    def set_velocity(self, v: float, w: float) -> None:
+        with self._lock:
+            if (v, w) != self._command:
+                self._commanded_since = time.monotonic()
+            self._command = (v, w)
+        self._send()
+
+    def _send(self) -> None:
+        with self._lock:
+            v, w = self._command
+        self._otos.drive(v * 1000.0, math.degrees(w))
+
+    def _resend(self) -> None:
+        """The motors cycle: resend the command every 100 ms, and sample the odometry for the
+        stall estimate."""
+        while not self._stop.wait(RESEND_PERIOD):
+            try:
+                self._send()
+                encoders = self._state()["encoders"]
+            except (OSError, ValueError):
+                return
+            with self._lock:
+                self._samples.append((time.monotonic(), encoders[0], encoders[1]))
+
+    def close(self) -> None:
+        resender = getattr(self, "_resender", None)
+        if resender is not None:
+            self._stop.set()
+            resender.join()
+        self._otos.close()
+        if self._oculo is not None:
+            self._oculo.close()
+
+    def __enter__(self) -> NetworkRobot:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def open_robot(spec: str, **options: object) -> Robot:
+    """The robot named by ``spec``: ``"sim"`` or ``"sim:MAPFILE"`` for the in-process
+    simulator (options go to ``SimRobot.create``), ``"otos://HOST:PORT"`` optionally followed by
+    ``"+oculo://HOST:PORT"`` for the servers (options go to ``NetworkRobot``)."""
+    if spec == "sim" or spec.startswith("sim:"):
+        map_file = spec[4:] or None
+        return SimRobot.create(map_file, **options)  # type: ignore[arg-type]
+    parts = spec.split("+")
+    robot = [p for p in parts if p.startswith("otos://")]
+    camera = [p for p in parts if p.startswith("oculo://")]
+    if len(robot) != 1 or len(camera) > 1 or len(robot) + len(camera) != len(parts):
+        raise ValueError(
+            f"robot spec {spec!r}: expected sim, sim:MAPFILE or otos://HOST:PORT[+oculo://HOST:PORT]"
+        )
+    return NetworkRobot(robot[0], camera[0] if camera else None, **options)  # type: ignore[arg-type]
