@@ -605,3 +605,38 @@ fn trace_is_written_as_json_lines() {
     );
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_panicking_schema_is_taken_out_of_control_and_the_clock_goes_on() {
+    let rt = virtual_rt();
+    let n = Arc::new(AtomicUsize::new(0));
+    let n2 = n.clone();
+    add(
+        &rt,
+        "bad",
+        Kind::Perceptual,
+        ms(100),
+        FnSchema::body(|_| panic!("bug in a schema")),
+    );
+    add(
+        &rt,
+        "good",
+        Kind::Perceptual,
+        ms(100),
+        FnSchema::body(move |_| {
+            n2.fetch_add(1, Ordering::SeqCst);
+            Ok(())
+        }),
+    );
+    rt.start("bad", vec![]).unwrap();
+    rt.start("good", vec![]).unwrap();
+    run_for(&rt, 1.0);
+    assert_eq!(
+        n.load(Ordering::SeqCst),
+        10,
+        "the virtual clock kept granting turns"
+    );
+    let errors = rt.take_errors();
+    assert_eq!(errors.len(), 1);
+    assert!(errors[0].error.message.contains("bug in a schema"));
+}

@@ -4,6 +4,7 @@
 //! competition (calling the parent's arbitration on overlap or absence) and, if it is ACTIVE,
 //! runs its body. User callbacks never run under the pool lock.
 
+use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -48,7 +49,15 @@ pub(crate) fn thread_main(shared: Arc<Shared>, id: usize, parker: Parker) {
     };
     let mut life = || {
         while let Some((due, gil_wait)) = worker.wait_turn() {
-            worker.turn(due, gil_wait);
+            // A panic in a callback or in the runtime must not end the thread silently, nor
+            // leave the virtual clock waiting for a turn that never finishes.
+            let turn = std::panic::catch_unwind(AssertUnwindSafe(|| worker.turn(due, gil_wait)));
+            if let Err(payload) = turn {
+                worker.fail(
+                    CallbackError::new(format!("panic: {}", panic_message(&*payload))),
+                    "iteration",
+                );
+            }
             worker.finish_turn();
         }
     };
@@ -57,6 +66,14 @@ pub(crate) fn thread_main(shared: Arc<Shared>, id: usize, parker: Parker) {
     } else {
         life();
     }
+}
+
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("(no message)")
 }
 
 struct Worker {
