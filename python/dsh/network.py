@@ -2,9 +2,9 @@
 
 ``NetworkRobot`` speaks the JDE protocols through the Rust clients of ``dsh._core`` (a
 background thread per connection keeps the latest readings) and offers the same ``Robot``
-interface as the in-process simulator, in SI units. ``open_robot`` picks the backend from a
-string, so a schema program switches between the simulator and the servers by configuration
-only::
+interface as the in-process simulator, in SI units. ``open_robot`` (``dsh.robot``'s, exported
+here too) picks the backend from a string, so a schema program switches between the simulator
+and the servers by configuration only::
 
     robot = open_robot("sim")                                  # in-process simulator
     robot = open_robot("otos://127.0.0.1:3000+oculo://127.0.0.1:3001")  # dsh serve, or a robot
@@ -23,7 +23,9 @@ import time
 import numpy as np
 import numpy.typing as npt
 
-from dsh.robot import Pose, Robot, SimRobot, wrap
+from dsh.robot import Pose, Robot, open_robot, wrap
+
+__all__ = ["NetworkRobot", "open_robot"]
 
 #: JDE's motors schema resends its command every 100 ms; otos stops a silent commander.
 RESEND_PERIOD = 0.1
@@ -185,20 +187,3 @@ class NetworkRobot(Robot):
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def open_robot(spec: str, **options: object) -> Robot:
-    """The robot named by ``spec``: ``"sim"`` or ``"sim:MAPFILE"`` for the in-process
-    simulator (options go to ``SimRobot.create``), ``"otos://HOST:PORT"`` optionally followed by
-    ``"+oculo://HOST:PORT"`` for the servers (options go to ``NetworkRobot``)."""
-    if spec == "sim" or spec.startswith("sim:"):
-        map_file = spec[4:] or None
-        return SimRobot.create(map_file, **options)  # type: ignore[arg-type]
-    parts = spec.split("+")
-    robot = [p for p in parts if p.startswith("otos://")]
-    camera = [p for p in parts if p.startswith("oculo://")]
-    if len(robot) != 1 or len(camera) > 1 or len(robot) + len(camera) != len(parts):
-        raise ValueError(
-            f"robot spec {spec!r}: expected sim, sim:MAPFILE or otos://HOST:PORT[+oculo://HOST:PORT]"
-        )
-    return NetworkRobot(robot[0], camera[0] if camera else None, **options)  # type: ignore[arg-type]
