@@ -450,3 +450,20 @@ def test_each_schema_runs_on_its_own_thread_attached_once_for_its_life(wrt: dsh.
         assert p.fresh_states == 1, "attached once for its life"
     assert len({next(iter(p.threads)) for p in probes}) == 3
     assert threading.get_native_id() not in {next(iter(p.threads)) for p in probes}
+
+
+def test_a_schema_may_stop_the_runtime_from_its_own_callback() -> None:
+    class Quitter(dsh.PerceptualSchema):
+        n = 0
+
+        def iteration(self) -> None:
+            self.n += 1
+            if self.n == 3:
+                self.runtime.stop()
+
+    with dsh.Runtime(clock="wall") as rt:
+        q = rt.add(Quitter("quitter"))
+        rt.start("quitter")
+        rt.run(5.0)
+        assert rt.stopped and q.n == 3
+        assert rt.now < 5.0, "run returned when the runtime stopped"

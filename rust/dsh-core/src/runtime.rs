@@ -276,7 +276,13 @@ impl Runtime {
             }
         }
         let threads = std::mem::take(&mut *self.threads.lock().unwrap_or_else(|p| p.into_inner()));
+        let me = std::thread::current().id();
         for t in threads {
+            // A schema that stops the runtime from its own callback cannot wait for itself:
+            // its thread ends on its own when the callback returns.
+            if t.thread().id() == me {
+                continue;
+            }
             // A thread that panicked has already reported through its own error path.
             let _ = t.join();
         }
