@@ -23,7 +23,7 @@ class SchemaHandle:
         self,
         name: str,
         region: Callable[[], object] | None = None,
-        default: bool = False,
+        default: bool | None = None,
         period: float | None = None,
         params: dict[str, Any] | None = None,
     ) -> None: ...

@@ -140,7 +140,7 @@ class Schema:
         self,
         name: str | Schema,
         region: Callable[[], bool] | None = None,
-        default: bool = False,
+        default: bool | None = None,
         period: float | None = None,
         **params: Any,
     ) -> None:
@@ -149,7 +149,7 @@ class Schema:
         ``region`` is the child's activation region: a callable with no arguments, evaluated
         on the child's thread every child iteration; without one the child's own
         ``precondition()`` is used. ``default=True`` marks the child that wins its level on
-        absence of control. ``period`` and ``params`` modulate the child. Calling ``wake``
+        absence of control (left as it was when not given). ``period`` and ``params`` modulate the child. Calling ``wake``
         again on an awake child only updates what is given.
         """
         target = name.name if isinstance(name, Schema) else name

@@ -68,7 +68,8 @@ pub(crate) struct Slot {
 #[derive(Default)]
 pub struct WakeOptions {
     pub region: Option<Arc<dyn Region>>,
-    pub default: bool,
+    /// Marks (or unmarks) the level's default child; `None` keeps what it was.
+    pub default: Option<bool>,
     pub period: Option<Duration>,
     pub params: Vec<(String, Value)>,
 }
@@ -234,7 +235,9 @@ impl World {
                 {
                     garbage.push(Box::new(old));
                 }
-                self.slots[target].default = opts.default;
+                if let Some(default) = opts.default {
+                    self.slots[target].default = default;
+                }
             }
         }
         if let Some(period) = opts.period {

@@ -172,8 +172,8 @@ fn parent_arbitration_picks_the_winner_and_changes_children() {
         cx.wake(
             "stop",
             WakeOptions {
+                // No `default` given: the child stays the level's default.
                 params: vec![("speed".into(), Value::Float(0.0))],
-                default: true,
                 ..Default::default()
             },
         )?;
@@ -198,6 +198,7 @@ fn parent_arbitration_picks_the_winner_and_changes_children() {
         .into_iter()
         .find(|i| i.name == "stop")
         .unwrap();
+    assert!(info.default, "re-modulating did not unmark the default");
     assert_eq!(info.params.get("speed"), Some(&Value::Float(0.0)));
 }
 

@@ -65,7 +65,7 @@ fn never_two_active_motor_schemas_in_one_level_under_real_threads() {
                     &format!("c{l}_{c}"),
                     WakeOptions {
                         region: Some(region),
-                        default: c == 0,
+                        default: Some(c == 0),
                         ..Default::default()
                     },
                 )?;

@@ -140,12 +140,12 @@ impl SchemaHandle {
         self.cx.name()
     }
 
-    #[pyo3(signature = (name, region=None, default=false, period=None, params=None))]
+    #[pyo3(signature = (name, region=None, default=None, period=None, params=None))]
     fn wake(
         &self,
         name: &str,
         region: Option<Py<PyAny>>,
-        default: bool,
+        default: Option<bool>,
         period: Option<f64>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<()> {

@@ -98,7 +98,7 @@ pub fn region(schema: &'static str, key: &'static str, pred: fn(f64) -> bool) ->
 pub fn wake_opts(region: Option<Arc<dyn Region>>, default: bool) -> WakeOptions {
     WakeOptions {
         region,
-        default,
+        default: Some(default),
         ..Default::default()
     }
 }
