@@ -27,7 +27,7 @@ from dsh.viewer.snapshot import Reader
 
 log = logging.getLogger("dsh.viewer")
 
-CAMERA_EVERY = 4  # camera frames at rate / 4: rendering one locks the simulated world
+CAMERA_EVERY = 10  # camera frames at rate / 10: rendering one locks the simulated world
 
 
 class View:
@@ -181,8 +181,12 @@ class View:
             started = time.monotonic()
             try:
                 snap = self._reader.take(camera=tick % CAMERA_EVERY == 0)
+                # sleep(0) hands the GIL to a schema thread waiting for it, which would
+                # otherwise wait out the interpreter's 5 ms switch interval.
+                time.sleep(0)
                 with self.server.atomic():
                     self.scene.update(snap)
+                    time.sleep(0)
                     self.panels.update(snap, self.runtime.clock, self.pacer.paused)
             except Exception:  # the view must never take the run down with it
                 self.errors += 1

@@ -1,0 +1,137 @@
+"""``dsh bench viewer``: the demo's period jitter under the wall clock with and without a
+connected browser, in one run.
+
+One wall-clock demo run with the viewer's server up goes through three phases of equal
+length: no client, a headless chromium showing the page, no client again. The figures are the
+p50 and p99 lateness of every schema iteration (the trace's ``wall`` field) per phase; the
+baseline pools both phases without a client, so drift over the run cancels out.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import threading
+import time
+from typing import Any
+
+from dsh.benchmarks._stats import header, quantile, row
+from dsh.demo import run_demo
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--no-first-run",
+]
+
+
+class _Phases:
+    """Runs beside the demo: switches the browser on and off and splits the trace."""
+
+    def __init__(self, phase: float, settle: float) -> None:
+        self.phase = phase
+        self.settle = settle
+        self.lateness: dict[str, list[float]] = {"off": [], "on": []}
+        self.error: str | None = None
+        self.frames = 0
+        self._rt: Any = None
+        self._view: Any = None
+        self._seq = 0
+        self.thread = threading.Thread(target=self._main, name="bench-viewer", daemon=True)
+
+    def start(self, rt: Any, robot: Any) -> None:
+        from dsh.viewer import View
+
+        self._rt = rt
+        self._view = View(rt, robot, port=0)
+        self.thread.start()
+
+    def _collect(self, into: str | None) -> None:
+        events = self._rt.trace(self._seq)
+        if events:
+            self._seq = events[-1]["seq"] + 1
+        if into is not None:
+            self.lateness[into] += [
+                e["wall"]["lateness"] for e in events if e["type"] == "iteration" and "wall" in e
+            ]
+
+    def _main(self) -> None:
+        try:
+            from playwright.sync_api import sync_playwright
+        except ImportError:
+            self.error = "playwright is not installed"
+            return
+        try:
+            with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
+                browser = p.chromium.launch_persistent_context(
+                    profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS
+                )
+                try:
+                    self._phases(browser)
+                finally:
+                    browser.close()
+        except Exception as e:  # noqa: BLE001 - reported, and the figures say what is missing
+            self.error = f"browser: {e}"
+        finally:
+            self._view.close()
+
+    def _phases(self, browser: Any) -> None:
+        time.sleep(self.settle)
+        self._collect(None)
+        time.sleep(self.phase)
+        self._collect("off")
+        page = browser.new_page()
+        page.goto(self._view.url)
+        page.wait_for_selector("#dsh-hierarchy", timeout=30_000)
+        time.sleep(self.settle)  # the first scene and panels are sent: not a steady state
+        self._collect(None)
+        time.sleep(self.phase)
+        self._collect("on")
+        self.frames = page.evaluate("() => window.__viserTestpoints.rendererInfo.render.frame")
+        page.close()
+        time.sleep(self.settle)
+        self._collect(None)
+        time.sleep(self.phase)
+        self._collect("off")
+
+
+def run(argv: list[str]) -> int:
+    """Parses ``argv`` (``[--phase S] [--goal G]``), runs the benchmark and prints its figures;
+    returns the exit status."""
+    p = argparse.ArgumentParser(prog="dsh bench viewer", description=__doc__)
+    p.add_argument("--phase", type=float, default=8.0, help="seconds per phase (default 8)")
+    p.add_argument("--goal", default="Far office", help="the demo's goal (default: Far office)")
+    args = p.parse_args(argv)
+    settle = 2.0
+    phases = _Phases(args.phase, settle)
+    total = 3 * (args.phase + settle) + 10.0  # and time to open the page
+    run_demo(
+        goal=args.goal,
+        clock="wall",
+        limit=total,
+        out=None,
+        on_start=phases.start,
+        # A goal reached before the phases end: keep the clock running until they do.
+        again=lambda _: phases.thread.is_alive(),
+    )
+    phases.thread.join(timeout=60)
+    off, on = phases.lateness["off"], phases.lateness["on"]
+    header("viewer: iteration lateness of the demo's schemas, wall clock", "no client")
+    for q in (0.5, 0.99):
+        a, b = quantile(on, q) * 1e3, quantile(off, q) * 1e3
+        row(
+            f"p{q * 100:g} lateness, browser connected (ms)",
+            f"{a:.3f}",
+            f"{b:.3f}",
+            f"{a / b:.2f}x",
+        )
+    row("iterations measured", str(len(on)), str(len(off)))
+    row("frames the browser drew", str(phases.frames))
+    if phases.error or not on or not off:
+        print(f"  incomplete: {phases.error or 'the demo ended before the phases did'}")
+        return 1
+    return 0
