@@ -20,7 +20,7 @@ from dsh.robot import SimRobot
 from dsh.runtime import SchemaInfo
 from dsh.state import State
 from dsh.viewer import Pacer, View, geometry
-from dsh.viewer.hierarchy import Timeline, active_branch, hierarchy_html
+from dsh.viewer.hierarchy import Timeline, active_branch, arbitrations_html, hierarchy_html
 from dsh.viewer.mapfile import data_points
 
 CHROMIUM = "/usr/bin/chromium"
@@ -176,6 +176,25 @@ def test_timeline_spans_per_level() -> None:
     assert tl.spans["gotopoint"] == [(3.0, "stop")], "spans older than the window go"
 
 
+def test_arbitrations_say_why_and_who_won() -> None:
+    event = {
+        "t": 34.1,
+        "type": "arbitration",
+        "level": "gotopoint",
+        "situation": "overlap",
+        "candidates": ["stop", "followwall"],
+        "regions": {"stop": True, "followwall": True, "advance": False},
+        "decision": "stop",
+        "decider": "gotopoint",
+        "escalated_by": [],
+    }
+    html = arbitrations_html([event, {**event, "situation": "absence", "escalated_by": ["x"]}])
+    assert "overlap: [stop, followwall] &rarr; <b>stop</b>" in html
+    assert "absence escalated by x" in html
+    assert "advance=F" in html
+    assert "no arbitration yet" in arbitrations_html([])
+
+
 # --- pacing ---------------------------------------------------------------------------------
 
 
@@ -229,6 +248,20 @@ def test_goals_from_the_user_are_checked(vrt: dsh.Runtime) -> None:
         assert "not set" in view._goal_from_text("nan,4")
         assert view._goal_from_text("3, 4") == "navigate to 3.00, 4.00"
         assert vrt["navigate"].params["goal"] == [3.0, 4.0]
+
+
+def test_dsh_view_runs_a_script_with_the_viewer(capsys: pytest.CaptureFixture[str]) -> None:
+    from dsh.cli import main
+
+    script = str(Path(__file__).resolve().parent.parent / "examples" / "levels.py")
+    port = free_port()
+    args = ["view", "--exit", "--view-port", str(port), "--speed", "50", script]
+    assert main([*args, "--duration", "5"]) == 0
+    out = capsys.readouterr().out
+    assert f"viewer: http://127.0.0.1:{port}" in out
+    assert "mission" in out, "the script ran to its summary"
+    assert dsh.Runtime.run.__name__ == "run" and dsh.Runtime.run.__qualname__ == "Runtime.run"
+    assert main(["view", "--exit", "--view-port", str(port), "/nonexistent.py"]) == 2
 
 
 # --- a real browser -------------------------------------------------------------------------

@@ -64,6 +64,7 @@ def _run(args: argparse.Namespace) -> int:
         return main(["demo", *viewer, "--speed", str(args.speed), *args.args])
     views: list[Any] = []
     try:
+        argv = sys.argv
         with _attach_on_run(lambda rt: open_view(rt, _robot_of(rt), args), views):
             sys.argv = [args.target, *args.args]
             try:
@@ -74,6 +75,8 @@ def _run(args: argparse.Namespace) -> int:
             except OSError as e:
                 print(f"dsh view: {e}")
                 return 2
+            finally:
+                sys.argv = argv
         if views and not args.exit:
             print("the program ended; the viewer stays up: Ctrl-C to quit", flush=True)
             views[0].wait_closed()

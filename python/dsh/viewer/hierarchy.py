@@ -98,17 +98,17 @@ def arbitrations_html(events: Iterable[dict[str, Any]]) -> str:
     """The last arbitrations, newest first: level, reason, candidates and the winner."""
     rows = []
     for e in events:
-        situation = e.get("situation", "?")
-        escalated = f" (escalated by {e['escalated_by']})" if e.get("escalated_by") else ""
+        by = e.get("escalated_by") or []
+        escalated = f" escalated by {', '.join(map(str, by))}" if by else ""
         candidates = ", ".join(map(str, e.get("candidates") or [])) or "none"
+        regions = " ".join(f"{k}={'T' if v else 'F'}" for k, v in (e.get("regions") or {}).items())
         rows.append(
             "<div>"
             f"t={e.get('t', math.nan):.1f} <b>{html.escape(str(e.get('level')))}</b> "
-            f"{html.escape(str(situation))}{html.escape(escalated)}: "
-            f"[{html.escape(candidates)}] &rarr; "
-            f"<b>{html.escape(str(e.get('decision')))}</b>"
-            f' <span style="color:#666">by {html.escape(str(e.get("decider")))}</span>'
-            "</div>"
+            f"{html.escape(str(e.get('situation', '?')))}{html.escape(escalated)}: "
+            f"[{html.escape(candidates)}] &rarr; <b>{html.escape(str(e.get('decision')))}</b>"
+            f' <span style="color:#666">by {html.escape(str(e.get("decider")))}; '
+            f"{html.escape(regions)}</span></div>"
         )
     body = "".join(rows) or "<i>no arbitration yet</i>"
     return f'<div id="dsh-arbitrations" style="font:12px monospace">{body}</div>'

@@ -28,8 +28,7 @@ class Panels:
         server: viser.ViserServer,
         pacer: Pacer,
         *,
-        set_goal: Callable[[str], str] | None,
-        camera: bool,
+        set_goal: Callable[[str], str],
     ) -> None:
         gui = server.gui
         self._sent: dict[str, Any] = {}
@@ -50,16 +49,13 @@ class Panels:
             self.pause.on_update(lambda _: pacer.pause() if self.pause.value else pacer.resume())
             self.step.on_click(lambda _: self._step(pacer))
             self.speed.on_update(lambda _: setattr(pacer, "speed", self.speed.value))
-            if set_goal is not None:
-                self.goal_text = gui.add_text("Goal x,y", "", hint="or click on the floor")
-                go = gui.add_button("Go")
-                go.on_click(
-                    lambda event: self._notify(event.client, set_goal(self.goal_text.value))
-                )
-        self.camera = None
-        if camera:
-            with gui.add_folder("Camera"):
-                self.camera = gui.add_image(np.zeros((240, 320, 3), dtype=np.uint8), label=None)
+            self.goal_text = gui.add_text("Goal x,y", "", hint="or click on the floor")
+            go = gui.add_button("Go")
+            go.on_click(lambda event: self._notify(event.client, set_goal(self.goal_text.value)))
+        # Shown with the first frame: a robot may have no camera.
+        self.camera_folder = gui.add_folder("Camera", visible=False)
+        with self.camera_folder:
+            self.camera = gui.add_image(np.zeros((240, 320, 3), dtype=np.uint8), label=None)
         with gui.add_folder("Hierarchy"):
             self.hierarchy = gui.add_html("")
         with gui.add_folder("Arbitrations"):
@@ -98,5 +94,6 @@ class Panels:
         self._set(
             "timeline", self.timeline_panel, "content", self.timeline.html(round(snap.t * 4) / 4)
         )
-        if self.camera is not None and snap.camera is not None:
+        if snap.camera is not None:
+            self._set("camera", self.camera_folder, "visible", True)
             self.camera.image = snap.camera

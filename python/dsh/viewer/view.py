@@ -85,7 +85,6 @@ class View:
                 self.server,
                 self.pacer,
                 set_goal=self._goal_from_text,
-                camera=robot is not None and robot.camera() is not None,
             )
             self.server.scene.on_click()(self._on_click)
             self._frame_camera()
