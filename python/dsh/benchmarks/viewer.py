@@ -86,7 +86,7 @@ class _Phases:
         self._collect("off")
         page = browser.new_page()
         page.goto(self._view.url)
-        page.wait_for_selector("#dsh-hierarchy", timeout=30_000)
+        page.wait_for_selector("canvas", timeout=30_000)
         time.sleep(self.settle)  # the first scene and panels are sent: not a steady state
         self._collect(None)
         time.sleep(self.phase)

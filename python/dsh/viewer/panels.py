@@ -78,6 +78,9 @@ class Panels:
             setattr(handle, attr, value)
 
     def update(self, snap: Snapshot, clock: str, paused: bool) -> None:
+        """Refresh from a snapshot that read the hierarchy (others are ignored)."""
+        if snap.hierarchy is None:
+            return
         self.timeline.learn(snap.hierarchy)
         self.timeline.feed(snap.events, snap.t)
         self.arbitrations.extendleft(e for e in snap.events if e.get("type") == "arbitration")

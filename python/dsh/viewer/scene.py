@@ -155,6 +155,10 @@ class Scene:
             pts = geometry.laser_points(snap.laser)
             self.laser.points = pts if len(pts) else np.zeros((1, 3), dtype=np.float32)
             self.laser.visible = len(pts) > 0
+        if self._changed("others", [_rounded(p) for p in snap.others]):
+            self._place_others(snap.others)
+        if snap.hierarchy is None:  # goal and route are read with the hierarchy
+            return
         if self._changed("goal", snap.goal):
             self.goal.visible = snap.goal is not None
             if snap.goal is not None:
@@ -164,8 +168,6 @@ class Scene:
             self.route.visible = len(segments) > 0
             if len(segments):
                 self.route.points = segments
-        if self._changed("others", [_rounded(p) for p in snap.others]):
-            self._place_others(snap.others)
 
     def _extend_trail(self, pose: tuple[float, float, float]) -> None:
         here = (pose[0], pose[1])

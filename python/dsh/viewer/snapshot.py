@@ -23,9 +23,10 @@ class Snapshot:
     """Runtime time (s)."""
     wall: float
     """time.monotonic() when it was taken."""
-    hierarchy: list[SchemaInfo]
+    hierarchy: list[SchemaInfo] | None
+    """None when not read this time (nor are events, goal and route)."""
     events: list[dict[str, Any]]
-    """Trace events since the previous snapshot."""
+    """Trace events since the previous snapshot that read them."""
     odometry: tuple[float, float, float] | None = None
     true_pose: tuple[float, float, float] | None = None
     sonar: npt.NDArray[np.float64] | None = None
@@ -47,13 +48,21 @@ class Reader:
         self.navigate = navigate
         self._seq = 0
 
-    def take(self, *, camera: bool) -> Snapshot:
+    def take(self, *, camera: bool = True, hierarchy: bool = True) -> Snapshot:
+        """A snapshot; the camera image, and the hierarchy with the trace, only if asked."""
         rt = self.runtime
-        events = rt.trace(self._seq)
-        if events:
-            self._seq = events[-1]["seq"] + 1
-        snap = Snapshot(t=rt.now, wall=time.monotonic(), hierarchy=rt.hierarchy(), events=events)
+        snap = Snapshot(t=rt.now, wall=time.monotonic(), hierarchy=None, events=[])
         snap.stopped = rt.stopped
+        if hierarchy:
+            snap.events = rt.trace(self._seq)
+            if snap.events:
+                self._seq = snap.events[-1]["seq"] + 1
+            snap.hierarchy = rt.hierarchy()
+            nav = next((i for i in snap.hierarchy if i.name == self.navigate), None)
+            if nav is not None:
+                snap.goal = _point(nav.params.get("goal"))
+                route = getattr(rt[self.navigate], "route", None)
+                snap.route = None if route is None else [(float(x), float(y)) for x, y in route]
         robot = self.robot
         if robot is not None and not snap.stopped:
             snap.odometry = tuple(robot.odometry())  # type: ignore[assignment]
@@ -69,11 +78,6 @@ class Reader:
             world = getattr(robot, "world", None)
             if world is not None and inner is not None:
                 snap.others = [tuple(r.pose) for r in world.robots if r.index != inner.index]
-        nav = next((i for i in snap.hierarchy if i.name == self.navigate), None)
-        if nav is not None:
-            snap.goal = _point(nav.params.get("goal"))
-            route = getattr(rt[self.navigate], "route", None)
-            snap.route = None if route is None else [(float(x), float(y)) for x, y in route]
         return snap
 
 

@@ -1,7 +1,9 @@
 """``View``: a viser server showing one runtime and its robot, fed by its own thread.
 
 The thread takes a snapshot at ``rate`` Hz while a browser is connected and sends what
-changed; with no client connected it only waits, so a closed tab costs nothing.
+changed; with no client connected it only waits, so a closed tab costs nothing. While one is
+connected it lowers the interpreter's thread switch interval (process-wide; restored when the
+last client leaves), so that the schemas' threads do not wait long for the GIL it holds.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import io
 import logging
 import math
 import os
+import sys
 import threading
 import time
 from typing import Any
@@ -27,7 +30,13 @@ from dsh.viewer.snapshot import Reader
 
 log = logging.getLogger("dsh.viewer")
 
-CAMERA_EVERY = 10  # camera frames at rate / 10: rendering one locks the simulated world
+# The robot and its sensors go at the full rate; text panels at rate / 4 (faster cannot be
+# read), camera frames at rate / 10 (rendering one locks the simulated world).
+PANELS_EVERY = 4
+CAMERA_EVERY = 10
+# While a browser is connected the interpreter switches threads every 0.5 ms instead of 5: a
+# schema thread waiting for the GIL held by this one then waits at most that long.
+SWITCH_INTERVAL = 0.0005
 
 
 class View:
@@ -173,26 +182,42 @@ class View:
 
     def _loop(self) -> None:
         tick = 0
-        while not self._stop.is_set():
-            if not self.server.get_clients():
-                self._stop.wait(0.1)
-                continue
-            started = time.monotonic()
-            try:
-                snap = self._reader.take(camera=tick % CAMERA_EVERY == 0)
-                # sleep(0) hands the GIL to a schema thread waiting for it, which would
-                # otherwise wait out the interpreter's 5 ms switch interval.
-                time.sleep(0)
-                with self.server.atomic():
-                    self.scene.update(snap)
+        switch: float | None = None  # the interpreter's switch interval before a client came
+        try:
+            while not self._stop.is_set():
+                if not self.server.get_clients():
+                    if switch is not None:
+                        sys.setswitchinterval(switch)
+                        switch = None
+                    self._stop.wait(0.1)
+                    continue
+                if switch is None:
+                    switch = sys.getswitchinterval()
+                    sys.setswitchinterval(min(switch, SWITCH_INTERVAL))
+                started = time.monotonic()
+                self._tick(tick)
+                tick += 1
+                self._stop.wait(max(0.0, self.period - (time.monotonic() - started)))
+        finally:
+            if switch is not None:
+                sys.setswitchinterval(switch)
+
+    def _tick(self, tick: int) -> None:
+        try:
+            snap = self._reader.take(
+                camera=tick % CAMERA_EVERY == 0, hierarchy=tick % PANELS_EVERY == 0
+            )
+            # sleep(0) hands the GIL to a schema thread waiting for it, between the steps.
+            time.sleep(0)
+            with self.server.atomic():
+                self.scene.update(snap)
+                if snap.hierarchy is not None:
                     time.sleep(0)
                     self.panels.update(snap, self.runtime.clock, self.pacer.paused)
-            except Exception:  # the view must never take the run down with it
-                self.errors += 1
-                if self.errors <= 3:
-                    log.exception("viewer update failed")
-            tick += 1
-            self._stop.wait(max(0.0, self.period - (time.monotonic() - started)))
+        except Exception:  # the view must never take the run down with it
+            self.errors += 1
+            if self.errors <= 3:
+                log.exception("viewer update failed")
 
     def close(self) -> None:
         """Stop the update thread and the server; a paced run goes on at full speed."""
