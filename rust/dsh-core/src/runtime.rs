@@ -254,7 +254,15 @@ impl Runtime {
                 w.slots[id].unparker.unpark();
                 (t, id)
             };
-            while self.shared.lock().slots[granted.1].granted {
+            loop {
+                let w = self.shared.lock();
+                if w.stopping {
+                    return Ok(()); // stopped from another thread while a turn ran
+                }
+                if !w.slots[granted.1].granted {
+                    break;
+                }
+                drop(w);
                 parker.park_timeout(Duration::from_millis(100));
             }
             if last_t != Some(granted.0) {
