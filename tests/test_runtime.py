@@ -467,3 +467,16 @@ def test_a_schema_may_stop_the_runtime_from_its_own_callback() -> None:
         rt.run(5.0)
         assert rt.stopped and q.n == 3
         assert rt.now < 5.0, "run returned when the runtime stopped"
+
+
+def test_a_region_that_is_not_callable_is_refused_at_once(vrt: dsh.Runtime) -> None:
+    class P(dsh.MotorSchema):
+        def iteration(self) -> None:
+            self.wake("leaf", region=0.5)  # type: ignore[arg-type]
+
+    vrt.add(Leaf("leaf"))
+    vrt.add(P("p"))
+    vrt.start("p")
+    vrt.run(0.2)
+    assert vrt.errors and "region must be a callable" in vrt.errors[0].message
+    assert vrt.state("leaf") is State.SLEPT
