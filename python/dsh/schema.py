@@ -153,9 +153,10 @@ class Schema:
         again on an awake child only updates what is given.
         """
         target = name.name if isinstance(name, Schema) else name
-        self._h.wake(
-            target, region, default, None if period is None else _check_period(period), params
-        )
+        if region is not None and not callable(region):
+            raise TypeError(f"region must be a callable with no arguments, not {region!r}")
+        checked = None if period is None else _check_period(period)
+        self._h.wake(target, region, default, checked, params)
 
     def release(self, name: str | Schema) -> None:
         """Let go of a schema this one woke; it sleeps when nobody else holds it."""
