@@ -149,8 +149,9 @@ class Schema:
         ``region`` is the child's activation region: a callable with no arguments, evaluated
         on the child's thread every child iteration; without one the child's own
         ``precondition()`` is used. ``default=True`` marks the child that wins its level on
-        absence of control (left as it was when not given). ``period`` and ``params`` modulate the child. Calling ``wake``
-        again on an awake child only updates what is given.
+        absence of control (left as it was when not given). ``period`` and ``params``
+        modulate the child. Calling ``wake`` again on an awake child only updates what is
+        given.
         """
         target = name.name if isinstance(name, Schema) else name
         if region is not None and not callable(region):
