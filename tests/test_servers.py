@@ -15,6 +15,7 @@ import sys
 import threading
 import time
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -304,3 +305,44 @@ def test_open_robot_switches_backend_by_configuration(side: _core.RobotSide) -> 
         open_robot("udp://nowhere")
     with pytest.raises(OSError):
         NetworkRobot("otos://127.0.0.1:1", None, timeout=0.5)
+
+
+def test_the_simulated_camera_pans_with_the_pantilt_unit(side: _core.RobotSide) -> None:
+    a = side.addresses["camera"]
+    oculo = _core.OculoConnection("{}:{}".format(*a))
+    try:
+        _, ahead = oculo.image("sif")
+        oculo.pantilt(90.0, 0.0, (150.0, 150.0))
+        reading = oculo.pantilt_reading(after=0, timeout=2.0)
+        deadline = time.monotonic() + 5
+        while reading is not None and reading[1] < 90.0 and time.monotonic() < deadline:
+            reading = oculo.pantilt_reading(after=reading[0], timeout=2.0)
+        assert reading is not None and reading[1] == 90.0 and reading[2] == 0.0
+        _, left = oculo.image("sif")
+        assert ahead.shape == left.shape == (240, 320, 3)
+        assert np.abs(ahead.astype(int) - left.astype(int)).mean() > 1.0, "the view turned"
+        oculo.pantilt(0.0, 0.0)
+        deadline = time.monotonic() + 5
+        while reading[1] > 0.0 and time.monotonic() < deadline:
+            reading = oculo.pantilt_reading(after=reading[0], timeout=2.0) or reading
+        _, back = oculo.image("sif")
+        # The sensor noise of the simulator does not reach the camera: the same view again.
+        assert np.array_equal(back, ahead)
+    finally:
+        oculo.close()
+
+
+def test_a_schema_program_runs_on_the_servers_by_configuration(side: _core.RobotSide) -> None:
+    """examples/followwall.py, unchanged, driving the robot behind dsh serve."""
+    example = Path(__file__).resolve().parent.parent / "examples" / "followwall.py"
+    x0, y0, _ = side.pose()
+    result = subprocess.run(
+        [sys.executable, str(example), "--robot", _spec(side), "--duration", "3"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "followed walls for" in result.stdout
+    x, y, _ = side.pose()
+    assert math.hypot(x - x0, y - y0) > 0.1, "the behaviour drove the served robot"

@@ -49,10 +49,10 @@ fn pair(a: SocketAddr) -> (String, u16) {
 }
 
 /// A running thing held by a Python object until `stop`.
-pub(crate) struct Slot<T>(Mutex<Option<T>>);
+struct Slot<T>(Mutex<Option<T>>);
 
 impl<T> Slot<T> {
-    pub(crate) fn new(t: T) -> Self {
+    fn new(t: T) -> Self {
         Self(Mutex::new(Some(t)))
     }
 
@@ -60,14 +60,14 @@ impl<T> Slot<T> {
         self.0.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    pub(crate) fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
+    fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
         match self.guard().as_ref() {
             Some(t) => f(t),
             None => Err(PyValueError::new_err("already stopped or closed")),
         }
     }
 
-    pub(crate) fn take(&self) -> Option<T> {
+    fn take(&self) -> Option<T> {
         self.guard().take()
     }
 

@@ -89,7 +89,7 @@ impl<T> Watched<T> {
 /// An open connection: its write half and its reader thread.
 pub(crate) struct Connection {
     writer: Mutex<TcpStream>,
-    reader: Option<JoinHandle<()>>,
+    reader: Mutex<Option<JoinHandle<()>>>,
 }
 
 impl Connection {
@@ -109,7 +109,7 @@ impl Connection {
             .spawn(move || read_loop(read_half, handler))?;
         Ok(Connection {
             writer: Mutex::new(stream),
-            reader: Some(reader),
+            reader: Mutex::new(Some(reader)),
         })
     }
 
@@ -118,8 +118,9 @@ impl Connection {
         w.write_all(message.to_line().as_bytes())
     }
 
-    /// Sends `goodbye` (best effort), closes the socket and joins the reader.
-    pub(crate) fn close(&mut self, goodbye: &[Message]) {
+    /// Sends `goodbye` (best effort), closes the socket and joins the reader. Idempotent; a
+    /// send after it fails.
+    pub(crate) fn close(&self, goodbye: &[Message]) {
         {
             let mut w = self.writer.lock().unwrap_or_else(|p| p.into_inner());
             for m in goodbye {
@@ -129,7 +130,8 @@ impl Connection {
             }
             let _ = w.shutdown(Shutdown::Both);
         }
-        if let Some(reader) = self.reader.take() {
+        let reader = self.reader.lock().unwrap_or_else(|p| p.into_inner()).take();
+        if let Some(reader) = reader {
             let _ = reader.join();
         }
     }

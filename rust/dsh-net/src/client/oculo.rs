@@ -198,8 +198,8 @@ impl OculoClient {
         self.state.lock().connected
     }
 
-    /// Says goodbye and closes.
-    pub fn close(mut self) {
+    /// Says goodbye and closes (idempotent).
+    pub fn close(&self) {
         self.connection.close(&[Message::OculoGoodbye]);
     }
 }

@@ -157,8 +157,8 @@ impl OtosClient {
         self.state.wait_until(timeout, done).clone()
     }
 
-    /// Stops the motors, says goodbye and closes, as a JDE client does on exit.
-    pub fn close(mut self) {
+    /// Stops the motors, says goodbye and closes (idempotent), as a JDE client does on exit.
+    pub fn close(&self) {
         self.connection.close(&[
             Message::DriveSpeed {
                 v_mm_s: 0.0,

@@ -1,4 +1,5 @@
 //! Bindings for the otos and oculo client connections that `dsh.network` builds on.
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use dsh_net::client::{OculoClient, OtosClient, parse_address};
@@ -8,7 +9,34 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::{Slot, os_err, secs};
+use super::{os_err, secs};
+
+/// An open client shared by the Python threads that use it. Calls clone the `Arc` and release
+/// the mutex at once, so no thread waits for the mutex while holding the GIL or takes the GIL
+/// while holding the mutex (a blocking call releases the GIL inside).
+struct Open<T>(Mutex<Option<Arc<T>>>);
+
+impl<T> Open<T> {
+    fn new(t: T) -> Self {
+        Self(Mutex::new(Some(Arc::new(t))))
+    }
+
+    fn get(&self) -> PyResult<Arc<T>> {
+        self.0
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .clone()
+            .ok_or_else(|| PyValueError::new_err("the connection is closed"))
+    }
+
+    fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
+        f(&*self.get()?)
+    }
+
+    fn take(&self) -> Option<Arc<T>> {
+        self.0.lock().unwrap_or_else(|p| p.into_inner()).take()
+    }
+}
 
 fn stream_by_name(name: &str) -> PyResult<Stream> {
     Ok(match name {
@@ -28,7 +56,7 @@ fn stream_by_name(name: &str) -> PyResult<Stream> {
 /// A client connection to an otos server (``HOST:PORT`` or ``otos://HOST:PORT``): a background
 /// thread keeps the latest readings, in the protocol's units (mm, degrees, µs, volts).
 #[pyclass(module = "dsh._core", name = "OtosConnection")]
-pub struct PyOtosConnection(Slot<OtosClient>);
+pub struct PyOtosConnection(Open<OtosClient>);
 
 #[pymethods]
 impl PyOtosConnection {
@@ -39,7 +67,7 @@ impl PyOtosConnection {
         let client = py
             .detach(|| OtosClient::connect(parse_address(address)?, name, timeout))
             .map_err(os_err)?;
-        Ok(Self(Slot::new(client)))
+        Ok(Self(Open::new(client)))
     }
 
     /// Subscribes to each of ``streams`` ("sonar", "bumpers", "encoders", "battery", "laser").
@@ -118,7 +146,7 @@ fn image_kind(kind: &str) -> PyResult<ImageKind> {
 
 /// A client connection to an oculo server (``HOST:PORT`` or ``oculo://HOST:PORT``).
 #[pyclass(module = "dsh._core", name = "OculoConnection")]
-pub struct PyOculoConnection(Slot<OculoClient>);
+pub struct PyOculoConnection(Open<OculoClient>);
 
 #[pymethods]
 impl PyOculoConnection {
@@ -129,7 +157,7 @@ impl PyOculoConnection {
         let client = py
             .detach(|| OculoClient::connect(parse_address(address)?, name, timeout))
             .map_err(os_err)?;
-        Ok(Self(Slot::new(client)))
+        Ok(Self(Open::new(client)))
     }
 
     /// One frame of ``device`` as a (rows, columns, bytes per pixel) uint8 array in the wire's
