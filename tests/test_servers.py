@@ -215,17 +215,17 @@ def test_serve_reports_bad_options() -> None:
 
 
 @pytest.fixture
-def side() -> Iterator[_core.RobotSide]:
-    with _core.RobotSide(sim_port=0, robot_port=0, camera_port=0, watchdog=0.5) as s:
+def side() -> Iterator[_core.Servers]:
+    with _core.serve_all(sim_port=0, robot_port=0, camera_port=0, watchdog=0.5) as s:
         yield s
 
 
-def _spec(side: _core.RobotSide) -> str:
+def _spec(side: _core.Servers) -> str:
     a = side.addresses
     return "otos://{}:{}+oculo://{}:{}".format(*a["robot"], *a["camera"])
 
 
-def test_network_robot_reads_sensors_in_si_units(side: _core.RobotSide) -> None:
+def test_network_robot_reads_sensors_in_si_units(side: _core.Servers) -> None:
     with open_robot(_spec(side)) as robot:
         assert isinstance(robot, NetworkRobot)
         odo = robot.odometry()
@@ -252,7 +252,7 @@ def test_network_robot_reads_sensors_in_si_units(side: _core.RobotSide) -> None:
         assert not robot.stalled()
 
 
-def test_network_robot_drives_and_turns_counter_clockwise(side: _core.RobotSide) -> None:
+def test_network_robot_drives_and_turns_counter_clockwise(side: _core.Servers) -> None:
     x0, y0, th0 = side.pose()
     with NetworkRobot(*_spec(side).split("+")) as robot:
         robot.set_velocity(0.3, 0.0)
@@ -279,7 +279,7 @@ def test_network_robot_drives_and_turns_counter_clockwise(side: _core.RobotSide)
     assert stats["goodbyes"] >= 1 and stats["link"]["connected"]
 
 
-def test_a_silent_otos_client_is_stopped_by_the_watchdog(side: _core.RobotSide) -> None:
+def test_a_silent_otos_client_is_stopped_by_the_watchdog(side: _core.Servers) -> None:
     a = side.addresses["robot"]
     otos = _core.OtosConnection("{}:{}".format(*a))
     try:
@@ -293,7 +293,7 @@ def test_a_silent_otos_client_is_stopped_by_the_watchdog(side: _core.RobotSide) 
         otos.close()
 
 
-def test_open_robot_switches_backend_by_configuration(side: _core.RobotSide) -> None:
+def test_open_robot_switches_backend_by_configuration(side: _core.Servers) -> None:
     sim = open_robot("sim")
     try:
         assert isinstance(sim, SimRobot)
@@ -307,7 +307,7 @@ def test_open_robot_switches_backend_by_configuration(side: _core.RobotSide) -> 
         NetworkRobot("otos://127.0.0.1:1", None, timeout=0.5)
 
 
-def test_the_simulated_camera_pans_with_the_pantilt_unit(side: _core.RobotSide) -> None:
+def test_the_simulated_camera_pans_with_the_pantilt_unit(side: _core.Servers) -> None:
     a = side.addresses["camera"]
     oculo = _core.OculoConnection("{}:{}".format(*a))
     try:
@@ -332,7 +332,7 @@ def test_the_simulated_camera_pans_with_the_pantilt_unit(side: _core.RobotSide) 
         oculo.close()
 
 
-def test_a_schema_program_runs_on_the_servers_by_configuration(side: _core.RobotSide) -> None:
+def test_a_schema_program_runs_on_the_servers_by_configuration(side: _core.Servers) -> None:
     """examples/followwall.py, unchanged, driving the robot behind dsh serve."""
     example = Path(__file__).resolve().parent.parent / "examples" / "followwall.py"
     x0, y0, _ = side.pose()

@@ -55,6 +55,9 @@ def _ports_ok(*ports: int) -> bool:
     return all(0 <= p <= 65535 for p in ports)
 
 
+_LABELS = {"sim": "sim ({model}, P2OS)", "robot": "robot (otos)", "camera": "camera (oculo)"}
+
+
 def _start(args: argparse.Namespace):
     from dsh import _core
 
@@ -62,16 +65,13 @@ def _start(args: argparse.Namespace):
         if not args.robot:
             raise ValueError("'dsh serve robot' needs --robot tcp:HOST:PORT or serial:DEVICE")
         port = args.robot_port if args.port is None else args.port
-        server = _core.RobotServer(
+        return _core.serve_robot(
             args.robot, port=port, bind=args.bind, watchdog=args.watchdog, verbose=args.verbose
         )
-        return server, [("robot (otos)", server.address)]
     if args.part == "camera":
         port = args.camera_port if args.port is None else args.port
-        source = str(args.source)
-        server = _core.CameraServer(source, port=port, bind=args.bind, verbose=args.verbose)
-        return server, [("camera (oculo)", server.address)]
-    side = _core.RobotSide(
+        return _core.serve_camera(args.source, port=port, bind=args.bind, verbose=args.verbose)
+    return _core.serve_all(
         map=args.map,
         model=args.model,
         seed=max(args.seed, 0),
@@ -82,12 +82,6 @@ def _start(args: argparse.Namespace):
         watchdog=args.watchdog,
         verbose=args.verbose,
     )
-    a = side.addresses
-    return side, [
-        (f"sim ({args.model}, P2OS)", a["sim"]),
-        ("robot (otos)", a["robot"]),
-        ("camera (oculo)", a["camera"]),
-    ]
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -101,13 +95,14 @@ def _run(args: argparse.Namespace) -> int:
         print("dsh serve: --watchdog must be positive", file=sys.stderr)
         return 2
     try:
-        server, addresses = _start(args)
+        servers = _start(args)
     except (OSError, ValueError) as e:
         print(f"dsh serve: {e}", file=sys.stderr)
         return 1
-    with server:
-        for what, (host, number) in addresses:
-            print(f"{what}: {host}:{number}", flush=True)
+    with servers:
+        model = args.model if args.part == "all" else "p2dx"
+        for part, (host, number) in servers.addresses.items():
+            print(f"{_LABELS[part].format(model=model)}: {host}:{number}", flush=True)
         print("serving; Ctrl-C to stop", flush=True)
-        server.wait()
+        servers.wait()
     return 0

@@ -1,6 +1,7 @@
-//! Bindings for the socket servers and their clients (`dsh serve`, `dsh.network`): otos and
-//! oculo servers alone or as the whole robot side over the simulator, the otos and oculo
-//! client connections (`servers/clients.rs`), and the servers benchmark (`servers/bench.rs`).
+//! Bindings for the socket servers and their clients (`dsh serve`, `dsh.network`): one
+//! `Servers` object for otos or oculo alone or for the whole robot side over the simulator,
+//! the otos and oculo client connections (`servers/clients.rs`), and the servers benchmark
+//! (`servers/bench.rs`).
 //! Blocking calls release the GIL.
 use std::net::SocketAddr;
 use std::path::Path;
@@ -164,155 +165,28 @@ fn camera_config(bind: SocketAddr, verbose: bool) -> CameraServerConfig {
     }
 }
 
-/// The otos robot server connected to a Pioneer: ``robot`` is ``tcp:HOST:PORT`` or
-/// ``serial:DEVICE[:BAUD]``. ``port=0`` picks a free port.
-#[pyclass(module = "dsh._core", name = "RobotServer")]
-pub struct PyRobotServer(Slot<RobotServer>);
-
-#[pymethods]
-impl PyRobotServer {
-    #[new]
-    #[pyo3(signature = (robot, *, port=3000, bind="127.0.0.1", watchdog=1.0, verbose=false))]
-    fn new(
-        py: Python<'_>,
-        robot: &str,
-        port: u16,
-        bind: &str,
-        watchdog: f64,
-        verbose: bool,
-    ) -> PyResult<Self> {
-        let link = RobotLink::parse(robot).map_err(PyValueError::new_err)?;
-        let config = robot_config(link, bind_addr(bind, port)?, watchdog, verbose)?;
-        let server = py.detach(|| RobotServer::start(config)).map_err(os_err)?;
-        Ok(Self(Slot::new(server)))
-    }
-
-    /// ``(host, port)`` clients connect to.
-    #[getter]
-    fn address(&self) -> PyResult<(String, u16)> {
-        self.0.with(|s| Ok(pair(s.address())))
-    }
-
-    /// Client-side counters, with the robot link's under ``"link"``.
-    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.0.with(|s| robot_stats(py, s))
-    }
-
-    #[pyo3(signature = (timeout=None))]
-    fn wait(&self, py: Python<'_>, timeout: Option<f64>) -> PyResult<bool> {
-        wait(py, timeout, || self.0.is_some())
-    }
-
-    fn stop(&self, py: Python<'_>) {
-        if let Some(mut s) = self.0.take() {
-            py.detach(move || s.stop());
-        }
-    }
-
-    fn __enter__(slf: Py<Self>) -> Py<Self> {
-        slf
-    }
-
-    #[pyo3(signature = (*_exc))]
-    fn __exit__(&self, py: Python<'_>, _exc: &Bound<'_, pyo3::types::PyTuple>) -> bool {
-        self.stop(py);
-        false
-    }
-}
-
-/// A camera server and, for the "sim" source, the simulator world it renders.
-struct Camera {
-    server: CameraServer,
-    world: Option<PioneerPort>,
-}
-
-impl Camera {
-    fn stop(&mut self) {
-        self.server.stop();
-        if let Some(w) = self.world.as_mut() {
-            w.stop();
-        }
-    }
-}
-
-/// The oculo camera server over ``source``: "pattern", an image file (PPM, PGM, PNG), or
-/// "sim" (a simulator world of its own, the built-in office with one p2dx, rendered at the
-/// camera's pan).
-#[pyclass(module = "dsh._core", name = "CameraServer")]
-pub struct PyCameraServer(Slot<Camera>);
-
-#[pymethods]
-impl PyCameraServer {
-    #[new]
-    #[pyo3(signature = (source="pattern", *, port=3001, bind="127.0.0.1", verbose=false))]
-    fn new(py: Python<'_>, source: &str, port: u16, bind: &str, verbose: bool) -> PyResult<Self> {
-        let config = camera_config(bind_addr(bind, port)?, verbose);
-        let camera = py.detach(|| -> PyResult<Camera> {
-            let (source, world) = if source == "sim" {
-                let setup = SimSetup {
-                    port: PortConfig {
-                        base_port: 0,
-                        ..PortConfig::default()
-                    },
-                    ..SimSetup::default()
-                };
-                let world =
-                    dsh_pioneer::serve(&setup).map_err(|e| PyValueError::new_err(e.to_string()))?;
-                (sim_camera(&world), Some(world))
-            } else {
-                (named_source(source)?, None)
-            };
-            let server = CameraServer::start(config, source).map_err(os_err)?;
-            Ok(Camera { server, world })
-        })?;
-        Ok(Self(Slot::new(camera)))
-    }
-
-    #[getter]
-    fn address(&self) -> PyResult<(String, u16)> {
-        self.0.with(|s| Ok(pair(s.server.address())))
-    }
-
-    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.0.with(|s| stats_dict(py, s.server.stats().named()))
-    }
-
-    #[pyo3(signature = (timeout=None))]
-    fn wait(&self, py: Python<'_>, timeout: Option<f64>) -> PyResult<bool> {
-        wait(py, timeout, || self.0.is_some())
-    }
-
-    fn stop(&self, py: Python<'_>) {
-        if let Some(mut s) = self.0.take() {
-            py.detach(move || s.stop());
-        }
-    }
-
-    fn __enter__(slf: Py<Self>) -> Py<Self> {
-        slf
-    }
-
-    #[pyo3(signature = (*_exc))]
-    fn __exit__(&self, py: Python<'_>, _exc: &Bound<'_, pyo3::types::PyTuple>) -> bool {
-        self.stop(py);
-        false
-    }
-}
-
-/// The whole robot side in one process: the simulator with its Pioneer port, otos connected
-/// to that port over TCP, oculo fed by robot 0's simulated camera (which pans).
-struct Side {
-    port: PioneerPort,
-    robot: RobotServer,
-    camera: CameraServer,
-}
-
-impl Side {
-    fn stop(&mut self) {
-        self.camera.stop();
-        self.robot.stop();
-        self.port.stop();
-    }
+/// A simulator world of its own (one robot of `model` in the map or the built-in office),
+/// served on `bind:port` over P2OS.
+fn simulator(
+    map: Option<std::path::PathBuf>,
+    model: &str,
+    seed: u64,
+    bind: SocketAddr,
+    verbose: bool,
+) -> PyResult<PioneerPort> {
+    let setup = SimSetup {
+        map,
+        robots: 1,
+        model: model.to_owned(),
+        seed,
+        port: PortConfig {
+            bind: bind.ip(),
+            base_port: bind.port(),
+            verbose,
+            ..PortConfig::default()
+        },
+    };
+    dsh_pioneer::serve(&setup).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
 /// Robot 0's camera rendered from the shared world at the requested pan.
@@ -335,113 +209,94 @@ fn sim_camera(port: &PioneerPort) -> Box<dyn FrameSource> {
     ))
 }
 
-#[pyclass(module = "dsh._core", name = "RobotSide")]
-pub struct PyRobotSide(Slot<Side>);
+/// What one `Servers` object runs: any of the simulator's Pioneer port, otos and oculo.
+#[derive(Default)]
+struct Running {
+    sim: Option<PioneerPort>,
+    robot: Option<RobotServer>,
+    camera: Option<CameraServer>,
+}
+
+impl Running {
+    /// Clients first, the world last, so the robot is stopped through its link.
+    fn stop(&mut self) {
+        if let Some(c) = self.camera.as_mut() {
+            c.stop();
+        }
+        if let Some(r) = self.robot.as_mut() {
+            r.stop();
+        }
+        if let Some(s) = self.sim.as_mut() {
+            s.stop();
+        }
+    }
+}
+
+/// Running socket servers: made by :func:`serve_all`, :func:`serve_robot` or
+/// :func:`serve_camera`. Use it as a context manager, or call :meth:`stop`.
+#[pyclass(module = "dsh._core", name = "Servers")]
+pub struct PyServers(Slot<Running>);
 
 #[pymethods]
-impl PyRobotSide {
-    /// Ports of 0 pick free ones.
-    #[new]
-    #[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, verbose=false))]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        py: Python<'_>,
-        map: Option<std::path::PathBuf>,
-        model: &str,
-        seed: u64,
-        bind: &str,
-        sim_port: u16,
-        robot_port: u16,
-        camera_port: u16,
-        watchdog: f64,
-        verbose: bool,
-    ) -> PyResult<Self> {
-        let setup = SimSetup {
-            map,
-            robots: 1,
-            model: model.to_owned(),
-            seed,
-            port: PortConfig {
-                bind: bind_addr(bind, sim_port)?.ip(),
-                base_port: sim_port,
-                verbose,
-                ..PortConfig::default()
-            },
-        };
-        let robot_bind = bind_addr(bind, robot_port)?;
-        let camera_bind = bind_addr(bind, camera_port)?;
-        let side = py.detach(|| -> PyResult<Side> {
-            let port =
-                dsh_pioneer::serve(&setup).map_err(|e| PyValueError::new_err(e.to_string()))?;
-            let sim = port.addresses()[0];
-            // Through the loopback even when serving on another address.
-            let sim = SocketAddr::new(
-                if sim.ip().is_unspecified() {
-                    [127, 0, 0, 1].into()
-                } else {
-                    sim.ip()
-                },
-                sim.port(),
-            );
-            let config = robot_config(
-                RobotLink::Tcp(sim.to_string()),
-                robot_bind,
-                watchdog,
-                verbose,
-            )?;
-            let robot = RobotServer::start(config).map_err(os_err)?;
-            let camera =
-                CameraServer::start(camera_config(camera_bind, verbose), sim_camera(&port))
-                    .map_err(os_err)?;
-            Ok(Side {
-                port,
-                robot,
-                camera,
-            })
-        })?;
-        Ok(Self(Slot::new(side)))
-    }
-
-    /// ``{"sim": (host, port), "robot": ..., "camera": ...}``.
+impl PyServers {
+    /// ``{"sim": (host, port), "robot": ..., "camera": ...}`` for the parts running.
     #[getter]
     fn addresses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.0.with(|s| {
+        self.0.with(|r| {
             let d = PyDict::new(py);
-            d.set_item("sim", pair(s.port.addresses()[0]))?;
-            d.set_item("robot", pair(s.robot.address()))?;
-            d.set_item("camera", pair(s.camera.address()))?;
+            if let Some(s) = &r.sim {
+                d.set_item("sim", pair(s.addresses()[0]))?;
+            }
+            if let Some(s) = &r.robot {
+                d.set_item("robot", pair(s.address()))?;
+            }
+            if let Some(s) = &r.camera {
+                d.set_item("camera", pair(s.address()))?;
+            }
+            Ok(d)
+        })
+    }
+
+    /// ``{"robot": {...}, "camera": {...}}`` counters of the servers running; the robot's
+    /// link counters are under ``["robot"]["link"]``.
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        self.0.with(|r| {
+            let d = PyDict::new(py);
+            if let Some(s) = &r.robot {
+                d.set_item("robot", robot_stats(py, s)?)?;
+            }
+            if let Some(s) = &r.camera {
+                d.set_item("camera", stats_dict(py, s.stats().named())?)?;
+            }
             Ok(d)
         })
     }
 
     /// The simulated robot's true pose ``(x, y, theta)`` (m, rad).
     fn pose(&self) -> PyResult<(f64, f64, f64)> {
-        self.0.with(|s| {
-            let world = s.port.world();
+        self.0.with(|r| {
+            let sim = r
+                .sim
+                .as_ref()
+                .ok_or_else(|| PyValueError::new_err("no simulator is running here"))?;
+            let world = sim.world();
             let world = world.lock().unwrap_or_else(|p| p.into_inner());
             let p = world.robot(RobotId(0)).map_err(os_err)?.pose();
             Ok((p.x, p.y, p.theta))
         })
     }
 
-    /// ``{"robot": {...}, "camera": {...}}`` counters.
-    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        self.0.with(|s| {
-            let d = PyDict::new(py);
-            d.set_item("robot", robot_stats(py, &s.robot)?)?;
-            d.set_item("camera", stats_dict(py, s.camera.stats().named())?)?;
-            Ok(d)
-        })
-    }
-
+    /// Blocks until ``timeout`` seconds pass (forever if None) or :meth:`stop`, with the GIL
+    /// released; Ctrl-C raises KeyboardInterrupt. Returns whether it is still running.
     #[pyo3(signature = (timeout=None))]
     fn wait(&self, py: Python<'_>, timeout: Option<f64>) -> PyResult<bool> {
         wait(py, timeout, || self.0.is_some())
     }
 
+    /// Disconnects every client, stops the robot and closes everything. Idempotent.
     fn stop(&self, py: Python<'_>) {
-        if let Some(mut s) = self.0.take() {
-            py.detach(move || s.stop());
+        if let Some(mut r) = self.0.take() {
+            py.detach(move || r.stop());
         }
     }
 
@@ -456,11 +311,116 @@ impl PyRobotSide {
     }
 }
 
+/// Starts `build` with the GIL released; whatever it started is stopped if it fails.
+fn start(
+    py: Python<'_>,
+    build: impl FnOnce(&mut Running) -> PyResult<()> + Send,
+) -> PyResult<PyServers> {
+    let running = py.detach(|| {
+        let mut r = Running::default();
+        match build(&mut r) {
+            Ok(()) => Ok(r),
+            Err(e) => {
+                r.stop();
+                Err(e)
+            }
+        }
+    })?;
+    Ok(PyServers(Slot::new(running)))
+}
+
+/// The whole robot side in one process: the simulator with its Pioneer port, otos connected to
+/// that port over TCP (the P2OS path a real robot uses), and oculo fed by the simulated
+/// robot's camera, which pans. Ports of 0 pick free ones.
+#[pyfunction]
+#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, verbose=false))]
+#[allow(clippy::too_many_arguments)]
+fn serve_all(
+    py: Python<'_>,
+    map: Option<std::path::PathBuf>,
+    model: &str,
+    seed: u64,
+    bind: &str,
+    sim_port: u16,
+    robot_port: u16,
+    camera_port: u16,
+    watchdog: f64,
+    verbose: bool,
+) -> PyResult<PyServers> {
+    let sim_bind = bind_addr(bind, sim_port)?;
+    let robot_bind = bind_addr(bind, robot_port)?;
+    let camera_bind = bind_addr(bind, camera_port)?;
+    start(py, |r| {
+        let sim = r
+            .sim
+            .insert(simulator(map, model, seed, sim_bind, verbose)?);
+        let at = sim.addresses()[0];
+        // Through the loopback when serving on every address.
+        let ip = if at.ip().is_unspecified() {
+            [127, 0, 0, 1].into()
+        } else {
+            at.ip()
+        };
+        let link = RobotLink::Tcp(SocketAddr::new(ip, at.port()).to_string());
+        let camera = sim_camera(sim);
+        let config = robot_config(link, robot_bind, watchdog, verbose)?;
+        r.robot = Some(RobotServer::start(config).map_err(os_err)?);
+        let camera = CameraServer::start(camera_config(camera_bind, verbose), camera);
+        r.camera = Some(camera.map_err(os_err)?);
+        Ok(())
+    })
+}
+
+/// otos alone, connected to a Pioneer: ``robot`` is ``tcp:HOST:PORT`` or
+/// ``serial:DEVICE[:BAUD]``.
+#[pyfunction]
+#[pyo3(signature = (robot, *, port=3000, bind="127.0.0.1", watchdog=1.0, verbose=false))]
+fn serve_robot(
+    py: Python<'_>,
+    robot: &str,
+    port: u16,
+    bind: &str,
+    watchdog: f64,
+    verbose: bool,
+) -> PyResult<PyServers> {
+    let link = RobotLink::parse(robot).map_err(PyValueError::new_err)?;
+    let config = robot_config(link, bind_addr(bind, port)?, watchdog, verbose)?;
+    start(py, |r| {
+        r.robot = Some(RobotServer::start(config).map_err(os_err)?);
+        Ok(())
+    })
+}
+
+/// oculo alone over ``source``: "pattern", an image file (PPM, PGM, PNG), or "sim" (a
+/// simulator world of its own, the built-in office with one p2dx, on a free port).
+#[pyfunction]
+#[pyo3(signature = (source="pattern", *, port=3001, bind="127.0.0.1", verbose=false))]
+fn serve_camera(
+    py: Python<'_>,
+    source: &str,
+    port: u16,
+    bind: &str,
+    verbose: bool,
+) -> PyResult<PyServers> {
+    let config = camera_config(bind_addr(bind, port)?, verbose);
+    start(py, |r| {
+        let frames = if source == "sim" {
+            let loopback = SocketAddr::new([127, 0, 0, 1].into(), 0);
+            sim_camera(r.sim.insert(simulator(None, "p2dx", 0, loopback, verbose)?))
+        } else {
+            named_source(source)?
+        };
+        r.camera = Some(CameraServer::start(config, frames).map_err(os_err)?);
+        Ok(())
+    })
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench::bench_servers, m)?)?;
-    m.add_class::<PyRobotServer>()?;
-    m.add_class::<PyCameraServer>()?;
-    m.add_class::<PyRobotSide>()?;
+    m.add_class::<PyServers>()?;
+    m.add_function(wrap_pyfunction!(serve_all, m)?)?;
+    m.add_function(wrap_pyfunction!(serve_robot, m)?)?;
+    m.add_function(wrap_pyfunction!(serve_camera, m)?)?;
     m.add_class::<clients::PyOtosConnection>()?;
     m.add_class::<clients::PyOculoConnection>()?;
     Ok(())
