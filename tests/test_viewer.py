@@ -241,12 +241,12 @@ def test_goals_from_the_user_are_checked(vrt: dsh.Runtime) -> None:
     for schema in navigate_schemas(robot, GridPlanner.from_world(robot.world)):
         vrt.add(schema)
     with View(vrt, robot, port=free_port()) as view:
-        assert "not set" in view._goal_from_text("3,x")
-        assert "no 'navigate' schema is running" in view._goal_from_text("3,4")
+        assert "not set" in view.goal_from_text("3,x")
+        assert "no 'navigate' schema is running" in view.goal_from_text("3,4")
         vrt.start("navigate", goal=[9.5, 11.0])
-        assert "off the map" in view._goal_from_text("300,4")
-        assert "not set" in view._goal_from_text("nan,4")
-        assert view._goal_from_text("3, 4") == "navigate to 3.00, 4.00"
+        assert "off the map" in view.goal_from_text("300,4")
+        assert "not set" in view.goal_from_text("nan,4")
+        assert view.goal_from_text("3, 4") == "navigate to 3.00, 4.00"
         assert vrt["navigate"].params["goal"] == [3.0, 4.0]
 
 

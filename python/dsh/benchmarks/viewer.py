@@ -1,10 +1,10 @@
 """``dsh bench viewer``: the demo's period jitter under the wall clock with and without a
 connected browser, in one run.
 
-One wall-clock demo run with the viewer's server up goes through three phases of equal
-length: no client, a headless chromium showing the page, no client again. The figures are the
-p50 and p99 lateness of every schema iteration (the trace's ``wall`` field) per phase; the
-baseline pools both phases without a client, so drift over the run cancels out.
+One wall-clock demo run with the viewer up alternates phases of equal length: no client, a
+headless chromium showing the page, ..., no client. The figures are the p50 and p99 lateness
+of every schema iteration (the trace's ``wall`` field), pooled over the phases with the
+browser and over those without (the baseline), so drift over the run cancels out.
 """
 
 from __future__ import annotations
@@ -32,10 +32,12 @@ CHROMIUM_ARGS = [
 class _Phases:
     """Runs beside the demo: switches the browser on and off and splits the trace."""
 
-    def __init__(self, phase: float, settle: float) -> None:
+    def __init__(self, phase: float, settle: float, cycles: int) -> None:
+        self.order = ["off", "on"] * cycles + ["off"]
         self.phase = phase
         self.settle = settle
         self.lateness: dict[str, list[float]] = {"off": [], "on": []}
+        self.gil_wait: dict[str, list[float]] = {"off": [], "on": []}
         self.error: str | None = None
         self.frames = 0
         self._rt: Any = None
@@ -55,9 +57,9 @@ class _Phases:
         if events:
             self._seq = events[-1]["seq"] + 1
         if into is not None:
-            self.lateness[into] += [
-                e["wall"]["lateness"] for e in events if e["type"] == "iteration" and "wall" in e
-            ]
+            walls = [e["wall"] for e in events if e["type"] == "iteration" and "wall" in e]
+            self.lateness[into] += [w["lateness"] for w in walls]
+            self.gil_wait[into] += [w["gil_wait"] for w in walls]
 
     def _main(self) -> None:
         try:
@@ -80,35 +82,37 @@ class _Phases:
             self._view.close()
 
     def _phases(self, browser: Any) -> None:
-        time.sleep(self.settle)
-        self._collect(None)
-        time.sleep(self.phase)
-        self._collect("off")
-        page = browser.new_page()
-        page.goto(self._view.url)
-        page.wait_for_selector("canvas", timeout=30_000)
-        time.sleep(self.settle)  # the first scene and panels are sent: not a steady state
-        self._collect(None)
-        time.sleep(self.phase)
-        self._collect("on")
-        self.frames = page.evaluate("() => window.__viserTestpoints.rendererInfo.render.frame")
-        page.close()
-        time.sleep(self.settle)
-        self._collect(None)
-        time.sleep(self.phase)
-        self._collect("off")
+        page = None
+        for kind in self.order:
+            if kind == "on" and page is None:
+                page = browser.new_page()
+                page.goto(self._view.url)
+                page.wait_for_selector("canvas", timeout=30_000)
+            elif kind == "off" and page is not None:
+                self.frames += page.evaluate(
+                    "() => window.__viserTestpoints.rendererInfo.render.frame"
+                )
+                page.close()
+                page = None
+            time.sleep(self.settle)  # connecting sends the whole scene: not a steady state
+            self._collect(None)
+            time.sleep(self.phase)
+            self._collect(kind)
+        # Done: end the demo's run (its loop ends when navigate's result is not "running").
+        self._rt["navigate"].result = "measured"
 
 
 def run(argv: list[str]) -> int:
-    """Parses ``argv`` (``[--phase S] [--goal G]``), runs the benchmark and prints its figures;
-    returns the exit status."""
+    """Parses ``argv`` (``[--phase S] [--cycles N] [--goal G]``), runs the benchmark and
+    prints its figures; returns the exit status."""
     p = argparse.ArgumentParser(prog="dsh bench viewer", description=__doc__)
-    p.add_argument("--phase", type=float, default=8.0, help="seconds per phase (default 8)")
+    p.add_argument("--phase", type=float, default=6.0, help="seconds per phase (default 6)")
+    p.add_argument("--cycles", type=int, default=3, help="off/on cycles (default 3)")
     p.add_argument("--goal", default="Far office", help="the demo's goal (default: Far office)")
     args = p.parse_args(argv)
     settle = 2.0
-    phases = _Phases(args.phase, settle)
-    total = 3 * (args.phase + settle) + 10.0  # and time to open the page
+    phases = _Phases(args.phase, settle, max(1, args.cycles))
+    total = len(phases.order) * (args.phase + settle) + 60.0  # and pages to open
     run_demo(
         goal=args.goal,
         clock="wall",
@@ -116,19 +120,17 @@ def run(argv: list[str]) -> int:
         out=None,
         on_start=phases.start,
         # A goal reached before the phases end: keep the clock running until they do.
-        again=lambda _: phases.thread.is_alive(),
+        again=lambda r: r.result != "measured" and phases.thread.is_alive(),
     )
     phases.thread.join(timeout=60)
     off, on = phases.lateness["off"], phases.lateness["on"]
     header("viewer: iteration lateness of the demo's schemas, wall clock", "no client")
-    for q in (0.5, 0.99):
-        a, b = quantile(on, q) * 1e3, quantile(off, q) * 1e3
-        row(
-            f"p{q * 100:g} lateness, browser connected (ms)",
-            f"{a:.3f}",
-            f"{b:.3f}",
-            f"{a / b:.2f}x",
-        )
+    figures = [("lateness", phases.lateness, 0.5), ("lateness", phases.lateness, 0.99)]
+    figures.append(("GIL wait", phases.gil_wait, 0.99))
+    for name, samples, q in figures:
+        a, b = quantile(samples["on"], q) * 1e3, quantile(samples["off"], q) * 1e3
+        ratio = f"{a / b:.2f}x" if b > 0 else ""
+        row(f"p{q * 100:g} {name}, browser connected (ms)", f"{a:.3f}", f"{b:.3f}", ratio)
     row("iterations measured", str(len(on)), str(len(off)))
     row("frames the browser drew", str(phases.frames))
     if phases.error or not on or not off:

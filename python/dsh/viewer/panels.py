@@ -7,28 +7,39 @@ from __future__ import annotations
 
 import collections
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import viser
 
 from dsh.viewer.hierarchy import Rates, Timeline, arbitrations_html, hierarchy_html
-from dsh.viewer.pacing import MAX_SPEED, MIN_SPEED, Pacer
+from dsh.viewer.pacing import MAX_SPEED, MIN_SPEED
 from dsh.viewer.snapshot import Snapshot
 
 ARBITRATIONS_SHOWN = 8
 
 
+class Controls(Protocol):
+    """What the run controls drive: a ``Pacer``, or its proxy in the viewer's process."""
+
+    enabled: bool
+    speed: float
+
+    def pause(self) -> None: ...
+    def resume(self) -> None: ...
+    def step(self) -> None: ...
+
+
 class Panels:
-    """GUI elements on ``server``; ``set_goal(text)`` is called with what the user typed and
-    returns a message to show (an error, or where the goal went)."""
+    """GUI elements on ``server``; ``set_goal(text, client_id)`` is called with what a user
+    typed as a goal."""
 
     def __init__(
         self,
         server: viser.ViserServer,
-        pacer: Pacer,
+        controls: Controls,
         *,
-        set_goal: Callable[[str], str],
+        set_goal: Callable[[str, int], None],
     ) -> None:
         gui = server.gui
         self._sent: dict[str, Any] = {}
@@ -39,19 +50,21 @@ class Panels:
         )
         with gui.add_folder("Run"):
             self.status = gui.add_markdown("starting")
-            virtual = pacer.enabled
+            virtual = controls.enabled
             hint = None if virtual else "the wall clock cannot be paused"
             self.pause = gui.add_checkbox("Pause", False, disabled=not virtual, hint=hint)
             self.step = gui.add_button("Step 0.1 s", disabled=not virtual, hint=hint)
             self.speed = gui.add_slider(
-                "Speed x", MIN_SPEED, MAX_SPEED, 0.05, pacer.speed, disabled=not virtual
+                "Speed x", MIN_SPEED, MAX_SPEED, 0.05, controls.speed, disabled=not virtual
             )
-            self.pause.on_update(lambda _: pacer.pause() if self.pause.value else pacer.resume())
-            self.step.on_click(lambda _: self._step(pacer))
-            self.speed.on_update(lambda _: setattr(pacer, "speed", self.speed.value))
+            self.pause.on_update(
+                lambda _: controls.pause() if self.pause.value else controls.resume()
+            )
+            self.step.on_click(lambda _: self._step(controls))
+            self.speed.on_update(lambda _: setattr(controls, "speed", self.speed.value))
             self.goal_text = gui.add_text("Goal x,y", "", hint="or click on the floor")
             go = gui.add_button("Go")
-            go.on_click(lambda event: self._notify(event.client, set_goal(self.goal_text.value)))
+            go.on_click(lambda event: set_goal(self.goal_text.value, event.client_id))
         # Shown with the first frame: a robot may have no camera.
         self.camera_folder = gui.add_folder("Camera", visible=False)
         with self.camera_folder:
@@ -63,14 +76,9 @@ class Panels:
         with gui.add_folder("Timeline (ACTIVE per level)"):
             self.timeline_panel = gui.add_html("")
 
-    def _step(self, pacer: Pacer) -> None:
+    def _step(self, controls: Controls) -> None:
         self.pause.value = True
-        pacer.step()
-
-    @staticmethod
-    def _notify(client: Any, message: str) -> None:
-        if client is not None:
-            client.add_notification("Goal", message, auto_close_seconds=4.0)
+        controls.step()
 
     def _set(self, key: str, handle: Any, attr: str, value: Any) -> None:
         if self._sent.get(key) != value:

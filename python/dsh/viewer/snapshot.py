@@ -1,7 +1,9 @@
 """What the viewer reads from the runtime and the robot at one instant, on its own thread.
 
 A snapshot only copies: it never commands the robot or changes the runtime. Readings that a
-backend does not have (the true pose over the network, a laser) are None.
+backend does not have (the true pose over the network, a laser) are None. It holds plain data
+only (parameters that are not are shown by their repr), as it is pickled to the viewer's
+process.
 """
 
 from __future__ import annotations
@@ -54,10 +56,14 @@ class Reader:
         snap = Snapshot(t=rt.now, wall=time.monotonic(), hierarchy=None, events=[])
         snap.stopped = rt.stopped
         if hierarchy:
-            snap.events = rt.trace(self._seq)
-            if snap.events:
-                self._seq = snap.events[-1]["seq"] + 1
-            snap.hierarchy = rt.hierarchy()
+            events = rt.trace(self._seq)
+            if events:
+                self._seq = events[-1]["seq"] + 1
+            snap.events = [_event(e) for e in events if e["type"] in PANEL_EVENTS]
+            snap.hierarchy = [
+                dataclasses.replace(i, params={k: _plain(v) for k, v in i.params.items()})
+                for i in rt.hierarchy()
+            ]
             nav = next((i for i in snap.hierarchy if i.name == self.navigate), None)
             if nav is not None:
                 snap.goal = _point(nav.params.get("goal"))
@@ -79,6 +85,24 @@ class Reader:
             if world is not None and inner is not None:
                 snap.others = [tuple(r.pose) for r in world.robots if r.index != inner.index]
         return snap
+
+
+PANEL_EVENTS = ("state", "arbitration")
+
+
+def _event(e: dict[str, Any]) -> dict[str, Any]:
+    """A trace event for the panels: stimuli values may be any object, so they stay here."""
+    return {k: v for k, v in e.items() if k != "stimuli"}
+
+
+def _plain(value: Any) -> Any:
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    return repr(value)
 
 
 def _point(value: object) -> tuple[float, float] | None:

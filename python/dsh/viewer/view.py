@@ -1,42 +1,39 @@
-"""``View``: a viser server showing one runtime and its robot, fed by its own thread.
+"""``View``: shows one runtime and its robot in a browser, served by a process of its own.
 
-The thread takes a snapshot at ``rate`` Hz while a browser is connected and sends what
-changed; with no client connected it only waits, so a closed tab costs nothing. While one is
-connected it lowers the interpreter's thread switch interval (process-wide; restored when the
-last client leaves), so that the schemas' threads do not wait long for the GIL it holds.
+A thread of the program takes snapshots at ``rate`` Hz while a browser is connected and sends
+them to the viewer's process (``dsh.viewer.server``), which turns them into scene and panel
+updates and sends the browser only what changed. With no client connected the thread only
+waits, so a closed tab costs nothing; the GIL-heavy work never runs in the program's process.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
 import logging
 import math
 import os
+import secrets
+import subprocess
 import sys
+import tempfile
 import threading
 import time
+from multiprocessing.connection import Listener
 from typing import Any
-
-import viser
 
 from dsh.robot import Robot
 from dsh.runtime import Runtime
 from dsh.viewer.mapfile import data_points
 from dsh.viewer.pacing import Pacer
-from dsh.viewer.panels import Panels
-from dsh.viewer.scene import Scene
 from dsh.viewer.snapshot import Reader
 
 log = logging.getLogger("dsh.viewer")
 
-# The robot and its sensors go at the full rate; text panels at rate / 4 (faster cannot be
-# read), camera frames at rate / 10 (rendering one locks the simulated world).
+# The robot and its sensors go at the full rate; the hierarchy panels at rate / 4 (text
+# changing faster cannot be read); camera frames at rate / 10 (rendering one locks the
+# simulated world).
 PANELS_EVERY = 4
 CAMERA_EVERY = 10
-# While a browser is connected the interpreter switches threads every 0.5 ms instead of 5: a
-# schema thread waiting for the GIL held by this one then waits at most that long.
-SWITCH_INTERVAL = 0.0005
+START_TIMEOUT = 60.0
 
 
 class View:
@@ -49,7 +46,7 @@ class View:
 
     Under the virtual clock, pass ``view.until`` to ``runtime.run(until=...)`` to pace the run
     at ``speed`` x real time and make it pausable (``view.pacer``). Close with ``close()`` or
-    use it as a context manager.
+    use it as a context manager. Raises OSError when the server cannot start (a port in use).
     """
 
     def __init__(
@@ -72,43 +69,60 @@ class View:
         self.pacer = Pacer(runtime, speed)
         self.period = 1.0 / rate
         self.errors = 0
-        """Update ticks that failed (logged on the dsh.viewer logger); the view goes on."""
-        world, points = _load_map(robot, world)
-        self.world = world
-        with contextlib.redirect_stdout(io.StringIO()):  # viser prints a banner: we print url
-            self.server = viser.ViserServer(host=host, port=port, verbose=False)
+        """Updates that failed (logged on the dsh.viewer logger); the view goes on."""
+        self.world, points = _load_map(robot, world)
         self._host = host
-        try:
-            self.scene = Scene(
-                self.server,
-                lines=None if world is None else world.lines(),
-                boxes=None if world is None else world.boxes(),
-                points=points,
-                goals=None
-                if world is None
-                else [(g.name, g.pose.x, g.pose.y) for g in world.goals()],
-                sonar_poses=None if robot is None else robot.sonar_poses(),
-                has_true_pose=callable(getattr(robot, "true_pose", None)),
-            )
-            self.panels = Panels(
-                self.server,
-                self.pacer,
-                set_goal=self._goal_from_text,
-            )
-            self.server.scene.on_click()(self._on_click)
-            self._frame_camera()
-        except BaseException:
-            self.server.stop()
-            raise
-        self._reader = Reader(runtime, robot, navigate)
+        self._clients = 0
         self._new_goal = threading.Event()
         self._stop = threading.Event()
+        self._reader = Reader(runtime, robot, navigate)
+        config = {
+            "host": host,
+            "port": port,
+            "virtual": self.pacer.enabled,
+            "speed": speed,
+            "camera": self._camera(),
+            "scene": {
+                "lines": None if self.world is None else self.world.lines(),
+                "boxes": None if self.world is None else self.world.boxes(),
+                "points": points,
+                "goals": None
+                if self.world is None
+                else [(g.name, g.pose.x, g.pose.y) for g in self.world.goals()],
+                "sonar_poses": None if robot is None else robot.sonar_poses(),
+                "has_true_pose": callable(getattr(robot, "true_pose", None)),
+            },
+        }
+        self._start_server(config)
         self._thread = threading.Thread(target=self._loop, name="dsh-viewer", daemon=True)
         self._thread.start()
 
-    def _frame_camera(self) -> None:
-        """Start the browser's camera above the map (or the robot), looking down at it."""
-        cam = self.server.initial_camera
+    def _start_server(self, config: dict[str, Any]) -> None:
+        self._dir = tempfile.TemporaryDirectory(prefix="dsh-viewer-")
+        authkey = secrets.token_bytes(16)
+        address = os.path.join(self._dir.name, "pipe")
+        self._listener = Listener(address, family="AF_UNIX", authkey=authkey)
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "dsh.viewer.server", address], stdin=subprocess.PIPE
+        )
+        try:
+            assert self._proc.stdin is not None
+            self._proc.stdin.write(authkey.hex().encode() + b"\n")
+            self._proc.stdin.close()
+            self._conn = _accept(self._listener, self._proc)
+            self._conn.send(config)
+            if not self._conn.poll(START_TIMEOUT):
+                raise OSError("the viewer's server did not start")
+            kind, value = self._conn.recv()
+            if kind != "ready":
+                raise OSError(value)
+            self._port = int(value)
+        except BaseException:
+            self._shutdown()
+            raise
+
+    def _camera(self) -> tuple[tuple[float, float, float], ...]:
+        """The browser's first camera: above the map (or the robot), looking down at it."""
         if self.world is not None and len(self.world.lines()):
             xy = self.world.lines().reshape(-1, 2)
             lo, hi = xy.min(axis=0), xy.max(axis=0)
@@ -117,14 +131,17 @@ class View:
         else:
             cx, cy, _ = self.robot.odometry() if self.robot is not None else (0.0, 0.0, 0.0)
             span = 6.0
-        cam.look_at = (cx, cy, 0.0)
-        cam.position = (cx, cy - 0.6 * span, 0.9 * span)
-        cam.up = (0.0, 0.0, 1.0)
+        return (cx, cy, 0.0), (cx, cy - 0.6 * span, 0.9 * span), (0.0, 0.0, 1.0)
 
     @property
     def url(self) -> str:
         host = "127.0.0.1" if self._host in ("0.0.0.0", "") else self._host
-        return f"http://{host}:{self.server.get_port()}"
+        return f"http://{host}:{self._port}"
+
+    @property
+    def clients(self) -> int:
+        """Browsers connected now."""
+        return self._clients
 
     def until(self) -> bool:
         """For ``Runtime.run(until=...)``: paces a virtual-clock run (see ``Pacer``)."""
@@ -154,6 +171,19 @@ class View:
                 return True
         return False
 
+    def wait_closed(self) -> None:
+        """Block until ``close()`` (or Ctrl-C, in the main thread)."""
+        while not self._stop.wait(0.2):
+            pass
+
+    def goal_from_text(self, text: str) -> str:
+        """Set the goal from ``X,Y`` as a user typed it; returns what to tell them."""
+        try:
+            x, y = (float(v) for v in str(text).replace(" ", "").split(","))
+        except ValueError:
+            return f"not set: {text!r} is not X,Y in metres"
+        return self._try_goal(x, y)
+
     def _try_goal(self, x: float, y: float) -> str:
         try:
             self.set_goal(x, y)
@@ -161,63 +191,58 @@ class View:
             return f"not set: {e}"
         return f"navigate to {x:.2f}, {y:.2f}"
 
-    def wait_closed(self) -> None:
-        """Block until ``close()`` (or Ctrl-C, in the main thread)."""
-        while not self._stop.wait(0.2):
-            pass
-
-    def _goal_from_text(self, text: str) -> str:
-        try:
-            x, y = (float(v) for v in text.replace(" ", "").split(","))
-        except ValueError:
-            return f"not set: {text!r} is not X,Y in metres"
-        return self._try_goal(x, y)
-
-    def _on_click(self, event: Any) -> None:
-        from dsh.viewer.geometry import floor_hit
-
-        hit = floor_hit(event.ray_origin, event.ray_direction)
-        message = "not set: the click missed the floor" if hit is None else self._try_goal(*hit)
-        event.client.add_notification("Goal", message, auto_close_seconds=4.0)
+    def _handle(self, message: tuple[Any, ...]) -> None:
+        """One message from the viewer's process: clients, controls, goals, errors."""
+        kind = message[0]
+        if kind == "clients":
+            self._clients = int(message[1])
+        elif kind == "pause":
+            self.pacer.pause()
+        elif kind == "resume":
+            self.pacer.resume()
+        elif kind == "step":
+            self.pacer.step()
+        elif kind == "speed":
+            try:
+                self.pacer.speed = message[1]
+            except ValueError as e:
+                log.warning("viewer: %s", e)
+        elif kind == "goal_text":
+            self._conn.send(("notify", message[2], self.goal_from_text(message[1])))
+        elif kind == "goal_xy":
+            self._conn.send(("notify", message[3], self._try_goal(message[1], message[2])))
+        elif kind == "error":
+            self.errors += 1
+            log.error("viewer update failed:\n%s", message[1])
 
     def _loop(self) -> None:
         tick = 0
-        switch: float | None = None  # the interpreter's switch interval before a client came
         try:
             while not self._stop.is_set():
-                if not self.server.get_clients():
-                    if switch is not None:
-                        sys.setswitchinterval(switch)
-                        switch = None
+                while self._conn.poll():
+                    self._handle(self._conn.recv())
+                if not self._clients:
                     self._stop.wait(0.1)
                     continue
-                if switch is None:
-                    switch = sys.getswitchinterval()
-                    sys.setswitchinterval(min(switch, SWITCH_INTERVAL))
                 started = time.monotonic()
                 self._tick(tick)
                 tick += 1
                 self._stop.wait(max(0.0, self.period - (time.monotonic() - started)))
-        finally:
-            if switch is not None:
-                sys.setswitchinterval(switch)
+        except (EOFError, OSError):
+            if not self._stop.is_set():
+                log.error("the viewer's server process ended")
 
     def _tick(self, tick: int) -> None:
         try:
             snap = self._reader.take(
                 camera=tick % CAMERA_EVERY == 0, hierarchy=tick % PANELS_EVERY == 0
             )
-            # sleep(0) hands the GIL to a schema thread waiting for it, between the steps.
-            time.sleep(0)
-            with self.server.atomic():
-                self.scene.update(snap)
-                if snap.hierarchy is not None:
-                    time.sleep(0)
-                    self.panels.update(snap, self.runtime.clock, self.pacer.paused)
         except Exception:  # the view must never take the run down with it
             self.errors += 1
             if self.errors <= 3:
-                log.exception("viewer update failed")
+                log.exception("viewer snapshot failed")
+            return
+        self._conn.send(("snap", snap, self.runtime.clock, self.pacer.paused))
 
     def close(self) -> None:
         """Stop the update thread and the server; a paced run goes on at full speed."""
@@ -225,14 +250,51 @@ class View:
         self._stop.set()
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=5.0)
-        with contextlib.redirect_stdout(io.StringIO()):
-            self.server.stop()
+        self._shutdown()
+
+    def _shutdown(self) -> None:
+        conn = getattr(self, "_conn", None)
+        if conn is not None:
+            try:
+                conn.send(("close",))
+            except OSError:
+                pass
+        try:
+            self._proc.wait(timeout=10.0)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.wait()
+        if conn is not None:
+            conn.close()
+        self._listener.close()
+        self._dir.cleanup()
 
     def __enter__(self) -> View:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _accept(listener: Listener, proc: subprocess.Popen[bytes]) -> Any:
+    """The server process's connection; OSError if it exits before connecting."""
+    result: list[Any] = []
+
+    def accept() -> None:
+        try:
+            result.append(listener.accept())
+        except OSError:  # closed below: the process never came
+            pass
+
+    thread = threading.Thread(target=accept, daemon=True)
+    thread.start()
+    deadline = time.monotonic() + START_TIMEOUT
+    while thread.is_alive() and proc.poll() is None and time.monotonic() < deadline:
+        thread.join(0.05)
+    if not result:
+        listener.close()  # ends the accept
+        raise OSError("the viewer's server process did not connect")
+    return result[0]
 
 
 def _load_map(robot: Robot | None, world: Any) -> tuple[Any, Any]:
