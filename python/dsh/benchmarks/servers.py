@@ -2,7 +2,8 @@
 
 * reading latency: a stand-in Pioneer sends SIPs to otos, which has N clients subscribed to
   encoders; latency runs from the SIP leaving the stand-in (one loopback hop before the server
-  has it) to the encoder line parsed at each client; p50 and p99 over every (reading, client);
+  has it) to the encoder line parsed at each client; p50 and p99 over every (reading, client),
+  beside one thread writing the same lines straight to N plain sockets;
 * frames/s of 320x240 colour to one client asking frame after frame (1017 -> 1018 + 230,400
   bytes), beside plain loopback TCP moving the same bytes per request, and streamed;
 * resident memory per connected, subscribed client (two threads, a socket and an outbox each).
@@ -42,11 +43,13 @@ def run(argv: list[str]) -> int:
     except (OSError, ValueError) as e:
         print(f"dsh bench servers: {e}")
         return 1
-    header(f"otos reading latency, {r['clients']} subscribed clients", "target")
+    header(f"otos reading latency, {r['clients']} subscribed clients", "plain fan-out")
     row("samples (readings x clients)", f"{r['samples']}")
-    row("p50", f"{r['latency_p50_us'] / 1000:.3f} ms")
-    row("p99", f"{r['latency_p99_us'] / 1000:.3f} ms", "< 5 ms")
+    for q in ("p50", "p99"):
+        ours, base = r[f"latency_{q}_us"], r[f"baseline_{q}_us"]
+        row(q, f"{ours / 1000:.3f} ms", f"{base / 1000:.3f} ms", f"{ours / base:.2f}")
     row("max", f"{r['latency_max_us'] / 1000:.3f} ms")
+    row("target p99", "< 5 ms")
     row("lines dropped (full outboxes)", f"{r['dropped']}")
     header(f"oculo frames, {r['frame_bytes']} bytes each", "plain TCP")
     oculo, tcp = r["oculo_fps"], r["tcp_request_fps"]

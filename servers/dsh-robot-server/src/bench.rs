@@ -4,14 +4,15 @@
 //! A stand-in Pioneer (a P2OS server answering the SYNC handshake and CONFIG, then sending SIPs
 //! whose x counter is the reading's number) feeds the server, so the send time of every
 //! reading is known; latency runs from the SIP leaving the stand-in (one loopback hop before
-//! the server has it) to the encoder line being parsed at each client.
+//! the server has it) to the encoder line being parsed at each client. The baseline writes the
+//! same lines from one thread straight to as many plain sockets.
 use std::io::{self, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
-use dsh_proto::jde::{LineSplitter, Message, encode_name};
+use dsh_proto::jde::{LineSplitter, Message, NAME_LEN, encode_name};
 use dsh_proto::p2os::{ConfigPac, Decoder, ServerPacket, Sip, SyncReply};
 
 use crate::{RobotLink, RobotServer, RobotServerConfig};
@@ -118,11 +119,11 @@ fn pioneer_session(
     }
 }
 
-/// A subscribed client's reader: (reading number, arrival) of every encoder line.
-fn subscriber(
-    addr: SocketAddr,
-    until: usize,
-) -> io::Result<thread::JoinHandle<Vec<(usize, Instant)>>> {
+/// A subscriber's thread, returning (reading number, arrival) of every encoder line.
+type Reader = thread::JoinHandle<Vec<(usize, Instant)>>;
+
+/// A client that subscribes to encoders and reads until reading `until`.
+fn subscriber(addr: SocketAddr, until: usize) -> io::Result<Reader> {
     let mut s = TcpStream::connect(addr)?;
     s.set_nodelay(true)?;
     s.write_all(&encode_name("bench"))?;
@@ -154,6 +155,22 @@ fn server_for(addr: SocketAddr) -> io::Result<RobotServer> {
     RobotServer::start(config)
 }
 
+/// Latencies (µs, sorted) of every reading at every reader, from the send times.
+fn latencies(readers: Vec<Reader>, sent: &SendTimes) -> Vec<f64> {
+    let mut samples = Vec::new();
+    for r in readers {
+        let got = r.join().unwrap_or_default();
+        let sent = sent.lock().unwrap_or_else(|p| p.into_inner());
+        for (n, at) in got {
+            if let Some(Some(t)) = sent.get(n) {
+                samples.push(at.saturating_duration_since(*t).as_secs_f64() * 1e6);
+            }
+        }
+    }
+    samples.sort_by(f64::total_cmp);
+    samples
+}
+
 /// Sends `readings` SIPs every `period` to a server with `clients` encoder subscribers.
 pub fn latency(clients: usize, readings: usize, period: Duration) -> io::Result<LatencyReport> {
     let pioneer = stand_in(readings, period)?;
@@ -167,22 +184,63 @@ pub fn latency(clients: usize, readings: usize, period: Duration) -> io::Result<
         thread::sleep(Duration::from_millis(5));
     }
     *pioneer.go.lock().unwrap_or_else(|p| p.into_inner()) = true;
-    let mut samples = Vec::with_capacity(clients * readings);
-    for r in readers {
-        let got = r.join().unwrap_or_default();
-        let sent = pioneer.sent.lock().unwrap_or_else(|p| p.into_inner());
-        for (n, at) in got {
-            if let Some(Some(t)) = sent.get(n) {
-                samples.push(at.saturating_duration_since(*t).as_secs_f64() * 1e6);
-            }
-        }
-    }
-    samples.sort_by(f64::total_cmp);
     Ok(LatencyReport {
         clients,
         readings,
-        samples_us: samples,
+        samples_us: latencies(readers, &pioneer.sent),
         dropped: server.stats().messages_dropped,
+    })
+}
+
+/// The baseline: one thread writing the same encoder lines straight to `clients` accepted
+/// sockets (no P2OS hop, no server), read by the same subscribers.
+pub fn fanout_baseline(
+    clients: usize,
+    readings: usize,
+    period: Duration,
+) -> io::Result<LatencyReport> {
+    let listener = TcpListener::bind("127.0.0.1:0")?;
+    let addr = listener.local_addr()?;
+    // Accepting in its own thread, so that any number of clients can connect.
+    let acceptor = thread::spawn(move || -> io::Result<Vec<TcpStream>> {
+        (0..clients)
+            .map(|_| {
+                let (mut s, _) = listener.accept()?;
+                s.set_nodelay(true)?;
+                // The name and the subscription line.
+                let mut hello = [0u8; NAME_LEN + 3];
+                s.read_exact(&mut hello)?;
+                Ok(s)
+            })
+            .collect()
+    });
+    let readers = (0..clients)
+        .map(|_| subscriber(addr, readings))
+        .collect::<io::Result<Vec<_>>>()?;
+    let mut sockets = acceptor
+        .join()
+        .map_err(|_| io::Error::other("acceptor panicked"))??;
+    let sent: SendTimes = Arc::new(Mutex::new(vec![None; readings + 1]));
+    for n in 1..=readings {
+        let line = Message::Encoders {
+            tag: n as u64,
+            x_mm: n as f64,
+            y_mm: 0.0,
+            theta_deg: 0.0,
+            time_us: 0,
+        }
+        .to_line();
+        sent.lock().unwrap_or_else(|p| p.into_inner())[n] = Some(Instant::now());
+        for s in &mut sockets {
+            s.write_all(line.as_bytes())?;
+        }
+        thread::sleep(period);
+    }
+    Ok(LatencyReport {
+        clients,
+        readings,
+        samples_us: latencies(readers, &sent),
+        dropped: 0,
     })
 }
 

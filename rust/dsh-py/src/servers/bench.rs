@@ -19,10 +19,11 @@ pub(super) fn bench_servers<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let period = secs(period, "period")?;
     let budget = secs(budget, "budget")?;
-    let (latency, frames, memory) = py
+    let (latency, baseline, frames, memory) = py
         .detach(|| -> std::io::Result<_> {
             Ok((
                 dsh_robot_server::bench::latency(clients, readings, period)?,
+                dsh_robot_server::bench::fanout_baseline(clients, readings, period)?,
                 dsh_camera_server::bench::frames(budget)?,
                 dsh_robot_server::bench::memory_per_client(memory_clients)?,
             ))
@@ -36,6 +37,8 @@ pub(super) fn bench_servers<'py>(
     d.set_item("latency_p99_us", latency.quantile(0.99))?;
     d.set_item("latency_max_us", latency.quantile(1.0))?;
     d.set_item("dropped", latency.dropped)?;
+    d.set_item("baseline_p50_us", baseline.quantile(0.5))?;
+    d.set_item("baseline_p99_us", baseline.quantile(0.99))?;
     d.set_item("frame_bytes", frames.frame_bytes)?;
     d.set_item("oculo_fps", frames.oculo_fps)?;
     d.set_item("tcp_request_fps", frames.tcp_request_fps)?;
