@@ -34,20 +34,18 @@ pub fn encode(frame: &Frame, kind: ImageKind, device: u32, tag: u64) -> Vec<u8> 
     .to_line();
     let mut out = Vec::with_capacity(header.len() + w * h * bpp as usize);
     out.extend_from_slice(header.as_bytes());
-    let same = (w, h) == (frame.width, frame.height);
-    for row in 0..h {
-        for col in 0..w {
-            let p = if same {
-                let i = (row * w + col) * 3;
-                &frame.rgb[i..i + 3]
-            } else {
-                sample(frame, w, h, row, col)
-            };
-            if bpp == 1 {
-                out.push(((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2])) / 3) as u8);
-            } else {
-                out.extend_from_slice(&[p[2], p[1], p[0]]);
-            }
+    let pixels: Box<dyn Iterator<Item = &[u8]>> = if (w, h) == (frame.width, frame.height) {
+        Box::new(frame.rgb.chunks_exact(3))
+    } else {
+        Box::new((0..h).flat_map(move |row| (0..w).map(move |col| sample(frame, w, h, row, col))))
+    };
+    if bpp == 1 {
+        out.extend(
+            pixels.map(|p| ((u16::from(p[0]) + u16::from(p[1]) + u16::from(p[2])) / 3) as u8),
+        );
+    } else {
+        for p in pixels {
+            out.extend_from_slice(&[p[2], p[1], p[0]]);
         }
     }
     out

@@ -27,7 +27,7 @@ pub struct PantiltReading {
 
 #[derive(Default)]
 struct OculoState {
-    /// Frames completed so far, and the last one.
+    /// Frames completed so far, and the last one until a request takes it.
     frames: u64,
     frame: Option<Frame>,
     /// A header whose body is being read.
@@ -140,11 +140,12 @@ impl OculoClient {
         let before = self.state.lock().frames;
         self.connection
             .send(&Message::ImageQuery { kind, device })?;
-        let s = self
+        let mut s = self
             .state
             .wait_until(timeout, |s| s.frames > before || !s.connected);
-        match (&s.frame, s.frames > before) {
-            (Some(frame), true) => Ok(frame.clone()),
+        let fresh = s.frames > before;
+        match s.frame.take() {
+            Some(frame) if fresh => Ok(frame),
             _ if !s.connected => Err(gone()),
             _ => Err(timed_out("frame")),
         }

@@ -42,15 +42,19 @@ impl Conversions {
     }
 }
 
-/// One stream's sequence of tags.
+/// The last tag of each stream: a per-stream reading number.
 #[derive(Debug, Default)]
-struct Tags(u64);
+struct Tags {
+    sonar: u64,
+    encoders: u64,
+    bumpers: u64,
+    battery: u64,
+    laser: u64,
+}
 
-impl Tags {
-    fn next(&mut self) -> u64 {
-        self.0 += 1;
-        self.0
-    }
+fn next(tag: &mut u64) -> u64 {
+    *tag += 1;
+    *tag
 }
 
 /// Decodes a session's SIPs and laser packets; its state is the odometry unwrap, the scan being
@@ -62,7 +66,7 @@ pub(crate) struct Readings {
     x_mm: f64,
     y_mm: f64,
     scan: Vec<i32>,
-    tags: [Tags; 5],
+    tags: Tags,
 }
 
 /// The otos messages of one SIP or laser packet, with the stream each belongs to.
@@ -96,7 +100,7 @@ impl Readings {
             x_mm: 0.0,
             y_mm: 0.0,
             scan: Vec::new(),
-            tags: Default::default(),
+            tags: Tags::default(),
         }
     }
 
@@ -122,13 +126,13 @@ impl Readings {
                 .iter()
                 .map(|&(i, units)| (u32::from(i), f64::from(units) * self.conv.range))
                 .collect();
-            let tag = self.tags[0].next();
+            let tag = next(&mut self.tags.sonar);
             out.push((Sonar, Message::Sonars { tag, readings }));
         }
         out.push((
             Encoders,
             Message::Encoders {
-                tag: self.tags[1].next(),
+                tag: next(&mut self.tags.encoders),
                 x_mm: self.x_mm,
                 y_mm: self.y_mm,
                 theta_deg: f64::from(sip.th) * 360.0 / TH_UNITS,
@@ -143,7 +147,7 @@ impl Readings {
         out.push((
             Bumpers,
             Message::Bumpers {
-                tag: self.tags[2].next(),
+                tag: next(&mut self.tags.bumpers),
                 contacts,
             },
         ));
@@ -154,7 +158,7 @@ impl Readings {
         out.push((
             Battery,
             Message::Battery {
-                tag: self.tags[3].next(),
+                tag: next(&mut self.tags.battery),
                 volts,
             },
         ));
@@ -181,7 +185,7 @@ impl Readings {
             return Vec::new();
         }
         let ranges_mm = std::mem::take(&mut self.scan);
-        let tag = self.tags[4].next();
+        let tag = next(&mut self.tags.laser);
         vec![(
             dsh_proto::jde::Stream::Laser,
             Message::Laser { tag, ranges_mm },
