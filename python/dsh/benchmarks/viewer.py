@@ -10,6 +10,7 @@ browser and over those without (the baseline), so drift over the run cancels out
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import threading
 import time
@@ -32,7 +33,8 @@ CHROMIUM_ARGS = [
 class _Phases:
     """Runs beside the demo: switches the browser on and off and splits the trace."""
 
-    def __init__(self, phase: float, settle: float, cycles: int) -> None:
+    def __init__(self, phase: float, settle: float, cycles: int, nice: int) -> None:
+        self.nice = nice
         self.order = ["off", "on"] * cycles + ["off"]
         self.phase = phase
         self.settle = settle
@@ -69,8 +71,18 @@ class _Phases:
             return
         try:
             with sync_playwright() as p, tempfile.TemporaryDirectory() as profile:
+                executable = CHROMIUM
+                if self.nice:
+                    # The browser at a lower priority, as if it ran on another machine.
+                    executable = os.path.join(profile, "chromium-niced")
+                    with open(executable, "w") as f:
+                        f.write(f'#!/bin/sh\nexec nice -n {self.nice} {CHROMIUM} "$@"\n')
+                    os.chmod(executable, 0o755)
                 browser = p.chromium.launch_persistent_context(
-                    profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS
+                    os.path.join(profile, "user-data"),
+                    executable_path=executable,
+                    headless=True,
+                    args=CHROMIUM_ARGS,
                 )
                 try:
                     self._phases(browser)
@@ -103,15 +115,18 @@ class _Phases:
 
 
 def run(argv: list[str]) -> int:
-    """Parses ``argv`` (``[--phase S] [--cycles N] [--goal G]``), runs the benchmark and
+    """Parses ``argv`` (``[--phase S] [--cycles N] [--goal G] [--nice N]``), runs the benchmark and
     prints its figures; returns the exit status."""
     p = argparse.ArgumentParser(prog="dsh bench viewer", description=__doc__)
     p.add_argument("--phase", type=float, default=6.0, help="seconds per phase (default 6)")
     p.add_argument("--cycles", type=int, default=3, help="off/on cycles (default 3)")
     p.add_argument("--goal", default="Far office", help="the demo's goal (default: Far office)")
+    p.add_argument(
+        "--nice", type=int, default=0, help="run the browser at this niceness (default 0)"
+    )
     args = p.parse_args(argv)
     settle = 2.0
-    phases = _Phases(args.phase, settle, max(1, args.cycles))
+    phases = _Phases(args.phase, settle, max(1, args.cycles), args.nice)
     total = len(phases.order) * (args.phase + settle) + 60.0  # and pages to open
     run_demo(
         goal=args.goal,

@@ -16,6 +16,7 @@ from dsh.viewer import geometry
 from dsh.viewer.snapshot import Snapshot
 
 SONAR_MAX = 5.0
+_SOLID: dict[str, Any] = {"flat_shading": True, "cast_shadow": False, "receive_shadow": False}
 TRAIL_CHUNK = 200  # trail points per line node: older chunks are never sent again
 TRAIL_STEP = 0.05  # m between trail points
 
@@ -37,6 +38,9 @@ class Scene:
         self.server = server
         scene = server.scene
         scene.set_up_direction("+z")
+        # Shadows cost extra render passes: too much for a software-rendered browser sharing
+        # the robot program's cores, and not worth it for a map.
+        scene.configure_default_lights(cast_shadow=False)
         centre, size = _extent(lines)
         scene.add_grid(
             "/grid", width=size, height=size, cell_size=1.0, section_size=5.0, position=centre
@@ -100,10 +104,10 @@ class Scene:
         scene = self.server.scene
         if lines is not None and len(np.asarray(lines)):
             v, f = geometry.wall_mesh(lines)
-            scene.add_mesh_simple("/map/walls", v, f, color=(170, 170, 185), flat_shading=True)
+            scene.add_mesh_simple("/map/walls", v, f, color=(170, 170, 185), **_SOLID)
         if boxes is not None and len(np.asarray(boxes)):
             v, f = geometry.box_mesh(boxes)
-            scene.add_mesh_simple("/map/boxes", v, f, color=(150, 110, 60), flat_shading=True)
+            scene.add_mesh_simple("/map/boxes", v, f, color=(150, 110, 60), **_SOLID)
         if points is not None and len(np.asarray(points)):
             scene.add_point_cloud(
                 "/map/points", geometry.points_3d(points), colors=(60, 60, 60), point_size=0.03
@@ -118,7 +122,7 @@ class Scene:
         for part, ((v, f), color) in self._parts.items():
             if parts is None or part in parts:
                 self.server.scene.add_mesh_simple(
-                    f"{name}/{part}", v, f, color=color, opacity=opacity, flat_shading=True
+                    f"{name}/{part}", v, f, color=color, opacity=opacity, **_SOLID
                 )
         return frame
 
