@@ -346,3 +346,56 @@ def test_a_schema_program_runs_on_the_servers_by_configuration(side: _core.Serve
     assert "followed walls for" in result.stdout
     x, y, _ = side.pose()
     assert math.hypot(x - x0, y - y0) > 0.1, "the behaviour drove the served robot"
+
+
+def _pump(read, write) -> None:
+    """Copies bytes until either side fails (the bridge below is torn down by closing both)."""
+    try:
+        while data := read():
+            write(data)
+    except OSError:
+        pass
+
+
+def test_the_robot_server_drives_a_robot_on_a_serial_line() -> None:
+    """A pseudo-terminal bridged to the simulator's Pioneer port stands in for the robot's
+    serial port: otos opens it with ``serial:``, sets it raw and runs the whole P2OS session
+    over it."""
+    import os
+    import pty
+
+    master, slave = pty.openpty()
+    tty = os.ttyname(slave)
+    with _core.PioneerPort(port=0, model="p3dx") as port:
+        link = socket.create_connection(port.addresses[0], timeout=5)
+        link.settimeout(None)
+        pumps = [
+            threading.Thread(target=_pump, args=(lambda: os.read(master, 4096), link.sendall)),
+            threading.Thread(
+                target=_pump, args=(lambda: link.recv(4096), lambda d: os.write(master, d))
+            ),
+        ]
+        for t in pumps:
+            t.start()
+        try:
+            with _core.serve_robot(f"serial:{tty}:9600", port=0) as servers:
+                otos = _core.OtosConnection("{}:{}".format(*servers.addresses["robot"]))
+                try:
+                    otos.subscribe(["encoders"])
+                    assert otos.state(after=0, timeout=5.0)["encoders"] is not None
+                    x0 = port.pose(0)[0]
+                    deadline = time.monotonic() + 10
+                    while port.pose(0)[0] < x0 + 0.1 and time.monotonic() < deadline:
+                        otos.drive(300.0, 0.0)
+                        time.sleep(0.1)
+                    assert port.pose(0)[0] >= x0 + 0.1, "the robot never drove"
+                    assert servers.stats()["robot"]["link"]["subclass"] == "p3dx"
+                finally:
+                    otos.close()
+        finally:
+            link.shutdown(socket.SHUT_RDWR)
+            link.close()
+            os.close(master)
+            os.close(slave)
+            for t in pumps:
+                t.join(timeout=5)
