@@ -16,7 +16,7 @@ import pytest
 import dsh
 from dsh import sim
 from dsh.demo import DemoResult, run_demo
-from dsh.robot import SimRobot
+from dsh.robot import Pose, Robot, SimRobot
 from dsh.runtime import SchemaInfo
 from dsh.state import State
 from dsh.viewer import Pacer, View, geometry
@@ -262,6 +262,62 @@ def test_dsh_view_runs_a_script_with_the_viewer(capsys: pytest.CaptureFixture[st
     assert "mission" in out, "the script ran to its summary"
     assert dsh.Runtime.run.__name__ == "run" and dsh.Runtime.run.__qualname__ == "Runtime.run"
     assert main(["view", "--exit", "--view-port", str(port), "/nonexistent.py"]) == 2
+
+
+class OdometryOnlyRobot(Robot):
+    """A robot as the network backend sees it: odometry and sonar, no true pose, no map."""
+
+    def __init__(self) -> None:
+        self.pose = Pose(1.0, 2.0, 0.5)
+
+    def sonar(self):
+        return np.full(16, 2.0)
+
+    def sonar_poses(self):
+        return sim.World().add_robot().sonar_poses()
+
+    def odometry(self) -> Pose:
+        return self.pose
+
+    def bumpers(self):
+        return np.zeros(10, dtype=bool)
+
+    def stalled(self) -> bool:
+        return False
+
+    def laser(self):
+        return None
+
+    def camera(self):
+        return None
+
+    def set_velocity(self, v: float, w: float) -> None:
+        pass
+
+
+def test_a_robot_without_true_pose_or_map(vrt: dsh.Runtime) -> None:
+    import viser
+
+    from dsh.viewer.panels import Panels
+    from dsh.viewer.scene import Scene
+    from dsh.viewer.snapshot import Reader
+
+    robot = OdometryOnlyRobot()
+    snap = Reader(vrt, robot).take()
+    assert snap.odometry == (1.0, 2.0, 0.5) and snap.true_pose is None and snap.others == []
+    assert snap.laser is None and snap.camera is None
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        scene = Scene(server, sonar_poses=robot.sonar_poses(), has_true_pose=False)
+        assert scene.ghost is None, "no ghost without a true pose"
+        controls = Pacer(vrt)
+        panels = Panels(server, controls, set_goal=lambda text, cid: None)
+        scene.update(snap)
+        panels.update(snap, vrt.clock, paused=False)
+        assert tuple(scene.robot.position) == pytest.approx((1.0, 2.0, 0.0)), "at odometry"
+        assert len(scene.sonar.points) == 3 * 16
+    finally:
+        server.stop()
 
 
 # --- a real browser -------------------------------------------------------------------------

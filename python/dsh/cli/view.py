@@ -13,10 +13,13 @@ import contextlib
 import runpy
 import sys
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import dsh
 from dsh.robot import Robot
+
+if TYPE_CHECKING:
+    from dsh.viewer import View
 
 
 def add_view_options(p: argparse.ArgumentParser) -> None:
@@ -31,7 +34,9 @@ def add_view_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def open_view(runtime: dsh.Runtime, robot: Robot | None, args: argparse.Namespace, **kw: Any):
+def open_view(
+    runtime: dsh.Runtime, robot: Robot | None, args: argparse.Namespace, **kw: Any
+) -> View:
     """A ``dsh.viewer.View`` from the options, its URL printed."""
     from dsh.viewer import View
 

@@ -102,8 +102,12 @@ class View:
         authkey = secrets.token_bytes(16)
         address = os.path.join(self._dir.name, "pipe")
         self._listener = Listener(address, family="AF_UNIX", authkey=authkey)
+        # The server imports this very dsh, wherever it was imported from.
+        root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "dsh.viewer.server", address], stdin=subprocess.PIPE
+            [sys.executable, "-m", "dsh.viewer.server", address], stdin=subprocess.PIPE, env=env
         )
         try:
             assert self._proc.stdin is not None
