@@ -409,6 +409,20 @@ def test_demo_in_a_real_browser(tmp_path: Path) -> None:
                 out = tmp_path / "viewer.png"
                 page.screenshot(path=str(out))
                 assert out.stat().st_size > 10_000
+                # A click on the floor sends navigate there: the view starts centred on the
+                # map, so the middle of the canvas is near the map's centre.
+                navigate = view.runtime["navigate"]
+                first_goal = navigate.params["goal"]
+                box = page.locator("canvas").first.bounding_box()
+                page.mouse.click(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+                deadline = time.monotonic() + 15
+                while navigate.params["goal"] == first_goal and time.monotonic() < deadline:
+                    time.sleep(0.1)
+                clicked = navigate.params["goal"]
+                assert clicked != first_goal, "the click set a goal"
+                assert clicked == pytest.approx([10.0, 6.0], abs=2.0)
+                page.get_by_text("navigate to", exact=False).first.wait_for(timeout=10_000)
+                view.set_goal(*first_goal)  # and back, so that the run ends at its goal
             finally:
                 browser.close()
         assert view.errors == 0
