@@ -9,7 +9,6 @@ process.
 from __future__ import annotations
 
 import dataclasses
-import time
 from typing import Any
 
 import numpy as np
@@ -21,10 +20,10 @@ from dsh.runtime import Runtime, SchemaInfo
 
 @dataclasses.dataclass
 class Snapshot:
+    """The runtime and the robot at one instant, as plain data."""
+
     t: float
     """Runtime time (s)."""
-    wall: float
-    """time.monotonic() when it was taken."""
     hierarchy: list[SchemaInfo] | None
     """None when not read this time (nor are events, goal and route)."""
     events: list[dict[str, Any]]
@@ -53,7 +52,7 @@ class Reader:
     def take(self, *, camera: bool = True, hierarchy: bool = True) -> Snapshot:
         """A snapshot; the camera image, and the hierarchy with the trace, only if asked."""
         rt = self.runtime
-        snap = Snapshot(t=rt.now, wall=time.monotonic(), hierarchy=None, events=[])
+        snap = Snapshot(t=rt.now, hierarchy=None, events=[])
         snap.stopped = rt.stopped
         if hierarchy:
             events = rt.trace(self._seq)
