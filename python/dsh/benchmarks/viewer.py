@@ -33,8 +33,9 @@ CHROMIUM_ARGS = [
 class _Phases:
     """Runs beside the demo: switches the browser on and off and splits the trace."""
 
-    def __init__(self, phase: float, settle: float, cycles: int, nice: int) -> None:
+    def __init__(self, phase: float, settle: float, cycles: int, nice: int, rate: float) -> None:
         self.nice = nice
+        self.rate = rate
         self.order = ["off", "on"] * cycles + ["off"]
         self.phase = phase
         self.settle = settle
@@ -51,7 +52,7 @@ class _Phases:
         from dsh.viewer import View
 
         self._rt = rt
-        self._view = View(rt, robot, port=0)
+        self._view = View(rt, robot, port=0, rate=self.rate)
         self.thread.start()
 
     def _collect(self, into: str | None) -> None:
@@ -115,8 +116,8 @@ class _Phases:
 
 
 def run(argv: list[str]) -> int:
-    """Parses ``argv`` (``[--phase S] [--cycles N] [--goal G] [--nice N]``), runs the benchmark and
-    prints its figures; returns the exit status."""
+    """Parses ``argv`` (see ``dsh bench viewer --help``), runs the benchmark and prints its
+    figures; returns the exit status."""
     p = argparse.ArgumentParser(prog="dsh bench viewer", description=__doc__)
     p.add_argument("--phase", type=float, default=6.0, help="seconds per phase (default 6)")
     p.add_argument("--cycles", type=int, default=3, help="off/on cycles (default 3)")
@@ -124,9 +125,10 @@ def run(argv: list[str]) -> int:
     p.add_argument(
         "--nice", type=int, default=0, help="run the browser at this niceness (default 0)"
     )
+    p.add_argument("--rate", type=float, default=20.0, help="the viewer's rate (default 20 Hz)")
     args = p.parse_args(argv)
     settle = 2.0
-    phases = _Phases(args.phase, settle, max(1, args.cycles), args.nice)
+    phases = _Phases(args.phase, settle, max(1, args.cycles), args.nice, args.rate)
     total = len(phases.order) * (args.phase + settle) + 60.0  # and pages to open
     run_demo(
         goal=args.goal,
