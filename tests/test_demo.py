@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from dsh.cli import main
-from dsh.demo import run_demo
+from dsh.demo import DemoResult, run_demo
 
 
 def test_demo_headless_reaches_the_goal_with_a_summary(capsys: pytest.CaptureFixture[str]) -> None:
@@ -38,3 +38,19 @@ def test_demo_on_a_real_map(shared_maps: Path, capsys: pytest.CaptureFixture[str
         == 0
     )
     assert "result: reached" in capsys.readouterr().out
+
+
+def test_demo_drives_to_a_new_goal_when_asked_again() -> None:
+    runtimes: list[object] = []
+    asked: list[str] = []
+
+    def again(result: DemoResult) -> bool:
+        asked.append(result.result)
+        if len(asked) == 1:
+            runtimes[0].start("navigate", goal=[2.5, 2.0])  # type: ignore[attr-defined]
+            return True
+        return False
+
+    r = run_demo(out=None, on_start=lambda rt, robot: runtimes.append(rt), again=again)
+    assert asked == ["reached", "reached"]
+    assert r.reached and r.goal == (2.5, 2.0), "the result is the new goal's"
