@@ -18,6 +18,7 @@ import contextlib
 import io
 import os
 import sys
+import threading
 import traceback
 from multiprocessing.connection import Client, Connection
 from typing import Any
@@ -25,11 +26,23 @@ from typing import Any
 MAX_ERRORS_REPORTED = 3
 
 
+class Sender:
+    """Sends on the connection from any thread: viser runs callbacks on a pool of its own."""
+
+    def __init__(self, conn: Connection) -> None:
+        self._conn = conn
+        self._lock = threading.Lock()
+
+    def __call__(self, message: tuple[Any, ...]) -> None:
+        with self._lock:
+            self._conn.send(message)
+
+
 class RemoteControls:
     """The run controls as the panels see them: each change is sent to the program."""
 
-    def __init__(self, conn: Connection, enabled: bool, speed: float) -> None:
-        self._conn = conn
+    def __init__(self, send: Sender, enabled: bool, speed: float) -> None:
+        self._send = send
         self.enabled = enabled
         self._speed = speed
 
@@ -40,16 +53,16 @@ class RemoteControls:
     @speed.setter
     def speed(self, value: float) -> None:
         self._speed = value
-        self._conn.send(("speed", float(value)))
+        self._send(("speed", float(value)))
 
     def pause(self) -> None:
-        self._conn.send(("pause",))
+        self._send(("pause",))
 
     def resume(self) -> None:
-        self._conn.send(("resume",))
+        self._send(("resume",))
 
     def step(self) -> None:
-        self._conn.send(("step",))
+        self._send(("step",))
 
 
 def serve(conn: Connection, config: dict[str, Any]) -> None:
@@ -60,20 +73,19 @@ def serve(conn: Connection, config: dict[str, Any]) -> None:
     from dsh.viewer.panels import Panels
     from dsh.viewer.scene import Scene
 
+    send = Sender(conn)
     try:
         with contextlib.redirect_stdout(io.StringIO()):  # viser's banner: View prints the url
             server = viser.ViserServer(host=config["host"], port=config["port"], verbose=False)
     except OSError as e:
-        conn.send(("failed", f"cannot serve on {config['host']}:{config['port']}: {e}"))
+        send(("failed", f"cannot serve on {config['host']}:{config['port']}: {e}"))
         return
     try:
         cam = server.initial_camera
         cam.look_at, cam.position, cam.up = config["camera"]
         scene = Scene(server, **config["scene"])
-        controls = RemoteControls(conn, config["virtual"], config["speed"])
-        panels = Panels(
-            server, controls, set_goal=lambda text, cid: conn.send(("goal_text", text, cid))
-        )
+        controls = RemoteControls(send, config["virtual"], config["speed"])
+        panels = Panels(server, controls, set_goal=lambda text, cid: send(("goal_text", text, cid)))
 
         @server.scene.on_click()
         def _(event: Any) -> None:
@@ -81,23 +93,23 @@ def serve(conn: Connection, config: dict[str, Any]) -> None:
             if hit is None:
                 event.client.add_notification("Goal", "not set: the click missed the floor")
             else:
-                conn.send(("goal_xy", hit[0], hit[1], event.client_id))
+                send(("goal_xy", hit[0], hit[1], event.client_id))
 
-        conn.send(("ready", server.get_port()))
-        _loop(conn, server, scene, panels)
+        send(("ready", server.get_port()))
+        _loop(conn, send, server, scene, panels)
     finally:
         with contextlib.redirect_stdout(io.StringIO()):
             server.stop()
 
 
-def _loop(conn: Connection, server: Any, scene: Any, panels: Any) -> None:
+def _loop(conn: Connection, send: Sender, server: Any, scene: Any, panels: Any) -> None:
     clients = 0
     errors = 0
     while True:
         now = len(server.get_clients())
         if now != clients:
             clients = now
-            conn.send(("clients", clients))
+            send(("clients", clients))
         if not conn.poll(0.05):
             continue
         message = conn.recv()
@@ -118,7 +130,7 @@ def _loop(conn: Connection, server: Any, scene: Any, panels: Any) -> None:
         except Exception:  # one bad update must not end the view
             errors += 1
             if errors <= MAX_ERRORS_REPORTED:
-                conn.send(("error", traceback.format_exc()))
+                send(("error", traceback.format_exc()))
 
 
 def main(argv: list[str]) -> int:
