@@ -264,6 +264,17 @@ def test_dsh_view_runs_a_script_with_the_viewer(capsys: pytest.CaptureFixture[st
     assert main(["view", "--exit", "--view-port", str(port), "/nonexistent.py"]) == 2
 
 
+def test_snapshots_see_the_other_robots_of_the_world(vrt: dsh.Runtime) -> None:
+    from dsh.viewer.snapshot import Reader
+
+    robot = SimRobot.create()
+    other = robot.world.add_robot(pose=(5.0, 5.0, 1.0))
+    snap = Reader(vrt, robot).take(camera=False)
+    assert snap.others == [tuple(other.pose)]
+    assert snap.true_pose == tuple(robot.true_pose()) and snap.camera is None
+    assert snap.hierarchy == [] and snap.goal is None, "nothing awake yet"
+
+
 class OdometryOnlyRobot(Robot):
     """A robot as the network backend sees it: odometry and sonar, no true pose, no map."""
 
