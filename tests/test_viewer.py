@@ -355,6 +355,13 @@ ROBOT_XY = (
 )
 
 
+def _wait_until(condition, what: str, timeout: float = 15.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, what
+        time.sleep(0.05)
+
+
 def test_demo_in_a_real_browser(tmp_path: Path) -> None:
     sync_api = pytest.importorskip("playwright.sync_api")
     views: list[View] = []
@@ -417,6 +424,17 @@ def test_demo_in_a_real_browser(tmp_path: Path) -> None:
                     assert child in panel, f"gotopoint's child {child} in the hierarchy panel"
                     assert states[child] in {"CHECKING", "READY", "ACTIVE"}
                 assert list(states.values()).count("ACTIVE") >= 3
+                # Pause holds the virtual clock; Step runs it 0.1 s; unticking Pause resumes.
+                page.get_by_role("checkbox").first.click()
+                _wait_until(lambda: view.pacer.paused, "the Pause box pauses the run")
+                time.sleep(0.3)
+                held = view.runtime.now
+                time.sleep(0.5)
+                assert view.runtime.now == held, "paused: the virtual clock holds"
+                page.get_by_role("button", name="Step 0.1 s").click()
+                _wait_until(lambda: view.runtime.now >= held + 0.1, "Step advances the clock")
+                page.get_by_role("checkbox").first.click()
+                _wait_until(lambda: not view.pacer.paused, "unticking Pause resumes")
                 out = tmp_path / "viewer.png"
                 page.screenshot(path=str(out))
                 assert out.stat().st_size > 10_000
