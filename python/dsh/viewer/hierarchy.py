@@ -60,8 +60,6 @@ def _fmt(value: Any) -> str:
         return f"{value:.2f}"
     if isinstance(value, list | tuple):
         return "[" + ", ".join(_fmt(v) for v in value) + "]"
-    if callable(value):
-        return "f()"
     return str(value)
 
 
