@@ -335,7 +335,7 @@ def test_the_simulated_camera_pans_with_the_pantilt_unit(side: _core.Servers) ->
 def test_a_schema_program_runs_on_the_servers_by_configuration(side: _core.Servers) -> None:
     """examples/followwall.py, unchanged, driving the robot behind dsh serve."""
     example = Path(__file__).resolve().parent.parent / "examples" / "followwall.py"
-    x0, y0, _ = side.pose()
+    x0, y0, th0 = side.pose()
     result = subprocess.run(
         [sys.executable, str(example), "--robot", _spec(side), "--duration", "3"],
         capture_output=True,
@@ -344,8 +344,11 @@ def test_a_schema_program_runs_on_the_servers_by_configuration(side: _core.Serve
     )
     assert result.returncode == 0, result.stderr
     assert "followed walls for" in result.stdout
-    x, y, _ = side.pose()
-    assert math.hypot(x - x0, y - y0) > 0.1, "the behaviour drove the served robot"
+    x, y, th = side.pose()
+    # Depending on which corridor wall its sonar finds closest, followwall either drives off
+    # along it or first turns round on the spot to put it on its left: either moves the robot.
+    turned = abs(math.atan2(math.sin(th - th0), math.cos(th - th0)))
+    assert math.hypot(x - x0, y - y0) > 0.1 or turned > 0.5, "the behaviour drove the robot"
 
 
 def _pump(read, write) -> None:
