@@ -15,7 +15,7 @@ help:
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
-	$(PIP) install --quiet "maturin>=1.9.4,<2" "numpy>=2" "pytest>=8" "pytest-timeout>=2" "ruff>=0.6" "viser>=1.1" "playwright>=1.40"
+	$(PIP) install --quiet "maturin>=1.9.4,<2" "numpy>=2" "pytest>=8" "pytest-timeout>=2" "ruff>=0.6" "mypy>=1.10" "viser>=1.1" "playwright>=1.40"
 	touch $(STAMP)
 
 .PHONY: venv  ## Create the local virtual environment with the build and test tools
@@ -41,12 +41,13 @@ test-python: build
 .PHONY: test  ## Run every test: Rust crates, then Python
 test: test-rust test-python
 
-.PHONY: lint  ## cargo fmt --check, clippy with warnings as errors, ruff
+.PHONY: lint  ## cargo fmt --check, clippy with warnings as errors, ruff, mypy
 lint: $(STAMP)
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	$(VENV)/bin/ruff check python tests examples
 	$(VENV)/bin/ruff format --check python tests examples
+	$(VENV)/bin/mypy python/dsh
 
 .PHONY: format  ## Format Rust and Python sources in place
 format: $(STAMP)

@@ -15,7 +15,7 @@ from collections.abc import Callable
 from typing import TextIO
 
 import dsh
-from dsh.behaviors import GridPlanner, navigate_schemas
+from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.robot import Robot, SimRobot
 
 DEFAULT_GOAL = "Lab bench"
@@ -128,13 +128,14 @@ def run_demo(
             rt.add(schema)
         odometer = rt.add(Odometer(robot))
         navigate = rt["navigate"]
+        assert isinstance(navigate, Navigate)
         rt.start("odometer")
         rt.start("navigate", goal=list(target))
         if on_start is not None:
             on_start(rt, robot)
         deadline = limit
         while True:
-            while rt.now < deadline and getattr(navigate, "result", "running") == "running":
+            while rt.now < deadline and navigate.result == "running":
                 rt.run(min(progress_every, deadline - rt.now), until=pace)
                 if out is not None:
                     x, y, _ = robot.odometry()
@@ -145,7 +146,7 @@ def run_demo(
                         file=out,
                         flush=True,
                     )
-            result = getattr(navigate, "result", "running")
+            result = navigate.result
             arbitrations = collections.Counter(
                 e["level"] for e in rt.trace() if e["type"] == "arbitration"
             )

@@ -39,7 +39,7 @@ class Panels:
         server: viser.ViserServer,
         controls: Controls,
         *,
-        set_goal: Callable[[str, int], None],
+        set_goal: Callable[[str, int | None], None],
     ) -> None:
         gui = server.gui
         self._sent: dict[str, Any] = {}
@@ -77,7 +77,7 @@ class Panels:
             self.timeline_panel = gui.add_html("")
 
     def _step(self, controls: Controls) -> None:
-        self.pause.value = True
+        self.pause.value = True  # type: ignore[misc]  # viser's handles do have a setter
         controls.step()
 
     def _set(self, key: str, handle: Any, attr: str, value: Any) -> None:

@@ -78,7 +78,7 @@ class Reader:
                 snap.camera = robot.camera()
             true_pose = getattr(robot, "true_pose", None)
             if callable(true_pose):
-                snap.true_pose = tuple(true_pose())  # type: ignore[assignment]
+                snap.true_pose = tuple(true_pose())
             inner = getattr(robot, "robot", None)
             world = getattr(robot, "world", None)
             if world is not None and inner is not None:
@@ -105,8 +105,9 @@ def _plain(value: Any) -> Any:
 
 
 def _point(value: object) -> tuple[float, float] | None:
+    if not isinstance(value, list | tuple) or len(value) != 2:
+        return None
     try:
-        x, y = value  # type: ignore[misc]
-        return (float(x), float(y))
+        return (float(value[0]), float(value[1]))
     except (TypeError, ValueError):
         return None
