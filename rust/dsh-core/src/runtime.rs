@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::atomic::Ordering;
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -251,9 +252,17 @@ impl Runtime {
                 }
                 self.shared.set_virtual_now(&mut w, t);
                 w.slots[id].granted = true;
-                w.slots[id].unparker.unpark();
+                w.wakeups.push(id); // unparked once the lock is released
+                self.shared.grants.fetch_add(1, Ordering::Release);
                 (t, id)
             };
+            let before = self.shared.turns_finished.load(Ordering::Acquire);
+            let spin_until = std::time::Instant::now() + Duration::from_micros(200);
+            while self.shared.turns_finished.load(Ordering::Acquire) == before
+                && std::time::Instant::now() < spin_until
+            {
+                std::thread::yield_now();
+            }
             loop {
                 let w = self.shared.lock();
                 if w.stopping {

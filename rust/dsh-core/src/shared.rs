@@ -41,6 +41,12 @@ pub(crate) struct Shared {
     pub host: Arc<dyn Host>,
     pub errors: Mutex<Vec<ErrorReport>>,
     pub master: Mutex<Option<Unparker>>,
+    /// Virtual clock: turns handed back to the time master, so it can spin on a counter for a
+    /// short while instead of sleeping (waking a halted vCPU costs ~20 us on these machines).
+    pub turns_finished: AtomicU64,
+    /// Virtual clock: turns granted so far; a worker that just finished spins on it briefly,
+    /// which keeps its vCPU awake for the next worker.
+    pub grants: AtomicU64,
 }
 
 impl Shared {
@@ -54,6 +60,8 @@ impl Shared {
             host,
             errors: Mutex::new(Vec::new()),
             master: Mutex::new(None),
+            turns_finished: AtomicU64::new(0),
+            grants: AtomicU64::new(0),
         }
     }
 

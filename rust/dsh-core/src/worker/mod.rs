@@ -6,6 +6,7 @@
 
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
+use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
 use crossbeam_utils::sync::Parker;
@@ -86,6 +87,9 @@ struct Worker {
 enum Wait {
     Forever,
     For(Duration),
+    /// Virtual clock, right after a turn: yield the CPU in a loop for a short while (until
+    /// the master's next grant) before parking, so the next worker finds this vCPU awake.
+    Spin(Duration),
 }
 
 /// What the competition step decided for this turn.
@@ -117,9 +121,16 @@ impl Worker {
     fn block(&mut self, wait: Wait) -> Duration {
         // Capture the parker as `&mut` (Send); `Parker` is not Sync, so `&Parker` would not be.
         let parker: &mut Parker = &mut self.parker;
+        let grants = &self.shared.grants;
         let mut park = move || match wait {
             Wait::Forever => parker.park(),
             Wait::For(d) => parker.park_timeout(d),
+            Wait::Spin(d) => {
+                let (g0, until) = (grants.load(Ordering::Acquire), Instant::now() + d);
+                while grants.load(Ordering::Acquire) == g0 && Instant::now() < until {
+                    std::thread::yield_now();
+                }
+            }
         };
         let shared = &self.shared;
         shared.block(self.hosted, &mut park)
@@ -128,6 +139,7 @@ impl Worker {
     /// Blocks until this schema's next turn; `None` when the runtime stops.
     fn wait_turn(&mut self) -> Option<(Time, Duration)> {
         let mut gil_wait = Duration::ZERO;
+        let mut spun = false;
         loop {
             let wait = {
                 let w = self.shared.lock();
@@ -137,6 +149,10 @@ impl Worker {
                 let s = &w.slots[self.id];
                 match self.shared.clock {
                     ClockKind::Virtual if s.granted => return Some((w.now, gil_wait)),
+                    ClockKind::Virtual if !spun => {
+                        spun = true;
+                        Wait::Spin(Duration::from_micros(100))
+                    }
                     ClockKind::Virtual => Wait::Forever,
                     ClockKind::Wall => match s.due {
                         None => Wait::Forever,
@@ -171,6 +187,9 @@ impl Worker {
         if w.slots[self.id].granted {
             w.slots[self.id].granted = false;
             drop(w);
+            self.shared
+                .turns_finished
+                .fetch_add(1, std::sync::atomic::Ordering::Release);
             if let Some(master) = &*self.shared.master.lock().unwrap_or_else(|p| p.into_inner()) {
                 master.unpark();
             }
