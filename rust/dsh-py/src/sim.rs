@@ -1,50 +1,23 @@
 //! Bindings for the simulator (`dsh.sim`): a world over an ARIA map or the built-in office, its
 //! robots, their commands and sensors (numpy arrays), and the simulator benchmark.
-use std::f64::consts::FRAC_PI_2;
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
 
-use dsh_sim::bench::{BenchOptions, BenchReport};
 use dsh_sim::{
-    CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, OdometryConfig,
-    OdometryErrorMode, Pose, RobotId, RobotModel, SimError, SonarConfig, SonarCursor, SonarMode,
-    SonarTiming, Vec2, World, WorldConfig,
+    CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, Pose, RobotId, SimError,
+    SonarCursor, Vec2, World, WorldConfig,
 };
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
-use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-fn sim_err(e: SimError) -> PyErr {
-    match e {
-        SimError::NoSuchRobot { .. } => PyIndexError::new_err(e.to_string()),
-        SimError::BadValue { .. } => PyValueError::new_err(e.to_string()),
-    }
-}
+mod bench;
+mod config;
 
-fn map_err(e: MapError) -> PyErr {
-    match &e {
-        MapError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-            PyFileNotFoundError::new_err(e.to_string())
-        }
-        MapError::Io { .. } => PyOSError::new_err(e.to_string()),
-        _ => PyValueError::new_err(e.to_string()),
-    }
-}
-
-fn value_err(what: &str, value: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(format!("invalid {what}: {value}"))
-}
-
-fn model_named(name: &str) -> PyResult<RobotModel> {
-    RobotModel::by_name(name).ok_or_else(|| {
-        value_err(
-            "robot model",
-            format!("{name:?} (choose p2dx, p3dx or p3at)"),
-        )
-    })
-}
+use config::{
+    map_err, model_named, odometry_config, sim_err, sonar_config, sonar_mode_of, value_err,
+};
 
 fn pose_tuple(p: Pose) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
@@ -83,91 +56,6 @@ impl PySimWorld {
     ) -> PyResult<T> {
         self.with(|s| s.world.robot_mut(RobotId(robot)).and_then(f))
     }
-}
-
-fn sonar_mode_of(
-    mode: &str,
-    cone_rays: usize,
-    cone_fov: f64,
-    specular_incidence: f64,
-) -> PyResult<SonarMode> {
-    match mode {
-        "single" => Ok(SonarMode::Single),
-        "cone" if (1..=1000).contains(&cone_rays) && cone_fov.is_finite() && cone_fov >= 0.0 => {
-            Ok(SonarMode::Cone {
-                rays: cone_rays,
-                fov: cone_fov,
-            })
-        }
-        "cone" => Err(value_err(
-            "sonar cone (rays 1..1000, fov >= 0)",
-            format!("{cone_rays} rays, {cone_fov} rad"),
-        )),
-        "specular"
-            if specular_incidence.is_finite()
-                && (0.0..=FRAC_PI_2).contains(&specular_incidence) =>
-        {
-            Ok(SonarMode::Specular {
-                max_incidence: specular_incidence,
-            })
-        }
-        "specular" => Err(value_err(
-            "specular incidence (0..pi/2 rad)",
-            specular_incidence,
-        )),
-        other => Err(value_err(
-            "sonar mode (\"single\", \"cone\" or \"specular\")",
-            format!("{other:?}"),
-        )),
-    }
-}
-
-fn sonar_config(mode: SonarMode, timing: &str, noise: f64) -> PyResult<SonarConfig> {
-    let timing = match timing {
-        "firmware" => SonarTiming::Firmware { cycle: 0.04 },
-        "every_step" => SonarTiming::EveryStep,
-        other => {
-            return Err(value_err(
-                "sonar timing (\"firmware\" or \"every_step\")",
-                format!("{other:?}"),
-            ));
-        }
-    };
-    if !(noise.is_finite() && noise >= 0.0) {
-        return Err(value_err("sonar noise", noise));
-    }
-    Ok(SonarConfig {
-        mode,
-        timing,
-        noise,
-    })
-}
-
-fn odometry_config(mode: &str, trans_error: f64, rot_error: f64) -> PyResult<OdometryConfig> {
-    let mode = match mode {
-        "none" => OdometryErrorMode::None,
-        "random_init" => OdometryErrorMode::RandomInit,
-        "each_update" => OdometryErrorMode::RandomEachUpdate,
-        other => {
-            return Err(value_err(
-                "odometry error mode (\"none\", \"random_init\" or \"each_update\")",
-                format!("{other:?}"),
-            ));
-        }
-    };
-    for (what, v) in [
-        ("translational odometry error", trans_error),
-        ("rotational odometry error", rot_error),
-    ] {
-        if !(v.is_finite() && (0.0..1.0).contains(&v)) {
-            return Err(value_err(what, v));
-        }
-    }
-    Ok(OdometryConfig {
-        mode,
-        trans_error,
-        rot_error,
-    })
 }
 
 #[pymethods]
@@ -596,93 +484,8 @@ impl PySimWorld {
     }
 }
 
-fn report_dict<'py>(py: Python<'py>, report: &BenchReport) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    let rays: Vec<Bound<'py, PyDict>> = report
-        .rays
-        .iter()
-        .map(|r| {
-            let e = PyDict::new(py);
-            e.set_item("world", &r.world)?;
-            e.set_item("segments", r.segments)?;
-            e.set_item("rays_per_s", r.rays_per_s)?;
-            e.set_item("brute_rays_per_s", r.brute_rays_per_s)?;
-            e.set_item("parry_bvh_rays_per_s", r.parry_bvh_rays_per_s)?;
-            e.set_item("mismatches", r.mismatches)?;
-            Ok(e)
-        })
-        .collect::<PyResult<_>>()?;
-    let steps: Vec<Bound<'py, PyDict>> = report
-        .steps
-        .iter()
-        .map(|s| {
-            let e = PyDict::new(py);
-            e.set_item("robots", s.robots)?;
-            e.set_item("dt", s.dt)?;
-            e.set_item("robot_steps_per_s", s.robot_steps_per_s)?;
-            e.set_item("real_time_factor", s.real_time_factor)?;
-            e.set_item("brute_real_time_factor", s.brute_real_time_factor)?;
-            Ok(e)
-        })
-        .collect::<PyResult<_>>()?;
-    let cameras: Vec<Bound<'py, PyDict>> = report
-        .cameras
-        .iter()
-        .map(|c| {
-            let e = PyDict::new(py);
-            e.set_item("world", &c.world)?;
-            e.set_item("width", c.width)?;
-            e.set_item("height", c.height)?;
-            e.set_item("frames_per_s", c.frames_per_s)?;
-            e.set_item("brute_frames_per_s", c.brute_frames_per_s)?;
-            Ok(e)
-        })
-        .collect::<PyResult<_>>()?;
-    d.set_item("rays", rays)?;
-    d.set_item("steps", steps)?;
-    d.set_item("cameras", cameras)?;
-    d.set_item("text", report.to_string())?;
-    Ok(d)
-}
-
-/// Runs the simulator benchmark (GIL released) and returns its figures as a dict with "rays",
-/// "steps", "cameras" (lists of dicts) and "text" (the printed table). ``budget`` is the
-/// wall-clock seconds per fast-path measurement.
-#[pyfunction]
-#[pyo3(signature = (map=None, *, budget=1.0, robot_counts=vec![1, 100, 1000], step_lengths=vec![0.01, 0.1]))]
-fn sim_bench<'py>(
-    py: Python<'py>,
-    map: Option<PathBuf>,
-    budget: f64,
-    robot_counts: Vec<usize>,
-    step_lengths: Vec<f64>,
-) -> PyResult<Bound<'py, PyDict>> {
-    if !(budget.is_finite() && budget > 0.0 && budget <= 600.0) {
-        return Err(value_err("budget (0 < budget <= 600 s)", budget));
-    }
-    if let Some(n) = robot_counts.iter().find(|n| **n == 0 || **n > 100_000) {
-        return Err(value_err("robot count (1..100000)", n));
-    }
-    if let Some(dt) = step_lengths
-        .iter()
-        .find(|dt| !(dt.is_finite() && **dt > 0.0 && **dt <= 10.0))
-    {
-        return Err(value_err("step length (0 < dt <= 10 s)", dt));
-    }
-    let options = BenchOptions {
-        map,
-        budget,
-        robot_counts,
-        step_lengths,
-    };
-    let report = py
-        .detach(|| dsh_sim::bench::run(&options))
-        .map_err(map_err)?;
-    report_dict(py, &report)
-}
-
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimWorld>()?;
-    m.add_function(wrap_pyfunction!(sim_bench, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::sim_bench, m)?)?;
     Ok(())
 }
