@@ -157,4 +157,6 @@ def run(argv: list[str]) -> int:
             f"{theirs * 1e6:.0f}",
             f"{theirs / ours:.2f}x",
         )
+    # The same work on one thread at a time: what the wall clock adds is thread wake-ups.
+    row("  gotopoint's cycle under the virtual clock", f"{cycle['gotopoint'] * 1e6:.0f}")
     return 0
