@@ -88,10 +88,12 @@ class SimRobot(Robot):
     """A robot of the in-process simulator (``dsh.sim``), stepped with the runtime's clock.
 
     Its odometry starts at the robot's true start pose, so the odometry frame is the map's
-    frame until odometry error accumulates.
+    frame until odometry error accumulates. The world advances every ``step_period`` seconds
+    of runtime time (in fixed 10 ms simulator steps): 0.1 s by default, MobileSim's cycle and
+    the period of the robot schemas, so each control iteration sees a world that moved on.
     """
 
-    def __init__(self, robot: sim.Robot, *, step_period: float = 0.05) -> None:
+    def __init__(self, robot: sim.Robot, *, step_period: float = 0.1) -> None:
         self.robot = robot
         self.world = robot.world
         self.step_period = step_period
