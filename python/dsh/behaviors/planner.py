@@ -15,6 +15,10 @@ import numpy as np
 import numpy.typing as npt
 
 SQRT2 = math.sqrt(2.0)
+# Weighted A*: the heuristic counts a little more than the cost so far, which expands far fewer
+# cells on open floors; the route is pruned to straight lines afterwards, which removes most of
+# the (bounded, at most 30%) detour this allows.
+GREED = 1.3
 
 
 class GridPlanner:
@@ -131,44 +135,51 @@ def _astar(
     blocked: npt.NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
 ) -> list[tuple[int, int]] | None:
     rows, cols = blocked.shape
+    # Cells as flat indices into a padded grid whose border is blocked: neighbours need no
+    # bounds checks, and a Python list indexes much faster than a numpy array.
+    padded = np.ones((rows + 2, cols + 2), dtype=bool)
+    padded[1:-1, 1:-1] = blocked
+    wall = padded.ravel().tolist()
+    width = cols + 2
     steps = [
-        (-1, 0, 1.0),
-        (1, 0, 1.0),
-        (0, -1, 1.0),
-        (0, 1, 1.0),
-        (-1, -1, SQRT2),
-        (-1, 1, SQRT2),
-        (1, -1, SQRT2),
-        (1, 1, SQRT2),
+        (-width, 1.0, 0, 0),
+        (width, 1.0, 0, 0),
+        (-1, 1.0, 0, 0),
+        (1, 1.0, 0, 0),
+        # Diagonals also name the two side cells that must be free (no corner cutting).
+        (-width - 1, SQRT2, -width, -1),
+        (-width + 1, SQRT2, -width, 1),
+        (width - 1, SQRT2, width, -1),
+        (width + 1, SQRT2, width, 1),
     ]
+    gr, gc = goal
 
-    def h(c: tuple[int, int]) -> float:
-        dr, dc = abs(c[0] - goal[0]), abs(c[1] - goal[1])
+    def h(i: int) -> float:
+        dr, dc = abs(i // width - 1 - gr), abs(i % width - 1 - gc)
         return (dr + dc) + (SQRT2 - 2.0) * min(dr, dc)
 
-    best = {start: 0.0}
-    came: dict[tuple[int, int], tuple[int, int]] = {}
-    frontier = [(h(start), 0.0, start)]
+    s = (start[0] + 1) * width + start[1] + 1
+    g = (gr + 1) * width + gc + 1
+    best = {s: 0.0}
+    came: dict[int, int] = {}
+    frontier = [(h(s), 0.0, s)]
     while frontier:
         _, cost, cell = heapq.heappop(frontier)
-        if cell == goal:
+        if cell == g:
             path = [cell]
             while path[-1] in came:
                 path.append(came[path[-1]])
-            return path[::-1]
+            return [(i // width - 1, i % width - 1) for i in reversed(path)]
         if cost > best.get(cell, math.inf):
             continue
-        r, c = cell
-        for dr, dc, w in steps:
-            n = (r + dr, c + dc)
-            if not (0 <= n[0] < rows and 0 <= n[1] < cols) or blocked[n]:
+        for step, w, side_a, side_b in steps:
+            n = cell + step
+            if wall[n] or (side_a and (wall[cell + side_a] or wall[cell + side_b])):
                 continue
-            if dr and dc and (blocked[r + dr, c] or blocked[r, c + dc]):
-                continue  # no corner cutting
             new = cost + w
             if new < best.get(n, math.inf):
                 best[n], came[n] = new, cell
-                heapq.heappush(frontier, (new + h(n), new, n))
+                heapq.heappush(frontier, (new + GREED * h(n), new, n))
     return None
 
 

@@ -142,8 +142,11 @@ def run(argv: list[str]) -> int:
     header("virtual clock on the in-process simulator (target > 200x)", "result")
     cycle = {}
     for kind in ("gotopoint", "navigate"):
-        speed, cycle[kind], result = virtual_speed(kind, 300.0)
-        row(f"{kind}: simulated seconds per wall second", f"{speed:.0f}x", result)
+        # Three runs, the median: thread hand-offs on an idle VM vary run to run.
+        runs = sorted((virtual_speed(kind, 300.0) for _ in range(3)), key=lambda r: r[0])
+        speed, cycle[kind], result = runs[1]
+        spread = f"{runs[0][0]:.0f}-{runs[2][0]:.0f}x"
+        row(f"{kind}: simulated s per wall s, median of 3", f"{speed:.0f}x", result, spread)
     header("gotopoint at 10 Hz, wall clock: CPU per control cycle (us)", "py_trees")
     ours = dsh_cpu_per_cycle(args.seconds)
     theirs = py_trees_cpu_per_cycle(args.seconds)
