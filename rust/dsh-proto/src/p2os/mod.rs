@@ -18,7 +18,7 @@ pub use laser::{LaserFormat, LaserPacket, LaserReading, MAX_LASER_READINGS_PER_P
 pub use server::{ServerPacket, SyncReply};
 pub use sip::{
     FLAG_MOTORS, FLAG_SONAR, STALL_LEFT, STALL_RIGHT, Sip, SipTail, front_bumper_bit,
-    rear_bumper_bit,
+    position_delta, rear_bumper_bit, signed_position,
 };
 pub use wire::DecodeError;
 

@@ -168,3 +168,37 @@ impl Sip {
         Ok(sip)
     }
 }
+
+/// The change of a SIP position counter (15 bits, wrapping) from `old` to `new`, as ARIA
+/// unwraps it: a jump of more than half the range is a wrap-around.
+pub fn position_delta(new: u16, old: u16) -> i32 {
+    let d = i32::from(new) - i32::from(old);
+    if d > 0x4000 {
+        d - 0x8000
+    } else if d < -0x4000 {
+        d + 0x8000
+    } else {
+        d
+    }
+}
+
+/// A first SIP position counter read as a signed 15-bit value.
+pub fn signed_position(v: u16) -> i32 {
+    if v > 0x4000 {
+        i32::from(v) - 0x8000
+    } else {
+        i32::from(v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn position_counters_unwrap_across_the_15_bit_wrap() {
+        assert_eq!(super::position_delta(5, 0x7ffe), 7);
+        assert_eq!(super::position_delta(0x7ffe, 5), -7);
+        assert_eq!(super::position_delta(300, 100), 200);
+        assert_eq!(super::signed_position(0x7fff), -1);
+        assert_eq!(super::signed_position(12), 12);
+    }
+}

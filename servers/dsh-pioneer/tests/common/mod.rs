@@ -204,25 +204,10 @@ impl Odometer {
     }
 
     pub fn update(&mut self, sip: &Sip) {
-        let delta = |new: u16, old: u16| {
-            let d = i32::from(new) - i32::from(old);
-            if d > 0x4000 {
-                d - 0x8000
-            } else if d < -0x4000 {
-                d + 0x8000
-            } else {
-                d
-            }
-        };
+        let delta = dsh_proto::p2os::position_delta;
         match self.last {
             None => {
-                let signed = |v: u16| {
-                    if v > 0x4000 {
-                        i32::from(v) - 0x8000
-                    } else {
-                        i32::from(v)
-                    }
-                };
+                let signed = dsh_proto::p2os::signed_position;
                 self.x_mm = f64::from(signed(sip.x)) * self.dist_conv;
                 self.y_mm = f64::from(signed(sip.y)) * self.dist_conv;
             }

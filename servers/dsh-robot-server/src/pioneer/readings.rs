@@ -72,25 +72,6 @@ pub(crate) struct Readings {
 /// The otos messages of one SIP or laser packet, with the stream each belongs to.
 pub(crate) type Out = Vec<(dsh_proto::jde::Stream, Message)>;
 
-fn unwrap_delta(new: u16, old: u16) -> i32 {
-    let d = i32::from(new) - i32::from(old);
-    if d > 0x4000 {
-        d - 0x8000
-    } else if d < -0x4000 {
-        d + 0x8000
-    } else {
-        d
-    }
-}
-
-fn signed_counter(v: u16) -> i32 {
-    if v > 0x4000 {
-        i32::from(v) - 0x8000
-    } else {
-        i32::from(v)
-    }
-}
-
 impl Readings {
     pub(crate) fn new(conv: Conversions, start: Instant) -> Self {
         Self {
@@ -108,12 +89,12 @@ impl Readings {
         use dsh_proto::jde::Stream::*;
         match self.last_counters {
             None => {
-                self.x_mm = f64::from(signed_counter(sip.x)) * self.conv.dist;
-                self.y_mm = f64::from(signed_counter(sip.y)) * self.conv.dist;
+                self.x_mm = f64::from(dsh_proto::p2os::signed_position(sip.x)) * self.conv.dist;
+                self.y_mm = f64::from(dsh_proto::p2os::signed_position(sip.y)) * self.conv.dist;
             }
             Some((x, y)) => {
-                self.x_mm += f64::from(unwrap_delta(sip.x, x)) * self.conv.dist;
-                self.y_mm += f64::from(unwrap_delta(sip.y, y)) * self.conv.dist;
+                self.x_mm += f64::from(dsh_proto::p2os::position_delta(sip.x, x)) * self.conv.dist;
+                self.y_mm += f64::from(dsh_proto::p2os::position_delta(sip.y, y)) * self.conv.dist;
             }
         }
         self.last_counters = Some((sip.x, sip.y));
