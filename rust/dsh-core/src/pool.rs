@@ -385,6 +385,23 @@ impl World {
         self.slots[id].active_child = None;
     }
 
+    /// The state an awake child that is not ACTIVE has by its region: READY or CHECKING.
+    fn waiting_state(&self, id: usize) -> State {
+        if self.slots[id].wants && !self.slots[id].faulted {
+            State::Ready
+        } else {
+            State::Checking
+        }
+    }
+
+    /// Sets `id` to READY or CHECKING by its last region value, unless it is ACTIVE.
+    pub fn settle(&mut self, tr: &Mutex<Trace>, id: usize) {
+        if self.slots[id].state != State::Active {
+            let to = self.waiting_state(id);
+            self.set_state(tr, id, to, None);
+        }
+    }
+
     /// Takes `id` out of ACTIVE but keeps it awake: its subtree is released.
     pub fn demote(
         &mut self,
@@ -401,11 +418,7 @@ impl World {
         {
             self.slots[p].active_child = None;
         }
-        let to = if self.slots[id].wants && !self.slots[id].faulted {
-            State::Ready
-        } else {
-            State::Checking
-        };
+        let to = self.waiting_state(id);
         self.set_state(tr, id, to, by);
         self.release_children(tr, id, garbage);
         self.slots[id].pending_activate = false;

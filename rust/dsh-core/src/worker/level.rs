@@ -101,21 +101,9 @@ impl Worker {
             }
         };
         if conflicts || matches!(step, Step::Done) {
-            self.settle_state(w);
+            w.settle(&self.shared.trace, self.id);
         }
         step
-    }
-
-    /// READY or CHECKING by its region, unless it is the level's ACTIVE child.
-    fn settle_state(&self, w: &mut World) {
-        if w.slots[self.id].state != State::Active {
-            let to = if w.slots[self.id].wants {
-                State::Ready
-            } else {
-                State::Checking
-            };
-            w.set_state(&self.shared.trace, self.id, to, None);
-        }
     }
 
     /// Evaluates the region of every other child of level `p` on this thread, now.
@@ -153,10 +141,7 @@ impl Worker {
                     if same_parent(&w, id, Some(p)) && !w.slots[id].faulted {
                         w.slots[id].wants = wants;
                         w.slots[id].evaluated = true;
-                        if w.slots[id].state != State::Active {
-                            let to = if wants { State::Ready } else { State::Checking };
-                            w.set_state(&self.shared.trace, id, to, None);
-                        }
+                        w.settle(&self.shared.trace, id);
                     }
                 }
                 Err((e, callback)) => {
@@ -275,14 +260,7 @@ impl Worker {
         };
         let decider_id = (&*decided_by != "default").then_some(decider);
         w.set_active(tr, parent, winner, decider_id, &mut garbage);
-        if w.slots[self.id].state != State::Active {
-            let to = if w.slots[self.id].wants {
-                State::Ready
-            } else {
-                State::Checking
-            };
-            w.set_state(tr, self.id, to, None);
-        }
+        w.settle(tr, self.id);
         let names = |ids: &[usize]| {
             ids.iter()
                 .map(|&i| w.slots[i].name.clone())
