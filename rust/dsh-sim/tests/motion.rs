@@ -114,16 +114,7 @@ fn bumper_segments_are_attributed_by_contact_direction() {
 
 #[test]
 fn robots_block_each_other_and_both_feel_the_bump() {
-    let mut world = World::new(common::wall_at(30.0), common::exact());
-    let a = world
-        .add_robot(RobotModel::p2dx_saphira(), Pose::new(0.0, 0.0, 0.0))
-        .unwrap();
-    let b = world
-        .add_robot(
-            RobotModel::p2dx_saphira(),
-            Pose::new(1.0, 0.0, std::f64::consts::PI),
-        )
-        .unwrap();
+    let (mut world, a, b) = common::facing_pair(1.0);
     world.set_velocity(a, 0.5, 0.0).unwrap();
     world.step_n(300);
     let (ra, rb) = (world.robot(a).unwrap(), world.robot(b).unwrap());

@@ -134,16 +134,7 @@ fn firmware_timing_delivers_two_fresh_readings_per_40_ms() {
 
 #[test]
 fn robots_see_each_other_with_ray_sonar_and_laser() {
-    let mut world = World::new(common::wall_at(30.0), common::exact());
-    let a = world
-        .add_robot(RobotModel::p2dx_saphira(), Pose::new(0.0, 0.0, 0.0))
-        .unwrap();
-    let b = world
-        .add_robot(
-            RobotModel::p2dx_saphira(),
-            Pose::new(1.2, 0.0, std::f64::consts::PI),
-        )
-        .unwrap();
+    let (mut world, a, b) = common::facing_pair(1.2);
     world.step();
     // B's front face is at x = 1.2 - 0.22.
     let hit = world

@@ -2,7 +2,8 @@
 #![allow(dead_code)]
 
 use dsh_sim::{
-    Map, OdometryConfig, OdometryErrorMode, SonarConfig, SonarTiming, WorldConfig, parse_map,
+    Map, OdometryConfig, OdometryErrorMode, Pose, RobotId, RobotModel, SonarConfig, SonarTiming,
+    World, WorldConfig, parse_map,
 };
 
 /// A map with one long wall along x = `x` metres (from y = -10 to 10).
@@ -25,4 +26,20 @@ pub fn exact() -> WorldConfig {
         },
         ..Default::default()
     }
+}
+
+/// An exact world (a far wall at x = 30 m) with two P2-DX facing each other on the x axis:
+/// the first at the origin looking +x, the second `gap` metres away looking back.
+pub fn facing_pair(gap: f64) -> (World, RobotId, RobotId) {
+    let mut world = World::new(wall_at(30.0), exact());
+    let a = world
+        .add_robot(RobotModel::p2dx_saphira(), Pose::new(0.0, 0.0, 0.0))
+        .unwrap();
+    let b = world
+        .add_robot(
+            RobotModel::p2dx_saphira(),
+            Pose::new(gap, 0.0, std::f64::consts::PI),
+        )
+        .unwrap();
+    (world, a, b)
 }
