@@ -15,7 +15,7 @@ use crate::runtime::Runtime;
 use crate::schema::{CallbackResult, Schema};
 use crate::shared::ClockKind;
 use crate::state::{Kind, State};
-use crate::{Error, WakeOptions};
+use crate::{Error, Placement, WakeOptions};
 
 /// How long the waker idles between rounds, so the sleeper is really parked (not spinning).
 const IDLE: Duration = Duration::from_micros(500);
@@ -132,14 +132,14 @@ pub fn wake_latency(rounds: usize) -> Result<Vec<Duration>, Error> {
         Kind::Perceptual,
         Duration::from_secs(60),
         Arc::new(probe),
-        false,
+        Placement::default(),
     )?;
     rt.add(
         "waker",
         Kind::Motor,
         IDLE,
         Arc::new(Waker { woken_at }),
-        false,
+        Placement::default(),
     )?;
     rt.start("waker", vec![])?;
     let deadline = Instant::now() + Duration::from_secs(30);

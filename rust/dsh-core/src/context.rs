@@ -1,11 +1,11 @@
 //! The handle a schema's callbacks act through: wake, release, modulate, publish, read.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
+use std::sync::{Arc, Weak};
 use std::time::Duration;
 
 use crate::error::{Error, Result};
-use crate::pool::{Garbage, WakeOptions, World};
+use crate::pool::{WakeOptions, World};
 use crate::shared::Shared;
 use crate::state::State;
 use crate::time::Time;
@@ -18,15 +18,34 @@ pub struct Context {
     pub(crate) id: usize,
 }
 
+/// A context that does not keep its runtime alive: what a host object (a Python schema's
+/// handle) holds, so that the runtime, which holds that object, is not kept alive in a cycle.
+#[derive(Clone)]
+pub struct WeakContext {
+    shared: Weak<Shared>,
+    id: usize,
+}
+
+impl WeakContext {
+    /// The context, while its runtime exists.
+    pub fn upgrade(&self) -> Option<Context> {
+        Some(Context {
+            shared: self.shared.upgrade()?,
+            id: self.id,
+        })
+    }
+}
+
 impl Context {
-    fn with<R>(&self, f: impl FnOnce(&mut World, &mut Garbage) -> R) -> R {
-        let mut garbage = Garbage::new();
-        let out = {
-            let mut w = self.shared.lock();
-            f(&mut w, &mut garbage)
-        };
-        drop(garbage);
-        out
+    fn with<R>(&self, f: impl FnOnce(&mut World) -> R) -> R {
+        f(&mut self.shared.lock())
+    }
+
+    pub fn downgrade(&self) -> WeakContext {
+        WeakContext {
+            shared: Arc::downgrade(&self.shared),
+            id: self.id,
+        }
     }
 
     pub fn name(&self) -> String {
@@ -57,15 +76,15 @@ impl Context {
     /// it when this schema already woke it.
     pub fn wake(&self, name: &str, opts: WakeOptions) -> Result<()> {
         let tr = &self.shared.trace;
-        self.with(|w, g| {
+        self.with(|w| {
             let target = w.id(name)?;
-            w.wake(tr, Some(self.id), target, opts, g)
+            w.wake(tr, Some(self.id), target, opts)
         })
     }
 
     pub fn release(&self, name: &str) -> Result<()> {
         let tr = &self.shared.trace;
-        self.with(|w, g| {
+        self.with(|w| {
             let target = w.id(name)?;
             let holds = w.slots[self.id].children.contains(&target);
             if !holds {
@@ -74,7 +93,7 @@ impl Context {
                     w.slots[self.id].name
                 )));
             }
-            w.release(tr, Some(self.id), target, g);
+            w.release(tr, Some(self.id), target);
             Ok(())
         })
     }
@@ -82,13 +101,13 @@ impl Context {
     /// Releases every schema this one woke.
     pub fn release_all(&self) {
         let tr = &self.shared.trace;
-        self.with(|w, g| w.release_children(tr, self.id, g));
+        self.with(|w| w.release_children(tr, self.id));
     }
 
     /// Changes the period of a child this schema woke (the period is a modulation parameter).
     pub fn set_period(&self, name: &str, period: Duration) -> Result<()> {
         let tr = &self.shared.trace;
-        self.with(|w, _| {
+        self.with(|w| {
             let target = w.id(name)?;
             if target != self.id && !w.slots[self.id].children.contains(&target) {
                 return Err(Error::NotAllowed(format!(
@@ -103,12 +122,11 @@ impl Context {
 
     /// Publishes stimuli, all stamped with the current time.
     pub fn publish(&self, stimuli: Vec<(String, Value)>) {
-        self.with(|w, g| {
+        self.with(|w| {
             let t = w.now;
-            let slot = &mut w.slots[self.id];
             for (key, value) in stimuli {
-                if let Some(old) = slot.stimuli.insert(key, (value, t)) {
-                    g.push(Box::new(old));
+                if let Some(old) = w.slots[self.id].stimuli.insert(key, (value, t)) {
+                    w.discard(old);
                 }
             }
         });

@@ -1,40 +1,43 @@
 //! The schema runtime of Dynamic Schema Hierarchies (Cañas & Matellán, 2002).
 //!
-//! Schemas are iterative, suspendable flows of execution, each on its own OS thread, parked
-//! while SLEPT. Perceptual schemas publish timestamped stimuli; motor schemas compete in
+//! Schemas are iterative, suspendable flows of execution, each with its own period, parked
+//! while SLEPT (no timer entry, no CPU). Their turns are tasks: a lane runs the due turns of
+//! many schemas back to back on one thread, and a schema that blocks gets a thread of its own. Perceptual schemas publish timestamped stimuli; motor schemas compete in
 //! levels (the children woken by one parent): each child iteration evaluates the activation
 //! region its parent gave it, and the one child whose region matches becomes ACTIVE. On
 //! overlap or absence the parent's arbitration decides, or escalates upwards. Only ACTIVE
 //! motor schemas run their body, and leaving ACTIVE releases the subtree they woke.
 //!
-//! Two clocks share one scheduler: the wall clock, and a virtual clock under which the thread
-//! calling [`Runtime::run`] grants due iterations one at a time, in order of due time then
-//! schema id, so that runs are deterministic. Every decision lands in a trace.
+//! Two clocks share one schedule: the wall clock, and a virtual clock under which the thread
+//! calling [`Runtime::run`] takes the due turns itself, one at a time, in order of due time
+//! then schema id, so that runs are deterministic. Every decision lands in a trace.
 
 pub mod bench;
 mod conflict;
 mod context;
 mod error;
+mod exec;
 mod host;
 mod pool;
 mod runtime;
+mod schedule;
 mod schema;
 mod shared;
 mod state;
 mod time;
 mod timer_slack;
 mod trace;
+mod turn;
 mod value;
-mod worker;
 
 pub use conflict::{Competition, Sibling, Situation, compete, default_rule};
-pub use context::Context;
+pub use context::{Context, WeakContext};
 pub use error::{CallbackError, Error, Result};
 pub use host::{Host, NoHost, measure_reacquire};
 pub use pool::WakeOptions;
-pub use runtime::{Runtime, SchemaInfo};
+pub use runtime::{Placement, Runtime, SchemaInfo};
 pub use schema::{CallbackResult, Conflict, Decision, Region, Schema};
-pub use shared::{ClockKind, ErrorReport};
+pub use shared::{ClockKind, ErrorReport, Executor};
 pub use state::{Kind, State};
 pub use time::{Time, period_from_secs};
 pub use trace::{Arbitration, Event, EventKind, Name, WallTiming};

@@ -2,8 +2,7 @@
 //! schedules. Everything here runs under the runtime's one lock and never calls user code.
 
 use std::any::Any;
-use std::cmp::Reverse;
-use std::collections::{BTreeMap, BinaryHeap, HashMap};
+use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -11,14 +10,15 @@ use crossbeam_utils::sync::Unparker;
 
 use crate::conflict::Sibling;
 use crate::error::{Error, Result};
+use crate::schedule::{DueQueue, Lane, Runner};
 use crate::schema::{Region, Schema};
 use crate::state::{Kind, State};
 use crate::time::Time;
 use crate::trace::{EventKind, Name, Trace};
 use crate::value::Value;
 
-/// Objects replaced under the lock; dropped after it is released, because dropping a host
-/// object (a Python callable) may run arbitrary code that calls back into the runtime.
+/// Objects let go of under the lock; dropped after it is released (see `WorldGuard`), because
+/// dropping a host object (a Python callable) may run code that calls back into the runtime.
 pub(crate) type Garbage = Vec<Box<dyn Any + Send>>;
 
 /// One schema of the pool.
@@ -26,8 +26,6 @@ pub(crate) struct Slot {
     pub name: Name,
     pub kind: Kind,
     pub schema: Arc<dyn Schema>,
-    /// Its thread runs inside the host (attached to the interpreter).
-    pub hosted: bool,
     pub period: Duration,
     pub params: BTreeMap<String, Value>,
     pub state: State,
@@ -52,14 +50,15 @@ pub(crate) struct Slot {
     pub active_child: Option<usize>,
     /// When its next turn is due; `None` while it has nothing to do.
     pub due: Option<Time>,
-    /// Virtual clock: the time master granted it the current turn.
+    /// Who takes its turns: a lane, or its own thread.
+    pub runner: Runner,
+    /// Own thread under the virtual clock: the time master granted it the current turn.
     pub granted: bool,
     pub last_start: Option<Time>,
     pub pending_activate: bool,
     pub pending_deactivate: bool,
     pub stimuli: BTreeMap<String, (Value, Time)>,
     pub iterations: u64,
-    pub unparker: Unparker,
     /// Serializes the bodies of this schema's children and the arbitration of their level.
     pub level_lock: Arc<Mutex<()>>,
 }
@@ -77,14 +76,18 @@ pub struct WakeOptions {
 pub(crate) struct World {
     pub slots: Vec<Slot>,
     pub by_name: HashMap<Name, usize>,
-    /// Virtual clock: due turns as (due time, schema id), earliest first, ties by id.
-    pub queue: BinaryHeap<Reverse<(Time, usize)>>,
+    /// Virtual clock: every due turn, lanes' and own threads' alike.
+    pub queue: DueQueue,
+    /// Wall clock: each lane's due turns (`LANE_HOSTED`, `LANE_NATIVE`).
+    pub lanes: [Lane; 2],
     pub virtual_clock: bool,
     pub stopping: bool,
     pub now: Time,
     /// Threads to unpark once the lock is released (see `WorldGuard`), so a woken thread does
     /// not run straight into the lock its waker still holds.
-    pub wakeups: Vec<usize>,
+    pub wakeups: Vec<Unparker>,
+    /// The one place that owns what was let go of under the lock (see `Garbage`).
+    pub garbage: Garbage,
 }
 
 /// Whether `id` is awake and still in the position the caller saw.
@@ -93,6 +96,11 @@ pub(crate) fn same_parent(w: &World, id: usize, parent: Option<usize>) -> bool {
 }
 
 impl World {
+    /// Keeps `object` until the lock is released, then drops it (see `Garbage`).
+    pub fn discard(&mut self, object: impl Any + Send) {
+        self.garbage.push(Box::new(object));
+    }
+
     pub fn id(&self, name: &str) -> Result<usize> {
         self.by_name
             .get(name)
@@ -117,20 +125,6 @@ impl World {
             by: self.name_of(by),
         };
         push(tr, self.now, event);
-    }
-
-    /// Makes `id` take a turn now.
-    pub fn schedule_now(&mut self, id: usize) {
-        let now = self.now;
-        self.schedule_at(id, now);
-    }
-
-    pub fn schedule_at(&mut self, id: usize, t: Time) {
-        self.slots[id].due = Some(t);
-        if self.virtual_clock {
-            self.queue.push(Reverse((t, id)));
-        }
-        self.wakeups.push(id);
     }
 
     /// The children of `parent` that form its level, as seen by the level decision.
@@ -168,7 +162,6 @@ impl World {
         waker: Option<usize>,
         target: usize,
         opts: WakeOptions,
-        garbage: &mut Garbage,
     ) -> Result<()> {
         if let Some(w) = waker {
             let ws = &self.slots[w];
@@ -233,7 +226,7 @@ impl World {
                 if let Some(region) = opts.region
                     && let Some(old) = self.slots[target].region.replace(region)
                 {
-                    garbage.push(Box::new(old));
+                    self.discard(old);
                 }
                 if let Some(default) = opts.default {
                     self.slots[target].default = default;
@@ -244,7 +237,7 @@ impl World {
             self.set_period(tr, waker, target, period);
         }
         for (key, value) in opts.params {
-            self.set_param(tr, waker, target, key, value, garbage);
+            self.set_param(tr, waker, target, key, value);
         }
         if was_slept {
             self.schedule_now(target);
@@ -259,21 +252,20 @@ impl World {
         target: usize,
         key: String,
         value: Value,
-        garbage: &mut Garbage,
     ) {
         if self.slots[target].params.get(&key) == Some(&value) {
-            garbage.push(Box::new(value));
+            self.discard(value);
             return;
         }
         let event = EventKind::Param {
             schema: self.slots[target].name.clone(),
             by: self.name_of(by),
             key: key.clone(),
-            value: value.clone(),
+            value: value.for_trace(),
         };
         push(tr, self.now, event);
         if let Some(old) = self.slots[target].params.insert(key, value) {
-            garbage.push(Box::new(old));
+            self.discard(old);
         }
     }
 
@@ -313,7 +305,6 @@ impl World {
         tr: &Mutex<Trace>,
         holder: Option<usize>,
         target: usize,
-        garbage: &mut Garbage,
     ) {
         if let Some(h) = holder {
             self.slots[h].children.retain(|&c| c != target);
@@ -330,7 +321,7 @@ impl World {
             Kind::Motor => slot.parent != holder || (holder.is_none() && !slot.root),
         };
         if !keep_awake {
-            self.sleep(tr, target, holder, garbage);
+            self.sleep(tr, target, holder);
         }
     }
 
@@ -340,7 +331,6 @@ impl World {
         tr: &Mutex<Trace>,
         id: usize,
         by: Option<usize>,
-        garbage: &mut Garbage,
     ) {
         if self.slots[id].state == State::Slept {
             return;
@@ -362,10 +352,10 @@ impl World {
         slot.default = false;
         slot.pending_activate = false;
         if let Some(region) = slot.region.take() {
-            garbage.push(Box::new(region));
+            self.discard(region);
         }
         self.set_state(tr, id, State::Slept, by);
-        self.release_children(tr, id, garbage);
+        self.release_children(tr, id);
         if was_active {
             self.slots[id].pending_deactivate = true;
         }
@@ -373,14 +363,13 @@ impl World {
             // One more turn, so `on_deactivate` runs in the schema's own thread.
             self.schedule_now(id);
         } else {
-            self.slots[id].due = None;
-            self.wakeups.push(id);
+            self.unschedule(id);
         }
     }
 
-    pub fn release_children(&mut self, tr: &Mutex<Trace>, id: usize, garbage: &mut Garbage) {
+    pub fn release_children(&mut self, tr: &Mutex<Trace>, id: usize) {
         for child in std::mem::take(&mut self.slots[id].children) {
-            self.release(tr, Some(id), child, garbage);
+            self.release(tr, Some(id), child);
         }
         self.slots[id].active_child = None;
     }
@@ -408,7 +397,6 @@ impl World {
         tr: &Mutex<Trace>,
         id: usize,
         by: Option<usize>,
-        garbage: &mut Garbage,
     ) {
         if self.slots[id].state != State::Active {
             return;
@@ -420,7 +408,7 @@ impl World {
         }
         let to = self.waiting_state(id);
         self.set_state(tr, id, to, by);
-        self.release_children(tr, id, garbage);
+        self.release_children(tr, id);
         self.slots[id].pending_activate = false;
         // `on_deactivate` runs at its next turn: every awake schema has one scheduled, or is
         // in its turn now and gets one when it finishes.
@@ -434,14 +422,13 @@ impl World {
         parent: usize,
         winner: Option<usize>,
         by: Option<usize>,
-        garbage: &mut Garbage,
     ) {
         let old = self.slots[parent].active_child;
         if old == winner {
             return;
         }
         if let Some(o) = old {
-            self.demote(tr, o, by, garbage);
+            self.demote(tr, o, by);
         }
         if let Some(w) = winner {
             self.slots[parent].active_child = Some(w);
@@ -451,11 +438,11 @@ impl World {
     }
 
     /// Marks `id` as failed: it leaves control and stops competing until it sleeps.
-    pub fn fault(&mut self, tr: &Mutex<Trace>, id: usize, garbage: &mut Garbage) {
+    pub fn fault(&mut self, tr: &Mutex<Trace>, id: usize) {
         self.slots[id].faulted = true;
         self.slots[id].wants = false;
         match self.slots[id].kind {
-            Kind::Motor => self.demote(tr, id, None, garbage),
+            Kind::Motor => self.demote(tr, id, None),
             Kind::Perceptual => {}
         }
     }

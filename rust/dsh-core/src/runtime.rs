@@ -1,25 +1,25 @@
-//! The runtime: owns the pool and the schema threads, runs the clock, answers queries.
+//! The runtime: owns the pool and its executors, runs the clock, answers queries.
 
+use std::any::Any;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::atomic::Ordering;
-use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
+use std::sync::Arc;
 use std::time::Duration;
 
-use crossbeam_utils::sync::Parker;
+use crossbeam_utils::sync::{Parker, Unparker};
 
 use crate::context::Context;
 use crate::error::{Error, Result};
+use crate::exec;
 use crate::host::Host;
-use crate::pool::{Garbage, Slot, WakeOptions, World};
-use crate::schema::Schema;
-use crate::shared::{ClockKind, ErrorReport, Shared};
+use crate::pool::{Slot, WakeOptions, World};
+use crate::schedule::{LANE_HOSTED, LANE_NATIVE, Lane, Runner};
+use crate::schema::{CallbackResult, Schema};
+use crate::shared::{ClockKind, ErrorReport, Executor, Shared};
 use crate::state::{Kind, State};
 use crate::time::Time;
 use crate::trace::Event;
 use crate::value::Value;
-use crate::worker;
 /// A snapshot of one awake schema, for `hierarchy()`.
 #[derive(Clone, Debug)]
 pub struct SchemaInfo {
@@ -38,36 +38,67 @@ pub struct SchemaInfo {
     pub depth: usize,
 }
 
-/// The pool, its threads and its clock.
+/// How a schema's turns are run.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
+pub struct Placement {
+    /// Its callbacks need the host (the Python interpreter): it runs on the hosted lane, or its
+    /// own thread runs attached to the host.
+    pub hosted: bool,
+    /// It gets an OS thread of its own (a schema that blocks on I/O, or computes for long with
+    /// the interpreter released), whatever the executor.
+    pub own_thread: bool,
+}
+
+/// The pool, its executors and its clock.
 pub struct Runtime {
     shared: Arc<Shared>,
-    threads: Mutex<Vec<JoinHandle<()>>>,
     seed: u64,
 }
 
-/// Stack of a schema thread: room for deep Python or Rust callbacks; only touched pages cost memory.
-const STACK_BYTES: usize = 2 << 20;
+/// What a retired schema becomes: the runtime let go of the user's object.
+struct Retired;
+
+impl Schema for Retired {
+    fn iteration(&self, _cx: &Context) -> CallbackResult<()> {
+        Ok(())
+    }
+}
 
 impl Runtime {
+    /// A runtime whose schemas' turns are tasks on lanes (`Executor::Lanes`).
     pub fn new(clock: ClockKind, seed: u64, host: Arc<dyn Host>) -> Runtime {
+        Runtime::with_executor(clock, Executor::Lanes, seed, host)
+    }
+
+    pub fn with_executor(
+        clock: ClockKind,
+        executor: Executor,
+        seed: u64,
+        host: Arc<dyn Host>,
+    ) -> Runtime {
         let world = World {
             slots: Vec::new(),
             by_name: Default::default(),
             queue: Default::default(),
+            lanes: [Lane::new(), Lane::new()],
             virtual_clock: clock == ClockKind::Virtual,
             stopping: false,
             now: Time::ZERO,
             wakeups: Vec::new(),
+            garbage: Vec::new(),
         };
         Runtime {
-            shared: Arc::new(Shared::new(clock, world, host)),
-            threads: Mutex::new(Vec::new()),
+            shared: Arc::new(Shared::new(clock, executor, world, host)),
             seed,
         }
     }
 
     pub fn clock(&self) -> ClockKind {
         self.shared.clock
+    }
+
+    pub fn executor(&self) -> Executor {
+        self.shared.executor
     }
 
     pub fn seed(&self) -> u64 {
@@ -78,73 +109,72 @@ impl Runtime {
         self.shared.now()
     }
 
-    /// Adds a schema to the pool, SLEPT, with its thread parked. `hosted` runs its thread
-    /// inside the host (for schemas whose callbacks need the interpreter).
+    /// Adds a schema to the pool, SLEPT: no timer entry, and no thread of its own running.
     pub fn add(
         &self,
         name: &str,
         kind: Kind,
         period: Duration,
         schema: Arc<dyn Schema>,
-        hosted: bool,
+        placement: Placement,
     ) -> Result<Context> {
         if period.is_zero() {
             return Err(Error::Invalid(format!(
                 "schema {name:?}: the period must be positive"
             )));
         }
-        let parker = Parker::new();
-        let id = {
-            let mut w = self.shared.lock();
-            if w.stopping {
-                return Err(Error::Stopped);
+        let own = placement.own_thread || self.shared.executor == Executor::Threads;
+        let hosted = placement.hosted;
+        let mut w = self.shared.lock();
+        if w.stopping {
+            return Err(Error::Stopped);
+        }
+        if w.by_name.contains_key(name) {
+            return Err(Error::DuplicateName(name.to_string()));
+        }
+        let id = w.slots.len();
+        // Threads start under the lock; they take it first thing, so they wait for the slot.
+        let runner = if own {
+            let body = move |shared, parker| exec::thread::main(shared, id, hosted, parker);
+            Runner::Thread(exec::spawn(&self.shared, format!("dsh:{name}"), body)?)
+        } else {
+            let k = if hosted { LANE_HOSTED } else { LANE_NATIVE };
+            if self.shared.clock == ClockKind::Wall && w.lanes[k].unparker.is_none() {
+                let label = if hosted { "dsh:lane" } else { "dsh:native" };
+                let body = move |shared, parker| exec::lane::main(shared, k, hosted, parker);
+                w.lanes[k].unparker = Some(exec::spawn(&self.shared, label.into(), body)?);
             }
-            if w.by_name.contains_key(name) {
-                return Err(Error::DuplicateName(name.to_string()));
-            }
-            let id = w.slots.len();
-            let name: Arc<str> = name.into();
-            w.by_name.insert(name.clone(), id);
-            w.slots.push(Slot {
-                name,
-                kind,
-                schema,
-                hosted,
-                period,
-                params: BTreeMap::new(),
-                state: State::Slept,
-                parent: None,
-                root: false,
-                holders: Vec::new(),
-                region: None,
-                default: false,
-                wants: false,
-                evaluated: false,
-                faulted: false,
-                children: Vec::new(),
-                active_child: None,
-                due: None,
-                granted: false,
-                last_start: None,
-                pending_activate: false,
-                pending_deactivate: false,
-                stimuli: BTreeMap::new(),
-                iterations: 0,
-                unparker: parker.unparker().clone(),
-                level_lock: Default::default(),
-            });
-            id
+            Runner::Lane(k)
         };
-        let shared = self.shared.clone();
-        let handle = std::thread::Builder::new()
-            .name(format!("dsh:{name}"))
-            .stack_size(STACK_BYTES)
-            .spawn(move || worker::thread_main(shared, id, parker))
-            .map_err(|e| Error::Invalid(format!("cannot start a thread for {name:?}: {e}")))?;
-        self.threads
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .push(handle);
+        let name: Arc<str> = name.into();
+        w.by_name.insert(name.clone(), id);
+        w.slots.push(Slot {
+            name,
+            kind,
+            schema,
+            period,
+            params: BTreeMap::new(),
+            state: State::Slept,
+            parent: None,
+            root: false,
+            holders: Vec::new(),
+            region: None,
+            default: false,
+            wants: false,
+            evaluated: false,
+            faulted: false,
+            children: Vec::new(),
+            active_child: None,
+            due: None,
+            runner,
+            granted: false,
+            last_start: None,
+            pending_activate: false,
+            pending_deactivate: false,
+            stimuli: BTreeMap::new(),
+            iterations: 0,
+            level_lock: Default::default(),
+        });
         Ok(Context {
             shared: self.shared.clone(),
             id,
@@ -162,7 +192,6 @@ impl Runtime {
 
     /// Wakes `name` as a root of the hierarchy, with its parameters.
     pub fn start(&self, name: &str, params: Vec<(String, Value)>) -> Result<()> {
-        let mut garbage = Garbage::new();
         let tr = &self.shared.trace;
         let mut w = self.shared.lock();
         if w.stopping {
@@ -177,13 +206,11 @@ impl Runtime {
                 params,
                 ..Default::default()
             },
-            &mut garbage,
         )
     }
 
     /// Puts a root back in the pool, with its whole subtree.
     pub fn release(&self, name: &str) -> Result<()> {
-        let mut garbage = Garbage::new();
         let tr = &self.shared.trace;
         let mut w = self.shared.lock();
         let id = w.id(name)?;
@@ -192,7 +219,7 @@ impl Runtime {
                 "{name:?} was not started by the runtime"
             )));
         }
-        w.release(tr, None, id, &mut garbage);
+        w.release(tr, None, id);
         Ok(())
     }
 
@@ -205,105 +232,119 @@ impl Runtime {
     /// run ends early when `poll` returns true, when the runtime stops, or (virtual clock) when
     /// no schema has anything left to do.
     pub fn run(&self, duration: Option<Duration>, poll: &mut dyn FnMut() -> bool) -> Result<()> {
-        let end = duration.map(|d| self.now() + d);
-        match self.shared.clock {
-            ClockKind::Virtual => self.run_virtual(end, poll),
-            ClockKind::Wall => loop {
-                if self.shared.lock().stopping || poll() {
-                    return Ok(());
-                }
-                let now = self.now();
-                let step = Duration::from_millis(10);
-                match end {
-                    Some(end) if now >= end => return Ok(()),
-                    Some(end) => std::thread::sleep(end.since(now).min(step)),
-                    None => std::thread::sleep(step),
-                }
-            },
-        }
+        self.run_polling(duration, Duration::from_millis(10), poll)
     }
 
-    fn run_virtual(&self, end: Option<Time>, poll: &mut dyn FnMut() -> bool) -> Result<()> {
-        let parker = Parker::new();
+    /// `run`, with `poll` called every `every` under the wall clock (each time the clock
+    /// advances under the virtual clock). The calling thread takes the virtual clock's turns
+    /// itself; under the wall clock it only waits, with the host released.
+    pub fn run_polling(
+        &self,
+        duration: Option<Duration>,
+        every: Duration,
+        poll: &mut dyn FnMut() -> bool,
+    ) -> Result<()> {
+        let end = duration.map(|d| self.now() + d);
+        if self.shared.clock == ClockKind::Virtual {
+            return exec::master::run(&self.shared, end, poll);
+        }
+        let mut parker = Parker::new();
         *self.shared.master.lock().unwrap_or_else(|p| p.into_inner()) =
             Some(parker.unparker().clone());
-        let mut last_t = None;
         loop {
-            let granted = {
-                let mut w = self.shared.lock();
-                if w.stopping {
-                    return Ok(());
-                }
-                let Some(&std::cmp::Reverse((t, id))) = w.queue.peek() else {
-                    if let Some(end) = end {
-                        self.shared.set_virtual_now(&mut w, end);
-                    }
-                    return Ok(());
-                };
-                if end.is_some_and(|end| t >= end) {
-                    if let Some(end) = end {
-                        self.shared.set_virtual_now(&mut w, end);
-                    }
-                    return Ok(());
-                }
-                w.queue.pop();
-                if w.slots[id].due != Some(t) {
-                    continue; // stale: rescheduled or put to sleep since
-                }
-                self.shared.set_virtual_now(&mut w, t);
-                w.slots[id].granted = true;
-                w.wakeups.push(id); // unparked once the lock is released
-                self.shared.grants.fetch_add(1, Ordering::Release);
-                (t, id)
+            if self.shared.lock().stopping || poll() {
+                return Ok(());
+            }
+            let now = self.now();
+            let step = match end {
+                Some(end) if now >= end => return Ok(()),
+                Some(end) => end.since(now).min(every),
+                None => every,
             };
-            let before = self.shared.turns_finished.load(Ordering::Acquire);
-            let spin_until = std::time::Instant::now() + Duration::from_micros(200);
-            while self.shared.turns_finished.load(Ordering::Acquire) == before
-                && std::time::Instant::now() < spin_until
-            {
-                std::thread::yield_now();
-            }
-            loop {
-                let w = self.shared.lock();
-                if w.stopping {
-                    return Ok(()); // stopped from another thread while a turn ran
-                }
-                if !w.slots[granted.1].granted {
-                    break;
-                }
-                drop(w);
-                parker.park_timeout(Duration::from_millis(100));
-            }
-            if last_t != Some(granted.0) {
-                last_t = Some(granted.0);
-                if poll() {
-                    return Ok(());
-                }
-            }
+            // `stop` unparks it, so a run ends as soon as the runtime stops.
+            let parker = &mut parker;
+            self.shared.block(true, &mut move || parker.park_timeout(step));
         }
     }
 
-    /// Ends every schema thread and waits for them. Idempotent.
+    /// Stops every executor, waits for their threads and lets go of every user object.
+    /// Idempotent.
     pub fn stop(&self) {
-        {
+        self.halt();
+        drop(self.retire());
+        let _ = self.flush_trace();
+    }
+
+    /// Stops every executor and waits for their threads (the first half of `stop`). A thread
+    /// that stops the runtime from its own callback is not waited for: it ends on its own when
+    /// the callback returns.
+    pub fn halt(&self) {
+        let unparkers: Vec<Unparker> = {
             let mut w = self.shared.lock();
             w.stopping = true;
-            for slot in &w.slots {
-                slot.unparker.unpark();
-            }
+            let own = w.slots.iter().filter_map(|s| match &s.runner {
+                Runner::Thread(u) => Some(u.clone()),
+                Runner::Lane(_) => None,
+            });
+            let lanes = w.lanes.iter().filter_map(|l| l.unparker.clone());
+            own.chain(lanes).collect()
+        };
+        for u in unparkers {
+            u.unpark();
         }
-        let threads = std::mem::take(&mut *self.threads.lock().unwrap_or_else(|p| p.into_inner()));
+        if let Some(master) = &*self.shared.master.lock().unwrap_or_else(|p| p.into_inner()) {
+            master.unpark();
+        }
+        let threads = std::mem::take(
+            &mut *self
+                .shared
+                .threads
+                .lock()
+                .unwrap_or_else(|p| p.into_inner()),
+        );
         let me = std::thread::current().id();
         for t in threads {
-            // A schema that stops the runtime from its own callback cannot wait for itself:
-            // its thread ends on its own when the callback returns.
             if t.thread().id() == me {
                 continue;
             }
             // A thread that panicked has already reported through its own error path.
             let _ = t.join();
         }
-        let _ = self.flush_trace();
+    }
+
+    /// Takes every user object out of the pool (schemas, regions, parameters, stimuli) and
+    /// hands them to the caller, who drops them outside any lock (the second half of `stop`).
+    /// Names, states and the trace stay readable.
+    pub fn retire(&self) -> Vec<Box<dyn Any + Send>> {
+        let mut w = self.shared.lock();
+        w.stopping = true;
+        let mut out: Vec<Box<dyn Any + Send>> = Vec::with_capacity(w.slots.len() * 4);
+        for s in &mut w.slots {
+            out.push(Box::new(std::mem::replace(
+                &mut s.schema,
+                Arc::new(Retired) as Arc<dyn Schema>,
+            )));
+            out.push(Box::new(s.region.take()));
+            out.push(Box::new(std::mem::take(&mut s.params)));
+            out.push(Box::new(std::mem::take(&mut s.stimuli)));
+        }
+        out
+    }
+
+    /// Calls `f` with each user object the pool holds (schemas and regions), for a garbage
+    /// collector's traversal. Returns false, having visited nothing, when the pool is locked
+    /// right now: the collector must not wait, and seeing nothing only keeps objects alive.
+    pub fn visit_user_objects(&self, f: &mut dyn FnMut(&dyn Any)) -> bool {
+        let Some(w) = self.shared.try_lock() else {
+            return false;
+        };
+        for s in &w.slots {
+            f(&*s.schema as &dyn Any);
+            if let Some(region) = &s.region {
+                f(&**region as &dyn Any);
+            }
+        }
+        true
     }
 
     pub fn is_stopped(&self) -> bool {

@@ -1,5 +1,7 @@
 //! The user's side of a schema: the callbacks the runtime calls, and activation regions.
 
+use std::any::Any;
+
 use crate::conflict::Situation;
 use crate::context::Context;
 use crate::error::CallbackError;
@@ -7,12 +9,12 @@ use crate::error::CallbackError;
 /// The result of a user callback.
 pub type CallbackResult<T> = std::result::Result<T, CallbackError>;
 
-/// A schema's behaviour. The runtime calls these from the schema's own thread, except
-/// `arbitrate`, which runs in the thread of the child that met the conflict.
+/// A schema's behaviour. The runtime calls these in the schema's own turns, except
+/// `arbitrate`, which runs in the turn of the child that met the conflict.
 ///
 /// Methods take `&self` because a parent's `arbitrate` may run while the parent iterates; keep
 /// mutable state behind interior mutability.
-pub trait Schema: Send + Sync + 'static {
+pub trait Schema: Any + Send + Sync {
     /// One iteration: for a perceptual schema, update stimuli; for a motor schema, the body that
     /// wakes and modulates children or commands the robot (only run while ACTIVE).
     fn iteration(&self, cx: &Context) -> CallbackResult<()>;
@@ -40,7 +42,7 @@ pub trait Schema: Send + Sync + 'static {
 
 /// An activation region given by a parent: a predicate over the situation, evaluated each
 /// iteration of the child with the child's context.
-pub trait Region: Send + Sync + 'static {
+pub trait Region: Any + Send + Sync {
     fn matches(&self, cx: &Context) -> CallbackResult<bool>;
 }
 

@@ -1,8 +1,9 @@
-//! State shared by the runtime, its schema threads and the contexts: the pool behind its
-//! lock, the trace, the clock and the error reports.
+//! State shared by the runtime, its executors and the contexts: the pool behind its lock, the
+//! trace, the clock and the error reports.
 
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crossbeam_utils::sync::Unparker;
@@ -16,7 +17,7 @@ use crate::trace::{EventKind, Trace};
 /// Which clock drives the schedule.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum ClockKind {
-    /// Real time: each schema thread sleeps until its next iteration is due.
+    /// Real time: each executor sleeps until its next turn is due.
     Wall,
     /// Simulated time: the thread calling `run` grants due iterations one at a time, in order
     /// of due time then schema id, so a run is deterministic and as fast as the callbacks.
@@ -32,10 +33,25 @@ pub struct ErrorReport {
     pub error: CallbackError,
 }
 
+/// Who takes the schemas' turns (DESIGN section 3, Execution).
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Executor {
+    /// Schema turns are tasks: lanes run the due turns of many schemas back to back on one OS
+    /// thread (one lane keeps the interpreter for hosted schemas, one runs plain Rust schemas);
+    /// under the virtual clock the thread calling `run` takes them itself. A schema added with
+    /// `own_thread` still gets its own OS thread.
+    Lanes,
+    /// One OS thread per schema, as the paper ran them (kept to compare).
+    Threads,
+}
+
 pub(crate) struct Shared {
     pub world: Mutex<World>,
     pub trace: Mutex<Trace>,
     pub clock: ClockKind,
+    pub executor: Executor,
+    /// Every thread the runtime started (lanes, own threads), joined by `halt`.
+    pub threads: Mutex<Vec<JoinHandle<()>>>,
     origin: Instant,
     virtual_now: AtomicU64,
     pub host: Arc<dyn Host>,
@@ -50,11 +66,13 @@ pub(crate) struct Shared {
 }
 
 impl Shared {
-    pub fn new(clock: ClockKind, world: World, host: Arc<dyn Host>) -> Shared {
+    pub fn new(clock: ClockKind, executor: Executor, world: World, host: Arc<dyn Host>) -> Shared {
         Shared {
             world: Mutex::new(world),
             trace: Mutex::new(Trace::new(1 << 20)),
             clock,
+            executor,
+            threads: Mutex::new(Vec::new()),
             origin: Instant::now(),
             virtual_now: AtomicU64::new(0),
             host,
@@ -82,6 +100,15 @@ impl Shared {
             w.now = self.now();
         }
         WorldGuard(Some(w))
+    }
+
+    /// The pool if nobody holds its lock now (for the garbage collector, which must not wait).
+    pub fn try_lock(&self) -> Option<WorldGuard<'_>> {
+        match self.world.try_lock() {
+            Ok(w) => Some(WorldGuard(Some(w))),
+            Err(TryLockError::Poisoned(p)) => Some(WorldGuard(Some(p.into_inner()))),
+            Err(TryLockError::WouldBlock) => None,
+        }
     }
 
     pub fn set_virtual_now(&self, w: &mut World, t: Time) {
@@ -127,7 +154,9 @@ impl Shared {
     }
 }
 
-/// The locked pool; threads woken while it was held are unparked after it is released.
+/// The locked pool. Threads woken while it was held are unparked, and what was let go of is
+/// dropped, after it is released: a woken thread does not run into the lock its waker holds,
+/// and a finalizer that calls back into the runtime does not find it locked.
 pub(crate) struct WorldGuard<'a>(Option<MutexGuard<'a, World>>);
 
 impl std::ops::Deref for WorldGuard<'_> {
@@ -146,14 +175,15 @@ impl std::ops::DerefMut for WorldGuard<'_> {
 impl Drop for WorldGuard<'_> {
     fn drop(&mut self) {
         let Some(mut w) = self.0.take() else { return };
-        if w.wakeups.is_empty() {
+        if w.wakeups.is_empty() && w.garbage.is_empty() {
             return;
         }
-        let ids = std::mem::take(&mut w.wakeups);
-        let wakeups: Vec<Unparker> = ids.iter().map(|&id| w.slots[id].unparker.clone()).collect();
+        let wakeups = std::mem::take(&mut w.wakeups);
+        let garbage = std::mem::take(&mut w.garbage);
         drop(w);
         for u in wakeups {
             u.unpark();
         }
+        drop(garbage);
     }
 }

@@ -71,6 +71,21 @@ impl Value {
         }
     }
 
+    /// The value as the trace keeps it: opaque parts become their type name, so the trace never
+    /// holds (nor drops) a host object.
+    pub fn for_trace(&self) -> Value {
+        match self {
+            Value::Opaque(o) => Value::Str(format!("<{}>", o.type_name).into()),
+            Value::List(items) if !self.is_plain() => {
+                Value::List(items.iter().map(Value::for_trace).collect())
+            }
+            Value::Map(map) if !self.is_plain() => Value::Map(Arc::new(
+                map.iter().map(|(k, v)| (k.clone(), v.for_trace())).collect(),
+            )),
+            plain => plain.clone(),
+        }
+    }
+
     /// Appends this value as JSON. Non-finite floats become `null`, opaque values a string.
     pub fn write_json(&self, out: &mut String) {
         match self {

@@ -1,4 +1,4 @@
-//! The schema semantics of DESIGN section 3, under the virtual clock.
+//! The schema semantics of DESIGN section 3, under the virtual clock and both executors.
 
 mod common;
 
@@ -71,9 +71,8 @@ fn overlapping_parent() -> FnSchema {
     parent_with(|d| d < 0.2, |d| d < 1.0, |d| d >= 1.0)
 }
 
-#[test]
-fn situation_activates_one_child_per_level() {
-    let rt = virtual_rt();
+fn situation_activates_one_child_per_level(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(5.0);
     three_level(&rt, &dial, standard_parent());
     rt.start("parent", vec![]).unwrap();
@@ -112,9 +111,8 @@ fn situation_activates_one_child_per_level() {
     }
 }
 
-#[test]
-fn absence_gives_control_to_the_default_child() {
-    let rt = virtual_rt();
+fn absence_gives_control_to_the_default_child(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(f64::NAN); // no region matches NaN
     three_level(&rt, &dial, standard_parent());
     rt.start("parent", vec![]).unwrap();
@@ -134,9 +132,8 @@ fn absence_gives_control_to_the_default_child() {
     );
 }
 
-#[test]
-fn overlap_keeps_the_active_child_by_default() {
-    let rt = virtual_rt();
+fn overlap_keeps_the_active_child_by_default(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(0.5);
     let parent = overlapping_parent();
     three_level(&rt, &dial, parent);
@@ -159,9 +156,8 @@ fn overlap_keeps_the_active_child_by_default() {
     assert_eq!(a.decision.as_deref(), Some("follow"));
 }
 
-#[test]
-fn parent_arbitration_picks_the_winner_and_changes_children() {
-    let rt = virtual_rt();
+fn parent_arbitration_picks_the_winner_and_changes_children(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(0.1);
     let calls = Arc::new(AtomicUsize::new(0));
     let c2 = calls.clone();
@@ -202,9 +198,8 @@ fn parent_arbitration_picks_the_winner_and_changes_children() {
     assert_eq!(info.params.get("speed"), Some(&Value::Float(0.0)));
 }
 
-#[test]
-fn arbitration_can_choose_no_winner() {
-    let rt = virtual_rt();
+fn arbitration_can_choose_no_winner(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(0.1);
     let parent = standard_parent().with_arb(|_, _| Ok(Decision::NoWinner));
     three_level(&rt, &dial, parent);
@@ -216,9 +211,8 @@ fn arbitration_can_choose_no_winner() {
     }
 }
 
-#[test]
-fn escalation_reaches_the_grandparent_which_reconfigures() {
-    let rt = virtual_rt();
+fn escalation_reaches_the_grandparent_which_reconfigures(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(f64::NAN);
     let escalations = Arc::new(Mutex::new(Vec::<Conflict>::new()));
     let seen = escalations.clone();
@@ -257,9 +251,8 @@ fn escalation_reaches_the_grandparent_which_reconfigures() {
     assert_eq!(parent_info.period, ms(200));
 }
 
-#[test]
-fn only_active_schemas_run_their_body_and_leaving_active_releases_the_subtree() {
-    let rt = virtual_rt();
+fn only_active_schemas_run_their_body_and_leaving_active_releases_the_subtree(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(5.0);
     let advance_body = Arc::new(AtomicUsize::new(0));
     let follow_body = Arc::new(AtomicUsize::new(0));
@@ -316,9 +309,8 @@ fn only_active_schemas_run_their_body_and_leaving_active_releases_the_subtree() 
     }
 }
 
-#[test]
-fn perceptual_schemas_are_reference_counted_and_stimuli_age() {
-    let rt = virtual_rt();
+fn perceptual_schemas_are_reference_counted_and_stimuli_age(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(1.0);
     add(&rt, "sensor", Kind::Perceptual, ms(100), dial.sensor());
     let keep_a = Arc::new(AtomicBool::new(true));
@@ -381,9 +373,8 @@ fn perceptual_schemas_are_reference_counted_and_stimuli_age() {
     assert!(rt.now().since(still).as_secs_f64() >= 1.0);
 }
 
-#[test]
-fn period_is_a_modulation_parameter_of_a_running_child() {
-    let rt = virtual_rt();
+fn period_is_a_modulation_parameter_of_a_running_child(ex: Executor) {
+    let rt = virtual_rt(ex);
     let count = Arc::new(AtomicUsize::new(0));
     let c = count.clone();
     add(
@@ -429,9 +420,8 @@ fn period_is_a_modulation_parameter_of_a_running_child() {
     assert!(rt.trace_since(0).iter().any(|e| matches!(&e.kind, EventKind::Period { schema, period, .. } if &**schema == "child" && *period == ms(10))));
 }
 
-#[test]
-fn a_failing_callback_takes_its_schema_out_of_control_and_is_reported() {
-    let rt = virtual_rt();
+fn a_failing_callback_takes_its_schema_out_of_control_and_is_reported(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(5.0);
     add(&rt, "sensor", Kind::Perceptual, ms(100), dial.sensor());
     add(&rt, "stop", Kind::Motor, ms(100), FnSchema::default());
@@ -479,9 +469,8 @@ fn a_failing_callback_takes_its_schema_out_of_control_and_is_reported() {
     assert!(rt.trace_since(0).iter().any(|e| e.type_name() == "error"));
 }
 
-#[test]
-fn a_motor_schema_belongs_to_one_level_at_a_time() {
-    let rt = virtual_rt();
+fn a_motor_schema_belongs_to_one_level_at_a_time(ex: Executor) {
+    let rt = virtual_rt(ex);
     add(&rt, "child", Kind::Motor, ms(100), FnSchema::default());
     let second_error = Arc::new(Mutex::new(None));
     let e2 = second_error.clone();
@@ -515,9 +504,8 @@ fn a_motor_schema_belongs_to_one_level_at_a_time() {
     ));
 }
 
-#[test]
-fn checking_schemas_cannot_wake_others() {
-    let rt = virtual_rt();
+fn checking_schemas_cannot_wake_others(ex: Executor) {
+    let rt = virtual_rt(ex);
     add(&rt, "x", Kind::Motor, ms(100), FnSchema::default());
     let seen = Arc::new(Mutex::new(None));
     let s2 = seen.clone();
@@ -534,8 +522,8 @@ fn checking_schemas_cannot_wake_others() {
 }
 
 /// The deterministic part of the trace of one run of a small hierarchy with a changing world.
-fn scripted_run(seed: u64) -> Vec<String> {
-    let rt = Runtime::new(ClockKind::Virtual, seed, Arc::new(NoHost));
+fn scripted_run(seed: u64, ex: Executor) -> Vec<String> {
+    let rt = Runtime::with_executor(ClockKind::Virtual, ex, seed, Arc::new(NoHost));
     let dial = Dial::new(5.0);
     let d = dial.0.clone();
     let mut x = seed
@@ -569,18 +557,16 @@ fn scripted_run(seed: u64) -> Vec<String> {
         .collect()
 }
 
-#[test]
-fn same_program_and_seed_give_the_identical_trace() {
-    let a = scripted_run(7);
-    let b = scripted_run(7);
+fn same_program_and_seed_give_the_identical_trace(ex: Executor) {
+    let a = scripted_run(7, ex);
+    let b = scripted_run(7, ex);
     assert!(a.len() > 100);
     assert_eq!(a, b);
-    assert_ne!(a, scripted_run(8), "the scripted world depends on the seed");
+    assert_ne!(a, scripted_run(8, ex), "the scripted world depends on the seed");
 }
 
-#[test]
-fn trace_is_written_as_json_lines() {
-    let rt = virtual_rt();
+fn trace_is_written_as_json_lines(ex: Executor) {
+    let rt = virtual_rt(ex);
     let dial = Dial::new(0.5);
     three_level(&rt, &dial, standard_parent());
     let dir = std::env::temp_dir().join(format!("dsh-trace-{}", std::process::id()));
@@ -607,9 +593,8 @@ fn trace_is_written_as_json_lines() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-#[test]
-fn a_panicking_schema_is_taken_out_of_control_and_the_clock_goes_on() {
-    let rt = virtual_rt();
+fn a_panicking_schema_is_taken_out_of_control_and_the_clock_goes_on(ex: Executor) {
+    let rt = virtual_rt(ex);
     let n = Arc::new(AtomicUsize::new(0));
     let n2 = n.clone();
     add(
@@ -641,3 +626,12 @@ fn a_panicking_schema_is_taken_out_of_control_and_the_clock_goes_on() {
     assert_eq!(errors.len(), 1);
     assert!(errors[0].error.message.contains("bug in a schema"));
 }
+
+#[test]
+fn both_executors_give_the_identical_trace() {
+    let lanes = scripted_run(7, Executor::Lanes);
+    assert!(lanes.len() > 100);
+    assert_eq!(lanes, scripted_run(7, Executor::Threads));
+}
+
+under_both_executors!(situation_activates_one_child_per_level, absence_gives_control_to_the_default_child, overlap_keeps_the_active_child_by_default, parent_arbitration_picks_the_winner_and_changes_children, arbitration_can_choose_no_winner, escalation_reaches_the_grandparent_which_reconfigures, only_active_schemas_run_their_body_and_leaving_active_releases_the_subtree, perceptual_schemas_are_reference_counted_and_stimuli_age, period_is_a_modulation_parameter_of_a_running_child, a_failing_callback_takes_its_schema_out_of_control_and_is_reported, a_motor_schema_belongs_to_one_level_at_a_time, checking_schemas_cannot_wake_others, same_program_and_seed_give_the_identical_trace, trace_is_written_as_json_lines, a_panicking_schema_is_taken_out_of_control_and_the_clock_goes_on);

@@ -11,8 +11,14 @@ use std::time::{Duration, Instant};
 use common::*;
 use dsh_core::*;
 
-fn wall_rt() -> Runtime {
-    Runtime::new(ClockKind::Wall, 0, Arc::new(NoHost))
+fn wall_rt(ex: Executor) -> Runtime {
+    Runtime::with_executor(ClockKind::Wall, ex, 0, Arc::new(NoHost))
+}
+
+/// These tests count the process's threads and load the CPU: one at a time.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
 }
 
 /// A shared xorshift stream, so every thread draws fresh coin flips.
@@ -25,11 +31,11 @@ fn coin(state: &AtomicU64) -> bool {
     x & 1 == 1
 }
 
-#[test]
-fn never_two_active_motor_schemas_in_one_level_under_real_threads() {
+fn never_two_active_motor_schemas_in_one_level_under_real_threads(ex: Executor) {
+    let _serial = serial();
     const LEVELS: usize = 4;
     const CHILDREN: usize = 8;
-    let rt = wall_rt();
+    let rt = wall_rt(ex);
     let rng = Arc::new(AtomicU64::new(0x9E3779B97F4A7C15));
     let violations = Arc::new(AtomicUsize::new(0));
     let mut in_body = Vec::new();
@@ -139,11 +145,11 @@ fn thread_count() -> usize {
         .unwrap_or(0)
 }
 
-#[test]
-fn start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods() {
+fn start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods(ex: Executor) {
+    let _serial = serial();
     let before = thread_count();
     for cycle in 0..30 {
-        let rt = wall_rt();
+        let rt = wall_rt(ex);
         for i in 0..10 {
             // Long periods: stop must interrupt the wait, not sit it out.
             let kind = if i % 2 == 0 {
@@ -181,9 +187,9 @@ fn start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods() {
     );
 }
 
-#[test]
-fn slept_schemas_do_not_iterate() {
-    let rt = wall_rt();
+fn slept_schemas_do_not_iterate(ex: Executor) {
+    let _serial = serial();
+    let rt = wall_rt(ex);
     let n = Arc::new(AtomicUsize::new(0));
     let n2 = n.clone();
     add(
@@ -211,3 +217,5 @@ fn slept_schemas_do_not_iterate() {
         .unwrap();
     assert_eq!(n.load(Ordering::SeqCst), after, "a SLEPT schema iterated");
 }
+
+under_both_executors!(never_two_active_motor_schemas_in_one_level_under_real_threads, start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods, slept_schemas_do_not_iterate);

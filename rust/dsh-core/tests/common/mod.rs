@@ -70,12 +70,26 @@ pub fn ms(n: u64) -> Duration {
     Duration::from_millis(n)
 }
 
-pub fn virtual_rt() -> Runtime {
-    Runtime::new(ClockKind::Virtual, 0, Arc::new(NoHost))
+pub fn virtual_rt(ex: Executor) -> Runtime {
+    Runtime::with_executor(ClockKind::Virtual, ex, 0, Arc::new(NoHost))
+}
+
+/// Makes each listed test (a `fn(Executor)`) a test under each executor: `lanes::name` and
+/// `threads::name`.
+#[macro_export]
+macro_rules! under_both_executors {
+    ($($name:ident),* $(,)?) => {
+        mod lanes {
+            $( #[test] fn $name() { super::$name(dsh_core::Executor::Lanes) } )*
+        }
+        mod threads {
+            $( #[test] fn $name() { super::$name(dsh_core::Executor::Threads) } )*
+        }
+    };
 }
 
 pub fn add(rt: &Runtime, name: &str, kind: Kind, period: Duration, s: FnSchema) -> Context {
-    rt.add(name, kind, period, Arc::new(s), false).expect("add")
+    rt.add(name, kind, period, Arc::new(s), Placement::default()).expect("add")
 }
 
 /// Runs a virtual-clock runtime for `secs` simulated seconds.

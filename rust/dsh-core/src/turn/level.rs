@@ -3,15 +3,15 @@
 
 use std::sync::Arc;
 
-use super::{Resolution, Step, Worker};
+use super::{Resolution, Step, Turn};
 use crate::conflict::{Competition, Situation, compete, default_rule};
 use crate::error::CallbackError;
-use crate::pool::{Garbage, World, push, same_parent};
+use crate::pool::{World, push, same_parent};
 use crate::schema::{Conflict, Decision};
 use crate::state::State;
 use crate::trace::{Arbitration, EventKind};
 
-impl Worker {
+impl Turn<'_> {
     /// The coarse-grained competition of this schema's level, with its new region value.
     pub(super) fn compete(&self, parent: Option<usize>, wants: bool) -> Step {
         let Some(p) = parent else {
@@ -42,7 +42,6 @@ impl Worker {
 
     /// A root is a level of its own: its region alone decides.
     fn decide_root(&self, wants: bool) {
-        let mut garbage = Garbage::new();
         let tr = &self.shared.trace;
         let mut w = self.shared.lock();
         let me = self.id;
@@ -56,7 +55,7 @@ impl Worker {
                 w.slots[me].pending_activate = true;
                 w.set_state(tr, me, State::Active, None);
             }
-            (false, true) => w.demote(tr, me, None, &mut garbage),
+            (false, true) => w.demote(tr, me, None),
             _ => {}
         }
     }
@@ -64,7 +63,6 @@ impl Worker {
     /// One decision of level `p` on the values at hand. A conflict is returned for the
     /// parent's arbitration; with `conflicts == false` it is only reported, nothing is set.
     fn decide(&self, w: &mut World, p: usize, conflicts: bool) -> Step {
-        let mut garbage = Garbage::new();
         let tr = &self.shared.trace;
         let me = self.id;
         let level = w.level(p);
@@ -72,7 +70,7 @@ impl Worker {
         let step = match outcome {
             None => Step::Done, // the level is still waking up
             Some(Competition::Winner(x)) => {
-                w.set_active(tr, p, Some(x), None, &mut garbage);
+                w.set_active(tr, p, Some(x), None);
                 Step::Done
             }
             Some(Competition::Conflict {
@@ -133,7 +131,6 @@ impl Worker {
                 (id, value)
             })
             .collect();
-        let mut garbage = Garbage::new();
         for (id, value) in values {
             match value {
                 Ok(wants) => {
@@ -148,7 +145,7 @@ impl Worker {
                     self.shared.record_error(id, callback, e);
                     self.shared
                         .lock()
-                        .fault(&self.shared.trace, id, &mut garbage);
+                        .fault(&self.shared.trace, id);
                 }
             }
         }
@@ -188,10 +185,9 @@ impl Worker {
                 }
                 Err(e) => {
                     self.shared.record_error(decider, "arbitrate", e);
-                    let mut garbage = Garbage::new();
-                    self.shared
+                                self.shared
                         .lock()
-                        .fault(&self.shared.trace, decider, &mut garbage);
+                        .fault(&self.shared.trace, decider);
                     break Resolution::Default;
                 }
             }
@@ -215,7 +211,6 @@ impl Worker {
         situation: Situation,
         escalated_by: Vec<Arc<str>>,
     ) {
-        let mut garbage = Garbage::new();
         let tr = &self.shared.trace;
         let mut w = self.shared.lock();
         if !same_parent(&w, self.id, Some(parent)) {
@@ -259,7 +254,7 @@ impl Worker {
             Resolution::Default => (by_default(&w).0, "default".into()),
         };
         let decider_id = (&*decided_by != "default").then_some(decider);
-        w.set_active(tr, parent, winner, decider_id, &mut garbage);
+        w.set_active(tr, parent, winner, decider_id);
         w.settle(tr, self.id);
         let names = |ids: &[usize]| {
             ids.iter()

@@ -1,4 +1,5 @@
-//! The life of a schema thread: wait for a turn, run one iteration, schedule the next.
+//! One turn of a schema: whoever takes it (a lane, the schema's own thread, the virtual
+//! clock's master) runs this same code, so every executor keeps the same semantics.
 //!
 //! A turn of a motor schema evaluates its activation region, takes part in its level's
 //! competition (calling the parent's arbitration on overlap or absence) and, if it is ACTIVE,
@@ -6,67 +7,29 @@
 
 use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
-
-use crossbeam_utils::sync::Parker;
 
 mod level;
 
 use crate::conflict::Situation;
 use crate::context::Context;
 use crate::error::CallbackError;
-use crate::pool::Garbage;
 use crate::schema::Conflict;
 use crate::shared::{ClockKind, Shared};
 use crate::state::{Kind, State};
 use crate::time::Time;
 use crate::trace::{EventKind, WallTiming};
 
-/// One schema thread, from `Runtime::add` until `Runtime::stop`.
-pub(crate) fn thread_main(shared: Arc<Shared>, id: usize, parker: Parker) {
-    // Wait unhosted for the first wake: a schema that never wakes never touches the host.
-    loop {
-        {
-            let w = shared.lock();
-            if w.stopping {
-                return;
-            }
-            if w.slots[id].due.is_some() {
-                break;
-            }
-        }
-        parker.park();
+/// Runs the turn of `id` that was due at `due`, then schedules its next one. A panic in a
+/// callback or in the runtime faults the schema; it never ends the executor's thread.
+/// `hosted`: the calling thread is attached to the host and lets go of it while it blocks.
+pub(crate) fn take(shared: &Arc<Shared>, id: usize, due: Time, gil_wait: Duration, hosted: bool) {
+    let mut turn = Turn { shared, id, hosted };
+    if let Err(payload) = std::panic::catch_unwind(AssertUnwindSafe(|| turn.run(due, gil_wait))) {
+        let message = format!("panic: {}", panic_message(&*payload));
+        turn.fail(CallbackError::new(message), "iteration");
     }
-    let hosted = shared.lock().slots[id].hosted;
-    if shared.clock == ClockKind::Wall {
-        crate::timer_slack::tighten();
-    }
-    let mut worker = Worker {
-        shared: shared.clone(),
-        id,
-        parker,
-        hosted,
-    };
-    let mut life = || {
-        while let Some((due, gil_wait)) = worker.wait_turn() {
-            // A panic in a callback or in the runtime must not end the thread silently, nor
-            // leave the virtual clock waiting for a turn that never finishes.
-            let turn = std::panic::catch_unwind(AssertUnwindSafe(|| worker.turn(due, gil_wait)));
-            if let Err(payload) = turn {
-                worker.fail(
-                    CallbackError::new(format!("panic: {}", panic_message(&*payload))),
-                    "iteration",
-                );
-            }
-            worker.finish_turn();
-        }
-    };
-    if hosted {
-        shared.host.run_thread(&mut life);
-    } else {
-        life();
-    }
+    turn.finish();
 }
 
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
@@ -77,19 +40,10 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
         .unwrap_or("(no message)")
 }
 
-struct Worker {
-    shared: Arc<Shared>,
+pub(crate) struct Turn<'a> {
+    shared: &'a Arc<Shared>,
     id: usize,
-    parker: Parker,
     hosted: bool,
-}
-
-enum Wait {
-    Forever,
-    For(Duration),
-    /// Virtual clock, right after a turn: yield the CPU in a loop for a short while (until
-    /// the master's next grant) before parking, so the next worker finds this vCPU awake.
-    Spin(Duration),
 }
 
 /// What the competition step decided for this turn.
@@ -110,7 +64,7 @@ enum Resolution {
     Default,
 }
 
-impl Worker {
+impl Turn<'_> {
     fn cx(&self, id: usize) -> Context {
         Context {
             shared: self.shared.clone(),
@@ -118,54 +72,9 @@ impl Worker {
         }
     }
 
-    fn block(&mut self, wait: Wait) -> Duration {
-        // Capture the parker as `&mut` (Send); `Parker` is not Sync, so `&Parker` would not be.
-        let parker: &mut Parker = &mut self.parker;
-        let grants = &self.shared.grants;
-        let mut park = move || match wait {
-            Wait::Forever => parker.park(),
-            Wait::For(d) => parker.park_timeout(d),
-            Wait::Spin(d) => {
-                let (g0, until) = (grants.load(Ordering::Acquire), Instant::now() + d);
-                while grants.load(Ordering::Acquire) == g0 && Instant::now() < until {
-                    std::thread::yield_now();
-                }
-            }
-        };
-        let shared = &self.shared;
-        shared.block(self.hosted, &mut park)
-    }
-
-    /// Blocks until this schema's next turn; `None` when the runtime stops.
-    fn wait_turn(&mut self) -> Option<(Time, Duration)> {
-        let mut gil_wait = Duration::ZERO;
-        let mut spun = false;
-        loop {
-            let wait = {
-                let w = self.shared.lock();
-                if w.stopping {
-                    return None;
-                }
-                let s = &w.slots[self.id];
-                match self.shared.clock {
-                    ClockKind::Virtual if s.granted => return Some((w.now, gil_wait)),
-                    ClockKind::Virtual if !spun => {
-                        spun = true;
-                        Wait::Spin(Duration::from_micros(100))
-                    }
-                    ClockKind::Virtual => Wait::Forever,
-                    ClockKind::Wall => match s.due {
-                        None => Wait::Forever,
-                        Some(t) if w.now >= t => return Some((t, gil_wait)),
-                        Some(t) => Wait::For(t.since(w.now)),
-                    },
-                }
-            };
-            gil_wait = self.block(wait);
-        }
-    }
-
-    fn finish_turn(&mut self) {
+    /// Schedules the next turn: one period after this one was due (so schemas woken together
+    /// stay in phase), or at once when a deactivation is pending.
+    fn finish(&mut self) {
         let mut w = self.shared.lock();
         let now = w.now;
         let s = &w.slots[self.id];
@@ -173,8 +82,7 @@ impl Worker {
             w.schedule_now(self.id); // a faulted schema still gets its `on_deactivate`
         }
         let s = &w.slots[self.id];
-        let runs_again = s.due.is_none() && s.state != State::Slept && !s.faulted;
-        if runs_again {
+        if s.due.is_none() && s.state != State::Slept && !s.faulted {
             let next = s.last_start.unwrap_or(now) + s.period;
             // Under the wall clock a late schema skips the missed iterations instead of bursting.
             let next = if self.shared.clock == ClockKind::Wall {
@@ -184,19 +92,9 @@ impl Worker {
             };
             w.schedule_at(self.id, next);
         }
-        if w.slots[self.id].granted {
-            w.slots[self.id].granted = false;
-            drop(w);
-            self.shared
-                .turns_finished
-                .fetch_add(1, std::sync::atomic::Ordering::Release);
-            if let Some(master) = &*self.shared.master.lock().unwrap_or_else(|p| p.into_inner()) {
-                master.unpark();
-            }
-        }
     }
 
-    fn turn(&mut self, due: Time, gil_wait: Duration) {
+    fn run(&mut self, due: Time, gil_wait: Duration) {
         let started = Instant::now();
         let (start, kind, schema, deactivate, awake, region, parent) = {
             let mut w = self.shared.lock();
@@ -205,7 +103,8 @@ impl Worker {
             s.due = None;
             let awake = s.state != State::Slept && !s.faulted;
             if awake {
-                s.last_start = Some(now);
+                // The due time, not the start: the schedule keeps its phase (virtual: equal).
+                s.last_start = Some(due);
                 s.iterations += 1;
             }
             let deactivate = std::mem::take(&mut s.pending_deactivate);
@@ -294,10 +193,7 @@ impl Worker {
     /// A callback of this schema failed: record it and take the schema out of control.
     fn fail(&self, error: CallbackError, callback: &'static str) {
         self.shared.record_error(self.id, callback, error);
-        let mut garbage = Garbage::new();
-        self.shared
-            .lock()
-            .fault(&self.shared.trace, self.id, &mut garbage);
+        self.shared.lock().fault(&self.shared.trace, self.id);
     }
 
     /// Runs the body if this schema is ACTIVE, serialized with its siblings' bodies so a
@@ -323,7 +219,8 @@ impl Worker {
         self.check(result, "iteration");
     }
 
-    /// Takes a level's lock, released from the host while waiting for it.
+    /// Takes a level's lock, released from the host while waiting for it (an own-thread
+    /// sibling may hold it, and need the host to finish).
     fn lock_level<'a>(&mut self, lock: &'a std::sync::Mutex<()>) -> std::sync::MutexGuard<'a, ()> {
         loop {
             match lock.try_lock() {

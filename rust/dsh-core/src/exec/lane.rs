@@ -1,0 +1,84 @@
+//! A lane: one OS thread that takes the due turns of many schemas back to back, in order of due
+//! time then schema id (wall clock). Consecutive turns cost no thread hand-off, and a hosted
+//! lane keeps the interpreter across them.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crossbeam_utils::sync::Parker;
+
+use super::HOLD;
+use crate::pool::World;
+use crate::schedule::next_due;
+use crate::shared::Shared;
+use crate::time::Time;
+
+/// A turn due this soon is taken at once: waiting for it would cost an OS timed wake (~15 us
+/// of CPU here) to start it a few microseconds later. Schemas woken together then share one
+/// wake per period.
+const EARLY: Duration = Duration::from_micros(50);
+
+enum Next {
+    Take(Time, usize),
+    Wait(Option<Duration>),
+}
+
+/// The lane thread of lane `k`, from the first schema added to it until `Runtime::halt`.
+pub(crate) fn main(shared: Arc<Shared>, k: usize, hosted: bool, mut parker: Parker) {
+    crate::timer_slack::tighten();
+    let shared = &shared;
+    let mut life = || {
+        let mut held_since = Instant::now();
+        let mut gil_wait = Duration::ZERO;
+        loop {
+            let next = {
+                let mut w = shared.lock();
+                if w.stopping {
+                    return;
+                }
+                let now = w.now;
+                let World { lanes, slots, .. } = &mut *w;
+                let lane = &mut lanes[k];
+                lane.parked_until = None;
+                match next_due(&mut lane.queue, |id| slots[id].due) {
+                    Some((t, id)) if t <= now + EARLY => {
+                        lane.queue.pop();
+                        Next::Take(t, id)
+                    }
+                    Some((t, _)) => {
+                        lane.parked_until = Some(t);
+                        Next::Wait(Some(t.since(now)))
+                    }
+                    None => {
+                        lane.parked_until = Some(Time(u64::MAX));
+                        Next::Wait(None)
+                    }
+                }
+            };
+            match next {
+                Next::Take(due, id) => {
+                    crate::turn::take(shared, id, due, gil_wait, hosted);
+                    gil_wait = Duration::ZERO;
+                    if hosted && held_since.elapsed() > HOLD {
+                        shared.block(true, &mut std::thread::yield_now);
+                        held_since = Instant::now();
+                    }
+                }
+                Next::Wait(d) => {
+                    // `&mut Parker` is Send (`&Parker` is not): move it into the wait.
+                    let parker = &mut parker;
+                    gil_wait = shared.block(hosted, &mut move || match d {
+                        Some(d) => parker.park_timeout(d),
+                        None => parker.park(),
+                    });
+                    held_since = Instant::now();
+                }
+            }
+        }
+    };
+    if hosted {
+        shared.host.run_thread(&mut life);
+    } else {
+        life();
+    }
+}
