@@ -13,17 +13,26 @@ REPO = Path(__file__).resolve().parent.parent
 SHARED_MAPS = REPO.parent / "shared" / "maps"
 
 
+EXECUTORS = ("lanes", "threads")
+
+
+@pytest.fixture(params=EXECUTORS)
+def executor(request: pytest.FixtureRequest) -> str:
+    """Each executor in turn: a test that takes a runtime runs under both."""
+    return str(request.param)
+
+
 @pytest.fixture
-def vrt() -> Iterator[dsh.Runtime]:
-    """A virtual-clock runtime, stopped after the test."""
-    with dsh.Runtime(clock="virtual", seed=1) as rt:
+def vrt(executor: str) -> Iterator[dsh.Runtime]:
+    """A virtual-clock runtime, stopped after the test (once per executor)."""
+    with dsh.Runtime(clock="virtual", seed=1, executor=executor) as rt:  # type: ignore[arg-type]
         yield rt
 
 
 @pytest.fixture
-def wrt() -> Iterator[dsh.Runtime]:
-    """A wall-clock runtime, stopped after the test."""
-    with dsh.Runtime(clock="wall") as rt:
+def wrt(executor: str) -> Iterator[dsh.Runtime]:
+    """A wall-clock runtime, stopped after the test (once per executor)."""
+    with dsh.Runtime(clock="wall", executor=executor) as rt:  # type: ignore[arg-type]
         yield rt
 
 

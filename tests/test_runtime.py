@@ -6,6 +6,7 @@ import json
 import logging
 import os
 import threading
+import time
 
 import pytest
 
@@ -334,10 +335,10 @@ def test_api_errors_are_clear(vrt: dsh.Runtime) -> None:
     assert any("SchemaBusyError" in e.message for e in vrt.errors)
 
 
-def _deterministic_trace(seed: int) -> list[str]:
+def _deterministic_trace(seed: int, executor: str = "lanes") -> list[str]:
     import random
 
-    with dsh.Runtime(clock="virtual", seed=seed) as rt:
+    with dsh.Runtime(clock="virtual", seed=seed, executor=executor) as rt:  # type: ignore[arg-type]
         s = build(rt)
         rng = random.Random(rt.seed)
         rt.start("parent")
@@ -347,11 +348,17 @@ def _deterministic_trace(seed: int) -> list[str]:
         return rt.trace_json(wall=False)
 
 
-def test_same_program_same_seed_identical_trace() -> None:
-    a, b = _deterministic_trace(3), _deterministic_trace(3)
+def test_same_program_same_seed_identical_trace(executor: str) -> None:
+    a, b = _deterministic_trace(3, executor), _deterministic_trace(3, executor)
     assert len(a) > 100
     assert a == b
-    assert a != _deterministic_trace(4)
+    assert a != _deterministic_trace(4, executor)
+
+
+def test_both_executors_give_the_identical_trace() -> None:
+    lanes = _deterministic_trace(5, "lanes")
+    assert len(lanes) > 100
+    assert lanes == _deterministic_trace(5, "threads")
 
 
 def test_trace_to_writes_json_lines(vrt: dsh.Runtime, tmp_path: os.PathLike[str]) -> None:
@@ -379,16 +386,69 @@ def test_wall_clock_iterations_carry_timing(wrt: dsh.Runtime) -> None:
     assert all(e["wall"]["duration"] >= 0 for e in its)
 
 
-def test_one_os_thread_per_schema_and_no_leak_across_cycles() -> None:
-    before = threading.active_count(), len(os.listdir("/proc/self/task"))
+def _tasks() -> int:
+    return len(os.listdir("/proc/self/task"))
+
+
+def test_threads_executor_runs_one_os_thread_per_schema_and_leaks_none() -> None:
+    before = threading.active_count(), _tasks()
     for _ in range(20):
-        with dsh.Runtime(clock="wall") as rt:
+        with dsh.Runtime(clock="wall", executor="threads") as rt:
             for i in range(10):
                 rt.add(Leaf(f"leaf{i}"))
-            assert len(os.listdir("/proc/self/task")) >= before[1] + 10
+            assert _tasks() >= before[1] + 10
             rt.start("leaf0")
             rt.run(0.02)
-    assert (threading.active_count(), len(os.listdir("/proc/self/task"))) == before
+    assert (threading.active_count(), _tasks()) == before
+
+
+def test_lanes_run_every_python_schema_on_one_thread_and_leak_none() -> None:
+    before = threading.active_count(), _tasks()
+    for _ in range(20):
+        with dsh.Runtime(clock="wall") as rt:
+            for i in range(50):
+                rt.add(Leaf(f"leaf{i}"))
+            for i in range(5):
+                rt.start(f"leaf{i}")
+            rt.run(0.02)
+            assert _tasks() == before[1] + 1, "one lane thread for all Python schemas"
+    assert (threading.active_count(), _tasks()) == before
+
+
+def test_a_schema_that_blocks_gets_its_own_thread_and_does_not_hold_up_the_others() -> None:
+    class Blocking(dsh.PerceptualSchema):
+        own_thread = True
+        period = 0.05
+
+        def __init__(self) -> None:
+            super().__init__("blocking")
+            self.threads: set[int] = set()
+
+        def iteration(self) -> None:
+            self.threads.add(threading.get_native_id())
+            time.sleep(0.2)  # a slow device read, with the interpreter released
+
+    class Fast(dsh.PerceptualSchema):
+        period = 0.01
+
+        def __init__(self) -> None:
+            super().__init__("fast")
+            self.threads: set[int] = set()
+            self.n = 0
+
+        def iteration(self) -> None:
+            self.threads.add(threading.get_native_id())
+            self.n += 1
+
+    with dsh.Runtime(clock="wall") as rt:
+        slow, fast = rt.add(Blocking()), rt.add(Fast())
+        rt.start("blocking")
+        rt.start("fast")
+        rt.run(0.5)
+    assert len(slow.threads) == 1 and len(fast.threads) == 1
+    assert slow.threads != fast.threads
+    # Not a speed claim: with the lane held up by each 0.2 s sleep, fast would manage ~3.
+    assert fast.n >= 10
 
 
 def test_run_until_predicate(vrt: dsh.Runtime) -> None:
@@ -422,7 +482,7 @@ def _thread_name(tid: str) -> str:
         return ""
 
 
-def test_each_schema_runs_on_its_own_thread_attached_once_for_its_life(wrt: dsh.Runtime) -> None:
+def test_schema_threads_attach_to_python_once_for_their_life(wrt: dsh.Runtime) -> None:
     local = threading.local()
 
     class Probe(dsh.PerceptualSchema):
@@ -445,11 +505,31 @@ def test_each_schema_runs_on_its_own_thread_attached_once_for_its_life(wrt: dsh.
     for p in probes:
         wrt.start(p.name)
     wrt.run(0.3)
+    threads = {next(iter(p.threads)) for p in probes}
     for p in probes:
-        assert len(p.threads) == 1, "one OS thread per schema"
-        assert p.fresh_states == 1, "attached once for its life"
-    assert len({next(iter(p.threads)) for p in probes}) == 3
-    assert threading.get_native_id() not in {next(iter(p.threads)) for p in probes}
+        assert len(p.threads) == 1, "each schema's turns stay on one OS thread"
+    assert threading.get_native_id() not in threads
+    if wrt.executor == "threads":
+        assert len(threads) == 3
+        assert all(p.fresh_states == 1 for p in probes), "attached once for its life"
+    else:
+        assert len(threads) == 1, "one lane for every Python schema"
+        assert sum(p.fresh_states for p in probes) == 1, "the lane attached once"
+
+
+def test_virtual_clock_lanes_run_python_turns_on_the_calling_thread() -> None:
+    seen: set[int] = set()
+
+    class Probe(dsh.PerceptualSchema):
+        def iteration(self) -> None:
+            seen.add(threading.get_native_id())
+
+    with dsh.Runtime(clock="virtual") as rt:
+        rt.add(Probe("probe"))
+        rt.start("probe")
+        rt.run(1.0)
+        assert seen == {threading.get_native_id()}
+        assert not [t for t in os.listdir("/proc/self/task") if _thread_name(t).startswith("dsh:")]
 
 
 def test_a_schema_may_stop_the_runtime_from_its_own_callback() -> None:
@@ -480,3 +560,83 @@ def test_a_region_that_is_not_callable_is_refused_at_once(vrt: dsh.Runtime) -> N
     vrt.run(0.2)
     assert vrt.errors and "region must be a callable" in vrt.errors[0].message
     assert vrt.state("leaf") is State.SLEPT
+
+
+# -- lifetimes -------------------------------------------------------------------------------
+
+
+def test_runtimes_and_schemas_are_freed_after_the_with_block(executor: str) -> None:
+    import gc
+    import weakref
+
+    refs = []
+    for _ in range(3):
+        with dsh.Runtime(clock="virtual", executor=executor) as rt:  # type: ignore[arg-type]
+            s = build(rt)
+            rt.start("parent")
+            rt.run(0.5)
+            refs += [weakref.ref(rt), *(weakref.ref(x) for x in s.values())]
+        del rt, s
+    gc.collect()
+    assert [r for r in refs if r() is not None] == []
+
+
+def test_a_runtime_nobody_stopped_is_collected_with_its_schemas() -> None:
+    import gc
+    import weakref
+
+    def orphan() -> list[weakref.ref]:
+        rt = dsh.Runtime(clock="virtual")
+        s = build(rt)
+        rt.start("parent")
+        rt.run(0.5)  # regions (lambdas over their parent) now live in the pool
+        return [weakref.ref(rt), *(weakref.ref(x) for x in s.values())]
+
+    refs = orphan()
+    gc.collect()
+    assert [r for r in refs if r() is not None] == []
+
+
+def test_a_finalizer_that_calls_the_runtime_from_a_region_does_not_hang(executor: str) -> None:
+    states: list[str] = []
+
+    class CallsBack:
+        def __init__(self, rt: dsh.Runtime) -> None:
+            self.rt = rt
+
+        def __del__(self) -> None:
+            states.append(self.rt.state("leaf").value)
+
+    class Wakes(dsh.MotorSchema):
+        def iteration(self) -> None:
+            token = CallsBack(self.runtime)
+            # A new region each iteration: the old one (and its token) is dropped by the
+            # runtime, in the middle of the leaf's level decision.
+            self.wake("leaf", region=lambda: token is not None)
+
+    with dsh.Runtime(clock="virtual", executor=executor) as rt:  # type: ignore[arg-type]
+        rt.add(Leaf("leaf"))
+        rt.add(Wakes("parent"))
+        rt.start("parent")
+        rt.run(1.0)
+    assert len(states) >= 5
+    assert set(states) <= {"SLEPT", "CHECKING", "READY", "ACTIVE"}
+
+
+def test_start_stop_cycles_leave_threads_and_memory_flat() -> None:
+    from dsh.benchmarks._stats import rss_bytes
+
+    def cycle() -> None:
+        with dsh.Runtime(clock="wall") as rt:
+            build(rt)
+            rt.start("parent")
+            rt.run(0.005)
+
+    for _ in range(10):
+        cycle()  # warm up allocators and caches
+    tasks, rss = _tasks(), rss_bytes()
+    for _ in range(100):
+        cycle()
+    assert _tasks() == tasks
+    # 100 leaked runtimes of five schemas would be far more than this; allocator noise is not.
+    assert rss_bytes() - rss < 8 << 20

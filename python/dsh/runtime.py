@@ -1,4 +1,4 @@
-"""The runtime: the pool of schemas, their threads, the clock and the trace."""
+"""The runtime: the pool of schemas, the executor of their turns, the clock and the trace."""
 
 from __future__ import annotations
 
@@ -75,14 +75,22 @@ def _stop_all() -> None:
 class Runtime:
     """Holds the pool of schemas, starts roots, runs the clock and records the trace.
 
-    ``clock="wall"`` runs in real time; ``clock="virtual"`` grants due iterations one at a
+    ``clock="wall"`` runs in real time; ``clock="virtual"`` runs due iterations one at a
     time, so a run is deterministic (same program and seed, same trace) and as fast as the
-    callbacks allow. ``on_error`` says what happens when a callback raises: ``"log"`` (the
+    callbacks allow.
+
+    ``executor`` says who runs the schemas' turns. ``"lanes"`` (the default): turns are
+    tasks; the Python schemas' due turns run back to back on one thread that keeps the
+    interpreter (under the virtual clock, the thread that called ``run``), and a schema whose
+    class sets ``own_thread = True`` (one that blocks on I/O) gets an OS thread of its own.
+    ``"threads"``: one OS thread per schema, as the paper ran them. Both give the same
+    semantics, and under the virtual clock the same trace. ``on_error`` says what happens when a callback raises: ``"log"`` (the
     default) logs it with its traceback on the ``dsh`` logger, ``"raise"`` makes ``run``
     raise ``SchemaFailure`` when it returns, or pass a callable taking a ``SchemaError``.
     Either way the schema leaves control, the runtime keeps going and ``errors`` lists it.
 
-    Use it as a context manager, or call ``stop()``, to end every schema thread.
+    Use it as a context manager, or call ``stop()``, to end its threads and let go of its
+    schemas.
     """
 
     def __init__(
@@ -90,11 +98,12 @@ class Runtime:
         clock: Literal["wall", "virtual"] = "wall",
         seed: int = 0,
         *,
+        executor: Literal["lanes", "threads"] = "lanes",
         on_error: Literal["log", "raise"] | Callable[[SchemaError], Any] = "log",
     ) -> None:
         if not (on_error in ("log", "raise") or callable(on_error)):
             raise ValueError(f'on_error must be "log", "raise" or a callable, not {on_error!r}')
-        self._core = _core.Runtime(clock, seed)
+        self._core = _core.Runtime(clock, seed, executor)
         self._schemas: dict[str, Schema] = {}
         self._on_error = on_error
         self.errors: list[SchemaError] = []
@@ -115,6 +124,11 @@ class Runtime:
         return self._core.clock
 
     @property
+    def executor(self) -> str:
+        """Who runs the schemas' turns: ``"lanes"`` or ``"threads"``."""
+        return self._core.executor
+
+    @property
     def seed(self) -> int:
         """The run's seed: simulators and schemas that draw random numbers start from it."""
         return self._core.seed
@@ -125,7 +139,7 @@ class Runtime:
         return self._core.now()
 
     def add(self, schema: S) -> S:
-        """Add a schema to the pool (SLEPT, its thread parked). Returns the schema."""
+        """Add a schema to the pool, SLEPT (no timer entry, no CPU). Returns the schema."""
         if not isinstance(schema, PerceptualSchema | MotorSchema):
             raise TypeError(f"expected a PerceptualSchema or MotorSchema, not {schema!r}")
         if schema._handle is not None:
@@ -134,7 +148,10 @@ class Runtime:
         if isinstance(schema, MotorSchema):
             flags["precondition"] = overrides(schema, "precondition")
             flags["arbitrate"] = overrides(schema, "arbitrate")
-        schema._handle = self._core.add(schema.name, schema.kind, schema._period, schema, **flags)
+        own_thread = bool(getattr(schema, "own_thread", False))
+        schema._handle = self._core.add(
+            schema.name, schema.kind, schema._period, schema, own_thread=own_thread, **flags
+        )
         schema._runtime = self
         self._schemas[schema.name] = schema
         return schema
@@ -181,7 +198,7 @@ class Runtime:
             self._on_error(error)
 
     def stop(self) -> None:
-        """End every schema thread and wait for them. Idempotent."""
+        """End every executor, wait for their threads and let go of every schema. Idempotent."""
         self._core.stop()
 
     @property

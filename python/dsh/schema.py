@@ -1,9 +1,11 @@
 """The base classes users subclass: ``PerceptualSchema`` and ``MotorSchema``.
 
 A schema is an iterative, suspendable flow of execution with a target (paper, section 3). The
-runtime calls ``iteration()`` every ``period`` seconds on the schema's own thread while it is
-ACTIVE; a motor schema's ``precondition()`` (or the activation region its parent gave it) is
-evaluated every iteration while it is awake.
+runtime calls ``iteration()`` every ``period`` seconds while it is ACTIVE; a motor schema's
+``precondition()`` (or the activation region its parent gave it) is evaluated every iteration
+while it is awake. A schema's callbacks never run concurrently with each other; set
+``own_thread = True`` on a class whose callbacks block (I/O, long computations that release
+the interpreter), so that they do not hold up the other schemas' turns.
 """
 
 from __future__ import annotations
@@ -69,6 +71,8 @@ class Schema:
     """Common part of perceptual and motor schemas. Subclass one of those, not this."""
 
     kind: ClassVar[str] = ""
+    own_thread: ClassVar[bool] = False
+    """Run this schema's turns on an OS thread of its own (for callbacks that block)."""
     _default_period: ClassVar[float] = 0.1
     period = _PERIOD
 
@@ -98,10 +102,10 @@ class Schema:
         """One iteration. Override it."""
 
     def on_activate(self) -> None:
-        """Called on the schema's thread before its first iteration after it becomes ACTIVE."""
+        """Called in the schema's turn before its first iteration after it becomes ACTIVE."""
 
     def on_deactivate(self) -> None:
-        """Called on the schema's thread after it stops being ACTIVE."""
+        """Called in the schema's turn after it stops being ACTIVE."""
 
     # -- what a schema does -----------------------------------------------------------------
 
@@ -147,7 +151,7 @@ class Schema:
         """Wake a schema as this one's child (motor) or input (perceptual), or re-modulate it.
 
         ``region`` is the child's activation region: a callable with no arguments, evaluated
-        on the child's thread every child iteration; without one the child's own
+        in the child's turn every child iteration; without one the child's own
         ``precondition()`` is used. ``default=True`` marks the child that wins its level on
         absence of control (left as it was when not given). ``period`` and ``params``
         modulate the child. Calling ``wake`` again on an awake child only updates what is

@@ -4,15 +4,16 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use dsh_core::{ClockKind, Event, EventKind, Kind, Runtime};
+use dsh_core::{ClockKind, Event, EventKind, Executor, Kind, Placement, Runtime};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
+use pyo3::{PyTraverseError, PyVisit};
 
 use crate::convert;
 use crate::errors::to_py;
 use crate::host::PyHost;
-use crate::schema::{Overrides, PySchema, SchemaHandle};
+use crate::schema::{Overrides, PyRegion, PySchema, SchemaHandle};
 
 #[pyclass(module = "dsh._core", name = "Runtime", frozen)]
 pub struct PyRuntime {
@@ -32,8 +33,8 @@ fn duration_arg(secs: f64) -> PyResult<Duration> {
 #[pymethods]
 impl PyRuntime {
     #[new]
-    #[pyo3(signature = (clock="wall", seed=0))]
-    fn new(clock: &str, seed: u64) -> PyResult<PyRuntime> {
+    #[pyo3(signature = (clock="wall", seed=0, executor="lanes"))]
+    fn new(clock: &str, seed: u64, executor: &str) -> PyResult<PyRuntime> {
         let clock = match clock {
             "wall" => ClockKind::Wall,
             "virtual" => ClockKind::Virtual,
@@ -43,9 +44,49 @@ impl PyRuntime {
                 )));
             }
         };
+        let executor = match executor {
+            "lanes" => Executor::Lanes,
+            "threads" => Executor::Threads,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "executor must be \"lanes\" or \"threads\", not {other:?}"
+                )));
+            }
+        };
         Ok(PyRuntime {
-            rt: Runtime::new(clock, seed, Arc::new(PyHost)),
+            rt: Runtime::with_executor(clock, executor, seed, Arc::new(PyHost)),
         })
+    }
+
+    #[getter]
+    fn executor(&self) -> &'static str {
+        match self.rt.executor() {
+            Executor::Lanes => "lanes",
+            Executor::Threads => "threads",
+        }
+    }
+
+    /// The garbage collector sees the Python objects the pool holds (schemas and their
+    /// regions), so a runtime nobody stopped is still collected with them.
+    fn __traverse__(&self, visit: PyVisit<'_>) -> Result<(), PyTraverseError> {
+        let mut result = Ok(());
+        self.rt.visit_user_objects(&mut |obj| {
+            if result.is_err() {
+                return;
+            }
+            if let Some(schema) = obj.downcast_ref::<PySchema>() {
+                result = visit.call(&schema.obj);
+            } else if let Some(region) = obj.downcast_ref::<PyRegion>() {
+                result = visit.call(&region.0);
+            }
+        });
+        result
+    }
+
+    /// Breaks the cycles: the runtime stops and lets go of every Python object (its threads
+    /// are joined when it is deallocated, right after).
+    fn __clear__(&self) {
+        drop(self.rt.retire());
     }
 
     #[getter]
@@ -65,8 +106,9 @@ impl PyRuntime {
         self.rt.now().as_secs_f64()
     }
 
-    /// Adds a Python schema object; `kind` is "perceptual" or "motor".
-    #[pyo3(signature = (name, kind, period, obj, precondition=false, arbitrate=false, on_activate=false, on_deactivate=false))]
+    /// Adds a Python schema object; `kind` is "perceptual" or "motor". `own_thread` gives it an
+    /// OS thread of its own (for a schema that blocks), whatever the executor.
+    #[pyo3(signature = (name, kind, period, obj, precondition=false, arbitrate=false, on_activate=false, on_deactivate=false, own_thread=false))]
     #[allow(clippy::too_many_arguments)] // one flag per overridable callback, named at the call site
     fn add(
         &self,
@@ -78,6 +120,7 @@ impl PyRuntime {
         arbitrate: bool,
         on_activate: bool,
         on_deactivate: bool,
+        own_thread: bool,
     ) -> PyResult<SchemaHandle> {
         let kind = match kind {
             "perceptual" => Kind::Perceptual,
@@ -100,11 +143,15 @@ impl PyRuntime {
             on_deactivate,
         };
         let schema = Arc::new(PySchema { obj, overrides });
+        let placement = Placement {
+            hosted: true,
+            own_thread,
+        };
         let cx = self
             .rt
-            .add(name, kind, period, schema, true)
+            .add(name, kind, period, schema, placement)
             .map_err(to_py)?;
-        Ok(SchemaHandle { cx })
+        Ok(SchemaHandle { cx: cx.downgrade() })
     }
 
     #[pyo3(signature = (name, **params))]
@@ -120,8 +167,12 @@ impl PyRuntime {
         self.rt.state(name).map(|s| s.as_str()).map_err(to_py)
     }
 
-    /// Runs the clock. `until()` is checked between steps; `on_error(report)` receives each
+    /// Runs the clock. `until()` is checked between steps (every 10 ms under the wall clock;
+    /// without `until`, every 100 ms for Ctrl-C and errors); `on_error(report)` receives each
     /// callback failure as it happens. Ctrl-C stops the runtime and raises KeyboardInterrupt.
+    ///
+    /// The calling thread keeps the interpreter: under the virtual clock it takes the Python
+    /// schemas' turns itself; it lets go of it whenever it waits.
     #[pyo3(signature = (duration=None, until=None, on_error=None))]
     fn run(
         &self,
@@ -132,8 +183,9 @@ impl PyRuntime {
     ) -> PyResult<()> {
         let duration = duration.map(duration_arg).transpose()?;
         let mut failure: Option<PyErr> = None;
+        let every = Duration::from_millis(if until.is_some() { 10 } else { 100 });
         let mut poll = || {
-            Python::attach(|py| {
+            {
                 let step = || -> PyResult<bool> {
                     py.check_signals()?;
                     if let Some(on_error) = &on_error {
@@ -150,12 +202,12 @@ impl PyRuntime {
                     failure = Some(e);
                     true
                 })
-            })
+            }
         };
-        let result = py.detach(|| self.rt.run(duration, &mut poll));
+        let result = self.rt.run_polling(duration, every, &mut poll);
         if let Some(e) = failure {
             if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
-                py.detach(|| self.rt.stop());
+                self.stop(py);
             }
             return Err(e);
         }
@@ -167,9 +219,13 @@ impl PyRuntime {
         result.map_err(to_py)
     }
 
-    /// Ends every schema thread and waits for them (with the GIL released).
+    /// Ends every executor and waits for their threads (with the GIL released, as they may
+    /// wait for it), then drops every Python object the runtime held (with the GIL, outside
+    /// any lock of the runtime: finalizers may call back into it).
     fn stop(&self, py: Python<'_>) {
-        py.detach(|| self.rt.stop());
+        py.detach(|| self.rt.halt());
+        drop(self.rt.retire());
+        let _ = self.rt.flush_trace();
     }
 
     #[getter]
@@ -236,7 +292,7 @@ impl Drop for PyRuntime {
     fn drop(&mut self) {
         // Joining threads that may be waiting for the GIL must happen with the GIL released.
         let rt = &self.rt;
-        match Python::try_attach(|py| py.detach(|| rt.stop())) {
+        match Python::try_attach(|py| self.stop(py)) {
             Some(()) => {}
             None => rt.stop(),
         }

@@ -3,12 +3,14 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use dsh_core::{CallbackResult, Conflict, Context, Decision, Region, Schema, WakeOptions};
+use dsh_core::{
+    CallbackResult, Conflict, Context, Decision, Region, Schema, WakeOptions, WeakContext,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
 use crate::convert;
-use crate::errors::{callback_error, to_py};
+use crate::errors::{StoppedError, callback_error, to_py};
 
 /// Which optional callbacks the Python class overrides; the others are not called at all.
 #[derive(Clone, Copy, Default)]
@@ -127,17 +129,26 @@ fn period_arg(period: f64) -> PyResult<Duration> {
     })
 }
 
-/// What a Python schema acts through: its own context on the runtime.
+/// What a Python schema acts through: its own context on the runtime. It does not keep the
+/// runtime alive (the runtime holds the schema, which holds this handle).
 #[pyclass(module = "dsh._core", frozen)]
 pub struct SchemaHandle {
-    pub cx: Context,
+    pub cx: WeakContext,
+}
+
+impl SchemaHandle {
+    fn cx(&self) -> PyResult<Context> {
+        self.cx
+            .upgrade()
+            .ok_or_else(|| StoppedError::new_err("the runtime of this schema no longer exists"))
+    }
 }
 
 #[pymethods]
 impl SchemaHandle {
     #[getter]
-    fn name(&self) -> String {
-        self.cx.name()
+    fn name(&self) -> PyResult<String> {
+        Ok(self.cx()?.name())
     }
 
     #[pyo3(signature = (name, region=None, default=None, period=None, params=None))]
@@ -155,43 +166,46 @@ impl SchemaHandle {
             period: period.map(period_arg).transpose()?,
             params: convert::params(params)?,
         };
-        self.cx.wake(name, opts).map_err(to_py)
+        self.cx()?.wake(name, opts).map_err(to_py)
     }
 
     fn release(&self, name: &str) -> PyResult<()> {
-        self.cx.release(name).map_err(to_py)
+        self.cx()?.release(name).map_err(to_py)
     }
 
-    fn release_all(&self) {
-        self.cx.release_all()
+    fn release_all(&self) -> PyResult<()> {
+        self.cx()?.release_all();
+        Ok(())
     }
 
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        convert::map_to_py(py, &self.cx.params())
+        convert::map_to_py(py, &self.cx()?.params())
     }
 
-    fn period(&self) -> f64 {
-        self.cx.period().as_secs_f64()
+    fn period(&self) -> PyResult<f64> {
+        Ok(self.cx()?.period().as_secs_f64())
     }
 
     fn set_period(&self, name: &str, period: f64) -> PyResult<()> {
-        self.cx.set_period(name, period_arg(period)?).map_err(to_py)
+        self.cx()?
+            .set_period(name, period_arg(period)?)
+            .map_err(to_py)
     }
 
-    fn state(&self) -> &'static str {
-        self.cx.state().as_str()
+    fn state(&self) -> PyResult<&'static str> {
+        Ok(self.cx()?.state().as_str())
     }
 
     fn state_of(&self, name: &str) -> PyResult<&'static str> {
-        self.cx.state_of(name).map(|s| s.as_str()).map_err(to_py)
+        self.cx()?.state_of(name).map(|s| s.as_str()).map_err(to_py)
     }
 
-    fn now(&self) -> f64 {
-        self.cx.now().as_secs_f64()
+    fn now(&self) -> PyResult<f64> {
+        Ok(self.cx()?.now().as_secs_f64())
     }
 
     fn publish(&self, stimuli: &Bound<'_, PyDict>) -> PyResult<()> {
-        self.cx.publish(convert::params(Some(stimuli))?);
+        self.cx()?.publish(convert::params(Some(stimuli))?);
         Ok(())
     }
 
@@ -202,7 +216,7 @@ impl SchemaHandle {
         schema: &str,
         key: &str,
     ) -> PyResult<Option<(Bound<'py, PyAny>, f64)>> {
-        match self.cx.stimulus(schema, key).map_err(to_py)? {
+        match self.cx()?.stimulus(schema, key).map_err(to_py)? {
             Some((value, t)) => Ok(Some((convert::to_py(py, &value)?, t.as_secs_f64()))),
             None => Ok(None),
         }
