@@ -84,9 +84,11 @@ class Runtime:
     interpreter (under the virtual clock, the thread that called ``run``), and a schema whose
     class sets ``own_thread = True`` (one that blocks on I/O) gets an OS thread of its own.
     ``"threads"``: one OS thread per schema, as the paper ran them. Both give the same
-    semantics, and under the virtual clock the same trace. ``on_error`` says what happens when a callback raises: ``"log"`` (the
-    default) logs it with its traceback on the ``dsh`` logger, ``"raise"`` makes ``run``
-    raise ``SchemaFailure`` when it returns, or pass a callable taking a ``SchemaError``.
+    semantics, and under the virtual clock the same trace.
+
+    ``on_error`` says what happens when a callback raises: ``"log"`` (the default) logs it
+    with its traceback on the ``dsh`` logger, ``"raise"`` makes ``run`` raise
+    ``SchemaFailure`` when it returns, or pass a callable taking a ``SchemaError``.
     Either way the schema leaves control, the runtime keeps going and ``errors`` lists it.
 
     Use it as a context manager, or call ``stop()``, to end its threads and let go of its

@@ -1,6 +1,7 @@
 """``dsh bench behaviors``: the virtual-clock speed of the gotopoint and navigate hierarchies
 on the in-process simulator, and the CPU per control cycle of gotopoint beside the same
-behaviour written with py_trees, ticked at the same rate (``pip install py_trees`` for it)."""
+behaviour written with py_trees, ticked at the same rate (``pip install py_trees`` for it);
+each for both executors (``lanes``, the default, and ``threads``)."""
 
 from __future__ import annotations
 
@@ -15,17 +16,20 @@ import dsh
 from dsh.behaviors import GridPlanner, Navigate, gotopoint_schemas, navigate_schemas
 from dsh.behaviors.motion import advance_command, followwall_command
 from dsh.behaviors.perception import distance_in_direction, sonar_points
-from dsh.benchmarks._stats import header, row
+from dsh.benchmarks._stats import Report
 from dsh.robot import SimRobot
 
 TARGET = (18.5, 6.0)  # down the corridor of the built-in office, past the crate and pillar
 
 
-def virtual_speed(kind: str, simulated: float) -> tuple[float, float, str]:
+EXECUTORS = ("lanes", "threads")
+
+
+def virtual_speed(kind: str, simulated: float, executor: str) -> tuple[float, float, str]:
     """(simulated seconds per wall second, CPU seconds per 0.1 s cycle, result) for one run
     of a hierarchy under the virtual clock."""
     robot = SimRobot.create(seed=0)
-    with dsh.Runtime(clock="virtual") as rt:
+    with dsh.Runtime(clock="virtual", executor=executor) as rt:  # type: ignore[arg-type]
         robot.attach(rt)
         if kind == "gotopoint":
             for s in gotopoint_schemas(robot):
@@ -46,10 +50,10 @@ def virtual_speed(kind: str, simulated: float) -> tuple[float, float, str]:
         return rt.now / wall, cpu / (rt.now / 0.1), "reached" if done() else "not reached"
 
 
-def dsh_cpu_per_cycle(seconds: float) -> float:
+def dsh_cpu_per_cycle(seconds: float, executor: str) -> float:
     """CPU seconds per 0.1 s control cycle of gotopoint under the wall clock."""
     robot = SimRobot.create(seed=0)
-    with dsh.Runtime(clock="wall") as rt:
+    with dsh.Runtime(clock="wall", executor=executor) as rt:  # type: ignore[arg-type]
         robot.attach(rt)
         for s in gotopoint_schemas(robot):
             rt.add(s)
@@ -137,29 +141,52 @@ def py_trees_cpu_per_cycle(seconds: float) -> float | None:
 def run(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="dsh bench behaviors", description=__doc__)
     p.add_argument("--seconds", type=float, default=10.0, help="wall-clock CPU runs (10 s each)")
+    p.add_argument("--json", action="store_true", help="print one JSON object with every figure")
     args = p.parse_args(argv)
-    print(f"dsh {dsh.__version__} behaviours benchmark", flush=True)
-    header("virtual clock on the in-process simulator (target > 200x)", "result")
+    r = Report(f"dsh {dsh.__version__} behaviours benchmark", args.json)
+    r.header("virtual clock on the in-process simulator (target: 2000x, 1000x)", "result")
     cycle = {}
-    for kind in ("gotopoint", "navigate"):
-        # Three runs, the median: thread hand-offs on an idle VM vary run to run.
-        runs = sorted((virtual_speed(kind, 300.0) for _ in range(3)), key=lambda r: r[0])
-        speed, cycle[kind], result = runs[1]
-        spread = f"{runs[0][0]:.0f}-{runs[2][0]:.0f}x"
-        row(f"{kind}: simulated s per wall s, median of 3", f"{speed:.0f}x", result, spread)
-    header("gotopoint at 10 Hz, wall clock: CPU per control cycle (us)", "py_trees")
-    ours = dsh_cpu_per_cycle(args.seconds)
+    for ex in EXECUTORS:
+        for kind in ("gotopoint", "navigate"):
+            # Three runs, the median: these VMs vary run to run.
+            runs = sorted((virtual_speed(kind, 300.0, ex) for _ in range(3)), key=lambda x: x[0])
+            speed, cycle[kind, ex], result = runs[1]
+            r.row(
+                f"{ex}: {kind}, sim s per wall s (median of 3)",
+                f"{speed:.0f}x",
+                result,
+                f"{runs[0][0]:.0f}-{runs[2][0]:.0f}x",
+                figures={
+                    f"virtual_speed_{kind}_{ex}": speed,
+                    f"virtual_result_{kind}_{ex}": result,
+                },
+            )
+    r.header("gotopoint at 10 Hz, wall clock: CPU per control cycle (us)", "py_trees")
     theirs = py_trees_cpu_per_cycle(args.seconds)
-    if theirs is None:
-        row("CPU per cycle", f"{ours * 1e6:.0f}", "not installed")
-        print("  (pip install py_trees to measure the baseline)")
-    else:
-        row(
-            "CPU per cycle (sim step included in both)",
-            f"{ours * 1e6:.0f}",
-            f"{theirs * 1e6:.0f}",
-            f"{theirs / ours:.2f}x",
+    if theirs is not None:
+        r.figures["cycle_cpu_us_py_trees"] = theirs * 1e6
+    for ex in EXECUTORS:
+        ours = dsh_cpu_per_cycle(args.seconds, ex)
+        label = f"{ex}: CPU per cycle, sim step in both"
+        key = f"cycle_cpu_us_{ex}"
+        if theirs is None:
+            r.row(label, f"{ours * 1e6:.0f}", "not installed", figures={key: ours * 1e6})
+        else:
+            r.row(
+                label,
+                f"{ours * 1e6:.0f}",
+                f"{theirs * 1e6:.0f}",
+                f"{theirs / ours:.2f}x",
+                figures={key: ours * 1e6},
+            )
+        # The same work, hot and one turn at a time: what the wall clock adds is OS wake-ups
+        # and the cold caches after them.
+        r.row(
+            f"  {ex}: the same cycle, virtual clock",
+            f"{cycle['gotopoint', ex] * 1e6:.0f}",
+            figures={f"virtual_cycle_cpu_us_{ex}": cycle["gotopoint", ex] * 1e6},
         )
-    # The same work on one thread at a time: what the wall clock adds is thread wake-ups.
-    row("  gotopoint's cycle under the virtual clock", f"{cycle['gotopoint'] * 1e6:.0f}")
+    if theirs is None:
+        r.note("  (pip install py_trees to measure the baseline)")
+    r.finish()
     return 0

@@ -13,7 +13,7 @@ use crate::context::Context;
 use crate::host::NoHost;
 use crate::runtime::Runtime;
 use crate::schema::{CallbackResult, Schema};
-use crate::shared::ClockKind;
+use crate::shared::{ClockKind, Executor};
 use crate::state::{Kind, State};
 use crate::{Error, Placement, WakeOptions};
 
@@ -119,8 +119,8 @@ impl Schema for Waker {
 }
 
 /// The runtime's wake latency: a parent wakes a SLEPT child, until the child's iteration starts.
-pub fn wake_latency(rounds: usize) -> Result<Vec<Duration>, Error> {
-    let rt = Runtime::new(ClockKind::Wall, 0, Arc::new(NoHost));
+pub fn wake_latency(rounds: usize, executor: Executor) -> Result<Vec<Duration>, Error> {
+    let rt = Runtime::with_executor(ClockKind::Wall, executor, 0, Arc::new(NoHost));
     let woken_at = Arc::new(Mutex::new(None));
     let samples = Arc::new(Mutex::new(Vec::with_capacity(rounds)));
     let probe = Probe {
@@ -199,7 +199,8 @@ mod tests {
     #[test]
     fn both_latency_probes_collect_their_samples() {
         assert_eq!(raw_park_latency(20).len(), 20);
-        let wake = wake_latency(20).unwrap();
+        let wake = wake_latency(20, Executor::Lanes).unwrap();
+        assert_eq!(wake_latency(20, Executor::Threads).unwrap().len(), 20);
         assert_eq!(wake.len(), 20);
         assert!(quantile_micros(&wake, 0.5) > 0.0);
         assert!(decision_nanos(8, 1000) > 0.0);

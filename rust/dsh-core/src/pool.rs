@@ -300,12 +300,7 @@ impl World {
     }
 
     /// `holder` lets go of `target`; the target sleeps when nobody holds it any more.
-    pub fn release(
-        &mut self,
-        tr: &Mutex<Trace>,
-        holder: Option<usize>,
-        target: usize,
-    ) {
+    pub fn release(&mut self, tr: &Mutex<Trace>, holder: Option<usize>, target: usize) {
         if let Some(h) = holder {
             self.slots[h].children.retain(|&c| c != target);
         }
@@ -326,12 +321,7 @@ impl World {
     }
 
     /// Puts `id` in the pool, releasing everything it woke.
-    pub fn sleep(
-        &mut self,
-        tr: &Mutex<Trace>,
-        id: usize,
-        by: Option<usize>,
-    ) {
+    pub fn sleep(&mut self, tr: &Mutex<Trace>, id: usize, by: Option<usize>) {
         if self.slots[id].state == State::Slept {
             return;
         }
@@ -392,12 +382,7 @@ impl World {
     }
 
     /// Takes `id` out of ACTIVE but keeps it awake: its subtree is released.
-    pub fn demote(
-        &mut self,
-        tr: &Mutex<Trace>,
-        id: usize,
-        by: Option<usize>,
-    ) {
+    pub fn demote(&mut self, tr: &Mutex<Trace>, id: usize, by: Option<usize>) {
         if self.slots[id].state != State::Active {
             return;
         }

@@ -263,7 +263,8 @@ impl Runtime {
             };
             // `stop` unparks it, so a run ends as soon as the runtime stops.
             let parker = &mut parker;
-            self.shared.block(true, &mut move || parker.park_timeout(step));
+            self.shared
+                .block(true, &mut move || parker.park_timeout(step));
         }
     }
 

@@ -54,7 +54,10 @@ impl Lane {
 }
 
 /// What the next due entry of a queue is, once stale entries are dropped.
-pub(crate) fn next_due(queue: &mut DueQueue, w_due: impl Fn(usize) -> Option<Time>) -> Option<(Time, usize)> {
+pub(crate) fn next_due(
+    queue: &mut DueQueue,
+    w_due: impl Fn(usize) -> Option<Time>,
+) -> Option<(Time, usize)> {
     while let Some(&Reverse((t, id))) = queue.peek() {
         if w_due(id) == Some(t) {
             return Some((t, id));

@@ -80,7 +80,9 @@ impl Value {
                 Value::List(items.iter().map(Value::for_trace).collect())
             }
             Value::Map(map) if !self.is_plain() => Value::Map(Arc::new(
-                map.iter().map(|(k, v)| (k.clone(), v.for_trace())).collect(),
+                map.iter()
+                    .map(|(k, v)| (k.clone(), v.for_trace()))
+                    .collect(),
             )),
             plain => plain.clone(),
         }

@@ -562,7 +562,11 @@ fn same_program_and_seed_give_the_identical_trace(ex: Executor) {
     let b = scripted_run(7, ex);
     assert!(a.len() > 100);
     assert_eq!(a, b);
-    assert_ne!(a, scripted_run(8, ex), "the scripted world depends on the seed");
+    assert_ne!(
+        a,
+        scripted_run(8, ex),
+        "the scripted world depends on the seed"
+    );
 }
 
 fn trace_is_written_as_json_lines(ex: Executor) {
@@ -634,4 +638,20 @@ fn both_executors_give_the_identical_trace() {
     assert_eq!(lanes, scripted_run(7, Executor::Threads));
 }
 
-under_both_executors!(situation_activates_one_child_per_level, absence_gives_control_to_the_default_child, overlap_keeps_the_active_child_by_default, parent_arbitration_picks_the_winner_and_changes_children, arbitration_can_choose_no_winner, escalation_reaches_the_grandparent_which_reconfigures, only_active_schemas_run_their_body_and_leaving_active_releases_the_subtree, perceptual_schemas_are_reference_counted_and_stimuli_age, period_is_a_modulation_parameter_of_a_running_child, a_failing_callback_takes_its_schema_out_of_control_and_is_reported, a_motor_schema_belongs_to_one_level_at_a_time, checking_schemas_cannot_wake_others, same_program_and_seed_give_the_identical_trace, trace_is_written_as_json_lines, a_panicking_schema_is_taken_out_of_control_and_the_clock_goes_on);
+under_both_executors!(
+    situation_activates_one_child_per_level,
+    absence_gives_control_to_the_default_child,
+    overlap_keeps_the_active_child_by_default,
+    parent_arbitration_picks_the_winner_and_changes_children,
+    arbitration_can_choose_no_winner,
+    escalation_reaches_the_grandparent_which_reconfigures,
+    only_active_schemas_run_their_body_and_leaving_active_releases_the_subtree,
+    perceptual_schemas_are_reference_counted_and_stimuli_age,
+    period_is_a_modulation_parameter_of_a_running_child,
+    a_failing_callback_takes_its_schema_out_of_control_and_is_reported,
+    a_motor_schema_belongs_to_one_level_at_a_time,
+    checking_schemas_cannot_wake_others,
+    same_program_and_seed_give_the_identical_trace,
+    trace_is_written_as_json_lines,
+    a_panicking_schema_is_taken_out_of_control_and_the_clock_goes_on
+);

@@ -139,9 +139,16 @@ fn never_two_active_motor_schemas_in_one_level_under_real_threads(ex: Executor) 
     assert!(decisions > 200, "only {decisions} arbitrations");
 }
 
+/// The runtime's threads alive in this process (they are all named `dsh:...`; the test
+/// harness's own threads come and go with the other tests).
 fn thread_count() -> usize {
     std::fs::read_dir("/proc/self/task")
-        .map(|d| d.count())
+        .map(|d| {
+            d.filter_map(|t| t.ok())
+                .filter_map(|t| std::fs::read_to_string(t.path().join("comm")).ok())
+                .filter(|name| name.starts_with("dsh:"))
+                .count()
+        })
         .unwrap_or(0)
 }
 
@@ -170,6 +177,11 @@ fn start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods(ex:
         }
         rt.run(Some(Duration::from_millis(5)), &mut || false)
             .unwrap();
+        // (A new thread names itself as it starts: counted once the run is under way.)
+        assert!(
+            thread_count() > before,
+            "the runtime runs threads of its own"
+        );
         let t0 = Instant::now();
         rt.stop();
         // A hang detector, not a speed claim: a stuck thread would block here for 30 s.
@@ -218,4 +230,89 @@ fn slept_schemas_do_not_iterate(ex: Executor) {
     assert_eq!(n.load(Ordering::SeqCst), after, "a SLEPT schema iterated");
 }
 
-under_both_executors!(never_two_active_motor_schemas_in_one_level_under_real_threads, start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods, slept_schemas_do_not_iterate);
+/// Every plain Rust schema's turns run on the one native lane; none gets a thread of its own.
+#[test]
+fn lanes_take_the_turns_of_many_schemas_on_one_thread() {
+    let _serial = serial();
+    let rt = wall_rt(Executor::Lanes);
+    let seen = Arc::new(std::sync::Mutex::new(std::collections::HashSet::new()));
+    for i in 0..20 {
+        let seen = seen.clone();
+        add(
+            &rt,
+            &format!("p{i}"),
+            Kind::Perceptual,
+            ms(5),
+            FnSchema::body(move |_| {
+                seen.lock().unwrap().insert(std::thread::current().id());
+                Ok(())
+            }),
+        );
+        rt.start(&format!("p{i}"), vec![]).unwrap();
+    }
+    rt.run(Some(ms(100)), &mut || false).unwrap();
+    assert_eq!(thread_count(), 1, "one lane thread");
+    rt.stop();
+    assert_eq!(seen.lock().unwrap().len(), 1);
+    assert_ne!(
+        seen.lock().unwrap().iter().next(),
+        Some(&std::thread::current().id())
+    );
+}
+
+/// A region whose drop calls back into the runtime (as a Python finalizer may).
+struct CallsBackOnDrop(Context, Arc<AtomicUsize>);
+
+impl Region for CallsBackOnDrop {
+    fn matches(&self, _cx: &Context) -> CallbackResult<bool> {
+        Ok(true)
+    }
+}
+
+impl Drop for CallsBackOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.state_of("leaf");
+        self.1.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
+fn a_dropped_region_may_call_the_runtime(ex: Executor) {
+    let _serial = serial();
+    let rt = Runtime::with_executor(ClockKind::Virtual, ex, 0, Arc::new(NoHost));
+    let drops = Arc::new(AtomicUsize::new(0));
+    add(&rt, "leaf", Kind::Motor, ms(100), FnSchema::default());
+    let d = drops.clone();
+    add(
+        &rt,
+        "parent",
+        Kind::Motor,
+        ms(100),
+        FnSchema::body(move |cx| {
+            // A new region each iteration: the old one is dropped inside the runtime.
+            let region = Arc::new(CallsBackOnDrop(cx.clone(), d.clone()));
+            Ok(cx.wake("leaf", wake_opts(Some(region), false))?)
+        }),
+    );
+    rt.start("parent", vec![]).unwrap();
+    // A deadlock would hang here: run it on a thread and give up after a while.
+    let (done, finished) = std::sync::mpsc::channel();
+    let rt = Arc::new(rt);
+    let runner = rt.clone();
+    std::thread::spawn(move || {
+        runner.run(Some(ms(1000)), &mut || false).unwrap();
+        runner.stop();
+        let _ = done.send(());
+    });
+    assert!(
+        finished.recv_timeout(Duration::from_secs(20)).is_ok(),
+        "a drop that called the runtime deadlocked it"
+    );
+    assert!(drops.load(Ordering::SeqCst) >= 9);
+}
+
+under_both_executors!(
+    a_dropped_region_may_call_the_runtime,
+    never_two_active_motor_schemas_in_one_level_under_real_threads,
+    start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods,
+    slept_schemas_do_not_iterate
+);

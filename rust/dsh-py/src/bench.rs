@@ -12,11 +12,21 @@ fn micros(samples: &[std::time::Duration]) -> Vec<f64> {
         .collect()
 }
 
-/// Wake latencies in microseconds: (the runtime's parent-wakes-child, raw park/unpark).
+/// Wake latencies in microseconds, of Rust schemas: (the runtime's parent-wakes-child under
+/// `executor`, raw park/unpark).
 #[pyfunction]
-fn bench_wake_latency(py: Python<'_>, rounds: usize) -> PyResult<(Vec<f64>, Vec<f64>)> {
+#[pyo3(signature = (rounds, executor="lanes"))]
+fn bench_wake_latency(
+    py: Python<'_>,
+    rounds: usize,
+    executor: &str,
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let executor = match executor {
+        "threads" => dsh_core::Executor::Threads,
+        _ => dsh_core::Executor::Lanes,
+    };
     py.detach(|| {
-        let runtime = bench::wake_latency(rounds).map_err(to_py)?;
+        let runtime = bench::wake_latency(rounds, executor).map_err(to_py)?;
         let raw = bench::raw_park_latency(rounds);
         Ok((micros(&runtime), micros(&raw)))
     })

@@ -185,24 +185,22 @@ impl PyRuntime {
         let mut failure: Option<PyErr> = None;
         let every = Duration::from_millis(if until.is_some() { 10 } else { 100 });
         let mut poll = || {
-            {
-                let step = || -> PyResult<bool> {
-                    py.check_signals()?;
-                    if let Some(on_error) = &on_error {
-                        for report in self.rt.take_errors() {
-                            on_error.call1(py, (error_to_py(py, &report)?,))?;
-                        }
+            let step = || -> PyResult<bool> {
+                py.check_signals()?;
+                if let Some(on_error) = &on_error {
+                    for report in self.rt.take_errors() {
+                        on_error.call1(py, (error_to_py(py, &report)?,))?;
                     }
-                    match &until {
-                        Some(until) => until.call0(py)?.bind(py).is_truthy(),
-                        None => Ok(false),
-                    }
-                };
-                step().unwrap_or_else(|e| {
-                    failure = Some(e);
-                    true
-                })
-            }
+                }
+                match &until {
+                    Some(until) => until.call0(py)?.bind(py).is_truthy(),
+                    None => Ok(false),
+                }
+            };
+            step().unwrap_or_else(|e| {
+                failure = Some(e);
+                true
+            })
         };
         let result = self.rt.run_polling(duration, every, &mut poll);
         if let Some(e) = failure {

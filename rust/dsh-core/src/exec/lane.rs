@@ -13,10 +13,13 @@ use crate::schedule::next_due;
 use crate::shared::Shared;
 use crate::time::Time;
 
-/// A turn due this soon is taken at once: waiting for it would cost an OS timed wake (~15 us
-/// of CPU here) to start it a few microseconds later. Schemas woken together then share one
-/// wake per period.
-const EARLY: Duration = Duration::from_micros(50);
+/// While the lane is awake anyway, a turn due within a twentieth of its period (at most 1 ms)
+/// is taken at once: waiting for it would cost an OS timed wake (15-45 us of CPU on these
+/// machines, and the caches gone cold) to start it a moment later. Schemas of one period then
+/// share one wake per period, even when they were started apart.
+fn early(period: Duration) -> Duration {
+    (period / 20).min(Duration::from_millis(1))
+}
 
 enum Next {
     Take(Time, usize),
@@ -41,7 +44,7 @@ pub(crate) fn main(shared: Arc<Shared>, k: usize, hosted: bool, mut parker: Park
                 let lane = &mut lanes[k];
                 lane.parked_until = None;
                 match next_due(&mut lane.queue, |id| slots[id].due) {
-                    Some((t, id)) if t <= now + EARLY => {
+                    Some((t, id)) if t <= now + early(slots[id].period) => {
                         lane.queue.pop();
                         Next::Take(t, id)
                     }

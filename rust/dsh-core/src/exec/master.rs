@@ -17,7 +17,11 @@ use crate::time::Time;
 
 /// Runs due turns until `end` (or until nothing is due, or `poll` asks to stop). `poll` is
 /// called each time the clock has advanced and the first turn at the new time is done.
-pub(crate) fn run(shared: &Arc<Shared>, end: Option<Time>, poll: &mut dyn FnMut() -> bool) -> Result<()> {
+pub(crate) fn run(
+    shared: &Arc<Shared>,
+    end: Option<Time>,
+    poll: &mut dyn FnMut() -> bool,
+) -> Result<()> {
     let mut parker = Parker::new();
     *shared.master.lock().unwrap_or_else(|p| p.into_inner()) = Some(parker.unparker().clone());
     let mut last_t = None;
@@ -73,8 +77,7 @@ fn await_turn(shared: &Arc<Shared>, parker: &mut Parker, id: usize) {
     let mut wait = move || {
         // Spin briefly first: waking a halted vCPU costs ~20 us on these machines.
         let spin_until = Instant::now() + Duration::from_micros(200);
-        while shared.turns_finished.load(Ordering::Acquire) == before
-            && Instant::now() < spin_until
+        while shared.turns_finished.load(Ordering::Acquire) == before && Instant::now() < spin_until
         {
             std::thread::yield_now();
         }

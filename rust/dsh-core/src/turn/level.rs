@@ -143,9 +143,7 @@ impl Turn<'_> {
                 }
                 Err((e, callback)) => {
                     self.shared.record_error(id, callback, e);
-                    self.shared
-                        .lock()
-                        .fault(&self.shared.trace, id);
+                    self.shared.lock().fault(&self.shared.trace, id);
                 }
             }
         }
@@ -185,9 +183,7 @@ impl Turn<'_> {
                 }
                 Err(e) => {
                     self.shared.record_error(decider, "arbitrate", e);
-                                self.shared
-                        .lock()
-                        .fault(&self.shared.trace, decider);
+                    self.shared.lock().fault(&self.shared.trace, decider);
                     break Resolution::Default;
                 }
             }

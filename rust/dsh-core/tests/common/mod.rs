@@ -89,7 +89,8 @@ macro_rules! under_both_executors {
 }
 
 pub fn add(rt: &Runtime, name: &str, kind: Kind, period: Duration, s: FnSchema) -> Context {
-    rt.add(name, kind, period, Arc::new(s), Placement::default()).expect("add")
+    rt.add(name, kind, period, Arc::new(s), Placement::default())
+        .expect("add")
 }
 
 /// Runs a virtual-clock runtime for `secs` simulated seconds.
