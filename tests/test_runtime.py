@@ -558,8 +558,51 @@ def test_a_region_that_is_not_callable_is_refused_at_once(vrt: dsh.Runtime) -> N
     vrt.add(P("p"))
     vrt.start("p")
     vrt.run(0.2)
-    assert vrt.errors and "region must be a callable" in vrt.errors[0].message
+    assert vrt.errors and "region must be a dsh.Area or a callable" in vrt.errors[0].message
     assert vrt.state("leaf") is State.SLEPT
+
+
+def test_areas_of_the_stimulus_space_select_without_python_and_read_as_text(
+    vrt: dsh.Runtime,
+) -> None:
+    class AreaParent(dsh.MotorSchema):
+        period = 0.1
+
+        def iteration(self) -> None:
+            self.wake("dial")
+            self.wake("stop", region=dsh.below("dial", "d", 0.2), default=True)
+            self.wake("follow", region=dsh.between("dial", "d", 0.2, 1.0))
+            self.wake("advance", region=dsh.above("dial", "d", 1.0))
+
+    s = build(vrt, AreaParent("parent"))
+    vrt.start("parent")
+    for d, winner in ((5.0, "advance"), (0.5, "follow"), (0.1, "stop")):
+        s["dial"].value = d  # type: ignore[attr-defined]
+        vrt.run(1.0)
+        assert {n for n in ("stop", "follow", "advance") if vrt.state(n) is State.ACTIVE} == {
+            winner
+        }
+    regions = [(e["schema"], e["region"]) for e in vrt.trace() if e["type"] == "region"]
+    assert regions == [
+        ("stop", "dial.d < 0.2"),
+        ("follow", "0.2 <= dial.d < 1.0"),
+        ("advance", "dial.d >= 1.0"),
+    ], "one event per new area, none for the same area given again"
+    info = {i.name: i for i in vrt.hierarchy()}
+    assert info["stop"].region == "dial.d < 0.2" and info["stop"].region_value
+    assert info["advance"].region == "dial.d >= 1.0" and not info["advance"].region_value
+
+
+def test_areas_combine_and_refuse_bad_limits() -> None:
+    near = dsh.below("obstacle", "distance", 1.0)
+    touching = dsh.holds("bumpers", "contact")
+    assert str(near & ~touching) == "obstacle.distance < 1.0 & ~bumpers.contact"
+    assert str(~(near | touching)) == "~(obstacle.distance < 1.0 | bumpers.contact)"
+    assert near == dsh.below("obstacle", "distance", 1.0) != dsh.below("obstacle", "distance", 2)
+    with pytest.raises(ValueError, match="NaN"):
+        dsh.below("obstacle", "distance", float("nan"))
+    with pytest.raises(ValueError, match="low"):
+        dsh.between("obstacle", "distance", 2.0, 1.0)
 
 
 # -- lifetimes -------------------------------------------------------------------------------

@@ -136,7 +136,9 @@ def test_pioneer_model_has_body_wheels_and_a_disc_per_sonar() -> None:
 
 
 def info(name: str, state: State, parent: str | None, depth: int, kind: str = "motor"):
-    return SchemaInfo(name, kind, state, parent, [], 0.1, {"k": 1.5}, False, False, 10, depth)  # type: ignore[arg-type]
+    return SchemaInfo(
+        name, kind, state, parent, [], 0.1, {"k": 1.5}, False, None, False, False, 10, depth
+    )  # type: ignore[arg-type]
 
 
 def test_active_branch_and_states_in_the_panel() -> None:

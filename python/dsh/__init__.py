@@ -1,7 +1,8 @@
 """dsh: Dynamic Schema Hierarchies for robots.
 
-Write perceptual and motor schemas as Python classes; the Rust core runs each on its own
-thread, parks SLEPT ones at zero CPU, and runs per-level action selection and arbitration.
+Write perceptual and motor schemas as Python classes; the Rust core schedules their turns
+(each with its own period), parks SLEPT ones at zero CPU, and runs per-level action selection
+and arbitration, with activation regions as areas of the stimulus space or as callables.
 
     import dsh
 
@@ -16,7 +17,17 @@ thread, parks SLEPT ones at zero CPU, and runs per-level action selection and ar
 """
 
 from dsh import _core
-from dsh._core import DshError, NotAllowedError, SchemaBusyError, StoppedError
+from dsh._core import (
+    Area,
+    DshError,
+    NotAllowedError,
+    SchemaBusyError,
+    StoppedError,
+    above,
+    below,
+    between,
+    holds,
+)
 from dsh.conflict import ESCALATE, Conflict
 from dsh.runtime import Runtime, SchemaError, SchemaFailure, SchemaInfo
 from dsh.schema import MotorSchema, PerceptualSchema, Schema, Stimulus
@@ -26,6 +37,7 @@ __version__: str = _core.__version__
 
 __all__ = [
     "ESCALATE",
+    "Area",
     "Conflict",
     "DshError",
     "MotorSchema",
@@ -41,4 +53,8 @@ __all__ = [
     "Stimulus",
     "StoppedError",
     "__version__",
+    "above",
+    "below",
+    "between",
+    "holds",
 ]

@@ -58,6 +58,10 @@ class SchemaInfo:
     period: float
     params: dict[str, Any]
     default: bool
+    region: str | None
+    """Its declarative activation region as text; None for a callable (or none at all)."""
+    region_value: bool
+    """The last value of its activation region (motor schemas)."""
     faulted: bool
     iterations: int
     depth: int

@@ -15,6 +15,7 @@ import re
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, ClassVar
 
+from dsh._core import Area
 from dsh.conflict import ESCALATE, Conflict, _Escalate
 from dsh.state import State
 
@@ -143,23 +144,28 @@ class Schema:
     def wake(
         self,
         name: str | Schema,
-        region: Callable[[], bool] | None = None,
+        region: Area | Callable[[], bool] | None = None,
         default: bool | None = None,
         period: float | None = None,
         **params: Any,
     ) -> None:
         """Wake a schema as this one's child (motor) or input (perceptual), or re-modulate it.
 
-        ``region`` is the child's activation region: a callable with no arguments, evaluated
-        in the child's turn every child iteration; without one the child's own
-        ``precondition()`` is used. ``default=True`` marks the child that wins its level on
-        absence of control (left as it was when not given). ``period`` and ``params``
-        modulate the child. Calling ``wake`` again on an awake child only updates what is
-        given.
+        ``region`` is the child's activation region, evaluated in the child's turn every child
+        iteration: an area of the stimulus space (``dsh.below("obstacle", "distance", 1.0)``,
+        ``dsh.above``, ``dsh.between``, ``dsh.holds``, combined with ``&``, ``|``, ``~``),
+        evaluated in Rust and shown as text in the trace and the viewer, or any callable with
+        no arguments; without one the child's own ``precondition()`` is used.
+        ``default=True`` marks the child that wins its level on absence of control (left as
+        it was when not given). ``period`` and ``params`` modulate the child. Calling ``wake``
+        again on an awake child only updates what is given; the same area again changes
+        nothing.
         """
         target = name.name if isinstance(name, Schema) else name
-        if region is not None and not callable(region):
-            raise TypeError(f"region must be a callable with no arguments, not {region!r}")
+        if region is not None and not (isinstance(region, Area) or callable(region)):
+            raise TypeError(
+                f"region must be a dsh.Area or a callable with no arguments, not {region!r}"
+            )
         checked = None if period is None else _check_period(period)
         self._h.wake(target, region, default, checked, params)
 

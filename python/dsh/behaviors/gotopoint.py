@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from dsh._core import above, below
 from dsh.behaviors.motion import Advance, FollowWall, Stop
 from dsh.behaviors.perception import ObstacleDistance, SonarEncoders
 from dsh.conflict import ESCALATE, Conflict, _Escalate
@@ -48,10 +49,6 @@ class GoToPoint(MotorSchema):
         self._side = "left"
         self.stuck = False
 
-    def _obstacle(self) -> float:
-        s = self.stimulus("obstacle", "distance")
-        return math.nan if s is None else s.value
-
     def iteration(self) -> None:
         p = self.params
         if "target" not in p:
@@ -80,11 +77,12 @@ class GoToPoint(MotorSchema):
         if self.state_of("followwall") is not State.ACTIVE:
             self._side = self._detour_side(relative)
         self.wake("obstacle", direction=relative)
-        self.wake("stop", region=lambda: self._obstacle() < stop, default=True)
-        self.wake("followwall", region=lambda: self._obstacle() < follow, side=self._side)
+        # The paper's activation regions, as areas of the stimulus space (evaluated in Rust).
+        self.wake("stop", region=below("obstacle", "distance", stop), default=True)
+        self.wake("followwall", region=below("obstacle", "distance", follow), side=self._side)
         self.wake(
             "advance",
-            region=lambda: self._obstacle() >= follow,
+            region=above("obstacle", "distance", follow),
             heading=goal_angle,
             speed=float(p.get("speed", 0.5)),
         )

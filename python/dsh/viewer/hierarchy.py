@@ -86,6 +86,12 @@ def hierarchy_html(infos: list[SchemaInfo], rates: dict[str, float]) -> str:
                 if params
                 else ""
             )
+            + (
+                f'<div class="dsh-region" style="color:#666;margin-left:12px">region '
+                f"{html.escape(i.region)}: {'true' if i.region_value else 'false'}</div>"
+                if i.region
+                else ""
+            )
             + "</div>"
         )
     body = "".join(rows) or "<i>no schema awake</i>"

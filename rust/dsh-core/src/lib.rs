@@ -12,6 +12,7 @@
 //! calling [`Runtime::run`] takes the due turns itself, one at a time, in order of due time
 //! then schema id, so that runs are deterministic. Every decision lands in a trace.
 
+mod area;
 pub mod bench;
 mod conflict;
 mod context;
@@ -30,6 +31,7 @@ mod trace;
 mod turn;
 mod value;
 
+pub use area::{Area, Stimulus};
 pub use conflict::{Competition, Sibling, Situation, compete, default_rule};
 pub use context::{Context, WeakContext};
 pub use error::{CallbackError, Error, Result};

@@ -8,6 +8,7 @@ use std::time::Duration;
 
 use crossbeam_utils::sync::Unparker;
 
+use crate::area;
 use crate::conflict::Sibling;
 use crate::error::{Error, Result};
 use crate::schedule::{DueQueue, Lane, Runner};
@@ -223,10 +224,8 @@ impl World {
                     self.slots[target].evaluated = false;
                     self.set_state(tr, target, State::Checking, waker);
                 }
-                if let Some(region) = opts.region
-                    && let Some(old) = self.slots[target].region.replace(region)
-                {
-                    self.discard(old);
+                if let Some(region) = opts.region {
+                    self.set_region(tr, waker, target, region);
                 }
                 if let Some(default) = opts.default {
                     self.slots[target].default = default;
@@ -243,6 +242,35 @@ impl World {
             self.schedule_now(target);
         }
         Ok(())
+    }
+
+    /// Gives `target` a new activation region; the same declarative area again changes
+    /// nothing, and a new area is a trace event (callables are not: they come every wake).
+    fn set_region(
+        &mut self,
+        tr: &Mutex<Trace>,
+        by: Option<usize>,
+        target: usize,
+        region: Arc<dyn Region>,
+    ) {
+        let old = self.slots[target].region.as_deref();
+        if old.is_some_and(|old| area::same(old, &*region)) {
+            self.discard(region);
+            return;
+        }
+        if let Some(text) = region.describe()
+            && old.and_then(|o| o.describe()).as_ref() != Some(&text)
+        {
+            let event = EventKind::Region {
+                schema: self.slots[target].name.clone(),
+                by: self.name_of(by),
+                region: text,
+            };
+            push(tr, self.now, event);
+        }
+        if let Some(old) = self.slots[target].region.replace(region) {
+            self.discard(old);
+        }
     }
 
     pub fn set_param(

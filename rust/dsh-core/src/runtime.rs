@@ -32,6 +32,10 @@ pub struct SchemaInfo {
     pub period: Duration,
     pub params: BTreeMap<String, Value>,
     pub default: bool,
+    /// Its declarative activation region as text (`None` for a callable or none).
+    pub region: Option<String>,
+    /// The last value of its activation region (motor schemas).
+    pub wants: bool,
     pub faulted: bool,
     pub iterations: u64,
     /// Depth in the hierarchy: 0 for roots.
@@ -378,6 +382,8 @@ impl Runtime {
                 period: s.period,
                 params: s.params.clone(),
                 default: s.default,
+                region: s.region.as_ref().and_then(|r| r.describe()),
+                wants: s.wants,
                 faulted: s.faulted,
                 iterations: s.iterations,
                 depth,

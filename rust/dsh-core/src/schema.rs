@@ -44,6 +44,12 @@ pub trait Schema: Any + Send + Sync {
 /// iteration of the child with the child's context.
 pub trait Region: Any + Send + Sync {
     fn matches(&self, cx: &Context) -> CallbackResult<bool>;
+
+    /// The region as readable text, for the trace and the viewer (declarative areas have one;
+    /// a callable has none).
+    fn describe(&self) -> Option<String> {
+        None
+    }
 }
 
 impl<F> Region for F

@@ -56,6 +56,12 @@ pub enum EventKind {
         by: Option<Name>,
         period: Duration,
     },
+    /// A parent gave a child a new declarative activation region (as text).
+    Region {
+        schema: Name,
+        by: Option<Name>,
+        region: String,
+    },
     Iteration {
         schema: Name,
     },
@@ -211,6 +217,7 @@ impl Event {
             EventKind::Arbitration(_) => "arbitration",
             EventKind::Param { .. } => "param",
             EventKind::Period { .. } => "period",
+            EventKind::Region { .. } => "region",
             EventKind::Iteration { .. } => "iteration",
             EventKind::Error { .. } => "error",
         }
@@ -287,6 +294,11 @@ impl Event {
                 push_str_field(&mut out, "schema", schema);
                 push_opt_name(&mut out, "by", by);
                 out.push_str(&format!(",\"period\":{:?}", period.as_secs_f64()));
+            }
+            EventKind::Region { schema, by, region } => {
+                push_str_field(&mut out, "schema", schema);
+                push_opt_name(&mut out, "by", by);
+                push_str_field(&mut out, "region", region);
             }
             EventKind::Iteration { schema } => push_str_field(&mut out, "schema", schema),
             EventKind::Error {

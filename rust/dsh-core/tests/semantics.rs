@@ -111,6 +111,62 @@ fn situation_activates_one_child_per_level(ex: Executor) {
     }
 }
 
+/// gotopoint's regions as declarative areas of the stimulus space, evaluated with no callback.
+fn area_parent() -> FnSchema {
+    FnSchema::body(|cx| {
+        let d = || Stimulus::new("sensor", "d");
+        cx.wake("sensor", WakeOptions::default())?;
+        let stop = Area::Below(d(), 0.2);
+        cx.wake("stop", wake_opts(Some(Arc::new(stop)), true))?;
+        let follow = Area::Between(d(), 0.2, 1.0);
+        cx.wake("follow", wake_opts(Some(Arc::new(follow)), false))?;
+        let advance = Area::Above(d(), 1.0);
+        cx.wake("advance", wake_opts(Some(Arc::new(advance)), false))?;
+        Ok(())
+    })
+}
+
+fn declarative_areas_select_like_callables_and_are_traced_once(ex: Executor) {
+    let rt = virtual_rt(ex);
+    let dial = Dial::new(5.0);
+    three_level(&rt, &dial, area_parent());
+    rt.start("parent", vec![]).unwrap();
+    for (d, winner) in [(5.0, "advance"), (0.5, "follow"), (0.1, "stop"), (2.0, "advance")] {
+        dial.set(d);
+        run_for(&rt, 1.0);
+        for name in ["stop", "follow", "advance"] {
+            let expected = if name == winner {
+                State::Active
+            } else {
+                State::Checking
+            };
+            assert_eq!(rt.state(name).unwrap(), expected, "{name} at d = {d}");
+        }
+    }
+    // Given again each parent iteration, the same area is one trace event, not one per wake.
+    let regions: Vec<_> = rt
+        .trace_since(0)
+        .into_iter()
+        .filter_map(|e| match e.kind {
+            EventKind::Region { schema, region, .. } => Some((schema.to_string(), region)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        regions,
+        [
+            ("stop".to_string(), "sensor.d < 0.2".to_string()),
+            ("follow".into(), "0.2 <= sensor.d < 1.0".into()),
+            ("advance".into(), "sensor.d >= 1.0".into()),
+        ]
+    );
+    let info = rt.hierarchy();
+    let follow = info.iter().find(|i| i.name == "follow").unwrap();
+    assert_eq!(follow.region.as_deref(), Some("0.2 <= sensor.d < 1.0"));
+    let advance = info.iter().find(|i| i.name == "advance").unwrap();
+    assert!(advance.wants && !follow.wants);
+}
+
 fn absence_gives_control_to_the_default_child(ex: Executor) {
     let rt = virtual_rt(ex);
     let dial = Dial::new(f64::NAN); // no region matches NaN
@@ -639,6 +695,7 @@ fn both_executors_give_the_identical_trace() {
 }
 
 under_both_executors!(
+    declarative_areas_select_like_callables_and_are_traced_once,
     situation_activates_one_child_per_level,
     absence_gives_control_to_the_default_child,
     overlap_keeps_the_active_child_by_default,

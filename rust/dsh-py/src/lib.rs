@@ -4,6 +4,7 @@
 //! file with a `register` function, called from the one `#[pymodule]` below.
 use pyo3::prelude::*;
 
+mod area;
 mod bench;
 mod convert;
 mod errors;
@@ -18,6 +19,7 @@ mod sim;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
+    area::register(m)?;
     m.add_class::<runtime::PyRuntime>()?;
     m.add_class::<schema::SchemaHandle>()?;
     bench::register(m)?;

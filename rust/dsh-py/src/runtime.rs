@@ -247,6 +247,8 @@ impl PyRuntime {
             d.set_item("period", info.period.as_secs_f64())?;
             d.set_item("params", convert::map_to_py(py, &info.params)?)?;
             d.set_item("default", info.default)?;
+            d.set_item("region", info.region)?;
+            d.set_item("region_value", info.wants)?;
             d.set_item("faulted", info.faulted)?;
             d.set_item("iterations", info.iterations)?;
             d.set_item("depth", info.depth)?;
@@ -370,6 +372,11 @@ fn event_to_py<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> 
             d.set_item("schema", &**schema)?;
             d.set_item("by", by.as_deref())?;
             d.set_item("period", period.as_secs_f64())?;
+        }
+        EventKind::Region { schema, by, region } => {
+            d.set_item("schema", &**schema)?;
+            d.set_item("by", by.as_deref())?;
+            d.set_item("region", region)?;
         }
         EventKind::Iteration { schema } => d.set_item("schema", &**schema)?,
         EventKind::Error {

@@ -9,6 +9,7 @@ use dsh_core::{
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
 
+use crate::area::PyArea;
 use crate::convert;
 use crate::errors::{StoppedError, callback_error, to_py};
 
@@ -151,17 +152,21 @@ impl SchemaHandle {
         Ok(self.cx()?.name())
     }
 
+    /// `region`: a `dsh.Area`, or a callable with no arguments.
     #[pyo3(signature = (name, region=None, default=None, period=None, params=None))]
     fn wake(
         &self,
         name: &str,
-        region: Option<Py<PyAny>>,
+        region: Option<Bound<'_, PyAny>>,
         default: Option<bool>,
         period: Option<f64>,
         params: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<()> {
         let opts = WakeOptions {
-            region: region.map(|r| Arc::new(PyRegion(r)) as Arc<dyn Region>),
+            region: region.map(|r| match r.cast::<PyArea>() {
+                Ok(area) => Arc::new(area.get().0.clone()) as Arc<dyn Region>,
+                Err(_) => Arc::new(PyRegion(r.unbind())),
+            }),
             default,
             period: period.map(period_arg).transpose()?,
             params: convert::params(params)?,
