@@ -75,9 +75,7 @@ impl Area {
 
     /// Whether the situation now lies in this area.
     pub fn contains(&self, cx: &Context) -> CallbackResult<bool> {
-        let within = |s: &Stimulus, test: &dyn Fn(f64) -> bool| {
-            Ok(s.value(cx)?.is_some_and(|v| test(v)))
-        };
+        let within = |s: &Stimulus, test: &dyn Fn(f64) -> bool| Ok(s.value(cx)?.is_some_and(test));
         match self {
             Area::Below(s, limit) => within(s, &|v| v < *limit),
             Area::Above(s, limit) => within(s, &|v| v >= *limit),
@@ -98,7 +96,11 @@ impl Area {
             Area::Between(s, lo, hi) => write!(f, "{lo:?} <= {s} < {hi:?}"),
             Area::Holds(s) => write!(f, "{s}"),
             Area::And(a, b) | Area::Or(a, b) => {
-                let op = if matches!(self, Area::And(..)) { "&" } else { "|" };
+                let op = if matches!(self, Area::And(..)) {
+                    "&"
+                } else {
+                    "|"
+                };
                 f.write_str(open)?;
                 a.write(f, true)?;
                 write!(f, " {op} ")?;

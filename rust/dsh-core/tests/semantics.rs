@@ -131,7 +131,12 @@ fn declarative_areas_select_like_callables_and_are_traced_once(ex: Executor) {
     let dial = Dial::new(5.0);
     three_level(&rt, &dial, area_parent());
     rt.start("parent", vec![]).unwrap();
-    for (d, winner) in [(5.0, "advance"), (0.5, "follow"), (0.1, "stop"), (2.0, "advance")] {
+    for (d, winner) in [
+        (5.0, "advance"),
+        (0.5, "follow"),
+        (0.1, "stop"),
+        (2.0, "advance"),
+    ] {
         dial.set(d);
         run_for(&rt, 1.0);
         for name in ["stop", "follow", "advance"] {
