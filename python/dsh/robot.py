@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import numpy.typing as npt
 
+from dsh import _core
 from dsh.schema import PerceptualSchema
 
 if TYPE_CHECKING:
@@ -73,15 +74,16 @@ class Robot(abc.ABC):
 
 
 class _Stepper(PerceptualSchema):
-    """Advances the in-process world with the runtime's clock (one schema per world)."""
+    """Advances the in-process world with the runtime's clock (one schema per world); a Rust
+    schema, so a step costs no Python call."""
 
     def __init__(self, world: sim.World, period: float, name: str) -> None:
         super().__init__(name, period=period)
         self.world = world
         self.steps = max(1, round(period / world.dt))
 
-    def iteration(self) -> None:
-        self.world.step(self.steps)
+    def _native(self) -> _core.NativeSchema:
+        return _core.native_stepper(self.world._core, self.steps)
 
 
 class SimRobot(Robot):

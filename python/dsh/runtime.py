@@ -155,9 +155,16 @@ class Runtime:
             flags["precondition"] = overrides(schema, "precondition")
             flags["arbitrate"] = overrides(schema, "arbitrate")
         own_thread = bool(getattr(schema, "own_thread", False))
-        schema._handle = self._core.add(
-            schema.name, schema.kind, schema._period, schema, own_thread=own_thread, **flags
-        )
+        native = schema._native()
+        if native is not None:
+            # A library schema written in Rust: its iterations never call Python.
+            schema._handle = self._core.add_native(
+                schema.name, schema.kind, schema._period, native, own_thread
+            )
+        else:
+            schema._handle = self._core.add(
+                schema.name, schema.kind, schema._period, schema, own_thread=own_thread, **flags
+            )
         schema._runtime = self
         self._schemas[schema.name] = schema
         return schema

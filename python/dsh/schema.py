@@ -108,6 +108,10 @@ class Schema:
     def on_deactivate(self) -> None:
         """Called in the schema's turn after it stops being ACTIVE."""
 
+    def _native(self) -> _core.NativeSchema | None:
+        """The Rust schema that runs in this one's place, for the library's native schemas."""
+        return None
+
     # -- what a schema does -----------------------------------------------------------------
 
     @property

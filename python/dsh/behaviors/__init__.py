@@ -1,7 +1,9 @@
 """The robot schema library: perceptual and motor schemas that run on any ``dsh.robot.Robot``.
 
 The paper's ``gotopoint`` (section 4.1) is built from these: ``SonarEncoders`` and
-``ObstacleDistance`` (perceptual), ``Stop``, ``FollowWall`` and ``Advance`` (motor).
+``ObstacleDistance`` (perceptual; written in Python, or in Rust as ``NativeSonarEncoders`` and
+``NativeObstacleDistance`` for the in-process simulator), ``Stop``, ``FollowWall`` and
+``Advance`` (motor).
 ``Navigate`` adds a deliberative level above it.
 """
 
@@ -12,6 +14,8 @@ from dsh.behaviors.perception import (
     BumperContact,
     CameraFrames,
     LaserScan,
+    NativeObstacleDistance,
+    NativeSonarEncoders,
     ObstacleDistance,
     SonarEncoders,
     sonar_points,
@@ -26,6 +30,8 @@ __all__ = [
     "GoToPoint",
     "GridPlanner",
     "LaserScan",
+    "NativeObstacleDistance",
+    "NativeSonarEncoders",
     "Navigate",
     "ObstacleDistance",
     "SonarEncoders",

@@ -21,9 +21,14 @@ import numpy as np
 
 from dsh._core import above, below
 from dsh.behaviors.motion import Advance, FollowWall, Stop
-from dsh.behaviors.perception import ObstacleDistance, SonarEncoders
+from dsh.behaviors.perception import (
+    NativeObstacleDistance,
+    NativeSonarEncoders,
+    ObstacleDistance,
+    SonarEncoders,
+)
 from dsh.conflict import ESCALATE, Conflict, _Escalate
-from dsh.robot import Robot, wrap
+from dsh.robot import Robot, SimRobot, wrap
 from dsh.schema import MotorSchema, Schema
 from dsh.state import State
 
@@ -129,11 +134,21 @@ class GoToPoint(MotorSchema):
         self.robot.stop()
 
 
-def gotopoint_schemas(robot: Robot) -> list[Schema]:
-    """The pool of the paper's gotopoint hierarchy, in the order to add them."""
+def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schema]:
+    """The pool of the paper's gotopoint hierarchy, in the order to add them.
+
+    ``native``: perception by the library's Rust schemas (``NativeSonarEncoders``,
+    ``NativeObstacleDistance``) rather than the Python ones; by default when the robot is the
+    in-process simulator, which they read directly."""
+    if native is None:
+        native = isinstance(robot, SimRobot)
+    perception: list[Schema] = (
+        [NativeSonarEncoders(robot), NativeObstacleDistance(robot)]  # type: ignore[arg-type]
+        if native
+        else [SonarEncoders(robot), ObstacleDistance(robot)]
+    )
     return [
-        SonarEncoders(robot),
-        ObstacleDistance(robot),
+        *perception,
         Stop(robot),
         FollowWall(robot),
         Advance(robot),

@@ -106,9 +106,12 @@ class Navigate(MotorSchema):
         return None
 
 
-def navigate_schemas(robot: Robot, planner: GridPlanner) -> list[Schema]:
-    """The pool of the three-level navigate hierarchy, in the order to add them."""
-    return [*gotopoint_schemas(robot), Navigate(robot, planner)]
+def navigate_schemas(
+    robot: Robot, planner: GridPlanner, *, native: bool | None = None
+) -> list[Schema]:
+    """The pool of the three-level navigate hierarchy, in the order to add them (``native``
+    as for ``gotopoint_schemas``)."""
+    return [*gotopoint_schemas(robot, native=native), Navigate(robot, planner)]
 
 
 def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:

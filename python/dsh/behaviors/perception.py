@@ -1,5 +1,9 @@
 """Perceptual schemas over a robot: the sonar and encoder collector, obstacle distance in a
-direction, bumper contact, laser, camera frames."""
+direction, bumper contact, laser, camera frames.
+
+``SonarEncoders`` and ``ObstacleDistance`` are written in Python, as a user would write
+perception; ``NativeSonarEncoders`` and ``NativeObstacleDistance`` publish the same stimuli
+from Rust, with no Python call per iteration, for the in-process simulator."""
 
 from __future__ import annotations
 
@@ -8,7 +12,8 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from dsh.robot import Robot
+from dsh import _core
+from dsh.robot import Robot, SimRobot
 from dsh.schema import PerceptualSchema
 
 
@@ -74,9 +79,7 @@ class ObstacleDistance(PerceptualSchema):
     def __init__(self, robot: Robot, name: str = "obstacle", sensors: str = "sensors") -> None:
         super().__init__(name)
         self.sensors = sensors
-        poses = np.asarray(robot.sonar_poses())
-        # The sonar ring sits on the body's edge: distances are measured from it.
-        self.body_radius = float(np.hypot(poses[:, 0], poses[:, 1]).mean())
+        self.body_radius = _body_radius(robot)
 
     def iteration(self) -> None:
         self.wake(self.sensors)
@@ -87,6 +90,46 @@ class ObstacleDistance(PerceptualSchema):
         half_width = float(self.params.get("half_width", 0.3))
         d = distance_in_direction(points.value, direction, half_width, self.body_radius)
         self.publish(distance=d, direction=direction)
+
+
+def _body_radius(robot: Robot) -> float:
+    """The sonar ring sits on the body's edge: distances are measured from it."""
+    poses = np.asarray(robot.sonar_poses())
+    return float(np.hypot(poses[:, 0], poses[:, 1]).mean())
+
+
+class NativeSonarEncoders(PerceptualSchema):
+    """``SonarEncoders`` written in Rust: the same stimuli (``sonar``, ``points``, ``pose``),
+    with no Python call per iteration. For the in-process simulator (a ``SimRobot``)."""
+
+    period = 0.1
+
+    def __init__(self, robot: SimRobot, name: str = "sensors") -> None:
+        if not isinstance(robot, SimRobot):
+            raise TypeError(
+                f"NativeSonarEncoders reads the in-process simulator, not {robot!r}: "
+                "use SonarEncoders for other robots"
+            )
+        super().__init__(name)
+        self.robot = robot
+
+    def _native(self) -> _core.NativeSchema:
+        return _core.native_sonar_encoders(self.robot.world._core, self.robot.robot.index)
+
+
+class NativeObstacleDistance(PerceptualSchema):
+    """``ObstacleDistance`` written in Rust: the same parameters and stimuli, over the echo
+    points of a ``NativeSonarEncoders``."""
+
+    period = 0.1
+
+    def __init__(self, robot: Robot, name: str = "obstacle", sensors: str = "sensors") -> None:
+        super().__init__(name)
+        self.sensors = sensors
+        self.body_radius = _body_radius(robot)
+
+    def _native(self) -> _core.NativeSchema:
+        return _core.native_obstacle_distance(self.sensors, self.body_radius)
 
 
 class BumperContact(PerceptualSchema):

@@ -43,4 +43,4 @@ pub use shared::{ClockKind, ErrorReport, Executor};
 pub use state::{Kind, State};
 pub use time::{Time, period_from_secs};
 pub use trace::{Arbitration, Event, EventKind, Name, WallTiming};
-pub use value::{Opaque, Value};
+pub use value::{FloatArray, Opaque, Value};

@@ -18,7 +18,41 @@ pub enum Value {
     Str(Arc<str>),
     List(Arc<[Value]>),
     Map(Arc<BTreeMap<String, Value>>),
+    /// A numeric array published by a Rust schema (sonar ranges, echo points); shared, not
+    /// copied, between the schemas that read it.
+    Array(Arc<FloatArray>),
     Opaque(Opaque),
+}
+
+/// A row-major array of floats: `shape` `[n]` or `[rows, columns]`.
+#[derive(Clone, Debug)]
+pub struct FloatArray {
+    pub shape: Vec<usize>,
+    pub data: Vec<f64>,
+}
+
+impl FloatArray {
+    /// A one-dimensional array.
+    pub fn vector(data: Vec<f64>) -> FloatArray {
+        FloatArray {
+            shape: vec![data.len()],
+            data,
+        }
+    }
+
+    /// `rows` rows of `columns` values each; `None` unless `data` has exactly that many.
+    pub fn matrix(rows: usize, columns: usize, data: Vec<f64>) -> Option<FloatArray> {
+        (rows * columns == data.len()).then(|| FloatArray {
+            shape: vec![rows, columns],
+            data,
+        })
+    }
+
+    /// The rows of a matrix (a vector is one row).
+    pub fn rows(&self) -> std::slice::Chunks<'_, f64> {
+        let columns = self.shape.get(1).copied().unwrap_or(self.data.len());
+        self.data.chunks(columns.max(1))
+    }
 }
 
 /// A host object carried without interpretation; equal only to itself.
@@ -45,6 +79,14 @@ impl PartialEq for Value {
             (Str(a), Str(b)) => a == b,
             (List(a), List(b)) => a == b,
             (Map(a), Map(b)) => a == b,
+            (Array(a), Array(b)) => {
+                a.shape == b.shape
+                    && a.data.len() == b.data.len()
+                    && a.data
+                        .iter()
+                        .zip(&b.data)
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+            }
             (Opaque(a), Opaque(b)) => Arc::ptr_eq(&a.object, &b.object),
             _ => false,
         }
@@ -123,8 +165,30 @@ impl Value {
                 }
                 out.push('}');
             }
+            Value::Array(a) if a.shape.len() == 2 => {
+                out.push('[');
+                for (i, row) in a.rows().enumerate() {
+                    if i > 0 {
+                        out.push(',');
+                    }
+                    Value::write_floats(out, row);
+                }
+                out.push(']');
+            }
+            Value::Array(a) => Value::write_floats(out, &a.data),
             Value::Opaque(o) => write_json_str(out, &format!("<{}>", o.type_name)),
         }
+    }
+
+    fn write_floats(out: &mut String, values: &[f64]) {
+        out.push('[');
+        for (i, x) in values.iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            Value::Float(*x).write_json(out);
+        }
+        out.push(']');
     }
 }
 

@@ -74,6 +74,13 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
             list.into_any()
         }
         Value::Map(map) => map_to_py(py, map)?.into_any(),
+        // A fresh numpy array each read (a few dozen floats: the copy is cheaper than sharing
+        // one mutable array between readers that might write to it).
+        Value::Array(a) => {
+            let array = numpy::ndarray::ArrayD::from_shape_vec(a.shape.clone(), a.data.clone())
+                .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+            numpy::IntoPyArray::into_pyarray(array, py).into_any()
+        }
         Value::Opaque(o) => match o.object.downcast_ref::<Py<PyAny>>() {
             Some(obj) => obj.clone_ref(py).into_bound(py),
             None => PyString::new(py, &format!("<{}>", o.type_name)).into_any(),

@@ -9,6 +9,7 @@ mod bench;
 mod convert;
 mod errors;
 mod host;
+mod native;
 mod pioneer;
 mod runtime;
 mod schema;
@@ -24,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<schema::SchemaHandle>()?;
     bench::register(m)?;
     sim::register(m)?;
+    native::register(m)?;
     pioneer::register(m)?;
     servers::register(m)?;
     Ok(())

@@ -13,11 +13,30 @@ use pyo3::{PyTraverseError, PyVisit};
 use crate::convert;
 use crate::errors::to_py;
 use crate::host::PyHost;
+use crate::native::PyNative;
 use crate::schema::{Overrides, PyRegion, PySchema, SchemaHandle};
 
 #[pyclass(module = "dsh._core", name = "Runtime", frozen)]
 pub struct PyRuntime {
     rt: Runtime,
+}
+
+fn kind_arg(kind: &str) -> PyResult<Kind> {
+    match kind {
+        "perceptual" => Ok(Kind::Perceptual),
+        "motor" => Ok(Kind::Motor),
+        other => Err(PyValueError::new_err(format!(
+            "unknown schema kind {other:?}"
+        ))),
+    }
+}
+
+fn period_arg(name: &str, period: f64) -> PyResult<Duration> {
+    dsh_core::period_from_secs(period).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "schema {name:?}: period must be a positive number of seconds, not {period}"
+        ))
+    })
 }
 
 fn duration_arg(secs: f64) -> PyResult<Duration> {
@@ -122,20 +141,7 @@ impl PyRuntime {
         on_deactivate: bool,
         own_thread: bool,
     ) -> PyResult<SchemaHandle> {
-        let kind = match kind {
-            "perceptual" => Kind::Perceptual,
-            "motor" => Kind::Motor,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "unknown schema kind {other:?}"
-                )));
-            }
-        };
-        let period = dsh_core::period_from_secs(period).ok_or_else(|| {
-            PyValueError::new_err(format!(
-                "schema {name:?}: period must be a positive number of seconds, not {period}"
-            ))
-        })?;
+        let (kind, period) = (kind_arg(kind)?, period_arg(name, period)?);
         let overrides = Overrides {
             precondition,
             arbitrate,
@@ -150,6 +156,33 @@ impl PyRuntime {
         let cx = self
             .rt
             .add(name, kind, period, schema, placement)
+            .map_err(to_py)?;
+        Ok(SchemaHandle { cx: cx.downgrade() })
+    }
+
+    /// Adds a schema written in Rust (`dsh._core.native_*`): it runs with no Python call.
+    #[pyo3(signature = (name, kind, period, native, own_thread=false))]
+    fn add_native(
+        &self,
+        name: &str,
+        kind: &str,
+        period: f64,
+        native: &PyNative,
+        own_thread: bool,
+    ) -> PyResult<SchemaHandle> {
+        let placement = Placement {
+            hosted: false,
+            own_thread,
+        };
+        let cx = self
+            .rt
+            .add(
+                name,
+                kind_arg(kind)?,
+                period_arg(name, period)?,
+                native.schema.clone(),
+                placement,
+            )
             .map_err(to_py)?;
         Ok(SchemaHandle { cx: cx.downgrade() })
     }

@@ -1,7 +1,7 @@
 //! Bindings for the simulator (`dsh.sim`): a world over an ARIA map or the built-in office, its
 //! robots, their commands and sensors (numpy arrays), and the simulator benchmark.
 use std::path::PathBuf;
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard};
 
 use dsh_sim::{
     CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, Pose, RobotId, SimError,
@@ -33,10 +33,25 @@ struct State {
 /// steps, deterministic for a seed. Robots are numbered 0, 1, ... in the order they are added.
 #[pyclass(module = "dsh._core", name = "SimWorld")]
 pub struct PySimWorld {
-    state: Mutex<State>,
+    /// Shared with the Rust schemas that sense and step this world (`crate::native`).
+    state: Arc<Mutex<State>>,
+}
+
+/// The world as the Rust library schemas reach it.
+struct Shared(Arc<Mutex<State>>);
+
+impl dsh_schemas::SimWorld for Shared {
+    fn with_world(&self, f: &mut dyn FnMut(&mut World)) {
+        f(&mut self.0.lock().unwrap_or_else(|p| p.into_inner()).world)
+    }
 }
 
 impl PySimWorld {
+    /// A handle on the world for the Rust library schemas.
+    pub fn shared(&self) -> Arc<dyn dsh_schemas::SimWorld> {
+        Arc::new(Shared(self.state.clone()))
+    }
+
     fn lock(&self) -> MutexGuard<'_, State> {
         self.state.lock().unwrap_or_else(|p| p.into_inner())
     }
@@ -105,10 +120,10 @@ impl PySimWorld {
         });
         let world = world.map_err(map_err)?;
         Ok(Self {
-            state: Mutex::new(State {
+            state: Arc::new(Mutex::new(State {
                 world,
                 cursors: Vec::new(),
-            }),
+            })),
         })
     }
 

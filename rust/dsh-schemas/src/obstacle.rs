@@ -1,0 +1,52 @@
+//! The paper's second perceptual schema: distance to the closest obstacle in a direction.
+
+use dsh_core::{CallbackError, CallbackResult, Context, Schema, Value, WakeOptions};
+
+use crate::points::distance_in_direction;
+
+/// Publishes `distance` (m, infinite when clear) and `direction`. Its parent modulates
+/// `direction` (robot frame, rad; 0) and `half_width` (the corridor the robot needs; 0.3 m),
+/// as gotopoint sets it to the goal angle. Reads the collector's `points`, and holds it.
+pub struct ObstacleDistance {
+    sensors: String,
+    body_radius: f64,
+}
+
+impl ObstacleDistance {
+    pub fn new(sensors: impl Into<String>, body_radius: f64) -> ObstacleDistance {
+        ObstacleDistance {
+            sensors: sensors.into(),
+            body_radius,
+        }
+    }
+}
+
+fn number(cx: &Context, key: &str, default: f64) -> f64 {
+    cx.param(key).and_then(|v| v.as_f64()).unwrap_or(default)
+}
+
+impl Schema for ObstacleDistance {
+    fn iteration(&self, cx: &Context) -> CallbackResult<()> {
+        cx.wake(&self.sensors, WakeOptions::default())?;
+        let points = match cx.stimulus(&self.sensors, "points")? {
+            None => return Ok(()), // the collector has not iterated yet
+            Some((Value::Array(a), _)) if a.shape.len() == 2 && a.shape[1] == 2 => a,
+            Some((other, _)) => {
+                return Err(CallbackError::new(format!(
+                    "{}.points is not an M x 2 array of echo points published by a Rust \
+                     collector (got {other:?}); use the Python ObstacleDistance with a Python one",
+                    self.sensors
+                )));
+            }
+        };
+        let points: Vec<[f64; 2]> = points.rows().map(|p| [p[0], p[1]]).collect();
+        let direction = number(cx, "direction", 0.0);
+        let half_width = number(cx, "half_width", 0.3);
+        let d = distance_in_direction(&points, direction, half_width, self.body_radius);
+        cx.publish(vec![
+            ("distance".into(), Value::Float(d)),
+            ("direction".into(), Value::Float(direction)),
+        ]);
+        Ok(())
+    }
+}

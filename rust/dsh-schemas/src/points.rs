@@ -1,0 +1,70 @@
+//! Sonar geometry: echo points in the robot frame, and the free distance along a direction.
+
+use dsh_sim::Pose;
+
+/// The echo points (x, y) in the robot frame of the sonar `ranges` from the discs mounted at
+/// `mounts`; readings at or beyond `max_range` (no echo) or not finite are left out.
+pub fn sonar_points(ranges: &[f64], mounts: &[Pose], max_range: f64) -> Vec<[f64; 2]> {
+    ranges
+        .iter()
+        .zip(mounts)
+        .filter(|(r, _)| r.is_finite() && **r < max_range)
+        .map(|(r, m)| [m.x + r * m.theta.cos(), m.y + r * m.theta.sin()])
+        .collect()
+}
+
+/// Free distance (m) from the robot's body along `direction` (robot frame, rad) within a
+/// corridor of `half_width`: how far the robot could drive that way; infinite when clear.
+pub fn distance_in_direction(
+    points: &[[f64; 2]],
+    direction: f64,
+    half_width: f64,
+    body_radius: f64,
+) -> f64 {
+    let (s, c) = direction.sin_cos();
+    let nearest = points
+        .iter()
+        .filter_map(|&[x, y]| {
+            let forward = x * c + y * s;
+            let lateral = -x * s + y * c;
+            (forward > 0.0 && lateral.abs() < half_width).then_some(forward)
+        })
+        .fold(f64::INFINITY, f64::min);
+    if nearest.is_infinite() {
+        nearest
+    } else {
+        (nearest - body_radius).max(0.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn echo_points_leave_out_the_readings_without_echo() {
+        let mounts = [
+            Pose::new(0.1, 0.0, 0.0),
+            Pose::new(0.0, 0.1, std::f64::consts::FRAC_PI_2),
+            Pose::new(-0.1, 0.0, std::f64::consts::PI),
+        ];
+        let points = sonar_points(&[1.0, 5.0, f64::NAN], &mounts, 4.9);
+        assert_eq!(points.len(), 1);
+        assert!((points[0][0] - 1.1).abs() < 1e-12 && points[0][1].abs() < 1e-12);
+    }
+
+    #[test]
+    fn free_distance_counts_only_the_corridor_ahead() {
+        let points = [[2.0, 0.1], [1.0, 0.5], [-1.0, 0.0], [3.0, -0.2]];
+        // Straight ahead: [2.0, 0.1] is the nearest inside the 0.3 m corridor.
+        assert!((distance_in_direction(&points, 0.0, 0.3, 0.25) - 1.75).abs() < 1e-12);
+        // Towards the left: [1.0, 0.5] lies at about 63 degrees, outside a narrow corridor.
+        assert_eq!(
+            distance_in_direction(&points, 1.5, 0.1, 0.25),
+            f64::INFINITY
+        );
+        assert_eq!(distance_in_direction(&[], 0.0, 0.3, 0.25), f64::INFINITY);
+        // An obstacle inside the body is at distance zero, never negative.
+        assert_eq!(distance_in_direction(&[[0.1, 0.0]], 0.0, 0.3, 0.25), 0.0);
+    }
+}
