@@ -10,23 +10,22 @@ the interpreter), so that they do not hold up the other schemas' turns.
 
 from __future__ import annotations
 
-import dataclasses
 import re
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 from dsh._core import Area
 from dsh.conflict import ESCALATE, Conflict, _Escalate
-from dsh.state import State
+from dsh.state import State, state_named
 
 if TYPE_CHECKING:
     from dsh import _core
     from dsh.runtime import Runtime
 
 
-@dataclasses.dataclass(frozen=True)
-class Stimulus:
-    """A published piece of information, with when it was produced."""
+class Stimulus(NamedTuple):
+    """A published piece of information, with when it was produced (a named tuple: cheap to
+    make on every read)."""
 
     value: Any
     time: float
@@ -133,7 +132,7 @@ class Schema:
 
     @property
     def state(self) -> State:
-        return State(self._h.state())
+        return state_named(self._h.state())
 
     @property
     def params(self) -> dict[str, Any]:
@@ -193,14 +192,11 @@ class Schema:
         """The last value of another schema's stimulus, or None if it was never published."""
         name = schema_name.name if isinstance(schema_name, Schema) else schema_name
         got = self._h.stimulus(name, key)
-        if got is None:
-            return None
-        value, t = got
-        return Stimulus(value=value, time=t, age=max(0.0, self._h.now() - t))
+        return None if got is None else Stimulus(*got)
 
     def state_of(self, name: str | Schema) -> State:
         """The state of another schema of the pool."""
-        return State(self._h.state_of(name.name if isinstance(name, Schema) else name))
+        return state_named(self._h.state_of(name.name if isinstance(name, Schema) else name))
 
 
 class PerceptualSchema(Schema):

@@ -19,3 +19,12 @@ class State(enum.Enum):
 
     def __str__(self) -> str:
         return self.value
+
+
+_BY_NAME = {s.value: s for s in State}
+
+
+def state_named(name: str) -> State:
+    """The state named ``name`` (as the runtime reports it): a dict lookup, cheaper than
+    ``State(name)`` on the hot path of every ``state_of``."""
+    return _BY_NAME[name]

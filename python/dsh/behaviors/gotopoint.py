@@ -17,8 +17,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from dsh._core import above, below
 from dsh.behaviors.motion import Advance, FollowWall, Stop
 from dsh.behaviors.perception import (
@@ -80,7 +78,7 @@ class GoToPoint(MotorSchema):
         follow = float(p.get("follow_distance", 1.0))
         stop = float(p.get("stop_distance", 0.2))
         if self.state_of("followwall") is not State.ACTIVE:
-            self._side = self._detour_side(relative)
+            self._side = self._detour_side()
         self.wake("obstacle", direction=relative)
         # The paper's activation regions, as areas of the stimulus space (evaluated in Rust).
         self.wake("stop", region=below("obstacle", "distance", stop), default=True)
@@ -103,19 +101,13 @@ class GoToPoint(MotorSchema):
         elif self._stopped_since is None:
             self._stopped_since = self.now
 
-    def _detour_side(self, relative: float) -> str:
+    def _detour_side(self) -> str:
         """Go round by the freer side: keep the obstacle on the other one."""
-        points = self.stimulus("sensors", "points")
-        if points is None or len(points.value) == 0:
+        left = self.stimulus("obstacle", "left")
+        right = self.stimulus("obstacle", "right")
+        if left is None or right is None:
             return "left"
-        pts = points.value
-        bearing = np.arctan2(pts[:, 1], pts[:, 0]) - relative
-        bearing = np.arctan2(np.sin(bearing), np.cos(bearing))
-        r = np.hypot(pts[:, 0], pts[:, 1])
-        on_left, on_right = (bearing > 0) & (bearing < 1.6), (bearing <= 0) & (bearing > -1.6)
-        left = float(r[on_left].min()) if on_left.any() else 5.0
-        right = float(r[on_right].min()) if on_right.any() else 5.0
-        return "left" if right >= left else "right"
+        return "left" if right.value >= left.value else "right"
 
     def arbitrate(self, conflict: Conflict) -> str | None | _Escalate:
         if self.stuck:

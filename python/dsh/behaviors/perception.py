@@ -43,6 +43,24 @@ def distance_in_direction(
     return max(0.0, float(forward[ahead].min()) - body_radius)
 
 
+def side_clearances(
+    points: np.ndarray, direction: float, spread: float = 1.6, none: float = 5.0
+) -> tuple[float, float]:
+    """(left, right): the range (m, from the robot's centre) of the nearest echo on each side
+    of ``direction``, within ``spread`` rad of it; ``none`` for a side with no echo. A detour
+    goes round by the freer side."""
+    if len(points) == 0:
+        return none, none
+    bearing = np.arctan2(points[:, 1], points[:, 0]) - direction
+    bearing = np.arctan2(np.sin(bearing), np.cos(bearing))
+    r = np.hypot(points[:, 0], points[:, 1])
+    on_left = (bearing > 0) & (bearing < spread)
+    on_right = (bearing <= 0) & (bearing > -spread)
+    left = float(r[on_left].min()) if on_left.any() else none
+    right = float(r[on_right].min()) if on_right.any() else none
+    return left, right
+
+
 class SonarEncoders(PerceptualSchema):
     """The paper's first perceptual schema: collects sonar and encoder data.
 
@@ -70,8 +88,9 @@ class ObstacleDistance(PerceptualSchema):
 
     The direction (robot frame, rad) is a modulation parameter its parent sets, as gotopoint
     sets it to the goal angle. Parameters: ``direction`` (0), ``half_width`` (0.3 m, the
-    corridor the robot needs). Publishes ``distance`` (m, ``inf`` when clear) and
-    ``direction``. Reads the collector's stimuli, and holds it.
+    corridor the robot needs). Publishes ``distance`` (m, ``inf`` when clear), ``direction``,
+    and ``left`` and ``right`` (``side_clearances``: the nearest echo on each side of the
+    direction, for a detour). Reads the collector's stimuli, and holds it.
     """
 
     period = 0.1
@@ -89,7 +108,8 @@ class ObstacleDistance(PerceptualSchema):
         direction = float(self.params.get("direction", 0.0))
         half_width = float(self.params.get("half_width", 0.3))
         d = distance_in_direction(points.value, direction, half_width, self.body_radius)
-        self.publish(distance=d, direction=direction)
+        left, right = side_clearances(points.value, direction)
+        self.publish(distance=d, direction=direction, left=left, right=right)
 
 
 def _body_radius(robot: Robot) -> float:

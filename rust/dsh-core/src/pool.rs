@@ -51,8 +51,10 @@ pub(crate) struct Slot {
     pub active_child: Option<usize>,
     /// When its next turn is due; `None` while it has nothing to do.
     pub due: Option<Time>,
-    /// Who takes its turns: a lane, or its own thread.
+    /// Who takes its turns: the lane, or its own thread.
     pub runner: Runner,
+    /// Its callbacks need the host (the interpreter); the others run with the host released.
+    pub hosted: bool,
     /// Own thread under the virtual clock: the time master granted it the current turn.
     pub granted: bool,
     pub last_start: Option<Time>,
@@ -79,8 +81,8 @@ pub(crate) struct World {
     pub by_name: HashMap<Name, usize>,
     /// Virtual clock: every due turn, lanes' and own threads' alike.
     pub queue: DueQueue,
-    /// Wall clock: each lane's due turns (`LANE_HOSTED`, `LANE_NATIVE`).
-    pub lanes: [Lane; 2],
+    /// Wall clock: the lane's due turns.
+    pub lane: Lane,
     pub virtual_clock: bool,
     pub stopping: bool,
     pub now: Time,

@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::exec;
 use crate::host::Host;
 use crate::pool::{Slot, WakeOptions, World};
-use crate::schedule::{LANE_HOSTED, LANE_NATIVE, Lane, Runner};
+use crate::schedule::{Lane, Runner};
 use crate::schema::{CallbackResult, Schema};
 use crate::shared::{ClockKind, ErrorReport, Executor, Shared};
 use crate::state::{Kind, State};
@@ -84,7 +84,7 @@ impl Runtime {
             slots: Vec::new(),
             by_name: Default::default(),
             queue: Default::default(),
-            lanes: [Lane::new(), Lane::new()],
+            lane: Lane::new(),
             virtual_clock: clock == ClockKind::Virtual,
             stopping: false,
             now: Time::ZERO,
@@ -142,13 +142,11 @@ impl Runtime {
             let body = move |shared, parker| exec::thread::main(shared, id, hosted, parker);
             Runner::Thread(exec::spawn(&self.shared, format!("dsh:{name}"), body)?)
         } else {
-            let k = if hosted { LANE_HOSTED } else { LANE_NATIVE };
-            if self.shared.clock == ClockKind::Wall && w.lanes[k].unparker.is_none() {
-                let label = if hosted { "dsh:lane" } else { "dsh:native" };
-                let body = move |shared, parker| exec::lane::main(shared, k, hosted, parker);
-                w.lanes[k].unparker = Some(exec::spawn(&self.shared, label.into(), body)?);
+            if self.shared.clock == ClockKind::Wall && w.lane.unparker.is_none() {
+                let body = exec::lane::main;
+                w.lane.unparker = Some(exec::spawn(&self.shared, "dsh:lane".into(), body)?);
             }
-            Runner::Lane(k)
+            Runner::Lane
         };
         let name: Arc<str> = name.into();
         w.by_name.insert(name.clone(), id);
@@ -171,6 +169,7 @@ impl Runtime {
             active_child: None,
             due: None,
             runner,
+            hosted,
             granted: false,
             last_start: None,
             pending_activate: false,
@@ -289,10 +288,9 @@ impl Runtime {
             w.stopping = true;
             let own = w.slots.iter().filter_map(|s| match &s.runner {
                 Runner::Thread(u) => Some(u.clone()),
-                Runner::Lane(_) => None,
+                Runner::Lane => None,
             });
-            let lanes = w.lanes.iter().filter_map(|l| l.unparker.clone());
-            own.chain(lanes).collect()
+            own.chain(w.lane.unparker.clone()).collect()
         };
         for u in unparkers {
             u.unpark();

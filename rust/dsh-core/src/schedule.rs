@@ -1,6 +1,6 @@
 //! The schedule: when each awake schema's next turn is due, and who runs it.
 //!
-//! Every turn has a due time. Who takes it depends on the schema's runner: a *lane* (one OS
+//! Every turn has a due time. Who takes it depends on the schema's runner: the *lane* (one OS
 //! thread that runs the due turns of many schemas back to back, in order of due time then
 //! schema id), or the schema's *own thread*. Under the virtual clock there are no lane threads:
 //! the thread that called `Runtime::run` takes lane turns itself, and grants own-thread turns
@@ -21,19 +21,13 @@ pub(crate) type DueQueue = BinaryHeap<Reverse<(Time, usize)>>;
 /// Which executor takes a schema's turns.
 #[derive(Clone)]
 pub(crate) enum Runner {
-    /// One of the runtime's lanes (`LANE_HOSTED` or `LANE_NATIVE`).
-    Lane(usize),
+    /// The runtime's lane.
+    Lane,
     /// The schema's own OS thread, woken through this handle.
     Thread(Unparker),
 }
 
-/// The lane of schemas whose callbacks need the host (Python): it keeps the interpreter across
-/// consecutive turns and lets go of it while it waits.
-pub(crate) const LANE_HOSTED: usize = 0;
-/// The lane of plain Rust schemas: it never touches the host.
-pub(crate) const LANE_NATIVE: usize = 1;
-
-/// A lane's schedule (wall clock; under the virtual clock the global queue is used instead).
+/// The lane's schedule (wall clock; under the virtual clock the global queue is used instead).
 pub(crate) struct Lane {
     pub queue: DueQueue,
     /// Wakes the lane's thread; `None` until the thread is started (at the first schema added).
@@ -84,8 +78,8 @@ impl World {
         }
         match &self.slots[id].runner {
             Runner::Thread(u) => self.wakeups.push(u.clone()),
-            Runner::Lane(k) => {
-                let lane = &mut self.lanes[*k];
+            Runner::Lane => {
+                let lane = &mut self.lane;
                 lane.queue.push(Reverse((t, id)));
                 if lane.parked_until.is_some_and(|until| t < until)
                     && let Some(u) = &lane.unparker

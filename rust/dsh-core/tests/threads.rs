@@ -230,7 +230,7 @@ fn slept_schemas_do_not_iterate(ex: Executor) {
     assert_eq!(n.load(Ordering::SeqCst), after, "a SLEPT schema iterated");
 }
 
-/// Every plain Rust schema's turns run on the one native lane; none gets a thread of its own.
+/// Every schema's turns run on the one lane; none gets a thread of its own.
 #[test]
 fn lanes_take_the_turns_of_many_schemas_on_one_thread() {
     let _serial = serial();

@@ -214,15 +214,19 @@ impl SchemaHandle {
         Ok(())
     }
 
-    /// `(value, time)` of a stimulus, or `None` if it was never published.
+    /// `(value, time, age)` of a stimulus, or `None` if it was never published.
     fn stimulus<'py>(
         &self,
         py: Python<'py>,
         schema: &str,
         key: &str,
-    ) -> PyResult<Option<(Bound<'py, PyAny>, f64)>> {
-        match self.cx()?.stimulus(schema, key).map_err(to_py)? {
-            Some((value, t)) => Ok(Some((convert::to_py(py, &value)?, t.as_secs_f64()))),
+    ) -> PyResult<Option<(Bound<'py, PyAny>, f64, f64)>> {
+        let cx = self.cx()?;
+        match cx.stimulus(schema, key).map_err(to_py)? {
+            Some((value, t)) => {
+                let age = cx.now().since(t).as_secs_f64();
+                Ok(Some((convert::to_py(py, &value)?, t.as_secs_f64(), age)))
+            }
             None => Ok(None),
         }
     }

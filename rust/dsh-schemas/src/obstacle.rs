@@ -2,9 +2,11 @@
 
 use dsh_core::{CallbackError, CallbackResult, Context, Schema, Value, WakeOptions};
 
-use crate::points::distance_in_direction;
+use crate::points::{distance_in_direction, side_clearances};
 
-/// Publishes `distance` (m, infinite when clear) and `direction`. Its parent modulates
+/// Publishes `distance` (m, infinite when clear), `direction`, and `left` and `right`: the
+/// range of the nearest echo on each side of the direction (see `side_clearances`), which a
+/// detour uses to go round by the freer side. Its parent modulates
 /// `direction` (robot frame, rad; 0) and `half_width` (the corridor the robot needs; 0.3 m),
 /// as gotopoint sets it to the goal angle. Reads the collector's `points`, and holds it.
 pub struct ObstacleDistance {
@@ -43,9 +45,12 @@ impl Schema for ObstacleDistance {
         let direction = number(cx, "direction", 0.0);
         let half_width = number(cx, "half_width", 0.3);
         let d = distance_in_direction(&points, direction, half_width, self.body_radius);
+        let (left, right) = side_clearances(&points, direction);
         cx.publish(vec![
             ("distance".into(), Value::Float(d)),
             ("direction".into(), Value::Float(direction)),
+            ("left".into(), Value::Float(left)),
+            ("right".into(), Value::Float(right)),
         ]);
         Ok(())
     }

@@ -37,6 +37,29 @@ pub fn distance_in_direction(
     }
 }
 
+/// How far round from a direction an echo counts as being on its left or right (rad).
+pub const SIDE_SPREAD: f64 = 1.6;
+/// The clearance of a side with no echo on it (m).
+pub const NO_ECHO_CLEARANCE: f64 = 5.0;
+
+/// (left, right): the range (m, from the robot's centre) of the nearest echo on each side of
+/// `direction`, within `SIDE_SPREAD` of it; `NO_ECHO_CLEARANCE` for a side with none. A detour
+/// goes round by the freer side.
+pub fn side_clearances(points: &[[f64; 2]], direction: f64) -> (f64, f64) {
+    let (mut left, mut right) = (NO_ECHO_CLEARANCE, NO_ECHO_CLEARANCE);
+    for &[x, y] in points {
+        let b = y.atan2(x) - direction;
+        let bearing = b.sin().atan2(b.cos());
+        let r = x.hypot(y);
+        if bearing > 0.0 && bearing < SIDE_SPREAD {
+            left = left.min(r);
+        } else if bearing <= 0.0 && bearing > -SIDE_SPREAD {
+            right = right.min(r);
+        }
+    }
+    (left, right)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -51,6 +74,22 @@ mod tests {
         let points = sonar_points(&[1.0, 5.0, f64::NAN], &mounts, 4.9);
         assert_eq!(points.len(), 1);
         assert!((points[0][0] - 1.1).abs() < 1e-12 && points[0][1].abs() < 1e-12);
+    }
+
+    #[test]
+    fn side_clearances_split_the_echoes_by_the_direction() {
+        let points = [[1.0, 1.0], [1.0, -2.0], [-3.0, 0.1]];
+        let (left, right) = side_clearances(&points, 0.0);
+        assert!((left - 2f64.sqrt()).abs() < 1e-12);
+        assert!((right - 5f64.sqrt()).abs() < 1e-12);
+        // Facing left (pi/2), the point at 45 degrees is on the right and nothing is left.
+        let (left, right) = side_clearances(&points, std::f64::consts::FRAC_PI_2);
+        assert_eq!(left, 3.0f64.hypot(0.1).min(NO_ECHO_CLEARANCE));
+        assert!((right - 2f64.sqrt()).abs() < 1e-12);
+        assert_eq!(
+            side_clearances(&[], 0.0),
+            (NO_ECHO_CLEARANCE, NO_ECHO_CLEARANCE)
+        );
     }
 
     #[test]

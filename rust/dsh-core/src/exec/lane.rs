@@ -1,6 +1,7 @@
-//! A lane: one OS thread that takes the due turns of many schemas back to back, in order of due
-//! time then schema id (wall clock). Consecutive turns cost no thread hand-off, and a hosted
-//! lane keeps the interpreter across them.
+//! The lane: one OS thread that takes the due turns of many schemas back to back, in order of
+//! due time then schema id (wall clock). Consecutive turns cost no thread hand-off; the lane
+//! keeps the interpreter across hosted turns, and lets go of it for Rust schemas' turns and
+//! while it waits.
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -12,6 +13,7 @@ use crate::pool::World;
 use crate::schedule::next_due;
 use crate::shared::Shared;
 use crate::time::Time;
+use crate::turn::HostUse;
 
 /// While the lane is awake anyway, a turn due within a twentieth of its period (at most 1 ms)
 /// is taken at once: waiting for it would cost an OS timed wake (15-45 us of CPU on these
@@ -26,8 +28,8 @@ enum Next {
     Wait(Option<Duration>),
 }
 
-/// The lane thread of lane `k`, from the first schema added to it until `Runtime::halt`.
-pub(crate) fn main(shared: Arc<Shared>, k: usize, hosted: bool, mut parker: Parker) {
+/// The lane's thread, from the first schema added to it until `Runtime::halt`.
+pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
     crate::timer_slack::tighten();
     let shared = &shared;
     let mut life = || {
@@ -40,8 +42,7 @@ pub(crate) fn main(shared: Arc<Shared>, k: usize, hosted: bool, mut parker: Park
                     return;
                 }
                 let now = w.now;
-                let World { lanes, slots, .. } = &mut *w;
-                let lane = &mut lanes[k];
+                let World { lane, slots, .. } = &mut *w;
                 lane.parked_until = None;
                 match next_due(&mut lane.queue, |id| slots[id].due) {
                     Some((t, id)) if t <= now + early(slots[id].period) => {
@@ -60,9 +61,9 @@ pub(crate) fn main(shared: Arc<Shared>, k: usize, hosted: bool, mut parker: Park
             };
             match next {
                 Next::Take(due, id) => {
-                    crate::turn::take(shared, id, due, gil_wait, hosted);
+                    crate::turn::take(shared, id, due, gil_wait, HostUse::Lends);
                     gil_wait = Duration::ZERO;
-                    if hosted && held_since.elapsed() > HOLD {
+                    if held_since.elapsed() > HOLD {
                         shared.block(true, &mut std::thread::yield_now);
                         held_since = Instant::now();
                     }
@@ -70,7 +71,7 @@ pub(crate) fn main(shared: Arc<Shared>, k: usize, hosted: bool, mut parker: Park
                 Next::Wait(d) => {
                     // `&mut Parker` is Send (`&Parker` is not): move it into the wait.
                     let parker = &mut parker;
-                    gil_wait = shared.block(hosted, &mut move || match d {
+                    gil_wait = shared.block(true, &mut move || match d {
                         Some(d) => parker.park_timeout(d),
                         None => parker.park(),
                     });
@@ -79,9 +80,6 @@ pub(crate) fn main(shared: Arc<Shared>, k: usize, hosted: bool, mut parker: Park
             }
         }
     };
-    if hosted {
-        shared.host.run_thread(&mut life);
-    } else {
-        life();
-    }
+    // Attached for life (~5 us per fresh attach, ~0.07 us to borrow it back).
+    shared.host.run_thread(&mut life);
 }

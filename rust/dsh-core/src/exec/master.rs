@@ -14,6 +14,7 @@ use crate::pool::World;
 use crate::schedule::{Runner, next_due};
 use crate::shared::Shared;
 use crate::time::Time;
+use crate::turn::HostUse;
 
 /// Runs due turns until `end` (or until nothing is due, or `poll` asks to stop). `poll` is
 /// called each time the clock has advanced and the first turn at the new time is done.
@@ -43,7 +44,7 @@ pub(crate) fn run(
             w.queue.pop();
             shared.set_virtual_now(&mut w, t);
             match w.slots[id].runner.clone() {
-                Runner::Lane(_) => (t, id, false),
+                Runner::Lane => (t, id, false),
                 Runner::Thread(u) => {
                     w.slots[id].granted = true;
                     w.wakeups.push(u); // unparked once the lock is released
@@ -56,7 +57,7 @@ pub(crate) fn run(
             await_turn(shared, &mut parker, id);
             held_since = Instant::now();
         } else {
-            crate::turn::take(shared, id, t, Duration::ZERO, true);
+            crate::turn::take(shared, id, t, Duration::ZERO, HostUse::Keeps);
             if held_since.elapsed() > HOLD {
                 shared.block(true, &mut std::thread::yield_now);
                 held_since = Instant::now();

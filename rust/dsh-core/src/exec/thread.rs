@@ -9,6 +9,7 @@ use crossbeam_utils::sync::Parker;
 
 use crate::shared::{ClockKind, Shared};
 use crate::time::Time;
+use crate::turn::HostUse;
 
 /// One schema's thread, from `Runtime::add` until `Runtime::halt`.
 pub(crate) fn main(shared: Arc<Shared>, id: usize, hosted: bool, parker: Parker) {
@@ -36,7 +37,12 @@ pub(crate) fn main(shared: Arc<Shared>, id: usize, hosted: bool, parker: Parker)
     };
     let mut life = || {
         while let Some((due, gil_wait)) = own.wait_turn() {
-            crate::turn::take(&own.shared, id, due, gil_wait, hosted);
+            let host = if hosted {
+                HostUse::Lends
+            } else {
+                HostUse::Free
+            };
+            crate::turn::take(&own.shared, id, due, gil_wait, host);
             own.hand_back();
         }
     };

@@ -20,16 +20,43 @@ use crate::state::{Kind, State};
 use crate::time::Time;
 use crate::trace::{EventKind, WallTiming};
 
+/// What the thread taking a turn does with the host (the interpreter).
+#[derive(Copy, Clone, PartialEq, Eq)]
+pub(crate) enum HostUse {
+    /// It holds the host, and lets go of it for the turns of Rust schemas (the lane) and
+    /// while a turn waits.
+    Lends,
+    /// It holds the host and keeps it through Rust schemas' turns: the virtual clock's master,
+    /// beside which nothing runs (letting go and taking it back would cost more than they do).
+    Keeps,
+    /// It does not hold the host (the own thread of a Rust schema).
+    Free,
+}
+
 /// Runs the turn of `id` that was due at `due`, then schedules its next one. A panic in a
 /// callback or in the runtime faults the schema; it never ends the executor's thread.
-/// `hosted`: the calling thread is attached to the host and lets go of it while it blocks.
-pub(crate) fn take(shared: &Arc<Shared>, id: usize, due: Time, gil_wait: Duration, hosted: bool) {
-    let mut turn = Turn { shared, id, hosted };
-    if let Err(payload) = std::panic::catch_unwind(AssertUnwindSafe(|| turn.run(due, gil_wait))) {
-        let message = format!("panic: {}", panic_message(&*payload));
-        turn.fail(CallbackError::new(message), "iteration");
+pub(crate) fn take(shared: &Arc<Shared>, id: usize, due: Time, gil_wait: Duration, host: HostUse) {
+    let hosted = shared.lock().slots[id].hosted;
+    let run = |holds_host: bool| {
+        let mut turn = Turn {
+            shared,
+            id,
+            hosted: holds_host,
+        };
+        let result = std::panic::catch_unwind(AssertUnwindSafe(|| turn.run(due, gil_wait)));
+        if let Err(payload) = result {
+            let message = format!("panic: {}", panic_message(&*payload));
+            turn.fail(CallbackError::new(message), "iteration");
+        }
+        turn.finish();
+    };
+    match host {
+        HostUse::Lends if !hosted => {
+            shared.block(true, &mut || run(false));
+        }
+        HostUse::Free => run(false),
+        HostUse::Lends | HostUse::Keeps => run(true),
     }
-    turn.finish();
 }
 
 fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
@@ -43,6 +70,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> &str {
 pub(crate) struct Turn<'a> {
     shared: &'a Arc<Shared>,
     id: usize,
+    /// The thread holds the host: it lets go of it while the turn waits for a level's lock.
     hosted: bool,
 }
 
