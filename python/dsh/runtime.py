@@ -195,7 +195,11 @@ class Runtime:
         ``until`` is checked between steps (each time the virtual clock advances; every 10 ms
         under the wall clock). With neither, a wall-clock run goes on until ``stop()`` or
         Ctrl-C, and a virtual one until no schema has anything left to do. Ctrl-C stops the
-        runtime and raises KeyboardInterrupt.
+        runtime and raises KeyboardInterrupt (within 0.2 s under the wall clock: without
+        ``until`` the calling thread only wakes that often, so it costs the control loop
+        nothing).
+
+        Under the virtual clock the calling thread runs the schemas' turns itself.
         """
         start = len(self.errors)
         self._core.run(duration, until, self._report)

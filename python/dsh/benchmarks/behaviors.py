@@ -22,22 +22,34 @@ from dsh.robot import SimRobot
 TARGET = (18.5, 6.0)  # down the corridor of the built-in office, past the crate and pillar
 
 
-EXECUTORS = ("lanes", "threads")
+#: (executor, perception in Rust): the library's native perception on both executors, and
+#: everything but the simulator's stepper in Python on the lanes.
+CONFIGS = (("lanes", True), ("lanes", False), ("threads", True))
 
 
-def virtual_speed(kind: str, simulated: float, executor: str) -> tuple[float, float, str]:
+def _label(executor: str, native: bool) -> str:
+    return f"{executor}, {'Rust' if native else 'Python'} perception"
+
+
+def _key(executor: str, native: bool) -> str:
+    return f"{executor}_{'rust' if native else 'python'}"
+
+
+def virtual_speed(
+    kind: str, simulated: float, executor: str, native: bool = True
+) -> tuple[float, float, str]:
     """(simulated seconds per wall second, CPU seconds per 0.1 s cycle, result) for one run
     of a hierarchy under the virtual clock."""
     robot = SimRobot.create(seed=0)
     with dsh.Runtime(clock="virtual", executor=executor) as rt:  # type: ignore[arg-type]
         robot.attach(rt)
         if kind == "gotopoint":
-            for s in gotopoint_schemas(robot):
+            for s in gotopoint_schemas(robot, native=native):
                 rt.add(s)
             rt.start("gotopoint", target=list(TARGET))
             done = lambda: bool(getattr(rt["gotopoint"].stimulus("gotopoint", "done"), "value", 0))  # noqa: E731
         else:
-            for s in navigate_schemas(robot, GridPlanner.from_world(robot.world)):
+            for s in navigate_schemas(robot, GridPlanner.from_world(robot.world), native=native):
                 rt.add(s)
             g = robot.world.goal("Far office").pose
             rt.start("navigate", goal=[g.x, g.y])
@@ -50,12 +62,12 @@ def virtual_speed(kind: str, simulated: float, executor: str) -> tuple[float, fl
         return rt.now / wall, cpu / (rt.now / 0.1), "reached" if done() else "not reached"
 
 
-def dsh_cpu_per_cycle(seconds: float, executor: str) -> float:
+def dsh_cpu_per_cycle(seconds: float, executor: str, native: bool = True) -> float:
     """CPU seconds per 0.1 s control cycle of gotopoint under the wall clock."""
     robot = SimRobot.create(seed=0)
     with dsh.Runtime(clock="wall", executor=executor) as rt:  # type: ignore[arg-type]
         robot.attach(rt)
-        for s in gotopoint_schemas(robot):
+        for s in gotopoint_schemas(robot, native=native):
             rt.add(s)
         rt.start("gotopoint", target=list(TARGET))
         rt.run(0.5)
@@ -146,46 +158,41 @@ def run(argv: list[str]) -> int:
     r = Report(f"dsh {dsh.__version__} behaviours benchmark", args.json)
     r.header("virtual clock on the in-process simulator (target: 2000x, 1000x)", "result")
     cycle = {}
-    for ex in EXECUTORS:
+    for ex, native in CONFIGS:
         for kind in ("gotopoint", "navigate"):
             # Three runs, the median: these VMs vary run to run.
-            runs = sorted((virtual_speed(kind, 300.0, ex) for _ in range(3)), key=lambda x: x[0])
-            speed, cycle[kind, ex], result = runs[1]
+            runs = sorted(
+                (virtual_speed(kind, 300.0, ex, native) for _ in range(3)), key=lambda x: x[0]
+            )
+            speed, cycle[kind, ex, native], result = runs[1]
+            k = f"{kind}_{_key(ex, native)}"
             r.row(
-                f"{ex}: {kind}, sim s per wall s (median of 3)",
+                f"{kind}: {_label(ex, native)}",
                 f"{speed:.0f}x",
                 result,
                 f"{runs[0][0]:.0f}-{runs[2][0]:.0f}x",
-                figures={
-                    f"virtual_speed_{kind}_{ex}": speed,
-                    f"virtual_result_{kind}_{ex}": result,
-                },
+                figures={f"virtual_speed_{k}": speed, f"virtual_result_{k}": result},
             )
     r.header("gotopoint at 10 Hz, wall clock: CPU per control cycle (us)", "py_trees")
     theirs = py_trees_cpu_per_cycle(args.seconds)
     if theirs is not None:
         r.figures["cycle_cpu_us_py_trees"] = theirs * 1e6
-    for ex in EXECUTORS:
-        ours = dsh_cpu_per_cycle(args.seconds, ex)
-        label = f"{ex}: CPU per cycle, sim step in both"
-        key = f"cycle_cpu_us_{ex}"
-        if theirs is None:
-            r.row(label, f"{ours * 1e6:.0f}", "not installed", figures={key: ours * 1e6})
-        else:
-            r.row(
-                label,
-                f"{ours * 1e6:.0f}",
+    for ex, native in CONFIGS:
+        ours = dsh_cpu_per_cycle(args.seconds, ex, native)
+        key = f"cycle_cpu_us_{_key(ex, native)}"
+        base, ratio = (
+            ("not installed", "")
+            if theirs is None
+            else (
                 f"{theirs * 1e6:.0f}",
                 f"{theirs / ours:.2f}x",
-                figures={key: ours * 1e6},
             )
-        # The same work, hot and one turn at a time: what the wall clock adds is OS wake-ups
-        # and the cold caches after them.
-        r.row(
-            f"  {ex}: the same cycle, virtual clock",
-            f"{cycle['gotopoint', ex] * 1e6:.0f}",
-            figures={f"virtual_cycle_cpu_us_{ex}": cycle["gotopoint", ex] * 1e6},
         )
+        r.row(_label(ex, native), f"{ours * 1e6:.0f}", base, ratio, figures={key: ours * 1e6})
+        # The same work, hot and one turn at a time: what the wall clock adds is OS wake-ups
+        # and the caches gone cold while the machine idled between cycles.
+        hot = cycle["gotopoint", ex, native] * 1e6
+        r.row("  the same cycle, virtual clock", f"{hot:.0f}", figures={f"virtual_{key}": hot})
     if theirs is None:
         r.note("  (pip install py_trees to measure the baseline)")
     r.finish()

@@ -201,7 +201,7 @@ impl PyRuntime {
     }
 
     /// Runs the clock. `until()` is checked between steps (every 10 ms under the wall clock;
-    /// without `until`, every 100 ms for Ctrl-C and errors); `on_error(report)` receives each
+    /// without `until`, every 200 ms for Ctrl-C and errors); `on_error(report)` receives each
     /// callback failure as it happens. Ctrl-C stops the runtime and raises KeyboardInterrupt.
     ///
     /// The calling thread keeps the interpreter: under the virtual clock it takes the Python
@@ -216,7 +216,7 @@ impl PyRuntime {
     ) -> PyResult<()> {
         let duration = duration.map(duration_arg).transpose()?;
         let mut failure: Option<PyErr> = None;
-        let every = Duration::from_millis(if until.is_some() { 10 } else { 100 });
+        let every = Duration::from_millis(if until.is_some() { 10 } else { 200 });
         let mut poll = || {
             let step = || -> PyResult<bool> {
                 py.check_signals()?;
