@@ -605,6 +605,25 @@ def test_areas_combine_and_refuse_bad_limits() -> None:
         dsh.between("obstacle", "distance", 2.0, 1.0)
 
 
+def test_a_body_that_runs_past_its_period_is_an_overrun_in_the_trace(wrt: dsh.Runtime) -> None:
+    class Slow(dsh.PerceptualSchema):
+        period = 0.02
+
+        def iteration(self) -> None:
+            time.sleep(0.05)
+
+    wrt.add(Slow("slow"))
+    wrt.start("slow")
+    wrt.run(0.4)
+    overruns = [e for e in wrt.trace() if e["type"] == "overrun"]
+    assert overruns and all(e["schema"] == "slow" for e in overruns)
+    assert all(e["wall"]["duration"] > e["period"] == 0.02 for e in overruns)
+    (info,) = [i for i in wrt.hierarchy() if i.name == "slow"]
+    assert info.overruns == len(overruns)
+    # It starts late rather than piling turns up: about one iteration per 50 ms, not 20 ms.
+    assert info.iterations <= 10
+
+
 # -- lifetimes -------------------------------------------------------------------------------
 
 

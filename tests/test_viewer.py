@@ -137,7 +137,7 @@ def test_pioneer_model_has_body_wheels_and_a_disc_per_sonar() -> None:
 
 def info(name: str, state: State, parent: str | None, depth: int, kind: str = "motor"):
     return SchemaInfo(
-        name, kind, state, parent, [], 0.1, {"k": 1.5}, False, None, False, False, 10, depth
+        name, kind, state, parent, [], 0.1, {"k": 1.5}, False, None, False, False, 10, 0, depth
     )  # type: ignore[arg-type]
 
 

@@ -64,6 +64,8 @@ class SchemaInfo:
     """The last value of its activation region (motor schemas)."""
     faulted: bool
     iterations: int
+    overruns: int
+    """Wall clock: iterations that took longer than the period (each an ``overrun`` event)."""
     depth: int
 
 

@@ -62,6 +62,8 @@ pub(crate) struct Slot {
     pub pending_deactivate: bool,
     pub stimuli: BTreeMap<String, (Value, Time)>,
     pub iterations: u64,
+    /// Wall clock: iterations that took longer than the period.
+    pub overruns: u64,
     /// Serializes the bodies of this schema's children and the arbitration of their level.
     pub level_lock: Arc<Mutex<()>>,
 }

@@ -38,6 +38,8 @@ pub struct SchemaInfo {
     pub wants: bool,
     pub faulted: bool,
     pub iterations: u64,
+    /// Wall clock: iterations that took longer than the period.
+    pub overruns: u64,
     /// Depth in the hierarchy: 0 for roots.
     pub depth: usize,
 }
@@ -176,6 +178,7 @@ impl Runtime {
             pending_deactivate: false,
             stimuli: BTreeMap::new(),
             iterations: 0,
+            overruns: 0,
             level_lock: Default::default(),
         });
         Ok(Context {
@@ -384,6 +387,7 @@ impl Runtime {
                 wants: s.wants,
                 faulted: s.faulted,
                 iterations: s.iterations,
+                overruns: s.overruns,
                 depth,
             });
             stack.extend(s.children.iter().rev().map(|&c| (c, depth + 1)));
@@ -400,8 +404,9 @@ impl Runtime {
             .since(since)
     }
 
-    /// Events dropped from memory because the trace exceeded its capacity.
-    pub fn trace_dropped(&self) -> u64 {
+    /// Events dropped from memory because the trace exceeded its capacity: (decisions,
+    /// iterations). The iterations are a ring of the last 65,536; decisions keep a million.
+    pub fn trace_dropped(&self) -> (u64, u64) {
         self.shared
             .trace
             .lock()

@@ -69,7 +69,8 @@ impl Shared {
     pub fn new(clock: ClockKind, executor: Executor, world: World, host: Arc<dyn Host>) -> Shared {
         Shared {
             world: Mutex::new(world),
-            trace: Mutex::new(Trace::new(1 << 20)),
+            // Decisions: a million events in memory; iterations: the last 65,536.
+            trace: Mutex::new(Trace::new(1 << 20, 1 << 16)),
             clock,
             executor,
             threads: Mutex::new(Vec::new()),

@@ -4,6 +4,7 @@
 //! optional `wall` part with wall-clock measurements, so two virtual-clock runs of the same
 //! program can be compared by dropping `wall`.
 
+use std::collections::VecDeque;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -65,6 +66,12 @@ pub enum EventKind {
     Iteration {
         schema: Name,
     },
+    /// Wall clock: an iteration took longer than the schema's period (its `wall` part has the
+    /// duration). Later turns start late rather than pile up.
+    Overrun {
+        schema: Name,
+        period: Duration,
+    },
     Error {
         schema: Name,
         callback: &'static str,
@@ -91,22 +98,29 @@ pub struct Arbitration {
     pub escalated_by: Vec<Name>,
 }
 
-/// The event store plus an optional JSON Lines sink.
+/// The event store plus an optional JSON Lines sink. Routine events (iterations) and decisions
+/// (everything else) are kept in two rings: a long run keeps its recent iterations and far more
+/// of its decisions, the oldest of each dropped (and counted) first, in O(1).
 pub(crate) struct Trace {
-    events: Vec<Event>,
-    capacity: usize,
-    dropped: u64,
+    routine: VecDeque<Event>,
+    decisions: VecDeque<Event>,
+    routine_capacity: usize,
+    decision_capacity: usize,
+    /// Events dropped from memory: (decisions, iterations).
+    dropped: (u64, u64),
     next_seq: u64,
     sink: Option<BufWriter<File>>,
     sink_error: Option<String>,
 }
 
 impl Trace {
-    pub fn new(capacity: usize) -> Trace {
+    pub fn new(decision_capacity: usize, routine_capacity: usize) -> Trace {
         Trace {
-            events: Vec::new(),
-            capacity,
-            dropped: 0,
+            routine: VecDeque::new(),
+            decisions: VecDeque::new(),
+            routine_capacity: routine_capacity.max(1),
+            decision_capacity: decision_capacity.max(1),
+            dropped: (0, 0),
             next_seq: 0,
             sink: None,
             sink_error: None,
@@ -129,29 +143,53 @@ impl Trace {
                 self.sink = None;
             }
         }
-        if self.events.len() >= self.capacity {
-            // Keep the newest events: the live view wants the present, and the file has the rest.
-            let half = self.capacity / 2;
-            self.events.drain(..half.max(1));
-            self.dropped += half.max(1) as u64;
+        let (ring, capacity, dropped) = match event.kind {
+            EventKind::Iteration { .. } => (
+                &mut self.routine,
+                self.routine_capacity,
+                &mut self.dropped.1,
+            ),
+            _ => (
+                &mut self.decisions,
+                self.decision_capacity,
+                &mut self.dropped.0,
+            ),
+        };
+        if ring.len() >= capacity {
+            // Keep the newest: the live view wants the present, and the file has the rest.
+            ring.pop_front();
+            *dropped += 1;
         }
-        self.events.push(event);
+        ring.push_back(event);
     }
 
     /// Events with `seq >= since`, oldest first.
     pub fn since(&self, since: u64) -> Vec<Event> {
-        let start = self.events.partition_point(|e| e.seq < since);
-        self.events[start..].to_vec()
+        let (mut a, mut b) = (
+            tail(&self.routine, since).peekable(),
+            tail(&self.decisions, since).peekable(),
+        );
+        let mut out = Vec::with_capacity(a.len() + b.len());
+        loop {
+            let next = match (a.peek(), b.peek()) {
+                (Some(x), Some(y)) if x.seq < y.seq => a.next(),
+                (Some(_), Some(_)) | (None, Some(_)) => b.next(),
+                (Some(_), None) => a.next(),
+                (None, None) => return out,
+            };
+            out.extend(next.cloned());
+        }
     }
 
-    pub fn dropped(&self) -> u64 {
+    /// Events dropped from memory so far: (decisions, iterations).
+    pub fn dropped(&self) -> (u64, u64) {
         self.dropped
     }
 
     /// Writes every stored event to `path` and keeps appending new ones until `close_sink`.
     pub fn write_to(&mut self, path: &Path) -> std::io::Result<()> {
         let mut sink = BufWriter::new(File::create(path)?);
-        for event in &self.events {
+        for event in &self.since(0) {
             sink.write_all(event.to_json().as_bytes())?;
             sink.write_all(b"\n")?;
         }
@@ -170,6 +208,11 @@ impl Trace {
             None => Ok(()),
         }
     }
+}
+
+/// The events of `ring` with `seq >= since`.
+fn tail(ring: &VecDeque<Event>, since: u64) -> std::collections::vec_deque::Iter<'_, Event> {
+    ring.range(ring.partition_point(|e| e.seq < since)..)
 }
 
 fn push_field(out: &mut String, key: &str) {
@@ -219,6 +262,7 @@ impl Event {
             EventKind::Period { .. } => "period",
             EventKind::Region { .. } => "region",
             EventKind::Iteration { .. } => "iteration",
+            EventKind::Overrun { .. } => "overrun",
             EventKind::Error { .. } => "error",
         }
     }
@@ -301,6 +345,10 @@ impl Event {
                 push_str_field(&mut out, "region", region);
             }
             EventKind::Iteration { schema } => push_str_field(&mut out, "schema", schema),
+            EventKind::Overrun { schema, period } => {
+                push_str_field(&mut out, "schema", schema);
+                out.push_str(&format!(",\"period\":{:?}", period.as_secs_f64()));
+            }
             EventKind::Error {
                 schema,
                 callback,
@@ -332,7 +380,7 @@ mod tests {
 
     #[test]
     fn state_event_json() {
-        let mut tr = Trace::new(10);
+        let mut tr = Trace::new(10, 10);
         tr.push(
             Time::from_secs_f64(0.5),
             EventKind::State {
@@ -351,14 +399,38 @@ mod tests {
 
     #[test]
     fn capacity_keeps_the_newest_events_and_counts_the_rest() {
-        let mut tr = Trace::new(4);
+        let mut tr = Trace::new(100, 4);
         for i in 0..10u64 {
             tr.push(Time(i), EventKind::Iteration { schema: "a".into() }, None);
         }
         let kept = tr.since(0);
-        assert!(kept.len() <= 4);
+        assert_eq!(kept.len(), 4);
         assert_eq!(kept.last().map(|e| e.seq), Some(9));
-        assert_eq!(tr.dropped() + kept.len() as u64, 10);
+        assert_eq!(tr.dropped(), (0, 6));
         assert_eq!(tr.since(8).len(), 2);
+    }
+
+    #[test]
+    fn iterations_do_not_push_decisions_out_and_the_merge_keeps_the_order() {
+        let mut tr = Trace::new(100, 2);
+        let state = |to| EventKind::State {
+            schema: "a".into(),
+            from: State::Checking,
+            to,
+            by: None,
+        };
+        tr.push(Time(0), state(State::Ready), None);
+        for i in 1..50u64 {
+            tr.push(Time(i), EventKind::Iteration { schema: "a".into() }, None);
+        }
+        tr.push(Time(50), state(State::Active), None);
+        let seqs: Vec<u64> = tr.since(0).iter().map(|e| e.seq).collect();
+        assert_eq!(
+            seqs,
+            [0, 48, 49, 50],
+            "both decisions kept, the last two iterations"
+        );
+        assert_eq!(tr.since(49).len(), 2);
+        assert_eq!(tr.dropped(), (0, 47));
     }
 }

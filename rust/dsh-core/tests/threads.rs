@@ -105,7 +105,11 @@ fn never_two_active_motor_schemas_in_one_level_under_real_threads(ex: Executor) 
 
     // Replay every state transition in trace order and check the invariant after each one.
     let trace = rt.trace_since(0);
-    assert_eq!(rt.trace_dropped(), 0);
+    assert_eq!(
+        rt.trace_dropped().0,
+        0,
+        "no decision was dropped from memory"
+    );
     let mut active: HashMap<String, Option<String>> = HashMap::new();
     let (mut transitions, mut decisions) = (0, 0);
     for e in &trace {

@@ -21,10 +21,7 @@ fn bench_wake_latency(
     rounds: usize,
     executor: &str,
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
-    let executor = match executor {
-        "threads" => dsh_core::Executor::Threads,
-        _ => dsh_core::Executor::Lanes,
-    };
+    let executor = crate::runtime::executor_arg(executor)?;
     py.detach(|| {
         let runtime = bench::wake_latency(rounds, executor).map_err(to_py)?;
         let raw = bench::raw_park_latency(rounds);

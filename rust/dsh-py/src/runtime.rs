@@ -21,6 +21,17 @@ pub struct PyRuntime {
     rt: Runtime,
 }
 
+/// An executor by its Python name.
+pub fn executor_arg(executor: &str) -> PyResult<Executor> {
+    match executor {
+        "lanes" => Ok(Executor::Lanes),
+        "threads" => Ok(Executor::Threads),
+        other => Err(PyValueError::new_err(format!(
+            "executor must be \"lanes\" or \"threads\", not {other:?}"
+        ))),
+    }
+}
+
 fn kind_arg(kind: &str) -> PyResult<Kind> {
     match kind {
         "perceptual" => Ok(Kind::Perceptual),
@@ -63,17 +74,8 @@ impl PyRuntime {
                 )));
             }
         };
-        let executor = match executor {
-            "lanes" => Executor::Lanes,
-            "threads" => Executor::Threads,
-            other => {
-                return Err(PyValueError::new_err(format!(
-                    "executor must be \"lanes\" or \"threads\", not {other:?}"
-                )));
-            }
-        };
         Ok(PyRuntime {
-            rt: Runtime::with_executor(clock, executor, seed, Arc::new(PyHost)),
+            rt: Runtime::with_executor(clock, executor_arg(executor)?, seed, Arc::new(PyHost)),
         })
     }
 
@@ -284,6 +286,7 @@ impl PyRuntime {
             d.set_item("region_value", info.wants)?;
             d.set_item("faulted", info.faulted)?;
             d.set_item("iterations", info.iterations)?;
+            d.set_item("overruns", info.overruns)?;
             d.set_item("depth", info.depth)?;
             out.append(d)?;
         }
@@ -412,6 +415,10 @@ fn event_to_py<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> 
             d.set_item("region", region)?;
         }
         EventKind::Iteration { schema } => d.set_item("schema", &**schema)?,
+        EventKind::Overrun { schema, period } => {
+            d.set_item("schema", &**schema)?;
+            d.set_item("period", period.as_secs_f64())?;
+        }
         EventKind::Error {
             schema,
             callback,

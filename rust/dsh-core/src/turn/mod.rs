@@ -197,9 +197,26 @@ impl Turn<'_> {
             duration: started.elapsed(),
             gil_wait,
         };
-        let name = self.shared.lock().slots[self.id].name.clone();
+        let (name, period, overrun) = {
+            let mut w = self.shared.lock();
+            let s = &mut w.slots[self.id];
+            let overrun = self.shared.clock == ClockKind::Wall && wall.duration > s.period;
+            s.overruns += u64::from(overrun);
+            (s.name.clone(), s.period, overrun)
+        };
         if let Ok(mut tr) = self.shared.trace.lock() {
-            tr.push(start, EventKind::Iteration { schema: name }, Some(wall));
+            let schema = name.clone();
+            tr.push(start, EventKind::Iteration { schema }, Some(wall));
+            if overrun {
+                tr.push(
+                    start,
+                    EventKind::Overrun {
+                        schema: name,
+                        period,
+                    },
+                    Some(wall),
+                );
+            }
         }
     }
 
