@@ -338,7 +338,10 @@ def test_a_robot_without_true_pose_or_map(vrt: dsh.Runtime) -> None:
 
 def launch_chromium(p, user_data: Path):
     if not os.path.exists(CHROMIUM) and not shutil.which("chromium"):
-        pytest.skip("chromium is not installed (.ci/run installs it with apt-get)")
+        message = "chromium is not installed (.ci/run installs it with apt-get)"
+        if os.environ.get("CI") == "true":
+            pytest.fail(message)  # CI must run the browser test, not skip it
+        pytest.skip(message)
     try:
         return p.chromium.launch_persistent_context(
             str(user_data),

@@ -120,23 +120,19 @@ impl Context {
         })
     }
 
-    /// Publishes stimuli, all stamped with the current time.
+    /// Publishes stimuli, all stamped with the current time (without the pool lock).
     pub fn publish(&self, stimuli: Vec<(String, Value)>) {
-        self.with(|w| {
-            let t = w.now;
-            for (key, value) in stimuli {
-                if let Some(old) = w.slots[self.id].stimuli.insert(key, (value, t)) {
-                    w.discard(old);
-                }
-            }
-        });
+        let replaced = self
+            .shared
+            .board
+            .publish(self.id, self.shared.now(), stimuli);
+        drop(replaced); // no lock is held here: a finalizer may read stimuli
     }
 
     /// The last value of a stimulus and when it was produced; `None` if never published.
+    /// Takes only that schema's stimuli lock, never the pool lock.
     pub fn stimulus(&self, schema: &str, key: &str) -> Result<Option<(Value, Time)>> {
-        let w = self.shared.lock();
-        let id = w.id(schema)?;
-        Ok(w.slots[id].stimuli.get(key).cloned())
+        self.shared.board.get(schema, key)
     }
 
     /// The state of another schema of the pool.

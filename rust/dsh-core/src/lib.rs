@@ -2,7 +2,8 @@
 //!
 //! Schemas are iterative, suspendable flows of execution, each with its own period, parked
 //! while SLEPT (no timer entry, no CPU). Their turns are tasks: a lane runs the due turns of
-//! many schemas back to back on one thread, and a schema that blocks gets a thread of its own. Perceptual schemas publish timestamped stimuli; motor schemas compete in
+//! many schemas back to back on one thread, and a schema that blocks gets a thread of its own.
+//! Perceptual schemas publish timestamped stimuli; motor schemas compete in
 //! levels (the children woken by one parent): each child iteration evaluates the activation
 //! region its parent gave it, and the one child whose region matches becomes ACTIVE. On
 //! overlap or absence the parent's arbitration decides, or escalates upwards. Only ACTIVE
@@ -14,6 +15,7 @@
 
 mod area;
 pub mod bench;
+mod board;
 mod conflict;
 mod context;
 mod error;

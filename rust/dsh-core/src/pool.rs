@@ -9,6 +9,7 @@ use std::time::Duration;
 use crossbeam_utils::sync::Unparker;
 
 use crate::area;
+use crate::board::Board;
 use crate::conflict::Sibling;
 use crate::error::{Error, Result};
 use crate::schedule::{DueQueue, Lane, Runner};
@@ -60,7 +61,6 @@ pub(crate) struct Slot {
     pub last_start: Option<Time>,
     pub pending_activate: bool,
     pub pending_deactivate: bool,
-    pub stimuli: BTreeMap<String, (Value, Time)>,
     pub iterations: u64,
     /// Wall clock: iterations that took longer than the period.
     pub overruns: u64,
@@ -465,20 +465,17 @@ impl World {
     }
 
     /// The scalar stimuli of the perceptual schemas `parent` holds: the situation of its level.
-    pub fn situation(&self, parent: usize) -> Vec<(Name, String, Value)> {
+    pub fn situation(&self, board: &Board, parent: usize) -> Vec<(Name, String, Value)> {
         let mut out = Vec::new();
         for &c in &self.slots[parent].children {
-            let s = &self.slots[c];
-            if s.kind != Kind::Perceptual {
-                continue;
-            }
-            for (key, (value, _)) in &s.stimuli {
-                if matches!(
-                    value,
-                    Value::Bool(_) | Value::Int(_) | Value::Float(_) | Value::Str(_)
-                ) {
-                    out.push((s.name.clone(), key.clone(), value.clone()));
-                }
+            if self.slots[c].kind == Kind::Perceptual {
+                let name = &self.slots[c].name;
+                out.extend(
+                    board
+                        .scalars(c)
+                        .into_iter()
+                        .map(|(k, v)| (name.clone(), k, v)),
+                );
             }
         }
         out

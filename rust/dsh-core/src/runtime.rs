@@ -152,6 +152,7 @@ impl Runtime {
         };
         let name: Arc<str> = name.into();
         w.by_name.insert(name.clone(), id);
+        self.shared.board.add(id, name.clone());
         w.slots.push(Slot {
             name,
             kind,
@@ -176,7 +177,6 @@ impl Runtime {
             last_start: None,
             pending_activate: false,
             pending_deactivate: false,
-            stimuli: BTreeMap::new(),
             iterations: 0,
             overruns: 0,
             level_lock: Default::default(),
@@ -332,8 +332,14 @@ impl Runtime {
             )));
             out.push(Box::new(s.region.take()));
             out.push(Box::new(std::mem::take(&mut s.params)));
-            out.push(Box::new(std::mem::take(&mut s.stimuli)));
         }
+        out.extend(
+            self.shared
+                .board
+                .take_all()
+                .into_iter()
+                .map(|b| Box::new(b) as Box<dyn Any + Send>),
+        );
         out
     }
 

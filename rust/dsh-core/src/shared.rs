@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use crossbeam_utils::sync::Unparker;
 
+use crate::board::Board;
 use crate::error::CallbackError;
 use crate::host::Host;
 use crate::pool::{World, push};
@@ -47,6 +48,8 @@ pub enum Executor {
 
 pub(crate) struct Shared {
     pub world: Mutex<World>,
+    /// The stimuli, apart from the pool lock.
+    pub board: Board,
     pub trace: Mutex<Trace>,
     pub clock: ClockKind,
     pub executor: Executor,
@@ -69,6 +72,7 @@ impl Shared {
     pub fn new(clock: ClockKind, executor: Executor, world: World, host: Arc<dyn Host>) -> Shared {
         Shared {
             world: Mutex::new(world),
+            board: Board::default(),
             // Decisions: a million events in memory; iterations: the last 65,536.
             trace: Mutex::new(Trace::new(1 << 20, 1 << 16)),
             clock,

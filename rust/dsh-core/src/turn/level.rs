@@ -266,7 +266,7 @@ impl Turn<'_> {
                 .iter()
                 .map(|s| (w.slots[s.id].name.clone(), s.wants && !s.faulted))
                 .collect(),
-            stimuli: w.situation(parent),
+            stimuli: w.situation(&self.shared.board, parent),
             decision: winner.map(|i| w.slots[i].name.clone()),
             decider: decided_by,
             escalated_by,

@@ -1,0 +1,97 @@
+//! The stimuli each schema published, kept apart from the pool: reading or publishing one takes
+//! that schema's own lock, never the pool lock, so perception and the regions that read it do
+//! not wait for the hierarchy's bookkeeping (nor it for them).
+
+use std::collections::{BTreeMap, HashMap};
+use std::sync::{Arc, Mutex, RwLock};
+
+use crate::error::{Error, Result};
+use crate::time::Time;
+use crate::trace::Name;
+use crate::value::Value;
+
+/// One schema's stimuli: the last value of each key, and when it was published.
+pub(crate) type Stimuli = BTreeMap<String, (Value, Time)>;
+
+#[derive(Default)]
+struct Index {
+    by_name: HashMap<Name, usize>,
+    boards: Vec<Arc<Mutex<Stimuli>>>,
+}
+
+/// Every schema's stimuli, by schema id and by name. Lock order: the pool lock (if held),
+/// then this index, then one schema's stimuli.
+#[derive(Default)]
+pub(crate) struct Board(RwLock<Index>);
+
+impl Board {
+    fn index(&self) -> std::sync::RwLockReadGuard<'_, Index> {
+        self.0.read().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn of(&self, id: usize) -> Option<Arc<Mutex<Stimuli>>> {
+        self.index().boards.get(id).cloned()
+    }
+
+    /// Makes room for the stimuli of the schema added as `id`.
+    pub fn add(&self, id: usize, name: Name) {
+        let mut index = self.0.write().unwrap_or_else(|p| p.into_inner());
+        debug_assert_eq!(index.boards.len(), id);
+        index.by_name.insert(name, id);
+        index.boards.push(Arc::default());
+    }
+
+    /// Publishes stimuli of `id` stamped `t`; returns the values they replace, for the caller
+    /// to drop once no lock is held (a host object's finalizer may read stimuli).
+    pub fn publish(&self, id: usize, t: Time, stimuli: Vec<(String, Value)>) -> Vec<(Value, Time)> {
+        let Some(board) = self.of(id) else {
+            return Vec::new();
+        };
+        let mut board = board.lock().unwrap_or_else(|p| p.into_inner());
+        stimuli
+            .into_iter()
+            .filter_map(|(key, value)| board.insert(key, (value, t)))
+            .collect()
+    }
+
+    /// The last value of stimulus `key` of `schema`, and when it was published.
+    pub fn get(&self, schema: &str, key: &str) -> Result<Option<(Value, Time)>> {
+        let board = {
+            let index = self.index();
+            let id = *index
+                .by_name
+                .get(schema)
+                .ok_or_else(|| Error::UnknownSchema(schema.to_string()))?;
+            index.boards[id].clone()
+        };
+        let board = board.lock().unwrap_or_else(|p| p.into_inner());
+        Ok(board.get(key).cloned())
+    }
+
+    /// The stimuli of `id` that the trace can show in an arbitration: scalars only.
+    pub fn scalars(&self, id: usize) -> Vec<(String, Value)> {
+        let Some(board) = self.of(id) else {
+            return Vec::new();
+        };
+        let board = board.lock().unwrap_or_else(|p| p.into_inner());
+        board
+            .iter()
+            .filter(|(_, (v, _))| {
+                matches!(
+                    v,
+                    Value::Bool(_) | Value::Int(_) | Value::Float(_) | Value::Str(_)
+                )
+            })
+            .map(|(k, (v, _))| (k.clone(), v.clone()))
+            .collect()
+    }
+
+    /// Takes every schema's stimuli out (the runtime stopped), for the caller to drop.
+    pub fn take_all(&self) -> Vec<Stimuli> {
+        let boards: Vec<_> = self.index().boards.clone();
+        boards
+            .iter()
+            .map(|b| std::mem::take(&mut *b.lock().unwrap_or_else(|p| p.into_inner())))
+            .collect()
+    }
+}
