@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import shutil
@@ -155,6 +156,9 @@ def test_active_branch_and_states_in_the_panel() -> None:
     html = hierarchy_html(infos, {"stop": 10.0})
     assert 'data-schema="stop" data-state="CHECKING"' in html
     assert "10.0 Hz" in html and "k=1.50" in html
+    assert "dsh-region" not in html, "no region line for schemas without a declarative one"
+    infos[2] = dataclasses.replace(infos[2], region="obstacle.distance < 0.2", region_value=True)
+    assert "region obstacle.distance &lt; 0.2: true" in hierarchy_html(infos, {})
 
 
 def test_timeline_spans_per_level() -> None:
