@@ -15,7 +15,7 @@ import numpy as np
 import dsh
 from dsh.behaviors import GridPlanner, Navigate, gotopoint_schemas, navigate_schemas
 from dsh.behaviors.motion import advance_command, followwall_command
-from dsh.behaviors.perception import distance_in_direction, sonar_points
+from dsh.behaviors.perception import distance_in_direction, side_clearances, sonar_points
 from dsh.benchmarks._stats import Report
 from dsh.robot import SimRobot
 
@@ -94,11 +94,14 @@ def py_trees_cpu_per_cycle(seconds: float) -> float | None:
             points = sonar_points(robot.sonar(), poses)
             goal = math.atan2(TARGET[1] - y, TARGET[0] - x)
             relative = math.atan2(math.sin(goal - theta), math.cos(goal - theta))
+            # As gotopoint does: the freer side, for a detour.
+            left, right = side_clearances(points, relative)
             seen.update(
                 theta=theta,
                 goal=goal,
                 points=points,
                 distance=distance_in_direction(points, relative, 0.3, body),
+                left=right >= left,
             )
             return Status.SUCCESS
 
@@ -120,7 +123,7 @@ def py_trees_cpu_per_cycle(seconds: float) -> float | None:
             return Status.RUNNING
 
     stop = Act("stop", lambda: (0.0, 0.0))
-    follow = Act("followwall", lambda: followwall_command(seen["points"]))
+    follow = Act("followwall", lambda: followwall_command(seen["points"], seen["left"]))
     advance = Act("advance", lambda: advance_command(seen["theta"], seen["goal"], seen["distance"]))
     choose = py_trees.composites.Selector(
         "level",
