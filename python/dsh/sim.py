@@ -256,8 +256,14 @@ class World:
         return self._core.lines()
 
     def boxes(self) -> npt.NDArray[np.float64]:
-        """The map's solid boxes, an (n, 4, 2) array of corners."""
+        """The map's solid boxes, an (n, 4, 2) array of corners (with those added since)."""
         return self._core.boxes()
+
+    def add_box(self, x1: float, y1: float, x2: float, y2: float) -> None:
+        """Drops a solid box with opposite corners (x1, y1) and (x2, y2) (m) into the world: the
+        sensors see it and the robots meet it from the next step on. A planner made from the
+        world before (``GridPlanner.from_world``) does not know it. ValueError on bad corners."""
+        self._core.add_box(float(x1), float(y1), float(x2), float(y2))
 
     @property
     def segment_count(self) -> int:

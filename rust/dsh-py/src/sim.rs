@@ -482,6 +482,11 @@ impl PySimWorld {
         Ok(a.into_pyarray(py))
     }
 
+    /// Drops a solid box with opposite corners (x1, y1), (x2, y2) into the world.
+    fn add_box(&self, x1: f64, y1: f64, x2: f64, y2: f64) -> PyResult<()> {
+        self.with(|s| s.world.add_box(x1, y1, x2, y2))
+    }
+
     /// The map's solid boxes as an (n, 4, 2) float array of corners.
     fn boxes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f64>>> {
         let flat: Vec<f64> = self

@@ -138,6 +138,39 @@ impl World {
         self.scene.segments.len()
     }
 
+    /// Drops a solid axis-aligned box with opposite corners (x1, y1) and (x2, y2) (m) into the
+    /// world, as a `Sim.BoxObstacle` of the map: the sensors see it and the robots meet it from
+    /// the next step on. For obstacles that a plan made from the original map does not know.
+    pub fn add_box(&mut self, x1: f64, y1: f64, x2: f64, y2: f64) -> Result<(), SimError> {
+        for (what, value) in [
+            ("box x1", x1),
+            ("box y1", y1),
+            ("box x2", x2),
+            ("box y2", y2),
+        ] {
+            if !value.is_finite() {
+                return Err(SimError::BadValue { what, value });
+            }
+        }
+        for (what, size) in [
+            ("box width", (x2 - x1).abs()),
+            ("box depth", (y2 - y1).abs()),
+        ] {
+            if !(size > 1e-3) {
+                return Err(SimError::BadValue { what, value: size });
+            }
+        }
+        self.map.objects.push(crate::map::MapObject {
+            kind: crate::map::BOX_OBSTACLE.to_string(),
+            pose: Pose::new((x1 + x2) / 2.0, (y1 + y2) / 2.0, 0.0),
+            name: String::new(),
+            label: String::new(),
+            params: vec![x1, y1, x2, y2],
+        });
+        self.scene = Scene::new(&self.map, self.config.include_points);
+        Ok(())
+    }
+
     /// Adds a robot of `model` at `pose` and returns its id. A robot placed in contact with
     /// something may still move, so it can get free.
     pub fn add_robot(&mut self, model: RobotModel, pose: Pose) -> Result<RobotId, SimError> {

@@ -290,3 +290,31 @@ fn camera_draws_a_box_in_front_of_a_wall_and_the_wall_above_it() {
         "row 10 shows the wall, not the ceiling"
     );
 }
+
+#[test]
+fn a_box_dropped_into_the_world_is_sensed_and_met() {
+    let mut world = World::new(common::wall_at(4.0), common::exact());
+    let id = world
+        .add_robot(RobotModel::p2dx_saphira(), Pose::new(0.0, 0.0, 0.0))
+        .unwrap();
+    world.step();
+    let front = |w: &World| w.robot(id).unwrap().sonar_ranges()[3];
+    let before = front(&world);
+    assert!(before > 3.0, "the wall at 4 m: {before}");
+    let segments = world.segment_count();
+    world.add_box(1.0, -0.5, 1.5, 0.5).unwrap();
+    assert_eq!(world.segment_count(), segments + 4);
+    world.step_n(10);
+    let after = front(&world);
+    assert!(after < 1.0, "the box at 1 m: {after}");
+    assert!(world.add_box(f64::NAN, 0.0, 1.0, 1.0).is_err());
+    assert!(
+        world.add_box(2.0, 0.0, 2.0, 1.0).is_err(),
+        "a box of no width"
+    );
+    // Driving on, the robot stops at the box, in contact.
+    world.set_velocity(id, 0.5, 0.0).unwrap();
+    world.step_n(400);
+    let r = world.robot(id).unwrap();
+    assert!(r.pose().x < 1.0 && r.bumpers().front != 0);
+}
