@@ -156,7 +156,7 @@ impl World {
             ("box width", (x2 - x1).abs()),
             ("box depth", (y2 - y1).abs()),
         ] {
-            if !(size > 1e-3) {
+            if size.is_nan() || size <= 1e-3 {
                 return Err(SimError::BadValue { what, value: size });
             }
         }
