@@ -86,9 +86,14 @@ def test_stop_wins_when_an_obstacle_appears_within_20_cm() -> None:
         v0 = robot.robot.velocity[0]
         rt.run(0.2)
         assert robot.robot.velocity[0] < v0 - 0.05, "stop is braking the robot"
-        # Once the robot stands still, followwall gets control back to turn away on the spot.
-        rt.run(1.5)
+        # 0.62 m is too close to brake from 0.5 m/s: the bumper touches, and the reflex backs off
+        # and turns. Once the robot stands still, followwall gets control to turn away on the spot.
+        rt.run(3.0)
         assert rt.state("followwall") is dsh.State.ACTIVE
+        switches = [
+            e["schema"] for e in rt.trace(since) if e["type"] == "state" and e["to"] == "ACTIVE"
+        ]
+        assert switches.index("backoff") < len(switches) - 1 - switches[::-1].index("followwall")
 
 
 def test_gotopoint_on_the_shared_maps(shared_maps: Path) -> None:
@@ -181,16 +186,18 @@ def test_a_schema_that_raises_stops_the_robot_and_the_run_ends_cleanly() -> None
     assert rt.stopped
 
 
-def test_a_blocked_door_escalates_to_navigate_which_replans_then_gives_up() -> None:
+def test_a_blocked_door_makes_navigate_replan_then_give_up_in_bounded_time() -> None:
     robot = SimRobot.create(seed=0)
     robot.world.add_robot("p2dx", (18.5, 7.0, -math.pi / 2))  # parked in the office's door
     g = robot.world.goal("Far office").pose
     rt, _ = run_navigate(robot, (g.x, g.y), limit=600.0)
     with rt:
+        # gotopoint reports stuck (or escalates a conflict while stuck): navigate replans round
+        # what it met, and gives up after max_replans, long before the limit.
         escalated = [e for e in rt.trace() if e["type"] == "arbitration" and e["escalated_by"]]
-        assert escalated, "gotopoint's conflict reached navigate"
         assert all(
             e["escalated_by"] == ["gotopoint"] and e["decider"] == "navigate" for e in escalated
         )
-        assert rt["navigate"].replans >= 1
+        assert rt["navigate"].replans >= 2
         assert rt["navigate"].result == "unreachable", "the only door is blocked"
+        assert rt.now < 300.0

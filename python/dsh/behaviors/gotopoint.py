@@ -11,15 +11,20 @@ Its arbitration settles the overlap of stop and followwall below 0.2 m: a sudden
 makes stop win; once the robot stands still, followwall gets control back to turn away (it
 does not drive forward while its front is blocked). When the robot makes no progress for a
 while, gotopoint reports ``stuck`` and escalates its level's conflicts to its parent.
+
+A fourth child is a reflex, as ARIA's bumper action: after a touch (a bumper or a stall) the
+``backoff`` schema's region (``bumpers.recent``) holds and it wins the level, backing away and
+turning from the contact's side, before the others get control back.
 """
 
 from __future__ import annotations
 
 import math
 
-from dsh._core import above, below
-from dsh.behaviors.motion import Advance, FollowWall, Stop
+from dsh._core import NotAllowedError, above, below, holds
+from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
 from dsh.behaviors.perception import (
+    BumperContact,
     NativeObstacleDistance,
     NativeSonarEncoders,
     ObstacleDistance,
@@ -29,6 +34,9 @@ from dsh.conflict import ESCALATE, Conflict, _Escalate
 from dsh.robot import Robot, SimRobot, wrap
 from dsh.schema import MotorSchema, Schema
 from dsh.state import State
+
+#: What gotopoint wakes below it (the collector aside, which it keeps while over the target).
+LEVEL_AND_INPUTS = ("stop", "followwall", "advance", "backoff", "obstacle", "bumpers")
 
 
 class GoToPoint(MotorSchema):
@@ -50,6 +58,7 @@ class GoToPoint(MotorSchema):
         self._best_at = 0.0  # ... and when it was reached
         self._stopped_since: float | None = None
         self._side = "left"
+        self._resting = False
         self.stuck = False
 
     def iteration(self) -> None:
@@ -67,11 +76,20 @@ class GoToPoint(MotorSchema):
         x, y, theta = pose.value
         distance = math.hypot(target[0] - x, target[1] - y)
         if distance < float(p.get("tolerance", 0.15)):
-            # Over the target: suspend every child and stand still.
-            self.release_all()
-            self.robot.stop()
+            # Over the target: suspend the level and stand still, once; the collector stays
+            # held, so the pose stays fresh and nothing wakes and sleeps every iteration.
+            if not self._resting:
+                self._resting = True
+                for child in LEVEL_AND_INPUTS:
+                    if child in self.runtime and self.state_of(child) is not State.SLEPT:
+                        try:
+                            self.release(child)
+                        except NotAllowedError:
+                            pass  # awake, but woken by another schema
+                self.robot.stop()
             self.publish(done=True, distance=distance, stuck=False)
             return
+        self._resting = False
         self._track_progress(distance, float(p.get("stuck_time", 15.0)))
         goal_angle = math.atan2(target[1] - y, target[0] - x)
         relative = wrap(goal_angle - theta)
@@ -89,6 +107,10 @@ class GoToPoint(MotorSchema):
             heading=goal_angle,
             speed=float(p.get("speed", 0.5)),
         )
+        if "backoff" in self.runtime and "bumpers" in self.runtime:
+            # The reflex: after a touch, back away and turn, whatever the others want.
+            self.wake("bumpers")
+            self.wake("backoff", region=holds("bumpers", "recent"))
         self.publish(done=False, distance=distance, stuck=self.stuck)
 
     def _track_progress(self, distance: float, stuck_time: float) -> None:
@@ -110,6 +132,8 @@ class GoToPoint(MotorSchema):
         return "left" if right.value >= left.value else "right"
 
     def arbitrate(self, conflict: Conflict) -> str | None | _Escalate:
+        if "backoff" in conflict.candidates:
+            return "backoff"  # a touch comes first
         if self.stuck:
             return ESCALATE  # the level cannot solve it: reconfigure from above
         if conflict.absence:
@@ -141,6 +165,8 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     )
     return [
         *perception,
+        BumperContact(robot),
+        BackOff(robot),
         Stop(robot),
         FollowWall(robot),
         Advance(robot),

@@ -1,4 +1,4 @@
-"""Motor schemas that command the robot: stop, advance, followwall."""
+"""Motor schemas that command the robot: stop, advance, followwall, and the backoff reflex."""
 
 from __future__ import annotations
 
@@ -125,3 +125,39 @@ class FollowWall(MotorSchema):
             speed=float(p.get("speed", 0.3)),
         )
         self.robot.set_velocity(v, w)
+
+
+class BackOff(MotorSchema):
+    """The reflex after a touch (as ARIA's bumper action): back away from the contact, then
+    turn away from its side, for as long as the contact is recent.
+
+    Parameters: ``speed`` (0.15 m/s), ``turn`` (0.8 rad/s), ``reverse_time`` (0.8 s of backing
+    before turning). Reads the bumper schema's ``front`` and ``left``.
+    """
+
+    period = 0.1
+
+    def __init__(self, robot: Robot, name: str = "backoff", bumpers: str = "bumpers") -> None:
+        super().__init__(name)
+        self.robot, self.bumpers = robot, bumpers
+        self._since = 0.0
+        self._front, self._left = True, False
+
+    def on_activate(self) -> None:
+        self._since = self.now
+        front = self.stimulus(self.bumpers, "front")
+        left = self.stimulus(self.bumpers, "left")
+        self._front = True if front is None else bool(front.value)
+        self._left = False if left is None else bool(left.value)
+
+    def iteration(self) -> None:
+        p = self.params
+        speed, turn = float(p.get("speed", 0.15)), float(p.get("turn", 0.8))
+        if self.now - self._since < float(p.get("reverse_time", 0.8)):
+            self.robot.set_velocity(-speed if self._front else speed, 0.0)
+        else:
+            # Turn the contact's side away: a touch on the left turns right (clockwise).
+            self.robot.set_velocity(0.0, -turn if self._left else turn)
+
+    def on_deactivate(self) -> None:
+        self.robot.stop()

@@ -2,8 +2,10 @@
 
 It plans a route on the map and keeps it as an internalized plan: every iteration it yields
 the next waypoint to gotopoint (the paper asks deliberative schemas for an action proposal
-each iteration). When gotopoint is stuck it escalates its level's absence of control to
-navigate, which adds the obstacles in view to the plan's grid and plans the route again.
+each iteration). It plans again, having put the obstacles in view (and the point of a touch)
+on the plan's grid: when gotopoint reports ``stuck`` or escalates its level's conflict, and
+once the robot has backed off after a touch. After ``max_replans`` it gives up: the goal is
+``unreachable``.
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ class Navigate(MotorSchema):
         self._goal: tuple[float, float] | None = None
         self._index = 0
         self._replan = False
+        self._replanned_at = -math.inf
+        self._touched: tuple[float, float] | None = None
         self.replans = 0
         self.result = "running"
 
@@ -52,8 +56,10 @@ class Navigate(MotorSchema):
             self._goal, self.route, self.replans, self.result = goal, None, 0, "running"
         if self.result != "running":
             return
+        self._watch_gotopoint(pose.value, float(p.get("stuck_time", 15.0)))
         if self._replan:
             self._replan = False
+            self._replanned_at = self.now
             self._note_obstacles(pose.value)
             self.route = None
             self.replans += 1
@@ -81,6 +87,28 @@ class Navigate(MotorSchema):
             waypoints_left=len(self.route) - self._index,
             replans=self.replans,
         )
+
+    def _watch_gotopoint(self, pose: list[float], stuck_time: float) -> None:
+        """Asks for a replan when gotopoint is stuck (at most once per ``stuck_time``), and once
+        the robot has backed off after a touch (remembering where the touch was)."""
+        stuck = self.stimulus("gotopoint", "stuck")
+        if stuck is not None and stuck.value and self.now - self._replanned_at > stuck_time:
+            self._replan = True
+        if "bumpers" not in self.runtime:
+            return
+        self.wake("bumpers")
+        recent = self.stimulus("bumpers", "recent")
+        if recent is not None and recent.value and recent.age < 0.5:
+            if self._touched is None:
+                front = self.stimulus("bumpers", "front")
+                ahead = 0.35 if front is None or front.value else -0.35
+                x, y, theta = pose
+                self._touched = (x + ahead * math.cos(theta), y + ahead * math.sin(theta))
+        elif self._touched is not None:
+            # The reflex is over: plan round what was touched.
+            self.planner.add_obstacles([self._touched])
+            self._touched = None
+            self._replan = True
 
     def _finish(self, result: str) -> None:
         self.result = result

@@ -153,17 +153,47 @@ class NativeObstacleDistance(PerceptualSchema):
 
 
 class BumperContact(PerceptualSchema):
-    """Publishes ``contact`` (any bumper pressed) and ``segments`` (10 booleans)."""
+    """Publishes ``contact`` (a bumper pressed, or a wheel stalled for ``stall_time`` s, 0.5),
+    ``segments`` (10 booleans: 5 front, then 5 rear), ``front`` (the contact is at the front),
+    ``left`` (it is on the robot's left) and ``recent``: a contact within the last ``memory``
+    seconds (1.5), the latch a reflex backs off on after the touch itself has ended. A stall
+    must last a while because some robots only estimate it (the network robot, from its
+    encoders, which lag behind a command while the robot accelerates)."""
 
     period = 0.1
 
     def __init__(self, robot: Robot, name: str = "bumpers") -> None:
         super().__init__(name)
         self.robot = robot
+        self._last: float | None = None
+        self._stalled_since: float | None = None
+        self._front, self._left = True, False
 
     def iteration(self) -> None:
-        segments = self.robot.bumpers()
-        self.publish(contact=bool(segments.any()), segments=[bool(s) for s in segments])
+        segments = [bool(s) for s in self.robot.bumpers()]
+        if not self.robot.stalled():
+            self._stalled_since = None
+        elif self._stalled_since is None:
+            self._stalled_since = self.now
+        stall_time = float(self.params.get("stall_time", 0.5))
+        stalled = self._stalled_since is not None and self.now - self._stalled_since >= stall_time
+        contact = any(segments) or stalled
+        if contact:
+            self._last = self.now
+            front, rear = segments[:5], segments[5:]
+            if any(segments):
+                # Front segments count from the left, rear ones from the right (ARIA's order).
+                self._front = any(front)
+                self._left = any(front[:2]) if self._front else any(rear[3:])
+        memory = float(self.params.get("memory", 1.5))
+        recent = self._last is not None and self.now - self._last <= memory
+        self.publish(
+            contact=contact,
+            segments=segments,
+            front=self._front,
+            left=self._left,
+            recent=recent,
+        )
 
 
 class LaserScan(PerceptualSchema):
