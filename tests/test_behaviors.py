@@ -201,3 +201,56 @@ def test_a_blocked_door_makes_navigate_replan_then_give_up_in_bounded_time() -> 
         assert rt["navigate"].replans >= 2
         assert rt["navigate"].result == "unreachable", "the only door is blocked"
         assert rt.now < 300.0
+
+
+def test_rust_and_python_perception_publish_the_same_stimuli() -> None:
+    import numpy as np
+
+    from dsh.behaviors import (
+        BumperContact,
+        NativeBumperContact,
+        NativeObstacleDistance,
+        NativeSonarEncoders,
+        ObstacleDistance,
+        SonarEncoders,
+    )
+
+    # Straight at the wall of the office's corridor, to touch it: every stimulus changes.
+    robot = SimRobot.create(seed=0, pose=(3.0, 6.0, math.pi / 2))
+    pairs = {
+        "sensors": NativeSonarEncoders(robot, "sensors"),
+        "py_sensors": SonarEncoders(robot, "py_sensors"),
+        "obstacle": NativeObstacleDistance(robot, "obstacle", sensors="sensors"),
+        "py_obstacle": ObstacleDistance(robot, "py_obstacle", sensors="py_sensors"),
+        "bumpers": NativeBumperContact(robot, "bumpers"),
+        "py_bumpers": BumperContact(robot, "py_bumpers"),
+    }
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for s in pairs.values():
+            rt.add(s)
+        for name in pairs:
+            rt.start(name, direction=0.3)
+        robot.set_velocity(0.3, 0.0)
+        seen_contact = False
+        for _ in range(60):
+            rt.run(0.1)
+            probe = pairs["py_sensors"]
+            for rust, key in (
+                ("sensors", "sonar"),
+                ("sensors", "points"),
+                ("sensors", "pose"),
+                ("obstacle", "distance"),
+                ("obstacle", "left"),
+                ("obstacle", "right"),
+                ("bumpers", "contact"),
+                ("bumpers", "recent"),
+                ("bumpers", "segments"),
+                ("bumpers", "front"),
+            ):
+                a, b = probe.stimulus(rust, key), probe.stimulus(f"py_{rust}", key)
+                assert a is not None and b is not None, (rust, key)
+                assert np.allclose(a.value, b.value), (rust, key, a.value, b.value)
+            contact = probe.stimulus("bumpers", "contact")
+            seen_contact |= bool(contact and contact.value)
+        assert seen_contact, "the robot reached the wall"

@@ -8,12 +8,13 @@ The paper's ``gotopoint`` (section 4.1) is built from these: ``SonarEncoders`` a
 """
 
 from dsh.behaviors.gotopoint import GoToPoint, gotopoint_schemas
-from dsh.behaviors.motion import Advance, FollowWall, Stop
+from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
 from dsh.behaviors.navigate import Navigate, navigate_schemas
 from dsh.behaviors.perception import (
     BumperContact,
     CameraFrames,
     LaserScan,
+    NativeBumperContact,
     NativeObstacleDistance,
     NativeSonarEncoders,
     ObstacleDistance,
@@ -24,12 +25,14 @@ from dsh.behaviors.planner import GridPlanner
 
 __all__ = [
     "Advance",
+    "BackOff",
     "BumperContact",
     "CameraFrames",
     "FollowWall",
     "GoToPoint",
     "GridPlanner",
     "LaserScan",
+    "NativeBumperContact",
     "NativeObstacleDistance",
     "NativeSonarEncoders",
     "Navigate",

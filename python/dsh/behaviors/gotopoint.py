@@ -25,6 +25,7 @@ from dsh._core import NotAllowedError, above, below, holds
 from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
 from dsh.behaviors.perception import (
     BumperContact,
+    NativeBumperContact,
     NativeObstacleDistance,
     NativeSonarEncoders,
     ObstacleDistance,
@@ -154,18 +155,23 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     """The pool of the paper's gotopoint hierarchy, in the order to add them.
 
     ``native``: perception by the library's Rust schemas (``NativeSonarEncoders``,
-    ``NativeObstacleDistance``) rather than the Python ones; by default when the robot is the
-    in-process simulator, which they read directly."""
+    ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones; by
+    default when the robot is the in-process simulator, which they read directly.
+
+    With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex."""
     if native is None:
         native = isinstance(robot, SimRobot)
     perception: list[Schema] = (
-        [NativeSonarEncoders(robot), NativeObstacleDistance(robot)]  # type: ignore[arg-type]
+        [
+            NativeSonarEncoders(robot),  # type: ignore[arg-type]
+            NativeObstacleDistance(robot),
+            NativeBumperContact(robot),  # type: ignore[arg-type]
+        ]
         if native
-        else [SonarEncoders(robot), ObstacleDistance(robot)]
+        else [SonarEncoders(robot), ObstacleDistance(robot), BumperContact(robot)]
     )
     return [
         *perception,
-        BumperContact(robot),
         BackOff(robot),
         Stop(robot),
         FollowWall(robot),

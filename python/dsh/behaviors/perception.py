@@ -196,6 +196,22 @@ class BumperContact(PerceptualSchema):
         )
 
 
+class NativeBumperContact(PerceptualSchema):
+    """``BumperContact`` written in Rust: the same parameters and stimuli, for the in-process
+    simulator (a ``SimRobot``)."""
+
+    period = 0.1
+
+    def __init__(self, robot: SimRobot, name: str = "bumpers") -> None:
+        if not isinstance(robot, SimRobot):
+            raise TypeError(f"NativeBumperContact reads the in-process simulator, not {robot!r}")
+        super().__init__(name)
+        self.robot = robot
+
+    def _native(self) -> _core.NativeSchema:
+        return _core.native_bumper_contact(self.robot.world._core, self.robot.robot.index)
+
+
 class LaserScan(PerceptualSchema):
     """Publishes ``ranges`` (m, right to left over 180 degrees) when the robot has a laser."""
 

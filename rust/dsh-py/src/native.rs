@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use dsh_core::Schema;
-use dsh_schemas::{ObstacleDistance, SonarEncoders, Stepper};
+use dsh_schemas::{BumperContact, ObstacleDistance, SonarEncoders, Stepper};
 use dsh_sim::RobotId;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -36,6 +36,15 @@ fn native_sonar_encoders(world: &PySimWorld, robot: usize) -> PyResult<PyNative>
     })
 }
 
+/// Bumper contact (and its latch) of robot `robot` of `world`.
+#[pyfunction]
+fn native_bumper_contact(world: &PySimWorld, robot: usize) -> PyNative {
+    PyNative {
+        schema: Arc::new(BumperContact::new(world.shared(), RobotId(robot))),
+        what: "BumperContact",
+    }
+}
+
 /// Obstacle distance in a direction, over the echo points of the Rust collector `sensors`.
 #[pyfunction]
 fn native_obstacle_distance(sensors: &str, body_radius: f64) -> PyResult<PyNative> {
@@ -63,6 +72,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyNative>()?;
     m.add_function(wrap_pyfunction!(native_sonar_encoders, m)?)?;
     m.add_function(wrap_pyfunction!(native_obstacle_distance, m)?)?;
+    m.add_function(wrap_pyfunction!(native_bumper_contact, m)?)?;
     m.add_function(wrap_pyfunction!(native_stepper, m)?)?;
     Ok(())
 }
