@@ -254,3 +254,12 @@ def test_rust_and_python_perception_publish_the_same_stimuli() -> None:
             contact = probe.stimulus("bumpers", "contact")
             seen_contact |= bool(contact and contact.value)
         assert seen_contact, "the robot reached the wall"
+
+
+def test_the_planner_routes_to_a_goal_in_the_start_cell_and_round_walls() -> None:
+    world = SimRobot.create(seed=0).world
+    planner = GridPlanner.from_world(world)
+    assert planner.plan((3.0, 6.0), (3.02, 6.01)) == [(3.02, 6.01)]
+    route = planner.plan((3.0, 6.0), (18.5, 6.0))
+    assert route is not None and route[-1] == (18.5, 6.0)
+    assert all(planner.free(x, y) for x, y in route[:-1])

@@ -31,6 +31,9 @@ BOX = 0.5
 SPOT_CLEARANCE = 0.5
 #: The shortest route between a start and its goal (m).
 MIN_ROUTE = 3.0
+#: A box leaves a way round it at least twice this wide (m): room for the robot to pass while
+#: keeping its distance from both sides, not a gap it could only squeeze through.
+PASSAGE_CLEARANCE = 0.45
 
 
 @dataclasses.dataclass(frozen=True)
@@ -138,11 +141,12 @@ def drop_boxes(
     rng: random.Random,
 ) -> list[tuple[float, float]]:
     """Drops ``count`` boxes onto the route, away from the start and goal, each leaving a way
-    round it (a plan that knows the boxes still reaches the goal). Returns their centres."""
+    round it (a plan that knows the boxes, with ``PASSAGE_CLEARANCE``, still reaches the goal).
+    Returns their centres."""
     points = [start, *route]
     legs = list(zip(points, points[1:], strict=False))
     total = _route_length(start, route)
-    knows = copy.deepcopy(planner)
+    knows = GridPlanner.from_world(world, clearance=PASSAGE_CLEARANCE)
     placed: list[tuple[float, float]] = []
     for _ in range(50 * max(1, count)):
         if len(placed) == count or total < 2 * 1.5:
@@ -181,8 +185,9 @@ def run(spec: RunSpec) -> RunResult:
         planner = GridPlanner.from_world(world)
         start, goal, route = draw_pair(world, planner, rng)
         boxes = drop_boxes(world, planner, start, goal, route, spec.boxes, rng)
-    except (RuntimeError, ValueError, OSError) as e:
-        return RunResult(label, (0.0, 0.0), (0.0, 0.0), f"error: {e}", math.nan, 0, 0.0, 0, 0)
+    except Exception as e:  # a run that cannot be set up is reported, not the sweep's end
+        why = f"error: {type(e).__name__}: {e}"
+        return RunResult(label, (0.0, 0.0), (0.0, 0.0), why, math.nan, 0, 0.0, 0, 0)
     heading = math.atan2(route[0][1] - start[1], route[0][0] - start[0])
     robot = SimRobot(world.add_robot("p2dx", (start[0], start[1], heading)))
     with dsh.Runtime(clock="virtual", seed=spec.seed) as rt:

@@ -116,8 +116,9 @@ class GridPlanner:
         if cells is None:
             return None
         waypoints = [self._xy(c) for c in _prune(blocked, cells)[1:]]
-        waypoints[-1] = (float(goal[0]), float(goal[1]))
-        return waypoints
+        goal_xy = (float(goal[0]), float(goal[1]))
+        # The last waypoint is the goal itself (also when start and goal share a cell).
+        return [*waypoints[:-1], goal_xy]
 
 
 def _sample_segments(seg: npt.NDArray[np.float64], step: float) -> npt.NDArray[np.float64]:
