@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import pytest
+
 import dsh
 from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
 from dsh.robot import SimRobot
@@ -263,3 +265,52 @@ def test_the_planner_routes_to_a_goal_in_the_start_cell_and_round_walls() -> Non
     route = planner.plan((3.0, 6.0), (18.5, 6.0))
     assert route is not None and route[-1] == (18.5, 6.0)
     assert all(planner.free(x, y) for x, y in route[:-1])
+
+
+def test_over_its_target_gotopoint_is_quiet_and_its_pose_stays_fresh() -> None:
+    robot = SimRobot.create(seed=0, pose=(13.5, 6.0, 0.0))
+    rt, _, done = run_gotopoint(robot, (14.5, 6.0))
+    with rt:
+        assert done
+        since = rt.trace()[-1]["seq"] + 1
+        rt.run(5.0)
+        changes = [e for e in rt.trace(since) if e["type"] == "state"]
+        assert changes == [], "nothing wakes and sleeps at the goal"
+        for child in ("stop", "followwall", "advance", "backoff", "obstacle", "bumpers"):
+            assert rt.state(child) is dsh.State.SLEPT, child
+        pose = rt["gotopoint"].stimulus("sensors", "pose")
+        assert pose is not None and pose.age < 0.2, "the collector is still held"
+
+
+def test_the_papers_thresholds_and_the_reflex_are_pinned() -> None:
+    # followwall below 1.0 m, stop below 0.2 m, advance from 1.0 m on (paper, section 4.1),
+    # and the backoff reflex while a touch is recent.
+    robot = SimRobot.create(seed=0)
+    rt, _, _ = run_gotopoint(robot, (18.5, 6.0), limit=1.0)
+    with rt:
+        regions = {i.name: i.region for i in rt.hierarchy()}
+        assert regions["stop"] == "obstacle.distance < 0.2"
+        assert regions["followwall"] == "obstacle.distance < 1.0"
+        assert regions["advance"] == "obstacle.distance >= 1.0"
+        assert regions["backoff"] == "bumpers.recent"
+        assert {i.name: i.default for i in rt.hierarchy()}["stop"], "stop wins on absence"
+
+
+def test_patrol_moves_through_its_states_and_wakes_navigate_with_each_goal() -> None:
+    from dsh.behaviors import Patrol, patrol_schemas
+
+    robot = SimRobot.create(seed=0)
+    world = robot.world
+    goals = [list(world.goal(n).pose[:2]) for n in ("Kitchen", "Printer")]
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for s in patrol_schemas(robot, GridPlanner.from_world(world)):
+            rt.add(s)
+        rt.start("patrol", goals=goals)
+        patrol = rt["patrol"]
+        assert isinstance(patrol, Patrol)
+        rt.run(600.0, until=lambda: bool(getattr(patrol.stimulus("patrol", "done"), "value", 0)))
+        assert patrol.visited == ["reached", "reached"]
+        woken = [e["value"] for e in rt.trace() if e["type"] == "param" and e["key"] == "goal"]
+        assert woken == [pytest.approx(g) for g in goals], "one goal per state, in order"
+        assert rt.state("navigate") is dsh.State.SLEPT, "released when the tour ends"

@@ -64,3 +64,11 @@ def test_robot_examples_run_on_the_simulator(
 ) -> None:
     assert load(name).main(argv) == 0
     assert expect in capsys.readouterr().out
+
+
+def test_patrol_tours_its_goals_as_a_finite_state_machine(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    patrol = load("patrol")
+    assert patrol.main(["--goals", "Kitchen,Printer"]) == 0
+    assert "patrol: reached, reached after" in capsys.readouterr().out

@@ -31,9 +31,10 @@ BOX = 0.5
 SPOT_CLEARANCE = 0.5
 #: The shortest route between a start and its goal (m).
 MIN_ROUTE = 3.0
-#: A box leaves a way round it at least twice this wide (m): room for the robot to pass while
-#: keeping its distance from both sides, not a gap it could only squeeze through.
-PASSAGE_CLEARANCE = 0.45
+#: A box leaves a way round it at least twice the planner's clearance plus this on each side
+#: (0.9 m with the default 0.3 m clearance): room for the robot to pass while keeping its
+#: distance from both sides, not a gap it could only squeeze through.
+PASSAGE_MARGIN = 0.15
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,9 +124,10 @@ def draw_pair(
     raise RuntimeError(f"no start and goal {MIN_ROUTE} m apart found in {tries} draws")
 
 
-def _box_points(cx: float, cy: float) -> list[tuple[float, float]]:
-    h, n = BOX / 2, 6
-    edge = [(-h + BOX * i / n) for i in range(n + 1)]
+def _box_points(cx: float, cy: float, side: float) -> list[tuple[float, float]]:
+    """Points along the outline of a box of ``side`` m centred at (cx, cy)."""
+    h, n = side / 2, 8
+    edge = [(-h + side * i / n) for i in range(n + 1)]
     return [(cx + u, cy + v) for u in edge for v in (-h, h)] + [
         (cx + u, cy + v) for u in (-h, h) for v in edge
     ]
@@ -141,12 +143,12 @@ def drop_boxes(
     rng: random.Random,
 ) -> list[tuple[float, float]]:
     """Drops ``count`` boxes onto the route, away from the start and goal, each leaving a way
-    round it (a plan that knows the boxes, with ``PASSAGE_CLEARANCE``, still reaches the goal).
+    round it (a plan that knows the boxes, grown by ``PASSAGE_MARGIN``, still reaches the goal).
     Returns their centres."""
     points = [start, *route]
     legs = list(zip(points, points[1:], strict=False))
     total = _route_length(start, route)
-    knows = GridPlanner.from_world(world, clearance=PASSAGE_CLEARANCE)
+    knows = copy.deepcopy(planner)
     placed: list[tuple[float, float]] = []
     for _ in range(50 * max(1, count)):
         if len(placed) == count or total < 2 * 1.5:
@@ -166,7 +168,7 @@ def drop_boxes(
         if any(math.dist(centre, c) < 1.5 for c in placed):
             continue
         trial = copy.deepcopy(knows)
-        trial.add_obstacles(_box_points(*centre))
+        trial.add_obstacles(_box_points(*centre, BOX + 2 * PASSAGE_MARGIN))
         if trial.plan(start, goal) is None:
             continue  # it would close the way: no run could reach the goal
         knows = trial

@@ -4,12 +4,14 @@ The paper's ``gotopoint`` (section 4.1) is built from these: ``SonarEncoders`` a
 ``ObstacleDistance`` (perceptual; written in Python, or in Rust as ``NativeSonarEncoders`` and
 ``NativeObstacleDistance`` for the in-process simulator), ``Stop``, ``FollowWall`` and
 ``Advance`` (motor).
-``Navigate`` adds a deliberative level above it.
+``Navigate`` adds a deliberative level above it, and ``Patrol`` (a finite-state machine,
+paper section 3.1) tours goals through navigate.
 """
 
 from dsh.behaviors.gotopoint import GoToPoint, gotopoint_schemas
 from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
 from dsh.behaviors.navigate import Navigate, navigate_schemas
+from dsh.behaviors.patrol import Patrol, patrol_schemas
 from dsh.behaviors.perception import (
     BumperContact,
     CameraFrames,
@@ -36,10 +38,12 @@ __all__ = [
     "NativeObstacleDistance",
     "NativeSonarEncoders",
     "Navigate",
+    "Patrol",
     "ObstacleDistance",
     "SonarEncoders",
     "Stop",
     "gotopoint_schemas",
     "navigate_schemas",
+    "patrol_schemas",
     "sonar_points",
 ]
