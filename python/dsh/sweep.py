@@ -21,6 +21,7 @@ import numpy as np
 import dsh
 from dsh import sim
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
+from dsh.demo import Odometer
 from dsh.robot import SimRobot
 
 #: A run reached its goal when the true pose ends this close to it (m), with no contact.
@@ -73,23 +74,6 @@ class RunResult:
 
 def map_label(map_path: str | None) -> str:
     return "office (built-in)" if map_path is None else Path(map_path).name
-
-
-class _Contacts(dsh.PerceptualSchema):
-    """Counts contact episodes: a bumper pressed or a wheel stalled, after a free step."""
-
-    period = 0.1
-
-    def __init__(self, robot: SimRobot) -> None:
-        super().__init__("contacts")
-        self.robot = robot
-        self.episodes = 0
-        self._touching = False
-
-    def iteration(self) -> None:
-        touching = bool(self.robot.bumpers().any()) or self.robot.stalled()
-        self.episodes += int(touching and not self._touching)
-        self._touching = touching
 
 
 def _enclosed(world: sim.World, x: float, y: float) -> bool:
@@ -196,8 +180,8 @@ def run(spec: RunSpec) -> RunResult:
         robot.attach(rt)
         for s in navigate_schemas(robot, planner):
             rt.add(s)
-        contacts = rt.add(_Contacts(robot))
-        rt.start("contacts")
+        watch = rt.add(Odometer(robot))  # the demo's watcher: contact episodes, path length
+        rt.start(watch.name)
         rt.start("navigate", goal=list(goal))
         navigate = rt["navigate"]
         assert isinstance(navigate, Navigate)
@@ -212,7 +196,7 @@ def run(spec: RunSpec) -> RunResult:
             result = said
         elif error > REACHED_WITHIN:
             result = "missed"
-        elif contacts.episodes:
+        elif watch.contacts:
             result = "contact"
         else:
             result = "reached"
@@ -222,7 +206,7 @@ def run(spec: RunSpec) -> RunResult:
             goal,
             result,
             error,
-            contacts.episodes,
+            watch.contacts,
             rt.now,
             navigate.replans,
             arbitrations,
