@@ -1,8 +1,11 @@
 """The main job: a robot at home in the built-in office drives to a goal with ``navigate``.
 
 ``navigate`` plans a route on the map and hands waypoints to the paper's ``gotopoint``, whose
-level (stop, followwall, advance) makes the local detours. The run prints its progress and
-ends with a summary; ``run_demo`` returns it for tests and other front ends (the viewer).
+level (stop, followwall, advance, backoff) makes the local detours. In the built-in office
+two crates stand on the route that the planner's map does not know, so the run shows the
+paper's mechanism: advance, followwall round the crate, advance again, arbitrations. The run
+prints its progress (the ACTIVE branch and each switch of control) and ends with a summary;
+``run_demo`` returns it for tests and other front ends (the viewer).
 """
 
 from __future__ import annotations
@@ -12,13 +15,17 @@ import dataclasses
 import math
 import sys
 from collections.abc import Callable
+from random import Random
 from typing import TextIO
 
 import dsh
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.robot import Robot, SimRobot
+from dsh.unmapped import drop_boxes
 
 DEFAULT_GOAL = "Lab bench"
+#: gotopoint's level, whose switches of control the demo reports.
+LEVEL = ("stop", "followwall", "advance", "backoff")
 
 
 class Odometer(dsh.PerceptualSchema):
@@ -55,6 +62,8 @@ class DemoResult:
     collisions: int
     arbitrations: dict[str, int]
     errors: int
+    switches: dict[str, int] = dataclasses.field(default_factory=dict)
+    """Times each motor schema took control."""
 
     @property
     def reached(self) -> bool:
@@ -69,6 +78,8 @@ class DemoResult:
                 f"path length: {self.path_length:.2f} m",
                 f"collisions: {self.collisions}",
                 f"arbitrations per level: {per_level}",
+                "control switches: "
+                + (", ".join(f"{k}: {v}" for k, v in sorted(self.switches.items())) or "none"),
                 f"callback errors: {self.errors}",
             ]
         )
@@ -105,6 +116,7 @@ def run_demo(
     on_start: Callable[[dsh.Runtime, SimRobot], None] | None = None,
     pace: Callable[[], bool] | None = None,
     again: Callable[[DemoResult], bool] | None = None,
+    unmapped: int | None = None,
 ) -> DemoResult:
     """Run the demo, printing progress to ``out`` (True: standard output; None: nowhere).
 
@@ -112,6 +124,8 @@ def run_demo(
     attaches there). ``pace`` is passed to ``Runtime.run`` as ``until`` (the viewer's pacing).
     When a goal ends, ``again(result)`` may wait for a new goal (set on navigate meanwhile)
     and return True to drive there, with ``limit`` seconds more; the last result is returned.
+    ``unmapped``: crates dropped on the route that the planner does not know (2 in the
+    built-in office, none on a map file, by default).
     """
     if out is True:
         out = sys.stdout
@@ -120,6 +134,11 @@ def run_demo(
     robot = SimRobot.create(map, seed=seed)
     target = parse_goal(robot.world, goal)
     planner = GridPlanner.from_world(robot.world)
+    count = (2 if map is None else 0) if unmapped is None else unmapped
+    start = robot.true_pose()
+    route = planner.plan((start.x, start.y), target) if count else None
+    if route:
+        drop_boxes(robot.world, planner, (start.x, start.y), target, route, count, Random(seed))
     with dsh.Runtime(clock=clock, seed=seed) as rt:  # type: ignore[arg-type]
         if trace:
             rt.trace_to(trace)
@@ -134,10 +153,16 @@ def run_demo(
         if on_start is not None:
             on_start(rt, robot)
         deadline = limit
+        seen = 0
         while True:
             while rt.now < deadline and navigate.result == "running":
                 rt.run(min(progress_every, deadline - rt.now), until=pace)
+                events = rt.trace(seen)
+                seen = events[-1]["seq"] + 1 if events else seen
                 if out is not None:
+                    for e in events:
+                        if e["type"] == "state" and e["to"] == "ACTIVE" and e["schema"] in LEVEL:
+                            print(f"t={e['t']:6.1f} s  control: {e['schema']}", file=out)
                     x, y, _ = robot.odometry()
                     goal_now = _goal_of(navigate, target)
                     left = math.hypot(goal_now[0] - x, goal_now[1] - y)
@@ -158,6 +183,13 @@ def run_demo(
                 collisions=odometer.contacts,
                 arbitrations=dict(arbitrations),
                 errors=len(rt.errors),
+                switches=dict(
+                    collections.Counter(
+                        e["schema"]
+                        for e in rt.trace()
+                        if e["type"] == "state" and e["to"] == "ACTIVE" and e["schema"] in LEVEL
+                    )
+                ),
             )
             if again is None or not again(summary):
                 return summary

@@ -38,6 +38,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--limit", type=float, default=300.0, help="simulated seconds to give up after")
+    p.add_argument(
+        "--unmapped",
+        type=int,
+        metavar="N",
+        help="crates dropped on the route that the planner's map does not know "
+        "(default: 2 in the built-in office, 0 on a map file)",
+    )
     p.add_argument("--trace", metavar="FILE", help="write the trace as JSON Lines")
     add_view_options(p)
     p.set_defaults(func=_run)
@@ -65,6 +72,7 @@ def _run(args: argparse.Namespace) -> int:
             seed=args.seed,
             limit=args.limit,
             trace=args.trace,
+            unmapped=args.unmapped,
             **options,
         )
     except (KeyError, ValueError, OSError) as e:
