@@ -41,7 +41,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "sweep",
         help="many seeded navigation runs, judged by the true pose",
-        description=__doc__,
+        description=__doc__.replace("``", "").split(": ", 1)[1],
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
