@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::Duration;
 
-use crossbeam_utils::sync::{Parker, Unparker};
+use crossbeam_utils::sync::Unparker;
 
 use crate::context::Context;
 use crate::error::{Error, Result};
@@ -47,8 +47,8 @@ pub struct SchemaInfo {
 /// How a schema's turns are run.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
 pub struct Placement {
-    /// Its callbacks need the host (the Python interpreter): it runs on the hosted lane, or its
-    /// own thread runs attached to the host.
+    /// Its callbacks need the host (the Python interpreter): its turns run with the host held
+    /// (the others run with it released), and its own thread, if any, is attached to it.
     pub hosted: bool,
     /// It gets an OS thread of its own (a schema that blocks on I/O, or computes for long with
     /// the interpreter released), whatever the executor.
@@ -254,9 +254,7 @@ impl Runtime {
         if self.shared.clock == ClockKind::Virtual {
             return exec::master::run(&self.shared, end, poll);
         }
-        let mut parker = Parker::new();
-        *self.shared.master.lock().unwrap_or_else(|p| p.into_inner()) =
-            Some(parker.unparker().clone());
+        let mut parker = self.shared.master_parker();
         loop {
             if self.shared.lock().stopping || poll() {
                 return Ok(());

@@ -6,7 +6,7 @@ use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use crossbeam_utils::sync::Unparker;
+use crossbeam_utils::sync::{Parker, Unparker};
 
 use crate::board::Board;
 use crate::error::CallbackError;
@@ -114,6 +114,14 @@ impl Shared {
             Err(TryLockError::Poisoned(p)) => Some(WorldGuard(Some(p.into_inner()))),
             Err(TryLockError::WouldBlock) => None,
         }
+    }
+
+    /// A parker for the thread running the clock (`Runtime::run`), which `stop` and finished
+    /// own-thread turns unpark.
+    pub fn master_parker(&self) -> Parker {
+        let parker = Parker::new();
+        *self.master.lock().unwrap_or_else(|p| p.into_inner()) = Some(parker.unparker().clone());
+        parker
     }
 
     pub fn set_virtual_now(&self, w: &mut World, t: Time) {

@@ -4,11 +4,11 @@
 //! while it waits.
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crossbeam_utils::sync::Parker;
 
-use super::HOLD;
+use super::Hold;
 use crate::pool::World;
 use crate::schedule::next_due;
 use crate::shared::Shared;
@@ -24,7 +24,7 @@ fn early(period: Duration) -> Duration {
 }
 
 enum Next {
-    Take(Time, usize),
+    Take(Time, usize, HostUse),
     Wait(Option<Duration>),
 }
 
@@ -33,7 +33,7 @@ pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
     crate::timer_slack::tighten();
     let shared = &shared;
     let mut life = || {
-        let mut held_since = Instant::now();
+        let mut hold = Hold::new();
         let mut gil_wait = Duration::ZERO;
         loop {
             let next = {
@@ -47,7 +47,13 @@ pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
                 match next_due(&mut lane.queue, |id| slots[id].due) {
                     Some((t, id)) if t <= now + early(slots[id].period) => {
                         lane.queue.pop();
-                        Next::Take(t, id)
+                        // Rust schemas' turns run with the interpreter released.
+                        let host = if slots[id].hosted {
+                            HostUse::Holds
+                        } else {
+                            HostUse::LendsOut
+                        };
+                        Next::Take(t, id, host)
                     }
                     Some((t, _)) => {
                         lane.parked_until = Some(t);
@@ -60,13 +66,10 @@ pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
                 }
             };
             match next {
-                Next::Take(due, id) => {
-                    crate::turn::take(shared, id, due, gil_wait, HostUse::Lends);
+                Next::Take(due, id, host) => {
+                    crate::turn::take(shared, id, due, gil_wait, host);
                     gil_wait = Duration::ZERO;
-                    if held_since.elapsed() > HOLD {
-                        shared.block(true, &mut std::thread::yield_now);
-                        held_since = Instant::now();
-                    }
+                    hold.yield_if_long(shared);
                 }
                 Next::Wait(d) => {
                     // `&mut Parker` is Send (`&Parker` is not): move it into the wait.
@@ -75,7 +78,7 @@ pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
                         Some(d) => parker.park_timeout(d),
                         None => parker.park(),
                     });
-                    held_since = Instant::now();
+                    hold.restart();
                 }
             }
         }

@@ -4,11 +4,11 @@
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crossbeam_utils::sync::Parker;
 
-use super::HOLD;
+use super::{Hold, spin_while_unchanged};
 use crate::error::Result;
 use crate::pool::World;
 use crate::schedule::{Runner, next_due};
@@ -23,10 +23,9 @@ pub(crate) fn run(
     end: Option<Time>,
     poll: &mut dyn FnMut() -> bool,
 ) -> Result<()> {
-    let mut parker = Parker::new();
-    *shared.master.lock().unwrap_or_else(|p| p.into_inner()) = Some(parker.unparker().clone());
+    let mut parker = shared.master_parker();
     let mut last_t = None;
-    let mut held_since = Instant::now();
+    let mut hold = Hold::new();
     loop {
         let (t, id, own) = {
             let mut w = shared.lock();
@@ -55,13 +54,12 @@ pub(crate) fn run(
         };
         if own {
             await_turn(shared, &mut parker, id);
-            held_since = Instant::now();
+            hold.restart();
         } else {
-            crate::turn::take(shared, id, t, Duration::ZERO, HostUse::Keeps);
-            if held_since.elapsed() > HOLD {
-                shared.block(true, &mut std::thread::yield_now);
-                held_since = Instant::now();
-            }
+            // Rust schemas' turns too keep the interpreter here: nothing runs beside them, and
+            // letting go of it and taking it back would cost more than they do.
+            crate::turn::take(shared, id, t, Duration::ZERO, HostUse::Holds);
+            hold.yield_if_long(shared);
         }
         if last_t != Some(t) {
             last_t = Some(t);
@@ -76,12 +74,7 @@ pub(crate) fn run(
 fn await_turn(shared: &Arc<Shared>, parker: &mut Parker, id: usize) {
     let before = shared.turns_finished.load(Ordering::Acquire);
     let mut wait = move || {
-        // Spin briefly first: waking a halted vCPU costs ~20 us on these machines.
-        let spin_until = Instant::now() + Duration::from_micros(200);
-        while shared.turns_finished.load(Ordering::Acquire) == before && Instant::now() < spin_until
-        {
-            std::thread::yield_now();
-        }
+        spin_while_unchanged(&shared.turns_finished, before, Duration::from_micros(200));
         loop {
             let w = shared.lock();
             if w.stopping || !w.slots[id].granted {

@@ -3,10 +3,11 @@
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crossbeam_utils::sync::Parker;
 
+use super::spin_while_unchanged;
 use crate::shared::{ClockKind, Shared};
 use crate::time::Time;
 use crate::turn::HostUse;
@@ -38,7 +39,7 @@ pub(crate) fn main(shared: Arc<Shared>, id: usize, hosted: bool, parker: Parker)
     let mut life = || {
         while let Some((due, gil_wait)) = own.wait_turn() {
             let host = if hosted {
-                HostUse::Lends
+                HostUse::Holds
             } else {
                 HostUse::Free
             };
@@ -76,12 +77,7 @@ impl OwnThread {
         let mut park = move || match wait {
             Wait::Forever => parker.park(),
             Wait::For(d) => parker.park_timeout(d),
-            Wait::Spin(d) => {
-                let (g0, until) = (grants.load(Ordering::Acquire), Instant::now() + d);
-                while grants.load(Ordering::Acquire) == g0 && Instant::now() < until {
-                    std::thread::yield_now();
-                }
-            }
+            Wait::Spin(d) => spin_while_unchanged(grants, grants.load(Ordering::Acquire), d),
         };
         self.shared.block(self.hosted, &mut park)
     }

@@ -20,15 +20,14 @@ use crate::state::{Kind, State};
 use crate::time::Time;
 use crate::trace::{EventKind, WallTiming};
 
-/// What the thread taking a turn does with the host (the interpreter).
+/// What the thread taking a turn does with the host (the interpreter); its caller knows.
 #[derive(Copy, Clone, PartialEq, Eq)]
 pub(crate) enum HostUse {
-    /// It holds the host, and lets go of it for the turns of Rust schemas (the lane) and
-    /// while a turn waits.
-    Lends,
-    /// It holds the host and keeps it through Rust schemas' turns: the virtual clock's master,
-    /// beside which nothing runs (letting go and taking it back would cost more than they do).
-    Keeps,
+    /// It holds the host and the turn runs with it, letting go of it only while it waits for
+    /// a level's lock (hosted schemas; every turn under the virtual clock's master).
+    Holds,
+    /// It holds the host, and the turn (a Rust schema's, on the lane) runs with it released.
+    LendsOut,
     /// It does not hold the host (the own thread of a Rust schema).
     Free,
 }
@@ -36,12 +35,11 @@ pub(crate) enum HostUse {
 /// Runs the turn of `id` that was due at `due`, then schedules its next one. A panic in a
 /// callback or in the runtime faults the schema; it never ends the executor's thread.
 pub(crate) fn take(shared: &Arc<Shared>, id: usize, due: Time, gil_wait: Duration, host: HostUse) {
-    let hosted = shared.lock().slots[id].hosted;
-    let run = |holds_host: bool| {
+    let run = || {
         let mut turn = Turn {
             shared,
             id,
-            hosted: holds_host,
+            hosted: host == HostUse::Holds,
         };
         let result = std::panic::catch_unwind(AssertUnwindSafe(|| turn.run(due, gil_wait)));
         if let Err(payload) = result {
@@ -50,12 +48,10 @@ pub(crate) fn take(shared: &Arc<Shared>, id: usize, due: Time, gil_wait: Duratio
         }
         turn.finish();
     };
-    match host {
-        HostUse::Lends if !hosted => {
-            shared.block(true, &mut || run(false));
-        }
-        HostUse::Free => run(false),
-        HostUse::Lends | HostUse::Keeps => run(true),
+    if host == HostUse::LendsOut {
+        shared.block(true, &mut || run());
+    } else {
+        run();
     }
 }
 
