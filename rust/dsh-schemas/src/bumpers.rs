@@ -2,10 +2,10 @@
 
 use std::sync::{Arc, Mutex};
 
-use dsh_core::{CallbackError, CallbackResult, Context, Schema, Time, Value};
+use dsh_core::{CallbackResult, Context, Schema, Time, Value};
 use dsh_sim::RobotId;
 
-use crate::SimWorld;
+use crate::{SimWorld, param_f64, read_robot};
 
 /// Segments per bumper ring (front, rear), as ARIA numbers them.
 const SEGMENTS: usize = 5;
@@ -42,7 +42,7 @@ impl BumperContact {
 }
 
 fn seconds(cx: &Context, key: &str, default: f64) -> std::time::Duration {
-    let secs = cx.param(key).and_then(|v| v.as_f64()).unwrap_or(default);
+    let secs = param_f64(cx, key, default);
     std::time::Duration::from_secs_f64(if secs.is_finite() {
         secs.max(0.0)
     } else {
@@ -52,12 +52,7 @@ fn seconds(cx: &Context, key: &str, default: f64) -> std::time::Duration {
 
 impl Schema for BumperContact {
     fn iteration(&self, cx: &Context) -> CallbackResult<()> {
-        let mut read = None;
-        self.sim.with_world(&mut |w| {
-            read = w.robot(self.robot).ok().map(|r| (r.bumpers(), r.stall()));
-        });
-        let (bumpers, stall) =
-            read.ok_or_else(|| CallbackError::new(format!("robot {} is gone", self.robot.0)))?;
+        let (bumpers, stall) = read_robot(&*self.sim, self.robot, |r| (r.bumpers(), r.stall()))?;
         let bit = |bits: u8, i: usize| bits >> i & 1 == 1;
         let front: Vec<bool> = (0..SEGMENTS).map(|i| bit(bumpers.front, i)).collect();
         let rear: Vec<bool> = (0..SEGMENTS).map(|i| bit(bumpers.rear, i)).collect();

@@ -2,11 +2,11 @@
 
 use std::sync::Arc;
 
-use dsh_core::{CallbackError, CallbackResult, Context, FloatArray, Schema, Value};
+use dsh_core::{CallbackResult, Context, FloatArray, Schema, Value};
 use dsh_sim::{Pose, RobotId};
 
-use crate::SimWorld;
 use crate::points::sonar_points;
+use crate::{SimWorld, read_robot};
 
 /// Beyond this range a sonar reading means no echo (the Python version's default).
 const NO_ECHO: f64 = 4.9;
@@ -21,31 +21,18 @@ pub struct SonarEncoders {
 
 impl SonarEncoders {
     pub fn new(sim: Arc<dyn SimWorld>, robot: RobotId) -> Result<SonarEncoders, String> {
-        let mut mounts = Err(format!("no robot {} in the world", robot.0));
-        sim.with_world(&mut |w| {
-            if let Ok(r) = w.robot(robot) {
-                mounts = Ok(r.model().sonar.iter().map(|d| d.pose).collect());
-            }
-        });
-        Ok(SonarEncoders {
-            sim,
-            robot,
-            mounts: mounts?,
+        let mounts = read_robot(&*sim, robot, |r| {
+            r.model().sonar.iter().map(|d| d.pose).collect()
         })
+        .map_err(|e| e.message)?;
+        Ok(SonarEncoders { sim, robot, mounts })
     }
 }
 
 impl Schema for SonarEncoders {
     fn iteration(&self, cx: &Context) -> CallbackResult<()> {
-        let mut read = None;
-        self.sim.with_world(&mut |w| {
-            read = w
-                .robot(self.robot)
-                .ok()
-                .map(|r| (r.sonar_ranges(), r.odometry()));
-        });
         let (ranges, odometry) =
-            read.ok_or_else(|| CallbackError::new(format!("robot {} is gone", self.robot.0)))?;
+            read_robot(&*self.sim, self.robot, |r| (r.sonar_ranges(), r.odometry()))?;
         let points = sonar_points(&ranges, &self.mounts, NO_ECHO);
         let points = FloatArray::matrix(points.len(), 2, points.into_iter().flatten().collect())
             .expect("two columns per point");

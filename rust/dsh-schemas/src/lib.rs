@@ -22,3 +22,23 @@ pub trait SimWorld: Send + Sync + 'static {
     /// Runs `f` with the world locked.
     fn with_world(&self, f: &mut dyn FnMut(&mut dsh_sim::World));
 }
+
+/// Reads robot `robot` of `sim` with `f`; an error naming it when it is not in the world.
+fn read_robot<T>(
+    sim: &dyn SimWorld,
+    robot: dsh_sim::RobotId,
+    f: impl FnOnce(&dsh_sim::Robot) -> T,
+) -> Result<T, dsh_core::CallbackError> {
+    let (mut f, mut out) = (Some(f), None);
+    sim.with_world(&mut |w| {
+        if let (Ok(r), Some(f)) = (w.robot(robot), f.take()) {
+            out = Some(f(r));
+        }
+    });
+    out.ok_or_else(|| dsh_core::CallbackError::new(format!("no robot {} in the world", robot.0)))
+}
+
+/// A numeric modulation parameter, or `default` when the parent did not set it.
+fn param_f64(cx: &dsh_core::Context, key: &str, default: f64) -> f64 {
+    cx.param(key).and_then(|v| v.as_f64()).unwrap_or(default)
+}

@@ -2,6 +2,7 @@
 
 use dsh_core::{CallbackError, CallbackResult, Context, Schema, Value, WakeOptions};
 
+use crate::param_f64;
 use crate::points::{distance_in_direction, side_clearances};
 
 /// Publishes `distance` (m, infinite when clear), `direction`, and `left` and `right`: the
@@ -23,10 +24,6 @@ impl ObstacleDistance {
     }
 }
 
-fn number(cx: &Context, key: &str, default: f64) -> f64 {
-    cx.param(key).and_then(|v| v.as_f64()).unwrap_or(default)
-}
-
 impl Schema for ObstacleDistance {
     fn iteration(&self, cx: &Context) -> CallbackResult<()> {
         cx.wake(&self.sensors, WakeOptions::default())?;
@@ -42,8 +39,8 @@ impl Schema for ObstacleDistance {
             }
         };
         let points: Vec<[f64; 2]> = points.rows().map(|p| [p[0], p[1]]).collect();
-        let direction = number(cx, "direction", 0.0);
-        let half_width = number(cx, "half_width", 0.3);
+        let direction = param_f64(cx, "direction", 0.0);
+        let half_width = param_f64(cx, "half_width", 0.3);
         let d = distance_in_direction(&points, direction, half_width, self.body_radius);
         let (left, right) = side_clearances(&points, direction);
         cx.publish(vec![
