@@ -1,5 +1,6 @@
 //! The Rust library schemas as Python values, added to a runtime with `Runtime.add_native`:
-//! they run with no Python call at all (on the native lane, or inline under the virtual clock).
+//! they run with no Python call at all (on the lane with the interpreter released, or inline
+//! under the virtual clock).
 
 use std::sync::Arc;
 

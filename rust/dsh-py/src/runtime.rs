@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use dsh_core::{ClockKind, Event, EventKind, Executor, Kind, Placement, Runtime};
+use dsh_core::{ClockKind, Event, EventKind, Executor, Kind, Placement, Runtime, Schema};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -14,7 +14,7 @@ use crate::convert;
 use crate::errors::to_py;
 use crate::host::PyHost;
 use crate::native::PyNative;
-use crate::schema::{Overrides, PyRegion, PySchema, SchemaHandle};
+use crate::schema::{Overrides, PyRegion, PySchema, SchemaHandle, period_arg};
 
 #[pyclass(module = "dsh._core", name = "Runtime", frozen)]
 pub struct PyRuntime {
@@ -40,14 +40,6 @@ fn kind_arg(kind: &str) -> PyResult<Kind> {
             "unknown schema kind {other:?}"
         ))),
     }
-}
-
-fn period_arg(name: &str, period: f64) -> PyResult<Duration> {
-    dsh_core::period_from_secs(period).ok_or_else(|| {
-        PyValueError::new_err(format!(
-            "schema {name:?}: period must be a positive number of seconds, not {period}"
-        ))
-    })
 }
 
 fn duration_arg(secs: f64) -> PyResult<Duration> {
@@ -143,7 +135,6 @@ impl PyRuntime {
         on_deactivate: bool,
         own_thread: bool,
     ) -> PyResult<SchemaHandle> {
-        let (kind, period) = (kind_arg(kind)?, period_arg(name, period)?);
         let overrides = Overrides {
             precondition,
             arbitrate,
@@ -151,15 +142,7 @@ impl PyRuntime {
             on_deactivate,
         };
         let schema = Arc::new(PySchema { obj, overrides });
-        let placement = Placement {
-            hosted: true,
-            own_thread,
-        };
-        let cx = self
-            .rt
-            .add(name, kind, period, schema, placement)
-            .map_err(to_py)?;
-        Ok(SchemaHandle { cx: cx.downgrade() })
+        self.add_schema(name, kind, period, schema, true, own_thread)
     }
 
     /// Adds a schema written in Rust (`dsh._core.native_*`): it runs with no Python call.
@@ -172,21 +155,7 @@ impl PyRuntime {
         native: &PyNative,
         own_thread: bool,
     ) -> PyResult<SchemaHandle> {
-        let placement = Placement {
-            hosted: false,
-            own_thread,
-        };
-        let cx = self
-            .rt
-            .add(
-                name,
-                kind_arg(kind)?,
-                period_arg(name, period)?,
-                native.schema.clone(),
-                placement,
-            )
-            .map_err(to_py)?;
-        Ok(SchemaHandle { cx: cx.downgrade() })
+        self.add_schema(name, kind, period, native.schema.clone(), false, own_thread)
     }
 
     #[pyo3(signature = (name, **params))]
@@ -321,6 +290,27 @@ impl PyRuntime {
         self.rt
             .flush_trace()
             .map_err(pyo3::exceptions::PyOSError::new_err)
+    }
+}
+
+impl PyRuntime {
+    /// Adds `schema` to the pool; its handle holds the runtime weakly.
+    fn add_schema(
+        &self,
+        name: &str,
+        kind: &str,
+        period: f64,
+        schema: Arc<dyn Schema>,
+        hosted: bool,
+        own_thread: bool,
+    ) -> PyResult<SchemaHandle> {
+        let (kind, period) = (kind_arg(kind)?, period_arg(period, Some(name))?);
+        let placement = Placement { hosted, own_thread };
+        let cx = self
+            .rt
+            .add(name, kind, period, schema, placement)
+            .map_err(to_py)?;
+        Ok(SchemaHandle { cx: cx.downgrade() })
     }
 }
 

@@ -122,10 +122,14 @@ impl Region for PyRegion {
     }
 }
 
-fn period_arg(period: f64) -> PyResult<Duration> {
+/// A period from Python, checked; `schema` names the schema in the error when given.
+pub(crate) fn period_arg(period: f64, schema: Option<&str>) -> PyResult<Duration> {
     dsh_core::period_from_secs(period).ok_or_else(|| {
+        let of = schema
+            .map(|n| format!("schema {n:?}: "))
+            .unwrap_or_default();
         pyo3::exceptions::PyValueError::new_err(format!(
-            "period must be a positive number of seconds, not {period}"
+            "{of}period must be a positive number of seconds, not {period}"
         ))
     })
 }
@@ -168,7 +172,7 @@ impl SchemaHandle {
                 Err(_) => Arc::new(PyRegion(r.unbind())),
             }),
             default,
-            period: period.map(period_arg).transpose()?,
+            period: period.map(|p| period_arg(p, None)).transpose()?,
             params: convert::params(params)?,
         };
         self.cx()?.wake(name, opts).map_err(to_py)
@@ -193,7 +197,7 @@ impl SchemaHandle {
 
     fn set_period(&self, name: &str, period: f64) -> PyResult<()> {
         self.cx()?
-            .set_period(name, period_arg(period)?)
+            .set_period(name, period_arg(period, None)?)
             .map_err(to_py)
     }
 
