@@ -20,12 +20,11 @@ from typing import TextIO
 
 import dsh
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
+from dsh.behaviors.gotopoint import LEVEL
 from dsh.robot import Robot, SimRobot
 from dsh.unmapped import drop_boxes
 
 DEFAULT_GOAL = "Lab bench"
-#: gotopoint's level, whose switches of control the demo reports.
-LEVEL = ("stop", "followwall", "advance", "backoff")
 
 
 class Odometer(dsh.PerceptualSchema):
@@ -154,15 +153,23 @@ def run_demo(
             on_start(rt, robot)
         deadline = limit
         seen = 0
+        # Read from the trace once, as the run goes: switches of control in gotopoint's
+        # level, and arbitrations per level.
+        switches: collections.Counter[str] = collections.Counter()
+        arbitrations: collections.Counter[str] = collections.Counter()
         while True:
             while rt.now < deadline and navigate.result == "running":
                 rt.run(min(progress_every, deadline - rt.now), until=pace)
                 events = rt.trace(seen)
                 seen = events[-1]["seq"] + 1 if events else seen
-                if out is not None:
-                    for e in events:
-                        if e["type"] == "state" and e["to"] == "ACTIVE" and e["schema"] in LEVEL:
+                for e in events:
+                    if e["type"] == "arbitration":
+                        arbitrations[e["level"]] += 1
+                    elif e["type"] == "state" and e["to"] == "ACTIVE" and e["schema"] in LEVEL:
+                        switches[e["schema"]] += 1
+                        if out is not None:
                             print(f"t={e['t']:6.1f} s  control: {e['schema']}", file=out)
+                if out is not None:
                     x, y, _ = robot.odometry()
                     goal_now = _goal_of(navigate, target)
                     left = math.hypot(goal_now[0] - x, goal_now[1] - y)
@@ -172,9 +179,6 @@ def run_demo(
                         flush=True,
                     )
             result = navigate.result
-            arbitrations = collections.Counter(
-                e["level"] for e in rt.trace() if e["type"] == "arbitration"
-            )
             summary = DemoResult(
                 result="timeout" if result == "running" else result,
                 goal=_goal_of(navigate, target),
@@ -183,13 +187,7 @@ def run_demo(
                 collisions=odometer.contacts,
                 arbitrations=dict(arbitrations),
                 errors=len(rt.errors),
-                switches=dict(
-                    collections.Counter(
-                        e["schema"]
-                        for e in rt.trace()
-                        if e["type"] == "state" and e["to"] == "ACTIVE" and e["schema"] in LEVEL
-                    )
-                ),
+                switches=dict(switches),
             )
             if again is None or not again(summary):
                 return summary

@@ -156,7 +156,7 @@ class Runtime:
         if isinstance(schema, MotorSchema):
             flags["precondition"] = overrides(schema, "precondition")
             flags["arbitrate"] = overrides(schema, "arbitrate")
-        own_thread = bool(getattr(schema, "own_thread", False))
+        own_thread = bool(schema.own_thread)
         native = schema._native()
         if native is not None:
             # A library schema written in Rust: its iterations never call Python.

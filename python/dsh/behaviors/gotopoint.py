@@ -36,8 +36,10 @@ from dsh.robot import Robot, SimRobot, wrap
 from dsh.schema import MotorSchema, Schema
 from dsh.state import State
 
+#: gotopoint's level: the motor schemas it wakes.
+LEVEL = ("stop", "followwall", "advance", "backoff")
 #: What gotopoint wakes below it (the collector aside, which it keeps while over the target).
-LEVEL_AND_INPUTS = ("stop", "followwall", "advance", "backoff", "obstacle", "bumpers")
+LEVEL_AND_INPUTS = (*LEVEL, "obstacle", "bumpers")
 
 
 class GoToPoint(MotorSchema):

@@ -75,16 +75,17 @@ def _timed(f: Callable[[], bool]) -> Callable[[], bool]:
     return timed
 
 
+def _timed_empty_body(self: dsh.Schema) -> None:
+    t0 = time.perf_counter_ns()
+    _spent[0] += time.perf_counter_ns() - t0
+
+
 class _TimedSensor(dsh.PerceptualSchema):
-    def iteration(self) -> None:
-        t0 = time.perf_counter_ns()
-        _spent[0] += time.perf_counter_ns() - t0
+    iteration = _timed_empty_body
 
 
 class _TimedLeaf(dsh.MotorSchema):
-    def iteration(self) -> None:
-        t0 = time.perf_counter_ns()
-        _spent[0] += time.perf_counter_ns() - t0
+    iteration = _timed_empty_body
 
 
 class _TimedParent(dsh.MotorSchema):
