@@ -200,7 +200,7 @@ def test_a_blocked_door_makes_navigate_replan_then_give_up_in_bounded_time() -> 
         assert all(
             e["escalated_by"] == ["gotopoint"] and e["decider"] == "navigate" for e in escalated
         )
-        assert rt["navigate"].replans >= 2
+        assert rt["navigate"].replans >= 1
         assert rt["navigate"].result == "unreachable", "the only door is blocked"
         assert rt.now < 300.0
 

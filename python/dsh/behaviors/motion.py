@@ -1,4 +1,10 @@
-"""Motor schemas that command the robot: stop, advance, followwall, and the backoff reflex."""
+"""Motor schemas that command the robot: stop, advance, followwall, and the backoff reflex.
+
+Advance and followwall drive through one guard (``guarded``): whatever they want, the forward
+speed is capped so the robot can stop before its body meets an echo on the arc it is about
+to drive (the regions of gotopoint look along the goal's corridor only, and a robot turning
+towards the goal sweeps its front corners outside it). The echoes are the collector's and,
+while navigate keeps it awake, the known walls of its map (``dsh.behaviors.walls``)."""
 
 from __future__ import annotations
 
@@ -7,7 +13,8 @@ import math
 import numpy as np
 
 from dsh.robot import Robot, wrap
-from dsh.schema import MotorSchema
+from dsh.schema import MotorSchema, Schema
+from dsh.state import State
 
 
 def clamp(x: float, limit: float) -> float:
@@ -30,6 +37,85 @@ class Stop(MotorSchema):
         self.robot.stop()
 
 
+#: Half length and half width (m) of the rectangle the guard keeps echoes out of: a Pioneer
+#: 2-DX's body (0.44 x 0.38 m, symmetric about the centre of rotation) and 3 cm.
+BODY = (0.25, 0.22)
+#: The deceleration (m/s^2) the guard counts on: under the Pioneer's 0.6 m/s^2, for the control
+#: period's delay.
+DECEL = 0.4
+#: Creeping speed (m/s) that takes a body corner away from an echo before turning on the spot.
+CREEP = 0.05
+
+
+def _met(
+    points: np.ndarray, x: np.ndarray, y: np.ndarray, phi: np.ndarray, body: tuple
+) -> np.ndarray:
+    """For each future pose (x, y, phi) of the robot (current frame), whether an echo not in
+    the body now is inside it there."""
+    half_length, half_width = body
+    c, s = np.cos(phi)[:, None], np.sin(phi)[:, None]
+    dx, dy = points[None, :, 0] - x[:, None], points[None, :, 1] - y[:, None]
+    inside = (np.abs(c * dx + s * dy) < half_length) & (np.abs(-s * dx + c * dy) < half_width)
+    now = (np.abs(points[:, 0]) < half_length) & (np.abs(points[:, 1]) < half_width)
+    return (inside & ~now[None, :]).any(axis=1)
+
+
+def free_arc(
+    points: np.ndarray, v: float, w: float, body: tuple = BODY, horizon: float = 2.0
+) -> float:
+    """How far (m) the robot's centre can drive along the arc of (``v``, ``w``) before an echo
+    among ``points`` (robot frame) comes inside the ``body`` rectangle (half length, half
+    width); ``inf`` when nothing is met within ``horizon`` m or when not driving forward."""
+    if len(points) == 0 or v <= 0.0:
+        return math.inf
+    step = 0.05
+    s = np.arange(step, horizon + step / 2, step)
+    k = w / v  # curvature of the arc
+    if abs(k) < 1e-6:
+        x, y = s, np.zeros_like(s)
+    else:
+        x, y = np.sin(k * s) / k, (1.0 - np.cos(k * s)) / k
+    met = _met(points, x, y, k * s, body)
+    return float(s[int(np.argmax(met))] - step) if met.any() else math.inf
+
+
+def guarded(
+    v: float, w: float, points: np.ndarray, body: tuple = BODY, decel: float = DECEL
+) -> tuple[float, float]:
+    """(v, w) made safe: ``v`` capped so that the robot can stop within the free part of its
+    arc; turning on the spot where a corner would meet an echo, creeping away from it first."""
+    if len(points) == 0:
+        return v, w
+    if abs(v) < CREEP and w != 0.0:
+        turn = np.linspace(0.0, 0.5 * w, 6)[1:]  # the next half second of turning
+        if _met(points, np.zeros_like(turn), np.zeros_like(turn), turn, body).any():
+            ahead = np.abs(points[:, 1]) < body[1] + 0.1
+            front = ahead & (points[:, 0] > 0)
+            nearest_front = points[front, 0].min() if front.any() else math.inf
+            nearest_rear = -points[ahead & (points[:, 0] < 0), 0].max(initial=-math.inf)
+            return (CREEP if nearest_rear < nearest_front else -CREEP), w
+        return v, w
+    free = free_arc(points, v, w, body)
+    if math.isinf(free):
+        return v, w
+    return min(v, math.sqrt(2.0 * decel * max(0.0, free - 0.05))), w
+
+
+def guard_points(schema: Schema, sensors: str, known: str = "walls") -> np.ndarray:
+    """The echoes the guard counts: the collector ``sensors``'s points, and the ``known``
+    schema's while someone keeps it awake."""
+    parts = []
+    for source in (sensors, known):
+        if source == known and (
+            source not in schema.runtime or schema.state_of(source) is State.SLEPT
+        ):
+            continue
+        got = schema.stimulus(source, "points")
+        if got is not None and len(got.value):
+            parts.append(np.asarray(got.value, dtype=np.float64))
+    return np.vstack(parts) if parts else np.zeros((0, 2))
+
+
 def advance_command(
     theta: float, heading: float, free: float, speed: float = 0.5, clear: float = 1.5
 ) -> tuple[float, float]:
@@ -43,8 +129,20 @@ def advance_command(
 def followwall_command(
     points: np.ndarray, left: bool = True, keep: float = 0.5, speed: float = 0.3
 ) -> tuple[float, float]:
-    """(v, w) along the closest obstacle among the echo ``points`` (robot frame), keeping it
-    ``keep`` m away on the left (or right) side."""
+    """(v, w) along the closest obstacle among the echo ``points`` (robot frame) on the left
+    (or right) side, keeping it ``keep`` m away there. Echoes on the other side are not
+    followed (in a gap narrower than twice ``keep`` the robot would turn back along the other
+    wall); the guard keeps the body off them."""
+    sign = 1.0 if left else -1.0
+    front = 9.0  # the nearest echo within 0.5 rad of the heading, on either side
+    if len(points):
+        ahead = np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5
+        if ahead.any():
+            front = float(np.hypot(points[ahead, 0], points[ahead, 1]).min())
+        # Follow the chosen side, unless the other side comes too close.
+        own = points[:, 1] * sign > -0.05
+        if own.any() and np.hypot(points[~own, 0], points[~own, 1]).min(initial=9.0) > 0.4:
+            points = points[own]
     if len(points) == 0:
         # Nothing around: curve gently towards the side the wall was on to find it.
         return speed, 0.3 if left else -0.3
@@ -55,10 +153,8 @@ def followwall_command(
     # The wall runs perpendicular to the bearing of its closest point; steer along it, and
     # towards or away from it to hold the distance.
     along = wrap(bearing - math.pi / 2) if left else wrap(bearing + math.pi / 2)
-    correction = clamp(0.8 * gap, 0.6) * (1.0 if left else -1.0)
+    correction = clamp(0.8 * gap, 0.6) * sign
     w = clamp(1.5 * wrap(along + correction), 1.0)
-    ahead = np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5
-    front = float(ranges[ahead].min()) if ahead.any() else 9.0
     v = speed * min(1.0, max(0.0, (front - 0.3) / 0.5)) * max(0.0, math.cos(along))
     return v, w
 
@@ -97,7 +193,7 @@ class Advance(MotorSchema):
             float(p.get("speed", 0.5)),
             float(p.get("clear", 1.5)),
         )
-        self.robot.set_velocity(v, w)
+        self.robot.set_velocity(*guarded(v, w, guard_points(self, self.sensors)))
 
 
 class FollowWall(MotorSchema):
@@ -124,7 +220,7 @@ class FollowWall(MotorSchema):
             keep=float(p.get("distance", 0.5)),
             speed=float(p.get("speed", 0.3)),
         )
-        self.robot.set_velocity(v, w)
+        self.robot.set_velocity(*guarded(v, w, guard_points(self, self.sensors)))
 
 
 class BackOff(MotorSchema):

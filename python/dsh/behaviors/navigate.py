@@ -3,8 +3,9 @@
 It plans a route on the map and keeps it as an internalized plan: every iteration it yields
 the next waypoint to gotopoint (the paper asks deliberative schemas for an action proposal
 each iteration). It plans again, having put the obstacles in view (and the point of a touch)
-on the plan's grid: when gotopoint reports ``stuck`` or escalates its level's conflict, and
-once the robot has backed off after a touch. After ``max_replans`` it gives up: the goal is
+on the plan's grid: when gotopoint reports ``stuck`` or escalates its level's conflict, once
+the robot has backed off after a touch, and when a detour took it more than ``off_route``
+from the route (the rest of the old route may lie behind a wall from there). After ``max_replans`` it gives up: the goal is
 ``unreachable``.
 """
 
@@ -14,6 +15,7 @@ import math
 
 from dsh.behaviors.gotopoint import gotopoint_schemas
 from dsh.behaviors.planner import GridPlanner
+from dsh.behaviors.walls import KnownWalls
 from dsh.conflict import Conflict
 from dsh.robot import Robot
 from dsh.schema import MotorSchema, Schema
@@ -21,7 +23,7 @@ from dsh.schema import MotorSchema, Schema
 
 class Navigate(MotorSchema):
     """Parameters: ``goal`` ([x, y], map frame), ``waypoint_tolerance`` (0.4 m),
-    ``tolerance`` (0.15 m at the goal), ``max_replans`` (8).
+    ``tolerance`` (0.15 m at the goal), ``max_replans`` (8), ``off_route`` (1.0 m).
 
     Publishes ``result`` ("running", "reached" or "unreachable"), ``waypoint``,
     ``waypoints_left`` and ``replans``.
@@ -39,6 +41,7 @@ class Navigate(MotorSchema):
         self._replan = False
         self._replanned_at = -math.inf
         self._touched: tuple[float, float] | None = None
+        self._planned_from = (0.0, 0.0)
         self.replans = 0
         self.result = "running"
 
@@ -67,7 +70,7 @@ class Navigate(MotorSchema):
             if self.replans > int(p.get("max_replans", 8)):
                 return self._finish("unreachable")
             self.route = self.planner.plan(here, goal)
-            self._index = 0
+            self._index, self._planned_from = 0, here
             if self.route is None:
                 return self._finish("unreachable")
         # Yield the next waypoint: skip those already reached.
@@ -76,10 +79,16 @@ class Navigate(MotorSchema):
             self._index += 1
         final = self._index == len(self.route) - 1
         waypoint = self.route[self._index]
+        leg_start = self.route[self._index - 1] if self._index else self._planned_from
+        off = _off_segment(here, leg_start, waypoint)
+        if off > float(p.get("off_route", 1.0)) and self.now - self._replanned_at > 5.0:
+            self._replan = True  # from the next iteration: plan from where the detour led
         tolerance = float(p.get("tolerance", 0.15)) if final else reach
         done = self.stimulus("gotopoint", "done")
         if final and _dist(here, goal) < tolerance + 0.05 and done is not None and done.value:
             return self._finish("reached")
+        if "walls" in self.runtime:
+            self.wake("walls")  # the map's walls near the robot, for the motion guard
         self.wake("gotopoint", target=list(waypoint), tolerance=tolerance)
         self.publish(
             result="running",
@@ -139,7 +148,16 @@ def navigate_schemas(
 ) -> list[Schema]:
     """The pool of the three-level navigate hierarchy, in the order to add them (``native``
     as for ``gotopoint_schemas``)."""
-    return [*gotopoint_schemas(robot, native=native), Navigate(robot, planner)]
+    return [*gotopoint_schemas(robot, native=native), KnownWalls(planner), Navigate(robot, planner)]
+
+
+def _off_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    """Distance from ``p`` to the segment from ``a`` to ``b``."""
+    ab = (b[0] - a[0], b[1] - a[1])
+    length2 = ab[0] ** 2 + ab[1] ** 2
+    t = 0.0 if length2 == 0 else ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / length2
+    t = max(0.0, min(1.0, t))
+    return _dist(p, (a[0] + t * ab[0], a[1] + t * ab[1]))
 
 
 def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:

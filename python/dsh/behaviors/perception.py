@@ -61,10 +61,52 @@ def side_clearances(
     return left, right
 
 
+class EchoMemory:
+    """A short memory of sonar echoes in the odometry frame, as the Rust collector keeps
+    (``dsh-schemas``' ``echoes.rs``, which says why): single-ray sonars miss what lies between
+    their rays, but the rays swept over it a moment ago."""
+
+    def __init__(self) -> None:
+        self._last: np.ndarray | None = None
+        self._echoes: list[tuple[float, float, float]] = []  # (time, x, y), oldest first
+
+    def update(
+        self,
+        now: float,
+        pose: tuple[float, float, float],
+        ranges: np.ndarray,
+        mounts: np.ndarray,
+        memory: float,
+        max_range: float = 4.9,
+    ) -> np.ndarray:
+        """This scan's echo points and the new echoes of the last ``memory`` s, in the robot
+        frame at ``pose`` (a reading that differs from its disc's previous one is new)."""
+        x, y, theta = pose
+        c, s = math.cos(theta), math.sin(theta)
+        self._echoes = [e for e in self._echoes if now - e[0] <= memory]
+        scan = sonar_points(ranges, mounts, max_range)
+        old = np.array([(e[1], e[2]) for e in self._echoes]).reshape(-1, 2) - (x, y)
+        remembered = np.column_stack(
+            (c * old[:, 0] + s * old[:, 1], -s * old[:, 0] + c * old[:, 1])
+        )
+        if memory > 0.0:
+            new = (
+                np.ones(len(ranges), dtype=bool)
+                if self._last is None or len(self._last) != len(ranges)
+                else ranges != self._last
+            )
+            echo = np.isfinite(ranges) & (ranges < max_range)
+            for px, py in sonar_points(np.where(new & echo, ranges, np.inf), mounts, max_range):
+                self._echoes.append((now, x + c * px - s * py, y + s * px + c * py))
+        self._last = np.array(ranges, dtype=np.float64)
+        return np.vstack((scan, remembered))
+
+
 class SonarEncoders(PerceptualSchema):
     """The paper's first perceptual schema: collects sonar and encoder data.
 
-    Publishes ``sonar`` (ranges, m), ``points`` (echo points in the robot frame) and ``pose``
+    Publishes ``sonar`` (ranges, m), ``points`` (the echo points of this scan and the new
+    echoes of the last ``memory`` s, 1.0, in the robot frame: see ``EchoMemory``) and ``pose``
     (odometry, [x, y, theta]). Bumpers have their own schema (``BumperContact``).
     """
 
@@ -73,14 +115,20 @@ class SonarEncoders(PerceptualSchema):
     def __init__(self, robot: Robot, name: str = "sensors") -> None:
         super().__init__(name)
         self.robot = robot
+        self._memory = EchoMemory()
 
     def iteration(self) -> None:
-        ranges = self.robot.sonar()
-        self.publish(
-            sonar=ranges,
-            points=sonar_points(ranges, self.robot.sonar_poses()),
-            pose=[float(v) for v in self.robot.odometry()],
+        ranges = np.asarray(self.robot.sonar(), dtype=np.float64)
+        x, y, theta = self.robot.odometry()
+        pose = (float(x), float(y), float(theta))
+        points = self._memory.update(
+            self.now,
+            pose,
+            ranges,
+            np.asarray(self.robot.sonar_poses()),
+            float(self.params.get("memory", 1.0)),
         )
+        self.publish(sonar=ranges, points=points, pose=list(pose))
 
 
 class ObstacleDistance(PerceptualSchema):

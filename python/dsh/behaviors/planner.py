@@ -98,6 +98,16 @@ class GridPlanner:
         self._mark(pts)
         self._inflate()
 
+    def walls_near(self, x: float, y: float, radius: float) -> npt.NDArray[np.float64]:
+        """The centres (map frame, an (M, 2) array) of the wall cells within ``radius`` m of
+        (``x``, ``y``): the map's walls and boxes, and the obstacles added since."""
+        k = int(math.ceil(radius / self.resolution))
+        r, c = self._cell(x, y)
+        r0, c0 = max(0, r - k), max(0, c - k)
+        rows, cols = np.nonzero(self.walls[r0 : r + k + 1, c0 : c + k + 1])
+        xy = self.origin + self.resolution * np.column_stack((cols + c0, rows + r0))
+        return xy[np.hypot(xy[:, 0] - x, xy[:, 1] - y) <= radius]
+
     def free(self, x: float, y: float) -> bool:
         cell = self._cell(x, y)
         return self._inside(cell) and not self.blocked[cell]

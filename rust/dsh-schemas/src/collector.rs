@@ -1,22 +1,25 @@
 //! The paper's first perceptual schema: collects sonar and encoder data of a simulated robot.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use dsh_core::{CallbackResult, Context, FloatArray, Schema, Value};
 use dsh_sim::{Pose, RobotId};
 
-use crate::points::sonar_points;
-use crate::{SimWorld, read_robot};
+use crate::echoes::EchoMemory;
+use crate::points::sonar_point;
+use crate::{SimWorld, param_f64, read_robot};
 
 /// Beyond this range a sonar reading means no echo (the Python version's default).
 const NO_ECHO: f64 = 4.9;
 
-/// Publishes `sonar` (ranges, m), `points` (echo points in the robot frame, an M x 2 array)
-/// and `pose` (odometry, [x, y, theta]).
+/// Publishes `sonar` (ranges, m), `points` (the echo points of this scan and the new echoes of
+/// the last `memory` s, 1.0, in the robot frame: an M x 2 array; see `EchoMemory`) and `pose`
+/// (odometry, [x, y, theta]).
 pub struct SonarEncoders {
     sim: Arc<dyn SimWorld>,
     robot: RobotId,
     mounts: Vec<Pose>,
+    memory: Mutex<EchoMemory>,
 }
 
 impl SonarEncoders {
@@ -25,7 +28,12 @@ impl SonarEncoders {
             r.model().sonar.iter().map(|d| d.pose).collect()
         })
         .map_err(|e| e.message)?;
-        Ok(SonarEncoders { sim, robot, mounts })
+        Ok(SonarEncoders {
+            sim,
+            robot,
+            mounts,
+            memory: Mutex::default(),
+        })
     }
 }
 
@@ -33,10 +41,24 @@ impl Schema for SonarEncoders {
     fn iteration(&self, cx: &Context) -> CallbackResult<()> {
         let (ranges, odometry) =
             read_robot(&*self.sim, self.robot, |r| (r.sonar_ranges(), r.odometry()))?;
-        let points = sonar_points(&ranges, &self.mounts, NO_ECHO);
+        let scan: Vec<_> = (ranges.iter().zip(&self.mounts))
+            .map(|(&r, m)| sonar_point(r, m, NO_ECHO))
+            .collect();
+        let pose = [odometry.x, odometry.y, odometry.theta];
+        let points = self
+            .memory
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .update(
+                cx.now().as_secs_f64(),
+                pose,
+                &ranges,
+                &scan,
+                param_f64(cx, "memory", 1.0),
+            );
         let points = FloatArray::matrix(points.len(), 2, points.into_iter().flatten().collect())
             .expect("two columns per point");
-        let pose = [odometry.x, odometry.y, odometry.theta].map(Value::Float);
+        let pose = pose.map(Value::Float);
         cx.publish(vec![
             (
                 "sonar".into(),

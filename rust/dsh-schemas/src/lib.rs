@@ -8,6 +8,7 @@
 
 mod bumpers;
 mod collector;
+pub mod echoes;
 mod obstacle;
 pub mod points;
 mod stepper;

@@ -2,15 +2,15 @@
 
 use dsh_sim::Pose;
 
-/// The echo points (x, y) in the robot frame of the sonar `ranges` from the discs mounted at
-/// `mounts`; readings at or beyond `max_range` (no echo) or not finite are left out.
-pub fn sonar_points(ranges: &[f64], mounts: &[Pose], max_range: f64) -> Vec<[f64; 2]> {
-    ranges
-        .iter()
-        .zip(mounts)
-        .filter(|(r, _)| r.is_finite() && **r < max_range)
-        .map(|(r, m)| [m.x + r * m.theta.cos(), m.y + r * m.theta.sin()])
-        .collect()
+/// The echo point (x, y) in the robot frame of one reading `r` of the disc at `mount`; None
+/// without an echo (at or beyond `max_range`, or not finite).
+pub fn sonar_point(r: f64, mount: &Pose, max_range: f64) -> Option<[f64; 2]> {
+    (r.is_finite() && r < max_range).then(|| {
+        [
+            mount.x + r * mount.theta.cos(),
+            mount.y + r * mount.theta.sin(),
+        ]
+    })
 }
 
 /// Free distance (m) from the robot's body along `direction` (robot frame, rad) within a
@@ -71,9 +71,14 @@ mod tests {
             Pose::new(0.0, 0.1, std::f64::consts::FRAC_PI_2),
             Pose::new(-0.1, 0.0, std::f64::consts::PI),
         ];
-        let points = sonar_points(&[1.0, 5.0, f64::NAN], &mounts, 4.9);
-        assert_eq!(points.len(), 1);
-        assert!((points[0][0] - 1.1).abs() < 1e-12 && points[0][1].abs() < 1e-12);
+        let points: Vec<_> = [1.0, 5.0, f64::NAN]
+            .iter()
+            .zip(&mounts)
+            .map(|(&r, m)| sonar_point(r, m, 4.9))
+            .collect();
+        assert!(points[1].is_none() && points[2].is_none());
+        let [x, y] = points[0].expect("an echo at 1 m");
+        assert!((x - 1.1).abs() < 1e-12 && y.abs() < 1e-12);
     }
 
     #[test]

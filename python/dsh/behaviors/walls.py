@@ -1,0 +1,41 @@
+"""``KnownWalls``: the walls of navigate's map around the robot, as echo points.
+
+A Pioneer's sixteen single-ray sonars miss what lies between their rays: the end of a thin
+partition pointing at the robot, a corner met at an angle. navigate has the map, so it wakes
+this schema, and the motion guard of advance and followwall (``dsh.behaviors.motion.guarded``)
+counts the map's walls near the robot as echoes too. The map frame is the odometry frame
+here, as ``SimRobot``'s and an origin-placed ``NetworkRobot``'s odometry are.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dsh.behaviors.planner import GridPlanner
+from dsh.schema import PerceptualSchema
+
+
+class KnownWalls(PerceptualSchema):
+    """Publishes ``points``: the planner's wall cells within ``radius`` (1.2 m) of the robot,
+    in the robot frame (an (M, 2) array). Reads the collector's ``pose``, and holds it."""
+
+    period = 0.1
+
+    def __init__(self, planner: GridPlanner, name: str = "walls", sensors: str = "sensors") -> None:
+        super().__init__(name)
+        self.planner, self.sensors = planner, sensors
+
+    def iteration(self) -> None:
+        self.wake(self.sensors)
+        pose = self.stimulus(self.sensors, "pose")
+        if pose is None:
+            return
+        x, y, theta = pose.value
+        near = self.planner.walls_near(x, y, float(self.params.get("radius", 1.2)))
+        c, s = math.cos(theta), math.sin(theta)
+        d = near - np.array([x, y])
+        self.publish(
+            points=np.column_stack((c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]))
+        )
