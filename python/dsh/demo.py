@@ -22,7 +22,7 @@ import dsh
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.behaviors.gotopoint import LEVEL
 from dsh.robot import Robot, SimRobot
-from dsh.unmapped import drop_boxes
+from dsh.unmapped import Crosser, drop_boxes, place_crosser
 
 DEFAULT_GOAL = "Lab bench"
 
@@ -116,6 +116,7 @@ def run_demo(
     pace: Callable[[], bool] | None = None,
     again: Callable[[DemoResult], bool] | None = None,
     unmapped: int | None = None,
+    passerby: bool | None = None,
 ) -> DemoResult:
     """Run the demo, printing progress to ``out`` (True: standard output; None: nowhere).
 
@@ -124,7 +125,8 @@ def run_demo(
     When a goal ends, ``again(result)`` may wait for a new goal (set on navigate meanwhile)
     and return True to drive there, with ``limit`` seconds more; the last result is returned.
     ``unmapped``: crates dropped on the route that the planner does not know (2 in the
-    built-in office, none on a map file, by default).
+    built-in office, none on a map file, by default). ``passerby``: a second robot crosses the
+    route in front of this one (by default in the built-in office).
     """
     if out is True:
         out = sys.stdout
@@ -138,6 +140,12 @@ def run_demo(
     route = planner.plan((start.x, start.y), target) if count else None
     if route:
         drop_boxes(robot.world, planner, (start.x, start.y), target, route, count, Random(seed))
+    crosser = None
+    if map is None if passerby is None else passerby:
+        route = planner.plan((start.x, start.y), target)
+        placed = place_crosser(robot.world, planner, (start.x, start.y), route) if route else None
+        if placed is not None:
+            crosser = Crosser(placed[0], robot.robot, placed[1], placed[2])
     with dsh.Runtime(clock=clock, seed=seed) as rt:  # type: ignore[arg-type]
         if trace:
             rt.trace_to(trace)
@@ -145,6 +153,8 @@ def run_demo(
         for schema in navigate_schemas(robot, planner):
             rt.add(schema)
         odometer = rt.add(Odometer(robot))
+        if crosser is not None:
+            rt.start(rt.add(crosser).name)
         navigate = rt["navigate"]
         assert isinstance(navigate, Navigate)
         rt.start("odometer")

@@ -1,5 +1,6 @@
 """Obstacles the planner's map does not know: boxes dropped onto a planned route (as a crate
-left in a corridor), each leaving a way round it, for the demo and for sweeps.
+left in a corridor), each leaving a way round it, for the demo and for sweeps; and a passer-by
+that crosses the route in front of the robot (the demo's sudden obstacle).
 """
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ import random
 
 from dsh import sim
 from dsh.behaviors import GridPlanner
+from dsh.schema import PerceptualSchema
 
 #: The side of a box dropped onto a route (m).
 BOX = 0.5
@@ -76,3 +78,79 @@ def drop_boxes(
         world.add_box(centre[0] - h, centre[1] - h, centre[0] + h, centre[1] + h)
         placed.append(centre)
     return placed
+
+
+class Crosser(PerceptualSchema):
+    """A passer-by: a second robot that waits beside the route and crosses it in front of the
+    ``watched`` robot once that one comes within ``trigger`` m of the crossing, as a person
+    stepping out of a door does; it waits while something is close in front of it, and parks
+    on the other side. Scenery for the demo, not part of the hierarchy."""
+
+    period = 0.1
+
+    def __init__(
+        self,
+        robot: sim.Robot,
+        watched: sim.Robot,
+        crossing: tuple[float, float],
+        to: tuple[float, float],
+        trigger: float = 1.6,
+        speed: float = 0.4,
+    ) -> None:
+        super().__init__("crosser")
+        self.robot, self.watched = robot, watched
+        self.crossing, self.to, self.trigger, self.speed = crossing, to, trigger, speed
+        self.crossed = False
+        self._going = False
+
+    def iteration(self) -> None:
+        x, y, theta = self.robot.pose
+        w = self.watched.pose
+        if not self._going:
+            self._going = math.dist((w[0], w[1]), self.crossing) < self.trigger
+            return
+        if self.crossed or math.dist((x, y), self.to) < 0.1:
+            self.crossed = True
+            self.robot.set_velocity(0.0, 0.0)
+            return
+        front = self.robot.sonar()[3:5].min()
+        v = self.speed if front > 0.45 else 0.0
+        heading = math.atan2(self.to[1] - y, self.to[0] - x)
+        error = math.atan2(math.sin(heading - theta), math.cos(heading - theta))
+        self.robot.set_velocity(v * max(0.0, math.cos(error)), 1.5 * error)
+
+
+def place_crosser(
+    world: sim.World,
+    planner: GridPlanner,
+    start: tuple[float, float],
+    route: list[tuple[float, float]],
+    at: float = 0.3,
+    offset: float = 0.7,
+) -> tuple[sim.Robot, tuple[float, float], tuple[float, float]] | None:
+    """A robot parked ``offset`` m beside the route, about ``at`` of its length from the
+    start, facing across it; with the crossing point and where it parks on the other side.
+    None when no place near there has room across the route."""
+    points = [start, *route]
+    total = route_length(start, route)
+    for f in (at, at + 0.1, at - 0.1, at + 0.2, at + 0.3):
+        s = f * total
+        for a, b in zip(points, points[1:], strict=False):
+            length = math.dist(a, b)
+            if s > length:
+                s -= length
+                continue
+            t = s / length if length else 0.0
+            c = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
+            nx, ny = -(b[1] - a[1]) / length, (b[0] - a[0]) / length
+            one = (c[0] + offset * nx, c[1] + offset * ny)
+            other = (c[0] - offset * nx, c[1] - offset * ny)
+            across = [
+                (one[0] + (other[0] - one[0]) * k / 20, one[1] + (other[1] - one[1]) * k / 20)
+                for k in range(21)
+            ]
+            if all(planner.free(*p) for p in across):
+                facing = math.atan2(other[1] - one[1], other[0] - one[0])
+                return world.add_robot("p2dx", (one[0], one[1], facing)), c, other
+            break
+    return None

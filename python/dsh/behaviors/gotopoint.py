@@ -44,7 +44,8 @@ LEVEL_AND_INPUTS = (*LEVEL, "obstacle", "bumpers")
 
 class GoToPoint(MotorSchema):
     """Parameters: ``target`` ([x, y], odometry frame), ``tolerance`` (0.15 m),
-    ``follow_distance`` (1.0 m), ``stop_distance`` (0.2 m), ``speed`` (0.5 m/s),
+    ``follow_distance`` (1.0 m), ``hysteresis`` (0.3 m more while followwall is ACTIVE),
+    ``stop_distance`` (0.2 m), ``speed`` (0.5 m/s),
     ``settle_time`` (0.5 s stopped before followwall may turn away), ``stuck_time`` (15 s
     without getting 0.3 m closer: stuck).
 
@@ -98,7 +99,11 @@ class GoToPoint(MotorSchema):
         relative = wrap(goal_angle - theta)
         follow = float(p.get("follow_distance", 1.0))
         stop = float(p.get("stop_distance", 0.2))
-        if self.state_of("followwall") is not State.ACTIVE:
+        if self.state_of("followwall") is State.ACTIVE:
+            # Hysteresis: a detour lasts until the way is clear by a margin, so that an obstacle
+            # at about the boundary makes one switch each way, not a chatter.
+            follow += float(p.get("hysteresis", 0.3))
+        else:
             self._side = self._detour_side()
         self.wake("obstacle", direction=relative)
         # The paper's activation regions, as areas of the stimulus space (evaluated in Rust).
