@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import dsh
@@ -265,6 +266,50 @@ def test_the_planner_routes_to_a_goal_in_the_start_cell_and_round_walls() -> Non
     route = planner.plan((3.0, 6.0), (18.5, 6.0))
     assert route is not None and route[-1] == (18.5, 6.0)
     assert all(planner.free(x, y) for x, y in route[:-1])
+
+
+def test_marks_that_close_the_way_can_be_forgotten() -> None:
+    world = SimRobot.create(seed=0).world
+    planner = GridPlanner.from_world(world)
+    # A wall of marks across the corridor (y 5-7 m at x = 8 m), as a passer-by leaves them.
+    planner.add_obstacles((8.0, 5.0 + 0.05 * k) for k in range(41))
+    assert planner.plan((3.0, 6.0), (12.0, 6.0)) is None
+    assert len(planner.walls_near(8.0, 6.0, 0.5)) >= 10
+    planner.forget_obstacles()
+    assert planner.plan((3.0, 6.0), (12.0, 6.0)) is not None
+    near = planner.walls_near(8.0, 6.0, 0.5)
+    assert len(near) == 0 or np.hypot(near[:, 0] - 8.0, near[:, 1] - 6.0).min() > 0.4
+
+
+def test_the_guard_stops_the_body_short_of_an_echo_on_its_arc() -> None:
+    from dsh.behaviors.motion import BODY, free_arc, guarded
+
+    wall = np.array([[0.6, y] for y in np.linspace(-0.5, 0.5, 11)])  # 0.6 m ahead
+    free = free_arc(wall, 0.5, 0.0)
+    assert abs(free - (0.6 - BODY[0])) <= 0.05, free
+    v, _ = guarded(0.5, 0.0, wall)
+    assert v < 0.5 and v == pytest.approx(math.sqrt(2 * 0.4 * (free - 0.05)))
+    # Beside the robot, not on its arc: nothing to slow for; straight into it from 0.3 m: stop.
+    assert guarded(0.5, 0.0, np.array([[0.0, 0.5], [1.0, 0.6]])) == (0.5, 0.0)
+    assert guarded(0.5, 0.0, np.array([[0.3, 0.0]]))[0] == 0.0
+    # Turning left on the spot, the front right corner would meet an echo: creep back first;
+    # the rear left one: creep forward; the echo on the side the corner leaves: just turn.
+    assert guarded(0.0, 1.0, np.array([[0.26, -0.19]])) == (-0.05, 1.0)
+    assert guarded(0.0, 1.0, np.array([[-0.26, 0.19]])) == (0.05, 1.0)
+    assert guarded(0.0, 1.0, np.array([[0.26, 0.19]])) == (0.0, 1.0)
+
+
+def test_the_echo_memory_keeps_what_a_ray_saw_after_it_turned_away() -> None:
+    from dsh.behaviors.perception import EchoMemory
+
+    mounts = np.array([[0.2, 0.0, 0.0]])
+    memory = EchoMemory()
+    out = memory.update(0.0, (0.0, 0.0, 0.0), np.array([0.8]), mounts, 1.0)
+    assert np.allclose(out, [[1.0, 0.0]])
+    # Turned by 90 degrees to the left, no echo: the remembered one is on the right.
+    out = memory.update(0.5, (0.0, 0.0, math.pi / 2), np.array([5.0]), mounts, 1.0)
+    assert np.allclose(out, [[0.0, -1.0]], atol=1e-9)
+    assert len(memory.update(1.6, (0.0, 0.0, 0.0), np.array([5.0]), mounts, 1.0)) == 0
 
 
 def test_over_its_target_gotopoint_is_quiet_and_its_pose_stays_fresh() -> None:

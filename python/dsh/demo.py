@@ -124,7 +124,7 @@ def run_demo(
     attaches there). ``pace`` is passed to ``Runtime.run`` as ``until`` (the viewer's pacing).
     When a goal ends, ``again(result)`` may wait for a new goal (set on navigate meanwhile)
     and return True to drive there, with ``limit`` seconds more; the last result is returned.
-    ``unmapped``: crates dropped on the route that the planner does not know (2 in the
+    ``unmapped``: crates dropped on the route that the planner does not know (1 in the
     built-in office, none on a map file, by default). ``passerby``: a second robot crosses the
     route in front of this one (by default in the built-in office).
     """
@@ -135,7 +135,7 @@ def run_demo(
     robot = SimRobot.create(map, seed=seed)
     target = parse_goal(robot.world, goal)
     planner = GridPlanner.from_world(robot.world)
-    count = (2 if map is None else 0) if unmapped is None else unmapped
+    count = (1 if map is None else 0) if unmapped is None else unmapped
     start = robot.true_pose()
     route = planner.plan((start.x, start.y), target) if count else None
     if route:

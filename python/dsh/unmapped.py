@@ -114,7 +114,7 @@ class Crosser(PerceptualSchema):
             self.robot.set_velocity(0.0, 0.0)
             return
         front = self.robot.sonar()[3:5].min()
-        v = self.speed if front > 0.45 else 0.0
+        v = self.speed if front > 0.3 else 0.0
         heading = math.atan2(self.to[1] - y, self.to[0] - x)
         error = math.atan2(math.sin(heading - theta), math.cos(heading - theta))
         self.robot.set_velocity(v * max(0.0, math.cos(error)), 1.5 * error)

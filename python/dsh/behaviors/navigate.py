@@ -70,6 +70,10 @@ class Navigate(MotorSchema):
             if self.replans > int(p.get("max_replans", 8)):
                 return self._finish("unreachable")
             self.route = self.planner.plan(here, goal)
+            if self.route is None and self.replans:
+                # What it marked closes the way; marks of things that move may be stale.
+                self.planner.forget_obstacles()
+                self.route = self.planner.plan(here, goal)
             self._index, self._planned_from = 0, here
             if self.route is None:
                 return self._finish("unreachable")

@@ -46,6 +46,7 @@ class GridPlanner:
         self.walls = np.zeros(self.shape, dtype=bool)
         self._mark(_sample_segments(seg, resolution / 2))
         self._mark(pts)
+        self._map_walls = self.walls.copy()
         self._inflate()
 
     @classmethod
@@ -96,6 +97,11 @@ class GridPlanner:
         """Obstacles met on the way (map frame); later plans go round them."""
         pts = np.asarray(list(points), dtype=np.float64).reshape(-1, 2)
         self._mark(pts)
+        self._inflate()
+
+    def forget_obstacles(self) -> None:
+        """Back to the map's own walls: what was added may have moved away (a person, a robot)."""
+        self.walls = self._map_walls.copy()
         self._inflate()
 
     def walls_near(self, x: float, y: float, radius: float) -> npt.NDArray[np.float64]:

@@ -43,7 +43,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         metavar="N",
         help="crates dropped on the route that the planner's map does not know "
-        "(default: 2 in the built-in office, 0 on a map file)",
+        "(default: 1 in the built-in office, 0 on a map file); a passer-by robot also "
+        "crosses the route there",
     )
     p.add_argument("--trace", metavar="FILE", help="write the trace as JSON Lines")
     add_view_options(p)
