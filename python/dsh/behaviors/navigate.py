@@ -5,8 +5,9 @@ the next waypoint to gotopoint (the paper asks deliberative schemas for an actio
 each iteration). It plans again, having put the obstacles in view (and the point of a touch)
 on the plan's grid: when gotopoint reports ``stuck`` or escalates its level's conflict, once
 the robot has backed off after a touch, and when a detour took it more than ``off_route``
-from the route (the rest of the old route may lie behind a wall from there). After ``max_replans`` it gives up: the goal is
-``unreachable``.
+from the route (the rest of the old route may lie behind a wall from there). When what it
+marked closes the way, it forgets the marks once (what moved may be gone). After
+``max_replans`` it gives up: the goal is ``unreachable``.
 """
 
 from __future__ import annotations
