@@ -19,6 +19,7 @@ import functools
 import math
 import threading
 import time
+from collections.abc import Iterable
 
 import numpy as np
 import numpy.typing as npt
@@ -35,6 +36,8 @@ SONAR_MAX_RANGE = 5.0
 #: encoders show under a fifth of the commanded progress.
 STALL_MIN_SPEED = 0.05
 STALL_TIME = 0.5
+#: The otos streams a robot offers to perceptual schemas.
+STREAMS = ("sonar", "bumpers", "encoders", "laser")
 
 
 @functools.cache
@@ -70,8 +73,12 @@ class NetworkRobot(Robot):
         self._origin = Pose(*origin)
         self._otos = OtosConnection(robot, name=name, timeout=timeout)
         self._oculo = None
+        # Everything until a runtime's schemas say what they read (``attach``, ``attend``).
+        self._subscribed = set(STREAMS)
+        self._attention: dict[str, frozenset[str]] = {}
+        self._attentive = False
         try:
-            self._otos.subscribe(["sonar", "bumpers", "encoders", "laser"])
+            self._otos.subscribe(list(STREAMS))
             if camera is not None:
                 self._oculo = OculoConnection(camera, name=name, timeout=timeout)
             self._poses = _sonar_poses(model)
@@ -93,6 +100,45 @@ class NetworkRobot(Robot):
         self._stop = threading.Event()
         self._resender = threading.Thread(target=self._resend, name="dsh-motors", daemon=True)
         self._resender.start()
+
+    def attach(self, runtime: object) -> None:
+        """From now on, receive only what awake perceptual schemas attend to."""
+        with self._lock:
+            self._attentive = True
+        self._resubscribe()
+
+    def attend(self, who: str, streams: Iterable[str]) -> None:
+        with self._lock:
+            self._attention[who] = frozenset(streams)
+        self._resubscribe()
+
+    def ignore(self, who: str) -> None:
+        with self._lock:
+            self._attention.pop(who, None)
+        self._resubscribe()
+
+    @property
+    def bytes_received(self) -> int:
+        """Bytes received from the robot server so far (the cost of attention on the wire)."""
+        return int(self._otos.bytes_received)
+
+    @property
+    def subscribed(self) -> frozenset[str]:
+        """The otos streams the server sends now."""
+        with self._lock:
+            return frozenset(self._subscribed)
+
+    def _resubscribe(self) -> None:
+        with self._lock:
+            if not self._attentive:
+                return
+            wanted = set().union(*self._attention.values()) & set(STREAMS)
+            more, fewer = wanted - self._subscribed, self._subscribed - wanted
+            self._subscribed = wanted
+        if more:
+            self._otos.subscribe(sorted(more))
+        if fewer:
+            self._otos.unsubscribe(sorted(fewer))
 
     def _state(self) -> dict:
         return self._otos.state()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import abc
 import math
+from collections.abc import Iterable
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -68,6 +69,14 @@ class Robot(abc.ABC):
 
     def attach(self, runtime: Runtime) -> None:  # noqa: B027 - most backends need nothing
         """Called when the robot is used in a runtime: a simulator follows its clock."""
+
+    def attend(self, who: str, streams: Iterable[str]) -> None:  # noqa: B027 - free locally
+        """``who`` (an awake perceptual schema) reads ``streams`` ("sonar", "encoders",
+        "bumpers", "laser"): a network backend receives a stream only while someone attends
+        to it (the paper's attention, section 3.3). Called again, it replaces ``who``'s set."""
+
+    def ignore(self, who: str) -> None:  # noqa: B027 - free locally
+        """``who`` went to sleep: it reads nothing any more."""
 
     def close(self) -> None:  # noqa: B027 - most backends hold nothing
         """Release the connection, if any."""

@@ -8,6 +8,7 @@ from Rust, with no Python call per iteration, for the in-process simulator."""
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 import numpy.typing as npt
@@ -102,7 +103,21 @@ class EchoMemory:
         return np.vstack((scan, remembered))
 
 
-class SonarEncoders(PerceptualSchema):
+class RobotPerception(PerceptualSchema):
+    """A perceptual schema that reads a robot's ``streams``: it attends to them while awake
+    (``Robot.attend``), so a network robot receives them only then."""
+
+    streams: ClassVar[tuple[str, ...]] = ()
+    robot: Robot
+
+    def on_activate(self) -> None:
+        self.robot.attend(self.name, self.streams)
+
+    def on_deactivate(self) -> None:
+        self.robot.ignore(self.name)
+
+
+class SonarEncoders(RobotPerception):
     """The paper's first perceptual schema: collects sonar and encoder data.
 
     Publishes ``sonar`` (ranges, m), ``points`` (the echo points of this scan and the new
@@ -111,6 +126,7 @@ class SonarEncoders(PerceptualSchema):
     """
 
     period = 0.1
+    streams = ("sonar", "encoders")
 
     def __init__(self, robot: Robot, name: str = "sensors") -> None:
         super().__init__(name)
@@ -200,7 +216,7 @@ class NativeObstacleDistance(PerceptualSchema):
         return _core.native_obstacle_distance(self.sensors, self.body_radius)
 
 
-class BumperContact(PerceptualSchema):
+class BumperContact(RobotPerception):
     """Publishes ``contact`` (a bumper pressed, or a wheel stalled for ``stall_time`` s, 0.5),
     ``segments`` (10 booleans: 5 front, then 5 rear), ``front`` (the contact is at the front),
     ``left`` (it is on the robot's left) and ``recent``: a contact within the last ``memory``
@@ -209,6 +225,7 @@ class BumperContact(PerceptualSchema):
     encoders, which lag behind a command while the robot accelerates)."""
 
     period = 0.1
+    streams = ("bumpers", "encoders")  # the network robot estimates a stall from its encoders
 
     def __init__(self, robot: Robot, name: str = "bumpers") -> None:
         super().__init__(name)
@@ -260,10 +277,11 @@ class NativeBumperContact(PerceptualSchema):
         return _core.native_bumper_contact(self.robot.world._core, self.robot.robot.index)
 
 
-class LaserScan(PerceptualSchema):
+class LaserScan(RobotPerception):
     """Publishes ``ranges`` (m, right to left over 180 degrees) when the robot has a laser."""
 
     period = 0.1
+    streams = ("laser",)
 
     def __init__(self, robot: Robot, name: str = "laser") -> None:
         super().__init__(name)

@@ -3,6 +3,7 @@
 //! message to a handler. Sending is serialised by a mutex on the write half.
 use std::io::{self, Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpStream, ToSocketAddrs};
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
@@ -86,10 +87,12 @@ impl<T> Watched<T> {
     }
 }
 
-/// An open connection: its write half and its reader thread.
+/// An open connection: its write half, its reader thread, and the bytes the reader received
+/// (what a client costs on the wire, the measure of attention).
 pub(crate) struct Connection {
     writer: Mutex<TcpStream>,
     reader: Mutex<Option<JoinHandle<()>>>,
+    received: Arc<AtomicU64>,
 }
 
 impl Connection {
@@ -104,13 +107,21 @@ impl Connection {
         stream.set_nodelay(true)?;
         stream.write_all(&encode_name(name))?;
         let read_half = stream.try_clone()?;
+        let received = Arc::new(AtomicU64::new(0));
+        let counter = Arc::clone(&received);
         let reader = thread::Builder::new()
             .name(format!("dsh-net-{name}"))
-            .spawn(move || read_loop(read_half, handler))?;
+            .spawn(move || read_loop(read_half, handler, &counter))?;
         Ok(Connection {
             writer: Mutex::new(stream),
             reader: Mutex::new(Some(reader)),
+            received,
         })
+    }
+
+    /// Bytes received from the server so far.
+    pub(crate) fn bytes_received(&self) -> u64 {
+        self.received.load(Ordering::Relaxed)
     }
 
     pub(crate) fn send(&self, message: &Message) -> io::Result<()> {
@@ -137,14 +148,17 @@ impl Connection {
     }
 }
 
-fn read_loop(mut stream: TcpStream, mut handler: impl Handler) {
+fn read_loop(mut stream: TcpStream, mut handler: impl Handler, received: &AtomicU64) {
     let mut splitter = LineSplitter::new();
     let mut buf = vec![0u8; 64 * 1024];
     let mut raw: Option<(usize, Vec<u8>)> = None;
     'read: loop {
         match stream.read(&mut buf) {
             Ok(0) | Err(_) => break,
-            Ok(n) => splitter.push(&buf[..n]),
+            Ok(n) => {
+                received.fetch_add(n as u64, Ordering::Relaxed);
+                splitter.push(&buf[..n]);
+            }
         }
         loop {
             if let Some((want, body)) = raw.as_mut() {

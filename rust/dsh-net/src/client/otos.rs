@@ -142,6 +142,11 @@ impl OtosClient {
             .send(&Message::SteerSpeed { w_deg_s, acc: 0.0 })
     }
 
+    /// Bytes received from the server so far.
+    pub fn bytes_received(&self) -> u64 {
+        self.connection.bytes_received()
+    }
+
     /// Sends `24`: release the motors.
     pub fn limp(&self) -> io::Result<()> {
         self.connection.send(&Message::Limp)

@@ -80,6 +80,22 @@ impl PyOtosConnection {
         })
     }
 
+    /// Unsubscribes from each of ``streams``: the server stops sending them.
+    fn unsubscribe(&self, streams: Vec<String>) -> PyResult<()> {
+        self.0.with(|c| {
+            for s in &streams {
+                c.unsubscribe(stream_by_name(s)?).map_err(os_err)?;
+            }
+            Ok(())
+        })
+    }
+
+    /// Bytes received from the server since the connection opened.
+    #[getter]
+    fn bytes_received(&self) -> PyResult<u64> {
+        self.0.with(|c| Ok(c.bytes_received()))
+    }
+
     /// Sends ``22 v 0.0`` and ``23 w 0.0`` (mm/s, deg/s counter-clockwise positive).
     fn drive(&self, v_mm_s: f64, w_deg_s: f64) -> PyResult<()> {
         self.0.with(|c| c.drive(v_mm_s, w_deg_s).map_err(os_err))
