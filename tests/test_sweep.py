@@ -38,6 +38,9 @@ def test_a_small_sweep_writes_a_row_per_run_and_its_last_line_counts_them(
             assert float(r["error_m"]) <= 0.5, "judged by the true pose"
     assert any(r["boxes"] for r in rows), "boxes were dropped"
     assert "runs," in printed.err, "a progress bar on stderr"
+    # Not a terminal: whole lines, no redraws, the last one at the end.
+    assert "\r" not in printed.err
+    assert printed.err.strip().splitlines()[-1].startswith("[" + "#" * 30 + "] 3/3 runs")
 
 
 def test_the_same_seed_draws_the_same_runs() -> None:

@@ -87,9 +87,11 @@ def _progress(done: int, total: int, reached: int, started: float) -> None:
     left = (total - done) / rate if rate > 0 else math.inf
     eta = f"{left:4.0f} s left" if math.isfinite(left) else ""
     bar = "#" * filled + "." * (width - filled)
-    print(f"\r[{bar}] {done}/{total} runs, {reached} reached {eta}", end="", file=sys.stderr)
-    if done == total:
-        print(file=sys.stderr)
+    line = f"[{bar}] {done}/{total} runs, {reached} reached {eta}"
+    if sys.stderr.isatty():
+        print(f"\r{line}", end="\n" if done == total else "", file=sys.stderr, flush=True)
+    elif done == total or done * 10 // total != (done - 1) * 10 // total:
+        print(line, file=sys.stderr)  # a log file gets a line every tenth, not a redraw
 
 
 def _row(r: RunResult) -> list[object]:
