@@ -15,18 +15,22 @@ def test_demo_headless_reaches_the_goal_with_a_summary(capsys: pytest.CaptureFix
     out = capsys.readouterr().out
     assert "result: reached" in out and "collisions: 0" in out
     assert "active: navigate > gotopoint >" in out, "progress shows the ACTIVE branch"
-    # The crates the planner does not know: the paper's level at work, and counted.
+    # The crate and the passer-by the planner does not know: the paper's level at work.
     assert "control: followwall" in out and "control: advance" in out
+    assert "control: stop" in out, "the passer-by is suddenly close"
     assert "arbitrations per level: gotopoint:" in out
     assert "control switches: advance:" in out and "followwall:" in out
+    replans = int(out.split("replans: ")[1].split()[0])
+    simulated = float(out.split("simulated time: ")[1].split()[0])
+    assert replans >= 1 and simulated < 55.0, (replans, simulated)
 
 
 def test_demo_result_fields() -> None:
     r = run_demo(goal="Far office", out=None)
     assert r.reached and r.collisions == 0 and r.errors == 0
     assert r.switches.get("followwall", 0) >= 1 and r.arbitrations.get("gotopoint", 0) >= 1
-    quiet = run_demo(goal="Far office", out=None, unmapped=0)
-    assert quiet.reached and quiet.simulated < r.simulated, "the crates cost a detour"
+    quiet = run_demo(goal="Far office", out=None, unmapped=0, passerby=False)
+    assert quiet.reached and quiet.simulated < r.simulated, "the crate costs a detour"
     assert 10.0 < r.path_length < 40.0
     assert r.simulated < 300.0
 

@@ -66,6 +66,17 @@ def test_robot_examples_run_on_the_simulator(
     assert expect in capsys.readouterr().out
 
 
+def test_gotopoint_makes_one_detour_per_obstacle(capsys: pytest.CaptureFixture[str]) -> None:
+    # Down the corridor, a crate and a pillar: advance, followwall round each, advance again;
+    # not a chatter at the 1.0 m boundary (hysteresis, and a rejoin after each detour).
+    assert load("gotopoint").main([]) == 0
+    out = capsys.readouterr().out
+    went = out.split("control went to: ")[1].split()
+    went = [s for s in went if s != "->"]
+    assert went.count("followwall") == 2, went
+    assert went[0] == "advance" and went[-1] == "advance", went
+
+
 def test_patrol_tours_its_goals_as_a_finite_state_machine(
     capsys: pytest.CaptureFixture[str],
 ) -> None:

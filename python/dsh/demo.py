@@ -63,6 +63,8 @@ class DemoResult:
     errors: int
     switches: dict[str, int] = dataclasses.field(default_factory=dict)
     """Times each motor schema took control."""
+    replans: int = 0
+    """Times navigate planned again on the way."""
 
     @property
     def reached(self) -> bool:
@@ -77,6 +79,7 @@ class DemoResult:
                 f"path length: {self.path_length:.2f} m",
                 f"collisions: {self.collisions}",
                 f"arbitrations per level: {per_level}",
+                f"replans: {self.replans}",
                 "control switches: "
                 + (", ".join(f"{k}: {v}" for k, v in sorted(self.switches.items())) or "none"),
                 f"callback errors: {self.errors}",
@@ -198,6 +201,7 @@ def run_demo(
                 arbitrations=dict(arbitrations),
                 errors=len(rt.errors),
                 switches=dict(switches),
+                replans=navigate.replans,
             )
             if again is None or not again(summary):
                 return summary

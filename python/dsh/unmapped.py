@@ -94,8 +94,8 @@ class Crosser(PerceptualSchema):
         watched: sim.Robot,
         crossing: tuple[float, float],
         to: tuple[float, float],
-        trigger: float = 1.6,
-        speed: float = 0.4,
+        trigger: float = 2.0,
+        speed: float = 0.5,
     ) -> None:
         super().__init__("crosser")
         self.robot, self.watched = robot, watched

@@ -45,6 +45,10 @@ LEVEL_AND_INPUTS = (*LEVEL, "obstacle", "bumpers")
 class GoToPoint(MotorSchema):
     """Parameters: ``target`` ([x, y], odometry frame), ``tolerance`` (0.15 m),
     ``follow_distance`` (1.0 m), ``hysteresis`` (0.3 m more while followwall is ACTIVE),
+    ``rejoin_time`` and ``rejoin_distance`` (for 2 s after a detour, only an obstacle within
+    0.25 m starts a new one), ``corridor`` (0.25 m: the half width of the goal's way the
+    obstacle schema looks along, the body's 0.19 m and a little; the motion guard keeps the
+    body off what lies outside it),
     ``stop_distance`` (0.2 m), ``speed`` (0.5 m/s),
     ``settle_time`` (0.5 s stopped before followwall may turn away), ``stuck_time`` (15 s
     without getting 0.3 m closer: stuck).
@@ -61,6 +65,7 @@ class GoToPoint(MotorSchema):
         self._best = math.inf  # closest distance to the target so far ...
         self._best_at = 0.0  # ... and when it was reached
         self._stopped_since: float | None = None
+        self._detour_ended = -math.inf
         self._side = "left"
         self._resting = False
         self.stuck = False
@@ -103,9 +108,15 @@ class GoToPoint(MotorSchema):
             # Hysteresis: a detour lasts until the way is clear by a margin, so that an obstacle
             # at about the boundary makes one switch each way, not a chatter.
             follow += float(p.get("hysteresis", 0.3))
+            self._detour_ended = self.now
         else:
             self._side = self._detour_side()
-        self.wake("obstacle", direction=relative)
+            if self.now - self._detour_ended < float(p.get("rejoin_time", 2.0)):
+                # Just past a detour, turning back to the goal sweeps the corridor's edge over
+                # the corner it went round: only a nearer obstacle starts a new detour (the
+                # guard and stop keep the body off this one meanwhile).
+                follow = min(follow, float(p.get("rejoin_distance", 0.25)))
+        self.wake("obstacle", direction=relative, half_width=float(p.get("corridor", 0.25)))
         # The paper's activation regions, as areas of the stimulus space (evaluated in Rust).
         self.wake("stop", region=below("obstacle", "distance", stop), default=True)
         self.wake("followwall", region=below("obstacle", "distance", follow), side=self._side)

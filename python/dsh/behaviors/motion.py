@@ -130,18 +130,21 @@ def followwall_command(
     points: np.ndarray, left: bool = True, keep: float = 0.5, speed: float = 0.3
 ) -> tuple[float, float]:
     """(v, w) along the closest obstacle among the echo ``points`` (robot frame) on the left
-    (or right) side, keeping it ``keep`` m away there. Echoes on the other side are not
-    followed (in a gap narrower than twice ``keep`` the robot would turn back along the other
-    wall); the guard keeps the body off them."""
+    (or right) side, keeping it ``keep`` m away there: less in a gap narrower than twice
+    ``keep``, whose middle it takes (following the other side there would turn the robot back
+    along it). The guard keeps the body off everything."""
     sign = 1.0 if left else -1.0
     front = 9.0  # the nearest echo within 0.5 rad of the heading, on either side
     if len(points):
+        ranges = np.hypot(points[:, 0], points[:, 1])
         ahead = np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5
-        if ahead.any():
-            front = float(np.hypot(points[ahead, 0], points[ahead, 1]).min())
-        # Follow the chosen side, unless the other side comes too close.
+        front = float(ranges[ahead].min(initial=9.0))
+        # Follow the chosen side, unless the other side comes too close; in a gap narrower
+        # than twice ``keep`` (beside or ahead), keep to its middle.
         own = points[:, 1] * sign > -0.05
-        if own.any() and np.hypot(points[~own, 0], points[~own, 1]).min(initial=9.0) > 0.4:
+        if own.any() and ranges[~own].min(initial=9.0) > 0.4:
+            other = ~own & (points[:, 0] > -0.1)
+            keep = min(keep, (ranges[own].min() + ranges[other].min(initial=9.0)) / 2)
             points = points[own]
     if len(points) == 0:
         # Nothing around: curve gently towards the side the wall was on to find it.

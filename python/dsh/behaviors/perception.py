@@ -65,10 +65,12 @@ def side_clearances(
 class EchoMemory:
     """A short memory of sonar echoes in the odometry frame, as the Rust collector keeps
     (``dsh-schemas``' ``echoes.rs``, which says why): single-ray sonars miss what lies between
-    their rays, but the rays swept over it a moment ago."""
+    their rays, but the rays swept over it a moment ago; and a disc's latest reading placed at
+    the current pose is off by as much as the robot moved since the disc fired."""
 
     def __init__(self) -> None:
         self._last: np.ndarray | None = None
+        self._heard: np.ndarray = np.zeros(0)  # when each disc last read something new
         self._echoes: list[tuple[float, float, float]] = []  # (time, x, y), oldest first
 
     def update(
@@ -80,27 +82,26 @@ class EchoMemory:
         memory: float,
         max_range: float = 4.9,
     ) -> np.ndarray:
-        """This scan's echo points and the new echoes of the last ``memory`` s, in the robot
-        frame at ``pose`` (a reading that differs from its disc's previous one is new)."""
+        """The remembered echoes younger than ``memory`` s (oldest first), then this scan's
+        echo points of the discs with nothing new within ``memory``, in the robot frame at
+        ``pose`` (a reading that differs from its disc's previous one is new)."""
         x, y, theta = pose
         c, s = math.cos(theta), math.sin(theta)
         self._echoes = [e for e in self._echoes if now - e[0] <= memory]
-        scan = sonar_points(ranges, mounts, max_range)
-        old = np.array([(e[1], e[2]) for e in self._echoes]).reshape(-1, 2) - (x, y)
-        remembered = np.column_stack(
-            (c * old[:, 0] + s * old[:, 1], -s * old[:, 0] + c * old[:, 1])
-        )
+        if len(self._heard) != len(ranges):
+            self._heard = np.full(len(ranges), -math.inf)
+        same = self._last is not None and len(self._last) == len(ranges)
+        new = ~(ranges == self._last) if same else np.ones(len(ranges), dtype=bool)
+        self._heard[new] = now
         if memory > 0.0:
-            new = (
-                np.ones(len(ranges), dtype=bool)
-                if self._last is None or len(self._last) != len(ranges)
-                else ranges != self._last
-            )
-            echo = np.isfinite(ranges) & (ranges < max_range)
-            for px, py in sonar_points(np.where(new & echo, ranges, np.inf), mounts, max_range):
+            for px, py in sonar_points(np.where(new, ranges, np.inf), mounts, max_range):
                 self._echoes.append((now, x + c * px - s * py, y + s * px + c * py))
         self._last = np.array(ranges, dtype=np.float64)
-        return np.vstack((scan, remembered))
+        d = np.array([(e[1], e[2]) for e in self._echoes]).reshape(-1, 2) - (x, y)
+        remembered = np.column_stack((c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]))
+        quiet = (now - self._heard > memory) if memory > 0.0 else np.ones(len(ranges), dtype=bool)
+        scan = sonar_points(np.where(quiet, ranges, np.inf), mounts, max_range)
+        return np.vstack((remembered, scan))
 
 
 class RobotPerception(PerceptualSchema):
