@@ -80,11 +80,20 @@ mod tests {
         let out = m.update(0.0, [0.0, 0.0, 0.0], &[1.0], &[Some([1.0, 0.0])], 1.0);
         assert_eq!(out, vec![[1.0, 0.0]]);
         // Turned left by 90 degrees, no echo now: the remembered one is on the right.
-        let out = m.update(0.5, [0.0, 0.0, std::f64::consts::FRAC_PI_2], &[5.0], &[None], 1.0);
+        let out = m.update(
+            0.5,
+            [0.0, 0.0, std::f64::consts::FRAC_PI_2],
+            &[5.0],
+            &[None],
+            1.0,
+        );
         assert_eq!(out.len(), 1);
         assert!(out[0][0].abs() < 1e-12 && (out[0][1] + 1.0).abs() < 1e-12);
         // Older than the memory: gone.
-        assert!(m.update(1.2, [0.0, 0.0, 0.0], &[5.0], &[None], 1.0).is_empty());
+        assert!(
+            m.update(1.2, [0.0, 0.0, 0.0], &[5.0], &[None], 1.0)
+                .is_empty()
+        );
     }
 
     #[test]
