@@ -50,14 +50,19 @@ CREEP = 0.05
 def _met(
     points: np.ndarray, x: np.ndarray, y: np.ndarray, phi: np.ndarray, body: tuple
 ) -> np.ndarray:
-    """For each future pose (x, y, phi) of the robot (current frame), whether an echo not in
-    the body now is inside it there."""
+    """For each future pose (x, y, phi) of the robot (current frame), whether an echo comes
+    inside the body there, or deeper inside than it is now (a map cell or a remembered echo
+    may already lie within the body's margin: moving away from it stays allowed)."""
     half_length, half_width = body
+
+    def depth(px: np.ndarray, py: np.ndarray) -> np.ndarray:
+        return np.minimum(half_length - np.abs(px), half_width - np.abs(py))  # > 0: inside
+
     c, s = np.cos(phi)[:, None], np.sin(phi)[:, None]
     dx, dy = points[None, :, 0] - x[:, None], points[None, :, 1] - y[:, None]
-    inside = (np.abs(c * dx + s * dy) < half_length) & (np.abs(-s * dx + c * dy) < half_width)
-    now = (np.abs(points[:, 0]) < half_length) & (np.abs(points[:, 1]) < half_width)
-    return (inside & ~now[None, :]).any(axis=1)
+    there = depth(c * dx + s * dy, -s * dx + c * dy)
+    now = depth(points[:, 0], points[:, 1])[None, :]
+    return ((there > 0) & (there > now + 0.005)).any(axis=1)
 
 
 def free_arc(

@@ -114,6 +114,9 @@ class GridPlanner:
         xy = self.origin + self.resolution * np.column_stack((cols + c0, rows + r0))
         return xy[np.hypot(xy[:, 0] - x, xy[:, 1] - y) <= radius]
 
+    def _nearest_free(self, cell: tuple[int, int]) -> tuple[int, int] | None:
+        return _nearest(self.blocked, cell, int(math.ceil(1.0 / self.resolution)))
+
     def free(self, x: float, y: float) -> bool:
         cell = self._cell(x, y)
         return self._inside(cell) and not self.blocked[cell]
@@ -126,15 +129,35 @@ class GridPlanner:
         if not (self._inside(s) and self._inside(g)) or self.blocked[g]:
             return None
         blocked = self.blocked.copy()
-        # The robot may start inside the inflated band next to a wall: let it out.
-        blocked[max(0, s[0] - 2) : s[0] + 3, max(0, s[1] - 2) : s[1] + 3] = False
-        cells = _astar(blocked, s, g)
+        # The robot may start inside the inflated band next to a wall: the route leaves it
+        # first, straight out to the nearest free cell, rather than grazing the wall.
+        out = s if not blocked[s] else self._nearest_free(s)
+        if out is None:
+            return None
+        cells = _astar(blocked, out, g)
         if cells is None:
             return None
         waypoints = [self._xy(c) for c in _prune(blocked, cells)[1:]]
+        if out != s:
+            waypoints.insert(0, self._xy(out))
         goal_xy = (float(goal[0]), float(goal[1]))
         # The last waypoint is the goal itself (also when start and goal share a cell).
         return [*waypoints[:-1], goal_xy]
+
+
+def _nearest(
+    blocked: npt.NDArray[np.bool_], cell: tuple[int, int], reach: int
+) -> tuple[int, int] | None:
+    """The free cell nearest to ``cell`` within ``reach`` cells, or None."""
+    r, c = cell
+    rows, cols = blocked.shape
+    r0, c0 = max(0, r - reach), max(0, c - reach)
+    free_r, free_c = np.nonzero(~blocked[r0 : r + reach + 1, c0 : c + reach + 1])
+    if len(free_r) == 0:
+        return None
+    d = (free_r + r0 - r) ** 2 + (free_c + c0 - c) ** 2
+    k = int(np.argmin(d))
+    return int(free_r[k] + r0), int(free_c[k] + c0)
 
 
 def _sample_segments(seg: npt.NDArray[np.float64], step: float) -> npt.NDArray[np.float64]:
