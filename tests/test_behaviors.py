@@ -292,10 +292,10 @@ def test_the_guard_stops_the_body_short_of_an_echo_on_its_arc() -> None:
     # Beside the robot, not on its arc: nothing to slow for; straight into it from 0.3 m: stop.
     assert guarded(0.5, 0.0, np.array([[0.0, 0.5], [1.0, 0.6]])) == (0.5, 0.0)
     assert guarded(0.5, 0.0, np.array([[0.3, 0.0]]))[0] == 0.0
-    # Turning left on the spot, the front right corner would meet an echo: creep back first;
-    # the rear left one: creep forward; the echo on the side the corner leaves: just turn.
-    assert guarded(0.0, 1.0, np.array([[0.26, -0.19]])) == (-0.05, 1.0)
-    assert guarded(0.0, 1.0, np.array([[-0.26, 0.19]])) == (0.05, 1.0)
+    # Turning left on the spot, the front right corner would meet an echo: creep back, not
+    # turning yet; the rear left one: creep forward; on the side the corner leaves: just turn.
+    assert guarded(0.0, 1.0, np.array([[0.26, -0.19]])) == (-0.05, 0.0)
+    assert guarded(0.0, 1.0, np.array([[-0.26, 0.19]])) == (0.05, 0.0)
     assert guarded(0.0, 1.0, np.array([[0.26, 0.19]])) == (0.0, 1.0)
 
 

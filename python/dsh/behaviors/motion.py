@@ -88,7 +88,8 @@ def guarded(
     v: float, w: float, points: np.ndarray, body: tuple = BODY, decel: float = DECEL
 ) -> tuple[float, float]:
     """(v, w) made safe: ``v`` capped so that the robot can stop within the free part of its
-    arc; turning on the spot where a corner would meet an echo, creeping away from it first."""
+    arc; where turning on the spot would swing a corner into an echo, it creeps away from the
+    echo first, without turning."""
     if len(points) == 0:
         return v, w
     if abs(v) < CREEP and w != 0.0:
@@ -98,7 +99,7 @@ def guarded(
             front = ahead & (points[:, 0] > 0)
             nearest_front = points[front, 0].min() if front.any() else math.inf
             nearest_rear = -points[ahead & (points[:, 0] < 0), 0].max(initial=-math.inf)
-            return (CREEP if nearest_rear < nearest_front else -CREEP), w
+            return (CREEP if nearest_rear < nearest_front else -CREEP), 0.0
         return v, w
     free = free_arc(points, v, w, body)
     if math.isinf(free):
@@ -163,6 +164,10 @@ def followwall_command(
     along = wrap(bearing - math.pi / 2) if left else wrap(bearing + math.pi / 2)
     correction = clamp(0.8 * gap, 0.6) * sign
     w = clamp(1.5 * wrap(along + correction), 1.0)
+    if front < 0.33:
+        # Nose to it (a few cm from the bumper): ease back while turning, so that a corner
+        # the sonar cannot see does not catch the body as it swings round.
+        return -0.05, w
     v = speed * min(1.0, max(0.0, (front - 0.3) / 0.5)) * max(0.0, math.cos(along))
     return v, w
 
