@@ -88,18 +88,25 @@ def guarded(
     v: float, w: float, points: np.ndarray, body: tuple = BODY, decel: float = DECEL
 ) -> tuple[float, float]:
     """(v, w) made safe: ``v`` capped so that the robot can stop within the free part of its
-    arc; where turning on the spot would swing a corner into an echo, it creeps away from the
-    echo first, without turning."""
+    arc; where turning on the spot would swing a corner into an echo, it first creeps, without
+    turning, to the nearest place from where the turn is clear."""
     if len(points) == 0:
         return v, w
     if abs(v) < CREEP and w != 0.0:
         turn = np.linspace(0.0, 0.5 * w, 6)[1:]  # the next half second of turning
-        if _met(points, np.zeros_like(turn), np.zeros_like(turn), turn, body).any():
-            ahead = np.abs(points[:, 1]) < body[1] + 0.1
-            front = ahead & (points[:, 0] > 0)
-            nearest_front = points[front, 0].min() if front.any() else math.inf
-            nearest_rear = -points[ahead & (points[:, 0] < 0), 0].max(initial=-math.inf)
-            return (CREEP if nearest_rear < nearest_front else -CREEP), 0.0
+        zeros = np.zeros_like(turn)
+        if not _met(points, zeros, zeros, turn, body).any():
+            return v, w
+        # Creep to the nearest place, back or forward, from where the turn is clear (and that
+        # the body reaches without meeting anything); none within 30 cm: turn as asked.
+        for shift in (0.05, 0.1, 0.15, 0.2, 0.3):
+            for way in (-1.0, 1.0):
+                path = np.linspace(0.0, way * shift, 4)[1:]
+                if _met(points, path, np.zeros(3), np.zeros(3), body).any():
+                    continue
+                moved = points - np.array([way * shift, 0.0])
+                if not _met(moved, zeros, zeros, turn, body).any():
+                    return way * CREEP, 0.0
         return v, w
     free = free_arc(points, v, w, body)
     if math.isinf(free):
