@@ -171,10 +171,6 @@ def followwall_command(
     along = wrap(bearing - math.pi / 2) if left else wrap(bearing + math.pi / 2)
     correction = clamp(0.8 * gap, 0.6) * sign
     w = clamp(1.5 * wrap(along + correction), 1.0)
-    if front < 0.33:
-        # Nose to it (a few cm from the bumper): ease back while turning, so that a corner
-        # the sonar cannot see does not catch the body as it swings round.
-        return -0.05, w
     v = speed * min(1.0, max(0.0, (front - 0.3) / 0.5)) * max(0.0, math.cos(along))
     return v, w
 

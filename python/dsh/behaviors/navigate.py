@@ -7,7 +7,8 @@ on the plan's grid: when gotopoint reports ``stuck`` or escalates its level's co
 the robot has backed off after a touch, and when a detour took it more than ``off_route``
 from the route (the rest of the old route may lie behind a wall from there). When what it
 marked closes the way, it forgets the marks once (what moved may be gone). After
-``max_replans`` it gives up: the goal is ``unreachable``.
+``max_replans`` replans for being stuck or touching something (leaving the route is upkeep,
+not a failure) it gives up: the goal is ``unreachable``.
 """
 
 from __future__ import annotations
@@ -43,6 +44,9 @@ class Navigate(MotorSchema):
         self._replanned_at = -math.inf
         self._touched: tuple[float, float] | None = None
         self._planned_from = (0.0, 0.0)
+        self._failure = False  # a replan asked for because gotopoint failed (not upkeep)
+        self._failed_replans = 0  # replans for being stuck or after a touch
+        self._forgot = False  # the marks were forgotten once for this goal
         self.replans = 0
         self.result = "running"
 
@@ -58,6 +62,7 @@ class Navigate(MotorSchema):
         here = (pose.value[0], pose.value[1])
         if goal != self._goal:
             self._goal, self.route, self.replans, self.result = goal, None, 0, "running"
+            self._failed_replans, self._forgot = 0, False
         if self.result != "running":
             return
         self._watch_gotopoint(pose.value, float(p.get("stuck_time", 15.0)))
@@ -67,12 +72,16 @@ class Navigate(MotorSchema):
             self._note_obstacles(pose.value)
             self.route = None
             self.replans += 1
+            self._failed_replans += 1 if self._failure else 0
+            self._failure = False
         if self.route is None:
-            if self.replans > int(p.get("max_replans", 8)):
+            if self._failed_replans > int(p.get("max_replans", 8)):
                 return self._finish("unreachable")
             self.route = self.planner.plan(here, goal)
-            if self.route is None and self.replans:
-                # What it marked closes the way; marks of things that move may be stale.
+            if self.route is None and self.replans and not self._forgot:
+                # What it marked closes the way; marks of things that move may be stale. Once
+                # per goal: a way that is really closed stays closed.
+                self._forgot = True
                 self.planner.forget_obstacles()
                 self.route = self.planner.plan(here, goal)
             self._index, self._planned_from = 0, here
@@ -87,7 +96,9 @@ class Navigate(MotorSchema):
         leg_start = self.route[self._index - 1] if self._index else self._planned_from
         off = _off_segment(here, leg_start, waypoint)
         if off > float(p.get("off_route", 1.0)) and self.now - self._replanned_at > 5.0:
-            self._replan = True  # from the next iteration: plan from where the detour led
+            # From the next iteration: plan from where the detour led. Route upkeep, not a
+            # failure: it does not count towards max_replans (being stuck does).
+            self._replan = True
         tolerance = float(p.get("tolerance", 0.15)) if final else reach
         done = self.stimulus("gotopoint", "done")
         if final and _dist(here, goal) < tolerance + 0.05 and done is not None and done.value:
@@ -107,7 +118,7 @@ class Navigate(MotorSchema):
         the robot has backed off after a touch (remembering where the touch was)."""
         stuck = self.stimulus("gotopoint", "stuck")
         if stuck is not None and stuck.value and self.now - self._replanned_at > stuck_time:
-            self._replan = True
+            self._replan = self._failure = True
         if "bumpers" not in self.runtime:
             return
         self.wake("bumpers")
@@ -122,7 +133,7 @@ class Navigate(MotorSchema):
             # The reflex is over: plan round what was touched.
             self.planner.add_obstacles([self._touched])
             self._touched = None
-            self._replan = True
+            self._replan = self._failure = True
 
     def _finish(self, result: str) -> None:
         self.result = result
@@ -143,7 +154,7 @@ class Navigate(MotorSchema):
     def arbitrate(self, conflict: Conflict) -> str | None:
         if conflict.escalated_from == "gotopoint":
             # gotopoint's level is stuck: stop there, and plan again around what is in view.
-            self._replan = True
+            self._replan = self._failure = True
             return "stop"
         return None
 
