@@ -62,7 +62,7 @@ def _met(
     dx, dy = points[None, :, 0] - x[:, None], points[None, :, 1] - y[:, None]
     there = depth(c * dx + s * dy, -s * dx + c * dy)
     now = depth(points[:, 0], points[:, 1])[None, :]
-    return ((there > 0) & (there > now + 0.005)).any(axis=1)
+    return np.asarray(((there > 0) & (there > now + 0.005)).any(axis=1))
 
 
 def free_arc(
