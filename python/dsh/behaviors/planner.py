@@ -44,8 +44,12 @@ class GridPlanner:
         size = np.ceil((everything.max(axis=0) + margin - self.origin) / resolution).astype(int) + 1
         self.shape = (int(size[1]), int(size[0]))  # rows = y, cols = x
         self.walls = np.zeros(self.shape, dtype=bool)
-        self._mark(_sample_segments(seg, resolution / 2))
-        self._mark(pts)
+        # The map's geometry as points 5 cm apart, sorted by x (``walls_near`` reads them
+        # exactly, where the grid would be off by up to half a cell), and what was added.
+        outline = np.vstack((_sample_segments(seg, resolution / 2), pts))
+        self._points = outline[np.argsort(outline[:, 0], kind="stable")]
+        self._added = np.zeros((0, 2))
+        self._mark(self._points)
         self._map_walls = self.walls.copy()
         self._inflate()
 
@@ -96,23 +100,22 @@ class GridPlanner:
     def add_obstacles(self, points: Iterable[tuple[float, float]]) -> None:
         """Obstacles met on the way (map frame); later plans go round them."""
         pts = np.asarray(list(points), dtype=np.float64).reshape(-1, 2)
+        self._added = np.vstack((self._added, pts))
         self._mark(pts)
         self._inflate()
 
     def forget_obstacles(self) -> None:
         """Back to the map's own walls: what was added may have moved away (a person, a robot)."""
         self.walls = self._map_walls.copy()
+        self._added = np.zeros((0, 2))
         self._inflate()
 
     def walls_near(self, x: float, y: float, radius: float) -> npt.NDArray[np.float64]:
-        """The centres (map frame, an (M, 2) array) of the wall cells within ``radius`` m of
-        (``x``, ``y``): the map's walls and boxes, and the obstacles added since."""
-        k = int(math.ceil(radius / self.resolution))
-        r, c = self._cell(x, y)
-        r0, c0 = max(0, r - k), max(0, c - k)
-        rows, cols = np.nonzero(self.walls[r0 : r + k + 1, c0 : c + k + 1])
-        xy = self.origin + self.resolution * np.column_stack((cols + c0, rows + r0))
-        return xy[np.hypot(xy[:, 0] - x, xy[:, 1] - y) <= radius]
+        """The points (map frame, an (M, 2) array, 5 cm apart along walls) of the map's walls
+        and boxes, and of the obstacles added since, within ``radius`` m of (``x``, ``y``)."""
+        lo, hi = np.searchsorted(self._points[:, 0], (x - radius, x + radius))
+        near = np.vstack((self._points[lo:hi], self._added))
+        return near[np.hypot(near[:, 0] - x, near[:, 1] - y) <= radius]
 
     def _nearest_free(self, cell: tuple[int, int]) -> tuple[int, int] | None:
         return _nearest(self.blocked, cell, int(math.ceil(1.0 / self.resolution)))

@@ -18,7 +18,7 @@ from dsh.schema import PerceptualSchema
 
 
 class KnownWalls(PerceptualSchema):
-    """Publishes ``points``: the planner's wall cells within ``radius`` (1.2 m) of the robot,
+    """Publishes ``points``: the planner's wall points within ``radius`` (1.2 m) of the robot,
     in the robot frame (an (M, 2) array). Reads the collector's ``pose``, and holds it."""
 
     period = 0.1
