@@ -266,6 +266,15 @@ def test_the_planner_routes_to_a_goal_in_the_start_cell_and_round_walls() -> Non
     route = planner.plan((3.0, 6.0), (18.5, 6.0))
     assert route is not None and route[-1] == (18.5, 6.0)
     assert all(planner.free(x, y) for x, y in route[:-1])
+    # Down the corridor the way is clear; from the corridor into the office behind its wall
+    # it is not (navigate replans then rather than cut the corner).
+    assert planner.clear_line((3.0, 6.0), (9.0, 6.0))
+    assert not planner.clear_line((3.0, 6.0), (3.0, 9.0))
+    # Starting inside a wall's band, a route leaves it first.
+    hugging = (3.0, 5.2)
+    assert not planner.free(*hugging)
+    first = planner.plan(hugging, (9.0, 6.0))[0]  # type: ignore[index]
+    assert planner.free(*first) and math.dist(first, hugging) < 0.5
 
 
 def test_marks_that_close_the_way_can_be_forgotten() -> None:

@@ -76,7 +76,7 @@ def _enclosed(world: sim.World, x: float, y: float) -> bool:
 
 
 def draw_pair(
-    world: sim.World, planner: GridPlanner, rng: random.Random, tries: int = 2000
+    world: sim.World, planner: GridPlanner, rng: random.Random, tries: int = 50000
 ) -> tuple[tuple[float, float], tuple[float, float], list[tuple[float, float]]]:
     """A start, a goal and the planned route between them, drawn with ``rng``."""
     spots = GridPlanner.from_world(world, clearance=SPOT_CLEARANCE)

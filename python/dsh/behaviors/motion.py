@@ -85,11 +85,17 @@ def free_arc(
 
 
 def guarded(
-    v: float, w: float, points: np.ndarray, body: tuple = BODY, decel: float = DECEL
+    v: float,
+    w: float,
+    points: np.ndarray,
+    body: tuple = BODY,
+    decel: float = DECEL,
+    prefer: float = -1.0,
 ) -> tuple[float, float]:
     """(v, w) made safe: ``v`` capped so that the robot can stop within the free part of its
     arc; where turning on the spot would swing a corner into an echo, it first creeps, without
-    turning, to the nearest place from where the turn is clear."""
+    turning, to the nearest place from where the turn is clear (trying the ``prefer`` way
+    first: -1 back, 1 forward)."""
     if len(points) == 0:
         return v, w
     if abs(v) < CREEP and w != 0.0:
@@ -99,8 +105,8 @@ def guarded(
             return v, w
         # Creep to the nearest place, back or forward, from where the turn is clear (and that
         # the body reaches without meeting anything); none within 30 cm: turn as asked.
-        for shift in (0.05, 0.1, 0.15, 0.2, 0.3):
-            for way in (-1.0, 1.0):
+        for shift in (0.01, 0.02, 0.03, 0.05, 0.1, 0.15, 0.2, 0.3):
+            for way in (prefer, -prefer):
                 path = np.linspace(0.0, way * shift, 4)[1:]
                 if _met(points, path, np.zeros(3), np.zeros(3), body).any():
                     continue
@@ -112,6 +118,20 @@ def guarded(
     if math.isinf(free):
         return v, w
     return min(v, math.sqrt(2.0 * decel * max(0.0, free - 0.05))), w
+
+
+class Guard:
+    """``guarded`` for one schema: it keeps creeping the way it crept last, so that two places
+    from where the turn is clear, one each way, do not make it rock back and forth."""
+
+    def __init__(self) -> None:
+        self.prefer = -1.0
+
+    def __call__(self, v: float, w: float, points: np.ndarray) -> tuple[float, float]:
+        v_out, w_out = guarded(v, w, points, prefer=self.prefer)
+        if w_out == 0.0 and w != 0.0 and v_out != 0.0:
+            self.prefer = math.copysign(1.0, v_out)  # creeping
+        return v_out, w_out
 
 
 def guard_points(schema: Schema, sensors: str, known: str = "walls") -> np.ndarray:
@@ -194,6 +214,7 @@ class Advance(MotorSchema):
     ) -> None:
         super().__init__(name)
         self.robot, self.sensors, self.obstacle = robot, sensors, obstacle
+        self.guard = Guard()
 
     def iteration(self) -> None:
         pose = self.stimulus(self.sensors, "pose")
@@ -209,7 +230,7 @@ class Advance(MotorSchema):
             float(p.get("speed", 0.5)),
             float(p.get("clear", 1.5)),
         )
-        self.robot.set_velocity(*guarded(v, w, guard_points(self, self.sensors)))
+        self.robot.set_velocity(*self.guard(v, w, guard_points(self, self.sensors)))
 
 
 class FollowWall(MotorSchema):
@@ -225,6 +246,7 @@ class FollowWall(MotorSchema):
     def __init__(self, robot: Robot, name: str = "followwall", sensors: str = "sensors") -> None:
         super().__init__(name)
         self.robot, self.sensors = robot, sensors
+        self.guard = Guard()
 
     def iteration(self) -> None:
         got = self.stimulus(self.sensors, "points")
@@ -236,7 +258,7 @@ class FollowWall(MotorSchema):
             keep=float(p.get("distance", 0.5)),
             speed=float(p.get("speed", 0.3)),
         )
-        self.robot.set_velocity(*guarded(v, w, guard_points(self, self.sensors)))
+        self.robot.set_velocity(*self.guard(v, w, guard_points(self, self.sensors)))
 
 
 class BackOff(MotorSchema):

@@ -5,7 +5,8 @@ the next waypoint to gotopoint (the paper asks deliberative schemas for an actio
 each iteration). It plans again, having put the obstacles in view (and the point of a touch)
 on the plan's grid: when gotopoint reports ``stuck`` or escalates its level's conflict, once
 the robot has backed off after a touch, and when a detour took it more than ``off_route``
-from the route (the rest of the old route may lie behind a wall from there). When what it
+from the route or where a wall stands in the way to its waypoint (the rest of the old route
+may lie behind a wall from there). When what it
 marked closes the way, it forgets the marks once (what moved may be gone). After
 ``max_replans`` replans for being stuck or touching something (leaving the route is upkeep,
 not a failure) it gives up: the goal is ``unreachable``.
@@ -95,9 +96,11 @@ class Navigate(MotorSchema):
         waypoint = self.route[self._index]
         leg_start = self.route[self._index - 1] if self._index else self._planned_from
         off = _off_segment(here, leg_start, waypoint)
-        if off > float(p.get("off_route", 1.0)) and self.now - self._replanned_at > 5.0:
-            # From the next iteration: plan from where the detour led. Route upkeep, not a
-            # failure: it does not count towards max_replans (being stuck does).
+        astray = off > float(p.get("off_route", 1.0)) or not self.planner.clear_line(here, waypoint)
+        if astray and self.now - self._replanned_at > 5.0:
+            # From the next iteration: plan from where a detour led (off the route, or where a
+            # wall stands between the robot and its waypoint). Route upkeep, not a failure: it
+            # does not count towards max_replans (being stuck does).
             self._replan = True
         tolerance = float(p.get("tolerance", 0.15)) if final else reach
         done = self.stimulus("gotopoint", "done")

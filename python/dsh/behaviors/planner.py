@@ -117,6 +117,16 @@ class GridPlanner:
         near = np.vstack((self._points[lo:hi], self._added))
         return near[np.hypot(near[:, 0] - x, near[:, 1] - y) <= radius]
 
+    def clear_line(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
+        """Whether the straight way from ``a`` to ``b`` keeps the clearance from every wall
+        (the cells next to ``a`` aside: the robot may stand in a wall's band)."""
+        s, g = self._cell(*a), self._cell(*b)
+        if not (self._inside(s) and self._inside(g)):
+            return False
+        blocked = self.blocked.copy()
+        blocked[max(0, s[0] - 1) : s[0] + 2, max(0, s[1] - 1) : s[1] + 2] = False
+        return _visible(blocked, s, g)
+
     def _nearest_free(self, cell: tuple[int, int]) -> tuple[int, int] | None:
         return _nearest(self.blocked, cell, int(math.ceil(1.0 / self.resolution)))
 
