@@ -1,9 +1,10 @@
 """The main job: a robot at home in the built-in office drives to a goal with ``navigate``.
 
 ``navigate`` plans a route on the map and hands waypoints to the paper's ``gotopoint``, whose
-level (stop, followwall, advance, backoff) makes the local detours. In the built-in office
-two crates stand on the route that the planner's map does not know, so the run shows the
-paper's mechanism: advance, followwall round the crate, advance again, arbitrations. The run
+level (stop, followwall, advance, backoff) makes the local detours. In the built-in office a
+crate stands on the route that the planner's map does not know and a second robot crosses it,
+so the run shows the paper's mechanism: advance, followwall round the crate, advance again,
+stop when the passer-by is suddenly close, arbitrations. The run
 prints its progress (the ACTIVE branch and each switch of control) and ends with a summary;
 ``run_demo`` returns it for tests and other front ends (the viewer).
 """
@@ -139,14 +140,16 @@ def run_demo(
     target = parse_goal(robot.world, goal)
     planner = GridPlanner.from_world(robot.world)
     count = (1 if map is None else 0) if unmapped is None else unmapped
+    if passerby is None:
+        passerby = map is None
     start = robot.true_pose()
-    route = planner.plan((start.x, start.y), target) if count else None
-    if route:
+    # The planner knows neither the crates nor the passer-by: one route serves to place both.
+    route = planner.plan((start.x, start.y), target) if count or passerby else None
+    if route and count:
         drop_boxes(robot.world, planner, (start.x, start.y), target, route, count, Random(seed))
     crosser = None
-    if map is None if passerby is None else passerby:
-        route = planner.plan((start.x, start.y), target)
-        placed = place_crosser(robot.world, planner, (start.x, start.y), route) if route else None
+    if route and passerby:
+        placed = place_crosser(robot.world, planner, (start.x, start.y), route)
         if placed is not None:
             crosser = Crosser(placed[0], robot.robot, placed[1], placed[2])
     with dsh.Runtime(clock=clock, seed=seed) as rt:  # type: ignore[arg-type]

@@ -187,3 +187,20 @@ def open_robot(
 def wrap(angle: float) -> float:
     """An angle in (-pi, pi]."""
     return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def to_robot_frame(points: npt.ArrayLike, pose: tuple[float, float, float]) -> np.ndarray:
+    """Points (an (M, 2) array, odometry or map frame) in the frame of a robot at ``pose``."""
+    x, y, theta = pose
+    c, s = math.cos(theta), math.sin(theta)
+    d = np.asarray(points, dtype=np.float64).reshape(-1, 2) - (x, y)
+    return np.column_stack((c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]))
+
+
+def from_robot_frame(points: npt.ArrayLike, pose: tuple[float, float, float]) -> np.ndarray:
+    """Points (an (M, 2) array) in the frame of a robot at ``pose``, back in the frame of the
+    pose (odometry or map)."""
+    x, y, theta = pose
+    c, s = math.cos(theta), math.sin(theta)
+    p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return np.column_stack((x + c * p[:, 0] - s * p[:, 1], y + s * p[:, 0] + c * p[:, 1]))

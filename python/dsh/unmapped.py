@@ -11,6 +11,7 @@ import random
 
 from dsh import sim
 from dsh.behaviors import GridPlanner
+from dsh.robot import wrap
 from dsh.schema import PerceptualSchema
 
 #: The side of a box dropped onto a route (m).
@@ -24,6 +25,21 @@ PASSAGE_MARGIN = 0.15
 def route_length(start: tuple[float, float], route: list[tuple[float, float]]) -> float:
     points = [start, *route]
     return sum(math.dist(a, b) for a, b in zip(points, points[1:], strict=False))
+
+
+def point_along(
+    start: tuple[float, float], route: list[tuple[float, float]], s: float
+) -> tuple[tuple[float, float], tuple[float, float], tuple[float, float]] | None:
+    """The point ``s`` m along the route from ``start``, with the ends of its leg; None past
+    the route's end."""
+    points = [start, *route]
+    for a, b in zip(points, points[1:], strict=False):
+        length = math.dist(a, b)
+        if s <= length:
+            f = s / length if length > 0 else 0.0
+            return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])), a, b
+        s -= length
+    return None
 
 
 def _box_points(cx: float, cy: float, side: float) -> list[tuple[float, float]]:
@@ -47,24 +63,16 @@ def drop_boxes(
     """Drops ``count`` boxes onto the route, away from the start and goal, each leaving a way
     round it (a plan that knows the boxes, grown by ``PASSAGE_MARGIN``, still reaches the goal).
     Returns their centres."""
-    points = [start, *route]
-    legs = list(zip(points, points[1:], strict=False))
     total = route_length(start, route)
     knows = copy.deepcopy(planner)
     placed: list[tuple[float, float]] = []
     for _ in range(50 * max(1, count)):
         if len(placed) == count or total < 2 * 1.5:
             break
-        s = rng.uniform(1.5, total - 1.5)
-        for a, b in legs:
-            length = math.dist(a, b)
-            if s <= length:
-                f = s / length if length > 0 else 0.0
-                centre = (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]))
-                break
-            s -= length
-        else:
+        along = point_along(start, route, rng.uniform(1.5, total - 1.5))
+        if along is None:
             continue
+        centre = along[0]
         if math.dist(centre, start) < 1.2 or math.dist(centre, goal) < 1.2:
             continue
         if any(math.dist(centre, c) < 1.5 for c in placed):
@@ -116,7 +124,7 @@ class Crosser(PerceptualSchema):
         front = self.robot.sonar()[3:5].min()
         v = self.speed if front > 0.3 else 0.0
         heading = math.atan2(self.to[1] - y, self.to[0] - x)
-        error = math.atan2(math.sin(heading - theta), math.cos(heading - theta))
+        error = wrap(heading - theta)
         self.robot.set_velocity(v * max(0.0, math.cos(error)), 1.5 * error)
 
 
@@ -131,26 +139,23 @@ def place_crosser(
     """A robot parked ``offset`` m beside the route, about ``at`` of its length from the
     start, facing across it; with the crossing point and where it parks on the other side.
     None when no place near there has room across the route."""
-    points = [start, *route]
     total = route_length(start, route)
     for f in (at, at + 0.1, at - 0.1, at + 0.2, at + 0.3):
-        s = f * total
-        for a, b in zip(points, points[1:], strict=False):
-            length = math.dist(a, b)
-            if s > length:
-                s -= length
-                continue
-            t = s / length if length else 0.0
-            c = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]))
-            nx, ny = -(b[1] - a[1]) / length, (b[0] - a[0]) / length
-            one = (c[0] + offset * nx, c[1] + offset * ny)
-            other = (c[0] - offset * nx, c[1] - offset * ny)
-            across = [
-                (one[0] + (other[0] - one[0]) * k / 20, one[1] + (other[1] - one[1]) * k / 20)
-                for k in range(21)
-            ]
-            if all(planner.free(*p) for p in across):
-                facing = math.atan2(other[1] - one[1], other[0] - one[0])
-                return world.add_robot("p2dx", (one[0], one[1], facing)), c, other
-            break
+        along = point_along(start, route, f * total)
+        if along is None:
+            continue
+        c, a, b = along
+        length = math.dist(a, b)
+        if length == 0:
+            continue
+        nx, ny = -(b[1] - a[1]) / length, (b[0] - a[0]) / length
+        one = (c[0] + offset * nx, c[1] + offset * ny)
+        other = (c[0] - offset * nx, c[1] - offset * ny)
+        across = [
+            (one[0] + (other[0] - one[0]) * k / 20, one[1] + (other[1] - one[1]) * k / 20)
+            for k in range(21)
+        ]
+        if all(planner.free(*p) for p in across):
+            facing = math.atan2(other[1] - one[1], other[0] - one[0])
+            return world.add_robot("p2dx", (one[0], one[1], facing)), c, other
     return None

@@ -51,7 +51,7 @@ def _met(
     points: np.ndarray, x: np.ndarray, y: np.ndarray, phi: np.ndarray, body: tuple
 ) -> np.ndarray:
     """For each future pose (x, y, phi) of the robot (current frame), whether an echo comes
-    inside the body there, or deeper inside than it is now (a map cell or a remembered echo
+    inside the body there, or deeper inside than it is now (a wall point or a remembered echo
     may already lie within the body's margin: moving away from it stays allowed)."""
     half_length, half_width = body
 
@@ -134,19 +134,18 @@ class Guard:
         return v_out, w_out
 
 
-def guard_points(schema: Schema, sensors: str, known: str = "walls") -> np.ndarray:
-    """The echoes the guard counts: the collector ``sensors``'s points, and the ``known``
+def seen(schema: Schema, source: str) -> np.ndarray:
+    """The ``points`` stimulus of ``source`` (an (M, 2) array), empty when it has none."""
+    got = schema.stimulus(source, "points")
+    return np.zeros((0, 2)) if got is None else np.asarray(got.value, np.float64).reshape(-1, 2)
+
+
+def guard_points(schema: Schema, sensed: np.ndarray, known: str = "walls") -> np.ndarray:
+    """The echoes the guard counts: ``sensed`` (the collector's points) and the ``known``
     schema's while someone keeps it awake."""
-    parts = []
-    for source in (sensors, known):
-        if source == known and (
-            source not in schema.runtime or schema.state_of(source) is State.SLEPT
-        ):
-            continue
-        got = schema.stimulus(source, "points")
-        if got is not None and len(got.value):
-            parts.append(np.asarray(got.value, dtype=np.float64))
-    return np.vstack(parts) if parts else np.zeros((0, 2))
+    if known not in schema.runtime or schema.state_of(known) is State.SLEPT:
+        return sensed
+    return np.vstack((sensed, seen(schema, known)))
 
 
 def advance_command(
@@ -168,8 +167,8 @@ def followwall_command(
     along it). The guard keeps the body off everything."""
     sign = 1.0 if left else -1.0
     front = 9.0  # the nearest echo within 0.5 rad of the heading, on either side
+    ranges = np.hypot(points[:, 0], points[:, 1])
     if len(points):
-        ranges = np.hypot(points[:, 0], points[:, 1])
         ahead = np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5
         front = float(ranges[ahead].min(initial=9.0))
         # Follow the chosen side, unless the other side comes too close; in a gap narrower
@@ -178,11 +177,10 @@ def followwall_command(
         if own.any() and ranges[~own].min(initial=9.0) > 0.4:
             other = ~own & (points[:, 0] > -0.1)
             keep = min(keep, (ranges[own].min() + ranges[other].min(initial=9.0)) / 2)
-            points = points[own]
+            points, ranges = points[own], ranges[own]
     if len(points) == 0:
         # Nothing around: curve gently towards the side the wall was on to find it.
         return speed, 0.3 if left else -0.3
-    ranges = np.hypot(points[:, 0], points[:, 1])
     i = int(np.argmin(ranges))
     bearing = math.atan2(points[i, 1], points[i, 0])
     gap = float(ranges[i]) - keep
@@ -230,7 +228,8 @@ class Advance(MotorSchema):
             float(p.get("speed", 0.5)),
             float(p.get("clear", 1.5)),
         )
-        self.robot.set_velocity(*self.guard(v, w, guard_points(self, self.sensors)))
+        echoes = guard_points(self, seen(self, self.sensors))
+        self.robot.set_velocity(*self.guard(v, w, echoes))
 
 
 class FollowWall(MotorSchema):
@@ -249,16 +248,15 @@ class FollowWall(MotorSchema):
         self.guard = Guard()
 
     def iteration(self) -> None:
-        got = self.stimulus(self.sensors, "points")
         p = self.params
-        points = np.zeros((0, 2)) if got is None else got.value
+        points = seen(self, self.sensors)
         v, w = followwall_command(
             points,
             left=p.get("side", "left") == "left",
             keep=float(p.get("distance", 0.5)),
             speed=float(p.get("speed", 0.3)),
         )
-        self.robot.set_velocity(*self.guard(v, w, guard_points(self, self.sensors)))
+        self.robot.set_velocity(*self.guard(v, w, guard_points(self, points)))
 
 
 class BackOff(MotorSchema):

@@ -6,8 +6,8 @@ each iteration). It plans again, having put the obstacles in view (and the point
 on the plan's grid: when gotopoint reports ``stuck`` or escalates its level's conflict, once
 the robot has backed off after a touch, and when a detour took it more than ``off_route``
 from the route or where a wall stands in the way to its waypoint (the rest of the old route
-may lie behind a wall from there). When what it
-marked closes the way, it forgets the marks once (what moved may be gone). After
+may lie behind a wall from there). When what it marked closes the way, it forgets the marks
+once (what moved may be gone). After
 ``max_replans`` replans for being stuck or touching something (leaving the route is upkeep,
 not a failure) it gives up: the goal is ``unreachable``.
 """
@@ -16,11 +16,13 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from dsh.behaviors.gotopoint import gotopoint_schemas
 from dsh.behaviors.planner import GridPlanner
 from dsh.behaviors.walls import KnownWalls
 from dsh.conflict import Conflict
-from dsh.robot import Robot
+from dsh.robot import Robot, from_robot_frame
 from dsh.schema import MotorSchema, Schema
 
 
@@ -149,10 +151,10 @@ class Navigate(MotorSchema):
         got = self.stimulus("sensors", "points")
         if got is None:
             return
+        points = np.asarray(got.value, dtype=np.float64).reshape(-1, 2)
+        near = points[np.hypot(points[:, 0], points[:, 1]) < 2.0]
         x, y, theta = pose
-        c, s = math.cos(theta), math.sin(theta)
-        near = [(px, py) for px, py in got.value if math.hypot(px, py) < 2.0]
-        self.planner.add_obstacles((x + c * px - s * py, y + s * px + c * py) for px, py in near)
+        self.planner.add_obstacles(from_robot_frame(near, (x, y, theta)))
 
     def arbitrate(self, conflict: Conflict) -> str | None:
         if conflict.escalated_from == "gotopoint":

@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
-from dsh.robot import Robot, SimRobot
+from dsh.robot import Robot, SimRobot, from_robot_frame, to_robot_frame
 from dsh.schema import PerceptualSchema
 
 
@@ -85,8 +85,6 @@ class EchoMemory:
         """The remembered echoes younger than ``memory`` s (oldest first), then this scan's
         echo points of the discs with nothing new within ``memory``, in the robot frame at
         ``pose`` (a reading that differs from its disc's previous one is new)."""
-        x, y, theta = pose
-        c, s = math.cos(theta), math.sin(theta)
         self._echoes = [e for e in self._echoes if now - e[0] <= memory]
         if len(self._heard) != len(ranges):
             self._heard = np.full(len(ranges), -math.inf)
@@ -94,11 +92,10 @@ class EchoMemory:
         new = ~(ranges == self._last) if same else np.ones(len(ranges), dtype=bool)
         self._heard[new] = now
         if memory > 0.0:
-            for px, py in sonar_points(np.where(new, ranges, np.inf), mounts, max_range):
-                self._echoes.append((now, x + c * px - s * py, y + s * px + c * py))
+            heard = sonar_points(np.where(new, ranges, np.inf), mounts, max_range)
+            self._echoes.extend((now, wx, wy) for wx, wy in from_robot_frame(heard, pose))
         self._last = np.array(ranges, dtype=np.float64)
-        d = np.array([(e[1], e[2]) for e in self._echoes]).reshape(-1, 2) - (x, y)
-        remembered = np.column_stack((c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]))
+        remembered = to_robot_frame([(e[1], e[2]) for e in self._echoes], pose)
         quiet = (now - self._heard > memory) if memory > 0.0 else np.ones(len(ranges), dtype=bool)
         scan = sonar_points(np.where(quiet, ranges, np.inf), mounts, max_range)
         return np.vstack((remembered, scan))

@@ -123,9 +123,9 @@ class GridPlanner:
         s, g = self._cell(*a), self._cell(*b)
         if not (self._inside(s) and self._inside(g)):
             return False
-        blocked = self.blocked.copy()
-        blocked[max(0, s[0] - 1) : s[0] + 2, max(0, s[1] - 1) : s[1] + 2] = False
-        return _visible(blocked, s, g)
+        rs, cs = _line_cells(s, g)
+        away = np.maximum(np.abs(rs - s[0]), np.abs(cs - s[1])) > 1
+        return not self.blocked[rs[away], cs[away]].any()
 
     def _nearest_free(self, cell: tuple[int, int]) -> tuple[int, int] | None:
         return _nearest(self.blocked, cell, int(math.ceil(1.0 / self.resolution)))
@@ -236,10 +236,18 @@ def _astar(
     return None
 
 
-def _visible(blocked: npt.NDArray[np.bool_], a: tuple[int, int], b: tuple[int, int]) -> bool:
+def _line_cells(
+    a: tuple[int, int], b: tuple[int, int]
+) -> tuple[npt.NDArray[np.int_], npt.NDArray[np.int_]]:
+    """The (rows, columns) of the cells on the straight line from ``a`` to ``b``."""
     n = max(abs(b[0] - a[0]), abs(b[1] - a[1])) * 2 + 1
     rs = np.round(np.linspace(a[0], b[0], n)).astype(int)
     cs = np.round(np.linspace(a[1], b[1], n)).astype(int)
+    return rs, cs
+
+
+def _visible(blocked: npt.NDArray[np.bool_], a: tuple[int, int], b: tuple[int, int]) -> bool:
+    rs, cs = _line_cells(a, b)
     return not blocked[rs, cs].any()
 
 

@@ -9,11 +9,8 @@ here, as ``SimRobot``'s and an origin-placed ``NetworkRobot``'s odometry are.
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
 from dsh.behaviors.planner import GridPlanner
+from dsh.robot import to_robot_frame
 from dsh.schema import PerceptualSchema
 
 
@@ -34,8 +31,4 @@ class KnownWalls(PerceptualSchema):
             return
         x, y, theta = pose.value
         near = self.planner.walls_near(x, y, float(self.params.get("radius", 1.2)))
-        c, s = math.cos(theta), math.sin(theta)
-        d = near - np.array([x, y])
-        self.publish(
-            points=np.column_stack((c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]))
-        )
+        self.publish(points=to_robot_frame(near, (x, y, theta)))
