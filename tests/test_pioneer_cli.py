@@ -155,6 +155,41 @@ def test_sim_serves_each_robot_over_p2os(sim) -> None:
     assert proc.poll() is None, "dsh sim exited"
 
 
+def true_pose(client: P2osClient) -> tuple[int, int, int]:
+    """SIM_STAT 1 (237) and the SIMSTAT (0x62) answer, read as ARIA's ArSimUtil reads it."""
+    client.send(237, 1)
+    for _ in range(100):
+        kind, payload = client.recv()
+        if kind == 0x62:
+            _flags, _sim, _real, _last, x, y, _z, th = struct.unpack_from("<xxIHHHiiii", payload)
+            return x, y, th
+    raise AssertionError("no SIMSTAT among 100 packets")
+
+
+def test_sim_places_each_robot_on_a_free_spot_and_reports_its_true_pose(sim) -> None:
+    _, addresses = sim
+    poses = []
+    for address in addresses:
+        client = P2osClient(*address)
+        try:
+            for k in (0, 1):
+                client.send(k)
+                assert client.recv() == (k, b"")
+            client.send(2)
+            assert client.recv()[0] == 0x02
+            client.send(1, 1)  # OPEN 1
+            poses.append(true_pose(client))
+            client.send(2, 1)  # CLOSE 1
+        finally:
+            client.close()
+    (x0, y0, th0), (x1, y1, th1) = poses
+    # The built-in office's RobotHome is (1500, 6000, 0); its north wall is at y = 7000.
+    assert (x0, y0, th0) == (1500, 6000, 0)
+    assert th1 == th0
+    assert ((x1 - x0) ** 2 + (y1 - y0) ** 2) ** 0.5 >= 400, poses
+    assert y1 < 7000 - 250, f"robot 1 in the north wall: {poses}"
+
+
 def test_sim_stops_on_ctrl_c(sim) -> None:
     proc, _ = sim
     proc.send_signal(signal.SIGINT)

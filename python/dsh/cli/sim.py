@@ -1,8 +1,10 @@
 """``dsh sim``: run the simulator in real time and serve each robot over the Pioneer protocol.
 
 Robot n listens on TCP ``--port`` + n (8101 by default, as MobileSim) on ``--bind``
-(127.0.0.1 unless told otherwise). ARIA, RosAria and Player's p2os driver connect to it as they
-connect to MobileSim; the addresses are printed once the port is listening.
+(127.0.0.1 unless told otherwise). Robot 0 starts at the map's RobotHome, the others on the
+nearest free spots around it. ARIA, RosAria and Player's p2os driver connect to it as they
+connect to MobileSim (ARIA's ArSimUtil reads the true pose with SIM_STAT); the addresses are
+printed once the port is listening.
 """
 
 from __future__ import annotations
@@ -22,7 +24,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--map", type=Path, help="ARIA .map file (default: the built-in office)")
-    p.add_argument("--robots", type=int, default=1, help="number of robots (default 1)")
+    p.add_argument(
+        "--robots",
+        type=int,
+        default=1,
+        help="number of robots (default 1), on free spots around the map's RobotHome",
+    )
     p.add_argument(
         "--port", type=int, default=8101, help="TCP port of robot 0 (default 8101; 0: free ports)"
     )

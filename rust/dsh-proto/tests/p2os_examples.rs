@@ -1,7 +1,8 @@
-//! The byte-exact examples of pioneer-protocol.md, sections 2, 3, 6 and 8.
+//! The byte-exact examples of pioneer-protocol.md, sections 2, 3, 6 and 8, and the simulator
+//! commands and SIMSTAT packet as MobileSim's `EmulatePioneer.cc` and ARIA's `ArSimUtil.h` use them.
 use dsh_proto::p2os::{
-    Command, ConfigPac, Decoder, LrfVia, Packet, Phase, ServerPacket, Sip, SipTail, SyncReply,
-    checksum, cmd,
+    Command, ConfigPac, Decoder, GPS_NONE, LrfVia, Packet, Phase, ServerPacket, SimStat, Sip,
+    SipTail, SyncReply, checksum, cmd,
 };
 
 fn hex(s: &str) -> Vec<u8> {
@@ -94,14 +95,11 @@ fn sim_message_string_argument() {
         Ok(dsh_proto::p2os::Arg::Str(b"hi".to_vec()))
     );
     let command = Command::from_packet(&p, Phase::Connected).expect("decodes");
-    assert_eq!(
-        command,
-        Command::Unknown {
-            command: 238,
-            payload: hex("2B 02 68 69")
-        }
-    );
+    assert_eq!(command, Command::SimMessage(b"hi".to_vec()));
     assert_eq!(command.to_bytes(), bytes);
+    // An integer where the string belongs is refused, not taken for an empty message.
+    let p = Packet::new(cmd::SIM_MESSAGE, vec![0x3B, 1, 0]);
+    assert!(Command::from_packet(&p, Phase::Connected).is_err());
 }
 
 #[test]
@@ -235,4 +233,84 @@ fn configpac_cut_short_reads_zero_for_missing_fields() {
     assert_eq!(config.pwm_max, 400);
     assert_eq!(config.name, "Mobi");
     assert_eq!(config.watchdog_ms, 0);
+}
+
+#[test]
+fn sim_stat_requests_as_aria_sends_them() {
+    // ArSimUtil: comInt(SIM_STAT, 2) on connect, comInt(SIM_STAT, 0) when destroyed.
+    let on = Command::SimStat(Some(2));
+    assert_eq!(on.to_bytes()[3..7], [cmd::SIM_STAT, 0x3B, 2, 0]);
+    assert_eq!(
+        Command::from_packet(&decode_one(&on.to_bytes()), Phase::Connected),
+        Ok(on)
+    );
+    // ArCommands.h documents SIM_STAT without an argument.
+    let bare = Packet::new(cmd::SIM_STAT, Vec::new());
+    assert_eq!(
+        Command::from_packet(&bare, Phase::Connected),
+        Ok(Command::SimStat(None))
+    );
+    // SIM_CTRL: the operation as an int, then its data (here SIM_CTRL_LOAD_MAP's length + name).
+    let p = Packet::new(cmd::SIM_CTRL, hex("3B 01 00 05 00 61 2E 6D 61 70"));
+    let ctrl = Command::from_packet(&p, Phase::Connected).expect("decodes");
+    assert_eq!(
+        ctrl,
+        Command::SimCtrl {
+            op: 1,
+            data: hex("05 00 61 2E 6D 61 70")
+        }
+    );
+    assert_eq!(ctrl.to_packet(), p);
+    assert_eq!(
+        Command::from_packet(
+            &Packet::new(cmd::SIM_EXIT, hex("3B 00 00")),
+            Phase::Connected
+        ),
+        Ok(Command::SimExit(Some(0)))
+    );
+}
+
+/// Reads a SIMSTAT payload field by field in the order and widths of ARIA's
+/// `ArSimUtil::handleRobotPacket`: two bytes, flags uint4, three uint2, then x, y, z, th int4.
+fn read_like_arsimutil(payload: &[u8]) -> (u32, [u16; 3], [i32; 4]) {
+    let u16_at = |i: usize| u16::from_le_bytes([payload[i], payload[i + 1]]);
+    let i32_at = |i: usize| i32::from_le_bytes(payload[i..i + 4].try_into().expect("4 bytes"));
+    let flags = u32::from_le_bytes(payload[2..6].try_into().expect("4 bytes"));
+    let intervals = [u16_at(6), u16_at(8), u16_at(10)];
+    let pose = [i32_at(12), i32_at(16), i32_at(20), i32_at(24)];
+    (flags, intervals, pose)
+}
+
+#[test]
+fn simstat_layout_matches_mobilesim_and_arsimutil() {
+    let stat = SimStat::pose_only(1000, -500, 90, 10);
+    let packet = stat.to_packet();
+    assert_eq!(packet.kind, 0x62);
+    // 2 string bytes + flags + 3 intervals + 4 pose + 4 GPS + 3 odometry-error fields.
+    assert_eq!(packet.payload.len(), 2 + 4 + 6 + 16 + 16 + 12);
+    let p = &packet.payload;
+    assert_eq!(p[..2], [0, 0]);
+    assert_eq!(
+        read_like_arsimutil(p),
+        (0, [10, 10, 10], [1000, -500, 0, 90])
+    );
+    // No georeference: latitude, longitude, altitude 0 and DOP -1, as MobileSim writes them.
+    assert_eq!(
+        p[28..44],
+        hex("00 00 00 00 00 00 00 00 00 00 00 00 FF FF FF FF")
+    );
+    assert_eq!(stat.gps_dop, GPS_NONE);
+    let bytes = packet.to_bytes();
+    assert_eq!(bytes[2], 59, "count = type + 56 + checksum");
+    assert_eq!(
+        ServerPacket::from_packet(&decode_one(&bytes)),
+        Ok(ServerPacket::SimStat(stat))
+    );
+    // A packet cut after the pose still decodes, with "no GPS" for the rest.
+    let cut = Packet::new(0x62, p[..28].to_vec());
+    assert_eq!(
+        ServerPacket::from_packet(&cut),
+        Ok(ServerPacket::SimStat(stat))
+    );
+    assert!(ServerPacket::from_packet(&Packet::new(0x62, p[..20].to_vec())).is_err());
 }

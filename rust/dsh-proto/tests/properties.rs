@@ -3,7 +3,7 @@
 use dsh_proto::jde::{self, ImageHeader, ImageKind, LineSplitter, Message, Stream};
 use dsh_proto::p2os::{
     Arg, Command, ConfigPac, Decoder, LaserFormat, LaserPacket, LaserReading, LrfVia, Packet,
-    Phase, ServerPacket, Sip, SipTail, SyncReply,
+    Phase, ServerPacket, SimStat, Sip, SipTail, SyncReply,
 };
 
 /// SplitMix64: tiny, seedable, good enough to drive tests.
@@ -109,7 +109,7 @@ fn random_command(rng: &mut Rng) -> (Command, Phase) {
         },
     };
     let opt = |rng: &mut Rng| if rng.chance(2) { None } else { Some(int(rng)) };
-    let c = match rng.below(33) {
+    let c = match rng.below(37) {
         0 => return (Command::Sync0, Phase::Sync),
         1 => return (Command::Sync1, Phase::Sync),
         2 => return (Command::Sync2, Phase::Sync),
@@ -158,9 +158,16 @@ fn random_command(rng: &mut Rng) -> (Command, Phase) {
             centideg: int(rng),
             via: via(rng),
         },
+        29 => Command::SimCtrl {
+            op: int(rng),
+            data: (0..rng.below(40)).map(|_| rng.byte()).collect(),
+        },
+        30 => Command::SimStat(opt(rng)),
+        31 => Command::SimMessage((0..rng.below(190)).map(|_| rng.byte()).collect()),
+        32 => Command::SimExit(opt(rng)),
         _ => {
             // Numbers no typed variant uses.
-            let unused = [3u8, 15, 17, 19, 30, 31, 44, 62, 92, 200, 238];
+            let unused = [3u8, 15, 17, 19, 30, 31, 44, 62, 92, 200, 226, 250];
             let command = unused[rng.below(unused.len() as u64) as usize];
             let payload = (0..rng.below(40)).map(|_| rng.byte()).collect();
             Command::Unknown { command, payload }
@@ -169,8 +176,24 @@ fn random_command(rng: &mut Rng) -> (Command, Phase) {
     (c, Phase::Connected)
 }
 
+fn random_simstat(rng: &mut Rng) -> SimStat {
+    let mut int4 = || rng.next() as i32;
+    let mut s = SimStat::pose_only(int4(), int4(), int4(), 0);
+    s.z_mm = int4();
+    s.latitude = int4();
+    s.longitude = int4();
+    s.altitude_cm = int4();
+    s.gps_dop = int4();
+    s.odometry_error = [int4(), int4(), int4()];
+    s.flags = rng.next() as u32;
+    s.sim_interval_ms = rng.next() as u16;
+    s.real_interval_ms = rng.next() as u16;
+    s.last_interval_ms = rng.next() as u16;
+    s
+}
+
 fn random_server_packet(rng: &mut Rng) -> ServerPacket {
-    match rng.below(6) {
+    match rng.below(7) {
         0 => ServerPacket::SyncEcho(rng.below(2) as u8),
         1 => ServerPacket::SyncReply(SyncReply {
             name: rng.ascii(30),
@@ -248,8 +271,9 @@ fn random_server_packet(rng: &mut Rng) -> ServerPacket {
                 readings,
             })
         }
+        5 => ServerPacket::SimStat(random_simstat(rng)),
         _ => {
-            let kinds = [0x30u8, 0x62, 0x90, 0xF0];
+            let kinds = [0x30u8, 0x63, 0x90, 0xF0];
             let kind = kinds[rng.below(kinds.len() as u64) as usize];
             ServerPacket::Other(Packet::new(
                 kind,

@@ -40,7 +40,8 @@ impl PyPioneerPort {
 #[pymethods]
 impl PyPioneerPort {
     /// Builds the world (the map file, or the built-in office) with ``robots`` robots of
-    /// ``model`` ("p2dx", "p3dx", "p3at") and starts serving it. ``port=0`` picks free ports;
+    /// ``model`` ("p2dx", "p3dx", "p3at"), robot 0 at the map's home and the others on the
+    /// nearest free spots around it, and starts serving it. ``port=0`` picks free ports;
     /// ``watchdog`` (seconds, or None) stops a robot whose client falls silent.
     #[new]
     #[pyo3(signature = (*, map=None, robots=1, port=8101, bind="127.0.0.1", model="p2dx", seed=0, watchdog=Some(2.0), verbose=false))]

@@ -5,7 +5,7 @@ use std::net::{IpAddr, Ipv4Addr};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use dsh_sim::{MapError, Pose, RobotModel, SimError, World, WorldConfig, load_map};
+use dsh_sim::{MapError, RobotModel, SimError, World, WorldConfig, load_map};
 
 /// Settings of the Pioneer port.
 #[derive(Debug, Clone, PartialEq)]
@@ -69,12 +69,11 @@ impl Default for SimSetup {
     }
 }
 
-/// Spacing of extra robots, to the left of the home pose (m).
-const ROBOT_SPACING: f64 = 1.0;
-
 impl SimSetup {
-    /// The world: the map, and the robots at its home, robot n placed n metres to the left of
-    /// the home pose (a map has one home; the caller may teleport them afterwards).
+    /// The world: the map, and the robots at its home. Robot 0 stands on the home pose when it
+    /// is free; every further robot on the nearest free spot around it, with the same heading
+    /// (dsh-sim's `World::add_robot_at_home`, the search the Python API's `add_robot` uses), so
+    /// no robot starts inside a wall or another robot. The caller may teleport them afterwards.
     pub fn build_world(&self) -> Result<World, ServeError> {
         let model = RobotModel::by_name(&self.model)
             .ok_or_else(|| ServeError::UnknownModel(self.model.clone()))?;
@@ -89,17 +88,9 @@ impl SimSetup {
             Some(path) => World::new(load_map(path).map_err(ServeError::Map)?, config),
             None => World::office(config),
         };
-        let home = world.map().robot_home();
-        let left = (home.theta + std::f64::consts::FRAC_PI_2).sin_cos();
-        for n in 0..self.robots {
-            let offset = n as f64 * ROBOT_SPACING;
-            let pose = Pose::new(
-                home.x + offset * left.1,
-                home.y + offset * left.0,
-                home.theta,
-            );
+        for _ in 0..self.robots {
             world
-                .add_robot(model.clone(), pose)
+                .add_robot_at_home(model.clone())
                 .map_err(ServeError::Sim)?;
         }
         Ok(world)

@@ -1,17 +1,19 @@
 //! One client session as a state machine, free of I/O: packets and clock ticks in, reply packets
 //! out, the robot commanded through the shared world. Follows pioneer-protocol.md section 4
-//! (SYNC handshake, OPEN, SIP stream, CLOSE) and section 7 (command semantics).
+//! (SYNC handshake, OPEN, SIP stream, CLOSE) and section 7 (command semantics); the simulator
+//! commands (SIM_*, the in-band laser, SIMSTAT) are in `sim_commands`, the HEAD/DHEAD turn law
+//! in `crate::heading`.
 use std::time::{Duration, Instant};
 
-use dsh_proto::p2os::{
-    Command, ConfigPac, LaserFormat, LaserPacket, LaserReading, LrfVia, Packet, Phase,
-    ServerPacket, SyncReply,
-};
+use dsh_proto::p2os::{Command, ConfigPac, Packet, Phase, ServerPacket, SyncReply};
 use dsh_sim::{MotionLimits, Pose, RobotId, RotCommand, SonarCursor, TransCommand, World};
 
 use crate::config::PortConfig;
+use crate::heading::Turn;
 use crate::stats::Counters;
 use crate::units::{LaserRequest, SipFlags, build_sip, vel2_to_si};
+
+mod sim_commands;
 
 /// Whether the connection goes on after a packet.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,11 +37,22 @@ pub(crate) struct Session {
     sonar: bool,
     laser: LaserRequest,
     last_scan_pose: Option<Pose>,
+    /// SIM_STAT 2: a SIMSTAT before every SIP.
+    simstat_every_sip: bool,
     cursor: SonarCursor,
     next_sip: Instant,
     last_packet: Instant,
+    /// The HEAD/DHEAD turn under way.
+    turn: Turn,
     /// Set-points saved when the watchdog stopped the robot, restored by the next packet.
-    held: Option<(TransCommand, RotCommand)>,
+    held: Option<Held>,
+}
+
+/// What the watchdog took away from the robot.
+struct Held {
+    trans: TransCommand,
+    rot: RotCommand,
+    turn: Turn,
 }
 
 /// How long a client may take to finish the SYNC handshake (MobileSim gives up after 10 s).
@@ -66,9 +79,11 @@ impl Session {
             sonar: true,
             laser: LaserRequest::default(),
             last_scan_pose: None,
+            simstat_every_sip: false,
             cursor: SonarCursor::default(),
             next_sip: now,
             last_packet: now,
+            turn: Turn::idle(now),
             held: None,
         }
     }
@@ -78,16 +93,21 @@ impl Session {
         self.phase == Phase::Sync && now.duration_since(self.started) > HANDSHAKE_TIMEOUT
     }
 
-    /// When [`Session::on_tick`] next has work: a SIP or the watchdog.
+    /// When [`Session::on_tick`] next has work: a heading update, a SIP or the watchdog.
     pub(crate) fn next_deadline(&self) -> Option<Instant> {
+        let steer = self.turn.deadline();
         if !self.open {
-            return None;
+            return steer;
         }
         let watchdog = match (self.watchdog, &self.held) {
             (Some(limit), None) => Some(self.last_packet + limit),
             _ => None,
         };
-        Some(watchdog.map_or(self.next_sip, |w| w.min(self.next_sip)))
+        let soonest = [watchdog, steer]
+            .into_iter()
+            .flatten()
+            .fold(self.next_sip, Instant::min);
+        Some(soonest)
     }
 
     /// Handles one checked packet; replies go to `out`.
@@ -101,8 +121,8 @@ impl Session {
     ) -> Flow {
         self.last_packet = now;
         // Any packet, even one with a useless argument, is traffic: it ends a watchdog stop.
-        if let Some((trans, rot)) = self.held.take() {
-            self.restore(world, trans, rot);
+        if let Some(held) = self.held.take() {
+            self.restore(world, held, now);
         }
         let command = match Command::from_packet(packet, self.phase) {
             Ok(command) => command,
@@ -182,6 +202,7 @@ impl Session {
             }
             Command::Close(_) => {
                 robot.stop();
+                self.turn.cancel();
                 self.motors = false;
                 self.open = false;
                 return Flow::Close;
@@ -190,6 +211,7 @@ impl Session {
                 self.motors = on;
                 if !on {
                     robot.stop();
+                    self.turn.cancel();
                 }
             }
             Command::SetV(v) => update_limits(robot, |l, m| {
@@ -210,15 +232,21 @@ impl Session {
             }),
             Command::SetO => robot.reset_odometry(),
             Command::Vel(v) if drive => robot.set_trans_velocity(mm(v)).unwrap_or(()),
+            // A new rotation set-point replaces a heading goal (ARCOS: one set-point per axis).
             Command::RVel(w) | Command::Rotate(w) if drive => {
+                self.turn.cancel();
                 robot.set_rot_velocity(rad(w)).unwrap_or(())
             }
             Command::Vel2 { left, right } if drive => {
                 let (v, w) = vel2_to_si(left, right, diff_conv);
+                self.turn.cancel();
                 robot.set_velocity(v, w).unwrap_or(());
             }
-            Command::Head(deg) if drive => robot.set_heading(rad(deg)).unwrap_or(()),
-            Command::DHead(deg) if drive => robot.turn_by(rad(deg)).unwrap_or(()),
+            Command::Head(deg) if drive => self.turn.start(robot, rad(deg), now),
+            Command::DHead(deg) if drive => {
+                let target = robot.odometry().theta + rad(deg);
+                self.turn.start(robot, target, now);
+            }
             Command::Move(d) if drive => robot.move_by(mm(d)).unwrap_or(()),
             Command::Vel(_)
             | Command::RVel(_)
@@ -228,55 +256,42 @@ impl Session {
             | Command::DHead(_)
             | Command::Move(_) => {}
             // dsh-sim has no emergency deceleration: ESTOP slows down like STOP.
-            Command::Stop | Command::EStop => robot.stop(),
+            Command::Stop | Command::EStop => {
+                self.turn.cancel();
+                robot.stop();
+            }
             Command::Sonar(on) => self.sonar = on != 0,
             Command::Config(_) => out.push(self.config_packet(world)),
-            Command::SimSetPose { x_mm, y_mm, th_deg } => {
-                let pose = Pose::new(
-                    f64::from(x_mm) / 1000.0,
-                    f64::from(y_mm) / 1000.0,
-                    rad(th_deg),
-                );
-                world.teleport(self.robot, pose).unwrap_or(());
-            }
-            Command::SimReset => world.reset_robot(self.robot).unwrap_or(()),
-            Command::LrfEnable { mode, via } => {
-                self.laser.mode = mode;
-                self.laser_via(via);
-            }
-            Command::LrfFovStart { deg, .. } => self.laser.start_deg = f64::from(deg),
-            Command::LrfFovEnd { deg, .. } => self.laser.end_deg = f64::from(deg),
-            Command::LrfRes { centideg, .. } => {
-                self.laser.increment_deg = f64::from(centideg) / 100.0
-            }
+            sim @ (Command::SimSetPose { .. }
+            | Command::SimReset
+            | Command::LrfEnable { .. }
+            | Command::LrfFovStart { .. }
+            | Command::LrfFovEnd { .. }
+            | Command::LrfRes { .. }
+            | Command::SimCtrl { .. }
+            | Command::SimStat(_)
+            | Command::SimMessage(_)
+            | Command::SimExit(_)) => self.on_sim_command(sim, world, stats, out),
             Command::Unknown { .. } => Counters::bump(&stats.unknown_commands),
         }
         Flow::Continue
     }
 
-    /// Only laser 0 exists; a request for another index is ignored.
-    fn laser_via(&mut self, via: LrfVia) {
-        if let LrfVia::Sim { index: Some(i) } = via
-            && i != 0
-        {
-            self.laser.mode = 0;
-        }
-    }
-
-    fn restore(&self, world: &mut World, trans: TransCommand, rot: RotCommand) {
+    fn restore(&mut self, world: &mut World, held: Held, now: Instant) {
         let Ok(robot) = world.robot_mut(self.robot) else {
             return;
         };
-        match trans {
+        match held.trans {
             TransCommand::Velocity(v) => robot.set_trans_velocity(v),
             TransCommand::Distance(d) => robot.move_by(d),
         }
         .unwrap_or(());
-        match rot {
+        match held.rot {
             RotCommand::Velocity(w) => robot.set_rot_velocity(w),
             RotCommand::Heading(h) => robot.set_heading(h),
         }
         .unwrap_or(());
+        self.turn.resume(held.turn, now);
     }
 
     /// The CONFIGpac: MobileSim's values with this robot's model, name and current limits.
@@ -304,7 +319,8 @@ impl Session {
         config.to_packet()
     }
 
-    /// Time-driven work: the watchdog, then the SIP (and the laser scan right after it).
+    /// Time-driven work: the heading law, the watchdog, then the SIP (with the SIMSTAT before it
+    /// and the laser scan after it, when asked for).
     pub(crate) fn on_tick(
         &mut self,
         world: &mut World,
@@ -312,6 +328,11 @@ impl Session {
         stats: &Counters,
         out: &mut Vec<Packet>,
     ) {
+        if self.turn.deadline().is_some()
+            && let Ok(robot) = world.robot_mut(self.robot)
+        {
+            self.turn.update(robot, now);
+        }
         if !self.open {
             return;
         }
@@ -320,7 +341,12 @@ impl Session {
             && now.duration_since(self.last_packet) > limit
             && let Ok(robot) = world.robot_mut(self.robot)
         {
-            self.held = Some(robot.commands());
+            let (trans, rot) = robot.commands();
+            self.held = Some(Held {
+                trans,
+                rot,
+                turn: self.turn.suspend(now),
+            });
             robot.stop();
             Counters::bump(&stats.watchdog_stops);
         }
@@ -331,6 +357,12 @@ impl Session {
         self.next_sip += self.sip_cycle;
         if self.next_sip <= now {
             self.next_sip = now + self.sip_cycle;
+        }
+        if self.simstat_every_sip
+            && let Some(simstat) = self.simstat(world)
+        {
+            out.push(simstat);
+            Counters::bump(&stats.simstats_sent);
         }
         let Ok(robot) = world.robot(self.robot) else {
             return;
@@ -346,55 +378,12 @@ impl Session {
         Counters::add(&stats.laser_packets_sent, sent);
     }
 
-    fn laser_packets(&mut self, world: &World, out: &mut Vec<Packet>) -> u64 {
-        if !matches!(self.laser.mode, 1 | 2) {
-            return 0;
-        }
-        let (config, first, count) = self.laser.plan();
-        let Ok(robot) = world.robot(self.robot) else {
-            return 0;
-        };
-        let Ok(scan) = world.laser_scan(self.robot, &config) else {
-            return 0;
-        };
-        let pose = robot.pose();
-        let moved = self.last_scan_pose != Some(pose);
-        self.last_scan_pose = Some(pose);
-        let format = if self.laser.mode == 2 {
-            LaserFormat::Extended {
-                laser_index: 0,
-                moved,
-            }
-        } else {
-            let odometry = robot.odometry();
-            let clamp = |v: f64| v.round().clamp(-32768.0, 32767.0) as i16;
-            LaserFormat::Old {
-                x: clamp(odometry.x * 1000.0),
-                y: clamp(odometry.y * 1000.0),
-                th: clamp(odometry.theta.to_degrees()),
-            }
-        };
-        let readings: Vec<LaserReading> = scan
-            .ranges
-            .iter()
-            .skip(first)
-            .take(count)
-            .map(|r| LaserReading {
-                range_mm: (r * 1000.0).round().clamp(0.0, 65535.0) as u16,
-                reflectance: 0,
-            })
-            .collect();
-        let packets = LaserPacket::split_scan(format, &readings);
-        let n = packets.len() as u64;
-        out.extend(packets.iter().map(LaserPacket::to_packet));
-        n
-    }
-
     /// The client has gone: leave the robot stopped.
     pub(crate) fn end(&mut self, world: &mut World) {
         if let Ok(robot) = world.robot_mut(self.robot) {
             robot.stop();
         }
+        self.turn.cancel();
         self.open = false;
     }
 }

@@ -48,6 +48,8 @@ counters! {
     bad_arguments,
     /// Commands this port does not implement (ignored, as the reference asks).
     unknown_commands,
+    /// Simulator commands understood and deliberately ignored (SIM_CTRL, SIM_EXIT).
+    ignored_sim_commands,
     /// SYNC packets that did not follow the expected number.
     out_of_sequence_syncs,
     /// Candidate packets with a wrong checksum.
@@ -64,6 +66,8 @@ counters! {
     sips_sent,
     /// Laser packets sent.
     laser_packets_sent,
+    /// SIMSTAT packets sent.
+    simstats_sent,
     /// Times the watchdog stopped the robot after silence.
     watchdog_stops,
 }

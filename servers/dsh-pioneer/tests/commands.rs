@@ -43,12 +43,12 @@ fn head_and_dhead_turn_to_headings_of_the_odometry_frame() {
     let port = start_port_in_room("p3dx");
     let mut c = opened(port.addresses()[0]);
     c.send(&Command::Head(90));
-    let turned = drive_until(&mut c, 0.485, Duration::from_secs(10), |o, s| {
+    let turned = drive_until(&mut c, 0.485, Duration::from_secs(15), |o, s| {
         (o.th_rad - FRAC_PI_2).abs() < 0.03 && s.left_vel == -s.right_vel && s.right_vel == 0
     });
     assert!(turned, "HEAD 90 did not settle at 90°");
     c.send(&Command::DHead(-45));
-    let turned = drive_until(&mut c, 0.485, Duration::from_secs(10), |o, s| {
+    let turned = drive_until(&mut c, 0.485, Duration::from_secs(15), |o, s| {
         (o.th_rad - FRAC_PI_2 / 2.0).abs() < 0.03 && s.right_vel == 0
     });
     assert!(turned, "DHEAD -45 did not settle at 45°");

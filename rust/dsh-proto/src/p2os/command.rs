@@ -36,6 +36,10 @@ pub mod num {
     pub const SIM_LRF_SET_FOV_START: u8 = 231;
     pub const SIM_LRF_SET_FOV_END: u8 = 232;
     pub const SIM_LRF_SET_RES: u8 = 233;
+    pub const SIM_CTRL: u8 = 236;
+    pub const SIM_STAT: u8 = 237;
+    pub const SIM_MESSAGE: u8 = 238;
+    pub const SIM_EXIT: u8 = 239;
 }
 
 /// Commands 0, 1 and 2 mean SYNC0/1/2 before the handshake and PULSE/OPEN/CLOSE after it.
@@ -133,6 +137,19 @@ pub enum Command {
         centideg: i32,
         via: LrfVia,
     },
+    /// A simulator meta-command: the operation code (1 load map, 2 load map as master, 3 clear
+    /// master, 4 rotate logs, 5 log state, 6 request SIMINFO, 7 ghost mode) and its raw data.
+    SimCtrl {
+        op: i32,
+        data: Vec<u8>,
+    },
+    /// SIMSTAT (0x62) requests: 0 stop, 1 send one, 2 send one before every SIP. ARIA's header
+    /// documents it without an argument ("reply with a SIMSTAT"); ARIA itself sends 2 and 0.
+    SimStat(Option<i32>),
+    /// A message for the simulator's log (a string argument, raw bytes).
+    SimMessage(Vec<u8>),
+    /// Asks the simulator to exit with this code.
+    SimExit(Option<i32>),
     /// Any other command, kept raw. A known number here re-decodes as that command.
     Unknown {
         command: u8,
@@ -152,6 +169,10 @@ impl Command {
             _ => Err(DecodeError::ExpectedInt(packet.kind)),
         };
         let opt_int = || Ok::<_, DecodeError>(arg()?.int());
+        let string = || match arg()? {
+            Arg::Str(s) => Ok(s),
+            _ => Err(DecodeError::ExpectedStr(packet.kind)),
+        };
         let sim = || -> Result<LrfVia, DecodeError> {
             // The optional index byte follows the three bytes of the integer argument.
             Ok(LrfVia::Sim {
@@ -232,6 +253,14 @@ impl Command {
                 centideg: int()?,
                 via: sim()?,
             },
+            (SIM_CTRL, _) => Command::SimCtrl {
+                op: int()?,
+                // The operation's data follows the three bytes of the integer argument.
+                data: payload.get(3..).unwrap_or_default().to_vec(),
+            },
+            (SIM_STAT, _) => Command::SimStat(opt_int()?),
+            (SIM_MESSAGE, _) => Command::SimMessage(string()?),
+            (SIM_EXIT, _) => Command::SimExit(opt_int()?),
             (command, _) => Command::Unknown {
                 command,
                 payload: payload.to_vec(),
@@ -302,6 +331,14 @@ impl Command {
             Command::LrfRes { centideg, via } => {
                 laser(OLD_LRF_CFG_INC, SIM_LRF_SET_RES, *centideg, via)
             }
+            Command::SimCtrl { op, data } => {
+                let mut p = int(SIM_CTRL, *op);
+                p.payload.extend_from_slice(data);
+                p
+            }
+            Command::SimStat(v) => opt(SIM_STAT, v),
+            Command::SimMessage(text) => simple(SIM_MESSAGE, Arg::Str(text.clone())),
+            Command::SimExit(v) => opt(SIM_EXIT, v),
             Command::Unknown { command, payload } => Packet::new(*command, payload.clone()),
         }
     }

@@ -6,6 +6,7 @@ mod decoder;
 mod frame;
 mod laser;
 mod server;
+mod simstat;
 mod sip;
 mod wire;
 
@@ -16,6 +17,7 @@ pub use decoder::{Decoder, DecoderStats};
 pub use frame::{HEADER, MAX_PAYLOAD, Packet, checksum};
 pub use laser::{LaserFormat, LaserPacket, LaserReading, MAX_LASER_READINGS_PER_PACKET};
 pub use server::{ServerPacket, SyncReply};
+pub use simstat::{GPS_NONE, SIMSTAT_GEOREFERENCED, SIMSTAT_ODOMETRY_ERROR, SimStat};
 pub use sip::{
     FLAG_MOTORS, FLAG_SONAR, STALL_LEFT, STALL_RIGHT, Sip, SipTail, front_bumper_bit,
     position_delta, rear_bumper_bit, signed_position,
@@ -36,4 +38,6 @@ pub mod types {
     pub const LASER_OLD: u8 = 0x60;
     /// Simulator laser packet, extended format (with reflectance).
     pub const LASER_EXTENDED: u8 = 0x61;
+    /// Simulator status: true pose, timing, GPS (the reply to SIM_STAT, #237).
+    pub const SIMSTAT: u8 = 0x62;
 }

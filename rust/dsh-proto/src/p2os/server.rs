@@ -1,7 +1,9 @@
-//! Server-to-client packets as one type: SYNC echoes and reply, SIP, CONFIGpac, laser, others.
+//! Server-to-client packets as one type: SYNC echoes and reply, SIP, CONFIGpac, laser, SIMSTAT,
+//! others.
 use super::config::ConfigPac;
 use super::frame::Packet;
 use super::laser::LaserPacket;
+use super::simstat::SimStat;
 use super::sip::Sip;
 use super::types;
 use super::wire::{DecodeError, Put, Reader};
@@ -26,6 +28,7 @@ pub enum ServerPacket {
     Sip(Sip),
     Config(Box<ConfigPac>),
     Laser(LaserPacket),
+    SimStat(SimStat),
     /// Any other type, kept raw.
     Other(Packet),
 }
@@ -50,6 +53,7 @@ impl ServerPacket {
             types::LASER_OLD | types::LASER_EXTENDED => {
                 ServerPacket::Laser(LaserPacket::from_packet(packet)?)
             }
+            types::SIMSTAT => ServerPacket::SimStat(SimStat::from_payload(&packet.payload)?),
             _ => ServerPacket::Other(packet.clone()),
         })
     }
@@ -68,6 +72,7 @@ impl ServerPacket {
             ServerPacket::Sip(sip) => sip.to_packet(),
             ServerPacket::Config(config) => config.to_packet(),
             ServerPacket::Laser(laser) => laser.to_packet(),
+            ServerPacket::SimStat(stat) => stat.to_packet(),
             ServerPacket::Other(packet) => packet.clone(),
         }
     }

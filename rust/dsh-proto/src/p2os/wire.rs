@@ -10,6 +10,8 @@ pub enum DecodeError {
     BadArgType(u8),
     /// The command needs an integer argument and got none, or a string.
     ExpectedInt(u8),
+    /// The command needs a string argument and got none, or an integer.
+    ExpectedStr(u8),
     /// A packet type that the decoder called does not handle.
     UnexpectedType(u8),
 }
@@ -20,6 +22,7 @@ impl fmt::Display for DecodeError {
             Self::Short(field) => write!(f, "payload ends before field {field}"),
             Self::BadArgType(t) => write!(f, "unknown argument type byte 0x{t:02X}"),
             Self::ExpectedInt(c) => write!(f, "command {c} needs an integer argument"),
+            Self::ExpectedStr(c) => write!(f, "command {c} needs a string argument"),
             Self::UnexpectedType(t) => write!(f, "unexpected packet type 0x{t:02X}"),
         }
     }
@@ -74,6 +77,10 @@ impl<'a> Reader<'a> {
         self.take::<4>(field).map(i32::from_le_bytes)
     }
 
+    pub(crate) fn u32(&mut self, field: &'static str) -> Result<u32, DecodeError> {
+        self.take::<4>(field).map(u32::from_le_bytes)
+    }
+
     /// A NUL-terminated string; invalid UTF-8 is replaced rather than rejected.
     pub(crate) fn cstr(&mut self, field: &'static str) -> Result<String, DecodeError> {
         let end = self
@@ -103,6 +110,7 @@ pub(crate) trait Put {
     fn put_u16(&mut self, v: u16);
     fn put_i16(&mut self, v: i16);
     fn put_i32(&mut self, v: i32);
+    fn put_u32(&mut self, v: u32);
     /// The string up to any interior NUL, then a NUL.
     fn put_cstr(&mut self, s: &str);
 }
@@ -118,6 +126,9 @@ impl Put for Vec<u8> {
         self.extend_from_slice(&v.to_le_bytes());
     }
     fn put_i32(&mut self, v: i32) {
+        self.extend_from_slice(&v.to_le_bytes());
+    }
+    fn put_u32(&mut self, v: u32) {
         self.extend_from_slice(&v.to_le_bytes());
     }
     fn put_cstr(&mut self, s: &str) {

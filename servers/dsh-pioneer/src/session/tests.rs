@@ -181,3 +181,60 @@ fn close_stops_the_robot_and_ends_the_session() {
         TransCommand::Velocity(0.0)
     );
 }
+
+#[test]
+fn the_watchdog_holds_a_heading_goal_and_the_next_packet_resumes_the_turn() {
+    let (mut w, t) = (world(), Instant::now());
+    let mut s = connected(&mut w, t);
+    let rot = |w: &World| w.robot(RobotId(0)).expect("robot").commands().1;
+    send(&mut s, &mut w, t, Command::Head(90));
+    // The world does not step here, so the error stays 90°: MobileSim's law asks for 90°/s.
+    let turning = rot(&w);
+    assert_eq!(turning, RotCommand::Velocity(std::f64::consts::FRAC_PI_2));
+    sips(&mut s, &mut w, t + Duration::from_millis(2100));
+    assert_eq!(
+        rot(&w),
+        RotCommand::Velocity(0.0),
+        "the watchdog stopped the turn"
+    );
+    sips(&mut s, &mut w, t + Duration::from_millis(2300));
+    assert_eq!(rot(&w), RotCommand::Velocity(0.0), "no steering while held");
+    send(
+        &mut s,
+        &mut w,
+        t + Duration::from_millis(2500),
+        Command::Pulse,
+    );
+    assert_eq!(rot(&w), turning);
+    sips(&mut s, &mut w, t + Duration::from_millis(2600));
+    assert_eq!(rot(&w), turning, "the goal steers again");
+    send(
+        &mut s,
+        &mut w,
+        t + Duration::from_millis(2600),
+        Command::Stop,
+    );
+    sips(&mut s, &mut w, t + Duration::from_millis(2700));
+    assert_eq!(rot(&w), RotCommand::Velocity(0.0), "STOP ended the goal");
+}
+
+#[test]
+fn an_in_process_writer_takes_the_rotation_over_from_a_heading_goal() {
+    let (mut w, t) = (world(), Instant::now());
+    let mut s = connected(&mut w, t);
+    send(&mut s, &mut w, t, Command::Head(-45));
+    w.robot_mut(RobotId(0))
+        .expect("robot")
+        .set_rot_velocity(0.25)
+        .expect("finite");
+    sips(&mut s, &mut w, t + Duration::from_millis(100));
+    assert_eq!(
+        w.robot(RobotId(0)).expect("robot").commands().1,
+        RotCommand::Velocity(0.25)
+    );
+    assert_eq!(
+        s.next_deadline(),
+        Some(t + Duration::from_millis(200)),
+        "only the next SIP"
+    );
+}

@@ -10,14 +10,13 @@ use dsh_pioneer::{PioneerPort, PortConfig};
 use dsh_proto::p2os::{Command, ConfigPac, Decoder, ServerPacket, Sip, SyncReply};
 use dsh_sim::{RobotModel, World, WorldConfig};
 
-/// A port over the office world with `robots` robots of `model`, on ephemeral ports.
+/// A port over the office world with `robots` robots of `model` on free spots around its
+/// home (as `dsh sim` places them), on ephemeral ports.
 pub fn start_port(model: &str, robots: usize, watchdog: Option<Duration>) -> PioneerPort {
     let mut world = World::office(WorldConfig::default());
     let model = RobotModel::by_name(model).expect("model");
-    let home = world.map().robot_home();
-    for n in 0..robots {
-        let pose = dsh_sim::Pose::new(home.x, home.y + n as f64, home.theta);
-        world.add_robot(model.clone(), pose).expect("robot");
+    for _ in 0..robots {
+        world.add_robot_at_home(model.clone()).expect("robot");
     }
     let config = PortConfig {
         base_port: 0,
@@ -106,6 +105,14 @@ impl Client {
                 Recv::Timeout | Recv::Closed => return None,
             }
         }
+    }
+
+    /// The next SIMSTAT within 2 s, skipping other packets.
+    pub fn next_simstat(&mut self) -> Option<dsh_proto::p2os::SimStat> {
+        self.wait_for(Duration::from_secs(2), |p| match p {
+            ServerPacket::SimStat(s) => Some(*s),
+            _ => None,
+        })
     }
 
     pub fn next_sip(&mut self) -> Sip {
