@@ -1,5 +1,5 @@
 //! What the robot server serves and where its Pioneer is: the listening address, the robot link
-//! (`tcp:HOST:PORT` or `serial:/dev/ttyS0[:BAUD]`) and the motor watchdog.
+//! (`tcp:HOST:PORT` or `serial:/dev/ttyS0[:BAUD]`), the motor watchdog and the laser's length.
 use std::fmt;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::path::PathBuf;
@@ -62,6 +62,13 @@ impl fmt::Display for RobotLink {
     }
 }
 
+/// Readings in a laser scan sent to clients by default. JDE 3.4 and jdeneo keep
+/// `int laser[180]` and write one int past its end when a 181st arrives; the 2007 networkserver
+/// sent 180. A Pioneer's SICK and the simulator's laser give 181, -90° to +90° at 1°: keeping
+/// the first 180 keeps JDE's angles (`phi = -90 + i` degrees, `laser[90]` straight ahead) and
+/// drops the +90° beam.
+pub const JDE_LASER_READINGS: usize = 180;
+
 /// Settings of the robot server.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotServerConfig {
@@ -77,6 +84,9 @@ pub struct RobotServerConfig {
     pub outbox_capacity: usize,
     /// Log clients and the robot link to stderr.
     pub verbose: bool,
+    /// Send every reading of a laser scan (181 from a Pioneer's SICK or the simulator) instead
+    /// of JDE's first [`JDE_LASER_READINGS`], for clients that expect the whole scan.
+    pub laser_181: bool,
 }
 
 impl RobotServerConfig {
@@ -88,6 +98,16 @@ impl RobotServerConfig {
             connect_timeout: Duration::from_secs(5),
             outbox_capacity: 256,
             verbose: false,
+            laser_181: false,
+        }
+    }
+
+    /// The most readings a laser scan sent to clients has.
+    pub(crate) fn laser_readings(&self) -> usize {
+        if self.laser_181 {
+            usize::MAX
+        } else {
+            JDE_LASER_READINGS
         }
     }
 }

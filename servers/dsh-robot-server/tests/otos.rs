@@ -7,6 +7,7 @@ use std::time::Duration;
 use common::{Raw, SIP, WAIT, encoder_tag, eventually, pioneer, robot_state, server_for};
 use dsh_net::client::OtosClient;
 use dsh_proto::jde::{Message, Stream};
+use dsh_robot_server::{RobotLink, RobotServer, RobotServerConfig};
 
 #[test]
 fn each_subscribed_stream_is_pushed_in_the_protocol_formats() {
@@ -45,9 +46,32 @@ fn each_subscribed_stream_is_pushed_in_the_protocol_formats() {
     let Some(Message::Laser { ranges_mm, .. }) = c.next_of(26, WAIT) else {
         panic!("no laser");
     };
-    assert_eq!(ranges_mm.len(), 181);
+    // JDE's 180: the simulator's 181st beam (+90°) is dropped.
+    assert_eq!(ranges_mm.len(), 180);
     // Reading 90 looks ahead at the wall 5 m away (laser 18 mm ahead of the centre).
     assert!((ranges_mm[90] - 4982).abs() < 30, "ahead {}", ranges_mm[90]);
+    c.shutdown();
+}
+
+#[test]
+fn the_laser_sends_all_181_readings_when_configured() {
+    let port = pioneer("p3dx", SIP);
+    let mut config = RobotServerConfig::new(RobotLink::Tcp(port.addresses()[0].to_string()));
+    config.bind = "127.0.0.1:0".parse().expect("addr");
+    config.laser_181 = true;
+    let server = RobotServer::start(config).expect("robot server starts");
+    let mut c = Raw::named(server.address(), "laser181");
+    c.line("27");
+    let Some(Message::Laser { ranges_mm, .. }) = c.next_of(26, WAIT) else {
+        panic!("no laser");
+    };
+    assert_eq!(ranges_mm.len(), 181);
+    // Beam 180 looks left (+90°) at the wall 5 m away.
+    assert!(
+        (ranges_mm[180] - 5000).abs() < 60,
+        "left {}",
+        ranges_mm[180]
+    );
     c.shutdown();
 }
 

@@ -72,7 +72,7 @@ fn codes_of_the_other_server_are_unsupported_not_fatal() {
 
 #[test]
 fn a_client_that_never_reads_loses_its_own_readings_only() {
-    // SIPs (and laser scans of 181 readings) every 2 ms fill a stalled client's socket buffers
+    // SIPs (and laser scans of 180 readings) every 2 ms fill a stalled client's socket buffers
     // and then its outbox within seconds.
     let port = pioneer("p3dx", Duration::from_millis(2));
     let server = server_for(&port, Duration::from_secs(1), 8);

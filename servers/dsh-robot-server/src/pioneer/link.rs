@@ -148,7 +148,11 @@ fn open(shared: &Shared) -> io::Result<Session> {
     Ok(Session {
         transport,
         decoder,
-        readings: Readings::new(Conversions::for_subclass(&subclass), Instant::now()),
+        readings: Readings::new(
+            Conversions::for_subclass(&subclass),
+            Instant::now(),
+            shared.config.laser_readings(),
+        ),
         limp: false,
     })
 }

@@ -1,7 +1,8 @@
 //! SIPs and laser packets turned into otos readings in the protocol's units: odometry from the
 //! 15-bit wrapping position counters (unwrapped from their deltas, as ARIA does) times the
 //! model's DistConvFactor, heading in degrees, sonar in mm (RangeConvFactor), battery in volts,
-//! bumpers as 5 front then 5 rear segments; laser scans assembled from their packets.
+//! bumpers as 5 front then 5 rear segments; laser scans assembled from their packets and cut to
+//! JDE's 180 readings unless the configuration asks for all of them.
 use std::time::Instant;
 
 use dsh_proto::jde::Message;
@@ -66,6 +67,8 @@ pub(crate) struct Readings {
     x_mm: f64,
     y_mm: f64,
     scan: Vec<i32>,
+    /// A finished scan is cut to this many readings.
+    laser_readings: usize,
     tags: Tags,
 }
 
@@ -73,7 +76,8 @@ pub(crate) struct Readings {
 pub(crate) type Out = Vec<(dsh_proto::jde::Stream, Message)>;
 
 impl Readings {
-    pub(crate) fn new(conv: Conversions, start: Instant) -> Self {
+    /// `laser_readings` caps each scan sent (JDE's 180 unless told otherwise).
+    pub(crate) fn new(conv: Conversions, start: Instant, laser_readings: usize) -> Self {
         Self {
             conv,
             start,
@@ -81,6 +85,7 @@ impl Readings {
             x_mm: 0.0,
             y_mm: 0.0,
             scan: Vec::new(),
+            laser_readings,
             tags: Tags::default(),
         }
     }
@@ -146,7 +151,8 @@ impl Readings {
         out
     }
 
-    /// Adds a laser packet; a finished scan comes back as one reading.
+    /// Adds a laser packet; a finished scan comes back as one reading, cut to the configured
+    /// length.
     pub(crate) fn on_laser(&mut self, packet: &LaserPacket) -> Out {
         if packet.first == 0 {
             self.scan.clear();
@@ -165,7 +171,8 @@ impl Readings {
         if self.scan.len() < usize::from(packet.total) || packet.total == 0 {
             return Vec::new();
         }
-        let ranges_mm = std::mem::take(&mut self.scan);
+        let mut ranges_mm = std::mem::take(&mut self.scan);
+        ranges_mm.truncate(self.laser_readings);
         let tag = next(&mut self.tags.laser);
         vec![(
             dsh_proto::jde::Stream::Laser,
@@ -177,6 +184,7 @@ impl Readings {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::JDE_LASER_READINGS;
     use dsh_proto::p2os::{LaserFormat, LaserReading};
 
     fn sip(x: u16, y: u16, th: i16) -> Sip {
@@ -208,7 +216,7 @@ mod tests {
         let conv = Conversions::for_subclass("p3dx");
         assert_eq!(conv.dist, 0.485);
         let t = Instant::now();
-        let mut r = Readings::new(conv, t);
+        let mut r = Readings::new(conv, t, JDE_LASER_READINGS);
         let (x, y, th) = encoders(&r.on_sip(&sip(0x7FF0, 10, 1024), t));
         assert!((x - -16.0 * 0.485).abs() < 1e-9, "{x}");
         assert!((y - 4.85).abs() < 1e-9 && (th - 90.0).abs() < 1e-9);
@@ -220,7 +228,7 @@ mod tests {
     #[test]
     fn sonar_bumpers_and_battery_in_protocol_units() {
         let t = Instant::now();
-        let mut r = Readings::new(Conversions::for_subclass("p2dx"), t);
+        let mut r = Readings::new(Conversions::for_subclass("p2dx"), t, JDE_LASER_READINGS);
         let mut s = sip(0, 0, 0);
         s.sonar = vec![(3, 1000)];
         s.stall_bumpers = front_bumper_bit(0) | rear_bumper_bit(4);
@@ -242,7 +250,7 @@ mod tests {
     #[test]
     fn laser_scans_are_assembled_and_a_gap_drops_the_scan() {
         let t = Instant::now();
-        let mut r = Readings::new(Conversions::for_subclass("p3dx"), t);
+        let mut r = Readings::new(Conversions::for_subclass("p3dx"), t, JDE_LASER_READINGS);
         let readings = |n: usize, mm: u16| {
             vec![
                 LaserReading {
@@ -270,5 +278,45 @@ mod tests {
         assert_eq!(ranges_mm.len(), 40);
         assert_eq!((ranges_mm[0], ranges_mm[39]), (1000, 8000));
         assert!(r.on_laser(&packet(32, 8, 1)).is_empty());
+    }
+
+    /// A Pioneer's 181-beam scan in the packets ARIA's simulator sends (32 readings each).
+    fn scan_181(r: &mut Readings) -> Vec<i32> {
+        let format = LaserFormat::Extended {
+            laser_index: 0,
+            moved: false,
+        };
+        let mut out = Vec::new();
+        for first in (0..181u16).step_by(32) {
+            let n = (181 - first).min(32);
+            let packet = LaserPacket {
+                format,
+                total: 181,
+                first,
+                readings: (first..first + n)
+                    .map(|i| LaserReading {
+                        range_mm: 1000 + i,
+                        reflectance: 0,
+                    })
+                    .collect(),
+            };
+            out = r.on_laser(&packet);
+        }
+        match out.first() {
+            Some((_, Message::Laser { ranges_mm, .. })) => ranges_mm.clone(),
+            _ => panic!("no scan: {out:?}"),
+        }
+    }
+
+    #[test]
+    fn a_181_beam_scan_is_cut_to_jde_180_unless_all_are_asked_for() {
+        let t = Instant::now();
+        let conv = Conversions::for_subclass("p3dx");
+        let jde = scan_181(&mut Readings::new(conv, t, JDE_LASER_READINGS));
+        assert_eq!(jde.len(), 180);
+        // The first 180 are kept: reading 90 still looks straight ahead, the +90° beam goes.
+        assert_eq!((jde[0], jde[90], jde[179]), (1000, 1090, 1179));
+        let all = scan_181(&mut Readings::new(conv, t, usize::MAX));
+        assert_eq!((all.len(), all[180]), (181, 1180));
     }
 }
