@@ -148,12 +148,40 @@ def test_serve_prints_three_addresses_and_serves_both_protocols(served: Served) 
         image = np.frombuffer(oculo.raw(230_400), dtype=np.uint8).reshape(240, 320, 3)
         # The simulated floor is brown, R > B: on the wire it is B, G, R.
         assert image[-1, 160, 2] > image[-1, 160, 0]
+        # JDE's 180 laser readings by default (the simulator's 181st beam is dropped).
+        otos.send("27")
+        assert len(otos.line_of(26)) == 2 + 180
         otos.send("0")
         oculo.send("1000")
     finally:
         otos.close()
         oculo.close()
     assert served.proc.poll() is None
+
+
+def test_serve_paces_the_camera_at_rate_and_sends_181_laser_readings_with_laser_181() -> None:
+    ports = ["--sim-port", "0", "--robot-port", "0", "--camera-port", "0"]
+    for served in serve_process([*ports, "--rate", "10", "--laser-181"], 3):
+        otos = Lines(served.addresses["robot"])
+        oculo = Lines(served.addresses["camera"])
+        try:
+            otos.send("27")
+            assert len(otos.line_of(26)) == 2 + 181
+            tags = []
+            start = time.monotonic()
+            for _ in range(4):
+                oculo.send("1017 0")
+                header = oculo.line().split()
+                assert header[0] == "1018"
+                oculo.raw(230_400)
+                tags.append(int(header[1]))
+            # Asked for greedily, four frames of a 10 Hz camera come in four periods: the last
+            # at least two periods after the first (which may come at the end of its period).
+            assert time.monotonic() - start >= 0.19
+            assert tags == sorted(set(tags))
+        finally:
+            otos.close()
+            oculo.close()
 
 
 def test_serve_stops_on_ctrl_c(served: Served) -> None:
@@ -212,6 +240,24 @@ def test_serve_reports_bad_options() -> None:
         timeout=60,
     )
     assert result.returncode == 1 and "dsh serve:" in result.stderr
+    result = subprocess.run(
+        [sys.executable, "-m", "dsh.cli", "serve", "camera", "--rate", "-1"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2 and "--rate" in result.stderr
+
+
+def test_bench_camera_prints_the_paced_and_unpaced_figures(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from dsh.benchmarks import camera
+
+    assert camera.run(["--budget", "0.3", "--source", "pattern"]) == 0
+    out = capsys.readouterr().out
+    assert "1 greedy client" in out and "4 greedy clients" in out
+    assert out.count("server CPU") == 2 and "unpaced (rate 0)" in out
 
 
 @pytest.fixture
@@ -241,7 +287,7 @@ def test_network_robot_reads_sensors_in_si_units(side: _core.Servers) -> None:
         while robot.laser() is None and time.monotonic() < deadline:
             time.sleep(0.05)
         laser = robot.laser()
-        assert laser is not None and laser.shape == (181,)
+        assert laser is not None and laser.shape == (180,)
         assert ((laser > 0.1) & (laser <= 8.0)).all()
         bumpers = robot.bumpers()
         assert bumpers.dtype == bool and bumpers.shape == (10,) and not bumpers.any()

@@ -5,7 +5,8 @@
   has it) to the encoder line parsed at each client; p50 and p99 over every (reading, client),
   beside one thread writing the same lines straight to N plain sockets;
 * frames/s of 320x240 colour to one client asking frame after frame (1017 -> 1018 + 230,400
-  bytes), beside plain loopback TCP moving the same bytes per request, and streamed;
+  bytes) from an unpaced camera (rate 0: how fast frames can go; ``dsh bench camera`` measures
+  the pace), beside plain loopback TCP moving the same bytes per request, and streamed;
 * resident memory per connected, subscribed client (two threads, a socket and an outbox each).
 
 Targets from the issue: p99 under 5 ms with 64 clients; at least 30 frames/s.

@@ -6,7 +6,9 @@ real robot, and the camera server (oculo) fed by the simulated robot's camera; i
 three addresses. ``dsh serve robot --robot tcp:HOST:PORT`` (or ``serial:/dev/ttyS0``) runs the
 robot server alone, ``dsh serve camera --source sim|FILE|pattern`` the camera server alone.
 Everything binds 127.0.0.1 unless ``--bind`` says otherwise; a port of 0 picks a free one.
-Protocols and units: docs/servers.md.
+The camera serves ``--rate`` frames per second (30; 0 answers every request at once) and the
+laser JDE's 180 readings (``--laser-181`` for all of them). Protocols and units:
+docs/servers.md.
 """
 
 from __future__ import annotations
@@ -47,6 +49,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--watchdog", type=float, default=1.0, help="stop a silent commander after S s (1)"
     )
+    p.add_argument(
+        "--rate",
+        type=float,
+        default=30.0,
+        help="camera frames per second; a request waits for a newer frame (30; 0: unpaced)",
+    )
+    p.add_argument(
+        "--laser-181",
+        action="store_true",
+        help="send all 181 laser readings (default 180: JDE clients keep int[180])",
+    )
     p.add_argument("--verbose", action="store_true", help="log clients coming and going")
     p.set_defaults(func=_run)
 
@@ -66,11 +79,18 @@ def _start(args: argparse.Namespace):
             raise ValueError("'dsh serve robot' needs --robot tcp:HOST:PORT or serial:DEVICE")
         port = args.robot_port if args.port is None else args.port
         return _core.serve_robot(
-            args.robot, port=port, bind=args.bind, watchdog=args.watchdog, verbose=args.verbose
+            args.robot,
+            port=port,
+            bind=args.bind,
+            watchdog=args.watchdog,
+            laser_181=args.laser_181,
+            verbose=args.verbose,
         )
     if args.part == "camera":
         port = args.camera_port if args.port is None else args.port
-        return _core.serve_camera(args.source, port=port, bind=args.bind, verbose=args.verbose)
+        return _core.serve_camera(
+            args.source, port=port, bind=args.bind, rate=args.rate, verbose=args.verbose
+        )
     return _core.serve_all(
         map=args.map,
         model=args.model,
@@ -80,6 +100,8 @@ def _start(args: argparse.Namespace):
         robot_port=args.robot_port,
         camera_port=args.camera_port,
         watchdog=args.watchdog,
+        camera_rate=args.rate,
+        laser_181=args.laser_181,
         verbose=args.verbose,
     )
 
@@ -93,6 +115,9 @@ def _run(args: argparse.Namespace) -> int:
         return 2
     if args.watchdog <= 0:
         print("dsh serve: --watchdog must be positive", file=sys.stderr)
+        return 2
+    if not 0 <= args.rate <= 1000:
+        print("dsh serve: --rate must be 0 (unpaced) to 1000 Hz", file=sys.stderr)
         return 2
     try:
         servers = _start(args)

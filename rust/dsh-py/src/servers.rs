@@ -9,7 +9,8 @@ use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use dsh_camera_server::{
-    Callback, CameraServer, CameraServerConfig, Frame, FrameSource, Pattern, Still, file,
+    Callback, CameraServer, CameraServerConfig, DEFAULT_RATE_HZ, Frame, FrameSource, Pattern,
+    Still, file,
 };
 use dsh_pioneer::{PioneerPort, PortConfig, SimSetup};
 use dsh_robot_server::{RobotLink, RobotServer, RobotServerConfig};
@@ -100,11 +101,13 @@ fn robot_config(
     robot: RobotLink,
     bind: SocketAddr,
     watchdog: f64,
+    laser_181: bool,
     verbose: bool,
 ) -> PyResult<RobotServerConfig> {
     let mut config = RobotServerConfig::new(robot);
     config.bind = bind;
     config.watchdog = secs(watchdog, "watchdog")?;
+    config.laser_181 = laser_181;
     config.verbose = verbose;
     Ok(config)
 }
@@ -157,12 +160,23 @@ fn named_source(source: &str) -> PyResult<Box<dyn FrameSource>> {
     Ok(Box::new(Still::new(frame)))
 }
 
-fn camera_config(bind: SocketAddr, verbose: bool) -> CameraServerConfig {
-    CameraServerConfig {
+fn camera_config(bind: SocketAddr, rate: f64, verbose: bool) -> PyResult<CameraServerConfig> {
+    let config = CameraServerConfig {
         bind,
+        rate_hz: rate,
         verbose,
         ..CameraServerConfig::default()
-    }
+    };
+    config
+        .period()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(config)
+}
+
+fn camera_stats<'py>(py: Python<'py>, s: &CameraServer) -> PyResult<Bound<'py, PyDict>> {
+    let mut named = s.stats().named();
+    named.extend(s.frame_stats().named());
+    stats_dict(py, named)
 }
 
 /// A simulator world of its own (one robot of `model` in the map or the built-in office),
@@ -266,7 +280,7 @@ impl PyServers {
                 d.set_item("robot", robot_stats(py, s)?)?;
             }
             if let Some(s) = &r.camera {
-                d.set_item("camera", stats_dict(py, s.stats().named())?)?;
+                d.set_item("camera", camera_stats(py, s)?)?;
             }
             Ok(d)
         })
@@ -331,9 +345,10 @@ fn start(
 
 /// The whole robot side in one process: the simulator with its Pioneer port, otos connected to
 /// that port over TCP (the P2OS path a real robot uses), and oculo fed by the simulated
-/// robot's camera, which pans. Ports of 0 pick free ones.
+/// robot's camera, which pans, at ``camera_rate`` frames/s (0: unpaced). ``laser_181`` sends
+/// all 181 laser readings instead of JDE's 180. Ports of 0 pick free ones.
 #[pyfunction]
-#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, verbose=false))]
+#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, camera_rate=DEFAULT_RATE_HZ, laser_181=false, verbose=false))]
 #[allow(clippy::too_many_arguments)]
 fn serve_all(
     py: Python<'_>,
@@ -345,11 +360,13 @@ fn serve_all(
     robot_port: u16,
     camera_port: u16,
     watchdog: f64,
+    camera_rate: f64,
+    laser_181: bool,
     verbose: bool,
 ) -> PyResult<PyServers> {
     let sim_bind = bind_addr(bind, sim_port)?;
     let robot_bind = bind_addr(bind, robot_port)?;
-    let camera_bind = bind_addr(bind, camera_port)?;
+    let camera_config = camera_config(bind_addr(bind, camera_port)?, camera_rate, verbose)?;
     start(py, |r| {
         let sim = r
             .sim
@@ -363,28 +380,29 @@ fn serve_all(
         };
         let link = RobotLink::Tcp(SocketAddr::new(ip, at.port()).to_string());
         let camera = sim_camera(sim);
-        let config = robot_config(link, robot_bind, watchdog, verbose)?;
+        let config = robot_config(link, robot_bind, watchdog, laser_181, verbose)?;
         r.robot = Some(RobotServer::start(config).map_err(os_err)?);
-        let camera = CameraServer::start(camera_config(camera_bind, verbose), camera);
+        let camera = CameraServer::start(camera_config, camera);
         r.camera = Some(camera.map_err(os_err)?);
         Ok(())
     })
 }
 
 /// otos alone, connected to a Pioneer: ``robot`` is ``tcp:HOST:PORT`` or
-/// ``serial:DEVICE[:BAUD]``.
+/// ``serial:DEVICE[:BAUD]``; ``laser_181`` as for :func:`serve_all`.
 #[pyfunction]
-#[pyo3(signature = (robot, *, port=3000, bind="127.0.0.1", watchdog=1.0, verbose=false))]
+#[pyo3(signature = (robot, *, port=3000, bind="127.0.0.1", watchdog=1.0, laser_181=false, verbose=false))]
 fn serve_robot(
     py: Python<'_>,
     robot: &str,
     port: u16,
     bind: &str,
     watchdog: f64,
+    laser_181: bool,
     verbose: bool,
 ) -> PyResult<PyServers> {
     let link = RobotLink::parse(robot).map_err(PyValueError::new_err)?;
-    let config = robot_config(link, bind_addr(bind, port)?, watchdog, verbose)?;
+    let config = robot_config(link, bind_addr(bind, port)?, watchdog, laser_181, verbose)?;
     start(py, |r| {
         r.robot = Some(RobotServer::start(config).map_err(os_err)?);
         Ok(())
@@ -392,17 +410,19 @@ fn serve_robot(
 }
 
 /// oculo alone over ``source``: "pattern", an image file (PPM, PGM, PNG), or "sim" (a
-/// simulator world of its own, the built-in office with one p2dx, on a free port).
+/// simulator world of its own, the built-in office with one p2dx, on a free port), at
+/// ``rate`` frames/s (0: every request answered at once, unpaced).
 #[pyfunction]
-#[pyo3(signature = (source="pattern", *, port=3001, bind="127.0.0.1", verbose=false))]
+#[pyo3(signature = (source="pattern", *, port=3001, bind="127.0.0.1", rate=DEFAULT_RATE_HZ, verbose=false))]
 fn serve_camera(
     py: Python<'_>,
     source: &str,
     port: u16,
     bind: &str,
+    rate: f64,
     verbose: bool,
 ) -> PyResult<PyServers> {
-    let config = camera_config(bind_addr(bind, port)?, verbose);
+    let config = camera_config(bind_addr(bind, port)?, rate, verbose)?;
     start(py, |r| {
         let frames = if source == "sim" {
             let loopback = SocketAddr::new([127, 0, 0, 1].into(), 0);
@@ -417,6 +437,7 @@ fn serve_camera(
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(bench::bench_servers, m)?)?;
+    m.add_function(wrap_pyfunction!(bench::bench_camera, m)?)?;
     m.add_class::<PyServers>()?;
     m.add_function(wrap_pyfunction!(serve_all, m)?)?;
     m.add_function(wrap_pyfunction!(serve_robot, m)?)?;

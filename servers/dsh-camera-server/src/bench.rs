@@ -1,6 +1,7 @@
 //! Measurements for `dsh bench servers` (not tests): 320×240 colour frames per second to one
 //! client asking frame after frame (the protocol's flow control), beside plain loopback TCP
 //! moving the same bytes in the same request-and-reply rhythm, and streamed without requests.
+//! The camera's pace, for `dsh bench camera`, is in `bench/pacing.rs`.
 use std::io::{self, Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::thread;
@@ -10,6 +11,9 @@ use dsh_net::client::OculoClient;
 use dsh_proto::jde::ImageKind;
 
 use crate::{CameraServer, CameraServerConfig, Pattern, encode};
+
+mod pacing;
+pub use pacing::{PacingReport, pacing};
 
 /// Frames (or frame-sized blocks) per second of each measurement.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,8 +62,10 @@ fn plain_tcp(frame: Vec<u8>, streamed: bool) -> io::Result<TcpStream> {
 
 /// Runs each measurement for `budget`.
 pub fn frames(budget: Duration) -> io::Result<FrameReport> {
+    // Unpaced: this measures how fast frames can go, not the camera's rate.
     let config = CameraServerConfig {
         bind: "127.0.0.1:0".parse().map_err(io::Error::other)?,
+        rate_hz: 0.0,
         ..CameraServerConfig::default()
     };
     let server = CameraServer::start(config, Box::new(Pattern::source()))?;

@@ -1,6 +1,9 @@
 //! A frame in the bytes of each oculo image kind: 320×240 B,G,R (1018), 320×240 grey (1016,
 //! (B+G+R)/3 as JDE computes it), native-size B,G,R (1020). Other sizes are scaled to 320×240
-//! by nearest neighbour.
+//! by nearest neighbour. The header line and the pixels are kept apart ([`Encoded`]) because
+//! they go out in separate writes (see `send.rs`).
+use std::sync::Arc;
+
 use dsh_proto::jde::{ImageHeader, ImageKind, Message};
 
 use crate::source::Frame;
@@ -16,8 +19,16 @@ fn sample(frame: &Frame, w: usize, h: usize, row: usize, col: usize) -> &[u8] {
     &frame.rgb[i..i + 3]
 }
 
-/// The header line and raw bytes of `frame` as `kind`, as one message.
-pub fn encode(frame: &Frame, kind: ImageKind, device: u32, tag: u64) -> Vec<u8> {
+/// A frame in one image kind, ready to send to any number of clients: the header line and the
+/// raw bytes, shared.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Encoded {
+    pub header: Arc<[u8]>,
+    pub pixels: Arc<[u8]>,
+}
+
+/// `frame` as `kind` for `device`, tagged `tag`.
+pub fn encode_parts(frame: &Frame, kind: ImageKind, device: u32, tag: u64) -> Encoded {
     let (w, h) = match kind {
         ImageKind::Rgb => (frame.width, frame.height),
         ImageKind::Grey | ImageKind::RgbSif => SIF,
@@ -32,8 +43,7 @@ pub fn encode(frame: &Frame, kind: ImageKind, device: u32, tag: u64) -> Vec<u8> 
         bytes_per_pixel: bpp,
     })
     .to_line();
-    let mut out = Vec::with_capacity(header.len() + w * h * bpp as usize);
-    out.extend_from_slice(header.as_bytes());
+    let mut out = Vec::with_capacity(w * h * bpp as usize);
     let pixels: Box<dyn Iterator<Item = &[u8]>> = if (w, h) == (frame.width, frame.height) {
         Box::new(frame.rgb.chunks_exact(3))
     } else {
@@ -48,7 +58,16 @@ pub fn encode(frame: &Frame, kind: ImageKind, device: u32, tag: u64) -> Vec<u8> 
             out.extend_from_slice(&[p[2], p[1], p[0]]);
         }
     }
-    out
+    Encoded {
+        header: header.into_bytes().into(),
+        pixels: out.into(),
+    }
+}
+
+/// The header line and raw bytes of `frame` as `kind`, back to back (what a client reads).
+pub fn encode(frame: &Frame, kind: ImageKind, device: u32, tag: u64) -> Vec<u8> {
+    let parts = encode_parts(frame, kind, device, tag);
+    [&parts.header[..], &parts.pixels[..]].concat()
 }
 
 #[cfg(test)]

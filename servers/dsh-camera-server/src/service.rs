@@ -1,28 +1,32 @@
-//! What oculo clients' messages mean: an image query captures one frame and queues its header
-//! and bytes (a client gets a frame only when it asks); pan-tilt commands, limits and encoder
-//! subscriptions where the source has a pan-tilt unit; goodbye ends the session.
+//! What oculo clients' messages mean: an image query is answered with one frame (a client gets
+//! a frame only when it asks), at the camera's pace through [`Camera`], or at once when unpaced;
+//! pan-tilt commands, limits and encoder subscriptions where the source has a pan-tilt unit;
+//! goodbye ends the session.
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
-use std::time::Instant;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 use dsh_net::server::{ClientId, Flow, Outbox, Service};
-use dsh_proto::jde::{Message, Stream};
+use dsh_proto::jde::{ImageKind, Message, Stream};
 
-use crate::convert::encode;
+use crate::camera::{Camera, lock};
+use crate::convert::encode_parts;
 use crate::pantilt::{self, PanTilt};
-use crate::source::FrameSource;
-
-fn lock<T: ?Sized>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|p| p.into_inner())
-}
+use crate::send::{Sent, send_frame};
+use crate::source::{Frame, FrameSource};
+use crate::stats::{FrameCounters, bump};
 
 /// The oculo service shared by every client session.
 pub struct Oculo {
     source: Mutex<Box<dyn FrameSource>>,
     pantilt: Option<Mutex<PanTilt>>,
+    /// The paced camera; `None` answers every request at once with a new frame.
+    camera: Option<Camera>,
+    counters: Arc<FrameCounters>,
     /// Clients subscribed to the pan-tilt encoders.
     subscribers: Mutex<HashMap<ClientId, Outbox>>,
+    /// Tags of unpaced frames (the camera numbers its own).
     frame_tags: AtomicU64,
     pantilt_tags: AtomicU64,
 }
@@ -30,20 +34,71 @@ pub struct Oculo {
 pub struct Client {
     id: ClientId,
     outbox: Outbox,
+    /// Raised when the client's stream went out of step: the session ends.
+    out_of_step: Arc<AtomicBool>,
 }
 
 impl Oculo {
-    pub fn new(source: Box<dyn FrameSource>) -> Arc<Oculo> {
+    /// The service over `source`, taking a frame every `period` (`None`: one per request).
+    pub fn new(source: Box<dyn FrameSource>, period: Option<Duration>) -> Arc<Oculo> {
         let pantilt = source
             .has_pantilt()
             .then(|| Mutex::new(PanTilt::new(Instant::now())));
+        let counters = Arc::new(FrameCounters::default());
         Arc::new(Oculo {
             source: Mutex::new(source),
             pantilt,
+            camera: period.map(|p| Camera::new(p, Arc::clone(&counters))),
+            counters,
             subscribers: Mutex::new(HashMap::new()),
             frame_tags: AtomicU64::new(0),
             pantilt_tags: AtomicU64::new(0),
         })
+    }
+
+    pub fn counters(&self) -> &FrameCounters {
+        &self.counters
+    }
+
+    pub fn is_paced(&self) -> bool {
+        self.camera.is_some()
+    }
+
+    /// The camera thread's body (returns at once when unpaced): runs until [`Oculo::stop_camera`].
+    pub fn run_camera(&self) {
+        if let Some(camera) = &self.camera {
+            camera.run(|device| self.capture(device));
+        }
+    }
+
+    pub fn stop_camera(&self) {
+        if let Some(camera) = &self.camera {
+            camera.stop();
+        }
+    }
+
+    /// A frame of `device` at the current pan.
+    fn capture(&self, device: u32) -> Option<Arc<Frame>> {
+        let pan = self.pan();
+        lock(&self.source).capture(device, pan)
+    }
+
+    /// The old way, kept as `rate 0`: a freshly taken frame for every request, at once.
+    fn answer_now(&self, client: &Client, kind: ImageKind, device: u32) -> Flow {
+        let Some(frame) = self.capture(device) else {
+            return Flow::Unsupported;
+        };
+        bump(&self.counters.frames_rendered);
+        let tag = self.frame_tags.fetch_add(1, Ordering::Relaxed) + 1;
+        match send_frame(&client.outbox, &encode_parts(&frame, kind, device, tag)) {
+            Sent::Whole => bump(&self.counters.frames_sent),
+            Sent::Dropped => {}
+            Sent::OutOfStep => {
+                bump(&self.counters.out_of_step);
+                return Flow::Goodbye;
+            }
+        }
+        Flow::Continue
     }
 
     pub fn has_pantilt(&self) -> bool {
@@ -84,20 +139,31 @@ impl Service for Oculo {
     type Client = Client;
 
     fn connected(&self, id: ClientId, _name: &str, outbox: Outbox) -> Client {
-        Client { id, outbox }
+        let out_of_step = Arc::new(AtomicBool::new(false));
+        if let Some(camera) = &self.camera {
+            camera.join(id, outbox.clone(), Arc::clone(&out_of_step));
+        }
+        Client {
+            id,
+            outbox,
+            out_of_step,
+        }
     }
 
     fn message(&self, client: &mut Client, message: Message) -> Flow {
+        if client.out_of_step.load(Ordering::Relaxed) {
+            // It would read anything sent now as the pixels it missed: better gone.
+            dsh_net::log::info("oculo", format_args!("client {} out of step", client.id));
+            return Flow::Goodbye;
+        }
         match message {
-            Message::ImageQuery { kind, device } => {
-                let pan = self.pan();
-                let Some(frame) = lock(&self.source).capture(device, pan) else {
-                    return Flow::Unsupported;
-                };
-                let tag = self.frame_tags.fetch_add(1, Ordering::Relaxed) + 1;
-                client.outbox.send(encode(&frame, kind, device, tag).into());
-                Flow::Continue
-            }
+            Message::ImageQuery { kind, device } => match &self.camera {
+                Some(camera) => {
+                    camera.request(client.id, device, kind);
+                    Flow::Continue
+                }
+                None => self.answer_now(client, kind, device),
+            },
             Message::OculoGoodbye => Flow::Goodbye,
             _ => match &self.pantilt {
                 Some(pt) => self.pantilt_message(pt, client, message),
@@ -108,6 +174,9 @@ impl Service for Oculo {
 
     fn disconnected(&self, client: Client) {
         lock(&self.subscribers).remove(&client.id);
+        if let Some(camera) = &self.camera {
+            camera.leave(client.id);
+        }
     }
 }
 

@@ -1,12 +1,14 @@
 //! The oculo protocol over loopback: frames on demand in each kind and byte order, file
 //! sources, the pan-tilt unit, and hostile clients (vanishing mid-image, never reading,
-//! garbage, hundreds of cycles) while another client keeps getting frames.
+//! garbage, hundreds of cycles) while another client keeps getting frames. The camera's pace
+//! is tested in `pacing.rs`.
 use std::io::{Read, Write};
 use std::net::{Shutdown, SocketAddr, TcpStream};
 use std::time::{Duration, Instant};
 
 use dsh_camera_server::{
-    Callback, CameraServer, CameraServerConfig, Frame, FrameSource, Pattern, Still, file,
+    Callback, CameraServer, CameraServerConfig, Frame, FrameSource, MAX_PENDING, Pattern, Still,
+    file,
 };
 use dsh_net::client::OculoClient;
 use dsh_proto::jde::{ImageKind, encode_name};
@@ -184,15 +186,16 @@ fn clients_that_vanish_mid_image_or_never_read_stall_nobody() {
         s.read_exact(&mut half).expect("half a frame");
         drop(s);
     }
-    // Asks for 200 frames and never reads: its socket buffers fill, then its outbox.
+    // Asks for 200 frames and never reads: four wait their turn (a few more if the camera
+    // answers some while the session is still reading them), the rest are dropped.
     let mut greedy = raw(server.address());
     greedy
         .write_all("1017 0\n".repeat(200).as_bytes())
         .expect("queries");
     assert!(
-        eventually(|| server.stats().messages_dropped > 0),
+        eventually(|| server.frame_stats().requests_dropped >= 190 - MAX_PENDING as u64),
         "{:?}",
-        server.stats()
+        server.frame_stats()
     );
     still_served(&watcher, 5);
     // Garbage, unknown codes, an overlong line and a bad number on the same connection.

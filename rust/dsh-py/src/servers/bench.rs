@@ -1,8 +1,13 @@
-//! Binding for the servers benchmark (`dsh bench servers`), measured in Rust.
+//! Bindings for the servers benchmark (`dsh bench servers`) and the camera's pace
+//! (`dsh bench camera`), measured in Rust.
+use std::net::SocketAddr;
+
+use dsh_camera_server::{FrameSource, Pattern};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::{os_err, secs};
+use super::{os_err, secs, sim_camera, simulator};
 
 /// The servers benchmark, measured in Rust: reading latency with ``clients`` encoder
 /// subscribers (``readings`` SIPs every ``period`` s), frames/s beside plain loopback TCP for
@@ -46,4 +51,68 @@ pub(super) fn bench_servers<'py>(
     d.set_item("memory_clients", memory_clients)?;
     d.set_item("bytes_per_client", memory)?;
     Ok(d)
+}
+
+/// The camera's pace: for each count in ``clients``, that many greedy clients (each asks for
+/// the next 320x240 colour frame the moment one lands) at ``rate`` Hz and then unpaced (rate
+/// 0), ``budget`` s each, over ``source`` ("sim": the simulated robot's camera, or
+/// "pattern"). One dict per run: ``rate``, ``clients``, ``seconds``, ``server_cpu`` (CPU time
+/// of the server's threads over wall time), ``fps`` and ``missed`` per client,
+/// ``rendered_per_s``, ``bytes_per_s``.
+#[pyfunction]
+#[pyo3(signature = (*, source="sim", rate=30.0, clients=vec![1, 4], budget=3.0))]
+pub(super) fn bench_camera<'py>(
+    py: Python<'py>,
+    source: &str,
+    rate: f64,
+    clients: Vec<usize>,
+    budget: f64,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    let budget = secs(budget, "budget")?;
+    if !(rate.is_finite() && rate > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "rate must be positive Hz, not {rate}"
+        )));
+    }
+    let port = match source {
+        "sim" => Some(simulator(
+            None,
+            "p2dx",
+            0,
+            SocketAddr::new([127, 0, 0, 1].into(), 0),
+            false,
+        )?),
+        "pattern" => None,
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "source must be 'sim' or 'pattern', not {other:?}"
+            )));
+        }
+    };
+    let make = || -> Box<dyn FrameSource> {
+        match &port {
+            Some(p) => sim_camera(p),
+            None => Box::new(Pattern::source()),
+        }
+    };
+    let mut runs = Vec::new();
+    for &n in &clients {
+        for r in [rate, 0.0] {
+            let frames = make();
+            let report = py
+                .detach(move || dsh_camera_server::bench::pacing(frames, r, n.max(1), budget))
+                .map_err(os_err)?;
+            let d = PyDict::new(py);
+            d.set_item("rate", report.rate_hz)?;
+            d.set_item("clients", report.clients)?;
+            d.set_item("seconds", report.seconds)?;
+            d.set_item("server_cpu", report.server_cpu)?;
+            d.set_item("fps", report.fps)?;
+            d.set_item("missed", report.missed)?;
+            d.set_item("rendered_per_s", report.rendered_per_s)?;
+            d.set_item("bytes_per_s", report.bytes_per_s)?;
+            runs.push(d);
+        }
+    }
+    Ok(runs)
 }

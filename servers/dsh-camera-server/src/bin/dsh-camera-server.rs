@@ -1,10 +1,13 @@
-//! `dsh-camera-server [--source pattern|FILE] [--bind IP] [--port N] [--verbose]`: runs oculo
-//! until killed.
+//! `dsh-camera-server [--source pattern|FILE] [--bind IP] [--port N] [--rate HZ] [--verbose]`:
+//! runs oculo until killed. `--rate` is the camera's frames per second (30; 0 answers every
+//! request at once, unpaced).
 use std::net::{IpAddr, SocketAddr};
 use std::path::Path;
 use std::process::ExitCode;
 
-use dsh_camera_server::{CameraServer, CameraServerConfig, FrameSource, Pattern, Still, file};
+use dsh_camera_server::{
+    CameraServer, CameraServerConfig, DEFAULT_RATE_HZ, FrameSource, Pattern, Still, file,
+};
 
 fn main() -> ExitCode {
     match run() {
@@ -20,6 +23,7 @@ fn run() -> Result<(), String> {
     let mut source = "pattern".to_owned();
     let mut ip: IpAddr = [127, 0, 0, 1].into();
     let mut port = 3001u16;
+    let mut rate_hz = DEFAULT_RATE_HZ;
     let mut verbose = false;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -28,6 +32,7 @@ fn run() -> Result<(), String> {
             "--source" => source = value()?,
             "--bind" => ip = value()?.parse().map_err(|e| format!("--bind: {e}"))?,
             "--port" => port = value()?.parse().map_err(|e| format!("--port: {e}"))?,
+            "--rate" => rate_hz = value()?.parse().map_err(|e| format!("--rate: {e}"))?,
             "--verbose" => verbose = true,
             other => return Err(format!("unknown option {other}")),
         }
@@ -41,6 +46,7 @@ fn run() -> Result<(), String> {
     };
     let config = CameraServerConfig {
         bind: SocketAddr::new(ip, port),
+        rate_hz,
         verbose,
         ..CameraServerConfig::default()
     };
