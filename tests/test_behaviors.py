@@ -291,7 +291,7 @@ def test_marks_that_close_the_way_can_be_forgotten() -> None:
 
 
 def test_the_guard_stops_the_body_short_of_an_echo_on_its_arc() -> None:
-    from dsh.behaviors.motion import BODY, free_arc, guarded
+    from dsh.behaviors.guard import BODY, free_arc, guarded
 
     wall = np.array([[0.6, y] for y in np.linspace(-0.5, 0.5, 11)])  # 0.6 m ahead
     free = free_arc(wall, 0.5, 0.0)
@@ -307,6 +307,23 @@ def test_the_guard_stops_the_body_short_of_an_echo_on_its_arc() -> None:
     assert guarded(0.0, 1.0, np.array([[-0.26, 0.19]])) == (0.05, 0.0)
     assert guarded(0.0, 1.0, np.array([[0.26, 0.19]])) == (0.0, 1.0)
 
+
+def test_the_guard_slows_for_a_face_that_slides_in_towards_its_way() -> None:
+    from dsh.behaviors.guard import WARY, continued, guarded
+
+    # A box face 0.6 m ahead heard from 0.5 m down to 0.26 m right of the robot's axis, its
+    # end (in the blind wedge of the front rays) not heard yet: what was heard is off the
+    # body's way; the face continued a little further is not.
+    face = np.array([[0.6, -y] for y in (0.5, 0.42, 0.34, 0.26)])
+    assert guarded(0.5, 0.0, face) == (0.5, 0.0)
+    v, _ = guarded(0.5, 0.0, face, expected=continued(face))
+    assert WARY <= v < 0.45
+    # Along a wall the robot passes, the continuation stays on the wall: no slowing.
+    wall = np.array([[x, 0.3] for x in np.arange(-0.5, 1.5, 0.08)])
+    assert guarded(0.5, 0.0, wall, expected=continued(wall)) == (0.5, 0.0)
+    # A guess never stops the robot, however close.
+    assert guarded(0.5, 0.0, face, expected=np.array([[0.3, 0.0]]))[0] == WARY
+    assert len(continued(np.array([[1.0, 0.0]]))) == 0
 
 def test_the_echo_memory_keeps_what_a_ray_saw_after_it_turned_away() -> None:
     from dsh.behaviors.perception import EchoMemory

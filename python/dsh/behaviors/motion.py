@@ -1,10 +1,6 @@
 """Motor schemas that command the robot: stop, advance, followwall, and the backoff reflex.
 
-Advance and followwall drive through one guard (``guarded``): whatever they want, the forward
-speed is capped so the robot can stop before its body meets an echo on the arc it is about
-to drive (the regions of gotopoint look along the goal's corridor only, and a robot turning
-towards the goal sweeps its front corners outside it). The echoes are the collector's and,
-while navigate keeps it awake, the known walls of its map (``dsh.behaviors.walls``)."""
+Advance and followwall drive through the motion guard (``dsh.behaviors.guard``)."""
 
 from __future__ import annotations
 
@@ -12,9 +8,9 @@ import math
 
 import numpy as np
 
+from dsh.behaviors.guard import Guard, continued, guard_points, seen
 from dsh.robot import Robot, wrap
-from dsh.schema import MotorSchema, Schema
-from dsh.state import State
+from dsh.schema import MotorSchema
 
 
 def clamp(x: float, limit: float) -> float:
@@ -35,117 +31,6 @@ class Stop(MotorSchema):
 
     def iteration(self) -> None:
         self.robot.stop()
-
-
-#: Half length and half width (m) of the rectangle the guard keeps echoes out of: a Pioneer
-#: 2-DX's body (0.44 x 0.38 m, symmetric about the centre of rotation) and 3 cm.
-BODY = (0.25, 0.22)
-#: The deceleration (m/s^2) the guard counts on: under the Pioneer's 0.6 m/s^2, for the control
-#: period's delay.
-DECEL = 0.4
-#: Creeping speed (m/s) that takes a body corner away from an echo before turning on the spot.
-CREEP = 0.05
-
-
-def _met(
-    points: np.ndarray, x: np.ndarray, y: np.ndarray, phi: np.ndarray, body: tuple
-) -> np.ndarray:
-    """For each future pose (x, y, phi) of the robot (current frame), whether an echo comes
-    inside the body there, or deeper inside than it is now (a wall point or a remembered echo
-    may already lie within the body's margin: moving away from it stays allowed)."""
-    half_length, half_width = body
-
-    def depth(px: np.ndarray, py: np.ndarray) -> np.ndarray:
-        return np.minimum(half_length - np.abs(px), half_width - np.abs(py))  # > 0: inside
-
-    c, s = np.cos(phi)[:, None], np.sin(phi)[:, None]
-    dx, dy = points[None, :, 0] - x[:, None], points[None, :, 1] - y[:, None]
-    there = depth(c * dx + s * dy, -s * dx + c * dy)
-    now = depth(points[:, 0], points[:, 1])[None, :]
-    return np.asarray(((there > 0) & (there > now + 0.005)).any(axis=1))
-
-
-def free_arc(
-    points: np.ndarray, v: float, w: float, body: tuple = BODY, horizon: float = 2.0
-) -> float:
-    """How far (m) the robot's centre can drive along the arc of (``v``, ``w``) before an echo
-    among ``points`` (robot frame) comes inside the ``body`` rectangle (half length, half
-    width); ``inf`` when nothing is met within ``horizon`` m or when not driving forward."""
-    if len(points) == 0 or v <= 0.0:
-        return math.inf
-    step = 0.05
-    s = np.arange(step, horizon + step / 2, step)
-    k = w / v  # curvature of the arc
-    if abs(k) < 1e-6:
-        x, y = s, np.zeros_like(s)
-    else:
-        x, y = np.sin(k * s) / k, (1.0 - np.cos(k * s)) / k
-    met = _met(points, x, y, k * s, body)
-    return float(s[int(np.argmax(met))] - step) if met.any() else math.inf
-
-
-def guarded(
-    v: float,
-    w: float,
-    points: np.ndarray,
-    body: tuple = BODY,
-    decel: float = DECEL,
-    prefer: float = -1.0,
-) -> tuple[float, float]:
-    """(v, w) made safe: ``v`` capped so that the robot can stop within the free part of its
-    arc; where turning on the spot would swing a corner into an echo, it first creeps, without
-    turning, to the nearest place from where the turn is clear (trying the ``prefer`` way
-    first: -1 back, 1 forward)."""
-    if len(points) == 0:
-        return v, w
-    if abs(v) < CREEP and w != 0.0:
-        turn = np.linspace(0.0, 0.5 * w, 6)[1:]  # the next half second of turning
-        zeros = np.zeros_like(turn)
-        if not _met(points, zeros, zeros, turn, body).any():
-            return v, w
-        # Creep to the nearest place, back or forward, from where the turn is clear (and that
-        # the body reaches without meeting anything); none within 30 cm: turn as asked.
-        for shift in (0.01, 0.02, 0.03, 0.05, 0.1, 0.15, 0.2, 0.3):
-            for way in (prefer, -prefer):
-                path = np.linspace(0.0, way * shift, 4)[1:]
-                if _met(points, path, np.zeros(3), np.zeros(3), body).any():
-                    continue
-                moved = points - np.array([way * shift, 0.0])
-                if not _met(moved, zeros, zeros, turn, body).any():
-                    return way * CREEP, 0.0
-        return v, w
-    free = free_arc(points, v, w, body)
-    if math.isinf(free):
-        return v, w
-    return min(v, math.sqrt(2.0 * decel * max(0.0, free - 0.05))), w
-
-
-class Guard:
-    """``guarded`` for one schema: it keeps creeping the way it crept last, so that two places
-    from where the turn is clear, one each way, do not make it rock back and forth."""
-
-    def __init__(self) -> None:
-        self.prefer = -1.0
-
-    def __call__(self, v: float, w: float, points: np.ndarray) -> tuple[float, float]:
-        v_out, w_out = guarded(v, w, points, prefer=self.prefer)
-        if w_out == 0.0 and w != 0.0 and v_out != 0.0:
-            self.prefer = math.copysign(1.0, v_out)  # creeping
-        return v_out, w_out
-
-
-def seen(schema: Schema, source: str) -> np.ndarray:
-    """The ``points`` stimulus of ``source`` (an (M, 2) array), empty when it has none."""
-    got = schema.stimulus(source, "points")
-    return np.zeros((0, 2)) if got is None else np.asarray(got.value, np.float64).reshape(-1, 2)
-
-
-def guard_points(schema: Schema, sensed: np.ndarray, known: str = "walls") -> np.ndarray:
-    """The echoes the guard counts: ``sensed`` (the collector's points) and the ``known``
-    schema's while someone keeps it awake."""
-    if known not in schema.runtime or schema.state_of(known) is State.SLEPT:
-        return sensed
-    return np.vstack((sensed, seen(schema, known)))
 
 
 def advance_command(
@@ -228,8 +113,9 @@ class Advance(MotorSchema):
             float(p.get("speed", 0.5)),
             float(p.get("clear", 1.5)),
         )
-        echoes = guard_points(self, seen(self, self.sensors))
-        self.robot.set_velocity(*self.guard(v, w, echoes))
+        sensed = seen(self, self.sensors)
+        echoes = guard_points(self, sensed)
+        self.robot.set_velocity(*self.guard(v, w, echoes, continued(sensed)))
 
 
 class FollowWall(MotorSchema):
@@ -256,7 +142,8 @@ class FollowWall(MotorSchema):
             keep=float(p.get("distance", 0.5)),
             speed=float(p.get("speed", 0.3)),
         )
-        self.robot.set_velocity(*self.guard(v, w, guard_points(self, points)))
+        echoes = guard_points(self, points)
+        self.robot.set_velocity(*self.guard(v, w, echoes, continued(points)))
 
 
 class BackOff(MotorSchema):

@@ -99,10 +99,12 @@ class Navigate(MotorSchema):
         leg_start = self.route[self._index - 1] if self._index else self._planned_from
         off = _off_segment(here, leg_start, waypoint)
         astray = off > float(p.get("off_route", 1.0)) or not self.planner.clear_line(here, waypoint)
-        if astray and self.now - self._replanned_at > 5.0:
+        moved = _dist(here, self._planned_from) > 0.5
+        if astray and moved and self.now - self._replanned_at > 5.0:
             # From the next iteration: plan from where a detour led (off the route, or where a
             # wall stands between the robot and its waypoint). Route upkeep, not a failure: it
-            # does not count towards max_replans (being stuck does).
+            # does not count towards max_replans (being stuck does). Not from where it planned
+            # last: the same route again would only restart gotopoint's watch for being stuck.
             self._replan = True
         tolerance = float(p.get("tolerance", 0.15)) if final else reach
         done = self.stimulus("gotopoint", "done")

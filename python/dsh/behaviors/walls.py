@@ -2,7 +2,7 @@
 
 A Pioneer's sixteen single-ray sonars miss what lies between their rays: the end of a thin
 partition pointing at the robot, a corner met at an angle. navigate has the map, so it wakes
-this schema, and the motion guard of advance and followwall (``dsh.behaviors.motion.guarded``)
+this schema, and the motion guard of advance and followwall (``dsh.behaviors.guard``)
 counts the map's walls near the robot as echoes too. The map frame is the odometry frame
 here, as ``SimRobot``'s and an origin-placed ``NetworkRobot``'s odometry are.
 """
