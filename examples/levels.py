@@ -132,8 +132,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=60.0, help="seconds to run (60)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--trace", metavar="FILE", help="write the trace as JSON Lines")
+    parser.add_argument("--record", metavar="FILE", help="record the run (MCAP; dsh replay)")
     args = parser.parse_args(argv)
     with dsh.Runtime(clock=args.clock, seed=args.seed) as rt:
+        if args.record:
+            rt.record(args.record)
         build(rt)
         if args.trace:
             rt.trace_to(args.trace)

@@ -24,10 +24,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--goal", default="Far office", help="a Cairn name, or X,Y in metres")
     p.add_argument("--clock", choices=["virtual", "wall"], default="virtual")
     p.add_argument("--duration", type=float, default=300.0)
+    p.add_argument("--record", metavar="FILE", help="record the run (MCAP; dsh replay)")
     args = p.parse_args(argv)
     robot = SimRobot.create(args.map)
     goal = parse_goal(robot.world, args.goal)
     with dsh.Runtime(clock=args.clock) as rt:
+        if args.record:
+            rt.record(args.record)
         robot.attach(rt)
         for schema in navigate_schemas(robot, GridPlanner.from_world(robot.world)):
             rt.add(schema)

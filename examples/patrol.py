@@ -23,6 +23,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--loops", type=int, default=1, help="tours (1; 0 forever)")
     p.add_argument("--clock", choices=["virtual", "wall"], default="virtual")
     p.add_argument("--duration", type=float, default=900.0)
+    p.add_argument("--record", metavar="FILE", help="record the run (MCAP; dsh replay)")
     args = p.parse_args(argv)
     robot = SimRobot.create(args.map)
     names = [g.strip() for g in args.goals.split(",") if g.strip()]
@@ -36,6 +37,8 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError:
             goals.append(list(parse_goal(robot.world, name)))
     with dsh.Runtime(clock=args.clock) as rt:
+        if args.record:
+            rt.record(args.record)
         robot.attach(rt)
         for schema in patrol_schemas(robot, GridPlanner.from_world(robot.world)):
             rt.add(schema)

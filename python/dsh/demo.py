@@ -116,6 +116,7 @@ def run_demo(
     progress_every: float = 2.0,
     out: TextIO | None | bool = True,
     trace: str | None = None,
+    record: str | None = None,
     on_start: Callable[[dsh.Runtime, SimRobot], None] | None = None,
     pace: Callable[[], bool] | None = None,
     again: Callable[[DemoResult], bool] | None = None,
@@ -124,6 +125,7 @@ def run_demo(
 ) -> DemoResult:
     """Run the demo, printing progress to ``out`` (True: standard output; None: nowhere).
 
+    ``record`` is an MCAP file to record the run into (``Runtime.record``).
     ``on_start`` is called with the runtime and robot before the clock runs (the viewer
     attaches there). ``pace`` is passed to ``Runtime.run`` as ``until`` (the viewer's pacing).
     When a goal ends, ``again(result)`` may wait for a new goal (set on navigate meanwhile)
@@ -155,6 +157,8 @@ def run_demo(
     with dsh.Runtime(clock=clock, seed=seed) as rt:  # type: ignore[arg-type]
         if trace:
             rt.trace_to(trace)
+        if record:
+            rt.record(record, robot)
         robot.attach(rt)
         for schema in navigate_schemas(robot, planner):
             rt.add(schema)

@@ -195,6 +195,10 @@ class NetworkRobot(Robot):
         _, bgr = self._oculo.image("sif")
         return np.ascontiguousarray(bgr[:, :, ::-1])
 
+    def command(self) -> tuple[float, float]:
+        with self._lock:
+            return self._command
+
     def set_velocity(self, v: float, w: float) -> None:
         with self._lock:
             if (v, w) != self._command:

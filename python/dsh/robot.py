@@ -67,6 +67,10 @@ class Robot(abc.ABC):
     def stop(self) -> None:
         self.set_velocity(0.0, 0.0)
 
+    def command(self) -> tuple[float, float] | None:
+        """The last commanded (v, w); None when the backend does not keep it."""
+        return None
+
     def attach(self, runtime: Runtime) -> None:  # noqa: B027 - most backends need nothing
         """Called when the robot is used in a runtime: a simulator follows its clock."""
 
@@ -110,6 +114,7 @@ class SimRobot(Robot):
         self.step_period = step_period
         self.robot.set_odometry(self.robot.pose)
         self._poses = np.asarray(self.robot.sonar_poses(), dtype=np.float64)
+        self._command = (0.0, 0.0)
 
     @classmethod
     def create(
@@ -161,7 +166,11 @@ class SimRobot(Robot):
         return self.robot.camera()
 
     def set_velocity(self, v: float, w: float) -> None:
+        self._command = (float(v), float(w))
         self.robot.set_velocity(v, w)
+
+    def command(self) -> tuple[float, float]:
+        return self._command
 
 
 def open_robot(
@@ -204,3 +213,22 @@ def from_robot_frame(points: npt.ArrayLike, pose: tuple[float, float, float]) ->
     c, s = math.cos(theta), math.sin(theta)
     p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     return np.column_stack((x + c * p[:, 0] - s * p[:, 1], y + s * p[:, 0] + c * p[:, 1]))
+
+
+def sonar_points(ranges: npt.ArrayLike, poses: npt.ArrayLike, max_range: float = 4.9) -> np.ndarray:
+    """The echo points of the sonar readings in the robot frame, an (M, 2) array; readings at
+    or beyond ``max_range`` (no echo) are left out."""
+    r = np.asarray(ranges, dtype=np.float64)
+    p = np.asarray(poses, dtype=np.float64)
+    keep = np.isfinite(r) & (r < max_range)
+    r, p = r[keep], p[keep]
+    return np.column_stack((p[:, 0] + r * np.cos(p[:, 2]), p[:, 1] + r * np.sin(p[:, 2])))
+
+
+def robot_of(runtime: Runtime) -> Robot | None:
+    """The robot the runtime's schemas use, if any (behaviour schemas keep it as ``.robot``)."""
+    for schema in runtime:
+        robot = getattr(schema, "robot", None)
+        if isinstance(robot, Robot):
+            return robot
+    return None

@@ -116,6 +116,7 @@ class Runtime:
         self._on_error = on_error
         self.errors: list[SchemaError] = []
         """Every callback failure so far."""
+        self._recorder: Any = None
         _live.add(self)
 
     def __enter__(self) -> Runtime:
@@ -204,7 +205,17 @@ class Runtime:
         Under the virtual clock the calling thread runs the schemas' turns itself.
         """
         start = len(self.errors)
+        recorder = self._recorder
+        if recorder is not None:
+            # Sampled between steps, on this thread: never on a schema's turn.
+            inner = until
+
+            def until() -> bool:
+                recorder.sample()
+                return bool(inner()) if inner is not None else False
+
         self._core.run(duration, until, self._report)
+
         if self._on_error == "raise" and len(self.errors) > start:
             raise SchemaFailure(self.errors[start:])
 
@@ -217,8 +228,22 @@ class Runtime:
             self._on_error(error)
 
     def stop(self) -> None:
-        """End every executor, wait for their threads and let go of every schema. Idempotent."""
+        """End every executor, wait for their threads and let go of every schema, and finish
+        the recording, if any. Idempotent."""
         self._core.stop()
+        if self._recorder is not None:
+            self._recorder.close()
+
+    def record(self, path: str | os.PathLike[str], robot: Any = None, **kwargs: Any) -> Any:
+        """Record the run into the MCAP file ``path`` from the next ``run`` on, until
+        ``stop()``: ``dsh.record.Recorder(self, path, robot, **kwargs)`` (``robot`` by default
+        the one the schemas use; see there for the rates). One recording per runtime."""
+        from dsh.record import Recorder
+
+        if self._recorder is not None:
+            raise RuntimeError(f"this runtime already records to {self._recorder.path}")
+        self._recorder = Recorder(self, path, robot, **kwargs)
+        return self._recorder
 
     @property
     def stopped(self) -> bool:

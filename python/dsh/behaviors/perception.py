@@ -11,21 +11,10 @@ import math
 from typing import ClassVar
 
 import numpy as np
-import numpy.typing as npt
 
 from dsh import _core
-from dsh.robot import Robot, SimRobot, from_robot_frame, to_robot_frame
+from dsh.robot import Robot, SimRobot, from_robot_frame, sonar_points, to_robot_frame
 from dsh.schema import PerceptualSchema
-
-
-def sonar_points(ranges: npt.ArrayLike, poses: npt.ArrayLike, max_range: float = 4.9) -> np.ndarray:
-    """The echo points of the sonar readings in the robot frame, an (M, 2) array; readings at
-    or beyond ``max_range`` (no echo) are left out."""
-    r = np.asarray(ranges, dtype=np.float64)
-    p = np.asarray(poses, dtype=np.float64)
-    keep = np.isfinite(r) & (r < max_range)
-    r, p = r[keep], p[keep]
-    return np.column_stack((p[:, 0] + r * np.cos(p[:, 2]), p[:, 1] + r * np.sin(p[:, 2])))
 
 
 def distance_in_direction(

@@ -15,9 +15,9 @@ import numpy as np
 import dsh
 from dsh.behaviors import GridPlanner, Navigate, gotopoint_schemas, navigate_schemas
 from dsh.behaviors.motion import advance_command, followwall_command
-from dsh.behaviors.perception import distance_in_direction, side_clearances, sonar_points
+from dsh.behaviors.perception import distance_in_direction, side_clearances
 from dsh.benchmarks._stats import Report
-from dsh.robot import SimRobot
+from dsh.robot import SimRobot, sonar_points
 
 TARGET = (18.5, 6.0)  # down the corridor of the built-in office, past the crate and pillar
 

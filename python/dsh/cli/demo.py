@@ -47,6 +47,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "crosses the route there",
     )
     p.add_argument("--trace", metavar="FILE", help="write the trace as JSON Lines")
+    p.add_argument(
+        "--record", metavar="FILE", help="record the run into an MCAP file (see dsh replay)"
+    )
     add_view_options(p)
     p.set_defaults(func=_run)
 
@@ -73,6 +76,7 @@ def _run(args: argparse.Namespace) -> int:
             seed=args.seed,
             limit=args.limit,
             trace=args.trace,
+            record=args.record,
             unmapped=args.unmapped,
             **options,
         )
@@ -83,4 +87,6 @@ def _run(args: argparse.Namespace) -> int:
         for view in views:
             view.close()
     print(result.summary())
+    if args.record:
+        print(f"recorded: {args.record}")
     return 0 if result.reached else 1

@@ -16,7 +16,7 @@ from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any
 
 import dsh
-from dsh.robot import Robot
+from dsh.robot import Robot, robot_of
 
 if TYPE_CHECKING:
     from dsh.viewer import View
@@ -56,6 +56,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--exit", action="store_true", help="a script: close the viewer when the script ends"
     )
+    p.add_argument(
+        "--record",
+        metavar="FILE",
+        help="record the first runtime to run into an MCAP file (see dsh replay)",
+    )
     p.add_argument("target", metavar="TARGET", help="'demo' or a .py file")
     p.add_argument("args", nargs=argparse.REMAINDER, help="the target's own arguments")
     p.set_defaults(func=_run)
@@ -66,11 +71,19 @@ def _run(args: argparse.Namespace) -> int:
         from dsh.cli import main
 
         viewer = ["--view-port", str(args.view_port), "--bind", args.bind]
-        return main(["demo", *viewer, "--speed", str(args.speed), *args.args])
+        record = [] if args.record is None else ["--record", args.record]
+        return main(["demo", *viewer, *record, "--speed", str(args.speed), *args.args])
     views: list[Any] = []
+
+    def open_for(rt: dsh.Runtime) -> View:
+        robot = robot_of(rt)
+        if args.record:
+            rt.record(args.record, robot)
+        return open_view(rt, robot, args)
+
     try:
         argv = sys.argv
-        with _attach_on_run(lambda rt: open_view(rt, _robot_of(rt), args), views):
+        with _attach_on_run(open_for, views):
             sys.argv = [args.target, *args.args]
             try:
                 runpy.run_path(args.target, run_name="__main__")
@@ -89,15 +102,6 @@ def _run(args: argparse.Namespace) -> int:
     finally:
         for view in views:
             view.close()
-
-
-def _robot_of(runtime: dsh.Runtime) -> Robot | None:
-    """The robot the runtime's schemas use, if any (behaviour schemas keep it as .robot)."""
-    for schema in runtime:
-        robot = getattr(schema, "robot", None)
-        if isinstance(robot, Robot):
-            return robot
-    return None
 
 
 @contextlib.contextmanager

@@ -28,6 +28,7 @@ class Controls(Protocol):
     def pause(self) -> None: ...
     def resume(self) -> None: ...
     def step(self) -> None: ...
+    def seek(self, t: float) -> None: ...
 
 
 class Panels:
@@ -40,7 +41,9 @@ class Panels:
         controls: Controls,
         *,
         set_goal: Callable[[str, int | None], None],
+        replay: tuple[float, float] | None = None,
     ) -> None:
+        """``replay``: the (start, end) times of a recording, for its time slider."""
         gui = server.gui
         self._sent: dict[str, Any] = {}
         self.rates = Rates()
@@ -62,9 +65,22 @@ class Panels:
             )
             self.step.on_click(lambda _: self._step(controls))
             self.speed.on_update(lambda _: setattr(controls, "speed", self.speed.value))
-            self.goal_text = gui.add_text("Goal x,y", "", hint="or click on the floor")
-            go = gui.add_button("Go")
-            go.on_click(lambda event: set_goal(self.goal_text.value, event.client_id))
+            self.time: Any = None
+            if replay is not None:
+                start, end = replay
+                self.time = gui.add_slider(
+                    "Time (s)", start, max(end, start + 0.1), 0.1, start, hint="drag to seek"
+                )
+
+                @self.time.on_update
+                def _(event: Any) -> None:
+                    if event.client is not None:  # a user's drag, not the replay's own update
+                        controls.seek(float(self.time.value))
+
+            else:  # a recording takes no goals
+                self.goal_text = gui.add_text("Goal x,y", "", hint="or click on the floor")
+                go = gui.add_button("Go")
+                go.on_click(lambda event: set_goal(self.goal_text.value, event.client_id))
         # Shown with the first frame: a robot may have no camera.
         self.camera_folder = gui.add_folder("Camera", visible=False)
         with self.camera_folder:
@@ -85,8 +101,16 @@ class Panels:
             self._sent[key] = value
             setattr(handle, attr, value)
 
+    def reset(self) -> None:
+        """Forget the history (the timeline, arbitrations, rates): a replay jumped in time."""
+        self.rates = Rates()
+        self.timeline = Timeline()
+        self.arbitrations.clear()
+
     def update(self, snap: Snapshot, clock: str, paused: bool) -> None:
         """Refresh from a snapshot that read the hierarchy (others are ignored)."""
+        if self.time is not None:
+            self._set("time", self.time, "value", round(snap.t, 1))
         if snap.hierarchy is None:
             return
         self.timeline.learn(snap.hierarchy)

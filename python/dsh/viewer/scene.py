@@ -173,6 +173,12 @@ class Scene:
             if len(segments):
                 self.route.points = segments
 
+    def clear_trail(self) -> None:
+        """Forget the trail (a replay that jumps in time starts a new one)."""
+        for node in self._trail_nodes:
+            node.remove()
+        self._trail, self._trail_nodes = [], []
+
     def _extend_trail(self, pose: tuple[float, float, float]) -> None:
         here = (pose[0], pose[1])
         if self._trail and math.dist(self._trail[-1], here) < TRAIL_STEP:

@@ -5,10 +5,11 @@ holds the program's GIL. ``View`` starts it with ``python -m dsh.viewer.server A
 (the authentication key on standard input) and they exchange tuples:
 
 - to the server: ``("snap", Snapshot, clock, paused)``, ``("notify", client_id, text)``,
+  ``("reset",)`` (a replay jumped in time: forget the trail and the panels' history),
   ``("close",)``;
 - from it: ``("ready", port)`` or ``("failed", message)`` once, then ``("clients", n)``,
   ``("error", text)``, the controls ``("pause",)``, ``("resume",)``, ``("step",)``,
-  ``("speed", x)``, and goals ``("goal_text", text, client_id)``,
+  ``("speed", x)``, a replay's ``("seek", t)``, and goals ``("goal_text", text, client_id)``,
   ``("goal_xy", x, y, client_id)``.
 """
 
@@ -64,6 +65,9 @@ class RemoteControls:
     def step(self) -> None:
         self._send(("step",))
 
+    def seek(self, t: float) -> None:
+        self._send(("seek", float(t)))
+
 
 def serve(conn: Connection, config: dict[str, Any]) -> None:
     """Build the server from ``config`` and serve until told to close or the program goes."""
@@ -85,7 +89,12 @@ def serve(conn: Connection, config: dict[str, Any]) -> None:
         cam.look_at, cam.position, cam.up = config["camera"]
         scene = Scene(server, **config["scene"])
         controls = RemoteControls(send, config["virtual"], config["speed"])
-        panels = Panels(server, controls, set_goal=lambda text, cid: send(("goal_text", text, cid)))
+        panels = Panels(
+            server,
+            controls,
+            set_goal=lambda text, cid: send(("goal_text", text, cid)),
+            replay=config.get("replay"),
+        )
 
         @server.scene.on_click()
         def _(event: Any) -> None:
@@ -122,6 +131,9 @@ def _loop(conn: Connection, send: Sender, server: Any, scene: Any, panels: Any) 
                 with server.atomic():
                     scene.update(snap)
                     panels.update(snap, clock, paused)
+            elif kind == "reset":
+                scene.clear_trail()
+                panels.reset()
             elif kind == "notify":
                 _, client_id, text = message
                 client = server.get_clients().get(client_id)

@@ -33,6 +33,10 @@ class Snapshot:
     sonar: npt.NDArray[np.float64] | None = None
     laser: npt.NDArray[np.float64] | None = None
     camera: npt.NDArray[np.uint8] | None = None
+    bumpers: npt.NDArray[np.bool_] | None = None
+    stalled: bool | None = None
+    command: tuple[float, float] | None = None
+    """The last commanded (v, w)."""
     others: list[tuple[float, float, float]] = dataclasses.field(default_factory=list)
     """True poses of the world's other robots."""
     goal: tuple[float, float] | None = None
@@ -41,24 +45,41 @@ class Snapshot:
 
 
 class Reader:
-    """Takes snapshots, remembering where it is in the trace so each event is read once."""
+    """Takes snapshots, remembering where it is in the trace so each event is read once.
 
-    def __init__(self, runtime: Runtime, robot: Robot | None, navigate: str = "navigate") -> None:
+    ``events`` are the trace event types a snapshot keeps (the panels', without stimuli), or
+    None for every type but ``iteration`` (one per schema turn), stimuli and all."""
+
+    def __init__(
+        self,
+        runtime: Runtime,
+        robot: Robot | None,
+        navigate: str = "navigate",
+        events: tuple[str, ...] | None = None,
+    ) -> None:
         self.runtime = runtime
         self.robot = robot
         self.navigate = navigate
+        self.events = events
         self._seq = 0
 
-    def take(self, *, camera: bool = True, hierarchy: bool = True) -> Snapshot:
-        """A snapshot; the camera image, and the hierarchy with the trace, only if asked."""
+    def take(
+        self, *, camera: bool = True, hierarchy: bool = True, trace: bool | None = None
+    ) -> Snapshot:
+        """A snapshot; the camera image, the hierarchy (with the goal and route) and the trace
+        (by default with the hierarchy) only if asked."""
         rt = self.runtime
         snap = Snapshot(t=rt.now, hierarchy=None, events=[])
         snap.stopped = rt.stopped
-        if hierarchy:
+        if hierarchy if trace is None else trace:
             events = rt.trace(self._seq)
             if events:
                 self._seq = events[-1]["seq"] + 1
-            snap.events = [_event(e) for e in events if e["type"] in PANEL_EVENTS]
+            if self.events is None:
+                snap.events = [e for e in events if e["type"] != "iteration"]
+            else:
+                snap.events = [_event(e) for e in events if e["type"] in self.events]
+        if hierarchy:
             snap.hierarchy = [
                 dataclasses.replace(i, params={k: _plain(v) for k, v in i.params.items()})
                 for i in rt.hierarchy()
@@ -74,6 +95,9 @@ class Reader:
             snap.sonar = np.asarray(robot.sonar(), dtype=np.float64)
             laser = robot.laser()
             snap.laser = None if laser is None else np.asarray(laser, dtype=np.float64)
+            snap.bumpers = np.asarray(robot.bumpers(), dtype=bool)
+            snap.stalled = bool(robot.stalled())
+            snap.command = robot.command()
             if camera:
                 snap.camera = robot.camera()
             true_pose = getattr(robot, "true_pose", None)

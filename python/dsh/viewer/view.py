@@ -11,20 +11,18 @@ from __future__ import annotations
 import logging
 import math
 import os
-import secrets
-import subprocess
-import sys
-import tempfile
 import threading
 import time
-from multiprocessing.connection import Listener
 from typing import Any
+
+import numpy as np
 
 from dsh.robot import Robot
 from dsh.runtime import Runtime
 from dsh.viewer.mapfile import data_points
 from dsh.viewer.pacing import Pacer
-from dsh.viewer.snapshot import Reader
+from dsh.viewer.process import ServerProcess
+from dsh.viewer.snapshot import PANEL_EVENTS, Reader
 
 log = logging.getLogger("dsh.viewer")
 
@@ -33,7 +31,6 @@ log = logging.getLogger("dsh.viewer")
 # simulated world).
 PANELS_EVERY = 4
 CAMERA_EVERY = 10
-START_TIMEOUT = 60.0
 
 
 class View:
@@ -75,13 +72,16 @@ class View:
         self._clients = 0
         self._new_goal = threading.Event()
         self._stop = threading.Event()
-        self._reader = Reader(runtime, robot, navigate)
+        self._reader = Reader(runtime, robot, navigate, events=PANEL_EVENTS)
         config = {
             "host": host,
             "port": port,
             "virtual": self.pacer.enabled,
             "speed": speed,
-            "camera": self._camera(),
+            "camera": initial_camera(
+                None if self.world is None else self.world.lines(),
+                None if robot is None else robot.odometry(),
+            ),
             "scene": {
                 "lines": None if self.world is None else self.world.lines(),
                 "boxes": None if self.world is None else self.world.boxes(),
@@ -93,49 +93,10 @@ class View:
                 "has_true_pose": callable(getattr(robot, "true_pose", None)),
             },
         }
-        self._start_server(config)
+        self._server = ServerProcess(config)
+        self._port = self._server.port
         self._thread = threading.Thread(target=self._loop, name="dsh-viewer", daemon=True)
         self._thread.start()
-
-    def _start_server(self, config: dict[str, Any]) -> None:
-        self._dir = tempfile.TemporaryDirectory(prefix="dsh-viewer-")
-        authkey = secrets.token_bytes(16)
-        address = os.path.join(self._dir.name, "pipe")
-        self._listener = Listener(address, family="AF_UNIX", authkey=authkey)
-        # The server imports this very dsh, wherever it was imported from.
-        root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-        env = dict(os.environ)
-        env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
-        self._proc = subprocess.Popen(
-            [sys.executable, "-m", "dsh.viewer.server", address], stdin=subprocess.PIPE, env=env
-        )
-        try:
-            assert self._proc.stdin is not None
-            self._proc.stdin.write(authkey.hex().encode() + b"\n")
-            self._proc.stdin.close()
-            self._conn = _accept(self._listener, self._proc)
-            self._conn.send(config)
-            if not self._conn.poll(START_TIMEOUT):
-                raise OSError("the viewer's server did not start")
-            kind, value = self._conn.recv()
-            if kind != "ready":
-                raise OSError(value)
-            self._port = int(value)
-        except BaseException:
-            self._shutdown()
-            raise
-
-    def _camera(self) -> tuple[tuple[float, float, float], ...]:
-        """The browser's first camera: above the map (or the robot), looking down at it."""
-        if self.world is not None and len(self.world.lines()):
-            xy = self.world.lines().reshape(-1, 2)
-            lo, hi = xy.min(axis=0), xy.max(axis=0)
-            cx, cy = float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2
-            span = float(max(hi - lo))
-        else:
-            cx, cy, _ = self.robot.odometry() if self.robot is not None else (0.0, 0.0, 0.0)
-            span = 6.0
-        return (cx, cy, 0.0), (cx, cy - 0.6 * span, 0.9 * span), (0.0, 0.0, 1.0)
 
     @property
     def url(self) -> str:
@@ -212,9 +173,9 @@ class View:
             except ValueError as e:
                 log.warning("viewer: %s", e)
         elif kind == "goal_text":
-            self._conn.send(("notify", message[2], self.goal_from_text(message[1])))
+            self._server.send(("notify", message[2], self.goal_from_text(message[1])))
         elif kind == "goal_xy":
-            self._conn.send(("notify", message[3], self._try_goal(message[1], message[2])))
+            self._server.send(("notify", message[3], self._try_goal(message[1], message[2])))
         elif kind == "error":
             self.errors += 1
             log.error("viewer update failed:\n%s", message[1])
@@ -223,8 +184,8 @@ class View:
         tick = 0
         try:
             while not self._stop.is_set():
-                while self._conn.poll():
-                    self._handle(self._conn.recv())
+                while self._server.poll():
+                    self._handle(self._server.recv())
                 if not self._clients:
                     self._stop.wait(0.1)
                     continue
@@ -246,7 +207,7 @@ class View:
             if self.errors <= 3:
                 log.exception("viewer snapshot failed")
             return
-        self._conn.send(("snap", snap, self.runtime.clock, self.pacer.paused))
+        self._server.send(("snap", snap, self.runtime.clock, self.pacer.paused))
 
     def close(self) -> None:
         """Stop the update thread and the server; a paced run goes on at full speed."""
@@ -257,48 +218,13 @@ class View:
         self._shutdown()
 
     def _shutdown(self) -> None:
-        conn = getattr(self, "_conn", None)
-        if conn is not None:
-            try:
-                conn.send(("close",))
-            except OSError:
-                pass
-        try:
-            self._proc.wait(timeout=10.0)
-        except subprocess.TimeoutExpired:
-            self._proc.kill()
-            self._proc.wait()
-        if conn is not None:
-            conn.close()
-        self._listener.close()
-        self._dir.cleanup()
+        self._server.close()
 
     def __enter__(self) -> View:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def _accept(listener: Listener, proc: subprocess.Popen[bytes]) -> Any:
-    """The server process's connection; OSError if it exits before connecting."""
-    result: list[Any] = []
-
-    def accept() -> None:
-        try:
-            result.append(listener.accept())
-        except OSError:  # closed below: the process never came
-            pass
-
-    thread = threading.Thread(target=accept, daemon=True)
-    thread.start()
-    deadline = time.monotonic() + START_TIMEOUT
-    while thread.is_alive() and proc.poll() is None and time.monotonic() < deadline:
-        thread.join(0.05)
-    if not result:
-        listener.close()  # ends the accept
-        raise OSError("the viewer's server process did not connect")
-    return result[0]
 
 
 def _load_map(robot: Robot | None, world: Any) -> tuple[Any, Any]:
@@ -314,3 +240,19 @@ def _load_map(robot: Robot | None, world: Any) -> tuple[Any, Any]:
             log.warning("%s: %d DATA lines skipped", path, skipped)
         return sim.World(path), points if len(points) else None
     return world, None
+
+
+def initial_camera(
+    lines: Any, robot: tuple[float, float, float] | None
+) -> tuple[tuple[float, float, float], ...]:
+    """The browser's first camera (look-at, position, up): above the map's walls (``lines``,
+    (N, 4) segments), or else the robot's pose, looking down at it."""
+    if lines is not None and len(lines):
+        xy = np.asarray(lines, dtype=np.float64).reshape(-1, 2)
+        lo, hi = xy.min(axis=0), xy.max(axis=0)
+        cx, cy = float(lo[0] + hi[0]) / 2, float(lo[1] + hi[1]) / 2
+        span = float(max(hi - lo))
+    else:
+        cx, cy, _ = robot if robot is not None else (0.0, 0.0, 0.0)
+        span = 6.0
+    return (cx, cy, 0.0), (cx, cy - 0.6 * span, 0.9 * span), (0.0, 0.0, 1.0)

@@ -1,0 +1,227 @@
+"""Recording runs to MCAP and reading them back: with the mcap package's own reader, after an
+interruption, compared with each other, and replayed in a real browser."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+import dsh
+from dsh.cli import main
+from dsh.demo import run_demo
+from dsh.record import messages as m
+from dsh.record.recording import Recording, first_difference
+from dsh.robot import SimRobot
+
+
+class Logger(dsh.PerceptualSchema):
+    """Keeps what the simulator had at each of its turns, to compare with the recording."""
+
+    period = 0.1
+
+    def __init__(self, robot: SimRobot) -> None:
+        super().__init__("logger")
+        self.robot = robot
+        self.poses: dict[float, tuple[float, float, float]] = {}
+        self.laser: dict[float, np.ndarray] = {}
+
+    def iteration(self) -> None:
+        t = round(self.now, 3)
+        self.poses[t] = tuple(self.robot.true_pose())
+        self.laser[t] = np.asarray(self.robot.laser())
+
+
+def record_drive(path: Path, seconds: float = 3.0, seed: int = 2) -> Logger:
+    robot = SimRobot.create(seed=seed, pose=(3.0, 6.0, 0.0))
+    with dsh.Runtime(clock="virtual", seed=seed) as rt:
+        robot.attach(rt)
+        logger = rt.add(Logger(robot))
+        rt.start(logger.name)
+        rt.record(path, robot)
+        robot.set_velocity(0.3, 0.2)
+        rt.run(seconds)
+    return logger
+
+
+def test_a_recorded_run_reads_back_with_the_mcap_reader(tmp_path: Path) -> None:
+    path = tmp_path / "drive.mcap"
+    logger = record_drive(path, seconds=3.0)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert summary is not None, "a finished file has its summary"
+        schemas = {c.topic: summary.schemas[c.schema_id] for c in summary.channels.values()}
+        for topic, schema in m.CHANNELS.items():
+            assert topic in schemas, f"channel {topic}"
+            assert schemas[topic].name == schema["title"]
+            assert schemas[topic].encoding == "jsonschema"
+            assert json.loads(schemas[topic].data)["title"] == schema["title"]
+        counts = {
+            summary.channels[cid].topic: n
+            for cid, n in summary.statistics.channel_message_counts.items()
+        }
+        # 10 Hz over 3 simulated seconds: 30 of each reading; one map.
+        for topic in ("/robot/sonar", "/robot/laser", "/robot/true_pose", "/robot/odometry"):
+            assert counts[topic] == 30, topic
+        assert counts["/map"] == 1
+        assert counts["/robot/camera"] == 6  # 2 Hz
+        checked = 0
+        topics = ["/robot/true_pose", "/robot/laser"]
+        for _, channel, message in reader.iter_messages(topics=topics):
+            t = round(message.log_time * 1e-9, 3)
+            body = json.loads(message.data)
+            if channel.topic == "/robot/true_pose":
+                assert body["frame_id"] == "map"
+                x, y, theta = m.planar(body["pose"])
+                ex, ey, etheta = logger.poses[t]
+                assert (x, y) == pytest.approx((ex, ey), abs=1e-9)
+                assert math.isclose(math.cos(theta - etheta), 1.0, abs_tol=1e-12)
+            else:
+                assert body["start_angle"] == pytest.approx(-math.pi / 2)
+                assert np.allclose(body["ranges"], logger.laser[t], atol=1e-9)
+            checked += 1
+        assert checked == 60
+
+
+def test_the_demo_records_what_it_did(tmp_path: Path) -> None:
+    path = tmp_path / "demo.mcap"
+    result = run_demo(out=None, record=str(path), limit=20.0)
+    recording = Recording(path)
+    assert recording.complete
+    assert recording.duration == pytest.approx(min(result.simulated, 20.0), abs=0.15)
+    assert recording.arbitrations()["gotopoint"] == result.arbitrations.get("gotopoint", 0)
+    snap = recording.snapshot_at(10.0, since=0.0)
+    assert snap.goal is not None and snap.route, "the goal and the planned route"
+    assert {i.name for i in snap.hierarchy or []} >= {"navigate", "gotopoint", "sensors"}
+    assert snap.camera is not None and snap.camera.shape == (240, 320, 3)
+    assert any(e["type"] == "state" for e in snap.events)
+    lines, boxes = recording.map_geometry() or (None, None)
+    assert lines is not None and len(lines) > 10 and boxes is not None and len(boxes) >= 1
+
+
+def test_an_interrupted_run_leaves_a_readable_file(tmp_path: Path) -> None:
+    path = tmp_path / "interrupted.mcap"
+    robot = SimRobot.create(seed=1)
+    with pytest.raises(RuntimeError, match="mid-run"):
+        with dsh.Runtime(clock="virtual", seed=1) as rt:
+            robot.attach(rt)
+            rt.record(path, robot)
+            robot.set_velocity(0.2, 0.0)
+
+            def fail() -> bool:
+                if rt.now >= 12.0:
+                    raise RuntimeError("mid-run")
+                return False
+
+            rt.run(30.0, until=fail)
+    recording = Recording(path)
+    assert recording.complete and 11.8 <= recording.duration <= 12.0
+    # A crash that never wrote the end: the stream up to the cut is still read.
+    cut = tmp_path / "cut.mcap"
+    data = path.read_bytes()
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    partial = Recording(cut)
+    assert not partial.complete
+    assert 0 < len(partial["/robot/sonar"].messages) <= len(recording["/robot/sonar"].messages)
+    cut.write_bytes(b"not an mcap file")
+    with pytest.raises(ValueError, match="not a dsh recording"):
+        Recording(cut)
+
+
+def test_two_equal_runs_record_equal_messages_and_other_seeds_do_not(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    a, b, c = tmp_path / "a.mcap", tmp_path / "b.mcap", tmp_path / "c.mcap"
+    record_drive(a, seed=4)
+    record_drive(b, seed=4)
+    record_drive(c, seed=5)
+    assert first_difference(Recording(a), Recording(b)) is None
+    assert main(["replay", str(a), "--diff", str(b)]) == 0
+    assert "no difference" in capsys.readouterr().out
+    found = first_difference(Recording(a), Recording(c))
+    assert found is not None and "/robot/" in found
+    assert main(["replay", str(a), "--diff", str(c)]) == 1
+    assert "first difference: " in capsys.readouterr().out
+
+
+def test_replay_summary_lists_channels_and_arbitrations(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "demo.mcap"
+    assert main(["demo", "--headless", "--limit", "15", "--record", str(path)]) in (0, 1)
+    capsys.readouterr()
+    assert main(["replay", str(path), "--summary"]) == 0
+    out = capsys.readouterr().out
+    assert "/robot/sonar" in out and "dsh.Sonar" in out and "foxglove.LaserScan" in out
+    assert "arbitrations per level: gotopoint: " in out
+    assert main(["replay", str(tmp_path / "missing.mcap")]) == 2
+
+
+# --- the replay viewer in a real browser ---------------------------------------------------
+
+
+def test_replay_in_a_real_browser(tmp_path: Path) -> None:
+    sync_api = pytest.importorskip("playwright.sync_api")
+    from test_viewer import ROBOT_XY, free_port, launch_chromium
+
+    from dsh.viewer.replay import Replay
+
+    path = tmp_path / "demo.mcap"
+    run_demo(out=None, record=str(path), limit=20.0)
+    recording = Recording(path)
+    with Replay(recording, port=free_port(), paused=True) as replay:
+        with sync_api.sync_playwright() as p:
+            browser = launch_chromium(p, tmp_path / "chromium-profile")
+            try:
+                page = browser.new_page()
+                page.goto(replay.url)
+                page.wait_for_selector("canvas", timeout=30_000)
+                page.wait_for_function(
+                    "() => window.__viserMutable && window.__viserSceneTree && "
+                    "'/robot/sonar' in window.__viserSceneTree.getState()",
+                    timeout=30_000,
+                )
+                page.wait_for_function(f"() => ({ROBOT_XY})() !== null", timeout=30_000)
+                for t in (15.0, 5.0):  # forwards, then back
+                    replay.seek(t)
+                    want = recording.snapshot_at(t, camera=False)
+                    assert want.true_pose is not None
+                    x, y, _ = want.true_pose
+                    page.wait_for_function(
+                        f"() => {{ const p = ({ROBOT_XY})(); "
+                        f"return p && Math.hypot(p[0] - {x}, p[1] - {y}) < 0.01; }}",
+                        timeout=15_000,
+                    )
+                    states = {i.name: i.state.value for i in want.hierarchy or []}
+                    page.wait_for_function(
+                        "want => Object.entries(want).every(([k, v]) => { const e = "
+                        'document.querySelector(`#dsh-hierarchy [data-schema="${k}"]`); '
+                        "return e && e.dataset.state === v; })",
+                        arg=states,
+                        timeout=15_000,
+                    )
+                # The slider in the page seeks: End takes it to the end of the recording.
+                thumb = page.get_by_role("slider").last
+                thumb.focus()
+                thumb.press("End")
+                deadline = time.monotonic() + 15
+                while replay.t < recording.end - 0.05 and time.monotonic() < deadline:
+                    time.sleep(0.05)
+                assert replay.t == pytest.approx(recording.end, abs=0.05), "the slider seeks"
+                x, y, _ = recording.snapshot_at(replay.t, camera=False).true_pose or (0, 0, 0)
+                page.wait_for_function(
+                    f"() => {{ const p = ({ROBOT_XY})(); "
+                    f"return p && Math.hypot(p[0] - {x}, p[1] - {y}) < 0.01; }}",
+                    timeout=15_000,
+                )
+            finally:
+                browser.close()
+        assert replay.errors == 0
+    assert shutil.which("chromium") or Path("/usr/bin/chromium").exists()
