@@ -18,7 +18,7 @@ from dsh.cli import main
 from dsh.demo import run_demo
 from dsh.record import messages as m
 from dsh.record.recording import Recording, first_difference
-from dsh.robot import SimRobot
+from dsh.robot import SimRobot, sonar_points
 
 
 class Logger(dsh.PerceptualSchema):
@@ -85,9 +85,15 @@ def test_a_recorded_run_reads_back_with_the_mcap_reader(tmp_path: Path) -> None:
                 assert math.isclose(math.cos(theta - etheta), 1.0, abs_tol=1e-12)
             else:
                 assert body["start_angle"] == pytest.approx(-math.pi / 2)
-                assert np.allclose(body["ranges"], logger.laser[t], atol=1e-9)
+                assert np.allclose(body["ranges"], logger.laser[t], atol=1e-4)  # 0.1 mm
             checked += 1
         assert checked == 60
+        mounts = json.loads(next(reader.iter_metadata()).metadata["sonar_poses"])
+        for _, _, message in reader.iter_messages(topics=["/robot/sonar"]):
+            body = json.loads(message.data)
+            assert len(body["ranges"]) == 16
+            echoes = sonar_points(body["ranges"], mounts)
+            assert np.allclose(body["points"], echoes, atol=2e-4), "the echo points of the ranges"
 
 
 def test_the_demo_records_what_it_did(tmp_path: Path) -> None:

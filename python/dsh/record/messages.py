@@ -78,7 +78,7 @@ def transform_message(t: float, parent: str, pose: tuple[float, float, float]) -
 
 
 def sonar_message(t: float, ranges: np.ndarray, points: np.ndarray) -> dict[str, Any]:
-    return {"t": t, "ranges": _floats(ranges), "points": [_floats(p) for p in points]}
+    return {"t": t, "ranges": _ranges(ranges), "points": _ranges(points, 2)}
 
 
 def laser_message(t: float, ranges: np.ndarray, fov: float = math.pi) -> dict[str, Any]:
@@ -88,7 +88,7 @@ def laser_message(t: float, ranges: np.ndarray, fov: float = math.pi) -> dict[st
         "pose": _pose(0.0, 0.0, 0.0),
         "start_angle": -fov / 2,
         "end_angle": fov / 2,
-        "ranges": _floats(ranges),
+        "ranges": _ranges(ranges),
         "intensities": [],
     }
 
@@ -196,6 +196,16 @@ def plain(value: Any) -> Any:
     if isinstance(value, dict):
         return {str(k): plain(v) for k, v in value.items()}
     return repr(value)
+
+
+def _ranges(values: Any, width: int = 0) -> list[Any]:
+    """Readings in metres to 0.1 mm (far below any range sensor's noise; writing all 17
+    digits of a float costs the writer several times more), None where not finite; rows of
+    ``width`` when given."""
+    a = np.round(np.asarray(values, dtype=np.float64).ravel(), 4)
+    out: list[Any] = np.where(np.isfinite(a), a, np.nan).tolist()
+    out = [None if v != v else v for v in out]  # NaN != NaN
+    return [out[i : i + width] for i in range(0, len(out), width)] if width else out
 
 
 def _floats(values: Any) -> list[float | None]:

@@ -37,6 +37,8 @@ log = logging.getLogger("dsh.record")
 
 #: MCAP profile left empty (not ROS): messages are JSON with JSON schemas.
 PROFILE = ""
+#: Seconds between the writer's batches.
+WRITE_EVERY = 0.5
 _DONE = object()
 
 
@@ -156,16 +158,23 @@ class Recorder:
     # -- the writer's thread
 
     def _write_loop(self) -> None:
+        # In batches, every WRITE_EVERY s: one wake-up (and one take of the GIL from the
+        # schemas' lane) per batch rather than per sample.
         while True:
-            item = self._queue.get()
-            if item is _DONE:
-                return
-            try:
-                self._write(*item)
-            except Exception:  # one bad sample must not lose the rest of the run
-                self.errors += 1
-                if self.errors <= 3:
-                    log.exception("recording a sample failed")
+            time.sleep(WRITE_EVERY)
+            while True:
+                try:
+                    item = self._queue.get_nowait()
+                except queue.Empty:
+                    break
+                if item is _DONE:
+                    return
+                try:
+                    self._write(*item)
+                except Exception:  # one bad sample must not lose the rest of the run
+                    self.errors += 1
+                    if self.errors <= 3:
+                        log.exception("recording a sample failed")
 
     def _write(self, kind: str, value: Any) -> None:
         if kind == "meta":
