@@ -75,6 +75,11 @@ def followwall_command(
     correction = clamp(0.8 * gap, 0.6) * sign
     w = clamp(1.5 * wrap(along + correction), 1.0)
     v = speed * min(1.0, max(0.0, (front - 0.3) / 0.5)) * max(0.0, math.cos(along))
+    if front < 0.5 and v < 0.05:
+        # Blocked ahead (an inside corner): turn away from the followed side, always. The
+        # closest echo flips between the two walls as the robot turns, and steering along
+        # it would turn the robot back and forth on the spot.
+        w = -sign * max(abs(w), 0.5)
     return v, w
 
 
