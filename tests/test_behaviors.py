@@ -325,6 +325,7 @@ def test_the_guard_slows_for_a_face_that_slides_in_towards_its_way() -> None:
     assert guarded(0.5, 0.0, face, expected=np.array([[0.3, 0.0]]))[0] == WARY
     assert len(continued(np.array([[1.0, 0.0]]))) == 0
 
+
 def test_the_echo_memory_keeps_what_a_ray_saw_after_it_turned_away() -> None:
     from dsh.behaviors.perception import EchoMemory
 
@@ -385,3 +386,18 @@ def test_patrol_moves_through_its_states_and_wakes_navigate_with_each_goal() -> 
         woken = [e["value"] for e in rt.trace() if e["type"] == "param" and e["key"] == "goal"]
         assert woken == [pytest.approx(g) for g in goals], "one goal per state, in order"
         assert rt.state("navigate") is dsh.State.SLEPT, "released when the tour ends"
+
+
+def test_followwall_turns_away_from_its_side_in_an_inside_corner() -> None:
+    from dsh.behaviors.motion import followwall_command
+
+    # A wall 0.35 m ahead and one 0.4 m to the left (or right): whichever echo is closest as
+    # the robot turns, it turns away from the side it follows, never back and forth.
+    ahead = [[0.35, y] for y in np.linspace(-0.3, 0.3, 7)]
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        beside = [[x, sign * 0.4] for x in np.linspace(-0.2, 0.3, 6)]
+        for rotated in (0.0, 0.3, -0.3):
+            c, s = math.cos(rotated), math.sin(rotated)
+            pts = np.array([[c * x - s * y, s * x + c * y] for x, y in ahead + beside])
+            v, w = followwall_command(pts, left=side == "left")
+            assert v < 0.05 and w * sign < 0, (side, rotated, v, w)
