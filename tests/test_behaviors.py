@@ -391,13 +391,11 @@ def test_patrol_moves_through_its_states_and_wakes_navigate_with_each_goal() -> 
 def test_followwall_turns_away_from_its_side_in_an_inside_corner() -> None:
     from dsh.behaviors.motion import followwall_command
 
-    # A wall 0.35 m ahead and one 0.4 m to the left (or right): whichever echo is closest as
-    # the robot turns, it turns away from the side it follows, never back and forth.
-    ahead = [[0.35, y] for y in np.linspace(-0.3, 0.3, 7)]
+    # A wall 0.36 m ahead, and the closest echo behind on the followed side (the corner the
+    # robot turned past): steering along that echo would turn it back towards its side; it
+    # turns away from the side it follows, whichever echo is closest.
+    ahead = [[0.36, y] for y in np.linspace(-0.2, 0.2, 5)]
     for side, sign in (("left", 1.0), ("right", -1.0)):
-        beside = [[x, sign * 0.4] for x in np.linspace(-0.2, 0.3, 6)]
-        for rotated in (0.0, 0.3, -0.3):
-            c, s = math.cos(rotated), math.sin(rotated)
-            pts = np.array([[c * x - s * y, s * x + c * y] for x, y in ahead + beside])
-            v, w = followwall_command(pts, left=side == "left")
-            assert v < 0.05 and w * sign < 0, (side, rotated, v, w)
+        for behind in ([-0.15, sign * 0.25], [0.0, sign * 0.3], [0.1, sign * 0.32]):
+            v, w = followwall_command(np.array([*ahead, behind]), left=side == "left")
+            assert v < 0.05 and w * sign < 0, (side, behind, v, w)
