@@ -399,3 +399,13 @@ def test_followwall_turns_away_from_its_side_in_an_inside_corner() -> None:
         for behind in ([-0.15, sign * 0.25], [0.0, sign * 0.3], [0.1, sign * 0.32]):
             v, w = followwall_command(np.array([*ahead, behind]), left=side == "left")
             assert v < 0.05 and w * sign < 0, (side, behind, v, w)
+
+
+def test_the_planner_tells_new_obstacles_from_known_walls() -> None:
+    planner = GridPlanner.from_world(dsh.sim.World())
+    wall = planner.walls_near(8.0, 7.0, 0.5)[0]  # a point of a known wall
+    echoes = np.array([wall + (0.05, 0.0), (8.0, 6.0), wall + (0.0, 0.3)])
+    new = planner.unknown(echoes)
+    assert new.tolist() == echoes[1:].tolist(), "the wall's echo is explained by the map"
+    planner.add_obstacles(new)
+    assert len(planner.unknown(echoes)) == 0, "and what was added is known from then on"

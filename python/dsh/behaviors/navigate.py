@@ -149,14 +149,16 @@ class Navigate(MotorSchema):
         self.publish(result=result, replans=self.replans)
 
     def _note_obstacles(self, pose: list[float]) -> None:
-        """Put what the sonar sees now on the plan's map, so the new route avoids it."""
+        """Put what the sonar sees now, and the map does not explain, on the plan's map, so
+        the new route avoids it. (Echoes of known walls, smeared by the sonar and odometry,
+        would grow the walls and close passages that are open.)"""
         got = self.stimulus("sensors", "points")
         if got is None:
             return
         points = np.asarray(got.value, dtype=np.float64).reshape(-1, 2)
         near = points[np.hypot(points[:, 0], points[:, 1]) < 2.0]
         x, y, theta = pose
-        self.planner.add_obstacles(from_robot_frame(near, (x, y, theta)))
+        self.planner.add_obstacles(self.planner.unknown(from_robot_frame(near, (x, y, theta))))
 
     def arbitrate(self, conflict: Conflict) -> str | None:
         if conflict.escalated_from == "gotopoint":

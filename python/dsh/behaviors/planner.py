@@ -117,6 +117,13 @@ class GridPlanner:
         near = np.vstack((self._points[lo:hi], self._added))
         return near[np.hypot(near[:, 0] - x, near[:, 1] - y) <= radius]
 
+    def unknown(self, points: npt.ArrayLike, within: float = 0.15) -> npt.NDArray[np.float64]:
+        """Those of ``points`` (map frame) farther than ``within`` m from everything the planner
+        knows (the map's walls and boxes, and what was added): what is new to it."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        keep = [len(self.walls_near(float(x), float(y), within)) == 0 for x, y in pts]
+        return pts[np.asarray(keep, dtype=bool)] if len(pts) else pts
+
     def clear_line(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
         """Whether the straight way from ``a`` to ``b`` keeps the clearance from every wall
         (the cells next to ``a`` aside: the robot may stand in a wall's band)."""
