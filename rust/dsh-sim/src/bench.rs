@@ -1,6 +1,11 @@
 //! Benchmarks (not tests): sonar rays per second, robot-steps per second as a real-time factor
 //! and camera frames per second, each beside a brute-force baseline (loops over every segment
 //! and robot) measured in the same run; callable from Python through the bindings.
+//!
+//! The rays also go through parry2d's BVH on the same rays, with the results compared, because
+//! the world keeps its uniform grids for rays only while they are the faster: over the walls
+//! (a `Bvh` over the same segments with the same f64 hit test, and parry's own f32 `Polyline`
+//! cast) and over the robots of the crowded worlds (the crowd's `Bvh` against its grid).
 
 use std::f64::consts::PI;
 use std::fmt;
@@ -9,7 +14,7 @@ use std::time::Instant;
 
 use crate::camera::{CameraConfig, Image};
 use crate::default_world;
-use crate::geometry::{Aabb, Pose, Probe, Segment, Vec2, convex_overlap};
+use crate::geometry::{Aabb, Pose, Segment, Vec2};
 use crate::map::{Map, MapError, MapObject, load_map};
 use crate::model::RobotModel;
 use crate::rng::Rng;
@@ -50,10 +55,18 @@ pub struct RayFigures {
     pub rays_per_s: f64,
     /// Rays per second testing every segment.
     pub brute_rays_per_s: f64,
-    /// Rays per second through parry2d's BVH over the same segments (a `Polyline`), for scale.
-    pub parry_bvh_rays_per_s: f64,
-    /// Rays where the two methods disagreed (should be 0).
+    /// Rays where the grid and brute force disagreed (should be 0).
     pub mismatches: u64,
+    /// Rays per second through parry2d's `Bvh` over the same segments, with the same f64 hit
+    /// test as the grid: the two acceleration structures side by side.
+    pub parry_bvh_rays_per_s: f64,
+    /// Rays where the `Bvh` and the grid disagreed (should be 0).
+    pub parry_bvh_mismatches: u64,
+    /// Rays per second of parry2d's own f32 cast on a `Polyline` of the segments (its BVH).
+    pub parry_polyline_rays_per_s: f64,
+    /// Rays where the `Polyline` cast and the grid disagreed by more than 0.1 mm or on
+    /// hitting at all (f32 world coordinates).
+    pub parry_polyline_mismatches: u64,
 }
 
 /// Whole-world stepping with robots that sense and avoid each other.
@@ -69,6 +82,12 @@ pub struct StepFigures {
     pub real_time_factor: f64,
     /// The same with brute-force casts and collision tests.
     pub brute_real_time_factor: f64,
+    /// Sonar rays per second against the robots only, through the crowd's grid.
+    pub robot_rays_per_s: f64,
+    /// The same rays through the crowd's parry2d `Bvh`.
+    pub robot_bvh_rays_per_s: f64,
+    /// Rays where the two disagreed (should be 0).
+    pub robot_ray_mismatches: u64,
 }
 
 /// Camera rendering.
@@ -151,16 +170,15 @@ fn rate(seconds: f64, mut batch: impl FnMut() -> u64) -> f64 {
 
 fn ray_figures(name: &str, world: &mut World, budget: f64) -> RayFigures {
     let probes = sonar_probes(world, 2000);
-    let mut mismatches = 0;
-    for &(o, d) in &probes {
-        let fast = world.cast_ray(o, d, 5.0, None).map(|h| h.distance);
-        world.set_brute_force(true);
-        let slow = world.cast_ray(o, d, 5.0, None).map(|h| h.distance);
-        world.set_brute_force(false);
-        if fast != slow {
-            mismatches += 1;
-        }
-    }
+    let grid: Vec<Option<f64>> = probes
+        .iter()
+        .map(|&(o, d)| world.cast_ray(o, d, 5.0, None).map(|h| h.distance))
+        .collect();
+    world.set_brute_force(true);
+    let mismatches = count_mismatches(&grid, &probes, 0.0, |o, d| {
+        world.cast_ray(o, d, 5.0, None).map(|h| h.distance)
+    });
+    world.set_brute_force(false);
     let measure = |world: &World, seconds: f64| {
         rate(seconds, || {
             let mut hits = 0_u64;
@@ -175,24 +193,111 @@ fn ray_figures(name: &str, world: &mut World, budget: f64) -> RayFigures {
     world.set_brute_force(true);
     let brute_rays_per_s = measure(world, budget / 5.0);
     world.set_brute_force(false);
-    let parry_bvh_rays_per_s = parry_rate(world, &probes, budget / 5.0);
+    let segments = &world.scene().segments;
+    let bvh = SegmentBvh::new(segments);
+    let parry_bvh_mismatches = count_mismatches(&grid, &probes, 0.0, |o, d| bvh.cast(o, d, 5.0));
+    let parry_bvh_rays_per_s = rays_rate(&probes, budget / 5.0, |o, d| bvh.cast(o, d, 5.0));
+    let (parry_polyline_rays_per_s, parry_polyline_mismatches) =
+        polyline_figures(segments, &probes, &grid, budget / 5.0);
     RayFigures {
         world: name.to_string(),
         segments: world.segment_count(),
         rays_per_s,
         brute_rays_per_s,
-        parry_bvh_rays_per_s,
         mismatches,
+        parry_bvh_rays_per_s,
+        parry_bvh_mismatches,
+        parry_polyline_rays_per_s,
+        parry_polyline_mismatches,
     }
 }
 
-/// The same probes through a parry2d `Polyline` (its BVH over disjoint segments, f32).
-fn parry_rate(world: &World, probes: &[(Vec2, Vec2)], seconds: f64) -> f64 {
+/// Rays whose hit (distance, or none) from `cast` differs from `expected` by more than `tol`.
+fn count_mismatches(
+    expected: &[Option<f64>],
+    probes: &[(Vec2, Vec2)],
+    tol: f64,
+    mut cast: impl FnMut(Vec2, Vec2) -> Option<f64>,
+) -> u64 {
+    let same = |a: Option<f64>, b: Option<f64>| match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => (a - b).abs() <= tol,
+        _ => false,
+    };
+    probes
+        .iter()
+        .zip(expected)
+        .filter(|((o, d), e)| !same(cast(*o, *d), **e))
+        .count() as u64
+}
+
+/// Rays per second of `cast` over the probes.
+fn rays_rate(
+    probes: &[(Vec2, Vec2)],
+    seconds: f64,
+    cast: impl Fn(Vec2, Vec2) -> Option<f64>,
+) -> f64 {
+    rate(seconds, || {
+        let hits = probes
+            .iter()
+            .filter(|(o, d)| cast(*o, *d).is_some())
+            .count();
+        std::hint::black_box(hits);
+        probes.len() as u64
+    })
+}
+
+/// parry2d's `Bvh` over the segments' boxes, with the grid's f64 hit test at the leaves.
+struct SegmentBvh<'a> {
+    segments: &'a [Segment],
+    bvh: parry2d::partitioning::Bvh,
+}
+
+impl<'a> SegmentBvh<'a> {
+    fn new(segments: &'a [Segment]) -> Self {
+        let leaves: Vec<_> = segments
+            .iter()
+            .map(|s| crate::shapes::parry_aabb(&s.aabb()))
+            .collect();
+        let bvh = parry2d::partitioning::Bvh::from_leaves(
+            parry2d::partitioning::BvhBuildStrategy::Binned,
+            &leaves,
+        );
+        Self { segments, bvh }
+    }
+
+    fn cast(&self, o: Vec2, d: Vec2, max_t: f64) -> Option<f64> {
+        use parry2d::math::Vector;
+        let hit = |i: u32| {
+            self.segments[i as usize]
+                .ray_hit(o, d)
+                .filter(|t| *t <= max_t)
+        };
+        let ray = parry2d::query::Ray::new(
+            Vector::new(o.x as f32, o.y as f32),
+            Vector::new(d.x as f32, d.y as f32),
+        );
+        // The boxes are tested in f32: a little slack on the limit, the f64 test decides.
+        let slack = 1e-3 + 1e-6 * o.length();
+        self.bvh
+            .cast_ray(&ray, (max_t + slack) as f32, |i, _| {
+                hit(i).map(|t| t as f32)
+            })
+            .and_then(|(i, _)| hit(i))
+    }
+}
+
+/// Rays per second and mismatches (beyond 0.1 mm) of parry2d's f32 cast on a `Polyline`.
+fn polyline_figures(
+    segments: &[Segment],
+    probes: &[(Vec2, Vec2)],
+    grid: &[Option<f64>],
+    seconds: f64,
+) -> (f64, u64) {
     use parry2d::math::Vector;
     use parry2d::query::{Ray, RayCast};
-    let segments = &world.scene().segments;
     if segments.is_empty() {
-        return 0.0;
+        return (0.0, 0);
     }
     let v = |p: Vec2| Vector::new(p.x as f32, p.y as f32);
     let vertices = segments.iter().flat_map(|s| [v(s.a), v(s.b)]).collect();
@@ -200,15 +305,13 @@ fn parry_rate(world: &World, probes: &[(Vec2, Vec2)], seconds: f64) -> f64 {
         .map(|i| [2 * i, 2 * i + 1])
         .collect();
     let polyline = parry2d::shape::Polyline::new(vertices, Some(indices));
-    let rays: Vec<Ray> = probes.iter().map(|&(o, d)| Ray::new(v(o), v(d))).collect();
-    rate(seconds, || {
-        let hits = rays
-            .iter()
-            .filter(|r| polyline.cast_local_ray(r, 5.0, true).is_some())
-            .count();
-        std::hint::black_box(hits);
-        rays.len() as u64
-    })
+    let cast = |o: Vec2, d: Vec2| {
+        polyline
+            .cast_local_ray(&Ray::new(v(o), v(d)), 5.0, true)
+            .map(f64::from)
+    };
+    let mismatches = count_mismatches(grid, probes, 1e-4, cast);
+    (rays_rate(probes, seconds, cast), mismatches)
 }
 
 /// `poses` random poses inside the map's bounds, 16 P2-DX sonar rays each.
@@ -284,24 +387,17 @@ fn crowded_world(n: usize, dt: f64) -> World {
     );
     let b = world.map().bounds();
     let model = RobotModel::default();
+    // Grown by 20 % (about 5 cm) so robots do not start touching.
+    let grown: Vec<Vec2> = model.body.iter().map(|p| *p * 1.2).collect();
+    let probe = crate::shapes::body_polygon(&grown);
+    let radius = 1.2 * model.bounding_radius();
     let mut rng = Rng::new(2);
-    let mut placed: Vec<Vec<Vec2>> = Vec::new();
     let mut attempts = 0;
-    while placed.len() < n && attempts < 200 * n + 1000 {
+    while world.robot_count() < n && attempts < 200 * n + 1000 {
         attempts += 1;
         let pose = random_pose(&mut rng, &b);
-        // Grown by 5 cm so robots do not start touching.
-        let body: Vec<Vec2> = model
-            .body
-            .iter()
-            .map(|p| pose.transform_point(*p * 1.2))
-            .collect();
-        let clear_of_robots = placed.iter().all(|o| !convex_overlap(&body, o));
-        if clear_of_robots
-            && !world.scene().overlaps(&Probe::new(&body))
-            && world.add_robot(model.clone(), pose).is_ok()
-        {
-            placed.push(body);
+        if world.is_free(&probe, radius, &pose, None) {
+            let _ = world.add_robot(model.clone(), pose);
         }
     }
     world
@@ -346,6 +442,8 @@ fn step_figures(n: usize, dt: f64, budget: f64) -> StepFigures {
         })
     };
     let steps_per_s = measure(&mut world, budget);
+    let (robot_rays_per_s, robot_bvh_rays_per_s, robot_ray_mismatches) =
+        robot_ray_figures(&world, budget / 5.0);
     world.set_brute_force(true);
     let brute_steps_per_s = measure(&mut world, budget / 5.0);
     StepFigures {
@@ -354,7 +452,49 @@ fn step_figures(n: usize, dt: f64, budget: f64) -> StepFigures {
         robot_steps_per_s: steps_per_s * robots as f64,
         real_time_factor: steps_per_s * dt,
         brute_real_time_factor: brute_steps_per_s * dt,
+        robot_rays_per_s,
+        robot_bvh_rays_per_s,
+        robot_ray_mismatches,
     }
+}
+
+/// Every robot's 16 sonar rays against the other robots only: through the crowd's grid and
+/// its parry2d `Bvh` (rays/s each), and how many disagreed.
+fn robot_ray_figures(world: &World, seconds: f64) -> (f64, f64, u64) {
+    let mut probes = Vec::new();
+    for (i, r) in world.robots().iter().enumerate() {
+        for disc in &r.model().sonar {
+            let p = r.pose().compose(&disc.pose);
+            probes.push((i, p.position(), Vec2::from_angle(p.theta)));
+        }
+    }
+    let crowd = world.crowd();
+    let grid: Vec<Option<f64>> = probes
+        .iter()
+        .map(|&(i, o, d)| crowd.cast(o, d, 5.0, Some(i)).map(|h| h.1))
+        .collect();
+    let mismatches = probes
+        .iter()
+        .zip(&grid)
+        .filter(|((i, o, d), g)| crowd.cast_bvh(*o, *d, 5.0, Some(*i)).map(|h| h.1) != **g)
+        .count() as u64;
+    let measure = |bvh: bool| {
+        rate(seconds, || {
+            let hits = probes
+                .iter()
+                .filter(|&&(i, o, d)| {
+                    if bvh {
+                        crowd.cast_bvh(o, d, 5.0, Some(i)).is_some()
+                    } else {
+                        crowd.cast(o, d, 5.0, Some(i)).is_some()
+                    }
+                })
+                .count();
+            std::hint::black_box(hits);
+            probes.len().max(1) as u64
+        })
+    };
+    (measure(false), measure(true), mismatches)
 }
 
 fn camera_figures(name: &str, world: &mut World, budget: f64) -> CameraFigures {
@@ -369,9 +509,9 @@ fn camera_figures(name: &str, world: &mut World, budget: f64) -> CameraFigures {
         .step_by(16)
         .map(|(o, d)| Pose::new(o.x, o.y, d.y.atan2(d.x)))
         .filter(|p| {
-            !world
-                .scene()
-                .overlaps(&Probe::new(&world.body_polygon(id, p)))
+            let model = RobotModel::default();
+            let body = crate::shapes::body_polygon(&model.body);
+            world.is_free(&body, model.bounding_radius(), p, Some(id))
         })
         .take(3)
         .collect();
@@ -410,19 +550,23 @@ impl fmt::Display for BenchReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
-            "sonar rays (16 discs at random poses, 5 m), grid vs brute force over all segments:"
+            "sonar rays (16 discs at random poses, 5 m) on the walls: grid vs brute force vs parry2d (its Bvh with the same f64 test; its f32 Polyline cast):"
         )?;
         for r in &self.rays {
             writeln!(
                 f,
-                "  {:<40} {:>6} segments  grid {:>10.0} rays/s  brute {:>10.0} rays/s (x{:.1})  parry2d BVH {:>10.0} rays/s  mismatches {}",
+                "  {:<40} {:>6} segments  grid {:>10.0} rays/s  brute {:>10.0} rays/s (x{:.1}, mismatches {})  parry2d Bvh {:>10.0} rays/s (mismatches {})  Polyline {:>10.0} rays/s (mismatches {})  grid/Bvh x{:.2}",
                 r.world,
                 r.segments,
                 r.rays_per_s,
                 r.brute_rays_per_s,
                 ratio(r.rays_per_s, r.brute_rays_per_s),
+                r.mismatches,
                 r.parry_bvh_rays_per_s,
-                r.mismatches
+                r.parry_bvh_mismatches,
+                r.parry_polyline_rays_per_s,
+                r.parry_polyline_mismatches,
+                ratio(r.rays_per_s, r.parry_bvh_rays_per_s)
             )?;
         }
         writeln!(
@@ -432,13 +576,16 @@ impl fmt::Display for BenchReport {
         for s in &self.steps {
             writeln!(
                 f,
-                "  {:>5} robots  dt {:.3} s  {:>11.0} robot-steps/s  real-time x{:<10.1} brute x{:<9.2} (x{:.1})",
+                "  {:>5} robots  dt {:.3} s  {:>11.0} robot-steps/s  real-time x{:<10.1} brute x{:<9.2} (x{:.1})  sonar on robots: grid {:>10.0} rays/s  parry2d Bvh {:>10.0} rays/s (mismatches {})",
                 s.robots,
                 s.dt,
                 s.robot_steps_per_s,
                 s.real_time_factor,
                 s.brute_real_time_factor,
-                ratio(s.real_time_factor, s.brute_real_time_factor)
+                ratio(s.real_time_factor, s.brute_real_time_factor),
+                s.robot_rays_per_s,
+                s.robot_bvh_rays_per_s,
+                s.robot_ray_mismatches
             )?;
         }
         writeln!(f, "camera frames, grid vs brute force:")?;

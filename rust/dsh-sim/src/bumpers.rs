@@ -1,8 +1,13 @@
 //! Bumper rings: 5 front and 5 rear segments placed as ARIA draws them (centres at +54, +27, 0,
-//! -27, -54 degrees, the rear ring turned by 180 degrees), each a thin band just outside the body.
+//! -27, -54 degrees, the rear ring turned by 180 degrees), each a thin band just outside the body,
+//! made of convex parry2d polygons.
 
-use crate::geometry::{Pose, Vec2, normalize_angle};
-use crate::model::{BUMPERS_PER_RING, MAX_BODY_VERTICES};
+use parry2d::bounding_volume::Aabb as ParryAabb;
+use parry2d::shape::{ConvexPolygon, Shape};
+
+use crate::geometry::{Vec2, normalize_angle};
+use crate::model::BUMPERS_PER_RING;
+use crate::shapes;
 
 /// Which bumper segments touch something. Bit i of `front` is front segment i counted from the
 /// left (+54 degrees); bit i of `rear` is rear segment i counted from the right (-126 degrees),
@@ -27,13 +32,18 @@ pub(crate) const BUMPER_SKIN: f64 = 0.002;
 
 const SEGMENT_WIDTH_DEG: f64 = 27.0;
 
-/// The band pieces (convex quads in the robot frame) of every bumper segment: front 0..5, then
-/// rear 0..5.
+/// One piece of a bumper's band: a convex quad in the robot frame, with its box for a cheap
+/// rejection before parry's exact test.
+#[derive(Clone, Debug)]
+pub(crate) struct Piece {
+    pub(crate) shape: ConvexPolygon,
+    pub(crate) bounds: ParryAabb,
+}
+
+/// The band pieces of every bumper segment: front 0..5, then rear 0..5.
 #[derive(Clone, Debug)]
 pub(crate) struct BumperRing {
-    segments: Vec<Vec<[Vec2; 4]>>,
-    /// The body grown a little beyond the skin: nothing touches a bumper unless it meets this.
-    envelope: Vec<Vec2>,
+    segments: Vec<Vec<Piece>>,
 }
 
 impl BumperRing {
@@ -43,36 +53,27 @@ impl BumperRing {
             for i in 0..BUMPERS_PER_RING {
                 let centre = 54.0 - SEGMENT_WIDTH_DEG * i as f64 + ring_offset;
                 let from = (centre - SEGMENT_WIDTH_DEG / 2.0).to_radians();
-                segments.push(band(body, from, SEGMENT_WIDTH_DEG.to_radians()));
+                let pieces = band(body, from, SEGMENT_WIDTH_DEG.to_radians())
+                    .iter()
+                    // A piece of no area (a corner on the sector's edge) touches nothing.
+                    .filter_map(|quad| shapes::polygon(quad, Vec2::default()))
+                    .map(|shape| Piece {
+                        bounds: shape.compute_local_aabb(),
+                        shape,
+                    })
+                    .collect();
+                segments.push(pieces);
             }
         }
-        let envelope = body
-            .iter()
-            .map(|&p| push_out(p, 3.0 * BUMPER_SKIN))
-            .collect();
-        Self { segments, envelope }
+        Self { segments }
     }
 
-    /// The body envelope placed at `pose`: only obstacles meeting it can touch a bumper.
-    pub(crate) fn envelope_at(&self, pose: &Pose) -> ([Vec2; MAX_BODY_VERTICES], usize) {
-        let mut buf = [Vec2::default(); MAX_BODY_VERTICES];
-        for (b, p) in buf.iter_mut().zip(pose.transform_points(&self.envelope)) {
-            *b = p;
-        }
-        (buf, self.envelope.len().min(MAX_BODY_VERTICES))
-    }
-
-    /// The pressed segments at `pose`: `touches(quad)` says whether a world-frame bumper quad
-    /// meets an obstacle.
-    pub(crate) fn pressed(&self, pose: &Pose, mut touches: impl FnMut(&[Vec2]) -> bool) -> Bumpers {
+    /// The pressed segments: `touches(piece)` says whether a piece (in the robot frame) meets
+    /// an obstacle.
+    pub(crate) fn pressed(&self, mut touches: impl FnMut(&Piece) -> bool) -> Bumpers {
         let mut out = Bumpers::default();
-        let placement = pose.placement();
         for (k, pieces) in self.segments.iter().enumerate() {
-            let hit = pieces.iter().any(|q| {
-                let world = q.map(|p| placement.apply(p));
-                touches(&world)
-            });
-            if hit {
+            if pieces.iter().any(&mut touches) {
                 if k < BUMPERS_PER_RING {
                     out.front |= 1 << k;
                 } else {

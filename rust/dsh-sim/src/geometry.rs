@@ -1,4 +1,6 @@
-//! Plain f64 2D geometry: vectors, poses, segments and the ray and overlap tests the world needs.
+//! Plain f64 2D geometry: vectors, poses, segments, boxes and the ray tests the sensors need
+//! (kept in f64 so readings are exact to the nanometre). Shapes and contacts are parry2d's
+//! ([`crate::shapes`]); [`convex_overlap`] is re-exported from there.
 
 use std::f64::consts::PI;
 use std::ops::{Add, Mul, Neg, Sub};
@@ -307,61 +309,7 @@ pub fn bounding_circle(points: &[Vec2]) -> (Vec2, f64) {
     (c, r2.sqrt())
 }
 
-/// A convex polygon with its bounding box and circle, computed once and used for the cheap
-/// rejections before each exact overlap test.
-pub(crate) struct Probe<'a> {
-    pub(crate) poly: &'a [Vec2],
-    pub(crate) bounds: Aabb,
-    pub(crate) centre: Vec2,
-    pub(crate) radius: f64,
-}
-
-impl<'a> Probe<'a> {
-    pub(crate) fn new(poly: &'a [Vec2]) -> Self {
-        let (centre, radius) = bounding_circle(poly);
-        Self {
-            poly,
-            bounds: Aabb::from_points(poly),
-            centre,
-            radius,
-        }
-    }
-}
-
-/// True when two convex polygons overlap or touch, by the separating axis test. Polygons of
-/// three or more vertices must be counter-clockwise; a segment is given as its two end points.
-pub fn convex_overlap(a: &[Vec2], b: &[Vec2]) -> bool {
-    !separated_by_edges_of(a, b) && !separated_by_edges_of(b, a)
-}
-
-/// True when an edge (or, for a segment, the normal) of `poly` separates it from `other`.
-fn separated_by_edges_of(poly: &[Vec2], other: &[Vec2]) -> bool {
-    match poly {
-        [] | [_] => false,
-        [p, q] => {
-            let axis = (*q - *p).perp();
-            let (lo, hi) = (p.dot(axis), q.dot(axis));
-            let (olo, ohi) = other
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                    let d = v.dot(axis);
-                    (l.min(d), h.max(d))
-                });
-            ohi < lo.min(hi) || olo > lo.max(hi)
-        }
-        _ => {
-            // For a counter-clockwise convex polygon the whole polygon lies on the inner side of
-            // each edge, so the edge separates exactly when `other` lies wholly outside it.
-            let last = poly[poly.len() - 1];
-            std::iter::once((last, poly[0]))
-                .chain(poly.windows(2).map(|w| (w[0], w[1])))
-                .any(|(p, q)| {
-                    let outward = Vec2::new((q - p).y, -(q - p).x);
-                    other.iter().all(|v| outward.dot(*v - p) > 0.0)
-                })
-        }
-    }
-}
+pub use crate::shapes::convex_overlap;
 
 /// Distance along the unit ray to a convex polygon given counter-clockwise (0 when the origin is
 /// inside it), by clipping the ray against each edge's half-plane.
@@ -410,81 +358,6 @@ mod tests {
             s.ray_hit(Vec2::new(0.0, 1.5), Vec2::new(1.0, 0.0))
                 .is_none()
         );
-    }
-
-    #[test]
-    fn overlap_detects_contact_and_separation() {
-        let square = [
-            Vec2::new(0.0, 0.0),
-            Vec2::new(1.0, 0.0),
-            Vec2::new(1.0, 1.0),
-            Vec2::new(0.0, 1.0),
-        ];
-        let crossing = [Vec2::new(0.5, -1.0), Vec2::new(0.5, 2.0)];
-        let apart = [Vec2::new(1.5, -1.0), Vec2::new(1.5, 2.0)];
-        let diagonal_miss = [Vec2::new(1.2, 0.0), Vec2::new(2.0, 0.8)];
-        assert!(convex_overlap(&square, &crossing));
-        assert!(!convex_overlap(&square, &apart));
-        assert!(!convex_overlap(&square, &diagonal_miss));
-    }
-
-    /// Independent overlap check: an edge crossing, or a vertex of one inside the other.
-    fn overlap_by_edges(a: &[Vec2], b: &[Vec2]) -> bool {
-        let edges = |p: &[Vec2]| -> Vec<Segment> {
-            (0..p.len())
-                .map(|i| Segment::new(p[i], p[(i + 1) % p.len()]))
-                .collect()
-        };
-        let crosses = |s: &Segment, t: &Segment| {
-            let side = |o: Vec2, x: Vec2, y: Vec2| (x - o).cross(y - o);
-            side(s.a, s.b, t.a) * side(s.a, s.b, t.b) <= 0.0
-                && side(t.a, t.b, s.a) * side(t.a, t.b, s.b) <= 0.0
-        };
-        let inside = |p: Vec2, poly: &[Vec2]| {
-            poly.len() >= 3
-                && (0..poly.len())
-                    .all(|i| (poly[(i + 1) % poly.len()] - poly[i]).cross(p - poly[i]) >= 0.0)
-        };
-        edges(a)
-            .iter()
-            .any(|s| edges(b).iter().any(|t| crosses(s, t)))
-            || a.iter().any(|p| inside(*p, b))
-            || b.iter().any(|p| inside(*p, a))
-    }
-
-    #[test]
-    fn overlap_agrees_with_an_edge_crossing_check_on_random_shapes() {
-        let mut rng = crate::rng::Rng::new(9);
-        let octagon: Vec<Vec2> = (0..8)
-            .map(|k| Vec2::from_angle(k as f64 * PI / 4.0 + 0.3))
-            .collect();
-        let mut disagreements = 0;
-        for _ in 0..5000 {
-            let pose = Pose::new(
-                rng.uniform(-2.5, 2.5),
-                rng.uniform(-2.5, 2.5),
-                rng.uniform(-PI, PI),
-            );
-            let a: Vec<Vec2> = pose.transform_points(&octagon).collect();
-            let b: Vec<Vec2> = if rng.next_f64() < 0.5 {
-                let p = Vec2::new(rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0));
-                vec![
-                    p,
-                    p + Vec2::new(rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)),
-                ]
-            } else {
-                let q = Pose::new(
-                    rng.uniform(-2.0, 2.0),
-                    rng.uniform(-2.0, 2.0),
-                    rng.uniform(-PI, PI),
-                );
-                q.transform_points(&octagon).collect()
-            };
-            if convex_overlap(&a, &b) != overlap_by_edges(&a, &b) {
-                disagreements += 1;
-            }
-        }
-        assert_eq!(disagreements, 0);
     }
 
     #[test]

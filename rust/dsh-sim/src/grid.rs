@@ -1,5 +1,7 @@
 //! A uniform grid over item bounding boxes, walked cell by cell along a ray (Amanatides-Woo), used
-//! to find walls and robots near rays and bodies without testing them all.
+//! to find the walls and robots along sonar, laser and camera rays without testing them all.
+//! Contacts use parry2d's BVH instead; the rays stay here while `dsh bench sim` shows this walk
+//! faster than parry2d's BVH on the same rays.
 
 use crate::geometry::{Aabb, Vec2};
 
@@ -123,24 +125,6 @@ impl Grid {
     /// measured against.
     pub fn set_brute_force(&mut self, on: bool) {
         self.brute_force = on;
-    }
-
-    /// Calls `f` with every item listed in a cell that `b` meets (an item may come more than once).
-    pub fn query(&self, b: &Aabb, mut f: impl FnMut(usize)) {
-        if self.brute_force {
-            (0..self.item_count).for_each(f);
-            return;
-        }
-        let Some((x0, y0, x1, y1)) = self.cell_range(b) else {
-            return;
-        };
-        for cy in y0..=y1 {
-            for cx in x0..=x1 {
-                for &i in self.cell_items(cy * self.nx + cx) {
-                    f(i as usize);
-                }
-            }
-        }
     }
 
     /// The nearest hit along the unit ray `origin + t * dir` for t in `[0, max_t]`: `hit(i)` gives

@@ -11,8 +11,11 @@
 //!   reports its true pose, odometry (with seeded error), [`Stall`], [`Bumpers`] and sonar
 //!   ([`SonarReading`]s, fresh ones through a [`SonarCursor`]); the world renders laser scans
 //!   ([`World::laser_scan`]) and camera images ([`World::camera_image`]).
-//! - Rays and collisions go through uniform grids over walls and robots; [`mod@bench`] measures
-//!   them against brute force.
+//! - Shapes and contacts are parry2d's: robot bodies as convex polygons, boxes as cuboids,
+//!   walls as segments, in parry2d's BVH; a robot's move stops at its time of impact, so no step
+//!   jumps a wall. Sonar, laser and camera rays go through uniform grids over walls and robots
+//!   with exact f64 hit tests; [`mod@bench`] measures the grids against parry2d's BVH and brute
+//!   force on the same rays.
 //!
 //! ```
 //! use dsh_sim::{World, WorldConfig, RobotModel};
@@ -27,6 +30,7 @@
 pub mod bench;
 mod bumpers;
 pub mod camera;
+mod contact;
 mod crowd;
 pub mod default_world;
 mod drive;
@@ -40,6 +44,7 @@ pub mod odometry;
 pub mod rng;
 mod robot;
 mod scene;
+mod shapes;
 pub mod sonar;
 mod world;
 

@@ -81,9 +81,30 @@ pub const MAX_BODY_VERTICES: usize = 16;
 /// Bumper segments per ring (front and rear), as on ARIA's P2-DX/P3-DX.
 pub const BUMPERS_PER_RING: usize = 5;
 
-fn octagon(half_length: f64, half_width: f64, x_offset: f64) -> Vec<Vec2> {
-    // The proportions of AMRISim's P3-DX octagon (0.511 x 0.4 m with corners at 0.12 m): the
-    // front and rear faces span 60 % of the width, the side faces 47 % of the length.
+/// A Pioneer octagon: front and rear faces at x = +-`half_length` spanning y = +-`corner`, side
+/// faces at y = +-`half_width` spanning x = +-`corner` (AMRISim's `PioneerRobotModels.world.inc`
+/// corners), shifted by `x_offset` from the centre of rotation; counter-clockwise.
+fn octagon(half_length: f64, half_width: f64, corner: f64, x_offset: f64) -> Vec<Vec2> {
+    let (l, w, lc, wc) = (half_length, half_width, corner, corner);
+    [
+        (l, -wc),
+        (l, wc),
+        (lc, w),
+        (-lc, w),
+        (-l, wc),
+        (-l, -wc),
+        (-lc, -w),
+        (lc, -w),
+    ]
+    .iter()
+    .map(|&(x, y)| Vec2::new(x + x_offset, y))
+    .collect()
+}
+
+/// An octagon of the given half sizes with the P3-DX's proportions (AMRISim's 0.511 x 0.4 m body
+/// with corners at 0.12 m): the front and rear faces span 60 % of the width, the side faces 47 %
+/// of the length.
+fn octagon_scaled(half_length: f64, half_width: f64) -> Vec<Vec2> {
     let (l, w) = (half_length, half_width);
     let (lc, wc) = (0.12 / 0.2555 * l, 0.12 / 0.2 * w);
     [
@@ -97,7 +118,7 @@ fn octagon(half_length: f64, half_width: f64, x_offset: f64) -> Vec<Vec2> {
         (lc, -w),
     ]
     .iter()
-    .map(|&(x, y)| Vec2::new(x + x_offset, y))
+    .map(|&(x, y)| Vec2::new(x, y))
     .collect()
 }
 
@@ -189,7 +210,9 @@ impl RobotModel {
     pub fn p2dx_saphira() -> Self {
         Self {
             name: "p2dx".into(),
-            body: octagon(0.22, 0.19, 0.0),
+            // Stage's 0.44 x 0.38 m P2-DX; its chamfers are not published, so they keep the
+            // P3-DX's proportions (corners at 47 % of the length, 60 % of the width).
+            body: octagon_scaled(0.22, 0.19),
             sonar: sonar_ring(&SAPHIRA_P2DX_SONAR),
             sonar_arrays: two_arrays(),
             sonar_min_range: 0.1,
@@ -215,7 +238,7 @@ impl RobotModel {
     pub fn p3dx() -> Self {
         Self {
             name: "p3dx".into(),
-            body: octagon(0.2555, 0.2, -0.04465),
+            body: octagon(0.2555, 0.2, 0.12, -0.04465),
             sonar: sonar_ring(&ARIA_P3DX_SONAR),
             limits: mobilesim_limits(1.0, 1.74),
             laser_pose: Pose::new(0.018, 0.0, 0.0),
@@ -230,11 +253,12 @@ impl RobotModel {
         }
     }
 
-    /// The ARIA/MobileSim Pioneer 3-AT: 0.626 x 0.505 m octagon, skid-steer treated as differential.
+    /// The ARIA/MobileSim Pioneer 3-AT: 0.626 x 0.505 m octagon with corners at 0.18 m,
+    /// skid-steer treated as differential.
     pub fn p3at() -> Self {
         Self {
             name: "p3at".into(),
-            body: octagon(0.313, 0.2525, 0.0),
+            body: octagon(0.313, 0.2525, 0.18, 0.0),
             sonar: sonar_ring(&ARIA_P3AT_SONAR),
             limits: mobilesim_limits(0.6, 0.75),
             half_track: 0.20,
@@ -299,5 +323,83 @@ mod tests {
             Some("p3at".to_string())
         );
         assert!(RobotModel::by_name("roomba").is_none());
+    }
+
+    /// The body's extent along x and y and its vertices, rounded to the millimetre.
+    fn outline_mm(m: &RobotModel) -> (f64, f64, Vec<(i64, i64)>) {
+        let xs = m.body.iter().map(|v| v.x);
+        let ys = m.body.iter().map(|v| v.y);
+        let span = |it: &mut dyn Iterator<Item = f64>| {
+            let v: Vec<f64> = it.collect();
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - v.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        let mut mm: Vec<(i64, i64)> = m
+            .body
+            .iter()
+            .map(|v| ((v.x * 1000.0).round() as i64, (v.y * 1000.0).round() as i64))
+            .collect();
+        mm.sort_unstable();
+        (span(&mut xs.clone()), span(&mut ys.clone()), mm)
+    }
+
+    fn sorted(mut v: Vec<(i64, i64)>) -> Vec<(i64, i64)> {
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn each_model_polygon_matches_its_published_dimensions() {
+        // P3-DX: AMRISim's octagon (+-255.5, +-120), (+-120, +-200) mm, shifted so the centre of
+        // rotation is 210 mm behind the front (ARIA RobotLengthFront 210, Rear 301).
+        let (len, wid, pts) = outline_mm(&RobotModel::p3dx());
+        assert!((len - 0.511).abs() < 1e-9 && (wid - 0.4).abs() < 1e-9);
+        let p3dx = [(256, 120), (120, 200)]
+            .iter()
+            .flat_map(|&(x, y)| [(x, y), (x, -y), (-x, y), (-x, -y)])
+            .map(|(x, y)| (((x as f64 - 44.65).round()) as i64, y))
+            .collect();
+        let p3dx: Vec<(i64, i64)> = sorted(p3dx);
+        assert_eq!(pts.len(), 8);
+        for ((x, y), (ex, ey)) in pts.iter().zip(&p3dx) {
+            assert!((x - ex).abs() <= 1 && y == ey, "{pts:?} vs {p3dx:?}");
+        }
+        let front = RobotModel::p3dx()
+            .body
+            .iter()
+            .map(|v| v.x)
+            .fold(0.0, f64::max);
+        assert!((front - 0.210).abs() < 0.001, "front {front}");
+        // P3-AT: (+-313, +-180), (+-180, +-252.5) mm about the centre of rotation.
+        let (len, wid, pts) = outline_mm(&RobotModel::p3at());
+        assert!((len - 0.626).abs() < 1e-9 && (wid - 0.505).abs() < 1e-9);
+        let p3at = sorted(
+            [(313, 180), (180, 253)]
+                .iter()
+                .flat_map(|&(x, y)| [(x, y), (x, -y), (-x, y), (-x, -y)])
+                .collect(),
+        );
+        assert_eq!(pts, p3at);
+        // P2-DX: Stage's 0.44 x 0.38 m, symmetric about the centre of rotation, and ARIA's
+        // RobotRadius of 250 mm holds it.
+        let m = RobotModel::p2dx_saphira();
+        let (len, wid, _) = outline_mm(&m);
+        assert!((len - 0.44).abs() < 1e-9 && (wid - 0.38).abs() < 1e-9);
+        assert!(m.bounding_radius() <= 0.25 && m.bounding_radius() > 0.245);
+        // The parry2d polygons are these outlines.
+        for m in [
+            RobotModel::p2dx_saphira(),
+            RobotModel::p3dx(),
+            RobotModel::p3at(),
+        ] {
+            let poly = crate::shapes::body_polygon(&m.body);
+            assert_eq!(poly.points().len(), 8, "{}", m.name);
+            for v in &m.body {
+                let near = |p: &&parry2d::math::Vector| {
+                    (f64::from(p.x) - v.x).abs() < 1e-6 && (f64::from(p.y) - v.y).abs() < 1e-6
+                };
+                assert!(poly.points().iter().any(|p| near(&p)), "{} {v:?}", m.name);
+            }
+        }
     }
 }

@@ -1,9 +1,14 @@
 //! The static world as the sensors and the collision test see it: map lines, solid boxes and
-//! (optionally) DATA points, as segments in a uniform grid, each with a camera colour.
+//! (optionally) DATA points. The sensors see segments (a box by its four sides), each with a
+//! camera colour, in a uniform grid; the robots collide with parry2d solids (walls as segments,
+//! boxes as cuboids) in parry2d's BVH.
 
-use crate::geometry::{Aabb, Probe, Segment, Vec2, convex_overlap};
+use parry2d::partitioning::{Bvh, BvhBuildStrategy};
+
+use crate::geometry::{Aabb, Segment, Vec2};
 use crate::grid::{Grid, segment_meets_box};
 use crate::map::Map;
+use crate::shapes::{Solid, parry_aabb};
 
 /// The colour boxes have in the camera image.
 const BOX_COLOUR: [u8; 3] = [40, 170, 60];
@@ -21,6 +26,9 @@ pub(crate) struct Scene {
     /// Whether each segment is a side of a solid box (drawn lower than walls by the camera).
     pub(crate) is_box: Vec<bool>,
     grid: Grid,
+    /// What the robots collide with; leaf i of `bvh` is `solids[i]`.
+    pub(crate) solids: Vec<Solid>,
+    pub(crate) bvh: Bvh,
 }
 
 impl Scene {
@@ -30,12 +38,15 @@ impl Scene {
         let mut segments = Vec::new();
         let mut colours = Vec::new();
         let mut is_box = Vec::new();
+        let mut solids = Vec::new();
         for (i, s) in map.lines.iter().enumerate() {
             segments.push(*s);
             colours.push(wall_colour(i));
             is_box.push(false);
+            solids.push(Solid::Wall(*s));
         }
         for quad in map.boxes() {
+            solids.push(Solid::from_quad(&quad));
             for k in 0..4 {
                 segments.push(Segment::new(quad[k], quad[(k + 1) % 4]));
                 colours.push(BOX_COLOUR);
@@ -51,6 +62,7 @@ impl Scene {
             for p in &map.points {
                 for d in [Vec2::new(h, h), Vec2::new(h, -h)] {
                     segments.push(Segment::new(*p - d, *p + d));
+                    solids.push(Solid::Wall(Segment::new(*p - d, *p + d)));
                     colours.push(POINT_COLOUR);
                     is_box.push(false);
                 }
@@ -61,11 +73,15 @@ impl Scene {
         let grid = Grid::build(&boxes, cell, |i, c| {
             segment_meets_box(segments[i].a, segments[i].b, c)
         });
+        let leaves: Vec<_> = solids.iter().map(|s| parry_aabb(&s.aabb())).collect();
+        let bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves);
         Self {
             segments,
             colours,
             is_box,
             grid,
+            solids,
+            bvh,
         }
     }
 
@@ -103,33 +119,6 @@ impl Scene {
     /// Switches between the grid and a loop over every segment (the benchmark baseline).
     pub(crate) fn set_brute_force(&mut self, on: bool) {
         self.grid.set_brute_force(on);
-    }
-
-    /// True when the probed polygon meets any segment.
-    pub(crate) fn overlaps(&self, probe: &Probe<'_>) -> bool {
-        let mut hit = false;
-        self.grid
-            .query(&probe.bounds, |i| hit = hit || self.meets(i, probe));
-        hit
-    }
-
-    /// Collects into `out` the segments that meet the probed polygon (each once).
-    pub(crate) fn touching(&self, probe: &Probe<'_>, out: &mut Vec<usize>) {
-        self.grid.query(&probe.bounds, |i| {
-            if !out.contains(&i) && self.meets(i, probe) {
-                out.push(i);
-            }
-        });
-    }
-
-    /// True when segment `i` meets the probed polygon.
-    pub(crate) fn meets(&self, i: usize, probe: &Probe<'_>) -> bool {
-        let s = &self.segments[i];
-        // Cheap rejections first; the separating-axis test is the costly part.
-        let d = s.closest_point(probe.centre) - probe.centre;
-        s.aabb().overlaps(&probe.bounds)
-            && d.dot(d) <= probe.radius * probe.radius
-            && convex_overlap(probe.poly, &[s.a, s.b])
     }
 }
 

@@ -1,16 +1,20 @@
 //! The world: map geometry, robots, the fixed-step update (drive, collision, bumpers, odometry,
 //! sonar firing) and ray casts against walls and robots.
 
+use parry2d::math::Pose as Isometry;
+
 use crate::bumpers::Bumpers;
+use crate::contact::Move;
 use crate::crowd::Crowd;
 use crate::error::{SimError, checked_pose};
-use crate::geometry::{Pose, Probe, Vec2, normalize_angle};
+use crate::geometry::{Pose, Vec2, normalize_angle};
 use crate::map::Map;
-use crate::model::{MAX_BODY_VERTICES, RobotModel};
+use crate::model::RobotModel;
 use crate::odometry::OdometryConfig;
 use crate::rng::{Rng, mix_seed};
 use crate::robot::{Robot, Stall};
 use crate::scene::Scene;
+use crate::shapes::{Convex, separation};
 use crate::sonar::{SonarConfig, SonarMode, SonarTiming, ray_offsets};
 
 /// Index of a robot in its world, in the order robots were added (0, 1, ...).
@@ -63,9 +67,6 @@ pub struct RayHit {
     /// What was hit.
     pub target: HitTarget,
 }
-
-/// How close (m) a blocked robot is brought to the obstacle, well inside the bumper skin.
-const CONTACT_TOLERANCE: f64 = 0.0005;
 
 /// A simulated world: one map and any number of robots, advanced by `step`.
 #[derive(Clone, Debug)]
@@ -192,11 +193,9 @@ impl World {
     }
 
     fn free_pose_near(&self, model: &RobotModel, pose: Pose) -> Pose {
-        let free = |p: &Pose| {
-            let body: Vec<Vec2> = p.transform_points(&model.body).collect();
-            let probe = Probe::new(&body);
-            !self.scene.overlaps(&probe) && !self.crowd.overlaps(&probe, usize::MAX)
-        };
+        let body = crate::shapes::body_polygon(&model.body);
+        let radius = model.bounding_radius();
+        let free = |p: &Pose| self.is_free(&body, radius, p, None);
         let candidates = (1..=20_u32).flat_map(|ring| {
             let n = 6 * ring;
             (0..n).map(move |k| {
@@ -209,6 +208,39 @@ impl World {
             .chain(candidates)
             .find(free)
             .unwrap_or(pose)
+    }
+
+    /// True when `body` (robot frame, bounding radius `radius` about its origin) placed at
+    /// `pose` meets no solid and no robot.
+    pub(crate) fn is_free(
+        &self,
+        body: &parry2d::shape::ConvexPolygon,
+        radius: f64,
+        pose: &Pose,
+        exclude: Option<RobotId>,
+    ) -> bool {
+        let origin = pose.position();
+        let at = Isometry::new(parry2d::math::Vector::ZERO, pose.theta as f32);
+        let meets = |other: &Isometry, shape: Convex<'_>| {
+            separation(&at, Convex::Polygon(body), other, shape) <= 0.0
+        };
+        let bounds = crate::shapes::parry_aabb(&crate::geometry::Aabb {
+            min: origin - Vec2::new(radius, radius),
+            max: origin + Vec2::new(radius, radius),
+        });
+        let wall = self.scene.bvh.intersect_aabb(&bounds).any(|s| {
+            let (p, placed) = self.scene.solids[s as usize].placed(origin);
+            meets(&p, placed.convex())
+        });
+        let robot = (0..self.robots.len()).any(|j| {
+            if Some(RobotId(j)) == exclude {
+                return false;
+            }
+            let (p, shape, (c, r)) = self.crowd.body(j);
+            (c - origin).length() <= r + radius
+                && meets(&crate::shapes::isometry(p, origin), Convex::Polygon(shape))
+        });
+        !wall && !robot
     }
 
     /// Number of robots.
@@ -296,13 +328,16 @@ impl World {
     /// robot over a lowered speed limit is still slowing down, so its current speed counts too).
     fn regrid_crowd(&mut self) {
         let dt = self.config.dt;
-        self.crowd.regrid(self.robots.iter().map(|r| {
-            let speed = r.limits.max_trans_vel.max(r.drive.v.abs());
-            (
-                r.pose.position(),
-                r.radius + speed * dt + 2.0 * crate::bumpers::BUMPER_SKIN,
-            )
-        }));
+        self.crowd.regrid(
+            self.robots.iter().map(|r| {
+                let speed = r.limits.max_trans_vel.max(r.drive.v.abs());
+                (
+                    r.pose.position(),
+                    r.radius + speed * dt + 2.0 * crate::bumpers::BUMPER_SKIN,
+                )
+            }),
+            &self.scene,
+        );
     }
 
     /// Advances the world by one step: every robot moves (in id order, each seeing the others
@@ -328,49 +363,37 @@ impl World {
         }
     }
 
-    fn blocked(&self, i: usize, pose: &Pose) -> bool {
-        let model_body = &self.robots[i].model.body;
-        // A stack buffer: this runs several times per robot per step.
-        let mut buf = [Vec2::default(); MAX_BODY_VERTICES];
-        let n = model_body.len().min(MAX_BODY_VERTICES);
-        for (b, p) in buf.iter_mut().zip(pose.transform_points(model_body)) {
-            *b = p;
-        }
-        let probe = Probe::new(&buf[..n]);
-        self.scene.overlaps(&probe) || self.crowd.overlaps(&probe, i)
-    }
-
+    /// Moves robot `i` by its drive over `dt`, as far as the obstacles let it (a blocked robot
+    /// stops just short of the first contact and stalls), and sets its bumpers.
     fn move_robot(&mut self, i: usize, dt: f64) {
         let r = &mut self.robots[i];
         let (v, w) = r.drive.update(&r.limits, r.odometry.pose().theta, dt);
         let start = r.pose;
-        let mut fraction = 1.0;
-        let mut stalled = false;
         let target = advance(&start, v * dt, w * dt);
-        // Fast path: nothing within the bumper envelope at the target, so the move is free and
-        // no bumper is pressed; most robot-steps end here.
-        let (envelope, n) = self.robots[i].bumper_ring.envelope_at(&target);
-        let probe = Probe::new(&envelope[..n]);
-        let clear = !self.scene.overlaps(&probe) && !self.crowd.overlaps(&probe, i);
-        if !clear && (v != 0.0 || w != 0.0) && self.blocked(i, &target) && !self.blocked(i, &start)
-        {
-            // Move as far as the obstacle allows, so the bumpers end up touching it.
-            let (mut lo, mut hi) = (0.0, 1.0);
-            // Halve until the largest body displacement left is within the tolerance.
-            let extent = (v * dt).abs() + (w * dt).abs() * self.robots[i].radius;
-            let halvings = (extent / CONTACT_TOLERANCE).log2().ceil().clamp(1.0, 30.0) as u32;
-            for _ in 0..halvings {
-                let mid = (lo + hi) / 2.0;
-                if self.blocked(i, &advance(&start, v * dt * mid, w * dt * mid)) {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            fraction = lo;
-            stalled = true;
-        }
-        let new_pose = advance(&start, v * dt * fraction, w * dt * fraction);
+        let (scene, crowd, r) = (&self.scene, &self.crowd, &self.robots[i]);
+        let near = crowd.near(i);
+        // Fast path: the broad phase found nothing within reach; most robot-steps end here.
+        let (fraction, stalled, bumpers) = if near.is_empty() {
+            (1.0, false, Bumpers::default())
+        } else {
+            let (_, body, _) = crowd.body(i);
+            let motion = Move::new(start, &target, w * dt, body, r.radius);
+            let mut obstacles = Vec::new();
+            motion.gather(i, near, scene, crowd, &mut obstacles);
+            let outcome = motion.resolve(&obstacles);
+            let bumpers = if obstacles.is_empty() {
+                Bumpers::default()
+            } else {
+                motion.bumpers(outcome.fraction, &r.bumper_ring, &obstacles)
+            };
+            (outcome.fraction, outcome.stalled, bumpers)
+        };
+        let new_pose = if fraction == 1.0 {
+            target
+        } else {
+            let p = start.position() + (target.position() - start.position()) * fraction;
+            Pose::new(p.x, p.y, normalize_angle(start.theta + w * dt * fraction))
+        };
         let config = self.config.odometry;
         let r = &mut self.robots[i];
         r.pose = new_pose;
@@ -386,29 +409,8 @@ impl World {
             left: stalled,
             right: stalled,
         };
+        r.bumpers = bumpers;
         self.crowd.update(i, &new_pose, &self.robots[i].model.body);
-        if clear {
-            self.robots[i].bumpers = Bumpers::default();
-            return;
-        }
-        let (scene, crowd) = (&self.scene, &self.crowd);
-        let ring = &self.robots[i].bumper_ring;
-        let (envelope, n) = ring.envelope_at(&new_pose);
-        // Gather what is near once, then test the bumper quads against only that.
-        let (mut walls, mut others) = (Vec::new(), Vec::new());
-        let probe = Probe::new(&envelope[..n]);
-        scene.touching(&probe, &mut walls);
-        crowd.touching(&probe, i, &mut others);
-        let bumpers = if walls.is_empty() && others.is_empty() {
-            Bumpers::default()
-        } else {
-            ring.pressed(&new_pose, |quad| {
-                let quad = Probe::new(quad);
-                walls.iter().any(|&s| scene.meets(s, &quad))
-                    || others.iter().any(|&j| crowd.meets(j, &quad))
-            })
-        };
-        self.robots[i].bumpers = bumpers;
     }
 
     fn fire_sonar(&mut self, i: usize, t_end: f64) {
