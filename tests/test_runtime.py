@@ -136,7 +136,8 @@ def test_absence_calls_the_parents_arbitration_which_picks_the_winner(vrt: dsh.R
     arb = [e for e in vrt.trace() if e["type"] == "arbitration"][0]
     assert arb["situation"] == "absence" and arb["decider"] == "parent"
     assert arb["decision"] == "follow"
-    assert ["dial", "d", None] not in arb["stimuli"]
+    # [schema, key, value] lists, as in the file; a NaN reads null there (JSON has no NaN).
+    assert arb["stimuli"] == [["dial", "d", None]]
 
 
 def test_overlap_with_default_rules_keeps_the_active_child(vrt: dsh.Runtime) -> None:
@@ -384,6 +385,81 @@ def test_wall_clock_iterations_carry_timing(wrt: dsh.Runtime) -> None:
     assert len(its) >= 2
     assert {"lateness", "duration", "gil_wait"} <= set(its[0]["wall"])
     assert all(e["wall"]["duration"] >= 0 for e in its)
+
+
+EVENT_TYPES = {
+    "state",
+    "arbitration",
+    "param",
+    "period",
+    "region",
+    "iteration",
+    "overrun",
+    "error",
+}
+
+
+def test_the_trace_and_its_file_have_the_same_fields_and_units(
+    wrt: dsh.Runtime, tmp_path: os.PathLike[str]
+) -> None:
+    """One serializer: Runtime.trace(), trace_json() and the JSON Lines file agree field by
+    field, for a run with every event type; every time is in seconds."""
+
+    class Slow(dsh.PerceptualSchema):
+        period = 0.01
+
+        def __init__(self) -> None:
+            super().__init__("slow")
+            self.n = 0
+
+        def iteration(self) -> None:
+            self.n += 1
+            time.sleep(0.03)  # past its period: an overrun
+            if self.n == 3:
+                raise ValueError("once")  # an error
+
+    class Everything(dsh.MotorSchema):
+        period = 0.02
+
+        def iteration(self) -> None:
+            self.wake("dial")
+            self.wake("slow")
+            # Both regions hold: an overlap, arbitrated by the default rules.
+            self.wake("follow", region=dsh.below("dial", "d", 10.0), speed=0.3)
+            self.wake("advance", region=lambda: True)
+            self.set_period("advance", 0.04)
+
+    wrt.add(Dial())
+    wrt.add(Slow())
+    wrt.add(Leaf("follow"))
+    wrt.add(Leaf("advance"))
+    wrt.add(Everything("everything"))
+    path = os.path.join(tmp_path, "trace.jsonl")
+    wrt.trace_to(path)
+    wrt.start("everything", goal=[1.0, 2.0])
+    wrt.run(0.5)
+    wrt.stop()
+    events = wrt.trace()
+    lines = [json.loads(line) for line in wrt.trace_json()]
+    with open(path) as f:
+        written = [json.loads(line) for line in f]
+    assert {e["type"] for e in events} == EVENT_TYPES
+    assert len(events) == len(lines) == len(written)
+    for event, line, file_line in zip(events, lines, written, strict=True):
+        assert list(event) == list(line) == list(file_line), event["type"]
+        for field, value in event.items():
+            assert value == line[field] == file_line[field], (event["type"], field)
+    arbitration = next(e for e in events if e["type"] == "arbitration")
+    assert all(isinstance(s, list) and len(s) == 3 for s in arbitration["stimuli"])
+    assert ["dial", "d", 5.0] in arbitration["stimuli"]
+    overrun = next(e for e in events if e["type"] == "overrun")
+    assert overrun["period"] == 0.01
+    walls = [e["wall"] for e in events if "wall" in e]
+    assert walls and all(set(w) == {"lateness", "duration", "gil_wait"} for w in walls)
+    # Seconds: the slow schema's 30 ms sleeps read 0.03, not 30 000 (microseconds).
+    slow = [e["wall"]["duration"] for e in events if e.get("schema") == "slow" and "wall" in e]
+    assert slow and all(0.03 <= d < 1.0 for d in slow)
+    assert all(0.0 <= w["lateness"] < 1.0 and 0.0 <= w["gil_wait"] < 1.0 for w in walls)
 
 
 def _tasks() -> int:

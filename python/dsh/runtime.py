@@ -267,7 +267,8 @@ class Runtime:
     def trace(self, since: int = 0) -> list[dict[str, Any]]:
         """Trace events with sequence number >= ``since``: state changes, arbitrations,
         parameter and period changes, iterations (with wall-clock timing under ``wall``) and
-        errors. The same fields as the JSON Lines file."""
+        errors. Each is its JSON Lines line (``trace_to``, ``trace_json``) decoded: the same
+        fields, every time in seconds."""
         return self._core.trace(since)
 
     def trace_to(self, path: str | os.PathLike[str]) -> None:

@@ -3,8 +3,14 @@
 //! Each event has a deterministic part (sequence number, runtime time, what happened) and an
 //! optional `wall` part with wall-clock measurements, so two virtual-clock runs of the same
 //! program can be compared by dropping `wall`.
+//!
+//! [`Event::write_json`] is the one serializer: the JSON Lines file writes its output, and the
+//! Python binding's `Runtime.trace()` decodes the same text, so both have the same fields in the
+//! same units. Every time (`t`, `period`, `wall.lateness`, `wall.duration`, `wall.gil_wait`) is
+//! in seconds; stimuli of an arbitration are `[schema, key, value]` lists.
 
 use std::collections::VecDeque;
+use std::fmt::Write as _;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
@@ -248,8 +254,11 @@ fn push_opt_name(out: &mut String, key: &str, name: &Option<Name>) {
     }
 }
 
-fn micros(d: Duration) -> f64 {
-    d.as_nanos() as f64 / 1000.0
+/// A time in seconds, as `t` and `period` are written (the shortest text that reads back the
+/// same float).
+fn push_secs_field(out: &mut String, key: &str, d: Duration) {
+    push_field(out, key);
+    let _ = write!(out, "{:?}", d.as_secs_f64());
 }
 
 impl Event {
@@ -270,12 +279,19 @@ impl Event {
     /// One JSON object, without a trailing newline.
     pub fn to_json(&self) -> String {
         let mut out = String::with_capacity(128);
-        out.push_str(&format!(
+        self.write_json(&mut out);
+        out
+    }
+
+    /// Appends the event as one JSON object (no newline): the trace's one serializer.
+    pub fn write_json(&self, out: &mut String) {
+        let _ = write!(
+            out,
             "{{\"seq\":{},\"t\":{:?}",
             self.seq,
             self.t.as_secs_f64()
-        ));
-        push_str_field(&mut out, "type", self.type_name());
+        );
+        push_str_field(out, "type", self.type_name());
         match &self.kind {
             EventKind::State {
                 schema,
@@ -283,44 +299,44 @@ impl Event {
                 to,
                 by,
             } => {
-                push_str_field(&mut out, "schema", schema);
-                push_str_field(&mut out, "from", from.as_str());
-                push_str_field(&mut out, "to", to.as_str());
-                push_opt_name(&mut out, "by", by);
+                push_str_field(out, "schema", schema);
+                push_str_field(out, "from", from.as_str());
+                push_str_field(out, "to", to.as_str());
+                push_opt_name(out, "by", by);
             }
             EventKind::Arbitration(a) => {
-                push_str_field(&mut out, "level", &a.level);
-                push_str_field(&mut out, "situation", a.situation.as_str());
-                push_str_field(&mut out, "reporter", &a.reporter);
-                push_names(&mut out, "candidates", &a.candidates);
-                push_field(&mut out, "regions");
+                push_str_field(out, "level", &a.level);
+                push_str_field(out, "situation", a.situation.as_str());
+                push_str_field(out, "reporter", &a.reporter);
+                push_names(out, "candidates", &a.candidates);
+                push_field(out, "regions");
                 out.push('{');
                 for (i, (n, v)) in a.regions.iter().enumerate() {
                     if i > 0 {
                         out.push(',');
                     }
-                    write_json_str(&mut out, n);
+                    write_json_str(out, n);
                     out.push_str(if *v { ":true" } else { ":false" });
                 }
                 out.push('}');
-                push_field(&mut out, "stimuli");
+                push_field(out, "stimuli");
                 out.push('[');
                 for (i, (s, k, v)) in a.stimuli.iter().enumerate() {
                     if i > 0 {
                         out.push(',');
                     }
                     out.push('[');
-                    write_json_str(&mut out, s);
+                    write_json_str(out, s);
                     out.push(',');
-                    write_json_str(&mut out, k);
+                    write_json_str(out, k);
                     out.push(',');
-                    v.write_json(&mut out);
+                    v.write_json(out);
                     out.push(']');
                 }
                 out.push(']');
-                push_opt_name(&mut out, "decision", &a.decision);
-                push_str_field(&mut out, "decider", &a.decider);
-                push_names(&mut out, "escalated_by", &a.escalated_by);
+                push_opt_name(out, "decision", &a.decision);
+                push_str_field(out, "decider", &a.decider);
+                push_names(out, "escalated_by", &a.escalated_by);
             }
             EventKind::Param {
                 schema,
@@ -328,26 +344,26 @@ impl Event {
                 key,
                 value,
             } => {
-                push_str_field(&mut out, "schema", schema);
-                push_opt_name(&mut out, "by", by);
-                push_str_field(&mut out, "key", key);
-                push_field(&mut out, "value");
-                value.write_json(&mut out);
+                push_str_field(out, "schema", schema);
+                push_opt_name(out, "by", by);
+                push_str_field(out, "key", key);
+                push_field(out, "value");
+                value.write_json(out);
             }
             EventKind::Period { schema, by, period } => {
-                push_str_field(&mut out, "schema", schema);
-                push_opt_name(&mut out, "by", by);
-                out.push_str(&format!(",\"period\":{:?}", period.as_secs_f64()));
+                push_str_field(out, "schema", schema);
+                push_opt_name(out, "by", by);
+                push_secs_field(out, "period", *period);
             }
             EventKind::Region { schema, by, region } => {
-                push_str_field(&mut out, "schema", schema);
-                push_opt_name(&mut out, "by", by);
-                push_str_field(&mut out, "region", region);
+                push_str_field(out, "schema", schema);
+                push_opt_name(out, "by", by);
+                push_str_field(out, "region", region);
             }
-            EventKind::Iteration { schema } => push_str_field(&mut out, "schema", schema),
+            EventKind::Iteration { schema } => push_str_field(out, "schema", schema),
             EventKind::Overrun { schema, period } => {
-                push_str_field(&mut out, "schema", schema);
-                out.push_str(&format!(",\"period\":{:?}", period.as_secs_f64()));
+                push_str_field(out, "schema", schema);
+                push_secs_field(out, "period", *period);
             }
             EventKind::Error {
                 schema,
@@ -355,22 +371,22 @@ impl Event {
                 message,
                 traceback,
             } => {
-                push_str_field(&mut out, "schema", schema);
-                push_str_field(&mut out, "callback", callback);
-                push_str_field(&mut out, "message", message);
-                push_str_field(&mut out, "traceback", traceback);
+                push_str_field(out, "schema", schema);
+                push_str_field(out, "callback", callback);
+                push_str_field(out, "message", message);
+                push_str_field(out, "traceback", traceback);
             }
         }
         if let Some(w) = &self.wall {
-            out.push_str(&format!(
-                ",\"wall\":{{\"lateness_us\":{:.1},\"duration_us\":{:.1},\"gil_wait_us\":{:.1}}}",
-                micros(w.lateness),
-                micros(w.duration),
-                micros(w.gil_wait)
-            ));
+            push_field(out, "wall");
+            out.push('{');
+            write_json_str(out, "lateness");
+            let _ = write!(out, ":{:?}", w.lateness.as_secs_f64());
+            push_secs_field(out, "duration", w.duration);
+            push_secs_field(out, "gil_wait", w.gil_wait);
+            out.push('}');
         }
         out.push('}');
-        out
     }
 }
 
@@ -394,6 +410,25 @@ mod tests {
         assert_eq!(
             tr.since(0)[0].to_json(),
             r#"{"seq":0,"t":0.5,"type":"state","schema":"stop","from":"CHECKING","to":"ACTIVE","by":null}"#
+        );
+    }
+
+    #[test]
+    fn wall_timing_is_in_seconds_as_every_other_time() {
+        let mut tr = Trace::new(10, 10);
+        let wall = WallTiming {
+            lateness: Duration::from_micros(250),
+            duration: Duration::from_millis(3),
+            gil_wait: Duration::ZERO,
+        };
+        tr.push(
+            Time::from_secs_f64(2.0),
+            EventKind::Iteration { schema: "a".into() },
+            Some(wall),
+        );
+        assert_eq!(
+            tr.since(0)[0].to_json(),
+            r#"{"seq":0,"t":2.0,"type":"iteration","schema":"a","wall":{"lateness":0.00025,"duration":0.003,"gil_wait":0.0}}"#
         );
     }
 

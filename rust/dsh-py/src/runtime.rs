@@ -4,9 +4,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use dsh_core::{ClockKind, Event, EventKind, Executor, Kind, Placement, Runtime, Schema};
+use dsh_core::{ClockKind, Event, Executor, Kind, Placement, Runtime, Schema};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList};
 use pyo3::{PyTraverseError, PyVisit};
 
@@ -262,16 +263,25 @@ impl PyRuntime {
         Ok(out)
     }
 
-    /// Trace events with `seq >= since`, as dicts (the same fields as the JSON Lines file).
+    /// Trace events with `seq >= since`, as dicts: each is its JSON Lines line decoded
+    /// (`Event::write_json`, the trace's one serializer), so the two never disagree.
     #[pyo3(signature = (since=0))]
-    fn trace<'py>(&self, py: Python<'py>, since: u64) -> PyResult<Bound<'py, PyList>> {
-        let out = PyList::empty(py);
-        for event in self.rt.trace_since(since) {
-            out.append(event_to_py(py, &event)?)?;
+    fn trace<'py>(&self, py: Python<'py>, since: u64) -> PyResult<Bound<'py, PyAny>> {
+        let events = self.rt.trace_since(since);
+        let mut text = String::with_capacity(2 + 160 * events.len());
+        text.push('[');
+        for (i, event) in events.iter().enumerate() {
+            if i > 0 {
+                text.push(',');
+            }
+            event.write_json(&mut text);
         }
-        Ok(out)
+        text.push(']');
+        static LOADS: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
+        LOADS.import(py, "json", "loads")?.call1((text,))
     }
 
+    /// The trace events with `seq >= since` as JSON Lines lines (no newline).
     fn trace_json(&self, since: u64) -> Vec<String> {
         self.rt
             .trace_since(since)
@@ -332,101 +342,5 @@ fn error_to_py<'py>(py: Python<'py>, r: &dsh_core::ErrorReport) -> PyResult<Boun
     d.set_item("callback", r.callback)?;
     d.set_item("message", &r.error.message)?;
     d.set_item("traceback", &r.error.traceback)?;
-    Ok(d)
-}
-
-fn event_to_py<'py>(py: Python<'py>, e: &Event) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    d.set_item("seq", e.seq)?;
-    d.set_item("t", e.t.as_secs_f64())?;
-    d.set_item("type", e.type_name())?;
-    match &e.kind {
-        EventKind::State {
-            schema,
-            from,
-            to,
-            by,
-        } => {
-            d.set_item("schema", &**schema)?;
-            d.set_item("from", from.as_str())?;
-            d.set_item("to", to.as_str())?;
-            d.set_item("by", by.as_deref())?;
-        }
-        EventKind::Arbitration(a) => {
-            d.set_item("level", &*a.level)?;
-            d.set_item("situation", a.situation.as_str())?;
-            d.set_item("reporter", &*a.reporter)?;
-            d.set_item(
-                "candidates",
-                a.candidates
-                    .iter()
-                    .map(|c| c.to_string())
-                    .collect::<Vec<_>>(),
-            )?;
-            let regions = PyDict::new(py);
-            for (n, v) in &a.regions {
-                regions.set_item(&**n, v)?;
-            }
-            d.set_item("regions", regions)?;
-            let stimuli = PyList::empty(py);
-            for (s, k, v) in &a.stimuli {
-                stimuli.append((&**s, k, convert::to_py(py, v)?))?;
-            }
-            d.set_item("stimuli", stimuli)?;
-            d.set_item("decision", a.decision.as_deref())?;
-            d.set_item("decider", &*a.decider)?;
-            d.set_item(
-                "escalated_by",
-                a.escalated_by
-                    .iter()
-                    .map(|c| c.to_string())
-                    .collect::<Vec<_>>(),
-            )?;
-        }
-        EventKind::Param {
-            schema,
-            by,
-            key,
-            value,
-        } => {
-            d.set_item("schema", &**schema)?;
-            d.set_item("by", by.as_deref())?;
-            d.set_item("key", key)?;
-            d.set_item("value", convert::to_py(py, value)?)?;
-        }
-        EventKind::Period { schema, by, period } => {
-            d.set_item("schema", &**schema)?;
-            d.set_item("by", by.as_deref())?;
-            d.set_item("period", period.as_secs_f64())?;
-        }
-        EventKind::Region { schema, by, region } => {
-            d.set_item("schema", &**schema)?;
-            d.set_item("by", by.as_deref())?;
-            d.set_item("region", region)?;
-        }
-        EventKind::Iteration { schema } => d.set_item("schema", &**schema)?,
-        EventKind::Overrun { schema, period } => {
-            d.set_item("schema", &**schema)?;
-            d.set_item("period", period.as_secs_f64())?;
-        }
-        EventKind::Error {
-            schema,
-            callback,
-            message,
-            traceback,
-        } => {
-            d.set_item("schema", &**schema)?;
-            d.set_item("callback", *callback)?;
-            d.set_item("message", message)?;
-            d.set_item("traceback", traceback)?;
-        }
-    }
-    if let Some(w) = &e.wall {
-        let wall = PyDict::new(py);
-        wall.set_item("lateness", w.lateness.as_secs_f64())?;
-        wall.set_item("duration", w.duration.as_secs_f64())?;
-        wall.set_item("gil_wait", w.gil_wait.as_secs_f64())?;
-        d.set_item("wall", wall)?;
-    }
     Ok(d)
 }

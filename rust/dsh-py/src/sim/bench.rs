@@ -6,7 +6,8 @@ use dsh_sim::bench::{BenchOptions, BenchReport};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::config::{map_err, value_err};
+use super::config::value_err;
+use crate::errors::to_py;
 
 fn report_dict<'py>(py: Python<'py>, report: &BenchReport) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -19,8 +20,11 @@ fn report_dict<'py>(py: Python<'py>, report: &BenchReport) -> PyResult<Bound<'py
             e.set_item("segments", r.segments)?;
             e.set_item("rays_per_s", r.rays_per_s)?;
             e.set_item("brute_rays_per_s", r.brute_rays_per_s)?;
-            e.set_item("parry_bvh_rays_per_s", r.parry_bvh_rays_per_s)?;
             e.set_item("mismatches", r.mismatches)?;
+            e.set_item("parry_bvh_rays_per_s", r.parry_bvh_rays_per_s)?;
+            e.set_item("parry_bvh_mismatches", r.parry_bvh_mismatches)?;
+            e.set_item("parry_polyline_rays_per_s", r.parry_polyline_rays_per_s)?;
+            e.set_item("parry_polyline_mismatches", r.parry_polyline_mismatches)?;
             Ok(e)
         })
         .collect::<PyResult<_>>()?;
@@ -34,6 +38,9 @@ fn report_dict<'py>(py: Python<'py>, report: &BenchReport) -> PyResult<Bound<'py
             e.set_item("robot_steps_per_s", s.robot_steps_per_s)?;
             e.set_item("real_time_factor", s.real_time_factor)?;
             e.set_item("brute_real_time_factor", s.brute_real_time_factor)?;
+            e.set_item("robot_rays_per_s", s.robot_rays_per_s)?;
+            e.set_item("robot_bvh_rays_per_s", s.robot_bvh_rays_per_s)?;
+            e.set_item("robot_ray_mismatches", s.robot_ray_mismatches)?;
             Ok(e)
         })
         .collect::<PyResult<_>>()?;
@@ -87,8 +94,6 @@ pub fn sim_bench<'py>(
         robot_counts,
         step_lengths,
     };
-    let report = py
-        .detach(|| dsh_sim::bench::run(&options))
-        .map_err(map_err)?;
+    let report = py.detach(|| dsh_sim::bench::run(&options)).map_err(to_py)?;
     report_dict(py, &report)
 }
