@@ -12,7 +12,7 @@ from collections.abc import Callable, Iterator
 from typing import Any, Literal, TypeVar
 
 from dsh import _core
-from dsh.schema import MotorSchema, PerceptualSchema, Schema, overrides
+from dsh.schema import MotorSchema, PerceptualSchema, Schema, _check_period, overrides
 from dsh.state import State
 
 log = logging.getLogger("dsh")
@@ -114,6 +114,9 @@ class Runtime:
         self._core = _core.Runtime(clock, seed, executor)
         self._schemas: dict[str, Schema] = {}
         self._on_error = on_error
+        # Parameters held fixed per schema (fix_params): (params, period or None).
+        self._fixed: dict[str, tuple[dict[str, Any], float | None]] = {}
+        self._looked_up: dict[str, set[str]] = {}  # by the schemas with parameters held
         self.errors: list[SchemaError] = []
         """Every callback failure so far."""
         self._recorder: Any = None
@@ -182,8 +185,51 @@ class Runtime:
         return iter(list(self._schemas.values()))
 
     def start(self, name: str | Schema, **params: Any) -> None:
-        """Wake a schema as a root of the hierarchy, with its modulation parameters."""
-        self._core.start(name.name if isinstance(name, Schema) else name, **params)
+        """Wake a schema as a root of the hierarchy, with its modulation parameters (and
+        those held fixed for it, ``fix_params``)."""
+        target = name.name if isinstance(name, Schema) else name
+        held = self._fixed.get(target)
+        if held is not None:
+            params = {**params, **held[0]}
+        self._core.start(target, **params)
+
+    def fix_params(self, name: str | Schema, **params: Any) -> None:
+        """Hold parameters of a schema of the pool at a value, whoever wakes it: a parameter
+        study's way in (``fix_params("followwall", distance=0.8)``), with no change to the
+        behaviours. Every wake of that schema (and ``start``) carries these values over the
+        ones its parent gives, so the schema reads them as its parameters and the trace and
+        the hierarchy show them. A parameter its parent modulates as it goes (followwall's
+        ``side``) stays at the held value. ``period`` holds the schema's period the same way.
+        Call it again to hold more; values given again replace the held ones.
+        """
+        target = name.name if isinstance(name, Schema) else name
+        if target not in self._schemas:
+            known = ", ".join(sorted(self._schemas)) or "none"
+            raise KeyError(f"no schema {target!r} in the pool to fix parameters of ({known})")
+        held, period = self._fixed.get(target, ({}, None))
+        held = dict(held)
+        if "period" in params:
+            period = _check_period(params.pop("period"))
+            self._schemas[target].period = period
+        held.update(params)
+        self._fixed[target] = (held, period)
+
+    def fixed_params(self, name: str | Schema) -> dict[str, Any]:
+        """The parameters held fixed for a schema (``fix_params``), its period among them."""
+        held, period = self._fixed.get(name.name if isinstance(name, Schema) else name, ({}, None))
+        return {**held, **({} if period is None else {"period": period})}
+
+    def unread_params(self) -> list[str]:
+        """``schema.name`` of each held parameter (``fix_params``) that its schema never
+        looked up in its ``params`` so far: one it does not have (a typo, another schema's),
+        or that it did not need yet (backoff's before a touch). Rust schemas, which read
+        their parameters in Rust, are left out."""
+        out: list[str] = []
+        for name, (held, _) in self._fixed.items():
+            if type(self._schemas[name])._native is Schema._native:  # written in Python
+                seen = self._looked_up.get(name, set())
+                out.extend(f"{name}.{k}" for k in held if k not in seen)
+        return out
 
     def release(self, name: str | Schema) -> None:
         """Put a root back in the pool, with its whole subtree."""

@@ -67,6 +67,29 @@ _PERIOD = property(
 )
 
 
+class _Lookups(dict):
+    """A schema's parameters that note the names it looks up, so that a parameter study can
+    tell a parameter the schema does not have (a typo) from one it reads."""
+
+    __slots__ = ("seen",)
+
+    def __init__(self, params: dict[str, Any], seen: set[str]) -> None:
+        super().__init__(params)
+        self.seen = seen
+
+    def __getitem__(self, key: str) -> Any:
+        self.seen.add(key)
+        return super().__getitem__(key)
+
+    def get(self, key: str, default: Any = None) -> Any:
+        self.seen.add(key)
+        return super().get(key, default)
+
+    def __contains__(self, key: object) -> bool:
+        self.seen.add(key)  # type: ignore[arg-type]
+        return super().__contains__(key)
+
+
 class Schema:
     """Common part of perceptual and motor schemas. Subclass one of those, not this."""
 
@@ -137,6 +160,10 @@ class Schema:
     @property
     def params(self) -> dict[str, Any]:
         """The modulation parameters its parent set (a fresh copy each time)."""
+        rt = self._runtime
+        if rt is not None and rt._fixed and self.name in rt._fixed:
+            # Parameters held for it: note which it looks up (Runtime.unread_params).
+            return _Lookups(self._h.params(), rt._looked_up.setdefault(self.name, set()))
         return self._h.params()
 
     @property
@@ -160,15 +187,23 @@ class Schema:
         evaluated in Rust and shown as text in the trace and the viewer, or any callable with
         no arguments; without one the child's own ``precondition()`` is used.
         ``default=True`` marks the child that wins its level on absence of control (left as
-        it was when not given). ``period`` and ``params`` modulate the child. Calling ``wake``
-        again on an awake child only updates what is given; the same area again changes
-        nothing.
+        it was when not given). ``period`` and ``params`` modulate the child, except those
+        the runtime holds fixed for it (``Runtime.fix_params``). Calling ``wake`` again on an
+        awake child only updates what is given; the same area again changes nothing.
         """
         target = name.name if isinstance(name, Schema) else name
         if region is not None and not (isinstance(region, Area) or callable(region)):
             raise TypeError(
                 f"region must be a dsh.Area or a callable with no arguments, not {region!r}"
             )
+        rt = self._runtime
+        if rt is not None and rt._fixed:
+            # Parameters a study holds (Runtime.fix_params) go with every wake, over what this
+            # parent gives: they reach the child as modulation does, and the trace shows them.
+            held = rt._fixed.get(target)
+            if held is not None:
+                params = {**params, **held[0]}
+                period = held[1] if held[1] is not None else period
         checked = None if period is None else _check_period(period)
         self._h.wake(target, region, default, checked, params)
 
