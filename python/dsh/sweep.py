@@ -5,15 +5,26 @@ Each run draws a start and a goal on a map (free, inside the building, a route o
 3 m between them), optionally drops boxes of 0.5 m onto the planned route that the planner's
 map does not know, runs the hierarchy until navigate ends or a time limit, and records the
 result, the error to the goal by the true pose, contacts (bumper or stall episodes), the
-simulated time, replans and arbitrations. ``dsh sweep`` is the command line over it.
+simulated time, replans and arbitrations. ``dsh sweep`` is the command line over it; the
+backends that run many (``dsh.backends``) and parameter studies (``dsh.study``) build on it.
+
+A run is a pure function of its ``RunSpec``: the same spec gives the same result on any
+machine, process or backend (its wall time aside).
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import random
+import signal
+import threading
+import time
+from collections.abc import Iterator
 from pathlib import Path
+from types import FrameType
+from typing import TypeAlias
 
 import numpy as np
 
@@ -31,16 +42,26 @@ SPOT_CLEARANCE = 0.5
 #: The shortest route between a start and its goal (m).
 MIN_ROUTE = 3.0
 
+#: A parameter's value as a study gives it (``dsh.study.parse_value``).
+Value: TypeAlias = bool | int | float | str
+#: Parameters held for a run: ``(("followwall.distance", 0.8), ...)``, schema-qualified.
+Params: TypeAlias = tuple[tuple[str, Value], ...]
+
 
 @dataclasses.dataclass(frozen=True)
 class RunSpec:
-    """One run: where (``map``, None for the built-in office) and which draw of it."""
+    """One run: where (``map``, None for the built-in office) and which draw of it, and the
+    parameters a study holds for it (``params``: ``schema.name`` and a value)."""
 
     map: str | None
     index: int
     seed: int
     boxes: int = 0
     limit: float = 600.0
+    """Simulated seconds before the run is a ``timeout``."""
+    params: Params = ()
+    timeout: float | None = None
+    """Wall-clock seconds before the run is cut short as an error (None: no limit)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,10 +81,28 @@ class RunResult:
     arbitrations: int
     boxes: tuple[tuple[float, float], ...] = ()
     """Centres of the boxes dropped on the route."""
+    params: Params = ()
+    """The parameters the study held (the spec's)."""
+    unread: tuple[str, ...] = ()
+    """Those of ``params`` that their schema never looked up (``Runtime.unread_params``)."""
+    wall: float = dataclasses.field(default=math.nan, compare=False)
+    """Wall-clock seconds the run took where it ran: not part of what it computed."""
 
     @property
     def ok(self) -> bool:
         return self.result == "reached"
+
+    @classmethod
+    def failed(cls, spec: RunSpec, why: str) -> RunResult:
+        """The row of a run that could not be done: ``why`` is its ``result`` (``error: ...``)."""
+        label = map_label(spec.map)
+        return cls(label, (0.0, 0.0), (0.0, 0.0), why, math.nan, 0, 0.0, 0, 0, (), spec.params)
+
+
+def error_text(e: BaseException) -> str:
+    """An exception as a failed run's ``result``, on one line."""
+    text = " ".join(str(e).split())
+    return f"error: {type(e).__name__}: {text}" if text else f"error: {type(e).__name__}"
 
 
 def map_label(map_path: str | None) -> str:
@@ -97,8 +136,40 @@ def draw_pair(
     raise RuntimeError(f"no start and goal {MIN_ROUTE} m apart found in {tries} draws")
 
 
+# Ctrl-C in a run lands in whichever schema callback is running, and the runtime takes it
+# for that schema's failure and goes on; ``interruptible`` turns it into a flag that ends the
+# run at its next step instead, and ``run`` raises KeyboardInterrupt then.
+_interrupted = threading.Event()
+_in_run = False
+
+
+@contextlib.contextmanager
+def interruptible() -> Iterator[None]:
+    """Within it, Ctrl-C stops the run in progress in this process at its next step and
+    ``run`` raises KeyboardInterrupt (outside a run, Ctrl-C raises it as usual). For the
+    main thread; where Ctrl-C is ignored (a background job) it stays ignored."""
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield
+        return
+
+    def on_sigint(signum: int, frame: FrameType | None) -> None:
+        if not _in_run:
+            raise KeyboardInterrupt
+        _interrupted.set()
+
+    signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        _interrupted.clear()
+
+
 def run(spec: RunSpec) -> RunResult:
-    """One run of the sweep; never raises for a run that could not be set up (``error``)."""
+    """One run of the sweep; never raises for a run that could not be set up (``error``).
+
+    Within ``interruptible``, Ctrl-C ends it and it raises KeyboardInterrupt."""
+    global _in_run
     label = map_label(spec.map)
     rng = random.Random(f"{spec.seed}:{label}:{spec.index}")
     try:
@@ -107,25 +178,45 @@ def run(spec: RunSpec) -> RunResult:
         start, goal, route = draw_pair(world, planner, rng)
         boxes = drop_boxes(world, planner, start, goal, route, spec.boxes, rng)
     except Exception as e:  # a run that cannot be set up is reported, not the sweep's end
-        why = f"error: {type(e).__name__}: {e}"
-        return RunResult(label, (0.0, 0.0), (0.0, 0.0), why, math.nan, 0, 0.0, 0, 0)
+        return RunResult.failed(spec, error_text(e))
     heading = math.atan2(route[0][1] - start[1], route[0][0] - start[0])
     robot = SimRobot(world.add_robot("p2dx", (start[0], start[1], heading)))
     with dsh.Runtime(clock="virtual", seed=spec.seed) as rt:
         robot.attach(rt)
         for s in navigate_schemas(robot, planner):
             rt.add(s)
+        for key, value in spec.params:
+            schema, name = key.split(".", 1)
+            rt.fix_params(schema, **{name: value})
         watch = rt.add(Odometer(robot))  # the demo's watcher: contact episodes, path length
         rt.start(watch.name)
         rt.start("navigate", goal=list(goal))
         navigate = rt["navigate"]
         assert isinstance(navigate, Navigate)
-        rt.run(spec.limit, until=lambda: navigate.result != "running")
+        deadline = math.inf if spec.timeout is None else time.monotonic() + spec.timeout
+
+        def over() -> bool:
+            # Checked between steps; the wall clock only decides when a run is cut short.
+            return (
+                navigate.result != "running"
+                or _interrupted.is_set()
+                or (deadline < math.inf and time.monotonic() > deadline)
+            )
+
+        _in_run = True
+        try:
+            rt.run(spec.limit, until=over)
+        finally:
+            _in_run = False
+        if _interrupted.is_set():
+            raise KeyboardInterrupt
         arbitrations = sum(1 for e in rt.trace() if e["type"] == "arbitration")
         end = robot.true_pose()
         error = math.hypot(end.x - goal[0], end.y - goal[1])
         said = navigate.result
-        if said == "running":
+        if said == "running" and time.monotonic() > deadline:
+            result = error_text(TimeoutError(f"over {spec.timeout} s of wall clock"))
+        elif said == "running":
             result = "timeout"
         elif said != "reached":
             result = said
@@ -146,4 +237,6 @@ def run(spec: RunSpec) -> RunResult:
             navigate.replans,
             arbitrations,
             tuple((round(x, 3), round(y, 3)) for x, y in boxes),
+            spec.params,
+            tuple(rt.unread_params()),
         )
