@@ -104,16 +104,19 @@ fn a_robot_at_teleport_speed_stops_at_another_robot_and_both_feel_it() {
 
 #[test]
 fn boxes_are_solid_to_their_exact_extent() {
-    // A 10 cm box at the robot home: inside the body's outline, clear of its edges, so only a
-    // solid box (not its four sides) takes the spot.
+    // A 2 m box over the robot home: a robot there meets none of its four sides, but a solid
+    // box takes the whole spot, so the robot is put outside it.
     let map = parse_map(
-        "2D-Map\nCairn: RobotHome 0 0 0 \"\" ICON \"\"\nCairn: Sim.BoxObstacle 0 0 0 \"\" ICON \"\" -50 -50 50 50\n",
+        "2D-Map\nCairn: RobotHome 0 0 0 \"\" ICON \"\"\nCairn: Sim.BoxObstacle 0 0 0 \"\" ICON \"\" -1000 -1000 1000 1000\n",
     )
     .unwrap();
     let mut world = World::new(map, common::exact());
     let id = world.add_robot_at_home(RobotModel::p2dx_saphira()).unwrap();
     let p = world.robot(id).unwrap().pose();
-    assert!(p.x.hypot(p.y) >= 0.25, "placed on the box at {p:?}");
+    assert!(
+        p.x.abs().max(p.y.abs()) > 1.19,
+        "placed in the box at {p:?}"
+    );
     // Driving at a box: the front face stops at the box's face, within the contact tolerance.
     let map = parse_map("2D-Map\nCairn: Sim.BoxObstacle 0 0 0 \"\" ICON \"\" 2000 -300 2400 300\n")
         .unwrap();
