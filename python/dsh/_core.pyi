@@ -10,10 +10,53 @@ from typing import Any, final
 
 __version__: str
 
-class DshError(Exception): ...
-class SchemaBusyError(DshError): ...
-class NotAllowedError(DshError): ...
-class StoppedError(DshError): ...
+class DshError(Exception):
+    """Base class of every error dsh raises."""
+
+class InvalidArgumentError(DshError, ValueError):
+    """An argument is out of range or malformed (a period, a mode, an address ...)."""
+
+class DuplicateSchemaError(DshError, ValueError):
+    """A schema with that name is already in the pool."""
+
+class UnknownSchemaError(DshError, KeyError):
+    """No schema with that name in the pool."""
+
+class NoSuchRobotError(DshError, IndexError):
+    """No robot with that index in the world."""
+
+class FileFormatError(DshError, ValueError):
+    """A file (an ARIA map, a camera image) is malformed or too large."""
+
+class SchemaBusyError(DshError):
+    """A motor schema is already awake under another parent (one level at a time)."""
+
+class NotAllowedError(DshError):
+    """The schema may not do this in its current state (e.g. wake others while not ACTIVE)."""
+
+class StoppedError(DshError):
+    """The runtime has been stopped."""
+
+class ClosedError(DshError, ValueError):
+    """A server, a Pioneer port or a connection used after stop() or close()."""
+
+class DshOSError(DshError, OSError):
+    """An operating-system failure (a file, a socket): errno and filename set when known."""
+
+class PortInUseError(DshOSError):
+    """The address a server was to listen on is in use: ``host`` and ``port`` name it."""
+
+    host: str | None
+    port: int | None
+
+class NotFoundError(DshOSError, FileNotFoundError):
+    """A file (a map, an image) does not exist."""
+
+class TimedOutError(DshOSError, TimeoutError):
+    """A connection or a request got no answer in time."""
+
+class ConnectionFailedError(DshOSError, ConnectionError):
+    """A connection was refused, reset or closed by the other side."""
 
 @final
 class SchemaHandle:

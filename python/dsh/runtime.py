@@ -35,7 +35,7 @@ class SchemaError:
         return f"schema {self.schema!r} {self.callback} raised at t={self.t:.3f}s: {self.message}"
 
 
-class SchemaFailure(Exception):
+class SchemaFailure(_core.DshError):
     """Raised by ``Runtime.run`` with ``on_error="raise"`` when callbacks failed."""
 
     def __init__(self, errors: list[SchemaError]) -> None:

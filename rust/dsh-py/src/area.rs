@@ -34,7 +34,7 @@ impl PyArea {
 
 fn number(what: &str, x: f64) -> PyResult<f64> {
     if x.is_nan() {
-        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+        return Err(crate::errors::invalid(format!(
             "{what} must be a number, not NaN"
         )));
     }
@@ -64,7 +64,7 @@ fn above(schema: &str, key: &str, limit: f64) -> PyResult<PyArea> {
 fn between(schema: &str, key: &str, low: f64, high: f64) -> PyResult<PyArea> {
     let (low, high) = (number("low", low)?, number("high", high)?);
     if low > high {
-        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+        return Err(crate::errors::invalid(format!(
             "between: low ({low}) is above high ({high})"
         )));
     }

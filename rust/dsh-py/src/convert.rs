@@ -78,7 +78,7 @@ pub fn to_py<'py>(py: Python<'py>, value: &Value) -> PyResult<Bound<'py, PyAny>>
         // one mutable array between readers that might write to it).
         Value::Array(a) => {
             let array = numpy::ndarray::ArrayD::from_shape_vec(a.shape.clone(), a.data.clone())
-                .map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))?;
+                .map_err(|e| crate::errors::internal("a float array", e))?;
             numpy::IntoPyArray::into_pyarray(array, py).into_any()
         }
         Value::Opaque(o) => match o.object.downcast_ref::<Py<PyAny>>() {

@@ -7,9 +7,9 @@ use std::sync::Arc;
 use dsh_core::Schema;
 use dsh_schemas::{BumperContact, ObstacleDistance, SonarEncoders, Stepper};
 use dsh_sim::RobotId;
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
+use crate::errors;
 use crate::sim::PySimWorld;
 
 /// A schema written in Rust, ready to be added to a runtime (a perceptual schema).
@@ -29,8 +29,7 @@ impl PyNative {
 /// The sonar and encoder collector of robot `robot` of `world`.
 #[pyfunction]
 fn native_sonar_encoders(world: &PySimWorld, robot: usize) -> PyResult<PyNative> {
-    let schema =
-        SonarEncoders::new(world.shared(), RobotId(robot)).map_err(PyValueError::new_err)?;
+    let schema = SonarEncoders::new(world.shared(), RobotId(robot)).map_err(errors::no_robot)?;
     Ok(PyNative {
         schema: Arc::new(schema),
         what: "SonarEncoders",
@@ -50,7 +49,7 @@ fn native_bumper_contact(world: &PySimWorld, robot: usize) -> PyNative {
 #[pyfunction]
 fn native_obstacle_distance(sensors: &str, body_radius: f64) -> PyResult<PyNative> {
     if !(body_radius.is_finite() && body_radius >= 0.0) {
-        return Err(PyValueError::new_err(format!(
+        return Err(errors::invalid(format!(
             "body_radius must be a non-negative number of metres, not {body_radius}"
         )));
     }

@@ -3,17 +3,13 @@
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use dsh_pioneer::{PioneerPort, PortConfig, ServeError, SimSetup};
+use std::net::{IpAddr, SocketAddr};
+
+use dsh_pioneer::{PioneerPort, PortConfig, SimSetup};
 use dsh_sim::RobotId;
-use pyo3::exceptions::{PyIndexError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 
-fn to_py(e: ServeError) -> PyErr {
-    match e {
-        ServeError::Io(io) => PyOSError::new_err(io.to_string()),
-        other => PyValueError::new_err(other.to_string()),
-    }
-}
+use crate::errors::{self, to_py};
 
 /// How long one GIL-free sleep of `wait` lasts before signals are checked again.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
@@ -32,7 +28,7 @@ impl PyPioneerPort {
         let guard = self.inner.lock().unwrap_or_else(|p| p.into_inner());
         match guard.as_ref() {
             Some(port) => f(port),
-            None => Err(PyValueError::new_err("the Pioneer port has been stopped")),
+            None => Err(errors::closed("the Pioneer port has been stopped")),
         }
     }
 }
@@ -57,13 +53,13 @@ impl PyPioneerPort {
         watchdog: Option<f64>,
         verbose: bool,
     ) -> PyResult<Self> {
-        let bind = bind
+        let bind: IpAddr = bind
             .parse()
-            .map_err(|_| PyValueError::new_err(format!("bind: not an IP address: {bind:?}")))?;
+            .map_err(|_| errors::invalid(format!("bind: not an IP address: {bind:?}")))?;
         let watchdog = match watchdog {
             Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
             Some(s) => {
-                return Err(PyValueError::new_err(format!(
+                return Err(errors::invalid(format!(
                     "watchdog must be positive seconds, not {s}"
                 )));
             }
@@ -83,7 +79,10 @@ impl PyPioneerPort {
             },
         };
         // Loading a large map takes a while; other Python threads may run meanwhile.
-        let port = py.detach(|| dsh_pioneer::serve(&setup)).map_err(to_py)?;
+        let listen = SocketAddr::new(bind, port);
+        let port = py
+            .detach(|| dsh_pioneer::serve(&setup))
+            .map_err(errors::serve(listen, robots))?;
         Ok(Self {
             inner: Mutex::new(Some(port)),
         })
@@ -111,7 +110,7 @@ impl PyPioneerPort {
         self.with(|p| {
             p.stats(robot)
                 .map(|s| s.named())
-                .ok_or_else(|| PyIndexError::new_err(format!("no robot {robot}")))
+                .ok_or_else(|| errors::no_robot(format!("no robot {robot}")))
         })
     }
 
@@ -120,10 +119,7 @@ impl PyPioneerPort {
         self.with(|p| {
             let world = p.world();
             let world = world.lock().unwrap_or_else(|e| e.into_inner());
-            let pose = world
-                .robot(RobotId(robot))
-                .map_err(|e| PyIndexError::new_err(e.to_string()))?
-                .pose();
+            let pose = world.robot(RobotId(robot)).map_err(to_py)?.pose();
             Ok((pose.x, pose.y, pose.theta))
         })
     }

@@ -5,14 +5,13 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use dsh_core::{ClockKind, Event, Executor, Kind, Placement, Runtime, Schema};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyList};
 use pyo3::{PyTraverseError, PyVisit};
 
 use crate::convert;
-use crate::errors::to_py;
+use crate::errors::{self, to_py};
 use crate::host::PyHost;
 use crate::native::PyNative;
 use crate::schema::{Overrides, PyRegion, PySchema, SchemaHandle, period_arg};
@@ -27,7 +26,7 @@ pub fn executor_arg(executor: &str) -> PyResult<Executor> {
     match executor {
         "lanes" => Ok(Executor::Lanes),
         "threads" => Ok(Executor::Threads),
-        other => Err(PyValueError::new_err(format!(
+        other => Err(errors::invalid(format!(
             "executor must be \"lanes\" or \"threads\", not {other:?}"
         ))),
     }
@@ -37,9 +36,7 @@ fn kind_arg(kind: &str) -> PyResult<Kind> {
     match kind {
         "perceptual" => Ok(Kind::Perceptual),
         "motor" => Ok(Kind::Motor),
-        other => Err(PyValueError::new_err(format!(
-            "unknown schema kind {other:?}"
-        ))),
+        other => Err(errors::invalid(format!("unknown schema kind {other:?}"))),
     }
 }
 
@@ -47,7 +44,7 @@ fn duration_arg(secs: f64) -> PyResult<Duration> {
     if secs.is_finite() && secs >= 0.0 {
         Ok(Duration::from_secs_f64(secs))
     } else {
-        Err(PyValueError::new_err(format!(
+        Err(errors::invalid(format!(
             "duration must be a non-negative number of seconds, not {secs}"
         )))
     }
@@ -62,7 +59,7 @@ impl PyRuntime {
             "wall" => ClockKind::Wall,
             "virtual" => ClockKind::Virtual,
             other => {
-                return Err(PyValueError::new_err(format!(
+                return Err(errors::invalid(format!(
                     "clock must be \"wall\" or \"virtual\", not {other:?}"
                 )));
             }
@@ -293,13 +290,13 @@ impl PyRuntime {
     fn trace_to(&self, path: PathBuf) -> PyResult<()> {
         self.rt
             .trace_to(&path)
-            .map_err(|e| pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display())))
+            .map_err(errors::io("cannot write the trace", Some(&path)))
     }
 
     fn flush_trace(&self) -> PyResult<()> {
         self.rt
             .flush_trace()
-            .map_err(pyo3::exceptions::PyOSError::new_err)
+            .map_err(|e| errors::io("cannot write the trace", None)(std::io::Error::other(e)))
     }
 }
 

@@ -11,7 +11,7 @@ use pyo3::types::{PyDict, PyList, PyString};
 
 use crate::area::PyArea;
 use crate::convert;
-use crate::errors::{StoppedError, callback_error, to_py};
+use crate::errors::{self, callback_error, to_py};
 
 /// Which optional callbacks the Python class overrides; the others are not called at all.
 #[derive(Clone, Copy, Default)]
@@ -128,7 +128,7 @@ pub(crate) fn period_arg(period: f64, schema: Option<&str>) -> PyResult<Duration
         let of = schema
             .map(|n| format!("schema {n:?}: "))
             .unwrap_or_default();
-        pyo3::exceptions::PyValueError::new_err(format!(
+        errors::invalid(format!(
             "{of}period must be a positive number of seconds, not {period}"
         ))
     })
@@ -145,7 +145,7 @@ impl SchemaHandle {
     fn cx(&self) -> PyResult<Context> {
         self.cx
             .upgrade()
-            .ok_or_else(|| StoppedError::new_err("the runtime of this schema no longer exists"))
+            .ok_or_else(|| errors::stopped("the runtime of this schema no longer exists"))
     }
 }
 

@@ -15,9 +15,10 @@ use dsh_camera_server::{
 use dsh_pioneer::{PioneerPort, PortConfig, SimSetup};
 use dsh_robot_server::{RobotLink, RobotServer, RobotServerConfig};
 use dsh_sim::{CameraConfig, RobotId};
-use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+
+use crate::errors::{self, to_py};
 
 mod bench;
 mod clients;
@@ -25,15 +26,11 @@ mod clients;
 /// How long one GIL-free sleep of a `wait` lasts before signals are checked again.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
 
-pub(crate) fn os_err(e: impl std::fmt::Display) -> PyErr {
-    PyOSError::new_err(e.to_string())
-}
-
 pub(crate) fn secs(s: f64, what: &str) -> PyResult<Duration> {
     if s.is_finite() && s > 0.0 {
         Ok(Duration::from_secs_f64(s))
     } else {
-        Err(PyValueError::new_err(format!(
+        Err(errors::invalid(format!(
             "{what} must be positive seconds, not {s}"
         )))
     }
@@ -42,7 +39,7 @@ pub(crate) fn secs(s: f64, what: &str) -> PyResult<Duration> {
 fn bind_addr(bind: &str, port: u16) -> PyResult<SocketAddr> {
     let ip = bind
         .parse()
-        .map_err(|_| PyValueError::new_err(format!("bind: not an IP address: {bind:?}")))?;
+        .map_err(|_| errors::invalid(format!("bind: not an IP address: {bind:?}")))?;
     Ok(SocketAddr::new(ip, port))
 }
 
@@ -65,7 +62,7 @@ impl<T> Slot<T> {
     fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
         match self.guard().as_ref() {
             Some(t) => f(t),
-            None => Err(PyValueError::new_err("already stopped or closed")),
+            None => Err(errors::closed("already stopped or closed")),
         }
     }
 
@@ -151,12 +148,13 @@ fn named_source(source: &str) -> PyResult<Box<dyn FrameSource>> {
         return Ok(Box::new(Pattern::source()));
     }
     if source.starts_with("/dev/video") {
-        return Err(PyValueError::new_err(
+        return Err(errors::invalid(
             "V4L2 webcams are not supported in this build (they need ioctls); use a file or \
              'pattern'",
         ));
     }
-    let frame = file::load(Path::new(source)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let path = Path::new(source);
+    let frame = file::load(path).map_err(errors::image(path))?;
     Ok(Box::new(Still::new(frame)))
 }
 
@@ -169,7 +167,7 @@ fn camera_config(bind: SocketAddr, rate: f64, verbose: bool) -> PyResult<CameraS
     };
     config
         .period()
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        .map_err(|e| errors::invalid(e.to_string()))?;
     Ok(config)
 }
 
@@ -200,7 +198,7 @@ fn simulator(
             ..PortConfig::default()
         },
     };
-    dsh_pioneer::serve(&setup).map_err(|e| PyValueError::new_err(e.to_string()))
+    dsh_pioneer::serve(&setup).map_err(errors::serve(bind, 1))
 }
 
 /// Robot 0's camera rendered from the shared world at the requested pan.
@@ -292,10 +290,10 @@ impl PyServers {
             let sim = r
                 .sim
                 .as_ref()
-                .ok_or_else(|| PyValueError::new_err("no simulator is running here"))?;
+                .ok_or_else(|| errors::invalid("no simulator is running here"))?;
             let world = sim.world();
             let world = world.lock().unwrap_or_else(|p| p.into_inner());
-            let p = world.robot(RobotId(0)).map_err(os_err)?.pose();
+            let p = world.robot(RobotId(0)).map_err(to_py)?.pose();
             Ok((p.x, p.y, p.theta))
         })
     }
@@ -381,9 +379,11 @@ fn serve_all(
         let link = RobotLink::Tcp(SocketAddr::new(ip, at.port()).to_string());
         let camera = sim_camera(sim);
         let config = robot_config(link, robot_bind, watchdog, laser_181, verbose)?;
-        r.robot = Some(RobotServer::start(config).map_err(os_err)?);
+        let robot = RobotServer::start(config);
+        r.robot = Some(robot.map_err(errors::listen("the robot server (otos)", robot_bind))?);
+        let camera_bind = camera_config.bind;
         let camera = CameraServer::start(camera_config, camera);
-        r.camera = Some(camera.map_err(os_err)?);
+        r.camera = Some(camera.map_err(errors::listen("the camera server (oculo)", camera_bind))?);
         Ok(())
     })
 }
@@ -401,10 +401,12 @@ fn serve_robot(
     laser_181: bool,
     verbose: bool,
 ) -> PyResult<PyServers> {
-    let link = RobotLink::parse(robot).map_err(PyValueError::new_err)?;
-    let config = robot_config(link, bind_addr(bind, port)?, watchdog, laser_181, verbose)?;
+    let link = RobotLink::parse(robot).map_err(errors::invalid)?;
+    let at = bind_addr(bind, port)?;
+    let config = robot_config(link, at, watchdog, laser_181, verbose)?;
     start(py, |r| {
-        r.robot = Some(RobotServer::start(config).map_err(os_err)?);
+        let robot = RobotServer::start(config);
+        r.robot = Some(robot.map_err(errors::listen("the robot server (otos)", at))?);
         Ok(())
     })
 }
@@ -430,7 +432,9 @@ fn serve_camera(
         } else {
             named_source(source)?
         };
-        r.camera = Some(CameraServer::start(config, frames).map_err(os_err)?);
+        let at = config.bind;
+        let camera = CameraServer::start(config, frames);
+        r.camera = Some(camera.map_err(errors::listen("the camera server (oculo)", at))?);
         Ok(())
     })
 }

@@ -15,9 +15,9 @@ use pyo3::types::PyDict;
 mod bench;
 mod config;
 
-use config::{
-    map_err, model_named, odometry_config, sim_err, sonar_config, sonar_mode_of, value_err,
-};
+use crate::errors::{internal, to_py};
+
+use config::{model_named, odometry_config, sonar_config, sonar_mode_of, value_err};
 
 fn pose_tuple(p: Pose) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
@@ -57,7 +57,7 @@ impl PySimWorld {
     }
 
     fn with<T>(&self, f: impl FnOnce(&mut State) -> Result<T, SimError>) -> PyResult<T> {
-        f(&mut self.lock()).map_err(sim_err)
+        f(&mut self.lock()).map_err(to_py)
     }
 
     fn robot<T>(&self, robot: usize, f: impl FnOnce(&dsh_sim::Robot) -> T) -> PyResult<T> {
@@ -76,8 +76,8 @@ impl PySimWorld {
 #[pymethods]
 impl PySimWorld {
     /// Builds a world over the ARIA map at ``map`` (the built-in office when None). Raises
-    /// FileNotFoundError/OSError if the file cannot be read and ValueError (with the line number)
-    /// if it is malformed.
+    /// NotFoundError (a FileNotFoundError) or DshOSError if the file cannot be read, and
+    /// FileFormatError (a ValueError, with the line number) if it is malformed.
     #[new]
     #[pyo3(signature = (map=None, *, seed=0, dt=0.01, sonar_mode="single", cone_rays=5, cone_fov=0.5235987755982988, specular_incidence=std::f64::consts::FRAC_PI_4, sonar_timing="firmware", sonar_noise=0.0005, odometry_error="each_update", trans_error=0.0075, rot_error=0.0075, include_points=false))]
     #[allow(clippy::too_many_arguments)]
@@ -118,7 +118,7 @@ impl PySimWorld {
             };
             Ok(World::new(map, config))
         });
-        let world = world.map_err(map_err)?;
+        let world = world.map_err(to_py)?;
         Ok(Self {
             state: Arc::new(Mutex::new(State {
                 world,
@@ -272,7 +272,7 @@ impl PySimWorld {
             })
             .collect();
         let a =
-            Array2::from_shape_vec((flat.len() / 3, 3), flat).map_err(|e| value_err("poses", e))?;
+            Array2::from_shape_vec((flat.len() / 3, 3), flat).map_err(|e| internal("poses", e))?;
         Ok(a.into_pyarray(py))
     }
 
@@ -330,7 +330,7 @@ impl PySimWorld {
                 .collect()
         })?;
         let n = flat.len() / 3;
-        let a = Array2::from_shape_vec((n, 3), flat).map_err(|e| value_err("sonar table", e))?;
+        let a = Array2::from_shape_vec((n, 3), flat).map_err(|e| internal("sonar table", e))?;
         Ok(a.into_pyarray(py))
     }
 
@@ -416,9 +416,9 @@ impl PySimWorld {
         };
         let image = py
             .detach(|| self.lock().world.camera_image(RobotId(robot), &config))
-            .map_err(sim_err)?;
+            .map_err(to_py)?;
         let a = Array3::from_shape_vec((image.height, image.width, 3), image.data)
-            .map_err(|e| value_err("camera image", e))?;
+            .map_err(|e| internal("camera image", e))?;
         Ok(a.into_pyarray(py))
     }
 
@@ -478,7 +478,7 @@ impl PySimWorld {
             .flat_map(|s| [s.a.x, s.a.y, s.b.x, s.b.y])
             .collect();
         let a = Array2::from_shape_vec((flat.len() / 4, 4), flat)
-            .map_err(|e| value_err("map lines", e))?;
+            .map_err(|e| internal("map lines", e))?;
         Ok(a.into_pyarray(py))
     }
 
@@ -499,7 +499,7 @@ impl PySimWorld {
             .flat_map(|p| [p.x, p.y])
             .collect();
         let a = Array3::from_shape_vec((flat.len() / 8, 4, 2), flat)
-            .map_err(|e| value_err("map boxes", e))?;
+            .map_err(|e| internal("map boxes", e))?;
         Ok(a.into_pyarray(py))
     }
 }

@@ -3,11 +3,11 @@
 use std::net::SocketAddr;
 
 use dsh_camera_server::{FrameSource, Pattern};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::{os_err, secs, sim_camera, simulator};
+use super::{secs, sim_camera, simulator};
+use crate::errors;
 
 /// The servers benchmark, measured in Rust: reading latency with ``clients`` encoder
 /// subscribers (``readings`` SIPs every ``period`` s), frames/s beside plain loopback TCP for
@@ -33,7 +33,7 @@ pub(super) fn bench_servers<'py>(
                 dsh_robot_server::bench::memory_per_client(memory_clients)?,
             ))
         })
-        .map_err(os_err)?;
+        .map_err(errors::io("the servers benchmark", None))?;
     let d = PyDict::new(py);
     d.set_item("clients", latency.clients)?;
     d.set_item("readings", latency.readings)?;
@@ -70,7 +70,7 @@ pub(super) fn bench_camera<'py>(
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     let budget = secs(budget, "budget")?;
     if !(rate.is_finite() && rate > 0.0) {
-        return Err(PyValueError::new_err(format!(
+        return Err(errors::invalid(format!(
             "rate must be positive Hz, not {rate}"
         )));
     }
@@ -84,7 +84,7 @@ pub(super) fn bench_camera<'py>(
         )?),
         "pattern" => None,
         other => {
-            return Err(PyValueError::new_err(format!(
+            return Err(errors::invalid(format!(
                 "source must be 'sim' or 'pattern', not {other:?}"
             )));
         }
@@ -101,7 +101,7 @@ pub(super) fn bench_camera<'py>(
             let frames = make();
             let report = py
                 .detach(move || dsh_camera_server::bench::pacing(frames, r, n.max(1), budget))
-                .map_err(os_err)?;
+                .map_err(errors::io("the camera benchmark", None))?;
             let d = PyDict::new(py);
             d.set_item("rate", report.rate_hz)?;
             d.set_item("clients", report.clients)?;

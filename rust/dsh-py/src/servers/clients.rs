@@ -5,11 +5,11 @@ use std::time::Duration;
 use dsh_net::client::{OculoClient, OtosClient, parse_address};
 use dsh_proto::jde::{ImageKind, Stream};
 use numpy::{IntoPyArray, PyArray3, ndarray::Array3};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::{os_err, secs};
+use super::secs;
+use crate::errors;
 
 /// An open client shared by the Python threads that use it. Calls clone the `Arc` and release
 /// the mutex at once, so no thread waits for the mutex while holding the GIL or takes the GIL
@@ -26,7 +26,7 @@ impl<T> Open<T> {
             .lock()
             .unwrap_or_else(|p| p.into_inner())
             .clone()
-            .ok_or_else(|| PyValueError::new_err("the connection is closed"))
+            .ok_or_else(|| errors::closed("the connection is closed"))
     }
 
     fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
@@ -46,7 +46,7 @@ fn stream_by_name(name: &str) -> PyResult<Stream> {
         "battery" => Stream::Battery,
         "laser" => Stream::Laser,
         other => {
-            return Err(PyValueError::new_err(format!(
+            return Err(errors::invalid(format!(
                 "unknown stream {other:?}: sonar, bumpers, encoders, battery or laser"
             )));
         }
@@ -66,7 +66,10 @@ impl PyOtosConnection {
         let timeout = secs(timeout, "timeout")?;
         let client = py
             .detach(|| OtosClient::connect(parse_address(address)?, name, timeout))
-            .map_err(os_err)?;
+            .map_err(errors::io(
+                format!("cannot connect to otos at {address}"),
+                None,
+            ))?;
         Ok(Self(Open::new(client)))
     }
 
@@ -74,7 +77,8 @@ impl PyOtosConnection {
     fn subscribe(&self, streams: Vec<String>) -> PyResult<()> {
         self.0.with(|c| {
             for s in &streams {
-                c.subscribe(stream_by_name(s)?).map_err(os_err)?;
+                c.subscribe(stream_by_name(s)?)
+                    .map_err(errors::io("otos", None))?;
             }
             Ok(())
         })
@@ -84,7 +88,8 @@ impl PyOtosConnection {
     fn unsubscribe(&self, streams: Vec<String>) -> PyResult<()> {
         self.0.with(|c| {
             for s in &streams {
-                c.unsubscribe(stream_by_name(s)?).map_err(os_err)?;
+                c.unsubscribe(stream_by_name(s)?)
+                    .map_err(errors::io("otos", None))?;
             }
             Ok(())
         })
@@ -98,11 +103,12 @@ impl PyOtosConnection {
 
     /// Sends ``22 v 0.0`` and ``23 w 0.0`` (mm/s, deg/s counter-clockwise positive).
     fn drive(&self, v_mm_s: f64, w_deg_s: f64) -> PyResult<()> {
-        self.0.with(|c| c.drive(v_mm_s, w_deg_s).map_err(os_err))
+        self.0
+            .with(|c| c.drive(v_mm_s, w_deg_s).map_err(errors::io("otos", None)))
     }
 
     fn limp(&self) -> PyResult<()> {
-        self.0.with(|c| c.limp().map_err(os_err))
+        self.0.with(|c| c.limp().map_err(errors::io("otos", None)))
     }
 
     /// Waits (GIL released) until more than ``after`` readings have arrived; the latest
@@ -153,7 +159,7 @@ fn image_kind(kind: &str) -> PyResult<ImageKind> {
         "grey" => ImageKind::Grey,
         "rgb" => ImageKind::Rgb,
         other => {
-            return Err(PyValueError::new_err(format!(
+            return Err(errors::invalid(format!(
                 "unknown image kind {other:?}: sif (1017), grey (1015) or rgb (1019)"
             )));
         }
@@ -172,7 +178,10 @@ impl PyOculoConnection {
         let timeout = secs(timeout, "timeout")?;
         let client = py
             .detach(|| OculoClient::connect(parse_address(address)?, name, timeout))
-            .map_err(os_err)?;
+            .map_err(errors::io(
+                format!("cannot connect to oculo at {address}"),
+                None,
+            ))?;
         Ok(Self(Open::new(client)))
     }
 
@@ -188,16 +197,18 @@ impl PyOculoConnection {
     ) -> PyResult<(u64, Bound<'py, PyArray3<u8>>)> {
         let kind = image_kind(kind)?;
         let timeout = secs(timeout, "timeout")?;
-        let frame = self
-            .0
-            .with(|c| py.detach(|| c.image(kind, device, timeout)).map_err(os_err))?;
+        let frame = self.0.with(|c| {
+            py.detach(|| c.image(kind, device, timeout))
+                .map_err(errors::io("oculo", None))
+        })?;
         let h = frame.header;
         let shape = (
             h.rows as usize,
             h.columns as usize,
             h.bytes_per_pixel as usize,
         );
-        let a = Array3::from_shape_vec(shape, frame.data).map_err(os_err)?;
+        let a = Array3::from_shape_vec(shape, frame.data)
+            .map_err(|e| errors::internal("an oculo frame", e))?;
         Ok((h.tag, a.into_pyarray(py)))
     }
 
@@ -206,7 +217,7 @@ impl PyOculoConnection {
     fn pantilt(&self, pan_deg: f64, tilt_deg: f64, speeds: Option<(f64, f64)>) -> PyResult<()> {
         self.0.with(|c| {
             c.pantilt_position(pan_deg, tilt_deg, speeds)
-                .map_err(os_err)
+                .map_err(errors::io("oculo", None))
         })
     }
 
@@ -221,7 +232,7 @@ impl PyOculoConnection {
     ) -> PyResult<Option<(u64, f64, f64)>> {
         let timeout = secs(timeout, "timeout")?;
         self.0.with(|c| {
-            c.subscribe_pantilt().map_err(os_err)?;
+            c.subscribe_pantilt().map_err(errors::io("oculo", None))?;
             Ok(py
                 .detach(|| c.wait_pantilt(after, timeout))
                 .map(|r| (r.tag, r.pan_deg, r.tilt_deg)))

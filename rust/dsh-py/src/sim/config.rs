@@ -1,34 +1,13 @@
-//! Checked conversions of the simulator's Python arguments (models, sonar and odometry modes)
-//! and of its errors into Python exceptions.
+//! Checked conversions of the simulator's Python arguments (models, sonar and odometry modes);
+//! their errors are `InvalidArgumentError`s (`crate::errors`).
 
 use std::f64::consts::FRAC_PI_2;
 
-use dsh_sim::{
-    MapError, OdometryConfig, OdometryErrorMode, RobotModel, SimError, SonarConfig, SonarMode,
-    SonarTiming,
-};
-use pyo3::exceptions::{PyFileNotFoundError, PyIndexError, PyOSError, PyValueError};
+use dsh_sim::{OdometryConfig, OdometryErrorMode, RobotModel, SonarConfig, SonarMode, SonarTiming};
 use pyo3::prelude::*;
 
-pub fn sim_err(e: SimError) -> PyErr {
-    match e {
-        SimError::NoSuchRobot { .. } => PyIndexError::new_err(e.to_string()),
-        SimError::BadValue { .. } => PyValueError::new_err(e.to_string()),
-    }
-}
-
-pub fn map_err(e: MapError) -> PyErr {
-    match &e {
-        MapError::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-            PyFileNotFoundError::new_err(e.to_string())
-        }
-        MapError::Io { .. } => PyOSError::new_err(e.to_string()),
-        _ => PyValueError::new_err(e.to_string()),
-    }
-}
-
 pub fn value_err(what: &str, value: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(format!("invalid {what}: {value}"))
+    crate::errors::invalid(format!("invalid {what}: {value}"))
 }
 
 pub fn model_named(name: &str) -> PyResult<RobotModel> {
