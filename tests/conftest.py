@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -36,8 +37,17 @@ def wrt(executor: str) -> Iterator[dsh.Runtime]:
         yield rt
 
 
+def need_shared_maps(path: Path = SHARED_MAPS) -> Path:
+    """``path`` if it is there; else the test is skipped, or under ``CI=true`` fails: CI never
+    passes without having read the shared maps."""
+    if not path.is_dir():
+        message = f"{path} is not present"
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"{message}: CI must read the shared maps")
+        pytest.skip(message)
+    return path
+
+
 @pytest.fixture
 def shared_maps() -> Path:
-    if not SHARED_MAPS.is_dir():
-        pytest.skip("../shared/maps is not present")
-    return SHARED_MAPS
+    return need_shared_maps()

@@ -65,3 +65,40 @@ def test_demo_drives_to_a_new_goal_when_asked_again() -> None:
     r = run_demo(out=None, on_start=lambda rt, robot: runtimes.append(rt), again=again)
     assert asked == ["reached", "reached"]
     assert r.reached and r.goal == (2.5, 2.0), "the result is the new goal's"
+
+
+def test_ctrl_c_quits_the_demo_and_its_viewer_in_one_line(tmp_path: Path) -> None:
+    import os
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import time
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    # As from a terminal: Ctrl-C signals the whole foreground process group.
+    child = subprocess.Popen(
+        [sys.executable, "-m", "dsh.cli", "demo", "--view-port", str(port), "--clock", "wall"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        assert child.stdout is not None
+        deadline = time.monotonic() + 60
+        line = ""
+        while "viewer:" not in line and time.monotonic() < deadline:
+            line = child.stdout.readline()
+        assert "viewer:" in line, "the demo opened its viewer"
+        time.sleep(1.0)
+        os.killpg(child.pid, signal.SIGINT)
+        _, err = child.communicate(timeout=30)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+    assert child.returncode == 130
+    assert "Traceback" not in err, err
+    assert err.strip() == "interrupted"

@@ -262,3 +262,16 @@ def test_bench_figures_and_command(capsys: pytest.CaptureFixture[str]) -> None:
     out = capsys.readouterr().out
     assert "brute" in out and "frames/s" in out
     assert sim_bench.run(["/nonexistent/map.map", "--budget", "0.01"]) == 1
+
+
+def test_missing_shared_maps_fail_under_ci(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from conftest import need_shared_maps
+
+    missing = tmp_path / "no-maps"
+    monkeypatch.setenv("CI", "true")
+    with pytest.raises(pytest.fail.Exception, match="CI must read the shared maps"):
+        need_shared_maps(missing)
+    monkeypatch.setenv("CI", "false")
+    with pytest.raises(pytest.skip.Exception):
+        need_shared_maps(missing)
+    assert need_shared_maps(tmp_path) == tmp_path

@@ -33,8 +33,13 @@ class ServerProcess:
         root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
+        # A session of its own: Ctrl-C at the terminal goes to the program alone, which quits
+        # in one line; the server ends when the program closes the pipe (or dies).
         self._proc = subprocess.Popen(
-            [sys.executable, "-m", "dsh.viewer.server", address], stdin=subprocess.PIPE, env=env
+            [sys.executable, "-m", "dsh.viewer.server", address],
+            stdin=subprocess.PIPE,
+            env=env,
+            start_new_session=True,
         )
         try:
             assert self._proc.stdin is not None

@@ -4,10 +4,20 @@ use std::path::PathBuf;
 
 use dsh_sim::{RobotModel, World, WorldConfig, default_world, load_map};
 
+/// The shared maps, or None (the test is skipped) when they are absent; under `CI=true` their
+/// absence fails the test instead, so that CI never passes without having read them.
 fn shared_maps() -> Option<Vec<PathBuf>> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/maps");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .ok()?
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        assert!(
+            std::env::var("CI").as_deref() != Ok("true"),
+            "{} is absent: CI must read the shared maps",
+            dir.display()
+        );
+        eprintln!("skipping: ../shared/maps is absent");
+        return None;
+    };
+    let mut files: Vec<PathBuf> = entries
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "map"))
         .collect();
@@ -18,7 +28,6 @@ fn shared_maps() -> Option<Vec<PathBuf>> {
 #[test]
 fn every_shared_map_loads_and_runs() {
     let Some(files) = shared_maps() else {
-        eprintln!("skipping: ../shared/maps is absent");
         return;
     };
     assert!(!files.is_empty());
@@ -67,7 +76,6 @@ fn every_shared_map_loads_and_runs() {
 #[test]
 fn grid_casts_agree_with_brute_force_on_the_shared_maps() {
     let Some(files) = shared_maps() else {
-        eprintln!("skipping: ../shared/maps is absent");
         return;
     };
     for path in files {
