@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import ast
+import inspect
 import json
 import logging
 import os
 import threading
 import time
+from pathlib import Path
 
 import pytest
 
 import dsh
-from dsh import State
+from dsh import State, _core
 
 
 class Dial(dsh.PerceptualSchema):
@@ -778,3 +781,29 @@ def test_start_stop_cycles_leave_threads_and_memory_flat() -> None:
     assert _tasks() == tasks
     # 100 leaked runtimes of five schemas would be far more than this; allocator noise is not.
     assert rss_bytes() - rss < 8 << 20
+
+# -- the bindings' stub ----------------------------------------------------------------------
+
+
+def test_the_stub_names_every_binding_and_falls_back_to_nothing() -> None:
+    """``_core.pyi`` declares every class and function of ``dsh._core`` (``make lint`` checks
+    their signatures with mypy's stubtest); no ``__getattr__`` turns a missing one into Any."""
+    stub = ast.parse((Path(dsh.__file__).parent / "_core.pyi").read_text())
+    classes = {n.name: n for n in stub.body if isinstance(n, ast.ClassDef)}
+    functions = {n.name for n in stub.body if isinstance(n, ast.FunctionDef)}
+    assert "__getattr__" not in functions
+    for name in (n for n in dir(_core) if not n.startswith("_")):
+        obj = getattr(_core, name)
+        if not inspect.isclass(obj):
+            assert name in functions, name
+            continue
+        assert name in classes, name
+        declared = {n.name for n in classes[name].body if isinstance(n, ast.FunctionDef)}
+        declared |= {
+            n.target.id
+            for n in classes[name].body
+            if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name)
+        }
+        if not issubclass(obj, BaseException):
+            public = {m for m in vars(obj) if not m.startswith("_")}
+            assert public <= declared, (name, public - declared)
