@@ -15,7 +15,7 @@ import math
 
 import dsh
 from dsh.behaviors import FollowWall, SonarEncoders
-from dsh.robot import open_robot
+from dsh.robots import open_robot
 
 
 class WallFollower(FollowWall):

@@ -15,7 +15,7 @@ import argparse
 
 import dsh
 from dsh.behaviors import gotopoint_schemas
-from dsh.robot import open_robot
+from dsh.robots import open_robot
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,7 +15,7 @@ import argparse
 import dsh
 from dsh.behaviors import GridPlanner, navigate_schemas
 from dsh.demo import parse_goal
-from dsh.robot import SimRobot
+from dsh.robots import SimRobot
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -11,7 +11,7 @@ import argparse
 import dsh
 from dsh.behaviors import GridPlanner, Patrol, patrol_schemas
 from dsh.demo import parse_goal
-from dsh.robot import SimRobot
+from dsh.robots import SimRobot
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,7 +10,7 @@ import pytest
 
 import dsh
 from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
-from dsh.robot import SimRobot
+from dsh.robots import SimRobot
 
 LEVEL = ("stop", "followwall", "advance")
 

@@ -18,7 +18,8 @@ from dsh.cli import main
 from dsh.demo import run_demo
 from dsh.record import messages as m
 from dsh.record.recording import Recording, first_difference
-from dsh.robot import SimRobot, sonar_points
+from dsh.robot import sonar_points
+from dsh.robots import SimRobot
 
 
 class Logger(dsh.PerceptualSchema):

@@ -17,7 +17,8 @@ import pytest
 import dsh
 from dsh import sim
 from dsh.demo import DemoResult, run_demo
-from dsh.robot import Pose, Robot, SimRobot
+from dsh.robot import Pose, Robot
+from dsh.robots import SimRobot
 from dsh.runtime import SchemaInfo
 from dsh.state import State
 from dsh.viewer import Pacer, View, geometry

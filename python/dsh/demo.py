@@ -22,7 +22,8 @@ from typing import TextIO
 import dsh
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.behaviors.gotopoint import LEVEL
-from dsh.robot import Robot, SimRobot
+from dsh.robot import Robot
+from dsh.robots import SimRobot
 from dsh.unmapped import Crosser, drop_boxes, place_crosser
 
 DEFAULT_GOAL = "Lab bench"

@@ -103,7 +103,7 @@ def pool() -> tuple[str, ...]:
     built-in office to read them."""
     from dsh import sim
     from dsh.behaviors import GridPlanner, navigate_schemas
-    from dsh.robot import SimRobot
+    from dsh.robots import SimRobot
 
     world = sim.World(None, seed=0)
     robot = SimRobot(world.add_robot("p2dx", (1.0, 1.0, 0.0)))

@@ -32,7 +32,7 @@ import dsh
 from dsh import sim
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.demo import Odometer
-from dsh.robot import SimRobot
+from dsh.robots import SimRobot
 from dsh.unmapped import drop_boxes, route_length
 
 #: A run reached its goal when the true pose ends this close to it (m), with no contact.

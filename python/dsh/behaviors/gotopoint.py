@@ -32,7 +32,8 @@ from dsh.behaviors.perception import (
     SonarEncoders,
 )
 from dsh.conflict import ESCALATE, Conflict, _Escalate
-from dsh.robot import Robot, SimRobot, wrap
+from dsh.robot import Robot, wrap
+from dsh.robots import SimRobot
 from dsh.schema import MotorSchema, Schema
 from dsh.state import State
 

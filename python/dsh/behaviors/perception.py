@@ -13,7 +13,8 @@ from typing import ClassVar
 import numpy as np
 
 from dsh import _core
-from dsh.robot import Robot, SimRobot, from_robot_frame, sonar_points, to_robot_frame
+from dsh.robot import Robot, from_robot_frame, sonar_points, to_robot_frame
+from dsh.robots import SimRobot
 from dsh.schema import PerceptualSchema
 
 

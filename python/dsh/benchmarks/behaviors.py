@@ -17,7 +17,8 @@ from dsh.behaviors import GridPlanner, Navigate, gotopoint_schemas, navigate_sch
 from dsh.behaviors.motion import advance_command, followwall_command
 from dsh.behaviors.perception import distance_in_direction, side_clearances
 from dsh.benchmarks._stats import Report
-from dsh.robot import SimRobot, sonar_points
+from dsh.robot import sonar_points
+from dsh.robots import SimRobot
 
 TARGET = (18.5, 6.0)  # down the corridor of the built-in office, past the crate and pillar
 

@@ -2,9 +2,9 @@
 
 ``NetworkRobot`` speaks the JDE protocols through the Rust clients of ``dsh._core`` (a
 background thread per connection keeps the latest readings) and offers the same ``Robot``
-interface as the in-process simulator, in SI units. ``open_robot`` (``dsh.robot``'s, exported
-here too) picks the backend from a string, so a schema program switches between the simulator
-and the servers by configuration only::
+interface as the in-process simulator, in SI units. ``dsh.robots.open_robot`` picks the backend
+from a string, so a schema program switches between the simulator and the servers by
+configuration only::
 
     robot = open_robot("sim")                                  # in-process simulator
     robot = open_robot("otos://127.0.0.1:3000+oculo://127.0.0.1:3001")  # dsh serve, or a robot
@@ -24,9 +24,7 @@ from collections.abc import Iterable
 import numpy as np
 import numpy.typing as npt
 
-from dsh.robot import Pose, Robot, open_robot, wrap
-
-__all__ = ["NetworkRobot", "open_robot"]
+from dsh.robot import Pose, Robot, wrap
 
 #: JDE's motors schema resends its command every 100 ms; otos stops a silent commander.
 RESEND_PERIOD = 0.1

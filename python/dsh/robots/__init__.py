@@ -1,0 +1,29 @@
+"""The robot backends behind ``dsh.robot.Robot``, and ``open_robot`` to pick one by
+configuration: ``SimRobot`` (the in-process simulator) and ``NetworkRobot`` (the otos and
+oculo servers, or a real robot behind them)."""
+
+from __future__ import annotations
+
+from dsh.robot import Robot
+from dsh.robots.network import NetworkRobot
+from dsh.robots.sim import SimRobot
+
+__all__ = ["NetworkRobot", "SimRobot", "open_robot"]
+
+
+def open_robot(
+    spec: str = "sim", *, seed: int = 0, origin: tuple[float, float, float] | None = None
+) -> Robot:
+    """A robot by configuration: ``"sim"`` (the built-in office), ``"sim:MAPFILE"``, or the
+    network servers ``"otos://HOST:3000"`` optionally followed by ``"+oculo://HOST:3001"``.
+
+    A network robot's odometry starts at zero where it connected; ``origin`` (its start pose
+    in the map frame) puts it in the map frame, as the simulator's is."""
+    if spec == "sim" or spec.startswith("sim:"):
+        return SimRobot.create(spec[4:] or None, seed=seed)
+    if spec.startswith("otos://"):
+        robot, _, camera = spec.partition("+")
+        return NetworkRobot(robot=robot, camera=camera or None, origin=origin or (0.0, 0.0, 0.0))
+    raise ValueError(
+        f"robot {spec!r}: expected sim, sim:MAPFILE or otos://HOST:PORT[+oculo://HOST:PORT]"
+    )

@@ -1,0 +1,104 @@
+"""``SimRobot``: a robot of the in-process simulator (``dsh.sim``), stepped with the runtime's
+clock by a native schema of its own."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+from dsh import _core
+from dsh.robot import Pose, Robot
+from dsh.schema import PerceptualSchema
+
+if TYPE_CHECKING:
+    from dsh import sim
+    from dsh.runtime import Runtime
+
+
+class _Stepper(PerceptualSchema):
+    """Advances the in-process world with the runtime's clock (one schema per world); a Rust
+    schema, so a step costs no Python call."""
+
+    def __init__(self, world: sim.World, period: float, name: str) -> None:
+        super().__init__(name, period=period)
+        self.world = world
+        self.steps = max(1, round(period / world.dt))
+
+    def _native(self) -> _core.NativeSchema:
+        return _core.native_stepper(self.world._core, self.steps)
+
+
+class SimRobot(Robot):
+    """A robot of the in-process simulator (``dsh.sim``), stepped with the runtime's clock.
+
+    Its odometry starts at the robot's true start pose, so the odometry frame is the map's
+    frame until odometry error accumulates. The world advances every ``step_period`` seconds
+    of runtime time (in fixed 10 ms simulator steps): 0.1 s by default, MobileSim's cycle and
+    the period of the robot schemas, so each control iteration sees a world that moved on.
+    """
+
+    def __init__(self, robot: sim.Robot, *, step_period: float = 0.1) -> None:
+        self.robot = robot
+        self.world = robot.world
+        self.step_period = step_period
+        self.robot.set_odometry(self.robot.pose)
+        self._poses = np.asarray(self.robot.sonar_poses(), dtype=np.float64)
+        self._command = (0.0, 0.0)
+
+    @classmethod
+    def create(
+        cls,
+        map: str | None = None,
+        *,
+        seed: int = 0,
+        model: str = "p2dx",
+        pose: tuple[float, float, float] | None = None,
+    ) -> SimRobot:
+        """A new world (the built-in office, or an ARIA map file) with one robot in it."""
+        from dsh import sim
+
+        world = sim.World(map, seed=seed)
+        return cls(world.add_robot(model, pose))
+
+    def attach(self, runtime: Runtime) -> None:
+        steppers = [s for s in runtime if isinstance(s, _Stepper)]
+        if any(s.world is self.world for s in steppers):
+            return
+        # Named by order, not identity, so that two runs of one program trace the same.
+        stepper = _Stepper(self.world, self.step_period, f"sim{len(steppers)}")
+        runtime.add(stepper)
+        runtime.start(stepper.name)
+
+    def sonar(self) -> npt.NDArray[np.float64]:
+        return self.robot.sonar()
+
+    def sonar_poses(self) -> npt.NDArray[np.float64]:
+        return self._poses
+
+    def odometry(self) -> Pose:
+        return Pose(*self.robot.odometry)
+
+    def true_pose(self) -> Pose:
+        return Pose(*self.robot.pose)
+
+    def bumpers(self) -> npt.NDArray[np.bool_]:
+        b = self.robot.bumpers
+        return np.array(b.front + b.rear, dtype=bool)
+
+    def stalled(self) -> bool:
+        return self.robot.stall.any
+
+    def laser(self) -> npt.NDArray[np.float64] | None:
+        return self.robot.laser()
+
+    def camera(self) -> npt.NDArray[np.uint8] | None:
+        return self.robot.camera()
+
+    def set_velocity(self, v: float, w: float) -> None:
+        self._command = (float(v), float(w))
+        self.robot.set_velocity(v, w)
+
+    def command(self) -> tuple[float, float]:
+        return self._command
