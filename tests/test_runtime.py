@@ -9,6 +9,7 @@ import logging
 import os
 import threading
 import time
+import typing
 from pathlib import Path
 
 import pytest
@@ -194,6 +195,30 @@ def test_escalation_reaches_the_grandparent(vrt: dsh.Runtime) -> None:
     assert s["parent"].period == pytest.approx(0.2)
     arb = [e for e in vrt.trace() if e["type"] == "arbitration"][-1]
     assert arb["decider"] == "grand" and arb["escalated_by"] == ["parent"]
+
+
+def test_what_arbitrate_returns_is_a_public_type() -> None:
+    assert isinstance(dsh.ESCALATE, dsh.Escalate) and list(dsh.Escalate) == [dsh.ESCALATE]
+    assert repr(dsh.ESCALATE) == "dsh.ESCALATE"
+    assert typing.get_args(dsh.Decision) == (str, dsh.Schema, type(None), dsh.Escalate)
+    assert typing.get_type_hints(dsh.MotorSchema.arbitrate)["return"] == dsh.Decision
+    assert not hasattr(dsh.conflict, "_Escalate")
+
+
+def test_wake_options_are_keywords(vrt: dsh.Runtime) -> None:
+    kinds = {p.name: p.kind for p in inspect.signature(dsh.Schema.wake).parameters.values()}
+    assert all(kinds[o] is inspect.Parameter.KEYWORD_ONLY for o in ("region", "default", "period"))
+
+    class Positional(dsh.MotorSchema):
+        def iteration(self) -> None:
+            self.wake("stop", dsh.holds("dial", "d"))  # type: ignore[misc]
+
+    build(vrt)
+    vrt.add(Positional("positional"))
+    vrt.start("positional")
+    vrt.run(0.3)
+    assert any("TypeError" in e.message and "wake" in e.message for e in vrt.errors)
+    assert vrt.state("stop") is State.SLEPT
 
 
 def test_perceptual_schemas_are_shared_and_their_stimuli_age(vrt: dsh.Runtime) -> None:
@@ -781,6 +806,7 @@ def test_start_stop_cycles_leave_threads_and_memory_flat() -> None:
     assert _tasks() == tasks
     # 100 leaked runtimes of five schemas would be far more than this; allocator noise is not.
     assert rss_bytes() - rss < 8 << 20
+
 
 # -- the bindings' stub ----------------------------------------------------------------------
 

@@ -39,9 +39,9 @@ from dsh._core import (
     between,
     holds,
 )
-from dsh.conflict import ESCALATE, Conflict
+from dsh.conflict import ESCALATE, Conflict, Escalate
 from dsh.runtime import Runtime, SchemaError, SchemaFailure, SchemaInfo
-from dsh.schema import MotorSchema, PerceptualSchema, Schema, Stimulus
+from dsh.schema import Decision, MotorSchema, PerceptualSchema, Schema, Stimulus
 from dsh.state import State
 
 __version__: str = _core.__version__
@@ -52,9 +52,11 @@ __all__ = [
     "ClosedError",
     "Conflict",
     "ConnectionFailedError",
+    "Decision",
     "DshError",
     "DshOSError",
     "DuplicateSchemaError",
+    "Escalate",
     "FileFormatError",
     "InvalidArgumentError",
     "MotorSchema",

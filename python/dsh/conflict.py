@@ -1,26 +1,25 @@
-"""What a parent's ``arbitrate`` receives, and what it may answer."""
+"""What a parent's ``arbitrate`` receives (``Conflict``), and its answer that escalates
+(``ESCALATE``; ``dsh.Decision`` is every answer it may give)."""
 
 from __future__ import annotations
 
 import dataclasses
-from typing import Literal
+import enum
+from typing import Final, Literal
 
 
-class _Escalate:
-    """The answer that passes a conflict to the parent's own parent."""
+class Escalate(enum.Enum):
+    """The type of ``dsh.ESCALATE``, the answer that passes a conflict to the parent's own
+    parent. An enum of one member, so that ``ESCALATE`` is its only value and a type checker
+    narrows ``answer is ESCALATE`` as it does ``answer is None``."""
 
-    _instance: _Escalate | None = None
-
-    def __new__(cls) -> _Escalate:
-        if cls._instance is None:
-            cls._instance = super().__new__(cls)
-        return cls._instance
+    ESCALATE = "escalate"
 
     def __repr__(self) -> str:
         return "dsh.ESCALATE"
 
 
-ESCALATE = _Escalate()
+ESCALATE: Final = Escalate.ESCALATE
 """Return this from ``arbitrate`` to escalate the conflict upwards (reconfiguration)."""
 
 

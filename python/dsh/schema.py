@@ -15,7 +15,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 from dsh._core import Area
-from dsh.conflict import ESCALATE, Conflict, _Escalate
+from dsh.conflict import ESCALATE, Conflict, Escalate
 from dsh.state import State, state_named
 
 if TYPE_CHECKING:
@@ -174,12 +174,14 @@ class Schema:
     def wake(
         self,
         name: str | Schema,
+        *,
         region: Area | Callable[[], bool] | None = None,
         default: bool | None = None,
         period: float | None = None,
         **params: Any,
     ) -> None:
         """Wake a schema as this one's child (motor) or input (perceptual), or re-modulate it.
+        Every option is a keyword: ``wake("advance", region=..., speed=0.3)``.
 
         ``region`` is the child's activation region, evaluated in the child's turn every child
         iteration: an area of the stimulus space (``dsh.below("obstacle", "distance", 1.0)``,
@@ -234,6 +236,11 @@ class Schema:
         return state_named(self._h.state_of(name.name if isinstance(name, Schema) else name))
 
 
+Decision = str | Schema | None | Escalate
+"""What ``MotorSchema.arbitrate`` returns: the winner (a child's name, or the child itself),
+``None`` for no winner, or ``dsh.ESCALATE``."""
+
+
 class PerceptualSchema(Schema):
     """Produces stimuli (``publish``) that other schemas read (``stimulus``).
 
@@ -256,7 +263,7 @@ class MotorSchema(Schema):
         """The schema's own activation region, used when its parent gives none."""
         return True
 
-    def arbitrate(self, conflict: Conflict) -> str | None | _Escalate:
+    def arbitrate(self, conflict: Conflict) -> Decision:
         """Fine-grained arbitration among this schema's children.
 
         Return the winner's name, ``None`` for no winner, or ``dsh.ESCALATE``. It may also

@@ -31,7 +31,8 @@ from dsh.behaviors.perception import (
     ObstacleDistance,
     SonarEncoders,
 )
-from dsh.conflict import ESCALATE, Conflict, _Escalate
+from dsh.conflict import ESCALATE, Conflict
+from dsh.conflict import Escalate as _Escalate  # the public type (dsh.Escalate)
 from dsh.robot import Robot, wrap
 from dsh.robots import SimRobot
 from dsh.schema import MotorSchema, Schema
