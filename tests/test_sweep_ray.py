@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import importlib
+import importlib.util
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -32,8 +33,9 @@ def need(module: str) -> ModuleType:
 @pytest.fixture(scope="module")
 def ray() -> Iterator[ModuleType]:
     """One local Ray of 2 CPUs for the module; the CLI uses it as it finds it."""
-    need("ray")
-    from dsh.backends.ray_tasks import session
+    if importlib.util.find_spec("ray") is None:
+        need("ray")  # fails under CI, skips elsewhere
+    from dsh.backends.ray_tasks import session  # imports Ray for a local instance
 
     with session(cpus=2) as ray:
         yield ray

@@ -50,13 +50,16 @@ def died(spec: RunSpec, why: str) -> RunResult:
     return RunResult.failed(spec, f"error: the worker died, and again on its retry ({why})")
 
 
-def require(backend: Backend) -> None:
+def require(backend: Backend, address: str | None = None) -> None:
     """BackendUnavailable (saying how to install what is missing) unless ``backend`` can run
-    here; ValueError for a backend that does not exist."""
+    here (on the cluster at ``address``, for Ray); ValueError for a backend that does not
+    exist."""
     if backend == "ray":
         from dsh.backends import ray_tasks
 
-        ray_tasks.load()
+        ray_tasks.load(local=not address)
+        if address:
+            ray_tasks.answers(address)
     elif backend != "local":
         raise ValueError(f"unknown backend {backend!r}: choose from {', '.join(BACKENDS)}")
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import socket
+import sys
 from collections.abc import Generator, Iterator, Sequence
 from typing import Any
 
@@ -23,11 +25,18 @@ from dsh.sweep import RunResult, RunSpec, error_text
 INSTALL = "pip install 'dsh-robotics[cluster]'"
 
 
-def load() -> Any:
-    """The ``ray`` module, or BackendUnavailable saying how to install it."""
+def load(local: bool = True) -> Any:
+    """The ``ray`` module, or BackendUnavailable saying how to install it. ``local``: for a
+    Ray instance of this machine alone (no ``--address``)."""
     # Ray reports usage statistics to its makers unless told not to; a sweep has no business
     # talking to the internet.
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    if local and "ray" not in sys.modules:
+        # A local instance on loopback, not on the machine's network address (Ray's default,
+        # so that other nodes could join): nothing of a laptop's sweep is reachable from
+        # outside. Ray reads this when imported; it is the switch Ray has for machines where
+        # it runs single-node only.
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
     try:
         import ray
     except ImportError as e:
@@ -35,17 +44,30 @@ def load() -> Any:
     return ray
 
 
+def answers(address: str) -> None:
+    """BackendUnavailable unless something listens at ``HOST:PORT`` (Ray would retry for
+    minutes before it gave up)."""
+    host, _, port = address.rpartition(":")
+    if "://" in address or not host or not port.isdigit():
+        return  # ray://, auto and the like: Ray's to judge
+    try:
+        socket.create_connection((host, int(port)), timeout=5).close()
+    except OSError as e:
+        raise BackendUnavailable(f"no Ray cluster answers at {address} ({e})") from e
+
+
 @contextlib.contextmanager
 def session(address: str | None = None, cpus: int | None = None) -> Iterator[Any]:
     """Ray, connected for the duration: to the cluster at ``address``, or to a local instance
     of ``cpus`` CPUs (all cores by default) started here and stopped at the end. A Ray that
     this process initialised already is used as it is, and left running."""
-    ray = load()
+    ray = load(local=not address)
     if ray.is_initialized():
         yield ray
         return
     quiet = {"logging_level": logging.WARNING, "include_dashboard": False}
     if address:
+        answers(address)
         ray.init(address=address, **quiet)
     else:
         ray.init(num_cpus=cpus, **quiet)

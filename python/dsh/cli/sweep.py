@@ -230,14 +230,21 @@ def _run(args: argparse.Namespace) -> int:
 
     try:
         specs, keys = _plan(args)
-        backends.require(args.backend)
+        backends.require(args.backend, args.address)
         if args.plot:
             plot.load()
     except (ValueError, backends.BackendUnavailable, plot.PlotUnavailable) as e:
         print(f"dsh {args.command}: {e}")
         return 2
     labels = ", ".join(dict.fromkeys(map_label(s.map) for s in specs))
-    where = "Ray" if args.backend == "ray" else f"{args.jobs or 1} local process(es)"
+    jobs = args.jobs or 1
+    where = (
+        f"Ray at {args.address}"
+        if args.backend == "ray" and args.address
+        else "a local Ray"
+        if args.backend == "ray"
+        else f"{jobs} local process{'es' if jobs > 1 else ''}"
+    )
     print(
         f"sweep: {len(specs)} runs over {labels}, {args.boxes} boxes per route, "
         f"seed {args.seed}, on {where}"

@@ -57,7 +57,7 @@ def _run(args: argparse.Namespace) -> int:
         if len(set(keys)) != len(keys):
             raise ValueError(f"a parameter is given twice: {', '.join(keys)}")
         study.check(keys)
-        backends.require("ray")
+        backends.require("ray", args.address)
     except (ValueError, backends.BackendUnavailable) as e:
         print(f"dsh tune: {e}")
         return 2
