@@ -66,3 +66,10 @@ format: $(STAMP)
 bench: build
 	$(PIP) install --quiet py_trees
 	$(VENV)/bin/dsh bench all
+
+FUZZ_SECONDS ?= 60
+
+.PHONY: fuzz  ## Fuzz dsh-proto's codecs with AFL++, FUZZ_SECONDS (60) per target; prints executions and coverage
+fuzz:
+	cargo test --quiet --manifest-path fuzz/Cargo.toml
+	bash fuzz/run.sh $(FUZZ_SECONDS)

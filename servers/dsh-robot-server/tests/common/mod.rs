@@ -70,6 +70,15 @@ impl Raw {
         }
     }
 
+    /// A client on a stream that is already connected (and may have sent its name).
+    pub fn from_stream(stream: TcpStream) -> Raw {
+        Raw {
+            stream,
+            splitter: LineSplitter::new(),
+            closed: false,
+        }
+    }
+
     /// Connects and sends `name`.
     pub fn named(addr: SocketAddr, name: &str) -> Raw {
         let mut c = Raw::connect(addr);

@@ -1,0 +1,5 @@
+//! AFL++ entry point of [`dsh_fuzz::p2os_stream`]; built by `cargo afl build --features afl`
+//! (`fuzz/run.sh`). Run alone it reads one input from stdin, to replay a crash.
+fn main() {
+    afl::fuzz!(|data: &[u8]| dsh_fuzz::p2os_stream(data));
+}
