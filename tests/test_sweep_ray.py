@@ -126,3 +126,16 @@ def test_without_ray_the_backend_says_how_to_install_it(
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray fails
     assert main(["sweep", "--backend", "ray", "--runs", "1"]) == 2
     assert "pip install 'dsh-robotics[cluster]'" in capsys.readouterr().out
+
+
+def test_the_sweep_benchmark_prints_its_figures(
+    ray: ModuleType, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    from dsh.benchmarks import sweep
+
+    assert sweep.run(["--runs", "3", "--boxes", "0", "--rounds", "1", "--json"]) == 0
+    figures = json.loads(capsys.readouterr().out)
+    for key in ("runs_per_s_jobs1", "scaling_jobs2", "ray_vs_jobs2", "ray_task_round_trip_ms"):
+        assert figures[key] > 0, key  # figures, not speeds: no test asserts on wall clock
