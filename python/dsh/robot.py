@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 if TYPE_CHECKING:
-    from dsh.runtime import Runtime
+    from dsh.pool import Pool
 
 
 class Pose(NamedTuple):
@@ -68,7 +68,7 @@ class Robot(abc.ABC):
         """The last commanded (v, w); None when the backend does not keep it."""
         return None
 
-    def attach(self, runtime: Runtime) -> None:  # noqa: B027 - most backends need nothing
+    def attach(self, runtime: Pool) -> None:  # noqa: B027 - most backends need nothing
         """Called when the robot is used in a runtime: a simulator follows its clock."""
 
     def attend(self, who: str, streams: Iterable[str]) -> None:  # noqa: B027 - free locally
@@ -115,7 +115,7 @@ def sonar_points(ranges: npt.ArrayLike, poses: npt.ArrayLike, max_range: float =
     return np.column_stack((p[:, 0] + r * np.cos(p[:, 2]), p[:, 1] + r * np.sin(p[:, 2])))
 
 
-def robot_of(runtime: Runtime) -> Robot | None:
+def robot_of(runtime: Pool) -> Robot | None:
     """The robot the runtime's schemas use, if any (behaviour schemas keep it as ``.robot``)."""
     for schema in runtime:
         robot = getattr(schema, "robot", None)

@@ -12,8 +12,9 @@ from collections.abc import Callable, Iterator
 from typing import Any, Literal, TypeVar
 
 from dsh import _core
+from dsh.pool import Observer
 from dsh.schema import MotorSchema, PerceptualSchema, Schema, _check_period, overrides
-from dsh.state import State
+from dsh.state import SchemaInfo, State
 
 log = logging.getLogger("dsh")
 
@@ -45,31 +46,17 @@ class SchemaFailure(_core.DshError):
         super().__init__(f"{first}{more}\n{first.traceback}")
 
 
-@dataclasses.dataclass(frozen=True)
-class SchemaInfo:
-    """One awake schema in a ``Runtime.hierarchy()`` snapshot."""
-
-    name: str
-    kind: Literal["perceptual", "motor"]
-    state: State
-    parent: str | None
-    """The motor parent, or a perceptual schema's first holder; None for roots."""
-    holders: list[str]
-    period: float
-    params: dict[str, Any]
-    default: bool
-    region: str | None
-    """Its declarative activation region as text; None for a callable (or none at all)."""
-    region_value: bool
-    """The last value of its activation region (motor schemas)."""
-    faulted: bool
-    iterations: int
-    overruns: int
-    """Wall clock: iterations that took longer than the period (each an ``overrun`` event)."""
-    depth: int
-
-
 _live: weakref.WeakSet[Runtime] = weakref.WeakSet()
+#: Called with the runtime at the start of every run of any runtime (``on_run``).
+_run_hooks: list[Callable[[Runtime], None]] = []
+
+
+def on_run(hook: Callable[[Runtime], None]) -> Callable[[], None]:
+    """Call ``hook(runtime)`` at the start of every ``Runtime.run`` in this process, until the
+    returned function is called: how ``dsh view`` finds the runtime of a script it runs (and
+    observes it), where it cannot be handed one."""
+    _run_hooks.append(hook)
+    return lambda: _run_hooks.remove(hook) if hook in _run_hooks else None
 
 
 @atexit.register
@@ -119,7 +106,7 @@ class Runtime:
         self._looked_up: dict[str, set[str]] = {}  # by the schemas with parameters held
         self.errors: list[SchemaError] = []
         """Every callback failure so far."""
-        self._recorder: Any = None
+        self._observers: list[Observer] = []
         _live.add(self)
 
     def __enter__(self) -> Runtime:
@@ -251,17 +238,17 @@ class Runtime:
         Under the virtual clock the calling thread runs the schemas' turns itself.
         """
         start = len(self.errors)
-        recorder = self._recorder
-        if recorder is not None:
-            # Sampled between steps, on this thread: never on a schema's turn.
-            inner = until
+        for hook in list(_run_hooks):
+            hook(self)
+        if self._observers:
+            # Observers look between steps, on this thread: never inside a schema's turn.
+            observers, inner = list(self._observers), until
 
             def until() -> bool:
-                recorder.sample()
-                return bool(inner()) if inner is not None else False
+                done = [o.between_steps() for o in observers]
+                return any(done) or (inner is not None and bool(inner()))
 
         self._core.run(duration, until, self._report)
-
         if self._on_error == "raise" and len(self.errors) > start:
             raise SchemaFailure(self.errors[start:])
 
@@ -274,33 +261,36 @@ class Runtime:
             self._on_error(error)
 
     def stop(self) -> None:
-        """End every executor, wait for their threads and let go of every schema, and finish
-        the recording, if any. Idempotent."""
+        """End every executor, wait for their threads and let go of every schema; tell the
+        observers (a recording is finished). Idempotent."""
         self._core.stop()
-        if self._recorder is not None:
-            self._recorder.close()
+        for observer in self._observers:
+            observer.stopped()
+        self._observers.clear()
+
+    def observe(self, observer: Observer) -> Observer:
+        """Have ``observer`` look between the steps of every ``run`` and hear of ``stop()``
+        (see ``dsh.pool.Observer``): how a recorder, or ``dsh view``'s viewer, watches a
+        runtime. Returns it."""
+        if observer not in self._observers:
+            self._observers.append(observer)
+        return observer
 
     def record(self, path: str | os.PathLike[str], robot: Any = None, **kwargs: Any) -> Any:
         """Record the run into the MCAP file ``path`` from the next ``run`` on, until
-        ``stop()``: ``dsh.record.Recorder(self, path, robot, **kwargs)`` (``robot`` by default
-        the one the schemas use; see there for the rates). One recording per runtime."""
+        ``stop()``: observes a ``dsh.record.Recorder(self, path, robot, **kwargs)`` and returns
+        it (``robot`` by default the one the schemas use; see there for the rates). One
+        recording per runtime."""
         from dsh.record import Recorder
 
-        if self._recorder is not None:
-            raise RuntimeError(f"this runtime already records to {self._recorder.path}")
-        self._recorder = Recorder(self, path, robot, **kwargs)
-        return self._recorder
+        busy = [o for o in self._observers if isinstance(o, Recorder)]
+        if busy:
+            raise RuntimeError(f"this runtime already records to {busy[0].path}")
+        return self.observe(Recorder(self, path, robot, **kwargs))
 
     @property
     def stopped(self) -> bool:
         return self._core.stopped
-
-    def view(self, robot: Any = None, **kwargs: Any) -> Any:
-        """A browser viewer of this runtime and ``robot``: ``dsh.viewer.View(self, robot,
-        **kwargs)`` (port 8080 on 127.0.0.1 unless told otherwise; see its ``url``)."""
-        from dsh.viewer import View
-
-        return View(self, robot, **kwargs)
 
     def hierarchy(self) -> list[SchemaInfo]:
         """A snapshot of the awake schemas: roots first, each child under its parent."""

@@ -20,7 +20,7 @@ from dsh.state import State, state_named
 
 if TYPE_CHECKING:
     from dsh import _core
-    from dsh.runtime import Runtime
+    from dsh.pool import Pool
 
 
 class Stimulus(NamedTuple):
@@ -113,7 +113,7 @@ class Schema:
             raise ValueError(f"a schema name must be a non-empty string, not {self.name!r}")
         self._period: float = _check_period(period) if period is not None else self._default_period
         self._handle: _core.SchemaHandle | None = None
-        self._runtime: Runtime | None = None
+        self._runtime: Pool | None = None
 
     def __repr__(self) -> str:
         state = self.state.value if self._handle is not None else "not added"
@@ -145,7 +145,7 @@ class Schema:
         return self._handle
 
     @property
-    def runtime(self) -> Runtime:
+    def runtime(self) -> Pool:
         """The runtime this schema was added to."""
         if self._runtime is None:
             raise RuntimeError(

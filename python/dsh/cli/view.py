@@ -107,22 +107,14 @@ def _run(args: argparse.Namespace) -> int:
 @contextlib.contextmanager
 def _attach_on_run(open_for: Callable[[dsh.Runtime], Any], views: list[Any]) -> Iterator[None]:
     """While inside, the first runtime of the process to run gets a viewer (appended to
-    ``views``), and each of its runs is paced by it."""
-    original = dsh.Runtime.run
-    viewed: list[dsh.Runtime] = []
+    ``views``) that observes it, so each of its runs is paced by it."""
 
-    def run(self: dsh.Runtime, duration: float | None = None, until: Any = None) -> None:
-        if not viewed:
-            viewed.append(self)
-            views.append(open_for(self))
-        if self is not viewed[0]:
-            return original(self, duration, until)
-        pace = views[0].until
-        both = pace if until is None else (lambda: pace() or bool(until()))
-        return original(self, duration, both)
+    def first(rt: dsh.Runtime) -> None:
+        if not views:
+            views.append(rt.observe(open_for(rt)))
 
-    dsh.Runtime.run = run  # type: ignore[method-assign]
+    remove = dsh.runtime.on_run(first)
     try:
         yield
     finally:
-        dsh.Runtime.run = original  # type: ignore[method-assign]
+        remove()

@@ -31,7 +31,7 @@ from dsh.robot import Robot, robot_of, sonar_points
 from dsh.viewer.snapshot import Reader, Snapshot
 
 if TYPE_CHECKING:
-    from dsh.runtime import Runtime
+    from dsh.pool import Pool
 
 log = logging.getLogger("dsh.record")
 
@@ -52,7 +52,7 @@ class Recorder:
 
     def __init__(
         self,
-        runtime: Runtime,
+        runtime: Pool,
         path: str | os.PathLike[str],
         robot: Robot | None = None,
         *,
@@ -142,6 +142,15 @@ class Recorder:
             self._queue.put_nowait(item)
         except queue.Full:
             self.dropped += 1
+
+    def between_steps(self) -> bool:
+        """As the runtime's observer (``Runtime.observe``): sample, never end the run."""
+        self.sample()
+        return False
+
+    def stopped(self) -> None:
+        """As the runtime's observer: the run is over, finish the file."""
+        self.close()
 
     def close(self) -> None:
         """Write what is queued and the file's index; idempotent."""

@@ -21,8 +21,7 @@ from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
 from dsh.record import messages as m
-from dsh.runtime import SchemaInfo
-from dsh.state import State
+from dsh.state import SchemaInfo, State
 from dsh.viewer.snapshot import PANEL_EVENTS, Snapshot
 
 #: Fields of a message that hold wall-clock measurements: they differ between two equal runs.

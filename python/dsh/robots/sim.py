@@ -14,7 +14,7 @@ from dsh.schema import PerceptualSchema
 
 if TYPE_CHECKING:
     from dsh import sim
-    from dsh.runtime import Runtime
+    from dsh.pool import Pool
 
 
 class _Stepper(PerceptualSchema):
@@ -62,7 +62,7 @@ class SimRobot(Robot):
         world = sim.World(map, seed=seed)
         return cls(world.add_robot(model, pose))
 
-    def attach(self, runtime: Runtime) -> None:
+    def attach(self, runtime: Pool) -> None:
         steppers = [s for s in runtime if isinstance(s, _Stepper)]
         if any(s.world is self.world for s in steppers):
             return

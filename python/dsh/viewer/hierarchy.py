@@ -9,8 +9,7 @@ import math
 from collections.abc import Iterable
 from typing import Any
 
-from dsh.runtime import SchemaInfo
-from dsh.state import State
+from dsh.state import SchemaInfo, State
 
 STATE_COLORS = {
     State.SLEPT: "#9e9e9e",

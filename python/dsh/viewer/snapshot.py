@@ -14,8 +14,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from dsh.pool import Pool
 from dsh.robot import Robot
-from dsh.runtime import Runtime, SchemaInfo
+from dsh.state import SchemaInfo
 
 
 @dataclasses.dataclass
@@ -52,7 +53,7 @@ class Reader:
 
     def __init__(
         self,
-        runtime: Runtime,
+        runtime: Pool,
         robot: Robot | None,
         navigate: str = "navigate",
         events: tuple[str, ...] | None = None,

@@ -112,6 +112,13 @@ class View:
         """For ``Runtime.run(until=...)``: paces a virtual-clock run (see ``Pacer``)."""
         return self.pacer.until()
 
+    def between_steps(self) -> bool:
+        """As the runtime's observer (``Runtime.observe(view)``): paces every run."""
+        return self.pacer.until()
+
+    def stopped(self) -> None:
+        """As the runtime's observer: the view outlives the run (close it yourself)."""
+
     def set_goal(self, x: float, y: float) -> None:
         """Send ``navigate`` to (x, y) in the map frame. ValueError when the point is not
         finite, is off the map, or navigate is not awake."""
