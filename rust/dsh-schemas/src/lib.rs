@@ -1,7 +1,7 @@
 //! Library schemas written in plain Rust, run by `dsh-core` with no interpreter: the paper's
 //! sonar and encoder collector and obstacle distance in a direction (section 4.1), bumper
-//! contact, and the stepper that advances an in-process simulated world with the runtime's
-//! clock.
+//! contact, the stepper that advances an in-process simulated world with the runtime's
+//! clock, and Monte Carlo localization against the map ([`localize`]).
 //!
 //! They publish the same stimuli, with the same meaning, as the Python versions in
 //! `dsh.behaviors.perception` (which stay as examples of perception written by a user).
@@ -9,12 +9,14 @@
 mod bumpers;
 mod collector;
 pub mod echoes;
+pub mod localize;
 mod obstacle;
 pub mod points;
 mod stepper;
 
 pub use bumpers::BumperContact;
 pub use collector::SonarEncoders;
+pub use localize::Localize;
 pub use obstacle::ObstacleDistance;
 pub use stepper::Stepper;
 

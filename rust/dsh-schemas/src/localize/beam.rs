@@ -1,0 +1,154 @@
+//! The sonar's measurement update: Thrun's beam model (Probabilistic Robotics table 6.1), a
+//! mixture of a hit about the expected range, an unexpected short echo, a miss at the maximum
+//! range and a random reading, over the expected ranges of the discs' cones.
+//!
+//! A specular reflection either never comes back (the reading is the maximum: the `z_max`
+//! component) or comes back the long way round (a reading much longer than expected: only
+//! `z_rand` explains it); neither ruins a particle that is right, as one ray's Gaussian would.
+
+use dsh_sim::Pose;
+
+use super::cone::ConeTable;
+use super::config::SonarModel;
+
+/// One sonar reading as the update uses it: the disc's pose in the robot's frame at the time
+/// of the update (its mount, moved by the odometry since it fired) and its range (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SonarBeam {
+    pub origin: Pose,
+    pub range: f64,
+}
+
+/// Readings this close to the maximum range are misses.
+const AT_MAX: f64 = 0.01;
+
+/// The mixture's density of reading `z` when `expected` is the nearest surface (both m),
+/// with the `z_max` component as a point mass at the maximum (AMCL's `beam` model).
+pub fn mixture(m: &SonarModel, max_range: f64, z: f64, expected: f64) -> f64 {
+    let (z, e) = (z.clamp(0.0, max_range), expected.clamp(0.0, max_range));
+    let hit = (-(z - e).powi(2) / (2.0 * m.sigma_hit * m.sigma_hit)).exp()
+        / (m.sigma_hit * (2.0 * std::f64::consts::PI).sqrt());
+    let short = if z <= e && e > 0.0 && m.lambda_short > 0.0 {
+        m.lambda_short * (-m.lambda_short * z).exp() / (1.0 - (-m.lambda_short * e).exp())
+    } else {
+        0.0
+    };
+    let at_max = if z >= max_range - AT_MAX { 1.0 } else { 0.0 };
+    m.z_hit * hit + m.z_short * short + m.z_max * at_max + m.z_rand / max_range
+}
+
+/// `ln(p / p_ref)` of the mixture tabulated over reading and expected range (1 cm steps),
+/// `p_ref` being a perfect hit's density.
+#[derive(Clone, Debug)]
+pub struct BeamTable {
+    pub max_range: f64,
+    step: f64,
+    n: usize,
+    log_p: Vec<f32>,
+}
+
+impl BeamTable {
+    pub fn new(m: &SonarModel, max_range: f64) -> BeamTable {
+        let n = ((max_range / 0.01).ceil() as usize + 1).clamp(2, 1001);
+        let step = max_range / (n - 1) as f64;
+        let reference = mixture(m, max_range, max_range / 2.0, max_range / 2.0);
+        let mut log_p = Vec::with_capacity(n * n);
+        for i in 0..n {
+            // The last row is the maximum reading itself.
+            let z = if i == n - 1 {
+                max_range
+            } else {
+                i as f64 * step
+            };
+            for j in 0..n {
+                log_p.push((mixture(m, max_range, z, j as f64 * step) / reference).ln() as f32);
+            }
+        }
+        BeamTable {
+            max_range,
+            step,
+            n,
+            log_p,
+        }
+    }
+
+    fn index(&self, r: f64) -> usize {
+        ((r / self.step).round().max(0.0) as usize).min(self.n - 1)
+    }
+
+    /// The table's row for reading `z`: its values by expected range.
+    fn row(&self, z: f64) -> &[f32] {
+        let i = if z >= self.max_range - AT_MAX {
+            self.n - 1
+        } else {
+            self.index(z).min(self.n - 2)
+        };
+        &self.log_p[i * self.n..(i + 1) * self.n]
+    }
+
+    /// `ln(p / p_ref)` of reading `z` when `expected` was expected.
+    pub fn log_p(&self, z: f64, expected: f64) -> f32 {
+        self.row(z)[self.index(expected)]
+    }
+}
+
+/// Adds each particle's log-likelihood of `beams` to `out`.
+pub fn log_likelihoods(
+    table: &BeamTable,
+    cones: &mut ConeTable,
+    particles: &[Pose],
+    beams: &[SonarBeam],
+    out: &mut [f64],
+) {
+    let rows: Vec<&[f32]> = beams.iter().map(|b| table.row(b.range)).collect();
+    let inv = 1.0 / table.step;
+    let last = table.n - 1;
+    for (p, o) in particles.iter().zip(out.iter_mut()) {
+        let (s, c) = p.theta.sin_cos();
+        let mut sum = 0.0f32;
+        for (b, row) in beams.iter().zip(&rows) {
+            let m = b.origin;
+            let x = p.x + c * m.x - s * m.y;
+            let y = p.y + s * m.x + c * m.y;
+            let e = cones.expected(x, y, p.theta + m.theta);
+            sum += row[((e * inv + 0.5) as usize).min(last)];
+        }
+        *o += sum as f64;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_hit_is_likeliest_near_the_expected_range() {
+        let m = SonarModel::default();
+        let t = BeamTable::new(&m, 5.0);
+        assert!(t.log_p(2.0, 2.0) > t.log_p(2.3, 2.0));
+        assert!(t.log_p(2.0, 2.0) > t.log_p(1.7, 2.0));
+        // Short echoes (something unmapped in front) are likelier than equally long ones.
+        assert!(t.log_p(1.0, 2.0) > t.log_p(3.0, 2.0));
+        assert!(
+            (t.log_p(2.0, 2.0)
+                - (mixture(&m, 5.0, 2.0, 2.0) / mixture(&m, 5.0, 2.5, 2.5)).ln() as f32)
+                .abs()
+                < 1e-3
+        );
+    }
+
+    #[test]
+    fn a_specular_miss_costs_a_right_particle_little() {
+        let m = SonarModel::default();
+        let t = BeamTable::new(&m, 5.0);
+        // Expected 1.5 m, heard nothing: the max component, far better than a hit's tail.
+        let miss = t.log_p(5.0, 1.5);
+        let hit_tail = (m.z_hit * (-(3.5f64).powi(2) / (2.0 * 0.0225)).exp()).ln() as f32;
+        assert!(miss > hit_tail + 50.0);
+        assert!(miss > -4.0 && miss < 0.0, "{miss}");
+        // A long way round (4 m heard, 1.5 expected): only the random component.
+        assert!((t.log_p(4.0, 1.5) - t.log_p(4.2, 1.5)).abs() < 0.01);
+        // Nothing expected and nothing heard is a fine fit.
+        assert!(t.log_p(5.0, 5.0) > miss);
+    }
+}

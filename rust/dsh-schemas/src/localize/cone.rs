@@ -1,0 +1,186 @@
+//! The expected range of a sonar disc: the nearest surface within its cone, not one ray.
+//!
+//! Casting a cone for every particle and disc at every update would cost tens of
+//! milliseconds, so the ranges are tabulated per grid cell and heading, filled in lazily the
+//! first time a particle puts a disc in a cell: `RAYS` rays from the cell's centre (every 2.5
+//! degrees, through dsh-sim's ray caster, so over exactly the simulator's walls and boxes),
+//! then for each heading the nearest of the rays within the cone. A lookup interpolates
+//! between the two nearest headings.
+
+use dsh_sim::World;
+use dsh_sim::geometry::{Aabb, Vec2};
+
+use super::config::SonarCone;
+use super::field::GridFrame;
+
+/// Headings per cell (2.5 degrees apart).
+pub const RAYS: usize = 144;
+
+const NOT_FILLED: u32 = u32::MAX;
+
+/// Cone ranges (mm) per cell and heading, filled on demand.
+pub struct ConeTable {
+    frame: GridFrame,
+    caster: World,
+    max_range: f64,
+    /// The table rays (offsets from a heading, in `RAYS` steps) making a cone.
+    offsets: Vec<isize>,
+    /// Per cell, where its `RAYS` ranges start in `ranges`, or `NOT_FILLED`.
+    slot: Vec<u32>,
+    ranges: Vec<u16>,
+}
+
+impl ConeTable {
+    /// A table over `bounds` for `cone`, ranges capped at `max_range`, cast in `caster` (a
+    /// world over the map, with no robots). A cone's rays are rounded to the table's 2.5
+    /// degrees.
+    pub fn new(
+        caster: World,
+        bounds: &Aabb,
+        res: f64,
+        cone: SonarCone,
+        max_range: f64,
+    ) -> Result<ConeTable, String> {
+        let frame = GridFrame::covering(bounds, res, res)?;
+        let step = std::f64::consts::TAU / RAYS as f64;
+        let half = cone.width / 2.0 / step;
+        let offsets = if cone.rays == 0 {
+            let h = (half + 1e-9).floor() as isize;
+            (-h..=h).collect()
+        } else if cone.rays == 1 {
+            vec![0]
+        } else {
+            let n = cone.rays.min(RAYS);
+            let mut o: Vec<isize> = (0..n)
+                .map(|i| (-half + 2.0 * half * i as f64 / (n - 1) as f64).round() as isize)
+                .collect();
+            o.dedup();
+            o
+        };
+        Ok(ConeTable {
+            frame,
+            caster,
+            max_range: max_range.min(65.0),
+            offsets,
+            slot: vec![NOT_FILLED; frame.cells()],
+            ranges: Vec::new(),
+        })
+    }
+
+    /// Cells filled so far.
+    pub fn filled(&self) -> usize {
+        self.ranges.len() / RAYS
+    }
+
+    fn fill(&mut self, k: usize) -> usize {
+        let origin = self.frame.centre(k);
+        let step = std::f64::consts::TAU / RAYS as f64;
+        let rays: Vec<f64> = (0..RAYS)
+            .map(|r| {
+                let dir = Vec2::from_angle(r as f64 * step);
+                self.caster
+                    .cast_ray(origin, dir, self.max_range, None)
+                    .map_or(self.max_range, |h| h.distance)
+            })
+            .collect();
+        let start = self.ranges.len();
+        for b in 0..RAYS {
+            let nearest = (self.offsets.iter())
+                .map(|&o| rays[(b as isize + o).rem_euclid(RAYS as isize) as usize])
+                .fold(self.max_range, f64::min);
+            self.ranges.push((nearest * 1000.0).round() as u16);
+        }
+        self.slot[k] = start as u32;
+        start
+    }
+
+    /// Fills every cell of the grid (for a baseline that cannot fill lazily); returns the
+    /// table as `cells x RAYS` ranges in metres.
+    pub fn fill_all(&mut self) -> Vec<f32> {
+        let mut out = Vec::with_capacity(self.frame.cells() * RAYS);
+        for k in 0..self.frame.cells() {
+            let s = match self.slot[k] {
+                NOT_FILLED => self.fill(k),
+                s => s as usize,
+            };
+            out.extend(
+                self.ranges[s..s + RAYS]
+                    .iter()
+                    .map(|&mm| mm as f32 / 1000.0),
+            );
+        }
+        out
+    }
+
+    pub fn frame(&self) -> GridFrame {
+        self.frame
+    }
+
+    /// The nearest surface (m) within the cone of a disc at (x, y) looking along `heading`;
+    /// the maximum range off the grid.
+    #[inline]
+    pub fn expected(&mut self, x: f64, y: f64, heading: f64) -> f64 {
+        let Some(k) = self.frame.cell(x, y) else {
+            return self.max_range;
+        };
+        let s = match self.slot[k] {
+            NOT_FILLED => self.fill(k),
+            s => s as usize,
+        };
+        let f = heading.rem_euclid(std::f64::consts::TAU) * (RAYS as f64 / std::f64::consts::TAU);
+        let b = (f as usize).min(RAYS - 1);
+        let t = f - b as f64;
+        let r = &self.ranges[s..s + RAYS];
+        let (a, c) = (r[b] as f64, r[(b + 1) % RAYS] as f64);
+        (a + (c - a) * t) * 0.001
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dsh_sim::geometry::Segment;
+    use dsh_sim::{Map, WorldConfig};
+
+    fn wall_world() -> (World, Aabb) {
+        let map = Map {
+            lines: vec![Segment::new(Vec2::new(2.0, -5.0), Vec2::new(2.0, 5.0))],
+            ..Map::default()
+        };
+        let b = map.bounds();
+        let mut b2 = b;
+        b2.include(Vec2::new(-1.0, 0.0));
+        (World::new(map, WorldConfig::default()), b2)
+    }
+
+    #[test]
+    fn one_ray_sees_a_wall_ahead_and_a_cone_sees_it_nearer_when_oblique() {
+        let (w, b) = wall_world();
+        let mut ray = ConeTable::new(w.clone(), &b, 0.1, SonarCone::RAY, 5.0).unwrap();
+        let mut cone = ConeTable::new(w.clone(), &b, 0.1, SonarCone::PIONEER, 5.0).unwrap();
+        let five = SonarCone {
+            width: 30f64.to_radians(),
+            rays: 5,
+        };
+        let mut rays = ConeTable::new(w, &b, 0.1, five, 5.0).unwrap();
+        assert_eq!(rays.offsets, [-6, -3, 0, 3, 6]);
+        assert!((rays.expected(0.0, 0.0, 0.0) - 1.95).abs() < 0.002);
+        // The cell centre nearest (0, 0) is (0.05, 0.05): 1.95 m from the wall.
+        let straight = ray.expected(0.0, 0.0, 0.0);
+        assert!((straight - 1.95).abs() < 0.002, "{straight}");
+        assert!((cone.expected(0.0, 0.0, 0.0) - 1.95).abs() < 0.002);
+        // 45 degrees off the normal: one ray 1.95 / cos 45, the cone's edge 1.95 / cos 30.
+        let q = std::f64::consts::FRAC_PI_4;
+        assert!((ray.expected(0.0, 0.0, q) - 1.95 / q.cos()).abs() < 0.01);
+        let edge = 1.95 / 30f64.to_radians().cos();
+        assert!(
+            (cone.expected(0.0, 0.0, q) - edge).abs() < 0.01,
+            "{}",
+            cone.expected(0.0, 0.0, q)
+        );
+        // Looking away: nothing within 5 m.
+        assert_eq!(cone.expected(0.0, 0.0, std::f64::consts::PI), 5.0);
+        assert_eq!(cone.filled(), 1);
+        assert_eq!(cone.expected(-40.0, 0.0, 0.0), 5.0);
+    }
+}

@@ -1,0 +1,304 @@
+//! The map as a distance field: on a grid, the exact distance from each cell centre to the
+//! nearest wall (capped), the laser's likelihood field derived from it, and the free space
+//! where random particles may go.
+
+use std::collections::VecDeque;
+
+use dsh_sim::geometry::{Aabb, Segment, Vec2};
+
+/// Largest grid accepted (cells): a 250 x 250 m building at 5 cm.
+pub const MAX_CELLS: usize = 25_000_000;
+
+/// A grid over the plane: cell (i, j) covers `[x0 + i res, x0 + (i+1) res)` and the same in y.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridFrame {
+    pub x0: f64,
+    pub y0: f64,
+    pub res: f64,
+    pub width: usize,
+    pub height: usize,
+}
+
+impl GridFrame {
+    /// A grid covering `bounds` grown by `margin`, or an error when it would be too large.
+    pub fn covering(bounds: &Aabb, margin: f64, res: f64) -> Result<GridFrame, String> {
+        if !bounds.is_valid() {
+            return Err("the map has no walls to localize against".into());
+        }
+        let b = bounds.inflated(margin);
+        let width = ((b.max.x - b.min.x) / res).ceil().max(1.0);
+        let height = ((b.max.y - b.min.y) / res).ceil().max(1.0);
+        if width * height > MAX_CELLS as f64 || !(width * height).is_finite() {
+            return Err(format!(
+                "the map ({:.0} x {:.0} m) needs {width} x {height} cells at {res} m, more than \
+                 {MAX_CELLS}: use a coarser resolution",
+                b.max.x - b.min.x,
+                b.max.y - b.min.y
+            ));
+        }
+        Ok(GridFrame {
+            x0: b.min.x,
+            y0: b.min.y,
+            res,
+            width: width as usize,
+            height: height as usize,
+        })
+    }
+
+    pub fn cells(&self) -> usize {
+        self.width * self.height
+    }
+
+    /// The cell holding (x, y), if it is on the grid.
+    #[inline]
+    pub fn cell(&self, x: f64, y: f64) -> Option<usize> {
+        let i = ((x - self.x0) / self.res).floor();
+        let j = ((y - self.y0) / self.res).floor();
+        (i >= 0.0 && j >= 0.0 && i < self.width as f64 && j < self.height as f64)
+            .then(|| j as usize * self.width + i as usize)
+    }
+
+    /// The centre of cell `k`.
+    pub fn centre(&self, k: usize) -> Vec2 {
+        let (i, j) = (k % self.width, k / self.width);
+        Vec2::new(
+            self.x0 + (i as f64 + 0.5) * self.res,
+            self.y0 + (j as f64 + 0.5) * self.res,
+        )
+    }
+}
+
+/// Distance (m) from each cell centre to the nearest wall, exact up to `max`, `max` beyond.
+#[derive(Clone, Debug)]
+pub struct DistanceField {
+    pub frame: GridFrame,
+    pub max: f64,
+    dist: Vec<f32>,
+}
+
+fn point_segment_distance(p: Vec2, s: &Segment) -> f64 {
+    (p - s.closest_point(p)).length()
+}
+
+impl DistanceField {
+    /// The field of `walls` (points count as walls of no length) over a grid covering
+    /// `bounds` and a margin of `max`.
+    pub fn build(walls: &[Segment], bounds: &Aabb, res: f64, max: f64) -> Result<Self, String> {
+        let frame = GridFrame::covering(bounds, max, res)?;
+        let mut dist = vec![max as f32; frame.cells()];
+        let cells = |lo: f64, hi: f64, origin: f64, n: usize| {
+            let a = ((lo - max - origin) / res).floor().max(0.0) as usize;
+            let b = (((hi + max - origin) / res).ceil().max(0.0) as usize).min(n);
+            a..b
+        };
+        // Each wall updates the cells within `max` of its box: linear in the walls.
+        for s in walls {
+            let bb = s.aabb();
+            for j in cells(bb.min.y, bb.max.y, frame.y0, frame.height) {
+                let row = j * frame.width;
+                for i in cells(bb.min.x, bb.max.x, frame.x0, frame.width) {
+                    let d = point_segment_distance(frame.centre(row + i), s) as f32;
+                    let slot = &mut dist[row + i];
+                    if d < *slot {
+                        *slot = d;
+                    }
+                }
+            }
+        }
+        Ok(DistanceField { frame, max, dist })
+    }
+
+    /// The distance at (x, y): its cell's, or `max` off the grid.
+    #[inline]
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        self.frame
+            .cell(x, y)
+            .map_or(self.max, |k| self.dist[k] as f64)
+    }
+
+    /// The distances, row by row (y up), for a viewer or a baseline.
+    pub fn values(&self) -> &[f32] {
+        &self.dist
+    }
+}
+
+/// The laser's likelihood field: for each cell, `ln(p / p_max)` of a beam ending there, with
+/// `p = z_hit exp(-d^2 / 2 sigma^2) + z_rand / max_range` (AMCL leaves the Gaussian
+/// unnormalized, so `p_max` is `z_hit + z_rand / max_range`): 0 on a wall, negative away.
+#[derive(Clone, Debug)]
+pub struct LikelihoodField {
+    pub frame: GridFrame,
+    log_p: Vec<f32>,
+    /// The value off the grid (and at the distance cap).
+    pub far: f32,
+}
+
+impl LikelihoodField {
+    pub fn new(field: &DistanceField, sigma: f64, z_hit: f64, z_rand: f64, max_range: f64) -> Self {
+        let floor = z_rand / max_range;
+        let p_max = z_hit + floor;
+        let f = |d: f64| ((z_hit * (-d * d / (2.0 * sigma * sigma)).exp() + floor) / p_max).ln();
+        LikelihoodField {
+            frame: field.frame,
+            log_p: field.dist.iter().map(|&d| f(d as f64) as f32).collect(),
+            far: f(field.max) as f32,
+        }
+    }
+
+    /// `ln(p / p_max)` of a beam ending at (x, y).
+    #[inline]
+    pub fn at(&self, x: f64, y: f64) -> f32 {
+        self.frame.cell(x, y).map_or(self.far, |k| self.log_p[k])
+    }
+
+    /// The table, row by row, for a baseline implementation.
+    pub fn values(&self) -> &[f32] {
+        &self.log_p
+    }
+}
+
+/// The cells a random particle may be put in: at least `clearance` from every wall, inside
+/// the map's bounds, and connected to `seed` (the start: so not outside the building).
+#[derive(Clone, Debug)]
+pub struct FreeSpace {
+    frame: GridFrame,
+    cells: Vec<u32>,
+}
+
+impl FreeSpace {
+    pub fn new(field: &DistanceField, bounds: &Aabb, clearance: f64, seed: Vec2) -> FreeSpace {
+        let frame = field.frame;
+        let clear = |k: usize| {
+            let c = frame.centre(k);
+            field.dist[k] as f64 >= clearance
+                && c.x >= bounds.min.x
+                && c.x <= bounds.max.x
+                && c.y >= bounds.min.y
+                && c.y <= bounds.max.y
+        };
+        // The clear cell nearest the seed, then every clear cell 4-connected to it.
+        let start = (0..frame.cells()).filter(|&k| clear(k)).min_by(|&a, &b| {
+            let (da, db) = (
+                (frame.centre(a) - seed).length(),
+                (frame.centre(b) - seed).length(),
+            );
+            da.total_cmp(&db)
+        });
+        let mut seen = vec![false; frame.cells()];
+        let mut cells = Vec::new();
+        let mut queue = VecDeque::from_iter(start);
+        if let Some(s) = start {
+            seen[s] = true;
+        }
+        while let Some(k) = queue.pop_front() {
+            cells.push(k as u32);
+            let (i, j) = (k % frame.width, k / frame.width);
+            let neighbours = [
+                (i > 0).then(|| k - 1),
+                (i + 1 < frame.width).then(|| k + 1),
+                (j > 0).then(|| k - frame.width),
+                (j + 1 < frame.height).then(|| k + frame.width),
+            ];
+            for n in neighbours.into_iter().flatten() {
+                if !seen[n] && clear(n) {
+                    seen[n] = true;
+                    queue.push_back(n);
+                }
+            }
+        }
+        cells.sort_unstable();
+        FreeSpace { frame, cells }
+    }
+
+    /// Number of free cells (zero when the map has no free space).
+    pub fn len(&self) -> usize {
+        self.cells.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.cells.is_empty()
+    }
+
+    /// Free area (m^2).
+    pub fn area(&self) -> f64 {
+        self.cells.len() as f64 * self.frame.res * self.frame.res
+    }
+
+    /// A point uniformly within free cell number `n` (0..len), given two uniforms in [0, 1).
+    pub fn point(&self, n: usize, u: f64, v: f64) -> Vec2 {
+        let c = self.frame.centre(self.cells[n] as usize);
+        Vec2::new(
+            c.x + (u - 0.5) * self.frame.res,
+            c.y + (v - 0.5) * self.frame.res,
+        )
+    }
+
+    /// Whether (x, y) is in a free cell.
+    pub fn contains(&self, x: f64, y: f64) -> bool {
+        self.frame
+            .cell(x, y)
+            .is_some_and(|k| self.cells.binary_search(&(k as u32)).is_ok())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> (Vec<Segment>, Aabb) {
+        let c = [(0.0, 0.0), (4.0, 0.0), (4.0, 3.0), (0.0, 3.0)];
+        let walls: Vec<Segment> = (0..4)
+            .map(|i| {
+                let (a, b) = (c[i], c[(i + 1) % 4]);
+                Segment::new(Vec2::new(a.0, a.1), Vec2::new(b.0, b.1))
+            })
+            .collect();
+        let mut b = Aabb::empty();
+        walls.iter().for_each(|s| b.union(&s.aabb()));
+        (walls, b)
+    }
+
+    #[test]
+    fn distances_are_exact_at_cell_centres_and_capped() {
+        let (walls, bounds) = square();
+        let f = DistanceField::build(&walls, &bounds, 0.05, 1.0).unwrap();
+        // The centre of the cell holding (1.0, 0.7) is at (1.025, 0.725): 0.725 from y = 0.
+        assert!((f.at(1.0, 0.7) - 0.725).abs() < 1e-6, "{}", f.at(1.0, 0.7));
+        assert!(
+            (f.at(2.0, 1.5) - 1.0).abs() < 1e-6,
+            "capped: {}",
+            f.at(2.0, 1.5)
+        );
+        assert_eq!(f.at(-50.0, 0.0), 1.0);
+        assert!(f.at(0.01, 1.5) < 0.03);
+    }
+
+    #[test]
+    fn the_likelihood_field_peaks_on_walls() {
+        let (walls, bounds) = square();
+        let f = DistanceField::build(&walls, &bounds, 0.05, 2.0).unwrap();
+        let l = LikelihoodField::new(&f, 0.2, 0.95, 0.05, 30.0);
+        assert!(l.at(0.01, 1.5) > -0.01);
+        assert!(l.at(0.3, 1.5) < l.at(0.1, 1.5));
+        assert!((l.at(100.0, 0.0) - l.far).abs() < 1e-9 && l.far < -5.0);
+    }
+
+    #[test]
+    fn free_space_is_inside_the_walls_and_clear_of_them() {
+        let (walls, bounds) = square();
+        let f = DistanceField::build(&walls, &bounds, 0.05, 1.0).unwrap();
+        let free = FreeSpace::new(&f, &bounds, 0.3, Vec2::new(2.0, 1.5));
+        // (4 - 0.6) x (3 - 0.6) m, to a cell.
+        assert!((free.area() - 3.4 * 2.4).abs() < 0.3, "{}", free.area());
+        assert!(free.contains(2.0, 1.5) && !free.contains(0.1, 1.5) && !free.contains(-0.5, 1.0));
+        let p = free.point(0, 0.99, 0.0);
+        assert!(free.contains(p.x, p.y));
+    }
+
+    #[test]
+    fn an_absurd_map_is_refused_not_allocated() {
+        let walls = [Segment::new(Vec2::new(0.0, 0.0), Vec2::new(1e6, 1e6))];
+        assert!(DistanceField::build(&walls, &walls[0].aabb(), 0.05, 1.0).is_err());
+        assert!(DistanceField::build(&[], &Aabb::empty(), 0.05, 1.0).is_err());
+    }
+}

@@ -1,0 +1,470 @@
+//! Monte Carlo localization: the particle set and one update (motion, measurement, augmented
+//! MCL's averages, KLD resampling with random particles), independent of where the readings
+//! come from.
+
+use dsh_sim::geometry::{Aabb, Segment, Vec2};
+use dsh_sim::{Map, Pose, World, WorldConfig};
+
+use super::beam::{self, BeamTable, SonarBeam};
+use super::cone::ConeTable;
+use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
+use super::estimate::{Estimate, estimate};
+use super::field::{DistanceField, FreeSpace, LikelihoodField};
+use super::kld;
+use super::laser::{self, LaserBeams};
+use super::motion::{OdometryStep, Sampler, sample_motion};
+use super::relative;
+
+/// The readings of one update.
+#[derive(Clone, Copy, Debug)]
+pub enum Observation<'a> {
+    Laser(&'a LaserBeams),
+    Sonar(&'a [SonarBeam]),
+}
+
+impl Observation<'_> {
+    fn beams(&self) -> usize {
+        match self {
+            Observation::Laser(l) => l.ends.len(),
+            Observation::Sonar(s) => s.len(),
+        }
+    }
+}
+
+/// Figures about the last update, for tests and a viewer.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Diagnostics {
+    /// Sensor updates so far.
+    pub updates: u64,
+    /// Beams the last update used.
+    pub beams: usize,
+    /// The last update's measurement fit: the mean over particles of their per-beam
+    /// geometric-mean likelihood, relative to a perfect reading (in (0, 1]).
+    pub fit: f64,
+    /// Augmented MCL's long- and short-term averages of `fit`.
+    pub w_slow: f64,
+    pub w_fast: f64,
+    /// Random particles drawn in the last resampling.
+    pub injected: usize,
+    /// KLD bins the particle set occupies after the last resampling.
+    pub bins: usize,
+    /// The power the last update raised its likelihood to (1 unless tempered; see
+    /// `LocalizeConfig::min_effective`).
+    pub tempering: f64,
+}
+
+/// A particle filter over one map.
+pub struct Mcl {
+    config: LocalizeConfig,
+    bounds: Aabb,
+    field: DistanceField,
+    laser: LikelihoodField,
+    beams: BeamTable,
+    cones: ConeTable,
+    free: FreeSpace,
+    sampler: Sampler,
+    particles: Vec<Pose>,
+    weights: Vec<f64>,
+    spare: Vec<Pose>,
+    /// Which particles the last resampling drew at random.
+    injected: Vec<bool>,
+    log_w: Vec<f64>,
+    odometry: Option<Pose>,
+    /// `diag.updates` when the particles were last placed afresh.
+    first_update: u64,
+    estimate: Estimate,
+    diag: Diagnostics,
+}
+
+/// The walls the filter localizes against: the map's lines, its solid boxes' sides, and its
+/// points when the world counts them as obstacles.
+pub fn walls(map: &Map, include_points: bool) -> Vec<Segment> {
+    let mut walls = map.lines.clone();
+    for q in map.boxes() {
+        walls.extend((0..4).map(|i| Segment::new(q[i], q[(i + 1) % 4])));
+    }
+    if include_points {
+        walls.extend(map.points.iter().map(|&p| Segment::new(p, p)));
+    }
+    walls
+}
+
+impl Mcl {
+    /// A filter over `map` (with its DATA points as walls when `include_points`, as the world
+    /// it runs in does), its particles placed as `config.start` says.
+    pub fn new(map: &Map, include_points: bool, config: LocalizeConfig) -> Result<Mcl, String> {
+        config.validate()?;
+        let walls = walls(map, include_points);
+        let bounds = map.bounds();
+        let field = DistanceField::build(
+            &walls,
+            &bounds,
+            config.field_resolution,
+            config.laser.max_distance,
+        )?;
+        let l = &config.laser;
+        let laser =
+            LikelihoodField::new(&field, l.sigma_hit, l.z_hit, l.z_rand, l.scanner.max_range);
+        let caster = World::new(
+            map.clone(),
+            WorldConfig {
+                include_points,
+                ..WorldConfig::default()
+            },
+        );
+        let s = &config.sonar;
+        let cone = s.cone.unwrap_or(SonarCone::PIONEER);
+        let cones = ConeTable::new(caster, &bounds, s.table_resolution, cone, s.max_range)?;
+        let seed = match config.start {
+            Start::Pose { pose, .. } => pose.position(),
+            Start::Global => map.robot_home().position(),
+        };
+        let free = FreeSpace::new(&field, &bounds, config.clearance, seed);
+        if free.is_empty() && config.start == Start::Global {
+            return Err("the map has no free space to localize in".into());
+        }
+        let mut mcl = Mcl {
+            beams: BeamTable::new(s, s.max_range),
+            config,
+            bounds,
+            field,
+            laser,
+            cones,
+            free,
+            sampler: Sampler::new(config.seed),
+            particles: Vec::new(),
+            weights: Vec::new(),
+            spare: Vec::new(),
+            injected: Vec::new(),
+            log_w: Vec::new(),
+            odometry: None,
+            first_update: 0,
+            estimate: Estimate::default(),
+            diag: Diagnostics::default(),
+        };
+        mcl.reset(config.start);
+        Ok(mcl)
+    }
+
+    pub fn config(&self) -> &LocalizeConfig {
+        &self.config
+    }
+
+    /// Places the particles afresh (a new initial pose, or global), forgetting the
+    /// averages; the next `update` weighs them at once, moved or not.
+    pub fn reset(&mut self, start: Start) {
+        let c = &self.config;
+        if let Start::Pose { pose, .. } = start
+            && !self.free.contains(pose.x, pose.y)
+        {
+            self.free = FreeSpace::new(&self.field, &self.bounds, c.clearance, pose.position());
+        }
+        let n = match start {
+            Start::Global => c.max_particles,
+            Start::Pose { .. } => c.max_particles.min(2000).max(c.min_particles),
+        };
+        self.particles.clear();
+        for _ in 0..n {
+            let p = match start {
+                Start::Global => self.random_pose(),
+                Start::Pose { pose, spread } => {
+                    let s = &mut self.sampler;
+                    Pose::new(
+                        pose.x + spread[0] * s.normal(),
+                        pose.y + spread[1] * s.normal(),
+                        dsh_sim::geometry::normalize_angle(pose.theta + spread[2] * s.normal()),
+                    )
+                }
+            };
+            self.particles.push(p);
+        }
+        self.weights = vec![1.0 / n as f64; n];
+        self.injected = vec![false; n];
+        self.odometry = None;
+        self.diag = Diagnostics {
+            updates: self.diag.updates,
+            ..Diagnostics::default()
+        };
+        self.first_update = self.diag.updates;
+        self.estimate = estimate(&self.particles, &self.weights, 1.0, Pose::default());
+    }
+
+    fn random_pose(&mut self) -> Pose {
+        random_pose(&self.free, &self.estimate, &mut self.sampler)
+    }
+
+    /// Whether `update` at odometry pose `odometry` would update (moved or turned enough
+    /// since the last update, or none yet): a caller can skip reading a sensor otherwise.
+    pub fn due(&self, odometry: Pose) -> bool {
+        self.odometry.is_none_or(|last| {
+            let (d, a) = OdometryStep::between(&last, &odometry).size();
+            d >= self.config.update_min_d || a >= self.config.update_min_a
+        })
+    }
+
+    /// One step of the filter at odometry pose `odometry` with `observation`: when the
+    /// odometry moved at least `update_min_d` or turned `update_min_a` since the last update
+    /// (or this is the first), the particles move by that odometry step, are weighed by the
+    /// readings and resampled. Returns whether it updated.
+    pub fn update(&mut self, odometry: Pose, observation: &Observation) -> bool {
+        if !self.due(odometry) {
+            return false;
+        }
+        if let Some(last) = self.odometry {
+            let step = OdometryStep::between(&last, &odometry);
+            sample_motion(
+                &mut self.particles,
+                &step,
+                &self.config.motion,
+                &mut self.sampler,
+            );
+        }
+        self.odometry = Some(odometry);
+        self.correct(observation, odometry);
+        true
+    }
+
+    /// The measurement update and resampling, the particles being where they are.
+    fn correct(&mut self, observation: &Observation, odometry: Pose) {
+        let n = self.particles.len();
+        let beams = observation.beams();
+        self.diag.beams = beams;
+        if beams == 0 {
+            self.estimate = estimate(&self.particles, &self.weights, self.fit_ratio(), odometry);
+            return;
+        }
+        self.log_w.clear();
+        self.log_w.resize(n, 0.0);
+        match observation {
+            Observation::Laser(l) => {
+                laser::log_likelihoods(&self.laser, &self.particles, l, &mut self.log_w)
+            }
+            Observation::Sonar(s) => beam::log_likelihoods(
+                &self.beams,
+                &mut self.cones,
+                &self.particles,
+                s,
+                &mut self.log_w,
+            ),
+        }
+        // Augmented MCL's averages over the per-beam fit, which stays in a usable range
+        // whatever the number of beams (the product of 181 likelihoods does not), of the
+        // particles the filter tracked: the random ones just injected are candidates, and
+        // counting their (bad) fit would keep injecting more.
+        let per_beam = 1.0 / beams as f64;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for (l, &fresh) in self.log_w.iter().zip(&self.injected) {
+            if !fresh {
+                sum += (l * per_beam).exp();
+                count += 1;
+            }
+        }
+        if count == 0 {
+            sum = self.log_w.iter().map(|l| (l * per_beam).exp()).sum();
+            count = n;
+        }
+        let fit = sum / count as f64;
+        let d = &mut self.diag;
+        d.updates += 1;
+        d.fit = fit;
+        // Exponential averages that start as running means (a rate of at least 1 / updates
+        // since the start), so that neither is stuck at the first, unconverged, fit.
+        let r = &self.config.recovery;
+        let k = (d.updates - self.first_update) as f64;
+        let (slow, fast) = (r.alpha_slow.max(1.0 / k), r.alpha_fast.max(1.0 / k));
+        d.w_slow += slow * (fit - d.w_slow);
+        d.w_fast += fast * (fit - d.w_fast);
+        // New weights: old ones times the likelihood (tempered, see `min_effective`).
+        let prior: Vec<f64> = self.weights.iter().map(|w| w.ln()).collect();
+        let target = self.config.min_effective * n as f64;
+        let mut beta = 1.0;
+        if weigh(&prior, &self.log_w, 1.0, &mut self.weights) < target {
+            let (mut lo, mut hi) = (0.0, 1.0);
+            for _ in 0..12 {
+                let mid = 0.5 * (lo + hi);
+                if weigh(&prior, &self.log_w, mid, &mut self.weights) < target {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            beta = lo;
+            weigh(&prior, &self.log_w, beta, &mut self.weights);
+        }
+        d.tempering = beta;
+        let updates = d.updates;
+        self.estimate = estimate(&self.particles, &self.weights, self.fit_ratio(), odometry);
+        if updates.is_multiple_of(self.config.resample_interval as u64) {
+            self.resample(observation);
+        }
+    }
+
+    /// `min(1, min(fit, w_fast) / w_slow)`: below one as soon as the readings fit worse than
+    /// they used to, back to one only once they have fitted well for a while.
+    fn fit_ratio(&self) -> f64 {
+        let d = &self.diag;
+        if d.w_slow > 0.0 {
+            (d.fit.min(d.w_fast) / d.w_slow).min(1.0)
+        } else {
+            1.0
+        }
+    }
+
+    fn resample(&mut self, observation: &Observation) {
+        let r = self.config.recovery;
+        let inject = if r.alpha_slow > 0.0 && r.alpha_fast > 0.0 && !self.free.is_empty() {
+            (1.0 - self.diag.w_fast / (r.tolerance * self.diag.w_slow)).max(0.0)
+        } else {
+            0.0
+        };
+        let (free, est) = (&self.free, &self.estimate);
+        let (field, table, cones) = (&self.laser, &self.beams, &mut self.cones);
+        // A random particle is the best of `candidates` uniform ones for these readings.
+        let mut random = |s: &mut Sampler| {
+            let mut best = (random_pose(free, est, s), f64::NEG_INFINITY);
+            if r.candidates == 1 {
+                return best.0;
+            }
+            for i in 0..r.candidates {
+                let p = if i == 0 {
+                    best.0
+                } else {
+                    random_pose(free, est, s)
+                };
+                let mut score = [0.0];
+                match observation {
+                    Observation::Laser(l) => laser::log_likelihoods(field, &[p], l, &mut score),
+                    Observation::Sonar(b) => {
+                        beam::log_likelihoods(table, cones, &[p], b, &mut score)
+                    }
+                }
+                if score[0] > best.1 {
+                    best = (p, score[0]);
+                }
+            }
+            best.0
+        };
+        self.diag.bins = kld::resample(
+            &self.particles,
+            &self.weights,
+            &mut self.spare,
+            &mut self.injected,
+            (self.config.min_particles, self.config.max_particles),
+            &self.config.kld,
+            inject,
+            &mut random,
+            &mut self.sampler,
+        );
+        self.diag.injected = self.injected.iter().filter(|&&i| i).count();
+        std::mem::swap(&mut self.particles, &mut self.spare);
+        let n = self.particles.len();
+        self.weights.clear();
+        self.weights.resize(n, 1.0 / n as f64);
+    }
+
+    /// The belief after the last update.
+    pub fn estimate(&self) -> &Estimate {
+        &self.estimate
+    }
+
+    /// The estimate carried along by the odometry from the last update to `odometry`.
+    pub fn pose_at(&self, odometry: Pose) -> Pose {
+        let e = &self.estimate;
+        e.pose.compose(&relative(&e.odometry, &odometry))
+    }
+
+    /// The particles (map frame) as of the last update, and their weights.
+    pub fn particles(&self) -> &[Pose] {
+        &self.particles
+    }
+
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    pub fn diagnostics(&self) -> &Diagnostics {
+        &self.diag
+    }
+
+    /// The laser's likelihood field and the distance field under it.
+    pub fn likelihood_field(&self) -> &LikelihoodField {
+        &self.laser
+    }
+
+    pub fn distance_field(&self) -> &DistanceField {
+        &self.field
+    }
+
+    /// The sonar's cone-range table and beam table.
+    pub fn cone_table(&mut self) -> &mut ConeTable {
+        &mut self.cones
+    }
+
+    pub fn beam_table(&self) -> &BeamTable {
+        &self.beams
+    }
+
+    pub fn free_space(&self) -> &FreeSpace {
+        &self.free
+    }
+
+    /// The log-likelihood of `observation` for each particle, without changing the filter
+    /// (for a baseline to compare against).
+    pub fn log_likelihoods(&mut self, observation: &Observation) -> Vec<f64> {
+        let mut out = vec![0.0; self.particles.len()];
+        match observation {
+            Observation::Laser(l) => {
+                laser::log_likelihoods(&self.laser, &self.particles, l, &mut out)
+            }
+            Observation::Sonar(s) => {
+                beam::log_likelihoods(&self.beams, &mut self.cones, &self.particles, s, &mut out)
+            }
+        }
+        out
+    }
+
+    /// Replaces the particles (equal weights), for tests and benchmarks.
+    pub fn set_particles(&mut self, particles: Vec<Pose>) {
+        let n = particles.len().max(1);
+        self.particles = particles;
+        self.weights = vec![1.0 / n as f64; self.particles.len()];
+        self.injected = vec![false; self.particles.len()];
+    }
+
+    /// Which sensor this filter was configured for.
+    pub fn model(&self) -> SensorModel {
+        self.config.model
+    }
+}
+
+/// Sets `weights` to `prior + beta * log_likelihood` (logs), normalized; returns their
+/// effective sample size `1 / sum w^2`.
+fn weigh(prior: &[f64], log_likelihood: &[f64], beta: f64, weights: &mut [f64]) -> f64 {
+    let top = (prior.iter().zip(log_likelihood))
+        .map(|(p, l)| p + beta * l)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut total = 0.0;
+    for ((w, p), l) in weights.iter_mut().zip(prior).zip(log_likelihood) {
+        *w = (p + beta * l - top).exp();
+        total += *w;
+    }
+    let mut squares = 0.0;
+    for w in weights.iter_mut() {
+        *w /= total;
+        squares += *w * *w;
+    }
+    1.0 / squares
+}
+
+/// A pose anywhere in the free space with any heading; around the estimate when there is no
+/// free space.
+fn random_pose(free: &FreeSpace, around: &Estimate, s: &mut Sampler) -> Pose {
+    let theta = s.range(-std::f64::consts::PI, std::f64::consts::PI);
+    if free.is_empty() {
+        let p = around.pose;
+        return Pose::new(p.x + s.normal(), p.y + s.normal(), theta);
+    }
+    let n = s.index(free.len());
+    let Vec2 { x, y } = free.point(n, s.uniform(), s.uniform());
+    Pose::new(x, y, theta)
+}

@@ -1,0 +1,192 @@
+//! Resampling with an adaptive particle count: KLD sampling (Fox, "Adapting the sample size in
+//! particle filters through KLD-sampling", IJRR 2003; Probabilistic Robotics table 8.4), with
+//! augmented MCL's random particles mixed in.
+
+use std::collections::HashSet;
+use std::hash::{BuildHasherDefault, Hasher};
+
+use dsh_sim::Pose;
+
+use super::config::Kld;
+use super::motion::Sampler;
+
+/// Particles needed for `k` occupied bins so that the KL distance stays under `epsilon` with
+/// the confidence whose normal quantile is `z` (the Wilson-Hilferty approximation of the
+/// chi-square quantile).
+pub fn kld_bound(k: usize, epsilon: f64, z: f64) -> usize {
+    if k <= 1 {
+        return 1;
+    }
+    let k1 = (k - 1) as f64;
+    let a = 2.0 / (9.0 * k1);
+    let n = k1 / (2.0 * epsilon) * (1.0 - a + a.sqrt() * z).powi(3);
+    n.ceil().min(usize::MAX as f64 / 2.0) as usize
+}
+
+/// A multiplicative hash for packed bin keys (the default SipHash is several times slower
+/// and nothing here is adversarial).
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ *b as u64).wrapping_mul(0x100_0000_01B3);
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (v ^ (v >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+/// The occupied bins of a sample.
+#[derive(Default)]
+pub struct Bins {
+    set: HashSet<u64, BuildHasherDefault<KeyHasher>>,
+}
+
+impl Bins {
+    /// Adds the bin holding `p`; true when it was empty.
+    pub fn add(&mut self, p: &Pose, size: &[f64; 3]) -> bool {
+        let q = |v: f64, s: f64| ((v / s).floor() as i64 & 0x1F_FFFF) as u64;
+        let key = q(p.x, size[0]) | q(p.y, size[1]) << 21 | q(p.theta, size[2]) << 42;
+        self.set.insert(key)
+    }
+
+    pub fn len(&self) -> usize {
+        self.set.len()
+    }
+}
+
+/// Draws a new particle set into `out`: each draw is a random particle (`random`) with
+/// probability `inject`, else a copy of a particle chosen by weight; draws stop when there
+/// are at least `min` and as many as the KLD bound asks for the bins hit so far, or `max`.
+/// `weights` are normalized; `injected[i]` tells whether `out[i]` was drawn at random.
+/// Returns the number of bins the new set occupies.
+#[allow(clippy::too_many_arguments)]
+pub fn resample(
+    particles: &[Pose],
+    weights: &[f64],
+    out: &mut Vec<Pose>,
+    injected: &mut Vec<bool>,
+    (min, max): (usize, usize),
+    kld: &Kld,
+    inject: f64,
+    random: &mut dyn FnMut(&mut Sampler) -> Pose,
+    s: &mut Sampler,
+) -> usize {
+    let mut cumulative = Vec::with_capacity(weights.len());
+    let mut total = 0.0;
+    for w in weights {
+        total += w;
+        cumulative.push(total);
+    }
+    out.clear();
+    injected.clear();
+    let mut bins = Bins::default();
+    let mut bound = min;
+    while out.len() < max && (out.len() < bound || out.len() < min) {
+        let at_random = inject > 0.0 && s.uniform() < inject || particles.is_empty();
+        let p = if at_random {
+            random(s)
+        } else {
+            let u = s.uniform() * total;
+            let i = cumulative
+                .partition_point(|&c| c <= u)
+                .min(particles.len() - 1);
+            particles[i]
+        };
+        injected.push(at_random);
+        if bins.add(&p, &kld.bin) {
+            bound = kld_bound(bins.len(), kld.epsilon, kld.z).max(min);
+        }
+        out.push(p);
+    }
+    bins.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_bound_grows_with_the_bins_as_fox_tabulates() {
+        // Epsilon 0.05 and delta 0.01: 66 particles for two bins (the chi-square quantile
+        // with one degree of freedom, 6.63, over 2 epsilon), then about linear in k.
+        let b2 = kld_bound(2, 0.05, 2.326);
+        assert!((64..=67).contains(&b2), "{b2}");
+        let b100 = kld_bound(100, 0.05, 2.326);
+        let b200 = kld_bound(200, 0.05, 2.326);
+        assert!(
+            b100 > 1000 && b200 as f64 > 1.8 * b100 as f64,
+            "{b100} {b200}"
+        );
+        assert_eq!(kld_bound(1, 0.05, 2.326), 1);
+    }
+
+    #[test]
+    fn a_converged_set_shrinks_to_the_minimum_and_a_spread_one_grows() {
+        let kld = Kld::default();
+        let mut s = Sampler::new(1);
+        let tight: Vec<Pose> = (0..1000)
+            .map(|i| Pose::new(0.1 + 1e-4 * i as f64, 0.1, 0.05))
+            .collect();
+        let w = vec![1.0 / 1000.0; 1000];
+        let mut out = Vec::new();
+        let mut never = |_: &mut Sampler| -> Pose { unreachable!() };
+        resample(
+            &tight,
+            &w,
+            &mut out,
+            &mut vec![],
+            (100, 5000),
+            &kld,
+            0.0,
+            &mut never,
+            &mut s,
+        );
+        assert_eq!(out.len(), 100);
+        let mut anywhere =
+            |s: &mut Sampler| Pose::new(s.range(0.0, 20.0), s.range(0.0, 20.0), s.range(-3.1, 3.1));
+        resample(
+            &tight,
+            &w,
+            &mut out,
+            &mut vec![],
+            (100, 5000),
+            &kld,
+            1.0,
+            &mut anywhere,
+            &mut s,
+        );
+        assert_eq!(
+            out.len(),
+            5000,
+            "random everywhere fills every bin there is"
+        );
+    }
+
+    #[test]
+    fn copies_follow_the_weights() {
+        let ps = [Pose::new(0.0, 0.0, 0.0), Pose::new(5.0, 0.0, 0.0)];
+        let mut s = Sampler::new(4);
+        let mut out = Vec::new();
+        let mut never = |_: &mut Sampler| -> Pose { unreachable!() };
+        resample(
+            &ps,
+            &[0.9, 0.1],
+            &mut out,
+            &mut vec![],
+            (2000, 2000),
+            &Kld::default(),
+            0.0,
+            &mut never,
+            &mut s,
+        );
+        let far = out.iter().filter(|p| p.x > 1.0).count();
+        assert!((150..250).contains(&far), "{far}");
+    }
+}

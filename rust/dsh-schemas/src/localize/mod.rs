@@ -1,0 +1,64 @@
+//! Monte Carlo localization against an ARIA map (issue 14): where the robot is in the map
+//! frame, from its odometry and its laser or its sonar alone.
+//!
+//! - [`Mcl`] is the filter, independent of where the readings come from: `update(odometry,
+//!   observation)` moves the particles by the odometry step (`motion`), weighs them by a
+//!   laser scan (`field`, `laser`: a likelihood field) or sonar readings (`cone`, `beam`:
+//!   Thrun's beam model over the discs' cones) and resamples them with an adaptive count
+//!   (`kld`), injecting random particles when the fit degrades (augmented MCL); `estimate()`
+//!   is the pose, its covariance and a confidence (`estimate`).
+//! - [`Tracker`] feeds it from a simulated robot's odometry, laser and sonar, and
+//!   [`Localize`] is the perceptual schema around it (`schema`).
+
+mod beam;
+mod cone;
+mod config;
+mod estimate;
+mod field;
+mod filter;
+mod kld;
+mod laser;
+mod motion;
+mod schema;
+
+pub use beam::{BeamTable, SonarBeam, mixture};
+pub use cone::{ConeTable, RAYS as CONE_RAYS};
+pub use config::{
+    Kld, LaserModel, LocalizeConfig, MotionNoise, Recovery, SensorModel, SonarCone, SonarModel,
+    Start,
+};
+pub use estimate::{CLUSTER, Estimate};
+pub use field::{DistanceField, FreeSpace, GridFrame, LikelihoodField};
+pub use filter::{Diagnostics, Mcl, Observation, walls};
+pub use kld::kld_bound;
+pub use laser::LaserBeams;
+pub use motion::{OdometryStep, Sampler, sample_motion};
+pub use schema::{Localize, Tracker};
+
+use dsh_sim::Pose;
+use dsh_sim::geometry::normalize_angle;
+
+/// `b` in the frame of `a` (`a.compose(&relative(a, b)) == b`).
+pub fn relative(a: &Pose, b: &Pose) -> Pose {
+    let (s, c) = a.theta.sin_cos();
+    let (dx, dy) = (b.x - a.x, b.y - a.y);
+    Pose::new(
+        c * dx + s * dy,
+        -s * dx + c * dy,
+        normalize_angle(b.theta - a.theta),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_undoes_compose() {
+        let a = Pose::new(1.0, -2.0, 2.5);
+        let b = Pose::new(-0.5, 3.0, -2.9);
+        let back = a.compose(&relative(&a, &b));
+        assert!((back.x - b.x).abs() < 1e-12 && (back.y - b.y).abs() < 1e-12);
+        assert!(normalize_angle(back.theta - b.theta).abs() < 1e-12);
+    }
+}

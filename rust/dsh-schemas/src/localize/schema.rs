@@ -1,0 +1,342 @@
+//! The `Localize` perceptual schema: the filter fed from a simulated robot's odometry, laser
+//! and sonar, read directly from the world (as the collector reads its sonar).
+
+use std::sync::{Arc, Mutex};
+
+use dsh_core::{CallbackError, CallbackResult, Context, FloatArray, Schema, Value};
+use dsh_sim::geometry::normalize_angle;
+use dsh_sim::{LaserScan, Pose, RobotId, SonarCursor, SonarReading, World};
+
+use super::beam::SonarBeam;
+use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
+use super::filter::{Mcl, Observation};
+use super::laser::LaserBeams;
+use super::relative;
+use crate::SimWorld;
+
+/// What one step reads from the world (taken with the world locked, used after).
+pub struct Reading {
+    time: f64,
+    odometry: Pose,
+    scan: Option<LaserScan>,
+    fresh: Vec<SonarReading>,
+}
+
+/// A sonar reading waiting for the next update, with the odometry pose it was heard from.
+#[derive(Clone, Copy)]
+struct Heard {
+    range: f64,
+    time: f64,
+    odometry: Pose,
+}
+
+/// Feeds a [`Mcl`] from robot `robot` of a simulated world: its odometry every step, then at
+/// each update either a laser scan taken then, or the sonar readings heard since the last
+/// update, each placed where the robot was when its disc fired (interpolating the odometry
+/// between steps), so that a disc fired 0.3 s ago is not taken for one fired now.
+pub struct Tracker {
+    mcl: Mcl,
+    robot: RobotId,
+    mounts: Vec<Pose>,
+    laser_mount: Pose,
+    cursor: SonarCursor,
+    heard: Vec<Option<Heard>>,
+    last: Option<(f64, Pose)>,
+}
+
+impl Tracker {
+    /// A tracker of `robot` in `world`, over the world's map; the sonar's range and the
+    /// sensor mounts come from the robot's model.
+    pub fn new(
+        world: &World,
+        robot: RobotId,
+        mut config: LocalizeConfig,
+    ) -> Result<Tracker, String> {
+        let r = world.robot(robot).map_err(|e| e.to_string())?;
+        let model = r.model();
+        config.sonar.max_range = model.sonar_max_range;
+        if config.sonar.cone.is_none() {
+            config.sonar.cone = Some(SonarCone::of(&world.config().sonar.mode));
+        }
+        let mcl = Mcl::new(world.map(), world.config().include_points, config)?;
+        Ok(Tracker {
+            mcl,
+            robot,
+            mounts: model.sonar.iter().map(|d| d.pose).collect(),
+            laser_mount: model.laser_pose,
+            cursor: SonarCursor::default(),
+            heard: vec![None; model.sonar.len()],
+            last: None,
+        })
+    }
+
+    pub fn mcl(&self) -> &Mcl {
+        &self.mcl
+    }
+
+    pub fn mcl_mut(&mut self) -> &mut Mcl {
+        &mut self.mcl
+    }
+
+    /// Reads the robot's odometry, and the sensor the model uses if an update is due.
+    pub fn read(&mut self, world: &World) -> Result<Reading, String> {
+        let r = world.robot(self.robot).map_err(|e| e.to_string())?;
+        let odometry = r.odometry();
+        let (scan, fresh) = match self.mcl.model() {
+            SensorModel::Laser if self.mcl.due(odometry) => {
+                let scanner = self.mcl.config().laser.scanner;
+                (
+                    Some(
+                        world
+                            .laser_scan(self.robot, &scanner)
+                            .map_err(|e| e.to_string())?,
+                    ),
+                    vec![],
+                )
+            }
+            SensorModel::Laser => (None, vec![]),
+            SensorModel::Sonar => (None, r.fresh_sonar(&mut self.cursor)),
+        };
+        Ok(Reading {
+            time: world.time(),
+            odometry,
+            scan,
+            fresh,
+        })
+    }
+
+    /// Runs the filter on a reading; returns whether it updated.
+    pub fn process(&mut self, reading: Reading) -> bool {
+        let Reading {
+            time,
+            odometry,
+            scan,
+            fresh,
+        } = reading;
+        let before = self.last.replace((time, odometry));
+        for f in fresh {
+            let at = match before {
+                Some((t0, o0)) if time > t0 => {
+                    interpolate(&o0, &odometry, (f.time - t0) / (time - t0))
+                }
+                _ => odometry,
+            };
+            if let Some(slot) = self.heard.get_mut(f.disc) {
+                *slot = Some(Heard {
+                    range: f.range,
+                    time: f.time,
+                    odometry: at,
+                });
+            }
+        }
+        match self.mcl.model() {
+            SensorModel::Laser => {
+                let Some(scan) = scan else {
+                    return false;
+                };
+                let l = &self.mcl.config().laser;
+                let beams = LaserBeams::select(
+                    self.laser_mount,
+                    scan.start_angle,
+                    scan.step_angle,
+                    &scan.ranges,
+                    l.scanner.max_range,
+                    l.max_beams,
+                );
+                self.mcl.update(odometry, &Observation::Laser(&beams))
+            }
+            SensorModel::Sonar => {
+                if !self.mcl.due(odometry) {
+                    return false;
+                }
+                let oldest = time - self.mcl.config().sonar.max_age;
+                let beams: Vec<SonarBeam> = (self.heard.iter().zip(&self.mounts))
+                    .filter_map(|(h, mount)| {
+                        let h = h.filter(|h| h.time >= oldest)?;
+                        Some(SonarBeam {
+                            origin: relative(&odometry, &h.odometry).compose(mount),
+                            range: h.range,
+                        })
+                    })
+                    .collect();
+                // Each reading counts once.
+                self.heard.iter_mut().for_each(|h| *h = None);
+                self.mcl.update(odometry, &Observation::Sonar(&beams))
+            }
+        }
+    }
+
+    /// `read` then `process`.
+    pub fn step(&mut self, world: &World) -> Result<bool, String> {
+        let reading = self.read(world)?;
+        Ok(self.process(reading))
+    }
+
+    /// The odometry pose of the last step.
+    pub fn odometry(&self) -> Pose {
+        self.last.map_or_else(Pose::default, |(_, o)| o)
+    }
+
+    /// The map-frame pose now: the last estimate carried along by the odometry since.
+    pub fn pose(&self) -> Pose {
+        self.mcl.pose_at(self.odometry())
+    }
+}
+
+fn interpolate(a: &Pose, b: &Pose, t: f64) -> Pose {
+    let t = t.clamp(0.0, 1.0);
+    Pose::new(
+        a.x + (b.x - a.x) * t,
+        a.y + (b.y - a.y) * t,
+        normalize_angle(a.theta + normalize_angle(b.theta - a.theta) * t),
+    )
+}
+
+/// Monte Carlo localization of a simulated robot, as a perceptual schema.
+///
+/// Stimuli, every iteration: `pose` ([x, y, theta], map frame, now: the last estimate
+/// carried along by the odometry since), `covariance` (3 x 3 array, of the estimate),
+/// `confidence` (in [0, 1]), `particles` (N x 3 array of x, y, theta, carried along the same
+/// way), `odometry` ([x, y, theta], the odometry pose `pose` goes with: a reader carries
+/// `pose` on to a later odometry pose `o` as `pose (+) (odometry^-1 (+) o)`), `updates` (the
+/// filter's sensor updates so far).
+///
+/// Parameter: `reset`, a pose [x, y, theta] (with `spread` [sx, sy, stheta], default the
+/// configured start's or 0.3 m, 0.3 m, 0.2 rad) or `"global"`: the particles are placed
+/// afresh each time its value changes.
+pub struct Localize {
+    sim: Arc<dyn SimWorld>,
+    state: Mutex<State>,
+}
+
+struct State {
+    tracker: Tracker,
+    reset: Option<Value>,
+}
+
+impl Localize {
+    pub fn new(
+        sim: Arc<dyn SimWorld>,
+        robot: RobotId,
+        config: LocalizeConfig,
+    ) -> Result<Localize, String> {
+        let mut tracker = Err(format!("no robot {} in the world", robot.0));
+        sim.with_world(&mut |w| tracker = Tracker::new(w, robot, config));
+        Ok(Localize {
+            sim,
+            state: Mutex::new(State {
+                tracker: tracker?,
+                reset: None,
+            }),
+        })
+    }
+}
+
+fn three(v: &Value) -> Option<[f64; 3]> {
+    match v {
+        Value::List(items) if items.len() == 3 => {
+            let mut out = [0.0; 3];
+            for (o, i) in out.iter_mut().zip(items.iter()) {
+                *o = i.as_f64().filter(|x| x.is_finite())?;
+            }
+            Some(out)
+        }
+        Value::Array(a) if a.data.len() == 3 && a.data.iter().all(|x| x.is_finite()) => {
+            Some([a.data[0], a.data[1], a.data[2]])
+        }
+        _ => None,
+    }
+}
+
+fn start_from(reset: &Value, spread: Option<Value>, configured: &Start) -> CallbackResult<Start> {
+    if matches!(reset, Value::Str(s) if &**s == "global") {
+        return Ok(Start::Global);
+    }
+    let Some([x, y, theta]) = three(reset) else {
+        return Err(CallbackError::new(format!(
+            "reset must be a pose [x, y, theta] or \"global\", not {reset:?}"
+        )));
+    };
+    let spread = match spread {
+        Some(s) => three(&s)
+            .filter(|s| s.iter().all(|v| *v >= 0.0))
+            .ok_or_else(|| {
+                CallbackError::new(format!("spread must be [sx, sy, stheta] >= 0, not {s:?}"))
+            })?,
+        None => match configured {
+            Start::Pose { spread, .. } => *spread,
+            Start::Global => [0.3, 0.3, 0.2],
+        },
+    };
+    Ok(Start::Pose {
+        pose: Pose::new(x, y, theta),
+        spread,
+    })
+}
+
+fn pose_value(p: &Pose) -> Value {
+    Value::List(vec![Value::Float(p.x), Value::Float(p.y), Value::Float(p.theta)].into())
+}
+
+impl Schema for Localize {
+    fn iteration(&self, cx: &Context) -> CallbackResult<()> {
+        let mut state = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        let state = &mut *state;
+        if let Some(reset) = cx.param("reset")
+            && state.reset.as_ref() != Some(&reset)
+        {
+            let start = start_from(
+                &reset,
+                cx.param("spread"),
+                &state.tracker.mcl().config().start,
+            )?;
+            state.tracker.mcl_mut().reset(start);
+            state.reset = Some(reset);
+        }
+        let tracker = &mut state.tracker;
+        let mut reading = None;
+        self.sim
+            .with_world(&mut |w| reading = Some(tracker.read(w)));
+        let reading = reading
+            .unwrap_or_else(|| Err("the world is gone".into()))
+            .map_err(CallbackError::new)?;
+        tracker.process(reading);
+        let mcl = tracker.mcl();
+        let estimate = mcl.estimate();
+        let odometry = tracker.odometry();
+        let carry = relative(&estimate.odometry, &odometry);
+        let particles: Vec<f64> = mcl
+            .particles()
+            .iter()
+            .flat_map(|p| {
+                let q = p.compose(&carry);
+                [q.x, q.y, q.theta]
+            })
+            .collect();
+        let n = particles.len() / 3;
+        let covariance: Vec<f64> = estimate.covariance.iter().flatten().copied().collect();
+        let stimuli = vec![
+            ("pose".into(), pose_value(&estimate.pose.compose(&carry))),
+            (
+                "covariance".into(),
+                Value::Array(FloatArray::matrix(3, 3, covariance).expect("3 x 3").into()),
+            ),
+            ("confidence".into(), Value::Float(estimate.confidence)),
+            (
+                "particles".into(),
+                Value::Array(
+                    FloatArray::matrix(n, 3, particles)
+                        .expect("3 columns")
+                        .into(),
+                ),
+            ),
+            ("odometry".into(), pose_value(&odometry)),
+            (
+                "updates".into(),
+                Value::Int(mcl.diagnostics().updates as i64),
+            ),
+        ];
+        cx.publish(stimuli);
+        Ok(())
+    }
+}
