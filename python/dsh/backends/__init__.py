@@ -10,44 +10,16 @@ and keeps what was yielded.
 
 from __future__ import annotations
 
-import dataclasses
-import time
-from collections.abc import Callable, Generator, Sequence
+from collections.abc import Generator, Sequence
 from typing import Literal
 
-from dsh.sweep import RunResult, RunSpec, error_text, run
+from dsh.backends.common import RETRIES, BackendUnavailable, RunFn, attempt, died
+from dsh.sweep import RunResult, RunSpec, run
+
+__all__ = ["BACKENDS", "RETRIES", "Backend", "BackendUnavailable", "RunFn", "attempt", "died"]
 
 Backend = Literal["local", "ray"]
 BACKENDS: tuple[Backend, ...] = ("local", "ray")
-
-#: How many times a run whose worker died is tried again.
-RETRIES = 1
-
-RunFn = Callable[[RunSpec], RunResult]
-
-
-class BackendUnavailable(RuntimeError):
-    """The backend cannot be used here; the message says how to get it."""
-
-
-def attempt(fn: RunFn, spec: RunSpec) -> RunResult:
-    """``fn(spec)`` where the run is done, stamped with its wall time; an exception is the
-    run's failed row, never the sweep's end (Ctrl-C still ends it)."""
-    started = time.monotonic()
-    try:
-        result = fn(spec)
-    except Exception as e:
-        result = RunResult.failed(spec, error_text(e))
-    return _stamped(result, time.monotonic() - started)
-
-
-def _stamped(result: RunResult, wall: float) -> RunResult:
-    return dataclasses.replace(result, wall=wall)  # frozen: a copy with it set
-
-
-def died(spec: RunSpec, why: str) -> RunResult:
-    """The row of a run whose worker died again on its retry."""
-    return RunResult.failed(spec, f"error: the worker died, and again on its retry ({why})")
 
 
 def require(backend: Backend, address: str | None = None) -> None:

@@ -16,7 +16,7 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from typing import Any
 
-from dsh.backends import RunFn, attempt, died
+from dsh.backends.common import RunFn, attempt, died
 from dsh.sweep import RunResult, RunSpec, error_text, interruptible
 
 Results = Generator[tuple[int, RunResult], None, None]

@@ -19,7 +19,7 @@ import sys
 from collections.abc import Generator, Iterator, Sequence
 from typing import Any
 
-from dsh.backends import RETRIES, BackendUnavailable, RunFn, attempt, died
+from dsh.backends.common import RETRIES, BackendUnavailable, RunFn, attempt, died
 from dsh.sweep import RunResult, RunSpec, error_text
 
 INSTALL = "pip install 'dsh-robotics[cluster]'"
