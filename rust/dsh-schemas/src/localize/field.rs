@@ -4,7 +4,23 @@
 
 use std::collections::VecDeque;
 
+use dsh_sim::{Map, Pose};
+
+use super::motion::Sampler;
 use dsh_sim::geometry::{Aabb, Segment, Vec2};
+
+/// The walls the filter localizes against: the map's lines, its solid boxes' sides, and its
+/// points when the world counts them as obstacles.
+pub fn walls(map: &Map, include_points: bool) -> Vec<Segment> {
+    let mut walls = map.lines.clone();
+    for q in map.boxes() {
+        walls.extend((0..4).map(|i| Segment::new(q[i], q[(i + 1) % 4])));
+    }
+    if include_points {
+        walls.extend(map.points.iter().map(|&p| Segment::new(p, p)));
+    }
+    walls
+}
 
 /// Largest grid accepted (cells): a 250 x 250 m building at 5 cm.
 pub const MAX_CELLS: usize = 25_000_000;
@@ -231,6 +247,18 @@ impl FreeSpace {
             c.x + (u - 0.5) * self.frame.res,
             c.y + (v - 0.5) * self.frame.res,
         )
+    }
+
+    /// A pose anywhere in the free space with any heading; around `fallback` when there is
+    /// no free space.
+    pub fn random_pose(&self, fallback: &Pose, s: &mut Sampler) -> Pose {
+        let theta = s.range(-std::f64::consts::PI, std::f64::consts::PI);
+        if self.is_empty() {
+            return Pose::new(fallback.x + s.normal(), fallback.y + s.normal(), theta);
+        }
+        let n = s.index(self.len());
+        let Vec2 { x, y } = self.point(n, s.uniform(), s.uniform());
+        Pose::new(x, y, theta)
     }
 
     /// Whether (x, y) is in a free cell.

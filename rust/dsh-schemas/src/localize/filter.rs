@@ -2,18 +2,18 @@
 //! MCL's averages, KLD resampling with random particles), independent of where the readings
 //! come from.
 
-use dsh_sim::geometry::{Aabb, Segment, Vec2};
+use dsh_sim::geometry::Aabb;
 use dsh_sim::{Map, Pose, World, WorldConfig};
 
 use super::beam::{self, BeamTable, SonarBeam};
 use super::cone::ConeTable;
 use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
 use super::estimate::{Estimate, estimate};
-use super::field::{DistanceField, FreeSpace, LikelihoodField};
+use super::field::{DistanceField, FreeSpace, LikelihoodField, walls};
 use super::kld;
 use super::laser::{self, LaserBeams};
 use super::motion::{OdometryStep, Sampler, sample_motion};
-use super::relative;
+use super::{relative, weights};
 
 /// The readings of one update.
 #[derive(Clone, Copy, Debug)]
@@ -74,19 +74,6 @@ pub struct Mcl {
     first_update: u64,
     estimate: Estimate,
     diag: Diagnostics,
-}
-
-/// The walls the filter localizes against: the map's lines, its solid boxes' sides, and its
-/// points when the world counts them as obstacles.
-pub fn walls(map: &Map, include_points: bool) -> Vec<Segment> {
-    let mut walls = map.lines.clone();
-    for q in map.boxes() {
-        walls.extend((0..4).map(|i| Segment::new(q[i], q[(i + 1) % 4])));
-    }
-    if include_points {
-        walls.extend(map.points.iter().map(|&p| Segment::new(p, p)));
-    }
-    walls
 }
 
 impl Mcl {
@@ -166,7 +153,9 @@ impl Mcl {
         self.particles.clear();
         for _ in 0..n {
             let p = match start {
-                Start::Global => self.random_pose(),
+                Start::Global => self
+                    .free
+                    .random_pose(&self.estimate.pose, &mut self.sampler),
                 Start::Pose { pose, spread } => {
                     let s = &mut self.sampler;
                     Pose::new(
@@ -187,10 +176,6 @@ impl Mcl {
         };
         self.first_update = self.diag.updates;
         self.estimate = estimate(&self.particles, &self.weights, 1.0, Pose::default());
-    }
-
-    fn random_pose(&mut self) -> Pose {
-        random_pose(&self.free, &self.estimate, &mut self.sampler)
     }
 
     /// Whether `update` at odometry pose `odometry` would update (moved or turned enough
@@ -247,23 +232,7 @@ impl Mcl {
                 &mut self.log_w,
             ),
         }
-        // Augmented MCL's averages over the per-beam fit, which stays in a usable range
-        // whatever the number of beams (the product of 181 likelihoods does not), of the
-        // particles the filter tracked: the random ones just injected are candidates, and
-        // counting their (bad) fit would keep injecting more.
-        let per_beam = 1.0 / beams as f64;
-        let (mut sum, mut count) = (0.0, 0usize);
-        for (l, &fresh) in self.log_w.iter().zip(&self.injected) {
-            if !fresh {
-                sum += (l * per_beam).exp();
-                count += 1;
-            }
-        }
-        if count == 0 {
-            sum = self.log_w.iter().map(|l| (l * per_beam).exp()).sum();
-            count = n;
-        }
-        let fit = sum / count as f64;
+        let fit = weights::tracked_fit(&self.log_w, &self.injected, beams);
         let d = &mut self.diag;
         d.updates += 1;
         d.fit = fit;
@@ -275,22 +244,7 @@ impl Mcl {
         d.w_slow += slow * (fit - d.w_slow);
         d.w_fast += fast * (fit - d.w_fast);
         // New weights: old ones times the likelihood (tempered, see `min_effective`).
-        let prior: Vec<f64> = self.weights.iter().map(|w| w.ln()).collect();
-        let target = self.config.min_effective * n as f64;
-        let mut beta = 1.0;
-        if weigh(&prior, &self.log_w, 1.0, &mut self.weights) < target {
-            let (mut lo, mut hi) = (0.0, 1.0);
-            for _ in 0..12 {
-                let mid = 0.5 * (lo + hi);
-                if weigh(&prior, &self.log_w, mid, &mut self.weights) < target {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            beta = lo;
-            weigh(&prior, &self.log_w, beta, &mut self.weights);
-        }
+        let beta = weights::update(&mut self.weights, &self.log_w, self.config.min_effective);
         d.tempering = beta;
         let updates = d.updates;
         self.estimate = estimate(&self.particles, &self.weights, self.fit_ratio(), odometry);
@@ -321,7 +275,7 @@ impl Mcl {
         let (field, table, cones) = (&self.laser, &self.beams, &mut self.cones);
         // A random particle is the best of `candidates` uniform ones for these readings.
         let mut random = |s: &mut Sampler| {
-            let mut best = (random_pose(free, est, s), f64::NEG_INFINITY);
+            let mut best = (free.random_pose(&est.pose, s), f64::NEG_INFINITY);
             if r.candidates == 1 {
                 return best.0;
             }
@@ -329,7 +283,7 @@ impl Mcl {
                 let p = if i == 0 {
                     best.0
                 } else {
-                    random_pose(free, est, s)
+                    free.random_pose(&est.pose, s)
                 };
                 let mut score = [0.0];
                 match observation {
@@ -435,36 +389,4 @@ impl Mcl {
     pub fn model(&self) -> SensorModel {
         self.config.model
     }
-}
-
-/// Sets `weights` to `prior + beta * log_likelihood` (logs), normalized; returns their
-/// effective sample size `1 / sum w^2`.
-fn weigh(prior: &[f64], log_likelihood: &[f64], beta: f64, weights: &mut [f64]) -> f64 {
-    let top = (prior.iter().zip(log_likelihood))
-        .map(|(p, l)| p + beta * l)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let mut total = 0.0;
-    for ((w, p), l) in weights.iter_mut().zip(prior).zip(log_likelihood) {
-        *w = (p + beta * l - top).exp();
-        total += *w;
-    }
-    let mut squares = 0.0;
-    for w in weights.iter_mut() {
-        *w /= total;
-        squares += *w * *w;
-    }
-    1.0 / squares
-}
-
-/// A pose anywhere in the free space with any heading; around the estimate when there is no
-/// free space.
-fn random_pose(free: &FreeSpace, around: &Estimate, s: &mut Sampler) -> Pose {
-    let theta = s.range(-std::f64::consts::PI, std::f64::consts::PI);
-    if free.is_empty() {
-        let p = around.pose;
-        return Pose::new(p.x + s.normal(), p.y + s.normal(), theta);
-    }
-    let n = s.index(free.len());
-    let Vec2 { x, y } = free.point(n, s.uniform(), s.uniform());
-    Pose::new(x, y, theta)
 }

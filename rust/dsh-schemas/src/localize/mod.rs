@@ -20,6 +20,8 @@ mod kld;
 mod laser;
 mod motion;
 mod schema;
+mod validate;
+mod weights;
 
 pub use beam::{BeamTable, SonarBeam, mixture};
 pub use cone::{ConeTable, RAYS as CONE_RAYS};
@@ -28,8 +30,8 @@ pub use config::{
     Start,
 };
 pub use estimate::{CLUSTER, Estimate};
-pub use field::{DistanceField, FreeSpace, GridFrame, LikelihoodField};
-pub use filter::{Diagnostics, Mcl, Observation, walls};
+pub use field::{DistanceField, FreeSpace, GridFrame, LikelihoodField, walls};
+pub use filter::{Diagnostics, Mcl, Observation};
 pub use kld::kld_bound;
 pub use laser::LaserBeams;
 pub use motion::{OdometryStep, Sampler, sample_motion};
