@@ -833,3 +833,21 @@ def test_the_stub_names_every_binding_and_falls_back_to_nothing() -> None:
         if not issubclass(obj, BaseException):
             public = {m for m in vars(obj) if not m.startswith("_")}
             assert public <= declared, (name, public - declared)
+
+
+def test_ctrl_c_in_a_schema_callback_stops_the_run() -> None:
+    """Under the virtual clock the calling thread runs the schemas: Ctrl-C lands in one of
+    their callbacks. It is the user's, not the schema's error: the run stops and raises it."""
+
+    class Slow(dsh.PerceptualSchema):
+        def iteration(self) -> None:
+            if self.now >= 1.0:
+                raise KeyboardInterrupt
+
+    with dsh.Runtime(clock="virtual") as rt:
+        rt.add(Slow("slow"))
+        rt.start("slow")
+        with pytest.raises(KeyboardInterrupt):
+            rt.run(100.0)
+        assert rt.now < 1.5
+        assert rt.stopped

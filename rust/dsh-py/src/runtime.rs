@@ -189,6 +189,9 @@ impl PyRuntime {
         let mut poll = || {
             let step = || -> PyResult<bool> {
                 py.check_signals()?;
+                if crate::schema::take_interrupt() {
+                    return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(()));
+                }
                 if let Some(on_error) = &on_error {
                     for report in self.rt.take_errors() {
                         on_error.call1(py, (error_to_py(py, &report)?,))?;

@@ -1,6 +1,7 @@
 //! Python schemas seen from the runtime, and the handle a Python schema acts through.
 
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use dsh_core::{
@@ -22,6 +23,14 @@ pub struct Overrides {
     pub on_deactivate: bool,
 }
 
+/// Set when a KeyboardInterrupt came out of a schema's callback; `take_interrupt` reads it.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Whether Ctrl-C came out of a schema's callback since the last call.
+pub fn take_interrupt() -> bool {
+    INTERRUPTED.swap(false, Ordering::SeqCst)
+}
+
 /// A Python schema object driving a runtime schema.
 pub struct PySchema {
     pub obj: Py<PyAny>,
@@ -32,9 +41,14 @@ impl PySchema {
     /// Calls a method of the Python object by its (interned) name.
     fn call(&self, method: &Bound<'_, PyString>) -> CallbackResult<Py<PyAny>> {
         let py = method.py();
-        self.obj
-            .call_method0(py, method)
-            .map_err(|e| callback_error(py, &e))
+        self.obj.call_method0(py, method).map_err(|e| {
+            if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
+                // Ctrl-C landed in a schema's callback (under the virtual clock the calling
+                // thread runs them): it is the user's, not the schema's. `run` raises it.
+                INTERRUPTED.store(true, Ordering::SeqCst);
+            }
+            callback_error(py, &e)
+        })
     }
 
     fn truth(&self, method: &Bound<'_, PyString>) -> CallbackResult<bool> {
