@@ -275,3 +275,24 @@ def test_missing_shared_maps_fail_under_ci(tmp_path: Path, monkeypatch: pytest.M
     with pytest.raises(pytest.skip.Exception):
         need_shared_maps(missing)
     assert need_shared_maps(tmp_path) == tmp_path
+
+
+def test_a_worn_pioneer_drifts_systematically_and_fixed_factors_are_exact() -> None:
+    def drive(**odometry: object) -> tuple[float, float]:
+        world = sim.World(seed=3, **odometry)
+        robot = world.add_robot("p2dx", (3.0, 6.0, 0.0))
+        robot.set_odometry(robot.pose)
+        robot.set_velocity(0.3, 0.0)
+        world.step(500)  # 5 s of 10 ms steps
+        true, odo = robot.pose, robot.odometry
+        return true.x - 3.0, odo.x - 3.0
+
+    moved, counted = drive(odometry_error="worn_pioneer")
+    assert moved > 1.0 and counted == pytest.approx(moved * 1.02, rel=1e-6), "2% over-counted"
+    moved, counted = drive(odometry_error="fixed", trans_error=-0.03, rot_error=0.0)
+    assert counted == pytest.approx(moved * 0.97, rel=1e-6)
+    assert sim.ODOMETRY_PRESETS["worn_pioneer"] == (0.02, 0.05, 0.33)
+    with pytest.raises(ValueError, match="odometry"):
+        sim.World(odometry_error="fixed", trans_error=-1.5)
+    with pytest.raises(ValueError, match="slip"):
+        sim.World(odometry_slip=2.0)

@@ -233,6 +233,7 @@ class SimWorld:
         odometry_error: str = "each_update",
         trans_error: float = 0.0075,
         rot_error: float = 0.0075,
+        odometry_slip: float = 0.0,
         include_points: bool = False,
     ) -> Self: ...
     def add_robot(

@@ -122,6 +122,21 @@ class RayHit:
     index: int
 
 
+#: Odometry error presets, by name: (translation factor, rotation factor, slip).
+#:
+#: ``worn_pioneer``: a Pioneer with worn, unevenly inflated tyres. Borenstein and Feng's UMBmark
+#: (1996) found a differential-drive robot's systematic odometry error dominated by two
+#: things: unequal wheel diameters (a curve on every straight) and an uncertain effective
+#: wheelbase (every turn over- or under-counted), the second the larger on pneumatic tyres,
+#: whose contact patch moves as they wear and deflate. Odometry here over-counts distance by 2%
+#: and turns by 5%, the drift at which navigate without localization no longer arrives
+#: (issue 14's measurements), and counts a third of the motion the wheels make while pushing
+#: against an obstacle.
+ODOMETRY_PRESETS: dict[str, tuple[float, float, float]] = {
+    "worn_pioneer": (0.02, 0.05, 0.33),
+}
+
+
 class World:
     """A simulated world: one map (an ARIA ``.map`` file, or the built-in office when ``map`` is
     None) and any number of robots, advanced by :meth:`step`.
@@ -132,9 +147,13 @@ class World:
     ``specular_incidence`` rad off their normal; an unsourced, tunable threshold);
     ``sonar_timing`` is ``"firmware"`` (one disc per array every 40 ms) or
     ``"every_step"``; ``sonar_noise`` is the uniform noise half-width (m). Odometry error:
-    ``odometry_error`` is ``"each_update"`` (MobileSim), ``"random_init"`` or ``"none"``, with
-    relative magnitudes ``trans_error`` and ``rot_error``. ``include_points`` makes the map's
-    DATA points obstacles.
+    ``odometry_error`` is ``"each_update"`` (MobileSim), ``"random_init"`` (factors drawn once:
+    systematic drift), ``"none"``, or ``"fixed"`` (``trans_error`` and ``rot_error`` are the
+    factors themselves, signed), with relative magnitudes ``trans_error`` and ``rot_error``;
+    ``odometry_slip`` (0..1) is the share of a blocked motion odometry still counts while the
+    robot is stalled or a bumper is pressed (the wheels slip; 0 as MobileSim). The preset
+    ``odometry_error="worn_pioneer"`` (``ODOMETRY_PRESETS``) is a worn Pioneer: see there.
+    ``include_points`` makes the map's DATA points obstacles.
 
     Raises FileNotFoundError or OSError when the map cannot be read, ValueError (naming the
     line) when it is malformed or a setting is invalid.
@@ -155,8 +174,13 @@ class World:
         odometry_error: str = "each_update",
         trans_error: float = 0.0075,
         rot_error: float = 0.0075,
+        odometry_slip: float = 0.0,
         include_points: bool = False,
     ) -> None:
+        preset = ODOMETRY_PRESETS.get(odometry_error)
+        if preset is not None:
+            odometry_error = "fixed"
+            trans_error, rot_error, odometry_slip = preset
         self._core: Any = _core.SimWorld(
             None if map is None else os.fspath(map),
             seed=seed,
@@ -170,6 +194,7 @@ class World:
             odometry_error=odometry_error,
             trans_error=trans_error,
             rot_error=rot_error,
+            odometry_slip=odometry_slip,
             include_points=include_points,
         )
         self._robots: list[Robot] = []

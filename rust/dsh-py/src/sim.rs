@@ -79,7 +79,7 @@ impl PySimWorld {
     /// NotFoundError (a FileNotFoundError) or DshOSError if the file cannot be read, and
     /// FileFormatError (a ValueError, with the line number) if it is malformed.
     #[new]
-    #[pyo3(signature = (map=None, *, seed=0, dt=0.01, sonar_mode="single", cone_rays=5, cone_fov=0.5235987755982988, specular_incidence=std::f64::consts::FRAC_PI_4, sonar_timing="firmware", sonar_noise=0.0005, odometry_error="each_update", trans_error=0.0075, rot_error=0.0075, include_points=false))]
+    #[pyo3(signature = (map=None, *, seed=0, dt=0.01, sonar_mode="single", cone_rays=5, cone_fov=0.5235987755982988, specular_incidence=std::f64::consts::FRAC_PI_4, sonar_timing="firmware", sonar_noise=0.0005, odometry_error="each_update", trans_error=0.0075, rot_error=0.0075, odometry_slip=0.0, include_points=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -95,6 +95,7 @@ impl PySimWorld {
         odometry_error: &str,
         trans_error: f64,
         rot_error: f64,
+        odometry_slip: f64,
         include_points: bool,
     ) -> PyResult<Self> {
         if !(dt.is_finite() && dt > 0.0 && dt <= 10.0) {
@@ -108,7 +109,7 @@ impl PySimWorld {
                 sonar_timing,
                 sonar_noise,
             )?,
-            odometry: odometry_config(odometry_error, trans_error, rot_error)?,
+            odometry: odometry_config(odometry_error, trans_error, rot_error, odometry_slip)?,
             include_points,
         };
         let world = py.detach(move || -> Result<World, MapError> {

@@ -14,6 +14,9 @@ pub enum OdometryErrorMode {
     RandomInit,
     /// Factors drawn anew on every step (MobileSim's `random_each_update`, its README default).
     RandomEachUpdate,
+    /// The factors are `trans_error` and `rot_error` themselves, signed: a robot whose drift
+    /// is known (a worn wheel, an uncalibrated wheelbase), the same on every run.
+    Fixed,
 }
 
 /// Odometry error settings shared by all robots of a world.
@@ -25,6 +28,10 @@ pub struct OdometryConfig {
     pub trans_error: f64,
     /// Largest relative error of turned angle (rad per rad); MobileSim uses 0.0075.
     pub rot_error: f64,
+    /// The share (0..1) of a blocked motion that odometry still counts while the robot is
+    /// stalled or a bumper is pressed: the wheels slip, turning against the obstacle, and the
+    /// encoders count it. 0 (MobileSim): odometry counts only the motion that happened.
+    pub slip: f64,
 }
 
 impl Default for OdometryConfig {
@@ -33,6 +40,7 @@ impl Default for OdometryConfig {
             mode: OdometryErrorMode::RandomEachUpdate,
             trans_error: 0.0075,
             rot_error: 0.0075,
+            slip: 0.0,
         }
     }
 }
@@ -50,8 +58,10 @@ impl Odometry {
             pose: Pose::default(),
             factors: (0.0, 0.0),
         };
-        if config.mode == OdometryErrorMode::RandomInit {
-            o.factors = draw(config, rng);
+        match config.mode {
+            OdometryErrorMode::RandomInit => o.factors = draw(config, rng),
+            OdometryErrorMode::Fixed => o.factors = (config.trans_error, config.rot_error),
+            OdometryErrorMode::None | OdometryErrorMode::RandomEachUpdate => {}
         }
         o
     }
@@ -71,7 +81,7 @@ impl Odometry {
         }
         let (ex, eth) = match config.mode {
             OdometryErrorMode::None => (0.0, 0.0),
-            OdometryErrorMode::RandomInit => self.factors,
+            OdometryErrorMode::RandomInit | OdometryErrorMode::Fixed => self.factors,
             OdometryErrorMode::RandomEachUpdate => draw(config, rng),
         };
         let (mx, mth) = (ds * (1.0 + ex), dth * (1.0 + eth));
@@ -113,5 +123,23 @@ mod tests {
         assert!((a.pose().x - 10.0).abs() < 1e-9);
         let err = (b.pose().x - 10.0).abs();
         assert!(err > 0.0 && err < 10.0 * 0.0075, "err {err}");
+    }
+
+    #[test]
+    fn fixed_factors_scale_every_motion_by_the_same_signed_error() {
+        let worn = OdometryConfig {
+            mode: OdometryErrorMode::Fixed,
+            trans_error: 0.02,
+            rot_error: -0.05,
+            ..Default::default()
+        };
+        let mut rng = Rng::new(1);
+        let mut o = Odometry::new(&worn, &mut rng);
+        for _ in 0..100 {
+            o.integrate(0.01, 0.0, &worn, &mut rng);
+        }
+        assert!((o.pose().x - 1.02).abs() < 1e-9, "{:?}", o.pose());
+        o.integrate(0.0, 1.0, &worn, &mut rng);
+        assert!((o.pose().theta - 0.95).abs() < 1e-9, "{:?}", o.pose());
     }
 }

@@ -397,8 +397,14 @@ impl World {
         let config = self.config.odometry;
         let r = &mut self.robots[i];
         r.pose = new_pose;
+        // Blocked, the wheels slip: the encoders count some of the motion that did not happen.
+        let counted = if stalled || bumpers.any() {
+            fraction + config.slip * (1.0 - fraction)
+        } else {
+            fraction
+        };
         r.odometry
-            .integrate(v * dt * fraction, w * dt * fraction, &config, &mut r.rng);
+            .integrate(v * dt * counted, w * dt * counted, &config, &mut r.rng);
         r.drive.travelled(v * dt * fraction);
         r.drive.check_heading(r.odometry.pose().theta);
         if stalled {

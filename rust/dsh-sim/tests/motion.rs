@@ -353,3 +353,32 @@ fn random_driving_never_puts_a_robot_into_a_wall_or_another_robot() {
     }
     assert!(stalls > 0, "the run should include blocked moves");
 }
+
+#[test]
+fn odometry_counts_slip_while_blocked_only_when_asked() {
+    let odometry_gain = |slip: f64| {
+        let mut config = common::exact();
+        config.odometry.slip = slip;
+        let mut world = World::new(common::wall_at(2.0), config);
+        let id = world
+            .add_robot(RobotModel::p2dx_saphira(), Pose::new(1.0, 0.0, 0.0))
+            .unwrap();
+        let robot = world.robot_mut(id).unwrap();
+        robot.set_odometry(Pose::new(1.0, 0.0, 0.0)).unwrap();
+        robot.set_velocity(0.5, 0.0).unwrap();
+        world.step_n(600);
+        let r = world.robot(id).unwrap();
+        assert!(r.stall().any(), "pushing against the wall");
+        r.odometry().x - r.pose().x
+    };
+    assert!(
+        odometry_gain(0.0).abs() < 1e-9,
+        "no slip: odometry is the true motion"
+    );
+    let slipped = odometry_gain(0.5);
+    // A stall zeroes the wheels' speed, so each step pushes from rest: millimetres, not metres.
+    assert!(
+        slipped > 0.002,
+        "the wheels slipped against the wall: {slipped} m counted"
+    );
+}

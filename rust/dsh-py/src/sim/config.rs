@@ -77,29 +77,42 @@ pub fn sonar_config(mode: SonarMode, timing: &str, noise: f64) -> PyResult<Sonar
     })
 }
 
-pub fn odometry_config(mode: &str, trans_error: f64, rot_error: f64) -> PyResult<OdometryConfig> {
+pub fn odometry_config(
+    mode: &str,
+    trans_error: f64,
+    rot_error: f64,
+    slip: f64,
+) -> PyResult<OdometryConfig> {
     let mode = match mode {
         "none" => OdometryErrorMode::None,
         "random_init" => OdometryErrorMode::RandomInit,
         "each_update" => OdometryErrorMode::RandomEachUpdate,
+        "fixed" => OdometryErrorMode::Fixed,
         other => {
             return Err(value_err(
-                "odometry error mode (\"none\", \"random_init\" or \"each_update\")",
+                "odometry error mode (\"none\", \"random_init\", \"each_update\" or \"fixed\")",
                 format!("{other:?}"),
             ));
         }
     };
+    // Fixed factors are signed (a wheel smaller or larger); the others are magnitudes.
+    let fixed = mode == OdometryErrorMode::Fixed;
+    let ok = |v: f64| v.is_finite() && v < 1.0 && if fixed { v > -1.0 } else { v >= 0.0 };
     for (what, v) in [
         ("translational odometry error", trans_error),
         ("rotational odometry error", rot_error),
     ] {
-        if !(v.is_finite() && (0.0..1.0).contains(&v)) {
+        if !ok(v) {
             return Err(value_err(what, v));
         }
+    }
+    if !(slip.is_finite() && (0.0..=1.0).contains(&slip)) {
+        return Err(value_err("odometry slip (0 to 1)", slip));
     }
     Ok(OdometryConfig {
         mode,
         trans_error,
         rot_error,
+        slip,
     })
 }
