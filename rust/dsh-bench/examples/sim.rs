@@ -1,11 +1,11 @@
-//! Prints the simulator benchmark: `cargo run --release -p dsh-sim --example bench [MAP]`.
+//! Prints the simulator benchmark: `cargo run --release -p dsh-bench --example sim [MAP]`.
 
 fn main() {
-    let options = dsh_sim::bench::BenchOptions {
+    let options = dsh_bench::sim::BenchOptions {
         map: std::env::args().nth(1).map(std::path::PathBuf::from),
         ..Default::default()
     };
-    match dsh_sim::bench::run(&options) {
+    match dsh_bench::sim::run(&options) {
         Ok(report) => print!("{report}"),
         Err(e) => {
             eprintln!("bench: {e}");

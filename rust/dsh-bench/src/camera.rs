@@ -1,7 +1,7 @@
 //! Measurements for `dsh bench servers` (not tests): 320×240 colour frames per second to one
 //! client asking frame after frame (the protocol's flow control), beside plain loopback TCP
 //! moving the same bytes in the same request-and-reply rhythm, and streamed without requests.
-//! The camera's pace, for `dsh bench camera`, is in `bench/pacing.rs`.
+//! The camera's pace, for `dsh bench camera`, is in `camera/pacing.rs`.
 use std::io::{self, Read, Write};
 use std::net::{TcpListener, TcpStream};
 use std::thread;
@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 use dsh_net::client::OculoClient;
 use dsh_proto::jde::ImageKind;
 
-use crate::{CameraServer, CameraServerConfig, Pattern, encode};
+use dsh_camera_server::{CameraServer, CameraServerConfig, Pattern, encode};
 
 mod pacing;
 pub use pacing::{PacingReport, pacing};

@@ -8,14 +8,10 @@ use std::time::{Duration, Instant};
 
 use crossbeam_utils::sync::Parker;
 
-use crate::conflict::{Competition, Sibling, compete, default_rule};
-use crate::context::Context;
-use crate::host::NoHost;
-use crate::runtime::Runtime;
-use crate::schema::{CallbackResult, Schema};
-use crate::shared::{ClockKind, Executor};
-use crate::state::{Kind, State};
-use crate::{Error, Placement, WakeOptions};
+use dsh_core::{
+    CallbackResult, ClockKind, Competition, Context, Error, Executor, Kind, NoHost, Placement,
+    Runtime, Schema, Sibling, State, WakeOptions, compete, default_rule,
+};
 
 /// How long the waker idles between rounds, so the sleeper is really parked (not spinning).
 const IDLE: Duration = Duration::from_micros(500);
@@ -58,7 +54,7 @@ pub fn timed_wait_floor(threads: usize, period: Duration, run: Duration) -> (u64
     let handles: Vec<_> = (0..threads)
         .map(|_| {
             std::thread::spawn(move || {
-                crate::timer_slack::tighten();
+                dsh_core::tighten_timer_slack();
                 let parker = Parker::new();
                 let end = Instant::now() + run;
                 let mut due = Instant::now();

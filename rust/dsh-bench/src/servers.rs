@@ -12,10 +12,11 @@ use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_proto::jde::{LineSplitter, Message, NAME_LEN, encode_name};
 use dsh_proto::p2os::{ConfigPac, Decoder, ServerPacket, Sip, SyncReply};
 
-use crate::{RobotLink, RobotServer, RobotServerConfig};
+use dsh_robot_server::{RobotLink, RobotServer, RobotServerConfig};
 
 /// Latencies of every (reading, client) pair, µs, sorted.
 #[derive(Debug, Clone, PartialEq)]
@@ -105,14 +106,14 @@ fn pioneer_session(
                 stream.write_all(&r.to_bytes())?;
             }
         }
-        let started = *go.lock().unwrap_or_else(|p| p.into_inner());
+        let started = *lock_ignoring_poison(go);
         if synced && started && seq < readings && Instant::now() >= next {
             seq += 1;
             let sip = Sip {
                 x: seq as u16,
                 ..Sip::default()
             };
-            sent.lock().unwrap_or_else(|p| p.into_inner())[seq] = Some(Instant::now());
+            lock_ignoring_poison(sent)[seq] = Some(Instant::now());
             stream.write_all(&sip.to_packet().to_bytes())?;
             next = Instant::now() + period;
         }
@@ -160,7 +161,7 @@ fn latencies(readers: Vec<Reader>, sent: &SendTimes) -> Vec<f64> {
     let mut samples = Vec::new();
     for r in readers {
         let got = r.join().unwrap_or_default();
-        let sent = sent.lock().unwrap_or_else(|p| p.into_inner());
+        let sent = lock_ignoring_poison(sent);
         for (n, at) in got {
             if let Some(Some(t)) = sent.get(n) {
                 samples.push(at.saturating_duration_since(*t).as_secs_f64() * 1e6);
@@ -183,7 +184,7 @@ pub fn latency(clients: usize, readings: usize, period: Duration) -> io::Result<
     while server.stats().lines < clients as u64 && Instant::now() < deadline {
         thread::sleep(Duration::from_millis(5));
     }
-    *pioneer.go.lock().unwrap_or_else(|p| p.into_inner()) = true;
+    *lock_ignoring_poison(&pioneer.go) = true;
     Ok(LatencyReport {
         clients,
         readings,
@@ -230,7 +231,7 @@ pub fn fanout_baseline(
             time_us: 0,
         }
         .to_line();
-        sent.lock().unwrap_or_else(|p| p.into_inner())[n] = Some(Instant::now());
+        lock_ignoring_poison(&sent)[n] = Some(Instant::now());
         for s in &mut sockets {
             s.write_all(line.as_bytes())?;
         }

@@ -12,13 +12,14 @@ use std::fmt;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use crate::camera::{CameraConfig, Image};
-use crate::default_world;
-use crate::geometry::{Aabb, Pose, Segment, Vec2};
-use crate::map::{Map, MapError, MapObject, load_map};
-use crate::model::RobotModel;
-use crate::rng::Rng;
-use crate::world::{RobotId, World, WorldConfig};
+use dsh_sim::bench_hooks;
+use dsh_sim::camera::{CameraConfig, Image};
+use dsh_sim::default_world;
+use dsh_sim::geometry::{Aabb, Pose, Segment, Vec2};
+use dsh_sim::map::{Map, MapError, MapObject, load_map};
+use dsh_sim::model::RobotModel;
+use dsh_sim::rng::Rng;
+use dsh_sim::{RobotId, World, WorldConfig};
 
 /// What to measure.
 #[derive(Clone, Debug, PartialEq)]
@@ -193,7 +194,7 @@ fn ray_figures(name: &str, world: &mut World, budget: f64) -> RayFigures {
     world.set_brute_force(true);
     let brute_rays_per_s = measure(world, budget / 5.0);
     world.set_brute_force(false);
-    let segments = &world.scene().segments;
+    let segments = bench_hooks::static_segments(world);
     let bvh = SegmentBvh::new(segments);
     let parry_bvh_mismatches = count_mismatches(&grid, &probes, 0.0, |o, d| bvh.cast(o, d, 5.0));
     let parry_bvh_rays_per_s = rays_rate(&probes, budget / 5.0, |o, d| bvh.cast(o, d, 5.0));
@@ -257,7 +258,7 @@ impl<'a> SegmentBvh<'a> {
     fn new(segments: &'a [Segment]) -> Self {
         let leaves: Vec<_> = segments
             .iter()
-            .map(|s| crate::shapes::parry_aabb(&s.aabb()))
+            .map(|s| bench_hooks::parry_aabb(&s.aabb()))
             .collect();
         let bvh = parry2d::partitioning::Bvh::from_leaves(
             parry2d::partitioning::BvhBuildStrategy::Binned,
@@ -389,14 +390,13 @@ fn crowded_world(n: usize, dt: f64) -> World {
     let model = RobotModel::default();
     // Grown by 20 % (about 5 cm) so robots do not start touching.
     let grown: Vec<Vec2> = model.body.iter().map(|p| *p * 1.2).collect();
-    let probe = crate::shapes::body_polygon(&grown);
     let radius = 1.2 * model.bounding_radius();
     let mut rng = Rng::new(2);
     let mut attempts = 0;
     while world.robot_count() < n && attempts < 200 * n + 1000 {
         attempts += 1;
         let pose = random_pose(&mut rng, &b);
-        if world.is_free(&probe, radius, &pose, None) {
+        if bench_hooks::is_free(&world, &grown, radius, &pose, None) {
             let _ = world.add_robot(model.clone(), pose);
         }
     }
@@ -468,7 +468,7 @@ fn robot_ray_figures(world: &World, seconds: f64) -> (f64, f64, u64) {
             probes.push((i, p.position(), Vec2::from_angle(p.theta)));
         }
     }
-    let crowd = world.crowd();
+    let crowd = bench_hooks::robot_rays(world);
     let grid: Vec<Option<f64>> = probes
         .iter()
         .map(|&(i, o, d)| crowd.cast(o, d, 5.0, Some(i)).map(|h| h.1))
@@ -510,8 +510,7 @@ fn camera_figures(name: &str, world: &mut World, budget: f64) -> CameraFigures {
         .map(|(o, d)| Pose::new(o.x, o.y, d.y.atan2(d.x)))
         .filter(|p| {
             let model = RobotModel::default();
-            let body = crate::shapes::body_polygon(&model.body);
-            world.is_free(&body, model.bounding_radius(), p, Some(id))
+            bench_hooks::is_free(world, &model.body, model.bounding_radius(), p, Some(id))
         })
         .take(3)
         .collect();

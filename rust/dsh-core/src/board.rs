@@ -5,6 +5,8 @@
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex, RwLock};
 
+use dsh_base::{ignoring_poison, lock_ignoring_poison};
+
 use crate::error::{Error, Result};
 use crate::time::Time;
 use crate::trace::Name;
@@ -26,7 +28,7 @@ pub(crate) struct Board(RwLock<Index>);
 
 impl Board {
     fn index(&self) -> std::sync::RwLockReadGuard<'_, Index> {
-        self.0.read().unwrap_or_else(|p| p.into_inner())
+        ignoring_poison(self.0.read())
     }
 
     fn of(&self, id: usize) -> Option<Arc<Mutex<Stimuli>>> {
@@ -35,7 +37,7 @@ impl Board {
 
     /// Makes room for the stimuli of the schema added as `id`.
     pub fn add(&self, id: usize, name: Name) {
-        let mut index = self.0.write().unwrap_or_else(|p| p.into_inner());
+        let mut index = ignoring_poison(self.0.write());
         debug_assert_eq!(index.boards.len(), id);
         index.by_name.insert(name, id);
         index.boards.push(Arc::default());
@@ -47,7 +49,7 @@ impl Board {
         let Some(board) = self.of(id) else {
             return Vec::new();
         };
-        let mut board = board.lock().unwrap_or_else(|p| p.into_inner());
+        let mut board = lock_ignoring_poison(&board);
         stimuli
             .into_iter()
             .filter_map(|(key, value)| board.insert(key, (value, t)))
@@ -64,7 +66,7 @@ impl Board {
                 .ok_or_else(|| Error::UnknownSchema(schema.to_string()))?;
             index.boards[id].clone()
         };
-        let board = board.lock().unwrap_or_else(|p| p.into_inner());
+        let board = lock_ignoring_poison(&board);
         Ok(board.get(key).cloned())
     }
 
@@ -73,7 +75,7 @@ impl Board {
         let Some(board) = self.of(id) else {
             return Vec::new();
         };
-        let board = board.lock().unwrap_or_else(|p| p.into_inner());
+        let board = lock_ignoring_poison(&board);
         board
             .iter()
             .filter(|(_, (v, _))| {
@@ -91,7 +93,7 @@ impl Board {
         let boards: Vec<_> = self.index().boards.clone();
         boards
             .iter()
-            .map(|b| std::mem::take(&mut *b.lock().unwrap_or_else(|p| p.into_inner())))
+            .map(|b| std::mem::take(&mut *lock_ignoring_poison(b)))
             .collect()
     }
 }

@@ -14,7 +14,6 @@
 //! then schema id, so that runs are deterministic. Every decision lands in a trace.
 
 mod area;
-pub mod bench;
 mod board;
 mod conflict;
 mod context;
@@ -44,5 +43,6 @@ pub use schema::{CallbackResult, Conflict, Decision, Region, Schema};
 pub use shared::{ClockKind, ErrorReport, Executor};
 pub use state::{Kind, State};
 pub use time::{Time, period_from_secs};
+pub use timer_slack::tighten as tighten_timer_slack;
 pub use trace::{Arbitration, Event, EventKind, Name, WallTiming};
 pub use value::{FloatArray, Opaque, Value};

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use crossbeam_utils::sync::Unparker;
+use dsh_base::lock_ignoring_poison;
 
 use crate::context::Context;
 use crate::error::{Error, Result};
@@ -296,16 +297,10 @@ impl Runtime {
         for u in unparkers {
             u.unpark();
         }
-        if let Some(master) = &*self.shared.master.lock().unwrap_or_else(|p| p.into_inner()) {
+        if let Some(master) = &*lock_ignoring_poison(&self.shared.master) {
             master.unpark();
         }
-        let threads = std::mem::take(
-            &mut *self
-                .shared
-                .threads
-                .lock()
-                .unwrap_or_else(|p| p.into_inner()),
-        );
+        let threads = std::mem::take(&mut *lock_ignoring_poison(&self.shared.threads));
         let me = std::thread::current().id();
         for t in threads {
             if t.thread().id() == me {
@@ -401,43 +396,27 @@ impl Runtime {
 
     /// Trace events with sequence number `>= since`.
     pub fn trace_since(&self, since: u64) -> Vec<Event> {
-        self.shared
-            .trace
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .since(since)
+        lock_ignoring_poison(&self.shared.trace).since(since)
     }
 
     /// Events dropped from memory because the trace exceeded its capacity: (decisions,
     /// iterations). The iterations are a ring of the last 65,536; decisions keep a million.
     pub fn trace_dropped(&self) -> (u64, u64) {
-        self.shared
-            .trace
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .dropped()
+        lock_ignoring_poison(&self.shared.trace).dropped()
     }
 
     /// Writes the trace so far to `path` as JSON Lines and keeps appending to it.
     pub fn trace_to(&self, path: &Path) -> std::io::Result<()> {
-        self.shared
-            .trace
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .write_to(path)
+        lock_ignoring_poison(&self.shared.trace).write_to(path)
     }
 
     pub fn flush_trace(&self) -> std::result::Result<(), String> {
-        self.shared
-            .trace
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .flush()
+        lock_ignoring_poison(&self.shared.trace).flush()
     }
 
     /// Callback failures since the last call (each also in the trace).
     pub fn take_errors(&self) -> Vec<ErrorReport> {
-        std::mem::take(&mut *self.shared.errors.lock().unwrap_or_else(|p| p.into_inner()))
+        std::mem::take(&mut *lock_ignoring_poison(&self.shared.errors))
     }
 
     /// Number of schemas in the pool.

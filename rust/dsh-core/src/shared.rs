@@ -2,11 +2,12 @@
 //! trace, the clock and the error reports.
 
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crossbeam_utils::sync::{Parker, Unparker};
+use dsh_base::{lock_ignoring_poison, try_lock_ignoring_poison};
 
 use crate::board::Board;
 use crate::error::CallbackError;
@@ -100,7 +101,7 @@ impl Shared {
     /// Locks the pool with its `now` brought up to date. A poisoned lock means a bug in the
     /// runtime itself panicked; the pool is still consistent enough to shut down, so go on.
     pub fn lock(&self) -> WorldGuard<'_> {
-        let mut w = self.world.lock().unwrap_or_else(|p| p.into_inner());
+        let mut w = lock_ignoring_poison(&self.world);
         if self.clock == ClockKind::Wall {
             w.now = self.now();
         }
@@ -109,18 +110,14 @@ impl Shared {
 
     /// The pool if nobody holds its lock now (for the garbage collector, which must not wait).
     pub fn try_lock(&self) -> Option<WorldGuard<'_>> {
-        match self.world.try_lock() {
-            Ok(w) => Some(WorldGuard(Some(w))),
-            Err(TryLockError::Poisoned(p)) => Some(WorldGuard(Some(p.into_inner()))),
-            Err(TryLockError::WouldBlock) => None,
-        }
+        try_lock_ignoring_poison(&self.world).map(|w| WorldGuard(Some(w)))
     }
 
     /// A parker for the thread running the clock (`Runtime::run`), which `stop` and finished
     /// own-thread turns unpark.
     pub fn master_parker(&self) -> Parker {
         let parker = Parker::new();
-        *self.master.lock().unwrap_or_else(|p| p.into_inner()) = Some(parker.unparker().clone());
+        *lock_ignoring_poison(&self.master) = Some(parker.unparker().clone());
         parker
     }
 
@@ -150,10 +147,7 @@ impl Shared {
             callback,
             error,
         };
-        self.errors
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .push(report);
+        lock_ignoring_poison(&self.errors).push(report);
     }
 
     /// A blocking wait, released from the host if the thread is hosted.

@@ -9,6 +9,7 @@ use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use common::*;
+use dsh_base::lock_ignoring_poison;
 use dsh_core::*;
 
 fn wall_rt(ex: Executor) -> Runtime {
@@ -18,7 +19,7 @@ fn wall_rt(ex: Executor) -> Runtime {
 /// These tests count the process's threads and load the CPU: one at a time.
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
-    SERIAL.lock().unwrap_or_else(|p| p.into_inner())
+    lock_ignoring_poison(&SERIAL)
 }
 
 /// A shared xorshift stream, so every thread draws fresh coin flips.

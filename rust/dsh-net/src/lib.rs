@@ -6,5 +6,4 @@
 //! [`client`] holds the clients of both protocols: a background reader thread per connection
 //! keeps the latest readings; callers wait on condition variables, never poll.
 pub mod client;
-pub mod log;
 pub mod server;

@@ -1,6 +1,6 @@
 //! The Rust halves of `dsh bench scheduler` (the Python half measures Python schemas).
 
-use dsh_core::bench;
+use dsh_bench::scheduler as bench;
 use pyo3::prelude::*;
 
 use crate::errors::to_py;

@@ -11,7 +11,10 @@ impl Host for PyHost {
     fn run_thread(&self, body: &mut dyn FnMut()) {
         // `try_attach` refuses during interpreter finalization instead of panicking.
         if Python::try_attach(|_py| body()).is_none() {
-            eprintln!("dsh: a schema thread could not attach to the interpreter (finalizing?)");
+            dsh_base::log::warn!(
+                "dsh",
+                "a schema thread could not attach to the interpreter (finalizing?)"
+            );
         }
     }
 

@@ -5,6 +5,7 @@ use std::time::{Duration, Instant};
 
 use std::net::{IpAddr, SocketAddr};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_pioneer::{PioneerPort, PortConfig, SimSetup};
 use dsh_sim::RobotId;
 use pyo3::prelude::*;
@@ -25,7 +26,7 @@ pub struct PyPioneerPort {
 
 impl PyPioneerPort {
     fn with<T>(&self, f: impl FnOnce(&PioneerPort) -> PyResult<T>) -> PyResult<T> {
-        let guard = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        let guard = lock_ignoring_poison(&self.inner);
         match guard.as_ref() {
             Some(port) => f(port),
             None => Err(errors::closed("the Pioneer port has been stopped")),
@@ -118,7 +119,7 @@ impl PyPioneerPort {
     fn pose(&self, robot: usize) -> PyResult<(f64, f64, f64)> {
         self.with(|p| {
             let world = p.world();
-            let world = world.lock().unwrap_or_else(|e| e.into_inner());
+            let world = lock_ignoring_poison(&world);
             let pose = world.robot(RobotId(robot)).map_err(to_py)?.pose();
             Ok((pose.x, pose.y, pose.theta))
         })
@@ -146,7 +147,7 @@ impl PyPioneerPort {
 
     /// Ends every session, closes the sockets and joins the threads. Idempotent.
     fn stop(&self, py: Python<'_>) {
-        let port = self.inner.lock().unwrap_or_else(|p| p.into_inner()).take();
+        let port = lock_ignoring_poison(&self.inner).take();
         if let Some(mut port) = port {
             py.detach(move || port.stop());
         }

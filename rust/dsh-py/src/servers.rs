@@ -8,6 +8,7 @@ use std::path::Path;
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_camera_server::{
     Callback, CameraServer, CameraServerConfig, DEFAULT_RATE_HZ, Frame, FrameSource, Pattern,
     Still, file,
@@ -56,7 +57,7 @@ impl<T> Slot<T> {
     }
 
     fn guard(&self) -> MutexGuard<'_, Option<T>> {
-        self.0.lock().unwrap_or_else(|p| p.into_inner())
+        lock_ignoring_poison(&self.0)
     }
 
     fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
@@ -213,7 +214,7 @@ fn sim_camera(port: &PioneerPort) -> Box<dyn FrameSource> {
                 pan: pan_deg.to_radians(),
                 ..CameraConfig::default()
             };
-            let world = world.lock().unwrap_or_else(|p| p.into_inner());
+            let world = lock_ignoring_poison(&world);
             let image = world.camera_image(RobotId(0), &config).ok()?;
             Frame::new(image.width, image.height, image.data)
         },
@@ -292,7 +293,7 @@ impl PyServers {
                 .as_ref()
                 .ok_or_else(|| errors::invalid("no simulator is running here"))?;
             let world = sim.world();
-            let world = world.lock().unwrap_or_else(|p| p.into_inner());
+            let world = lock_ignoring_poison(&world);
             let p = world.robot(RobotId(0)).map_err(to_py)?.pose();
             Ok((p.x, p.y, p.theta))
         })

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_sim::{
     CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, Pose, RobotId, SimError,
     SonarCursor, Vec2, World, WorldConfig,
@@ -42,7 +43,7 @@ struct Shared(Arc<Mutex<State>>);
 
 impl dsh_schemas::SimWorld for Shared {
     fn with_world(&self, f: &mut dyn FnMut(&mut World)) {
-        f(&mut self.0.lock().unwrap_or_else(|p| p.into_inner()).world)
+        f(&mut lock_ignoring_poison(&self.0).world)
     }
 }
 
@@ -53,7 +54,7 @@ impl PySimWorld {
     }
 
     fn lock(&self) -> MutexGuard<'_, State> {
-        self.state.lock().unwrap_or_else(|p| p.into_inner())
+        lock_ignoring_poison(&self.state)
     }
 
     fn with<T>(&self, f: impl FnOnce(&mut State) -> Result<T, SimError>) -> PyResult<T> {

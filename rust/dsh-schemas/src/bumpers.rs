@@ -2,6 +2,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_core::{CallbackResult, Context, Schema, Time, Value};
 use dsh_sim::RobotId;
 
@@ -57,7 +58,7 @@ impl Schema for BumperContact {
         let front: Vec<bool> = (0..SEGMENTS).map(|i| bit(bumpers.front, i)).collect();
         let rear: Vec<bool> = (0..SEGMENTS).map(|i| bit(bumpers.rear, i)).collect();
         let now = cx.now();
-        let mut latch = self.latch.lock().unwrap_or_else(|p| p.into_inner());
+        let mut latch = lock_ignoring_poison(&self.latch);
         if !(stall.left || stall.right) {
             latch.stalled_since = None;
         } else if latch.stalled_since.is_none() {

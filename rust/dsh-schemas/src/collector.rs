@@ -2,6 +2,7 @@
 
 use std::sync::{Arc, Mutex};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_core::{CallbackResult, Context, FloatArray, Schema, Value};
 use dsh_sim::{Pose, RobotId};
 
@@ -45,17 +46,13 @@ impl Schema for SonarEncoders {
             .map(|(&r, m)| sonar_point(r, m, NO_ECHO))
             .collect();
         let pose = [odometry.x, odometry.y, odometry.theta];
-        let points = self
-            .memory
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
-            .update(
-                cx.now().as_secs_f64(),
-                pose,
-                &ranges,
-                &scan,
-                param_f64(cx, "memory", 1.0),
-            );
+        let points = lock_ignoring_poison(&self.memory).update(
+            cx.now().as_secs_f64(),
+            pose,
+            &ranges,
+            &scan,
+            param_f64(cx, "memory", 1.0),
+        );
         let points = FloatArray::matrix(points.len(), 2, points.into_iter().flatten().collect())
             .expect("two columns per point");
         let pose = pose.map(Value::Float);

@@ -14,7 +14,7 @@
 //! - Shapes and contacts are parry2d's: robot bodies as convex polygons, boxes as cuboids,
 //!   walls as segments, in parry2d's BVH; a robot's move stops at its time of impact, so no step
 //!   jumps a wall. Sonar, laser and camera rays go through uniform grids over walls and robots
-//!   with exact f64 hit tests; [`mod@bench`] measures the grids against parry2d's BVH and brute
+//!   with exact f64 hit tests; `dsh-bench` measures the grids against parry2d's BVH and brute
 //!   force on the same rays.
 //!
 //! ```
@@ -27,7 +27,8 @@
 //! assert!(robot.pose().x > 1.5);
 //! ```
 
-pub mod bench;
+#[doc(hidden)]
+pub mod bench_hooks;
 mod bumpers;
 pub mod camera;
 mod contact;

@@ -12,9 +12,10 @@
 use std::collections::{HashMap, VecDeque};
 use std::panic::{self, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
+use dsh_base::{ignoring_poison, lock_ignoring_poison};
 use dsh_net::server::{ClientId, Outbox};
 use dsh_proto::jde::ImageKind;
 
@@ -29,11 +30,6 @@ pub const MAX_PENDING: usize = 4;
 
 /// How long the idle camera sleeps before looking for a stop request.
 const IDLE_POLL: Duration = Duration::from_millis(100);
-
-pub(crate) fn lock<T: ?Sized>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    // A panicking thread must not take the camera down: the state stays usable.
-    m.lock().unwrap_or_else(|p| p.into_inner())
-}
 
 /// A client as the camera sees it.
 struct Waiter {
@@ -124,16 +120,16 @@ impl Camera {
             last: Vec::new(),
             out_of_step,
         };
-        lock(&self.waiters).insert(id, waiter);
+        lock_ignoring_poison(&self.waiters).insert(id, waiter);
     }
 
     pub fn leave(&self, id: ClientId) {
-        lock(&self.waiters).remove(&id);
+        lock_ignoring_poison(&self.waiters).remove(&id);
     }
 
     /// Queues a request of client `id`; dropped and counted past [`MAX_PENDING`].
     pub fn request(&self, id: ClientId, device: u32, kind: ImageKind) {
-        let mut waiters = lock(&self.waiters);
+        let mut waiters = lock_ignoring_poison(&self.waiters);
         let Some(w) = waiters.get_mut(&id) else {
             return;
         };
@@ -152,7 +148,7 @@ impl Camera {
     /// Ends [`Camera::run`].
     pub fn stop(&self) {
         self.stop.store(true, Ordering::Relaxed);
-        let _guard = lock(&self.waiters);
+        let _guard = lock_ignoring_poison(&self.waiters);
         self.wake.notify_all();
     }
 
@@ -173,7 +169,7 @@ impl Camera {
     pub fn run(&self, mut capture: impl FnMut(u32) -> Option<Arc<Frame>>) {
         let mut shots: HashMap<u32, Shot> = HashMap::new();
         let mut seq = 0u64;
-        let mut waiters = lock(&self.waiters);
+        let mut waiters = lock_ignoring_poison(&self.waiters);
         while !self.stop.load(Ordering::Relaxed) {
             let now = Instant::now();
             let tick = self.tick(now);
@@ -185,11 +181,7 @@ impl Camera {
                 } else {
                     IDLE_POLL
                 };
-                waiters = self
-                    .wake
-                    .wait_timeout(waiters, nap)
-                    .unwrap_or_else(|p| p.into_inner())
-                    .0;
+                waiters = ignoring_poison(self.wake.wait_timeout(waiters, nap)).0;
                 continue;
             }
             // Render and send without the lock, so sessions can queue meanwhile.
@@ -225,7 +217,7 @@ impl Camera {
                 };
                 outcomes.push((job.id, job.device, outcome));
             }
-            waiters = lock(&self.waiters);
+            waiters = lock_ignoring_poison(&self.waiters);
             for (id, device, outcome) in outcomes {
                 self.settle(&mut waiters, id, device, outcome);
             }

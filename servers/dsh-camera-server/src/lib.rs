@@ -11,7 +11,6 @@
 //! the simulator's camera through [`Callback`], image files ([`file::load`]: PPM, PGM, PNG),
 //! and the [`Pattern`]. A V4L2 webcam is not offered: it needs ioctls, which std does not have
 //! and this workspace's `unsafe_code = "deny"` rules out.
-pub mod bench;
 mod camera;
 mod convert;
 pub mod file;

@@ -79,7 +79,7 @@ impl CameraServer {
         config: CameraServerConfig,
         source: Box<dyn FrameSource>,
     ) -> io::Result<CameraServer> {
-        dsh_net::log::set_verbose(config.verbose);
+        dsh_base::log::set_verbose(config.verbose);
         let oculo = Oculo::new(source, config.period()?);
         let mut options = ServerOptions::new(config.bind, "oculo");
         options.outbox_capacity = config.outbox_capacity;

@@ -7,10 +7,11 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_net::server::{ClientId, Flow, Outbox, Service};
 use dsh_proto::jde::{ImageKind, Message, Stream};
 
-use crate::camera::{Camera, lock};
+use crate::camera::Camera;
 use crate::convert::encode_parts;
 use crate::pantilt::{self, PanTilt};
 use crate::send::{Sent, send_frame};
@@ -80,7 +81,7 @@ impl Oculo {
     /// A frame of `device` at the current pan.
     fn capture(&self, device: u32) -> Option<Arc<Frame>> {
         let pan = self.pan();
-        lock(&self.source).capture(device, pan)
+        lock_ignoring_poison(&self.source).capture(device, pan)
     }
 
     /// The old way, kept as `rate 0`: a freshly taken frame for every request, at once.
@@ -109,11 +110,11 @@ impl Oculo {
     /// 100 ms, so each poll is a new reading).
     pub fn publish_pantilt(&self) {
         let Some(pt) = &self.pantilt else { return };
-        let subscribers = lock(&self.subscribers);
+        let subscribers = lock_ignoring_poison(&self.subscribers);
         if subscribers.is_empty() {
             return;
         }
-        let (pan_deg, tilt_deg) = lock(pt).position(Instant::now());
+        let (pan_deg, tilt_deg) = lock_ignoring_poison(pt).position(Instant::now());
         let tag = self.pantilt_tags.fetch_add(1, Ordering::Relaxed) + 1;
         let line: Arc<[u8]> = Message::PantiltEncoders {
             tag,
@@ -129,9 +130,9 @@ impl Oculo {
     }
 
     fn pan(&self) -> f64 {
-        self.pantilt
-            .as_ref()
-            .map_or(0.0, |pt| lock(pt).position(Instant::now()).0)
+        self.pantilt.as_ref().map_or(0.0, |pt| {
+            lock_ignoring_poison(pt).position(Instant::now()).0
+        })
     }
 }
 
@@ -153,7 +154,7 @@ impl Service for Oculo {
     fn message(&self, client: &mut Client, message: Message) -> Flow {
         if client.out_of_step.load(Ordering::Relaxed) {
             // It would read anything sent now as the pixels it missed: better gone.
-            dsh_net::log::info("oculo", format_args!("client {} out of step", client.id));
+            dsh_base::log::info!("oculo", "client {} out of step", client.id);
             return Flow::Goodbye;
         }
         match message {
@@ -173,7 +174,7 @@ impl Service for Oculo {
     }
 
     fn disconnected(&self, client: Client) {
-        lock(&self.subscribers).remove(&client.id);
+        lock_ignoring_poison(&self.subscribers).remove(&client.id);
         if let Some(camera) = &self.camera {
             camera.leave(client.id);
         }
@@ -187,7 +188,7 @@ impl Oculo {
                 pan_deg,
                 tilt_deg,
                 speeds,
-            } => lock(pt).command(pan_deg, tilt_deg, speeds, Instant::now()),
+            } => lock_ignoring_poison(pt).command(pan_deg, tilt_deg, speeds, Instant::now()),
             Message::PantiltLimitsQuery => {
                 let limits = Message::PantiltLimits {
                     max_pan: pantilt::MAX_PAN,
@@ -200,10 +201,10 @@ impl Oculo {
                 client.outbox.send(limits.to_line().into_bytes().into());
             }
             Message::Subscribe(Stream::PantiltEncoders) => {
-                lock(&self.subscribers).insert(client.id, client.outbox.clone());
+                lock_ignoring_poison(&self.subscribers).insert(client.id, client.outbox.clone());
             }
             Message::Unsubscribe(Stream::PantiltEncoders) => {
-                lock(&self.subscribers).remove(&client.id);
+                lock_ignoring_poison(&self.subscribers).remove(&client.id);
             }
             _ => return Flow::Unsupported,
         }

@@ -5,17 +5,19 @@ use std::sync::atomic::Ordering;
 use std::thread;
 use std::time::{Duration, Instant};
 
-use crate::port::{Shared, lock};
+use dsh_base::lock_ignoring_poison;
+
+use crate::port::Shared;
 
 /// Further behind than this, the schedule restarts from now instead of catching up.
 const MAX_LAG: Duration = Duration::from_millis(250);
 
 pub(crate) fn run_clock(shared: Arc<Shared>) {
-    let dt = Duration::from_secs_f64(lock(&shared.world).dt());
+    let dt = Duration::from_secs_f64(lock_ignoring_poison(&shared.world).dt());
     let mut base = Instant::now();
     let mut steps: u32 = 0;
     while !shared.stop.load(Ordering::Relaxed) {
-        lock(&shared.world).step();
+        lock_ignoring_poison(&shared.world).step();
         steps = steps.saturating_add(1);
         let due = base + dt * steps;
         let now = Instant::now();

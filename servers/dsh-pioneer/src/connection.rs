@@ -7,11 +7,11 @@ use std::sync::Arc;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_proto::p2os::{Decoder, DecoderStats};
 use dsh_sim::RobotId;
 
-use crate::log::info;
-use crate::port::{Shared, lock};
+use crate::port::Shared;
 use crate::session::{Flow, Session};
 
 /// ARIA gives up on a packet when no byte arrives for 100 ms; so do we.
@@ -47,7 +47,8 @@ pub(crate) fn serve_client(
         .set_nodelay(true)
         .and_then(|()| stream.set_write_timeout(Some(WRITE_TIMEOUT)))
     {
-        info!(
+        dsh_base::log::info!(
+            "dsh-pioneer",
             "robot {}: cannot configure the socket of {peer}: {e}",
             robot.0
         );
@@ -93,7 +94,7 @@ pub(crate) fn serve_client(
         let now = Instant::now();
         let mut flow = Flow::Continue;
         {
-            let mut world = lock(&shared.world);
+            let mut world = lock_ignoring_poison(&shared.world);
             while let Some(packet) = decoder.next_packet() {
                 flow = session.on_packet(&packet, &mut world, now, stats, &mut out);
                 if flow == Flow::Close {
@@ -122,11 +123,11 @@ pub(crate) fn serve_client(
             break "no SYNC handshake within 10 s";
         }
     };
-    session.end(&mut lock(&shared.world));
+    session.end(&mut lock_ignoring_poison(&shared.world));
     decoder.flush_partial();
     stats.add_decoder(decoder.stats(), &mut seen);
     // Free the slot before closing, so a client that sees the close can reconnect at once.
     drop(slot);
     stream.shutdown(Shutdown::Both).ok();
-    info!("robot {}: {peer} left ({reason})", robot.0);
+    dsh_base::log::info!("dsh-pioneer", "robot {}: {peer} left ({reason})", robot.0);
 }

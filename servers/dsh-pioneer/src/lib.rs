@@ -17,7 +17,6 @@ mod clock;
 mod config;
 mod connection;
 mod heading;
-mod log;
 mod port;
 mod session;
 mod stats;

@@ -8,7 +8,7 @@
 use std::io::ErrorKind;
 use std::net::{SocketAddr, TcpListener};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex};
 use std::thread::{self, JoinHandle};
 use std::time::Duration;
 
@@ -17,7 +17,6 @@ use dsh_sim::{RobotId, World};
 use crate::clock::run_clock;
 use crate::config::{PortConfig, ServeError, SimSetup};
 use crate::connection::serve_client;
-use crate::log::{self, info};
 use crate::stats::{Counters, PortStats};
 
 /// How often an idle listener looks for a new client or a stop request.
@@ -32,14 +31,6 @@ pub(crate) struct Shared {
     /// client that saw the close can reconnect at once.
     pub(crate) busy: Vec<AtomicBool>,
     pub(crate) stop: AtomicBool,
-}
-
-/// Locks the world. A panic elsewhere must not take the port down with it, so a poisoned lock
-/// is used as it is (the world holds no invariant a half-finished step could break for a reader).
-pub(crate) fn lock(world: &Mutex<World>) -> MutexGuard<'_, World> {
-    world
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
 /// A running Pioneer port. Dropping it stops every thread and closes every socket.
@@ -84,7 +75,7 @@ impl PioneerPort {
             .iter()
             .map(|r| r.model().name.clone())
             .collect();
-        log::set_verbose(config.verbose);
+        dsh_base::log::set_verbose(config.verbose);
         let shared = Arc::new(Shared {
             world: Arc::new(Mutex::new(world)),
             stats: (0..robots).map(|_| Counters::default()).collect(),
@@ -106,7 +97,11 @@ impl PioneerPort {
         )?);
         for (n, (listener, subclass)) in listeners.into_iter().zip(subclasses).enumerate() {
             let shared = Arc::clone(&shared);
-            info!("robot {n} ({subclass}) listening on {}", port.addresses[n]);
+            dsh_base::log::info!(
+                "dsh-pioneer",
+                "robot {n} ({subclass}) listening on {}",
+                port.addresses[n]
+            );
             let accept = move || accept_loop(listener, RobotId(n), subclass, shared);
             port.threads
                 .push(spawn(format!("dsh-pioneer-{n}"), Box::new(accept))?);
@@ -164,14 +159,18 @@ fn accept_loop(listener: TcpListener, robot: RobotId, subclass: String, shared: 
             }
             Err(e) => {
                 // E.g. out of file descriptors: keep listening, the condition may pass.
-                info!("robot {}: accept failed: {e}", robot.0);
+                dsh_base::log::info!("dsh-pioneer", "robot {}: accept failed: {e}", robot.0);
                 thread::sleep(ACCEPT_POLL);
                 continue;
             }
         };
         if shared.busy[robot.0].load(Ordering::Acquire) {
             Counters::bump(&stats.refused);
-            info!("robot {}: refused {peer}, a client is connected", robot.0);
+            dsh_base::log::info!(
+                "dsh-pioneer",
+                "robot {}: refused {peer}, a client is connected",
+                robot.0
+            );
             continue;
         }
         if let Some(done) = session.take() {
@@ -182,7 +181,7 @@ fn accept_loop(listener: TcpListener, robot: RobotId, subclass: String, shared: 
         }
         shared.busy[robot.0].store(true, Ordering::Release);
         Counters::bump(&stats.connections);
-        info!("robot {}: client {peer} connected", robot.0);
+        dsh_base::log::info!("dsh-pioneer", "robot {}: client {peer} connected", robot.0);
         let (for_client, subclass) = (Arc::clone(&shared), subclass.clone());
         let spawned = thread::Builder::new()
             .name(format!("dsh-pioneer-{}-client", robot.0))
@@ -191,7 +190,11 @@ fn accept_loop(listener: TcpListener, robot: RobotId, subclass: String, shared: 
             Ok(handle) => session = Some(handle),
             Err(e) => {
                 shared.busy[robot.0].store(false, Ordering::Release);
-                info!("robot {}: cannot start a session: {e}", robot.0);
+                dsh_base::log::info!(
+                    "dsh-pioneer",
+                    "robot {}: cannot start a session: {e}",
+                    robot.0
+                );
             }
         }
     }

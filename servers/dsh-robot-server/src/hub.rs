@@ -4,6 +4,7 @@
 use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex, MutexGuard};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_net::server::{ClientId, Outbox};
 use dsh_proto::jde::{Message, Stream};
 
@@ -29,7 +30,7 @@ pub struct Hub {
 
 impl Hub {
     fn clients(&self) -> MutexGuard<'_, HashMap<ClientId, Subscriber>> {
-        self.clients.lock().unwrap_or_else(|p| p.into_inner())
+        lock_ignoring_poison(&self.clients)
     }
 
     pub fn join(&self, id: ClientId, outbox: Outbox) {

@@ -8,7 +8,6 @@
 //! readings unless [`RobotServerConfig::laser_181`]), each new reading pushed once; motors
 //! `22 v acc` (mm/s) and `23 w acc` (deg/s, counter-clockwise positive), last command wins, the robot stopped when the last commanding client leaves or
 //! falls silent past the watchdog; `24` limp; `0` goodbye. Bad input is dropped and counted.
-pub mod bench;
 mod config;
 mod hub;
 mod motors;

@@ -21,7 +21,7 @@ impl RobotServer {
     /// Connects to the robot, then listens. Fails if the robot does not answer within
     /// `config.connect_timeout` or the address cannot be bound; later link drops are retried.
     pub fn start(config: RobotServerConfig) -> io::Result<RobotServer> {
-        dsh_net::log::set_verbose(config.verbose);
+        dsh_base::log::set_verbose(config.verbose);
         let otos = Otos::new(Motors::new(config.watchdog));
         let mut options = ServerOptions::new(config.bind, "otos");
         options.outbox_capacity = config.outbox_capacity;

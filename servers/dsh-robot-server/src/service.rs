@@ -3,6 +3,7 @@
 use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::Instant;
 
+use dsh_base::lock_ignoring_poison;
 use dsh_net::server::{ClientId, Flow, Outbox, Service};
 use dsh_proto::jde::Message;
 
@@ -24,7 +25,7 @@ impl Otos {
     }
 
     pub fn motors(&self) -> MutexGuard<'_, Motors> {
-        self.motors.lock().unwrap_or_else(|p| p.into_inner())
+        lock_ignoring_poison(&self.motors)
     }
 }
 

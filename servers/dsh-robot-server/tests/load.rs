@@ -15,13 +15,14 @@ use std::thread;
 use std::time::{Duration, Instant};
 
 use common::{Raw, SIP, WAIT, encoder_tag, eventually, pioneer, server_for};
+use dsh_base::lock_ignoring_poison;
 use dsh_proto::jde::encode_name;
 use dsh_robot_server::RobotServer;
 
 static LOAD: Mutex<()> = Mutex::new(());
 
 fn one_at_a_time() -> MutexGuard<'static, ()> {
-    LOAD.lock().unwrap_or_else(|p| p.into_inner())
+    lock_ignoring_poison(&LOAD)
 }
 
 /// A number from /proc/self/status (`Threads`, `VmRSS` in kB).
@@ -150,7 +151,7 @@ fn a_watcher_keeps_its_encoder_rate_among_150_dribbling_clients() {
     let streams = Arc::new(Mutex::new(streams));
     let driven = Arc::clone(&streams);
     let (stop, driver) = every(Duration::from_millis(20), move |round| {
-        let mut streams = driven.lock().unwrap_or_else(|p| p.into_inner());
+        let mut streams = lock_ignoring_poison(&driven);
         for (s, bytes) in streams.iter_mut() {
             if let Some(b) = bytes.get(round as usize) {
                 s.write_all(&[*b]).expect("dribble");
@@ -177,7 +178,7 @@ fn a_watcher_keeps_its_encoder_rate_among_150_dribbling_clients() {
     assert_eq!(s.name_failures + s.disconnects, 0, "{s:?}");
     // Every dribbler got past its name and is served when it asks.
     assert!(s.lines > 1 + 2 * DRIBBLERS as u64, "{s:?}");
-    let mut streams = streams.lock().unwrap_or_else(|p| p.into_inner());
+    let mut streams = lock_ignoring_poison(&streams);
     let mut dribblers: Vec<Raw> = streams
         .drain(..)
         .map(|(s, _)| {
@@ -281,8 +282,8 @@ fn a_watcher_keeps_its_encoder_rate_while_40_clients_send_garbage() {
     let mut rng = Rng(0x6A4B);
     // A line to every sender every 5 ms: about 40 x 200 lines/s, 5 MB/s in all.
     let (stop, driver) = every(Duration::from_millis(5), move |_| {
-        let mut senders = driven.lock().unwrap_or_else(|p| p.into_inner());
-        let mut tally = tally.lock().unwrap_or_else(|p| p.into_inner());
+        let mut senders = lock_ignoring_poison(&driven);
+        let mut tally = lock_ignoring_poison(&tally);
         for s in senders.iter_mut() {
             let line = garbage(&mut rng, &mut tally.0);
             s.write_all(&line).expect("garbage goes out");
@@ -292,7 +293,7 @@ fn a_watcher_keeps_its_encoder_rate_while_40_clients_send_garbage() {
     let w = watch(&mut watcher, &server, Duration::from_secs(3));
     stop.store(true, Ordering::Relaxed);
     driver.join().expect("driver");
-    let (expected, bytes) = *expected.lock().unwrap_or_else(|p| p.into_inner());
+    let (expected, bytes) = *lock_ignoring_poison(&expected);
     // Every line the senders wrote was read and counted by its kind.
     let counted = |s: dsh_robot_server::ServerStats| Expected {
         not_text: s.not_text,
@@ -325,7 +326,7 @@ fn a_watcher_keeps_its_encoder_rate_while_40_clients_send_garbage() {
     );
     // None of it moved the robot, and every sender is still served when it asks.
     assert_eq!(common::robot_state(&port).1, (0.0, 0.0));
-    let mut senders = senders.lock().unwrap_or_else(|p| p.into_inner());
+    let mut senders = lock_ignoring_poison(&senders);
     let mut clients: Vec<Raw> = senders.drain(..).map(Raw::from_stream).collect();
     for c in &mut clients {
         c.line("11");

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use dsh_proto::jde::encode_name;
 
-use crate::{CameraServer, CameraServerConfig, FrameSource};
+use dsh_camera_server::{CameraServer, CameraServerConfig, FrameSource};
 
 /// Thread names of the server start with this (its label).
 const SERVER_THREADS: &str = "oculo-";

@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use crossbeam_utils::sync::{Parker, Unparker};
+use dsh_base::lock_ignoring_poison;
 
 use crate::error::{Error, Result};
 use crate::shared::Shared;
@@ -67,10 +68,6 @@ pub(crate) fn spawn(
         .stack_size(STACK_BYTES)
         .spawn(move || body(for_thread, parker))
         .map_err(|e| Error::Invalid(format!("cannot start thread {name:?}: {e}")))?;
-    shared
-        .threads
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .push(handle);
+    lock_ignoring_poison(&shared.threads).push(handle);
     Ok(unparker)
 }

@@ -6,6 +6,7 @@ use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use crossbeam_utils::sync::Parker;
+use dsh_base::lock_ignoring_poison;
 
 use super::spin_while_unchanged;
 use crate::shared::{ClockKind, Shared};
@@ -120,7 +121,7 @@ impl OwnThread {
         w.slots[self.id].granted = false;
         drop(w);
         self.shared.turns_finished.fetch_add(1, Ordering::Release);
-        if let Some(master) = &*self.shared.master.lock().unwrap_or_else(|p| p.into_inner()) {
+        if let Some(master) = &*lock_ignoring_poison(&self.shared.master) {
             master.unpark();
         }
     }

@@ -264,15 +264,12 @@ impl Turn<'_> {
     /// sibling may hold it, and need the host to finish).
     fn lock_level<'a>(&mut self, lock: &'a std::sync::Mutex<()>) -> std::sync::MutexGuard<'a, ()> {
         loop {
-            match lock.try_lock() {
-                Ok(guard) => return guard,
-                Err(std::sync::TryLockError::Poisoned(p)) => return p.into_inner(),
-                Err(std::sync::TryLockError::WouldBlock) => {
-                    // Wait (without the interpreter) until the holder lets go, then try again
-                    // with it: the guard cannot leave the host's wait, it is not Send.
-                    self.shared.block(self.hosted, &mut || drop(lock.lock()));
-                }
+            if let Some(guard) = dsh_base::try_lock_ignoring_poison(lock) {
+                return guard;
             }
+            // Wait (without the interpreter) until the holder lets go, then try again with it:
+            // the guard cannot leave the host's wait, it is not Send.
+            self.shared.block(self.hosted, &mut || drop(lock.lock()));
         }
     }
 }

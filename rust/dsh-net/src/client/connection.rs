@@ -8,6 +8,7 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
+use dsh_base::{ignoring_poison, lock_ignoring_poison};
 use dsh_proto::jde::{LineSplitter, Message, encode_name};
 
 /// Largest image body a client accepts (4096 × 4096 × 3), so a hostile header cannot make it
@@ -56,7 +57,7 @@ impl<T> Watched<T> {
     }
 
     pub(crate) fn lock(&self) -> MutexGuard<'_, T> {
-        self.state.lock().unwrap_or_else(|p| p.into_inner())
+        lock_ignoring_poison(&self.state)
     }
 
     /// Changes the state and wakes every waiter.
@@ -78,10 +79,7 @@ impl<T> Watched<T> {
             if left.is_zero() {
                 break;
             }
-            guard = match self.changed.wait_timeout(guard, left) {
-                Ok((g, _)) => g,
-                Err(p) => p.into_inner().0,
-            };
+            guard = ignoring_poison(self.changed.wait_timeout(guard, left)).0;
         }
         guard
     }
@@ -125,7 +123,7 @@ impl Connection {
     }
 
     pub(crate) fn send(&self, message: &Message) -> io::Result<()> {
-        let mut w = self.writer.lock().unwrap_or_else(|p| p.into_inner());
+        let mut w = lock_ignoring_poison(&self.writer);
         w.write_all(message.to_line().as_bytes())
     }
 
@@ -133,7 +131,7 @@ impl Connection {
     /// send after it fails.
     pub(crate) fn close(&self, goodbye: &[Message]) {
         {
-            let mut w = self.writer.lock().unwrap_or_else(|p| p.into_inner());
+            let mut w = lock_ignoring_poison(&self.writer);
             for m in goodbye {
                 if w.write_all(m.to_line().as_bytes()).is_err() {
                     break;
@@ -141,7 +139,7 @@ impl Connection {
             }
             let _ = w.shutdown(Shutdown::Both);
         }
-        let reader = self.reader.lock().unwrap_or_else(|p| p.into_inner()).take();
+        let reader = lock_ignoring_poison(&self.reader).take();
         if let Some(reader) = reader {
             let _ = reader.join();
         }

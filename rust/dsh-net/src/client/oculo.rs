@@ -5,6 +5,7 @@ use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use dsh_base::lock_ignoring_poison;
 use dsh_proto::jde::{ImageHeader, ImageKind, Message, Stream};
 
 use super::connection::{Connection, Handler, Next, Watched};
@@ -136,7 +137,7 @@ impl OculoClient {
 
     /// Asks for one frame of `device` and waits for all of it.
     pub fn image(&self, kind: ImageKind, device: u32, timeout: Duration) -> io::Result<Frame> {
-        let _one = self.request.lock().unwrap_or_else(|p| p.into_inner());
+        let _one = lock_ignoring_poison(&self.request);
         let before = self.state.lock().frames;
         self.connection
             .send(&Message::ImageQuery { kind, device })?;

@@ -9,6 +9,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_proto::jde::Message;
 
 use super::counters::{ServerCounters, ServerStats, bump};
@@ -90,7 +91,7 @@ pub(crate) struct Shared {
 impl Shared {
     fn clients(&self) -> MutexGuard<'_, HashMap<ClientId, TcpStream>> {
         // A panicking session must not take the server down: the map stays usable.
-        self.clients.lock().unwrap_or_else(|p| p.into_inner())
+        lock_ignoring_poison(&self.clients)
     }
 
     pub(crate) fn stopping(&self) -> bool {
@@ -118,7 +119,7 @@ impl Server {
             clients: Mutex::new(HashMap::new()),
         });
         let label = shared.options.label.clone();
-        crate::log::info(&label, format_args!("listening on {address}"));
+        dsh_base::log::info!(&label, "listening on {address}");
         let accept_shared = Arc::clone(&shared);
         let accept = thread::Builder::new()
             .name(format!("{label}-accept"))

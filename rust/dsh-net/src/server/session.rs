@@ -53,7 +53,7 @@ pub(crate) fn run_session<S: Service>(
     };
     let (outbox, writer_thread) = writer;
     counters.active.fetch_add(1, Ordering::Relaxed);
-    crate::log::info(label, format_args!("client {id} {name:?} from {peer}"));
+    dsh_base::log::info!(label, "client {id} {name:?} from {peer}");
     let mut client = service.connected(id, &name, outbox);
     let goodbye = read_lines(&mut reader, shared, service, &mut client);
     service.disconnected(client);
@@ -66,7 +66,7 @@ pub(crate) fn run_session<S: Service>(
     }
     counters.active.fetch_sub(1, Ordering::Relaxed);
     bump(&counters.disconnects);
-    crate::log::info(label, format_args!("client {id} {name:?} left"));
+    dsh_base::log::info!(label, "client {id} {name:?} left");
 }
 
 /// Reads exactly the 20-byte name field within the name timeout.

@@ -27,10 +27,10 @@ pub(super) fn bench_servers<'py>(
     let (latency, baseline, frames, memory) = py
         .detach(|| -> std::io::Result<_> {
             Ok((
-                dsh_robot_server::bench::latency(clients, readings, period)?,
-                dsh_robot_server::bench::fanout_baseline(clients, readings, period)?,
-                dsh_camera_server::bench::frames(budget)?,
-                dsh_robot_server::bench::memory_per_client(memory_clients)?,
+                dsh_bench::servers::latency(clients, readings, period)?,
+                dsh_bench::servers::fanout_baseline(clients, readings, period)?,
+                dsh_bench::camera::frames(budget)?,
+                dsh_bench::servers::memory_per_client(memory_clients)?,
             ))
         })
         .map_err(errors::io("the servers benchmark", None))?;
@@ -100,7 +100,7 @@ pub(super) fn bench_camera<'py>(
         for r in [rate, 0.0] {
             let frames = make();
             let report = py
-                .detach(move || dsh_camera_server::bench::pacing(frames, r, n.max(1), budget))
+                .detach(move || dsh_bench::camera::pacing(frames, r, n.max(1), budget))
                 .map_err(errors::io("the camera benchmark", None))?;
             let d = PyDict::new(py);
             d.set_item("rate", report.rate_hz)?;

@@ -2,6 +2,7 @@
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use dsh_base::lock_ignoring_poison;
 use dsh_net::client::{OculoClient, OtosClient, parse_address};
 use dsh_proto::jde::{ImageKind, Stream};
 use numpy::{IntoPyArray, PyArray3, ndarray::Array3};
@@ -22,9 +23,7 @@ impl<T> Open<T> {
     }
 
     fn get(&self) -> PyResult<Arc<T>> {
-        self.0
-            .lock()
-            .unwrap_or_else(|p| p.into_inner())
+        lock_ignoring_poison(&self.0)
             .clone()
             .ok_or_else(|| errors::closed("the connection is closed"))
     }
@@ -34,7 +33,7 @@ impl<T> Open<T> {
     }
 
     fn take(&self) -> Option<Arc<T>> {
-        self.0.lock().unwrap_or_else(|p| p.into_inner()).take()
+        lock_ignoring_poison(&self.0).take()
     }
 }
 

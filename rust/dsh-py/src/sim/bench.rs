@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use dsh_sim::bench::{BenchOptions, BenchReport};
+use dsh_bench::sim::{BenchOptions, BenchReport};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -94,6 +94,6 @@ pub fn sim_bench<'py>(
         robot_counts,
         step_lengths,
     };
-    let report = py.detach(|| dsh_sim::bench::run(&options)).map_err(to_py)?;
+    let report = py.detach(|| dsh_bench::sim::run(&options)).map_err(to_py)?;
     report_dict(py, &report)
 }

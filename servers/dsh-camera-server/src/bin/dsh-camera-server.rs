@@ -13,7 +13,7 @@ fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("dsh-camera-server: {e}");
+            dsh_base::log::warn!("dsh-camera-server", "{e}");
             ExitCode::FAILURE
         }
     }

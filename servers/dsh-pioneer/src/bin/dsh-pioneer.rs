@@ -37,7 +37,7 @@ fn main() -> ExitCode {
         Ok(setup) => setup,
         Err(message) => {
             if !message.is_empty() {
-                eprintln!("dsh-pioneer: {message}");
+                dsh_base::log::warn!("dsh-pioneer", "{message}");
             }
             eprintln!("{USAGE}");
             return ExitCode::from(2);
@@ -46,7 +46,7 @@ fn main() -> ExitCode {
     let port = match serve(&setup) {
         Ok(port) => port,
         Err(e) => {
-            eprintln!("dsh-pioneer: {e}");
+            dsh_base::log::warn!("dsh-pioneer", "{e}");
             return ExitCode::FAILURE;
         }
     };

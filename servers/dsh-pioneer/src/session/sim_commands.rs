@@ -22,7 +22,6 @@ use dsh_proto::p2os::{Command, LaserFormat, LaserPacket, LaserReading, LrfVia, P
 use dsh_sim::{Pose, World};
 
 use super::Session;
-use crate::log::info;
 use crate::stats::Counters;
 
 impl Session {
@@ -75,7 +74,11 @@ impl Session {
                 // MobileSim shows it in its log; it stops at a NUL as a C string does.
                 let end = text.iter().position(|&b| b == 0).unwrap_or(text.len());
                 let text = String::from_utf8_lossy(&text[..end]);
-                info!("robot {}: message from the client: {text}", self.robot.0);
+                dsh_base::log::info!(
+                    "dsh-pioneer",
+                    "robot {}: message from the client: {text}",
+                    self.robot.0
+                );
             }
             Command::SimCtrl { .. } | Command::SimExit(_) => {
                 Counters::bump(&stats.ignored_sim_commands)

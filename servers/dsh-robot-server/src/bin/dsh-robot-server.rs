@@ -10,7 +10,7 @@ fn main() -> ExitCode {
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("dsh-robot-server: {e}");
+            dsh_base::log::warn!("dsh-robot-server", "{e}");
             ExitCode::FAILURE
         }
     }

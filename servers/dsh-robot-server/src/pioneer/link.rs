@@ -7,6 +7,7 @@ use std::sync::{Arc, Mutex};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_proto::p2os::{Command, Decoder, ServerPacket};
 
 use super::aria::{self, Identity};
@@ -98,12 +99,7 @@ impl PioneerLink {
         let get = |a: &AtomicU64| a.load(Ordering::Relaxed);
         LinkStats {
             connected: c.connected.load(Ordering::Relaxed),
-            subclass: self
-                .shared
-                .subclass
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .clone(),
+            subclass: lock_ignoring_poison(&self.shared.subclass).clone(),
             connections: get(&c.connections),
             sips: get(&c.sips),
             laser_scans: get(&c.laser_scans),
@@ -135,14 +131,14 @@ fn open(shared: &Shared) -> io::Result<Session> {
     let mut decoder = Decoder::default();
     let identity: Identity = aria::connect(&mut transport, &mut decoder, timeout)?;
     let subclass = identity.reply.subclass.clone();
-    dsh_net::log::info(
+    dsh_base::log::info!(
         "otos",
-        format_args!(
-            "connected to {} ({} {subclass}) at {}",
-            identity.reply.name, identity.reply.class, shared.config.robot
-        ),
+        "connected to {} ({} {subclass}) at {}",
+        identity.reply.name,
+        identity.reply.class,
+        shared.config.robot
     );
-    *shared.subclass.lock().unwrap_or_else(|p| p.into_inner()) = subclass.clone();
+    *lock_ignoring_poison(&shared.subclass) = subclass.clone();
     shared.counters.connections.fetch_add(1, Ordering::Relaxed);
     shared.counters.connected.store(true, Ordering::Relaxed);
     Ok(Session {
@@ -170,7 +166,7 @@ fn run(shared: &Shared, first: Session) {
         c.connected.store(false, Ordering::Relaxed);
         if ended.is_err() {
             c.disconnects.fetch_add(1, Ordering::Relaxed);
-            dsh_net::log::info("otos", format_args!("robot link lost; reconnecting"));
+            dsh_base::log::info!("otos", "robot link lost; reconnecting");
         }
     }
 }
