@@ -86,3 +86,81 @@ def test_no_import_circles_in_the_python_package() -> None:
     for m in sorted(graph):
         if m not in state:
             visit(m)
+
+
+# --- One of each in the Rust crates -------------------------------------------------------
+#
+# The Rust sources are read as text: each rule names the one place a thing may live, and fails
+# with every other file that has one.
+
+# In flight in another session (issue 14's localization, uncommitted when these rules came):
+# its benchmark module, its printing and its lock recovery move to dsh-bench and dsh-base when
+# it lands. Nothing else may join this list.
+_IN_FLIGHT = ("rust/dsh-schemas/src/localize/",)
+
+
+def _rust_sources(*, library_only: bool = False) -> dict[str, str]:
+    """Every .rs file of the workspace (tests and examples too, unless library_only: then only
+    what a crate's src/ compiles into its library, without src/bin/)."""
+    found = {}
+    for top in ("rust", "servers"):
+        for path in sorted((REPO / top).rglob("*.rs")):
+            rel = path.relative_to(REPO).as_posix()
+            if "/target/" in rel or rel.startswith(_IN_FLIGHT):
+                continue
+            parts = rel.split("/")
+            if library_only and (parts[2] != "src" or (len(parts) > 3 and parts[3] == "bin")):
+                continue
+            found[rel] = path.read_text()
+    return found
+
+
+def _offenders(pattern: str, allowed: tuple[str, ...], **kw: bool) -> list[str]:
+    rx = re.compile(pattern, flags=re.M)
+    return [
+        f"{rel}:{text[: m.start()].count(chr(10)) + 1}: {m.group(0)}"
+        for rel, text in _rust_sources(**kw).items()
+        if not rel.startswith(allowed)
+        for m in rx.finditer(text)
+    ]
+
+
+def test_benchmark_code_lives_in_dsh_bench_only() -> None:
+    # dsh-py's bench modules are the Python bindings of dsh-bench's functions, nothing more.
+    allowed = ("rust/dsh-bench/", "rust/dsh-py/src/")
+    assert _offenders(r"^\s*(pub(\(\w+\))?\s+)?mod\s+bench(es|marks?)?\s*[;{]", allowed) == []
+    # The simulator's hidden hooks for it are the one exception, and they stay hidden.
+    lib = (REPO / "rust/dsh-sim/src/lib.rs").read_text()
+    assert "#[doc(hidden)]\npub mod bench_hooks;" in lib
+
+
+def test_one_pose() -> None:
+    found = _offenders(r"\b(struct|type|enum)\s+Pose\b", ())
+    assert [f.split(":")[0] for f in found] == ["rust/dsh-sim/src/geometry.rs"], found
+
+
+def test_poisoned_locks_are_recovered_by_the_one_helper() -> None:
+    recoveries = (
+        r"\|\s*(\w+)\s*\|\s*\1\s*\.\s*into_inner\(\)"  # unwrap_or_else(|p| p.into_inner())
+        r"|\bErr\(\s*(\w+)\s*\)\s*=>\s*\2\s*\.\s*into_inner\(\)"  # Err(p) => p.into_inner()
+        r"|\bPoison(ed|Error)\b"
+    )
+    assert _offenders(recoveries, ("rust/dsh-base/src/sync.rs",)) == []
+    assert _offenders(r"\bfn\s+\w*ignoring_poison\b", ("rust/dsh-base/src/sync.rs",)) == []
+
+
+def test_diagnostics_go_through_the_one_log_shim() -> None:
+    """Library code prints nothing itself: a line to stderr goes through dsh_base::log (the
+    binaries' usage text and printed addresses, tests and examples may print)."""
+    shim = ("rust/dsh-base/src/log.rs",)
+    printing = r"\be?print(ln)?!|\bstd::io::stderr\(\)|\bio::stderr\(\)|\bstatic\s+VERBOSE\b"
+    assert _offenders(printing, shim, library_only=True) == []
+    assert _offenders(r"\bfn\s+set_verbose\b", shim) == []
+
+
+def test_the_readme_layout_names_every_crate() -> None:
+    workspace = (REPO / "Cargo.toml").read_text()
+    block = re.search(r"members\s*=\s*\[(.*?)\]", workspace, flags=re.S)
+    assert block
+    layout = set(re.findall(r"^\| `([\w/-]+)` \|", (REPO / "README.md").read_text(), flags=re.M))
+    assert set(re.findall(r'"([^"]+)"', block.group(1))) <= layout
