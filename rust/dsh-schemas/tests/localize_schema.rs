@@ -7,7 +7,7 @@ use std::time::Duration;
 use dsh_core::{
     CallbackResult, ClockKind, Context, Kind, NoHost, Placement, Runtime, Schema, Value,
 };
-use dsh_schemas::localize::{LocalizeConfig, SensorModel, Start};
+use dsh_schemas::localize::{LocalizeConfig, LocalizeError, SensorModel, Start};
 use dsh_schemas::{Localize, SimWorld, Stepper};
 use dsh_sim::geometry::normalize_angle;
 use dsh_sim::{Pose, RobotId, RobotModel, World, WorldConfig};
@@ -214,10 +214,8 @@ fn reset_places_the_particles_afresh_around_the_pose_given() {
 #[test]
 fn a_robot_that_is_not_there_is_an_error_not_a_panic() {
     let sim = Arc::new(Shared(Mutex::new(World::office(WorldConfig::default()))));
-    let err = Localize::new(sim, RobotId(3), LocalizeConfig::default())
-        .err()
-        .unwrap();
-    assert!(err.contains('3'), "{err}");
+    let err = Localize::new(sim, RobotId(3), LocalizeConfig::default()).err();
+    assert_eq!(err, Some(LocalizeError::NoRobot(3)));
     let mut world = World::office(WorldConfig::default());
     world.add_robot_at_home(RobotModel::default()).unwrap();
     let sim = Arc::new(Shared(Mutex::new(world)));
@@ -229,7 +227,6 @@ fn a_robot_that_is_not_there_is_an_error_not_a_panic() {
     assert!(
         Localize::new(sim, RobotId(0), bad)
             .err()
-            .unwrap()
-            .contains("particles")
+            .is_some_and(|e| matches!(e, LocalizeError::Invalid(m) if m.contains("particles")))
     );
 }

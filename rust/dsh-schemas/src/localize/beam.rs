@@ -8,8 +8,9 @@
 
 use dsh_sim::Pose;
 
-use super::cone::ConeTable;
+use super::cone::{ConeTable, RAYS};
 use super::config::SonarModel;
+use super::field::floor_u32;
 
 /// One sonar reading as the update uses it: the disc's pose in the robot's frame at the time
 /// of the update (its mount, moved by the odometry since it fired) and its range (m).
@@ -92,7 +93,9 @@ impl BeamTable {
     }
 }
 
-/// Adds each particle's log-likelihood of `beams` to `out`.
+/// Adds each particle's log-likelihood of `beams` to `out`: beam by beam over all the
+/// particles (one disc's cells of the cone table stay in the cache), first the discs' cells
+/// and headings (arithmetic only, which vectorizes), then the lookups.
 pub fn log_likelihoods(
     table: &BeamTable,
     cones: &mut ConeTable,
@@ -100,20 +103,61 @@ pub fn log_likelihoods(
     beams: &[SonarBeam],
     out: &mut [f64],
 ) {
-    let rows: Vec<&[f32]> = beams.iter().map(|b| table.row(b.range)).collect();
-    let inv = 1.0 / table.step;
-    let last = table.n - 1;
-    for (p, o) in particles.iter().zip(out.iter_mut()) {
+    let n = particles.len();
+    let f = cones.frame();
+    let inv_res = 1.0 / f.res;
+    let (w, h) = (f.width as f32, f.height as f32);
+    let per_ray = (RAYS as f64 / std::f64::consts::TAU) as f32;
+    let off = f.cells() as u32;
+    // The particles in grid units, and their headings in ray steps shifted positive.
+    let (mut px, mut py, mut pt) = (
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+        Vec::with_capacity(n),
+    );
+    let (mut ps, mut pc) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for p in particles {
         let (s, c) = p.theta.sin_cos();
-        let mut sum = 0.0f32;
-        for (b, row) in beams.iter().zip(&rows) {
-            let m = b.origin;
-            let x = p.x + c * m.x - s * m.y;
-            let y = p.y + s * m.x + c * m.y;
-            let e = cones.expected(x, y, p.theta + m.theta);
-            sum += row[((e * inv + 0.5) as usize).min(last)];
+        px.push(((p.x - f.x0) * inv_res) as f32);
+        py.push(((p.y - f.y0) * inv_res) as f32);
+        pt.push(
+            (dsh_sim::geometry::normalize_angle(p.theta) + 2.0 * std::f64::consts::TAU) as f32
+                * per_ray,
+        );
+        ps.push(s as f32);
+        pc.push(c as f32);
+    }
+    let (mut cells, mut bins, mut fracs) = (vec![0u32; n], vec![0u32; n], vec![0f32; n]);
+    let mut expected = vec![0f32; n];
+    let mut sums = vec![0.0f32; n];
+    let inv = (1.0 / table.step) as f32;
+    let last = (table.n - 1) as f32;
+    for b in beams {
+        let row = table.row(b.range);
+        let m = b.origin;
+        let (mx, my) = ((m.x * inv_res) as f32, (m.y * inv_res) as f32);
+        let mt = dsh_sim::geometry::normalize_angle(m.theta) as f32 * per_ray;
+        for i in 0..n {
+            let x = px[i] + pc[i] * mx - ps[i] * my;
+            let y = py[i] + ps[i] * mx + pc[i] * my;
+            let inside = x >= 0.0 && y >= 0.0 && x < w && y < h;
+            let k = floor_u32(y)
+                .wrapping_mul(f.width as u32)
+                .wrapping_add(floor_u32(x));
+            cells[i] = if inside { k } else { off };
+            // Within (0, 6 RAYS): positive, so its floor is exact.
+            let t = pt[i] + mt;
+            let whole = floor_u32(t);
+            fracs[i] = t - whole as f32;
+            bins[i] = whole % RAYS as u32;
         }
-        *o += sum as f64;
+        cones.expected_many(&cells, &bins, &fracs, &mut expected);
+        for (s, &e) in sums.iter_mut().zip(&expected) {
+            *s += row[floor_u32((e * inv + 0.5).min(last)) as usize];
+        }
+    }
+    for (o, s) in out.iter_mut().zip(sums) {
+        *o += s as f64;
     }
 }
 

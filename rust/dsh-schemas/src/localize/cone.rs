@@ -116,6 +116,27 @@ impl ConeTable {
         self.frame
     }
 
+    /// `expected` for many discs at once: `cells[i]` (a cell of `frame()`, or any larger
+    /// number off the grid), heading `bins[i] + fracs[i]` in `RAYS` steps (`bins[i] < RAYS`).
+    pub fn expected_many(&mut self, cells: &[u32], bins: &[u32], fracs: &[f32], out: &mut [f32]) {
+        let max = self.max_range as f32;
+        for (((&k, &b), &t), o) in cells.iter().zip(bins).zip(fracs).zip(out.iter_mut()) {
+            let Some(&slot) = self.slot.get(k as usize) else {
+                *o = max;
+                continue;
+            };
+            let s = if slot == NOT_FILLED {
+                self.fill(k as usize)
+            } else {
+                slot as usize
+            };
+            let b = b as usize;
+            let next = if b + 1 == RAYS { 0 } else { b + 1 };
+            let (r0, r1) = (self.ranges[s + b] as f32, self.ranges[s + next] as f32);
+            *o = (r0 + (r1 - r0) * t) * 0.001;
+        }
+    }
+
     /// The nearest surface (m) within the cone of a disc at (x, y) looking along `heading`;
     /// the maximum range off the grid.
     #[inline]
@@ -127,9 +148,15 @@ impl ConeTable {
             NOT_FILLED => self.fill(k),
             s => s as usize,
         };
-        let f = heading.rem_euclid(std::f64::consts::TAU) * (RAYS as f64 / std::f64::consts::TAU);
-        let b = (f as usize).min(RAYS - 1);
-        let t = f - b as f64;
+        // Headings come as a particle's plus a mount's, within +-2 pi: shifted by 4 pi they
+        // are positive, and truncation is their floor.
+        let mut f = (heading + 2.0 * std::f64::consts::TAU) * (RAYS as f64 / std::f64::consts::TAU);
+        if !(0.0..(4 * RAYS) as f64).contains(&f) {
+            f = heading.rem_euclid(std::f64::consts::TAU) * (RAYS as f64 / std::f64::consts::TAU);
+        }
+        let whole = f as usize;
+        let t = f - whole as f64;
+        let b = whole % RAYS;
         let r = &self.ranges[s..s + RAYS];
         let (a, c) = (r[b] as f64, r[(b + 1) % RAYS] as f64);
         (a + (c - a) * t) * 0.001

@@ -1,8 +1,6 @@
 //! What the filter publishes: the pose estimate (the weighted mean of the main cluster of
 //! particles, with a circular mean for the heading), its covariance and a confidence.
 
-use std::collections::HashMap;
-
 use dsh_sim::Pose;
 use dsh_sim::geometry::normalize_angle;
 
@@ -36,25 +34,72 @@ impl Default for Estimate {
 /// The window around the pose that makes the main cluster: 0.5 m and 0.5 rad.
 pub const CLUSTER: (f64, f64) = (0.5, 0.5);
 
-fn within(p: &Pose, c: &Pose) -> bool {
-    (p.x - c.x).hypot(p.y - c.y) <= CLUSTER.0
-        && normalize_angle(p.theta - c.theta).abs() <= CLUSTER.1
+/// The particles with their heading's sine and cosine, computed once.
+struct Cloud<'a> {
+    particles: &'a [Pose],
+    weights: &'a [f64],
+    sin_cos: Vec<(f64, f64)>,
 }
 
-/// Weighted mean (circular in theta) of the particles `keep` accepts, and their weight.
-fn mean(particles: &[Pose], weights: &[f64], keep: impl Fn(&Pose) -> bool) -> Option<(Pose, f64)> {
-    let (mut sw, mut sx, mut sy, mut ss, mut sc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for (p, &w) in particles.iter().zip(weights) {
-        if keep(p) {
-            sw += w;
-            sx += w * p.x;
-            sy += w * p.y;
-            let (s, c) = p.theta.sin_cos();
-            ss += w * s;
-            sc += w * c;
-        }
+/// A window's centre: position, and heading as a unit vector.
+#[derive(Clone, Copy)]
+struct Centre {
+    x: f64,
+    y: f64,
+    s: f64,
+    c: f64,
+}
+
+impl Centre {
+    fn pose(&self) -> Pose {
+        Pose::new(self.x, self.y, self.s.atan2(self.c))
     }
-    (sw > 0.0).then(|| (Pose::new(sx / sw, sy / sw, ss.atan2(sc)), sw))
+}
+
+impl Cloud<'_> {
+    fn within(&self, i: usize, c: &Centre) -> bool {
+        let p = &self.particles[i];
+        let (s, cos) = self.sin_cos[i];
+        let (dx, dy) = (p.x - c.x, p.y - c.y);
+        // cos(theta - centre) >= cos(CLUSTER.1), with no trigonometry.
+        dx * dx + dy * dy <= CLUSTER.0 * CLUSTER.0 && cos * c.c + s * c.s >= CLUSTER.1.cos()
+    }
+
+    /// Weighted mean (circular in theta) of the particles `keep` accepts, and their weight.
+    fn mean(&self, keep: impl Fn(usize) -> bool) -> Option<(Centre, f64)> {
+        let (mut sw, mut sx, mut sy, mut ss, mut sc) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (i, (p, &w)) in self.particles.iter().zip(self.weights).enumerate() {
+            if keep(i) {
+                let (s, c) = self.sin_cos[i];
+                sw += w;
+                sx += w * p.x;
+                sy += w * p.y;
+                ss += w * s;
+                sc += w * c;
+            }
+        }
+        let norm = ss.hypot(sc);
+        (sw > 0.0).then(|| {
+            let (s, c) = if norm > 0.0 {
+                (ss / norm, sc / norm)
+            } else {
+                (0.0, 1.0)
+            };
+            let centre = Centre {
+                x: sx / sw,
+                y: sy / sw,
+                s,
+                c,
+            };
+            (centre, sw)
+        })
+    }
+}
+
+/// `floor(v)` as an integer, without a call into libm.
+fn floor(v: f64) -> i64 {
+    let i = v as i64;
+    if (i as f64) > v { i - 1 } else { i }
 }
 
 /// The estimate of a weighted particle set (`weights` normalized): a window (`CLUSTER`) is
@@ -63,28 +108,37 @@ fn mean(particles: &[Pose], weights: &[f64], keep: impl Fn(&Pose) -> bool) -> Op
 /// weight wins. A cloud with one mode gets its plain weighted mean; one with several, the
 /// mean of the heaviest rather than a point between them.
 pub fn estimate(particles: &[Pose], weights: &[f64], fit: f64, odometry: Pose) -> Estimate {
-    let mut bins: HashMap<(i64, i64, i64), f64> = HashMap::new();
+    let cloud = Cloud {
+        particles,
+        weights,
+        sin_cos: particles.iter().map(|p| p.theta.sin_cos()).collect(),
+    };
     let bin = |p: &Pose| {
         (
-            (p.x / 0.5).floor() as i64,
-            (p.y / 0.5).floor() as i64,
-            (p.theta / 30f64.to_radians()).floor() as i64,
+            floor(p.x / 0.5),
+            floor(p.y / 0.5),
+            floor(p.theta / 30f64.to_radians()),
         )
     };
-    for (p, &w) in particles.iter().zip(weights) {
-        *bins.entry(bin(p)).or_default() += w;
+    let keys: Vec<(i64, i64, i64)> = particles.iter().map(bin).collect();
+    let mut order: Vec<usize> = (0..particles.len()).collect();
+    order.sort_unstable_by_key(|&i| keys[i]);
+    let mut bins: Vec<((i64, i64, i64), f64)> = Vec::new();
+    for i in order {
+        match bins.last_mut() {
+            Some((k, w)) if *k == keys[i] => *w += weights[i],
+            _ => bins.push((keys[i], weights[i])),
+        }
     }
-    let mut heaviest: Vec<((i64, i64, i64), f64)> = bins.into_iter().collect();
-    // Ties broken by the bin, so that the hash map's order never shows.
-    heaviest.sort_unstable_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    let mut best: Option<(Pose, f64)> = None;
-    for (key, _) in heaviest.iter().take(5) {
-        let Some((mut centre, _)) = mean(particles, weights, |p| bin(p) == *key) else {
+    bins.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let mut best: Option<(Centre, f64)> = None;
+    for (key, _) in bins.iter().take(5) {
+        let Some((mut centre, _)) = cloud.mean(|i| keys[i] == *key) else {
             continue;
         };
         let mut mass = 0.0;
         for _ in 0..3 {
-            if let Some((c, m)) = mean(particles, weights, |p| within(p, &centre)) {
+            if let Some((c, m)) = cloud.mean(|i| cloud.within(i, &centre)) {
                 (centre, mass) = (c, m);
             }
         }
@@ -98,25 +152,26 @@ pub fn estimate(particles: &[Pose], weights: &[f64], fit: f64, odometry: Pose) -
             ..Estimate::default()
         };
     };
+    let pose = centre.pose();
     let mut cov = [[0.0; 3]; 3];
     if mass > 0.0 {
-        for (p, &w) in particles.iter().zip(weights) {
-            if within(p, &centre) {
+        for (i, (p, &w)) in particles.iter().zip(weights).enumerate() {
+            if cloud.within(i, &centre) {
                 let d = [
-                    p.x - centre.x,
-                    p.y - centre.y,
-                    normalize_angle(p.theta - centre.theta),
+                    p.x - pose.x,
+                    p.y - pose.y,
+                    normalize_angle(p.theta - pose.theta),
                 ];
-                for i in 0..3 {
-                    for j in 0..3 {
-                        cov[i][j] += w * d[i] * d[j] / mass;
+                for (j, row) in cov.iter_mut().enumerate() {
+                    for (k, v) in row.iter_mut().enumerate() {
+                        *v += w * d[j] * d[k] / mass;
                     }
                 }
             }
         }
     }
     Estimate {
-        pose: centre,
+        pose,
         covariance: cov,
         confidence: (mass * fit.clamp(0.0, 1.0)).clamp(0.0, 1.0),
         odometry,

@@ -22,6 +22,17 @@ pub fn walls(map: &Map, include_points: bool) -> Vec<Segment> {
     walls
 }
 
+/// 1.5 * 2^23: adding it to an f32 of magnitude below 2^22 leaves its rounded value in the
+/// low bits of the mantissa, an integer conversion with no saturation checks.
+const MAGIC: f32 = 12_582_912.0;
+
+/// `floor(v)` for `0 <= v < 2^21`, vectorizable (an exact integer may come out one less: the
+/// neighbouring cell). Negative or larger values give garbage: check the range first.
+#[inline]
+pub fn floor_u32(v: f32) -> u32 {
+    ((v - 0.5) + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits())
+}
+
 /// Largest grid accepted (cells): a 250 x 250 m building at 5 cm.
 pub const MAX_CELLS: usize = 25_000_000;
 
@@ -68,8 +79,9 @@ impl GridFrame {
     /// The cell holding (x, y), if it is on the grid.
     #[inline]
     pub fn cell(&self, x: f64, y: f64) -> Option<usize> {
-        let i = ((x - self.x0) / self.res).floor();
-        let j = ((y - self.y0) / self.res).floor();
+        // Truncation is the floor on the grid (both non-negative), with no call into libm.
+        let i = (x - self.x0) / self.res;
+        let j = (y - self.y0) / self.res;
         (i >= 0.0 && j >= 0.0 && i < self.width as f64 && j < self.height as f64)
             .then(|| j as usize * self.width + i as usize)
     }
@@ -141,11 +153,16 @@ impl DistanceField {
 /// The laser's likelihood field: for each cell, `ln(p / p_max)` of a beam ending there, with
 /// `p = z_hit exp(-d^2 / 2 sigma^2) + z_rand / max_range` (AMCL leaves the Gaussian
 /// unnormalized, so `p_max` is `z_hit + z_rand / max_range`): 0 on a wall, negative away.
+///
+/// Kept as a byte per cell (in steps of `far / 255`, about 0.025): a quarter of the f32
+/// table, so that the cells a cloud of particles reads stay in the cache.
 #[derive(Clone, Debug)]
 pub struct LikelihoodField {
     pub frame: GridFrame,
-    log_p: Vec<f32>,
-    /// The value off the grid (and at the distance cap).
+    steps: Vec<u8>,
+    /// `ln(p / p_max)` of one step.
+    pub step: f32,
+    /// The value off the grid (and at the distance cap): 255 steps.
     pub far: f32,
 }
 
@@ -154,22 +171,35 @@ impl LikelihoodField {
         let floor = z_rand / max_range;
         let p_max = z_hit + floor;
         let f = |d: f64| ((z_hit * (-d * d / (2.0 * sigma * sigma)).exp() + floor) / p_max).ln();
+        let far = f(field.max).min(-1e-6);
+        let step = far / 255.0;
+        let steps = (field.dist.iter())
+            .map(|&d| (f(d as f64) / step).round().clamp(0.0, 255.0) as u8)
+            .collect();
         LikelihoodField {
             frame: field.frame,
-            log_p: field.dist.iter().map(|&d| f(d as f64) as f32).collect(),
-            far: f(field.max) as f32,
+            steps,
+            step: step as f32,
+            far: (255.0 * step) as f32,
         }
     }
 
     /// `ln(p / p_max)` of a beam ending at (x, y).
     #[inline]
     pub fn at(&self, x: f64, y: f64) -> f32 {
-        self.frame.cell(x, y).map_or(self.far, |k| self.log_p[k])
+        self.frame
+            .cell(x, y)
+            .map_or(self.far, |k| self.steps[k] as f32 * self.step)
     }
 
-    /// The table, row by row, for a baseline implementation.
-    pub fn values(&self) -> &[f32] {
-        &self.log_p
+    /// The table in steps, row by row.
+    pub fn steps(&self) -> &[u8] {
+        &self.steps
+    }
+
+    /// The table's values, row by row, for a baseline implementation.
+    pub fn values(&self) -> Vec<f32> {
+        self.steps.iter().map(|&q| q as f32 * self.step).collect()
     }
 }
 

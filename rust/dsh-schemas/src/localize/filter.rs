@@ -195,18 +195,31 @@ impl Mcl {
         if !self.due(odometry) {
             return false;
         }
-        if let Some(last) = self.odometry {
-            let step = OdometryStep::between(&last, &odometry);
-            sample_motion(
-                &mut self.particles,
-                &step,
-                &self.config.motion,
-                &mut self.sampler,
-            );
+        match self.odometry {
+            Some(last) => self.update_by(
+                &OdometryStep::between(&last, &odometry),
+                odometry,
+                observation,
+            ),
+            None => {
+                self.odometry = Some(odometry);
+                self.correct(observation, odometry);
+            }
         }
+        true
+    }
+
+    /// One update with the odometry step given, whatever its size, ending at odometry pose
+    /// `odometry`: the motion update, the measurement update and resampling.
+    pub fn update_by(&mut self, step: &OdometryStep, odometry: Pose, observation: &Observation) {
+        sample_motion(
+            &mut self.particles,
+            step,
+            &self.config.motion,
+            &mut self.sampler,
+        );
         self.odometry = Some(odometry);
         self.correct(observation, odometry);
-        true
     }
 
     /// The measurement update and resampling, the particles being where they are.

@@ -51,7 +51,11 @@ pub struct Bins {
 impl Bins {
     /// Adds the bin holding `p`; true when it was empty.
     pub fn add(&mut self, p: &Pose, size: &[f64; 3]) -> bool {
-        let q = |v: f64, s: f64| ((v / s).floor() as i64 & 0x1F_FFFF) as u64;
+        let q = |v: f64, s: f64| {
+            let t = v / s;
+            let i = t as i64;
+            ((if (i as f64) > t { i - 1 } else { i }) & 0x1F_FFFF) as u64
+        };
         let key = q(p.x, size[0]) | q(p.y, size[1]) << 21 | q(p.theta, size[2]) << 42;
         self.set.insert(key)
     }

@@ -4,7 +4,7 @@
 
 use dsh_sim::Pose;
 
-use super::field::LikelihoodField;
+use super::field::{LikelihoodField, floor_u32 as cell_index};
 
 /// The end points of the beams an update uses, in the scanner's frame.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -59,27 +59,42 @@ pub fn log_likelihoods(
 ) {
     let f = field.frame;
     let inv = 1.0 / f.res;
-    let (w, h) = (f.width as f64, f.height as f64);
+    let (w, h) = (f.width as f32, f.height as f32);
+    let width = f.width as u32;
     let m = beams.mount;
-    let table = field.values();
+    let (ms, mc) = m.theta.sin_cos();
+    let table = field.steps();
+    let (bx, by): (Vec<f32>, Vec<f32>) = beams
+        .ends
+        .iter()
+        .map(|&[x, y]| (x as f32, y as f32))
+        .unzip();
+    // Off the grid reads one more cell, as unlikely as the distance cap.
+    let off = table.len() as u32;
+    let mut cells = vec![0u32; bx.len()];
     for (p, o) in particles.iter().zip(out.iter_mut()) {
         let (s, c) = p.theta.sin_cos();
-        // The scanner's pose, in grid units relative to the grid's corner.
-        let sx = (p.x + c * m.x - s * m.y - f.x0) * inv;
-        let sy = (p.y + s * m.x + c * m.y - f.y0) * inv;
-        let (ss, cs) = (p.theta + m.theta).sin_cos();
-        let (ss, cs) = (ss * inv, cs * inv);
-        let mut sum = 0.0f32;
-        for &[bx, by] in &beams.ends {
-            let gx = sx + cs * bx - ss * by;
-            let gy = sy + ss * bx + cs * by;
-            sum += if gx >= 0.0 && gy >= 0.0 && gx < w && gy < h {
-                table[gy as usize * f.width + gx as usize]
-            } else {
-                field.far
-            };
+        // The scanner's pose, in grid units from the grid's corner.
+        let sx = ((p.x + c * m.x - s * m.y - f.x0) * inv) as f32;
+        let sy = ((p.y + s * m.x + c * m.y - f.y0) * inv) as f32;
+        let ss = ((s * mc + c * ms) * inv) as f32;
+        let cs = ((c * mc - s * ms) * inv) as f32;
+        // First the cells (arithmetic only, which vectorizes), then the lookups.
+        for ((cell, &x), &y) in cells.iter_mut().zip(&bx).zip(&by) {
+            let gx = sx + cs * x - ss * y;
+            let gy = sy + ss * x + cs * y;
+            let inside = gx >= 0.0 && gy >= 0.0 && gx < w && gy < h;
+            let k = cell_index(gy)
+                .wrapping_mul(width)
+                .wrapping_add(cell_index(gx));
+            *cell = if inside { k } else { off };
         }
-        *o += sum as f64;
+        // In steps of the table: integers, summed exactly.
+        let sum: u32 = cells
+            .iter()
+            .map(|&k| table.get(k as usize).map_or(255, |&q| q as u32))
+            .sum();
+        *o += sum as f64 * field.step as f64;
     }
 }
 

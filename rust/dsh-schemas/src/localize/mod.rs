@@ -11,6 +11,7 @@
 //!   [`Localize`] is the perceptual schema around it (`schema`).
 
 mod beam;
+pub mod bench;
 mod cone;
 mod config;
 mod estimate;
@@ -35,7 +36,7 @@ pub use filter::{Diagnostics, Mcl, Observation};
 pub use kld::kld_bound;
 pub use laser::LaserBeams;
 pub use motion::{OdometryStep, Sampler, sample_motion};
-pub use schema::{Localize, Tracker};
+pub use schema::{Localize, LocalizeError, Tracker};
 
 use dsh_sim::Pose;
 use dsh_sim::geometry::normalize_angle;

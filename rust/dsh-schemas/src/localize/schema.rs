@@ -14,6 +14,27 @@ use super::laser::LaserBeams;
 use super::relative;
 use crate::SimWorld;
 
+/// Why a [`Tracker`] or [`Localize`] could not be made.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LocalizeError {
+    /// There is no robot with this index in the world.
+    NoRobot(usize),
+    /// A setting makes no sense, or the map cannot be localized in (no walls, too large, no
+    /// free space); the message says which.
+    Invalid(String),
+}
+
+impl std::fmt::Display for LocalizeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LocalizeError::NoRobot(i) => write!(f, "no robot {i} in the world"),
+            LocalizeError::Invalid(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for LocalizeError {}
+
 /// What one step reads from the world (taken with the world locked, used after).
 pub struct Reading {
     time: f64,
@@ -51,14 +72,17 @@ impl Tracker {
         world: &World,
         robot: RobotId,
         mut config: LocalizeConfig,
-    ) -> Result<Tracker, String> {
-        let r = world.robot(robot).map_err(|e| e.to_string())?;
+    ) -> Result<Tracker, LocalizeError> {
+        let r = world
+            .robot(robot)
+            .map_err(|_| LocalizeError::NoRobot(robot.0))?;
         let model = r.model();
         config.sonar.max_range = model.sonar_max_range;
         if config.sonar.cone.is_none() {
             config.sonar.cone = Some(SonarCone::of(&world.config().sonar.mode));
         }
-        let mcl = Mcl::new(world.map(), world.config().include_points, config)?;
+        let mcl = Mcl::new(world.map(), world.config().include_points, config)
+            .map_err(LocalizeError::Invalid)?;
         Ok(Tracker {
             mcl,
             robot,
@@ -219,8 +243,8 @@ impl Localize {
         sim: Arc<dyn SimWorld>,
         robot: RobotId,
         config: LocalizeConfig,
-    ) -> Result<Localize, String> {
-        let mut tracker = Err(format!("no robot {} in the world", robot.0));
+    ) -> Result<Localize, LocalizeError> {
+        let mut tracker = Err(LocalizeError::NoRobot(robot.0));
         sim.with_world(&mut |w| tracker = Tracker::new(w, robot, config));
         Ok(Localize {
             sim,

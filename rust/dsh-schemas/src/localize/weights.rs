@@ -26,7 +26,13 @@ pub fn tracked_fit(log_likelihood: &[f64], injected: &[bool], beams: usize) -> f
 /// than `min_effective * n` effective particles (`1 / sum w^2`), the likelihood is raised to
 /// the largest power in (0, 1) that leaves that many (found by bisection). Returns the power.
 pub fn update(weights: &mut [f64], log_likelihood: &[f64], min_effective: f64) -> f64 {
-    let prior: Vec<f64> = weights.iter().map(|w| w.ln()).collect();
+    // Equal weights (just resampled, as mostly) are a constant prior, which cancels.
+    let equal = weights.iter().all(|&w| w == weights[0]);
+    let prior: Vec<f64> = if equal {
+        vec![0.0; weights.len()]
+    } else {
+        weights.iter().map(|w| w.ln()).collect()
+    };
     let target = min_effective * weights.len() as f64;
     if weigh(&prior, log_likelihood, 1.0, weights) >= target {
         return 1.0;

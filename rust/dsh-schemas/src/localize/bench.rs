@@ -1,0 +1,261 @@
+//! One filter update timed, for `dsh bench localize`: a robot in the built-in office (or a
+//! map), a tracking cloud around it, its laser scan or its 16 sonar readings, and the data a
+//! baseline needs to repeat the same update (the likelihood field, the cone table, the
+//! particles, the beams).
+
+use std::time::Instant;
+
+use dsh_sim::{Map, Pose, RobotModel, SonarTiming, World, WorldConfig};
+
+use super::beam::SonarBeam;
+use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
+use super::field::GridFrame;
+use super::filter::{Mcl, Observation};
+use super::laser::LaserBeams;
+use super::motion::{OdometryStep, Sampler};
+
+/// What one benchmark run measured, and its inputs.
+pub struct BenchRun {
+    pub model: SensorModel,
+    /// Microseconds per update, one per repeat.
+    pub micros: Vec<f64>,
+    /// The first update, filling the sonar's cone table from cold (microseconds).
+    pub cold_micros: f64,
+    /// The particles every timed update starts from, and the odometry step it applies.
+    pub particles: Vec<Pose>,
+    pub step: OdometryStep,
+    pub alpha: [f64; 4],
+    /// Each starting particle's log-likelihood of the readings, as the filter computes it
+    /// (after no motion), for a baseline to check itself against.
+    pub log_likelihood: Vec<f64>,
+    /// The power the update raised the likelihood to (1: not tempered).
+    pub tempering: f64,
+    /// The laser: scanner mount, bearings and ranges of the beams used; the likelihood
+    /// field's grid, values (row by row) and off-grid value.
+    pub mount: Pose,
+    pub bearings: Vec<f64>,
+    pub ranges: Vec<f64>,
+    pub field: (GridFrame, Vec<f32>, f32),
+    /// The sonar: each beam's origin (robot frame) and range; the cone table's grid and
+    /// ranges (cells x `CONE_RAYS`, m); the maximum range.
+    pub sonar: Vec<SonarBeam>,
+    pub cones: (GridFrame, Vec<f32>),
+    pub sonar_max_range: f64,
+    pub config: LocalizeConfig,
+}
+
+/// Times `repeats` updates of `particles` particles with `model` on `map` (the built-in
+/// office when `None`), the robot at the map's home, the cloud 0.15 m behind it (0.2 m and
+/// 0.1 rad of spread) and moved onto it by the update's odometry step. The count is fixed
+/// (KLD's bounds both `particles`).
+pub fn bench_update(
+    map: Option<Map>,
+    model: SensorModel,
+    particles: usize,
+    repeats: usize,
+    seed: u64,
+) -> Result<BenchRun, String> {
+    let map = map.unwrap_or_else(dsh_sim::default_world::office);
+    let mut world = World::new(
+        map,
+        WorldConfig {
+            seed,
+            sonar: dsh_sim::SonarConfig {
+                timing: SonarTiming::EveryStep,
+                ..Default::default()
+            },
+            ..WorldConfig::default()
+        },
+    );
+    let id = world
+        .add_robot_at_home(RobotModel::default())
+        .map_err(|e| e.to_string())?;
+    world.step();
+    let robot = world.robot(id).map_err(|e| e.to_string())?;
+    let truth = robot.pose();
+    let step = OdometryStep {
+        rot1: 0.0,
+        trans: 0.15,
+        rot2: 0.0,
+    };
+    let behind = truth.compose(&Pose::new(-0.15, 0.0, 0.0));
+    let particles = particles.max(1);
+    let config = LocalizeConfig {
+        model,
+        min_particles: particles,
+        max_particles: particles,
+        start: Start::Pose {
+            pose: behind,
+            spread: [0.2, 0.2, 0.1],
+        },
+        seed,
+        ..LocalizeConfig::default()
+    };
+    let mut config = config;
+    config.sonar.max_range = robot.model().sonar_max_range;
+    config.sonar.cone = Some(SonarCone::of(&world.config().sonar.mode));
+    config.laser.max_beams = config.laser.scanner.readings;
+    let mut mcl = Mcl::new(world.map(), false, config)?;
+    let mut s = Sampler::new(seed ^ 0x5EED);
+    let start: Vec<Pose> = (0..particles)
+        .map(|_| {
+            Pose::new(
+                behind.x + 0.2 * s.normal(),
+                behind.y + 0.2 * s.normal(),
+                behind.theta + 0.1 * s.normal(),
+            )
+        })
+        .collect();
+    let scan = world
+        .laser_scan(id, &config.laser.scanner)
+        .map_err(|e| e.to_string())?;
+    let mount = robot.model().laser_pose;
+    let laser = LaserBeams::select(
+        mount,
+        scan.start_angle,
+        scan.step_angle,
+        &scan.ranges,
+        config.laser.scanner.max_range,
+        config.laser.max_beams,
+    );
+    let (mut bearings, mut ranges) = (vec![], vec![]);
+    for (k, &r) in scan.ranges.iter().enumerate() {
+        if r.is_finite() && r > 0.0 && r < config.laser.scanner.max_range {
+            bearings.push(scan.start_angle + scan.step_angle * k as f64);
+            ranges.push(r);
+        }
+    }
+    let sonar: Vec<SonarBeam> = (robot.sonar().iter().zip(&robot.model().sonar))
+        .filter_map(|(r, disc)| {
+            r.map(|r| SonarBeam {
+                origin: disc.pose,
+                range: r.range,
+            })
+        })
+        .collect();
+    let observation = match model {
+        SensorModel::Laser => Observation::Laser(&laser),
+        SensorModel::Sonar => Observation::Sonar(&sonar),
+    };
+    mcl.set_particles(start.clone());
+    let log_likelihood = mcl.log_likelihoods(&observation);
+    let time = |mcl: &mut Mcl| {
+        mcl.set_particles(start.clone());
+        let t0 = Instant::now();
+        mcl.update_by(&step, truth, &observation);
+        t0.elapsed().as_secs_f64() * 1e6
+    };
+    let cold_micros = time(&mut mcl);
+    let micros = (0..repeats).map(|_| time(&mut mcl)).collect();
+    let tempering = mcl.diagnostics().tempering;
+    let field = mcl.likelihood_field();
+    let field = (field.frame, field.values(), field.far);
+    let cones = mcl.cone_table();
+    let cones = (cones.frame(), cones.fill_all());
+    Ok(BenchRun {
+        model,
+        micros,
+        cold_micros,
+        particles: start,
+        step,
+        alpha: config.motion.alpha,
+        log_likelihood,
+        tempering,
+        mount,
+        bearings,
+        ranges,
+        field,
+        sonar,
+        cones,
+        sonar_max_range: config.sonar.max_range,
+        config,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bench_run_times_each_update_and_hands_over_its_inputs() {
+        for model in [SensorModel::Laser, SensorModel::Sonar] {
+            let run = bench_update(None, model, 200, 3, 1).unwrap();
+            assert_eq!(run.micros.len(), 3);
+            assert_eq!(run.particles.len(), 200);
+            assert_eq!(run.log_likelihood.len(), 200);
+            assert!(run.ranges.len() > 150 && run.sonar.len() == 16);
+            let (frame, values, _) = &run.field;
+            assert_eq!(values.len(), frame.cells());
+            assert_eq!(
+                run.cones.1.len(),
+                run.cones.0.cells() * super::super::CONE_RAYS
+            );
+        }
+    }
+}
+
+/// The parts of an update timed one by one (`cargo test -p dsh-schemas --release --lib
+/// profile -- --ignored --nocapture`), to see where an update's time goes.
+#[cfg(test)]
+mod profile {
+    use super::*;
+    use crate::localize::{estimate, motion, weights};
+
+    fn median_micros(mut f: impl FnMut()) -> f64 {
+        let mut t: Vec<f64> = (0..300)
+            .map(|_| {
+                let t0 = Instant::now();
+                f();
+                t0.elapsed().as_secs_f64() * 1e6
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        t[150]
+    }
+
+    #[test]
+    #[ignore]
+    fn profile() {
+        for model in [SensorModel::Laser, SensorModel::Sonar] {
+            let mut run = bench_update(None, model, 1000, 300, 1).unwrap();
+            run.micros.sort_by(f64::total_cmp);
+            eprintln!(
+                "{model:?} update: median {:.1} us, cold {:.0} us, tempering {:.3}",
+                run.micros[150], run.cold_micros, run.tempering
+            );
+            let mut mcl = Mcl::new(&dsh_sim::default_world::office(), false, run.config).unwrap();
+            mcl.set_particles(run.particles.clone());
+            let ends = (run.bearings.iter().zip(&run.ranges))
+                .map(|(b, r)| [r * b.cos(), r * b.sin()])
+                .collect();
+            let laser = LaserBeams {
+                mount: run.mount,
+                ends,
+            };
+            let observation = match model {
+                SensorModel::Laser => Observation::Laser(&laser),
+                SensorModel::Sonar => Observation::Sonar(&run.sonar),
+            };
+            let ll = mcl.log_likelihoods(&observation);
+            let sensor = median_micros(|| {
+                std::hint::black_box(mcl.log_likelihoods(&observation));
+            });
+            let w = vec![1.0 / 1000.0; 1000];
+            let est = median_micros(|| {
+                std::hint::black_box(estimate::estimate(&run.particles, &w, 1.0, Pose::default()));
+            });
+            let weigh = median_micros(|| {
+                let mut w = w.clone();
+                std::hint::black_box(weights::update(&mut w, &ll, 0.1));
+            });
+            let (mut ps, mut s) = (run.particles.clone(), Sampler::new(1));
+            let moving = median_micros(|| {
+                motion::sample_motion(&mut ps, &run.step, &run.config.motion, &mut s)
+            });
+            eprintln!(
+                "  sensor model {sensor:.1} us, weights {weigh:.1}, estimate {est:.1}, motion \
+                 {moving:.1}"
+            );
+        }
+    }
+}
