@@ -534,6 +534,11 @@ pub fn no_robot(message: impl Into<String>) -> PyErr {
 }
 
 /// A broken invariant of the bindings: `DshError`.
+/// Ctrl-C that came out of a schema's callback, raised again from `run`.
+pub fn interrupted() -> PyErr {
+    pyo3::exceptions::PyKeyboardInterrupt::new_err(())
+}
+
 pub fn internal(what: &str, e: impl fmt::Display) -> PyErr {
     Error::Internal(format!("{what}: {e}")).into()
 }

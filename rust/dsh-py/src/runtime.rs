@@ -190,7 +190,7 @@ impl PyRuntime {
             let step = || -> PyResult<bool> {
                 py.check_signals()?;
                 if crate::schema::take_interrupt() {
-                    return Err(pyo3::exceptions::PyKeyboardInterrupt::new_err(()));
+                    return Err(crate::errors::interrupted());
                 }
                 if let Some(on_error) = &on_error {
                     for report in self.rt.take_errors() {
