@@ -29,6 +29,7 @@ class ServerProcess:
         address = os.path.join(self._dir.name, "pipe")
         self._listener = Listener(address, family="AF_UNIX", authkey=authkey)
         self._conn: Any = None
+        self.host = str(config["host"])
         # The server imports this very dsh, wherever it was imported from.
         root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
         env = dict(os.environ)
@@ -56,6 +57,12 @@ class ServerProcess:
         except BaseException:
             self.close()
             raise
+
+    @property
+    def url(self) -> str:
+        """Where a browser finds it (a wildcard bind is reached on loopback)."""
+        host = "127.0.0.1" if self.host in ("0.0.0.0", "") else self.host
+        return f"http://{host}:{self.port}"
 
     def send(self, message: tuple[Any, ...]) -> None:
         self._conn.send(message)

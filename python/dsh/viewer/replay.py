@@ -47,7 +47,6 @@ class Replay:
         self._t = recording.start
         self._sent_t: float | None = None  # the time the panels have events up to
         self._clients = 0
-        self._host = host
         self._lock = threading.Lock()
         self._stop = threading.Event()
         geometry = recording.map_geometry()
@@ -75,8 +74,7 @@ class Replay:
 
     @property
     def url(self) -> str:
-        host = "127.0.0.1" if self._host in ("0.0.0.0", "") else self._host
-        return f"http://{host}:{self._server.port}"
+        return self._server.url
 
     @property
     def clients(self) -> int:

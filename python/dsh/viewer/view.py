@@ -68,7 +68,6 @@ class View:
         self.errors = 0
         """Updates that failed (logged on the dsh.viewer logger); the view goes on."""
         self.world, points = _load_map(robot, world)
-        self._host = host
         self._clients = 0
         self._new_goal = threading.Event()
         self._stop = threading.Event()
@@ -94,14 +93,12 @@ class View:
             },
         }
         self._server = ServerProcess(config)
-        self._port = self._server.port
         self._thread = threading.Thread(target=self._loop, name="dsh-viewer", daemon=True)
         self._thread.start()
 
     @property
     def url(self) -> str:
-        host = "127.0.0.1" if self._host in ("0.0.0.0", "") else self._host
-        return f"http://{host}:{self._port}"
+        return self._server.url
 
     @property
     def clients(self) -> int:
