@@ -123,10 +123,14 @@ def run_demo(
     again: Callable[[DemoResult], bool] | None = None,
     unmapped: int | None = None,
     passerby: bool | None = None,
+    localize: str | None = None,
+    odometry: str = "each_update",
 ) -> DemoResult:
     """Run the demo, printing progress to ``out`` (True: standard output; None: nowhere).
 
-    ``record`` is an MCAP file to record the run into (``Runtime.record``).
+    ``record`` is an MCAP file to record the run into (``Runtime.record``). ``odometry`` is
+    the simulator's odometry error (a preset such as ``"worn_pioneer"`` drifts as a worn robot
+    does); ``localize`` ("laser" or "sonar") steers by Monte Carlo localization.
     ``on_start`` is called with the runtime and robot before the clock runs (the viewer
     attaches there). ``pace`` is passed to ``Runtime.run`` as ``until`` (the viewer's pacing).
     When a goal ends, ``again(result)`` may wait for a new goal (set on navigate meanwhile)
@@ -139,7 +143,7 @@ def run_demo(
         out = sys.stdout
     elif out is False:
         out = None
-    robot = SimRobot.create(map, seed=seed)
+    robot = SimRobot.create(map, seed=seed, odometry_error=odometry)
     target = parse_goal(robot.world, goal)
     planner = GridPlanner.from_world(robot.world)
     count = (1 if map is None else 0) if unmapped is None else unmapped
@@ -161,7 +165,7 @@ def run_demo(
         if record:
             rt.record(record, robot)
         robot.attach(rt)
-        for schema in navigate_schemas(robot, planner):
+        for schema in navigate_schemas(robot, planner, localize=localize):
             rt.add(schema)
         odometer = rt.add(Odometer(robot))
         if crosser is not None:

@@ -128,10 +128,12 @@ def specs(
     limit: float = 600.0,
     settings: Sequence[Params] = ((),),
     timeout: float | None = None,
+    odometry: str = "each_update",
+    localize: str | None = None,
 ) -> list[RunSpec]:
     """The runs of a study: each map, each setting, ``runs`` scenarios each."""
     return [
-        RunSpec(m, i, seed, boxes, limit, setting, timeout)
+        RunSpec(m, i, seed, boxes, limit, setting, timeout, odometry, localize)
         for m in maps
         for setting in settings
         for i in range(runs)

@@ -62,6 +62,11 @@ class RunSpec:
     params: Params = ()
     timeout: float | None = None
     """Wall-clock seconds before the run is cut short as an error (None: no limit)."""
+    odometry: str = "each_update"
+    """The simulator's odometry error (``dsh.sim.World``'s ``odometry_error``: a mode or a
+    preset such as ``"worn_pioneer"``)."""
+    localize: str | None = None
+    """``"laser"`` or ``"sonar"``: the hierarchy steers by a ``Localize`` of that model."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -173,7 +178,7 @@ def run(spec: RunSpec) -> RunResult:
     label = map_label(spec.map)
     rng = random.Random(f"{spec.seed}:{label}:{spec.index}")
     try:
-        world = sim.World(spec.map, seed=spec.seed + spec.index)
+        world = sim.World(spec.map, seed=spec.seed + spec.index, odometry_error=spec.odometry)
         planner = GridPlanner.from_world(world)
         start, goal, route = draw_pair(world, planner, rng)
         boxes = drop_boxes(world, planner, start, goal, route, spec.boxes, rng)
@@ -183,7 +188,7 @@ def run(spec: RunSpec) -> RunResult:
     robot = SimRobot(world.add_robot("p2dx", (start[0], start[1], heading)))
     with dsh.Runtime(clock="virtual", seed=spec.seed) as rt:
         robot.attach(rt)
-        for s in navigate_schemas(robot, planner):
+        for s in navigate_schemas(robot, planner, localize=spec.localize):
             rt.add(s)
         for key, value in spec.params:
             schema, name = key.split(".", 1)

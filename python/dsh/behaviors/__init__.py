@@ -5,10 +5,12 @@ The paper's ``gotopoint`` (section 4.1) is built from these: ``SonarEncoders`` a
 ``NativeObstacleDistance`` for the in-process simulator), ``Stop``, ``FollowWall`` and
 ``Advance`` (motor).
 ``Navigate`` adds a deliberative level above it, and ``Patrol`` (a finite-state machine,
-paper section 3.1) tours goals through navigate.
+paper section 3.1) tours goals through navigate. ``Localize`` (Monte Carlo localization, in
+Rust) gives them the map-frame pose when odometry drifts.
 """
 
 from dsh.behaviors.gotopoint import GoToPoint, gotopoint_schemas
+from dsh.behaviors.localize import Localize, map_pose
 from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
 from dsh.behaviors.navigate import Navigate, navigate_schemas
 from dsh.behaviors.patrol import Patrol, patrol_schemas
@@ -34,6 +36,7 @@ __all__ = [
     "GoToPoint",
     "GridPlanner",
     "LaserScan",
+    "Localize",
     "NativeBumperContact",
     "NativeObstacleDistance",
     "NativeSonarEncoders",
@@ -43,6 +46,7 @@ __all__ = [
     "SonarEncoders",
     "Stop",
     "gotopoint_schemas",
+    "map_pose",
     "navigate_schemas",
     "patrol_schemas",
     "sonar_points",

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 
 from dsh._core import NotAllowedError, above, below, holds
+from dsh.behaviors.localize import LOCALIZE, localized, map_pose, odometry_heading
 from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
 from dsh.behaviors.perception import (
     BumperContact,
@@ -81,10 +82,12 @@ class GoToPoint(MotorSchema):
         if target != self._target:
             self._target, self._best, self._best_at, self.stuck = target, math.inf, self.now, False
         self.wake("sensors")
-        pose = self.stimulus("sensors", "pose")
+        if localized(self):
+            self.wake(LOCALIZE)
+        pose = map_pose(self)  # the target is in the map frame
         if pose is None:
             return
-        x, y, theta = pose.value
+        x, y, theta = pose
         distance = math.hypot(target[0] - x, target[1] - y)
         if distance < float(p.get("tolerance", 0.15)):
             # Over the target: suspend the level and stand still, once; the collector stays
@@ -125,7 +128,7 @@ class GoToPoint(MotorSchema):
         self.wake(
             "advance",
             region=above("obstacle", "distance", follow),
-            heading=goal_angle,
+            heading=odometry_heading(self, goal_angle),  # advance turns by odometry
             speed=float(p.get("speed", 0.5)),
         )
         if "backoff" in self.runtime and "bumpers" in self.runtime:

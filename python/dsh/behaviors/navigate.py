@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from dsh.behaviors.gotopoint import gotopoint_schemas
+from dsh.behaviors.localize import LOCALIZE, Localize, localized, map_pose
 from dsh.behaviors.planner import GridPlanner
 from dsh.behaviors.walls import KnownWalls
 from dsh.conflict import Conflict
@@ -59,20 +60,22 @@ class Navigate(MotorSchema):
             return
         goal = (float(p["goal"][0]), float(p["goal"][1]))
         self.wake("sensors")
-        pose = self.stimulus("sensors", "pose")
+        if localized(self):
+            self.wake(LOCALIZE)
+        pose = map_pose(self)  # the goal, the route and the marks are in the map frame
         if pose is None:
             return
-        here = (pose.value[0], pose.value[1])
+        here = (pose[0], pose[1])
         if goal != self._goal:
             self._goal, self.route, self.replans, self.result = goal, None, 0, "running"
             self._failed_replans, self._forgot = 0, False
         if self.result != "running":
             return
-        self._watch_gotopoint(pose.value, float(p.get("stuck_time", 15.0)))
+        self._watch_gotopoint(pose, float(p.get("stuck_time", 15.0)))
         if self._replan:
             self._replan = False
             self._replanned_at = self.now
-            self._note_obstacles(pose.value)
+            self._note_obstacles(pose)
             self.route = None
             self.replans += 1
             self._failed_replans += 1 if self._failure else 0
@@ -120,7 +123,7 @@ class Navigate(MotorSchema):
             replans=self.replans,
         )
 
-    def _watch_gotopoint(self, pose: list[float], stuck_time: float) -> None:
+    def _watch_gotopoint(self, pose: tuple[float, float, float], stuck_time: float) -> None:
         """Asks for a replan when gotopoint is stuck (at most once per ``stuck_time``), and once
         the robot has backed off after a touch (remembering where the touch was)."""
         stuck = self.stimulus("gotopoint", "stuck")
@@ -148,7 +151,7 @@ class Navigate(MotorSchema):
         self.robot.stop()
         self.publish(result=result, replans=self.replans)
 
-    def _note_obstacles(self, pose: list[float]) -> None:
+    def _note_obstacles(self, pose: tuple[float, float, float]) -> None:
         """Put what the sonar sees now, and the map does not explain, on the plan's map, so
         the new route avoids it. (Echoes of known walls, smeared by the sonar and odometry,
         would grow the walls and close passages that are open.)"""
@@ -169,11 +172,19 @@ class Navigate(MotorSchema):
 
 
 def navigate_schemas(
-    robot: Robot, planner: GridPlanner, *, native: bool | None = None
+    robot: Robot,
+    planner: GridPlanner,
+    *,
+    native: bool | None = None,
+    localize: str | None = None,
 ) -> list[Schema]:
     """The pool of the three-level navigate hierarchy, in the order to add them (``native``
-    as for ``gotopoint_schemas``)."""
-    return [*gotopoint_schemas(robot, native=native), KnownWalls(planner), Navigate(robot, planner)]
+    as for ``gotopoint_schemas``); ``localize`` ("laser" or "sonar") adds a ``Localize`` of
+    that model, so that the hierarchy steers by the localized pose."""
+    pool = [*gotopoint_schemas(robot, native=native), KnownWalls(planner), Navigate(robot, planner)]
+    if localize is not None:
+        pool.insert(0, Localize(robot, model=localize))  # type: ignore[arg-type]
+    return pool
 
 
 def _off_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:

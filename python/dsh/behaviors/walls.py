@@ -9,6 +9,7 @@ here, as ``SimRobot``'s and an origin-placed ``NetworkRobot``'s odometry are.
 
 from __future__ import annotations
 
+from dsh.behaviors.localize import LOCALIZE, localized, map_pose
 from dsh.behaviors.planner import GridPlanner
 from dsh.robot import to_robot_frame
 from dsh.schema import PerceptualSchema
@@ -26,9 +27,11 @@ class KnownWalls(PerceptualSchema):
 
     def iteration(self) -> None:
         self.wake(self.sensors)
-        pose = self.stimulus(self.sensors, "pose")
+        if localized(self):
+            self.wake(LOCALIZE)
+        pose = map_pose(self, self.sensors)
         if pose is None:
             return
-        x, y, theta = pose.value
+        x, y, theta = pose
         near = self.planner.walls_near(x, y, float(self.params.get("radius", 1.2)))
         self.publish(points=to_robot_frame(near, (x, y, theta)))

@@ -50,6 +50,18 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--record", metavar="FILE", help="record the run into an MCAP file (see dsh replay)"
     )
+    p.add_argument(
+        "--localize",
+        choices=("laser", "sonar"),
+        help="steer by Monte Carlo localization with the laser or the sonar alone",
+    )
+    p.add_argument(
+        "--odometry",
+        default="each_update",
+        metavar="MODE",
+        help="the simulator's odometry error: each_update (default), random_init, none, or "
+        "worn_pioneer (systematic drift of 2%% and 5%%)",
+    )
     add_view_options(p)
     p.set_defaults(func=_run)
 
@@ -77,6 +89,8 @@ def _run(args: argparse.Namespace) -> int:
             limit=args.limit,
             trace=args.trace,
             record=args.record,
+            localize=args.localize,
+            odometry=args.odometry,
             unmapped=args.unmapped,
             **options,
         )

@@ -69,6 +69,8 @@ def _run(args: argparse.Namespace) -> int:
         boxes=args.boxes,
         limit=args.limit,
         timeout=args.timeout,
+        odometry=args.odometry,
+        localize=args.localize,
     )
     grid = math.prod(len(d.values) for d in dims if not d.is_range)
     print(

@@ -55,11 +55,13 @@ class SimRobot(Robot):
         seed: int = 0,
         model: str = "p2dx",
         pose: tuple[float, float, float] | None = None,
+        odometry_error: str = "each_update",
     ) -> SimRobot:
-        """A new world (the built-in office, or an ARIA map file) with one robot in it."""
+        """A new world (the built-in office, or an ARIA map file) with one robot in it;
+        ``odometry_error`` as ``dsh.sim.World``'s (a mode, or a preset: ``"worn_pioneer"``)."""
         from dsh import sim
 
-        world = sim.World(map, seed=seed)
+        world = sim.World(map, seed=seed, odometry_error=odometry_error)
         return cls(world.add_robot(model, pose))
 
     def attach(self, runtime: Pool) -> None:

@@ -1,0 +1,116 @@
+"""``Localize``: where the robot is on the map, from its sensors, not its odometry alone.
+
+navigate plans in the map frame; odometry drifts, systematically on a real robot (a worn
+wheel, a wheelbase a little off). With ``Localize`` in the pool (a Rust schema: Monte Carlo
+localization against the map, ``rust/dsh-schemas/src/localize``), navigate, gotopoint and the
+known walls read the robot's pose through ``map_pose``: the filter's estimate, carried forward
+by odometry since it was made. Without it, ``map_pose`` is the odometry pose, as before.
+Motor commands stay in the odometry frame (``odometry_heading``), which is what the robot
+turns by.
+"""
+
+from __future__ import annotations
+
+import math
+
+from dsh import _core
+from dsh.robot import wrap
+from dsh.robots import SimRobot
+from dsh.schema import PerceptualSchema, Schema
+from dsh.state import State
+
+#: The name navigate and gotopoint look for.
+LOCALIZE = "localize"
+
+
+class Localize(PerceptualSchema):
+    """Monte Carlo localization of a simulated robot with its laser (``model="laser"``) or its
+    sonar alone (``"sonar"``). Publishes ``pose`` ([x, y, theta], map frame), ``covariance``
+    (3 x 3), ``confidence`` (0..1), ``particles`` (N x 3) and ``odometry`` (the odometry pose
+    ``pose`` goes with). Starts around ``pose`` (default: where the robot is now, as its
+    odometry says; its odometry starts at the true start pose) within ``spread``, or over the
+    whole map with ``pose="global"``. The parameter ``reset`` (a pose or ``"global"``) starts
+    it again."""
+
+    period = 0.1
+
+    def __init__(
+        self,
+        robot: SimRobot,
+        name: str = LOCALIZE,
+        *,
+        model: str = "laser",
+        particles: tuple[int, int] = (100, 5000),
+        pose: tuple[float, float, float] | str | None = None,
+        spread: tuple[float, float, float] = (0.3, 0.3, 0.2),
+        seed: int = 0,
+    ) -> None:
+        if not isinstance(robot, SimRobot):
+            raise TypeError(
+                "Localize reads the in-process simulator's sensors directly; "
+                f"a {type(robot).__name__} is not supported yet"
+            )
+        if model not in ("laser", "sonar"):
+            raise ValueError(f'model must be "laser" or "sonar", not {model!r}')
+        super().__init__(name)
+        self.robot, self.model = robot, model
+        start = tuple(robot.odometry()) if pose is None else pose
+        self._options = dict(
+            model=model,
+            particles=particles,
+            pose=None if start == "global" else start,
+            spread=spread,
+            seed=seed,
+        )
+
+    def _native(self) -> _core.NativeSchema:
+        return _core.native_localize(
+            self.robot.world._core,
+            self.robot.robot.index,
+            **self._options,  # type: ignore[arg-type]
+        )
+
+
+def localized(schema: Schema, localize: str = LOCALIZE) -> bool:
+    """Whether ``schema``'s pool has a localize schema (then its readers wake it)."""
+    return localize in schema.runtime
+
+
+def map_pose(
+    schema: Schema, sensors: str = "sensors", localize: str = LOCALIZE
+) -> tuple[float, float, float] | None:
+    """The robot's pose in the map frame as ``schema`` sees it now: the localize schema's
+    estimate carried forward by the odometry since (the collector's ``pose``), or the odometry
+    pose when there is no localize schema awake with an estimate. None before any pose."""
+    odo = schema.stimulus(sensors, "pose")
+    if odo is None:
+        return None
+    now = (float(odo.value[0]), float(odo.value[1]), float(odo.value[2]))
+    if localize not in schema.runtime or schema.state_of(localize) is State.SLEPT:
+        return now
+    est, at = schema.stimulus(localize, "pose"), schema.stimulus(localize, "odometry")
+    if est is None or at is None:
+        return now
+    return _compose(tuple(est.value), _relative(tuple(at.value), now))
+
+
+def odometry_heading(schema: Schema, heading: float, sensors: str = "sensors") -> float:
+    """A map-frame ``heading`` in the odometry frame, where the robot's turns are measured."""
+    odo = schema.stimulus(sensors, "pose")
+    pose = map_pose(schema, sensors)
+    if odo is None or pose is None:
+        return heading
+    return wrap(heading + float(odo.value[2]) - pose[2])
+
+
+def _relative(a: tuple, b: tuple) -> tuple[float, float, float]:
+    """``b`` in the frame of ``a``."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    return (c * dx + s * dy, -s * dx + c * dy, wrap(b[2] - a[2]))
+
+
+def _compose(a: tuple, d: tuple) -> tuple[float, float, float]:
+    """The pose ``d`` (in the frame of ``a``) in ``a``'s frame's parent."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (a[0] + c * d[0] - s * d[1], a[1] + s * d[0] + c * d[1], wrap(a[2] + d[2]))
