@@ -475,3 +475,42 @@ def test_demo_in_a_real_browser(tmp_path: Path) -> None:
     assert results, "closing the viewer lets the run finish"
     assert results[0].result in {"reached", "timeout", "unreachable"}
     assert results[0].errors == 0
+
+
+def test_the_viewer_shows_localization_particles_and_estimate() -> None:
+    import viser
+
+    from dsh.behaviors import GridPlanner, navigate_schemas
+    from dsh.viewer.geometry import estimate_marks
+    from dsh.viewer.panels import Panels
+    from dsh.viewer.scene import Scene
+    from dsh.viewer.snapshot import Reader
+
+    # The ellipse is 2 sigma of the position: 0.2 m and 0.1 m for variances 0.01 and 0.0025.
+    marks = estimate_marks((1.0, 2.0, 0.0), np.diag([0.01, 0.0025, 0.001]))
+    ring = marks[:-1, 0, :2]
+    assert np.hypot(*(ring - (1.0, 2.0)).T).max() == pytest.approx(0.2, abs=1e-3)
+    assert np.hypot(*(ring - (1.0, 2.0)).T).min() == pytest.approx(0.1, abs=2e-3)
+    robot = SimRobot.create(seed=1, odometry_error="worn_pioneer")
+    with dsh.Runtime(clock="virtual", seed=1) as rt:
+        robot.attach(rt)
+        for s in navigate_schemas(robot, GridPlanner.from_world(robot.world), localize="laser"):
+            rt.add(s)
+        rt.start("navigate", goal=[14.0, 6.0])
+        rt.run(3.0)
+        snap = Reader(rt, robot).take()
+        assert snap.estimate is not None and snap.particles is not None
+        assert snap.particles.shape[1] == 3 and len(snap.particles) >= 50
+        assert snap.covariance is not None and snap.covariance.shape == (3, 3)
+        true = robot.true_pose()
+        assert math.hypot(snap.estimate[0] - true.x, snap.estimate[1] - true.y) < 0.2
+        server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+        try:
+            scene = Scene(server, sonar_poses=robot.sonar_poses(), has_true_pose=True)
+            panels = Panels(server, Pacer(rt), set_goal=lambda text, cid: None)
+            scene.update(snap)
+            panels.update(snap, rt.clock, paused=False)
+            assert scene.particles.visible and len(scene.particles.points) == len(snap.particles)
+            assert scene.estimate.visible and len(scene.estimate.points) == 33
+        finally:
+            server.stop()

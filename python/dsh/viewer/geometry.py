@@ -218,6 +218,24 @@ def polyline(points: npt.ArrayLike, z: float = 0.02) -> npt.NDArray[np.float32]:
     return np.stack([p3[:-1], p3[1:]], axis=1).astype(np.float32)
 
 
+def estimate_marks(
+    pose: tuple[float, float, float],
+    covariance: npt.ArrayLike,
+    sigmas: float = 2.0,
+    z: float = 0.04,
+) -> npt.NDArray[np.float32]:
+    """Line segments for a pose estimate: its heading (a 0.5 m stroke) and the ellipse of
+    ``sigmas`` standard deviations of its position (the x, y block of ``covariance``)."""
+    x, y, theta = pose
+    cov = np.asarray(covariance, dtype=np.float64).reshape(3, 3)[:2, :2]
+    values, vectors = np.linalg.eigh((cov + cov.T) / 2)
+    radii = sigmas * np.sqrt(np.clip(values, 0.0, None))
+    a = np.linspace(0.0, 2 * math.pi, 33)
+    ring = (vectors @ (radii[:, None] * np.vstack((np.cos(a), np.sin(a))))).T + (x, y)
+    stroke = [(x, y), (x + 0.5 * math.cos(theta), y + 0.5 * math.sin(theta))]
+    return np.concatenate((polyline(ring, z), polyline(stroke, z)))
+
+
 def yaw_quaternion(theta: float) -> tuple[float, float, float, float]:
     """The (w, x, y, z) rotation by ``theta`` about +z."""
     return (math.cos(theta / 2), 0.0, 0.0, math.sin(theta / 2))

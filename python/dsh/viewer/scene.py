@@ -85,6 +85,22 @@ class Scene:
             position=(0, 0, 0.3),
             visible=False,
         )
+        # Localization: the particle cloud, and the estimate with its uncertainty ellipse.
+        self.particles = scene.add_point_cloud(
+            "/localize/particles",
+            points=np.zeros((1, 3), dtype=np.float32),
+            colors=(240, 140, 20),
+            point_size=0.03,
+            visible=False,
+        )
+        self.estimate = scene.add_line_segments(
+            "/localize/estimate",
+            points=np.zeros((1, 2, 3), dtype=np.float32),
+            colors=(20, 170, 60),
+            thickness=3.0,
+            thickness_units="screen",
+            visible=False,
+        )
         self.route = scene.add_line_segments(
             "/route",
             points=np.zeros((1, 2, 3), dtype=np.float32),
@@ -161,8 +177,9 @@ class Scene:
             self.laser.visible = len(pts) > 0
         if self._changed("others", [_rounded(p) for p in snap.others]):
             self._place_others(snap.others)
-        if snap.hierarchy is None:  # goal and route are read with the hierarchy
+        if snap.hierarchy is None:  # goal, route and localization are read with the hierarchy
             return
+        self._show_localization(snap)
         if self._changed("goal", snap.goal):
             self.goal.visible = snap.goal is not None
             if snap.goal is not None:
@@ -172,6 +189,17 @@ class Scene:
             self.route.visible = len(segments) > 0
             if len(segments):
                 self.route.points = segments
+
+    def _show_localization(self, snap: Snapshot) -> None:
+        shown = snap.estimate is not None and snap.particles is not None
+        if self._changed("localized", shown):
+            self.particles.visible = self.estimate.visible = shown
+        if not shown or snap.estimate is None or snap.particles is None:
+            return
+        if self._changed("particles", snap.particles):
+            self.particles.points = geometry.points_3d(snap.particles[:, :2], z=0.03)
+        if snap.covariance is not None and self._changed("estimate", _rounded(snap.estimate)):
+            self.estimate.points = geometry.estimate_marks(snap.estimate, snap.covariance)
 
     def clear_trail(self) -> None:
         """Forget the trail (a replay that jumps in time starts a new one)."""

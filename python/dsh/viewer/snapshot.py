@@ -42,6 +42,11 @@ class Snapshot:
     """True poses of the world's other robots."""
     goal: tuple[float, float] | None = None
     route: list[tuple[float, float]] | None = None
+    estimate: tuple[float, float, float] | None = None
+    """The localize schema's map-frame pose, with its ``covariance`` (3 x 3) and
+    ``particles`` (N x 3), when one is awake (read with the hierarchy)."""
+    covariance: npt.NDArray[np.float64] | None = None
+    particles: npt.NDArray[np.float64] | None = None
     stopped: bool = False
 
 
@@ -85,6 +90,7 @@ class Reader:
                 dataclasses.replace(i, params={k: _plain(v) for k, v in i.params.items()})
                 for i in rt.hierarchy()
             ]
+            self._localization(snap)
             nav = next((i for i in snap.hierarchy if i.name == self.navigate), None)
             if nav is not None:
                 snap.goal = _point(nav.params.get("goal"))
@@ -109,6 +115,20 @@ class Reader:
             if world is not None and inner is not None:
                 snap.others = [tuple(r.pose) for r in world.robots if r.index != inner.index]
         return snap
+
+    def _localization(self, snap: Snapshot, name: str = "localize") -> None:
+        rt = self.runtime
+        if name not in rt or rt.state(name).value == "SLEPT":
+            return
+        schema = rt[name]
+        pose = schema.stimulus(name, "pose")
+        cov = schema.stimulus(name, "covariance")
+        particles = schema.stimulus(name, "particles")
+        if pose is None or cov is None or particles is None:
+            return
+        snap.estimate = (float(pose.value[0]), float(pose.value[1]), float(pose.value[2]))
+        snap.covariance = np.asarray(cov.value, dtype=np.float64).reshape(3, 3)
+        snap.particles = np.asarray(particles.value, dtype=np.float64).reshape(-1, 3)
 
 
 PANEL_EVENTS = ("state", "arbitration")
