@@ -96,10 +96,12 @@ impl BeamTable {
 /// Adds each particle's log-likelihood of `beams` to `out`: beam by beam over all the
 /// particles (one disc's cells of the cone table stay in the cache), first the discs' cells
 /// and headings (arithmetic only, which vectorizes), then the lookups.
+/// `trig` holds each particle's heading's sine and cosine.
 pub fn log_likelihoods(
     table: &BeamTable,
     cones: &mut ConeTable,
     particles: &[Pose],
+    trig: &[(f64, f64)],
     beams: &[SonarBeam],
     out: &mut [f64],
 ) {
@@ -116,8 +118,7 @@ pub fn log_likelihoods(
         Vec::with_capacity(n),
     );
     let (mut ps, mut pc) = (Vec::with_capacity(n), Vec::with_capacity(n));
-    for p in particles {
-        let (s, c) = p.theta.sin_cos();
+    for (p, &(s, c)) in particles.iter().zip(trig) {
         px.push(((p.x - f.x0) * inv_res) as f32);
         py.push(((p.y - f.y0) * inv_res) as f32);
         pt.push(
@@ -137,23 +138,29 @@ pub fn log_likelihoods(
         let m = b.origin;
         let (mx, my) = ((m.x * inv_res) as f32, (m.y * inv_res) as f32);
         let mt = dsh_sim::geometry::normalize_angle(m.theta) as f32 * per_ray;
-        for i in 0..n {
-            let x = px[i] + pc[i] * mx - ps[i] * my;
-            let y = py[i] + ps[i] * mx + pc[i] * my;
+        let places = (px.iter().zip(&py))
+            .zip(pt.iter().zip(ps.iter().zip(&pc)))
+            .zip(cells.iter_mut().zip(bins.iter_mut().zip(fracs.iter_mut())));
+        for (((&x, &y), (&t, (&s, &c))), (cell, (bin, frac))) in places {
+            let x = x + c * mx - s * my;
+            let y = y + s * mx + c * my;
             let inside = x >= 0.0 && y >= 0.0 && x < w && y < h;
             let k = floor_u32(y)
                 .wrapping_mul(f.width as u32)
                 .wrapping_add(floor_u32(x));
-            cells[i] = if inside { k } else { off };
+            *cell = if inside { k } else { off };
             // Within (0, 6 RAYS): positive, so its floor is exact.
-            let t = pt[i] + mt;
+            let t = t + mt;
             let whole = floor_u32(t);
-            fracs[i] = t - whole as f32;
-            bins[i] = whole % RAYS as u32;
+            *frac = t - whole as f32;
+            *bin = whole % RAYS as u32;
         }
         cones.expected_many(&cells, &bins, &fracs, &mut expected);
         for (s, &e) in sums.iter_mut().zip(&expected) {
-            *s += row[floor_u32((e * inv + 0.5).min(last)) as usize];
+            *s += row
+                .get(floor_u32((e * inv + 0.5).min(last)) as usize)
+                .copied()
+                .unwrap_or(0.0);
         }
     }
     for (o, s) in out.iter_mut().zip(sums) {

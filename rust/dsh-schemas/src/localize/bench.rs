@@ -19,6 +19,9 @@ pub struct BenchRun {
     pub model: SensorModel,
     /// Microseconds per update, one per repeat.
     pub micros: Vec<f64>,
+    /// CPU microseconds of this thread per update, over `repeats` updates (None where
+    /// /proc/thread-self/schedstat cannot be read).
+    pub cpu_micros: Option<f64>,
     /// The first update, filling the sonar's cone table from cold (microseconds).
     pub cold_micros: f64,
     /// The particles every timed update starts from, and the odometry step it applies.
@@ -147,6 +150,21 @@ pub fn bench_update(
     };
     let cold_micros = time(&mut mcl);
     let micros = (0..repeats).map(|_| time(&mut mcl)).collect();
+    // CPU time (not wall time: these machines are shared) of the same updates, less that of
+    // restoring the particles before each.
+    let cpu = |f: &mut dyn FnMut()| {
+        let t0 = thread_cpu_ns()?;
+        for _ in 0..repeats.max(1) {
+            f();
+        }
+        Some((thread_cpu_ns()? - t0) as f64 / 1e3 / repeats.max(1) as f64)
+    };
+    let updates = cpu(&mut || {
+        mcl.set_particles(start.clone());
+        mcl.update_by(&step, truth, &observation);
+    });
+    let restores = cpu(&mut || mcl.set_particles(start.clone()));
+    let cpu_micros = updates.zip(restores).map(|(u, r)| (u - r).max(0.0));
     let tempering = mcl.diagnostics().tempering;
     let field = mcl.likelihood_field();
     let field = (field.frame, field.values(), field.far);
@@ -155,6 +173,7 @@ pub fn bench_update(
     Ok(BenchRun {
         model,
         micros,
+        cpu_micros,
         cold_micros,
         particles: start,
         step,
@@ -170,6 +189,12 @@ pub fn bench_update(
         sonar_max_range: config.sonar.max_range,
         config,
     })
+}
+
+/// This thread's time on a CPU (ns), from the scheduler's statistics.
+pub fn thread_cpu_ns() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    text.split_whitespace().next()?.parse().ok()
 }
 
 #[cfg(test)]
@@ -220,8 +245,11 @@ mod profile {
             let mut run = bench_update(None, model, 1000, 300, 1).unwrap();
             run.micros.sort_by(f64::total_cmp);
             eprintln!(
-                "{model:?} update: median {:.1} us, cold {:.0} us, tempering {:.3}",
-                run.micros[150], run.cold_micros, run.tempering
+                "{model:?} update: median {:.1} us, CPU {:.1} us, cold {:.0} us, tempering {:.3}",
+                run.micros[150],
+                run.cpu_micros.unwrap_or(f64::NAN),
+                run.cold_micros,
+                run.tempering
             );
             let mut mcl = Mcl::new(&dsh_sim::default_world::office(), false, run.config).unwrap();
             mcl.set_particles(run.particles.clone());
@@ -241,12 +269,14 @@ mod profile {
                 std::hint::black_box(mcl.log_likelihoods(&observation));
             });
             let w = vec![1.0 / 1000.0; 1000];
+            let trig: Vec<_> = run.particles.iter().map(|p| p.theta.sin_cos()).collect();
             let est = median_micros(|| {
-                std::hint::black_box(estimate::estimate(&run.particles, &w, 1.0, Pose::default()));
+                let e = estimate::estimate(&run.particles, &trig, &w, 1.0, Pose::default());
+                std::hint::black_box(e);
             });
             let weigh = median_micros(|| {
                 let mut w = w.clone();
-                std::hint::black_box(weights::update(&mut w, &ll, 0.1));
+                std::hint::black_box(weights::update(&mut w, &ll, 0.1, run.tempering));
             });
             let (mut ps, mut s) = (run.particles.clone(), Sampler::new(1));
             let moving = median_micros(|| {

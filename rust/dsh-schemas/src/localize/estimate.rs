@@ -1,8 +1,13 @@
 //! What the filter publishes: the pose estimate (the weighted mean of the main cluster of
 //! particles, with a circular mean for the heading), its covariance and a confidence.
 
+use std::collections::HashMap;
+use std::hash::BuildHasherDefault;
+
 use dsh_sim::Pose;
 use dsh_sim::geometry::normalize_angle;
+
+use super::kld::KeyHasher;
 
 /// The filter's belief after an update, in the map frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,7 +43,7 @@ pub const CLUSTER: (f64, f64) = (0.5, 0.5);
 struct Cloud<'a> {
     particles: &'a [Pose],
     weights: &'a [f64],
-    sin_cos: Vec<(f64, f64)>,
+    sin_cos: &'a [(f64, f64)],
 }
 
 /// A window's centre: position, and heading as a unit vector.
@@ -63,6 +68,12 @@ impl Cloud<'_> {
         let (dx, dy) = (p.x - c.x, p.y - c.y);
         // cos(theta - centre) >= cos(CLUSTER.1), with no trigonometry.
         dx * dx + dy * dy <= CLUSTER.0 * CLUSTER.0 && cos * c.c + s * c.s >= CLUSTER.1.cos()
+    }
+
+    /// Whether centre `a` lies in the window around `b`.
+    fn centre_within(&self, a: &Centre, b: &Centre) -> bool {
+        let (dx, dy) = (a.x - b.x, a.y - b.y);
+        dx * dx + dy * dy <= CLUSTER.0 * CLUSTER.0 && a.c * b.c + a.s * b.s >= CLUSTER.1.cos()
     }
 
     /// Weighted mean (circular in theta) of the particles `keep` accepts, and their weight.
@@ -107,35 +118,43 @@ fn floor(v: f64) -> i64 {
 /// of the five heaviest 0.5 m x 0.5 m x 30 degree bins, and the window holding the most
 /// weight wins. A cloud with one mode gets its plain weighted mean; one with several, the
 /// mean of the heaviest rather than a point between them.
-pub fn estimate(particles: &[Pose], weights: &[f64], fit: f64, odometry: Pose) -> Estimate {
+/// `trig` holds each particle's heading's sine and cosine.
+pub fn estimate(
+    particles: &[Pose],
+    trig: &[(f64, f64)],
+    weights: &[f64],
+    fit: f64,
+    odometry: Pose,
+) -> Estimate {
     let cloud = Cloud {
         particles,
         weights,
-        sin_cos: particles.iter().map(|p| p.theta.sin_cos()).collect(),
+        sin_cos: trig,
     };
+    // Bins as packed keys (21 bits a coordinate), with their weights.
     let bin = |p: &Pose| {
-        (
-            floor(p.x / 0.5),
-            floor(p.y / 0.5),
-            floor(p.theta / 30f64.to_radians()),
-        )
+        let q = |v: f64| (floor(v) & 0x1F_FFFF) as u64;
+        q(p.x / 0.5) | q(p.y / 0.5) << 21 | q(p.theta / 30f64.to_radians()) << 42
     };
-    let keys: Vec<(i64, i64, i64)> = particles.iter().map(bin).collect();
-    let mut order: Vec<usize> = (0..particles.len()).collect();
-    order.sort_unstable_by_key(|&i| keys[i]);
-    let mut bins: Vec<((i64, i64, i64), f64)> = Vec::new();
-    for i in order {
-        match bins.last_mut() {
-            Some((k, w)) if *k == keys[i] => *w += weights[i],
-            _ => bins.push((keys[i], weights[i])),
-        }
+    let keys: Vec<u64> = particles.iter().map(bin).collect();
+    let mut totals: HashMap<u64, f64, BuildHasherDefault<KeyHasher>> =
+        HashMap::with_capacity_and_hasher(particles.len().min(4096), Default::default());
+    for (&key, &w) in keys.iter().zip(weights) {
+        *totals.entry(key).or_default() += w;
     }
+    let mut bins: Vec<(u64, f64)> = totals.into_iter().collect();
     bins.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let mut best: Option<(Centre, f64)> = None;
     for (key, _) in bins.iter().take(5) {
         let Some((mut centre, _)) = cloud.mean(|i| keys[i] == *key) else {
             continue;
         };
+        // A seed in the window already found climbs to the same place.
+        if let Some((b, _)) = &best
+            && cloud.centre_within(&centre, b)
+        {
+            continue;
+        }
         let mut mass = 0.0;
         for _ in 0..3 {
             if let Some((c, m)) = cloud.mean(|i| cloud.within(i, &centre)) {
@@ -155,20 +174,20 @@ pub fn estimate(particles: &[Pose], weights: &[f64], fit: f64, odometry: Pose) -
     let pose = centre.pose();
     let mut cov = [[0.0; 3]; 3];
     if mass > 0.0 {
+        // The six distinct sums, divided once.
+        let mut sums = [0.0; 6];
         for (i, (p, &w)) in particles.iter().zip(weights).enumerate() {
             if cloud.within(i, &centre) {
-                let d = [
-                    p.x - pose.x,
-                    p.y - pose.y,
-                    normalize_angle(p.theta - pose.theta),
-                ];
-                for (j, row) in cov.iter_mut().enumerate() {
-                    for (k, v) in row.iter_mut().enumerate() {
-                        *v += w * d[j] * d[k] / mass;
-                    }
+                let (dx, dy) = (p.x - pose.x, p.y - pose.y);
+                let dt = normalize_angle(p.theta - pose.theta);
+                let terms = [dx * dx, dx * dy, dx * dt, dy * dy, dy * dt, dt * dt];
+                for (s, t) in sums.iter_mut().zip(terms) {
+                    *s += w * t;
                 }
             }
         }
+        let [xx, xy, xt, yy, yt, tt] = sums.map(|s| s / mass);
+        cov = [[xx, xy, xt], [xy, yy, yt], [xt, yt, tt]];
     }
     Estimate {
         pose,
@@ -182,10 +201,14 @@ pub fn estimate(particles: &[Pose], weights: &[f64], fit: f64, odometry: Pose) -
 mod tests {
     use super::*;
 
+    fn trig(ps: &[Pose]) -> Vec<(f64, f64)> {
+        ps.iter().map(|p| p.theta.sin_cos()).collect()
+    }
+
     #[test]
     fn one_mode_gives_its_weighted_circular_mean() {
         let ps = [Pose::new(1.0, 2.0, 3.1), Pose::new(1.2, 2.0, -3.1)];
-        let e = estimate(&ps, &[0.5, 0.5], 1.0, Pose::default());
+        let e = estimate(&ps, &trig(&ps), &[0.5, 0.5], 1.0, Pose::default());
         assert!((e.pose.x - 1.1).abs() < 1e-12 && (e.pose.y - 2.0).abs() < 1e-12);
         assert!(
             (e.pose.theta.abs() - std::f64::consts::PI).abs() < 1e-9,
@@ -207,9 +230,9 @@ mod tests {
         let mut ps = vec![Pose::new(0.1, 0.1, 0.0); 60];
         ps.extend(vec![Pose::new(5.1, 0.1, 0.0); 40]);
         let w = vec![0.01; 100];
-        let e = estimate(&ps, &w, 1.0, Pose::default());
+        let e = estimate(&ps, &trig(&ps), &w, 1.0, Pose::default());
         assert!((e.pose.x - 0.1).abs() < 1e-9);
         assert!((e.confidence - 0.6).abs() < 1e-9);
-        assert!(estimate(&ps, &w, 0.5, Pose::default()).confidence < 0.31);
+        assert!(estimate(&ps, &trig(&ps), &w, 0.5, Pose::default()).confidence < 0.31);
     }
 }

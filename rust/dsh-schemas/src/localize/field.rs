@@ -33,6 +33,12 @@ pub fn floor_u32(v: f32) -> u32 {
     ((v - 0.5) + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits())
 }
 
+/// `floor(v)` for `0 <= v < 2^21`, as an f32 (same caveat as `floor_u32`).
+#[inline]
+pub fn floor_f32(v: f32) -> f32 {
+    ((v - 0.5) + MAGIC) - MAGIC
+}
+
 /// Largest grid accepted (cells): a 250 x 250 m building at 5 cm.
 pub const MAX_CELLS: usize = 25_000_000;
 

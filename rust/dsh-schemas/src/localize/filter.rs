@@ -68,6 +68,8 @@ pub struct Mcl {
     spare: Vec<Pose>,
     /// Which particles the last resampling drew at random.
     injected: Vec<bool>,
+    /// Each particle's heading's sine and cosine, computed once per update.
+    trig: Vec<(f64, f64)>,
     log_w: Vec<f64>,
     odometry: Option<Pose>,
     /// `diag.updates` when the particles were last placed afresh.
@@ -123,6 +125,7 @@ impl Mcl {
             weights: Vec::new(),
             spare: Vec::new(),
             injected: Vec::new(),
+            trig: Vec::new(),
             log_w: Vec::new(),
             odometry: None,
             first_update: 0,
@@ -175,7 +178,14 @@ impl Mcl {
             ..Diagnostics::default()
         };
         self.first_update = self.diag.updates;
-        self.estimate = estimate(&self.particles, &self.weights, 1.0, Pose::default());
+        self.update_trig();
+        self.estimate = estimate(
+            &self.particles,
+            &self.trig,
+            &self.weights,
+            1.0,
+            Pose::default(),
+        );
     }
 
     /// Whether `update` at odometry pose `odometry` would update (moved or turned enough
@@ -228,19 +238,23 @@ impl Mcl {
         let beams = observation.beams();
         self.diag.beams = beams;
         if beams == 0 {
-            self.estimate = estimate(&self.particles, &self.weights, self.fit_ratio(), odometry);
+            self.update_trig();
+            let fit = self.fit_ratio();
+            self.estimate = estimate(&self.particles, &self.trig, &self.weights, fit, odometry);
             return;
         }
         self.log_w.clear();
         self.log_w.resize(n, 0.0);
+        self.update_trig();
         match observation {
             Observation::Laser(l) => {
-                laser::log_likelihoods(&self.laser, &self.particles, l, &mut self.log_w)
+                laser::log_likelihoods(&self.laser, &self.particles, &self.trig, l, &mut self.log_w)
             }
             Observation::Sonar(s) => beam::log_likelihoods(
                 &self.beams,
                 &mut self.cones,
                 &self.particles,
+                &self.trig,
                 s,
                 &mut self.log_w,
             ),
@@ -257,10 +271,17 @@ impl Mcl {
         d.w_slow += slow * (fit - d.w_slow);
         d.w_fast += fast * (fit - d.w_fast);
         // New weights: old ones times the likelihood (tempered, see `min_effective`).
-        let beta = weights::update(&mut self.weights, &self.log_w, self.config.min_effective);
+        let guess = d.tempering;
+        let beta = weights::update(
+            &mut self.weights,
+            &self.log_w,
+            self.config.min_effective,
+            guess,
+        );
         d.tempering = beta;
         let updates = d.updates;
-        self.estimate = estimate(&self.particles, &self.weights, self.fit_ratio(), odometry);
+        let fit = self.fit_ratio();
+        self.estimate = estimate(&self.particles, &self.trig, &self.weights, fit, odometry);
         if updates.is_multiple_of(self.config.resample_interval as u64) {
             self.resample(observation);
         }
@@ -298,11 +319,13 @@ impl Mcl {
                 } else {
                     free.random_pose(&est.pose, s)
                 };
-                let mut score = [0.0];
+                let (mut score, trig) = ([0.0], [p.theta.sin_cos()]);
                 match observation {
-                    Observation::Laser(l) => laser::log_likelihoods(field, &[p], l, &mut score),
+                    Observation::Laser(l) => {
+                        laser::log_likelihoods(field, &[p], &trig, l, &mut score)
+                    }
                     Observation::Sonar(b) => {
-                        beam::log_likelihoods(table, cones, &[p], b, &mut score)
+                        beam::log_likelihoods(table, cones, &[p], &trig, b, &mut score)
                     }
                 }
                 if score[0] > best.1 {
@@ -327,6 +350,12 @@ impl Mcl {
         let n = self.particles.len();
         self.weights.clear();
         self.weights.resize(n, 1.0 / n as f64);
+    }
+
+    fn update_trig(&mut self) {
+        self.trig.clear();
+        self.trig
+            .extend(self.particles.iter().map(|p| p.theta.sin_cos()));
     }
 
     /// The belief after the last update.
@@ -379,12 +408,14 @@ impl Mcl {
     /// (for a baseline to compare against).
     pub fn log_likelihoods(&mut self, observation: &Observation) -> Vec<f64> {
         let mut out = vec![0.0; self.particles.len()];
+        self.update_trig();
         match observation {
             Observation::Laser(l) => {
-                laser::log_likelihoods(&self.laser, &self.particles, l, &mut out)
+                laser::log_likelihoods(&self.laser, &self.particles, &self.trig, l, &mut out)
             }
             Observation::Sonar(s) => {
-                beam::log_likelihoods(&self.beams, &mut self.cones, &self.particles, s, &mut out)
+                let (table, cones) = (&self.beams, &mut self.cones);
+                beam::log_likelihoods(table, cones, &self.particles, &self.trig, s, &mut out)
             }
         }
         out

@@ -26,7 +26,7 @@ pub fn kld_bound(k: usize, epsilon: f64, z: f64) -> usize {
 /// A multiplicative hash for packed bin keys (the default SipHash is several times slower
 /// and nothing here is adversarial).
 #[derive(Default)]
-struct KeyHasher(u64);
+pub struct KeyHasher(u64);
 
 impl Hasher for KeyHasher {
     fn finish(&self) -> u64 {
@@ -65,6 +65,54 @@ impl Bins {
     }
 }
 
+/// Walker's alias method (as Vose builds it): after O(n) work, draws an index with
+/// probability proportional to its weight in O(1), where a search of the cumulative weights
+/// takes log n unpredictable branches.
+struct Alias {
+    /// Chance of keeping column i rather than taking its alias.
+    keep: Vec<f64>,
+    alias: Vec<u32>,
+}
+
+impl Alias {
+    fn new(weights: &[f64]) -> Alias {
+        let n = weights.len();
+        let total: f64 = weights.iter().sum();
+        let scale = if total > 0.0 { n as f64 / total } else { 0.0 };
+        let mut keep: Vec<f64> = weights.iter().map(|w| w * scale).collect();
+        if total <= 0.0 {
+            keep.iter_mut().for_each(|k| *k = 1.0);
+        }
+        let mut alias: Vec<u32> = (0..n as u32).collect();
+        let (mut small, mut large): (Vec<u32>, Vec<u32>) =
+            (0..n as u32).partition(|&i| keep[i as usize] < 1.0);
+        while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
+            small.pop();
+            alias[s as usize] = l;
+            keep[l as usize] -= 1.0 - keep[s as usize];
+            if keep[l as usize] < 1.0 {
+                large.pop();
+                small.push(l);
+            }
+        }
+        // What is left is full, up to rounding.
+        for i in small.into_iter().chain(large) {
+            keep[i as usize] = 1.0;
+        }
+        Alias { keep, alias }
+    }
+
+    fn draw(&self, s: &mut Sampler) -> usize {
+        let u = s.uniform() * self.keep.len() as f64;
+        let i = (u as usize).min(self.keep.len() - 1);
+        if u - (i as f64) < self.keep[i] {
+            i
+        } else {
+            self.alias[i] as usize
+        }
+    }
+}
+
 /// Draws a new particle set into `out`: each draw is a random particle (`random`) with
 /// probability `inject`, else a copy of a particle chosen by weight; draws stop when there
 /// are at least `min` and as many as the KLD bound asks for the bins hit so far, or `max`.
@@ -82,12 +130,7 @@ pub fn resample(
     random: &mut dyn FnMut(&mut Sampler) -> Pose,
     s: &mut Sampler,
 ) -> usize {
-    let mut cumulative = Vec::with_capacity(weights.len());
-    let mut total = 0.0;
-    for w in weights {
-        total += w;
-        cumulative.push(total);
-    }
+    let alias = Alias::new(weights);
     out.clear();
     injected.clear();
     let mut bins = Bins::default();
@@ -97,11 +140,7 @@ pub fn resample(
         let p = if at_random {
             random(s)
         } else {
-            let u = s.uniform() * total;
-            let i = cumulative
-                .partition_point(|&c| c <= u)
-                .min(particles.len() - 1);
-            particles[i]
+            particles[alias.draw(s)]
         };
         injected.push(at_random);
         if bins.add(&p, &kld.bin) {
@@ -171,6 +210,20 @@ mod tests {
             5000,
             "random everywhere fills every bin there is"
         );
+    }
+
+    #[test]
+    fn the_alias_table_draws_by_weight() {
+        let w = [0.5, 0.0, 0.2, 0.3];
+        let a = Alias::new(&w);
+        let mut s = Sampler::new(9);
+        let mut counts = [0usize; 4];
+        for _ in 0..100_000 {
+            counts[a.draw(&mut s)] += 1;
+        }
+        for (c, w) in counts.iter().zip(w) {
+            assert!((*c as f64 / 100_000.0 - w).abs() < 0.01, "{counts:?}");
+        }
     }
 
     #[test]

@@ -4,7 +4,7 @@
 
 use dsh_sim::Pose;
 
-use super::field::{LikelihoodField, floor_u32 as cell_index};
+use super::field::{LikelihoodField, floor_f32, floor_u32 as cell_index};
 
 /// The end points of the beams an update uses, in the scanner's frame.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -50,16 +50,31 @@ impl LaserBeams {
     }
 }
 
+/// 2^23.
+const TWO_23: f32 = 8_388_608.0;
+
 /// Adds each particle's log-likelihood `sum ln(p / p_max)` over the beams to `out`.
+///
+/// For each particle, first every beam's cell (arithmetic only, which vectorizes), then the
+/// lookups. The grid's border cells are at least `max_distance` from every wall (the grid
+/// covers the map grown by it), so an end point off the grid reads the same as the border:
+/// clamped to it, with no test. The cell number is computed in f32 (exact below 2^23, where
+/// adding 2^23 leaves it in the mantissa's bits): SSE2 has no 32-bit integer multiply, and
+/// emulating it cost more than the rest (a grid of 2^23 cells or more takes the integer way).
+///
+/// `trig` holds each particle's heading's sine and cosine.
 pub fn log_likelihoods(
     field: &LikelihoodField,
     particles: &[Pose],
+    trig: &[(f64, f64)],
     beams: &LaserBeams,
     out: &mut [f64],
 ) {
     let f = field.frame;
     let inv = 1.0 / f.res;
     let (w, h) = (f.width as f32, f.height as f32);
+    // The largest coordinates that stay in the last column and row.
+    let (w_max, h_max) = (w - 0.75, h - 0.75);
     let width = f.width as u32;
     let m = beams.mount;
     let (ms, mc) = m.theta.sin_cos();
@@ -69,25 +84,26 @@ pub fn log_likelihoods(
         .iter()
         .map(|&[x, y]| (x as f32, y as f32))
         .unzip();
-    // Off the grid reads one more cell, as unlikely as the distance cap.
-    let off = table.len() as u32;
     let mut cells = vec![0u32; bx.len()];
-    for (p, o) in particles.iter().zip(out.iter_mut()) {
-        let (s, c) = p.theta.sin_cos();
+    let in_f32 = table.len() < 1 << 23;
+    for ((p, &(s, c)), o) in particles.iter().zip(trig).zip(out.iter_mut()) {
         // The scanner's pose, in grid units from the grid's corner.
         let sx = ((p.x + c * m.x - s * m.y - f.x0) * inv) as f32;
         let sy = ((p.y + s * m.x + c * m.y - f.y0) * inv) as f32;
         let ss = ((s * mc + c * ms) * inv) as f32;
         let cs = ((c * mc - s * ms) * inv) as f32;
-        // First the cells (arithmetic only, which vectorizes), then the lookups.
         for ((cell, &x), &y) in cells.iter_mut().zip(&bx).zip(&by) {
-            let gx = sx + cs * x - ss * y;
-            let gy = sy + ss * x + cs * y;
-            let inside = gx >= 0.0 && gy >= 0.0 && gx < w && gy < h;
-            let k = cell_index(gy)
-                .wrapping_mul(width)
-                .wrapping_add(cell_index(gx));
-            *cell = if inside { k } else { off };
+            let gx = (sx + cs * x - ss * y).clamp(0.0, w_max);
+            let gy = (sy + ss * x + cs * y).clamp(0.0, h_max);
+            *cell = if in_f32 {
+                (floor_f32(gy) * w + floor_f32(gx) + TWO_23)
+                    .to_bits()
+                    .wrapping_sub(TWO_23.to_bits())
+            } else {
+                cell_index(gy)
+                    .wrapping_mul(width)
+                    .wrapping_add(cell_index(gx))
+            };
         }
         // In steps of the table: integers, summed exactly.
         let sum: u32 = cells
@@ -139,7 +155,8 @@ mod tests {
             Pose::new(0.0, 0.0, 0.2),
         ];
         let mut out = [0.0; 3];
-        log_likelihoods(&field, &ps, &beams, &mut out);
+        let trig: Vec<_> = ps.iter().map(|p| p.theta.sin_cos()).collect();
+        log_likelihoods(&field, &ps, &trig, &beams, &mut out);
         assert!(out[0] > -0.5, "{out:?}");
         assert!(out[1] < out[0] - 1.0 && out[2] < out[0] - 1.0, "{out:?}");
     }

@@ -15,6 +15,7 @@ pub mod bench;
 mod cone;
 mod config;
 mod estimate;
+mod fastmath;
 mod field;
 mod filter;
 mod kld;

@@ -8,20 +8,19 @@ use dsh_sim::geometry::normalize_angle;
 use dsh_sim::rng::Rng;
 
 use super::config::MotionNoise;
+use super::fastmath;
 
-/// The filter's random numbers: dsh-sim's seeded xoshiro256** plus Gaussian samples (the
-/// polar method, keeping the second value of each pair).
+/// The filter's random numbers: dsh-sim's seeded xoshiro256**, and Gaussian samples from
+/// its bits through a tabulated inverse distribution function (`fastmath::normal`).
 #[derive(Clone, Debug)]
 pub struct Sampler {
     rng: Rng,
-    spare: Option<f64>,
 }
 
 impl Sampler {
     pub fn new(seed: u64) -> Sampler {
         Sampler {
             rng: Rng::new(seed),
-            spare: None,
         }
     }
 
@@ -42,20 +41,9 @@ impl Sampler {
     }
 
     /// A standard normal sample.
+    #[inline]
     pub fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        loop {
-            let u = 2.0 * self.rng.next_f64() - 1.0;
-            let v = 2.0 * self.rng.next_f64() - 1.0;
-            let s = u * u + v * v;
-            if s > 0.0 && s < 1.0 {
-                let f = (-2.0 * s.ln() / s).sqrt();
-                self.spare = Some(v * f);
-                return u * f;
-            }
-        }
+        fastmath::normal(self.rng.next_u64())
     }
 }
 

@@ -24,8 +24,10 @@ pub fn tracked_fit(log_likelihood: &[f64], injected: &[bool], beams: usize) -> f
 
 /// Multiplies `weights` by the likelihood and normalizes them; when that would leave fewer
 /// than `min_effective * n` effective particles (`1 / sum w^2`), the likelihood is raised to
-/// the largest power in (0, 1) that leaves that many (found by bisection). Returns the power.
-pub fn update(weights: &mut [f64], log_likelihood: &[f64], min_effective: f64) -> f64 {
+/// the power in (0, 1) that leaves about that many (within 3%, or the power within 1/256;
+/// found by regula falsi, Illinois variant, tried first at `guess`, the last update's power:
+/// two or three tries then, five or six from nothing). Returns the power.
+pub fn update(weights: &mut [f64], log_likelihood: &[f64], min_effective: f64, guess: f64) -> f64 {
     // Equal weights (just resampled, as mostly) are a constant prior, which cancels.
     let equal = weights.iter().all(|&w| w == weights[0]);
     let prior: Vec<f64> = if equal {
@@ -33,40 +35,98 @@ pub fn update(weights: &mut [f64], log_likelihood: &[f64], min_effective: f64) -
     } else {
         weights.iter().map(|w| w.ln()).collect()
     };
-    let target = min_effective * weights.len() as f64;
-    if weigh(&prior, log_likelihood, 1.0, weights) >= target {
-        return 1.0;
-    }
-    let (mut lo, mut hi) = (0.0, 1.0);
-    for _ in 0..12 {
-        let mid = 0.5 * (lo + hi);
-        if weigh(&prior, log_likelihood, mid, weights) < target {
-            hi = mid;
+    let target = (min_effective * weights.len() as f64).max(1.0);
+    let ess = |beta: f64| effective(&prior, log_likelihood, beta);
+    let g = |beta: f64| (ess(beta) / target).ln();
+    let mut beta = 1.0;
+    let (mut hi, mut g_hi) = (1.0, g(1.0));
+    if g_hi < 0.0 {
+        // With equal weights, none is tempered away at power 0.
+        let g0 = if equal {
+            (weights.len() as f64 / target).ln()
         } else {
-            lo = mid;
+            g(0.0)
+        };
+        let (mut lo, mut g_lo) = (0.0, g0);
+        beta = 0.0;
+        if g_lo > 0.0 && guess > 0.0 && guess < 1.0 {
+            let g_guess = g(guess);
+            if g_guess.abs() < 0.03 {
+                normalize(&prior, log_likelihood, guess, weights);
+                return guess;
+            }
+            if g_guess > 0.0 {
+                (lo, g_lo) = (guess, g_guess);
+            } else {
+                (hi, g_hi) = (guess, g_guess);
+            }
+        }
+        if g_lo > 0.0 {
+            let mut side = 0;
+            beta = lo;
+            for _ in 0..20 {
+                let b = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+                let g_b = g(b);
+                if g_b.abs() < 0.03 {
+                    beta = b;
+                    break;
+                }
+                if hi - lo < 1.0 / 256.0 {
+                    // Never fewer effective particles than asked for.
+                    beta = lo;
+                    break;
+                }
+                if g_b > 0.0 {
+                    (lo, g_lo) = (b, g_b);
+                    beta = lo;
+                    if side == 1 {
+                        g_hi /= 2.0;
+                    }
+                    side = 1;
+                } else {
+                    (hi, g_hi) = (b, g_b);
+                    if side == -1 {
+                        g_lo /= 2.0;
+                    }
+                    side = -1;
+                }
+            }
         }
     }
-    weigh(&prior, log_likelihood, lo, weights);
-    lo
+    normalize(&prior, log_likelihood, beta, weights);
+    beta
 }
 
-/// Sets `weights` to `prior + beta * log_likelihood` (logs), normalized; returns their
-/// effective sample size.
-fn weigh(prior: &[f64], log_likelihood: &[f64], beta: f64, weights: &mut [f64]) -> f64 {
-    let top = (prior.iter().zip(log_likelihood))
+/// The largest of `prior + beta * log_likelihood`, for shifting the exponentials.
+fn top(prior: &[f64], log_likelihood: &[f64], beta: f64) -> f64 {
+    (prior.iter().zip(log_likelihood))
         .map(|(p, l)| p + beta * l)
-        .fold(f64::NEG_INFINITY, f64::max);
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The effective sample size of the weights `prior + beta * log_likelihood` (logs).
+fn effective(prior: &[f64], log_likelihood: &[f64], beta: f64) -> f64 {
+    let top = top(prior, log_likelihood, beta);
+    let (mut sum, mut squares) = (0.0, 0.0);
+    for (p, l) in prior.iter().zip(log_likelihood) {
+        let w = (p + beta * l - top).exp();
+        sum += w;
+        squares += w * w;
+    }
+    sum * sum / squares
+}
+
+/// Sets `weights` to `prior + beta * log_likelihood` (logs), normalized.
+fn normalize(prior: &[f64], log_likelihood: &[f64], beta: f64, weights: &mut [f64]) {
+    let top = top(prior, log_likelihood, beta);
     let mut total = 0.0;
     for ((w, p), l) in weights.iter_mut().zip(prior).zip(log_likelihood) {
         *w = (p + beta * l - top).exp();
         total += *w;
     }
-    let mut squares = 0.0;
     for w in weights.iter_mut() {
         *w /= total;
-        squares += *w * *w;
     }
-    1.0 / squares
 }
 
 #[cfg(test)]
@@ -76,13 +136,17 @@ mod tests {
     #[test]
     fn a_mild_likelihood_is_applied_whole_and_a_sharp_one_tempered() {
         let mut w = vec![0.25; 4];
-        assert_eq!(update(&mut w, &[0.0, -0.1, -0.2, -0.3], 0.5), 1.0);
+        assert_eq!(update(&mut w, &[0.0, -0.1, -0.2, -0.3], 0.5, 1.0), 1.0);
         assert!(w[0] > w[1] && w[2] > w[3] && (w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         let mut w = vec![0.25; 4];
-        let beta = update(&mut w, &[0.0, -50.0, -100.0, -150.0], 0.5);
+        let beta = update(&mut w, &[0.0, -50.0, -100.0, -150.0], 0.5, 1.0);
+        let mut again = vec![0.25; 4];
+        assert!(
+            (update(&mut again, &[0.0, -50.0, -100.0, -150.0], 0.5, beta) - beta).abs() < 1e-12
+        );
         assert!(beta > 0.0 && beta < 0.1, "{beta}");
         let ess = 1.0 / w.iter().map(|w| w * w).sum::<f64>();
-        assert!((ess - 2.0).abs() < 0.05, "{ess}");
+        assert!((1.9..2.4).contains(&ess), "{ess}");
     }
 
     #[test]
