@@ -5,11 +5,12 @@
 
 use std::time::Instant;
 
+use dsh_sim::geometry::Segment;
 use dsh_sim::{Map, Pose, RobotModel, SonarTiming, World, WorldConfig};
 
 use super::beam::SonarBeam;
 use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
-use super::field::GridFrame;
+use super::field::{GridFrame, walls};
 use super::filter::{Mcl, Observation};
 use super::laser::LaserBeams;
 use super::motion::{OdometryStep, Sampler};
@@ -44,6 +45,11 @@ pub struct BenchRun {
     pub sonar: Vec<SonarBeam>,
     pub cones: (GridFrame, Vec<f32>),
     pub sonar_max_range: f64,
+    /// The bearings (rad, from the disc's axis) of the rays whose nearest hit is a disc's
+    /// expected range (one, along the axis, for the simulator's one-ray sonar), and the walls
+    /// they hit: for a baseline that casts them instead of reading the cone table.
+    pub cone_rays: Vec<f64>,
+    pub walls: Vec<Segment>,
     pub config: LocalizeConfig,
 }
 
@@ -99,6 +105,19 @@ pub fn bench_update(
     config.sonar.cone = Some(SonarCone::of(&world.config().sonar.mode));
     config.laser.max_beams = config.laser.scanner.readings;
     let mut mcl = Mcl::new(world.map(), false, config)?;
+    let cone = config.sonar.cone.unwrap_or(SonarCone::PIONEER);
+    let cone_rays = match cone.rays {
+        0 => {
+            let step = std::f64::consts::TAU / super::CONE_RAYS as f64;
+            let half = (cone.width / 2.0 / step + 1e-9).floor() as i64;
+            (-half..=half).map(|k| k as f64 * step).collect()
+        }
+        1 => vec![0.0],
+        n => (0..n)
+            .map(|i| -cone.width / 2.0 + cone.width * i as f64 / (n - 1) as f64)
+            .collect(),
+    };
+    let walls = walls(world.map(), false);
     let mut s = Sampler::new(seed ^ 0x5EED);
     let start: Vec<Pose> = (0..particles)
         .map(|_| {
@@ -187,6 +206,8 @@ pub fn bench_update(
         sonar,
         cones,
         sonar_max_range: config.sonar.max_range,
+        cone_rays,
+        walls,
         config,
     })
 }
@@ -224,7 +245,8 @@ mod tests {
 #[cfg(test)]
 mod profile {
     use super::*;
-    use crate::localize::{estimate, motion, weights};
+    use crate::localize::bins::Binning;
+    use crate::localize::{estimate, kld, motion, weights};
 
     fn median_micros(mut f: impl FnMut()) -> f64 {
         let mut t: Vec<f64> = (0..300)
@@ -271,7 +293,8 @@ mod profile {
             let w = vec![1.0 / 1000.0; 1000];
             let trig: Vec<_> = run.particles.iter().map(|p| p.theta.sin_cos()).collect();
             let est = median_micros(|| {
-                let e = estimate::estimate(&run.particles, &trig, &w, 1.0, Pose::default());
+                let bins = Binning::new(&run.particles, &w, &run.config.kld.bin);
+                let e = estimate::estimate(&run.particles, &trig, &w, &bins, 1.0, Pose::default());
                 std::hint::black_box(e);
             });
             let weigh = median_micros(|| {
@@ -282,6 +305,29 @@ mod profile {
             let moving = median_micros(|| {
                 motion::sample_motion(&mut ps, &run.step, &run.config.motion, &mut s)
             });
+            let mut out = Vec::new();
+            let mut flags = Vec::new();
+            let mut s2 = Sampler::new(2);
+            let mut never = |_: &mut Sampler| Pose::default();
+            let resampling = median_micros(|| {
+                let bins = Binning::new(&run.particles, &w, &run.config.kld.bin);
+                kld::resample(
+                    &run.particles,
+                    &w,
+                    &bins,
+                    &mut out,
+                    &mut flags,
+                    (1000, 1000),
+                    &run.config.kld,
+                    0.0,
+                    &mut never,
+                    &mut s2,
+                );
+            });
+            let fit = median_micros(|| {
+                std::hint::black_box(weights::tracked_fit(&ll, &flags, 181));
+            });
+            eprintln!("  resample {resampling:.1} us, fit {fit:.1} us");
             eprintln!(
                 "  sensor model {sensor:.1} us, weights {weigh:.1}, estimate {est:.1}, motion \
                  {moving:.1}"

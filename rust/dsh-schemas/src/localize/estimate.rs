@@ -1,13 +1,10 @@
 //! What the filter publishes: the pose estimate (the weighted mean of the main cluster of
 //! particles, with a circular mean for the heading), its covariance and a confidence.
 
-use std::collections::HashMap;
-use std::hash::BuildHasherDefault;
-
 use dsh_sim::Pose;
 use dsh_sim::geometry::normalize_angle;
 
-use super::kld::KeyHasher;
+use super::bins::Binning;
 
 /// The filter's belief after an update, in the map frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -107,22 +104,16 @@ impl Cloud<'_> {
     }
 }
 
-/// `floor(v)` as an integer, without a call into libm.
-fn floor(v: f64) -> i64 {
-    let i = v as i64;
-    if (i as f64) > v { i - 1 } else { i }
-}
-
-/// The estimate of a weighted particle set (`weights` normalized): a window (`CLUSTER`) is
-/// moved to the weighted mean of the particles in it, three times, from the weighted means
-/// of the five heaviest 0.5 m x 0.5 m x 30 degree bins, and the window holding the most
-/// weight wins. A cloud with one mode gets its plain weighted mean; one with several, the
+/// The estimate of a weighted particle set (`weights` normalized, `bins` theirs): a window
+/// (`CLUSTER`) is moved to the weighted mean of the particles in it, three times, from the
+/// weighted means of the five heaviest bins, and the window holding the most weight wins. A cloud with one mode gets its plain weighted mean; one with several, the
 /// mean of the heaviest rather than a point between them.
 /// `trig` holds each particle's heading's sine and cosine.
 pub fn estimate(
     particles: &[Pose],
     trig: &[(f64, f64)],
     weights: &[f64],
+    bins: &Binning,
     fit: f64,
     odometry: Pose,
 ) -> Estimate {
@@ -131,22 +122,9 @@ pub fn estimate(
         weights,
         sin_cos: trig,
     };
-    // Bins as packed keys (21 bits a coordinate), with their weights.
-    let bin = |p: &Pose| {
-        let q = |v: f64| (floor(v) & 0x1F_FFFF) as u64;
-        q(p.x / 0.5) | q(p.y / 0.5) << 21 | q(p.theta / 30f64.to_radians()) << 42
-    };
-    let keys: Vec<u64> = particles.iter().map(bin).collect();
-    let mut totals: HashMap<u64, f64, BuildHasherDefault<KeyHasher>> =
-        HashMap::with_capacity_and_hasher(particles.len().min(4096), Default::default());
-    for (&key, &w) in keys.iter().zip(weights) {
-        *totals.entry(key).or_default() += w;
-    }
-    let mut bins: Vec<(u64, f64)> = totals.into_iter().collect();
-    bins.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let mut best: Option<(Centre, f64)> = None;
-    for (key, _) in bins.iter().take(5) {
-        let Some((mut centre, _)) = cloud.mean(|i| keys[i] == *key) else {
+    for bin in bins.heaviest(5) {
+        let Some((mut centre, _)) = cloud.mean(|i| bins.of[i] == bin) else {
             continue;
         };
         // A seed in the window already found climbs to the same place.
@@ -201,6 +179,10 @@ pub fn estimate(
 mod tests {
     use super::*;
 
+    fn bins(ps: &[Pose], w: &[f64]) -> Binning {
+        Binning::new(ps, w, &[0.5, 0.5, 10f64.to_radians()])
+    }
+
     fn trig(ps: &[Pose]) -> Vec<(f64, f64)> {
         ps.iter().map(|p| p.theta.sin_cos()).collect()
     }
@@ -208,7 +190,14 @@ mod tests {
     #[test]
     fn one_mode_gives_its_weighted_circular_mean() {
         let ps = [Pose::new(1.0, 2.0, 3.1), Pose::new(1.2, 2.0, -3.1)];
-        let e = estimate(&ps, &trig(&ps), &[0.5, 0.5], 1.0, Pose::default());
+        let e = estimate(
+            &ps,
+            &trig(&ps),
+            &[0.5, 0.5],
+            &bins(&ps, &[0.5, 0.5]),
+            1.0,
+            Pose::default(),
+        );
         assert!((e.pose.x - 1.1).abs() < 1e-12 && (e.pose.y - 2.0).abs() < 1e-12);
         assert!(
             (e.pose.theta.abs() - std::f64::consts::PI).abs() < 1e-9,
@@ -230,9 +219,11 @@ mod tests {
         let mut ps = vec![Pose::new(0.1, 0.1, 0.0); 60];
         ps.extend(vec![Pose::new(5.1, 0.1, 0.0); 40]);
         let w = vec![0.01; 100];
-        let e = estimate(&ps, &trig(&ps), &w, 1.0, Pose::default());
+        let e = estimate(&ps, &trig(&ps), &w, &bins(&ps, &w), 1.0, Pose::default());
         assert!((e.pose.x - 0.1).abs() < 1e-9);
         assert!((e.confidence - 0.6).abs() < 1e-9);
-        assert!(estimate(&ps, &trig(&ps), &w, 0.5, Pose::default()).confidence < 0.31);
+        assert!(
+            estimate(&ps, &trig(&ps), &w, &bins(&ps, &w), 0.5, Pose::default()).confidence < 0.31
+        );
     }
 }

@@ -6,6 +6,7 @@ use dsh_sim::geometry::Aabb;
 use dsh_sim::{Map, Pose, World, WorldConfig};
 
 use super::beam::{self, BeamTable, SonarBeam};
+use super::bins::Binning;
 use super::cone::ConeTable;
 use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
 use super::estimate::{Estimate, estimate};
@@ -179,13 +180,9 @@ impl Mcl {
         };
         self.first_update = self.diag.updates;
         self.update_trig();
-        self.estimate = estimate(
-            &self.particles,
-            &self.trig,
-            &self.weights,
-            1.0,
-            Pose::default(),
-        );
+        let bins = Binning::new(&self.particles, &self.weights, &self.config.kld.bin);
+        let (p, t, w) = (&self.particles, &self.trig, &self.weights);
+        self.estimate = estimate(p, t, w, &bins, 1.0, Pose::default());
     }
 
     /// Whether `update` at odometry pose `odometry` would update (moved or turned enough
@@ -240,7 +237,9 @@ impl Mcl {
         if beams == 0 {
             self.update_trig();
             let fit = self.fit_ratio();
-            self.estimate = estimate(&self.particles, &self.trig, &self.weights, fit, odometry);
+            let bins = Binning::new(&self.particles, &self.weights, &self.config.kld.bin);
+            let (p, t, w) = (&self.particles, &self.trig, &self.weights);
+            self.estimate = estimate(p, t, w, &bins, fit, odometry);
             return;
         }
         self.log_w.clear();
@@ -281,9 +280,11 @@ impl Mcl {
         d.tempering = beta;
         let updates = d.updates;
         let fit = self.fit_ratio();
-        self.estimate = estimate(&self.particles, &self.trig, &self.weights, fit, odometry);
+        let bins = Binning::new(&self.particles, &self.weights, &self.config.kld.bin);
+        let (p, t, w) = (&self.particles, &self.trig, &self.weights);
+        self.estimate = estimate(p, t, w, &bins, fit, odometry);
         if updates.is_multiple_of(self.config.resample_interval as u64) {
-            self.resample(observation);
+            self.resample(observation, &bins);
         }
     }
 
@@ -298,7 +299,7 @@ impl Mcl {
         }
     }
 
-    fn resample(&mut self, observation: &Observation) {
+    fn resample(&mut self, observation: &Observation, bins: &Binning) {
         let r = self.config.recovery;
         let inject = if r.alpha_slow > 0.0 && r.alpha_fast > 0.0 && !self.free.is_empty() {
             (1.0 - self.diag.w_fast / (r.tolerance * self.diag.w_slow)).max(0.0)
@@ -337,6 +338,7 @@ impl Mcl {
         self.diag.bins = kld::resample(
             &self.particles,
             &self.weights,
+            bins,
             &mut self.spare,
             &mut self.injected,
             (self.config.min_particles, self.config.max_particles),

@@ -3,10 +3,11 @@
 //! augmented MCL's random particles mixed in.
 
 use std::collections::HashSet;
-use std::hash::{BuildHasherDefault, Hasher};
+use std::hash::BuildHasherDefault;
 
 use dsh_sim::Pose;
 
+use super::bins::{Binning, KeyHasher, key};
 use super::config::Kld;
 use super::motion::Sampler;
 
@@ -21,48 +22,6 @@ pub fn kld_bound(k: usize, epsilon: f64, z: f64) -> usize {
     let a = 2.0 / (9.0 * k1);
     let n = k1 / (2.0 * epsilon) * (1.0 - a + a.sqrt() * z).powi(3);
     n.ceil().min(usize::MAX as f64 / 2.0) as usize
-}
-
-/// A multiplicative hash for packed bin keys (the default SipHash is several times slower
-/// and nothing here is adversarial).
-#[derive(Default)]
-pub struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 = (self.0 ^ *b as u64).wrapping_mul(0x100_0000_01B3);
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (v ^ (v >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    }
-}
-
-/// The occupied bins of a sample.
-#[derive(Default)]
-pub struct Bins {
-    set: HashSet<u64, BuildHasherDefault<KeyHasher>>,
-}
-
-impl Bins {
-    /// Adds the bin holding `p`; true when it was empty.
-    pub fn add(&mut self, p: &Pose, size: &[f64; 3]) -> bool {
-        let q = |v: f64, s: f64| {
-            let t = v / s;
-            let i = t as i64;
-            ((if (i as f64) > t { i - 1 } else { i }) & 0x1F_FFFF) as u64
-        };
-        let key = q(p.x, size[0]) | q(p.y, size[1]) << 21 | q(p.theta, size[2]) << 42;
-        self.set.insert(key)
-    }
-
-    pub fn len(&self) -> usize {
-        self.set.len()
-    }
 }
 
 /// Walker's alias method (as Vose builds it): after O(n) work, draws an index with
@@ -116,12 +75,14 @@ impl Alias {
 /// Draws a new particle set into `out`: each draw is a random particle (`random`) with
 /// probability `inject`, else a copy of a particle chosen by weight; draws stop when there
 /// are at least `min` and as many as the KLD bound asks for the bins hit so far, or `max`.
+/// `bins` are the particles' (a copy is in its source's bin).
 /// `weights` are normalized; `injected[i]` tells whether `out[i]` was drawn at random.
 /// Returns the number of bins the new set occupies.
 #[allow(clippy::too_many_arguments)]
 pub fn resample(
     particles: &[Pose],
     weights: &[f64],
+    bins: &Binning,
     out: &mut Vec<Pose>,
     injected: &mut Vec<bool>,
     (min, max): (usize, usize),
@@ -133,22 +94,32 @@ pub fn resample(
     let alias = Alias::new(weights);
     out.clear();
     injected.clear();
-    let mut bins = Bins::default();
+    // The bins hit so far: the particles' by number, others (random draws) by key.
+    let mut seen = vec![false; bins.len()];
+    let mut others: HashSet<u64, BuildHasherDefault<KeyHasher>> = HashSet::default();
+    let mut occupied = 0;
     let mut bound = min;
     while out.len() < max && (out.len() < bound || out.len() < min) {
         let at_random = inject > 0.0 && s.uniform() < inject || particles.is_empty();
-        let p = if at_random {
-            random(s)
+        let (p, bin) = if at_random {
+            let p = random(s);
+            (p, bins.find(key(&p, &kld.bin)).ok_or(p))
         } else {
-            particles[alias.draw(s)]
+            let i = alias.draw(s);
+            (particles[i], Ok(bins.of[i]))
         };
-        injected.push(at_random);
-        if bins.add(&p, &kld.bin) {
-            bound = kld_bound(bins.len(), kld.epsilon, kld.z).max(min);
+        let new = match bin {
+            Ok(b) => !std::mem::replace(&mut seen[b as usize], true),
+            Err(p) => others.insert(key(&p, &kld.bin)),
+        };
+        if new {
+            occupied += 1;
+            bound = kld_bound(occupied, kld.epsilon, kld.z).max(min);
         }
+        injected.push(at_random);
         out.push(p);
     }
-    bins.len()
+    occupied
 }
 
 #[cfg(test)]
@@ -183,6 +154,7 @@ mod tests {
         resample(
             &tight,
             &w,
+            &Binning::new(&tight, &w, &kld.bin),
             &mut out,
             &mut vec![],
             (100, 5000),
@@ -197,6 +169,7 @@ mod tests {
         resample(
             &tight,
             &w,
+            &Binning::new(&tight, &w, &kld.bin),
             &mut out,
             &mut vec![],
             (100, 5000),
@@ -235,6 +208,7 @@ mod tests {
         resample(
             &ps,
             &[0.9, 0.1],
+            &Binning::new(&ps, &[0.9, 0.1], &Kld::default().bin),
             &mut out,
             &mut vec![],
             (2000, 2000),

@@ -96,7 +96,8 @@ pub fn log_likelihoods(
             let gx = (sx + cs * x - ss * y).clamp(0.0, w_max);
             let gy = (sy + ss * x + cs * y).clamp(0.0, h_max);
             *cell = if in_f32 {
-                (floor_f32(gy) * w + floor_f32(gx) + TWO_23)
+                // floor(row * w + x): the row's floor, then the whole's by the 2^23 trick.
+                ((floor_f32(gy) * w + gx - 0.5) + TWO_23)
                     .to_bits()
                     .wrapping_sub(TWO_23.to_bits())
             } else {

@@ -12,6 +12,7 @@
 
 mod beam;
 pub mod bench;
+mod bins;
 mod cone;
 mod config;
 mod estimate;
