@@ -93,11 +93,6 @@ def test_no_import_circles_in_the_python_package() -> None:
 # The Rust sources are read as text: each rule names the one place a thing may live, and fails
 # with every other file that has one.
 
-# In flight in another session (issue 14's localization, uncommitted when these rules came):
-# its benchmark module, its printing and its lock recovery move to dsh-bench and dsh-base when
-# it lands. Nothing else may join this list.
-_IN_FLIGHT = ("rust/dsh-schemas/src/localize/",)
-
 
 def _rust_sources(*, library_only: bool = False) -> dict[str, str]:
     """Every .rs file of the workspace (tests and examples too, unless library_only: then only
@@ -106,7 +101,7 @@ def _rust_sources(*, library_only: bool = False) -> dict[str, str]:
     for top in ("rust", "servers"):
         for path in sorted((REPO / top).rglob("*.rs")):
             rel = path.relative_to(REPO).as_posix()
-            if "/target/" in rel or rel.startswith(_IN_FLIGHT):
+            if "/target/" in rel:
                 continue
             parts = rel.split("/")
             if library_only and (parts[2] != "src" or (len(parts) > 3 and parts[3] == "bin")):

@@ -6,6 +6,9 @@
 //!   the OS floor of a periodic wake, the cost of a level decision (`dsh-core`).
 //! - [`sim`] (`dsh bench sim`): sonar rays, world steps and camera frames through the grids,
 //!   beside brute force and parry2d's BVH on the same rays (`dsh-sim`).
+//! - [`localize`] (`dsh bench localize`): one Monte Carlo localization update with the laser
+//!   and with sonar, with its inputs for the numpy baseline the command times beside it
+//!   (`dsh-schemas`).
 //! - [`servers`] and [`camera`] (`dsh bench servers`, `dsh bench camera`): reading latency to
 //!   many clients, memory per client, frames per second and the camera's pace
 //!   (`dsh-robot-server`, `dsh-camera-server`).
@@ -15,6 +18,7 @@
 //! reaches them through `dsh_sim::bench_hooks` (`#[doc(hidden)]`, for this crate only).
 
 pub mod camera;
+pub mod localize;
 pub mod scheduler;
 pub mod servers;
 pub mod sim;

@@ -11,7 +11,6 @@
 //!   [`Localize`] is the perceptual schema around it (`schema`).
 
 mod beam;
-pub mod bench;
 mod bins;
 mod cone;
 mod config;

@@ -304,7 +304,7 @@ fn pose_value(p: &Pose) -> Value {
 
 impl Schema for Localize {
     fn iteration(&self, cx: &Context) -> CallbackResult<()> {
-        let mut state = self.state.lock().unwrap_or_else(|p| p.into_inner());
+        let mut state = dsh_base::sync::lock_ignoring_poison(&self.state);
         let state = &mut *state;
         if let Some(reset) = cx.param("reset")
             && state.reset.as_ref() != Some(&reset)

@@ -1,19 +1,16 @@
-//! One filter update timed, for `dsh bench localize`: a robot in the built-in office (or a
-//! map), a tracking cloud around it, its laser scan or its 16 sonar readings, and the data a
-//! baseline needs to repeat the same update (the likelihood field, the cone table, the
-//! particles, the beams).
+//! Monte Carlo localization (`dsh_schemas::localize`), for `dsh bench localize`: one filter
+//! update timed, for a robot in the built-in office (or a map) with a tracking cloud around
+//! it and its laser scan or its 16 sonar readings, and the data a baseline needs to repeat the
+//! same update (the likelihood field, the cone table, the particles, the beams).
 
 use std::time::Instant;
 
+use dsh_schemas::localize::{
+    CONE_RAYS, GridFrame, LaserBeams, LocalizeConfig, Mcl, Observation, OdometryStep, Sampler,
+    SensorModel, SonarBeam, SonarCone, Start, walls,
+};
 use dsh_sim::geometry::Segment;
 use dsh_sim::{Map, Pose, RobotModel, SonarTiming, World, WorldConfig};
-
-use super::beam::SonarBeam;
-use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
-use super::field::{GridFrame, walls};
-use super::filter::{Mcl, Observation};
-use super::laser::LaserBeams;
-use super::motion::{OdometryStep, Sampler};
 
 /// What one benchmark run measured, and its inputs.
 pub struct BenchRun {
@@ -108,7 +105,7 @@ pub fn bench_update(
     let cone = config.sonar.cone.unwrap_or(SonarCone::PIONEER);
     let cone_rays = match cone.rays {
         0 => {
-            let step = std::f64::consts::TAU / super::CONE_RAYS as f64;
+            let step = std::f64::consts::TAU / CONE_RAYS as f64;
             let half = (cone.width / 2.0 / step + 1e-9).floor() as i64;
             (-half..=half).map(|k| k as f64 * step).collect()
         }
@@ -232,106 +229,7 @@ mod tests {
             assert!(run.ranges.len() > 150 && run.sonar.len() == 16);
             let (frame, values, _) = &run.field;
             assert_eq!(values.len(), frame.cells());
-            assert_eq!(
-                run.cones.1.len(),
-                run.cones.0.cells() * super::super::CONE_RAYS
-            );
-        }
-    }
-}
-
-/// The parts of an update timed one by one (`cargo test -p dsh-schemas --release --lib
-/// profile -- --ignored --nocapture`), to see where an update's time goes.
-#[cfg(test)]
-mod profile {
-    use super::*;
-    use crate::localize::bins::Binning;
-    use crate::localize::{estimate, kld, motion, weights};
-
-    fn median_micros(mut f: impl FnMut()) -> f64 {
-        let mut t: Vec<f64> = (0..300)
-            .map(|_| {
-                let t0 = Instant::now();
-                f();
-                t0.elapsed().as_secs_f64() * 1e6
-            })
-            .collect();
-        t.sort_by(f64::total_cmp);
-        t[150]
-    }
-
-    #[test]
-    #[ignore]
-    fn profile() {
-        for model in [SensorModel::Laser, SensorModel::Sonar] {
-            let mut run = bench_update(None, model, 1000, 300, 1).unwrap();
-            run.micros.sort_by(f64::total_cmp);
-            eprintln!(
-                "{model:?} update: median {:.1} us, CPU {:.1} us, cold {:.0} us, tempering {:.3}",
-                run.micros[150],
-                run.cpu_micros.unwrap_or(f64::NAN),
-                run.cold_micros,
-                run.tempering
-            );
-            let mut mcl = Mcl::new(&dsh_sim::default_world::office(), false, run.config).unwrap();
-            mcl.set_particles(run.particles.clone());
-            let ends = (run.bearings.iter().zip(&run.ranges))
-                .map(|(b, r)| [r * b.cos(), r * b.sin()])
-                .collect();
-            let laser = LaserBeams {
-                mount: run.mount,
-                ends,
-            };
-            let observation = match model {
-                SensorModel::Laser => Observation::Laser(&laser),
-                SensorModel::Sonar => Observation::Sonar(&run.sonar),
-            };
-            let ll = mcl.log_likelihoods(&observation);
-            let sensor = median_micros(|| {
-                std::hint::black_box(mcl.log_likelihoods(&observation));
-            });
-            let w = vec![1.0 / 1000.0; 1000];
-            let trig: Vec<_> = run.particles.iter().map(|p| p.theta.sin_cos()).collect();
-            let est = median_micros(|| {
-                let bins = Binning::new(&run.particles, &w, &run.config.kld.bin);
-                let e = estimate::estimate(&run.particles, &trig, &w, &bins, 1.0, Pose::default());
-                std::hint::black_box(e);
-            });
-            let weigh = median_micros(|| {
-                let mut w = w.clone();
-                std::hint::black_box(weights::update(&mut w, &ll, 0.1, run.tempering));
-            });
-            let (mut ps, mut s) = (run.particles.clone(), Sampler::new(1));
-            let moving = median_micros(|| {
-                motion::sample_motion(&mut ps, &run.step, &run.config.motion, &mut s)
-            });
-            let mut out = Vec::new();
-            let mut flags = Vec::new();
-            let mut s2 = Sampler::new(2);
-            let mut never = |_: &mut Sampler| Pose::default();
-            let resampling = median_micros(|| {
-                let bins = Binning::new(&run.particles, &w, &run.config.kld.bin);
-                kld::resample(
-                    &run.particles,
-                    &w,
-                    &bins,
-                    &mut out,
-                    &mut flags,
-                    (1000, 1000),
-                    &run.config.kld,
-                    0.0,
-                    &mut never,
-                    &mut s2,
-                );
-            });
-            let fit = median_micros(|| {
-                std::hint::black_box(weights::tracked_fit(&ll, &flags, 181));
-            });
-            eprintln!("  resample {resampling:.1} us, fit {fit:.1} us");
-            eprintln!(
-                "  sensor model {sensor:.1} us, weights {weigh:.1}, estimate {est:.1}, motion \
-                 {moving:.1}"
-            );
+            assert_eq!(run.cones.1.len(), run.cones.0.cells() * CONE_RAYS);
         }
     }
 }
