@@ -46,12 +46,14 @@ __all__ = [
     "below",
     "bench_camera",
     "bench_decision",
+    "bench_localize",
     "bench_servers",
     "bench_timed_wait_floor",
     "bench_wake_latency",
     "between",
     "holds",
     "native_bumper_contact",
+    "native_localize",
     "native_obstacle_distance",
     "native_sonar_encoders",
     "native_stepper",
@@ -163,6 +165,36 @@ def native_sonar_encoders(world: SimWorld, robot: int) -> NativeSchema: ...
 def native_obstacle_distance(sensors: str, body_radius: float) -> NativeSchema: ...
 def native_stepper(world: SimWorld, steps: int) -> NativeSchema: ...
 def native_bumper_contact(world: SimWorld, robot: int) -> NativeSchema: ...
+def native_localize(
+    world: SimWorld,
+    robot: int,
+    *,
+    model: str = "laser",
+    particles: tuple[int, int] = ...,
+    pose: tuple[float, float, float] | None = None,
+    spread: tuple[float, float, float] = ...,
+    seed: int = 0,
+    laser_beams: int = 60,
+    sonar_cone: float | None = None,
+    sonar_cone_rays: int = 0,
+) -> NativeSchema:
+    """Monte Carlo localization of a simulated robot (rust/dsh-schemas/src/localize):
+    stimuli ``pose`` [x, y, theta] (map frame), ``covariance`` (3 x 3), ``confidence`` (0..1),
+    ``particles`` (N x 3), ``odometry`` (the odometry pose ``pose`` goes with), ``updates``;
+    parameter ``reset`` (a pose, or ``"global"``) with ``spread``. ``particles`` (min, max)
+    defaults to (100, 5000), ``spread`` to (0.3, 0.3, 0.2); ``pose=None`` localizes globally;
+    ``sonar_cone=None`` takes the simulator's sonar cone."""
+
+def bench_localize(
+    map: str | os.PathLike[str] | None = None,
+    *,
+    model: str = "laser",
+    particles: int = 1000,
+    repeats: int = 200,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """One filter update timed ``repeats`` times (microseconds, ``micros``), with its inputs
+    for a baseline to repeat (see ``dsh.benchmarks.localize``)."""
 
 @final
 class Runtime:

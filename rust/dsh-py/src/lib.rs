@@ -9,6 +9,7 @@ mod bench;
 mod convert;
 mod errors;
 mod host;
+mod localize;
 mod native;
 mod pioneer;
 mod runtime;
@@ -26,6 +27,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     bench::register(m)?;
     sim::register(m)?;
     native::register(m)?;
+    localize::register(m)?;
     pioneer::register(m)?;
     servers::register(m)?;
     Ok(())

@@ -16,7 +16,7 @@ use crate::sim::PySimWorld;
 #[pyclass(module = "dsh._core", name = "NativeSchema", frozen)]
 pub struct PyNative {
     pub schema: Arc<dyn Schema>,
-    what: &'static str,
+    pub what: &'static str,
 }
 
 #[pymethods]
