@@ -43,7 +43,7 @@ test-python: build
 .PHONY: test  ## Run every test: Rust crates, then Python
 test: test-rust test-python
 
-.PHONY: lint  ## cargo fmt --check, clippy with warnings as errors, ruff, mypy, stubtest (after build)
+.PHONY: lint  ## cargo fmt --check, clippy with warnings as errors, ruff, mypy, stubtest (builds the module)
 lint: $(STAMP)
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
@@ -52,9 +52,8 @@ lint: $(STAMP)
 	$(VENV)/bin/mypy python/dsh
 	$(MAKE) --no-print-directory stubtest
 
-.PHONY: stubtest  ## Check python/dsh/_core.pyi against the built dsh._core (mypy's stubtest)
-stubtest: $(STAMP)
-	@test -n "$$(ls python/dsh/_core*.so 2>/dev/null)" || { echo "stubtest: no built dsh._core: run make build first" >&2; exit 1; }
+.PHONY: stubtest  ## Check python/dsh/_core.pyi against dsh._core (mypy's stubtest; builds it first)
+stubtest: build
 	$(PY) -m mypy.stubtest dsh._core
 
 .PHONY: format  ## Format Rust and Python sources in place
