@@ -14,7 +14,7 @@ import tempfile
 import threading
 import time
 from multiprocessing.connection import Listener
-from typing import Any
+from typing import Any, TypeVar
 
 START_TIMEOUT = 60.0
 
@@ -111,3 +111,39 @@ def _accept(listener: Listener, proc: subprocess.Popen[bytes]) -> Any:
         listener.close()  # ends the accept
         raise OSError("the viewer's server process did not connect")
     return result[0]
+
+
+_S = TypeVar("_S", bound="Served")
+
+
+class Served:
+    """What ``View`` and ``Replay`` share: their server process, its URL and browsers, and
+    waiting for ``close()``. A subclass sets ``_server``, ``_clients`` and ``_stop``, and
+    defines ``close``."""
+
+    _server: ServerProcess
+    _clients: int
+    _stop: threading.Event
+
+    @property
+    def url(self) -> str:
+        return self._server.url
+
+    @property
+    def clients(self) -> int:
+        """Browsers connected now."""
+        return self._clients
+
+    def wait_closed(self) -> None:
+        """Block until ``close()`` (or Ctrl-C, in the main thread)."""
+        while not self._stop.wait(0.2):
+            pass
+
+    def close(self) -> None:
+        raise NotImplementedError
+
+    def __enter__(self: _S) -> _S:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()

@@ -15,7 +15,7 @@ from typing import Any
 
 from dsh.record.recording import Recording
 from dsh.viewer.pacing import MAX_SPEED, MIN_SPEED
-from dsh.viewer.process import ServerProcess
+from dsh.viewer.process import Served, ServerProcess
 from dsh.viewer.view import CAMERA_EVERY, PANELS_EVERY, initial_camera
 
 log = logging.getLogger("dsh.viewer")
@@ -23,7 +23,7 @@ log = logging.getLogger("dsh.viewer")
 STEP = 0.1
 
 
-class Replay:
+class Replay(Served):
     """Serve ``recording`` at ``url``, playing at ``speed`` x the recorded time (paused when
     ``paused``). OSError when the server cannot start (a port in use)."""
 
@@ -71,14 +71,6 @@ class Replay:
         self._server = ServerProcess(config)
         self._thread = threading.Thread(target=self._loop, name="dsh-replay", daemon=True)
         self._thread.start()
-
-    @property
-    def url(self) -> str:
-        return self._server.url
-
-    @property
-    def clients(self) -> int:
-        return self._clients
 
     @property
     def t(self) -> float:
@@ -161,19 +153,8 @@ class Replay:
                 if self._sent_t is not None or jumped:
                     self._sent_t = t
 
-    def wait_closed(self) -> None:
-        """Block until ``close()`` (or Ctrl-C, in the main thread)."""
-        while not self._stop.wait(0.2):
-            pass
-
     def close(self) -> None:
         self._stop.set()
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=5.0)
         self._server.close()
-
-    def __enter__(self) -> Replay:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()

@@ -21,7 +21,7 @@ from dsh.robot import Robot
 from dsh.runtime import Runtime
 from dsh.viewer.mapfile import data_points
 from dsh.viewer.pacing import Pacer
-from dsh.viewer.process import ServerProcess
+from dsh.viewer.process import Served, ServerProcess
 from dsh.viewer.snapshot import PANEL_EVENTS, Reader
 
 log = logging.getLogger("dsh.viewer")
@@ -33,7 +33,7 @@ PANELS_EVERY = 4
 CAMERA_EVERY = 10
 
 
-class View:
+class View(Served):
     """Serve ``runtime`` and ``robot`` to a browser at ``url``.
 
     ``world`` gives the map to draw: a ``dsh.sim.World``, or the path of an ARIA map file
@@ -96,15 +96,6 @@ class View:
         self._thread = threading.Thread(target=self._loop, name="dsh-viewer", daemon=True)
         self._thread.start()
 
-    @property
-    def url(self) -> str:
-        return self._server.url
-
-    @property
-    def clients(self) -> int:
-        """Browsers connected now."""
-        return self._clients
-
     def until(self) -> bool:
         """For ``Runtime.run(until=...)``: paces a virtual-clock run (see ``Pacer``)."""
         return self.pacer.until()
@@ -139,11 +130,6 @@ class View:
             if self._new_goal.wait(0.2):  # short waits so that Ctrl-C gets through
                 return True
         return False
-
-    def wait_closed(self) -> None:
-        """Block until ``close()`` (or Ctrl-C, in the main thread)."""
-        while not self._stop.wait(0.2):
-            pass
 
     def goal_from_text(self, text: str) -> str:
         """Set the goal from ``X,Y`` as a user typed it; returns what to tell them."""
@@ -223,12 +209,6 @@ class View:
 
     def _shutdown(self) -> None:
         self._server.close()
-
-    def __enter__(self) -> View:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
 
 def _load_map(robot: Robot | None, world: Any) -> tuple[Any, Any]:
