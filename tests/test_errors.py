@@ -174,3 +174,11 @@ def test_connections_and_stopped_servers_raise_dsh_errors(busy: int) -> None:
         _core.serve_camera("/nonexistent/frame.ppm", port=0)
     with pytest.raises(dsh.InvalidArgumentError, match="rate"):
         _core.serve_camera(port=0, rate=-1.0)
+
+
+def test_holding_parameters_of_an_unknown_schema_is_an_unknown_schema_error() -> None:
+    with dsh.Runtime(clock="virtual") as rt:
+        with pytest.raises(dsh.UnknownSchemaError, match="no schema 'ghost'"):
+            rt.fix_params("ghost", speed=0.3)
+        with pytest.raises(KeyError):  # and still a KeyError, for callers that catch that
+            rt.fix_params("ghost", speed=0.3)

@@ -192,7 +192,9 @@ class Runtime:
         target = name.name if isinstance(name, Schema) else name
         if target not in self._schemas:
             known = ", ".join(sorted(self._schemas)) or "none"
-            raise KeyError(f"no schema {target!r} in the pool to fix parameters of ({known})")
+            raise _core.UnknownSchemaError(
+                f"no schema {target!r} in the pool to fix parameters of ({known})"
+            )
         held, period = self._fixed.get(target, ({}, None))
         held = dict(held)
         if "period" in params:
