@@ -99,7 +99,7 @@ def test_a_run_that_raises_on_ray_is_a_failed_row(ray: ModuleType) -> None:
     # No schema "nosuch" in the pool: the run raises when it holds the parameter.
     specs = [RunSpec(None, 0, 2), RunSpec(None, 0, 2, params=(("nosuch.speed", 1),))]
     got = dict(backends.results(specs, backend="ray"))
-    assert got[1].result.startswith("error: KeyError:") and "nosuch" in got[1].result
+    assert got[1].result.startswith("error: UnknownSchemaError:") and "nosuch" in got[1].result
     assert got[1].params == (("nosuch.speed", 1),)
     assert not got[0].result.startswith("error"), "the other run is not lost with it"
 
