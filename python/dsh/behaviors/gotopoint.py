@@ -128,7 +128,7 @@ class GoToPoint(MotorSchema):
         self.wake(
             "advance",
             region=above("obstacle", "distance", follow),
-            heading=odometry_heading(self, goal_angle),  # advance turns by odometry
+            heading=odometry_heading(self, goal_angle, pose),  # advance turns by odometry
             speed=float(p.get("speed", 0.5)),
         )
         if "backoff" in self.runtime and "bumpers" in self.runtime:

@@ -94,11 +94,13 @@ def map_pose(
     return _compose(tuple(est.value), _relative(tuple(at.value), now))
 
 
-def odometry_heading(schema: Schema, heading: float, sensors: str = "sensors") -> float:
-    """A map-frame ``heading`` in the odometry frame, where the robot's turns are measured."""
+def odometry_heading(
+    schema: Schema, heading: float, pose: tuple[float, float, float], sensors: str = "sensors"
+) -> float:
+    """A map-frame ``heading`` in the odometry frame, where the robot's turns are measured;
+    ``pose`` is the map pose ``map_pose`` gave this iteration."""
     odo = schema.stimulus(sensors, "pose")
-    pose = map_pose(schema, sensors)
-    if odo is None or pose is None:
+    if odo is None:
         return heading
     return wrap(heading + float(odo.value[2]) - pose[2])
 

@@ -16,7 +16,7 @@ import numpy.typing as npt
 
 from dsh.pool import Pool
 from dsh.robot import Robot
-from dsh.state import SchemaInfo
+from dsh.state import SchemaInfo, State
 
 
 @dataclasses.dataclass
@@ -118,7 +118,7 @@ class Reader:
 
     def _localization(self, snap: Snapshot, name: str = "localize") -> None:
         rt = self.runtime
-        if name not in rt or rt.state(name).value == "SLEPT":
+        if name not in rt or rt.state(name) is State.SLEPT:
             return
         schema = rt[name]
         pose = schema.stimulus(name, "pose")
