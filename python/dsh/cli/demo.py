@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from dsh.cli._options import add_drift_options
 from dsh.cli.view import add_view_options, open_view
 from dsh.demo import DEFAULT_GOAL, DemoResult, run_demo
 
@@ -50,18 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--record", metavar="FILE", help="record the run into an MCAP file (see dsh replay)"
     )
-    p.add_argument(
-        "--localize",
-        choices=("laser", "sonar"),
-        help="steer by Monte Carlo localization with the laser or the sonar alone",
-    )
-    p.add_argument(
-        "--odometry",
-        default="each_update",
-        metavar="MODE",
-        help="the simulator's odometry error: each_update (default), random_init, none, or "
-        "worn_pioneer (systematic drift of 2%% and 5%%)",
-    )
+    add_drift_options(p)
     add_view_options(p)
     p.set_defaults(func=_run)
 

@@ -18,7 +18,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import IO
 
-from dsh import backends, sim, study
+from dsh import backends, study
+from dsh.cli._options import add_drift_options, bad_drift
 from dsh.sweep import RunResult, RunSpec, map_label
 
 CSV_FIELDS = (
@@ -64,18 +65,7 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         metavar="ADDR",
         help="with Ray: join the cluster at ADDR (default: start a local Ray for the sweep)",
     )
-    p.add_argument(
-        "--odometry",
-        default="each_update",
-        metavar="MODE",
-        help="the simulator's odometry error: each_update (MobileSim, default), random_init, "
-        "none, or the preset worn_pioneer (2%% translation, 5%% rotation: systematic drift)",
-    )
-    p.add_argument(
-        "--localize",
-        choices=("laser", "sonar"),
-        help="steer by Monte Carlo localization with the laser or the sonar alone",
-    )
+    add_drift_options(p)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -127,10 +117,7 @@ def bad_scenario(args: argparse.Namespace) -> str | None:
         return "--runs must be >= 1, --boxes >= 0, --limit > 0"
     if args.timeout is not None and not args.timeout > 0:
         return "--timeout must be > 0"
-    modes = ("each_update", "random_init", "none", *sim.ODOMETRY_PRESETS)
-    if args.odometry not in modes:
-        return f"--odometry must be one of {', '.join(modes)}"
-    return None
+    return bad_drift(args)
 
 
 def _progress(done: int, total: int, reached: int, started: float) -> None:
