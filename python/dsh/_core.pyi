@@ -358,6 +358,10 @@ class PioneerPort:
         seed: int = 0,
         watchdog: float | None = ...,
         verbose: bool = False,
+        odometry_error: str = "each_update",
+        trans_error: float = 0.0075,
+        rot_error: float = 0.0075,
+        odometry_slip: float = 0.0,
     ) -> Self: ...
     @property
     def addresses(self) -> list[tuple[str, int]]: ...

@@ -11,6 +11,7 @@ use dsh_sim::RobotId;
 use pyo3::prelude::*;
 
 use crate::errors::{self, to_py};
+use crate::sim::config::odometry_config;
 
 /// How long one GIL-free sleep of `wait` lasts before signals are checked again.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
@@ -39,9 +40,11 @@ impl PyPioneerPort {
     /// Builds the world (the map file, or the built-in office) with ``robots`` robots of
     /// ``model`` ("p2dx", "p3dx", "p3at"), robot 0 at the map's home and the others on the
     /// nearest free spots around it, and starts serving it. ``port=0`` picks free ports;
-    /// ``watchdog`` (seconds, or None) stops a robot whose client falls silent.
+    /// ``watchdog`` (seconds, or None) stops a robot whose client falls silent. The odometry
+    /// errs as ``SimWorld``'s does (``odometry_error``, ``trans_error``, ``rot_error``,
+    /// ``odometry_slip``; "fixed" drifts systematically).
     #[new]
-    #[pyo3(signature = (*, map=None, robots=1, port=8101, bind="127.0.0.1", model="p2dx", seed=0, watchdog=Some(2.0), verbose=false))]
+    #[pyo3(signature = (*, map=None, robots=1, port=8101, bind="127.0.0.1", model="p2dx", seed=0, watchdog=Some(2.0), verbose=false, odometry_error="each_update", trans_error=0.0075, rot_error=0.0075, odometry_slip=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -53,7 +56,12 @@ impl PyPioneerPort {
         seed: u64,
         watchdog: Option<f64>,
         verbose: bool,
+        odometry_error: &str,
+        trans_error: f64,
+        rot_error: f64,
+        odometry_slip: f64,
     ) -> PyResult<Self> {
+        let odometry = odometry_config(odometry_error, trans_error, rot_error, odometry_slip)?;
         let bind: IpAddr = bind
             .parse()
             .map_err(|_| errors::invalid(format!("bind: not an IP address: {bind:?}")))?;
@@ -71,6 +79,7 @@ impl PyPioneerPort {
             robots,
             model: model.to_owned(),
             seed,
+            odometry,
             port: PortConfig {
                 bind,
                 base_port: port,

@@ -198,6 +198,7 @@ fn simulator(
             verbose,
             ..PortConfig::default()
         },
+        ..SimSetup::default()
     };
     dsh_pioneer::serve(&setup).map_err(errors::serve(bind, 1))
 }

@@ -14,7 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 mod bench;
-mod config;
+pub(crate) mod config;
 
 use crate::errors::{internal, to_py};
 

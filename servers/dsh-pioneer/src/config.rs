@@ -5,7 +5,7 @@ use std::net::{IpAddr, Ipv4Addr};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use dsh_sim::{MapError, RobotModel, SimError, World, WorldConfig, load_map};
+use dsh_sim::{MapError, OdometryConfig, RobotModel, SimError, World, WorldConfig, load_map};
 
 /// Settings of the Pioneer port.
 #[derive(Debug, Clone, PartialEq)]
@@ -54,6 +54,9 @@ pub struct SimSetup {
     pub model: String,
     /// World seed (sensor noise, odometry error).
     pub seed: u64,
+    /// How the robots' odometry errs (dsh-sim's default: MobileSim's noise on each update; a
+    /// fixed error drifts as a worn robot does).
+    pub odometry: OdometryConfig,
     pub port: PortConfig,
 }
 
@@ -64,6 +67,7 @@ impl Default for SimSetup {
             robots: 1,
             model: "p2dx".into(),
             seed: 0,
+            odometry: OdometryConfig::default(),
             port: PortConfig::default(),
         }
     }
@@ -82,6 +86,7 @@ impl SimSetup {
         }
         let config = WorldConfig {
             seed: self.seed,
+            odometry: self.odometry,
             ..WorldConfig::default()
         };
         let mut world = match &self.map {
