@@ -23,6 +23,11 @@ def test_bad_arguments_are_clear_errors() -> None:
         _core.native_localize(world, 0, particles=(500, 10))
     with pytest.raises(_core.NoSuchRobotError):
         _core.native_localize(world, 3)
+    with pytest.raises(_core.NotFoundError):
+        _core.native_localize(world, 0, map="/nonexistent/office.map")
+    with pytest.raises(_core.InvalidArgumentError, match="map"):
+        _core.native_localize(world, 0, map=42)
+    assert _core.native_localize(world, 0, map=_core.SimWorld()) is not None  # another's map
 
 
 def test_the_native_schema_tracks_a_drifting_robot_and_publishes_its_belief() -> None:

@@ -54,6 +54,7 @@ __all__ = [
     "holds",
     "native_bumper_contact",
     "native_localize",
+    "native_localize_otos",
     "native_obstacle_distance",
     "native_sonar_encoders",
     "native_stepper",
@@ -169,6 +170,7 @@ def native_localize(
     world: SimWorld,
     robot: int,
     *,
+    map: str | os.PathLike[str] | SimWorld | None = None,
     model: str = "laser",
     particles: tuple[int, int] = ...,
     pose: tuple[float, float, float] | None = None,
@@ -178,12 +180,34 @@ def native_localize(
     sonar_cone: float | None = None,
     sonar_cone_rays: int = 0,
 ) -> NativeSchema:
-    """Monte Carlo localization of a simulated robot (rust/dsh-schemas/src/localize):
-    stimuli ``pose`` [x, y, theta] (map frame), ``covariance`` (3 x 3), ``confidence`` (0..1),
-    ``particles`` (N x 3), ``odometry`` (the odometry pose ``pose`` goes with), ``updates``;
-    parameter ``reset`` (a pose, or ``"global"``) with ``spread``. ``particles`` (min, max)
-    defaults to (100, 5000), ``spread`` to (0.3, 0.3, 0.2); ``pose=None`` localizes globally;
+    """Monte Carlo localization of a simulated robot (rust/dsh-schemas/src/localize) against
+    the world's map, or ``map`` (an ARIA map file or another world's): stimuli ``pose``
+    [x, y, theta] (map frame), ``covariance`` (3 x 3), ``confidence`` (0..1), ``particles``
+    (N x 3), ``odometry`` (the odometry pose ``pose`` goes with), ``updates``; parameter
+    ``reset`` (a pose, or ``"global"``) with ``spread``. ``particles`` (min, max) defaults to
+    (100, 5000), ``spread`` to (0.3, 0.3, 0.2); ``pose=None`` localizes globally;
     ``sonar_cone=None`` takes the simulator's sonar cone."""
+
+def native_localize_otos(
+    connection: OtosConnection,
+    map: str | os.PathLike[str] | SimWorld,
+    *,
+    robot_model: str = "p2dx",
+    origin: tuple[float, float, float] = ...,
+    model: str = "laser",
+    particles: tuple[int, int] = ...,
+    pose: tuple[float, float, float] | None = None,
+    spread: tuple[float, float, float] = ...,
+    seed: int = 0,
+    laser_beams: int = 60,
+    sonar_cone: float | None = None,
+    sonar_cone_rays: int = 0,
+) -> NativeSchema:
+    """``native_localize`` of the robot behind an otos ``connection``, a ``robot_model`` (the
+    sensor mounts), against ``map`` (the map does not come over the network), its odometry put
+    in the map frame by ``origin`` (default (0, 0, 0)). It reads the connection's latest
+    readings in Rust, and has the encoders and the laser or sonar sent while it is awake (the
+    connection's attention). ``sonar_cone=None`` is one ray (the simulator's sonar)."""
 
 def bench_localize(
     map: str | os.PathLike[str] | None = None,
@@ -428,6 +452,13 @@ class OtosConnection:
     def __new__(cls, address: str, *, name: str = "dsh", timeout: float = 5.0) -> Self: ...
     def subscribe(self, streams: Sequence[str]) -> None: ...
     def unsubscribe(self, streams: Sequence[str]) -> None: ...
+    def attend(self, who: str, streams: Sequence[str]) -> None:
+        """``who`` reads ``streams`` from now on; the server sends a stream while anyone
+        attends to it (a Python schema, or a Rust one reading this connection)."""
+    def ignore(self, who: str) -> None: ...
+    @property
+    def subscribed(self) -> list[str]:
+        """The streams attention has the server send now."""
     @property
     def bytes_received(self) -> int: ...
     def drive(self, v_mm_s: float, w_deg_s: float) -> None: ...

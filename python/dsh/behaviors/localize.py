@@ -12,10 +12,12 @@ turns by.
 from __future__ import annotations
 
 import math
+import os
+from typing import Any
 
-from dsh import _core
-from dsh.robot import wrap
-from dsh.robots import SimRobot
+from dsh import _core, sim
+from dsh.robot import Robot, wrap
+from dsh.robots import NetworkRobot, SimRobot
 from dsh.schema import PerceptualSchema, Schema
 from dsh.state import State
 
@@ -24,37 +26,56 @@ LOCALIZE = "localize"
 
 
 class Localize(PerceptualSchema):
-    """Monte Carlo localization of a simulated robot with its laser (``model="laser"``) or its
-    sonar alone (``"sonar"``). Publishes ``pose`` ([x, y, theta], map frame), ``covariance``
-    (3 x 3), ``confidence`` (0..1), ``particles`` (N x 3) and ``odometry`` (the odometry pose
-    ``pose`` goes with). Starts around ``pose`` (default: where the robot is now, as its
-    odometry says; its odometry starts at the true start pose) within ``spread``, or over the
-    whole map with ``pose="global"``. The parameter ``reset`` (a pose or ``"global"``) starts
-    it again."""
+    """Monte Carlo localization of a robot against a map, with its laser (``model="laser"``)
+    or its sonar alone (``"sonar"``); a Rust schema, no Python call per update.
+
+    - A ``SimRobot`` is read in the simulator, against its world's map (or ``map``).
+    - A ``NetworkRobot`` is read through its otos connection, against ``map``, which it needs
+      (an ARIA map file or a ``dsh.sim.World``: the map does not come over the network), its
+      odometry put in the map frame by the robot's ``origin``. Awake, it has the server send
+      the encoders and the laser or the sonar (attention); asleep, it lets them go.
+
+    Publishes ``pose`` ([x, y, theta], map frame), ``covariance`` (3 x 3), ``confidence``
+    (0..1), ``particles`` (N x 3) and ``odometry`` (the odometry pose ``pose`` goes with).
+    Starts around ``pose`` (default: where the robot is now, as its odometry says; its
+    odometry starts at the true start pose) within ``spread``, or over the whole map with
+    ``pose="global"``. The parameter ``reset`` (a pose or ``"global"``) starts it again."""
 
     period = 0.1
 
     def __init__(
         self,
-        robot: SimRobot,
+        robot: Robot,
         name: str = LOCALIZE,
         *,
+        map: str | os.PathLike[str] | sim.World | None = None,
         model: str = "laser",
         particles: tuple[int, int] = (100, 5000),
         pose: tuple[float, float, float] | str | None = None,
         spread: tuple[float, float, float] = (0.3, 0.3, 0.2),
         seed: int = 0,
     ) -> None:
-        if not isinstance(robot, SimRobot):
+        if not isinstance(robot, (SimRobot, NetworkRobot)):
             raise TypeError(
-                "Localize reads the in-process simulator's sensors directly; "
-                f"a {type(robot).__name__} is not supported yet"
+                "Localize reads the in-process simulator or the otos robot server; "
+                f"a {type(robot).__name__} is not supported"
+            )
+        if isinstance(robot, NetworkRobot) and map is None:
+            raise ValueError(
+                "a network robot does not carry the map: give Localize the map to localize "
+                "against (map=an ARIA map file or a dsh.sim.World)"
             )
         if model not in ("laser", "sonar"):
             raise ValueError(f'model must be "laser" or "sonar", not {model!r}')
         super().__init__(name)
-        self.robot, self.model = robot, model
+        self.robot: SimRobot | NetworkRobot = robot
+        self.model = model
         start = tuple(robot.odometry()) if pose is None else pose
+        self._map: Any = None
+        if isinstance(map, sim.World):
+            self._map = map._core
+        elif map is not None:
+            self._map = os.fspath(map)
         self._options = dict(
             model=model,
             particles=particles,
@@ -64,10 +85,13 @@ class Localize(PerceptualSchema):
         )
 
     def _native(self) -> _core.NativeSchema:
-        return _core.native_localize(
-            self.robot.world._core,
-            self.robot.robot.index,
-            **self._options,  # type: ignore[arg-type]
+        options: dict[str, Any] = self._options
+        robot = self.robot
+        if isinstance(robot, SimRobot):
+            world, index = robot.world._core, robot.robot.index
+            return _core.native_localize(world, index, map=self._map, **options)
+        return _core.native_localize_otos(
+            robot.otos, self._map, robot_model=robot.model, origin=robot.origin, **options
         )
 
 

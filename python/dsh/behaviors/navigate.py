@@ -15,9 +15,11 @@ not a failure) it gives up: the goal is ``unreachable``.
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
+from dsh import sim
 from dsh.behaviors.gotopoint import gotopoint_schemas
 from dsh.behaviors.localize import LOCALIZE, Localize, localized, map_pose
 from dsh.behaviors.planner import GridPlanner
@@ -177,13 +179,15 @@ def navigate_schemas(
     *,
     native: bool | None = None,
     localize: str | None = None,
+    map: str | os.PathLike[str] | sim.World | None = None,
 ) -> list[Schema]:
     """The pool of the three-level navigate hierarchy, in the order to add them (``native``
     as for ``gotopoint_schemas``); ``localize`` ("laser" or "sonar") adds a ``Localize`` of
-    that model, so that the hierarchy steers by the localized pose."""
+    that model against ``map`` (which a network robot needs), so that the hierarchy steers by
+    the localized pose."""
     pool = [*gotopoint_schemas(robot, native=native), KnownWalls(planner), Navigate(robot, planner)]
     if localize is not None:
-        pool.insert(0, Localize(robot, model=localize))  # type: ignore[arg-type]
+        pool.insert(0, Localize(robot, model=localize, map=map))
     return pool
 
 

@@ -36,6 +36,8 @@ STALL_MIN_SPEED = 0.05
 STALL_TIME = 0.5
 #: The otos streams a robot offers to perceptual schemas.
 STREAMS = ("sonar", "bumpers", "encoders", "laser")
+#: Who attends to every stream until ``attach``: the program reading the robot directly.
+_DIRECT = "(read directly)"
 
 
 @functools.cache
@@ -54,6 +56,10 @@ class NetworkRobot(Robot):
     robot's start frame (the protocol's); ``origin``, the start pose in a map frame, puts it
     in that frame instead, as ``SimRobot``'s odometry is. The constructor waits up to
     ``timeout`` seconds for the first odometry reading, so readings are valid at once.
+
+    ``otos`` is the connection, ``model`` and ``origin`` as given. Attention is the
+    connection's (``OtosConnection.attend``), shared with the Rust schemas that read it
+    (``Localize``): the server sends a stream while anyone attends to it.
     """
 
     def __init__(
@@ -68,22 +74,20 @@ class NetworkRobot(Robot):
     ) -> None:
         from dsh._core import OculoConnection, OtosConnection
 
-        self._origin = Pose(*origin)
-        self._otos = OtosConnection(robot, name=name, timeout=timeout)
+        self.model = model
+        self.origin = Pose(*origin)
+        self.otos = OtosConnection(robot, name=name, timeout=timeout)
         self._oculo = None
-        # Everything until a runtime's schemas say what they read (``attach``, ``attend``).
-        self._subscribed = set(STREAMS)
-        self._attention: dict[str, frozenset[str]] = {}
-        self._attentive = False
         try:
-            self._otos.subscribe(list(STREAMS))
+            # Everything until a runtime's schemas say what they read (``attach``, ``attend``).
+            self.otos.attend(_DIRECT, list(STREAMS))
             if camera is not None:
                 self._oculo = OculoConnection(camera, name=name, timeout=timeout)
             self._poses = _sonar_poses(model)
-            state = self._otos.state(after=0, timeout=timeout)
+            state = self.otos.state(after=0, timeout=timeout)
             deadline = time.monotonic() + timeout
             while state["encoders"] is None and time.monotonic() < deadline:
-                state = self._otos.state(after=state["updates"], timeout=0.1)
+                state = self.otos.state(after=state["updates"], timeout=0.1)
             if state["encoders"] is None:
                 raise TimeoutError(f"no odometry from {robot} within {timeout} s")
         except BaseException:
@@ -101,45 +105,26 @@ class NetworkRobot(Robot):
 
     def attach(self, runtime: object) -> None:
         """From now on, receive only what awake perceptual schemas attend to."""
-        with self._lock:
-            self._attentive = True
-        self._resubscribe()
+        self.otos.ignore(_DIRECT)
 
     def attend(self, who: str, streams: Iterable[str]) -> None:
-        with self._lock:
-            self._attention[who] = frozenset(streams)
-        self._resubscribe()
+        self.otos.attend(who, [s for s in streams if s in STREAMS])
 
     def ignore(self, who: str) -> None:
-        with self._lock:
-            self._attention.pop(who, None)
-        self._resubscribe()
+        self.otos.ignore(who)
 
     @property
     def bytes_received(self) -> int:
         """Bytes received from the robot server so far (the cost of attention on the wire)."""
-        return int(self._otos.bytes_received)
+        return int(self.otos.bytes_received)
 
     @property
     def subscribed(self) -> frozenset[str]:
         """The otos streams the server sends now."""
-        with self._lock:
-            return frozenset(self._subscribed)
-
-    def _resubscribe(self) -> None:
-        with self._lock:
-            if not self._attentive:
-                return
-            wanted = set().union(*self._attention.values()) & set(STREAMS)
-            more, fewer = wanted - self._subscribed, self._subscribed - wanted
-            self._subscribed = wanted
-        if more:
-            self._otos.subscribe(sorted(more))
-        if fewer:
-            self._otos.unsubscribe(sorted(fewer))
+        return frozenset(self.otos.subscribed)
 
     def _state(self) -> dict:
-        return self._otos.state()
+        return self.otos.state()
 
     def sonar(self) -> npt.NDArray[np.float64]:
         out = np.full(len(self._poses), SONAR_MAX_RANGE)
@@ -153,7 +138,7 @@ class NetworkRobot(Robot):
 
     def odometry(self) -> Pose:
         x, y, theta_deg, _ = self._state()["encoders"]
-        x, y, o = x / 1000.0, y / 1000.0, self._origin
+        x, y, o = x / 1000.0, y / 1000.0, self.origin
         c, s = math.cos(o.theta), math.sin(o.theta)
         return Pose(
             o.x + c * x - s * y, o.y + s * x + c * y, wrap(o.theta + math.radians(theta_deg))
@@ -207,7 +192,7 @@ class NetworkRobot(Robot):
     def _send(self) -> None:
         with self._lock:
             v, w = self._command
-        self._otos.drive(v * 1000.0, math.degrees(w))
+        self.otos.drive(v * 1000.0, math.degrees(w))
 
     def _resend(self) -> None:
         """The motors cycle: resend the command every 100 ms, and sample the odometry for the
@@ -226,7 +211,7 @@ class NetworkRobot(Robot):
         if resender is not None:
             self._stop.set()
             resender.join()
-        self._otos.close()
+        self.otos.close()
         if self._oculo is not None:
             self._oculo.close()
 

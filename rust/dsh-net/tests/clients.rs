@@ -104,3 +104,45 @@ fn an_image_split_across_reads_and_followed_by_lines_arrives_whole() {
     assert_eq!((p.pan_deg, p.tilt_deg), (10.0, -5.0));
     c.close();
 }
+
+#[test]
+fn attention_subscribes_a_stream_while_anyone_attends_to_it() {
+    let (lines, heard) = std::sync::mpsc::channel();
+    let addr = server(move |s, first| {
+        let _ = lines.send(first);
+        for line in std::io::BufRead::lines(std::io::BufReader::new(s)) {
+            let Ok(line) = line else { break };
+            let _ = lines.send(line);
+        }
+    });
+    let c = OtosClient::connect(addr, "test", WAIT).expect("connect");
+    let next = |n: usize| -> Vec<String> {
+        let mut got: Vec<String> = (0..n)
+            .map(|_| heard.recv_timeout(WAIT).expect("a line"))
+            .collect();
+        got.sort();
+        got
+    };
+    c.attend("localize", &[Stream::Encoders, Stream::Laser])
+        .expect("attend");
+    assert_eq!(next(2), ["11", "27"]);
+    c.attend("collector", &[Stream::Encoders, Stream::Sonar])
+        .expect("attend");
+    assert_eq!(next(1), ["2"], "encoders are subscribed already");
+    c.ignore("localize").expect("ignore");
+    assert_eq!(next(1), ["28"], "the collector still reads the encoders");
+    let mut now = c.subscribed();
+    now.sort_by_key(|s| format!("{s:?}"));
+    assert_eq!(now, [Stream::Encoders, Stream::Sonar]);
+    c.ignore("localize")
+        .expect("ignoring twice changes nothing");
+    c.attend("collector", &[]).expect("attend to nothing");
+    assert_eq!(next(2), ["12", "3"]);
+    assert!(c.subscribed().is_empty());
+    c.close();
+    assert_eq!(
+        next(3),
+        ["0", "22 0.0 0.0", "23 0.0 0.0"],
+        "goodbye, and nothing more"
+    );
+}

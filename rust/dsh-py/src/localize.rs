@@ -1,5 +1,6 @@
 //! Monte Carlo localization (`dsh_schemas::localize`) for Python: the `Localize` schema as a
-//! native schema (`native_localize`), and one filter update timed with its inputs for a
+//! native schema, of a simulated robot (`native_localize`) or of one behind an otos robot
+//! server (`native_localize_otos`), and one filter update timed with its inputs for a
 //! baseline (`bench_localize`, for `dsh bench localize`).
 
 use std::path::PathBuf;
@@ -8,9 +9,9 @@ use std::sync::Arc;
 use dsh_bench::localize::{BenchRun, bench_update};
 use dsh_schemas::Localize;
 use dsh_schemas::localize::{
-    CONE_RAYS, LocalizeConfig, LocalizeError, SensorModel, SonarCone, Start,
+    CONE_RAYS, LocalizeConfig, LocalizeError, OtosSensors, SensorModel, SonarCone, Start,
 };
-use dsh_sim::{Pose, RobotId};
+use dsh_sim::{Map, Pose, RobotId, RobotModel};
 use numpy::IntoPyArray;
 use numpy::ndarray::{Array1, Array2};
 use pyo3::prelude::*;
@@ -18,6 +19,7 @@ use pyo3::types::PyDict;
 
 use crate::errors;
 use crate::native::PyNative;
+use crate::servers::PyOtosConnection;
 use crate::sim::PySimWorld;
 
 fn model_of(model: &str) -> PyResult<SensorModel> {
@@ -35,22 +37,9 @@ fn to_py(e: LocalizeError) -> PyErr {
     }
 }
 
-/// Monte Carlo localization of robot `robot` of `world` against the world's map, with its
-/// laser (`model="laser"`) or its sonar alone (`"sonar"`); see `Localize` in dsh-schemas for
-/// the stimuli (`pose`, `covariance`, `confidence`, `particles`, `odometry`, `updates`) and
-/// the `reset` parameter.
-///
-/// `particles` bounds the count KLD sampling picks (min, max); `pose` is the map-frame
-/// start (x, y, theta) with Gaussian `spread` (m, m, rad), or None for anywhere in the map
-/// (global localization); `seed` fixes the filter's random stream. `laser_beams` is how many
-/// of the scan's 181 readings an update uses; `sonar_cone` the width (rad) of a disc's cone
-/// and `sonar_cone_rays` its rays (0: a continuous cone), None for the simulator's own.
-#[pyfunction]
-#[pyo3(signature = (world, robot, *, model="laser", particles=(100, 5000), pose=None, spread=(0.3, 0.3, 0.2), seed=0, laser_beams=60, sonar_cone=None, sonar_cone_rays=0))]
+/// The filter's settings from the arguments both `native_localize` functions take.
 #[allow(clippy::too_many_arguments)]
-fn native_localize(
-    world: &PySimWorld,
-    robot: usize,
+fn config(
     model: &str,
     particles: (usize, usize),
     pose: Option<(f64, f64, f64)>,
@@ -59,7 +48,7 @@ fn native_localize(
     laser_beams: usize,
     sonar_cone: Option<f64>,
     sonar_cone_rays: usize,
-) -> PyResult<PyNative> {
+) -> PyResult<LocalizeConfig> {
     let mut config = LocalizeConfig {
         model: model_of(model)?,
         min_particles: particles.0,
@@ -80,11 +69,136 @@ fn native_localize(
         rays: sonar_cone_rays,
     });
     config.validate().map_err(errors::invalid)?;
-    let schema = Localize::new(world.shared(), RobotId(robot), config).map_err(to_py)?;
-    Ok(PyNative {
+    Ok(config)
+}
+
+fn native(schema: Localize) -> PyNative {
+    PyNative {
         schema: Arc::new(schema),
         what: "Localize",
-    })
+    }
+}
+
+/// Monte Carlo localization of robot `robot` of `world` against the world's map (or `map`: a
+/// path or another `SimWorld`), with its laser (`model="laser"`) or its sonar alone
+/// (`"sonar"`); see `Localize` in dsh-schemas for the stimuli (`pose`, `covariance`,
+/// `confidence`, `particles`, `odometry`, `updates`) and the `reset` parameter.
+///
+/// `particles` bounds the count KLD sampling picks (min, max); `pose` is the map-frame
+/// start (x, y, theta) with Gaussian `spread` (m, m, rad), or None for anywhere in the map
+/// (global localization); `seed` fixes the filter's random stream. `laser_beams` is how many
+/// of the scan's 181 readings an update uses; `sonar_cone` the width (rad) of a disc's cone
+/// and `sonar_cone_rays` its rays (0: a continuous cone), None for the simulator's own.
+#[pyfunction]
+#[pyo3(signature = (world, robot, *, map=None, model="laser", particles=(100, 5000), pose=None, spread=(0.3, 0.3, 0.2), seed=0, laser_beams=60, sonar_cone=None, sonar_cone_rays=0))]
+#[allow(clippy::too_many_arguments)]
+fn native_localize(
+    py: Python<'_>,
+    world: &PySimWorld,
+    robot: usize,
+    map: Option<&Bound<'_, PyAny>>,
+    model: &str,
+    particles: (usize, usize),
+    pose: Option<(f64, f64, f64)>,
+    spread: (f64, f64, f64),
+    seed: u64,
+    laser_beams: usize,
+    sonar_cone: Option<f64>,
+    sonar_cone_rays: usize,
+) -> PyResult<PyNative> {
+    let config = config(
+        model,
+        particles,
+        pose,
+        spread,
+        seed,
+        laser_beams,
+        sonar_cone,
+        sonar_cone_rays,
+    )?;
+    let (sim, robot) = (world.shared(), RobotId(robot));
+    let schema = match map {
+        Some(map) => {
+            let (map, include_points) = map_of(py, map)?;
+            Localize::on_map(sim, robot, &map, include_points, config)
+        }
+        None => Localize::new(sim, robot, config),
+    };
+    Ok(native(schema.map_err(to_py)?))
+}
+
+/// A map to localize against: an ARIA map file, or a `SimWorld`'s map (with its DATA points
+/// when the world counts them).
+fn map_of(py: Python<'_>, map: &Bound<'_, PyAny>) -> PyResult<(Map, bool)> {
+    if let Ok(world) = map.cast::<PySimWorld>() {
+        let mut out = (Map::default(), false);
+        world
+            .borrow()
+            .shared()
+            .with_world(&mut |w| out = (w.map().clone(), w.config().include_points));
+        return Ok(out);
+    }
+    let path: PathBuf = map.extract().map_err(|_| {
+        errors::invalid(format!(
+            "map must be an ARIA map file's path or a SimWorld, not {}",
+            map.get_type()
+        ))
+    })?;
+    let map = py
+        .detach(|| dsh_sim::load_map(&path))
+        .map_err(errors::to_py)?;
+    Ok((map, false))
+}
+
+/// Monte Carlo localization of the robot behind the otos `connection`, a `robot_model`
+/// ("p2dx", "p3dx", "p3at": the sensor mounts, which the protocol does not carry), against
+/// `map` (a path or a `SimWorld`: the map does not come over the network); its odometry is
+/// put in the map frame by `origin`, the robot's start pose there. It reads the client's
+/// latest readings in Rust, and subscribes to the encoders and the laser or sonar while it
+/// is awake (the connection's attention). `sonar_cone` None is one ray (the simulator's and
+/// MobileSim's sonar); the other arguments as for `native_localize`, except that otos sends
+/// 180 laser readings.
+#[pyfunction]
+#[pyo3(signature = (connection, map, *, robot_model="p2dx", origin=(0.0, 0.0, 0.0), model="laser", particles=(100, 5000), pose=None, spread=(0.3, 0.3, 0.2), seed=0, laser_beams=60, sonar_cone=None, sonar_cone_rays=0))]
+#[allow(clippy::too_many_arguments)]
+fn native_localize_otos(
+    py: Python<'_>,
+    connection: &PyOtosConnection,
+    map: &Bound<'_, PyAny>,
+    robot_model: &str,
+    origin: (f64, f64, f64),
+    model: &str,
+    particles: (usize, usize),
+    pose: Option<(f64, f64, f64)>,
+    spread: (f64, f64, f64),
+    seed: u64,
+    laser_beams: usize,
+    sonar_cone: Option<f64>,
+    sonar_cone_rays: usize,
+) -> PyResult<PyNative> {
+    let config = config(
+        model,
+        particles,
+        pose,
+        spread,
+        seed,
+        laser_beams,
+        sonar_cone,
+        sonar_cone_rays,
+    )?;
+    let robot = RobotModel::by_name(robot_model).ok_or_else(|| {
+        errors::invalid(format!(
+            "unknown robot model {robot_model:?} (p2dx, p3dx or p3at)"
+        ))
+    })?;
+    let (map, include_points) = map_of(py, map)?;
+    let origin = Pose::new(origin.0, origin.1, origin.2);
+    let sensors = OtosSensors::new(connection.client()?, origin);
+    // The distance field over a large map takes a while: other Python threads run meanwhile.
+    let tracker = py
+        .detach(|| sensors.tracker(&map, include_points, &robot, config))
+        .map_err(to_py)?;
+    Ok(native(Localize::with_tracker(tracker)))
 }
 
 fn vector(py: Python<'_>, v: Vec<f64>) -> Bound<'_, PyAny> {
@@ -198,6 +312,7 @@ fn bench_localize<'py>(
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(native_localize, m)?)?;
+    m.add_function(wrap_pyfunction!(native_localize_otos, m)?)?;
     m.add_function(wrap_pyfunction!(bench_localize, m)?)?;
     Ok(())
 }

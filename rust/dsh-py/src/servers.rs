@@ -24,6 +24,8 @@ use crate::errors::{self, to_py};
 mod bench;
 mod clients;
 
+pub(crate) use clients::PyOtosConnection;
+
 /// How long one GIL-free sleep of a `wait` lasts before signals are checked again.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
 

@@ -6,4 +6,4 @@ mod otos;
 
 pub use connection::parse_address;
 pub use oculo::{Frame, OculoClient, PantiltReading};
-pub use otos::{OtosClient, OtosState, Reading};
+pub use otos::{Encoders, OtosClient, OtosState, RECENT_ENCODERS, Reading};

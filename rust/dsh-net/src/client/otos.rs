@@ -1,11 +1,13 @@
-//! The otos client: subscribes to the robot's streams, keeps the latest of each reading (sonar
-//! disc by disc, as JDE's `us[i]`), and sends motor commands.
-use std::collections::BTreeMap;
+//! The otos client: subscribes to the robot's streams (directly, or by attention: while someone
+//! attends to them), keeps the latest of each reading (sonar disc by disc, as JDE's `us[i]`)
+//! and the last few encoder readings, and sends motor commands.
+use std::collections::{BTreeMap, HashSet, VecDeque};
 use std::io;
 use std::net::SocketAddr;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+use dsh_base::lock_ignoring_poison;
 use dsh_proto::jde::{Message, Stream};
 
 use super::connection::{Connection, Handler, Next, Watched};
@@ -19,13 +21,22 @@ pub struct Reading<T> {
     pub seq: u64,
 }
 
+/// An encoder reading: (x mm, y mm, theta degrees, time µs since the robot link opened).
+pub type Encoders = (f64, f64, f64, u64);
+
+/// Encoder readings kept in [`OtosState::recent_encoders`]: 5 s of SIPs.
+pub const RECENT_ENCODERS: usize = 50;
+
 /// The latest readings, in the protocol's units (mm, degrees, µs, volts).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct OtosState {
     /// Latest range (mm) of each sonar disc heard from.
     pub sonar: BTreeMap<u32, Reading<f64>>,
-    /// (x mm, y mm, theta degrees, time µs).
-    pub encoders: Option<Reading<(f64, f64, f64, u64)>>,
+    pub encoders: Option<Reading<Encoders>>,
+    /// The last [`RECENT_ENCODERS`] encoder readings, oldest first. Sonar and laser lines carry
+    /// no time; otos sends a SIP's sonar just before its encoders and a scan just after, so
+    /// the `seq` of a reading finds the odometry it was taken at here.
+    pub recent_encoders: VecDeque<Reading<Encoders>>,
     /// (segment, contact) pairs.
     pub bumpers: Option<Reading<Vec<(u32, bool)>>>,
     pub battery: Option<Reading<f64>>,
@@ -64,8 +75,16 @@ impl Handler for OtosHandler {
                     theta_deg,
                     time_us,
                 } => {
-                    let value = (x_mm, y_mm, theta_deg, time_us);
-                    s.encoders = Some(Reading { tag, value, seq });
+                    let reading = Reading {
+                        tag,
+                        value: (x_mm, y_mm, theta_deg, time_us),
+                        seq,
+                    };
+                    if s.recent_encoders.len() == RECENT_ENCODERS {
+                        s.recent_encoders.pop_front();
+                    }
+                    s.recent_encoders.push_back(reading.clone());
+                    s.encoders = Some(reading);
                     true
                 }
                 Message::Bumpers { tag, contacts } => {
@@ -108,10 +127,20 @@ impl Handler for OtosHandler {
     }
 }
 
+/// Who attends to which streams, and what the server has been asked to send.
+#[derive(Default)]
+struct Attention {
+    by: BTreeMap<String, HashSet<Stream>>,
+    subscribed: HashSet<Stream>,
+}
+
 /// A connection to an otos server.
 pub struct OtosClient {
     connection: Connection,
     state: Arc<Watched<OtosState>>,
+    /// Held while the (un)subscriptions it decides are sent, so that two threads attending at
+    /// once cannot send them out of order.
+    attention: Mutex<Attention>,
 }
 
 impl OtosClient {
@@ -123,7 +152,11 @@ impl OtosClient {
         });
         let handler = OtosHandler(Arc::clone(&state));
         let connection = Connection::open(addr, name, timeout, handler)?;
-        Ok(OtosClient { connection, state })
+        Ok(OtosClient {
+            connection,
+            state,
+            attention: Mutex::default(),
+        })
     }
 
     pub fn subscribe(&self, stream: Stream) -> io::Result<()> {
@@ -132,6 +165,49 @@ impl OtosClient {
 
     pub fn unsubscribe(&self, stream: Stream) -> io::Result<()> {
         self.connection.send(&Message::Unsubscribe(stream))
+    }
+
+    /// Attention (the paper's 3.3) on the wire: `who` reads `streams` from now on (instead of
+    /// what it attended to before). The server sends a stream while anyone attends to it;
+    /// what changes is subscribed or unsubscribed here, once. ([`Self::subscribe`] and
+    /// [`Self::unsubscribe`] go around it: use one or the other.)
+    pub fn attend(&self, who: &str, streams: &[Stream]) -> io::Result<()> {
+        let mut a = lock_ignoring_poison(&self.attention);
+        a.by.insert(who.to_owned(), streams.iter().copied().collect());
+        self.resubscribe(&mut a)
+    }
+
+    /// `who` reads nothing any more.
+    pub fn ignore(&self, who: &str) -> io::Result<()> {
+        let mut a = lock_ignoring_poison(&self.attention);
+        if a.by.remove(who).is_none() {
+            return Ok(());
+        }
+        self.resubscribe(&mut a)
+    }
+
+    /// The streams attention has the server send now.
+    pub fn subscribed(&self) -> Vec<Stream> {
+        lock_ignoring_poison(&self.attention)
+            .subscribed
+            .iter()
+            .copied()
+            .collect()
+    }
+
+    fn resubscribe(&self, a: &mut Attention) -> io::Result<()> {
+        let wanted: HashSet<Stream> = a.by.values().flatten().copied().collect();
+        let more: Vec<Stream> = wanted.difference(&a.subscribed).copied().collect();
+        let fewer: Vec<Stream> = a.subscribed.difference(&wanted).copied().collect();
+        for s in more {
+            self.subscribe(s)?;
+            a.subscribed.insert(s);
+        }
+        for s in fewer {
+            self.unsubscribe(s)?;
+            a.subscribed.remove(&s);
+        }
+        Ok(())
     }
 
     /// Sends `22 v 0.0` and `23 w 0.0`: mm/s and deg/s, w counter-clockwise positive.
@@ -155,6 +231,11 @@ impl OtosClient {
     /// A copy of the latest readings.
     pub fn state(&self) -> OtosState {
         self.state.lock().clone()
+    }
+
+    /// `f` of the latest readings, read in place (the reader waits meanwhile: keep it short).
+    pub fn with_state<T>(&self, f: impl FnOnce(&OtosState) -> T) -> T {
+        f(&self.state.lock())
     }
 
     /// Waits up to `timeout` until `done` holds for the state, then returns a copy of it.

@@ -37,25 +37,42 @@ impl<T> Open<T> {
     }
 }
 
+/// The otos streams by their Python names.
+const STREAMS: [(&str, Stream); 5] = [
+    ("sonar", Stream::Sonar),
+    ("bumpers", Stream::Bumpers),
+    ("encoders", Stream::Encoders),
+    ("battery", Stream::Battery),
+    ("laser", Stream::Laser),
+];
+
 fn stream_by_name(name: &str) -> PyResult<Stream> {
-    Ok(match name {
-        "sonar" => Stream::Sonar,
-        "bumpers" => Stream::Bumpers,
-        "encoders" => Stream::Encoders,
-        "battery" => Stream::Battery,
-        "laser" => Stream::Laser,
-        other => {
-            return Err(errors::invalid(format!(
-                "unknown stream {other:?}: sonar, bumpers, encoders, battery or laser"
-            )));
-        }
-    })
+    STREAMS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, s)| *s)
+        .ok_or_else(|| {
+            errors::invalid(format!(
+                "unknown stream {name:?}: sonar, bumpers, encoders, battery or laser"
+            ))
+        })
+}
+
+fn streams_by_name(names: &[String]) -> PyResult<Vec<Stream>> {
+    names.iter().map(|n| stream_by_name(n)).collect()
 }
 
 /// A client connection to an otos server (``HOST:PORT`` or ``otos://HOST:PORT``): a background
 /// thread keeps the latest readings, in the protocol's units (mm, degrees, µs, volts).
 #[pyclass(module = "dsh._core", name = "OtosConnection")]
 pub struct PyOtosConnection(Open<OtosClient>);
+
+impl PyOtosConnection {
+    /// The client, for the Rust schemas that read it (`crate::localize`).
+    pub(crate) fn client(&self) -> PyResult<Arc<OtosClient>> {
+        self.0.get()
+    }
+}
 
 #[pymethods]
 impl PyOtosConnection {
@@ -75,9 +92,8 @@ impl PyOtosConnection {
     /// Subscribes to each of ``streams`` ("sonar", "bumpers", "encoders", "battery", "laser").
     fn subscribe(&self, streams: Vec<String>) -> PyResult<()> {
         self.0.with(|c| {
-            for s in &streams {
-                c.subscribe(stream_by_name(s)?)
-                    .map_err(errors::io("otos", None))?;
+            for s in streams_by_name(&streams)? {
+                c.subscribe(s).map_err(errors::io("otos", None))?;
             }
             Ok(())
         })
@@ -86,12 +102,38 @@ impl PyOtosConnection {
     /// Unsubscribes from each of ``streams``: the server stops sending them.
     fn unsubscribe(&self, streams: Vec<String>) -> PyResult<()> {
         self.0.with(|c| {
-            for s in &streams {
-                c.unsubscribe(stream_by_name(s)?)
-                    .map_err(errors::io("otos", None))?;
+            for s in streams_by_name(&streams)? {
+                c.unsubscribe(s).map_err(errors::io("otos", None))?;
             }
             Ok(())
         })
+    }
+
+    /// Attention: ``who`` reads ``streams`` from now on. The server sends a stream while
+    /// anyone attends to it (a schema here, or one in Rust reading this connection).
+    fn attend(&self, py: Python<'_>, who: &str, streams: Vec<String>) -> PyResult<()> {
+        let streams = streams_by_name(&streams)?;
+        let c = self.0.get()?;
+        py.detach(|| c.attend(who, &streams))
+            .map_err(errors::io("otos", None))
+    }
+
+    /// ``who`` reads nothing any more.
+    fn ignore(&self, py: Python<'_>, who: &str) -> PyResult<()> {
+        let c = self.0.get()?;
+        py.detach(|| c.ignore(who))
+            .map_err(errors::io("otos", None))
+    }
+
+    /// The streams attention has the server send now.
+    #[getter]
+    fn subscribed(&self) -> PyResult<Vec<&'static str>> {
+        let subscribed = self.0.get()?.subscribed();
+        Ok(STREAMS
+            .iter()
+            .filter(|(_, s)| subscribed.contains(s))
+            .map(|(n, _)| *n)
+            .collect())
     }
 
     /// Bytes received from the server since the connection opened.

@@ -7,7 +7,8 @@
 //!   Thrun's beam model over the discs' cones) and resamples them with an adaptive count
 //!   (`kld`), injecting random particles when the fit degrades (augmented MCL); `estimate()`
 //!   is the pose, its covariance and a confidence (`estimate`).
-//! - [`Tracker`] feeds it from a simulated robot's odometry, laser and sonar, and
+//! - [`Tracker`] feeds it from a robot's odometry, laser and sonar ([`Sensors`]: a simulated
+//!   world read directly, `sensors`, or an otos robot server's client, `otos`), and
 //!   [`Localize`] is the perceptual schema around it (`schema`).
 
 mod beam;
@@ -21,7 +22,9 @@ mod filter;
 mod kld;
 mod laser;
 mod motion;
+mod otos;
 mod schema;
+mod sensors;
 mod validate;
 mod weights;
 
@@ -37,7 +40,9 @@ pub use filter::{Diagnostics, Mcl, Observation};
 pub use kld::kld_bound;
 pub use laser::LaserBeams;
 pub use motion::{OdometryStep, Sampler, sample_motion};
+pub use otos::OtosSensors;
 pub use schema::{Localize, LocalizeError, Tracker};
+pub use sensors::{Reading, Sensors, SimSensors, WorldSensors};
 
 use dsh_sim::Pose;
 use dsh_sim::geometry::normalize_angle;

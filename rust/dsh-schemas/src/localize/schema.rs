@@ -1,17 +1,18 @@
-//! The `Localize` perceptual schema: the filter fed from a simulated robot's odometry, laser
-//! and sonar, read directly from the world (as the collector reads its sonar).
+//! The `Localize` perceptual schema: the filter fed by a [`Tracker`] from a robot's sensors (a
+//! simulated world read directly, or an otos robot server: `sensors`).
 
 use std::sync::{Arc, Mutex};
 
 use dsh_core::{CallbackError, CallbackResult, Context, FloatArray, Schema, Value};
 use dsh_sim::geometry::normalize_angle;
-use dsh_sim::{LaserScan, Pose, RobotId, SonarCursor, SonarReading, World};
+use dsh_sim::{Map, Pose, RobotId, RobotModel, World};
 
 use super::beam::SonarBeam;
 use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
 use super::filter::{Mcl, Observation};
 use super::laser::LaserBeams;
 use super::relative;
+use super::sensors::{Reading, Sensors, SimSensors, WorldSensors};
 use crate::SimWorld;
 
 /// Why a [`Tracker`] or [`Localize`] could not be made.
@@ -35,14 +36,6 @@ impl std::fmt::Display for LocalizeError {
 
 impl std::error::Error for LocalizeError {}
 
-/// What one step reads from the world (taken with the world locked, used after).
-pub struct Reading {
-    time: f64,
-    odometry: Pose,
-    scan: Option<LaserScan>,
-    fresh: Vec<SonarReading>,
-}
-
 /// A sonar reading waiting for the next update, with the odometry pose it was heard from.
 #[derive(Clone, Copy)]
 struct Heard {
@@ -51,18 +44,20 @@ struct Heard {
     odometry: Pose,
 }
 
-/// Feeds a [`Mcl`] from robot `robot` of a simulated world: its odometry every step, then at
-/// each update either a laser scan taken then, or the sonar readings heard since the last
-/// update, each placed where the robot was when its disc fired (interpolating the odometry
-/// between steps), so that a disc fired 0.3 s ago is not taken for one fired now.
-pub struct Tracker {
+/// Feeds a [`Mcl`] from a robot's sensors `S`: its odometry every step, then at each update
+/// either a laser scan taken then, or the sonar readings heard since the last update, each
+/// placed where the robot was when its disc fired (interpolating the odometry between
+/// steps), so that a disc fired 0.3 s ago is not taken for one fired now.
+///
+/// `Tracker` alone (`S` = [`WorldSensors`]) reads a simulated world the caller holds
+/// ([`Tracker::new`], [`Tracker::step`]); any [`Sensors`] are read by [`Tracker::update`].
+pub struct Tracker<S = WorldSensors> {
     mcl: Mcl,
-    robot: RobotId,
     mounts: Vec<Pose>,
     laser_mount: Pose,
-    cursor: SonarCursor,
     heard: Vec<Option<Heard>>,
     last: Option<(f64, Pose)>,
+    sensors: S,
 }
 
 impl Tracker {
@@ -71,26 +66,63 @@ impl Tracker {
     pub fn new(
         world: &World,
         robot: RobotId,
-        mut config: LocalizeConfig,
+        config: LocalizeConfig,
     ) -> Result<Tracker, LocalizeError> {
+        Tracker::for_world(world, robot, None, config, WorldSensors::new(robot))
+    }
+
+    /// Reads the robot's odometry, and the sensor the model uses if an update is due.
+    pub fn read(&mut self, world: &World) -> Result<Reading, String> {
+        self.sensors.read(world, &self.mcl)
+    }
+
+    /// `read` then `process`.
+    pub fn step(&mut self, world: &World) -> Result<bool, String> {
+        let reading = self.read(world)?;
+        Ok(self.process(reading))
+    }
+}
+
+impl<S> Tracker<S> {
+    /// A tracker of `robot` of `world` read through `sensors`, over `map` (with its DATA
+    /// points as obstacles when the flag says so) or else the world's own map, with the
+    /// world's sonar cone unless `config` sets one.
+    pub fn for_world(
+        world: &World,
+        robot: RobotId,
+        map: Option<(&Map, bool)>,
+        mut config: LocalizeConfig,
+        sensors: S,
+    ) -> Result<Tracker<S>, LocalizeError> {
         let r = world
             .robot(robot)
             .map_err(|_| LocalizeError::NoRobot(robot.0))?;
-        let model = r.model();
-        config.sonar.max_range = model.sonar_max_range;
         if config.sonar.cone.is_none() {
             config.sonar.cone = Some(SonarCone::of(&world.config().sonar.mode));
         }
-        let mcl = Mcl::new(world.map(), world.config().include_points, config)
-            .map_err(LocalizeError::Invalid)?;
+        let (map, include_points) = map.unwrap_or((world.map(), world.config().include_points));
+        Tracker::with_sensors(map, include_points, r.model(), config, sensors)
+    }
+
+    /// A tracker of a robot of `model` on `map` (with its DATA points as obstacles when
+    /// `include_points`), read through `sensors`; the sonar's range and the sensor mounts
+    /// come from the model.
+    pub fn with_sensors(
+        map: &Map,
+        include_points: bool,
+        model: &RobotModel,
+        mut config: LocalizeConfig,
+        sensors: S,
+    ) -> Result<Tracker<S>, LocalizeError> {
+        config.sonar.max_range = model.sonar_max_range;
+        let mcl = Mcl::new(map, include_points, config).map_err(LocalizeError::Invalid)?;
         Ok(Tracker {
             mcl,
-            robot,
             mounts: model.sonar.iter().map(|d| d.pose).collect(),
             laser_mount: model.laser_pose,
-            cursor: SonarCursor::default(),
             heard: vec![None; model.sonar.len()],
             last: None,
+            sensors,
         })
     }
 
@@ -102,31 +134,8 @@ impl Tracker {
         &mut self.mcl
     }
 
-    /// Reads the robot's odometry, and the sensor the model uses if an update is due.
-    pub fn read(&mut self, world: &World) -> Result<Reading, String> {
-        let r = world.robot(self.robot).map_err(|e| e.to_string())?;
-        let odometry = r.odometry();
-        let (scan, fresh) = match self.mcl.model() {
-            SensorModel::Laser if self.mcl.due(odometry) => {
-                let scanner = self.mcl.config().laser.scanner;
-                (
-                    Some(
-                        world
-                            .laser_scan(self.robot, &scanner)
-                            .map_err(|e| e.to_string())?,
-                    ),
-                    vec![],
-                )
-            }
-            SensorModel::Laser => (None, vec![]),
-            SensorModel::Sonar => (None, r.fresh_sonar(&mut self.cursor)),
-        };
-        Ok(Reading {
-            time: world.time(),
-            odometry,
-            scan,
-            fresh,
-        })
+    pub fn sensors_mut(&mut self) -> &mut S {
+        &mut self.sensors
     }
 
     /// Runs the filter on a reading; returns whether it updated.
@@ -190,12 +199,6 @@ impl Tracker {
         }
     }
 
-    /// `read` then `process`.
-    pub fn step(&mut self, world: &World) -> Result<bool, String> {
-        let reading = self.read(world)?;
-        Ok(self.process(reading))
-    }
-
     /// The odometry pose of the last step.
     pub fn odometry(&self) -> Pose {
         self.last.map_or_else(Pose::default, |(_, o)| o)
@@ -204,6 +207,17 @@ impl Tracker {
     /// The map-frame pose now: the last estimate carried along by the odometry since.
     pub fn pose(&self) -> Pose {
         self.mcl.pose_at(self.odometry())
+    }
+}
+
+impl<S: Sensors> Tracker<S> {
+    /// Reads the sensors and runs the filter; whether it updated (false too while the
+    /// sensors have no odometry yet).
+    pub fn update(&mut self) -> Result<bool, String> {
+        Ok(match self.sensors.read(&self.mcl)? {
+            Some(reading) => self.process(reading),
+            None => false,
+        })
     }
 }
 
@@ -216,7 +230,9 @@ fn interpolate(a: &Pose, b: &Pose, t: f64) -> Pose {
     )
 }
 
-/// Monte Carlo localization of a simulated robot, as a perceptual schema.
+/// Monte Carlo localization of a robot, as a perceptual schema: a simulated one
+/// ([`Localize::new`]) or one behind any other [`Sensors`] ([`Localize::with_tracker`]). While
+/// awake it attends to the streams its sensors need (`on_activate`), and lets them go asleep.
 ///
 /// Stimuli, every iteration: `pose` ([x, y, theta], map frame, now: the last estimate
 /// carried along by the odometry since), `covariance` (3 x 3 array, of the estimate),
@@ -229,30 +245,62 @@ fn interpolate(a: &Pose, b: &Pose, t: f64) -> Pose {
 /// configured start's or 0.3 m, 0.3 m, 0.2 rad) or `"global"`: the particles are placed
 /// afresh each time its value changes.
 pub struct Localize {
-    sim: Arc<dyn SimWorld>,
     state: Mutex<State>,
 }
 
 struct State {
-    tracker: Tracker,
+    tracker: Tracker<Box<dyn Sensors>>,
     reset: Option<Value>,
 }
 
 impl Localize {
+    /// Localizes robot `robot` of `sim` against the world's map.
     pub fn new(
         sim: Arc<dyn SimWorld>,
         robot: RobotId,
         config: LocalizeConfig,
     ) -> Result<Localize, LocalizeError> {
+        Localize::simulated(sim, robot, None, config)
+    }
+
+    /// Localizes robot `robot` of `sim` against `map` rather than the world's own (with its
+    /// DATA points as obstacles when `include_points`): a map that is not the world.
+    pub fn on_map(
+        sim: Arc<dyn SimWorld>,
+        robot: RobotId,
+        map: &Map,
+        include_points: bool,
+        config: LocalizeConfig,
+    ) -> Result<Localize, LocalizeError> {
+        Localize::simulated(sim, robot, Some((map, include_points)), config)
+    }
+
+    fn simulated(
+        sim: Arc<dyn SimWorld>,
+        robot: RobotId,
+        map: Option<(&Map, bool)>,
+        config: LocalizeConfig,
+    ) -> Result<Localize, LocalizeError> {
         let mut tracker = Err(LocalizeError::NoRobot(robot.0));
-        sim.with_world(&mut |w| tracker = Tracker::new(w, robot, config));
-        Ok(Localize {
-            sim,
+        sim.with_world(&mut |w| {
+            let sensors: Box<dyn Sensors> = Box::new(SimSensors::new(Arc::clone(&sim), robot));
+            tracker = Tracker::for_world(w, robot, map, config, sensors);
+        });
+        Ok(Localize::with_tracker(tracker?))
+    }
+
+    /// Localizes with `tracker`, whatever its sensors.
+    pub fn with_tracker(tracker: Tracker<Box<dyn Sensors>>) -> Localize {
+        Localize {
             state: Mutex::new(State {
-                tracker: tracker?,
+                tracker,
                 reset: None,
             }),
-        })
+        }
+    }
+
+    fn state(&self) -> std::sync::MutexGuard<'_, State> {
+        dsh_base::sync::lock_ignoring_poison(&self.state)
     }
 }
 
@@ -303,8 +351,24 @@ fn pose_value(p: &Pose) -> Value {
 }
 
 impl Schema for Localize {
+    fn on_activate(&self, cx: &Context) -> CallbackResult<()> {
+        let mut state = self.state();
+        let model = state.tracker.mcl().model();
+        state
+            .tracker
+            .sensors_mut()
+            .attend(&cx.name(), model)
+            .map_err(CallbackError::new)
+    }
+
+    fn on_deactivate(&self, cx: &Context) -> CallbackResult<()> {
+        let mut state = self.state();
+        let sensors = state.tracker.sensors_mut();
+        sensors.ignore(&cx.name()).map_err(CallbackError::new)
+    }
+
     fn iteration(&self, cx: &Context) -> CallbackResult<()> {
-        let mut state = dsh_base::sync::lock_ignoring_poison(&self.state);
+        let mut state = self.state();
         let state = &mut *state;
         if let Some(reset) = cx.param("reset")
             && state.reset.as_ref() != Some(&reset)
@@ -318,13 +382,10 @@ impl Schema for Localize {
             state.reset = Some(reset);
         }
         let tracker = &mut state.tracker;
-        let mut reading = None;
-        self.sim
-            .with_world(&mut |w| reading = Some(tracker.read(w)));
-        let reading = reading
-            .unwrap_or_else(|| Err("the world is gone".into()))
-            .map_err(CallbackError::new)?;
-        tracker.process(reading);
+        tracker.update().map_err(CallbackError::new)?;
+        if tracker.last.is_none() {
+            return Ok(()); // no odometry yet: nothing to say
+        }
         let mcl = tracker.mcl();
         let estimate = mcl.estimate();
         let odometry = tracker.odometry();
