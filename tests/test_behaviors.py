@@ -277,6 +277,33 @@ def test_the_planner_routes_to_a_goal_in_the_start_cell_and_round_walls() -> Non
     assert planner.free(*first) and math.dist(first, hugging) < 0.5
 
 
+def test_a_gap_narrower_than_the_clearance_is_open_to_a_squeeze() -> None:
+    # A closed corridor 1.8 m wide with a box in it that leaves gaps of 0.6 and 0.7 m: wide
+    # enough for the robot (0.38 m), closed by the planner's clearance (0.3 m, on 0.1 m cells).
+    corridor = [(0, 0, 10, 0), (10, 0, 10, 1.8), (10, 1.8, 0, 1.8), (0, 1.8, 0, 0)]
+    box = [
+        (4.75, 0.6, 5.25, 0.6),
+        (5.25, 0.6, 5.25, 1.1),
+        (5.25, 1.1, 4.75, 1.1),
+        (4.75, 1.1, 4.75, 0.6),
+    ]
+    planner = GridPlanner([*corridor, *box])
+    assert planner.plan((2.0, 0.9), (8.0, 0.9)) is None
+    route = planner.plan((2.0, 0.9), (8.0, 0.9), clearance=0.2)
+    assert route is not None and route[-1] == (8.0, 0.9)
+    assert planner.plan((2.0, 0.9), (8.0, 0.9)) is None, "the planner's own clearance stays"
+
+
+def test_navigate_squeezes_out_where_only_a_narrow_gap_leads(shared_maps: Path) -> None:
+    # columbia.map, seed 8, three boxes, run 48: the robot got past a box by a gap that the
+    # planner's clearance closes, and the next box closes the corridor to the planner. With
+    # no way out keeping the clearance, it ended unreachable.
+    from dsh.sweep import RunSpec, run
+
+    result = run(RunSpec(str(shared_maps / "columbia.map"), 48, seed=8, boxes=3))
+    assert (result.result, result.contacts) == ("reached", 0), result
+
+
 def test_marks_that_close_the_way_can_be_forgotten() -> None:
     world = SimRobot.create(seed=0).world
     planner = GridPlanner.from_world(world)

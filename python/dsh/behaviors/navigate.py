@@ -7,9 +7,12 @@ on the plan's grid: when gotopoint reports ``stuck`` or escalates its level's co
 the robot has backed off after a touch, and when a detour took it more than ``off_route``
 from the route or where a wall stands in the way to its waypoint (the rest of the old route
 may lie behind a wall from there). When what it marked closes the way, it forgets the marks
-once (what moved may be gone). After
-``max_replans`` replans for being stuck or touching something (leaving the route is upkeep,
-not a failure) it gives up: the goal is ``unreachable``.
+once (what moved may be gone). When no way keeps the planner's clearance, it takes one that
+keeps the body clear (``squeeze``): boxes the map does not know can leave gaps that the
+clearance closes but the robot fits through, and the robot may be where only such gaps lead
+(it came in by one, or they are all that is left). After ``max_replans`` replans for being
+stuck or touching something (leaving the route is upkeep, not a failure) it gives up: the goal
+is ``unreachable``.
 """
 
 from __future__ import annotations
@@ -31,7 +34,9 @@ from dsh.schema import MotorSchema, Schema
 
 class Navigate(MotorSchema):
     """Parameters: ``goal`` ([x, y], map frame), ``waypoint_tolerance`` (0.4 m),
-    ``tolerance`` (0.15 m at the goal), ``max_replans`` (8), ``off_route`` (1.0 m).
+    ``tolerance`` (0.15 m at the goal), ``max_replans`` (8), ``off_route`` (1.0 m),
+    ``squeeze`` (0.2 m: the clearance of a way when none keeps the planner's; the body's half
+    width, 0.19 m, and a little).
 
     Publishes ``result`` ("running", "reached" or "unreachable"), ``waypoint``,
     ``waypoints_left`` and ``replans``.
@@ -92,6 +97,10 @@ class Navigate(MotorSchema):
                 self._forgot = True
                 self.planner.forget_obstacles()
                 self.route = self.planner.plan(here, goal)
+            if self.route is None:
+                # No way keeps the planner's clearance: before giving up, one that keeps the
+                # body clear (the robot may have got here by such a gap, round a box).
+                self.route = self.planner.plan(here, goal, float(p.get("squeeze", 0.2)))
             self._index, self._planned_from = 0, here
             if self.route is None:
                 return self._finish("unreachable")

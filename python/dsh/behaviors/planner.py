@@ -85,17 +85,7 @@ class GridPlanner:
         self.walls[cells[ok, 1], cells[ok, 0]] = True
 
     def _inflate(self) -> None:
-        """Blocked cells: within ``clearance`` of a wall cell (a disc dilation)."""
-        k = int(math.ceil(self.clearance / self.resolution))
-        blocked = self.walls.copy()
-        rows, cols = self.shape
-        for dr in range(-k, k + 1):
-            for dc in range(-k, k + 1):
-                if dr * dr + dc * dc > k * k or (dr == 0 and dc == 0):
-                    continue
-                src = self.walls[max(0, -dr) : rows - max(0, dr), max(0, -dc) : cols - max(0, dc)]
-                blocked[max(0, dr) : rows - max(0, -dr), max(0, dc) : cols - max(0, -dc)] |= src
-        self.blocked = blocked
+        self.blocked = _dilate(self.walls, int(math.ceil(self.clearance / self.resolution)))
 
     def add_obstacles(self, points: Iterable[tuple[float, float]]) -> None:
         """Obstacles met on the way (map frame); later plans go round them."""
@@ -134,24 +124,28 @@ class GridPlanner:
         away = np.maximum(np.abs(rs - s[0]), np.abs(cs - s[1])) > 1
         return not self.blocked[rs[away], cs[away]].any()
 
-    def _nearest_free(self, cell: tuple[int, int]) -> tuple[int, int] | None:
-        return _nearest(self.blocked, cell, int(math.ceil(1.0 / self.resolution)))
-
     def free(self, x: float, y: float) -> bool:
         cell = self._cell(x, y)
         return self._inside(cell) and not self.blocked[cell]
 
     def plan(
-        self, start: tuple[float, float], goal: tuple[float, float]
+        self,
+        start: tuple[float, float],
+        goal: tuple[float, float],
+        clearance: float | None = None,
     ) -> list[tuple[float, float]] | None:
-        """Waypoints from ``start`` to ``goal`` (the goal last), or None if no route exists."""
+        """Waypoints from ``start`` to ``goal`` (the goal last), or None if no route exists;
+        keeping ``clearance`` m from walls and marks (the planner's own when None)."""
         s, g = self._cell(*start), self._cell(*goal)
-        if not (self._inside(s) and self._inside(g)) or self.blocked[g]:
+        if clearance is None or clearance == self.clearance:
+            blocked = self.blocked
+        else:
+            blocked = _dilate(self.walls, int(math.ceil(clearance / self.resolution)))
+        if not (self._inside(s) and self._inside(g)) or blocked[g]:
             return None
-        blocked = self.blocked.copy()
         # The robot may start inside the inflated band next to a wall: the route leaves it
         # first, straight out to the nearest free cell, rather than grazing the wall.
-        out = s if not blocked[s] else self._nearest_free(s)
+        out = s if not blocked[s] else _nearest(blocked, s, int(math.ceil(1.0 / self.resolution)))
         if out is None:
             return None
         cells = _astar(blocked, out, g)
@@ -163,6 +157,19 @@ class GridPlanner:
         goal_xy = (float(goal[0]), float(goal[1]))
         # The last waypoint is the goal itself (also when start and goal share a cell).
         return [*waypoints[:-1], goal_xy]
+
+
+def _dilate(walls: npt.NDArray[np.bool_], k: int) -> npt.NDArray[np.bool_]:
+    """The cells within ``k`` cells of a wall cell (a disc dilation)."""
+    blocked = walls.copy()
+    rows, cols = walls.shape
+    for dr in range(-k, k + 1):
+        for dc in range(-k, k + 1):
+            if dr * dr + dc * dc > k * k or (dr == 0 and dc == 0):
+                continue
+            src = walls[max(0, -dr) : rows - max(0, dr), max(0, -dc) : cols - max(0, dc)]
+            blocked[max(0, dr) : rows - max(0, -dr), max(0, dc) : cols - max(0, -dc)] |= src
+    return blocked
 
 
 def _nearest(
