@@ -72,7 +72,7 @@ def test_a_recorded_run_reads_back_with_the_mcap_reader(tmp_path: Path) -> None:
         for topic in ("/robot/sonar", "/robot/laser", "/robot/true_pose", "/robot/odometry"):
             assert counts[topic] == 30, topic
         assert counts["/map"] == 1
-        assert counts["/robot/camera"] == 6  # 2 Hz
+        assert counts["/robot/camera"] == 2  # 0.5 Hz
         checked = 0
         topics = ["/robot/true_pose", "/robot/laser"]
         for _, channel, message in reader.iter_messages(topics=topics):

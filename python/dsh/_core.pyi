@@ -34,6 +34,7 @@ __all__ = [
     "OtosConnection",
     "PioneerPort",
     "PortInUseError",
+    "Recorder",
     "Runtime",
     "SchemaBusyError",
     "SchemaHandle",
@@ -58,6 +59,7 @@ __all__ = [
     "native_obstacle_distance",
     "native_sonar_encoders",
     "native_stepper",
+    "record_channels",
     "serve_all",
     "serve_camera",
     "serve_robot",
@@ -368,6 +370,38 @@ def sim_bench(
 ) -> dict[str, Any]: ...
 
 # -- The simulator's Pioneer port (P2OS) ---------------------------------------------------------
+
+# -- Recording (MCAP) ------------------------------------------------------------------------------
+
+@final
+class Recorder:
+    """Records a runtime and a robot into an MCAP file (``dsh.record.Recorder``)."""
+
+    def __new__(
+        cls,
+        path: str | os.PathLike[str],
+        runtime: Runtime,
+        robot: int | Any,
+        *,
+        world: SimWorld | None = None,
+        rate: float = 10.0,
+        hierarchy_rate: float = 2.5,
+        camera_rate: float = 0.5,
+        navigate: str = "navigate",
+        backlog: int = 1000,
+        jpeg_quality: int = 80,
+        metadata: dict[str, str] = ...,
+    ) -> Self: ...
+    @property
+    def path(self) -> str: ...
+    def counts(self) -> dict[str, int]: ...
+    @property
+    def dropped(self) -> int: ...
+    @property
+    def errors(self) -> int: ...
+    def close(self) -> None: ...
+
+def record_channels() -> list[tuple[str, str, str]]: ...
 
 @final
 class PioneerPort:

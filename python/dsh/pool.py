@@ -41,6 +41,14 @@ class Pool(Protocol):
 class Observer(Protocol):
     """Watches a runtime's runs (``Runtime.observe``)."""
 
+    polls: bool
+    """Whether ``between_steps`` is to be called. One that watches from a thread of its own
+    needs no calls, and without them a wall-clock run wakes its caller only every 200 ms."""
+
+    def before_run(self) -> None:
+        """A run is about to start (every ``run``), on the thread that called it."""
+        ...
+
     def between_steps(self) -> bool:
         """Called between the steps of every ``run``, on the thread that called it (as its
         ``until`` is); True ends the run."""

@@ -242,9 +242,12 @@ class Runtime:
         start = len(self.errors)
         for hook in list(_run_hooks):
             hook(self)
-        if self._observers:
+        for observer in list(self._observers):
+            observer.before_run()
+        observers = [o for o in self._observers if o.polls]
+        if observers:
             # Observers look between steps, on this thread: never inside a schema's turn.
-            observers, inner = list(self._observers), until
+            inner = until
 
             def until() -> bool:
                 done = [o.between_steps() for o in observers]

@@ -132,6 +132,7 @@ class Navigate(MotorSchema):
             waypoint=list(waypoint),
             waypoints_left=len(self.route) - self._index,
             replans=self.replans,
+            route=self.route,  # for observers: the viewer, a recording
         )
 
     def _watch_gotopoint(self, pose: tuple[float, float, float], stuck_time: float) -> None:

@@ -3,38 +3,43 @@ baseline, in one command.
 
 Wall-clock demo runs of ``--phase`` seconds alternate: not recording, recording, ... (so that
 the machine's drift over the benchmark falls on both). The figures: p50 and p99 lateness of
-every schema iteration (the trace's ``wall`` field), the process's CPU time over wall time,
-and the file's size per simulated minute.
+every schema iteration (the trace's ``wall`` field); the process's CPU time over wall time
+from the start of the run (the world and the planner's map are built before it, and are the
+same either way), the median of the phases; and the file's size per simulated minute. The
+recorder's defaults are measured: readings at 10 Hz, the hierarchy at 2.5 Hz, a camera frame
+every 2 s.
+
+Target from issue 12: under 5% more CPU than not recording, and no change in p99 lateness.
+On a machine that others share, run it with nothing else busy: the CPU share of one demo run
+moves by several percent from run to run, which is why the phases alternate.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import tempfile
 import time
 from typing import Any
 
 from dsh.benchmarks._stats import header, quantile, row
 from dsh.demo import run_demo
-from dsh.record import recorder
 
-# Imported once here, not inside the first recording run's figures.
-recorder._jpeg(__import__("numpy").zeros((8, 8, 3), dtype="uint8"))
+TARGET_CPU_RATIO = 1.05
 
 
 def _phase(seconds: float, record: str | None) -> tuple[list[float], float, float]:
     """One wall-clock demo run: the iterations' lateness (s), CPU share, simulated time."""
     runtimes: list[Any] = []
-    cpu0, wall0 = time.process_time(), time.perf_counter()
-    result = run_demo(
-        clock="wall",
-        limit=seconds,
-        out=None,
-        record=record,
-        on_start=lambda rt, robot: runtimes.append(rt),
-    )
-    cpu = (time.process_time() - cpu0) / (time.perf_counter() - wall0)
+    start: list[float] = []
+
+    def started(rt: Any, robot: Any) -> None:
+        runtimes.append(rt)
+        start.extend((time.process_time(), time.perf_counter()))
+
+    result = run_demo(clock="wall", limit=seconds, out=None, record=record, on_start=started)
+    cpu = (time.process_time() - start[0]) / (time.perf_counter() - start[1])
     events = runtimes[0].trace()
     late = [e["wall"]["lateness"] for e in events if e["type"] == "iteration" and "wall" in e]
     return late, cpu, result.simulated
@@ -42,8 +47,8 @@ def _phase(seconds: float, record: str | None) -> tuple[list[float], float, floa
 
 def run(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="dsh bench record", description=__doc__)
-    p.add_argument("--phase", type=float, default=10.0, help="seconds per run (default 10)")
-    p.add_argument("--cycles", type=int, default=2, help="off/on pairs (default 2)")
+    p.add_argument("--phase", type=float, default=15.0, help="seconds per run (default 15)")
+    p.add_argument("--cycles", type=int, default=4, help="off/on pairs (default 4)")
     args = p.parse_args(argv)
     late: dict[str, list[float]] = {"off": [], "on": []}
     cpu: dict[str, list[float]] = {"off": [], "on": []}
@@ -52,8 +57,12 @@ def run(argv: list[str]) -> int:
         for i in range(args.cycles):
             for phase in ("off", "on"):
                 path = os.path.join(tmp, f"run{i}.mcap") if phase == "on" else None
-                print(f"  run {2 * i + (phase == 'on') + 1}/{2 * args.cycles}: {phase}", flush=True)
                 lateness, share, sim = _phase(args.phase, path)
+                print(
+                    f"  run {2 * i + (phase == 'on') + 1}/{2 * args.cycles}: {phase:3s}"
+                    f" CPU {share:.2%}",
+                    flush=True,
+                )
                 late[phase] += lateness
                 cpu[phase].append(share)
                 if path is not None:
@@ -63,7 +72,9 @@ def run(argv: list[str]) -> int:
     for q in (0.5, 0.99):
         on, off = quantile(late["on"], q) * 1e3, quantile(late["off"], q) * 1e3
         row(f"lateness p{round(q * 100)} (ms)", f"{on:.2f}", f"{off:.2f}", f"{on / off:.2f}x")
-    on, off = sum(cpu["on"]) / len(cpu["on"]), sum(cpu["off"]) / len(cpu["off"])
-    row("CPU (share of one core)", f"{on:.1%}", f"{off:.1%}", f"{on / off:.2f}x")
+    on, off = statistics.median(cpu["on"]), statistics.median(cpu["off"])
+    row("CPU (share of one core, median)", f"{on:.2%}", f"{off:.2%}", f"{on / off:.3f}x")
     row("file size per simulated minute (MB)", f"{size / 1e6 / (simulated / 60):.2f}")
+    verdict = "met" if on / off < TARGET_CPU_RATIO else "not met"
+    print(f"\ntarget: under {TARGET_CPU_RATIO - 1:.0%} more CPU: {verdict}")
     return 0

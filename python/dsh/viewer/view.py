@@ -100,8 +100,14 @@ class View(Served):
         """For ``Runtime.run(until=...)``: paces a virtual-clock run (see ``Pacer``)."""
         return self.pacer.until()
 
+    #: As the runtime's observer (``Runtime.observe(view)``): it paces every run.
+    polls = True
+
+    def before_run(self) -> None:
+        """As the runtime's observer: nothing to do before a run."""
+
     def between_steps(self) -> bool:
-        """As the runtime's observer (``Runtime.observe(view)``): paces every run."""
+        """As the runtime's observer: paces every run."""
         return self.pacer.until()
 
     def stopped(self) -> None:

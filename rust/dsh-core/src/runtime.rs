@@ -21,30 +21,7 @@ use crate::state::{Kind, State};
 use crate::time::Time;
 use crate::trace::Event;
 use crate::value::Value;
-/// A snapshot of one awake schema, for `hierarchy()`.
-#[derive(Clone, Debug)]
-pub struct SchemaInfo {
-    pub name: String,
-    pub kind: Kind,
-    pub state: State,
-    /// The motor parent, or for a perceptual schema its first holder; `None` for roots.
-    pub parent: Option<String>,
-    pub holders: Vec<String>,
-    pub period: Duration,
-    pub params: BTreeMap<String, Value>,
-    pub default: bool,
-    /// Its declarative activation region as text (`None` for a callable or none).
-    pub region: Option<String>,
-    /// The last value of its activation region (motor schemas).
-    pub wants: bool,
-    pub faulted: bool,
-    pub iterations: u64,
-    /// Wall clock: iterations that took longer than the period.
-    pub overruns: u64,
-    /// Depth in the hierarchy: 0 for roots.
-    pub depth: usize,
-}
-
+use crate::watch::{SchemaInfo, Watch};
 /// How a schema's turns are run.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
 pub struct Placement {
@@ -145,10 +122,7 @@ impl Runtime {
             let body = move |shared, parker| exec::thread::main(shared, id, hosted, parker);
             Runner::Thread(exec::spawn(&self.shared, format!("dsh:{name}"), body)?)
         } else {
-            if self.shared.clock == ClockKind::Wall && w.lane.unparker.is_none() {
-                let body = exec::lane::main;
-                w.lane.unparker = Some(exec::spawn(&self.shared, "dsh:lane".into(), body)?);
-            }
+            exec::lane::ensure(&self.shared, &mut w)?;
             Runner::Lane
         };
         let name: Arc<str> = name.into();
@@ -358,45 +332,17 @@ impl Runtime {
 
     /// Each awake schema, roots first, children under their parent in wake order.
     pub fn hierarchy(&self) -> Vec<SchemaInfo> {
-        let w = self.shared.lock();
-        let mut out = Vec::new();
-        let mut seen = vec![false; w.slots.len()];
-        let roots: Vec<usize> = (0..w.slots.len()).filter(|&i| w.slots[i].root).collect();
-        let mut stack: Vec<(usize, usize)> = roots.into_iter().rev().map(|r| (r, 0)).collect();
-        while let Some((id, depth)) = stack.pop() {
-            if std::mem::replace(&mut seen[id], true) {
-                continue;
-            }
-            let s = &w.slots[id];
-            let parent = s.parent.or_else(|| s.holders.first().copied());
-            out.push(SchemaInfo {
-                name: s.name.to_string(),
-                kind: s.kind,
-                state: s.state,
-                parent: parent.map(|p| w.slots[p].name.to_string()),
-                holders: s
-                    .holders
-                    .iter()
-                    .map(|&h| w.slots[h].name.to_string())
-                    .collect(),
-                period: s.period,
-                params: s.params.clone(),
-                default: s.default,
-                region: s.region.as_ref().and_then(|r| r.describe()),
-                wants: s.wants,
-                faulted: s.faulted,
-                iterations: s.iterations,
-                overruns: s.overruns,
-                depth,
-            });
-            stack.extend(s.children.iter().rev().map(|&c| (c, depth + 1)));
-        }
-        out
+        self.watch().hierarchy()
+    }
+
+    /// A read-only handle on this runtime for observers on other threads.
+    pub fn watch(&self) -> Watch {
+        Watch::new(self.shared.clone())
     }
 
     /// Trace events with sequence number `>= since`.
     pub fn trace_since(&self, since: u64) -> Vec<Event> {
-        lock_ignoring_poison(&self.shared.trace).since(since)
+        self.watch().trace_since(since)
     }
 
     /// Events dropped from memory because the trace exceeded its capacity: (decisions,

@@ -12,6 +12,7 @@ use dsh_base::{lock_ignoring_poison, try_lock_ignoring_poison};
 use crate::board::Board;
 use crate::error::CallbackError;
 use crate::host::Host;
+use crate::observe::Watcher;
 use crate::pool::{World, push};
 use crate::time::Time;
 use crate::trace::{EventKind, Trace};
@@ -64,6 +65,8 @@ pub(crate) struct Shared {
     /// Virtual clock: turns handed back to the time master, so it can spin on a counter for a
     /// short while instead of sleeping (waking a halted vCPU costs ~20 us on these machines).
     pub turns_finished: AtomicU64,
+    /// Observers (`crate::observe`) and when each is next due.
+    pub observers: Mutex<Vec<Watcher>>,
     /// Virtual clock: turns granted so far; a worker that just finished spins on it briefly,
     /// which keeps its vCPU awake for the next worker.
     pub grants: AtomicU64,
@@ -86,6 +89,7 @@ impl Shared {
             master: Mutex::new(None),
             turns_finished: AtomicU64::new(0),
             grants: AtomicU64::new(0),
+            observers: Mutex::new(Vec::new()),
         }
     }
 

@@ -1,20 +1,32 @@
-//! Tight timer slack for wall-clock schema threads.
+//! Timer slack: how late Linux may wake a sleeping thread so that timers can be batched
+//! (50 us by default).
 //!
-//! Linux lets a sleeping thread wake up to its timer slack late (50 us by default) so that
-//! timers can be batched. A schema's period is its control rate, so its threads ask for 1 us:
-//! measured here, that halves the median lateness of a 2 ms periodic wake (70 -> 31 us).
+//! A schema's period is its control rate, so its wall-clock threads ask for 1 ns (`tighten`):
+//! measured here, that halves the median lateness of a 2 ms periodic wake (70 -> 31 us). A
+//! thread that only watches (a recorder sampling at 10 Hz) asks for more (`set`), so that its
+//! wake-ups ride on others' and cost less.
+
+use std::time::Duration;
 
 /// Sets the calling thread's timer slack to 1 ns; returns false where it is not supported.
+pub fn tighten() -> bool {
+    set(Duration::from_nanos(1))
+}
+
+/// Sets the calling thread's timer slack; returns false where it is not supported.
 #[cfg(target_os = "linux")]
 #[allow(unsafe_code)]
-pub fn tighten() -> bool {
+pub fn set(slack: Duration) -> bool {
+    let ns = libc::c_ulong::try_from(slack.as_nanos())
+        .unwrap_or(libc::c_ulong::MAX)
+        .max(1);
     // SAFETY: PR_SET_TIMERSLACK takes one integer argument and only changes a setting of the
     // calling thread; it touches no memory of ours.
-    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong) == 0 }
+    unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, ns) == 0 }
 }
 
 #[cfg(not(target_os = "linux"))]
-pub fn tighten() -> bool {
+pub fn set(_slack: Duration) -> bool {
     false
 }
 

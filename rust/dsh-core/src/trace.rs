@@ -187,6 +187,11 @@ impl Trace {
         }
     }
 
+    /// Events other than iterations with `seq >= since`, oldest first.
+    pub fn decisions_since(&self, since: u64) -> Vec<Event> {
+        tail(&self.decisions, since).cloned().collect()
+    }
+
     /// Events dropped from memory so far: (decisions, iterations).
     pub fn dropped(&self) -> (u64, u64) {
         self.dropped

@@ -12,6 +12,7 @@ mod host;
 mod localize;
 mod native;
 mod pioneer;
+mod record;
 mod runtime;
 mod schema;
 mod servers;
@@ -29,6 +30,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     native::register(m)?;
     localize::register(m)?;
     pioneer::register(m)?;
+    record::register(m)?;
     servers::register(m)?;
     Ok(())
 }

@@ -50,6 +50,13 @@ fn duration_arg(secs: f64) -> PyResult<Duration> {
     }
 }
 
+impl PyRuntime {
+    /// A read-only handle for observers on threads of their own (a recorder).
+    pub fn watch(&self) -> dsh_core::Watch {
+        self.rt.watch()
+    }
+}
+
 #[pymethods]
 impl PyRuntime {
     #[new]

@@ -1,7 +1,7 @@
 //! The lane: one OS thread that takes the due turns of many schemas back to back, in order of
 //! due time then schema id (wall clock). Consecutive turns cost no thread hand-off; the lane
 //! keeps the interpreter across hosted turns, and lets go of it for Rust schemas' turns and
-//! while it waits.
+//! while it waits. Before it waits, it runs the observers that are due (`crate::observe`).
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -9,9 +9,11 @@ use std::time::Duration;
 use crossbeam_utils::sync::Parker;
 
 use super::Hold;
+use crate::error::Result;
+use crate::observe;
 use crate::pool::World;
 use crate::schedule::next_due;
-use crate::shared::Shared;
+use crate::shared::{ClockKind, Shared};
 use crate::time::Time;
 use crate::turn::HostUse;
 
@@ -28,7 +30,15 @@ enum Next {
     Wait(Option<Duration>),
 }
 
-/// The lane's thread, from the first schema added to it until `Runtime::halt`.
+/// Starts the lane's thread under the wall clock, unless it runs already.
+pub(crate) fn ensure(shared: &Arc<Shared>, w: &mut World) -> Result<()> {
+    if shared.clock == ClockKind::Wall && w.lane.unparker.is_none() {
+        w.lane.unparker = Some(super::spawn(shared, "dsh:lane".into(), main)?);
+    }
+    Ok(())
+}
+
+/// The lane's thread, from the first schema added to it (or observer) until `Runtime::halt`.
 pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
     crate::timer_slack::tighten();
     let shared = &shared;
@@ -74,9 +84,22 @@ pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
                 Next::Wait(d) => {
                     // `&mut Parker` is Send (`&Parker` is not): move it into the wait.
                     let parker = &mut parker;
-                    gil_wait = shared.block(true, &mut move || match d {
-                        Some(d) => parker.park_timeout(d),
-                        None => parker.park(),
+                    gil_wait = shared.block(true, &mut move || {
+                        // About to sleep: the observers due (or nearly) look now, before it.
+                        let now = shared.now();
+                        let look = observe::run_due(shared, now, now + observe::EARLY);
+                        let look = look.map(|t| {
+                            if t > now {
+                                t.since(now)
+                            } else {
+                                Duration::ZERO
+                            }
+                        });
+                        match (d, look) {
+                            (Some(d), Some(l)) => parker.park_timeout(d.min(l)),
+                            (Some(d), None) | (None, Some(d)) => parker.park_timeout(d),
+                            (None, None) => parker.park(),
+                        }
                     });
                     hold.restart();
                 }

@@ -1,6 +1,7 @@
 //! The virtual clock's time master: the thread that called `Runtime::run` advances time to the
 //! earliest due turn, in order of due time then schema id. It takes lane turns itself (no
 //! hand-off at all) and grants own-thread turns one at a time, waiting for each to finish.
+//! Each time the clock has advanced it runs the observers due (`crate::observe`).
 
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
@@ -10,6 +11,7 @@ use crossbeam_utils::sync::Parker;
 
 use super::{Hold, spin_while_unchanged};
 use crate::error::Result;
+use crate::observe;
 use crate::pool::World;
 use crate::schedule::{Runner, next_due};
 use crate::shared::Shared;
@@ -63,6 +65,7 @@ pub(crate) fn run(
         }
         if last_t != Some(t) {
             last_t = Some(t);
+            observe::run_due(shared, t, t);
             if poll() {
                 return Ok(());
             }

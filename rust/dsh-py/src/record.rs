@@ -1,0 +1,243 @@
+//! Recording for Python (`dsh.record`): `Recorder` over a runtime and a robot, and the
+//! channel table. A simulated robot is read in Rust (`SimSource`); any other robot object
+//! (over the network, or written in Python) through its `dsh.Robot` methods, with the
+//! interpreter taken for each reading.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use dsh_base::lock_ignoring_poison;
+use dsh_record::{
+    CHANNELS, MapGeometry, Options, Reading, RecordError, Recorder, SimSource, Source, world_map,
+};
+use dsh_schemas::SimWorld;
+use dsh_sim::{Image, Pose, RobotId};
+use numpy::{PyReadonlyArray1, PyReadonlyArray3};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors;
+use crate::runtime::PyRuntime;
+use crate::sim::PySimWorld;
+
+fn to_py(e: RecordError, path: &std::path::Path) -> PyErr {
+    match e {
+        RecordError::Invalid(m) => errors::invalid(m),
+        RecordError::Create(e) => errors::io("cannot create the recording", Some(path))(e),
+        RecordError::Thread(e) => errors::io("cannot start a recording thread", None)(e),
+        RecordError::Write(m) => errors::internal("recording", m),
+    }
+}
+
+/// A robot object read through its Python methods.
+struct PySource {
+    robot: Py<PyAny>,
+    /// Where the map comes from, if anywhere.
+    world: Option<Arc<dyn SimWorld>>,
+}
+
+fn pose(obj: &Bound<'_, PyAny>) -> PyResult<Pose> {
+    let (x, y, theta): (f64, f64, f64) = obj.extract()?;
+    Ok(Pose::new(x, y, theta))
+}
+
+fn floats(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    match obj.extract::<PyReadonlyArray1<'_, f64>>() {
+        Ok(a) => Ok(a.as_array().to_vec()),
+        Err(_) => obj.extract(),
+    }
+}
+
+fn image(obj: &Bound<'_, PyAny>) -> PyResult<Image> {
+    let a: PyReadonlyArray3<'_, u8> = obj.extract()?;
+    let pixels = a.as_array();
+    let (height, width, channels) = pixels.dim();
+    if channels != 3 {
+        return Err(errors::invalid("a camera image is (height, width, 3) RGB"));
+    }
+    Ok(Image {
+        width,
+        height,
+        data: pixels.iter().copied().collect(),
+    })
+}
+
+impl PySource {
+    fn read_py(&self, py: Python<'_>, camera: bool) -> PyResult<Reading> {
+        let robot = self.robot.bind(py);
+        let true_pose = match robot.getattr("true_pose") {
+            Ok(f) if f.is_callable() => Some(pose(&f.call0()?)?),
+            _ => None,
+        };
+        let laser = robot.call_method0("laser")?;
+        let bumpers = robot.call_method0("bumpers")?;
+        let bumpers: Vec<bool> = match bumpers.extract::<PyReadonlyArray1<'_, bool>>() {
+            Ok(a) => a.as_array().to_vec(),
+            Err(_) => bumpers.extract()?,
+        };
+        let frame = if camera {
+            let img = robot.call_method0("camera")?;
+            if img.is_none() {
+                None
+            } else {
+                Some(image(&img)?)
+            }
+        } else {
+            None
+        };
+        Ok(Reading {
+            odometry: pose(&robot.call_method0("odometry")?)?,
+            true_pose,
+            sonar: floats(&robot.call_method0("sonar")?)?,
+            laser: if laser.is_none() {
+                None
+            } else {
+                Some(floats(&laser)?)
+            },
+            bumpers,
+            stalled: robot.call_method0("stalled")?.is_truthy()?,
+            command: robot.call_method0("command")?.extract()?,
+            camera: frame,
+            others: Vec::new(),
+        })
+    }
+}
+
+impl Source for PySource {
+    fn read(&mut self, camera: bool) -> Result<Reading, String> {
+        Python::attach(|py| self.read_py(py, camera).map_err(|e| e.to_string()))
+    }
+
+    fn sonar_mounts(&mut self) -> Vec<Pose> {
+        Python::attach(|py| -> PyResult<Vec<Pose>> {
+            let mounts = self.robot.bind(py).call_method0("sonar_poses")?;
+            let rows: Vec<(f64, f64, f64)> = mounts.call_method0("tolist")?.extract()?;
+            Ok(rows
+                .into_iter()
+                .map(|(x, y, t)| Pose::new(x, y, t))
+                .collect())
+        })
+        .unwrap_or_default()
+    }
+
+    fn map(&mut self) -> Option<MapGeometry> {
+        self.world.as_deref().and_then(world_map)
+    }
+}
+
+/// Records a runtime and a robot into an MCAP file (see `dsh.record.Recorder`).
+#[pyclass(module = "dsh._core", name = "Recorder", frozen)]
+pub struct PyRecorder {
+    inner: Mutex<Recorder>,
+    path: PathBuf,
+}
+
+impl PyRecorder {
+    fn lock(&self) -> MutexGuard<'_, Recorder> {
+        lock_ignoring_poison(&self.inner)
+    }
+}
+
+#[pymethods]
+impl PyRecorder {
+    /// Creates ``path``, starts the writer's thread and has the runtime take samples (on its
+    /// lane under the wall clock, as its clock advances under the virtual one) from now until
+    /// ``close``. The robot is robot ``robot`` of the
+    /// simulated ``world`` when ``robot`` is an int (read in Rust), or else any object with
+    /// the ``dsh.Robot`` methods (read with the interpreter); the map comes from ``world``.
+    /// Raises OSError when the file cannot be created, InvalidArgumentError for bad rates.
+    #[new]
+    #[pyo3(signature = (path, runtime, robot, *, world=None, rate=10.0, hierarchy_rate=2.5, camera_rate=0.5, navigate="navigate", backlog=1000, jpeg_quality=80, metadata=BTreeMap::new()))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        path: PathBuf,
+        runtime: &PyRuntime,
+        robot: Bound<'_, PyAny>,
+        world: Option<&PySimWorld>,
+        rate: f64,
+        hierarchy_rate: f64,
+        camera_rate: f64,
+        navigate: &str,
+        backlog: usize,
+        jpeg_quality: u8,
+        metadata: BTreeMap<String, String>,
+    ) -> PyResult<PyRecorder> {
+        let world = world.map(PySimWorld::shared);
+        let source: Box<dyn Source> = match (robot.extract::<usize>(), &world) {
+            (Ok(index), Some(w)) => Box::new(SimSource::new(w.clone(), RobotId(index))),
+            (Ok(_), None) => return Err(errors::invalid("a robot index needs its world")),
+            (Err(_), _) => Box::new(PySource {
+                robot: robot.unbind(),
+                world,
+            }),
+        };
+        let options = Options {
+            rate,
+            hierarchy_rate,
+            camera_rate,
+            navigate: navigate.to_string(),
+            backlog,
+            jpeg_quality,
+            metadata,
+        };
+        let watch = runtime.watch();
+        let recorder = py
+            .detach(|| Recorder::create(&path, watch, source, options))
+            .map_err(|e| to_py(e, &path))?;
+        Ok(PyRecorder {
+            inner: Mutex::new(recorder),
+            path,
+        })
+    }
+
+    /// The file's path.
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.path.clone()
+    }
+
+    /// Messages written so far per topic.
+    fn counts<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (topic, n) in self.lock().counts() {
+            d.set_item(topic, n)?;
+        }
+        Ok(d)
+    }
+
+    /// Samples dropped because the writer fell behind (a slow disk).
+    #[getter]
+    fn dropped(&self) -> u64 {
+        self.lock().dropped()
+    }
+
+    /// Readings or messages that could not be read, encoded or written.
+    #[getter]
+    fn errors(&self) -> u64 {
+        self.lock().errors()
+    }
+
+    /// Stops sampling and finishes the file (what is queued, its summary and index);
+    /// idempotent.
+    fn close(&self, py: Python<'_>) -> PyResult<()> {
+        py.detach(|| self.lock().close())
+            .map_err(|e| to_py(e, &self.path))
+    }
+}
+
+/// The recording's channels: (topic, schema name, JSON schema text) each.
+#[pyfunction]
+fn record_channels() -> Vec<(&'static str, &'static str, &'static str)> {
+    CHANNELS
+        .iter()
+        .map(|c| (c.topic, c.schema, c.schema_json))
+        .collect()
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyRecorder>()?;
+    m.add_function(wrap_pyfunction!(record_channels, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,227 @@
+//! The writer's thread: turns what the sampler copied into messages (JSON, JPEG for camera
+//! frames) and writes them to the MCAP file, so that neither encoding nor a slow disk ever
+//! delays a schema turn. A message that cannot be written is counted and the rest go on.
+//!
+//! It writes in batches (`Queue`): it wakes every `BATCH` or when the queue is half full, not
+//! for every sample: each wake of a sleeping thread costs these machines tens of microseconds,
+//! as much as encoding a sample.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError};
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::Duration;
+
+use dsh_base::{ignoring_poison, lock_ignoring_poison};
+
+use dsh_sim::Pose;
+
+use crate::channels::{CHANNELS, Topic};
+use crate::error::RecordError;
+use crate::json::nanos;
+use crate::messages;
+use crate::source::Reading;
+
+/// What the sampler hands the writer.
+pub enum Item {
+    /// The first sample's news: the run's metadata and the robot's sonar mounts.
+    Begin {
+        metadata: BTreeMap<String, String>,
+        mounts: Vec<Pose>,
+    },
+    /// The robot at `t` (encoded here, JPEG and all).
+    Reading { t: f64, reading: Box<Reading> },
+    /// Messages already encoded (trace events, hierarchy, plan, map), each at its time.
+    Encoded(Vec<(f64, Topic, String)>),
+}
+
+/// How long queued samples may wait for the writer.
+const BATCH: Duration = Duration::from_millis(500);
+
+/// What the sampler and the writer share beside the channel: how full it is, and the bell
+/// that wakes the writer early (half full, or closing).
+#[derive(Default)]
+pub struct Queue {
+    queued: AtomicUsize,
+    closing: Mutex<bool>,
+    bell: Condvar,
+}
+
+impl Queue {
+    /// An item is going in (counted before it is sent, so the writer never counts below
+    /// zero); rings when the queue reaches half of `backlog`.
+    pub fn pushing(&self, backlog: usize) {
+        if self.queued.fetch_add(1, Ordering::Relaxed) + 1 == backlog.div_ceil(2) {
+            self.bell.notify_one();
+        }
+    }
+
+    /// The item announced by `pushing` did not go in.
+    pub fn not_pushed(&self) {
+        self.queued.fetch_sub(1, Ordering::Relaxed);
+    }
+
+    /// The writer is to write what is queued and finish.
+    pub fn close(&self) {
+        *lock_ignoring_poison(&self.closing) = true;
+        self.bell.notify_one();
+    }
+
+    /// Waits for the next batch; true when closing.
+    fn wait(&self) -> bool {
+        let closing = lock_ignoring_poison(&self.closing);
+        if *closing {
+            return true;
+        }
+        let (closing, _) = ignoring_poison(self.bell.wait_timeout(closing, BATCH));
+        *closing
+    }
+}
+
+/// Counts shared with the recorder's owner.
+#[derive(Default)]
+pub struct Stats {
+    /// Messages written per channel (`CHANNELS` order).
+    pub written: [AtomicU64; CHANNELS.len()],
+    /// Samples dropped because the writer fell behind.
+    pub dropped: AtomicU64,
+    /// Messages that could not be encoded or written.
+    pub errors: AtomicU64,
+}
+
+pub struct Writer {
+    mcap: mcap::Writer<BufWriter<File>>,
+    channels: Vec<u16>,
+    mounts: Vec<Pose>,
+    jpeg_quality: u8,
+    stats: Arc<Stats>,
+    /// Per channel, the number of the next message.
+    sequence: Vec<u32>,
+}
+
+/// Uncompressed bytes per chunk: a chunk is compressed (zstd) and indexed as one.
+const CHUNK_BYTES: u64 = 128 * 1024;
+
+impl Writer {
+    /// Creates `path` with every channel registered.
+    pub fn create(
+        path: &std::path::Path,
+        jpeg_quality: u8,
+        stats: Arc<Stats>,
+    ) -> Result<Writer, RecordError> {
+        let file = File::create(path).map_err(RecordError::Create)?;
+        let options = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            // The fastest level, on this thread: zstd's worker threads cost more hand-offs
+            // than a 128 kB chunk of JSON costs to compress, and level 1 already shrinks it
+            // several times over.
+            .compression_level(1)
+            .compression_threads(0)
+            .chunk_size(Some(CHUNK_BYTES))
+            // Empty: not a ROS profile, messages are JSON with JSON schemas.
+            .profile("")
+            .library(concat!("dsh ", env!("CARGO_PKG_VERSION")));
+        let mut mcap = options
+            .create(BufWriter::new(file))
+            .map_err(RecordError::write)?;
+        let mut schemas: BTreeMap<&str, u16> = BTreeMap::new();
+        let mut channels = Vec::with_capacity(CHANNELS.len());
+        for c in CHANNELS {
+            let schema = match schemas.get(c.schema) {
+                Some(&id) => id,
+                None => {
+                    let id = mcap
+                        .add_schema(c.schema, "jsonschema", c.schema_json.as_bytes())
+                        .map_err(RecordError::write)?;
+                    schemas.insert(c.schema, id);
+                    id
+                }
+            };
+            let id = mcap
+                .add_channel(schema, c.topic, "json", &BTreeMap::new())
+                .map_err(RecordError::write)?;
+            channels.push(id);
+        }
+        Ok(Writer {
+            mcap,
+            channels,
+            mounts: Vec::new(),
+            jpeg_quality,
+            stats,
+            sequence: vec![0; CHANNELS.len()],
+        })
+    }
+
+    /// Writes in batches until closed and the queue is empty (or the sampler's side is gone),
+    /// then the file's summary and index: a run that ends by an error still leaves a complete
+    /// file.
+    pub fn run(mut self, items: Receiver<Item>, queue: Arc<Queue>) -> Result<(), RecordError> {
+        loop {
+            let closing = queue.wait();
+            loop {
+                match items.try_recv() {
+                    Ok(item) => {
+                        queue.queued.fetch_sub(1, Ordering::Relaxed);
+                        self.write(item);
+                    }
+                    Err(TryRecvError::Empty) if !closing => break,
+                    Err(_) => {
+                        self.mcap.finish().map_err(RecordError::write)?;
+                        return Ok(());
+                    }
+                }
+            }
+        }
+    }
+
+    fn write(&mut self, item: Item) {
+        match item {
+            Item::Begin { metadata, mounts } => {
+                self.mounts = mounts;
+                let record = mcap::records::Metadata {
+                    name: "dsh".into(),
+                    metadata,
+                };
+                if self.mcap.write_metadata(&record).is_err() {
+                    self.stats.errors.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+            Item::Reading { t, reading } => {
+                for (topic, data) in messages::reading(t, &reading, &self.mounts) {
+                    self.emit(t, topic, &data);
+                }
+                if let Some(img) = &reading.camera {
+                    match messages::image(t, img, self.jpeg_quality) {
+                        Some(data) => self.emit(t, Topic::Camera, &data),
+                        None => {
+                            self.stats.errors.fetch_add(1, Ordering::Relaxed);
+                        }
+                    }
+                }
+            }
+            Item::Encoded(list) => {
+                for (t, topic, data) in list {
+                    self.emit(t, topic, &data);
+                }
+            }
+        }
+    }
+
+    fn emit(&mut self, t: f64, topic: Topic, data: &str) {
+        let i = topic.index();
+        let ns = nanos(t);
+        let header = mcap::records::MessageHeader {
+            channel_id: self.channels[i],
+            sequence: self.sequence[i],
+            log_time: ns,
+            publish_time: ns,
+        };
+        self.sequence[i] = self.sequence[i].wrapping_add(1);
+        match self.mcap.write_to_known_channel(&header, data.as_bytes()) {
+            Ok(()) => self.stats.written[i].fetch_add(1, Ordering::Relaxed),
+            Err(_) => self.stats.errors.fetch_add(1, Ordering::Relaxed),
+        };
+    }
+}

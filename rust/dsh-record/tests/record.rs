@@ -1,0 +1,133 @@
+//! A simulated robot driven under the virtual clock and recorded: the file reads back with the
+//! mcap crate's reader, with every channel, the counts the rates give and the simulator's values.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use dsh_core::{ClockKind, Kind, NoHost, Placement, Runtime};
+use dsh_record::{CHANNELS, Options, Recorder, SimSource, Source};
+use dsh_schemas::{SimWorld, Stepper};
+use dsh_sim::{Pose, RobotId, World, WorldConfig};
+
+struct Shared(Mutex<World>);
+
+impl SimWorld for Shared {
+    fn with_world(&self, f: &mut dyn FnMut(&mut World)) {
+        f(&mut self.0.lock().unwrap())
+    }
+}
+
+fn world() -> (Arc<Shared>, RobotId) {
+    let mut w = World::office(WorldConfig::default());
+    let model = dsh_sim::RobotModel::by_name("p3dx").expect("p3dx");
+    let id = w.add_robot(model, Pose::new(3.0, 6.0, 0.0)).expect("robot");
+    w.robot_mut(id).unwrap().set_velocity(0.3, 0.2).unwrap();
+    (Arc::new(Shared(Mutex::new(w))), id)
+}
+
+/// Drives for `secs` under the virtual clock, recording into `path`; the robot's true pose at
+/// each step of the clock, by time in nanoseconds.
+fn record(
+    path: &std::path::Path,
+    secs: f64,
+    source: Box<dyn Source>,
+    sim: Arc<Shared>,
+    id: RobotId,
+) -> BTreeMap<u64, Pose> {
+    let mut poses = BTreeMap::new();
+    let rt = Runtime::new(ClockKind::Virtual, 1, Arc::new(NoHost));
+    let stepper = Arc::new(Stepper::new(sim.clone(), 10));
+    rt.add(
+        "sim",
+        Kind::Perceptual,
+        Duration::from_millis(100),
+        stepper,
+        Placement::default(),
+    )
+    .unwrap();
+    rt.start("sim", vec![]).unwrap();
+    let options = Options {
+        metadata: BTreeMap::from([("seed".to_string(), "1".to_string())]),
+        ..Options::default()
+    };
+    let mut recorder = Recorder::create(path, rt.watch(), source, options).unwrap();
+    // The runtime takes the samples; the poses kept here are those of the same instants.
+    rt.run(Some(Duration::from_secs_f64(secs)), &mut || {
+        let pose = sim.0.lock().unwrap().robot(id).unwrap().pose();
+        poses.insert(rt.now().0, pose);
+        false
+    })
+    .unwrap();
+    recorder.close().unwrap();
+    assert_eq!((recorder.dropped(), recorder.errors()), (0, 0));
+    rt.stop();
+    poses
+}
+
+#[test]
+fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
+    let dir = std::env::temp_dir().join(format!("dsh-record-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("drive.mcap");
+    let (sim, id) = world();
+    let poses = record(
+        &path,
+        3.0,
+        Box::new(SimSource::new(sim.clone(), id)),
+        sim,
+        id,
+    );
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    let topics: BTreeMap<u16, String> = summary
+        .channels
+        .iter()
+        .map(|(id, c)| (*id, c.topic.clone()))
+        .collect();
+    assert_eq!(topics.len(), CHANNELS.len());
+    let counts: BTreeMap<&str, u64> = summary
+        .stats
+        .as_ref()
+        .unwrap()
+        .channel_message_counts
+        .iter()
+        .map(|(id, n)| (topics[id].as_str(), *n))
+        .collect();
+    // 10 Hz over 3 s from t = 0: 30 readings; the camera at 0.5 Hz; the hierarchy at 2.5 Hz.
+    for topic in [
+        "/robot/true_pose",
+        "/robot/odometry",
+        "/robot/sonar",
+        "/robot/laser",
+    ] {
+        assert_eq!(counts.get(topic), Some(&30), "{topic}");
+    }
+    assert_eq!(counts.get("/robot/camera"), Some(&2));
+    assert_eq!(counts.get("/dsh/hierarchy"), Some(&8));
+    assert_eq!(counts.get("/map"), Some(&1));
+    assert!(
+        counts.get("/dsh/trace").copied().unwrap_or(0) >= 1,
+        "the state events"
+    );
+    let mut checked = 0;
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        let text = std::str::from_utf8(&message.data).unwrap();
+        if message.channel.topic == "/robot/true_pose" {
+            // The sample was taken at this instant, between the same steps as the pose kept.
+            let p = poses[&message.log_time];
+            let position = format!("\"position\":{{\"x\":{},\"y\":{},\"z\":0}}", p.x, p.y);
+            assert!(text.contains(&position), "{text} has {position}");
+            assert!(text.contains("\"frame_id\":\"map\""), "{text}");
+            checked += 1;
+        }
+        if message.channel.topic == "/robot/camera" {
+            assert!(text.contains("\"format\":\"jpeg\"") && text.contains("\"data\":\"/9j/"));
+        }
+    }
+    assert_eq!(checked, 30);
+    let end = poses.values().next_back().unwrap();
+    assert!(end.x > 3.3, "the robot drove: {end:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
