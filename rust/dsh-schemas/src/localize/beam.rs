@@ -10,7 +10,7 @@ use dsh_sim::Pose;
 
 use super::cone::{ConeTable, RAYS};
 use super::config::SonarModel;
-use super::field::floor_u32;
+use super::field::{floor_f32, floor_u32, floor_u32_f32, round_u32};
 
 /// One sonar reading as the update uses it: the disc's pose in the robot's frame at the time
 /// of the update (its mount, moved by the odometry since it fired) and its range (m).
@@ -93,9 +93,17 @@ impl BeamTable {
     }
 }
 
+/// The largest f32 below `RAYS`: headings in `RAYS` steps are kept under it.
+const BELOW_RAYS: f32 = RAYS as f32 * (1.0 - f32::EPSILON / 2.0);
+
 /// Adds each particle's log-likelihood of `beams` to `out`: beam by beam over all the
 /// particles (one disc's cells of the cone table stay in the cache), first the discs' cells
-/// and headings (arithmetic only, which vectorizes), then the lookups.
+/// and headings (arithmetic only, which vectorizes), then the cone table's ranges
+/// (`ConeTable::range_pairs`), the interpolation (arithmetic again) and the lookups of the
+/// beam table's row: short loops, where one loop doing it all runs out of registers.
+///
+/// Cells are numbered in f32 as the laser's are (`laser::log_likelihoods`), below 2^22 cells;
+/// headings are kept in [0, `RAYS`) by a subtraction, with no integer division.
 /// `trig` holds each particle's heading's sine and cosine.
 pub fn log_likelihoods(
     table: &BeamTable,
@@ -105,62 +113,84 @@ pub fn log_likelihoods(
     beams: &[SonarBeam],
     out: &mut [f64],
 ) {
+    use std::f64::consts::{PI, TAU};
     let n = particles.len();
     let f = cones.frame();
     let inv_res = 1.0 / f.res;
     let (w, h) = (f.width as f32, f.height as f32);
-    let per_ray = (RAYS as f64 / std::f64::consts::TAU) as f32;
+    let width = f.width as u32;
     let off = f.cells() as u32;
-    // The particles in grid units, and their headings in ray steps shifted positive.
-    let (mut px, mut py, mut pt) = (
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-        Vec::with_capacity(n),
-    );
-    let (mut ps, mut pc) = (Vec::with_capacity(n), Vec::with_capacity(n));
-    for (p, &(s, c)) in particles.iter().zip(trig) {
-        px.push(((p.x - f.x0) * inv_res) as f32);
-        py.push(((p.y - f.y0) * inv_res) as f32);
-        pt.push(
-            (dsh_sim::geometry::normalize_angle(p.theta) + 2.0 * std::f64::consts::TAU) as f32
-                * per_ray,
-        );
-        ps.push(s as f32);
-        pc.push(c as f32);
+    let in_f32 = f.cells() < 1 << 22;
+    let per_ray = RAYS as f64 / TAU;
+    // The particles in grid units, and their headings in ray steps within [0, RAYS) (the
+    // headings are in (-pi, pi], but for the odd one set from outside).
+    let px: Vec<f32> = particles
+        .iter()
+        .map(|p| ((p.x - f.x0) * inv_res) as f32)
+        .collect();
+    let py: Vec<f32> = particles
+        .iter()
+        .map(|p| ((p.y - f.y0) * inv_res) as f32)
+        .collect();
+    let ray = |a: f64| (a * per_ray).clamp(0.0, BELOW_RAYS as f64) as f32;
+    let mut pt: Vec<f32> = (particles.iter())
+        .map(|p| {
+            ray(if p.theta < 0.0 {
+                p.theta + TAU
+            } else {
+                p.theta
+            })
+        })
+        .collect();
+    for (t, p) in pt.iter_mut().zip(particles) {
+        if !(p.theta > -PI && p.theta <= PI) {
+            *t = ray(p.theta.rem_euclid(TAU));
+        }
     }
+    let ps: Vec<f32> = trig.iter().map(|&(s, _)| s as f32).collect();
+    let pc: Vec<f32> = trig.iter().map(|&(_, c)| c as f32).collect();
     let (mut cells, mut bins, mut fracs) = (vec![0u32; n], vec![0u32; n], vec![0f32; n]);
-    let mut expected = vec![0f32; n];
-    let mut sums = vec![0.0f32; n];
-    let inv = (1.0 / table.step) as f32;
+    let (mut pairs, mut steps, mut sums) = (vec![0u32; n], vec![0u32; n], vec![0.0f32; n]);
+    // Expected ranges (mm) in steps of the beam table.
+    let per_step = (0.001 / table.step) as f32;
     let last = (table.n - 1) as f32;
     for b in beams {
         let row = table.row(b.range);
         let m = b.origin;
         let (mx, my) = ((m.x * inv_res) as f32, (m.y * inv_res) as f32);
-        let mt = dsh_sim::geometry::normalize_angle(m.theta) as f32 * per_ray;
+        let mt = ray(m.theta.rem_euclid(TAU));
         let places = (px.iter().zip(&py))
             .zip(pt.iter().zip(ps.iter().zip(&pc)))
             .zip(cells.iter_mut().zip(bins.iter_mut().zip(fracs.iter_mut())));
         for (((&x, &y), (&t, (&s, &c))), (cell, (bin, frac))) in places {
             let x = x + c * mx - s * my;
             let y = y + s * mx + c * my;
-            let inside = x >= 0.0 && y >= 0.0 && x < w && y < h;
-            let k = floor_u32(y)
-                .wrapping_mul(f.width as u32)
-                .wrapping_add(floor_u32(x));
+            let inside = (x >= 0.0) & (y >= 0.0) & (x < w) & (y < h);
+            let k = if in_f32 {
+                floor_u32(floor_f32(y) * w + x)
+            } else {
+                floor_u32(y).wrapping_mul(width).wrapping_add(floor_u32(x))
+            };
             *cell = if inside { k } else { off };
-            // Within (0, 6 RAYS): positive, so its floor is exact.
             let t = t + mt;
-            let whole = floor_u32(t);
-            *frac = t - whole as f32;
-            *bin = whole % RAYS as u32;
+            let t = if t >= RAYS as f32 { t - RAYS as f32 } else { t };
+            // (`min` as a comparison: `f32::min`'s care for NaN costs three instructions.)
+            let t = if t > BELOW_RAYS { BELOW_RAYS } else { t };
+            // An exact integer may come out one less, with a fraction of 1: the same range.
+            let whole;
+            (*bin, whole) = floor_u32_f32(t);
+            *frac = t - whole;
         }
-        cones.expected_many(&cells, &bins, &fracs, &mut expected);
-        for (s, &e) in sums.iter_mut().zip(&expected) {
-            *s += row
-                .get(floor_u32((e * inv + 0.5).min(last)) as usize)
-                .copied()
-                .unwrap_or(0.0);
+        cones.range_pairs(&cells, &bins, &mut pairs);
+        // The expected range, interpolated, in steps of the beam table.
+        for ((at, &pair), &t) in steps.iter_mut().zip(&pairs).zip(&fracs) {
+            let (r0, r1) = ((pair & 0xFFFF) as i32 as f32, (pair >> 16) as i32 as f32);
+            let step = (r0 + (r1 - r0) * t) * per_step;
+            let step = if step > last { last } else { step };
+            *at = round_u32(step);
+        }
+        for (s, &at) in sums.iter_mut().zip(&steps) {
+            *s += row[at as usize];
         }
     }
     for (o, s) in out.iter_mut().zip(sums) {

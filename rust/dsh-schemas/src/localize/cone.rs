@@ -6,6 +6,10 @@
 //! degrees, through dsh-sim's ray caster, so over exactly the simulator's walls and boxes),
 //! then for each heading the nearest of the rays within the cone. A lookup interpolates
 //! between the two nearest headings.
+//!
+//! The ranges are kept in blocks of `RAYS + 1` (the first heading again at the end, so that
+//! interpolating past the last needs no wrap), block 0 for off the grid (all at the maximum
+//! range: off-grid discs need no test), then one per filled cell.
 
 use dsh_sim::World;
 use dsh_sim::geometry::{Aabb, Vec2};
@@ -16,6 +20,9 @@ use super::field::GridFrame;
 /// Headings per cell (2.5 degrees apart).
 pub const RAYS: usize = 144;
 
+/// A block of ranges: a cell's headings, and the first again.
+const BLOCK: usize = RAYS + 1;
+
 const NOT_FILLED: u32 = u32::MAX;
 
 /// Cone ranges (mm) per cell and heading, filled on demand.
@@ -25,7 +32,8 @@ pub struct ConeTable {
     max_range: f64,
     /// The table rays (offsets from a heading, in `RAYS` steps) making a cone.
     offsets: Vec<isize>,
-    /// Per cell, where its `RAYS` ranges start in `ranges`, or `NOT_FILLED`.
+    /// Per cell, where its block starts in `ranges`, or `NOT_FILLED`; then one more for off
+    /// the grid (0).
     slot: Vec<u32>,
     ranges: Vec<u16>,
 }
@@ -57,19 +65,22 @@ impl ConeTable {
             o.dedup();
             o
         };
+        let max_range = max_range.min(65.0);
+        let mut slot = vec![NOT_FILLED; frame.cells() + 1];
+        slot[frame.cells()] = 0;
         Ok(ConeTable {
             frame,
             caster,
-            max_range: max_range.min(65.0),
+            max_range,
             offsets,
-            slot: vec![NOT_FILLED; frame.cells()],
-            ranges: Vec::new(),
+            slot,
+            ranges: vec![(max_range * 1000.0).round() as u16; BLOCK],
         })
     }
 
     /// Cells filled so far.
     pub fn filled(&self) -> usize {
-        self.ranges.len() / RAYS
+        self.ranges.len() / BLOCK - 1
     }
 
     fn fill(&mut self, k: usize) -> usize {
@@ -84,7 +95,7 @@ impl ConeTable {
             })
             .collect();
         let start = self.ranges.len();
-        for b in 0..RAYS {
+        for b in 0..BLOCK {
             let nearest = (self.offsets.iter())
                 .map(|&o| rays[(b as isize + o).rem_euclid(RAYS as isize) as usize])
                 .fold(self.max_range, f64::min);
@@ -94,15 +105,20 @@ impl ConeTable {
         start
     }
 
+    /// Where cell `k`'s block starts (`frame().cells()`: off the grid), filled first if need be.
+    fn block(&mut self, k: usize) -> usize {
+        match self.slot[k] {
+            NOT_FILLED => self.fill(k),
+            s => s as usize,
+        }
+    }
+
     /// Fills every cell of the grid (for a baseline that cannot fill lazily); returns the
     /// table as `cells x RAYS` ranges in metres.
     pub fn fill_all(&mut self) -> Vec<f32> {
         let mut out = Vec::with_capacity(self.frame.cells() * RAYS);
         for k in 0..self.frame.cells() {
-            let s = match self.slot[k] {
-                NOT_FILLED => self.fill(k),
-                s => s as usize,
-            };
+            let s = self.block(k);
             out.extend(
                 self.ranges[s..s + RAYS]
                     .iter()
@@ -116,25 +132,37 @@ impl ConeTable {
         self.frame
     }
 
-    /// `expected` for many discs at once: `cells[i]` (a cell of `frame()`, or any larger
-    /// number off the grid), heading `bins[i] + fracs[i]` in `RAYS` steps (`bins[i] < RAYS`).
-    pub fn expected_many(&mut self, cells: &[u32], bins: &[u32], fracs: &[f32], out: &mut [f32]) {
-        let max = self.max_range as f32;
-        for (((&k, &b), &t), o) in cells.iter().zip(bins).zip(fracs).zip(out.iter_mut()) {
-            let Some(&slot) = self.slot.get(k as usize) else {
-                *o = max;
-                continue;
-            };
-            let s = if slot == NOT_FILLED {
-                self.fill(k as usize)
-            } else {
-                slot as usize
-            };
-            let b = b as usize;
-            let next = if b + 1 == RAYS { 0 } else { b + 1 };
-            let (r0, r1) = (self.ranges[s + b] as f32, self.ranges[s + next] as f32);
-            *o = (r0 + (r1 - r0) * t) * 0.001;
+    /// For many discs at once, the two tabulated ranges (mm) `expected` interpolates between:
+    /// for a disc in `cells[i]` (a cell of `frame()`, or `frame().cells()` off the grid)
+    /// heading between table headings `bins[i]` and the next (`bins[i] < RAYS`), `out[i]` is
+    /// the range at `bins[i]` in its low 16 bits and the next one's in its high 16.
+    ///
+    /// Two passes, each with one lookup (one pass doing both is slower: measured): where each
+    /// disc's pair starts (noting any cell not filled yet, filled then and the pass made
+    /// again), then the pair.
+    pub fn range_pairs(&mut self, cells: &[u32], bins: &[u32], out: &mut [u32]) {
+        while !self.starts(cells, bins, out) {
+            for &k in cells {
+                self.block(k as usize);
+            }
         }
+        for o in out.iter_mut() {
+            let at = *o as usize;
+            let pair = &self.ranges[at..at + 2];
+            *o = pair[0] as u32 | (pair[1] as u32) << 16;
+        }
+    }
+
+    /// Sets `out[i]` to where the pair of disc `i` starts in `ranges`; whether all their
+    /// cells were filled (else some of `out` is garbage).
+    fn starts(&self, cells: &[u32], bins: &[u32], out: &mut [u32]) -> bool {
+        let mut filled = true;
+        for ((o, &k), &b) in out.iter_mut().zip(cells).zip(bins) {
+            let s = self.slot[k as usize];
+            filled &= s != NOT_FILLED;
+            *o = s.wrapping_add(b);
+        }
+        filled
     }
 
     /// The nearest surface (m) within the cone of a disc at (x, y) looking along `heading`;
@@ -144,10 +172,7 @@ impl ConeTable {
         let Some(k) = self.frame.cell(x, y) else {
             return self.max_range;
         };
-        let s = match self.slot[k] {
-            NOT_FILLED => self.fill(k),
-            s => s as usize,
-        };
+        let s = self.block(k);
         // Headings come as a particle's plus a mount's, within +-2 pi: shifted by 4 pi they
         // are positive, and truncation is their floor.
         let mut f = (heading + 2.0 * std::f64::consts::TAU) * (RAYS as f64 / std::f64::consts::TAU);
@@ -156,9 +181,8 @@ impl ConeTable {
         }
         let whole = f as usize;
         let t = f - whole as f64;
-        let b = whole % RAYS;
-        let r = &self.ranges[s..s + RAYS];
-        let (a, c) = (r[b] as f64, r[(b + 1) % RAYS] as f64);
+        let b = s + whole % RAYS;
+        let (a, c) = (self.ranges[b] as f64, self.ranges[b + 1] as f64);
         (a + (c - a) * t) * 0.001
     }
 }

@@ -5,6 +5,7 @@ use dsh_sim::Pose;
 use dsh_sim::geometry::normalize_angle;
 
 use super::bins::Binning;
+use super::fastmath;
 
 /// The filter's belief after an update, in the map frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,6 +59,25 @@ impl Centre {
     }
 }
 
+/// The centre of weighted sums `[w, w x, w y, w sin, w cos]`, and their weight.
+fn centre_of([sw, sx, sy, ss, sc]: [f64; 5]) -> Option<(Centre, f64)> {
+    let norm = ss.hypot(sc);
+    (sw > 0.0).then(|| {
+        let (s, c) = if norm > 0.0 {
+            (ss / norm, sc / norm)
+        } else {
+            (0.0, 1.0)
+        };
+        let centre = Centre {
+            x: sx / sw,
+            y: sy / sw,
+            s,
+            c,
+        };
+        (centre, sw)
+    })
+}
+
 impl Cloud<'_> {
     fn within(&self, i: usize, c: &Centre) -> bool {
         let p = &self.particles[i];
@@ -73,41 +93,38 @@ impl Cloud<'_> {
         dx * dx + dy * dy <= CLUSTER.0 * CLUSTER.0 && a.c * b.c + a.s * b.s >= CLUSTER.1.cos()
     }
 
-    /// Weighted mean (circular in theta) of the particles `keep` accepts, and their weight.
-    fn mean(&self, keep: impl Fn(usize) -> bool) -> Option<(Centre, f64)> {
+    /// Weighted mean (circular in theta) of the particles in the window around `c`, and
+    /// their weight; `inside` is set to which they are. (The particles outside add zeros,
+    /// with no branch: the sums are those of the particles inside.)
+    fn window_mean(&self, c: &Centre, inside: &mut Vec<bool>) -> Option<(Centre, f64)> {
+        inside.resize(self.particles.len(), false);
+        let (r2, cos_max) = (CLUSTER.0 * CLUSTER.0, CLUSTER.1.cos());
         let (mut sw, mut sx, mut sy, mut ss, mut sc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for (i, (p, &w)) in self.particles.iter().zip(self.weights).enumerate() {
-            if keep(i) {
-                let (s, c) = self.sin_cos[i];
-                sw += w;
-                sx += w * p.x;
-                sy += w * p.y;
-                ss += w * s;
-                sc += w * c;
-            }
+        let cloud = self
+            .particles
+            .iter()
+            .zip(self.weights.iter().zip(self.sin_cos));
+        for ((p, (&w, &(s, cos))), k) in cloud.zip(inside.iter_mut()) {
+            let (dx, dy) = (p.x - c.x, p.y - c.y);
+            let within = (dx * dx + dy * dy <= r2) & (cos * c.c + s * c.s >= cos_max);
+            *k = within;
+            let w = fastmath::masked(w, within);
+            sw += w;
+            sx += w * p.x;
+            sy += w * p.y;
+            ss += w * s;
+            sc += w * cos;
         }
-        let norm = ss.hypot(sc);
-        (sw > 0.0).then(|| {
-            let (s, c) = if norm > 0.0 {
-                (ss / norm, sc / norm)
-            } else {
-                (0.0, 1.0)
-            };
-            let centre = Centre {
-                x: sx / sw,
-                y: sy / sw,
-                s,
-                c,
-            };
-            (centre, sw)
-        })
+        centre_of([sw, sx, sy, ss, sc])
     }
 }
 
 /// The estimate of a weighted particle set (`weights` normalized, `bins` theirs): a window
-/// (`CLUSTER`) is moved to the weighted mean of the particles in it, three times, from the
-/// weighted means of the five heaviest bins, and the window holding the most weight wins. A cloud with one mode gets its plain weighted mean; one with several, the
-/// mean of the heaviest rather than a point between them.
+/// (`CLUSTER`) is moved to the weighted mean of the particles in it, up to three times (it
+/// stops once it holds the same particles as the last time: the mean would not move), from
+/// the weighted means of the five heaviest bins, and the window holding the most weight
+/// wins. A cloud with one mode gets its plain weighted mean; one with several, the mean of
+/// the heaviest rather than a point between them.
 /// `trig` holds each particle's heading's sine and cosine.
 pub fn estimate(
     particles: &[Pose],
@@ -123,8 +140,9 @@ pub fn estimate(
         sin_cos: trig,
     };
     let mut best: Option<(Centre, f64)> = None;
+    let (mut inside, mut before) = (Vec::new(), Vec::new());
     for bin in bins.heaviest(5) {
-        let Some((mut centre, _)) = cloud.mean(|i| bins.of[i] == bin) else {
+        let Some((mut centre, _)) = centre_of(bins.sums[bin as usize]) else {
             continue;
         };
         // A seed in the window already found climbs to the same place.
@@ -134,10 +152,17 @@ pub fn estimate(
             continue;
         }
         let mut mass = 0.0;
+        before.clear();
         for _ in 0..3 {
-            if let Some((c, m)) = cloud.mean(|i| cloud.within(i, &centre)) {
-                (centre, mass) = (c, m);
+            // An empty window stays where it is.
+            let Some((c, m)) = cloud.window_mean(&centre, &mut inside) else {
+                break;
+            };
+            (centre, mass) = (c, m);
+            if inside == before {
+                break;
             }
+            std::mem::swap(&mut inside, &mut before);
         }
         if best.is_none_or(|(_, m)| mass > m) {
             best = Some((centre, mass));
@@ -180,7 +205,7 @@ mod tests {
     use super::*;
 
     fn bins(ps: &[Pose], w: &[f64]) -> Binning {
-        Binning::new(ps, w, &[0.5, 0.5, 10f64.to_radians()])
+        Binning::new(ps, w, &trig(ps), &[0.5, 0.5, 10f64.to_radians()])
     }
 
     fn trig(ps: &[Pose]) -> Vec<(f64, f64)> {

@@ -26,17 +26,32 @@ pub fn walls(map: &Map, include_points: bool) -> Vec<Segment> {
 /// low bits of the mantissa, an integer conversion with no saturation checks.
 const MAGIC: f32 = 12_582_912.0;
 
-/// `floor(v)` for `0 <= v < 2^21`, vectorizable (an exact integer may come out one less: the
+/// `v` rounded (half to even) for `0 <= v < 2^22`, vectorizable.
+#[inline]
+pub fn round_u32(v: f32) -> u32 {
+    (v + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits())
+}
+
+/// `floor(v)` for `0 <= v < 2^22`, vectorizable (an exact integer may come out one less: the
 /// neighbouring cell). Negative or larger values give garbage: check the range first.
 #[inline]
 pub fn floor_u32(v: f32) -> u32 {
-    ((v - 0.5) + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits())
+    round_u32(v - 0.5)
 }
 
-/// `floor(v)` for `0 <= v < 2^21`, as an f32 (same caveat as `floor_u32`).
+/// `floor(v)` for `0 <= v < 2^22`, as an f32 (same caveat as `floor_u32`).
 #[inline]
 pub fn floor_f32(v: f32) -> f32 {
     ((v - 0.5) + MAGIC) - MAGIC
+}
+
+/// `floor(v)` for `0 <= v < 2^22` as an integer and as an f32 (same caveat as `floor_u32`):
+/// one rounding for both, and no conversion (SSE2 converts only signed integers to floats,
+/// and an unsigned conversion takes several instructions).
+#[inline]
+pub fn floor_u32_f32(v: f32) -> (u32, f32) {
+    let m = (v - 0.5) + MAGIC;
+    (m.to_bits().wrapping_sub(MAGIC.to_bits()), m - MAGIC)
 }
 
 /// Largest grid accepted (cells): a 250 x 250 m building at 5 cm.

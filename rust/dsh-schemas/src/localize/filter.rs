@@ -11,10 +11,10 @@ use super::cone::ConeTable;
 use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
 use super::estimate::{Estimate, estimate};
 use super::field::{DistanceField, FreeSpace, LikelihoodField, walls};
-use super::kld;
+use super::kld::Resampler;
 use super::laser::{self, LaserBeams};
 use super::motion::{OdometryStep, Sampler, sample_motion};
-use super::{relative, weights};
+use super::{fastmath, relative, weights};
 
 /// The readings of one update.
 #[derive(Clone, Copy, Debug)]
@@ -67,11 +67,16 @@ pub struct Mcl {
     particles: Vec<Pose>,
     weights: Vec<f64>,
     spare: Vec<Pose>,
+    resampler: Resampler,
     /// Which particles the last resampling drew at random.
     injected: Vec<bool>,
     /// Each particle's heading's sine and cosine, computed once per update.
     trig: Vec<(f64, f64)>,
+    /// The particles' KLD bins, found once per update.
+    bins: Binning,
     log_w: Vec<f64>,
+    /// A buffer for the weights' computations, kept between updates.
+    scratch: Vec<f64>,
     odometry: Option<Pose>,
     /// `diag.updates` when the particles were last placed afresh.
     first_update: u64,
@@ -125,9 +130,12 @@ impl Mcl {
             particles: Vec::new(),
             weights: Vec::new(),
             spare: Vec::new(),
+            resampler: Resampler::default(),
             injected: Vec::new(),
             trig: Vec::new(),
+            bins: Binning::default(),
             log_w: Vec::new(),
+            scratch: Vec::new(),
             odometry: None,
             first_update: 0,
             estimate: Estimate::default(),
@@ -180,9 +188,7 @@ impl Mcl {
         };
         self.first_update = self.diag.updates;
         self.update_trig();
-        let bins = Binning::new(&self.particles, &self.weights, &self.config.kld.bin);
-        let (p, t, w) = (&self.particles, &self.trig, &self.weights);
-        self.estimate = estimate(p, t, w, &bins, 1.0, Pose::default());
+        self.bin_and_estimate(1.0, Pose::default());
     }
 
     /// Whether `update` at odometry pose `odometry` would update (moved or turned enough
@@ -236,10 +242,7 @@ impl Mcl {
         self.diag.beams = beams;
         if beams == 0 {
             self.update_trig();
-            let fit = self.fit_ratio();
-            let bins = Binning::new(&self.particles, &self.weights, &self.config.kld.bin);
-            let (p, t, w) = (&self.particles, &self.trig, &self.weights);
-            self.estimate = estimate(p, t, w, &bins, fit, odometry);
+            self.bin_and_estimate(self.fit_ratio(), odometry);
             return;
         }
         self.log_w.clear();
@@ -258,7 +261,7 @@ impl Mcl {
                 &mut self.log_w,
             ),
         }
-        let fit = weights::tracked_fit(&self.log_w, &self.injected, beams);
+        let fit = weights::tracked_fit(&self.log_w, &self.injected, beams, &mut self.scratch);
         let d = &mut self.diag;
         d.updates += 1;
         d.fit = fit;
@@ -276,16 +279,21 @@ impl Mcl {
             &self.log_w,
             self.config.min_effective,
             guess,
+            &mut self.scratch,
         );
         d.tempering = beta;
         let updates = d.updates;
-        let fit = self.fit_ratio();
-        let bins = Binning::new(&self.particles, &self.weights, &self.config.kld.bin);
-        let (p, t, w) = (&self.particles, &self.trig, &self.weights);
-        self.estimate = estimate(p, t, w, &bins, fit, odometry);
+        self.bin_and_estimate(self.fit_ratio(), odometry);
         if updates.is_multiple_of(self.config.resample_interval as u64) {
-            self.resample(observation, &bins);
+            self.resample(observation);
         }
+    }
+
+    /// The particles' bins, and the estimate from them.
+    fn bin_and_estimate(&mut self, fit: f64, odometry: Pose) {
+        let (p, t, w) = (&self.particles, &self.trig, &self.weights);
+        self.bins.rebuild(p, w, t, &self.config.kld.bin);
+        self.estimate = estimate(p, t, w, &self.bins, fit, odometry);
     }
 
     /// `min(1, min(fit, w_fast) / w_slow)`: below one as soon as the readings fit worse than
@@ -299,7 +307,7 @@ impl Mcl {
         }
     }
 
-    fn resample(&mut self, observation: &Observation, bins: &Binning) {
+    fn resample(&mut self, observation: &Observation) {
         let r = self.config.recovery;
         let inject = if r.alpha_slow > 0.0 && r.alpha_fast > 0.0 && !self.free.is_empty() {
             (1.0 - self.diag.w_fast / (r.tolerance * self.diag.w_slow)).max(0.0)
@@ -335,10 +343,10 @@ impl Mcl {
             }
             best.0
         };
-        self.diag.bins = kld::resample(
+        self.diag.bins = self.resampler.resample(
             &self.particles,
             &self.weights,
-            bins,
+            &self.bins,
             &mut self.spare,
             &mut self.injected,
             (self.config.min_particles, self.config.max_particles),
@@ -355,9 +363,10 @@ impl Mcl {
     }
 
     fn update_trig(&mut self) {
+        let headings = || self.particles.iter().map(|p| p.theta);
         self.trig.clear();
-        self.trig
-            .extend(self.particles.iter().map(|p| p.theta.sin_cos()));
+        self.trig.extend(headings().map(fastmath::sin_cos));
+        fastmath::sin_cos_fix(headings(), &mut self.trig);
     }
 
     /// The belief after the last update.

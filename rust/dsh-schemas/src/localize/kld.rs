@@ -3,12 +3,12 @@
 //! augmented MCL's random particles mixed in.
 
 use std::collections::HashSet;
-use std::hash::BuildHasherDefault;
 
 use dsh_sim::Pose;
 
-use super::bins::{Binning, KeyHasher, key};
+use super::bins::{Binning, key};
 use super::config::Kld;
+use super::fastmath;
 use super::motion::Sampler;
 
 /// Particles needed for `k` occupied bins so that the KL distance stays under `epsilon` with
@@ -26,105 +26,170 @@ pub fn kld_bound(k: usize, epsilon: f64, z: f64) -> usize {
 
 /// Walker's alias method (as Vose builds it): after O(n) work, draws an index with
 /// probability proportional to its weight in O(1), where a search of the cumulative weights
-/// takes log n unpredictable branches.
+/// takes log n unpredictable branches. A draw takes one 64-bit random number: the column
+/// from its high half, whether to keep it from its low half, with no branch.
+#[derive(Default)]
 struct Alias {
-    /// Chance of keeping column i rather than taking its alias.
-    keep: Vec<f64>,
+    /// Column i is kept (rather than its alias taken) when the low 32 random bits are below
+    /// `keep[i]` (its share of a full column, in 2^-32).
+    keep: Vec<u32>,
     alias: Vec<u32>,
+    /// The columns' shares as they are built; the small and large columns (two stacks in one
+    /// buffer, small from the front, large from the back).
+    shares: Vec<f64>,
+    stacks: Vec<u32>,
 }
 
 impl Alias {
-    fn new(weights: &[f64]) -> Alias {
+    fn build(&mut self, weights: &[f64]) {
         let n = weights.len();
-        let total: f64 = weights.iter().sum();
+        let total = fastmath::sum(weights);
         let scale = if total > 0.0 { n as f64 / total } else { 0.0 };
-        let mut keep: Vec<f64> = weights.iter().map(|w| w * scale).collect();
-        if total <= 0.0 {
-            keep.iter_mut().for_each(|k| *k = 1.0);
+        let (shares, alias, stacks) = (&mut self.shares, &mut self.alias, &mut self.stacks);
+        shares.clear();
+        if total > 0.0 {
+            shares.extend(weights.iter().map(|w| w * scale));
+        } else {
+            shares.resize(n, 1.0);
         }
-        let mut alias: Vec<u32> = (0..n as u32).collect();
-        let (mut small, mut large): (Vec<u32>, Vec<u32>) =
-            (0..n as u32).partition(|&i| keep[i as usize] < 1.0);
-        while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
-            small.pop();
-            alias[s as usize] = l;
-            keep[l as usize] -= 1.0 - keep[s as usize];
-            if keep[l as usize] < 1.0 {
-                large.pop();
-                small.push(l);
+        alias.clear();
+        alias.extend(0..n as u32);
+        stacks.clear();
+        stacks.resize(n, 0);
+        // Each column written to both stacks and counted in one: no branch.
+        let (mut small, mut large) = (0, 0);
+        for (i, &k) in shares.iter().enumerate() {
+            let is_small = k < 1.0;
+            stacks[small] = i as u32;
+            stacks[n - 1 - large] = i as u32;
+            small += is_small as usize;
+            large += !is_small as usize;
+        }
+        // The top large column gives to the top small ones until it is small itself (its
+        // share kept in a register meanwhile), then is the next small one.
+        'fill: while large > 0 {
+            let l = stacks[n - large];
+            let mut share = shares[l as usize];
+            loop {
+                if small == 0 {
+                    shares[l as usize] = share;
+                    break 'fill;
+                }
+                small -= 1;
+                let s = stacks[small] as usize;
+                alias[s] = l;
+                share -= 1.0 - shares[s];
+                if share < 1.0 {
+                    break;
+                }
             }
+            shares[l as usize] = share;
+            large -= 1;
+            stacks[small] = l;
+            small += 1;
         }
         // What is left is full, up to rounding.
-        for i in small.into_iter().chain(large) {
-            keep[i as usize] = 1.0;
+        for &i in stacks[..small].iter().chain(&stacks[n - large..]) {
+            shares[i as usize] = 1.0;
         }
-        Alias { keep, alias }
+        self.keep.clear();
+        (self.keep).extend(shares.iter().map(|&k| (k * 4_294_967_296.0) as u32));
     }
 
+    #[inline]
     fn draw(&self, s: &mut Sampler) -> usize {
-        let u = s.uniform() * self.keep.len() as f64;
-        let i = (u as usize).min(self.keep.len() - 1);
-        if u - (i as f64) < self.keep[i] {
-            i
-        } else {
-            self.alias[i] as usize
-        }
+        let bits = s.bits();
+        let i = (((bits >> 32) * self.keep.len() as u64) >> 32) as usize;
+        let (keep, alias) = (self.keep[i], self.alias[i] as usize);
+        if (bits as u32) < keep { i } else { alias }
     }
 }
 
-/// Draws a new particle set into `out`: each draw is a random particle (`random`) with
-/// probability `inject`, else a copy of a particle chosen by weight; draws stop when there
-/// are at least `min` and as many as the KLD bound asks for the bins hit so far, or `max`.
-/// `bins` are the particles' (a copy is in its source's bin).
-/// `weights` are normalized; `injected[i]` tells whether `out[i]` was drawn at random.
-/// Returns the number of bins the new set occupies.
-#[allow(clippy::too_many_arguments)]
-pub fn resample(
-    particles: &[Pose],
-    weights: &[f64],
-    bins: &Binning,
-    out: &mut Vec<Pose>,
-    injected: &mut Vec<bool>,
-    (min, max): (usize, usize),
-    kld: &Kld,
-    inject: f64,
-    random: &mut dyn FnMut(&mut Sampler) -> Pose,
-    s: &mut Sampler,
-) -> usize {
-    let alias = Alias::new(weights);
-    out.clear();
-    injected.clear();
-    // The bins hit so far: the particles' by number, others (random draws) by key.
-    let mut seen = vec![false; bins.len()];
-    let mut others: HashSet<u64, BuildHasherDefault<KeyHasher>> = HashSet::default();
-    let mut occupied = 0;
-    let mut bound = min;
-    while out.len() < max && (out.len() < bound || out.len() < min) {
-        let at_random = inject > 0.0 && s.uniform() < inject || particles.is_empty();
-        let (p, bin) = if at_random {
-            let p = random(s);
-            (p, bins.find(key(&p, &kld.bin)).ok_or(p))
-        } else {
-            let i = alias.draw(s);
-            (particles[i], Ok(bins.of[i]))
-        };
-        let new = match bin {
-            Ok(b) => !std::mem::replace(&mut seen[b as usize], true),
-            Err(p) => others.insert(key(&p, &kld.bin)),
-        };
-        if new {
-            occupied += 1;
-            bound = kld_bound(occupied, kld.epsilon, kld.z).max(min);
+/// Resampling's buffers, kept between updates.
+#[derive(Default)]
+pub struct Resampler {
+    alias: Alias,
+    /// The particles' bins hit so far.
+    seen: Vec<bool>,
+}
+
+impl Resampler {
+    /// Draws a new particle set into `out`: each draw is a random particle (`random`) with
+    /// probability `inject`, else a copy of a particle chosen by weight; draws stop when
+    /// there are at least `min` and as many as the KLD bound asks for the bins hit so far,
+    /// or `max`. `bins` are the particles' (a copy is in its source's bin).
+    /// `weights` are normalized; `injected[i]` tells whether `out[i]` was drawn at random.
+    /// Returns the number of bins the new set occupies.
+    #[allow(clippy::too_many_arguments)]
+    pub fn resample(
+        &mut self,
+        particles: &[Pose],
+        weights: &[f64],
+        bins: &Binning,
+        out: &mut Vec<Pose>,
+        injected: &mut Vec<bool>,
+        (min, max): (usize, usize),
+        kld: &Kld,
+        inject: f64,
+        random: &mut dyn FnMut(&mut Sampler) -> Pose,
+        s: &mut Sampler,
+    ) -> usize {
+        self.alias.build(weights);
+        let alias = &self.alias;
+        out.clear();
+        injected.clear();
+        // The bins hit so far: the particles' by number, others (random draws) by key.
+        let seen = &mut self.seen;
+        seen.clear();
+        seen.resize(bins.len(), false);
+        let mut others: HashSet<u64> = HashSet::new();
+        let mut occupied = 0;
+        // Never below `min`.
+        let mut bound = min;
+        if inject <= 0.0 && !particles.is_empty() {
+            // Copies only: the loop with no random draws in it.
+            while out.len() < max.min(bound) {
+                let i = alias.draw(s);
+                if !std::mem::replace(&mut seen[bins.of[i] as usize], true) {
+                    occupied += 1;
+                    bound = kld_bound(occupied, kld.epsilon, kld.z).max(min);
+                }
+                out.push(particles[i]);
+            }
+            injected.resize(out.len(), false);
+            return occupied;
         }
-        injected.push(at_random);
-        out.push(p);
+        while out.len() < max.min(bound) {
+            let at_random = inject > 0.0 && s.uniform() < inject || particles.is_empty();
+            let (p, bin) = if at_random {
+                let p = random(s);
+                (p, bins.find(key(&p, &kld.bin)).ok_or(p))
+            } else {
+                let i = alias.draw(s);
+                (particles[i], Ok(bins.of[i]))
+            };
+            let new = match bin {
+                Ok(b) => !std::mem::replace(&mut seen[b as usize], true),
+                Err(p) => others.insert(key(&p, &kld.bin)),
+            };
+            if new {
+                occupied += 1;
+                bound = kld_bound(occupied, kld.epsilon, kld.z).max(min);
+            }
+            injected.push(at_random);
+            out.push(p);
+        }
+        occupied
     }
-    occupied
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn trig(ps: &[Pose]) -> Vec<(f64, f64)> {
+        ps.iter().map(|p| p.theta.sin_cos()).collect()
+    }
 
     #[test]
     fn the_bound_grows_with_the_bins_as_fox_tabulates() {
@@ -151,10 +216,10 @@ mod tests {
         let w = vec![1.0 / 1000.0; 1000];
         let mut out = Vec::new();
         let mut never = |_: &mut Sampler| -> Pose { unreachable!() };
-        resample(
+        Resampler::default().resample(
             &tight,
             &w,
-            &Binning::new(&tight, &w, &kld.bin),
+            &Binning::new(&tight, &w, &trig(&tight), &kld.bin),
             &mut out,
             &mut vec![],
             (100, 5000),
@@ -166,10 +231,10 @@ mod tests {
         assert_eq!(out.len(), 100);
         let mut anywhere =
             |s: &mut Sampler| Pose::new(s.range(0.0, 20.0), s.range(0.0, 20.0), s.range(-3.1, 3.1));
-        resample(
+        Resampler::default().resample(
             &tight,
             &w,
-            &Binning::new(&tight, &w, &kld.bin),
+            &Binning::new(&tight, &w, &trig(&tight), &kld.bin),
             &mut out,
             &mut vec![],
             (100, 5000),
@@ -188,7 +253,8 @@ mod tests {
     #[test]
     fn the_alias_table_draws_by_weight() {
         let w = [0.5, 0.0, 0.2, 0.3];
-        let a = Alias::new(&w);
+        let mut a = Alias::default();
+        a.build(&w);
         let mut s = Sampler::new(9);
         let mut counts = [0usize; 4];
         for _ in 0..100_000 {
@@ -205,10 +271,10 @@ mod tests {
         let mut s = Sampler::new(4);
         let mut out = Vec::new();
         let mut never = |_: &mut Sampler| -> Pose { unreachable!() };
-        resample(
+        Resampler::default().resample(
             &ps,
             &[0.9, 0.1],
-            &Binning::new(&ps, &[0.9, 0.1], &Kld::default().bin),
+            &Binning::new(&ps, &[0.9, 0.1], &trig(&ps), &Kld::default().bin),
             &mut out,
             &mut vec![],
             (2000, 2000),

@@ -50,17 +50,14 @@ impl LaserBeams {
     }
 }
 
-/// 2^23.
-const TWO_23: f32 = 8_388_608.0;
-
 /// Adds each particle's log-likelihood `sum ln(p / p_max)` over the beams to `out`.
 ///
 /// For each particle, first every beam's cell (arithmetic only, which vectorizes), then the
 /// lookups. The grid's border cells are at least `max_distance` from every wall (the grid
 /// covers the map grown by it), so an end point off the grid reads the same as the border:
-/// clamped to it, with no test. The cell number is computed in f32 (exact below 2^23, where
-/// adding 2^23 leaves it in the mantissa's bits): SSE2 has no 32-bit integer multiply, and
-/// emulating it cost more than the rest (a grid of 2^23 cells or more takes the integer way).
+/// clamped to it, with no test. The cell number is computed in f32 (`row * width + x`, exact
+/// below 2^22, then floored: `floor_u32`): SSE2 has no 32-bit integer multiply, and emulating
+/// it cost more than the rest (a grid of 2^22 cells or more takes the integer way).
 ///
 /// `trig` holds each particle's heading's sine and cosine.
 pub fn log_likelihoods(
@@ -85,7 +82,7 @@ pub fn log_likelihoods(
         .map(|&[x, y]| (x as f32, y as f32))
         .unzip();
     let mut cells = vec![0u32; bx.len()];
-    let in_f32 = table.len() < 1 << 23;
+    let in_f32 = table.len() < 1 << 22;
     for ((p, &(s, c)), o) in particles.iter().zip(trig).zip(out.iter_mut()) {
         // The scanner's pose, in grid units from the grid's corner.
         let sx = ((p.x + c * m.x - s * m.y - f.x0) * inv) as f32;
@@ -96,10 +93,7 @@ pub fn log_likelihoods(
             let gx = (sx + cs * x - ss * y).clamp(0.0, w_max);
             let gy = (sy + ss * x + cs * y).clamp(0.0, h_max);
             *cell = if in_f32 {
-                // floor(row * w + x): the row's floor, then the whole's by the 2^23 trick.
-                ((floor_f32(gy) * w + gx - 0.5) + TWO_23)
-                    .to_bits()
-                    .wrapping_sub(TWO_23.to_bits())
+                cell_index(floor_f32(gy) * w + gx)
             } else {
                 cell_index(gy)
                     .wrapping_mul(width)

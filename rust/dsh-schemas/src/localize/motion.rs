@@ -11,17 +11,25 @@ use super::config::MotionNoise;
 use super::fastmath;
 
 /// The filter's random numbers: dsh-sim's seeded xoshiro256**, and Gaussian samples from
-/// its bits through a tabulated inverse distribution function (`fastmath::normal`).
+/// its bits through a tabulated inverse distribution function (`fastmath::Normal`), two
+/// from each 64 bits.
 #[derive(Clone, Debug)]
 pub struct Sampler {
     rng: Rng,
+    normal: fastmath::Normal,
 }
 
 impl Sampler {
     pub fn new(seed: u64) -> Sampler {
         Sampler {
             rng: Rng::new(seed),
+            normal: fastmath::Normal::new(),
         }
+    }
+
+    /// 64 random bits.
+    pub fn bits(&mut self) -> u64 {
+        self.rng.next_u64()
     }
 
     /// Uniform in [0, 1).
@@ -43,7 +51,20 @@ impl Sampler {
     /// A standard normal sample.
     #[inline]
     pub fn normal(&mut self) -> f64 {
-        fastmath::normal(self.rng.next_u64())
+        self.normal.sample((self.rng.next_u64() >> 32) as u32)
+    }
+
+    /// Fills `out` with independent standard normal samples.
+    pub fn normals(&mut self, out: &mut [f64]) {
+        let mut pairs = out.chunks_exact_mut(2);
+        for pair in &mut pairs {
+            let bits = self.rng.next_u64();
+            pair[0] = self.normal.sample((bits >> 32) as u32);
+            pair[1] = self.normal.sample(bits as u32);
+        }
+        if let [last] = pairs.into_remainder() {
+            *last = self.normal();
+        }
     }
 }
 
@@ -82,7 +103,28 @@ fn turn_for_noise(rot: f64) -> f64 {
     rot.abs().min(normalize_angle(rot - PI).abs())
 }
 
+/// `a` in (-pi, pi], as `normalize_angle` gives it, for `|a| < 3 pi`, with no branch (and so
+/// in a loop that vectorizes); beyond, out of that range: see `sample_motion`.
+#[inline(always)]
+fn wrap_near(a: f64) -> f64 {
+    let tau = 2.0 * PI;
+    if a > PI {
+        a - tau
+    } else if a <= -PI {
+        a + tau
+    } else {
+        a
+    }
+}
+
+/// Particles moved at a time: their samples fit on the stack.
+const CHUNK: usize = 64;
+
 /// Moves every particle by `step`, each with its own sampled error.
+///
+/// A chunk of particles at a time: their samples first (the random stream is sequential),
+/// then the moves, a loop with no branch or call, which vectorizes (`fastmath::sin_cos`,
+/// `wrap_near`), then the rare heading that needs `normalize_angle` after all.
 pub fn sample_motion(
     particles: &mut [Pose],
     step: &OdometryStep,
@@ -96,14 +138,38 @@ pub fn sample_motion(
     let sd_rot1 = (a1 * r1 * r1 + a2 * t2).sqrt();
     let sd_trans = (a3 * t2 + a4 * (r1 * r1 + r2 * r2)).sqrt();
     let sd_rot2 = (a1 * r2 * r2 + a2 * t2).sqrt();
-    for p in particles {
-        let rot1 = step.rot1 - sd_rot1 * s.normal();
-        let trans = step.trans - sd_trans * s.normal();
-        let rot2 = step.rot2 - sd_rot2 * s.normal();
-        let (sin, cos) = (p.theta + rot1).sin_cos();
-        p.x += trans * cos;
-        p.y += trans * sin;
-        p.theta = normalize_angle(p.theta + rot1 + rot2);
+    let mut normals = [0.0; 3 * CHUNK];
+    // Per particle: the heading it drives along, the distance, the second turn (then the
+    // heading it ends with, unwrapped).
+    let (mut along, mut trans, mut turn) = ([0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+    for chunk in particles.chunks_mut(CHUNK) {
+        let n = chunk.len();
+        s.normals(&mut normals[..3 * n]);
+        for (i, (p, z)) in chunk.iter().zip(normals.chunks_exact(3)).enumerate() {
+            along[i] = p.theta + (step.rot1 - sd_rot1 * z[0]);
+            // Beyond `sin_cos`'s range (absurd headings) the direction is reduced first.
+            if !fastmath::sin_cos_covers(along[i]) {
+                along[i] = normalize_angle(along[i]);
+            }
+            trans[i] = step.trans - sd_trans * z[1];
+            turn[i] = step.rot2 - sd_rot2 * z[2];
+        }
+        let moves = chunk
+            .iter_mut()
+            .zip(along.iter().zip(&trans))
+            .zip(&mut turn);
+        for ((p, (&a, &d)), t) in moves {
+            let (sin, cos) = fastmath::sin_cos(a);
+            p.x += d * cos;
+            p.y += d * sin;
+            *t += a;
+            p.theta = wrap_near(*t);
+        }
+        for (p, &t) in chunk.iter_mut().zip(&turn) {
+            if !(p.theta > -PI && p.theta <= PI) {
+                p.theta = normalize_angle(t);
+            }
+        }
     }
 }
 

@@ -1,43 +1,63 @@
 //! Importance weights: the measurement fit that augmented MCL averages, and the new weights,
 //! tempered when the likelihood is too sharp for the particle set.
 
+use super::fastmath::{self, sum};
+
 /// The mean over particles of their per-beam geometric-mean likelihood (relative to a perfect
 /// reading, so in (0, 1]), leaving out the particles drawn at random in the last resampling:
 /// they are candidates, and counting their fit would keep injecting more. The per-beam mean
 /// stays in a usable range whatever the number of beams (the product of 181 likelihoods
-/// does not).
-pub fn tracked_fit(log_likelihood: &[f64], injected: &[bool], beams: usize) -> f64 {
+/// does not). `scratch` is any buffer, reused.
+pub fn tracked_fit(
+    log_likelihood: &[f64],
+    injected: &[bool],
+    beams: usize,
+    scratch: &mut Vec<f64>,
+) -> f64 {
     let per_beam = 1.0 / beams.max(1) as f64;
-    let (mut sum, mut count) = (0.0, 0usize);
-    for (l, &fresh) in log_likelihood.iter().zip(injected) {
-        if !fresh {
-            sum += (l * per_beam).exp();
-            count += 1;
-        }
-    }
+    scratch.clear();
+    scratch.extend(log_likelihood.iter().map(|l| fastmath::exp(l * per_beam)));
+    let count = injected.iter().filter(|&&fresh| !fresh).count();
     if count == 0 {
-        sum = log_likelihood.iter().map(|l| (l * per_beam).exp()).sum();
-        count = log_likelihood.len();
+        return sum(scratch) / log_likelihood.len().max(1) as f64;
     }
-    sum / count.max(1) as f64
+    for (e, &fresh) in scratch.iter_mut().zip(injected) {
+        *e = fastmath::masked(*e, !fresh);
+    }
+    sum(scratch) / count as f64
 }
 
 /// Multiplies `weights` by the likelihood and normalizes them; when that would leave fewer
 /// than `min_effective * n` effective particles (`1 / sum w^2`), the likelihood is raised to
 /// the power in (0, 1) that leaves about that many (within 3%, or the power within 1/256;
 /// found by regula falsi, Illinois variant, tried first at `guess`, the last update's power:
-/// two or three tries then, five or six from nothing). Returns the power.
-pub fn update(weights: &mut [f64], log_likelihood: &[f64], min_effective: f64, guess: f64) -> f64 {
+/// two or three tries then, five or six from nothing). Returns the power. `scratch` is any
+/// buffer, reused.
+pub fn update(
+    weights: &mut [f64],
+    log_likelihood: &[f64],
+    min_effective: f64,
+    guess: f64,
+    scratch: &mut Vec<f64>,
+) -> f64 {
+    if weights.is_empty() {
+        return 1.0;
+    }
     // Equal weights (just resampled, as mostly) are a constant prior, which cancels.
     let equal = weights.iter().all(|&w| w == weights[0]);
-    let prior: Vec<f64> = if equal {
-        vec![0.0; weights.len()]
+    let prior = if equal {
+        Prior::Flat(max(log_likelihood))
     } else {
-        weights.iter().map(|w| w.ln()).collect()
+        Prior::Logs(weights.iter().map(|w| w.ln()).collect())
     };
     let target = (min_effective * weights.len() as f64).max(1.0);
-    let ess = |beta: f64| effective(&prior, log_likelihood, beta);
-    let g = |beta: f64| (ess(beta) / target).ln();
+    let mut t = Powers {
+        prior,
+        log_likelihood,
+        scratch,
+        held: None,
+    };
+    let mut g = |beta: f64| (t.effective(beta) / target).ln();
     let mut beta = 1.0;
     let (mut hi, mut g_hi) = (1.0, g(1.0));
     if g_hi < 0.0 {
@@ -52,7 +72,7 @@ pub fn update(weights: &mut [f64], log_likelihood: &[f64], min_effective: f64, g
         if g_lo > 0.0 && guess > 0.0 && guess < 1.0 {
             let g_guess = g(guess);
             if g_guess.abs() < 0.03 {
-                normalize(&prior, log_likelihood, guess, weights);
+                t.normalize(guess, weights);
                 return guess;
             }
             if g_guess > 0.0 {
@@ -93,39 +113,80 @@ pub fn update(weights: &mut [f64], log_likelihood: &[f64], min_effective: f64, g
             }
         }
     }
-    normalize(&prior, log_likelihood, beta, weights);
+    t.normalize(beta, weights);
     beta
 }
 
-/// The largest of `prior + beta * log_likelihood`, for shifting the exponentials.
-fn top(prior: &[f64], log_likelihood: &[f64], beta: f64) -> f64 {
-    (prior.iter().zip(log_likelihood))
-        .map(|(p, l)| p + beta * l)
-        .fold(f64::NEG_INFINITY, f64::max)
+/// The largest of `xs` (minus infinity for none).
+fn max(xs: &[f64]) -> f64 {
+    xs.iter().copied().fold(f64::NEG_INFINITY, f64::max)
 }
 
-/// The effective sample size of the weights `prior + beta * log_likelihood` (logs).
-fn effective(prior: &[f64], log_likelihood: &[f64], beta: f64) -> f64 {
-    let top = top(prior, log_likelihood, beta);
-    let (mut sum, mut squares) = (0.0, 0.0);
-    for (p, l) in prior.iter().zip(log_likelihood) {
-        let w = (p + beta * l - top).exp();
-        sum += w;
-        squares += w * w;
-    }
-    sum * sum / squares
+/// The log-weights before the update.
+enum Prior {
+    /// All equal: none, with the likelihood's largest log.
+    Flat(f64),
+    Logs(Vec<f64>),
 }
 
-/// Sets `weights` to `prior + beta * log_likelihood` (logs), normalized.
-fn normalize(prior: &[f64], log_likelihood: &[f64], beta: f64, weights: &mut [f64]) {
-    let top = top(prior, log_likelihood, beta);
-    let mut total = 0.0;
-    for ((w, p), l) in weights.iter_mut().zip(prior).zip(log_likelihood) {
-        *w = (p + beta * l - top).exp();
-        total += *w;
+impl Prior {
+    /// Fills `out` with the weights `prior + beta * log_likelihood` (logs), shifted so that
+    /// the largest is 1.
+    fn weights(&self, log_likelihood: &[f64], beta: f64, out: &mut [f64]) {
+        match self {
+            // Rounding is monotonic: the largest product is the product of the largest.
+            Prior::Flat(top) => {
+                let top = beta * top;
+                for (o, l) in out.iter_mut().zip(log_likelihood) {
+                    *o = fastmath::exp(beta * l - top);
+                }
+            }
+            Prior::Logs(prior) => {
+                let logs = prior.iter().zip(log_likelihood).map(|(p, l)| p + beta * l);
+                let top = logs.clone().fold(f64::NEG_INFINITY, f64::max);
+                for (o, v) in out.iter_mut().zip(logs) {
+                    *o = fastmath::exp(v - top);
+                }
+            }
+        }
     }
-    for w in weights.iter_mut() {
-        *w /= total;
+}
+
+/// The weights at one power after another, the last kept (the power found is mostly the
+/// last tried: its weights are then not computed again).
+struct Powers<'a> {
+    prior: Prior,
+    log_likelihood: &'a [f64],
+    scratch: &'a mut Vec<f64>,
+    /// The power whose weights `scratch` holds, and their sum.
+    held: Option<(f64, f64)>,
+}
+
+impl Powers<'_> {
+    /// The effective sample size of the weights at power `beta`.
+    fn effective(&mut self, beta: f64) -> f64 {
+        self.scratch.resize(self.log_likelihood.len(), 0.0);
+        self.prior.weights(self.log_likelihood, beta, self.scratch);
+        let (total, squares) = fastmath::sum_and_squares(self.scratch);
+        self.held = Some((beta, total));
+        total * total / squares
+    }
+
+    /// Sets `weights` to the weights at power `beta`, normalized.
+    fn normalize(&self, beta: f64, weights: &mut [f64]) {
+        let total = match self.held {
+            Some((b, total)) if b == beta => {
+                weights.copy_from_slice(self.scratch);
+                total
+            }
+            _ => {
+                self.prior.weights(self.log_likelihood, beta, weights);
+                sum(weights)
+            }
+        };
+        for w in weights.iter_mut() {
+            *w /= total;
+        }
     }
 }
 
@@ -136,13 +197,24 @@ mod tests {
     #[test]
     fn a_mild_likelihood_is_applied_whole_and_a_sharp_one_tempered() {
         let mut w = vec![0.25; 4];
-        assert_eq!(update(&mut w, &[0.0, -0.1, -0.2, -0.3], 0.5, 1.0), 1.0);
+        assert_eq!(
+            update(&mut w, &[0.0, -0.1, -0.2, -0.3], 0.5, 1.0, &mut vec![]),
+            1.0
+        );
         assert!(w[0] > w[1] && w[2] > w[3] && (w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         let mut w = vec![0.25; 4];
-        let beta = update(&mut w, &[0.0, -50.0, -100.0, -150.0], 0.5, 1.0);
+        let beta = update(&mut w, &[0.0, -50.0, -100.0, -150.0], 0.5, 1.0, &mut vec![]);
         let mut again = vec![0.25; 4];
         assert!(
-            (update(&mut again, &[0.0, -50.0, -100.0, -150.0], 0.5, beta) - beta).abs() < 1e-12
+            (update(
+                &mut again,
+                &[0.0, -50.0, -100.0, -150.0],
+                0.5,
+                beta,
+                &mut vec![]
+            ) - beta)
+                .abs()
+                < 1e-12
         );
         assert!(beta > 0.0 && beta < 0.1, "{beta}");
         let ess = 1.0 / w.iter().map(|w| w * w).sum::<f64>();
@@ -152,8 +224,13 @@ mod tests {
     #[test]
     fn the_fit_leaves_out_the_particles_just_injected() {
         let l = [0.0, 0.0, -100.0];
-        assert!((tracked_fit(&l, &[false, false, true], 10) - 1.0).abs() < 1e-12);
-        assert!(tracked_fit(&l, &[false; 3], 10) < 0.7);
-        assert!((tracked_fit(&l, &[true; 3], 10) - tracked_fit(&l, &[false; 3], 10)).abs() < 1e-12);
+        assert!((tracked_fit(&l, &[false, false, true], 10, &mut vec![]) - 1.0).abs() < 1e-12);
+        assert!(tracked_fit(&l, &[false; 3], 10, &mut vec![]) < 0.7);
+        assert!(
+            (tracked_fit(&l, &[true; 3], 10, &mut vec![])
+                - tracked_fit(&l, &[false; 3], 10, &mut vec![]))
+            .abs()
+                < 1e-12
+        );
     }
 }
