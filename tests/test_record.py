@@ -18,7 +18,7 @@ from dsh.cli import main
 from dsh.demo import run_demo
 from dsh.record import messages as m
 from dsh.record.recording import Recording, first_difference
-from dsh.robot import sonar_points
+from dsh.robot import Pose, Robot, sonar_points
 from dsh.robots import SimRobot
 
 
@@ -140,6 +140,72 @@ def test_an_interrupted_run_leaves_a_readable_file(tmp_path: Path) -> None:
     cut.write_bytes(b"not an mcap file")
     with pytest.raises(ValueError, match="not a dsh recording"):
         Recording(cut)
+
+
+class Trolley(Robot):
+    """A robot written in Python (as a network robot is, to the recorder): it rolls along x at
+    0.5 m/s of runtime time, with no laser and no record of its commands."""
+
+    def __init__(self) -> None:
+        self.runtime: dsh.Runtime | None = None
+
+    def _x(self) -> float:
+        return 0.0 if self.runtime is None else 0.5 * self.runtime.now
+
+    def sonar(self) -> np.ndarray:
+        return np.full(16, 2.0)
+
+    def sonar_poses(self) -> np.ndarray:
+        return np.array([(0.1, 0.0, math.radians(a)) for a in range(0, 360, 360 // 16)])
+
+    def odometry(self) -> Pose:
+        return Pose(self._x(), 1.0, 0.0)
+
+    def bumpers(self) -> np.ndarray:
+        return np.zeros(10, dtype=bool)
+
+    def stalled(self) -> bool:
+        return False
+
+    def laser(self) -> None:
+        return None
+
+    def camera(self) -> np.ndarray:
+        return np.full((24, 32, 3), 200, dtype=np.uint8)
+
+    def set_velocity(self, v: float, w: float) -> None:
+        pass
+
+
+def test_a_robot_written_in_python_is_recorded_through_its_methods(tmp_path: Path) -> None:
+    path = tmp_path / "trolley.mcap"
+    robot = Trolley()
+    with dsh.Runtime(clock="virtual", seed=3) as rt:
+        robot.runtime = rt
+        rt.add(Ticker())  # something for the clock to do
+        rt.start("ticker")
+        rt.record(path, robot)
+        rt.run(2.0)
+    recording = Recording(path)
+    odometry = recording["/robot/odometry"]
+    assert len(odometry.messages) == 20
+    for t, message in zip(odometry.times, odometry.messages, strict=True):
+        x, y, _ = m.planar(message["pose"])
+        assert (x, y) == pytest.approx((0.5 * t, 1.0), abs=1e-9)
+    assert len(recording["/robot/camera"].messages) == 1  # 0.5 Hz over 2 s from t = 0
+    assert "/robot/laser" not in recording.topics and "/robot/cmd_vel" not in recording.topics
+    assert "/robot/true_pose" not in recording.topics and not recording.has_true_pose
+    assert len(recording["/robot/sonar"].messages[0]["points"]) == 16
+
+
+class Ticker(dsh.PerceptualSchema):
+    period = 0.05
+
+    def __init__(self) -> None:
+        super().__init__("ticker")
+
+    def iteration(self) -> None:
+        pass
 
 
 def test_two_equal_runs_record_equal_messages_and_other_seeds_do_not(

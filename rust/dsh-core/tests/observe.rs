@@ -58,7 +58,7 @@ fn under_the_wall_clock_the_lane_runs_observers_even_with_no_schema() {
     rt.watch().observe(o.clone(), rt.now()).unwrap();
     std::thread::sleep(ms(500));
     let n = o.seen.lock().unwrap().len();
-    // About ten looks in half a second (each may come up to 20 ms early).
+    // About ten looks in half a second (each may come up to half its interval early).
     assert!((8..=14).contains(&n), "{n} looks");
     rt.stop();
     let after = o.seen.lock().unwrap().len();

@@ -37,8 +37,9 @@ struct PySource {
     world: Option<Arc<dyn SimWorld>>,
 }
 
+/// (x, y, theta) from any sequence of three numbers (a `dsh.Pose`, a tuple, a list).
 fn pose(obj: &Bound<'_, PyAny>) -> PyResult<Pose> {
-    let (x, y, theta): (f64, f64, f64) = obj.extract()?;
+    let [x, y, theta]: [f64; 3] = obj.extract()?;
     Ok(Pose::new(x, y, theta))
 }
 
@@ -97,7 +98,10 @@ impl PySource {
             },
             bumpers,
             stalled: robot.call_method0("stalled")?.is_truthy()?,
-            command: robot.call_method0("command")?.extract()?,
+            command: robot
+                .call_method0("command")?
+                .extract::<Option<[f64; 2]>>()? // None: not kept
+                .map(|[v, w]| (v, w)),
             camera: frame,
             others: Vec::new(),
         })
@@ -110,15 +114,18 @@ impl Source for PySource {
     }
 
     fn sonar_mounts(&mut self) -> Vec<Pose> {
-        Python::attach(|py| -> PyResult<Vec<Pose>> {
+        let mounts = Python::attach(|py| -> PyResult<Vec<Pose>> {
             let mounts = self.robot.bind(py).call_method0("sonar_poses")?;
-            let rows: Vec<(f64, f64, f64)> = mounts.call_method0("tolist")?.extract()?;
+            let rows: Vec<[f64; 3]> = mounts.call_method0("tolist")?.extract()?;
             Ok(rows
                 .into_iter()
-                .map(|(x, y, t)| Pose::new(x, y, t))
+                .map(|[x, y, t]| Pose::new(x, y, t))
                 .collect())
+        });
+        mounts.unwrap_or_else(|e| {
+            dsh_base::log::warn!("dsh-record", "no sonar mounts (no echo points): {e}");
+            Vec::new()
         })
-        .unwrap_or_default()
     }
 
     fn map(&mut self) -> Option<MapGeometry> {

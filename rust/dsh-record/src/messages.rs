@@ -154,7 +154,9 @@ pub fn reading(t: f64, r: &Reading, mounts: &[Pose]) -> Vec<(Topic, String)> {
         out.push((Topic::Laser, laser(t, ranges)));
     }
     out.push((Topic::Contact, contact(t, &r.bumpers, r.stalled)));
-    out.push((Topic::Velocity, velocity(t, r.command)));
+    if let Some(command) = r.command {
+        out.push((Topic::Velocity, velocity(t, command)));
+    }
     if !r.others.is_empty() {
         out.push((Topic::Robots, poses(t, &r.others)));
     }

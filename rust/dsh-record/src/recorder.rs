@@ -114,6 +114,8 @@ struct Sampler {
     hierarchy_every: u64,
     camera_every: u64,
     start: Time,
+    /// The number of the next sample: it is due at `start + tick * period`.
+    tick: u64,
     /// The trace's next sequence number to read.
     seq: u64,
     last_plan: Option<String>,
@@ -126,10 +128,12 @@ impl Sampler {
     fn sample(&mut self) -> Option<Time> {
         self.items.as_ref()?;
         let now = self.watch.now();
-        // The sample's number: the nearest due time's, as the lane may run it a little early
-        // and a busy machine late. One that was missed is skipped, not taken in a burst.
-        let period = self.period.as_secs_f64();
-        let tick = (now.since(self.start).as_secs_f64() / period).round() as u64;
+        // The sample due (the lane may run it a little early); when a busy machine ran it more
+        // than a period late, the ones missed are skipped, not taken in a burst.
+        let elapsed = if now > self.start { now.since(self.start) } else { Duration::ZERO };
+        let late = (elapsed.as_secs_f64() / self.period.as_secs_f64()) as u64;
+        let tick = self.tick.max(late);
+        self.tick = tick + 1;
         let t = now.as_secs_f64();
         if let Some(metadata) = self.metadata.take() {
             let mounts = self.source.sonar_mounts();
@@ -161,8 +165,7 @@ impl Sampler {
                 }
             }
         }
-        let next = u32::try_from(tick + 1).unwrap_or(u32::MAX);
-        Some(self.start + self.period * next)
+        Some(self.start + self.period * u32::try_from(self.tick).unwrap_or(u32::MAX))
     }
 
     /// The trace's decisions since the last sample (iterations are left out: one per turn).
@@ -278,6 +281,7 @@ impl Recorder {
             metadata: Some(options.metadata.clone()),
             period: Duration::from_secs_f64(1.0 / options.rate),
             hierarchy_every: every(options.hierarchy_rate),
+            tick: 0,
             camera_every: every(options.camera_rate),
             seq: 0,
             last_plan: None,

@@ -22,8 +22,8 @@ pub struct Reading {
     /// Front then rear segments.
     pub bumpers: Vec<bool>,
     pub stalled: bool,
-    /// The last commanded (v, w).
-    pub command: (f64, f64),
+    /// The last commanded (v, w), when the robot keeps it.
+    pub command: Option<(f64, f64)>,
     /// Only when asked for.
     pub camera: Option<Image>,
     /// True poses of the world's other robots.
@@ -101,7 +101,7 @@ impl Source for SimSource {
                 laser: w.laser_scan(id, &laser).ok().map(|s| s.ranges),
                 bumpers: bits(b.front).chain(bits(b.rear)).collect(),
                 stalled: r.stall().any(),
-                command: commanded(r),
+                command: Some(commanded(r)),
                 camera: if camera {
                     w.camera_image(id, &camera_config).ok()
                 } else {

@@ -87,7 +87,7 @@ pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
                     gil_wait = shared.block(true, &mut move || {
                         // About to sleep: the observers due (or nearly) look now, before it.
                         let now = shared.now();
-                        let look = observe::run_due(shared, now, now + observe::EARLY);
+                        let look = observe::run_due(shared, now, true);
                         let look = look.map(|t| {
                             if t > now {
                                 t.since(now)

@@ -65,7 +65,7 @@ pub(crate) fn run(
         }
         if last_t != Some(t) {
             last_t = Some(t);
-            observe::run_due(shared, t, t);
+            observe::run_due(shared, t, false);
             if poll() {
                 return Ok(());
             }
