@@ -29,20 +29,26 @@ from dsh.demo import run_demo
 TARGET_CPU_RATIO = 1.05
 
 
-def _phase(seconds: float, record: str | None) -> tuple[list[float], float, float]:
-    """One wall-clock demo run: the iterations' lateness (s), CPU share, simulated time."""
+def _phase(seconds: float, record: str | None) -> tuple[list[float], float, float, float]:
+    """One wall-clock demo run: the iterations' lateness (s), CPU share, the recorder's own
+    work as a share of the run's time (0 when not recording), simulated time."""
     runtimes: list[Any] = []
+    recorders: list[Any] = []
     start: list[float] = []
 
     def started(rt: Any, robot: Any) -> None:
         runtimes.append(rt)
+        if record is not None:
+            recorders.append(rt.record(record, robot))
         start.extend((time.process_time(), time.perf_counter()))
 
-    result = run_demo(clock="wall", limit=seconds, out=None, record=record, on_start=started)
-    cpu = (time.process_time() - start[0]) / (time.perf_counter() - start[1])
+    result = run_demo(clock="wall", limit=seconds, out=None, on_start=started)
+    wall = time.perf_counter() - start[1]
+    cpu = (time.process_time() - start[0]) / wall
     events = runtimes[0].trace()
     late = [e["wall"]["lateness"] for e in events if e["type"] == "iteration" and "wall" in e]
-    return late, cpu, result.simulated
+    busy = recorders[0].busy / wall if recorders else 0.0
+    return late, cpu, busy, result.simulated
 
 
 def run(argv: list[str]) -> int:
@@ -52,17 +58,20 @@ def run(argv: list[str]) -> int:
     args = p.parse_args(argv)
     late: dict[str, list[float]] = {"off": [], "on": []}
     cpu: dict[str, list[float]] = {"off": [], "on": []}
+    busy: list[float] = []
     size, simulated = 0, 0.0
     with tempfile.TemporaryDirectory(prefix="dsh-bench-record-") as tmp:
         for i in range(args.cycles):
             for phase in ("off", "on"):
                 path = os.path.join(tmp, f"run{i}.mcap") if phase == "on" else None
-                lateness, share, sim = _phase(args.phase, path)
+                lateness, share, work, sim = _phase(args.phase, path)
                 print(
                     f"  run {2 * i + (phase == 'on') + 1}/{2 * args.cycles}: {phase:3s}"
-                    f" CPU {share:.2%}",
+                    f" CPU {share:.2%}" + (f", the recorder's own work {work:.3%}" if path else ""),
                     flush=True,
                 )
+                if path is not None:
+                    busy.append(work)
                 late[phase] += lateness
                 cpu[phase].append(share)
                 if path is not None:
@@ -74,7 +83,11 @@ def run(argv: list[str]) -> int:
         row(f"lateness p{round(q * 100)} (ms)", f"{on:.2f}", f"{off:.2f}", f"{on / off:.2f}x")
     on, off = statistics.median(cpu["on"]), statistics.median(cpu["off"])
     row("CPU (share of one core, median)", f"{on:.2%}", f"{off:.2%}", f"{on / off:.3f}x")
+    work = statistics.median(busy)
+    row("the recorder's own work (share of one core)", f"{work:.3%}", "", f"+{work / off:.1%}")
     row("file size per simulated minute (MB)", f"{size / 1e6 / (simulated / 60):.2f}")
-    verdict = "met" if on / off < TARGET_CPU_RATIO else "not met"
-    print(f"\ntarget: under {TARGET_CPU_RATIO - 1:.0%} more CPU: {verdict}")
+    ratios = (("the process's CPU", on / off), ("the recorder's own work", 1 + work / off))
+    for what, ratio in ratios:
+        verdict = "met" if ratio < TARGET_CPU_RATIO else "not met"
+        print(f"target under {TARGET_CPU_RATIO - 1:.0%} more CPU, by {what}: {verdict}")
     return 0

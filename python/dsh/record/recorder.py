@@ -108,6 +108,12 @@ class Recorder:
         return 0 if self._native is None else self._native.dropped
 
     @property
+    def busy(self) -> float:
+        """Seconds spent so far taking samples and encoding and writing them: what recording
+        costs the process (``dsh bench record`` reports it as a share of the run's CPU)."""
+        return 0.0 if self._native is None else self._native.busy
+
+    @property
     def errors(self) -> int:
         """Readings or messages that could not be read, encoded or written."""
         return 0 if self._native is None else self._native.errors

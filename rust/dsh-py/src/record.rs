@@ -220,6 +220,13 @@ impl PyRecorder {
         self.lock().dropped()
     }
 
+    /// Seconds spent so far taking samples and encoding and writing them: what recording
+    /// costs the process.
+    #[getter]
+    fn busy(&self) -> f64 {
+        self.lock().busy().as_secs_f64()
+    }
+
     /// Readings or messages that could not be read, encoded or written.
     #[getter]
     fn errors(&self) -> u64 {

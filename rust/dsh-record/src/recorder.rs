@@ -130,7 +130,11 @@ impl Sampler {
         let now = self.watch.now();
         // The sample due (the lane may run it a little early); when a busy machine ran it more
         // than a period late, the ones missed are skipped, not taken in a burst.
-        let elapsed = if now > self.start { now.since(self.start) } else { Duration::ZERO };
+        let elapsed = if now > self.start {
+            now.since(self.start)
+        } else {
+            Duration::ZERO
+        };
         let late = (elapsed.as_secs_f64() / self.period.as_secs_f64()) as u64;
         let tick = self.tick.max(late);
         self.tick = tick + 1;
@@ -230,7 +234,11 @@ struct Sampling(Arc<Mutex<Sampler>>);
 
 impl Observer for Sampling {
     fn observe(&self, _now: Time) -> Option<Time> {
-        lock_ignoring_poison(&self.0).sample()
+        let start = std::time::Instant::now();
+        let mut sampler = lock_ignoring_poison(&self.0);
+        let next = sampler.sample();
+        sampler.stats.busy_since(start);
+        next
     }
 }
 
@@ -319,6 +327,12 @@ impl Recorder {
     /// Samples dropped because the writer fell behind (a slow disk).
     pub fn dropped(&self) -> u64 {
         self.stats.dropped.load(Ordering::Relaxed)
+    }
+
+    /// Time spent so far taking samples (on the runtime's lane) and encoding and writing
+    /// them (on the writer's thread): what recording costs, as a share of the run's time.
+    pub fn busy(&self) -> Duration {
+        Duration::from_nanos(self.stats.busy_ns.load(Ordering::Relaxed))
     }
 
     /// Samples or messages that could not be read, encoded or written.

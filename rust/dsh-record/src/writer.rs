@@ -89,6 +89,16 @@ pub struct Stats {
     pub dropped: AtomicU64,
     /// Messages that could not be encoded or written.
     pub errors: AtomicU64,
+    /// Time spent taking samples and writing them (ns): what recording costs the process.
+    pub busy_ns: AtomicU64,
+}
+
+impl Stats {
+    /// Counts the time since `since` as recording's work.
+    pub fn busy_since(&self, since: std::time::Instant) {
+        let ns = u64::try_from(since.elapsed().as_nanos()).unwrap_or(u64::MAX);
+        self.busy_ns.fetch_add(ns, Ordering::Relaxed);
+    }
 }
 
 pub struct Writer {
@@ -160,13 +170,17 @@ impl Writer {
     pub fn run(mut self, items: Receiver<Item>, queue: Arc<Queue>) -> Result<(), RecordError> {
         loop {
             let closing = queue.wait();
+            let batch = std::time::Instant::now();
             loop {
                 match items.try_recv() {
                     Ok(item) => {
                         queue.queued.fetch_sub(1, Ordering::Relaxed);
                         self.write(item);
                     }
-                    Err(TryRecvError::Empty) if !closing => break,
+                    Err(TryRecvError::Empty) if !closing => {
+                        self.stats.busy_since(batch);
+                        break;
+                    }
                     Err(_) => {
                         self.mcap.finish().map_err(RecordError::write)?;
                         return Ok(());
