@@ -11,6 +11,7 @@ use dsh_sim::Pose;
 use super::cone::{ConeTable, RAYS};
 use super::config::SonarModel;
 use super::field::{floor_f32, floor_u32, floor_u32_f32, round_u32};
+use super::{fastmath, wide};
 
 /// One sonar reading as the update uses it: the disc's pose in the robot's frame at the time
 /// of the update (its mount, moved by the odometry since it fired) and its range (m).
@@ -102,9 +103,10 @@ const BELOW_RAYS: f32 = RAYS as f32 * (1.0 - f32::EPSILON / 2.0);
 /// (`ConeTable::range_pairs`), the interpolation (arithmetic again) and the lookups of the
 /// beam table's row: short loops, where one loop doing it all runs out of registers.
 ///
-/// Cells are numbered in f32 as the laser's are (`laser::log_likelihoods`), below 2^22 cells;
-/// headings are kept in [0, `RAYS`) by a subtraction, with no integer division.
-/// `trig` holds each particle's heading's sine and cosine.
+/// Cells are numbered in f32 (`row * width + column`, exact below 2^22 cells: SSE2 has no
+/// 32-bit integer multiply); headings are kept in [0, `RAYS`) by a subtraction, with no
+/// integer division. `trig` holds each particle's heading's sine and cosine.
+#[inline(always)]
 pub fn log_likelihoods(
     table: &BeamTable,
     cones: &mut ConeTable,
@@ -124,31 +126,21 @@ pub fn log_likelihoods(
     let per_ray = RAYS as f64 / TAU;
     // The particles in grid units, and their headings in ray steps within [0, RAYS) (the
     // headings are in (-pi, pi], but for the odd one set from outside).
-    let px: Vec<f32> = particles
-        .iter()
-        .map(|p| ((p.x - f.x0) * inv_res) as f32)
-        .collect();
-    let py: Vec<f32> = particles
-        .iter()
-        .map(|p| ((p.y - f.y0) * inv_res) as f32)
-        .collect();
-    let ray = |a: f64| (a * per_ray).clamp(0.0, BELOW_RAYS as f64) as f32;
-    let mut pt: Vec<f32> = (particles.iter())
-        .map(|p| {
-            ray(if p.theta < 0.0 {
-                p.theta + TAU
-            } else {
-                p.theta
-            })
-        })
-        .collect();
+    let (mut px, mut py, mut pt, mut ps, mut pc) = (vec![], vec![], vec![], vec![], vec![]);
+    wide::map_into(&mut px, particles, |p| ((p.x - f.x0) * inv_res) as f32);
+    wide::map_into(&mut py, particles, |p| ((p.y - f.y0) * inv_res) as f32);
+    // A heading in (-pi, pi] in ray steps, in [0, RAYS).
+    let ray = |a: f64| {
+        ((if a < 0.0 { a + TAU } else { a }) * per_ray).clamp(0.0, BELOW_RAYS as f64) as f32
+    };
+    wide::map_into(&mut pt, particles, |p| ray(p.theta));
     for (t, p) in pt.iter_mut().zip(particles) {
         if !(p.theta > -PI && p.theta <= PI) {
-            *t = ray(p.theta.rem_euclid(TAU));
+            *t = ray(fastmath::normalize_far(p.theta));
         }
     }
-    let ps: Vec<f32> = trig.iter().map(|&(s, _)| s as f32).collect();
-    let pc: Vec<f32> = trig.iter().map(|&(_, c)| c as f32).collect();
+    wide::map_into(&mut ps, trig, |&(s, _)| s as f32);
+    wide::map_into(&mut pc, trig, |&(_, c)| c as f32);
     let (mut cells, mut bins, mut fracs) = (vec![0u32; n], vec![0u32; n], vec![0f32; n]);
     let (mut pairs, mut steps, mut sums) = (vec![0u32; n], vec![0u32; n], vec![0.0f32; n]);
     // Expected ranges (mm) in steps of the beam table.
@@ -158,7 +150,11 @@ pub fn log_likelihoods(
         let row = table.row(b.range);
         let m = b.origin;
         let (mx, my) = ((m.x * inv_res) as f32, (m.y * inv_res) as f32);
-        let mt = ray(m.theta.rem_euclid(TAU));
+        let mt = ray(if m.theta > -PI && m.theta <= PI {
+            m.theta
+        } else {
+            fastmath::normalize_far(m.theta)
+        });
         let places = (px.iter().zip(&py))
             .zip(pt.iter().zip(ps.iter().zip(&pc)))
             .zip(cells.iter_mut().zip(bins.iter_mut().zip(fracs.iter_mut())));
@@ -167,7 +163,8 @@ pub fn log_likelihoods(
             let y = y + s * mx + c * my;
             let inside = (x >= 0.0) & (y >= 0.0) & (x < w) & (y < h);
             let k = if in_f32 {
-                floor_u32(floor_f32(y) * w + x)
+                // Both floors first: the sum is an exact integer (below 2^22).
+                round_u32(floor_f32(y) * w + floor_f32(x))
             } else {
                 floor_u32(y).wrapping_mul(width).wrapping_add(floor_u32(x))
             };
@@ -189,12 +186,18 @@ pub fn log_likelihoods(
             let step = if step > last { last } else { step };
             *at = round_u32(step);
         }
-        for (s, &at) in sums.iter_mut().zip(&steps) {
-            *s += row[at as usize];
-        }
+        add_rows(row, &steps, &mut sums);
     }
     for (o, s) in out.iter_mut().zip(sums) {
         *o += s as f64;
+    }
+}
+
+/// `sums[i] += row[steps[i]]`: a scalar loop, compiled once (as `ConeTable::range_pairs`).
+#[inline(never)]
+fn add_rows(row: &[f32], steps: &[u32], sums: &mut [f32]) {
+    for (s, &at) in sums.iter_mut().zip(steps) {
+        *s += row[at as usize];
     }
 }
 

@@ -7,6 +7,8 @@
 
 use dsh_sim::Pose;
 
+use super::wide;
+
 /// 1.5 * 2^52 (see `fastmath::round`).
 const ROUND: f64 = 6_755_399_441_055_744.0;
 
@@ -63,6 +65,7 @@ impl Binning {
     }
 
     /// The bins of another particle set, reusing this one's memory.
+    #[inline(always)]
     pub fn rebuild(
         &mut self,
         particles: &[Pose],
@@ -70,6 +73,17 @@ impl Binning {
         trig: &[(f64, f64)],
         size: &[f64; 3],
     ) {
+        // The keys first, a loop that vectorizes (compiled into `wide::run`'s copy).
+        let mut keys = std::mem::take(&mut self.particle_keys);
+        wide::map_into(&mut keys, particles, |p| key(p, size));
+        self.number(particles, weights, trig, &keys);
+        self.particle_keys = keys;
+    }
+
+    /// Numbers the bins of the particles with these keys and sums their weights: a scalar
+    /// loop, compiled once (inlined into `wide::run`'s copy, it runs slower).
+    #[inline(never)]
+    fn number(&mut self, particles: &[Pose], weights: &[f64], trig: &[(f64, f64)], keys: &[u64]) {
         let capacity = (2 * particles.len()).next_power_of_two().max(64);
         if self.slots.len() != capacity {
             self.slots = vec![(EMPTY, 0); capacity];
@@ -81,13 +95,9 @@ impl Binning {
         self.used.clear();
         self.keys.clear();
         self.sums.clear();
-        // The keys first, a loop that vectorizes.
-        let mut keys = std::mem::take(&mut self.particle_keys);
-        keys.clear();
-        keys.extend(particles.iter().map(|p| key(p, size)));
         self.of.clear();
         let shift = 64 - capacity.trailing_zeros();
-        for (((p, &w), &(s, c)), &k) in particles.iter().zip(weights).zip(trig).zip(&keys) {
+        for (((p, &w), &(s, c)), &k) in particles.iter().zip(weights).zip(trig).zip(keys) {
             let id = self.insert(k, shift);
             let sums = &mut self.sums[id as usize];
             for (sum, v) in sums.iter_mut().zip([w, w * p.x, w * p.y, w * s, w * c]) {
@@ -95,7 +105,6 @@ impl Binning {
             }
             self.of.push(id);
         }
-        self.particle_keys = keys;
     }
 
     /// The number of the bin with key `k`, a new one if there is none yet.

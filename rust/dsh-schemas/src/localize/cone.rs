@@ -139,30 +139,21 @@ impl ConeTable {
     ///
     /// Two passes, each with one lookup (one pass doing both is slower: measured): where each
     /// disc's pair starts (noting any cell not filled yet, filled then and the pass made
-    /// again), then the pair.
+    /// again), then the pair. Scalar loops, compiled once (not into `wide::run`'s copy, where
+    /// AVX2 gains them nothing and the inlined code reloads the tables' pointers).
+    #[inline(never)]
     pub fn range_pairs(&mut self, cells: &[u32], bins: &[u32], out: &mut [u32]) {
-        while !self.starts(cells, bins, out) {
+        while !starts(&self.slot, cells, bins, out) {
             for &k in cells {
                 self.block(k as usize);
             }
         }
+        let ranges = &self.ranges[..];
         for o in out.iter_mut() {
             let at = *o as usize;
-            let pair = &self.ranges[at..at + 2];
+            let pair = &ranges[at..at + 2];
             *o = pair[0] as u32 | (pair[1] as u32) << 16;
         }
-    }
-
-    /// Sets `out[i]` to where the pair of disc `i` starts in `ranges`; whether all their
-    /// cells were filled (else some of `out` is garbage).
-    fn starts(&self, cells: &[u32], bins: &[u32], out: &mut [u32]) -> bool {
-        let mut filled = true;
-        for ((o, &k), &b) in out.iter_mut().zip(cells).zip(bins) {
-            let s = self.slot[k as usize];
-            filled &= s != NOT_FILLED;
-            *o = s.wrapping_add(b);
-        }
-        filled
     }
 
     /// The nearest surface (m) within the cone of a disc at (x, y) looking along `heading`;
@@ -185,6 +176,18 @@ impl ConeTable {
         let (a, c) = (self.ranges[b] as f64, self.ranges[b + 1] as f64);
         (a + (c - a) * t) * 0.001
     }
+}
+
+/// Sets `out[i]` to where the pair of disc `i` starts in the ranges (`slot` of its cell, plus
+/// its bin); whether all their cells were filled (else some of `out` is garbage).
+fn starts(slot: &[u32], cells: &[u32], bins: &[u32], out: &mut [u32]) -> bool {
+    let mut filled = true;
+    for ((o, &k), &b) in out.iter_mut().zip(cells).zip(bins) {
+        let s = slot[k as usize];
+        filled &= s != NOT_FILLED;
+        *o = s.wrapping_add(b);
+    }
+    filled
 }
 
 #[cfg(test)]

@@ -2,7 +2,6 @@
 //! particles, with a circular mean for the heading), its covariance and a confidence.
 
 use dsh_sim::Pose;
-use dsh_sim::geometry::normalize_angle;
 
 use super::bins::Binning;
 use super::fastmath;
@@ -79,43 +78,58 @@ fn centre_of([sw, sx, sy, ss, sc]: [f64; 5]) -> Option<(Centre, f64)> {
 }
 
 impl Cloud<'_> {
-    fn within(&self, i: usize, c: &Centre) -> bool {
-        let p = &self.particles[i];
-        let (s, cos) = self.sin_cos[i];
-        let (dx, dy) = (p.x - c.x, p.y - c.y);
-        // cos(theta - centre) >= cos(CLUSTER.1), with no trigonometry.
-        dx * dx + dy * dy <= CLUSTER.0 * CLUSTER.0 && cos * c.c + s * c.s >= CLUSTER.1.cos()
-    }
-
     /// Whether centre `a` lies in the window around `b`.
     fn centre_within(&self, a: &Centre, b: &Centre) -> bool {
         let (dx, dy) = (a.x - b.x, a.y - b.y);
         dx * dx + dy * dy <= CLUSTER.0 * CLUSTER.0 && a.c * b.c + a.s * b.s >= CLUSTER.1.cos()
     }
 
+    /// Sums over the particles of `N` terms each (`terms` of a particle, its weight and its
+    /// heading's sine and cosine; it may note something in the particle's flag), in four
+    /// lanes (particle 4k + j into lane j), so that four particles at a time vectorize.
+    #[inline(always)]
+    fn sums<const N: usize>(
+        &self,
+        flags: &mut Vec<bool>,
+        terms: impl Fn(&Pose, f64, (f64, f64), &mut bool) -> [f64; N],
+    ) -> [f64; N] {
+        flags.resize(self.particles.len(), false);
+        let mut lanes = [[0.0; 4]; N];
+        let quads = (self.particles.chunks_exact(4))
+            .zip(self.weights.chunks_exact(4))
+            .zip(self.sin_cos.chunks_exact(4).zip(flags.chunks_exact_mut(4)));
+        for ((p, w), (t, f)) in quads {
+            for j in 0..4 {
+                let v = terms(&p[j], w[j], t[j], &mut f[j]);
+                for (lane, v) in lanes.iter_mut().zip(v) {
+                    lane[j] += v;
+                }
+            }
+        }
+        let done = self.particles.len() / 4 * 4;
+        let rest = (self.particles[done..].iter())
+            .zip(&self.weights[done..])
+            .zip(self.sin_cos[done..].iter().zip(&mut flags[done..]));
+        for ((p, &w), (&t, f)) in rest {
+            for (lane, v) in lanes.iter_mut().zip(terms(p, w, t, f)) {
+                lane[0] += v;
+            }
+        }
+        lanes.map(|l| (l[0] + l[2]) + (l[1] + l[3]))
+    }
+
     /// Weighted mean (circular in theta) of the particles in the window around `c`, and
     /// their weight; `inside` is set to which they are. (The particles outside add zeros,
     /// with no branch: the sums are those of the particles inside.)
+    #[inline(always)]
     fn window_mean(&self, c: &Centre, inside: &mut Vec<bool>) -> Option<(Centre, f64)> {
-        inside.resize(self.particles.len(), false);
         let (r2, cos_max) = (CLUSTER.0 * CLUSTER.0, CLUSTER.1.cos());
-        let (mut sw, mut sx, mut sy, mut ss, mut sc) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        let cloud = self
-            .particles
-            .iter()
-            .zip(self.weights.iter().zip(self.sin_cos));
-        for ((p, (&w, &(s, cos))), k) in cloud.zip(inside.iter_mut()) {
+        centre_of(self.sums(inside, |p, w, (s, cos), k| {
             let (dx, dy) = (p.x - c.x, p.y - c.y);
-            let within = (dx * dx + dy * dy <= r2) & (cos * c.c + s * c.s >= cos_max);
-            *k = within;
-            let w = fastmath::masked(w, within);
-            sw += w;
-            sx += w * p.x;
-            sy += w * p.y;
-            ss += w * s;
-            sc += w * cos;
-        }
-        centre_of([sw, sx, sy, ss, sc])
+            *k = (dx * dx + dy * dy <= r2) & (cos * c.c + s * c.s >= cos_max);
+            let w = fastmath::masked(w, *k);
+            [w, w * p.x, w * p.y, w * s, w * cos]
+        }))
     }
 }
 
@@ -126,6 +140,7 @@ impl Cloud<'_> {
 /// wins. A cloud with one mode gets its plain weighted mean; one with several, the mean of
 /// the heaviest rather than a point between them.
 /// `trig` holds each particle's heading's sine and cosine.
+#[inline(always)]
 pub fn estimate(
     particles: &[Pose],
     trig: &[(f64, f64)],
@@ -177,18 +192,16 @@ pub fn estimate(
     let pose = centre.pose();
     let mut cov = [[0.0; 3]; 3];
     if mass > 0.0 {
-        // The six distinct sums, divided once.
-        let mut sums = [0.0; 6];
-        for (i, (p, &w)) in particles.iter().zip(weights).enumerate() {
-            if cloud.within(i, &centre) {
-                let (dx, dy) = (p.x - pose.x, p.y - pose.y);
-                let dt = normalize_angle(p.theta - pose.theta);
-                let terms = [dx * dx, dx * dy, dx * dt, dy * dy, dy * dt, dt * dt];
-                for (s, t) in sums.iter_mut().zip(terms) {
-                    *s += w * t;
-                }
-            }
-        }
+        // The six distinct sums, divided once. (The filter keeps headings in (-pi, pi].)
+        let (r2, cos_max) = (CLUSTER.0 * CLUSTER.0, CLUSTER.1.cos());
+        let sums = cloud.sums(&mut inside, |p, w, (s, cos), _| {
+            let (dx, dy) = (p.x - pose.x, p.y - pose.y);
+            let within = (dx * dx + dy * dy <= r2) & (cos * centre.c + s * centre.s >= cos_max);
+            let w = fastmath::masked(w, within);
+            let dt = fastmath::wrap_near(p.theta - pose.theta);
+            let terms = [dx * dx, dx * dy, dx * dt, dy * dy, dy * dt, dt * dt];
+            terms.map(|t| w * t)
+        });
         let [xx, xy, xt, yy, yt, tt] = sums.map(|s| s / mass);
         cov = [[xx, xy, xt], [xy, yy, yt], [xt, yt, tt]];
     }

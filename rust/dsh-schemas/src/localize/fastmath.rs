@@ -45,14 +45,39 @@ impl Normal {
     }
 }
 
+/// `a` in (-pi, pi], as `normalize_angle` gives it (to a rounding), for `|a| < 3 pi`, with no
+/// branch (and so in a loop that vectorizes); beyond, a value out of that range.
+#[inline(always)]
+pub fn wrap_near(a: f64) -> f64 {
+    use std::f64::consts::PI;
+    let tau = 2.0 * PI;
+    if a > PI {
+        a - tau
+    } else if a <= -PI {
+        a + tau
+    } else {
+        a
+    }
+}
+
+/// `normalize_angle(a)`, for the rare angle out of the branch-free paths' range: cold and
+/// never inlined, because inlined, its `fmod` (a float remainder, which the compiler takes
+/// for plain arithmetic) is hoisted out of the branch and run for every particle.
+#[cold]
+#[inline(never)]
+pub fn normalize_far(a: f64) -> f64 {
+    dsh_sim::geometry::normalize_angle(a)
+}
+
 /// 1.5 * 2^52: adding it to an f64 of magnitude below 2^51 rounds it to an integer held in
 /// the low bits of the sum's mantissa (no float-to-integer conversion, which SSE2 has only
 /// to 32 bits).
 const ROUND: f64 = 6_755_399_441_055_744.0;
 
-/// `x` rounded to the nearest integer, as a float and as the low bits of an integer.
+/// `x` rounded to the nearest integer (`|x| < 2^51`), as a float and as the low bits of an
+/// integer.
 #[inline(always)]
-fn round(x: f64) -> (f64, u64) {
+pub fn round(x: f64) -> (f64, u64) {
     let t = x + ROUND;
     (t - ROUND, t.to_bits().wrapping_sub(ROUND.to_bits()))
 }
@@ -158,6 +183,7 @@ pub fn masked(v: f64, keep: bool) -> f64 {
 
 /// The sum of `xs`, in four running sums (a loop that vectorizes, where one running sum is a
 /// chain of additions, each waiting for the last).
+#[inline(always)]
 pub fn sum(xs: &[f64]) -> f64 {
     let mut lanes = [0.0; 4];
     let mut quads = xs.chunks_exact(4);
@@ -171,6 +197,7 @@ pub fn sum(xs: &[f64]) -> f64 {
 }
 
 /// The sum of `xs` and the sum of their squares, in four running sums each.
+#[inline(always)]
 pub fn sum_and_squares(xs: &[f64]) -> (f64, f64) {
     let (mut lanes, mut squares) = ([0.0; 4], [0.0; 4]);
     let mut quads = xs.chunks_exact(4);

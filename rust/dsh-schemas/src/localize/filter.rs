@@ -14,7 +14,7 @@ use super::field::{DistanceField, FreeSpace, LikelihoodField, walls};
 use super::kld::Resampler;
 use super::laser::{self, LaserBeams};
 use super::motion::{OdometryStep, Sampler, sample_motion};
-use super::{fastmath, relative, weights};
+use super::{fastmath, relative, weights, wide};
 
 /// The readings of one update.
 #[derive(Clone, Copy, Debug)]
@@ -216,7 +216,10 @@ impl Mcl {
             ),
             None => {
                 self.odometry = Some(odometry);
-                self.correct(observation, odometry);
+                wide::run(
+                    #[inline(always)]
+                    || self.correct(observation, odometry),
+                );
             }
         }
         true
@@ -225,6 +228,15 @@ impl Mcl {
     /// One update with the odometry step given, whatever its size, ending at odometry pose
     /// `odometry`: the motion update, the measurement update and resampling.
     pub fn update_by(&mut self, step: &OdometryStep, odometry: Pose, observation: &Observation) {
+        wide::run(
+            #[inline(always)]
+            || self.update_by_here(step, odometry, observation),
+        )
+    }
+
+    /// `update_by`, compiled where it is called (into `wide::run`'s copies).
+    #[inline(always)]
+    fn update_by_here(&mut self, step: &OdometryStep, odometry: Pose, observation: &Observation) {
         sample_motion(
             &mut self.particles,
             step,
@@ -236,6 +248,7 @@ impl Mcl {
     }
 
     /// The measurement update and resampling, the particles being where they are.
+    #[inline(always)]
     fn correct(&mut self, observation: &Observation, odometry: Pose) {
         let n = self.particles.len();
         let beams = observation.beams();
@@ -290,6 +303,7 @@ impl Mcl {
     }
 
     /// The particles' bins, and the estimate from them.
+    #[inline(always)]
     fn bin_and_estimate(&mut self, fit: f64, odometry: Pose) {
         let (p, t, w) = (&self.particles, &self.trig, &self.weights);
         self.bins.rebuild(p, w, t, &self.config.kld.bin);
@@ -362,11 +376,13 @@ impl Mcl {
         self.weights.resize(n, 1.0 / n as f64);
     }
 
+    #[inline(always)]
     fn update_trig(&mut self) {
-        let headings = || self.particles.iter().map(|p| p.theta);
-        self.trig.clear();
-        self.trig.extend(headings().map(fastmath::sin_cos));
-        fastmath::sin_cos_fix(headings(), &mut self.trig);
+        wide::map_into(&mut self.trig, &self.particles, |p| {
+            fastmath::sin_cos(p.theta)
+        });
+        let headings = self.particles.iter().map(|p| p.theta);
+        fastmath::sin_cos_fix(headings, &mut self.trig);
     }
 
     /// The belief after the last update.
@@ -433,8 +449,11 @@ impl Mcl {
     }
 
     /// Replaces the particles (equal weights), for tests and benchmarks.
-    pub fn set_particles(&mut self, particles: Vec<Pose>) {
+    pub fn set_particles(&mut self, mut particles: Vec<Pose>) {
         let n = particles.len().max(1);
+        for p in &mut particles {
+            p.theta = dsh_sim::geometry::normalize_angle(p.theta);
+        }
         self.particles = particles;
         self.weights = vec![1.0 / n as f64; self.particles.len()];
         self.injected = vec![false; self.particles.len()];
@@ -443,5 +462,68 @@ impl Mcl {
     /// Which sensor this filter was configured for.
     pub fn model(&self) -> SensorModel {
         self.config.model
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::localize::SensorModel;
+    use dsh_sim::{RobotModel, SonarConfig, SonarTiming};
+
+    /// Updates through `wide::run` (AVX2 where the CPU has it) and compiled as built give the
+    /// very same particles and weights.
+    #[test]
+    fn the_wide_update_computes_the_same_floats() {
+        let mut world = World::office(WorldConfig {
+            sonar: SonarConfig {
+                timing: SonarTiming::EveryStep,
+                ..SonarConfig::default()
+            },
+            ..WorldConfig::default()
+        });
+        let id = world.add_robot_at_home(RobotModel::default()).unwrap();
+        world.step();
+        let robot = world.robot(id).unwrap();
+        let home = robot.pose();
+        let scanner = LocalizeConfig::default().laser.scanner;
+        let scan = world.laser_scan(id, &scanner).unwrap();
+        let laser = LaserBeams::select(
+            robot.model().laser_pose,
+            scan.start_angle,
+            scan.step_angle,
+            &scan.ranges,
+            scanner.max_range,
+            scanner.readings,
+        );
+        let sonar: Vec<SonarBeam> = (robot.sonar().iter().zip(&robot.model().sonar))
+            .filter_map(|(r, disc)| {
+                r.map(|r| SonarBeam {
+                    origin: disc.pose,
+                    range: r.range,
+                })
+            })
+            .collect();
+        let step = OdometryStep {
+            rot1: 0.05,
+            trans: 0.15,
+            rot2: -0.02,
+        };
+        for (model, observation) in [
+            (SensorModel::Laser, Observation::Laser(&laser)),
+            (SensorModel::Sonar, Observation::Sonar(&sonar)),
+        ] {
+            let start = home.compose(&Pose::new(-0.15, 0.0, 0.0));
+            let config = LocalizeConfig::at(model, start, [0.3, 0.3, 0.2]);
+            let mut filters = [0, 1].map(|_| Mcl::new(world.map(), false, config).unwrap());
+            for _ in 0..5 {
+                filters[0].update_by(&step, home, &observation);
+                filters[1].update_by_here(&step, home, &observation);
+            }
+            let [wide, plain] = &filters;
+            assert_eq!(wide.particles(), plain.particles(), "{model:?}");
+            assert_eq!(wide.weights(), plain.weights(), "{model:?}");
+            assert_eq!(wide.estimate(), plain.estimate(), "{model:?}");
+        }
     }
 }

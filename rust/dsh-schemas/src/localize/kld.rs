@@ -8,8 +8,8 @@ use dsh_sim::Pose;
 
 use super::bins::{Binning, key};
 use super::config::Kld;
-use super::fastmath;
 use super::motion::Sampler;
+use super::{fastmath, wide};
 
 /// Particles needed for `k` occupied bins so that the KL distance stays under `epsilon` with
 /// the confidence whose normal quantile is `z` (the Wilson-Hilferty approximation of the
@@ -41,21 +41,31 @@ struct Alias {
 }
 
 impl Alias {
+    /// A scalar loop mostly, compiled once (inlined into a larger function, it has the
+    /// buffers' pointers reloaded at every step).
+    #[inline(never)]
     fn build(&mut self, weights: &[f64]) {
         let n = weights.len();
         let total = fastmath::sum(weights);
         let scale = if total > 0.0 { n as f64 / total } else { 0.0 };
-        let (shares, alias, stacks) = (&mut self.shares, &mut self.alias, &mut self.stacks);
-        shares.clear();
         if total > 0.0 {
-            shares.extend(weights.iter().map(|w| w * scale));
+            wide::map_into(&mut self.shares, weights, |w| w * scale);
         } else {
-            shares.resize(n, 1.0);
+            self.shares.clear();
+            self.shares.resize(n, 1.0);
         }
-        alias.clear();
-        alias.extend(0..n as u32);
-        stacks.clear();
-        stacks.resize(n, 0);
+        self.alias.clear();
+        self.alias.resize(n, 0);
+        self.stacks.clear();
+        self.stacks.resize(n, 0);
+        let (shares, alias, stacks) = (
+            &mut self.shares[..],
+            &mut self.alias[..],
+            &mut self.stacks[..],
+        );
+        for (i, a) in alias.iter_mut().enumerate() {
+            *a = i as u32;
+        }
         // Each column written to both stacks and counted in one: no branch.
         let (mut small, mut large) = (0, 0);
         for (i, &k) in shares.iter().enumerate() {
@@ -92,8 +102,10 @@ impl Alias {
         for &i in stacks[..small].iter().chain(&stacks[n - large..]) {
             shares[i as usize] = 1.0;
         }
-        self.keep.clear();
-        (self.keep).extend(shares.iter().map(|&k| (k * 4_294_967_296.0) as u32));
+        // In 2^-32 (full: 2^32 - 1), rounded through `fastmath::round` (a loop that vectorizes).
+        wide::map_into(&mut self.keep, &self.shares, |&k| {
+            (fastmath::round(k * 4_294_967_296.0).1).min(u32::MAX as u64) as u32
+        });
     }
 
     #[inline]
@@ -147,15 +159,7 @@ impl Resampler {
         // Never below `min`.
         let mut bound = min;
         if inject <= 0.0 && !particles.is_empty() {
-            // Copies only: the loop with no random draws in it.
-            while out.len() < max.min(bound) {
-                let i = alias.draw(s);
-                if !std::mem::replace(&mut seen[bins.of[i] as usize], true) {
-                    occupied += 1;
-                    bound = kld_bound(occupied, kld.epsilon, kld.z).max(min);
-                }
-                out.push(particles[i]);
-            }
+            let occupied = copies(alias, particles, &bins.of, seen, out, (min, max), kld, s);
             injected.resize(out.len(), false);
             return occupied;
         }
@@ -181,6 +185,35 @@ impl Resampler {
         }
         occupied
     }
+}
+
+/// `Resampler::resample` with nothing injected: copies only, drawn by `alias`, `of` the
+/// particles' bins. Compiled alone, with the random stream and the output in registers (in a
+/// larger function, they are stored and loaded again at every draw).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn copies(
+    alias: &Alias,
+    particles: &[Pose],
+    of: &[u32],
+    seen: &mut [bool],
+    out: &mut Vec<Pose>,
+    (min, max): (usize, usize),
+    kld: &Kld,
+    s: &mut Sampler,
+) -> usize {
+    let (mut rng, mut picks) = (s.clone(), std::mem::take(out));
+    let (mut occupied, mut bound) = (0, min);
+    while picks.len() < max.min(bound) {
+        let i = alias.draw(&mut rng);
+        if !std::mem::replace(&mut seen[of[i] as usize], true) {
+            occupied += 1;
+            bound = kld_bound(occupied, kld.epsilon, kld.z).max(min);
+        }
+        picks.push(particles[i]);
+    }
+    (*s, *out) = (rng, picks);
+    occupied
 }
 
 #[cfg(test)]

@@ -60,6 +60,7 @@ impl LaserBeams {
 /// it cost more than the rest (a grid of 2^22 cells or more takes the integer way).
 ///
 /// `trig` holds each particle's heading's sine and cosine.
+#[inline(always)]
 pub fn log_likelihoods(
     field: &LikelihoodField,
     particles: &[Pose],
@@ -100,13 +101,18 @@ pub fn log_likelihoods(
                     .wrapping_add(cell_index(gx))
             };
         }
-        // In steps of the table: integers, summed exactly.
-        let sum: u32 = cells
-            .iter()
-            .map(|&k| table.get(k as usize).map_or(255, |&q| q as u32))
-            .sum();
-        *o += sum as f64 * field.step as f64;
+        *o += steps(table, &cells) as f64 * field.step as f64;
     }
+}
+
+/// The sum of the table's steps at these cells (integers, summed exactly): a scalar loop,
+/// compiled once (inlined into `wide::run`'s copy, it runs slower).
+#[inline(never)]
+fn steps(table: &[u8], cells: &[u32]) -> u32 {
+    cells
+        .iter()
+        .map(|&k| table.get(k as usize).map_or(255, |&q| q as u32))
+        .sum()
 }
 
 #[cfg(test)]

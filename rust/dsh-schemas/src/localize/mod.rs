@@ -6,7 +6,8 @@
 //!   laser scan (`field`, `laser`: a likelihood field) or sonar readings (`cone`, `beam`:
 //!   Thrun's beam model over the discs' cones) and resamples them with an adaptive count
 //!   (`kld`), injecting random particles when the fit degrades (augmented MCL); `estimate()`
-//!   is the pose, its covariance and a confidence (`estimate`).
+//!   is the pose, its covariance and a confidence (`estimate`). Its update's loops are written
+//!   to vectorize (`fastmath`), and compiled a second time for AVX2 (`wide`).
 //! - [`Tracker`] feeds it from a robot's odometry, laser and sonar ([`Sensors`]: a simulated
 //!   world read directly, `sensors`, or an otos robot server's client, `otos`), and
 //!   [`Localize`] is the perceptual schema around it (`schema`).
@@ -27,6 +28,7 @@ mod schema;
 mod sensors;
 mod validate;
 mod weights;
+mod wide;
 
 pub use beam::{BeamTable, SonarBeam, mixture};
 pub use cone::{ConeTable, RAYS as CONE_RAYS};

@@ -55,6 +55,7 @@ impl Sampler {
     }
 
     /// Fills `out` with independent standard normal samples.
+    #[inline(always)]
     pub fn normals(&mut self, out: &mut [f64]) {
         let mut pairs = out.chunks_exact_mut(2);
         for pair in &mut pairs {
@@ -100,21 +101,14 @@ impl OdometryStep {
 /// The size of a turn for the noise: driving backwards is a half turn plus a small one, and
 /// only the small one is noisy (AMCL's `angle_diff(rot, 0)` vs `angle_diff(rot, pi)`).
 fn turn_for_noise(rot: f64) -> f64 {
-    rot.abs().min(normalize_angle(rot - PI).abs())
-}
-
-/// `a` in (-pi, pi], as `normalize_angle` gives it, for `|a| < 3 pi`, with no branch (and so
-/// in a loop that vectorizes); beyond, out of that range: see `sample_motion`.
-#[inline(always)]
-fn wrap_near(a: f64) -> f64 {
-    let tau = 2.0 * PI;
-    if a > PI {
-        a - tau
-    } else if a <= -PI {
-        a + tau
+    // `fastmath::wrap_near` where it can (`normalize_angle`'s `fmod` is a slow loop).
+    let back = rot - PI;
+    let back = if back.abs() < 3.0 * PI {
+        fastmath::wrap_near(back)
     } else {
-        a
-    }
+        fastmath::normalize_far(back)
+    };
+    rot.abs().min(back.abs())
 }
 
 /// Particles moved at a time: their samples fit on the stack.
@@ -124,7 +118,8 @@ const CHUNK: usize = 64;
 ///
 /// A chunk of particles at a time: their samples first (the random stream is sequential),
 /// then the moves, a loop with no branch or call, which vectorizes (`fastmath::sin_cos`,
-/// `wrap_near`), then the rare heading that needs `normalize_angle` after all.
+/// `fastmath::wrap_near`), then the rare heading that needs `normalize_angle` after all.
+#[inline(always)]
 pub fn sample_motion(
     particles: &mut [Pose],
     step: &OdometryStep,
@@ -149,7 +144,7 @@ pub fn sample_motion(
             along[i] = p.theta + (step.rot1 - sd_rot1 * z[0]);
             // Beyond `sin_cos`'s range (absurd headings) the direction is reduced first.
             if !fastmath::sin_cos_covers(along[i]) {
-                along[i] = normalize_angle(along[i]);
+                along[i] = fastmath::normalize_far(along[i]);
             }
             trans[i] = step.trans - sd_trans * z[1];
             turn[i] = step.rot2 - sd_rot2 * z[2];
@@ -163,11 +158,11 @@ pub fn sample_motion(
             p.x += d * cos;
             p.y += d * sin;
             *t += a;
-            p.theta = wrap_near(*t);
+            p.theta = fastmath::wrap_near(*t);
         }
         for (p, &t) in chunk.iter_mut().zip(&turn) {
             if !(p.theta > -PI && p.theta <= PI) {
-                p.theta = normalize_angle(t);
+                p.theta = fastmath::normalize_far(t);
             }
         }
     }

@@ -2,12 +2,14 @@
 //! tempered when the likelihood is too sharp for the particle set.
 
 use super::fastmath::{self, sum};
+use super::wide;
 
 /// The mean over particles of their per-beam geometric-mean likelihood (relative to a perfect
 /// reading, so in (0, 1]), leaving out the particles drawn at random in the last resampling:
 /// they are candidates, and counting their fit would keep injecting more. The per-beam mean
 /// stays in a usable range whatever the number of beams (the product of 181 likelihoods
 /// does not). `scratch` is any buffer, reused.
+#[inline(always)]
 pub fn tracked_fit(
     log_likelihood: &[f64],
     injected: &[bool],
@@ -15,8 +17,7 @@ pub fn tracked_fit(
     scratch: &mut Vec<f64>,
 ) -> f64 {
     let per_beam = 1.0 / beams.max(1) as f64;
-    scratch.clear();
-    scratch.extend(log_likelihood.iter().map(|l| fastmath::exp(l * per_beam)));
+    wide::map_into(scratch, log_likelihood, |l| fastmath::exp(l * per_beam));
     let count = injected.iter().filter(|&&fresh| !fresh).count();
     if count == 0 {
         return sum(scratch) / log_likelihood.len().max(1) as f64;
@@ -33,6 +34,7 @@ pub fn tracked_fit(
 /// found by regula falsi, Illinois variant, tried first at `guess`, the last update's power:
 /// two or three tries then, five or six from nothing). Returns the power. `scratch` is any
 /// buffer, reused.
+#[inline(always)]
 pub fn update(
     weights: &mut [f64],
     log_likelihood: &[f64],
@@ -132,6 +134,7 @@ enum Prior {
 impl Prior {
     /// Fills `out` with the weights `prior + beta * log_likelihood` (logs), shifted so that
     /// the largest is 1.
+    #[inline(always)]
     fn weights(&self, log_likelihood: &[f64], beta: f64, out: &mut [f64]) {
         match self {
             // Rounding is monotonic: the largest product is the product of the largest.
@@ -164,6 +167,7 @@ struct Powers<'a> {
 
 impl Powers<'_> {
     /// The effective sample size of the weights at power `beta`.
+    #[inline(always)]
     fn effective(&mut self, beta: f64) -> f64 {
         self.scratch.resize(self.log_likelihood.len(), 0.0);
         self.prior.weights(self.log_likelihood, beta, self.scratch);
@@ -173,6 +177,7 @@ impl Powers<'_> {
     }
 
     /// Sets `weights` to the weights at power `beta`, normalized.
+    #[inline(always)]
     fn normalize(&self, beta: f64, weights: &mut [f64]) {
         let total = match self.held {
             Some((b, total)) if b == beta => {
