@@ -294,6 +294,15 @@ def test_a_gap_narrower_than_the_clearance_is_open_to_a_squeeze() -> None:
     assert planner.plan((2.0, 0.9), (8.0, 0.9)) is None, "the planner's own clearance stays"
 
 
+def test_a_robot_beyond_the_grid_is_routed_from_its_nearest_cell() -> None:
+    # The grid ends 1 m beyond the map's geometry; a detour round a box outside the building
+    # can take the robot farther out.
+    planner = GridPlanner([(0.0, 0.0, 4.0, 0.0)])
+    route = planner.plan((2.0, 2.5), (2.0, -0.6))
+    assert route is not None and route[-1] == (2.0, -0.6)
+    assert route[0] == pytest.approx((2.0, 1.0)), "first to the grid's edge, above the wall"
+
+
 def test_navigate_squeezes_out_where_only_a_narrow_gap_leads(shared_maps: Path) -> None:
     # columbia.map, seed 8, three boxes, run 48: the robot got past a box by a gap that the
     # planner's clearance closes, and the next box closes the corridor to the planner. With

@@ -141,11 +141,15 @@ class GridPlanner:
             blocked = self.blocked
         else:
             blocked = _dilate(self.walls, int(math.ceil(clearance / self.resolution)))
-        if not (self._inside(s) and self._inside(g)) or blocked[g]:
+        if not self._inside(g) or blocked[g]:
             return None
-        # The robot may start inside the inflated band next to a wall: the route leaves it
-        # first, straight out to the nearest free cell, rather than grazing the wall.
-        out = s if not blocked[s] else _nearest(blocked, s, int(math.ceil(1.0 / self.resolution)))
+        # The robot may stand beyond the grid's margin (round a box outside the building, where
+        # the floor is open): the route starts at the grid's nearest cell. It may stand inside
+        # the inflated band next to a wall: the route leaves it first, straight out to the
+        # nearest free cell, rather than grazing the wall.
+        edge = (min(max(s[0], 0), self.shape[0] - 1), min(max(s[1], 0), self.shape[1] - 1))
+        reach = int(math.ceil(1.0 / self.resolution))
+        out = edge if not blocked[edge] else _nearest(blocked, edge, reach)
         if out is None:
             return None
         cells = _astar(blocked, out, g)
