@@ -437,6 +437,20 @@ def test_followwall_turns_away_from_its_side_in_an_inside_corner() -> None:
             assert v < 0.05 and w * sign < 0, (side, behind, v, w)
 
 
+def test_followwall_drives_on_past_what_it_leaves_behind_on_the_other_side() -> None:
+    from dsh.behaviors.motion import followwall_command
+
+    # In a passage under a box: the box's face ahead on the followed side, a wall's corner
+    # just behind on the other, nearer. Steering by the corner turned the robot on the spot
+    # (columbia.map, seed 37, four boxes, run 38); it goes on along the box.
+    followed = [[0.2, -0.32], [0.28, -0.27], [0.29, -0.26]]
+    behind = [[-0.33, 0.12], [-0.36, 0.08]]
+    for side, flip in (("right", 1.0), ("left", -1.0)):
+        points = np.array([*followed, *behind]) * [1.0, flip]
+        v, w = followwall_command(points, left=side == "left")
+        assert v > 0.1, (side, v, w)
+
+
 def test_the_planner_tells_new_obstacles_from_known_walls() -> None:
     planner = GridPlanner.from_world(dsh.sim.World())
     wall = planner.walls_near(8.0, 7.0, 0.5)[0]  # a point of a known wall

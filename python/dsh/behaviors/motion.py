@@ -56,11 +56,13 @@ def followwall_command(
     if len(points):
         ahead = np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5
         front = float(ranges[ahead].min(initial=9.0))
-        # Follow the chosen side, unless the other side comes too close; in a gap narrower
-        # than twice ``keep`` (beside or ahead), keep to its middle.
+        # Follow the chosen side, unless the other side comes too close beside or ahead (not
+        # behind: steering by a corner it leaves behind turned the robot on the spot, the
+        # nearest echo flipping between the two sides); in a gap narrower than twice
+        # ``keep``, keep to its middle.
         own = points[:, 1] * sign > -0.05
-        if own.any() and ranges[~own].min(initial=9.0) > 0.4:
-            other = ~own & (points[:, 0] > -0.1)
+        other = ~own & (points[:, 0] > -0.1)
+        if own.any() and ranges[other].min(initial=9.0) > 0.4:
             keep = min(keep, (ranges[own].min() + ranges[other].min(initial=9.0)) / 2)
             points, ranges = points[own], ranges[own]
     if len(points) == 0:
