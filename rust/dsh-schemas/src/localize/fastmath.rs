@@ -124,7 +124,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let sin = (c & swap) | (s & !swap);
     let cos = (s & swap) | (c & !swap);
     let sin = sin ^ ((q & 2) << 62);
-    let cos = cos ^ (((q + 1) & 2) << 62);
+    let cos = cos ^ ((q.wrapping_add(1) & 2) << 62); // q is any u64 beyond the range
     (f64::from_bits(sin), f64::from_bits(cos))
 }
 
