@@ -101,7 +101,8 @@ const BELOW_RAYS: f32 = RAYS as f32 * (1.0 - f32::EPSILON / 2.0);
 /// particles (one disc's cells of the cone table stay in the cache), first the discs' cells
 /// and headings (arithmetic only, which vectorizes), then the cone table's ranges
 /// (`ConeTable::range_pairs`), the interpolation (arithmetic again) and the lookups of the
-/// beam table's row: short loops, where one loop doing it all runs out of registers.
+/// beam table's row (`wide::gather_sum`): short loops, where one loop doing it all runs out
+/// of registers, and the lookups by AVX2's gathers where the CPU has them.
 ///
 /// Cells are numbered in f32 (`row * width + column`, exact below 2^22 cells: SSE2 has no
 /// 32-bit integer multiply); headings are kept in [0, `RAYS`) by a subtraction, with no
@@ -186,18 +187,10 @@ pub fn log_likelihoods(
             let step = if step > last { last } else { step };
             *at = round_u32(step);
         }
-        add_rows(row, &steps, &mut sums);
+        wide::gather_sum(row, &steps, &mut sums);
     }
     for (o, s) in out.iter_mut().zip(sums) {
         *o += s as f64;
-    }
-}
-
-/// `sums[i] += row[steps[i]]`: a scalar loop, compiled once (as `ConeTable::range_pairs`).
-#[inline(never)]
-fn add_rows(row: &[f32], steps: &[u32], sums: &mut [f32]) {
-    for (s, &at) in sums.iter_mut().zip(steps) {
-        *s += row[at as usize];
     }
 }
 

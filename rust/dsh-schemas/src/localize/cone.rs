@@ -8,14 +8,17 @@
 //! between the two nearest headings.
 //!
 //! The ranges are kept in blocks of `RAYS + 1` (the first heading again at the end, so that
-//! interpolating past the last needs no wrap), block 0 for off the grid (all at the maximum
-//! range: off-grid discs need no test), then one per filled cell.
+//! interpolating past the last needs no wrap): block 0 for off the grid (all at the maximum
+//! range: off-grid discs need no test), block 1 for the cells not filled yet (all at
+//! `UNFILLED`, which no range is: a lookup tells them by what it reads, with no test of its
+//! own), then one per filled cell.
 
 use dsh_sim::World;
 use dsh_sim::geometry::{Aabb, Vec2};
 
 use super::config::SonarCone;
 use super::field::GridFrame;
+use super::wide;
 
 /// Headings per cell (2.5 degrees apart).
 pub const RAYS: usize = 144;
@@ -23,7 +26,12 @@ pub const RAYS: usize = 144;
 /// A block of ranges: a cell's headings, and the first again.
 const BLOCK: usize = RAYS + 1;
 
-const NOT_FILLED: u32 = u32::MAX;
+/// The range that marks a cell not filled yet (65.5 m; ranges are capped at 65 m).
+const UNFILLED: u16 = u16::MAX;
+
+/// Where the blocks of the cells off the grid and not filled yet start.
+const OFF_GRID: u32 = 0;
+const NOT_FILLED: u32 = BLOCK as u32;
 
 /// Cone ranges (mm) per cell and heading, filled on demand.
 pub struct ConeTable {
@@ -32,8 +40,8 @@ pub struct ConeTable {
     max_range: f64,
     /// The table rays (offsets from a heading, in `RAYS` steps) making a cone.
     offsets: Vec<isize>,
-    /// Per cell, where its block starts in `ranges`, or `NOT_FILLED`; then one more for off
-    /// the grid (0).
+    /// Per cell, where its block starts in `ranges` (`NOT_FILLED` until it is filled); then
+    /// one more for off the grid (`OFF_GRID`).
     slot: Vec<u32>,
     ranges: Vec<u16>,
 }
@@ -67,20 +75,22 @@ impl ConeTable {
         };
         let max_range = max_range.min(65.0);
         let mut slot = vec![NOT_FILLED; frame.cells() + 1];
-        slot[frame.cells()] = 0;
+        slot[frame.cells()] = OFF_GRID;
+        let mut ranges = vec![(max_range * 1000.0).round() as u16; BLOCK];
+        ranges.resize(2 * BLOCK, UNFILLED);
         Ok(ConeTable {
             frame,
             caster,
             max_range,
             offsets,
             slot,
-            ranges: vec![(max_range * 1000.0).round() as u16; BLOCK],
+            ranges,
         })
     }
 
     /// Cells filled so far.
     pub fn filled(&self) -> usize {
-        self.ranges.len() / BLOCK - 1
+        self.ranges.len() / BLOCK - 2
     }
 
     fn fill(&mut self, k: usize) -> usize {
@@ -137,22 +147,20 @@ impl ConeTable {
     /// heading between table headings `bins[i]` and the next (`bins[i] < RAYS`), `out[i]` is
     /// the range at `bins[i]` in its low 16 bits and the next one's in its high 16.
     ///
-    /// Two passes, each with one lookup (one pass doing both is slower: measured): where each
-    /// disc's pair starts (noting any cell not filled yet, filled then and the pass made
-    /// again), then the pair. Scalar loops, compiled once (not into `wide::run`'s copy, where
-    /// AVX2 gains them nothing and the inlined code reloads the tables' pointers).
-    #[inline(never)]
+    /// Two lookups (by AVX2's gathers where the CPU has them: `wide::gather_add`,
+    /// `wide::gather_pairs`), then a check: a cell not filled yet reads `UNFILLED`, and the
+    /// lookups are made again once the cells are.
     pub fn range_pairs(&mut self, cells: &[u32], bins: &[u32], out: &mut [u32]) {
-        while !starts(&self.slot, cells, bins, out) {
+        loop {
+            wide::gather_add(&self.slot, cells, bins, out);
+            wide::gather_pairs(&self.ranges, out);
+            let unfilled = (out.iter()).fold(false, |u, &p| u | (p & 0xFFFF == UNFILLED as u32));
+            if !unfilled {
+                return;
+            }
             for &k in cells {
                 self.block(k as usize);
             }
-        }
-        let ranges = &self.ranges[..];
-        for o in out.iter_mut() {
-            let at = *o as usize;
-            let pair = &ranges[at..at + 2];
-            *o = pair[0] as u32 | (pair[1] as u32) << 16;
         }
     }
 
@@ -176,18 +184,6 @@ impl ConeTable {
         let (a, c) = (self.ranges[b] as f64, self.ranges[b + 1] as f64);
         (a + (c - a) * t) * 0.001
     }
-}
-
-/// Sets `out[i]` to where the pair of disc `i` starts in the ranges (`slot` of its cell, plus
-/// its bin); whether all their cells were filled (else some of `out` is garbage).
-fn starts(slot: &[u32], cells: &[u32], bins: &[u32], out: &mut [u32]) -> bool {
-    let mut filled = true;
-    for ((o, &k), &b) in out.iter_mut().zip(cells).zip(bins) {
-        let s = slot[k as usize];
-        filled &= s != NOT_FILLED;
-        *o = s.wrapping_add(b);
-    }
-    filled
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 use dsh_sim::Pose;
 
 use super::bins::Binning;
-use super::fastmath;
+use super::{fastmath, wide};
 
 /// The filter's belief after an update, in the map frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,11 +36,23 @@ impl Default for Estimate {
 /// The window around the pose that makes the main cluster: 0.5 m and 0.5 rad.
 pub const CLUSTER: (f64, f64) = (0.5, 0.5);
 
-/// The particles with their heading's sine and cosine, computed once.
-struct Cloud<'a> {
-    particles: &'a [Pose],
-    weights: &'a [f64],
-    sin_cos: &'a [(f64, f64)],
+/// The particles as columns (position, heading, its sine and cosine, weight): the window's
+/// passes over columns vectorize, where over the particles' structs they do not.
+#[derive(Default)]
+struct Cloud {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    theta: Vec<f64>,
+    s: Vec<f64>,
+    c: Vec<f64>,
+    w: Vec<f64>,
+}
+
+/// The totals of running sums kept in four lanes (item 4k + j into lane j, so that four items
+/// at a time vectorize, where one running sum is a chain of additions).
+#[inline(always)]
+fn totals<const N: usize>(lanes: [[f64; 4]; N]) -> [f64; N] {
+    lanes.map(|l| (l[0] + l[2]) + (l[1] + l[3]))
 }
 
 /// A window's centre: position, and heading as a unit vector.
@@ -77,60 +89,106 @@ fn centre_of([sw, sx, sy, ss, sc]: [f64; 5]) -> Option<(Centre, f64)> {
     })
 }
 
-impl Cloud<'_> {
+impl Cloud {
+    /// The columns of `particles`, `trig` (their headings' sines and cosines) and `weights`.
+    #[inline(always)]
+    fn new(particles: &[Pose], trig: &[(f64, f64)], weights: &[f64]) -> Cloud {
+        let mut cloud = Cloud::default();
+        wide::map_into(&mut cloud.x, particles, |p| p.x);
+        wide::map_into(&mut cloud.y, particles, |p| p.y);
+        wide::map_into(&mut cloud.theta, particles, |p| p.theta);
+        wide::map_into(&mut cloud.s, trig, |t| t.0);
+        wide::map_into(&mut cloud.c, trig, |t| t.1);
+        wide::map_into(&mut cloud.w, weights, |&w| w);
+        cloud
+    }
+
     /// Whether centre `a` lies in the window around `b`.
     fn centre_within(&self, a: &Centre, b: &Centre) -> bool {
         let (dx, dy) = (a.x - b.x, a.y - b.y);
         dx * dx + dy * dy <= CLUSTER.0 * CLUSTER.0 && a.c * b.c + a.s * b.s >= CLUSTER.1.cos()
     }
 
-    /// Sums over the particles of `N` terms each (`terms` of a particle, its weight and its
-    /// heading's sine and cosine; it may note something in the particle's flag), in four
-    /// lanes (particle 4k + j into lane j), so that four particles at a time vectorize.
+    /// The weight `w` of a particle at (x, y) heading (s, cos) if it is in the window around
+    /// `c`, else 0 (with no branch).
     #[inline(always)]
-    fn sums<const N: usize>(
-        &self,
-        flags: &mut Vec<bool>,
-        terms: impl Fn(&Pose, f64, (f64, f64), &mut bool) -> [f64; N],
-    ) -> [f64; N] {
-        flags.resize(self.particles.len(), false);
-        let mut lanes = [[0.0; 4]; N];
-        let quads = (self.particles.chunks_exact(4))
-            .zip(self.weights.chunks_exact(4))
-            .zip(self.sin_cos.chunks_exact(4).zip(flags.chunks_exact_mut(4)));
-        for ((p, w), (t, f)) in quads {
-            for j in 0..4 {
-                let v = terms(&p[j], w[j], t[j], &mut f[j]);
-                for (lane, v) in lanes.iter_mut().zip(v) {
-                    lane[j] += v;
-                }
-            }
+    fn inside(c: &Centre, x: f64, y: f64, s: f64, cos: f64, w: f64) -> f64 {
+        let (r2, cos_max) = (CLUSTER.0 * CLUSTER.0, CLUSTER.1.cos());
+        let (dx, dy) = (x - c.x, y - c.y);
+        let within = (dx * dx + dy * dy <= r2) & (cos * c.c + s * c.s >= cos_max);
+        fastmath::masked(w, within)
+    }
+
+    /// Sets `inside` to the particles' weights in the window around `c` (0 outside).
+    #[inline(always)]
+    fn window(&self, c: &Centre, inside: &mut Vec<f64>) {
+        inside.resize(self.w.len(), 0.0);
+        let columns = (self.x.iter().zip(&self.y)).zip(self.s.iter().zip(&self.c));
+        for ((((&x, &y), (&s, &cos)), &w), o) in columns.zip(&self.w).zip(inside.iter_mut()) {
+            *o = Cloud::inside(c, x, y, s, cos, w);
         }
-        let done = self.particles.len() / 4 * 4;
-        let rest = (self.particles[done..].iter())
-            .zip(&self.weights[done..])
-            .zip(self.sin_cos[done..].iter().zip(&mut flags[done..]));
-        for ((p, &w), (&t, f)) in rest {
-            for (lane, v) in lanes.iter_mut().zip(terms(p, w, t, f)) {
-                lane[0] += v;
-            }
-        }
-        lanes.map(|l| (l[0] + l[2]) + (l[1] + l[3]))
     }
 
     /// Weighted mean (circular in theta) of the particles in the window around `c`, and
-    /// their weight; `inside` is set to which they are. (The particles outside add zeros,
-    /// with no branch: the sums are those of the particles inside.)
+    /// their weight; `inside` is set as `window` sets it.
     #[inline(always)]
-    fn window_mean(&self, c: &Centre, inside: &mut Vec<bool>) -> Option<(Centre, f64)> {
-        let (r2, cos_max) = (CLUSTER.0 * CLUSTER.0, CLUSTER.1.cos());
-        centre_of(self.sums(inside, |p, w, (s, cos), k| {
-            let (dx, dy) = (p.x - c.x, p.y - c.y);
-            *k = (dx * dx + dy * dy <= r2) & (cos * c.c + s * c.s >= cos_max);
-            let w = fastmath::masked(w, *k);
-            [w, w * p.x, w * p.y, w * s, w * cos]
-        }))
+    fn window_mean(&self, c: &Centre, inside: &mut Vec<f64>) -> Option<(Centre, f64)> {
+        self.window(c, inside);
+        let [sx, sy, ss, sc] = [&self.x, &self.y, &self.s, &self.c].map(|v| products(inside, v));
+        centre_of([fastmath::sum(inside), sx, sy, ss, sc])
     }
+}
+
+/// The sum of `w[i] * v[i]`, four items at a time (fixed-size chunks: no bounds checks),
+/// each into its lane of the running sums, so that the loop vectorizes.
+#[inline(always)]
+fn products(w: &[f64], v: &[f64]) -> f64 {
+    let n = w.len().min(v.len());
+    let mut lanes = [[0.0; 4]];
+    for (w, v) in (w[..n].as_chunks::<4>().0.iter()).zip(v[..n].as_chunks::<4>().0) {
+        for j in 0..4 {
+            lanes[0][j] += w[j] * v[j];
+        }
+    }
+    let rest: f64 = (n / 4 * 4..n).map(|i| w[i] * v[i]).sum();
+    totals(lanes)[0] + rest
+}
+
+/// The six distinct sums of `w[i]` times the products of the deviations `d` (x, y, theta),
+/// in one pass, as `products` does one.
+#[inline(always)]
+fn moments(w: &[f64], [x, y, t]: [&[f64]; 3]) -> [f64; 6] {
+    let n = w.len();
+    let (x, y, t) = (&x[..n], &y[..n], &t[..n]);
+    let mut lanes = [[0.0; 4]; 6];
+    let quads = (w.as_chunks::<4>().0.iter().zip(x.as_chunks::<4>().0))
+        .zip(y.as_chunks::<4>().0.iter().zip(t.as_chunks::<4>().0));
+    for ((w, x), (y, t)) in quads {
+        for j in 0..4 {
+            let (wx, wy, wt) = (w[j] * x[j], w[j] * y[j], w[j] * t[j]);
+            lanes[0][j] += wx * x[j];
+            lanes[1][j] += wx * y[j];
+            lanes[2][j] += wx * t[j];
+            lanes[3][j] += wy * y[j];
+            lanes[4][j] += wy * t[j];
+            lanes[5][j] += wt * t[j];
+        }
+    }
+    for i in n / 4 * 4..n {
+        let (wx, wy, wt) = (w[i] * x[i], w[i] * y[i], w[i] * t[i]);
+        let terms = [
+            wx * x[i],
+            wx * y[i],
+            wx * t[i],
+            wy * y[i],
+            wy * t[i],
+            wt * t[i],
+        ];
+        for (lane, v) in lanes.iter_mut().zip(terms) {
+            lane[0] += v;
+        }
+    }
+    totals(lanes)
 }
 
 /// The estimate of a weighted particle set (`weights` normalized, `bins` theirs): a window
@@ -149,11 +207,7 @@ pub fn estimate(
     fit: f64,
     odometry: Pose,
 ) -> Estimate {
-    let cloud = Cloud {
-        particles,
-        weights,
-        sin_cos: trig,
-    };
+    let cloud = Cloud::new(particles, trig, weights);
     let mut best: Option<(Centre, f64)> = None;
     let (mut inside, mut before) = (Vec::new(), Vec::new());
     for bin in bins.heaviest(5) {
@@ -174,6 +228,7 @@ pub fn estimate(
                 break;
             };
             (centre, mass) = (c, m);
+            // The same weights inside as the last time: the same sums from now on.
             if inside == before {
                 break;
             }
@@ -192,16 +247,16 @@ pub fn estimate(
     let pose = centre.pose();
     let mut cov = [[0.0; 3]; 3];
     if mass > 0.0 {
-        // The six distinct sums, divided once. (The filter keeps headings in (-pi, pi].)
-        let (r2, cos_max) = (CLUSTER.0 * CLUSTER.0, CLUSTER.1.cos());
-        let sums = cloud.sums(&mut inside, |p, w, (s, cos), _| {
-            let (dx, dy) = (p.x - pose.x, p.y - pose.y);
-            let within = (dx * dx + dy * dy <= r2) & (cos * centre.c + s * centre.s >= cos_max);
-            let w = fastmath::masked(w, within);
-            let dt = fastmath::wrap_near(p.theta - pose.theta);
-            let terms = [dx * dx, dx * dy, dx * dt, dy * dy, dy * dt, dt * dt];
-            terms.map(|t| w * t)
+        // The deviations, then the six distinct sums of their products weighted (0 outside
+        // the window), divided once. (The filter keeps headings in (-pi, pi].)
+        cloud.window(&centre, &mut inside);
+        let (mut dx, mut dy, mut dt) = (Vec::new(), Vec::new(), Vec::new());
+        wide::map_into(&mut dx, &cloud.x, |x| x - pose.x);
+        wide::map_into(&mut dy, &cloud.y, |y| y - pose.y);
+        wide::map_into(&mut dt, &cloud.theta, |t| {
+            fastmath::wrap_near(t - pose.theta)
         });
+        let sums = moments(&inside, [&dx, &dy, &dt]);
         let [xx, xy, xt, yy, yt, tt] = sums.map(|s| s / mass);
         cov = [[xx, xy, xt], [xy, yy, yt], [xt, yt, tt]];
     }

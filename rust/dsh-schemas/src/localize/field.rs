@@ -171,6 +171,9 @@ impl DistanceField {
     }
 }
 
+/// Bytes after the likelihood field's table.
+const PAD: usize = 3;
+
 /// The laser's likelihood field: for each cell, `ln(p / p_max)` of a beam ending there, with
 /// `p = z_hit exp(-d^2 / 2 sigma^2) + z_rand / max_range` (AMCL leaves the Gaussian
 /// unnormalized, so `p_max` is `z_hit + z_rand / max_range`): 0 on a wall, negative away.
@@ -180,6 +183,7 @@ impl DistanceField {
 #[derive(Clone, Debug)]
 pub struct LikelihoodField {
     pub frame: GridFrame,
+    /// The steps, row by row, then `PAD` more (for `wide::sum_bytes`' four-byte reads).
     steps: Vec<u8>,
     /// `ln(p / p_max)` of one step.
     pub step: f32,
@@ -194,9 +198,10 @@ impl LikelihoodField {
         let f = |d: f64| ((z_hit * (-d * d / (2.0 * sigma * sigma)).exp() + floor) / p_max).ln();
         let far = f(field.max).min(-1e-6);
         let step = far / 255.0;
-        let steps = (field.dist.iter())
+        let mut steps: Vec<u8> = (field.dist.iter())
             .map(|&d| (f(d as f64) / step).round().clamp(0.0, 255.0) as u8)
             .collect();
+        steps.extend([255; PAD]);
         LikelihoodField {
             frame: field.frame,
             steps,
@@ -215,12 +220,17 @@ impl LikelihoodField {
 
     /// The table in steps, row by row.
     pub fn steps(&self) -> &[u8] {
+        &self.steps[..self.steps.len() - PAD]
+    }
+
+    /// The table in steps and the padding after it, for `wide::sum_bytes`.
+    pub fn padded_steps(&self) -> &[u8] {
         &self.steps
     }
 
     /// The table's values, row by row, for a baseline implementation.
     pub fn values(&self) -> Vec<f32> {
-        self.steps.iter().map(|&q| q as f32 * self.step).collect()
+        self.steps().iter().map(|&q| q as f32 * self.step).collect()
     }
 }
 

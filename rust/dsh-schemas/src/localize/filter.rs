@@ -376,13 +376,13 @@ impl Mcl {
         self.weights.resize(n, 1.0 / n as f64);
     }
 
+    /// The particles' headings' sines and cosines: the headings first, so that the sines and
+    /// cosines are a loop over one column (which vectorizes).
     #[inline(always)]
     fn update_trig(&mut self) {
-        wide::map_into(&mut self.trig, &self.particles, |p| {
-            fastmath::sin_cos(p.theta)
-        });
-        let headings = self.particles.iter().map(|p| p.theta);
-        fastmath::sin_cos_fix(headings, &mut self.trig);
+        wide::map_into(&mut self.scratch, &self.particles, |p| p.theta);
+        wide::map_into(&mut self.trig, &self.scratch, |&a| fastmath::sin_cos(a));
+        fastmath::sin_cos_fix(self.scratch.iter().copied(), &mut self.trig);
     }
 
     /// The belief after the last update.

@@ -30,13 +30,12 @@ pub fn kld_bound(k: usize, epsilon: f64, z: f64) -> usize {
 /// from its high half, whether to keep it from its low half, with no branch.
 #[derive(Default)]
 struct Alias {
-    /// Column i is kept (rather than its alias taken) when the low 32 random bits are below
-    /// `keep[i]` (its share of a full column, in 2^-32).
-    keep: Vec<u32>,
-    alias: Vec<u32>,
-    /// The columns' shares as they are built; the small and large columns (two stacks in one
-    /// buffer, small from the front, large from the back).
+    /// Column i is kept (rather than its alias taken) with probability `shares[i]` (its
+    /// share of a full column, once built).
     shares: Vec<f64>,
+    alias: Vec<u32>,
+    /// The small and large columns as the table is built: two stacks in one buffer, small
+    /// from the front, large from the back.
     stacks: Vec<u32>,
 }
 
@@ -102,18 +101,20 @@ impl Alias {
         for &i in stacks[..small].iter().chain(&stacks[n - large..]) {
             shares[i as usize] = 1.0;
         }
-        // In 2^-32 (full: 2^32 - 1), rounded through `fastmath::round` (a loop that vectorizes).
-        wide::map_into(&mut self.keep, &self.shares, |&k| {
-            (fastmath::round(k * 4_294_967_296.0).1).min(u32::MAX as u64) as u32
-        });
     }
 
     #[inline]
     fn draw(&self, s: &mut Sampler) -> usize {
-        let bits = s.bits();
-        let i = (((bits >> 32) * self.keep.len() as u64) >> 32) as usize;
-        let (keep, alias) = (self.keep[i], self.alias[i] as usize);
-        if (bits as u32) < keep { i } else { alias }
+        self.pick(s.bits())
+    }
+
+    /// The index 64 random bits draw.
+    #[inline]
+    fn pick(&self, bits: u64) -> usize {
+        let i = (((bits >> 32) * self.shares.len() as u64) >> 32) as usize;
+        let (share, alias) = (self.shares[i], self.alias[i] as usize);
+        let u = (bits as u32) as f64 * (1.0 / (1u64 << 32) as f64);
+        if u < share { i } else { alias }
     }
 }
 
@@ -204,13 +205,21 @@ fn copies(
 ) -> usize {
     let (mut rng, mut picks) = (s.clone(), std::mem::take(out));
     let (mut occupied, mut bound) = (0, min);
-    while picks.len() < max.min(bound) {
-        let i = alias.draw(&mut rng);
-        if !std::mem::replace(&mut seen[of[i] as usize], true) {
-            occupied += 1;
-            bound = kld_bound(occupied, kld.epsilon, kld.z).max(min);
+    // Two draws a round, from the sampler's two streams (the second unused if the first
+    // was the last).
+    'draws: loop {
+        let (a, b) = rng.pair();
+        for bits in [a, b] {
+            if picks.len() >= max.min(bound) {
+                break 'draws;
+            }
+            let i = alias.pick(bits);
+            if !std::mem::replace(&mut seen[of[i] as usize], true) {
+                occupied += 1;
+                bound = kld_bound(occupied, kld.epsilon, kld.z).max(min);
+            }
+            picks.push(particles[i]);
         }
-        picks.push(particles[i]);
     }
     (*s, *out) = (rng, picks);
     occupied

@@ -5,6 +5,7 @@
 use dsh_sim::Pose;
 
 use super::field::{LikelihoodField, floor_f32, floor_u32 as cell_index};
+use super::wide;
 
 /// The end points of the beams an update uses, in the scanner's frame.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -76,14 +77,14 @@ pub fn log_likelihoods(
     let width = f.width as u32;
     let m = beams.mount;
     let (ms, mc) = m.theta.sin_cos();
-    let table = field.steps();
+    let table = field.padded_steps();
     let (bx, by): (Vec<f32>, Vec<f32>) = beams
         .ends
         .iter()
         .map(|&[x, y]| (x as f32, y as f32))
         .unzip();
     let mut cells = vec![0u32; bx.len()];
-    let in_f32 = table.len() < 1 << 22;
+    let in_f32 = field.steps().len() < 1 << 22;
     for ((p, &(s, c)), o) in particles.iter().zip(trig).zip(out.iter_mut()) {
         // The scanner's pose, in grid units from the grid's corner.
         let sx = ((p.x + c * m.x - s * m.y - f.x0) * inv) as f32;
@@ -101,18 +102,9 @@ pub fn log_likelihoods(
                     .wrapping_add(cell_index(gx))
             };
         }
-        *o += steps(table, &cells) as f64 * field.step as f64;
+        // In steps of the table: integers, summed exactly.
+        *o += wide::sum_bytes(table, &cells) as f64 * field.step as f64;
     }
-}
-
-/// The sum of the table's steps at these cells (integers, summed exactly): a scalar loop,
-/// compiled once (inlined into `wide::run`'s copy, it runs slower).
-#[inline(never)]
-fn steps(table: &[u8], cells: &[u32]) -> u32 {
-    cells
-        .iter()
-        .map(|&k| table.get(k as usize).map_or(255, |&q| q as u32))
-        .sum()
 }
 
 #[cfg(test)]

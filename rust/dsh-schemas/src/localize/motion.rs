@@ -13,9 +13,14 @@ use super::fastmath;
 /// The filter's random numbers: dsh-sim's seeded xoshiro256**, and Gaussian samples from
 /// its bits through a tabulated inverse distribution function (`fastmath::Normal`), two
 /// from each 64 bits.
+///
+/// Bulk draws (`pair`, `normals`) take from two streams in turn, seeded apart: each step of
+/// a stream waits for the last, and two chains run side by side, where one is the loop's
+/// bottleneck.
 #[derive(Clone, Debug)]
 pub struct Sampler {
     rng: Rng,
+    second: Rng,
     normal: fastmath::Normal,
 }
 
@@ -23,6 +28,7 @@ impl Sampler {
     pub fn new(seed: u64) -> Sampler {
         Sampler {
             rng: Rng::new(seed),
+            second: Rng::new(dsh_sim::rng::mix_seed(&[seed, 2])),
             normal: fastmath::Normal::new(),
         }
     }
@@ -30,6 +36,12 @@ impl Sampler {
     /// 64 random bits.
     pub fn bits(&mut self) -> u64 {
         self.rng.next_u64()
+    }
+
+    /// Twice 64 random bits, one from each stream.
+    #[inline(always)]
+    pub fn pair(&mut self) -> (u64, u64) {
+        (self.rng.next_u64(), self.second.next_u64())
     }
 
     /// Uniform in [0, 1).
@@ -57,14 +69,16 @@ impl Sampler {
     /// Fills `out` with independent standard normal samples.
     #[inline(always)]
     pub fn normals(&mut self, out: &mut [f64]) {
-        let mut pairs = out.chunks_exact_mut(2);
-        for pair in &mut pairs {
-            let bits = self.rng.next_u64();
-            pair[0] = self.normal.sample((bits >> 32) as u32);
-            pair[1] = self.normal.sample(bits as u32);
+        let mut quads = out.chunks_exact_mut(4);
+        for quad in &mut quads {
+            let (a, b) = self.pair();
+            let halves = [a >> 32, a, b >> 32, b];
+            for (z, h) in quad.iter_mut().zip(halves) {
+                *z = self.normal.sample(h as u32);
+            }
         }
-        if let [last] = pairs.into_remainder() {
-            *last = self.normal();
+        for z in quads.into_remainder() {
+            *z = self.normal();
         }
     }
 }
@@ -134,31 +148,38 @@ pub fn sample_motion(
     let sd_trans = (a3 * t2 + a4 * (r1 * r1 + r2 * r2)).sqrt();
     let sd_rot2 = (a1 * r2 * r2 + a2 * t2).sqrt();
     let mut normals = [0.0; 3 * CHUNK];
-    // Per particle: the heading it drives along, the distance, the second turn (then the
-    // heading it ends with, unwrapped).
+    // Per particle: the heading it drives along, the distance (then the move along x, and
+    // along y), the second turn (then the heading it ends with, unwrapped).
     let (mut along, mut trans, mut turn) = ([0.0; CHUNK], [0.0; CHUNK], [0.0; CHUNK]);
+    let mut dy = [0.0; CHUNK];
     for chunk in particles.chunks_mut(CHUNK) {
         let n = chunk.len();
         s.normals(&mut normals[..3 * n]);
-        for (i, (p, z)) in chunk.iter().zip(normals.chunks_exact(3)).enumerate() {
-            along[i] = p.theta + (step.rot1 - sd_rot1 * z[0]);
-            // Beyond `sin_cos`'s range (absurd headings) the direction is reduced first.
-            if !fastmath::sin_cos_covers(along[i]) {
-                along[i] = fastmath::normalize_far(along[i]);
-            }
-            trans[i] = step.trans - sd_trans * z[1];
-            turn[i] = step.rot2 - sd_rot2 * z[2];
+        let samples = (chunk.iter().zip(normals.chunks_exact(3)))
+            .zip(along.iter_mut().zip(trans.iter_mut().zip(&mut turn)));
+        for ((p, z), (a, (d, t))) in samples {
+            *a = p.theta + (step.rot1 - sd_rot1 * z[0]);
+            *d = step.trans - sd_trans * z[1];
+            *t = step.rot2 - sd_rot2 * z[2];
         }
-        let moves = chunk
-            .iter_mut()
-            .zip(along.iter().zip(&trans))
-            .zip(&mut turn);
-        for ((p, (&a, &d)), t) in moves {
+        // Beyond `sin_cos`'s range (absurd headings) the direction is reduced first.
+        for a in &mut along[..n] {
+            if !fastmath::sin_cos_covers(*a) {
+                *a = fastmath::normalize_far(*a);
+            }
+        }
+        // The moves, in the columns (a loop that vectorizes), then onto the particles.
+        let columns = (along.iter().zip(&mut trans)).zip(turn.iter_mut().zip(&mut dy));
+        for ((&a, d), (t, y)) in columns {
             let (sin, cos) = fastmath::sin_cos(a);
-            p.x += d * cos;
-            p.y += d * sin;
+            (*d, *y) = (*d * cos, *d * sin);
             *t += a;
-            p.theta = fastmath::wrap_near(*t);
+        }
+        let moves = (chunk.iter_mut().zip(&trans)).zip(dy.iter().zip(&turn));
+        for ((p, &dx), (&dy, &t)) in moves {
+            p.x += dx;
+            p.y += dy;
+            p.theta = fastmath::wrap_near(t);
         }
         for (p, &t) in chunk.iter_mut().zip(&turn) {
             if !(p.theta > -PI && p.theta <= PI) {
