@@ -97,6 +97,24 @@ impl BeamTable {
 /// The largest f32 below `RAYS`: headings in `RAYS` steps are kept under it.
 const BELOW_RAYS: f32 = RAYS as f32 * (1.0 - f32::EPSILON / 2.0);
 
+/// The sonar update's buffers, kept between updates: the particles in grid units (x, y,
+/// heading in ray steps, the heading's sine and cosine), and per disc its cell, heading bin
+/// and fraction, range pair and step in the beam table; the particles' sums.
+#[derive(Default)]
+pub struct Buffers {
+    px: Vec<f32>,
+    py: Vec<f32>,
+    pt: Vec<f32>,
+    ps: Vec<f32>,
+    pc: Vec<f32>,
+    cells: Vec<u32>,
+    bins: Vec<u32>,
+    fracs: Vec<f32>,
+    pairs: Vec<u32>,
+    steps: Vec<u32>,
+    sums: Vec<f32>,
+}
+
 /// Adds each particle's log-likelihood of `beams` to `out`: beam by beam over all the
 /// particles (one disc's cells of the cone table stay in the cache), first the discs' cells
 /// and headings (arithmetic only, which vectorizes), then the cone table's ranges
@@ -106,7 +124,8 @@ const BELOW_RAYS: f32 = RAYS as f32 * (1.0 - f32::EPSILON / 2.0);
 ///
 /// Cells are numbered in f32 (`row * width + column`, exact below 2^22 cells: SSE2 has no
 /// 32-bit integer multiply); headings are kept in [0, `RAYS`) by a subtraction, with no
-/// integer division. `trig` holds each particle's heading's sine and cosine.
+/// integer division. `trig` holds each particle's heading's sine and cosine; `buffers` are
+/// any, reused.
 #[inline(always)]
 pub fn log_likelihoods(
     table: &BeamTable,
@@ -115,6 +134,7 @@ pub fn log_likelihoods(
     trig: &[(f64, f64)],
     beams: &[SonarBeam],
     out: &mut [f64],
+    buffers: &mut Buffers,
 ) {
     use std::f64::consts::{PI, TAU};
     let n = particles.len();
@@ -127,23 +147,40 @@ pub fn log_likelihoods(
     let per_ray = RAYS as f64 / TAU;
     // The particles in grid units, and their headings in ray steps within [0, RAYS) (the
     // headings are in (-pi, pi], but for the odd one set from outside).
-    let (mut px, mut py, mut pt, mut ps, mut pc) = (vec![], vec![], vec![], vec![], vec![]);
-    wide::map_into(&mut px, particles, |p| ((p.x - f.x0) * inv_res) as f32);
-    wide::map_into(&mut py, particles, |p| ((p.y - f.y0) * inv_res) as f32);
+    let Buffers {
+        px,
+        py,
+        pt,
+        ps,
+        pc,
+        cells,
+        bins,
+        fracs,
+        pairs,
+        steps,
+        sums,
+    } = buffers;
+    wide::map_into(px, particles, |p| ((p.x - f.x0) * inv_res) as f32);
+    wide::map_into(py, particles, |p| ((p.y - f.y0) * inv_res) as f32);
     // A heading in (-pi, pi] in ray steps, in [0, RAYS).
     let ray = |a: f64| {
         ((if a < 0.0 { a + TAU } else { a }) * per_ray).clamp(0.0, BELOW_RAYS as f64) as f32
     };
-    wide::map_into(&mut pt, particles, |p| ray(p.theta));
+    wide::map_into(pt, particles, |p| ray(p.theta));
     for (t, p) in pt.iter_mut().zip(particles) {
         if !(p.theta > -PI && p.theta <= PI) {
             *t = ray(fastmath::normalize_far(p.theta));
         }
     }
-    wide::map_into(&mut ps, trig, |&(s, _)| s as f32);
-    wide::map_into(&mut pc, trig, |&(_, c)| c as f32);
-    let (mut cells, mut bins, mut fracs) = (vec![0u32; n], vec![0u32; n], vec![0f32; n]);
-    let (mut pairs, mut steps, mut sums) = (vec![0u32; n], vec![0u32; n], vec![0.0f32; n]);
+    wide::map_into(ps, trig, |&(s, _)| s as f32);
+    wide::map_into(pc, trig, |&(_, c)| c as f32);
+    // All written before they are read, but the sums.
+    for v in [&mut *cells, &mut *bins, &mut *pairs, &mut *steps] {
+        v.resize(n, 0);
+    }
+    fracs.resize(n, 0.0);
+    sums.clear();
+    sums.resize(n, 0.0);
     // Expected ranges (mm) in steps of the beam table.
     let per_step = (0.001 / table.step) as f32;
     let last = (table.n - 1) as f32;
@@ -156,8 +193,8 @@ pub fn log_likelihoods(
         } else {
             fastmath::normalize_far(m.theta)
         });
-        let places = (px.iter().zip(&py))
-            .zip(pt.iter().zip(ps.iter().zip(&pc)))
+        let places = (px.iter().zip(py.iter()))
+            .zip(pt.iter().zip(ps.iter().zip(pc.iter())))
             .zip(cells.iter_mut().zip(bins.iter_mut().zip(fracs.iter_mut())));
         for (((&x, &y), (&t, (&s, &c))), (cell, (bin, frac))) in places {
             let x = x + c * mx - s * my;
@@ -179,17 +216,17 @@ pub fn log_likelihoods(
             (*bin, whole) = floor_u32_f32(t);
             *frac = t - whole;
         }
-        cones.range_pairs(&cells, &bins, &mut pairs);
+        cones.range_pairs(cells, bins, pairs);
         // The expected range, interpolated, in steps of the beam table.
-        for ((at, &pair), &t) in steps.iter_mut().zip(&pairs).zip(&fracs) {
+        for ((at, &pair), &t) in steps.iter_mut().zip(pairs.iter()).zip(fracs.iter()) {
             let (r0, r1) = ((pair & 0xFFFF) as i32 as f32, (pair >> 16) as i32 as f32);
             let step = (r0 + (r1 - r0) * t) * per_step;
             let step = if step > last { last } else { step };
             *at = round_u32(step);
         }
-        wide::gather_sum(row, &steps, &mut sums);
+        wide::gather_sum(row, steps, sums);
     }
-    for (o, s) in out.iter_mut().zip(sums) {
+    for (o, &s) in out.iter_mut().zip(sums.iter()) {
         *o += s as f64;
     }
 }

@@ -36,16 +36,15 @@ impl Default for Estimate {
 /// The window around the pose that makes the main cluster: 0.5 m and 0.5 rad.
 pub const CLUSTER: (f64, f64) = (0.5, 0.5);
 
-/// The particles as columns (position, heading, its sine and cosine, weight): the window's
-/// passes over columns vectorize, where over the particles' structs they do not.
-#[derive(Default)]
-struct Cloud {
+/// The particles as columns (position, heading, its sine and cosine; and their weights):
+/// the window's passes over columns vectorize, where over the particles' structs they do not.
+struct Cloud<'a> {
     x: Vec<f64>,
     y: Vec<f64>,
     theta: Vec<f64>,
     s: Vec<f64>,
     c: Vec<f64>,
-    w: Vec<f64>,
+    w: &'a [f64],
 }
 
 /// The totals of running sums kept in four lanes (item 4k + j into lane j, so that four items
@@ -89,17 +88,25 @@ fn centre_of([sw, sx, sy, ss, sc]: [f64; 5]) -> Option<(Centre, f64)> {
     })
 }
 
-impl Cloud {
-    /// The columns of `particles`, `trig` (their headings' sines and cosines) and `weights`.
+impl<'a> Cloud<'a> {
+    /// The columns of `particles` and `trig` (their headings' sines and cosines).
     #[inline(always)]
-    fn new(particles: &[Pose], trig: &[(f64, f64)], weights: &[f64]) -> Cloud {
-        let mut cloud = Cloud::default();
+    fn new(particles: &[Pose], trig: &[(f64, f64)], weights: &'a [f64]) -> Cloud<'a> {
+        let n = particles.len().min(trig.len()).min(weights.len());
+        let mut cloud = Cloud {
+            x: Vec::new(),
+            y: Vec::new(),
+            theta: Vec::new(),
+            s: Vec::new(),
+            c: Vec::new(),
+            w: &weights[..n],
+        };
+        let (particles, trig) = (&particles[..n], &trig[..n]);
         wide::map_into(&mut cloud.x, particles, |p| p.x);
         wide::map_into(&mut cloud.y, particles, |p| p.y);
         wide::map_into(&mut cloud.theta, particles, |p| p.theta);
         wide::map_into(&mut cloud.s, trig, |t| t.0);
         wide::map_into(&mut cloud.c, trig, |t| t.1);
-        wide::map_into(&mut cloud.w, weights, |&w| w);
         cloud
     }
 
@@ -124,7 +131,7 @@ impl Cloud {
     fn window(&self, c: &Centre, inside: &mut Vec<f64>) {
         inside.resize(self.w.len(), 0.0);
         let columns = (self.x.iter().zip(&self.y)).zip(self.s.iter().zip(&self.c));
-        for ((((&x, &y), (&s, &cos)), &w), o) in columns.zip(&self.w).zip(inside.iter_mut()) {
+        for ((((&x, &y), (&s, &cos)), &w), o) in columns.zip(self.w).zip(inside.iter_mut()) {
             *o = Cloud::inside(c, x, y, s, cos, w);
         }
     }
@@ -154,36 +161,36 @@ fn products(w: &[f64], v: &[f64]) -> f64 {
     totals(lanes)[0] + rest
 }
 
-/// The six distinct sums of `w[i]` times the products of the deviations `d` (x, y, theta),
-/// in one pass, as `products` does one.
+/// The six distinct sums of `w[i]` times the products of the deviations from `pose` of
+/// `(x, y, theta)[i]`, in one pass, as `products` does one. (The filter keeps headings in
+/// (-pi, pi]: the deviations in heading are within 2 pi.)
 #[inline(always)]
-fn moments(w: &[f64], [x, y, t]: [&[f64]; 3]) -> [f64; 6] {
+fn moments(w: &[f64], [x, y, t]: [&[f64]; 3], pose: &Pose) -> [f64; 6] {
     let n = w.len();
     let (x, y, t) = (&x[..n], &y[..n], &t[..n]);
+    let deviations = |x: f64, y: f64, t: f64| {
+        let dt = fastmath::wrap_near(t - pose.theta);
+        (x - pose.x, y - pose.y, dt)
+    };
     let mut lanes = [[0.0; 4]; 6];
     let quads = (w.as_chunks::<4>().0.iter().zip(x.as_chunks::<4>().0))
         .zip(y.as_chunks::<4>().0.iter().zip(t.as_chunks::<4>().0));
     for ((w, x), (y, t)) in quads {
         for j in 0..4 {
-            let (wx, wy, wt) = (w[j] * x[j], w[j] * y[j], w[j] * t[j]);
-            lanes[0][j] += wx * x[j];
-            lanes[1][j] += wx * y[j];
-            lanes[2][j] += wx * t[j];
-            lanes[3][j] += wy * y[j];
-            lanes[4][j] += wy * t[j];
-            lanes[5][j] += wt * t[j];
+            let (dx, dy, dt) = deviations(x[j], y[j], t[j]);
+            let (wx, wy, wt) = (w[j] * dx, w[j] * dy, w[j] * dt);
+            lanes[0][j] += wx * dx;
+            lanes[1][j] += wx * dy;
+            lanes[2][j] += wx * dt;
+            lanes[3][j] += wy * dy;
+            lanes[4][j] += wy * dt;
+            lanes[5][j] += wt * dt;
         }
     }
     for i in n / 4 * 4..n {
-        let (wx, wy, wt) = (w[i] * x[i], w[i] * y[i], w[i] * t[i]);
-        let terms = [
-            wx * x[i],
-            wx * y[i],
-            wx * t[i],
-            wy * y[i],
-            wy * t[i],
-            wt * t[i],
-        ];
+        let (dx, dy, dt) = deviations(x[i], y[i], t[i]);
+        let (wx, wy, wt) = (w[i] * dx, w[i] * dy, w[i] * dt);
+        let terms = [wx * dx, wx * dy, wx * dt, wy * dy, wy * dt, wt * dt];
         for (lane, v) in lanes.iter_mut().zip(terms) {
             lane[0] += v;
         }
@@ -247,17 +254,11 @@ pub fn estimate(
     let pose = centre.pose();
     let mut cov = [[0.0; 3]; 3];
     if mass > 0.0 {
-        // The deviations, then the six distinct sums of their products weighted (0 outside
-        // the window), divided once. (The filter keeps headings in (-pi, pi].)
+        // The six distinct sums of products of the deviations, weighted (0 outside the
+        // window), divided once.
         cloud.window(&centre, &mut inside);
-        let (mut dx, mut dy, mut dt) = (Vec::new(), Vec::new(), Vec::new());
-        wide::map_into(&mut dx, &cloud.x, |x| x - pose.x);
-        wide::map_into(&mut dy, &cloud.y, |y| y - pose.y);
-        wide::map_into(&mut dt, &cloud.theta, |t| {
-            fastmath::wrap_near(t - pose.theta)
-        });
-        let sums = moments(&inside, [&dx, &dy, &dt]);
-        let [xx, xy, xt, yy, yt, tt] = sums.map(|s| s / mass);
+        let columns = [&cloud.x[..], &cloud.y, &cloud.theta];
+        let [xx, xy, xt, yy, yt, tt] = moments(&inside, columns, &pose).map(|s| s / mass);
         cov = [[xx, xy, xt], [xy, yy, yt], [xt, yt, tt]];
     }
     Estimate {

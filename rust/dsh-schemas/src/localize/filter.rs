@@ -75,8 +75,9 @@ pub struct Mcl {
     /// The particles' KLD bins, found once per update.
     bins: Binning,
     log_w: Vec<f64>,
-    /// A buffer for the weights' computations, kept between updates.
+    /// A buffer for the weights' computations, and the sonar update's, kept between updates.
     scratch: Vec<f64>,
+    sonar: beam::Buffers,
     odometry: Option<Pose>,
     /// `diag.updates` when the particles were last placed afresh.
     first_update: u64,
@@ -136,6 +137,7 @@ impl Mcl {
             bins: Binning::default(),
             log_w: Vec::new(),
             scratch: Vec::new(),
+            sonar: beam::Buffers::default(),
             odometry: None,
             first_update: 0,
             estimate: Estimate::default(),
@@ -272,6 +274,7 @@ impl Mcl {
                 &self.trig,
                 s,
                 &mut self.log_w,
+                &mut self.sonar,
             ),
         }
         let fit = weights::tracked_fit(&self.log_w, &self.injected, beams, &mut self.scratch);
@@ -330,6 +333,7 @@ impl Mcl {
         };
         let (free, est) = (&self.free, &self.estimate);
         let (field, table, cones) = (&self.laser, &self.beams, &mut self.cones);
+        let sonar = &mut self.sonar;
         // A random particle is the best of `candidates` uniform ones for these readings.
         let mut random = |s: &mut Sampler| {
             let mut best = (free.random_pose(&est.pose, s), f64::NEG_INFINITY);
@@ -348,7 +352,7 @@ impl Mcl {
                         laser::log_likelihoods(field, &[p], &trig, l, &mut score)
                     }
                     Observation::Sonar(b) => {
-                        beam::log_likelihoods(table, cones, &[p], &trig, b, &mut score)
+                        beam::log_likelihoods(table, cones, &[p], &trig, b, &mut score, sonar)
                     }
                 }
                 if score[0] > best.1 {
@@ -442,7 +446,8 @@ impl Mcl {
             }
             Observation::Sonar(s) => {
                 let (table, cones) = (&self.beams, &mut self.cones);
-                beam::log_likelihoods(table, cones, &self.particles, &self.trig, s, &mut out)
+                let (p, t, buffers) = (&self.particles, &self.trig, &mut self.sonar);
+                beam::log_likelihoods(table, cones, p, t, s, &mut out, buffers)
             }
         }
         out

@@ -34,6 +34,11 @@ pub fn tracked_fit(
 /// found by regula falsi, Illinois variant, tried first at `guess`, the last update's power:
 /// two or three tries then, five or six from nothing). Returns the power. `scratch` is any
 /// buffer, reused.
+///
+/// With equal weights (a flat prior, as after every resampling) the effective count falls
+/// as the power rises, so `guess` is tried before the full likelihood: within 3% of the
+/// count asked for, it is taken with no other try (even where the full likelihood would
+/// leave a little more, up to those 3%).
 #[inline(always)]
 pub fn update(
     weights: &mut [f64],
@@ -45,7 +50,7 @@ pub fn update(
     if weights.is_empty() {
         return 1.0;
     }
-    // Equal weights (just resampled, as mostly) are a constant prior, which cancels.
+    // Equal weights are a constant prior, which cancels.
     let equal = weights.iter().all(|&w| w == weights[0]);
     let prior = if equal {
         Prior::Flat(max(log_likelihood))
@@ -60,62 +65,82 @@ pub fn update(
         held: None,
     };
     let mut g = |beta: f64| (t.effective(beta) / target).ln();
-    let mut beta = 1.0;
-    let (mut hi, mut g_hi) = (1.0, g(1.0));
-    if g_hi < 0.0 {
-        // With equal weights, none is tempered away at power 0.
-        let g0 = if equal {
-            (weights.len() as f64 / target).ln()
+    // With equal weights, none is tempered away at power 0.
+    let flat_g0 = (weights.len() as f64 / target).ln();
+    let beta = if equal && flat_g0 > 0.0 && guess > 0.0 && guess < 1.0 {
+        let g_guess = g(guess);
+        if g_guess.abs() < 0.03 {
+            guess
+        } else if g_guess < 0.0 {
+            falsi(&mut g, (0.0, flat_g0), (guess, g_guess))
         } else {
-            g(0.0)
-        };
-        let (mut lo, mut g_lo) = (0.0, g0);
-        beta = 0.0;
-        if g_lo > 0.0 && guess > 0.0 && guess < 1.0 {
-            let g_guess = g(guess);
-            if g_guess.abs() < 0.03 {
-                t.normalize(guess, weights);
-                return guess;
-            }
-            if g_guess > 0.0 {
-                (lo, g_lo) = (guess, g_guess);
-            } else {
-                (hi, g_hi) = (guess, g_guess);
+            match g(1.0) {
+                g1 if g1 >= 0.0 => 1.0,
+                g1 => falsi(&mut g, (guess, g_guess), (1.0, g1)),
             }
         }
-        if g_lo > 0.0 {
-            let mut side = 0;
-            beta = lo;
-            for _ in 0..20 {
-                let b = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
-                let g_b = g(b);
-                if g_b.abs() < 0.03 {
-                    beta = b;
-                    break;
-                }
-                if hi - lo < 1.0 / 256.0 {
-                    // Never fewer effective particles than asked for.
-                    beta = lo;
-                    break;
-                }
-                if g_b > 0.0 {
-                    (lo, g_lo) = (b, g_b);
-                    beta = lo;
-                    if side == 1 {
-                        g_hi /= 2.0;
+    } else {
+        match g(1.0) {
+            g1 if g1 >= 0.0 => 1.0,
+            g1 => {
+                let g0 = if equal { flat_g0 } else { g(0.0) };
+                let (mut lo, mut hi) = ((0.0, g0), (1.0, g1));
+                if g0 > 0.0 && guess > 0.0 && guess < 1.0 {
+                    match g(guess) {
+                        g_guess if g_guess.abs() < 0.03 => (lo, hi) = ((guess, 0.0), (guess, 0.0)),
+                        g_guess if g_guess > 0.0 => lo = (guess, g_guess),
+                        g_guess => hi = (guess, g_guess),
                     }
-                    side = 1;
+                }
+                if lo.0 == hi.0 {
+                    lo.0
+                } else if lo.1 > 0.0 {
+                    falsi(&mut g, lo, hi)
                 } else {
-                    (hi, g_hi) = (b, g_b);
-                    if side == -1 {
-                        g_lo /= 2.0;
-                    }
-                    side = -1;
+                    0.0
                 }
             }
+        }
+    };
+    t.normalize(beta, weights);
+    beta
+}
+
+/// The power where `g` (the log of the effective count over the count asked for) is about 0,
+/// between `lo` (power and `g` there, positive) and `hi` (negative): regula falsi, Illinois
+/// variant; never fewer effective particles than asked for when it stops on the interval's
+/// width.
+fn falsi(
+    g: &mut impl FnMut(f64) -> f64,
+    (mut lo, mut g_lo): (f64, f64),
+    (mut hi, mut g_hi): (f64, f64),
+) -> f64 {
+    let mut side = 0;
+    let mut beta = lo;
+    for _ in 0..20 {
+        let b = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+        let g_b = g(b);
+        if g_b.abs() < 0.03 {
+            return b;
+        }
+        if hi - lo < 1.0 / 256.0 {
+            return lo;
+        }
+        if g_b > 0.0 {
+            (lo, g_lo) = (b, g_b);
+            beta = lo;
+            if side == 1 {
+                g_hi /= 2.0;
+            }
+            side = 1;
+        } else {
+            (hi, g_hi) = (b, g_b);
+            if side == -1 {
+                g_lo /= 2.0;
+            }
+            side = -1;
         }
     }
-    t.normalize(beta, weights);
     beta
 }
 

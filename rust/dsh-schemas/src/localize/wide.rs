@@ -39,7 +39,7 @@ fn avx2<R>(f: impl FnOnce() -> R) -> R {
 /// `extend` and `collect` would call code compiled once, for SSE2.
 #[inline(always)]
 pub fn map_into<T, U: Copy + Default>(out: &mut Vec<U>, from: &[T], f: impl Fn(&T) -> U) {
-    out.clear();
+    // Every item is written below: only a new length needs filling first.
     out.resize(from.len(), U::default());
     for (o, x) in out.iter_mut().zip(from) {
         *o = f(x);
