@@ -77,7 +77,7 @@ const ROUND: f64 = 6_755_399_441_055_744.0;
 /// `x` rounded to the nearest integer (`|x| < 2^51`), as a float and as the low bits of an
 /// integer.
 #[inline(always)]
-pub fn round(x: f64) -> (f64, u64) {
+fn round(x: f64) -> (f64, u64) {
     let t = x + ROUND;
     (t - ROUND, t.to_bits().wrapping_sub(ROUND.to_bits()))
 }
