@@ -344,6 +344,20 @@ def test_the_guard_stops_the_body_short_of_an_echo_on_its_arc() -> None:
     assert guarded(0.0, 1.0, np.array([[0.26, 0.19]])) == (0.0, 1.0)
 
 
+def test_the_guard_creeps_on_to_a_narrow_place_from_where_the_turn_is_clear() -> None:
+    from dsh.behaviors.guard import CREEP, guarded
+
+    # A left turn on the spot swings the front-left corner into the first echo, and from more
+    # than 10.7 cm back the rear-right one into the second; the other two block creeping
+    # forward and far back. The turn is clear only from a place 9.7 to 10.7 cm back: the
+    # guard creeps back to it all the way (on coarser steps it lost the place after 1 cm and
+    # turned into the echo, or rocked to a place the other way), and turns there.
+    echoes = np.array([[0.1, 0.25], [-0.3, -0.26], [0.3, 0.0], [-0.45, 0.0]])
+    for crept in (0.0, 0.012, 0.02, 0.05, 0.09):
+        assert guarded(0.0, 1.2, echoes + [crept, 0.0], prefer=1.0) == (-CREEP, 0.0), crept
+    assert guarded(0.0, 1.2, echoes + [0.1, 0.0]) == (0.0, 1.2)
+
+
 def test_the_guard_slows_for_a_face_that_slides_in_towards_its_way() -> None:
     from dsh.behaviors.guard import WARY, continued, guarded
 

@@ -35,6 +35,8 @@ SWERVE_SPEED = 0.15
 TOUCH = 0.02
 #: Creeping speed (m/s) that takes a body corner away from an echo before turning on the spot.
 CREEP = 0.05
+#: How far (m) the guard looks, back and forward, for a place from where a turn is clear.
+SHIFTS = tuple(k / 100 for k in range(1, 31))
 
 
 def _depth(px: np.ndarray, py: np.ndarray, body: tuple) -> np.ndarray:
@@ -101,8 +103,10 @@ def guarded(
         if not _met(points, zeros, zeros, turn, body).any():
             return v, w
         # Creep to the nearest place, back or forward, from where the turn is clear (and that
-        # the body reaches without meeting anything); none within 30 cm: turn as asked.
-        for shift in (0.01, 0.02, 0.03, 0.05, 0.1, 0.15, 0.2, 0.3):
+        # the body reaches without meeting anything); none within 30 cm: turn as asked. Every
+        # centimetre: such a place can be a centimetre long, and one that coarser steps miss
+        # once the robot crept a few millimetres towards it sends it the other way, rocking.
+        for shift in SHIFTS:
             for way in (prefer, -prefer):
                 path = np.linspace(0.0, way * shift, 4)[1:]
                 if _met(points, path, np.zeros(3), np.zeros(3), body).any():
