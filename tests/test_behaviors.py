@@ -451,18 +451,22 @@ def test_followwall_turns_away_from_its_side_in_an_inside_corner() -> None:
             assert v < 0.05 and w * sign < 0, (side, behind, v, w)
 
 
-def test_followwall_drives_on_past_what_it_leaves_behind_on_the_other_side() -> None:
-    from dsh.behaviors.motion import followwall_command
+def test_followwall_follows_its_own_side_through_a_gap_wide_enough() -> None:
+    from dsh.behaviors.motion import NARROW, followwall_command
 
-    # In a passage under a box: the box's face ahead on the followed side, a wall's corner
-    # just behind on the other, nearer. Steering by the corner turned the robot on the spot
-    # (columbia.map, seed 37, four boxes, run 38); it goes on along the box.
-    followed = [[0.2, -0.32], [0.28, -0.27], [0.29, -0.26]]
-    behind = [[-0.33, 0.12], [-0.36, 0.08]]
-    for side, flip in (("right", 1.0), ("left", -1.0)):
-        points = np.array([*followed, *behind]) * [1.0, flip]
-        v, w = followwall_command(points, left=side == "left")
-        assert v > 0.1, (side, v, w)
+    # Steering along the other side's echo by this side's rule points backwards: in a 0.65 m
+    # gap with the other side nearer, the robot turned back the way it came (AMROffice.map,
+    # seed 24, two boxes, run 10 of that map); in a passage under a box, by a wall's corner
+    # left behind on the other side and nearer than the box's face ahead, it turned on the
+    # spot (columbia.map, seed 37, four boxes, run 38). It drives on, either side.
+    tight = [[0.2, -0.32], [0.28, -0.27], [0.29, -0.26], [-0.33, 0.12], [-0.36, 0.08]]
+    xs = np.linspace(-0.5, 0.8, 14)
+    gap = [[x, -0.35] for x in xs] + [[x, 0.3] for x in xs]
+    assert 0.35 + 0.3 > NARROW
+    for scene in (tight, gap):
+        for side, flip in (("right", 1.0), ("left", -1.0)):
+            v, w = followwall_command(np.array(scene) * [1.0, flip], left=side == "left")
+            assert v > 0.1, (scene, side, v, w)
 
 
 def test_the_planner_tells_new_obstacles_from_known_walls() -> None:

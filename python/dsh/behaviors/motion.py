@@ -12,6 +12,10 @@ from dsh.behaviors.guard import Guard, continued, guard_points, seen
 from dsh.robot import Robot, wrap
 from dsh.schema import MotorSchema
 
+#: followwall goes through no gap narrower than this (m, the ranges of the nearest echoes on
+#: each side, beside or ahead): twice the planner's clearance.
+NARROW = 0.6
+
 
 def clamp(x: float, limit: float) -> float:
     return max(-limit, min(limit, x))
@@ -56,14 +60,17 @@ def followwall_command(
     if len(points):
         ahead = np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5
         front = float(ranges[ahead].min(initial=9.0))
-        # Follow the chosen side, unless the other side comes too close beside or ahead (not
-        # behind: steering by a corner it leaves behind turned the robot on the spot, the
-        # nearest echo flipping between the two sides); in a gap narrower than twice
-        # ``keep``, keep to its middle.
+        # Follow the chosen side, and in a gap narrower than twice ``keep`` (beside or ahead)
+        # keep to its middle. Only where the other side comes within 0.4 m in a gap too
+        # narrow to go through does it steer by the nearest echo of either side: by one of
+        # the other side, this side's rule points backwards, and in a gap wide enough to pass,
+        # or by a corner left behind, that turned the robot back the way it came, or on the
+        # spot.
         own = points[:, 1] * sign > -0.05
         other = ~own & (points[:, 0] > -0.1)
-        if own.any() and ranges[other].min(initial=9.0) > 0.4:
-            keep = min(keep, (ranges[own].min() + ranges[other].min(initial=9.0)) / 2)
+        near_own, near_other = ranges[own].min(initial=9.0), ranges[other].min(initial=9.0)
+        if own.any() and (near_other > 0.4 or near_own + near_other > NARROW):
+            keep = min(keep, (near_own + near_other) / 2)
             points, ranges = points[own], ranges[own]
     if len(points) == 0:
         # Nothing around: curve gently towards the side the wall was on to find it.
