@@ -279,19 +279,25 @@ def test_the_planner_routes_to_a_goal_in_the_start_cell_and_round_walls() -> Non
 
 def test_a_gap_narrower_than_the_clearance_is_open_to_a_squeeze() -> None:
     # A closed corridor 1.8 m wide with a box in it that leaves gaps of 0.6 and 0.7 m: wide
-    # enough for the robot (0.38 m), closed by the planner's clearance (0.3 m, on 0.1 m cells).
+    # enough for the robot (0.38 m), closed by the planner's clearance (0.3 m, on 0.1 m cells);
+    # a box that leaves two of 0.45 m closes the way to a squeeze too.
     corridor = [(0, 0, 10, 0), (10, 0, 10, 1.8), (10, 1.8, 0, 1.8), (0, 1.8, 0, 0)]
-    box = [
-        (4.75, 0.6, 5.25, 0.6),
-        (5.25, 0.6, 5.25, 1.1),
-        (5.25, 1.1, 4.75, 1.1),
-        (4.75, 1.1, 4.75, 0.6),
-    ]
-    planner = GridPlanner([*corridor, *box])
+
+    def box(y0: float, y1: float) -> list[tuple[float, float, float, float]]:
+        return [
+            (4.75, y0, 5.25, y0),
+            (5.25, y0, 5.25, y1),
+            (5.25, y1, 4.75, y1),
+            (4.75, y1, 4.75, y0),
+        ]
+
+    planner = GridPlanner([*corridor, *box(0.6, 1.1)])
     assert planner.plan((2.0, 0.9), (8.0, 0.9)) is None
-    route = planner.plan((2.0, 0.9), (8.0, 0.9), clearance=0.2)
+    route = planner.plan((2.0, 0.9), (8.0, 0.9), clearance=0.25)
     assert route is not None and route[-1] == (8.0, 0.9)
     assert planner.plan((2.0, 0.9), (8.0, 0.9)) is None, "the planner's own clearance stays"
+    narrow = GridPlanner([*corridor, *box(0.45, 1.35)])
+    assert narrow.plan((2.0, 0.9), (8.0, 0.9), clearance=0.25) is None
 
 
 def test_a_robot_beyond_the_grid_is_routed_from_its_nearest_cell() -> None:
@@ -467,6 +473,27 @@ def test_followwall_follows_its_own_side_through_a_gap_wide_enough() -> None:
         for side, flip in (("right", 1.0), ("left", -1.0)):
             v, w = followwall_command(np.array(scene) * [1.0, flip], left=side == "left")
             assert v > 0.1, (scene, side, v, w)
+
+
+def test_the_planner_knows_where_a_way_leads_from() -> None:
+    # Two rooms joined by a door 1 m wide at y 1-2 m; a box closes it.
+    walls = [(0, 0, 10, 0), (10, 0, 10, 3), (10, 3, 0, 3), (0, 3, 0, 0), (5, 0, 5, 1), (5, 2, 5, 3)]
+    planner = GridPlanner(walls)
+    here = [(2.0, 1.5), (4.9, 0.5), (7.0, 1.5)]
+    assert planner.leading_to((8.0, 1.5), here) == [True, False, True], "a wall's band is not free"
+    planner.add_obstacles([(5.0, 1.0 + 0.05 * k) for k in range(21)])
+    assert planner.leading_to((8.0, 1.5), here) == [False, False, True]
+    assert planner.leading_to((30.0, 1.5), here) == [False, False, False], "off the grid"
+
+
+def test_the_way_back_leaves_out_the_loops_of_the_trail() -> None:
+    from dsh.behaviors.navigate import _way_back
+
+    # Out along x to (2, 0), up, and back west above the way out: back from there, the way
+    # rejoins the way out beside it and leaves out the loop.
+    out = [(0.25 * k, 0.0) for k in range(9)]
+    back = _way_back([*out, (2.0, 0.3), (1.7, 0.3)])
+    assert back == out[-2::-1]
 
 
 def test_the_planner_tells_new_obstacles_from_known_walls() -> None:

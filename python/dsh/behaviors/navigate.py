@@ -10,9 +10,10 @@ may lie behind a wall from there). When what it marked closes the way, it forget
 once (what moved may be gone). When no way keeps the planner's clearance, it takes one that
 keeps the body clear (``squeeze``): boxes the map does not know can leave gaps that the
 clearance closes but the robot fits through, and the robot may be where only such gaps lead
-(it came in by one, or they are all that is left). After ``max_replans`` replans for being
-stuck or touching something (leaving the route is upkeep, not a failure) it gives up: the goal
-is ``unreachable``.
+(it came in by one, or they are all that is left); failing that, it goes back the way it came
+(its trail) to the last place from where a route keeps the clearance. After ``max_replans``
+replans for being stuck or touching something (leaving the route is upkeep, not a failure) it
+gives up: the goal is ``unreachable``.
 """
 
 from __future__ import annotations
@@ -31,12 +32,15 @@ from dsh.conflict import Conflict
 from dsh.robot import Robot, from_robot_frame
 from dsh.schema import MotorSchema, Schema
 
+#: navigate keeps the robot's positions this far apart (m): the way back out of a pocket.
+TRAIL_STEP = 0.25
+
 
 class Navigate(MotorSchema):
     """Parameters: ``goal`` ([x, y], map frame), ``waypoint_tolerance`` (0.4 m),
     ``tolerance`` (0.15 m at the goal), ``max_replans`` (8), ``off_route`` (1.0 m),
-    ``squeeze`` (0.2 m: the clearance of a way when none keeps the planner's; the body's half
-    width, 0.19 m, and a little).
+    ``squeeze`` (0.25 m: the clearance, measured exactly, of a way taken when none keeps the
+    planner's; the motion guard keeps echoes 0.22 m from the centre sideways).
 
     Publishes ``result`` ("running", "reached" or "unreachable"), ``waypoint``,
     ``waypoints_left`` and ``replans``.
@@ -58,6 +62,7 @@ class Navigate(MotorSchema):
         self._failure = False  # a replan asked for because gotopoint failed (not upkeep)
         self._failed_replans = 0  # replans for being stuck or after a touch
         self._forgot = False  # the marks were forgotten once for this goal
+        self._trail: list[tuple[float, float]] = []  # where the robot went for this goal
         self.replans = 0
         self.result = "running"
 
@@ -75,9 +80,11 @@ class Navigate(MotorSchema):
         here = (pose[0], pose[1])
         if goal != self._goal:
             self._goal, self.route, self.replans, self.result = goal, None, 0, "running"
-            self._failed_replans, self._forgot = 0, False
+            self._failed_replans, self._forgot, self._trail = 0, False, []
         if self.result != "running":
             return
+        if not self._trail or _dist(here, self._trail[-1]) > TRAIL_STEP:
+            self._trail.append(here)
         self._watch_gotopoint(pose, float(p.get("stuck_time", 15.0)))
         if self._replan:
             self._replan = False
@@ -90,17 +97,7 @@ class Navigate(MotorSchema):
         if self.route is None:
             if self._failed_replans > int(p.get("max_replans", 8)):
                 return self._finish("unreachable")
-            self.route = self.planner.plan(here, goal)
-            if self.route is None and self.replans and not self._forgot:
-                # What it marked closes the way; marks of things that move may be stale. Once
-                # per goal: a way that is really closed stays closed.
-                self._forgot = True
-                self.planner.forget_obstacles()
-                self.route = self.planner.plan(here, goal)
-            if self.route is None:
-                # No way keeps the planner's clearance: before giving up, one that keeps the
-                # body clear (the robot may have got here by such a gap, round a box).
-                self.route = self.planner.plan(here, goal, float(p.get("squeeze", 0.2)))
+            self.route = self._plan(here, goal)
             self._index, self._planned_from = 0, here
             if self.route is None:
                 return self._finish("unreachable")
@@ -134,6 +131,34 @@ class Navigate(MotorSchema):
             replans=self.replans,
             route=self.route,  # for observers: the viewer, a recording
         )
+
+    def _plan(
+        self, here: tuple[float, float], goal: tuple[float, float]
+    ) -> list[tuple[float, float]] | None:
+        """A route keeping the planner's clearance; failing that, one after forgetting the
+        marks, one that keeps the body clear, or the way back to where one leads on."""
+        route = self.planner.plan(here, goal)
+        if route is None and self.replans and not self._forgot:
+            # What it marked closes the way; marks of things that move may be stale. Once
+            # per goal: a way that is really closed stays closed.
+            self._forgot = True
+            self.planner.forget_obstacles()
+            route = self.planner.plan(here, goal)
+        if route is None:
+            # No way keeps the planner's clearance: before giving up, one that keeps the body
+            # clear (the robot may have got here by such a gap, round a box).
+            route = self.planner.plan(here, goal, float(self.params.get("squeeze", 0.25)))
+        if route is None:
+            # Even that closes on the grid the gap the robot came in by (its cells may all be
+            # too near one side), but the robot fitted through it: back the way it came, to
+            # the last place it passed from where a route keeps the clearance, then on.
+            leads = self.planner.leading_to(goal, self._trail)
+            for i in range(len(self._trail) - 1, -1, -1):
+                if leads[i]:
+                    on = self.planner.plan(self._trail[i], goal)
+                    if on is not None:
+                        return [*_way_back(self._trail[i:]), *on]
+        return route
 
     def _watch_gotopoint(self, pose: tuple[float, float, float], stuck_time: float) -> None:
         """Asks for a replan when gotopoint is stuck (at most once per ``stuck_time``), and once
@@ -199,6 +224,16 @@ def navigate_schemas(
     if localize is not None:
         pool.insert(0, Localize(robot, model=localize, map=map))
     return pool
+
+
+def _way_back(trail: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """From the end of ``trail`` back to its start without its loops: from each point on to
+    the oldest one of the trail beside it (closer than a robot's width: no wall between)."""
+    k, back = len(trail) - 1, []
+    while k > 0:
+        k = next((j for j in range(k) if _dist(trail[j], trail[k]) <= 1.4 * TRAIL_STEP), k - 1)
+        back.append(trail[k])
+    return back
 
 
 def _off_segment(p: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:

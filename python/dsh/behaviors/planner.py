@@ -85,7 +85,34 @@ class GridPlanner:
         self.walls[cells[ok, 1], cells[ok, 0]] = True
 
     def _inflate(self) -> None:
-        self.blocked = _dilate(self.walls, int(math.ceil(self.clearance / self.resolution)))
+        """Blocked cells: within ``clearance`` of a wall cell (a disc dilation)."""
+        k = int(math.ceil(self.clearance / self.resolution))
+        blocked = self.walls.copy()
+        rows, cols = self.shape
+        for dr in range(-k, k + 1):
+            for dc in range(-k, k + 1):
+                if dr * dr + dc * dc > k * k or (dr == 0 and dc == 0):
+                    continue
+                src = self.walls[max(0, -dr) : rows - max(0, dr), max(0, -dc) : cols - max(0, dc)]
+                blocked[max(0, dr) : rows - max(0, -dr), max(0, dc) : cols - max(0, -dc)] |= src
+        self.blocked = blocked
+
+    def _within(self, clearance: float) -> npt.NDArray[np.bool_]:
+        """The cells whose centre lies within ``clearance`` m of a point of the map's walls or
+        of what was added, measured exactly (a wall cell's disc is up to half a cell off)."""
+        points = np.vstack((self._points, self._added))
+        cells = np.round((points - self.origin) / self.resolution).astype(int)
+        rows, cols = self.shape
+        near = np.zeros(self.shape, dtype=bool)
+        k = int(math.ceil(clearance / self.resolution + 0.75))  # a point is off its cell
+        for dr in range(-k, k + 1):
+            for dc in range(-k, k + 1):
+                c, r = cells[:, 0] + dc, cells[:, 1] + dr
+                centre = self.origin + self.resolution * np.column_stack((c, r))
+                ok = ((centre - points) ** 2).sum(axis=1) <= clearance**2
+                ok &= (c >= 0) & (c < cols) & (r >= 0) & (r < rows)
+                near[r[ok], c[ok]] = True
+        return near
 
     def add_obstacles(self, points: Iterable[tuple[float, float]]) -> None:
         """Obstacles met on the way (map frame); later plans go round them."""
@@ -128,19 +155,29 @@ class GridPlanner:
         cell = self._cell(x, y)
         return self._inside(cell) and not self.blocked[cell]
 
+    def leading_to(
+        self, goal: tuple[float, float], points: Iterable[tuple[float, float]]
+    ) -> list[bool]:
+        """For each of ``points``, whether it is free and a route keeping the clearance leads
+        from it to ``goal`` (one fill from the goal, not a search per point)."""
+        g = self._cell(*goal)
+        if not self._inside(g) or self.blocked[g]:
+            return [False for _ in points]
+        region = _region(self.blocked, g)
+        return [self.free(x, y) and bool(region[self._cell(x, y)]) for x, y in points]
+
     def plan(
         self,
         start: tuple[float, float],
         goal: tuple[float, float],
         clearance: float | None = None,
     ) -> list[tuple[float, float]] | None:
-        """Waypoints from ``start`` to ``goal`` (the goal last), or None if no route exists;
-        keeping ``clearance`` m from walls and marks (the planner's own when None)."""
+        """Waypoints from ``start`` to ``goal`` (the goal last), or None if no route exists.
+        The route keeps the planner's clearance, cell by cell; or, given ``clearance``, every
+        cell of it keeps that much from walls and marks, measured exactly (for a narrower way
+        than the grid's own would let through, whose cells may be half a cell nearer)."""
         s, g = self._cell(*start), self._cell(*goal)
-        if clearance is None or clearance == self.clearance:
-            blocked = self.blocked
-        else:
-            blocked = _dilate(self.walls, int(math.ceil(clearance / self.resolution)))
+        blocked = self.blocked if clearance is None else self._within(clearance)
         if not self._inside(g) or blocked[g]:
             return None
         # The robot may stand beyond the grid's margin (round a box outside the building, where
@@ -163,17 +200,29 @@ class GridPlanner:
         return [*waypoints[:-1], goal_xy]
 
 
-def _dilate(walls: npt.NDArray[np.bool_], k: int) -> npt.NDArray[np.bool_]:
-    """The cells within ``k`` cells of a wall cell (a disc dilation)."""
-    blocked = walls.copy()
-    rows, cols = walls.shape
-    for dr in range(-k, k + 1):
-        for dc in range(-k, k + 1):
-            if dr * dr + dc * dc > k * k or (dr == 0 and dc == 0):
-                continue
-            src = walls[max(0, -dr) : rows - max(0, dr), max(0, -dc) : cols - max(0, dc)]
-            blocked[max(0, dr) : rows - max(0, -dr), max(0, dc) : cols - max(0, -dc)] |= src
-    return blocked
+def _region(blocked: npt.NDArray[np.bool_], cell: tuple[int, int]) -> npt.NDArray[np.bool_]:
+    """The free cells connected to ``cell`` (a free one): a breadth-first fill, 4-connected,
+    which reaches what ``_astar``'s moves do (a diagonal needs both side cells free)."""
+    rows, cols = blocked.shape
+    padded = np.ones((rows + 2, cols + 2), dtype=bool)
+    padded[1:-1, 1:-1] = blocked
+    wall = padded.ravel().tolist()
+    width = cols + 2
+    first = (cell[0] + 1) * width + cell[1] + 1
+    wall[first] = True
+    seen, frontier = [first], [first]
+    while frontier:
+        nxt = []
+        for i in frontier:
+            for n in (i - width, i + width, i - 1, i + 1):
+                if not wall[n]:
+                    wall[n] = True
+                    nxt.append(n)
+        seen.extend(nxt)
+        frontier = nxt
+    region = np.zeros(padded.size, dtype=bool)
+    region[seen] = True
+    return region.reshape(padded.shape)[1:-1, 1:-1]
 
 
 def _nearest(
