@@ -364,6 +364,25 @@ def test_the_guard_creeps_on_to_a_narrow_place_from_where_the_turn_is_clear() ->
     assert guarded(0.0, 1.2, echoes + [0.1, 0.0]) == (0.0, 1.2)
 
 
+def test_the_guard_keeps_creeping_to_its_place_when_a_nearer_one_appears_the_other_way() -> None:
+    from dsh.behaviors.guard import CREEP, Guard
+
+    # A left turn on the spot is clear from 13 cm forward or 21 cm back. With an echo ahead
+    # blocking the way forward, the guard creeps back; when that echo is gone (the next
+    # reading of a sonar), the place forward is nearer, but it keeps creeping back to its own
+    # (AMROffice.map, seed 36, three boxes, run 20: turned round each time, it rocked there
+    # until navigate gave up). A guard that was not creeping takes the nearer place.
+    echoes = np.array([[0.1, 0.25], [-0.2, -0.26]])
+    guard = Guard()
+    assert guard(0.0, 1.2, np.vstack((echoes, [[0.3, 0.0]]))) == (-CREEP, 0.0)
+    for _ in range(3):
+        assert guard(0.0, 1.2, echoes) == (-CREEP, 0.0)
+    assert Guard()(0.0, 1.2, echoes) == (CREEP, 0.0)
+    # Once the turn is clear, it turns, and the next creep goes to the nearest place again.
+    assert guard(0.0, 1.2, np.zeros((0, 2))) == (0.0, 1.2)
+    assert guard(0.0, 1.2, echoes) == (CREEP, 0.0)
+
+
 def test_the_guard_slows_for_a_face_that_slides_in_towards_its_way() -> None:
     from dsh.behaviors.guard import WARY, continued, guarded
 

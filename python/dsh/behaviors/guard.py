@@ -86,12 +86,14 @@ def guarded(
     decel: float = DECEL,
     prefer: float = -1.0,
     expected: np.ndarray | None = None,
+    keep: bool = False,
 ) -> tuple[float, float]:
     """(v, w) made safe: ``v`` capped so that the robot can stop within the free part of its
     arc; where turning on the spot would swing a corner into an echo, it first creeps, without
     turning, to the nearest place from where the turn is clear (trying the ``prefer`` way
-    first: -1 back, 1 forward). Points ``expected`` but not heard (``continued``) only slow
-    the robot, down to ``WARY``: a guess never stops it."""
+    first: -1 back, 1 forward; with ``keep``, already creeping that way, any place that way
+    comes before a nearer one the other way). Points ``expected`` but not heard
+    (``continued``) only slow the robot, down to ``WARY``: a guess never stops it."""
     if len(points) == 0:
         return v, w
     away = _unpinned(points, body)
@@ -106,14 +108,20 @@ def guarded(
         # the body reaches without meeting anything); none within 30 cm: turn as asked. Every
         # centimetre: such a place can be a centimetre long, and one that coarser steps miss
         # once the robot crept a few millimetres towards it sends it the other way, rocking.
-        for shift in SHIFTS:
-            for way in (prefer, -prefer):
-                path = np.linspace(0.0, way * shift, 4)[1:]
-                if _met(points, path, np.zeros(3), np.zeros(3), body).any():
-                    continue
-                moved = points - np.array([way * shift, 0.0])
-                if not _met(moved, zeros, zeros, turn, body).any():
-                    return way * CREEP, 0.0
+        # Already creeping towards one (``keep``), it goes on to it while one lies that way:
+        # echoes come and go as it creeps (a sonar's next reading, a face that a ray meets
+        # now), and a nearer place the other way, or a path that way blocked a moment,
+        # turned it round, again and again.
+        ways = ((prefer,), (-prefer,)) if keep else ((prefer, -prefer),)
+        for group in ways:
+            for shift in SHIFTS:
+                for way in group:
+                    path = np.linspace(0.0, way * shift, 4)[1:]
+                    if _met(points, path, np.zeros(3), np.zeros(3), body).any():
+                        continue
+                    moved = points - np.array([way * shift, 0.0])
+                    if not _met(moved, zeros, zeros, turn, body).any():
+                        return way * CREEP, 0.0
         return v, w
 
     def stoppable(free: float) -> float:
@@ -163,17 +171,22 @@ def _unpinned(points: np.ndarray, body: tuple) -> tuple[float, float] | None:
 
 class Guard:
     """``guarded`` for one schema: it keeps creeping the way it crept last, so that two places
-    from where the turn is clear, one each way, do not make it rock back and forth."""
+    from where the turn is clear, one each way, do not make it rock back and forth; while it
+    creeps, it keeps to that way as long as such a place lies that way."""
 
     def __init__(self) -> None:
         self.prefer = -1.0
+        self.creeping = False
 
     def __call__(
         self, v: float, w: float, points: np.ndarray, expected: np.ndarray | None = None
     ) -> tuple[float, float]:
-        v_out, w_out = guarded(v, w, points, prefer=self.prefer, expected=expected)
-        if w_out == 0.0 and w != 0.0 and v_out != 0.0:
-            self.prefer = math.copysign(1.0, v_out)  # creeping
+        v_out, w_out = guarded(
+            v, w, points, prefer=self.prefer, expected=expected, keep=self.creeping
+        )
+        self.creeping = w_out == 0.0 and w != 0.0 and v_out != 0.0 and abs(v) < CREEP
+        if self.creeping:
+            self.prefer = math.copysign(1.0, v_out)
         return v_out, w_out
 
 
