@@ -401,6 +401,28 @@ def test_the_guard_slows_for_a_face_that_slides_in_towards_its_way() -> None:
     assert len(continued(np.array([[1.0, 0.0]]))) == 0
 
 
+def test_the_guard_keeps_the_body_off_a_face_that_ends_unheard_beside_it() -> None:
+    from dsh.behaviors.guard import continued, free_arc, guarded
+
+    # A box's face on the left, coming in towards the robot's way at about 30 degrees, heard
+    # by the side rays from 0.41 m out to 0.29 m; its end, the box's corner, 10 cm further on
+    # by the body's front corner, is not heard (no ray meets a corner passed obliquely). Its
+    # continuation is there, also when all but one of its echoes lie behind the robot's
+    # centre; and a turn to the left that would meet the corner does not happen, where a
+    # guess only slowed the robot before, to 0.1 m/s (columbia.map, seed 26, three boxes,
+    # run 5: a contact with a box's corner in a 0.7 m gap). Driving straight on, the
+    # corner stays off the body's way: no slowing for it.
+    along = np.array([0.85, -0.52]) / math.hypot(0.85, -0.52)
+    for corner in (np.array([0.24, 0.235]), np.array([0.17, 0.235]), np.array([0.1, 0.235])):
+        face = np.array([corner - along * k for k in (0.1, 0.18, 0.26, 0.34)])
+        guess = continued(face)
+        assert len(guess) and np.hypot(*(guess - corner).T).min() < 0.02, corner
+        assert guarded(0.3, 0.0, face, expected=guess) == (0.3, 0.0)
+        if corner[0] > 0.15:
+            v, w = guarded(0.3, 0.6, face, expected=guess)
+            assert free_arc(corner[None], v, w) > 0.1, (corner, v, w)
+
+
 def test_the_echo_memory_keeps_what_a_ray_saw_after_it_turned_away() -> None:
     from dsh.behaviors.perception import EchoMemory
 

@@ -93,12 +93,17 @@ def guarded(
     turning, to the nearest place from where the turn is clear (trying the ``prefer`` way
     first: -1 back, 1 forward; with ``keep``, already creeping that way, any place that way
     comes before a nearer one the other way). Points ``expected`` but not heard
-    (``continued``) only slow the robot, down to ``WARY``: a guess never stops it."""
-    if len(points) == 0:
+    (``continued``) ahead of the body only slow the robot, down to ``WARY``: a guess there
+    never stops it, and gotopoint's stop comes in time if the surface is there. Beside the
+    body, nothing will hear it in time, and they count as echoes."""
+    if len(points) == 0 and (expected is None or len(expected) == 0):
         return v, w
     away = _unpinned(points, body)
     if away is not None:
         return away
+    if expected is not None and len(expected):
+        beside = np.abs(expected[:, 0]) <= body[0]
+        points, expected = np.vstack((points, expected[beside])), expected[~beside]
     if abs(v) < CREEP and w != 0.0:
         turn = np.linspace(0.0, 0.5 * w, 6)[1:]  # the next half second of turning
         zeros = np.zeros_like(turn)
@@ -204,14 +209,17 @@ WARY = 0.1
 
 
 def continued(points: np.ndarray, reach: float = REACH, near: float = 0.3) -> np.ndarray:
-    """For every two of ``points`` (robot frame) ahead of the robot and less than ``near`` m
-    apart (but not the same spot), a point ``reach`` m beyond them along the line through
-    them, where that line comes in towards the robot's way. Why: a single-ray sonar hears a
-    face that crosses the robot's way only where a ray meets it; the face of a box whose
-    corner pokes into the blind wedge between the front rays is heard sliding in towards the
-    path, and its end is heard too late to stop from full speed. A wall the robot drives
-    along does not come in, and is not continued."""
-    ahead = points[points[:, 0] > 0.0] if len(points) else points
+    """For every two of ``points`` (robot frame) in front of the body's rear and less than
+    ``near`` m apart (but not the same spot), a point ``reach`` m beyond them along the line
+    through them, ahead of the robot's centre, where that line comes in towards the robot's
+    way. Why: a single-ray sonar hears a face that crosses the robot's way only where a ray
+    meets it; the face of a box whose corner pokes into the blind wedge between the front
+    rays is heard sliding in towards the path, and its end is heard too late to stop from
+    full speed. So too a face beside the robot that ends in a corner by its front: the side
+    rays meet the face, never the corner (and a face's echoes beside the body, not only
+    ahead, show where it goes). A wall the robot drives along does not come in, and is not
+    continued."""
+    ahead = points[points[:, 0] > -BODY[0]] if len(points) else points
     if len(ahead) < 2:
         return np.zeros((0, 2))
     d = ahead[None, :, :] - ahead[:, None, :]  # d[i, j] = p_j - p_i
