@@ -383,6 +383,23 @@ def test_the_guard_keeps_creeping_to_its_place_when_a_nearer_one_appears_the_oth
     assert guard(0.0, 1.2, echoes) == (CREEP, 0.0)
 
 
+def test_followwall_and_advance_creep_the_way_the_body_creeps() -> None:
+    from dsh.behaviors.guard import CREEP
+
+    # A left turn on the spot is clear from 13 cm forward or 21 cm back. advance crept
+    # forward (the way back blocked), then followwall back (the way forward blocked); when
+    # advance has control again with neither blocked, it creeps back too: one guard for the
+    # body. Each with a guard of its own, advance went on forward from where it left off,
+    # followwall back, as gotopoint switched between them (AMROffice.map, seed 106, four
+    # boxes, run 15: by a wall's end it rocked there until navigate gave up).
+    pool = {s.name: s for s in gotopoint_schemas(SimRobot.create(seed=0))}
+    advance, followwall = pool["advance"].guard, pool["followwall"].guard  # type: ignore[attr-defined]
+    echoes = np.array([[0.1, 0.25], [-0.2, -0.26]])
+    assert advance(0.0, 1.2, np.vstack((echoes, [[-0.45, 0.0]]))) == (CREEP, 0.0)
+    assert followwall(0.0, 1.2, np.vstack((echoes, [[0.3, 0.0]]))) == (-CREEP, 0.0)
+    assert advance(0.0, 1.2, echoes) == (-CREEP, 0.0)
+
+
 def test_the_guard_slows_for_a_face_that_slides_in_towards_its_way() -> None:
     from dsh.behaviors.guard import WARY, continued, guarded
 

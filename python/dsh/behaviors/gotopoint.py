@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 
 from dsh._core import NotAllowedError, above, below, holds
+from dsh.behaviors.guard import Guard
 from dsh.behaviors.localize import LOCALIZE, localized, map_pose, odometry_heading
 from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
 from dsh.behaviors.perception import (
@@ -181,7 +182,9 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones; by
     default when the robot is the in-process simulator, which they read directly.
 
-    With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex."""
+    With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex.
+    followwall and advance drive the one body through one motion guard: which way it creeps
+    to turn is the body's, whichever of them has control."""
     if native is None:
         native = isinstance(robot, SimRobot)
     perception: list[Schema] = (
@@ -193,11 +196,12 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
         if native
         else [SonarEncoders(robot), ObstacleDistance(robot), BumperContact(robot)]
     )
+    guard = Guard()
     return [
         *perception,
         BackOff(robot),
         Stop(robot),
-        FollowWall(robot),
-        Advance(robot),
+        FollowWall(robot, guard=guard),
+        Advance(robot, guard=guard),
         GoToPoint(robot),
     ]

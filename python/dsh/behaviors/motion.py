@@ -97,7 +97,8 @@ class Advance(MotorSchema):
 
     Parameters: ``heading`` (rad, odometry frame), ``speed`` (0.5 m/s, the top speed),
     ``clear`` (1.5 m: at this free distance or more it goes at top speed). Reads ``pose`` from
-    the collector and ``distance`` from the obstacle schema.
+    the collector and ``distance`` from the obstacle schema. ``guard``: its motion guard, which
+    gotopoint's level shares with followwall.
     """
 
     period = 0.1
@@ -108,10 +109,11 @@ class Advance(MotorSchema):
         name: str = "advance",
         sensors: str = "sensors",
         obstacle: str = "obstacle",
+        guard: Guard | None = None,
     ) -> None:
         super().__init__(name)
         self.robot, self.sensors, self.obstacle = robot, sensors, obstacle
-        self.guard = Guard()
+        self.guard = Guard() if guard is None else guard
 
     def iteration(self) -> None:
         pose = self.stimulus(self.sensors, "pose")
@@ -142,10 +144,16 @@ class FollowWall(MotorSchema):
 
     period = 0.1
 
-    def __init__(self, robot: Robot, name: str = "followwall", sensors: str = "sensors") -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        name: str = "followwall",
+        sensors: str = "sensors",
+        guard: Guard | None = None,
+    ) -> None:
         super().__init__(name)
         self.robot, self.sensors = robot, sensors
-        self.guard = Guard()
+        self.guard = Guard() if guard is None else guard
 
     def iteration(self) -> None:
         p = self.params
