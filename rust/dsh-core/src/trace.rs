@@ -223,7 +223,22 @@ impl Trace {
 
 /// The events of `ring` with `seq >= since`.
 fn tail(ring: &VecDeque<Event>, since: u64) -> std::collections::vec_deque::Iter<'_, Event> {
-    ring.range(ring.partition_point(|e| e.seq < since)..)
+    // Observers poll for the few events since their last look: count those from the back
+    // (a binary search over a full ring misses the cache at every probe; it cost a recording
+    // more than encoding the events did), and search only when there are many.
+    const FEW: usize = 32;
+    let back = ring
+        .iter()
+        .rev()
+        .take(FEW)
+        .take_while(|e| e.seq >= since)
+        .count();
+    let start = if back < FEW.min(ring.len()) {
+        ring.len() - back
+    } else {
+        ring.partition_point(|e| e.seq < since)
+    };
+    ring.range(start..)
 }
 
 fn push_field(out: &mut String, key: &str) {
@@ -435,6 +450,32 @@ mod tests {
             tr.since(0)[0].to_json(),
             r#"{"seq":0,"t":2.0,"type":"iteration","schema":"a","wall":{"lateness":0.00025,"duration":0.003,"gil_wait":0.0}}"#
         );
+    }
+
+    #[test]
+    fn decisions_since_any_sequence_number_are_those_at_or_after_it() {
+        // Decisions between iterations (gaps in their numbers), a ring that has dropped some:
+        // the look from the back and the binary search agree with a plain filter everywhere.
+        let mut tr = Trace::new(150, 10);
+        for i in 0..300u64 {
+            let kind = if i % 3 == 0 {
+                EventKind::Iteration { schema: "a".into() }
+            } else {
+                EventKind::Period {
+                    schema: "a".into(),
+                    by: None,
+                    period: Duration::from_millis(i),
+                }
+            };
+            tr.push(Time(i), kind, None);
+        }
+        let all: Vec<u64> = tr.decisions_since(0).iter().map(|e| e.seq).collect();
+        assert_eq!(all.len(), 150);
+        for since in 0..=310 {
+            let got: Vec<u64> = tr.decisions_since(since).iter().map(|e| e.seq).collect();
+            let want: Vec<u64> = all.iter().copied().filter(|&s| s >= since).collect();
+            assert_eq!(got, want, "since {since}");
+        }
     }
 
     #[test]
