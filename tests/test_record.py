@@ -72,7 +72,7 @@ def test_a_recorded_run_reads_back_with_the_mcap_reader(tmp_path: Path) -> None:
         for topic in ("/robot/sonar", "/robot/laser", "/robot/true_pose", "/robot/odometry"):
             assert counts[topic] == 30, topic
         assert counts["/map"] == 1
-        assert counts["/robot/camera"] == 2  # 0.5 Hz
+        assert counts["/robot/camera"] == 1  # 0.2 Hz, from t = 0
         checked = 0
         topics = ["/robot/true_pose", "/robot/laser"]
         for _, channel, message in reader.iter_messages(topics=topics):
@@ -192,7 +192,7 @@ def test_a_robot_written_in_python_is_recorded_through_its_methods(tmp_path: Pat
     for t, message in zip(odometry.times, odometry.messages, strict=True):
         x, y, _ = m.planar(message["pose"])
         assert (x, y) == pytest.approx((0.5 * t, 1.0), abs=1e-9)
-    assert len(recording["/robot/camera"].messages) == 1  # 0.5 Hz over 2 s from t = 0
+    assert len(recording["/robot/camera"].messages) == 1  # 0.2 Hz over 2 s from t = 0
     assert "/robot/laser" not in recording.topics and "/robot/cmd_vel" not in recording.topics
     assert "/robot/true_pose" not in recording.topics and not recording.has_true_pose
     assert len(recording["/robot/sonar"].messages[0]["points"]) == 16
@@ -228,12 +228,14 @@ def test_replay_summary_lists_channels_and_arbitrations(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     path = tmp_path / "demo.mcap"
-    assert main(["demo", "--headless", "--limit", "15", "--record", str(path)]) in (0, 1)
-    capsys.readouterr()
+    assert main(["demo", "--headless", "--record", str(path)]) == 0, "the demo reaches its goal"
+    run = capsys.readouterr().out
+    counted = [line for line in run.splitlines() if line.startswith("arbitrations per level:")]
+    assert counted and counted[0].startswith("arbitrations per level: gotopoint: "), run
     assert main(["replay", str(path), "--summary"]) == 0
     out = capsys.readouterr().out
     assert "/robot/sonar" in out and "dsh.Sonar" in out and "foxglove.LaserScan" in out
-    assert "arbitrations per level: gotopoint: " in out
+    assert counted[0] in out.splitlines(), "the recording has every arbitration of the run"
     assert main(["replay", str(tmp_path / "missing.mcap")]) == 2
 
 

@@ -386,7 +386,7 @@ class Recorder:
         world: SimWorld | None = None,
         rate: float = 10.0,
         hierarchy_rate: float = 2.5,
-        camera_rate: float = 0.5,
+        camera_rate: float = 0.2,
         navigate: str = "navigate",
         backlog: int = 1000,
         jpeg_quality: int = 80,

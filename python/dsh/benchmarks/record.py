@@ -7,7 +7,7 @@ every schema iteration (the trace's ``wall`` field); the process's CPU time over
 from the start of the run (the world and the planner's map are built before it, and are the
 same either way), the median of the phases; and the file's size per simulated minute. The
 recorder's defaults are measured: readings at 10 Hz, the hierarchy at 2.5 Hz, a camera frame
-every 2 s.
+every 5 s.
 
 Target from issue 12: under 5% more CPU than not recording, and no change in p99 lateness.
 On a machine that others share, run it with nothing else busy: the CPU share of one demo run

@@ -49,7 +49,7 @@ class Recorder:
         world: Any = None,
         rate: float = 10.0,
         hierarchy_rate: float = 2.5,
-        camera_rate: float = 0.5,
+        camera_rate: float = 0.2,
         navigate: str = "navigate",
         backlog: int = 1000,
     ) -> None:

@@ -155,7 +155,7 @@ impl PyRecorder {
     /// the ``dsh.Robot`` methods (read with the interpreter); the map comes from ``world``.
     /// Raises OSError when the file cannot be created, InvalidArgumentError for bad rates.
     #[new]
-    #[pyo3(signature = (path, runtime, robot, *, world=None, rate=10.0, hierarchy_rate=2.5, camera_rate=0.5, navigate="navigate", backlog=1000, jpeg_quality=80, metadata=BTreeMap::new()))]
+    #[pyo3(signature = (path, runtime, robot, *, world=None, rate=10.0, hierarchy_rate=2.5, camera_rate=0.2, navigate="navigate", backlog=1000, jpeg_quality=80, metadata=BTreeMap::new()))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,

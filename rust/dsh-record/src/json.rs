@@ -19,24 +19,69 @@ pub fn number(out: &mut String, x: f64) {
 /// written with integer arithmetic (the shortest-float formatting costs ten times more, and a
 /// recording writes a few hundred ranges per sample).
 pub fn range(out: &mut String, x: f64) {
-    let tenths = (x * 1e4).round();
-    if !tenths.is_finite() || tenths.abs() >= 1e15 {
-        return number(out, tenths / 1e4); // null, or too large for the fixed point
+    fixed(out, x, 4);
+}
+
+/// A coordinate or a quaternion's component, to 1e-9: as exact as a pose needs, and written
+/// with integer arithmetic as `range` is.
+pub fn coordinate(out: &mut String, x: f64) {
+    fixed(out, x, 9);
+}
+
+/// `x` rounded to `places` decimals (at most 9), without trailing zeros; `null` when it is not
+/// finite, and the shortest float when it is too large for the fixed point.
+fn fixed(out: &mut String, x: f64, places: u32) {
+    let unit = 10_u64.pow(places.min(9));
+    let scaled = x * unit as f64;
+    if !scaled.is_finite() || scaled.abs() >= 1e15 {
+        return number(out, x);
     }
-    let n = tenths as i64;
+    // Half away from zero, as `f64::round` (a call into libm here, not an instruction).
+    let n = (scaled + 0.5_f64.copysign(scaled)) as i64;
     if n < 0 {
         out.push('-');
     }
-    let (whole, mut frac) = (n.unsigned_abs() / 10_000, n.unsigned_abs() % 10_000);
-    let _ = write!(out, "{whole}");
+    let (whole, mut frac) = (n.unsigned_abs() / unit, n.unsigned_abs() % unit);
+    integer(out, whole);
     if frac != 0 {
-        let mut digits = 4;
+        let mut digits = places.min(9);
         while frac % 10 == 0 {
             frac /= 10;
             digits -= 1;
         }
-        let _ = write!(out, ".{frac:0digits$}");
+        out.push('.');
+        for _ in decimal_len(frac)..digits {
+            out.push('0');
+        }
+        integer(out, frac);
     }
+}
+
+/// `n` in decimal. By hand: a sample writes hundreds of integers, and `core::fmt` takes several
+/// times longer for each (it was a tenth of the writer's time).
+pub fn integer(out: &mut String, mut n: u64) {
+    let mut digits = [0_u8; 20];
+    let mut i = digits.len();
+    loop {
+        i -= 1;
+        digits[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    // ASCII digits: always UTF-8.
+    out.push_str(std::str::from_utf8(&digits[i..]).unwrap_or_default());
+}
+
+/// How many decimal digits `n` has.
+fn decimal_len(mut n: u64) -> u32 {
+    let mut len = 1;
+    while n >= 10 {
+        n /= 10;
+        len += 1;
+    }
+    len
 }
 
 /// `[a,b,...]` with `item` writing each element.
@@ -84,12 +129,11 @@ pub fn bool_field(out: &mut String, name: &str, value: bool) {
 pub fn stamp_field(out: &mut String, name: &str, t: f64) {
     let ns = nanos(t);
     key(out, name);
-    let _ = write!(
-        out,
-        "{{\"sec\":{},\"nsec\":{}}}",
-        ns / 1_000_000_000,
-        ns % 1_000_000_000
-    );
+    out.push_str("{\"sec\":");
+    integer(out, ns / 1_000_000_000);
+    out.push_str(",\"nsec\":");
+    integer(out, ns % 1_000_000_000);
+    out.push('}');
 }
 
 /// Seconds as whole nanoseconds (an MCAP log time); 0 before the start.
@@ -100,20 +144,20 @@ pub fn nanos(t: f64) -> u64 {
 /// `{"x":..,"y":..,"z":..}`.
 pub fn vector(out: &mut String, x: f64, y: f64, z: f64) {
     out.push_str("{\"x\":");
-    number(out, x);
+    coordinate(out, x);
     out.push_str(",\"y\":");
-    number(out, y);
+    coordinate(out, y);
     out.push_str(",\"z\":");
-    number(out, z);
+    coordinate(out, z);
     out.push('}');
 }
 
 /// A rotation about +z as a quaternion.
 pub fn turn(out: &mut String, theta: f64) {
     out.push_str("{\"x\":0,\"y\":0,\"z\":");
-    number(out, (theta / 2.0).sin());
+    coordinate(out, (theta / 2.0).sin());
     out.push_str(",\"w\":");
-    number(out, (theta / 2.0).cos());
+    coordinate(out, (theta / 2.0).cos());
     out.push('}');
 }
 
@@ -190,6 +234,43 @@ mod tests {
         out.clear();
         range(&mut out, f64::NAN);
         assert_eq!(out, "null");
+    }
+
+    #[test]
+    fn integers_and_fixed_points_read_as_core_fmt_writes_them() {
+        let mut out = String::new();
+        for n in [0, 7, 10, 99, 100, 12_345, u64::MAX] {
+            out.clear();
+            integer(&mut out, n);
+            assert_eq!(out, n.to_string());
+        }
+        // Against `{:.9}` with its trailing zeros trimmed, over many magnitudes and signs.
+        let mut x = 1e-10_f64;
+        while x < 1e5 {
+            for v in [x, -x, x * 1.234_567_891_2, -x * 9.876_543_21] {
+                out.clear();
+                coordinate(&mut out, v);
+                let mut expected = format!("{v:.9}");
+                if expected.contains('.') {
+                    expected = expected.trim_end_matches('0').trim_end_matches('.').into();
+                }
+                if expected == "-0" {
+                    expected = "0".into();
+                }
+                assert_eq!(out, expected, "{v}");
+            }
+            x *= 3.7;
+        }
+        out.clear();
+        coordinate(&mut out, f64::INFINITY);
+        assert_eq!(out, "null");
+        out.clear();
+        coordinate(&mut out, 1e300);
+        assert_eq!(
+            out.parse::<f64>().unwrap(),
+            1e300,
+            "too large for the fixed point"
+        );
     }
 
     #[test]

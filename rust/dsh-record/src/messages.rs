@@ -25,27 +25,28 @@ const NO_ECHO: f64 = 4.9;
 /// The laser's field of view (rad): 181 readings from right to left.
 const LASER_FOV: f64 = std::f64::consts::PI;
 
-fn pose_in_frame(t: f64, frame: &str, p: &Pose) -> String {
-    let mut out = String::from("{");
-    stamp_field(&mut out, "timestamp", t);
-    str_field(&mut out, "frame_id", frame);
-    key(&mut out, "pose");
-    pose(&mut out, p);
+// The messages of a reading are written into one buffer that the writer keeps (`reading`):
+// each function appends one object to `out`.
+
+fn pose_in_frame(out: &mut String, t: f64, frame: &str, p: &Pose) {
+    out.push('{');
+    stamp_field(out, "timestamp", t);
+    str_field(out, "frame_id", frame);
+    key(out, "pose");
+    pose(out, p);
     out.push('}');
-    out
 }
 
-fn transform(t: f64, parent: &str, p: &Pose) -> String {
-    let mut out = String::from("{");
-    stamp_field(&mut out, "timestamp", t);
-    str_field(&mut out, "parent_frame_id", parent);
-    str_field(&mut out, "child_frame_id", ROBOT);
-    key(&mut out, "translation");
-    vector(&mut out, p.x, p.y, 0.0);
-    key(&mut out, "rotation");
-    turn(&mut out, p.theta);
+fn transform(out: &mut String, t: f64, parent: &str, p: &Pose) {
+    out.push('{');
+    stamp_field(out, "timestamp", t);
+    str_field(out, "parent_frame_id", parent);
+    str_field(out, "child_frame_id", ROBOT);
+    key(out, "translation");
+    vector(out, p.x, p.y, 0.0);
+    key(out, "rotation");
+    turn(out, p.theta);
     out.push('}');
-    out
 }
 
 /// The echo points (robot frame) of the readings that heard one.
@@ -58,109 +59,127 @@ pub fn echo_points(ranges: &[f64], mounts: &[Pose]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn sonar(t: f64, ranges: &[f64], mounts: &[Pose]) -> String {
-    let mut out = String::from("{");
-    number_field(&mut out, "t", t);
-    key(&mut out, "ranges");
-    array(&mut out, ranges.iter().copied(), range);
-    key(&mut out, "points");
-    array(&mut out, echo_points(ranges, mounts), |out, (x, y)| {
+fn sonar(out: &mut String, t: f64, ranges: &[f64], mounts: &[Pose]) {
+    out.push('{');
+    number_field(out, "t", t);
+    key(out, "ranges");
+    array(out, ranges.iter().copied(), range);
+    key(out, "points");
+    array(out, echo_points(ranges, mounts), |out, (x, y)| {
         array(out, [x, y], range)
     });
     out.push('}');
-    out
 }
 
-fn laser(t: f64, ranges: &[f64]) -> String {
-    let mut out = String::from("{");
-    stamp_field(&mut out, "timestamp", t);
-    str_field(&mut out, "frame_id", ROBOT);
-    key(&mut out, "pose");
-    pose(&mut out, &Pose::default());
-    number_field(&mut out, "start_angle", -LASER_FOV / 2.0);
-    number_field(&mut out, "end_angle", LASER_FOV / 2.0);
-    key(&mut out, "ranges");
-    array(&mut out, ranges.iter().copied(), range);
+fn laser(out: &mut String, t: f64, ranges: &[f64]) {
+    out.push('{');
+    stamp_field(out, "timestamp", t);
+    str_field(out, "frame_id", ROBOT);
+    key(out, "pose");
+    pose(out, &Pose::default());
+    number_field(out, "start_angle", -LASER_FOV / 2.0);
+    number_field(out, "end_angle", LASER_FOV / 2.0);
+    key(out, "ranges");
+    array(out, ranges.iter().copied(), range);
     out.push_str(",\"intensities\":[]}");
-    out
 }
 
-fn contact(t: f64, bumpers: &[bool], stalled: bool) -> String {
-    let mut out = String::from("{");
-    number_field(&mut out, "t", t);
-    key(&mut out, "bumpers");
-    array(&mut out, bumpers.iter().copied(), |out, b| {
+fn contact(out: &mut String, t: f64, bumpers: &[bool], stalled: bool) {
+    out.push('{');
+    number_field(out, "t", t);
+    key(out, "bumpers");
+    array(out, bumpers.iter().copied(), |out, b| {
         out.push_str(if b { "true" } else { "false" })
     });
-    bool_field(&mut out, "stalled", stalled);
+    bool_field(out, "stalled", stalled);
     out.push('}');
-    out
 }
 
-fn velocity(t: f64, (v, w): (f64, f64)) -> String {
-    let mut out = String::from("{");
-    number_field(&mut out, "t", t);
-    number_field(&mut out, "v", v);
-    number_field(&mut out, "w", w);
+fn velocity(out: &mut String, t: f64, (v, w): (f64, f64)) {
+    out.push('{');
+    number_field(out, "t", t);
+    number_field(out, "v", v);
+    number_field(out, "w", w);
     out.push('}');
-    out
 }
 
-/// A compressed camera frame (JPEG); None when the image cannot be encoded.
-pub fn image(t: f64, img: &Image, quality: u8) -> Option<String> {
-    let (w, h) = (
-        u16::try_from(img.width).ok()?,
-        u16::try_from(img.height).ok()?,
+/// A compressed camera frame, written into `out` (its JPEG bytes through `jpeg`, a buffer the
+/// writer keeps); false when the image cannot be encoded.
+pub fn image(out: &mut String, jpeg: &mut Vec<u8>, t: f64, img: &Image, quality: u8) -> bool {
+    let (Ok(w), Ok(h)) = (u16::try_from(img.width), u16::try_from(img.height)) else {
+        return false;
+    };
+    jpeg.clear();
+    let encoded = jpeg_encoder::Encoder::new(&mut *jpeg, quality).encode(
+        &img.data,
+        w,
+        h,
+        jpeg_encoder::ColorType::Rgb,
     );
-    let mut jpeg = Vec::with_capacity(img.data.len() / 8);
-    jpeg_encoder::Encoder::new(&mut jpeg, quality)
-        .encode(&img.data, w, h, jpeg_encoder::ColorType::Rgb)
-        .ok()?;
-    let mut out = String::from("{");
-    stamp_field(&mut out, "timestamp", t);
-    str_field(&mut out, "frame_id", ROBOT);
-    key(&mut out, "data");
+    if encoded.is_err() {
+        return false;
+    }
+    out.push('{');
+    stamp_field(out, "timestamp", t);
+    str_field(out, "frame_id", ROBOT);
+    key(out, "data");
     out.push('"');
-    base64(&mut out, &jpeg);
+    base64(out, jpeg);
     out.push('"');
-    str_field(&mut out, "format", "jpeg");
+    str_field(out, "format", "jpeg");
     out.push('}');
-    Some(out)
+    true
 }
 
-fn poses(t: f64, list: &[Pose]) -> String {
-    let mut out = String::from("{");
-    stamp_field(&mut out, "timestamp", t);
-    str_field(&mut out, "frame_id", MAP);
-    key(&mut out, "poses");
-    array(&mut out, list, pose);
+fn poses(out: &mut String, t: f64, list: &[Pose]) {
+    out.push('{');
+    stamp_field(out, "timestamp", t);
+    str_field(out, "frame_id", MAP);
+    key(out, "poses");
+    array(out, list, pose);
     out.push('}');
-    out
 }
 
-/// The messages of one reading: poses, transform, sonar, laser, contact, velocity, others.
-pub fn reading(t: f64, r: &Reading, mounts: &[Pose]) -> Vec<(Topic, String)> {
-    let mut out = Vec::with_capacity(8);
+/// The messages of one reading (poses, transform, sonar, laser, contact, velocity, others),
+/// each written into `buf` and handed to `emit`: one buffer for all, kept by the writer, so a
+/// sample allocates nothing here.
+pub fn reading(
+    t: f64,
+    r: &Reading,
+    mounts: &[Pose],
+    buf: &mut String,
+    mut emit: impl FnMut(Topic, &str),
+) {
+    let mut one = |topic: Topic, write: &mut dyn FnMut(&mut String)| {
+        buf.clear();
+        write(buf);
+        emit(topic, buf);
+    };
     match &r.true_pose {
         Some(p) => {
-            out.push((Topic::TruePose, pose_in_frame(t, MAP, p)));
-            out.push((Topic::Transform, transform(t, MAP, p)));
+            one(Topic::TruePose, &mut |o| pose_in_frame(o, t, MAP, p));
+            one(Topic::Transform, &mut |o| transform(o, t, MAP, p));
         }
-        None => out.push((Topic::Transform, transform(t, ODOM, &r.odometry))),
+        None => one(Topic::Transform, &mut |o| {
+            transform(o, t, ODOM, &r.odometry)
+        }),
     }
-    out.push((Topic::Odometry, pose_in_frame(t, ODOM, &r.odometry)));
-    out.push((Topic::Sonar, sonar(t, &r.sonar, mounts)));
+    one(Topic::Odometry, &mut |o| {
+        pose_in_frame(o, t, ODOM, &r.odometry)
+    });
+    one(Topic::Sonar, &mut |o| sonar(o, t, &r.sonar, mounts));
     if let Some(ranges) = &r.laser {
-        out.push((Topic::Laser, laser(t, ranges)));
+        one(Topic::Laser, &mut |o| laser(o, t, ranges));
     }
-    out.push((Topic::Contact, contact(t, &r.bumpers, r.stalled)));
+    one(Topic::Contact, &mut |o| {
+        contact(o, t, &r.bumpers, r.stalled)
+    });
     if let Some(command) = r.command {
-        out.push((Topic::Velocity, velocity(t, command)));
+        one(Topic::Velocity, &mut |o| velocity(o, t, command));
     }
     if !r.others.is_empty() {
-        out.push((Topic::Robots, poses(t, &r.others)));
+        one(Topic::Robots, &mut |o| poses(o, t, &r.others));
     }
-    out
 }
 
 /// The hierarchy snapshot: each awake schema as `dsh.SchemaInfo`'s fields.

@@ -33,8 +33,9 @@ pub struct Options {
     pub rate: f64,
     /// Hierarchy snapshots (with navigate's plan) per second; at most `rate`.
     pub hierarchy_rate: f64,
-    /// Camera frames per second (0: none); at most `rate`. A frame is most of what recording
-    /// costs: rendering a 320 x 240 view takes ~0.2 ms, encoding it as JPEG ~0.6 ms.
+    /// Camera frames per second (0: none); at most `rate`. A frame costs as much as a few
+    /// seconds of everything else: rendering a 320 x 240 view takes ~0.2 ms, encoding it as
+    /// JPEG ~0.4 ms (whatever the quality), so one every 5 s by default.
     pub camera_rate: f64,
     /// The schema whose `goal` parameter and `route` stimulus are the plan.
     pub navigate: String,
@@ -50,7 +51,7 @@ impl Default for Options {
         Options {
             rate: 10.0,
             hierarchy_rate: 2.5,
-            camera_rate: 0.5,
+            camera_rate: 0.2,
             navigate: "navigate".into(),
             backlog: 1000,
             jpeg_quality: 80,
@@ -97,6 +98,9 @@ impl Options {
     }
 }
 
+/// navigate's goal and route.
+type Plan = (Option<(f64, f64)>, Option<Vec<(f64, f64)>>);
+
 /// The recorder's copying side.
 struct Sampler {
     watch: Watch,
@@ -118,7 +122,8 @@ struct Sampler {
     tick: u64,
     /// The trace's next sequence number to read.
     seq: u64,
-    last_plan: Option<String>,
+    /// navigate's goal and route as last written.
+    last_plan: Option<Plan>,
     read_errors: u64,
 }
 
@@ -195,11 +200,10 @@ impl Sampler {
             Ok(Some((value, _))) => messages::route_of(&value),
             _ => None,
         };
-        // Compared as the message at time 0, so an unchanged plan is not written again.
-        let key = messages::plan(0.0, goal, route.as_deref());
-        if self.last_plan.as_ref() != Some(&key) {
-            self.last_plan = Some(key);
+        // An unchanged plan is not written again.
+        if self.last_plan.as_ref() != Some(&(goal, route.clone())) {
             out.push((t, Topic::Plan, messages::plan(t, goal, route.as_deref())));
+            self.last_plan = Some((goal, route));
         }
     }
 

@@ -102,10 +102,19 @@ impl Stats {
 }
 
 pub struct Writer {
-    mcap: mcap::Writer<BufWriter<File>>,
-    channels: Vec<u16>,
+    sink: Sink,
     mounts: Vec<Pose>,
     jpeg_quality: u8,
+    /// The text of the message being encoded, and a camera frame's JPEG bytes: buffers kept
+    /// from message to message (growing them for each was a tenth of the writer's time).
+    text: String,
+    jpeg: Vec<u8>,
+}
+
+/// The file and its channels: where encoded messages go.
+struct Sink {
+    mcap: mcap::Writer<BufWriter<File>>,
+    channels: Vec<u16>,
     stats: Arc<Stats>,
     /// Per channel, the number of the next message.
     sequence: Vec<u32>,
@@ -155,12 +164,16 @@ impl Writer {
             channels.push(id);
         }
         Ok(Writer {
-            mcap,
-            channels,
+            sink: Sink {
+                mcap,
+                channels,
+                stats,
+                sequence: vec![0; CHANNELS.len()],
+            },
             mounts: Vec::new(),
             jpeg_quality,
-            stats,
-            sequence: vec![0; CHANNELS.len()],
+            text: String::new(),
+            jpeg: Vec::new(),
         })
     }
 
@@ -178,11 +191,11 @@ impl Writer {
                         self.write(item);
                     }
                     Err(TryRecvError::Empty) if !closing => {
-                        self.stats.busy_since(batch);
+                        self.sink.stats.busy_since(batch);
                         break;
                     }
                     Err(_) => {
-                        self.mcap.finish().map_err(RecordError::write)?;
+                        self.sink.mcap.finish().map_err(RecordError::write)?;
                         return Ok(());
                     }
                 }
@@ -198,31 +211,34 @@ impl Writer {
                     name: "dsh".into(),
                     metadata,
                 };
-                if self.mcap.write_metadata(&record).is_err() {
-                    self.stats.errors.fetch_add(1, Ordering::Relaxed);
+                if self.sink.mcap.write_metadata(&record).is_err() {
+                    self.sink.stats.errors.fetch_add(1, Ordering::Relaxed);
                 }
             }
             Item::Reading { t, reading } => {
-                for (topic, data) in messages::reading(t, &reading, &self.mounts) {
-                    self.emit(t, topic, &data);
-                }
+                let sink = &mut self.sink;
+                messages::reading(t, &reading, &self.mounts, &mut self.text, |topic, data| {
+                    sink.emit(t, topic, data)
+                });
                 if let Some(img) = &reading.camera {
-                    match messages::image(t, img, self.jpeg_quality) {
-                        Some(data) => self.emit(t, Topic::Camera, &data),
-                        None => {
-                            self.stats.errors.fetch_add(1, Ordering::Relaxed);
-                        }
+                    self.text.clear();
+                    if messages::image(&mut self.text, &mut self.jpeg, t, img, self.jpeg_quality) {
+                        self.sink.emit(t, Topic::Camera, &self.text);
+                    } else {
+                        self.sink.stats.errors.fetch_add(1, Ordering::Relaxed);
                     }
                 }
             }
             Item::Encoded(list) => {
                 for (t, topic, data) in list {
-                    self.emit(t, topic, &data);
+                    self.sink.emit(t, topic, &data);
                 }
             }
         }
     }
+}
 
+impl Sink {
     fn emit(&mut self, t: f64, topic: Topic, data: &str) {
         let i = topic.index();
         let ns = nanos(t);

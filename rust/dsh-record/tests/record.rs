@@ -65,6 +65,13 @@ fn record(
     poses
 }
 
+/// The number after the first `key` in `text`.
+fn number_after(text: &str, key: &str) -> f64 {
+    let rest = &text[text.find(key).expect(key) + key.len()..];
+    let end = rest.find([',', '}']).unwrap_or(rest.len());
+    rest[..end].parse().expect("a number")
+}
+
 #[test]
 fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
     let dir = std::env::temp_dir().join(format!("dsh-record-{}", std::process::id()));
@@ -94,7 +101,7 @@ fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
         .iter()
         .map(|(id, n)| (topics[id].as_str(), *n))
         .collect();
-    // 10 Hz over 3 s from t = 0: 30 readings; the camera at 0.5 Hz; the hierarchy at 2.5 Hz.
+    // 10 Hz over 3 s from t = 0: 30 readings; the camera at 0.2 Hz; the hierarchy at 2.5 Hz.
     for topic in [
         "/robot/true_pose",
         "/robot/odometry",
@@ -103,7 +110,7 @@ fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
     ] {
         assert_eq!(counts.get(topic), Some(&30), "{topic}");
     }
-    assert_eq!(counts.get("/robot/camera"), Some(&2));
+    assert_eq!(counts.get("/robot/camera"), Some(&1));
     assert_eq!(counts.get("/dsh/hierarchy"), Some(&8));
     assert_eq!(counts.get("/map"), Some(&1));
     assert!(
@@ -117,8 +124,14 @@ fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
         if message.channel.topic == "/robot/true_pose" {
             // The sample was taken at this instant, between the same steps as the pose kept.
             let p = poses[&message.log_time];
-            let position = format!("\"position\":{{\"x\":{},\"y\":{},\"z\":0}}", p.x, p.y);
-            assert!(text.contains(&position), "{text} has {position}");
+            // Coordinates are written to 1e-9 m.
+            let (x, y) = (number_after(text, "\"x\":"), number_after(text, "\"y\":"));
+            assert!(
+                (x - p.x).abs() <= 0.5e-9 && (y - p.y).abs() <= 0.5e-9,
+                "{text} has ({}, {})",
+                p.x,
+                p.y
+            );
             assert!(text.contains("\"frame_id\":\"map\""), "{text}");
             checked += 1;
         }
