@@ -350,6 +350,20 @@ def test_the_guard_stops_the_body_short_of_an_echo_on_its_arc() -> None:
     assert guarded(0.0, 1.0, np.array([[0.26, 0.19]])) == (0.0, 1.0)
 
 
+def test_the_guard_checks_what_is_left_of_a_blocked_command_as_a_turn_on_the_spot() -> None:
+    from dsh.behaviors.guard import CREEP, guarded
+
+    # A wall 3 cm in front of the rectangle: driving on is blocked at once, and so is every
+    # swerve. What is left of (0.3, 1.0) is a turn on the spot, which would swing the front
+    # corners into the wall: the guard creeps back first, as for a turn asked on the spot. It
+    # turned unchecked (columbia.map, seed 106, four boxes, run 40: followwall's turn took
+    # the guard's echoes of a box 2 cm deeper into the rectangle, and the robot, wedged by the
+    # box's unheard corner, touched it). Straight on, it stands.
+    wall = np.array([[0.28, y] for y in np.linspace(-0.4, 0.4, 17)])
+    assert guarded(0.3, 1.0, wall) == (-CREEP, 0.0)
+    assert guarded(0.3, 0.0, wall) == (0.0, 0.0)
+
+
 def test_the_guard_creeps_on_to_a_narrow_place_from_where_the_turn_is_clear() -> None:
     from dsh.behaviors.guard import CREEP, guarded
 

@@ -105,29 +105,7 @@ def guarded(
         beside = np.abs(expected[:, 0]) <= body[0]
         points, expected = np.vstack((points, expected[beside])), expected[~beside]
     if abs(v) < CREEP and w != 0.0:
-        turn = np.linspace(0.0, 0.5 * w, 6)[1:]  # the next half second of turning
-        zeros = np.zeros_like(turn)
-        if not _met(points, zeros, zeros, turn, body).any():
-            return v, w
-        # Creep to the nearest place, back or forward, from where the turn is clear (and that
-        # the body reaches without meeting anything); none within 30 cm: turn as asked. Every
-        # centimetre: such a place can be a centimetre long, and one that coarser steps miss
-        # once the robot crept a few millimetres towards it sends it the other way, rocking.
-        # Already creeping towards one (``keep``), it goes on to it while one lies that way:
-        # echoes come and go as it creeps (a sonar's next reading, a face that a ray meets
-        # now), and a nearer place the other way, or a path that way blocked a moment,
-        # turned it round, again and again.
-        ways = ((prefer,), (-prefer,)) if keep else ((prefer, -prefer),)
-        for group in ways:
-            for shift in SHIFTS:
-                for way in group:
-                    path = np.linspace(0.0, way * shift, 4)[1:]
-                    if _met(points, path, np.zeros(3), np.zeros(3), body).any():
-                        continue
-                    moved = points - np.array([way * shift, 0.0])
-                    if not _met(moved, zeros, zeros, turn, body).any():
-                        return way * CREEP, 0.0
-        return v, w
+        return _turn(v, w, points, body, prefer, keep)
 
     def stoppable(free: float) -> float:
         return math.sqrt(2.0 * decel * max(0.0, free - 0.05))
@@ -141,8 +119,42 @@ def guarded(
             slow = stoppable(free_arc(points, SWERVE_SPEED, w + dw, body))
             if slow >= CREEP:
                 return min(SWERVE_SPEED, slow), w + dw
+        if w != 0.0:
+            # No arc is free: what is left of the command is a turn on the spot, which the
+            # guard checks as one (unchecked, it swung a corner into what blocked the way).
+            return _turn(v, w, points, body, prefer, keep)
     if expected is not None and len(expected) and v > WARY:
         v = min(v, max(WARY, stoppable(free_arc(expected, v, w, body))))
+    return v, w
+
+
+def _turn(
+    v: float, w: float, points: np.ndarray, body: tuple, prefer: float, keep: bool
+) -> tuple[float, float]:
+    """A turn on the spot (``v`` under ``CREEP``) made safe: as asked where it swings no
+    corner into an echo, else a creep to a place from where it does not (``guarded``)."""
+    turn = np.linspace(0.0, 0.5 * w, 6)[1:]  # the next half second of turning
+    zeros = np.zeros_like(turn)
+    if not _met(points, zeros, zeros, turn, body).any():
+        return v, w
+    # Creep to the nearest place, back or forward, from where the turn is clear (and that
+    # the body reaches without meeting anything); none within 30 cm: turn as asked. Every
+    # centimetre: such a place can be a centimetre long, and one that coarser steps miss
+    # once the robot crept a few millimetres towards it sends it the other way, rocking.
+    # Already creeping towards one (``keep``), it goes on to it while one lies that way:
+    # echoes come and go as it creeps (a sonar's next reading, a face that a ray meets
+    # now), and a nearer place the other way, or a path that way blocked a moment,
+    # turned it round, again and again.
+    ways = ((prefer,), (-prefer,)) if keep else ((prefer, -prefer),)
+    for group in ways:
+        for shift in SHIFTS:
+            for way in group:
+                path = np.linspace(0.0, way * shift, 4)[1:]
+                if _met(points, path, np.zeros(3), np.zeros(3), body).any():
+                    continue
+                moved = points - np.array([way * shift, 0.0])
+                if not _met(moved, zeros, zeros, turn, body).any():
+                    return way * CREEP, 0.0
     return v, w
 
 
@@ -189,7 +201,7 @@ class Guard:
         v_out, w_out = guarded(
             v, w, points, prefer=self.prefer, expected=expected, keep=self.creeping
         )
-        self.creeping = w_out == 0.0 and w != 0.0 and v_out != 0.0 and abs(v) < CREEP
+        self.creeping = w != 0.0 and w_out == 0.0 and abs(v_out) == CREEP
         if self.creeping:
             self.prefer = math.copysign(1.0, v_out)
         return v_out, w_out
