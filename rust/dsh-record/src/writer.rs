@@ -37,8 +37,10 @@ pub enum Item {
     Encoded(Vec<(f64, Topic, String)>),
 }
 
-/// How long queued samples may wait for the writer.
-const BATCH: Duration = Duration::from_millis(500);
+/// How long queued samples may wait for the writer. A wake of the writer costs tens of
+/// microseconds on these machines (a tenth of its work at two a second); what waits is at most
+/// ten samples, and the file's data is written in 128 kB chunks whatever the batch.
+const BATCH: Duration = Duration::from_secs(1);
 
 /// What the sampler and the writer share beside the channel: how full it is, and the bell
 /// that wakes the writer early (half full, or closing).
