@@ -454,6 +454,20 @@ def test_the_guard_keeps_the_body_off_a_face_that_ends_unheard_beside_it() -> No
             assert free_arc(corner[None], v, w) > 0.1, (corner, v, w)
 
 
+def test_a_face_continued_into_the_body_itself_holds_nothing() -> None:
+    from dsh.behaviors.guard import continued, guarded
+
+    # A face ahead on the right coming straight in, heard to 0.28 m right of the axis: its
+    # continuation lies 4 cm inside the body, where no surface can be (the bumpers would feel
+    # it). It does not hold the robot off a turn to the right (office.map, seed 112, three
+    # boxes, run 9: such guesses by a box's corner held the robot there, creeping, until it
+    # turned onto the corner). One in the rectangle's margin still does.
+    face = np.array([[0.15, -0.38], [0.15, -0.28]])
+    assert guarded(0.2, -0.5, face, expected=continued(face)) == (0.2, -0.5)
+    face = np.array([[0.12, -0.40], [0.14, -0.30]])
+    assert guarded(0.2, -0.5, face, expected=continued(face)) != (0.2, -0.5)
+
+
 def test_the_echo_memory_keeps_what_a_ray_saw_after_it_turned_away() -> None:
     from dsh.behaviors.perception import EchoMemory
 

@@ -21,6 +21,8 @@ from dsh.state import State
 #: Half length and half width (m) of the rectangle the guard keeps echoes out of: a Pioneer
 #: 2-DX's body (0.44 x 0.38 m, symmetric about the centre of rotation) and 3 cm.
 BODY = (0.25, 0.22)
+#: How far (m) the rectangle reaches beyond the body itself.
+MARGIN = 0.03
 #: The deceleration (m/s^2) the guard counts on: under the Pioneer's 0.6 m/s^2, for the control
 #: period's delay.
 DECEL = 0.4
@@ -95,13 +97,16 @@ def guarded(
     comes before a nearer one the other way). Points ``expected`` but not heard
     (``continued``) ahead of the body only slow the robot, down to ``WARY``: a guess there
     never stops it, and gotopoint's stop comes in time if the surface is there. Beside the
-    body, nothing will hear it in time, and they count as echoes."""
+    body, nothing will hear it in time, and they count as echoes; but not one within the
+    body itself (deeper than ``MARGIN``): the face ends before it, or the bumpers would
+    feel it."""
     if len(points) == 0 and (expected is None or len(expected) == 0):
         return v, w
     away = _unpinned(points, body)
     if away is not None:
         return away
     if expected is not None and len(expected):
+        expected = expected[_depth(expected[:, 0], expected[:, 1], body) <= MARGIN]
         beside = np.abs(expected[:, 0]) <= body[0]
         points, expected = np.vstack((points, expected[beside])), expected[~beside]
     if abs(v) < CREEP and w != 0.0:
