@@ -109,7 +109,7 @@ class Recorder:
 
     @property
     def busy(self) -> float:
-        """Seconds spent so far taking samples and encoding and writing them: what recording
+        """CPU seconds spent so far taking samples and encoding and writing them: what recording
         costs the process (``dsh bench record`` reports it as a share of the run's CPU)."""
         return 0.0 if self._native is None else self._native.busy
 

@@ -220,7 +220,7 @@ impl PyRecorder {
         self.lock().dropped()
     }
 
-    /// Seconds spent so far taking samples and encoding and writing them: what recording
+    /// CPU seconds spent so far taking samples and encoding and writing them: what recording
     /// costs the process.
     #[getter]
     fn busy(&self) -> f64 {

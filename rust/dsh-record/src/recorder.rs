@@ -24,7 +24,7 @@ use crate::channels::{CHANNELS, Topic};
 use crate::error::RecordError;
 use crate::messages;
 use crate::source::Source;
-use crate::writer::{Item, Queue, Stats, Writer};
+use crate::writer::{Busy, Item, Queue, Stats, Writer};
 
 /// How often what, and where to find navigate.
 #[derive(Clone, Debug)]
@@ -238,7 +238,7 @@ struct Sampling(Arc<Mutex<Sampler>>);
 
 impl Observer for Sampling {
     fn observe(&self, _now: Time) -> Option<Time> {
-        let start = std::time::Instant::now();
+        let start = Busy::start();
         let mut sampler = lock_ignoring_poison(&self.0);
         let next = sampler.sample();
         sampler.stats.busy_since(start);
@@ -333,7 +333,7 @@ impl Recorder {
         self.stats.dropped.load(Ordering::Relaxed)
     }
 
-    /// Time spent so far taking samples (on the runtime's lane) and encoding and writing
+    /// CPU time spent so far taking samples (on the runtime's lane) and encoding and writing
     /// them (on the writer's thread): what recording costs, as a share of the run's time.
     pub fn busy(&self) -> Duration {
         Duration::from_nanos(self.stats.busy_ns.load(Ordering::Relaxed))

@@ -91,15 +91,40 @@ pub struct Stats {
     pub dropped: AtomicU64,
     /// Messages that could not be encoded or written.
     pub errors: AtomicU64,
-    /// Time spent taking samples and writing them (ns): what recording costs the process.
+    /// CPU time spent taking samples and writing them (ns): what recording costs the process.
     pub busy_ns: AtomicU64,
 }
 
 impl Stats {
-    /// Counts the time since `since` as recording's work.
-    pub fn busy_since(&self, since: std::time::Instant) {
-        let ns = u64::try_from(since.elapsed().as_nanos()).unwrap_or(u64::MAX);
+    /// Counts the thread's CPU time since `since` as recording's work.
+    pub fn busy_since(&self, since: Busy) {
+        let spent = since.elapsed();
+        let ns = u64::try_from(spent.as_nanos()).unwrap_or(u64::MAX);
         self.busy_ns.fetch_add(ns, Ordering::Relaxed);
+    }
+}
+
+/// When a piece of recording's work began: the thread's CPU time then (wall time where the
+/// platform has no thread CPU clock).
+#[derive(Clone, Copy)]
+pub struct Busy {
+    wall: std::time::Instant,
+    cpu: Option<Duration>,
+}
+
+impl Busy {
+    pub fn start() -> Busy {
+        Busy {
+            wall: std::time::Instant::now(),
+            cpu: dsh_core::thread_cpu_time(),
+        }
+    }
+
+    fn elapsed(self) -> Duration {
+        match (self.cpu, dsh_core::thread_cpu_time()) {
+            (Some(then), Some(now)) => now.saturating_sub(then),
+            _ => self.wall.elapsed(),
+        }
     }
 }
 
@@ -185,7 +210,7 @@ impl Writer {
     pub fn run(mut self, items: Receiver<Item>, queue: Arc<Queue>) -> Result<(), RecordError> {
         loop {
             let closing = queue.wait();
-            let batch = std::time::Instant::now();
+            let batch = Busy::start();
             loop {
                 match items.try_recv() {
                     Ok(item) => {
