@@ -468,6 +468,23 @@ def test_a_face_continued_into_the_body_itself_holds_nothing() -> None:
     assert guarded(0.2, -0.5, face, expected=continued(face)) != (0.2, -0.5)
 
 
+def test_a_turn_on_the_spot_counts_only_what_was_heard() -> None:
+    from dsh.behaviors.guard import continued, guarded
+
+    # Echoes of a box's two faces round its corner, on the robot's right: the lines through
+    # one echo of each face are continued off the box, onto the free floor beside the body.
+    # A turn on the spot to the left, clear of every echo heard, is not held off by those
+    # guesses (ActivMediaLab.map, seed 116, three boxes, run 29: in a pocket by a box, such
+    # guesses kept the robot from turning round until navigate gave up); driving on an arc
+    # onto one still is.
+    echoes = np.array([[-0.11, -0.45], [0.11, -0.27], [0.35, -0.42]])
+    guess = continued(echoes)
+    assert guarded(0.0, 1.2, echoes) == (0.0, 1.2)
+    assert guarded(0.0, 1.2, echoes, expected=guess) == (0.0, 1.2)
+    assert guarded(0.2, -0.5, echoes) == (0.2, -0.5)
+    assert guarded(0.2, -0.5, echoes, expected=guess) != (0.2, -0.5)
+
+
 def test_the_echo_memory_keeps_what_a_ray_saw_after_it_turned_away() -> None:
     from dsh.behaviors.perception import EchoMemory
 

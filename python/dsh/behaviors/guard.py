@@ -97,9 +97,9 @@ def guarded(
     comes before a nearer one the other way). Points ``expected`` but not heard
     (``continued``) ahead of the body only slow the robot, down to ``WARY``: a guess there
     never stops it, and gotopoint's stop comes in time if the surface is there. Beside the
-    body, nothing will hear it in time, and they count as echoes; but not one within the
-    body itself (deeper than ``MARGIN``): the face ends before it, or the bumpers would
-    feel it."""
+    body, nothing will hear it in time, and they count as echoes on the arc the robot drives
+    (not for a turn on the spot: see below); but not one within the body itself (deeper than
+    ``MARGIN``): the face ends before it, or the bumpers would feel it."""
     if len(points) == 0 and (expected is None or len(expected) == 0):
         return v, w
     away = _unpinned(points, body)
@@ -108,9 +108,14 @@ def guarded(
     if expected is not None and len(expected):
         expected = expected[_depth(expected[:, 0], expected[:, 1], body) <= MARGIN]
         beside = np.abs(expected[:, 0]) <= body[0]
-        points, expected = np.vstack((points, expected[beside])), expected[~beside]
+        heard, points, expected = points, np.vstack((points, expected[beside])), expected[~beside]
+    else:
+        heard = points
+    # A turn on the spot counts only what was heard: among the echoes of a box's two faces
+    # round its corner, the line through one of each is continued off the box, into the
+    # free floor beside the body, and such guesses kept a robot from turning out of a pocket.
     if abs(v) < CREEP and w != 0.0:
-        return _turn(v, w, points, body, prefer, keep)
+        return _turn(v, w, heard, body, prefer, keep)
 
     def stoppable(free: float) -> float:
         return math.sqrt(2.0 * decel * max(0.0, free - 0.05))
@@ -127,7 +132,7 @@ def guarded(
         if w != 0.0:
             # No arc is free: what is left of the command is a turn on the spot, which the
             # guard checks as one (unchecked, it swung a corner into what blocked the way).
-            return _turn(v, w, points, body, prefer, keep)
+            return _turn(v, w, heard, body, prefer, keep)
     if expected is not None and len(expected) and v > WARY:
         v = min(v, max(WARY, stoppable(free_arc(expected, v, w, body))))
     return v, w
