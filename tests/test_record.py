@@ -39,13 +39,13 @@ class Logger(dsh.PerceptualSchema):
         self.laser[t] = np.asarray(self.robot.laser())
 
 
-def record_drive(path: Path, seconds: float = 3.0, seed: int = 2) -> Logger:
+def record_drive(path: Path, seconds: float = 3.0, seed: int = 2, **rates: float) -> Logger:
     robot = SimRobot.create(seed=seed, pose=(3.0, 6.0, 0.0))
     with dsh.Runtime(clock="virtual", seed=seed) as rt:
         robot.attach(rt)
         logger = rt.add(Logger(robot))
         rt.start(logger.name)
-        rt.record(path, robot)
+        rt.record(path, robot, **rates)
         robot.set_velocity(0.3, 0.2)
         rt.run(seconds)
     return logger
@@ -95,6 +95,20 @@ def test_a_recorded_run_reads_back_with_the_mcap_reader(tmp_path: Path) -> None:
             assert len(body["ranges"]) == 16
             echoes = sonar_points(body["ranges"], mounts)
             assert np.allclose(body["points"], echoes, atol=2e-4), "the echo points of the ranges"
+
+
+def test_the_laser_and_the_camera_are_recorded_at_their_own_rates(tmp_path: Path) -> None:
+    path = tmp_path / "rates.mcap"
+    logger = record_drive(path, seconds=2.0, laser_rate=2.5, camera_rate=0)
+    recording = Recording(path)
+    assert len(recording["/robot/sonar"].messages) == 20
+    laser = recording["/robot/laser"]
+    assert len(laser.messages) == 5, "every fourth sample"
+    for t, message in zip(laser.times, laser.messages, strict=True):
+        assert np.allclose(message["ranges"], logger.laser[round(t, 3)], atol=1e-4)
+    assert "/robot/camera" not in recording.topics
+    with pytest.raises(ValueError, match="laser_rate must be between 0 and rate"):
+        record_drive(tmp_path / "bad.mcap", seconds=0.5, laser_rate=20)
 
 
 def test_the_demo_records_what_it_did(tmp_path: Path) -> None:

@@ -385,6 +385,7 @@ class Recorder:
         *,
         world: SimWorld | None = None,
         rate: float = 10.0,
+        laser_rate: float | None = None,
         hierarchy_rate: float = 2.5,
         camera_rate: float = 0.2,
         navigate: str = "navigate",

@@ -6,8 +6,9 @@ the machine's drift over the benchmark falls on both). The figures: p50 and p99 
 every schema iteration (the trace's ``wall`` field); the process's CPU time over wall time
 from the start of the run (the world and the planner's map are built before it, and are the
 same either way), the median of the phases; and the file's size per simulated minute. The
-recorder's defaults are measured: readings at 10 Hz, the hierarchy at 2.5 Hz, a camera frame
-every 5 s.
+recorder's defaults are measured (readings and laser scans at 10 Hz, the hierarchy at 2.5 Hz,
+a camera frame every 5 s) unless ``--laser-rate``, ``--hierarchy-rate`` or ``--camera-rate``
+say otherwise.
 
 Target from issue 12: under 5% more CPU than not recording, and no change in p99 lateness.
 On a machine that others share, run it with nothing else busy: the CPU share of one demo run
@@ -29,7 +30,9 @@ from dsh.demo import run_demo
 TARGET_CPU_RATIO = 1.05
 
 
-def _phase(seconds: float, record: str | None) -> tuple[list[float], float, float, float]:
+def _phase(
+    seconds: float, record: str | None, rates: dict[str, Any]
+) -> tuple[list[float], float, float, float]:
     """One wall-clock demo run: the iterations' lateness (s), CPU share, the recorder's own
     work as a share of the run's time (0 when not recording), simulated time."""
     runtimes: list[Any] = []
@@ -39,7 +42,7 @@ def _phase(seconds: float, record: str | None) -> tuple[list[float], float, floa
     def started(rt: Any, robot: Any) -> None:
         runtimes.append(rt)
         if record is not None:
-            recorders.append(rt.record(record, robot))
+            recorders.append(rt.record(record, robot, **rates))
         start.extend((time.process_time(), time.perf_counter()))
 
     result = run_demo(clock="wall", limit=seconds, out=None, on_start=started)
@@ -55,7 +58,20 @@ def run(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="dsh bench record", description=__doc__)
     p.add_argument("--phase", type=float, default=15.0, help="seconds per run (default 15)")
     p.add_argument("--cycles", type=int, default=4, help="off/on pairs (default 4)")
+    p.add_argument("--laser-rate", type=float, help="laser scans recorded per second (default 10)")
+    p.add_argument("--hierarchy-rate", type=float, help="hierarchy snapshots per second (2.5)")
+    p.add_argument("--camera-rate", type=float, help="camera frames per second (0.2)")
     args = p.parse_args(argv)
+    # The recorder's own defaults unless given.
+    rates = {
+        name: value
+        for name, value in (
+            ("laser_rate", args.laser_rate),
+            ("hierarchy_rate", args.hierarchy_rate),
+            ("camera_rate", args.camera_rate),
+        )
+        if value is not None
+    }
     late: dict[str, list[float]] = {"off": [], "on": []}
     cpu: dict[str, list[float]] = {"off": [], "on": []}
     busy: list[float] = []
@@ -64,7 +80,7 @@ def run(argv: list[str]) -> int:
         for i in range(args.cycles):
             for phase in ("off", "on"):
                 path = os.path.join(tmp, f"run{i}.mcap") if phase == "on" else None
-                lateness, share, work, sim = _phase(args.phase, path)
+                lateness, share, work, sim = _phase(args.phase, path, rates)
                 print(
                     f"  run {2 * i + (phase == 'on') + 1}/{2 * args.cycles}: {phase:3s}"
                     f" CPU {share:.2%}" + (f", the recorder's own work {work:.3%}" if path else ""),

@@ -35,10 +35,11 @@ class Recorder:
     """Records ``runtime`` and ``robot`` (by default the robot its schemas use) into ``path``.
 
     ``rate`` (Hz) is how often the robot's readings are sampled (10: the Pioneer's cycle);
-    the hierarchy and navigate's plan go at ``hierarchy_rate`` and camera frames (JPEG) at
-    ``camera_rate`` (0: none). ``world`` (a ``dsh.sim.World``; by default the robot's) gives
-    the map, written once. Raises OSError when the file cannot be created and ValueError
-    (``InvalidArgumentError``) for rates out of range."""
+    laser scans go at ``laser_rate`` (None: ``rate``; 0: none), the hierarchy and navigate's
+    plan at ``hierarchy_rate`` and camera frames (JPEG) at ``camera_rate`` (0: none). ``world``
+    (a ``dsh.sim.World``; by default the robot's) gives the map, written once. Raises OSError
+    when the file cannot be created and ValueError (``InvalidArgumentError``) for rates out of
+    range."""
 
     def __init__(
         self,
@@ -48,6 +49,7 @@ class Recorder:
         *,
         world: Any = None,
         rate: float = 10.0,
+        laser_rate: float | None = None,
         hierarchy_rate: float = 2.5,
         camera_rate: float = 0.2,
         navigate: str = "navigate",
@@ -57,6 +59,7 @@ class Recorder:
         self.runtime = runtime
         self._options: dict[str, Any] = dict(
             rate=rate,
+            laser_rate=laser_rate,
             hierarchy_rate=hierarchy_rate,
             camera_rate=camera_rate,
             navigate=navigate,

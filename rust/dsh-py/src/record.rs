@@ -9,7 +9,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_record::{
-    CHANNELS, MapGeometry, Options, Reading, RecordError, Recorder, SimSource, Source, world_map,
+    CHANNELS, MapGeometry, Options, Reading, RecordError, Recorder, SimSource, Source, Want,
+    world_map,
 };
 use dsh_schemas::SimWorld;
 use dsh_sim::{Image, Pose, RobotId};
@@ -65,19 +66,23 @@ fn image(obj: &Bound<'_, PyAny>) -> PyResult<Image> {
 }
 
 impl PySource {
-    fn read_py(&self, py: Python<'_>, camera: bool) -> PyResult<Reading> {
+    fn read_py(&self, py: Python<'_>, want: Want) -> PyResult<Reading> {
         let robot = self.robot.bind(py);
         let true_pose = match robot.getattr("true_pose") {
             Ok(f) if f.is_callable() => Some(pose(&f.call0()?)?),
             _ => None,
         };
-        let laser = robot.call_method0("laser")?;
+        let laser = if want.laser {
+            robot.call_method0("laser")?
+        } else {
+            py.None().into_bound(py)
+        };
         let bumpers = robot.call_method0("bumpers")?;
         let bumpers: Vec<bool> = match bumpers.extract::<PyReadonlyArray1<'_, bool>>() {
             Ok(a) => a.as_array().to_vec(),
             Err(_) => bumpers.extract()?,
         };
-        let frame = if camera {
+        let frame = if want.camera {
             let img = robot.call_method0("camera")?;
             if img.is_none() {
                 None
@@ -109,8 +114,8 @@ impl PySource {
 }
 
 impl Source for PySource {
-    fn read(&mut self, camera: bool) -> Result<Reading, String> {
-        Python::attach(|py| self.read_py(py, camera).map_err(|e| e.to_string()))
+    fn read(&mut self, want: Want) -> Result<Reading, String> {
+        Python::attach(|py| self.read_py(py, want).map_err(|e| e.to_string()))
     }
 
     fn sonar_mounts(&mut self) -> Vec<Pose> {
@@ -155,7 +160,7 @@ impl PyRecorder {
     /// the ``dsh.Robot`` methods (read with the interpreter); the map comes from ``world``.
     /// Raises OSError when the file cannot be created, InvalidArgumentError for bad rates.
     #[new]
-    #[pyo3(signature = (path, runtime, robot, *, world=None, rate=10.0, hierarchy_rate=2.5, camera_rate=0.2, navigate="navigate", backlog=1000, jpeg_quality=80, metadata=BTreeMap::new()))]
+    #[pyo3(signature = (path, runtime, robot, *, world=None, rate=10.0, laser_rate=None, hierarchy_rate=2.5, camera_rate=0.2, navigate="navigate", backlog=1000, jpeg_quality=80, metadata=BTreeMap::new()))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -164,6 +169,7 @@ impl PyRecorder {
         robot: Bound<'_, PyAny>,
         world: Option<&PySimWorld>,
         rate: f64,
+        laser_rate: Option<f64>,
         hierarchy_rate: f64,
         camera_rate: f64,
         navigate: &str,
@@ -182,6 +188,7 @@ impl PyRecorder {
         };
         let options = Options {
             rate,
+            laser_rate,
             hierarchy_rate,
             camera_rate,
             navigate: navigate.to_string(),

@@ -20,4 +20,4 @@ mod writer;
 pub use channels::{CHANNELS, Channel, Topic};
 pub use error::RecordError;
 pub use recorder::{Options, Recorder};
-pub use source::{MapGeometry, Reading, SimSource, Source, world_map};
+pub use source::{MapGeometry, Reading, SimSource, Source, Want, world_map};

@@ -23,7 +23,7 @@ use dsh_core::{ClockKind, Observer, Time, Watch};
 use crate::channels::{CHANNELS, Topic};
 use crate::error::RecordError;
 use crate::messages;
-use crate::source::Source;
+use crate::source::{Source, Want};
 use crate::writer::{Busy, Item, Queue, Stats, Writer};
 
 /// How often what, and where to find navigate.
@@ -31,6 +31,9 @@ use crate::writer::{Busy, Item, Queue, Stats, Writer};
 pub struct Options {
     /// Robot readings per second (10: the Pioneer's cycle).
     pub rate: f64,
+    /// Laser scans per second (0: none); at most `rate`, and `rate` when None. The scan's 181
+    /// rays are the most of a sample's cost after a camera frame.
+    pub laser_rate: Option<f64>,
     /// Hierarchy snapshots (with navigate's plan) per second; at most `rate`.
     pub hierarchy_rate: f64,
     /// Camera frames per second (0: none); at most `rate`. A frame costs as much as a few
@@ -50,6 +53,7 @@ impl Default for Options {
     fn default() -> Options {
         Options {
             rate: 10.0,
+            laser_rate: None,
             hierarchy_rate: 2.5,
             camera_rate: 0.2,
             navigate: "navigate".into(),
@@ -77,6 +81,14 @@ impl Options {
             return Err(format!(
                 "hierarchy_rate must be above 0 and at most rate ({}), not {}",
                 self.rate, self.hierarchy_rate
+            ));
+        }
+        if let Some(laser) = self.laser_rate
+            && !(within(laser) && laser >= 0.0)
+        {
+            return Err(format!(
+                "laser_rate must be between 0 and rate ({}), not {laser}",
+                self.rate
             ));
         }
         if !(within(self.camera_rate) && self.camera_rate >= 0.0) {
@@ -116,6 +128,7 @@ struct Sampler {
     metadata: Option<BTreeMap<String, String>>,
     period: Duration,
     hierarchy_every: u64,
+    laser_every: u64,
     camera_every: u64,
     start: Time,
     /// The number of the next sample: it is due at `start + tick * period`.
@@ -159,8 +172,12 @@ impl Sampler {
             self.send(Item::Encoded(encoded));
         }
         if !self.watch.is_stopped() {
-            let camera = self.camera_every > 0 && tick.is_multiple_of(self.camera_every);
-            match self.source.read(camera) {
+            let on = |every: u64| every > 0 && tick.is_multiple_of(every);
+            let want = Want {
+                laser: on(self.laser_every),
+                camera: on(self.camera_every),
+            };
+            match self.source.read(want) {
                 Ok(reading) => self.send(Item::Reading {
                     t,
                     reading: Box::new(reading),
@@ -294,6 +311,7 @@ impl Recorder {
             period: Duration::from_secs_f64(1.0 / options.rate),
             hierarchy_every: every(options.hierarchy_rate),
             tick: 0,
+            laser_every: every(options.laser_rate.unwrap_or(options.rate)),
             camera_every: every(options.camera_rate),
             seq: 0,
             last_plan: None,

@@ -37,10 +37,18 @@ pub struct MapGeometry {
     pub boxes: Vec<[Vec2; 4]>,
 }
 
+/// Which of the costlier readings a sample takes (the recorder's rates decide).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Want {
+    pub laser: bool,
+    pub camera: bool,
+}
+
 /// A robot to record.
 pub trait Source: Send + 'static {
-    /// The robot now, with a camera frame if `camera`; an error when it cannot be read.
-    fn read(&mut self, camera: bool) -> Result<Reading, String>;
+    /// The robot now, with a laser scan and a camera frame as `want` says (when it has
+    /// them); an error when it cannot be read.
+    fn read(&mut self, want: Want) -> Result<Reading, String>;
     /// The sonar mounts (robot frame), to turn ranges into echo points.
     fn sonar_mounts(&mut self) -> Vec<Pose>;
     /// The map, when the source knows it.
@@ -88,7 +96,7 @@ fn bits(mask: u8) -> impl Iterator<Item = bool> {
 }
 
 impl Source for SimSource {
-    fn read(&mut self, camera: bool) -> Result<Reading, String> {
+    fn read(&mut self, want: Want) -> Result<Reading, String> {
         let (id, laser, camera_config) = (self.robot, self.laser, self.camera);
         let mut out = Err(format!("no robot {} in the world", id.0));
         self.world.with_world(&mut |w| {
@@ -98,11 +106,15 @@ impl Source for SimSource {
                 odometry: r.odometry(),
                 true_pose: Some(r.pose()),
                 sonar: r.sonar_ranges(),
-                laser: w.laser_scan(id, &laser).ok().map(|s| s.ranges),
+                laser: if want.laser {
+                    w.laser_scan(id, &laser).ok().map(|s| s.ranges)
+                } else {
+                    None
+                },
                 bumpers: bits(b.front).chain(bits(b.rear)).collect(),
                 stalled: r.stall().any(),
                 command: Some(commanded(r)),
-                camera: if camera {
+                camera: if want.camera {
                     w.camera_image(id, &camera_config).ok()
                 } else {
                     None

@@ -34,6 +34,7 @@ fn record(
     source: Box<dyn Source>,
     sim: Arc<Shared>,
     id: RobotId,
+    options: Options,
 ) -> BTreeMap<u64, Pose> {
     let mut poses = BTreeMap::new();
     let rt = Runtime::new(ClockKind::Virtual, 1, Arc::new(NoHost));
@@ -47,10 +48,6 @@ fn record(
     )
     .unwrap();
     rt.start("sim", vec![]).unwrap();
-    let options = Options {
-        metadata: BTreeMap::from([("seed".to_string(), "1".to_string())]),
-        ..Options::default()
-    };
     let mut recorder = Recorder::create(path, rt.watch(), source, options).unwrap();
     // The runtime takes the samples; the poses kept here are those of the same instants.
     rt.run(Some(Duration::from_secs_f64(secs)), &mut || {
@@ -84,6 +81,10 @@ fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
         Box::new(SimSource::new(sim.clone(), id)),
         sim,
         id,
+        Options {
+            metadata: BTreeMap::from([("seed".to_string(), "1".to_string())]),
+            ..Options::default()
+        },
     );
     let bytes = std::fs::read(&path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
@@ -142,5 +143,66 @@ fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
     assert_eq!(checked, 30);
     let end = poses.values().next_back().unwrap();
     assert!(end.x > 3.3, "the robot drove: {end:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Message counts per topic of the file at `path`.
+fn counts(path: &std::path::Path) -> BTreeMap<String, u64> {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    summary
+        .stats
+        .as_ref()
+        .unwrap()
+        .channel_message_counts
+        .iter()
+        .map(|(id, n)| (summary.channels[id].topic.clone(), *n))
+        .collect()
+}
+
+#[test]
+fn the_laser_and_the_camera_go_at_their_own_rates() {
+    let dir = std::env::temp_dir().join(format!("dsh-record-rates-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("rates.mcap");
+    let (sim, id) = world();
+    let source = Box::new(SimSource::new(sim.clone(), id));
+    let options = Options {
+        laser_rate: Some(5.0),
+        camera_rate: 1.0,
+        ..Options::default()
+    };
+    record(&path, 3.0, source, sim.clone(), id, options);
+    let n = counts(&path);
+    // 10 Hz readings over 3 s; every second one with a scan; a frame a second.
+    assert_eq!(n.get("/robot/sonar"), Some(&30));
+    assert_eq!(n.get("/robot/laser"), Some(&15));
+    assert_eq!(n.get("/robot/camera"), Some(&3));
+    let none = Options {
+        laser_rate: Some(0.0),
+        camera_rate: 0.0,
+        ..Options::default()
+    };
+    record(
+        &path,
+        1.0,
+        Box::new(SimSource::new(sim.clone(), id)),
+        sim,
+        id,
+        none,
+    );
+    let n = counts(&path);
+    assert_eq!(n.get("/robot/sonar"), Some(&10));
+    assert_eq!(n.get("/robot/laser").copied().unwrap_or(0), 0, "no scans");
+    assert_eq!(n.get("/robot/camera").copied().unwrap_or(0), 0, "no frames");
+    let too_fast = Options {
+        laser_rate: Some(20.0),
+        ..Options::default()
+    };
+    let err = too_fast.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("laser_rate must be between 0 and rate (10)"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
