@@ -71,8 +71,7 @@ fn number_after(text: &str, key: &str) -> f64 {
 
 #[test]
 fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
-    let dir = std::env::temp_dir().join(format!("dsh-record-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("drive");
     let path = dir.join("drive.mcap");
     let (sim, id) = world();
     let poses = record(
@@ -88,20 +87,8 @@ fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
     );
     let bytes = std::fs::read(&path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
-    let topics: BTreeMap<u16, String> = summary
-        .channels
-        .iter()
-        .map(|(id, c)| (*id, c.topic.clone()))
-        .collect();
-    assert_eq!(topics.len(), CHANNELS.len());
-    let counts: BTreeMap<&str, u64> = summary
-        .stats
-        .as_ref()
-        .unwrap()
-        .channel_message_counts
-        .iter()
-        .map(|(id, n)| (topics[id].as_str(), *n))
-        .collect();
+    assert_eq!(summary.channels.len(), CHANNELS.len());
+    let counts = counts(&path);
     // 10 Hz over 3 s from t = 0: 30 readings; the camera at 0.2 Hz; the hierarchy at 2.5 Hz.
     for topic in [
         "/robot/true_pose",
@@ -146,6 +133,13 @@ fn a_recording_reads_back_with_every_channel_and_the_rates_counts() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A new directory for one test's files.
+fn scratch(test: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("dsh-record-{test}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 /// Message counts per topic of the file at `path`.
 fn counts(path: &std::path::Path) -> BTreeMap<String, u64> {
     let bytes = std::fs::read(path).unwrap();
@@ -162,8 +156,7 @@ fn counts(path: &std::path::Path) -> BTreeMap<String, u64> {
 
 #[test]
 fn the_laser_and_the_camera_go_at_their_own_rates() {
-    let dir = std::env::temp_dir().join(format!("dsh-record-rates-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("rates");
     let path = dir.join("rates.mcap");
     let (sim, id) = world();
     let source = Box::new(SimSource::new(sim.clone(), id));
