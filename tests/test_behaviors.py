@@ -607,3 +607,24 @@ def test_the_planner_tells_new_obstacles_from_known_walls() -> None:
     assert new.tolist() == echoes[1:].tolist(), "the wall's echo is explained by the map"
     planner.add_obstacles(new)
     assert len(planner.unknown(echoes)) == 0, "and what was added is known from then on"
+
+
+def test_a_waypoint_within_reach_is_passed_only_when_the_way_on_is_open() -> None:
+    # columbia.map, --boxes 4 --seed 113, run 27 of that map (and --boxes 3 --seed 139, run 28):
+    # in a slot under a box, the bend of the route 0.24 m behind the robot was passed as
+    # reached and gotopoint steered for the next waypoint, past the box's corner: stop won,
+    # the robot rocked there and navigate gave up. Held up, navigate now holds such a bend.
+    from dsh.behaviors.navigate import NEAR, next_waypoint
+
+    room = [(0, 0, 6, 0), (6, 0, 6, 4), (6, 4, 0, 4), (0, 4, 0, 0)]
+    box = [(2.5, 1.0, 3.5, 1.0), (3.5, 1.0, 3.5, 2.0), (3.5, 2.0, 2.5, 2.0), (2.5, 2.0, 2.5, 1.0)]
+    planner = GridPlanner([*room, *box])
+    route = [(4.0, 0.6), (4.0, 2.5), (5.0, 3.0)]  # round the box's lower right corner
+    # Under the box, 0.25 m short of the bend: the way to (4.0, 2.5) crosses the corner.
+    assert next_waypoint(planner, route, 0, (3.75, 0.6), 0.4) == (0, True)
+    assert next_waypoint(planner, route, 0, (4.0 - NEAR / 2, 0.6), 0.4) == (1, False)
+    # Past the corner, within reach of the bend, the way on is open: passed as before.
+    assert next_waypoint(planner, route, 0, (4.2, 0.9), 0.4) == (1, False)
+    assert next_waypoint(planner, route, 0, (1.0, 0.6), 0.4) == (0, False), "out of reach"
+    # Moving (not careful), a bend within reach is passed as before.
+    assert next_waypoint(planner, route, 0, (3.75, 0.6), 0.4, careful=False) == (1, False)

@@ -34,6 +34,10 @@ from dsh.schema import MotorSchema, Schema
 
 #: navigate keeps the robot's positions this far apart (m): the way back out of a pocket.
 TRAIL_STEP = 0.25
+#: A waypoint within reach is passed only if the way on from here is open, or within this (m).
+NEAR = 0.12
+#: Seconds without 0.2 m of progress after which navigate holds bends within reach.
+STILL = 3.0
 
 
 class Navigate(MotorSchema):
@@ -63,6 +67,7 @@ class Navigate(MotorSchema):
         self._failed_replans = 0  # replans for being stuck or after a touch
         self._forgot = False  # the marks were forgotten once for this goal
         self._trail: list[tuple[float, float]] = []  # where the robot went for this goal
+        self._moved_from, self._moved_at = (math.inf, math.inf), 0.0  # the last 0.2 m on
         self.replans = 0
         self.result = "running"
 
@@ -103,8 +108,14 @@ class Navigate(MotorSchema):
                 return self._finish("unreachable")
         # Yield the next waypoint: skip those already reached.
         reach = float(p.get("waypoint_tolerance", 0.4))
-        while self._index < len(self.route) - 1 and _dist(here, self.route[self._index]) < reach:
-            self._index += 1
+        # Held up (not 0.2 m on in STILL s), a bend within reach is passed only if
+        # the way on from here is open (next_waypoint); moving, as before.
+        if _dist(here, self._moved_from) > 0.2:
+            self._moved_from, self._moved_at = here, self.now
+        careful = self.now - self._moved_at > STILL
+        self._index, near = next_waypoint(
+            self.planner, self.route, self._index, here, reach, careful
+        )
         final = self._index == len(self.route) - 1
         waypoint = self.route[self._index]
         leg_start = self.route[self._index - 1] if self._index else self._planned_from
@@ -117,7 +128,7 @@ class Navigate(MotorSchema):
             # does not count towards max_replans (being stuck does). Not from where it planned
             # last: the same route again would only restart gotopoint's watch for being stuck.
             self._replan = True
-        tolerance = float(p.get("tolerance", 0.15)) if final else reach
+        tolerance = float(p.get("tolerance", 0.15)) if final else NEAR if near else reach
         done = self.stimulus("gotopoint", "done")
         if final and _dist(here, goal) < tolerance + 0.05 and done is not None and done.value:
             return self._finish("reached")
@@ -224,6 +235,31 @@ def navigate_schemas(
     if localize is not None:
         pool.insert(0, Localize(robot, model=localize, map=map))
     return pool
+
+
+def next_waypoint(
+    planner: GridPlanner,
+    route: list[tuple[float, float]],
+    index: int,
+    here: tuple[float, float],
+    reach: float,
+    careful: bool = True,
+) -> tuple[int, bool]:
+    """The waypoint to steer for, from ``index`` on: those within ``reach`` are passed, but
+    when ``careful`` (navigate is held up) not one from where the way on to the next is not
+    open (then it must be reached, to ``NEAR``: True). The route bends there round
+    something, and steering for the next from here takes the body into it (a robot in a slot
+    beside a box, the bend 0.24 m behind it, steered for past the box's corner and stood
+    there). Moving, the corner is cut as before: the detour round it is gotopoint's."""
+    while index < len(route) - 1 and _dist(here, route[index]) < reach:
+        if (
+            careful
+            and _dist(here, route[index]) > NEAR
+            and not planner.clear_line(here, route[index + 1])
+        ):
+            return index, True
+        index += 1
+    return index, False
 
 
 def _way_back(trail: list[tuple[float, float]]) -> list[tuple[float, float]]:
