@@ -31,7 +31,8 @@ pub fn coordinate(out: &mut String, x: f64) {
 /// `x` rounded to `places` decimals (at most 9), without trailing zeros; `null` when it is not
 /// finite, and the shortest float when it is too large for the fixed point.
 fn fixed(out: &mut String, x: f64, places: u32) {
-    let unit = 10_u64.pow(places.min(9));
+    let places = places.min(9);
+    let unit = 10_u64.pow(places);
     let scaled = x * unit as f64;
     if !scaled.is_finite() || scaled.abs() >= 1e15 {
         return number(out, x);
@@ -44,7 +45,7 @@ fn fixed(out: &mut String, x: f64, places: u32) {
     let (whole, mut frac) = (n.unsigned_abs() / unit, n.unsigned_abs() % unit);
     integer(out, whole);
     if frac != 0 {
-        let mut digits = places.min(9);
+        let mut digits = places;
         while frac % 10 == 0 {
             frac /= 10;
             digits -= 1;

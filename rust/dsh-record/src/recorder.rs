@@ -83,20 +83,21 @@ impl Options {
                 self.rate, self.hierarchy_rate
             ));
         }
-        if let Some(laser) = self.laser_rate
-            && !(within(laser) && laser >= 0.0)
-        {
-            return Err(format!(
-                "laser_rate must be between 0 and rate ({}), not {laser}",
-                self.rate
-            ));
+        // The rates that may be 0 (none of it).
+        let none_or_within = |name: &str, r: f64| {
+            if within(r) && r >= 0.0 {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{name} must be between 0 and rate ({}), not {r}",
+                    self.rate
+                ))
+            }
+        };
+        if let Some(laser) = self.laser_rate {
+            none_or_within("laser_rate", laser)?;
         }
-        if !(within(self.camera_rate) && self.camera_rate >= 0.0) {
-            return Err(format!(
-                "camera_rate must be between 0 and rate ({}), not {}",
-                self.rate, self.camera_rate
-            ));
-        }
+        none_or_within("camera_rate", self.camera_rate)?;
         if !(1..=100).contains(&self.jpeg_quality) {
             return Err(format!(
                 "jpeg_quality must be 1..100, not {}",
@@ -218,7 +219,11 @@ impl Sampler {
             _ => None,
         };
         // An unchanged plan is not written again.
-        if self.last_plan.as_ref() != Some(&(goal, route.clone())) {
+        let unchanged = self
+            .last_plan
+            .as_ref()
+            .is_some_and(|(g, r)| *g == goal && *r == route);
+        if !unchanged {
             out.push((t, Topic::Plan, messages::plan(t, goal, route.as_deref())));
             self.last_plan = Some((goal, route));
         }
