@@ -1,6 +1,7 @@
-//! Benchmarks (not tests): sonar rays per second, robot-steps per second as a real-time factor
-//! and camera frames per second, each beside a brute-force baseline (loops over every segment
-//! and robot) measured in the same run; callable from Python through the bindings.
+//! Benchmarks (not tests): sonar rays per second, laser scans per second, robot-steps per second
+//! as a real-time factor and camera frames per second, each beside a baseline measured in the
+//! same run (loops over every segment and robot; for the laser, its rays cast one by one);
+//! callable from Python through the bindings.
 //!
 //! The rays also go through parry2d's BVH on the same rays, with the results compared, because
 //! the world keeps its uniform grids for rays only while they are the faster: over the walls
@@ -19,7 +20,7 @@ use dsh_sim::geometry::{Aabb, Pose, Segment, Vec2};
 use dsh_sim::map::{Map, MapError, MapObject, load_map};
 use dsh_sim::model::RobotModel;
 use dsh_sim::rng::Rng;
-use dsh_sim::{RobotId, World, WorldConfig};
+use dsh_sim::{LaserConfig, RobotId, World, WorldConfig};
 
 /// What to measure.
 #[derive(Clone, Debug, PartialEq)]
@@ -68,6 +69,13 @@ pub struct RayFigures {
     /// Rays where the `Polyline` cast and the grid disagreed by more than 0.1 mm or on
     /// hitting at all (f32 world coordinates).
     pub parry_polyline_mismatches: u64,
+    /// Laser scans (181 rays over 180 degrees, no noise) per second as the world casts them
+    /// (a fan, segment by segment, on maps of up to a few hundred segments).
+    pub laser_scans_per_s: f64,
+    /// The same scans with each ray cast on its own through the grid, as `cast_ray` does.
+    pub laser_ray_by_ray_scans_per_s: f64,
+    /// Readings where the two disagreed (should be 0).
+    pub laser_mismatches: u64,
 }
 
 /// Whole-world stepping with robots that sense and avoid each other.
@@ -200,6 +208,8 @@ fn ray_figures(name: &str, world: &mut World, budget: f64) -> RayFigures {
     let parry_bvh_rays_per_s = rays_rate(&probes, budget / 5.0, |o, d| bvh.cast(o, d, 5.0));
     let (parry_polyline_rays_per_s, parry_polyline_mismatches) =
         polyline_figures(segments, &probes, &grid, budget / 5.0);
+    let (laser_scans_per_s, laser_ray_by_ray_scans_per_s, laser_mismatches) =
+        laser_figures(world, &probes, budget / 5.0);
     RayFigures {
         world: name.to_string(),
         segments: world.segment_count(),
@@ -210,7 +220,71 @@ fn ray_figures(name: &str, world: &mut World, budget: f64) -> RayFigures {
         parry_bvh_mismatches,
         parry_polyline_rays_per_s,
         parry_polyline_mismatches,
+        laser_scans_per_s,
+        laser_ray_by_ray_scans_per_s,
+        laser_mismatches,
     }
+}
+
+/// Laser scans from the first 100 probes' poses, with another robot standing among them: the
+/// world's own, and ray by ray (what the laser did before it cast fans), readings compared.
+fn laser_figures(world: &mut World, probes: &[(Vec2, Vec2)], seconds: f64) -> (f64, f64, u64) {
+    let config = LaserConfig {
+        noise: 0.0,
+        ..Default::default()
+    };
+    let id = world
+        .add_robot(RobotModel::default(), Pose::default())
+        .unwrap_or(RobotId(0));
+    let poses: Vec<Pose> = probes
+        .iter()
+        .take(100)
+        .map(|(o, d)| Pose::new(o.x, o.y, d.y.atan2(d.x)))
+        .collect();
+    // Another robot standing in the map, as in the demo, for the rays to meet or pass.
+    let other = world.add_robot(RobotModel::default(), poses[poses.len() / 2]);
+    let ray_by_ray = |world: &World| {
+        let Ok(r) = world.robot(id) else {
+            return Vec::new();
+        };
+        let mount = r.pose().compose(&r.model().laser_pose);
+        let step = config.fov / (config.readings - 1) as f64;
+        (0..config.readings)
+            .map(|k| {
+                let dir = Vec2::from_angle(mount.theta - config.fov / 2.0 + step * k as f64);
+                world
+                    .cast_ray(mount.position(), dir, config.max_range, Some(id))
+                    .map_or(config.max_range, |h| h.distance.min(config.max_range))
+            })
+            .collect()
+    };
+    let mut mismatches = 0;
+    for p in &poses {
+        let _ = world.teleport(id, *p);
+        let scan = world.laser_scan(id, &config).map(|s| s.ranges);
+        let expected: Vec<f64> = ray_by_ray(world);
+        let got = scan.unwrap_or_default();
+        mismatches += expected.iter().zip(&got).filter(|(a, b)| a != b).count() as u64;
+        mismatches += expected.len().abs_diff(got.len()) as u64;
+    }
+    let measure = |world: &mut World, scan: &dyn Fn(&World) -> usize| {
+        rate(seconds, || {
+            for p in &poses {
+                let _ = world.teleport(id, *p);
+                std::hint::black_box(scan(world));
+            }
+            poses.len().max(1) as u64
+        })
+    };
+    let fan = measure(world, &|w| {
+        w.laser_scan(id, &config).map_or(0, |s| s.ranges.len())
+    });
+    let one_by_one = measure(world, &|w| ray_by_ray(w).len());
+    // Out of the way of the camera's views.
+    for r in [Ok(id), other].into_iter().flatten() {
+        let _ = world.teleport(r, Pose::new(1e6, 1e6 + r.0 as f64, 0.0));
+    }
+    (fan, one_by_one, mismatches)
 }
 
 /// Rays whose hit (distance, or none) from `cast` differs from `expected` by more than `tol`.
@@ -566,6 +640,22 @@ impl fmt::Display for BenchReport {
                 r.parry_polyline_rays_per_s,
                 r.parry_polyline_mismatches,
                 ratio(r.rays_per_s, r.parry_bvh_rays_per_s)
+            )?;
+        }
+        writeln!(
+            f,
+            "laser scans (181 rays from random poses): the world's (a fan on maps of up to a few hundred segments) vs ray by ray through the grid:"
+        )?;
+        for r in &self.rays {
+            writeln!(
+                f,
+                "  {:<40} {:>6} segments  {:>8.0} scans/s  ray by ray {:>8.0} scans/s (x{:.1}, mismatches {})",
+                r.world,
+                r.segments,
+                r.laser_scans_per_s,
+                r.laser_ray_by_ray_scans_per_s,
+                ratio(r.laser_scans_per_s, r.laser_ray_by_ray_scans_per_s),
+                r.laser_mismatches
             )?;
         }
         writeln!(

@@ -8,6 +8,7 @@ use parry2d::bounding_volume::Aabb as ParryAabb;
 use parry2d::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
 use parry2d::shape::ConvexPolygon;
 
+use crate::fan::Fan;
 use crate::geometry::{Aabb, Pose, Vec2, bounding_circle, ray_convex_hit};
 use crate::grid::Grid;
 use crate::scene::Scene;
@@ -203,6 +204,27 @@ impl Crowd {
     /// Robot `i`'s true pose, its body shape (robot frame) and bounding circle (world frame).
     pub(crate) fn body(&self, i: usize) -> (&Pose, &ConvexPolygon, (Vec2, f64)) {
         (&self.poses[i], &self.shapes[i], self.circles[i])
+    }
+
+    /// For each ray of `fan`, the nearest robot other than `exclude` nearer than the wall it
+    /// meets (`walls[k]`, the limit `cast` is given), `INFINITY` where none is: the robots
+    /// `cast` finds ray by ray, each tested only on the rays that pass near it.
+    pub(crate) fn fan_hits(&self, fan: &Fan, walls: &[f64], exclude: usize) -> Vec<f64> {
+        let mut nearest = vec![f64::INFINITY; fan.dirs.len()];
+        for (i, &(centre, r)) in self.circles.iter().enumerate() {
+            if i == exclude {
+                continue;
+            }
+            fan.each_ray_near_circle(centre, r, |k| {
+                let limit = walls[k].min(fan.max_t);
+                if let Some(t) = self.ray_hit(i, fan.origin, fan.dirs[k], limit, Some(exclude))
+                    && t < nearest[k]
+                {
+                    nearest[k] = t;
+                }
+            });
+        }
+        nearest
     }
 
     /// The nearest robot other than `exclude` hit by the unit ray within `max_t`.

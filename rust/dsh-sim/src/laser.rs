@@ -1,7 +1,8 @@
 //! A SICK LMS-200 style laser: 181 readings over 180 degrees from the model's laser mount,
-//! seeing walls and other robots, with MobileSim's seeded range noise.
+//! seeing walls (`fan`) and other robots, with MobileSim's seeded range noise.
 
 use crate::error::SimError;
+use crate::fan::Fan;
 use crate::geometry::Vec2;
 use crate::rng::{Rng, mix_seed};
 use crate::world::{RobotId, World};
@@ -80,14 +81,46 @@ impl World {
             0.0
         };
         let start_angle = -config.fov / 2.0;
-        let ranges = (0..config.readings)
-            .map(|k| {
-                let dir = Vec2::from_angle(mount.theta + start_angle + step_angle * k as f64);
-                match self.cast_from(mount.position(), dir, config.max_range, Some(id.0)) {
-                    Some(hit) => (hit.distance + rng.uniform(-config.noise, config.noise))
-                        .clamp(0.0, config.max_range),
-                    None => config.max_range,
+        let dirs: Vec<Vec2> = (0..config.readings)
+            .map(|k| Vec2::from_angle(mount.theta + start_angle + step_angle * k as f64))
+            .collect();
+        let origin = mount.position();
+        let fan = Fan::new(
+            origin,
+            &dirs,
+            mount.theta + start_angle,
+            step_angle,
+            config.max_range,
+        );
+        // Per ray, as `cast_from` gives it: the nearest wall, or another robot before it.
+        let nearest: Vec<Option<f64>> =
+            match fan.as_ref().and_then(|f| Some((f, f.walls(self.scene())?))) {
+                Some((fan, walls)) => {
+                    let robots = self.crowd().fan_hits(fan, &walls, id.0);
+                    walls
+                        .iter()
+                        .zip(&robots)
+                        .map(|(&wall, &robot)| {
+                            let t = if robot < wall { robot } else { wall };
+                            t.is_finite().then_some(t)
+                        })
+                        .collect()
                 }
+                None => dirs
+                    .iter()
+                    .map(|&dir| {
+                        self.cast_from(origin, dir, config.max_range, Some(id.0))
+                            .map(|h| h.distance)
+                    })
+                    .collect(),
+            };
+        let ranges = nearest
+            .into_iter()
+            .map(|hit| match hit {
+                Some(d) => {
+                    (d + rng.uniform(-config.noise, config.noise)).clamp(0.0, config.max_range)
+                }
+                None => config.max_range,
             })
             .collect();
         Ok(LaserScan {

@@ -36,6 +36,7 @@ mod crowd;
 pub mod default_world;
 mod drive;
 mod error;
+mod fan;
 pub mod geometry;
 mod grid;
 pub mod laser;

@@ -169,3 +169,63 @@ fn extreme_maps_build_bounded_grids_and_never_panic() {
             .is_ok()
     );
 }
+
+/// The laser's fan of rays (segment by segment, `fan`) gives exactly what casting its rays one
+/// by one does, walls and robots, on the built-in office and on every shared map (those over
+/// the fan's size take the grid: the same answer).
+#[test]
+fn laser_scans_equal_ray_by_ray_casts() {
+    let mut maps = vec![("office".to_string(), default_world::office())];
+    for path in shared_maps().unwrap_or_default() {
+        maps.push((path.display().to_string(), load_map(&path).unwrap()));
+    }
+    let exact = dsh_sim::LaserConfig {
+        noise: 0.0,
+        ..Default::default()
+    };
+    let mut rng = dsh_sim::rng::Rng::new(7);
+    for (name, map) in maps {
+        let b = map.bounds();
+        let mut world = World::new(map, WorldConfig::default());
+        let pose = |rng: &mut dsh_sim::rng::Rng| {
+            dsh_sim::Pose::new(
+                rng.uniform(b.min.x, b.max.x),
+                rng.uniform(b.min.y, b.max.y),
+                rng.uniform(-3.2, 3.2),
+            )
+        };
+        let robots: Vec<_> = (0..3)
+            .map(|_| {
+                world
+                    .add_robot(RobotModel::default(), pose(&mut rng))
+                    .unwrap()
+            })
+            .collect();
+        let mut seen_robot = false;
+        for _ in 0..200 {
+            for &r in &robots {
+                world.teleport(r, pose(&mut rng)).unwrap();
+            }
+            // A second robot just in front of the first, so that scans meet robots often.
+            let p = world.robot(robots[0]).unwrap().pose();
+            let ahead =
+                dsh_sim::Pose::new(p.x + 1.5 * p.theta.cos(), p.y + 1.5 * p.theta.sin(), 0.0);
+            world.teleport(robots[1], ahead).unwrap();
+            let id = robots[0];
+            let scan = world.laser_scan(id, &exact).unwrap();
+            let robot = world.robot(id).unwrap();
+            let mount = robot.pose().compose(&robot.model().laser_pose);
+            for (k, &range) in scan.ranges.iter().enumerate() {
+                let dir = dsh_sim::Vec2::from_angle(
+                    mount.theta + scan.start_angle + scan.step_angle * k as f64,
+                );
+                let hit = world.cast_ray(mount.position(), dir, exact.max_range, Some(id));
+                seen_robot |= hit.is_some_and(|h| matches!(h.target, dsh_sim::HitTarget::Robot(_)));
+                let expected =
+                    hit.map_or(exact.max_range, |h| h.distance.clamp(0.0, exact.max_range));
+                assert_eq!(range, expected, "{name}: beam {k} from {mount:?}");
+            }
+        }
+        assert!(seen_robot, "{name}: no beam met a robot");
+    }
+}

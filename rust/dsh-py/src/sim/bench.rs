@@ -25,6 +25,12 @@ fn report_dict<'py>(py: Python<'py>, report: &BenchReport) -> PyResult<Bound<'py
             e.set_item("parry_bvh_mismatches", r.parry_bvh_mismatches)?;
             e.set_item("parry_polyline_rays_per_s", r.parry_polyline_rays_per_s)?;
             e.set_item("parry_polyline_mismatches", r.parry_polyline_mismatches)?;
+            e.set_item("laser_scans_per_s", r.laser_scans_per_s)?;
+            e.set_item(
+                "laser_ray_by_ray_scans_per_s",
+                r.laser_ray_by_ray_scans_per_s,
+            )?;
+            e.set_item("laser_mismatches", r.laser_mismatches)?;
             Ok(e)
         })
         .collect::<PyResult<_>>()?;
