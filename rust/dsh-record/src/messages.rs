@@ -182,12 +182,12 @@ pub fn reading(
     }
 }
 
-/// The hierarchy snapshot: each awake schema as `dsh.SchemaInfo`'s fields.
-pub fn hierarchy(t: f64, schemas: &[SchemaInfo]) -> String {
-    let mut out = String::from("{");
-    number_field(&mut out, "t", t);
-    key(&mut out, "schemas");
-    array(&mut out, schemas, |out, s| {
+/// The hierarchy snapshot, written into `out`: each awake schema as `dsh.SchemaInfo`'s fields.
+pub fn hierarchy(out: &mut String, t: f64, schemas: &[SchemaInfo]) {
+    out.push('{');
+    number_field(out, "t", t);
+    key(out, "schemas");
+    array(out, schemas, |out, s| {
         out.push('{');
         str_field(out, "name", &s.name);
         str_field(out, "kind", s.kind.as_str());
@@ -201,7 +201,16 @@ pub fn hierarchy(t: f64, schemas: &[SchemaInfo]) -> String {
         array(out, &s.holders, |out, h| dsh_core::write_json_str(out, h));
         number_field(out, "period", s.period.as_secs_f64());
         key(out, "params");
-        Value::Map(s.params.clone().into()).write_json(out);
+        out.push('{');
+        for (i, (k, v)) in s.params.iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            dsh_core::write_json_str(out, k);
+            out.push(':');
+            v.write_json(out);
+        }
+        out.push('}');
         bool_field(out, "default", s.default);
         key(out, "region");
         match &s.region {
@@ -217,7 +226,6 @@ pub fn hierarchy(t: f64, schemas: &[SchemaInfo]) -> String {
         );
     });
     out.push('}');
-    out
 }
 
 /// The goal (x, y) of a `goal` parameter, when it is one.

@@ -1,8 +1,8 @@
 //! `Recorder`: one run written to an MCAP file, off the schemas' path.
 //!
 //! A sample only copies: the robot's readings, the trace's decisions since the last sample
-//! and, less often, the hierarchy, navigate's plan and a camera frame. The writer's thread
-//! (`writer`) encodes and writes them; when it falls `backlog` samples behind, wall-clock
+//! and, less often, the hierarchy, navigate's plan and a camera frame, and hands them to the
+//! writer's thread (`writer`) as one item, which encodes and writes them; when it falls `backlog` samples behind, wall-clock
 //! samples are dropped and counted, so a slow disk never delays a schema turn. Samples are
 //! taken by the runtime as an observer (`dsh_core::Observer`): under the wall clock by the
 //! lane when it is about to sleep (no thread of the recorder's own to wake ten times a
@@ -18,13 +18,13 @@ use std::thread::JoinHandle;
 use std::time::Duration;
 
 use dsh_base::lock_ignoring_poison;
-use dsh_core::{ClockKind, Observer, Time, Watch};
+use dsh_core::{ClockKind, Event, Observer, SchemaInfo, Time, Watch};
 
-use crate::channels::{CHANNELS, Topic};
+use crate::channels::CHANNELS;
 use crate::error::RecordError;
 use crate::messages;
 use crate::source::{Source, Want};
-use crate::writer::{Busy, Item, Queue, Stats, Writer};
+use crate::writer::{Busy, Item, Queue, Sample, Stats, Writer};
 
 /// How often what, and where to find navigate.
 #[derive(Clone, Debug)]
@@ -158,19 +158,31 @@ impl Sampler {
         let tick = self.tick.max(late);
         self.tick = tick + 1;
         let t = now.as_secs_f64();
+        let mut sample = Sample {
+            t,
+            map: None,
+            events: self.events(),
+            hierarchy: None,
+            plan: None,
+            reading: None,
+        };
         if let Some(metadata) = self.metadata.take() {
             let mounts = self.source.sonar_mounts();
             self.send(Item::Begin { metadata, mounts });
-            if let Some(map) = self.source.map() {
-                self.send(Item::Encoded(vec![(t, Topic::Map, messages::map(t, &map))]));
-            }
+            sample.map = self.source.map().map(|map| messages::map(t, &map));
         }
-        let mut encoded = self.events(t);
         if tick.is_multiple_of(self.hierarchy_every) {
-            self.hierarchy(t, &mut encoded);
-        }
-        if !encoded.is_empty() {
-            self.send(Item::Encoded(encoded));
+            let mut schemas = self.watch.hierarchy();
+            sample.plan = self.plan(t, &schemas);
+            // The writer's thread must never hold (nor drop) a host object.
+            for s in &mut schemas {
+                for v in s.params.values_mut() {
+                    if !v.is_plain() {
+                        *v = v.for_trace();
+                    }
+                }
+            }
+            sample.hierarchy = Some(schemas);
         }
         if !self.watch.is_stopped() {
             let on = |every: u64| every > 0 && tick.is_multiple_of(every);
@@ -179,10 +191,7 @@ impl Sampler {
                 camera: on(self.camera_every),
             };
             match self.source.read(want) {
-                Ok(reading) => self.send(Item::Reading {
-                    t,
-                    reading: Box::new(reading),
-                }),
+                Ok(reading) => sample.reading = Some(reading),
                 Err(e) => {
                     self.read_errors += 1;
                     self.stats.errors.fetch_add(1, Ordering::Relaxed);
@@ -192,41 +201,38 @@ impl Sampler {
                 }
             }
         }
+        // One item a sample: each send touches memory the writer's thread shares.
+        self.send(Item::Sample(Box::new(sample)));
         Some(self.start + self.period * u32::try_from(self.tick).unwrap_or(u32::MAX))
     }
 
     /// The trace's decisions since the last sample (iterations are left out: one per turn).
-    fn events(&mut self, t: f64) -> Vec<(f64, Topic, String)> {
+    fn events(&mut self) -> Vec<Event> {
         let events = self.watch.decisions_since(self.seq);
         if let Some(last) = events.last() {
             self.seq = last.seq + 1;
         }
         events
-            .iter()
-            .map(|e| (t, Topic::Trace, e.to_json()))
-            .collect()
     }
 
-    fn hierarchy(&mut self, t: f64, out: &mut Vec<(f64, Topic, String)>) {
-        let schemas = self.watch.hierarchy();
-        out.push((t, Topic::Hierarchy, messages::hierarchy(t, &schemas)));
-        let Some(nav) = schemas.iter().find(|s| s.name == self.navigate) else {
-            return;
-        };
+    /// navigate's plan, encoded, when it changed since the last written.
+    fn plan(&mut self, t: f64, schemas: &[SchemaInfo]) -> Option<String> {
+        let nav = schemas.iter().find(|s| s.name == self.navigate)?;
         let goal = nav.params.get("goal").and_then(messages::goal_of);
         let route = match self.watch.stimulus(&self.navigate, "route") {
             Ok(Some((value, _))) => messages::route_of(&value),
             _ => None,
         };
-        // An unchanged plan is not written again.
         let unchanged = self
             .last_plan
             .as_ref()
             .is_some_and(|(g, r)| *g == goal && *r == route);
-        if !unchanged {
-            out.push((t, Topic::Plan, messages::plan(t, goal, route.as_deref())));
-            self.last_plan = Some((goal, route));
+        if unchanged {
+            return None;
         }
+        let encoded = messages::plan(t, goal, route.as_deref());
+        self.last_plan = Some((goal, route));
+        Some(encoded)
     }
 
     fn send(&mut self, item: Item) {

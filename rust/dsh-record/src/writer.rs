@@ -2,6 +2,10 @@
 //! frames) and writes them to the MCAP file, so that neither encoding nor a slow disk ever
 //! delays a schema turn. A message that cannot be written is counted and the rest go on.
 //!
+//! Encoding here rather than on the lane is also cheaper: the lane runs the schemas' code
+//! between two samples, so a sample finds the encoders' code and data out of the caches (a
+//! trace event cost ~7 us to encode there, ~1.3 us in a batch here).
+//!
 //! It writes in batches (`Queue`): it wakes every `BATCH` or when the queue is half full, not
 //! for every sample: each wake of a sleeping thread costs these machines tens of microseconds,
 //! as much as encoding a sample.
@@ -16,6 +20,7 @@ use std::time::Duration;
 
 use dsh_base::{ignoring_poison, lock_ignoring_poison};
 
+use dsh_core::{Event, SchemaInfo};
 use dsh_sim::Pose;
 
 use crate::channels::{CHANNELS, Topic};
@@ -31,10 +36,23 @@ pub enum Item {
         metadata: BTreeMap<String, String>,
         mounts: Vec<Pose>,
     },
-    /// The robot at `t` (encoded here, JPEG and all).
-    Reading { t: f64, reading: Box<Reading> },
-    /// Messages already encoded (trace events, hierarchy, plan, map), each at its time.
-    Encoded(Vec<(f64, Topic, String)>),
+    Sample(Box<Sample>),
+}
+
+/// What one sample copied at `t`, written here in this order.
+pub struct Sample {
+    pub t: f64,
+    /// The map, encoded (the first sample only).
+    pub map: Option<String>,
+    /// The trace's decisions since the last sample.
+    pub events: Vec<Event>,
+    /// The hierarchy, when one was due (parameters as the trace keeps them: no host object
+    /// reaches this thread).
+    pub hierarchy: Option<Vec<SchemaInfo>>,
+    /// navigate's plan, encoded, when it changed.
+    pub plan: Option<String>,
+    /// The robot (encoded here, JPEG and all); none once the runtime has stopped.
+    pub reading: Option<Reading>,
 }
 
 /// How long queued samples may wait for the writer. A wake of the writer costs tens of
@@ -242,24 +260,41 @@ impl Writer {
                     self.sink.stats.errors.fetch_add(1, Ordering::Relaxed);
                 }
             }
-            Item::Reading { t, reading } => {
-                let sink = &mut self.sink;
-                messages::reading(t, &reading, &self.mounts, &mut self.text, |topic, data| {
-                    sink.emit(t, topic, data)
-                });
-                if let Some(img) = &reading.camera {
-                    self.text.clear();
-                    if messages::image(&mut self.text, &mut self.jpeg, t, img, self.jpeg_quality) {
-                        self.sink.emit(t, Topic::Camera, &self.text);
-                    } else {
-                        self.sink.stats.errors.fetch_add(1, Ordering::Relaxed);
-                    }
-                }
-            }
-            Item::Encoded(list) => {
-                for (t, topic, data) in list {
-                    self.sink.emit(t, topic, &data);
-                }
+            Item::Sample(sample) => self.sample(&sample),
+        }
+    }
+
+    fn sample(&mut self, s: &Sample) {
+        let t = s.t;
+        if let Some(map) = &s.map {
+            self.sink.emit(t, Topic::Map, map);
+        }
+        for e in &s.events {
+            self.text.clear();
+            e.write_json(&mut self.text);
+            self.sink.emit(t, Topic::Trace, &self.text);
+        }
+        if let Some(schemas) = &s.hierarchy {
+            self.text.clear();
+            messages::hierarchy(&mut self.text, t, schemas);
+            self.sink.emit(t, Topic::Hierarchy, &self.text);
+        }
+        if let Some(plan) = &s.plan {
+            self.sink.emit(t, Topic::Plan, plan);
+        }
+        let Some(reading) = &s.reading else {
+            return;
+        };
+        let sink = &mut self.sink;
+        messages::reading(t, reading, &self.mounts, &mut self.text, |topic, data| {
+            sink.emit(t, topic, data)
+        });
+        if let Some(img) = &reading.camera {
+            self.text.clear();
+            if messages::image(&mut self.text, &mut self.jpeg, t, img, self.jpeg_quality) {
+                self.sink.emit(t, Topic::Camera, &self.text);
+            } else {
+                self.sink.stats.errors.fetch_add(1, Ordering::Relaxed);
             }
         }
     }
