@@ -17,9 +17,9 @@ use crate::scene::Scene;
 /// segments, x1.8 on office.map's 101, x1.4 on AMROffice.map's 263, x0.9 on columbia.map's 470.
 const MOST_SEGMENTS: usize = 350;
 
-/// Rays within this many steps beyond a target's bearings are tested too, so that rounding in
-/// the bearings never drops a ray the target is hit by (the exact test decides).
-const SLACK_RAYS: f64 = 1.0;
+/// How far (rad) beyond a target's bearings rays are tested too: far more than `atan2`'s error
+/// (1e-5) and rounding, so no ray the target is hit by is left out (the exact test decides).
+const SLACK: f64 = 1e-3;
 
 /// The rays `dirs[k]` from `origin`, at bearings `first + k * step`, out to `max_t`.
 pub(crate) struct Fan<'a> {
@@ -49,25 +49,26 @@ impl<'a> Fan<'a> {
         })
     }
 
-    /// The bearing of `p` from the origin, counted from the first ray, in `[0, 2 pi]`.
+    /// The bearing of `p` from the origin, counted from the first ray, in `[0, 2 pi]`, to
+    /// within 1e-5 rad.
     fn bearing(&self, p: Vec2) -> f64 {
         let d = p - self.origin;
-        (d.y.atan2(d.x) - self.first).rem_euclid(TAU)
+        (atan2(d.y, d.x) - self.first).rem_euclid(TAU)
     }
 
     /// Calls `f` with every ray whose bearing may lie from `lo` over `span` (both relative to
-    /// the first ray, `span` at most half a turn), a ray more on either side.
+    /// the first ray, `span` at most half a turn), give or take `SLACK`.
     fn each_ray_within(&self, lo: f64, span: f64, f: &mut impl FnMut(usize)) {
         let n = self.dirs.len();
-        let mut rays = |k0: f64, k1: f64| {
-            let k0 = (k0 - SLACK_RAYS).ceil().max(0.0) as usize;
-            let k1 = ((k1 + SLACK_RAYS).floor().max(-1.0) + 1.0) as usize;
+        let mut rays = |a: f64, b: f64| {
+            let k0 = ((a - SLACK) / self.step).ceil().max(0.0) as usize;
+            let k1 = (((b + SLACK) / self.step).floor().max(-1.0) + 1.0) as usize;
             (k0..k1.min(n)).for_each(&mut *f);
         };
-        rays(lo / self.step, (lo + span) / self.step);
+        rays(lo, lo + span);
         // A span that passes the first ray's bearing (a full turn) goes on from 0.
-        if lo + span > TAU - self.step * SLACK_RAYS {
-            rays((lo - TAU) / self.step, (lo + span - TAU) / self.step);
+        if lo + span > TAU - SLACK {
+            rays(lo - TAU, lo + span - TAU);
         }
     }
 
@@ -81,7 +82,7 @@ impl<'a> Fan<'a> {
         if d <= r * (1.0 + 1e-9) {
             return self.each_ray(&mut f);
         }
-        let half = (r / d).asin();
+        let half = atan2(r, (d * d - r * r).sqrt());
         let lo = (self.bearing(centre) - half).rem_euclid(TAU);
         self.each_ray_within(lo, 2.0 * half, &mut f);
     }
@@ -118,13 +119,55 @@ impl<'a> Fan<'a> {
             } else {
                 (ub, TAU - turn)
             };
-            if a.cross(b).abs() < 1e-12 || span > PI - 1e-9 {
-                // Through the origin, or nearly: its bearings say nothing, so every ray.
+            if a.cross(b).abs() < 1e-12 || span > PI - 2.0 * SLACK {
+                // Through the origin, or nearly: its side is too close to call, so every ray.
                 self.each_ray(&mut test);
             } else {
                 self.each_ray_within(lo, span, &mut test);
             }
         }
         Some(nearest)
+    }
+}
+
+/// `y.atan2(x)` to within 1e-5 rad, inline: a fan computes two bearings per segment, and the
+/// scan runs between schema turns that leave libm's code out of the caches (a minimax
+/// polynomial for atan on [-1, 1], then the octant).
+fn atan2(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    if ax == 0.0 && ay == 0.0 {
+        return 0.0;
+    }
+    let z = ax.min(ay) / ax.max(ay);
+    let z2 = z * z;
+    let mut a = z
+        * (0.999_977_26
+            + z2 * (-0.332_623_47
+                + z2 * (0.193_543_46
+                    + z2 * (-0.116_432_87 + z2 * (0.052_653_32 - z2 * 0.011_721_20)))));
+    if ay > ax {
+        a = std::f64::consts::FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    if y < 0.0 { -a } else { a }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn atan2_is_within_its_bound_all_round() {
+        let mut worst: f64 = 0.0;
+        for i in 0..100_000 {
+            let t = i as f64 / 100_000.0 * std::f64::consts::TAU;
+            for r in [1e-3, 1.0, 1e3] {
+                let (y, x) = (r * t.sin(), r * t.cos());
+                let d = (super::atan2(y, x) - y.atan2(x)).abs();
+                worst = worst.max(d.min(std::f64::consts::TAU - d));
+            }
+        }
+        assert!(worst < 1e-5, "{worst}");
+        assert!(worst * 10.0 < super::SLACK);
     }
 }
