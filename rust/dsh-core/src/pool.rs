@@ -38,6 +38,8 @@ pub(crate) struct Slot {
     /// Perceptual schemas: every awake schema that holds it (the reference count).
     pub holders: Vec<usize>,
     pub region: Option<Arc<dyn Region>>,
+    /// The declarative region's text, kept from when it was set (snapshots read it often).
+    pub region_text: Option<Name>,
     pub default: bool,
     /// The last value of its activation region.
     pub wants: bool,
@@ -262,16 +264,18 @@ impl World {
             self.discard(region);
             return;
         }
-        if let Some(text) = region.describe()
-            && old.and_then(|o| o.describe()).as_ref() != Some(&text)
+        let text: Option<Name> = region.describe().map(Into::into);
+        if let Some(text) = &text
+            && self.slots[target].region_text.as_ref() != Some(text)
         {
             let event = EventKind::Region {
                 schema: self.slots[target].name.clone(),
                 by: self.name_of(by),
-                region: text,
+                region: text.to_string(),
             };
             push(tr, self.now, event);
         }
+        self.slots[target].region_text = text;
         if let Some(old) = self.slots[target].region.replace(region) {
             self.discard(old);
         }
@@ -373,6 +377,7 @@ impl World {
         slot.faulted = false;
         slot.default = false;
         slot.pending_activate = false;
+        slot.region_text = None;
         if let Some(region) = slot.region.take() {
             self.discard(region);
         }

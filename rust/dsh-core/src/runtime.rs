@@ -139,6 +139,7 @@ impl Runtime {
             root: false,
             holders: Vec::new(),
             region: None,
+            region_text: None,
             default: false,
             wants: false,
             evaluated: false,

@@ -14,23 +14,23 @@ use crate::observe::{self, Observer};
 use crate::shared::{ClockKind, Shared};
 use crate::state::{Kind, State};
 use crate::time::Time;
-use crate::trace::Event;
+use crate::trace::{Event, Name};
 use crate::value::Value;
 
 /// A snapshot of one awake schema, for `hierarchy()`.
 #[derive(Clone, Debug)]
 pub struct SchemaInfo {
-    pub name: String,
+    pub name: Name,
     pub kind: Kind,
     pub state: State,
     /// The motor parent, or for a perceptual schema its first holder; `None` for roots.
-    pub parent: Option<String>,
-    pub holders: Vec<String>,
+    pub parent: Option<Name>,
+    pub holders: Vec<Name>,
     pub period: Duration,
     pub params: BTreeMap<String, Value>,
     pub default: bool,
     /// Its declarative activation region as text (`None` for a callable or none).
-    pub region: Option<String>,
+    pub region: Option<Name>,
     /// The last value of its activation region (motor schemas).
     pub wants: bool,
     pub faulted: bool,
@@ -78,19 +78,15 @@ impl Watch {
             let s = &w.slots[id];
             let parent = s.parent.or_else(|| s.holders.first().copied());
             out.push(SchemaInfo {
-                name: s.name.to_string(),
+                name: s.name.clone(),
                 kind: s.kind,
                 state: s.state,
-                parent: parent.map(|p| w.slots[p].name.to_string()),
-                holders: s
-                    .holders
-                    .iter()
-                    .map(|&h| w.slots[h].name.to_string())
-                    .collect(),
+                parent: parent.map(|p| w.slots[p].name.clone()),
+                holders: s.holders.iter().map(|&h| w.slots[h].name.clone()).collect(),
                 period: s.period,
                 params: s.params.clone(),
                 default: s.default,
-                region: s.region.as_ref().and_then(|r| r.describe()),
+                region: s.region_text.clone(),
                 wants: s.wants,
                 faulted: s.faulted,
                 iterations: s.iterations,

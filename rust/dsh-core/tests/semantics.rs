@@ -166,9 +166,9 @@ fn declarative_areas_select_like_callables_and_are_traced_once(ex: Executor) {
         ]
     );
     let info = rt.hierarchy();
-    let follow = info.iter().find(|i| i.name == "follow").unwrap();
+    let follow = info.iter().find(|i| &*i.name == "follow").unwrap();
     assert_eq!(follow.region.as_deref(), Some("0.2 <= sensor.d < 1.0"));
-    let advance = info.iter().find(|i| i.name == "advance").unwrap();
+    let advance = info.iter().find(|i| &*i.name == "advance").unwrap();
     assert!(advance.wants && !follow.wants);
 }
 
@@ -253,7 +253,7 @@ fn parent_arbitration_picks_the_winner_and_changes_children(ex: Executor) {
     let info = rt
         .hierarchy()
         .into_iter()
-        .find(|i| i.name == "stop")
+        .find(|i| &*i.name == "stop")
         .unwrap();
     assert!(info.default, "re-modulating did not unmark the default");
     assert_eq!(info.params.get("speed"), Some(&Value::Float(0.0)));
@@ -307,7 +307,7 @@ fn escalation_reaches_the_grandparent_which_reconfigures(ex: Executor) {
     let parent_info = rt
         .hierarchy()
         .into_iter()
-        .find(|i| i.name == "parent")
+        .find(|i| &*i.name == "parent")
         .unwrap();
     assert_eq!(parent_info.period, ms(200));
 }
@@ -399,9 +399,9 @@ fn perceptual_schemas_are_reference_counted_and_stimuli_age(ex: Executor) {
     let info = rt
         .hierarchy()
         .into_iter()
-        .find(|i| i.name == "sensor")
+        .find(|i| &*i.name == "sensor")
         .unwrap();
-    assert_eq!(info.holders, ["a", "b"]);
+    assert_eq!(info.holders, [Arc::from("a"), Arc::from("b")]);
     keep_a.store(false, Ordering::SeqCst);
     run_for(&rt, 0.5);
     assert_eq!(

@@ -251,15 +251,16 @@ impl PyRuntime {
         let out = PyList::empty(py);
         for info in self.rt.hierarchy() {
             let d = PyDict::new(py);
-            d.set_item("name", info.name)?;
+            d.set_item("name", &*info.name)?;
             d.set_item("kind", info.kind.as_str())?;
             d.set_item("state", info.state.as_str())?;
-            d.set_item("parent", info.parent)?;
-            d.set_item("holders", info.holders)?;
+            d.set_item("parent", info.parent.as_deref())?;
+            let holders: Vec<&str> = info.holders.iter().map(|h| &**h).collect();
+            d.set_item("holders", holders)?;
             d.set_item("period", info.period.as_secs_f64())?;
             d.set_item("params", convert::map_to_py(py, &info.params)?)?;
             d.set_item("default", info.default)?;
-            d.set_item("region", info.region)?;
+            d.set_item("region", info.region.as_deref())?;
             d.set_item("region_value", info.wants)?;
             d.set_item("faulted", info.faulted)?;
             d.set_item("iterations", info.iterations)?;

@@ -19,19 +19,20 @@ pub fn number(out: &mut String, x: f64) {
 /// written with integer arithmetic (the shortest-float formatting costs ten times more, and a
 /// recording writes a few hundred ranges per sample).
 pub fn range(out: &mut String, x: f64) {
-    fixed(out, x, 4);
+    fixed::<4>(out, x);
 }
 
 /// A coordinate or a quaternion's component, to 1e-9: as exact as a pose needs, and written
 /// with integer arithmetic as `range` is.
 pub fn coordinate(out: &mut String, x: f64) {
-    fixed(out, x, 9);
+    fixed::<9>(out, x);
 }
 
-/// `x` rounded to `places` decimals (at most 9), without trailing zeros; `null` when it is not
-/// finite, and the shortest float when it is too large for the fixed point.
-fn fixed(out: &mut String, x: f64, places: u32) {
-    let places = places.min(9);
+/// `x` rounded to `PLACES` decimals (at most 9), without trailing zeros; `null` when it is not
+/// finite, and the shortest float when it is too large for the fixed point. The places are a
+/// constant so that the divisions by the unit compile to multiplications.
+fn fixed<const PLACES: u32>(out: &mut String, x: f64) {
+    let places = PLACES.min(9);
     let unit = 10_u64.pow(places);
     let scaled = x * unit as f64;
     if !scaled.is_finite() || scaled.abs() >= 1e15 {

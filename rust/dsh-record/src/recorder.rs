@@ -217,7 +217,7 @@ impl Sampler {
 
     /// navigate's plan, encoded, when it changed since the last written.
     fn plan(&mut self, t: f64, schemas: &[SchemaInfo]) -> Option<String> {
-        let nav = schemas.iter().find(|s| s.name == self.navigate)?;
+        let nav = schemas.iter().find(|s| *s.name == *self.navigate)?;
         let goal = nav.params.get("goal").and_then(messages::goal_of);
         let route = match self.watch.stimulus(&self.navigate, "route") {
             Ok(Some((value, _))) => messages::route_of(&value),
