@@ -86,7 +86,7 @@ def test_a_recorded_run_reads_back_with_the_mcap_reader(tmp_path: Path) -> None:
                 assert math.isclose(math.cos(theta - etheta), 1.0, abs_tol=1e-12)
             else:
                 assert body["start_angle"] == pytest.approx(-math.pi / 2)
-                assert np.allclose(body["ranges"], logger.laser[t], atol=1e-4)  # 0.1 mm
+                assert np.allclose(body["ranges"], logger.laser[t], atol=5e-4)  # to the mm
             checked += 1
         assert checked == 60
         mounts = json.loads(next(reader.iter_metadata()).metadata["sonar_poses"])
@@ -105,7 +105,7 @@ def test_the_laser_and_the_camera_are_recorded_at_their_own_rates(tmp_path: Path
     laser = recording["/robot/laser"]
     assert len(laser.messages) == 5, "every fourth sample"
     for t, message in zip(laser.times, laser.messages, strict=True):
-        assert np.allclose(message["ranges"], logger.laser[round(t, 3)], atol=1e-4)
+        assert np.allclose(message["ranges"], logger.laser[round(t, 3)], atol=5e-4)
     assert "/robot/camera" not in recording.topics
     with pytest.raises(ValueError, match="laser_rate must be between 0 and rate"):
         record_drive(tmp_path / "bad.mcap", seconds=0.5, laser_rate=20)

@@ -15,11 +15,11 @@ pub fn number(out: &mut String, x: f64) {
     }
 }
 
-/// A range in metres to 0.1 mm: far below any range sensor's noise, a third of the text, and
-/// written with integer arithmetic (the shortest-float formatting costs ten times more, and a
-/// recording writes a few hundred ranges per sample).
+/// A range in metres to the millimetre: what P2OS gives an ARIA client for sonar and laser
+/// alike, below the sensors' noise, and written with integer arithmetic (the shortest-float
+/// formatting costs ten times more, and a recording writes a few hundred ranges per sample).
 pub fn range(out: &mut String, x: f64) {
-    fixed::<4>(out, x);
+    fixed::<3>(out, x);
 }
 
 /// A coordinate or a quaternion's component, to 1e-9: as exact as a pose needs, and written
@@ -214,24 +214,24 @@ mod tests {
     }
 
     #[test]
-    fn numbers_that_are_not_finite_are_null_and_ranges_are_to_a_tenth_of_a_millimetre() {
+    fn numbers_that_are_not_finite_are_null_and_ranges_are_to_the_millimetre() {
         let mut out = String::new();
         array(&mut out, [1.5, f64::NAN, f64::INFINITY], number);
         assert_eq!(out, "[1.5,null,null]");
         for (x, text) in [
-            (1.234_567, "1.2346"),
+            (1.234_567, "1.235"),
             (0.05, "0.05"),
-            (4.9999, "4.9999"),
-            (4.999_96, "5"),
-            (-0.000_04, "0"),
-            (-2.500_04, "-2.5"),
-            (0.000_1, "0.0001"),
+            (4.999, "4.999"),
+            (4.999_6, "5"),
+            (-0.000_4, "0"),
+            (-2.500_4, "-2.5"),
+            (0.001, "0.001"),
             (32.767, "32.767"),
         ] {
             out.clear();
             range(&mut out, x);
             assert_eq!(out, text, "{x}");
-            assert!((out.parse::<f64>().unwrap() - x).abs() <= 0.5e-4, "{x}");
+            assert!((out.parse::<f64>().unwrap() - x).abs() <= 0.5e-3, "{x}");
         }
         out.clear();
         range(&mut out, f64::NAN);
