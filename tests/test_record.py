@@ -94,7 +94,8 @@ def test_a_recorded_run_reads_back_with_the_mcap_reader(tmp_path: Path) -> None:
             body = json.loads(message.data)
             assert len(body["ranges"]) == 16
             echoes = sonar_points(body["ranges"], mounts)
-            assert np.allclose(body["points"], echoes, atol=2e-4), "the echo points of the ranges"
+            # Both the ranges and the points are written to the mm.
+            assert np.allclose(body["points"], echoes, atol=1.5e-3), "the echo points of the ranges"
 
 
 def test_the_laser_and_the_camera_are_recorded_at_their_own_rates(tmp_path: Path) -> None:
