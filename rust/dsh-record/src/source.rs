@@ -7,7 +7,9 @@ use std::sync::Arc;
 
 use dsh_schemas::SimWorld;
 use dsh_sim::model::BUMPERS_PER_RING;
-use dsh_sim::{CameraConfig, Image, LaserConfig, Pose, RobotId, RotCommand, TransCommand, Vec2};
+use dsh_sim::{
+    CameraConfig, Image, LaserConfig, LaserShot, Pose, RobotId, RotCommand, TransCommand, Vec2,
+};
 
 /// The robot at one instant: what its schemas could read.
 #[derive(Clone, Debug, Default)]
@@ -19,6 +21,9 @@ pub struct Reading {
     pub sonar: Vec<f64>,
     /// Ranges (m) from right to left over 180 degrees, when the robot has a laser.
     pub laser: Option<Vec<f64>>,
+    /// A simulated robot's laser scan, still to be cast: the writer's thread casts it, so the
+    /// sample on the lane only copies what the scan needs.
+    pub laser_shot: Option<LaserShot>,
     /// Front then rear segments.
     pub bumpers: Vec<bool>,
     pub stalled: bool,
@@ -106,8 +111,9 @@ impl Source for SimSource {
                 odometry: r.odometry(),
                 true_pose: Some(r.pose()),
                 sonar: r.sonar_ranges(),
-                laser: if want.laser {
-                    w.laser_scan(id, &laser).ok().map(|s| s.ranges)
+                laser: None,
+                laser_shot: if want.laser {
+                    w.laser_shot(id, &laser).ok()
                 } else {
                     None
                 },

@@ -260,11 +260,11 @@ impl Writer {
                     self.sink.stats.errors.fetch_add(1, Ordering::Relaxed);
                 }
             }
-            Item::Sample(sample) => self.sample(&sample),
+            Item::Sample(sample) => self.sample(*sample),
         }
     }
 
-    fn sample(&mut self, s: &Sample) {
+    fn sample(&mut self, mut s: Sample) {
         let t = s.t;
         if let Some(map) = &s.map {
             self.sink.emit(t, Topic::Map, map);
@@ -282,9 +282,12 @@ impl Writer {
         if let Some(plan) = &s.plan {
             self.sink.emit(t, Topic::Plan, plan);
         }
-        let Some(reading) = &s.reading else {
+        let Some(reading) = &mut s.reading else {
             return;
         };
+        if let Some(shot) = reading.laser_shot.take() {
+            reading.laser = Some(shot.scan().ranges);
+        }
         let sink = &mut self.sink;
         messages::reading(t, reading, &self.mounts, &mut self.text, |topic, data| {
             sink.emit(t, topic, data)

@@ -8,7 +8,6 @@ use parry2d::bounding_volume::Aabb as ParryAabb;
 use parry2d::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
 use parry2d::shape::ConvexPolygon;
 
-use crate::fan::Fan;
 use crate::geometry::{Aabb, Pose, Vec2, bounding_circle, ray_convex_hit};
 use crate::grid::Grid;
 use crate::scene::Scene;
@@ -40,6 +39,31 @@ pub(crate) struct Crowd {
     near: Vec<Near>,
     near_starts: Vec<usize>,
     brute_force: bool,
+}
+
+/// A robot's body in the world frame, with its bounding circle (centre, radius).
+#[derive(Clone, Debug)]
+pub(crate) struct Body {
+    pub(crate) circle: (Vec2, f64),
+    pub(crate) outline: Vec<Vec2>,
+}
+
+/// The f64 distance along the unit ray to the convex `outline` bounded by `circle`, within
+/// `max_t`.
+pub(crate) fn body_ray_hit(
+    (c, r): (Vec2, f64),
+    outline: &[Vec2],
+    origin: Vec2,
+    dir: Vec2,
+    max_t: f64,
+) -> Option<f64> {
+    let off = c - origin;
+    // Skip bodies whose bounding circle the ray's line misses or that lie behind.
+    if off.cross(dir).abs() > r || off.dot(dir) < -r {
+        None
+    } else {
+        ray_convex_hit(outline, origin, dir, max_t).filter(|t| *t <= max_t)
+    }
 }
 
 /// Something a robot may touch in the coming step.
@@ -206,25 +230,19 @@ impl Crowd {
         (&self.poses[i], &self.shapes[i], self.circles[i])
     }
 
-    /// For each ray of `fan`, the nearest robot other than `exclude` nearer than the wall it
-    /// meets (`walls[k]`, the limit `cast` is given), `INFINITY` where none is: the robots
-    /// `cast` finds ray by ray, each tested only on the rays that pass near it.
-    pub(crate) fn fan_hits(&self, fan: &Fan, walls: &[f64], exclude: usize) -> Vec<f64> {
-        let mut nearest = vec![f64::INFINITY; fan.dirs.len()];
-        for (i, &(centre, r)) in self.circles.iter().enumerate() {
-            if i == exclude {
-                continue;
-            }
-            fan.each_ray_near_circle(centre, r, |k| {
-                let limit = walls[k].min(fan.max_t);
-                if let Some(t) = self.ray_hit(i, fan.origin, fan.dirs[k], limit, Some(exclude))
-                    && t < nearest[k]
-                {
-                    nearest[k] = t;
-                }
-            });
-        }
-        nearest
+    /// The bodies of the robots other than `exclude` that come within `reach` of `point`, as
+    /// copies (for a laser shot, cast after the world has moved on).
+    pub(crate) fn bodies_near(&self, point: Vec2, reach: f64, exclude: usize) -> Vec<Body> {
+        self.circles
+            .iter()
+            .zip(&self.bodies)
+            .enumerate()
+            .filter(|&(i, ((c, r), _))| i != exclude && (*c - point).length() - r <= reach)
+            .map(|(_, (&circle, outline))| Body {
+                circle,
+                outline: outline.clone(),
+            })
+            .collect()
     }
 
     /// The nearest robot other than `exclude` hit by the unit ray within `max_t`.
@@ -274,14 +292,10 @@ impl Crowd {
         max_t: f64,
         exclude: Option<usize>,
     ) -> Option<f64> {
-        let (c, r) = *self.circles.get(i)?;
-        let off = c - origin;
-        // Skip bodies whose bounding circle the ray's line misses or that lie behind.
-        if Some(i) == exclude || off.cross(dir).abs() > r || off.dot(dir) < -r {
-            None
-        } else {
-            ray_convex_hit(&self.bodies[i], origin, dir, max_t).filter(|t| *t <= max_t)
+        if Some(i) == exclude {
+            return None;
         }
+        body_ray_hit(*self.circles.get(i)?, &self.bodies[i], origin, dir, max_t)
     }
 
     /// The edge of robot `i`'s body nearest to `point` (e.g. a ray's hit point).

@@ -8,6 +8,7 @@
 
 use std::f64::consts::{PI, TAU};
 
+use crate::crowd::{Body, body_ray_hit};
 use crate::geometry::Vec2;
 use crate::scene::Scene;
 
@@ -72,12 +73,32 @@ impl<'a> Fan<'a> {
         }
     }
 
+    /// For each ray, the nearest of `bodies` nearer than the wall it meets (`walls[k]`, the
+    /// limit `Crowd::cast` is given), `INFINITY` where none is: what casting the ray against
+    /// the robots gives, each body tested only on the rays that pass near it.
+    pub(crate) fn bodies(&self, bodies: &[Body], walls: &[f64]) -> Vec<f64> {
+        let mut nearest = vec![f64::INFINITY; self.dirs.len()];
+        for body in bodies {
+            let (centre, r) = body.circle;
+            self.each_ray_near_circle(centre, r, |k| {
+                let limit = walls[k].min(self.max_t);
+                if let Some(t) =
+                    body_ray_hit(body.circle, &body.outline, self.origin, self.dirs[k], limit)
+                    && t < nearest[k]
+                {
+                    nearest[k] = t;
+                }
+            });
+        }
+        nearest
+    }
+
     fn each_ray(&self, f: &mut impl FnMut(usize)) {
         (0..self.dirs.len()).for_each(f);
     }
 
     /// Calls `f` with every ray that may meet the circle at `centre` of radius `r`.
-    pub(crate) fn each_ray_near_circle(&self, centre: Vec2, r: f64, mut f: impl FnMut(usize)) {
+    fn each_ray_near_circle(&self, centre: Vec2, r: f64, mut f: impl FnMut(usize)) {
         let d = (centre - self.origin).length();
         if d <= r * (1.0 + 1e-9) {
             return self.each_ray(&mut f);

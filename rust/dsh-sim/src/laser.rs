@@ -1,10 +1,14 @@
 //! A SICK LMS-200 style laser: 181 readings over 180 degrees from the model's laser mount,
 //! seeing walls (`fan`) and other robots, with MobileSim's seeded range noise.
 
+use std::sync::Arc;
+
+use crate::crowd::{Body, body_ray_hit};
 use crate::error::SimError;
 use crate::fan::Fan;
-use crate::geometry::Vec2;
+use crate::geometry::{Pose, Vec2};
 use crate::rng::{Rng, mix_seed};
+use crate::scene::Scene;
 use crate::world::{RobotId, World};
 
 /// Laser settings.
@@ -47,10 +51,29 @@ pub struct LaserScan {
 /// Tag that separates the laser's noise stream from the other streams of a robot.
 const LASER_STREAM: u64 = 0x004C_4153_4552;
 
+/// What a laser scan needs of the world at one instant: the walls (shared), copies of the
+/// other robots' bodies in reach, the laser's pose and the noise's seed. `scan` casts it,
+/// whenever and on whatever thread: a recorder takes shots between schema turns and casts them
+/// on its own thread, in batches that find the casting code in the caches.
+#[derive(Clone, Debug)]
+pub struct LaserShot {
+    scene: Arc<Scene>,
+    others: Vec<Body>,
+    mount: Pose,
+    seed: u64,
+    time: f64,
+    config: LaserConfig,
+}
+
 impl World {
     /// A laser scan from robot `id` in the current state. The noise depends only on the seed,
     /// the robot and the step, so asking twice in a step gives the same scan.
     pub fn laser_scan(&self, id: RobotId, config: &LaserConfig) -> Result<LaserScan, SimError> {
+        Ok(self.laser_shot(id, config)?.scan())
+    }
+
+    /// What `laser_scan` would cast now, to be cast later: the same scan.
+    pub fn laser_shot(&self, id: RobotId, config: &LaserConfig) -> Result<LaserShot, SimError> {
         let r = self.robot(id)?;
         if config.readings == 0 || config.readings > 100_000 {
             return Err(SimError::BadValue {
@@ -69,65 +92,79 @@ impl World {
             });
         }
         let mount = r.pose.compose(&r.model.laser_pose);
-        let mut rng = Rng::new(mix_seed(&[
-            self.config().seed,
-            id.0 as u64,
-            self.steps(),
-            LASER_STREAM,
-        ]));
+        Ok(LaserShot {
+            scene: self.scene().clone(),
+            others: self
+                .crowd()
+                .bodies_near(mount.position(), config.max_range, id.0),
+            mount,
+            seed: mix_seed(&[self.config().seed, id.0 as u64, self.steps(), LASER_STREAM]),
+            time: self.time(),
+            config: *config,
+        })
+    }
+}
+
+impl LaserShot {
+    /// The scan: per ray, as `World::cast_ray` gives it, the nearest wall or other robot.
+    pub fn scan(&self) -> LaserScan {
+        let config = &self.config;
+        let mut rng = Rng::new(self.seed);
         let step_angle = if config.readings > 1 {
             config.fov / (config.readings - 1) as f64
         } else {
             0.0
         };
         let start_angle = -config.fov / 2.0;
+        let first = self.mount.theta + start_angle;
         let dirs: Vec<Vec2> = (0..config.readings)
-            .map(|k| Vec2::from_angle(mount.theta + start_angle + step_angle * k as f64))
+            .map(|k| Vec2::from_angle(first + step_angle * k as f64))
             .collect();
-        let origin = mount.position();
-        let fan = Fan::new(
-            origin,
-            &dirs,
-            mount.theta + start_angle,
-            step_angle,
-            config.max_range,
-        );
-        // Per ray, as `cast_from` gives it: the nearest wall, or another robot before it.
-        let nearest: Vec<Option<f64>> =
-            match fan.as_ref().and_then(|f| Some((f, f.walls(self.scene())?))) {
-                Some((fan, walls)) => {
-                    let robots = self.crowd().fan_hits(fan, &walls, id.0);
-                    walls
-                        .iter()
-                        .zip(&robots)
-                        .map(|(&wall, &robot)| {
-                            let t = if robot < wall { robot } else { wall };
-                            t.is_finite().then_some(t)
-                        })
-                        .collect()
-                }
-                None => dirs
-                    .iter()
-                    .map(|&dir| {
-                        self.cast_from(origin, dir, config.max_range, Some(id.0))
-                            .map(|h| h.distance)
+        let origin = self.mount.position();
+        let fan = Fan::new(origin, &dirs, first, step_angle, config.max_range);
+        let walls = fan
+            .as_ref()
+            .and_then(|f| f.walls(&self.scene))
+            .unwrap_or_else(|| {
+                dirs.iter()
+                    .map(|&d| {
+                        self.scene
+                            .cast(origin, d, config.max_range)
+                            .map_or(f64::INFINITY, |(_, t)| t)
                     })
-                    .collect(),
-            };
-        let ranges = nearest
-            .into_iter()
-            .map(|hit| match hit {
-                Some(d) => {
-                    (d + rng.uniform(-config.noise, config.noise)).clamp(0.0, config.max_range)
+                    .collect()
+            });
+        let robots = match &fan {
+            Some(fan) => fan.bodies(&self.others, &walls),
+            None => dirs
+                .iter()
+                .zip(&walls)
+                .map(|(&d, &wall)| {
+                    let limit = wall.min(config.max_range);
+                    self.others
+                        .iter()
+                        .filter_map(|b| body_ray_hit(b.circle, &b.outline, origin, d, limit))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .collect(),
+        };
+        let ranges = walls
+            .iter()
+            .zip(&robots)
+            .map(|(&wall, &robot)| {
+                let t = if robot < wall { robot } else { wall };
+                if t.is_finite() {
+                    (t + rng.uniform(-config.noise, config.noise)).clamp(0.0, config.max_range)
+                } else {
+                    config.max_range
                 }
-                None => config.max_range,
             })
             .collect();
-        Ok(LaserScan {
+        LaserScan {
             start_angle,
             step_angle,
             ranges,
-            time: self.time(),
-        })
+            time: self.time,
+        }
     }
 }

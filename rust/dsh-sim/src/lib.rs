@@ -55,7 +55,7 @@ pub use camera::{CameraConfig, Image};
 pub use drive::{RotCommand, TransCommand};
 pub use error::SimError;
 pub use geometry::{Pose, Segment, Vec2};
-pub use laser::{LaserConfig, LaserScan};
+pub use laser::{LaserConfig, LaserScan, LaserShot};
 pub use map::{Goal, Map, MapError, MapObject, load_map, parse_map};
 pub use model::{ConversionFactors, MotionLimits, RobotModel, SonarDisc};
 pub use odometry::{OdometryConfig, OdometryErrorMode};

@@ -1,6 +1,8 @@
 //! The world: map geometry, robots, the fixed-step update (drive, collision, bumpers, odometry,
 //! sonar firing) and ray casts against walls and robots.
 
+use std::sync::Arc;
+
 use parry2d::math::Pose as Isometry;
 
 use crate::bumpers::Bumpers;
@@ -73,7 +75,8 @@ pub struct RayHit {
 pub struct World {
     map: Map,
     config: WorldConfig,
-    scene: Scene,
+    /// Shared with the laser shots taken of it (`LaserShot`), which outlive a borrow.
+    scene: Arc<Scene>,
     robots: Vec<Robot>,
     crowd: Crowd,
     steps: u64,
@@ -93,7 +96,7 @@ impl World {
                 0.04
             };
         }
-        let scene = Scene::new(&map, config.include_points);
+        let scene = Arc::new(Scene::new(&map, config.include_points));
         Self {
             map,
             config,
@@ -168,7 +171,7 @@ impl World {
             label: String::new(),
             params: vec![x1, y1, x2, y2],
         });
-        self.scene = Scene::new(&self.map, self.config.include_points);
+        self.scene = Arc::new(Scene::new(&self.map, self.config.include_points));
         Ok(())
     }
 
@@ -512,7 +515,7 @@ impl World {
     /// Switches every ray cast and collision test between the grids (the default) and loops
     /// over all segments and robots: the baseline the benchmark prints beside the fast path.
     pub fn set_brute_force(&mut self, on: bool) {
-        self.scene.set_brute_force(on);
+        Arc::make_mut(&mut self.scene).set_brute_force(on);
         self.crowd.set_brute_force(on);
     }
 
@@ -523,7 +526,7 @@ impl World {
             .map_or_else(Vec::new, |r| pose.transform_points(&r.model.body).collect())
     }
 
-    pub(crate) fn scene(&self) -> &Scene {
+    pub(crate) fn scene(&self) -> &Arc<Scene> {
         &self.scene
     }
 

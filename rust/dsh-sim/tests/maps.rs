@@ -172,7 +172,9 @@ fn extreme_maps_build_bounded_grids_and_never_panic() {
 
 /// The laser's fan of rays (segment by segment, `fan`) gives exactly what casting its rays one
 /// by one does, walls and robots, on the built-in office and on every shared map (those over
-/// the fan's size take the grid: the same answer).
+/// the fan's size take the grid: the same answer), and so does a scan wider than a half turn
+/// (cast ray by ray); a shot taken of the world and cast after it has moved on gives the scan
+/// of when it was taken.
 #[test]
 fn laser_scans_equal_ray_by_ray_casts() {
     let mut maps = vec![("office".to_string(), default_world::office())];
@@ -182,6 +184,11 @@ fn laser_scans_equal_ray_by_ray_casts() {
     let exact = dsh_sim::LaserConfig {
         noise: 0.0,
         ..Default::default()
+    };
+    let wide = dsh_sim::LaserConfig {
+        readings: 271,
+        fov: 1.5 * std::f64::consts::PI,
+        ..exact
     };
     let mut rng = dsh_sim::rng::Rng::new(7);
     for (name, map) in maps {
@@ -212,19 +219,35 @@ fn laser_scans_equal_ray_by_ray_casts() {
                 dsh_sim::Pose::new(p.x + 1.5 * p.theta.cos(), p.y + 1.5 * p.theta.sin(), 0.0);
             world.teleport(robots[1], ahead).unwrap();
             let id = robots[0];
-            let scan = world.laser_scan(id, &exact).unwrap();
             let robot = world.robot(id).unwrap();
             let mount = robot.pose().compose(&robot.model().laser_pose);
-            for (k, &range) in scan.ranges.iter().enumerate() {
-                let dir = dsh_sim::Vec2::from_angle(
-                    mount.theta + scan.start_angle + scan.step_angle * k as f64,
-                );
-                let hit = world.cast_ray(mount.position(), dir, exact.max_range, Some(id));
-                seen_robot |= hit.is_some_and(|h| matches!(h.target, dsh_sim::HitTarget::Robot(_)));
-                let expected =
-                    hit.map_or(exact.max_range, |h| h.distance.clamp(0.0, exact.max_range));
-                assert_eq!(range, expected, "{name}: beam {k} from {mount:?}");
+            for config in [&exact, &wide] {
+                let scan = world.laser_scan(id, config).unwrap();
+                for (k, &range) in scan.ranges.iter().enumerate() {
+                    let dir = dsh_sim::Vec2::from_angle(
+                        mount.theta + scan.start_angle + scan.step_angle * k as f64,
+                    );
+                    let hit = world.cast_ray(mount.position(), dir, config.max_range, Some(id));
+                    seen_robot |=
+                        hit.is_some_and(|h| matches!(h.target, dsh_sim::HitTarget::Robot(_)));
+                    let expected = hit.map_or(config.max_range, |h| {
+                        h.distance.clamp(0.0, config.max_range)
+                    });
+                    assert_eq!(
+                        range, expected,
+                        "{name}: beam {k} of {config:?} from {mount:?}"
+                    );
+                }
             }
+            let shot = world
+                .laser_shot(id, &dsh_sim::LaserConfig::default())
+                .unwrap();
+            let scan = world
+                .laser_scan(id, &dsh_sim::LaserConfig::default())
+                .unwrap();
+            world.teleport(robots[1], pose(&mut rng)).unwrap();
+            world.step();
+            assert_eq!(shot.scan(), scan, "{name}: a shot cast later");
         }
         assert!(seen_robot, "{name}: no beam met a robot");
     }
