@@ -254,6 +254,8 @@ def test_bench_figures_and_command(capsys: pytest.CaptureFixture[str]) -> None:
     report = sim.bench(budget=0.01, robot_counts=(3,), step_lengths=(0.1,))
     (rays,) = report["rays"]
     assert rays["rays_per_s"] > 0 and rays["brute_rays_per_s"] > 0 and rays["mismatches"] == 0
+    assert rays["laser_scans_per_s"] > 0 and rays["laser_ray_by_ray_scans_per_s"] > 0
+    assert rays["laser_mismatches"] == 0
     (steps,) = report["steps"]
     assert steps["robots"] == 3 and steps["real_time_factor"] > 0
     assert report["cameras"][0]["frames_per_s"] > 0

@@ -1,5 +1,6 @@
-"""``dsh bench sim``: sonar rays/s, robot-steps/s as a real-time factor, camera frames/s, each
-beside a brute-force loop over every segment and robot measured in the same run (in Rust)."""
+"""``dsh bench sim``: sonar rays/s, laser scans/s, robot-steps/s as a real-time factor, camera
+frames/s, each beside a baseline measured in the same run (in Rust): a brute-force loop over
+every segment and robot, and for the laser its 181 rays cast one by one."""
 
 from __future__ import annotations
 
