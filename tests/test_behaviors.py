@@ -10,6 +10,7 @@ import pytest
 
 import dsh
 from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
+from dsh.robot import from_robot_frame, to_robot_frame
 from dsh.robots import SimRobot
 
 LEVEL = ("stop", "followwall", "advance")
@@ -483,6 +484,77 @@ def test_a_turn_on_the_spot_counts_only_what_was_heard() -> None:
     assert guarded(0.0, 1.2, echoes, expected=guess) == (0.0, 1.2)
     assert guarded(0.2, -0.5, echoes) == (0.2, -0.5)
     assert guarded(0.2, -0.5, echoes, expected=guess) != (0.2, -0.5)
+
+
+class Heard(dsh.PerceptualSchema):
+    """A scripted collector (``sensors``): echoes fixed in the odometry frame, given in the
+    robot's frame, ``first`` until ``until`` s, then ``then`` (what the collector's memory
+    still gives)."""
+
+    period = 0.1
+
+    def __init__(self, robot: SimRobot, first: np.ndarray, then: np.ndarray, until: float):
+        super().__init__("sensors")
+        self.robot, self.first, self.then, self.until = robot, first, then, until
+
+    def iteration(self) -> None:
+        pose = tuple(self.robot.odometry())
+        points = to_robot_frame(self.first if self.now < self.until else self.then, pose)
+        self.publish(points=points.tolist(), pose=list(pose))
+
+
+class Blocked(dsh.PerceptualSchema):
+    """A scripted obstacle schema: something 0.1 m ahead in the goal's corridor until
+    ``until`` s, then clear for 2 m."""
+
+    period = 0.1
+
+    def __init__(self, until: float) -> None:
+        super().__init__("obstacle")
+        self.until = until
+
+    def iteration(self) -> None:
+        self.publish(distance=0.1 if self.now < self.until else 2.0, left=5.0, right=5.0)
+
+
+def test_the_guard_holds_a_corner_by_the_body_after_the_collector_forgot_it() -> None:
+    from dsh.behaviors.guard import BODY, HOLD, MARGIN
+
+    # A box on the robot's left, its near face at 31 degrees to the heading, its corner by
+    # the body's front-left corner, 2 cm out from the rectangle's side. The corner was heard
+    # once, as the robot stopped for it; it stood for longer than the collector's memory
+    # (1 s), the face still heard from 15 cm short of the corner back, the corner not (the
+    # ray that heard it reads the face now). Then the way to a waypoint past the corner is
+    # clear, and advance turns left towards it: the guard still holds the corner, and the
+    # body goes round it (columbia.map, seed 147, one box, run 35: it was forgotten, and the
+    # robot turned onto it).
+    robot = SimRobot.create(seed=0, pose=(13.5, 6.0, 0.55))
+    start = tuple(robot.odometry())
+    cx, cy = from_robot_frame([[0.24, 0.24]], start)[0]
+    robot.world.add_box(cx - 0.5, cy, cx, cy + 0.5)
+    face = np.array([[cx - d, cy] for d in (0.15, 0.17, 0.3, 0.43)])
+    waypoint = from_robot_frame([[0.59, 0.16]], start)[0]
+    with dsh.Runtime(clock="virtual", seed=0) as rt:
+        robot.attach(rt)
+        rt.add(Heard(robot, np.vstack((face, [[cx, cy]])), face, until=0.4))
+        rt.add(Blocked(until=1.2))  # stopped, for longer than the collector's memory
+        for schema in gotopoint_schemas(robot):
+            if schema.name not in ("sensors", "obstacle"):
+                rt.add(schema)
+        rec = rt.add(Recorder(robot))
+        rt.start("recorder")
+        rt.start("gotopoint", target=list(waypoint), settle_time=2.0)
+        rt.run(4.2)
+        moved = math.dist(tuple(robot.true_pose())[:2], start[:2])
+        guard = rt["advance"].guard  # type: ignore[attr-defined]
+    assert rec.contacts == 0
+    assert moved > 0.5, moved  # on round the corner
+    # The body gone from it, it is let go. Held: an echo within HOLD of the rectangle, not
+    # one within the body itself (it is gone, or never was).
+    assert len(guard.hold(np.zeros((0, 2)), (start[0] + 5.0, start[1], 0.0))) == 0
+    near = np.array([[BODY[0] - MARGIN - 0.01, 0.0], [BODY[0] + HOLD - 0.01, 0.0]])
+    assert np.allclose(guard.hold(near, (0.0, 0.0, 0.0)), near)
+    assert np.allclose(guard.hold(np.zeros((0, 2)), (0.0, 0.0, 0.0)), near[1:])
 
 
 def test_the_echo_memory_keeps_what_a_ray_saw_after_it_turned_away() -> None:

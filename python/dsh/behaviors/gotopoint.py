@@ -184,7 +184,8 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
 
     With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex.
     followwall and advance drive the one body through one motion guard: which way it creeps
-    to turn is the body's, whichever of them has control."""
+    to turn is the body's, whichever of them has control; and so are the echoes it holds by
+    the body, which stop gives it too while the robot stands."""
     if native is None:
         native = isinstance(robot, SimRobot)
     perception: list[Schema] = (
@@ -200,7 +201,7 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     return [
         *perception,
         BackOff(robot),
-        Stop(robot),
+        Stop(robot, guard=guard),
         FollowWall(robot, guard=guard),
         Advance(robot, guard=guard),
         GoToPoint(robot),

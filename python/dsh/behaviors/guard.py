@@ -5,8 +5,9 @@ Forward speed is capped so the robot can stop before its body meets an echo on t
 about to drive (the regions of gotopoint look along the goal's corridor only, and a robot
 turning towards the goal sweeps its front corners outside it). Before a turn on the spot that
 would swing a corner into an echo, it creeps to where the turn is clear; blocked at once, it
-swerves; with an echo deeper in than it may be, it eases off. The echoes are the collector's
-and, while navigate keeps it awake, the known walls of its map (``dsh.behaviors.walls``).
+swerves; with an echo deeper in than it may be, it eases off. The echoes are the collector's,
+those it heard by the body and holds there (``Guard.hold``) and, while navigate keeps it
+awake, the known walls of its map (``dsh.behaviors.walls``).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import math
 
 import numpy as np
 
+from dsh.robot import from_robot_frame, to_robot_frame
 from dsh.schema import Schema
 from dsh.state import State
 
@@ -196,14 +198,45 @@ def _unpinned(points: np.ndarray, body: tuple) -> tuple[float, float] | None:
     return best
 
 
+#: How far (m) beyond the rectangle the guard holds an echo (``Guard.hold``): as far as the
+#: rectangle's corners swing out beyond its sides in a turn on the spot.
+HOLD = math.hypot(*BODY) - BODY[1]
+
+
+def _by_body(points: np.ndarray) -> np.ndarray:
+    """Which of ``points`` (robot frame) the guard holds: within ``HOLD`` of the rectangle,
+    and not deeper than ``MARGIN`` in it."""
+    depth = _depth(points[:, 0], points[:, 1], BODY)
+    return np.asarray((depth > -HOLD) & (depth <= MARGIN))
+
+
 class Guard:
-    """``guarded`` for one schema: it keeps creeping the way it crept last, so that two places
+    """``guarded`` for one body: it keeps creeping the way it crept last, so that two places
     from where the turn is clear, one each way, do not make it rock back and forth; while it
-    creeps, it keeps to that way as long as such a place lies that way."""
+    creeps, it keeps to that way as long as such a place lies that way. It holds the echoes
+    by the body (``hold``)."""
 
     def __init__(self) -> None:
         self.prefer = -1.0
         self.creeping = False
+        self._held = np.zeros((0, 2))  # the echoes held by the body (odometry frame)
+
+    def hold(self, points: np.ndarray, pose: tuple[float, float, float]) -> np.ndarray:
+        """``points`` (the collector's, robot frame at the odometry ``pose``) and the echoes
+        held by the body: one that came within ``HOLD`` of the rectangle is held, however
+        long ago it was heard, until the body has left it (farther than ``HOLD``) or come
+        over it (deeper than ``MARGIN``: it is gone, or never was). Why: the collector
+        forgets an echo after its memory (1 s) even when nothing moved, and by the body no
+        ray may hear it again: the side rays are sparse, and a box's corner heard once, by a
+        ray that then read the face beside it, was forgotten by a robot that stood there for
+        a second; it drove off turning onto it (columbia.map, seed 147, one box, run 35)."""
+        held = to_robot_frame(self._held, pose)
+        near = np.vstack((points, held))
+        near = near[_by_body(near)]
+        # One echo a centimetre: the collector gives its remembered echoes every iteration.
+        _, first = np.unique(np.round(from_robot_frame(near, pose), 2), axis=0, return_index=True)
+        self._held = from_robot_frame(near[np.sort(first)], pose)
+        return np.vstack((points, held[_by_body(held)]))
 
     def __call__(
         self, v: float, w: float, points: np.ndarray, expected: np.ndarray | None = None

@@ -22,19 +22,25 @@ def clamp(x: float, limit: float) -> float:
 
 
 class Stop(MotorSchema):
-    """Stops the robot: the default of gotopoint's level on control absence."""
+    """Stops the robot: the default of gotopoint's level on control absence. With the level's
+    ``guard``, it gives it the collector's echoes while the robot stands (``Guard.hold``)."""
 
     period = 0.1
 
-    def __init__(self, robot: Robot, name: str = "stop") -> None:
+    def __init__(
+        self, robot: Robot, name: str = "stop", sensors: str = "sensors", guard: Guard | None = None
+    ) -> None:
         super().__init__(name)
-        self.robot = robot
+        self.robot, self.sensors, self.guard = robot, sensors, guard
 
     def on_activate(self) -> None:
         self.robot.stop()
 
     def iteration(self) -> None:
         self.robot.stop()
+        pose = self.stimulus(self.sensors, "pose")
+        if self.guard is not None and pose is not None:
+            self.guard.hold(seen(self, self.sensors), tuple(pose.value))
 
 
 def advance_command(
@@ -130,7 +136,10 @@ class Advance(MotorSchema):
             float(p.get("clear", 1.5)),
         )
         sensed = seen(self, self.sensors)
-        echoes = guard_points(self, sensed)
+        # Faces are continued from what the collector gives, not from the echoes held by the
+        # body too: continued, those of a face the body has come along lie on beyond its end
+        # (by a pillar's corner, they held examples/gotopoint.py's robot where it stood).
+        echoes = guard_points(self, self.guard.hold(sensed, tuple(pose.value)))
         self.robot.set_velocity(*self.guard(v, w, echoes, continued(sensed)))
 
 
@@ -164,7 +173,9 @@ class FollowWall(MotorSchema):
             keep=float(p.get("distance", 0.5)),
             speed=float(p.get("speed", 0.3)),
         )
-        echoes = guard_points(self, points)
+        pose = self.stimulus(self.sensors, "pose")
+        held = points if pose is None else self.guard.hold(points, tuple(pose.value))
+        echoes = guard_points(self, held)  # faces continued as advance does
         self.robot.set_velocity(*self.guard(v, w, echoes, continued(points)))
 
 
