@@ -116,12 +116,15 @@ impl<'a> Fan<'a> {
         }
         let n = self.dirs.len();
         let mut nearest = vec![f64::INFINITY; n];
-        // The fan's middle bearing: every ray points within a quarter turn of it.
+        // The fan's middle bearing: every ray points within a quarter turn of it (and the
+        // 1e-9 rad `new` allows), so no point of a ray within `max_t` lies further behind it
+        // than `behind`.
         let middle = Vec2::from_angle(self.first + self.step * (n - 1) as f64 / 2.0);
+        let behind = -1e-9 * (1.0 + self.max_t);
         for s in &scene.segments {
             let (a, b) = (s.a - self.origin, s.b - self.origin);
             // Wholly behind the fan: no ray can reach it.
-            if a.dot(middle) < -1e-9 && b.dot(middle) < -1e-9 {
+            if a.dot(middle) < behind && b.dot(middle) < behind {
                 continue;
             }
             let mut test = |k: usize| {
