@@ -2,8 +2,9 @@
 //!
 //! A sample only copies: the robot's readings, the trace's decisions since the last sample
 //! and, less often, the hierarchy, navigate's plan and a camera frame, and hands them to the
-//! writer's thread (`writer`) as one item, which encodes and writes them; when it falls `backlog` samples behind, wall-clock
-//! samples are dropped and counted, so a slow disk never delays a schema turn. Samples are
+//! writer's thread (`writer`) as one item, which encodes and writes them; when it falls
+//! `backlog` samples behind, wall-clock samples are dropped and counted, so a slow disk never
+//! delays a schema turn. Samples are
 //! taken by the runtime as an observer (`dsh_core::Observer`): under the wall clock by the
 //! lane when it is about to sleep (no thread of the recorder's own to wake ten times a
 //! second), under the virtual clock each time the clock passes a sample's time, so the

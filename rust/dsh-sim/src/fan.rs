@@ -29,25 +29,22 @@ pub(crate) struct Fan<'a> {
     first: f64,
     step: f64,
     pub(crate) max_t: f64,
+    /// Whether the bearings sort the rays: at least two, over at most half a turn. When not,
+    /// every target is tested on every ray (and the walls are left to the grid).
+    sorted: bool,
 }
 
 impl<'a> Fan<'a> {
-    /// None for fans the bearings cannot sort: fewer than two rays, or wider than half a turn.
-    pub(crate) fn new(
-        origin: Vec2,
-        dirs: &'a [Vec2],
-        first: f64,
-        step: f64,
-        max_t: f64,
-    ) -> Option<Fan<'a>> {
+    pub(crate) fn new(origin: Vec2, dirs: &'a [Vec2], first: f64, step: f64, max_t: f64) -> Self {
         let width = step * dirs.len().saturating_sub(1) as f64;
-        (dirs.len() >= 2 && step > 0.0 && width <= PI + 1e-9).then_some(Fan {
+        Fan {
             origin,
             dirs,
             first,
             step,
             max_t,
-        })
+            sorted: dirs.len() >= 2 && step > 0.0 && width <= PI + 1e-9,
+        }
     }
 
     /// The bearing of `p` from the origin, counted from the first ray, in `[0, 2 pi]`, to
@@ -100,7 +97,7 @@ impl<'a> Fan<'a> {
     /// Calls `f` with every ray that may meet the circle at `centre` of radius `r`.
     fn each_ray_near_circle(&self, centre: Vec2, r: f64, mut f: impl FnMut(usize)) {
         let d = (centre - self.origin).length();
-        if d <= r * (1.0 + 1e-9) {
+        if !self.sorted || d <= r * (1.0 + 1e-9) {
             return self.each_ray(&mut f);
         }
         let half = atan2(r, (d * d - r * r).sqrt());
@@ -109,9 +106,9 @@ impl<'a> Fan<'a> {
     }
 
     /// The distance to the nearest wall along each ray, `INFINITY` where none is within
-    /// `max_t`; None when the grid is the cheaper way for this scene (cast ray by ray).
+    /// `max_t`; None when the grid is the cheaper way for this scene or fan (cast ray by ray).
     pub(crate) fn walls(&self, scene: &Scene) -> Option<Vec<f64>> {
-        if scene.segments.len() > MOST_SEGMENTS {
+        if !self.sorted || scene.segments.len() > MOST_SEGMENTS {
             return None;
         }
         let n = self.dirs.len();

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::crowd::{Body, body_ray_hit};
+use crate::crowd::Body;
 use crate::error::SimError;
 use crate::fan::Fan;
 use crate::geometry::{Pose, Vec2};
@@ -122,32 +122,16 @@ impl LaserShot {
             .collect();
         let origin = self.mount.position();
         let fan = Fan::new(origin, &dirs, first, step_angle, config.max_range);
-        let walls = fan
-            .as_ref()
-            .and_then(|f| f.walls(&self.scene))
-            .unwrap_or_else(|| {
-                dirs.iter()
-                    .map(|&d| {
-                        self.scene
-                            .cast(origin, d, config.max_range)
-                            .map_or(f64::INFINITY, |(_, t)| t)
-                    })
-                    .collect()
-            });
-        let robots = match &fan {
-            Some(fan) => fan.bodies(&self.others, &walls),
-            None => dirs
-                .iter()
-                .zip(&walls)
-                .map(|(&d, &wall)| {
-                    let limit = wall.min(config.max_range);
-                    self.others
-                        .iter()
-                        .filter_map(|b| body_ray_hit(b.circle, &b.outline, origin, d, limit))
-                        .fold(f64::INFINITY, f64::min)
+        let walls = fan.walls(&self.scene).unwrap_or_else(|| {
+            dirs.iter()
+                .map(|&d| {
+                    self.scene
+                        .cast(origin, d, config.max_range)
+                        .map_or(f64::INFINITY, |(_, t)| t)
                 })
-                .collect(),
-        };
+                .collect()
+        });
+        let robots = fan.bodies(&self.others, &walls);
         let ranges = walls
             .iter()
             .zip(&robots)
