@@ -231,12 +231,13 @@ class Guard:
         ray that then read the face beside it, was forgotten by a robot that stood there for
         a second; it drove off turning onto it (columbia.map, seed 147, one box, run 35)."""
         held = to_robot_frame(self._held, pose)
-        near = np.vstack((points, held))
-        near = near[_by_body(near)]
+        both = np.vstack((points, held))
+        by_body = _by_body(both)
+        near = both[by_body]
         # One echo a centimetre: the collector gives its remembered echoes every iteration.
         _, first = np.unique(np.round(from_robot_frame(near, pose), 2), axis=0, return_index=True)
         self._held = from_robot_frame(near[np.sort(first)], pose)
-        return np.vstack((points, held[_by_body(held)]))
+        return np.vstack((points, held[by_body[len(points) :]]))
 
     def __call__(
         self, v: float, w: float, points: np.ndarray, expected: np.ndarray | None = None
