@@ -26,6 +26,8 @@ __all__ = [
     "DuplicateSchemaError",
     "FileFormatError",
     "InvalidArgumentError",
+    "NativeDrive",
+    "NativeGuard",
     "NativeSchema",
     "NoSuchRobotError",
     "NotAllowedError",
@@ -53,17 +55,22 @@ __all__ = [
     "bench_wake_latency",
     "between",
     "holds",
+    "native_advance",
+    "native_backoff",
     "native_bumper_contact",
+    "native_followwall",
     "native_localize",
     "native_localize_otos",
     "native_obstacle_distance",
     "native_sonar_encoders",
     "native_stepper",
+    "native_stop",
     "record_channels",
     "serve_all",
     "serve_camera",
     "serve_robot",
     "sim_bench",
+    "sim_drive",
 ]
 
 __version__: str
@@ -168,6 +175,33 @@ def native_sonar_encoders(world: SimWorld, robot: int) -> NativeSchema: ...
 def native_obstacle_distance(sensors: str, body_radius: float) -> NativeSchema: ...
 def native_stepper(world: SimWorld, steps: int) -> NativeSchema: ...
 def native_bumper_contact(world: SimWorld, robot: int) -> NativeSchema: ...
+@final
+class NativeDrive:
+    """A robot's motors as the Rust motor schemas command them."""
+
+def sim_drive(world: SimWorld, robot: int) -> NativeDrive: ...
+@final
+class NativeGuard:
+    """The motion guard of one body, shared by the Rust motor schemas that drive it."""
+
+    def __init__(self) -> None: ...
+    @property
+    def held(self) -> int: ...
+
+def native_stop(
+    drive: NativeDrive, guard: NativeGuard | None = None, sensors: str = "sensors"
+) -> NativeSchema: ...
+def native_advance(
+    drive: NativeDrive,
+    guard: NativeGuard,
+    sensors: str = "sensors",
+    obstacle: str = "obstacle",
+    walls: str = "walls",
+) -> NativeSchema: ...
+def native_followwall(
+    drive: NativeDrive, guard: NativeGuard, sensors: str = "sensors", walls: str = "walls"
+) -> NativeSchema: ...
+def native_backoff(drive: NativeDrive, bumpers: str = "bumpers") -> NativeSchema: ...
 def native_localize(
     world: SimWorld,
     robot: int,
@@ -332,6 +366,7 @@ class SimWorld:
     def odometry(self, robot: int) -> tuple[float, float, float]: ...
     def set_odometry(self, robot: int, x: float, y: float, theta: float) -> None: ...
     def velocity(self, robot: int) -> tuple[float, float]: ...
+    def command(self, robot: int) -> tuple[float, float] | None: ...
     def stall(self, robot: int) -> tuple[bool, bool]: ...
     def bumpers(self, robot: int) -> tuple[int, int]: ...
     def battery_voltage(self, robot: int) -> float: ...

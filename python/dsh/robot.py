@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 if TYPE_CHECKING:
+    from dsh import _core
     from dsh.pool import Pool
 
 
@@ -66,6 +67,12 @@ class Robot(abc.ABC):
 
     def command(self) -> tuple[float, float] | None:
         """The last commanded (v, w); None when the backend does not keep it."""
+        return None
+
+    def _native_drive(self) -> _core.NativeDrive | None:
+        """The robot's motors as the library's Rust motor schemas command them (no Python
+        call per command); None when the backend has no native path, and they run in
+        Python."""
         return None
 
     def attach(self, runtime: Pool) -> None:  # noqa: B027 - most backends need nothing

@@ -100,6 +100,7 @@ class Runtime:
             raise ValueError(f'on_error must be "log", "raise" or a callable, not {on_error!r}')
         self._core = _core.Runtime(clock, seed, executor)
         self._schemas: dict[str, Schema] = {}
+        self._native: set[str] = set()  # the schemas that run in Rust
         self._on_error = on_error
         # Parameters held fixed per schema (fix_params): (params, period or None).
         self._fixed: dict[str, tuple[dict[str, Any], float | None]] = {}
@@ -154,6 +155,7 @@ class Runtime:
             schema._handle = self._core.add_native(
                 schema.name, schema.kind, schema._period, native, own_thread
             )
+            self._native.add(schema.name)
         else:
             schema._handle = self._core.add(
                 schema.name, schema.kind, schema._period, schema, own_thread=own_thread, **flags
@@ -215,7 +217,7 @@ class Runtime:
         their parameters in Rust, are left out."""
         out: list[str] = []
         for name, (held, _) in self._fixed.items():
-            if type(self._schemas[name])._native is Schema._native:  # written in Python
+            if name not in self._native:  # written in Python
                 seen = self._looked_up.get(name, set())
                 out.extend(f"{name}.{k}" for k in held if k not in seen)
         return out

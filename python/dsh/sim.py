@@ -367,6 +367,11 @@ class Robot:
         v, w = self._w.velocity(self.index)
         return float(v), float(w)
 
+    def command(self) -> tuple[float, float] | None:
+        """The commanded translational (m/s) and rotational (rad/s) speed, whoever gave it
+        (a Python schema, a Rust one); None while an axis has a distance or heading target."""
+        return self._w.command(self.index)
+
     @property
     def pose(self) -> Pose:
         """The true pose in the world (ground truth)."""

@@ -179,8 +179,10 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     """The pool of the paper's gotopoint hierarchy, in the order to add them.
 
     ``native``: perception by the library's Rust schemas (``NativeSonarEncoders``,
-    ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones; by
-    default when the robot is the in-process simulator, which they read directly.
+    ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones, and the
+    motor schemas of the level in Rust (``Stop``, ``FollowWall``, ``Advance``, ``BackOff``
+    with ``native=True``); by default when the robot is the in-process simulator, which they
+    read and drive directly.
 
     With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex.
     followwall and advance drive the one body through one motion guard: which way it creeps
@@ -200,9 +202,9 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     guard = Guard()
     return [
         *perception,
-        BackOff(robot),
-        Stop(robot, guard=guard),
-        FollowWall(robot, guard=guard),
-        Advance(robot, guard=guard),
+        BackOff(robot, native=native),
+        Stop(robot, guard=guard, native=native),
+        FollowWall(robot, guard=guard, native=native),
+        Advance(robot, guard=guard, native=native),
         GoToPoint(robot),
     ]

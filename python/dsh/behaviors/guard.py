@@ -16,6 +16,7 @@ import math
 
 import numpy as np
 
+from dsh import _core
 from dsh.robot import from_robot_frame, to_robot_frame
 from dsh.schema import Schema
 from dsh.state import State
@@ -220,6 +221,14 @@ class Guard:
         self.prefer = -1.0
         self.creeping = False
         self._held = np.zeros((0, 2))  # the echoes held by the body (odometry frame)
+        self._core: _core.NativeGuard | None = None
+
+    def _native(self) -> _core.NativeGuard:
+        """This body's guard in Rust (``dsh-schemas``' ``guard.rs``), for the native motor
+        schemas that drive it: one per body, as this object is."""
+        if self._core is None:
+            self._core = _core.NativeGuard()
+        return self._core
 
     def hold(self, points: np.ndarray, pose: tuple[float, float, float]) -> np.ndarray:
         """``points`` (the collector's, robot frame at the odometry ``pose``) and the echoes

@@ -1,6 +1,10 @@
 """Motor schemas that command the robot: stop, advance, followwall, and the backoff reflex.
 
-Advance and followwall drive through the motion guard (``dsh.behaviors.guard``)."""
+Advance and followwall drive through the motion guard (``dsh.behaviors.guard``). On a robot
+with a native drive (``Robot._native_drive``: the in-process simulator) each runs in Rust
+(``dsh-schemas``' ``motion.rs``), with the same parameters, stimuli and trace and no Python
+call per iteration; ``native=False`` runs the Python ``iteration`` below, the reference the
+Rust one follows operation for operation."""
 
 from __future__ import annotations
 
@@ -8,9 +12,21 @@ import math
 
 import numpy as np
 
+from dsh import _core
 from dsh.behaviors.guard import Guard, continued, guard_points, seen
 from dsh.robot import Robot, wrap
 from dsh.schema import MotorSchema
+
+
+def native_drive(robot: Robot, native: bool | None) -> _core.NativeDrive | None:
+    """The drive a native motor schema commands ``robot`` through: the robot's when
+    ``native`` is None (and it has one) or True; None for the Python reference."""
+    if native is False:
+        return None
+    drive = robot._native_drive()
+    if drive is None and native:
+        raise TypeError(f"{robot!r} has no native drive: pass native=False (or None)")
+    return drive
 
 #: followwall goes through no gap narrower than this (m, the ranges of the nearest echoes on
 #: each side, beside or ahead): twice the planner's clearance.
@@ -28,10 +44,23 @@ class Stop(MotorSchema):
     period = 0.1
 
     def __init__(
-        self, robot: Robot, name: str = "stop", sensors: str = "sensors", guard: Guard | None = None
+        self,
+        robot: Robot,
+        name: str = "stop",
+        sensors: str = "sensors",
+        guard: Guard | None = None,
+        *,
+        native: bool | None = None,
     ) -> None:
         super().__init__(name)
         self.robot, self.sensors, self.guard = robot, sensors, guard
+        self._drive = native_drive(robot, native)
+
+    def _native(self) -> _core.NativeSchema | None:
+        if self._drive is None:
+            return None
+        guard = None if self.guard is None else self.guard._native()
+        return _core.native_stop(self._drive, guard, self.sensors)
 
     def on_activate(self) -> None:
         self.robot.stop()
@@ -116,10 +145,18 @@ class Advance(MotorSchema):
         sensors: str = "sensors",
         obstacle: str = "obstacle",
         guard: Guard | None = None,
+        *,
+        native: bool | None = None,
     ) -> None:
         super().__init__(name)
         self.robot, self.sensors, self.obstacle = robot, sensors, obstacle
         self.guard = Guard() if guard is None else guard
+        self._drive = native_drive(robot, native)
+
+    def _native(self) -> _core.NativeSchema | None:
+        if self._drive is None:
+            return None
+        return _core.native_advance(self._drive, self.guard._native(), self.sensors, self.obstacle)
 
     def iteration(self) -> None:
         pose = self.stimulus(self.sensors, "pose")
@@ -159,10 +196,18 @@ class FollowWall(MotorSchema):
         name: str = "followwall",
         sensors: str = "sensors",
         guard: Guard | None = None,
+        *,
+        native: bool | None = None,
     ) -> None:
         super().__init__(name)
         self.robot, self.sensors = robot, sensors
         self.guard = Guard() if guard is None else guard
+        self._drive = native_drive(robot, native)
+
+    def _native(self) -> _core.NativeSchema | None:
+        if self._drive is None:
+            return None
+        return _core.native_followwall(self._drive, self.guard._native(), self.sensors)
 
     def iteration(self) -> None:
         p = self.params
@@ -189,11 +234,24 @@ class BackOff(MotorSchema):
 
     period = 0.1
 
-    def __init__(self, robot: Robot, name: str = "backoff", bumpers: str = "bumpers") -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        name: str = "backoff",
+        bumpers: str = "bumpers",
+        *,
+        native: bool | None = None,
+    ) -> None:
         super().__init__(name)
         self.robot, self.bumpers = robot, bumpers
         self._since = 0.0
         self._front, self._left = True, False
+        self._drive = native_drive(robot, native)
+
+    def _native(self) -> _core.NativeSchema | None:
+        if self._drive is None:
+            return None
+        return _core.native_backoff(self._drive, self.bumpers)
 
     def on_activate(self) -> None:
         self._since = self.now

@@ -45,7 +45,6 @@ class SimRobot(Robot):
         self.step_period = step_period
         self.robot.set_odometry(self.robot.pose)
         self._poses = np.asarray(self.robot.sonar_poses(), dtype=np.float64)
-        self._command = (0.0, 0.0)
 
     @classmethod
     def create(
@@ -99,8 +98,10 @@ class SimRobot(Robot):
         return self.robot.camera()
 
     def set_velocity(self, v: float, w: float) -> None:
-        self._command = (float(v), float(w))
         self.robot.set_velocity(v, w)
 
-    def command(self) -> tuple[float, float]:
-        return self._command
+    def command(self) -> tuple[float, float] | None:
+        return self.robot.command()  # the world's: Rust motor schemas command it too
+
+    def _native_drive(self) -> _core.NativeDrive:
+        return _core.sim_drive(self.world._core, self.robot.index)

@@ -3,7 +3,8 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use dsh_core::{Opaque, Value};
+use dsh_core::{FloatArray, Opaque, Value};
+use numpy::PyArrayMethods;
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
@@ -42,9 +43,23 @@ pub fn to_value(obj: &Bound<'_, PyAny>) -> Value {
             };
         }
         Value::Map(Arc::new(map))
+    } else if let Some(array) = float_array(obj) {
+        Value::Array(Arc::new(array))
     } else {
         opaque(obj)
     }
+}
+
+/// A float64 numpy array of one or two dimensions (ranges, echo points) as the runtime's own
+/// array: what a Python schema publishes, a Rust one reads, and the trace shows in full.
+fn float_array(obj: &Bound<'_, PyAny>) -> Option<FloatArray> {
+    let array = obj.cast::<numpy::PyArrayDyn<f64>>().ok()?;
+    let array = array.try_readonly().ok()?;
+    let view = array.as_array();
+    (view.ndim() <= 2 && view.ndim() >= 1).then(|| FloatArray {
+        shape: view.shape().to_vec(),
+        data: view.iter().copied().collect(),
+    })
 }
 
 fn opaque(obj: &Bound<'_, PyAny>) -> Value {

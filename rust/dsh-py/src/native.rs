@@ -1,11 +1,17 @@
 //! The Rust library schemas as Python values, added to a runtime with `Runtime.add_native`:
 //! they run with no Python call at all (on the lane with the interpreter released, or inline
-//! under the virtual clock).
+//! under the virtual clock). The motor schemas command a robot through a `NativeDrive` and
+//! share a body's `NativeGuard`.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_core::Schema;
-use dsh_schemas::{BumperContact, ObstacleDistance, SonarEncoders, Stepper};
+use dsh_schemas::guard::Guard;
+use dsh_schemas::{
+    Advance, BackOff, BumperContact, Drive, FollowWall, Inputs, ObstacleDistance, SharedGuard,
+    SimDrive, SonarEncoders, Stepper, Stop,
+};
 use dsh_sim::RobotId;
 use pyo3::prelude::*;
 
@@ -59,6 +65,108 @@ fn native_obstacle_distance(sensors: &str, body_radius: f64) -> PyResult<PyNativ
     })
 }
 
+/// A robot's motors as the Rust motor schemas command them, with no interpreter.
+#[pyclass(module = "dsh._core", name = "NativeDrive", frozen)]
+pub struct PyDrive {
+    drive: Arc<dyn Drive>,
+    what: String,
+}
+
+#[pymethods]
+impl PyDrive {
+    fn __repr__(&self) -> String {
+        format!("<dsh._core.NativeDrive {}>", self.what)
+    }
+}
+
+/// The motors of robot `robot` of `world`.
+#[pyfunction]
+fn sim_drive(world: &PySimWorld, robot: usize) -> PyDrive {
+    PyDrive {
+        drive: Arc::new(SimDrive::new(world.shared(), RobotId(robot))),
+        what: format!("sim robot {robot}"),
+    }
+}
+
+/// The motion guard of one body, shared by the Rust motor schemas that drive it.
+#[pyclass(module = "dsh._core", name = "NativeGuard", frozen)]
+pub struct PyGuard {
+    guard: SharedGuard,
+}
+
+#[pymethods]
+impl PyGuard {
+    #[new]
+    fn new() -> PyGuard {
+        PyGuard {
+            guard: Arc::new(Mutex::new(Guard::default())),
+        }
+    }
+
+    /// How many echoes the body holds.
+    #[getter]
+    fn held(&self) -> usize {
+        lock_ignoring_poison(&self.guard).held()
+    }
+}
+
+fn inputs(sensors: &str, obstacle: &str, walls: &str, bumpers: &str) -> Inputs {
+    Inputs {
+        sensors: sensors.into(),
+        obstacle: obstacle.into(),
+        walls: walls.into(),
+        bumpers: bumpers.into(),
+    }
+}
+
+fn motor(schema: impl Schema, what: &'static str) -> PyNative {
+    PyNative {
+        schema: Arc::new(schema),
+        what,
+    }
+}
+
+/// Stop, giving `guard` the collector's echoes while the robot stands.
+#[pyfunction]
+#[pyo3(signature = (drive, guard=None, sensors="sensors"))]
+fn native_stop(drive: &PyDrive, guard: Option<&PyGuard>, sensors: &str) -> PyNative {
+    let inputs = inputs(sensors, "obstacle", "walls", "bumpers");
+    let guard = guard.map(|g| g.guard.clone());
+    motor(Stop::new(drive.drive.clone(), inputs, guard), "Stop")
+}
+
+/// Advance towards a heading through `guard`.
+#[pyfunction]
+#[pyo3(signature = (drive, guard, sensors="sensors", obstacle="obstacle", walls="walls"))]
+fn native_advance(
+    drive: &PyDrive,
+    guard: &PyGuard,
+    sensors: &str,
+    obstacle: &str,
+    walls: &str,
+) -> PyNative {
+    let inputs = inputs(sensors, obstacle, walls, "bumpers");
+    let schema = Advance::new(drive.drive.clone(), inputs, guard.guard.clone());
+    motor(schema, "Advance")
+}
+
+/// Followwall through `guard`.
+#[pyfunction]
+#[pyo3(signature = (drive, guard, sensors="sensors", walls="walls"))]
+fn native_followwall(drive: &PyDrive, guard: &PyGuard, sensors: &str, walls: &str) -> PyNative {
+    let inputs = inputs(sensors, "obstacle", walls, "bumpers");
+    let schema = FollowWall::new(drive.drive.clone(), inputs, guard.guard.clone());
+    motor(schema, "FollowWall")
+}
+
+/// The backoff reflex, on the latch of the bumper schema `bumpers`.
+#[pyfunction]
+#[pyo3(signature = (drive, bumpers="bumpers"))]
+fn native_backoff(drive: &PyDrive, bumpers: &str) -> PyNative {
+    let inputs = inputs("sensors", "obstacle", "walls", bumpers);
+    motor(BackOff::new(drive.drive.clone(), inputs), "BackOff")
+}
+
 /// Steps `world` `steps` fixed steps per iteration.
 #[pyfunction]
 fn native_stepper(world: &PySimWorld, steps: u64) -> PyNative {
@@ -74,5 +182,12 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(native_obstacle_distance, m)?)?;
     m.add_function(wrap_pyfunction!(native_bumper_contact, m)?)?;
     m.add_function(wrap_pyfunction!(native_stepper, m)?)?;
+    m.add_class::<PyDrive>()?;
+    m.add_class::<PyGuard>()?;
+    m.add_function(wrap_pyfunction!(sim_drive, m)?)?;
+    m.add_function(wrap_pyfunction!(native_stop, m)?)?;
+    m.add_function(wrap_pyfunction!(native_advance, m)?)?;
+    m.add_function(wrap_pyfunction!(native_followwall, m)?)?;
+    m.add_function(wrap_pyfunction!(native_backoff, m)?)?;
     Ok(())
 }

@@ -298,6 +298,16 @@ impl PySimWorld {
         self.robot(robot, |r| r.velocity())
     }
 
+    /// The commanded translational (m/s) and rotational (rad/s) speed; None while either
+    /// axis is given a distance or a heading instead.
+    fn command(&self, robot: usize) -> PyResult<Option<(f64, f64)>> {
+        use dsh_sim::{RotCommand, TransCommand};
+        self.robot(robot, |r| match r.commands() {
+            (TransCommand::Velocity(v), RotCommand::Velocity(w)) => Some((v, w)),
+            _ => None,
+        })
+    }
+
     /// The stall flags (left, right).
     fn stall(&self, robot: usize) -> PyResult<(bool, bool)> {
         self.robot(robot, |r| (r.stall().left, r.stall().right))

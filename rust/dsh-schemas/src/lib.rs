@@ -1,6 +1,7 @@
 //! Library schemas written in plain Rust, run by `dsh-core` with no interpreter: the paper's
 //! sonar and encoder collector and obstacle distance in a direction (section 4.1), bumper
-//! contact, the stepper that advances an in-process simulated world with the runtime's
+//! contact, the motor schemas of gotopoint's level with their motion guard ([`motion`],
+//! [`guard`]), the stepper that advances an in-process simulated world with the runtime's
 //! clock, and Monte Carlo localization against the map ([`localize`]).
 //!
 //! They publish the same stimuli, with the same meaning, as the Python versions in
@@ -8,15 +9,21 @@
 
 mod bumpers;
 mod collector;
+pub mod commands;
+pub mod drive;
 pub mod echoes;
+pub mod guard;
 pub mod localize;
+pub mod motion;
 mod obstacle;
 pub mod points;
 mod stepper;
 
 pub use bumpers::BumperContact;
 pub use collector::SonarEncoders;
+pub use drive::{Drive, SimDrive};
 pub use localize::Localize;
+pub use motion::{Advance, BackOff, FollowWall, Inputs, SharedGuard, Stop};
 pub use obstacle::ObstacleDistance;
 pub use stepper::Stepper;
 

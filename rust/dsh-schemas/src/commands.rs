@@ -1,0 +1,113 @@
+//! The commands of the paper's motor schemas, pure functions of what they read: advance's
+//! towards a heading, followwall's along the nearest obstacle. `dsh.behaviors.motion` has the
+//! Python reference of each, operation for operation.
+
+use crate::guard::Point;
+
+/// followwall goes through no gap narrower than this (m, the ranges of the nearest echoes on
+/// each side, beside or ahead): twice the planner's clearance.
+pub const NARROW: f64 = 0.6;
+
+/// An angle in (-pi, pi], as Python's `atan2(sin(a), cos(a))`.
+pub fn wrap(angle: f64) -> f64 {
+    angle.sin().atan2(angle.cos())
+}
+
+/// `x` within [-limit, limit].
+pub fn clamp(x: f64, limit: f64) -> f64 {
+    (-limit).max(limit.min(x))
+}
+
+/// (v, w) towards `heading` from `theta`: faster when the way is clear (`free` m ahead; top
+/// `speed` at `clear` m or more), turning on the spot when facing away.
+pub fn advance_command(theta: f64, heading: f64, free: f64, speed: f64, clear: f64) -> (f64, f64) {
+    let error = wrap(heading - theta);
+    let facing = 0.0_f64.max(error.cos());
+    let v = speed * 1.0_f64.min(0.0_f64.max(free / clear)) * (facing * facing);
+    (v, clamp(1.5 * error, 1.2))
+}
+
+/// (v, w) along the closest obstacle among the echo `points` (robot frame) on the left (or
+/// right) side, keeping it `keep` m away there: less in a gap narrower than twice `keep`,
+/// whose middle it takes. The guard keeps the body off everything.
+pub fn followwall_command(points: &[Point], left: bool, keep: f64, speed: f64) -> (f64, f64) {
+    let sign = if left { 1.0 } else { -1.0 };
+    let range = |p: &Point| p[0].hypot(p[1]);
+    let nearest = |ps: &mut dyn Iterator<Item = &Point>| ps.map(range).fold(9.0, f64::min);
+    let mut keep = keep;
+    let mut front = 9.0; // the nearest echo within 0.5 rad of the heading, either side
+    let mut followed: Vec<Point> = points.to_vec();
+    if !points.is_empty() {
+        front = nearest(&mut points.iter().filter(|p| p[1].atan2(p[0]).abs() < 0.5));
+        // Follow the chosen side, and in a gap narrower than twice `keep` take its middle;
+        // only where the other side comes within 0.4 m in a gap too narrow to go through does
+        // it steer by the nearest echo of either side (dsh.behaviors.motion says why).
+        let own = |p: &&Point| p[1] * sign > -0.05;
+        let near_own = nearest(&mut points.iter().filter(own));
+        let near_other = nearest(&mut points.iter().filter(|p| !own(p) && p[0] > -0.1));
+        if points.iter().any(|p| own(&p)) && (near_other > 0.4 || near_own + near_other > NARROW) {
+            keep = keep.min((near_own + near_other) / 2.0);
+            followed.retain(|p| own(&p));
+        }
+    }
+    // The first of the nearest, as numpy's argmin.
+    let Some(closest) = followed
+        .iter()
+        .fold(None, |best: Option<&Point>, p| match best {
+            Some(b) if range(b) <= range(p) => Some(b),
+            _ => Some(p),
+        })
+    else {
+        // Nothing around: curve gently towards the side the wall was on to find it.
+        return (speed, if left { 0.3 } else { -0.3 });
+    };
+    let bearing = closest[1].atan2(closest[0]);
+    let gap = range(closest) - keep;
+    // The wall runs perpendicular to the bearing of its closest point: steer along it, and
+    // towards or away from it to hold the distance.
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let along = if left {
+        wrap(bearing - quarter)
+    } else {
+        wrap(bearing + quarter)
+    };
+    let correction = clamp(0.8 * gap, 0.6) * sign;
+    let mut w = clamp(1.5 * wrap(along + correction), 1.0);
+    let v = speed * 1.0_f64.min(0.0_f64.max((front - 0.3) / 0.5)) * 0.0_f64.max(along.cos());
+    if front < 0.5 && v < 0.05 {
+        // Blocked ahead (an inside corner): turn away from the followed side, always.
+        w = -sign * w.abs().max(0.5);
+    }
+    (v, w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn advance_turns_on_the_spot_when_facing_away_and_speeds_up_when_clear() {
+        let (v, w) = advance_command(0.0, std::f64::consts::PI, 5.0, 0.5, 1.5);
+        assert!(v.abs() < 1e-12 && w == 1.2);
+        assert_eq!(advance_command(0.0, 0.0, 5.0, 0.5, 1.5), (0.5, 0.0));
+        assert_eq!(advance_command(0.0, 0.0, 0.75, 0.5, 1.5), (0.25, 0.0));
+        assert_eq!(advance_command(0.0, 0.0, f64::INFINITY, 0.5, 1.5).0, 0.5);
+    }
+
+    #[test]
+    fn followwall_goes_along_a_wall_on_its_left() {
+        // A wall 0.5 m to the left, parallel: straight on.
+        let wall: Vec<Point> = (-3..=3).map(|i| [f64::from(i) * 0.2, 0.5]).collect();
+        let (v, w) = followwall_command(&wall, true, 0.5, 0.3);
+        assert!(v > 0.25 && w.abs() < 1e-9, "{v} {w}");
+        // Closer than it keeps: it steers away (right, negative).
+        let near: Vec<Point> = wall.iter().map(|p| [p[0], 0.3]).collect();
+        assert!(followwall_command(&near, true, 0.5, 0.3).1 < 0.0);
+        // Nothing around: it curves towards the side to find it.
+        assert_eq!(followwall_command(&[], false, 0.5, 0.3), (0.3, -0.3));
+        // Blocked ahead: it turns away from the followed side.
+        let corner = [[0.4, 0.0], [0.3, 0.4]];
+        let (v, w) = followwall_command(&corner, true, 0.5, 0.3);
+        assert!(v < 0.05 && w <= -0.5, "{v} {w}");
+    }
+}

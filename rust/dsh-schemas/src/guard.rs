@@ -1,0 +1,483 @@
+//! The motion guard: whatever advance and followwall want, the robot's body stays off the
+//! echoes around it.
+//!
+//! Forward speed is capped so the robot can stop before its body meets an echo on the arc it
+//! is about to drive (gotopoint's regions look along the goal's corridor only, and a robot
+//! turning towards the goal sweeps its front corners outside it). Before a turn on the spot
+//! that would swing a corner into an echo, it creeps to where the turn is clear; blocked at
+//! once, it swerves; with an echo deeper in than it may be, it eases off. The echoes are the
+//! collector's, those it heard by the body and holds there ([`Guard::hold`]) and, while
+//! navigate keeps them awake, the known walls of its map.
+//!
+//! This is `dsh.behaviors.guard` (the Python reference) operation for operation, in the same
+//! order, so that a seeded run drives the same with either: every comment there on why holds
+//! here.
+
+/// Half length and half width (m) of the rectangle the guard keeps echoes out of: a Pioneer
+/// 2-DX's body (0.44 x 0.38 m, symmetric about the centre of rotation) and 3 cm.
+pub const BODY: Body = Body {
+    half_length: 0.25,
+    half_width: 0.22,
+};
+/// How far (m) the rectangle reaches beyond the body itself.
+pub const MARGIN: f64 = 0.03;
+/// The deceleration (m/s^2) the guard counts on: under the Pioneer's 0.6 m/s^2, for the
+/// control period's delay.
+pub const DECEL: f64 = 0.4;
+/// Turn rates (rad/s, added to the one asked) of the arcs tried when blocked at once ...
+const SWERVE: [f64; 6] = [0.3, -0.3, 0.6, -0.6, 1.0, -1.0];
+/// ... and their speed (m/s).
+const SWERVE_SPEED: f64 = 0.15;
+/// How deep (m) an echo may come inside the rectangle: 1 cm short of the body itself (below
+/// it an echo may come 5 mm deeper a turn, odometry's and the arc's jitter).
+pub const TOUCH: f64 = 0.02;
+/// Creeping speed (m/s) that takes a body corner away from an echo before turning on the spot.
+pub const CREEP: f64 = 0.05;
+/// How far (cm) the guard looks, back and forward, for a place from where a turn is clear.
+const SHIFTS_CM: u32 = 30;
+/// How far (m) the guard expects a surface to go on beyond the echoes heard from it.
+pub const REACH: f64 = 0.1;
+/// The speed (m/s) the guard slows to, at most, for a surface expected but not heard.
+pub const WARY: f64 = 0.1;
+/// Small moves (v, w) that may take the body off an echo deeper than `TOUCH`, and how far
+/// each goes in one look (m, rad).
+const EASE: [(f64, f64, f64, f64); 4] = [
+    (-CREEP, 0.0, -0.02, 0.0),
+    (CREEP, 0.0, 0.02, 0.0),
+    (0.0, 0.3, 0.0, 0.05),
+    (0.0, -0.3, 0.0, -0.05),
+];
+
+/// The rectangle kept clear: half length (x) and half width (y), m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Body {
+    pub half_length: f64,
+    pub half_width: f64,
+}
+
+impl Body {
+    /// How deep (m) a point lies inside the rectangle (> 0: inside).
+    fn depth(&self, x: f64, y: f64) -> f64 {
+        (self.half_length - x.abs()).min(self.half_width - y.abs())
+    }
+
+    /// How far beyond the rectangle the guard holds an echo: as far as its corners swing out
+    /// beyond its sides in a turn on the spot.
+    pub fn hold_distance(&self) -> f64 {
+        self.half_length.hypot(self.half_width) - self.half_width
+    }
+}
+
+/// A point (x, y), m.
+pub type Point = [f64; 2];
+
+/// Whether, at any of the future poses (x, y, phi) of the robot (current frame), an echo comes
+/// inside the body deeper than it is now (an echo already within the margin may stay there:
+/// moving along or away from it is allowed; see `TOUCH`).
+fn met(points: &[Point], poses: impl IntoIterator<Item = (f64, f64, f64)>, body: &Body) -> bool {
+    if points.is_empty() {
+        return false;
+    }
+    let limits: Vec<f64> = (points.iter())
+        .map(|&[px, py]| {
+            let now = body.depth(px, py);
+            ((now + 0.005).min(TOUCH)).max(now + 1e-9)
+        })
+        .collect();
+    poses.into_iter().any(|(x, y, phi)| {
+        let (c, s) = (phi.cos(), phi.sin());
+        points.iter().zip(&limits).any(|(&[px, py], &limit)| {
+            let (dx, dy) = (px - x, py - y);
+            let there = body.depth(c * dx + s * dy, -s * dx + c * dy);
+            there > 0.0 && there > limit
+        })
+    })
+}
+
+/// How far (m) the robot's centre can drive along the arc of (`v`, `w`) before an echo among
+/// `points` (robot frame) comes inside `body`; infinite when nothing is met within `horizon`
+/// m, or when not driving forward.
+pub fn free_arc(points: &[Point], v: f64, w: f64, body: &Body, horizon: f64) -> f64 {
+    if points.is_empty() || v <= 0.0 {
+        return f64::INFINITY;
+    }
+    const STEP: f64 = 0.05;
+    // numpy's arange(STEP, horizon + STEP / 2, STEP): start + i * step.
+    let n = ((horizon + STEP / 2.0 - STEP) / STEP).ceil().max(0.0) as usize;
+    let k = w / v; // the arc's curvature
+    let pose = |s: f64| {
+        if k.abs() < 1e-6 {
+            (s, 0.0, k * s)
+        } else {
+            ((k * s).sin() / k, (1.0 - (k * s).cos()) / k, k * s)
+        }
+    };
+    (0..n)
+        .map(|i| STEP + i as f64 * STEP)
+        .find(|&s| met(points, [pose(s)], body))
+        .map_or(f64::INFINITY, |s| s - STEP)
+}
+
+/// The speed (m/s) from which the robot stops within `free` m (and 5 cm to spare).
+fn stoppable(free: f64, decel: f64) -> f64 {
+    (2.0 * decel * (free - 0.05).max(0.0)).sqrt()
+}
+
+/// numpy's linspace(0, stop, n)[1:]: i * (stop / (n - 1)), the last one `stop` itself.
+fn linspace_tail(stop: f64, n: usize) -> impl Iterator<Item = f64> {
+    let step = stop / (n - 1) as f64;
+    (1..n).map(move |i| if i == n - 1 { stop } else { i as f64 * step })
+}
+
+/// What the guard is told besides the echoes: which way to creep first (-1 back, 1 forward)
+/// and whether it is already creeping that way.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Creep {
+    pub prefer: f64,
+    pub keep: bool,
+}
+
+/// (v, w) made safe (`dsh.behaviors.guard.guarded`): `v` capped so the robot can stop within
+/// the free part of its arc; a turn on the spot that would swing a corner into an echo first
+/// creeps to where it is clear; blocked at once, a slow swerve. Points `expected` but not
+/// heard ahead of the body only slow the robot, down to `WARY`; beside it they count as
+/// echoes on the arc (not for a turn on the spot), unless they lie within the body itself.
+pub fn guarded(
+    v: f64,
+    w: f64,
+    points: &[Point],
+    expected: &[Point],
+    body: &Body,
+    creep: Creep,
+) -> (f64, f64) {
+    if points.is_empty() && expected.is_empty() {
+        return (v, w);
+    }
+    if let Some(away) = unpinned(points, body) {
+        return away;
+    }
+    let expected: Vec<Point> = (expected.iter())
+        .filter(|&&[x, y]| body.depth(x, y) <= MARGIN)
+        .copied()
+        .collect();
+    let (beside, ahead): (Vec<Point>, Vec<Point>) =
+        (expected.iter()).partition(|&&[x, _]| x.abs() <= body.half_length);
+    let heard = points;
+    let points: Vec<Point> = points.iter().chain(&beside).copied().collect();
+    if v.abs() < CREEP && w != 0.0 {
+        return turn(v, w, heard, body, creep);
+    }
+    let wanted = v;
+    let mut v = v.min(stoppable(free_arc(&points, v, w, body, 2.0), DECEL));
+    if v < CREEP && CREEP <= wanted {
+        for dw in SWERVE {
+            let slow = stoppable(free_arc(&points, SWERVE_SPEED, w + dw, body, 2.0), DECEL);
+            if slow >= CREEP {
+                return (SWERVE_SPEED.min(slow), w + dw);
+            }
+        }
+        if w != 0.0 {
+            return turn(v, w, heard, body, creep);
+        }
+    }
+    if !ahead.is_empty() && v > WARY {
+        let slow = stoppable(free_arc(&ahead, v, w, body, 2.0), DECEL);
+        v = v.min(WARY.max(slow));
+    }
+    (v, w)
+}
+
+/// A turn on the spot made safe: as asked where it swings no corner into an echo, else a
+/// creep to the nearest place, back or forward (every centimetre up to 30 cm), from where it
+/// does not; already creeping (`keep`), any such place the way it creeps comes first.
+fn turn(v: f64, w: f64, points: &[Point], body: &Body, creep: Creep) -> (f64, f64) {
+    let spin = |points: &[Point]| {
+        met(
+            points,
+            linspace_tail(0.5 * w, 6).map(|a| (0.0, 0.0, a)),
+            body,
+        )
+    };
+    if !spin(points) {
+        return (v, w);
+    }
+    let (prefer, keep) = (creep.prefer, creep.keep);
+    let ways: &[&[f64]] = if keep {
+        &[&[prefer], &[-prefer]]
+    } else {
+        &[&[prefer, -prefer]]
+    };
+    for group in ways {
+        for cm in 1..=SHIFTS_CM {
+            let shift = f64::from(cm) / 100.0;
+            for &way in *group {
+                let path = linspace_tail(way * shift, 4).map(|x| (x, 0.0, 0.0));
+                if met(points, path, body) {
+                    continue;
+                }
+                let moved: Vec<Point> = (points.iter())
+                    .map(|&[x, y]| [x - way * shift, y])
+                    .collect();
+                if !spin(&moved) {
+                    return (way * CREEP, 0.0);
+                }
+            }
+        }
+    }
+    (v, w)
+}
+
+/// The small move that eases the body off echoes deeper than `TOUCH`, or None when none is
+/// that deep (moving along such an echo is no cure: the real body is wider further in).
+fn unpinned(points: &[Point], body: &Body) -> Option<(f64, f64)> {
+    let (pinned, free): (Vec<Point>, Vec<Point>) =
+        points.iter().partition(|&&[x, y]| body.depth(x, y) > TOUCH);
+    let mut deepest = (pinned.iter()).fold(f64::NEG_INFINITY, |m, &[x, y]| m.max(body.depth(x, y)));
+    if pinned.is_empty() {
+        return None;
+    }
+    let mut best = None;
+    for (v, w, dx, dphi) in EASE {
+        let (c, s) = (dphi.cos(), dphi.sin());
+        let there = (pinned.iter()).fold(f64::NEG_INFINITY, |m, &[x, y]| {
+            let px = x - dx;
+            m.max(body.depth(c * px + s * y, -s * px + c * y))
+        });
+        if there < deepest && !met(&free, [(dx, 0.0, dphi)], body) {
+            (best, deepest) = (Some((v, w)), there);
+        }
+    }
+    best
+}
+
+/// For every two of `points` (robot frame) in front of the body's rear and under `near` m
+/// apart (not the same spot), a point `reach` m beyond them along the line through them,
+/// ahead of the robot's centre, where that line comes in towards the robot's way: a
+/// single-ray sonar hears a face that crosses the robot's way only where a ray meets it
+/// (`dsh.behaviors.guard.continued` says more).
+pub fn continued(points: &[Point], reach: f64, near: f64) -> Vec<Point> {
+    let ahead: Vec<Point> = (points.iter())
+        .filter(|p| p[0] > -BODY.half_length)
+        .copied()
+        .collect();
+    let mut out = Vec::new();
+    if ahead.len() < 2 {
+        return out;
+    }
+    for pi in &ahead {
+        for pj in &ahead {
+            let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
+            let r = dx.hypot(dy);
+            if !(r > 0.04 && r < near) {
+                continue;
+            }
+            let p = [pj[0] + dx / r * reach, pj[1] + dy / r * reach];
+            if p[1].abs() < pj[1].abs() - 0.5 * reach && p[0] > 0.0 {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+/// `points` (robot frame at `pose`) in the frame of the pose (odometry or map).
+pub fn from_robot_frame(points: &[Point], pose: [f64; 3]) -> Vec<Point> {
+    let [x, y, theta] = pose;
+    let (c, s) = (theta.cos(), theta.sin());
+    (points.iter())
+        .map(|&[px, py]| [x + c * px - s * py, y + s * px + c * py])
+        .collect()
+}
+
+/// `points` (odometry or map frame) in the frame of a robot at `pose`.
+pub fn to_robot_frame(points: &[Point], pose: [f64; 3]) -> Vec<Point> {
+    let [x, y, theta] = pose;
+    let (c, s) = (theta.cos(), theta.sin());
+    (points.iter())
+        .map(|&[px, py]| {
+            let (dx, dy) = (px - x, py - y);
+            [c * dx + s * dy, -s * dx + c * dy]
+        })
+        .collect()
+}
+
+/// The guard of one body, shared by the motor schemas that drive it: it keeps creeping the
+/// way it crept last (two places from where a turn is clear, one each way, do not make it
+/// rock), and it holds the echoes heard by the body.
+#[derive(Clone, Debug)]
+pub struct Guard {
+    pub body: Body,
+    prefer: f64,
+    creeping: bool,
+    /// The echoes held by the body (odometry frame).
+    held: Vec<Point>,
+}
+
+impl Default for Guard {
+    fn default() -> Guard {
+        Guard::new(BODY)
+    }
+}
+
+impl Guard {
+    pub fn new(body: Body) -> Guard {
+        Guard {
+            body,
+            prefer: -1.0,
+            creeping: false,
+            held: Vec::new(),
+        }
+    }
+
+    /// `points` (the collector's, robot frame at the odometry `pose`) and the echoes held by
+    /// the body: one that came within the hold distance of the rectangle is held, however long
+    /// ago it was heard, until the body has left it or come over it (deeper than `MARGIN`).
+    /// By the body no ray may hear it again, and the collector's memory forgets it.
+    pub fn hold(&mut self, points: &[Point], pose: [f64; 3]) -> Vec<Point> {
+        let held = to_robot_frame(&self.held, pose);
+        let hold = self.body.hold_distance();
+        let by_body = |&[x, y]: &Point| {
+            let depth = self.body.depth(x, y);
+            depth > -hold && depth <= MARGIN
+        };
+        let near: Vec<Point> = points
+            .iter()
+            .chain(&held)
+            .filter(|p| by_body(p))
+            .copied()
+            .collect();
+        // One echo a centimetre (numpy's round half to even, as the reference's np.unique of
+        // rounded points): the collector gives its remembered echoes every iteration.
+        let mut keys = std::collections::HashSet::with_capacity(near.len());
+        let kept: Vec<Point> = from_robot_frame(&near, pose)
+            .iter()
+            .zip(&near)
+            .filter(|(w, _)| {
+                keys.insert((
+                    (w[0] * 100.0).round_ties_even() as i64,
+                    (w[1] * 100.0).round_ties_even() as i64,
+                ))
+            })
+            .map(|(_, &p)| p)
+            .collect();
+        self.held = from_robot_frame(&kept, pose);
+        points
+            .iter()
+            .copied()
+            .chain(held.into_iter().filter(|p| by_body(p)))
+            .collect()
+    }
+
+    /// (v, w) made safe for this body ([`guarded`]), remembering which way it crept.
+    pub fn command(&mut self, v: f64, w: f64, points: &[Point], expected: &[Point]) -> (f64, f64) {
+        let creep = Creep {
+            prefer: self.prefer,
+            keep: self.creeping,
+        };
+        let (v_out, w_out) = guarded(v, w, points, expected, &self.body, creep);
+        self.creeping = w != 0.0 && w_out == 0.0 && v_out.abs() == CREEP;
+        if self.creeping {
+            self.prefer = 1.0_f64.copysign(v_out);
+        }
+        (v_out, w_out)
+    }
+
+    /// How many echoes the body holds.
+    pub fn held(&self) -> usize {
+        self.held.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_arc_ahead_is_free_up_to_the_first_echo_that_enters_the_body() {
+        // A wall 1 m ahead: the body's front (0.25 m) meets it after 0.75 m of travel.
+        let wall: Vec<Point> = (-5..=5).map(|i| [1.0, f64::from(i) * 0.05]).collect();
+        let free = free_arc(&wall, 0.5, 0.0, &BODY, 2.0);
+        assert!((free - 0.7).abs() < 1e-9, "{free}");
+        assert_eq!(free_arc(&wall, 0.0, 0.0, &BODY, 2.0), f64::INFINITY);
+        assert_eq!(free_arc(&[], 0.5, 0.0, &BODY, 2.0), f64::INFINITY);
+        // Beyond the horizon: nothing met.
+        assert_eq!(free_arc(&[[3.0, 0.0]], 0.5, 0.0, &BODY, 2.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn speed_is_capped_to_stop_short_of_an_echo() {
+        let wall: Vec<Point> = (-5..=5).map(|i| [0.6, f64::from(i) * 0.05]).collect();
+        let creep = Creep {
+            prefer: -1.0,
+            keep: false,
+        };
+        let (v, w) = guarded(0.5, 0.0, &wall, &[], &BODY, creep);
+        // Free 0.3 m: sqrt(2 * 0.4 * 0.25).
+        assert!((v - (2.0 * DECEL * 0.25_f64).sqrt()).abs() < 1e-9, "{v}");
+        assert_eq!(w, 0.0);
+        // Nothing around: as asked.
+        assert_eq!(guarded(0.5, 0.3, &[], &[], &BODY, creep), (0.5, 0.3));
+    }
+
+    #[test]
+    fn a_turn_that_swings_a_corner_into_an_echo_creeps_first() {
+        // An echo just beside the front of the left side: turning left swings the corner into it.
+        let echo = [[0.2, 0.24]];
+        let creep = Creep {
+            prefer: -1.0,
+            keep: false,
+        };
+        let (v, w) = guarded(0.0, 0.8, &echo, &[], &BODY, creep);
+        assert_eq!((v, w), (-CREEP, 0.0));
+        // The guard remembers the way it crept.
+        let mut g = Guard::default();
+        assert_eq!(g.command(0.0, 0.8, &echo, &[]), (-CREEP, 0.0));
+        assert!(g.creeping && g.prefer == -1.0);
+    }
+
+    #[test]
+    fn an_echo_deep_in_the_body_is_eased_off() {
+        // 5 cm inside the front face: backing off takes it out.
+        let (v, w) = guarded(
+            0.3,
+            0.0,
+            &[[0.2, 0.0]],
+            &[],
+            &BODY,
+            Creep {
+                prefer: 1.0,
+                keep: false,
+            },
+        );
+        assert_eq!((v, w), (-CREEP, 0.0));
+    }
+
+    #[test]
+    fn echoes_by_the_body_are_held_until_it_leaves_them() {
+        let mut g = Guard::default();
+        let beside = [[0.0, 0.3]];
+        assert_eq!(g.hold(&beside, [0.0, 0.0, 0.0]), beside.to_vec());
+        assert_eq!(g.held(), 1);
+        // Not heard again, the robot 1 cm on: still there, where it was.
+        let out = g.hold(&[], [0.01, 0.0, 0.0]);
+        assert_eq!(out.len(), 1);
+        assert!((out[0][0] + 0.01).abs() < 1e-12 && (out[0][1] - 0.3).abs() < 1e-12);
+        // Heard again: one echo a centimetre.
+        g.hold(&[[-0.01, 0.3]], [0.01, 0.0, 0.0]);
+        assert_eq!(g.held(), 1);
+        // Driven away 1 m: let go.
+        assert!(g.hold(&[], [1.0, 0.0, 0.0]).is_empty());
+        assert_eq!(g.held(), 0);
+    }
+
+    #[test]
+    fn faces_are_continued_only_where_they_come_in_towards_the_way() {
+        // A face slanting in from the left towards the path ahead.
+        let slant = [[1.0, 0.5], [1.1, 0.4]];
+        let out = continued(&slant, REACH, 0.3);
+        assert_eq!(out.len(), 1);
+        assert!(out[0][1] < 0.4 - 0.05);
+        // A wall alongside does not come in.
+        assert!(continued(&[[0.5, 0.5], [0.7, 0.5]], REACH, 0.3).is_empty());
+    }
+}
