@@ -177,10 +177,7 @@ class Runtime:
         """Wake a schema as a root of the hierarchy, with its modulation parameters (and
         those held fixed for it, ``fix_params``)."""
         target = name.name if isinstance(name, Schema) else name
-        held = self._fixed.get(target)
-        if held is not None:
-            params = {**params, **held[0]}
-        self._core.start(target, **params)
+        self._core.start(target, **params)  # the runtime merges the held ones (fix_params)
 
     def fix_params(self, name: str | Schema, **params: Any) -> None:
         """Hold parameters of a schema of the pool at a value, whoever wakes it: a parameter
@@ -204,6 +201,8 @@ class Runtime:
             self._schemas[target].period = period
         held.update(params)
         self._fixed[target] = (held, period)
+        # Held in the runtime, so a wake by a schema written in Rust carries them too.
+        self._core.fix_params(target, params, period)
 
     def fixed_params(self, name: str | Schema) -> dict[str, Any]:
         """The parameters held fixed for a schema (``fix_params``), its period among them."""

@@ -198,14 +198,7 @@ class Schema:
             raise TypeError(
                 f"region must be a dsh.Area or a callable with no arguments, not {region!r}"
             )
-        rt = self._runtime
-        if rt is not None and rt._fixed:
-            # Parameters a study holds (Runtime.fix_params) go with every wake, over what this
-            # parent gives: they reach the child as modulation does, and the trace shows them.
-            held = rt._fixed.get(target)
-            if held is not None:
-                params = {**params, **held[0]}
-                period = held[1] if held[1] is not None else period
+        # Parameters a study holds (Runtime.fix_params) are merged over these by the runtime.
         checked = None if period is None else _check_period(period)
         self._h.wake(target, region, default, checked, params)
 

@@ -18,6 +18,15 @@ from dsh.robot import Robot, wrap
 from dsh.schema import MotorSchema
 
 
+def _overridden(schema: MotorSchema, cls: type) -> bool:
+    """Whether a subclass of the library class ``cls`` overrides a callback of ``schema``:
+    then its Python is what the user asked for, and the schema does not run in Rust."""
+    return not all(
+        getattr(type(schema), m) is getattr(cls, m)
+        for m in ("iteration", "on_activate", "on_deactivate")
+    )
+
+
 def native_drive(robot: Robot, native: bool | None) -> _core.NativeDrive | None:
     """The drive a native motor schema commands ``robot`` through: the robot's when
     ``native`` is None (and it has one) or True; None for the Python reference."""
@@ -57,7 +66,7 @@ class Stop(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None:
+        if self._drive is None or _overridden(self, Stop):
             return None
         guard = None if self.guard is None else self.guard._native()
         return _core.native_stop(self._drive, guard, self.sensors)
@@ -154,7 +163,7 @@ class Advance(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None:
+        if self._drive is None or _overridden(self, Advance):
             return None
         return _core.native_advance(self._drive, self.guard._native(), self.sensors, self.obstacle)
 
@@ -205,7 +214,7 @@ class FollowWall(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None:
+        if self._drive is None or _overridden(self, FollowWall):
             return None
         return _core.native_followwall(self._drive, self.guard._native(), self.sensors)
 
@@ -249,7 +258,7 @@ class BackOff(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None:
+        if self._drive is None or _overridden(self, BackOff):
             return None
         return _core.native_backoff(self._drive, self.bumpers)
 

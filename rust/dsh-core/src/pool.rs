@@ -30,6 +30,10 @@ pub(crate) struct Slot {
     pub schema: Arc<dyn Schema>,
     pub period: Duration,
     pub params: BTreeMap<String, Value>,
+    /// Parameters (and a period) held whoever wakes it (`Runtime::fix_params`): a parameter
+    /// study's way in, merged over what each waker gives.
+    pub held: Vec<(String, Value)>,
+    pub held_period: Option<Duration>,
     pub state: State,
     /// The motor schema's waker: the parent of its level.
     pub parent: Option<usize>,
@@ -168,8 +172,9 @@ impl World {
         tr: &Mutex<Trace>,
         waker: Option<usize>,
         target: usize,
-        opts: WakeOptions,
+        mut opts: WakeOptions,
     ) -> Result<()> {
+        self.hold_fixed(target, &mut opts);
         if let Some(w) = waker {
             let ws = &self.slots[w];
             let allowed = match ws.kind {
@@ -248,6 +253,25 @@ impl World {
             self.schedule_now(target);
         }
         Ok(())
+    }
+
+    /// Merges the parameters held for `target` over what its waker gives: a held key takes
+    /// the waker's place (one param event, not two each wake), the others follow in order.
+    fn hold_fixed(&mut self, target: usize, opts: &mut WakeOptions) {
+        let slot = &self.slots[target];
+        let mut replaced = Vec::new();
+        for (key, value) in &slot.held {
+            match opts.params.iter_mut().find(|(k, _)| k == key) {
+                Some((_, given)) => replaced.push(std::mem::replace(given, value.clone())),
+                None => opts.params.push((key.clone(), value.clone())),
+            }
+        }
+        if slot.held_period.is_some() {
+            opts.period = slot.held_period;
+        }
+        if !replaced.is_empty() {
+            self.discard(replaced); // the waker's values: dropped once the lock is released
+        }
     }
 
     /// Gives `target` a new activation region; the same declarative area again changes

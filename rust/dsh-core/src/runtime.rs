@@ -134,6 +134,8 @@ impl Runtime {
             schema,
             period,
             params: BTreeMap::new(),
+            held: Vec::new(),
+            held_period: None,
             state: State::Slept,
             parent: None,
             root: false,
@@ -189,6 +191,33 @@ impl Runtime {
                 ..Default::default()
             },
         )
+    }
+
+    /// Holds parameters of schema `name` (and its period, when given) at a value whoever wakes
+    /// it, and `start`: every wake carries them over what the waker gives, so the schema
+    /// reads them as its parameters and the trace shows them as modulation. Values given again
+    /// replace the held ones; the others stay.
+    pub fn fix_params(
+        &self,
+        name: &str,
+        params: Vec<(String, Value)>,
+        period: Option<Duration>,
+    ) -> Result<()> {
+        let mut w = self.shared.lock();
+        let id = w.id(name)?;
+        let slot = &mut w.slots[id];
+        let mut replaced = Vec::new();
+        for (key, value) in params {
+            match slot.held.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, held)) => replaced.push(std::mem::replace(held, value)),
+                None => slot.held.push((key, value)),
+            }
+        }
+        if period.is_some() {
+            slot.held_period = period;
+        }
+        w.discard(replaced); // user objects: dropped once the lock is released
+        Ok(())
     }
 
     /// Puts a root back in the pool, with its whole subtree.

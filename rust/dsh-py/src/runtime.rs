@@ -168,6 +168,20 @@ impl PyRuntime {
         self.rt.start(name, convert::params(params)?).map_err(to_py)
     }
 
+    /// Holds parameters (and the period) of `name` whoever wakes it.
+    #[pyo3(signature = (name, params, period=None))]
+    fn fix_params(
+        &self,
+        name: &str,
+        params: Option<&Bound<'_, PyDict>>,
+        period: Option<f64>,
+    ) -> PyResult<()> {
+        let period = period.map(duration_arg).transpose()?;
+        (self.rt)
+            .fix_params(name, convert::params(params)?, period)
+            .map_err(to_py)
+    }
+
     fn release(&self, name: &str) -> PyResult<()> {
         self.rt.release(name).map_err(to_py)
     }
