@@ -59,6 +59,7 @@ __all__ = [
     "native_backoff",
     "native_bumper_contact",
     "native_followwall",
+    "native_gotopoint",
     "native_localize",
     "native_localize_otos",
     "native_obstacle_distance",
@@ -202,6 +203,7 @@ def native_followwall(
     drive: NativeDrive, guard: NativeGuard, sensors: str = "sensors", walls: str = "walls"
 ) -> NativeSchema: ...
 def native_backoff(drive: NativeDrive, bumpers: str = "bumpers") -> NativeSchema: ...
+def native_gotopoint(drive: NativeDrive, sensors: str = "sensors") -> NativeSchema: ...
 def native_localize(
     world: SimWorld,
     robot: int,

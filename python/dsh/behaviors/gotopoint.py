@@ -21,10 +21,11 @@ from __future__ import annotations
 
 import math
 
+from dsh import _core
 from dsh._core import NotAllowedError, above, below, holds
 from dsh.behaviors.guard import Guard
 from dsh.behaviors.localize import LOCALIZE, localized, map_pose, odometry_heading
-from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
+from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop, native_drive, overridden
 from dsh.behaviors.perception import (
     BumperContact,
     NativeBumperContact,
@@ -62,9 +63,12 @@ class GoToPoint(MotorSchema):
 
     period = 0.1
 
-    def __init__(self, robot: Robot, name: str = "gotopoint") -> None:
+    def __init__(
+        self, robot: Robot, name: str = "gotopoint", *, native: bool | None = None
+    ) -> None:
         super().__init__(name)
         self.robot = robot
+        self._drive = native_drive(robot, native)
         self._target: tuple[float, float] | None = None
         self._best = math.inf  # closest distance to the target so far ...
         self._best_at = 0.0  # ... and when it was reached
@@ -73,6 +77,13 @@ class GoToPoint(MotorSchema):
         self._side = "left"
         self._resting = False
         self.stuck = False
+
+    def _native(self) -> _core.NativeSchema | None:
+        """In Rust (``dsh-schemas``' ``gotopoint.rs``) on a robot with a native drive: the
+        same parameters, stimuli, regions and decisions, with no Python call."""
+        if self._drive is None or overridden(self, GoToPoint):
+            return None
+        return _core.native_gotopoint(self._drive)
 
     def iteration(self) -> None:
         p = self.params
@@ -180,8 +191,8 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
 
     ``native``: perception by the library's Rust schemas (``NativeSonarEncoders``,
     ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones, and the
-    motor schemas of the level in Rust (``Stop``, ``FollowWall``, ``Advance``, ``BackOff``
-    with ``native=True``); by default when the robot is the in-process simulator, which they
+    motor schemas in Rust (``Stop``, ``FollowWall``, ``Advance``, ``BackOff`` and
+    ``GoToPoint`` with ``native=True``); by default when the robot is the in-process simulator, which they
     read and drive directly.
 
     With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex.
@@ -206,5 +217,5 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
         Stop(robot, guard=guard, native=native),
         FollowWall(robot, guard=guard, native=native),
         Advance(robot, guard=guard, native=native),
-        GoToPoint(robot),
+        GoToPoint(robot, native=native),
     ]

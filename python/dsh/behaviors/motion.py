@@ -18,12 +18,12 @@ from dsh.robot import Robot, wrap
 from dsh.schema import MotorSchema
 
 
-def _overridden(schema: MotorSchema, cls: type) -> bool:
+def overridden(schema: MotorSchema, cls: type) -> bool:
     """Whether a subclass of the library class ``cls`` overrides a callback of ``schema``:
     then its Python is what the user asked for, and the schema does not run in Rust."""
     return not all(
         getattr(type(schema), m) is getattr(cls, m)
-        for m in ("iteration", "on_activate", "on_deactivate")
+        for m in ("iteration", "on_activate", "on_deactivate", "precondition", "arbitrate")
     )
 
 
@@ -66,7 +66,7 @@ class Stop(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None or _overridden(self, Stop):
+        if self._drive is None or overridden(self, Stop):
             return None
         guard = None if self.guard is None else self.guard._native()
         return _core.native_stop(self._drive, guard, self.sensors)
@@ -163,7 +163,7 @@ class Advance(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None or _overridden(self, Advance):
+        if self._drive is None or overridden(self, Advance):
             return None
         return _core.native_advance(self._drive, self.guard._native(), self.sensors, self.obstacle)
 
@@ -214,7 +214,7 @@ class FollowWall(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None or _overridden(self, FollowWall):
+        if self._drive is None or overridden(self, FollowWall):
             return None
         return _core.native_followwall(self._drive, self.guard._native(), self.sensors)
 
@@ -258,7 +258,7 @@ class BackOff(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None or _overridden(self, BackOff):
+        if self._drive is None or overridden(self, BackOff):
             return None
         return _core.native_backoff(self._drive, self.bumpers)
 

@@ -9,8 +9,8 @@ use dsh_base::lock_ignoring_poison;
 use dsh_core::Schema;
 use dsh_schemas::guard::Guard;
 use dsh_schemas::{
-    Advance, BackOff, BumperContact, Drive, FollowWall, Inputs, ObstacleDistance, SharedGuard,
-    SimDrive, SonarEncoders, Stepper, Stop,
+    Advance, BackOff, BumperContact, Drive, FollowWall, GoToPoint, Inputs, ObstacleDistance,
+    SharedGuard, SimDrive, SonarEncoders, Stepper, Stop,
 };
 use dsh_sim::RobotId;
 use pyo3::prelude::*;
@@ -167,6 +167,13 @@ fn native_backoff(drive: &PyDrive, bumpers: &str) -> PyNative {
     motor(BackOff::new(drive.drive.clone(), inputs), "BackOff")
 }
 
+/// The paper's gotopoint, reading the collector `sensors`.
+#[pyfunction]
+#[pyo3(signature = (drive, sensors="sensors"))]
+fn native_gotopoint(drive: &PyDrive, sensors: &str) -> PyNative {
+    motor(GoToPoint::new(drive.drive.clone(), sensors), "GoToPoint")
+}
+
 /// Steps `world` `steps` fixed steps per iteration.
 #[pyfunction]
 fn native_stepper(world: &PySimWorld, steps: u64) -> PyNative {
@@ -189,5 +196,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(native_advance, m)?)?;
     m.add_function(wrap_pyfunction!(native_followwall, m)?)?;
     m.add_function(wrap_pyfunction!(native_backoff, m)?)?;
+    m.add_function(wrap_pyfunction!(native_gotopoint, m)?)?;
     Ok(())
 }

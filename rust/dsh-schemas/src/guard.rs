@@ -13,6 +13,8 @@
 //! order, so that a seeded run drives the same with either: every comment there on why holds
 //! here.
 
+use crate::frames::{from_robot_frame, to_robot_frame};
+
 /// Half length and half width (m) of the rectangle the guard keeps echoes out of: a Pioneer
 /// 2-DX's body (0.44 x 0.38 m, symmetric about the centre of rotation) and 3 cm.
 pub const BODY: Body = Body {
@@ -75,23 +77,44 @@ pub type Point = [f64; 2];
 /// inside the body deeper than it is now (an echo already within the margin may stay there:
 /// moving along or away from it is allowed; see `TOUCH`).
 fn met(points: &[Point], poses: impl IntoIterator<Item = (f64, f64, f64)>, body: &Body) -> bool {
-    if points.is_empty() {
-        return false;
+    Echoes::new(points, body).met(poses)
+}
+
+/// Echoes with how deep each may come inside the body, for testing many poses.
+struct Echoes<'a> {
+    points: &'a [Point],
+    limits: Vec<f64>,
+    body: &'a Body,
+}
+
+impl<'a> Echoes<'a> {
+    fn new(points: &'a [Point], body: &'a Body) -> Echoes<'a> {
+        let limits = (points.iter())
+            .map(|&[px, py]| {
+                let now = body.depth(px, py);
+                ((now + 0.005).min(TOUCH)).max(now + 1e-9)
+            })
+            .collect();
+        Echoes {
+            points,
+            limits,
+            body,
+        }
     }
-    let limits: Vec<f64> = (points.iter())
-        .map(|&[px, py]| {
-            let now = body.depth(px, py);
-            ((now + 0.005).min(TOUCH)).max(now + 1e-9)
+
+    fn met(&self, poses: impl IntoIterator<Item = (f64, f64, f64)>) -> bool {
+        if self.points.is_empty() {
+            return false;
+        }
+        poses.into_iter().any(|(x, y, phi)| {
+            let (c, s) = (phi.cos(), phi.sin());
+            (self.points.iter().zip(&self.limits)).any(|(&[px, py], &limit)| {
+                let (dx, dy) = (px - x, py - y);
+                let there = self.body.depth(c * dx + s * dy, -s * dx + c * dy);
+                there > 0.0 && there > limit
+            })
         })
-        .collect();
-    poses.into_iter().any(|(x, y, phi)| {
-        let (c, s) = (phi.cos(), phi.sin());
-        points.iter().zip(&limits).any(|(&[px, py], &limit)| {
-            let (dx, dy) = (px - x, py - y);
-            let there = body.depth(c * dx + s * dy, -s * dx + c * dy);
-            there > 0.0 && there > limit
-        })
-    })
+    }
 }
 
 /// How far (m) the robot's centre can drive along the arc of (`v`, `w`) before an echo among
@@ -112,9 +135,10 @@ pub fn free_arc(points: &[Point], v: f64, w: f64, body: &Body, horizon: f64) -> 
             ((k * s).sin() / k, (1.0 - (k * s).cos()) / k, k * s)
         }
     };
+    let echoes = Echoes::new(points, body);
     (0..n)
         .map(|i| STEP + i as f64 * STEP)
-        .find(|&s| met(points, [pose(s)], body))
+        .find(|&s| echoes.met([pose(s)]))
         .map_or(f64::INFINITY, |s| s - STEP)
 }
 
@@ -264,9 +288,16 @@ pub fn continued(points: &[Point], reach: f64, near: f64) -> Vec<Point> {
     if ahead.len() < 2 {
         return out;
     }
+    // Pairs plainly outside (0.04, near) are left out by their squared distance, with a
+    // margin far above rounding, before the exact test on hypot.
+    let (low, high) = ((0.04_f64 * (1.0 - 1e-6)).powi(2), (near * (1.0 + 1e-6)).powi(2));
     for pi in &ahead {
         for pj in &ahead {
             let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
+            let r2 = dx * dx + dy * dy;
+            if r2 < low || r2 > high {
+                continue;
+            }
             let r = dx.hypot(dy);
             if !(r > 0.04 && r < near) {
                 continue;
@@ -278,27 +309,6 @@ pub fn continued(points: &[Point], reach: f64, near: f64) -> Vec<Point> {
         }
     }
     out
-}
-
-/// `points` (robot frame at `pose`) in the frame of the pose (odometry or map).
-pub fn from_robot_frame(points: &[Point], pose: [f64; 3]) -> Vec<Point> {
-    let [x, y, theta] = pose;
-    let (c, s) = (theta.cos(), theta.sin());
-    (points.iter())
-        .map(|&[px, py]| [x + c * px - s * py, y + s * px + c * py])
-        .collect()
-}
-
-/// `points` (odometry or map frame) in the frame of a robot at `pose`.
-pub fn to_robot_frame(points: &[Point], pose: [f64; 3]) -> Vec<Point> {
-    let [x, y, theta] = pose;
-    let (c, s) = (theta.cos(), theta.sin());
-    (points.iter())
-        .map(|&[px, py]| {
-            let (dx, dy) = (px - x, py - y);
-            [c * dx + s * dy, -s * dx + c * dy]
-        })
-        .collect()
 }
 
 /// The guard of one body, shared by the motor schemas that drive it: it keeps creeping the
