@@ -66,6 +66,9 @@ __all__ = [
     "native_sonar_encoders",
     "native_stepper",
     "native_stop",
+    "plan_astar",
+    "plan_clear_line",
+    "plan_prune",
     "record_channels",
     "serve_all",
     "serve_camera",
@@ -204,6 +207,15 @@ def native_followwall(
 ) -> NativeSchema: ...
 def native_backoff(drive: NativeDrive, bumpers: str = "bumpers") -> NativeSchema: ...
 def native_gotopoint(drive: NativeDrive, sensors: str = "sensors") -> NativeSchema: ...
+def plan_astar(
+    blocked: npt.NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
+) -> list[tuple[int, int]] | None: ...
+def plan_prune(
+    blocked: npt.NDArray[np.bool_], route: list[tuple[int, int]]
+) -> list[tuple[int, int]]: ...
+def plan_clear_line(
+    blocked: npt.NDArray[np.bool_], a: tuple[int, int], b: tuple[int, int]
+) -> bool: ...
 def native_localize(
     world: SimWorld,
     robot: int,

@@ -1,24 +1,20 @@
 """A grid planner over a map: the internalized plan of the ``navigate`` schema.
 
 The map's walls, boxes and points are rasterized into an occupancy grid, inflated by the
-robot's clearance, and searched with A* (8-connected); the path is pruned to the waypoints
-that see each other. Obstacles met on the way can be added, and the route planned again.
+robot's clearance, and searched with weighted A* (8-connected); the path is pruned to the
+waypoints that see each other. Obstacles met on the way can be added, and the route planned
+again. The searches are Rust's (``dsh-schemas``' ``planner.rs``), over this class's grids.
 """
 
 from __future__ import annotations
 
-import heapq
 import math
 from collections.abc import Iterable
 
 import numpy as np
 import numpy.typing as npt
 
-SQRT2 = math.sqrt(2.0)
-# Weighted A*: the heuristic counts a little more than the cost so far, which expands far fewer
-# cells on open floors; the route is pruned to straight lines afterwards, which removes most of
-# the (bounded, at most 30%) detour this allows.
-GREED = 1.3
+from dsh import _core
 
 
 class GridPlanner:
@@ -147,9 +143,7 @@ class GridPlanner:
         s, g = self._cell(*a), self._cell(*b)
         if not (self._inside(s) and self._inside(g)):
             return False
-        rs, cs = _line_cells(s, g)
-        away = np.maximum(np.abs(rs - s[0]), np.abs(cs - s[1])) > 1
-        return not self.blocked[rs[away], cs[away]].any()
+        return _core.plan_clear_line(self.blocked, s, g)
 
     def free(self, x: float, y: float) -> bool:
         cell = self._cell(x, y)
@@ -189,10 +183,10 @@ class GridPlanner:
         out = edge if not blocked[edge] else _nearest(blocked, edge, reach)
         if out is None:
             return None
-        cells = _astar(blocked, out, g)
+        cells = _core.plan_astar(blocked, out, g)
         if cells is None:
             return None
-        waypoints = [self._xy(c) for c in _prune(blocked, cells)[1:]]
+        waypoints = [self._xy(c) for c in _core.plan_prune(blocked, cells)[1:]]
         if out != s:
             waypoints.insert(0, self._xy(out))
         goal_xy = (float(goal[0]), float(goal[1]))
@@ -202,7 +196,7 @@ class GridPlanner:
 
 def _region(blocked: npt.NDArray[np.bool_], cell: tuple[int, int]) -> npt.NDArray[np.bool_]:
     """The free cells connected to ``cell`` (a free one): a breadth-first fill, 4-connected,
-    which reaches what ``_astar``'s moves do (a diagonal needs both side cells free)."""
+    which reaches what A*'s moves do (a diagonal needs both side cells free)."""
     rows, cols = blocked.shape
     padded = np.ones((rows + 2, cols + 2), dtype=bool)
     padded[1:-1, 1:-1] = blocked
@@ -249,83 +243,3 @@ def _sample_segments(seg: npt.NDArray[np.float64], step: float) -> npt.NDArray[n
         t = np.linspace(0.0, 1.0, n)
         out.append(np.column_stack((x1 + (x2 - x1) * t, y1 + (y2 - y1) * t)))
     return np.vstack(out)
-
-
-def _astar(
-    blocked: npt.NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
-) -> list[tuple[int, int]] | None:
-    rows, cols = blocked.shape
-    # Cells as flat indices into a padded grid whose border is blocked: neighbours need no
-    # bounds checks, and a Python list indexes much faster than a numpy array.
-    padded = np.ones((rows + 2, cols + 2), dtype=bool)
-    padded[1:-1, 1:-1] = blocked
-    wall = padded.ravel().tolist()
-    width = cols + 2
-    steps = [
-        (-width, 1.0, 0, 0),
-        (width, 1.0, 0, 0),
-        (-1, 1.0, 0, 0),
-        (1, 1.0, 0, 0),
-        # Diagonals also name the two side cells that must be free (no corner cutting).
-        (-width - 1, SQRT2, -width, -1),
-        (-width + 1, SQRT2, -width, 1),
-        (width - 1, SQRT2, width, -1),
-        (width + 1, SQRT2, width, 1),
-    ]
-    gr, gc = goal
-
-    def h(i: int) -> float:
-        dr, dc = abs(i // width - 1 - gr), abs(i % width - 1 - gc)
-        return (dr + dc) + (SQRT2 - 2.0) * min(dr, dc)
-
-    s = (start[0] + 1) * width + start[1] + 1
-    g = (gr + 1) * width + gc + 1
-    best = {s: 0.0}
-    came: dict[int, int] = {}
-    frontier = [(h(s), 0.0, s)]
-    while frontier:
-        _, cost, cell = heapq.heappop(frontier)
-        if cell == g:
-            path = [cell]
-            while path[-1] in came:
-                path.append(came[path[-1]])
-            return [(i // width - 1, i % width - 1) for i in reversed(path)]
-        if cost > best.get(cell, math.inf):
-            continue
-        for step, w, side_a, side_b in steps:
-            n = cell + step
-            if wall[n] or (side_a and (wall[cell + side_a] or wall[cell + side_b])):
-                continue
-            new = cost + w
-            if new < best.get(n, math.inf):
-                best[n], came[n] = new, cell
-                heapq.heappush(frontier, (new + GREED * h(n), new, n))
-    return None
-
-
-def _line_cells(
-    a: tuple[int, int], b: tuple[int, int]
-) -> tuple[npt.NDArray[np.int_], npt.NDArray[np.int_]]:
-    """The (rows, columns) of the cells on the straight line from ``a`` to ``b``."""
-    n = max(abs(b[0] - a[0]), abs(b[1] - a[1])) * 2 + 1
-    rs = np.round(np.linspace(a[0], b[0], n)).astype(int)
-    cs = np.round(np.linspace(a[1], b[1], n)).astype(int)
-    return rs, cs
-
-
-def _visible(blocked: npt.NDArray[np.bool_], a: tuple[int, int], b: tuple[int, int]) -> bool:
-    rs, cs = _line_cells(a, b)
-    return not blocked[rs, cs].any()
-
-
-def _prune(blocked: npt.NDArray[np.bool_], cells: list[tuple[int, int]]) -> list[tuple[int, int]]:
-    """Keep only the cells where the straight line from the last kept one stops being free."""
-    kept = [cells[0]]
-    i = 0
-    while i < len(cells) - 1:
-        j = i + 1
-        while j + 1 < len(cells) and _visible(blocked, cells[i], cells[j + 1]):
-            j += 1
-        kept.append(cells[j])
-        i = j
-    return kept

@@ -11,6 +11,7 @@ mod errors;
 mod host;
 mod localize;
 mod native;
+mod planner;
 mod pioneer;
 mod record;
 mod runtime;
@@ -28,6 +29,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     bench::register(m)?;
     sim::register(m)?;
     native::register(m)?;
+    planner::register(m)?;
     localize::register(m)?;
     pioneer::register(m)?;
     record::register(m)?;

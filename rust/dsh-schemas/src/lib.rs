@@ -18,6 +18,7 @@ pub mod guard;
 pub mod localize;
 pub mod motion;
 mod obstacle;
+pub mod planner;
 pub mod points;
 mod stepper;
 
