@@ -45,6 +45,7 @@ __all__ = [
     "StoppedError",
     "TimedOutError",
     "UnknownSchemaError",
+    "WallPoints",
     "above",
     "below",
     "bench_camera",
@@ -60,6 +61,7 @@ __all__ = [
     "native_bumper_contact",
     "native_followwall",
     "native_gotopoint",
+    "native_known_walls",
     "native_localize",
     "native_localize_otos",
     "native_obstacle_distance",
@@ -207,6 +209,16 @@ def native_followwall(
 ) -> NativeSchema: ...
 def native_backoff(drive: NativeDrive, bumpers: str = "bumpers") -> NativeSchema: ...
 def native_gotopoint(drive: NativeDrive, sensors: str = "sensors") -> NativeSchema: ...
+@final
+class WallPoints:
+    """A map's wall points (and what was added), shared with the Rust known-walls schema."""
+
+    def __init__(self, points: npt.NDArray[np.float64]) -> None: ...
+    def add(self, points: npt.NDArray[np.float64]) -> None: ...
+    def forget(self) -> None: ...
+    def near(self, x: float, y: float, radius: float) -> npt.NDArray[np.float64]: ...
+
+def native_known_walls(walls: WallPoints, sensors: str = "sensors") -> NativeSchema: ...
 def plan_astar(
     blocked: npt.NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
 ) -> list[tuple[int, int]] | None: ...

@@ -231,7 +231,8 @@ def navigate_schemas(
     as for ``gotopoint_schemas``); ``localize`` ("laser" or "sonar") adds a ``Localize`` of
     that model against ``map`` (which a network robot needs), so that the hierarchy steers by
     the localized pose."""
-    pool = [*gotopoint_schemas(robot, native=native), KnownWalls(planner), Navigate(robot, planner)]
+    walls = KnownWalls(planner, native=native is not False)
+    pool = [*gotopoint_schemas(robot, native=native), walls, Navigate(robot, planner)]
     if localize is not None:
         pool.insert(0, Localize(robot, model=localize, map=map))
     return pool

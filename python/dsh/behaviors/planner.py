@@ -45,6 +45,9 @@ class GridPlanner:
         outline = np.vstack((_sample_segments(seg, resolution / 2), pts))
         self._points = outline[np.argsort(outline[:, 0], kind="stable")]
         self._added = np.zeros((0, 2))
+        # The same points, and the added ones, for ``walls_near`` and the known-walls schema
+        # in Rust (``dsh-schemas``' ``walls.rs``).
+        self.wall_points = _core.WallPoints(np.ascontiguousarray(self._points))
         self._mark(self._points)
         self._map_walls = self.walls.copy()
         self._inflate()
@@ -114,6 +117,7 @@ class GridPlanner:
         """Obstacles met on the way (map frame); later plans go round them."""
         pts = np.asarray(list(points), dtype=np.float64).reshape(-1, 2)
         self._added = np.vstack((self._added, pts))
+        self.wall_points.add(pts)
         self._mark(pts)
         self._inflate()
 
@@ -121,14 +125,13 @@ class GridPlanner:
         """Back to the map's own walls: what was added may have moved away (a person, a robot)."""
         self.walls = self._map_walls.copy()
         self._added = np.zeros((0, 2))
+        self.wall_points.forget()
         self._inflate()
 
     def walls_near(self, x: float, y: float, radius: float) -> npt.NDArray[np.float64]:
         """The points (map frame, an (M, 2) array, 5 cm apart along walls) of the map's walls
         and boxes, and of the obstacles added since, within ``radius`` m of (``x``, ``y``)."""
-        lo, hi = np.searchsorted(self._points[:, 0], (x - radius, x + radius))
-        near = np.vstack((self._points[lo:hi], self._added))
-        return near[np.hypot(near[:, 0] - x, near[:, 1] - y) <= radius]
+        return self.wall_points.near(x, y, radius)
 
     def unknown(self, points: npt.ArrayLike, within: float = 0.15) -> npt.NDArray[np.float64]:
         """Those of ``points`` (map frame) farther than ``within`` m from everything the planner

@@ -9,6 +9,7 @@ here, as ``SimRobot``'s and an origin-placed ``NetworkRobot``'s odometry are.
 
 from __future__ import annotations
 
+from dsh import _core
 from dsh.behaviors.localize import LOCALIZE, localized, map_pose
 from dsh.behaviors.planner import GridPlanner
 from dsh.robot import to_robot_frame
@@ -21,9 +22,23 @@ class KnownWalls(PerceptualSchema):
 
     period = 0.1
 
-    def __init__(self, planner: GridPlanner, name: str = "walls", sensors: str = "sensors") -> None:
+    def __init__(
+        self,
+        planner: GridPlanner,
+        name: str = "walls",
+        sensors: str = "sensors",
+        *,
+        native: bool = True,
+    ) -> None:
         super().__init__(name)
-        self.planner, self.sensors = planner, sensors
+        self.planner, self.sensors, self.native = planner, sensors, native
+
+    def _native(self) -> _core.NativeSchema | None:
+        """In Rust (``dsh-schemas``' ``walls.rs``) unless ``native=False`` or a subclass
+        overrides ``iteration``: the same stimulus, from the planner's points."""
+        if not self.native or type(self).iteration is not KnownWalls.iteration:
+            return None
+        return _core.native_known_walls(self.planner.wall_points, self.sensors)
 
     def iteration(self) -> None:
         self.wake(self.sensors)

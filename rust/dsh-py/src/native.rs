@@ -9,10 +9,11 @@ use dsh_base::lock_ignoring_poison;
 use dsh_core::Schema;
 use dsh_schemas::guard::Guard;
 use dsh_schemas::{
-    Advance, BackOff, BumperContact, Drive, FollowWall, GoToPoint, Inputs, ObstacleDistance,
-    SharedGuard, SimDrive, SonarEncoders, Stepper, Stop,
+    Advance, BackOff, BumperContact, Drive, FollowWall, GoToPoint, Inputs, KnownWalls,
+    ObstacleDistance, SharedGuard, SimDrive, SonarEncoders, Stepper, Stop, WallPoints,
 };
 use dsh_sim::RobotId;
+use numpy::{PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use crate::errors;
@@ -174,6 +175,64 @@ fn native_gotopoint(drive: &PyDrive, sensors: &str) -> PyNative {
     motor(GoToPoint::new(drive.drive.clone(), sensors), "GoToPoint")
 }
 
+/// The points of a map's walls (and what was added on the way) that navigate's planner keeps,
+/// shared with the Rust known-walls schema that reads them.
+#[pyclass(module = "dsh._core", name = "WallPoints", frozen)]
+pub struct PyWallPoints {
+    walls: dsh_schemas::SharedWalls,
+}
+
+fn rows(points: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 2]>> {
+    if points.shape()[1] != 2 {
+        return Err(errors::invalid(format!(
+            "points must be an (M, 2) array, not {:?}",
+            points.shape()
+        )));
+    }
+    let a = points.as_array();
+    Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
+}
+
+#[pymethods]
+impl PyWallPoints {
+    #[new]
+    fn new(points: PyReadonlyArray2<'_, f64>) -> PyResult<PyWallPoints> {
+        Ok(PyWallPoints {
+            walls: Arc::new(Mutex::new(WallPoints::new(rows(&points)?))),
+        })
+    }
+
+    /// Obstacles met on the way (map frame), an (M, 2) array.
+    fn add(&self, points: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        lock_ignoring_poison(&self.walls).add(&rows(&points)?);
+        Ok(())
+    }
+
+    /// Back to the map's own walls.
+    fn forget(&self) {
+        lock_ignoring_poison(&self.walls).forget();
+    }
+
+    /// The points within `radius` m of (`x`, `y`), an (M, 2) array.
+    fn near<'py>(&self, py: Python<'py>, x: f64, y: f64, radius: f64) -> Bound<'py, PyArray2<f64>> {
+        let near = lock_ignoring_poison(&self.walls).near(x, y, radius);
+        let flat: Vec<f64> = near.into_iter().flatten().collect();
+        let n = flat.len() / 2;
+        let array = numpy::ndarray::Array2::from_shape_vec((n, 2), flat).expect("two columns");
+        numpy::IntoPyArray::into_pyarray(array, py)
+    }
+}
+
+/// The known walls near the robot, read from `walls` at the pose of the collector `sensors`.
+#[pyfunction]
+#[pyo3(signature = (walls, sensors="sensors"))]
+fn native_known_walls(walls: &PyWallPoints, sensors: &str) -> PyNative {
+    PyNative {
+        schema: Arc::new(KnownWalls::new(walls.walls.clone(), sensors)),
+        what: "KnownWalls",
+    }
+}
+
 /// Steps `world` `steps` fixed steps per iteration.
 #[pyfunction]
 fn native_stepper(world: &PySimWorld, steps: u64) -> PyNative {
@@ -197,5 +256,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(native_followwall, m)?)?;
     m.add_function(wrap_pyfunction!(native_backoff, m)?)?;
     m.add_function(wrap_pyfunction!(native_gotopoint, m)?)?;
+    m.add_class::<PyWallPoints>()?;
+    m.add_function(wrap_pyfunction!(native_known_walls, m)?)?;
     Ok(())
 }

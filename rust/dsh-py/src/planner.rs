@@ -66,7 +66,17 @@ fn plan_prune(blocked: PyReadonlyArray2<'_, bool>, route: Vec<Cell>) -> PyResult
 #[pyfunction]
 fn plan_clear_line(blocked: PyReadonlyArray2<'_, bool>, a: Cell, b: Cell) -> bool {
     let shape = blocked.shape();
-    let grid = |data: &[bool]| planner::clear_line(Grid { blocked: data, rows: shape[0], cols: shape[1] }, a, b);
+    let grid = |data: &[bool]| {
+        planner::clear_line(
+            Grid {
+                blocked: data,
+                rows: shape[0],
+                cols: shape[1],
+            },
+            a,
+            b,
+        )
+    };
     match blocked.as_slice() {
         Ok(s) => grid(s),
         Err(_) => grid(&cells(&blocked).0),

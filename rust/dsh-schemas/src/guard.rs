@@ -290,7 +290,10 @@ pub fn continued(points: &[Point], reach: f64, near: f64) -> Vec<Point> {
     }
     // Pairs plainly outside (0.04, near) are left out by their squared distance, with a
     // margin far above rounding, before the exact test on hypot.
-    let (low, high) = ((0.04_f64 * (1.0 - 1e-6)).powi(2), (near * (1.0 + 1e-6)).powi(2));
+    let (low, high) = (
+        (0.04_f64 * (1.0 - 1e-6)).powi(2),
+        (near * (1.0 + 1e-6)).powi(2),
+    );
     for pi in &ahead {
         for pj in &ahead {
             let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);

@@ -21,6 +21,7 @@ mod obstacle;
 pub mod planner;
 pub mod points;
 mod stepper;
+pub mod walls;
 
 pub use bumpers::BumperContact;
 pub use collector::SonarEncoders;
@@ -30,6 +31,7 @@ pub use localize::Localize;
 pub use motion::{Advance, BackOff, FollowWall, Inputs, SharedGuard, Stop};
 pub use obstacle::ObstacleDistance;
 pub use stepper::Stepper;
+pub use walls::{KnownWalls, SharedWalls, WallPoints};
 
 /// Access to a simulated world shared with its other users (the Python API, the viewer).
 pub trait SimWorld: Send + Sync + 'static {

@@ -104,7 +104,8 @@ pub fn astar(grid: Grid<'_>, start: Cell, goal: Cell) -> Option<Vec<Cell>> {
         for (step, weight, side_a, side_b) in steps {
             let n = cell.wrapping_add_signed(step);
             let cut = side_a != 0
-                && (wall[cell.wrapping_add_signed(side_a)] || wall[cell.wrapping_add_signed(side_b)]);
+                && (wall[cell.wrapping_add_signed(side_a)]
+                    || wall[cell.wrapping_add_signed(side_b)]);
             if wall[n] || cut {
                 continue;
             }
@@ -201,7 +202,10 @@ mod tests {
         assert!(path.iter().all(|&c| !grid.is_blocked(c)));
         assert!(path.contains(&(4, 3)), "through the gap: {path:?}");
         // Each step is to a neighbour.
-        assert!(path.windows(2).all(|w| (w[0].0 - w[1].0).abs() <= 1 && (w[0].1 - w[1].1).abs() <= 1));
+        assert!(
+            path.windows(2)
+                .all(|w| (w[0].0 - w[1].0).abs() <= 1 && (w[0].1 - w[1].1).abs() <= 1)
+        );
         let kept = prune(grid, &path);
         assert!(kept.len() < path.len() && kept.len() >= 3, "{kept:?}");
         assert!(kept.windows(2).all(|w| visible(grid, w[0], w[1])));
@@ -232,7 +236,10 @@ mod tests {
             cols: 7,
         };
         assert!(!clear_line(grid, (0, 0), (0, 6)));
-        assert!(clear_line(grid, (0, 2), (0, 3)), "the cells next to the start aside");
+        assert!(
+            clear_line(grid, (0, 2), (0, 3)),
+            "the cells next to the start aside"
+        );
         assert!(!clear_line(grid, (0, 0), (0, 9)), "outside the grid");
     }
 }
