@@ -52,6 +52,16 @@ class GridPlanner:
         self._map_walls = self.walls.copy()
         self._inflate()
 
+    def __getstate__(self) -> dict[str, object]:
+        # The Rust copy of the points is made again from them (a copy, a pickle, a process).
+        return {k: v for k, v in self.__dict__.items() if k != "wall_points"}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self.wall_points = _core.WallPoints(np.ascontiguousarray(self._points))
+        if len(self._added):
+            self.wall_points.add(np.ascontiguousarray(self._added))
+
     @classmethod
     def from_world(cls, world: object, **kwargs: float) -> GridPlanner:
         """A planner over a ``dsh.sim.World``'s walls and boxes."""
