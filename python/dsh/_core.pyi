@@ -24,6 +24,7 @@ __all__ = [
     "DshError",
     "DshOSError",
     "DuplicateSchemaError",
+    "EchoMemory",
     "FileFormatError",
     "InvalidArgumentError",
     "NativeDrive",
@@ -47,6 +48,7 @@ __all__ = [
     "UnknownSchemaError",
     "WallPoints",
     "above",
+    "advance_command",
     "below",
     "bench_camera",
     "bench_decision",
@@ -55,6 +57,9 @@ __all__ = [
     "bench_timed_wait_floor",
     "bench_wake_latency",
     "between",
+    "continued",
+    "distance_in_direction",
+    "followwall_command",
     "holds",
     "native_advance",
     "native_backoff",
@@ -75,6 +80,7 @@ __all__ = [
     "serve_all",
     "serve_camera",
     "serve_robot",
+    "side_clearances",
     "sim_bench",
     "sim_drive",
 ]
@@ -181,11 +187,13 @@ def native_sonar_encoders(world: SimWorld, robot: int) -> NativeSchema: ...
 def native_obstacle_distance(sensors: str, body_radius: float) -> NativeSchema: ...
 def native_stepper(world: SimWorld, steps: int) -> NativeSchema: ...
 def native_bumper_contact(world: SimWorld, robot: int) -> NativeSchema: ...
+
 @final
 class NativeDrive:
     """A robot's motors as the Rust motor schemas command them."""
 
 def sim_drive(world: SimWorld, robot: int) -> NativeDrive: ...
+
 @final
 class NativeGuard:
     """The motion guard of one body, shared by the Rust motor schemas that drive it."""
@@ -193,7 +201,42 @@ class NativeGuard:
     def __init__(self) -> None: ...
     @property
     def held(self) -> int: ...
+    def hold(
+        self, points: npt.NDArray[np.float64], pose: tuple[float, float, float]
+    ) -> npt.NDArray[np.float64]: ...
+    def command(
+        self,
+        v: float,
+        w: float,
+        points: npt.NDArray[np.float64],
+        expected: npt.NDArray[np.float64],
+    ) -> tuple[float, float]: ...
 
+@final
+class EchoMemory:
+    """The collector's short echo memory, as the Rust collector keeps it."""
+
+    def __init__(self) -> None: ...
+    def update(
+        self,
+        now: float,
+        pose: tuple[float, float, float],
+        ranges: npt.NDArray[np.float64],
+        mounts: npt.NDArray[np.float64],
+        memory: float,
+    ) -> npt.NDArray[np.float64]: ...
+
+def distance_in_direction(
+    points: npt.NDArray[np.float64], direction: float, half_width: float, body_radius: float
+) -> float: ...
+def side_clearances(points: npt.NDArray[np.float64], direction: float) -> tuple[float, float]: ...
+def advance_command(
+    theta: float, heading: float, free: float, speed: float = 0.5, clear: float = 1.5
+) -> tuple[float, float]: ...
+def followwall_command(
+    points: npt.NDArray[np.float64], left: bool = True, keep: float = 0.5, speed: float = 0.3
+) -> tuple[float, float]: ...
+def continued(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
 def native_stop(
     drive: NativeDrive, guard: NativeGuard | None = None, sensors: str = "sensors"
 ) -> NativeSchema: ...
@@ -209,11 +252,12 @@ def native_followwall(
 ) -> NativeSchema: ...
 def native_backoff(drive: NativeDrive, bumpers: str = "bumpers") -> NativeSchema: ...
 def native_gotopoint(drive: NativeDrive, sensors: str = "sensors") -> NativeSchema: ...
+
 @final
 class WallPoints:
     """A map's wall points (and what was added), shared with the Rust known-walls schema."""
 
-    def __init__(self, points: npt.NDArray[np.float64]) -> None: ...
+    def __new__(cls, points: npt.NDArray[np.float64]) -> WallPoints: ...
     def add(self, points: npt.NDArray[np.float64]) -> None: ...
     def forget(self) -> None: ...
     def near(self, x: float, y: float, radius: float) -> npt.NDArray[np.float64]: ...

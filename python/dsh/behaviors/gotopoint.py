@@ -192,8 +192,8 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     ``native``: perception by the library's Rust schemas (``NativeSonarEncoders``,
     ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones, and the
     motor schemas in Rust (``Stop``, ``FollowWall``, ``Advance``, ``BackOff`` and
-    ``GoToPoint`` with ``native=True``); by default when the robot is the in-process simulator, which they
-    read and drive directly.
+    ``GoToPoint`` with ``native=True``); by default when the robot is the in-process
+    simulator, which they read and drive directly.
 
     With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex.
     followwall and advance drive the one body through one motion guard: which way it creeps

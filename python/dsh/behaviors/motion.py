@@ -37,6 +37,7 @@ def native_drive(robot: Robot, native: bool | None) -> _core.NativeDrive | None:
         raise TypeError(f"{robot!r} has no native drive: pass native=False (or None)")
     return drive
 
+
 #: followwall goes through no gap narrower than this (m, the ranges of the nearest echoes on
 #: each side, beside or ahead): twice the planner's clearance.
 NARROW = 0.6
@@ -87,7 +88,8 @@ def advance_command(
     """(v, w) towards ``heading`` from ``theta``: faster when the way is clear (``free`` m
     ahead; top ``speed`` at ``clear`` m or more), turning on the spot when facing away."""
     error = wrap(heading - theta)
-    v = speed * min(1.0, max(0.0, free / clear)) * max(0.0, math.cos(error)) ** 2
+    facing = max(0.0, math.cos(error))
+    v = speed * min(1.0, max(0.0, free / clear)) * (facing * facing)
     return v, clamp(1.5 * error, 1.2)
 
 

@@ -5,6 +5,7 @@
 use pyo3::prelude::*;
 
 mod area;
+mod behaviors;
 mod bench;
 mod convert;
 mod errors;
@@ -29,6 +30,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     bench::register(m)?;
     sim::register(m)?;
     native::register(m)?;
+    behaviors::register(m)?;
     planner::register(m)?;
     localize::register(m)?;
     pioneer::register(m)?;

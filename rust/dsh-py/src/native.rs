@@ -7,13 +7,14 @@ use std::sync::{Arc, Mutex};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_core::Schema;
-use dsh_schemas::guard::Guard;
 use dsh_schemas::{
     Advance, BackOff, BumperContact, Drive, FollowWall, GoToPoint, Inputs, KnownWalls,
-    ObstacleDistance, SharedGuard, SimDrive, SonarEncoders, Stepper, Stop, WallPoints,
+    ObstacleDistance, SimDrive, SonarEncoders, Stepper, Stop, WallPoints,
 };
 use dsh_sim::RobotId;
-use numpy::{PyArray2, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyArray2, PyReadonlyArray2};
+
+use crate::behaviors::{PyGuard, points_arg, points_out};
 use pyo3::prelude::*;
 
 use crate::errors;
@@ -89,28 +90,6 @@ fn sim_drive(world: &PySimWorld, robot: usize) -> PyDrive {
     }
 }
 
-/// The motion guard of one body, shared by the Rust motor schemas that drive it.
-#[pyclass(module = "dsh._core", name = "NativeGuard", frozen)]
-pub struct PyGuard {
-    guard: SharedGuard,
-}
-
-#[pymethods]
-impl PyGuard {
-    #[new]
-    fn new() -> PyGuard {
-        PyGuard {
-            guard: Arc::new(Mutex::new(Guard::default())),
-        }
-    }
-
-    /// How many echoes the body holds.
-    #[getter]
-    fn held(&self) -> usize {
-        lock_ignoring_poison(&self.guard).held()
-    }
-}
-
 fn inputs(sensors: &str, obstacle: &str, walls: &str, bumpers: &str) -> Inputs {
     Inputs {
         sensors: sensors.into(),
@@ -182,29 +161,18 @@ pub struct PyWallPoints {
     walls: dsh_schemas::SharedWalls,
 }
 
-fn rows(points: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<[f64; 2]>> {
-    if points.shape()[1] != 2 {
-        return Err(errors::invalid(format!(
-            "points must be an (M, 2) array, not {:?}",
-            points.shape()
-        )));
-    }
-    let a = points.as_array();
-    Ok(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
-}
-
 #[pymethods]
 impl PyWallPoints {
     #[new]
     fn new(points: PyReadonlyArray2<'_, f64>) -> PyResult<PyWallPoints> {
         Ok(PyWallPoints {
-            walls: Arc::new(Mutex::new(WallPoints::new(rows(&points)?))),
+            walls: Arc::new(Mutex::new(WallPoints::new(points_arg(&points)?))),
         })
     }
 
     /// Obstacles met on the way (map frame), an (M, 2) array.
     fn add(&self, points: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
-        lock_ignoring_poison(&self.walls).add(&rows(&points)?);
+        lock_ignoring_poison(&self.walls).add(&points_arg(&points)?);
         Ok(())
     }
 
@@ -215,11 +183,7 @@ impl PyWallPoints {
 
     /// The points within `radius` m of (`x`, `y`), an (M, 2) array.
     fn near<'py>(&self, py: Python<'py>, x: f64, y: f64, radius: f64) -> Bound<'py, PyArray2<f64>> {
-        let near = lock_ignoring_poison(&self.walls).near(x, y, radius);
-        let flat: Vec<f64> = near.into_iter().flatten().collect();
-        let n = flat.len() / 2;
-        let array = numpy::ndarray::Array2::from_shape_vec((n, 2), flat).expect("two columns");
-        numpy::IntoPyArray::into_pyarray(array, py)
+        points_out(py, lock_ignoring_poison(&self.walls).near(x, y, radius))
     }
 }
 
@@ -249,7 +213,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(native_bumper_contact, m)?)?;
     m.add_function(wrap_pyfunction!(native_stepper, m)?)?;
     m.add_class::<PyDrive>()?;
-    m.add_class::<PyGuard>()?;
     m.add_function(wrap_pyfunction!(sim_drive, m)?)?;
     m.add_function(wrap_pyfunction!(native_stop, m)?)?;
     m.add_function(wrap_pyfunction!(native_advance, m)?)?;

@@ -7,11 +7,8 @@ use dsh_core::{CallbackResult, Context, FloatArray, Schema, Value};
 use dsh_sim::{Pose, RobotId};
 
 use crate::echoes::EchoMemory;
-use crate::points::sonar_point;
+use crate::points::{NO_ECHO, sonar_point};
 use crate::{SimWorld, param_f64, read_robot};
-
-/// Beyond this range a sonar reading means no echo (the Python version's default).
-const NO_ECHO: f64 = 4.9;
 
 /// Publishes `sonar` (ranges, m), `points` (the echo points of this scan and the new echoes of
 /// the last `memory` s, 1.0, in the robot frame: an M x 2 array; see `EchoMemory`) and `pose`

@@ -263,7 +263,11 @@ fn detour_side(cx: &Context) -> CallbackResult<&'static str> {
         Ok(cx.stimulus("obstacle", key)?.and_then(|(v, _)| v.as_f64()))
     };
     Ok(match (side("left")?, side("right")?) {
-        (Some(left), Some(right)) if !(right >= left) => "right",
+        // As the reference's `right >= left`: a NaN goes round by the right.
+        (Some(left), Some(right)) => match right.partial_cmp(&left) {
+            Some(std::cmp::Ordering::Less) | None => "right",
+            _ => "left",
+        },
         _ => "left",
     })
 }

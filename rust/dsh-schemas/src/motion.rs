@@ -62,7 +62,9 @@ pub fn points_of(value: &Value) -> Option<Vec<Point>> {
         }
         _ => return None,
     };
-    (flat.len() % 2 == 0).then(|| flat.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
+    flat.len()
+        .is_multiple_of(2)
+        .then(|| flat.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
 }
 
 /// A pose [x, y, theta] from a stimulus value (a list or an array of three numbers).

@@ -2,6 +2,9 @@
 
 use dsh_sim::Pose;
 
+/// Beyond this range a sonar reading means no echo (the Python version's default).
+pub const NO_ECHO: f64 = 4.9;
+
 /// The echo point (x, y) in the robot frame of one reading `r` of the disc at `mount`; None
 /// without an echo (at or beyond `max_range`, or not finite).
 pub fn sonar_point(r: f64, mount: &Pose, max_range: f64) -> Option<[f64; 2]> {

@@ -1,0 +1,194 @@
+"""The library's behaviours in Rust against their Python reference: each callback on the same
+inputs gives the same output, a seeded run gives the same trace, and what the Python classes
+promise (a subclass's own callbacks, held parameters, copies of the planner) still holds."""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dsh
+from dsh import _core
+from dsh.behaviors import (
+    Advance,
+    BackOff,
+    FollowWall,
+    GridPlanner,
+    Stop,
+    gotopoint_schemas,
+)
+from dsh.behaviors.guard import Guard, continued
+from dsh.behaviors.motion import advance_command, followwall_command
+from dsh.behaviors.perception import EchoMemory, distance_in_direction, side_clearances
+from dsh.robots import SimRobot
+
+
+def _clouds(seed: int, count: int) -> list[np.ndarray]:
+    """Echo clouds around a robot: some near the body, some ahead, some on a line."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        n = int(rng.integers(0, 40))
+        pts = rng.uniform(-1.5, 2.5, size=(n, 2))
+        if n and rng.random() < 0.5:  # a face slanting across the way
+            t = np.linspace(0.0, 1.0, n)[:, None]
+            pts = np.hstack((0.3 + 0.8 * t, -0.6 + 1.1 * t)) + rng.normal(0, 0.01, (n, 2))
+        if n and rng.random() < 0.3:  # echoes hugging the body
+            pts[: n // 2] = rng.uniform(-0.3, 0.3, size=(n // 2, 2))
+        out.append(np.ascontiguousarray(pts))
+    return out
+
+
+def test_the_guard_in_rust_commands_what_the_python_reference_does() -> None:
+    ours, theirs = _core.NativeGuard(), Guard()
+    rng = np.random.default_rng(1)
+    pose = np.zeros(3)
+    compared = 0
+    for cloud in _clouds(2, 400):
+        pose = pose + rng.normal(0, 0.02, 3)
+        p = (float(pose[0]), float(pose[1]), float(pose[2]))
+        held_ours, held_theirs = ours.hold(cloud, p), theirs.hold(cloud, p)
+        np.testing.assert_array_equal(held_ours, held_theirs)
+        expected = continued(cloud)
+        np.testing.assert_array_equal(_core.continued(cloud), expected)
+        v, w = float(rng.uniform(-0.1, 0.6)), float(rng.choice([0.0, rng.uniform(-1.2, 1.2)]))
+        got = ours.command(v, w, held_ours, np.ascontiguousarray(expected))
+        assert got == theirs(v, w, held_theirs, expected), (v, w)
+        compared += 1
+    assert compared == 400
+    assert ours.held == len(theirs._held)
+
+
+def test_the_commands_and_obstacle_distance_in_rust_equal_the_python_reference() -> None:
+    rng = np.random.default_rng(3)
+    for cloud in _clouds(4, 300):
+        left = bool(rng.random() < 0.5)
+        keep = float(rng.uniform(0.3, 0.8))
+        assert _core.followwall_command(cloud, left, keep, 0.3) == followwall_command(
+            cloud, left, keep, 0.3
+        )
+        direction, half = float(rng.uniform(-3, 3)), float(rng.uniform(0.1, 0.4))
+        assert _core.distance_in_direction(cloud, direction, half, 0.2) == distance_in_direction(
+            cloud, direction, half, 0.2
+        )
+        assert _core.side_clearances(cloud, direction) == side_clearances(cloud, direction)
+        theta, heading = float(rng.uniform(-4, 4)), float(rng.uniform(-4, 4))
+        free = float(rng.choice([math.inf, rng.uniform(0, 3)]))
+        assert _core.advance_command(theta, heading, free, 0.5, 1.5) == advance_command(
+            theta, heading, free, 0.5, 1.5
+        )
+
+
+def test_the_echo_memory_in_rust_remembers_what_the_python_one_does() -> None:
+    robot = SimRobot.create(seed=0)
+    mounts = np.ascontiguousarray(robot.sonar_poses())
+    ours, theirs = _core.EchoMemory(), EchoMemory()
+    rng = np.random.default_rng(5)
+    ranges = rng.uniform(0.2, 5.0, len(mounts))
+    pose = (0.0, 0.0, 0.0)
+    for k in range(200):
+        now = 0.1 * k
+        # Some discs read something new, the others repeat their last reading.
+        new = rng.random(len(ranges)) < 0.3
+        ranges = np.where(new, rng.uniform(0.2, 5.0, len(ranges)), ranges)
+        pose = (
+            pose[0] + 0.03 * math.cos(pose[2]),
+            pose[1] + 0.03 * math.sin(pose[2]),
+            pose[2] + 0.05,
+        )
+        got = ours.update(now, pose, ranges, mounts, 1.0)
+        want = theirs.update(now, pose, ranges, mounts, 1.0)
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def _gotopoint_trace(native: bool, target: tuple[float, float], seed: int) -> tuple[list, tuple]:
+    robot = SimRobot.create(seed=seed)
+    pool = gotopoint_schemas(robot, native=True)  # the same (Rust) perception either way
+    if not native:
+        g = Guard()
+        python = {
+            "backoff": BackOff(robot, native=False),
+            "stop": Stop(robot, guard=g, native=False),
+            "followwall": FollowWall(robot, guard=g, native=False),
+            "advance": Advance(robot, guard=g, native=False),
+        }
+        pool = [python.get(s.name, s) for s in pool]
+        pool[-1] = type(pool[-1])(robot, native=False)  # gotopoint itself
+    with dsh.Runtime(clock="virtual", seed=seed) as rt:
+        robot.attach(rt)
+        for s in pool:
+            rt.add(s)
+        rt.start("gotopoint", target=list(target))
+        done = lambda: bool(getattr(rt["gotopoint"].stimulus("gotopoint", "done"), "value", 0))  # noqa: E731
+        rt.run(90.0, until=done)
+        assert done(), "the goal is reached"
+        return rt.trace_json(wall=False), tuple(robot.true_pose())
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_a_seeded_gotopoint_traces_the_same_in_rust_as_in_python(seed: int) -> None:
+    # Down the built-in office's corridor, past the crate and the pillar: detours, stops.
+    rust, rust_pose = _gotopoint_trace(True, (18.5, 6.0), seed)
+    python, python_pose = _gotopoint_trace(False, (18.5, 6.0), seed)
+    assert len(rust) > 1000
+    assert rust == python
+    assert rust_pose == python_pose
+
+
+def test_a_subclass_that_overrides_a_callback_runs_its_python() -> None:
+    robot = SimRobot.create(seed=0)
+
+    class Careful(Advance):
+        def iteration(self) -> None:
+            super().iteration()
+
+    assert Careful(robot)._native() is None
+    assert Advance(robot)._native() is not None
+    assert Advance(robot, native=False)._native() is None
+
+
+def test_held_parameters_reach_the_children_of_a_rust_gotopoint() -> None:
+    robot = SimRobot.create(seed=0, pose=(2.0, 6.0, 0.0))
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for s in gotopoint_schemas(robot):
+            rt.add(s)
+        assert rt["gotopoint"]._native() is not None
+        rt.fix_params("advance", speed=0.3)
+        rt.fix_params("followwall", distance=0.8)
+        rt.start("gotopoint", target=[9.0, 6.0])
+        rt.run(2.0)
+        info = {s.name: s.params for s in rt.hierarchy()}
+        assert info["advance"]["speed"] == 0.3
+        assert info["followwall"]["distance"] == 0.8
+        # gotopoint's own modulation still reaches them.
+        assert "heading" in info["advance"]
+
+
+def test_a_copy_or_pickle_of_the_planner_knows_the_same_walls_and_keeps_its_own_marks() -> None:
+    robot = SimRobot.create(seed=0)
+    planner = GridPlanner.from_world(robot.world)
+    planner.add_obstacles([(5.0, 5.0)])
+    for other in (copy.deepcopy(planner), pickle.loads(pickle.dumps(planner))):
+        np.testing.assert_array_equal(
+            other.walls_near(5.0, 5.0, 1.0), planner.walls_near(5.0, 5.0, 1.0)
+        )
+        other.add_obstacles([(6.0, 6.0)])
+        assert len(other.walls_near(6.0, 6.0, 0.01)) == 1
+        assert len(planner.walls_near(6.0, 6.0, 0.01)) == 0
+
+
+def test_navigate_in_rust_reaches_a_goal_on_a_shared_map_past_unmapped_boxes(
+    shared_maps: Path,
+) -> None:
+    from dsh import sweep
+
+    spec = sweep.RunSpec(map=str(shared_maps / "office.map"), seed=11, index=2, boxes=2)
+    result = sweep.run(spec)
+    assert result.result == "reached", result
+    assert result.contacts == 0
