@@ -125,12 +125,14 @@ def run_demo(
     passerby: bool | None = None,
     localize: str | None = None,
     odometry: str = "each_update",
+    sonar: bool = True,
 ) -> DemoResult:
     """Run the demo, printing progress to ``out`` (True: standard output; None: nowhere).
 
     ``record`` is an MCAP file to record the run into (``Runtime.record``). ``odometry`` is
     the simulator's odometry error (a preset such as ``"worn_pioneer"`` drifts as a worn robot
-    does); ``localize`` ("laser" or "sonar") steers by Monte Carlo localization.
+    does); ``localize`` ("laser" or "sonar") steers by Monte Carlo localization;
+    ``sonar=False`` drives a robot with its laser and no sonar ring.
     ``on_start`` is called with the runtime and robot before the clock runs (the viewer
     attaches there). ``pace`` is passed to ``Runtime.run`` as ``until`` (the viewer's pacing).
     When a goal ends, ``again(result)`` may wait for a new goal (set on navigate meanwhile)
@@ -143,7 +145,7 @@ def run_demo(
         out = sys.stdout
     elif out is False:
         out = None
-    robot = SimRobot.create(map, seed=seed, odometry_error=odometry)
+    robot = SimRobot.create(map, seed=seed, odometry_error=odometry, sonar=sonar)
     target = parse_goal(robot.world, goal)
     planner = GridPlanner.from_world(robot.world)
     count = (1 if map is None else 0) if unmapped is None else unmapped

@@ -54,6 +54,20 @@ class Robot(abc.ABC):
     def laser(self) -> npt.NDArray[np.float64] | None:
         """A scan of ranges (m) from right to left over 180 degrees, or None without a laser."""
 
+    def laser_geometry(self, readings: int) -> tuple[Pose, float, float]:
+        """Where a scan of ``readings`` ranges (``laser()``) is taken from: the laser's mount
+        (x, y, heading) in the robot frame, the bearing of the first range (rad, laser frame)
+        and the step between ranges. By default ARIA's: at the centre, right to left over 180
+        degrees."""
+        return Pose(0.0, 0.0, 0.0), -math.pi / 2, math.pi / max(1, readings - 1)
+
+    def body_radius(self) -> float:
+        """How far (m) the body reaches from the centre towards an obstacle ahead, which
+        obstacle distance counts from: the sonar ring's radius (it sits on the body's edge),
+        or a Pioneer's 0.2 m for a robot without one."""
+        poses = np.asarray(self.sonar_poses(), dtype=np.float64).reshape(-1, 3)
+        return float(np.hypot(poses[:, 0], poses[:, 1]).mean()) if len(poses) else 0.2
+
     @abc.abstractmethod
     def camera(self) -> npt.NDArray[np.uint8] | None:
         """An (H, W, 3) RGB image, or None without a camera."""

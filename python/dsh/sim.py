@@ -204,11 +204,17 @@ class World:
         return f"<World t={self.time:.3f} s, {robots} robots, {segments} segments>"
 
     def add_robot(
-        self, model: str = "p2dx", pose: Pose | tuple[float, float, float] | None = None
+        self,
+        model: str = "p2dx",
+        pose: Pose | tuple[float, float, float] | None = None,
+        *,
+        sonar: bool = True,
     ) -> Robot:
         """Adds a robot of ``model`` (one of :data:`MODELS`) at ``pose``, or at the map's home
-        (first RobotHome, else Dock, else the origin) when None."""
-        index = self._core.add_robot(model, None if pose is None else tuple(_pose_floats(pose)))
+        (first RobotHome, else Dock, else the origin) when None; ``sonar=False`` leaves out
+        its sonar ring (a robot that senses by its laser alone)."""
+        where = None if pose is None else tuple(_pose_floats(pose))
+        index = self._core.add_robot(model, where, sonar)
         robot = Robot(self, index)
         self._robots.append(robot)
         return robot
@@ -423,8 +429,14 @@ class Robot:
         return SonarReadings(discs, ranges, times)
 
     def sonar_poses(self) -> npt.NDArray[np.float64]:
-        """The sonar mounts, a (16, 3) array of (x, y, heading) in the robot frame."""
+        """The sonar mounts, a (16, 3) array of (x, y, heading) in the robot frame ((0, 3)
+        for a robot added without its sonar ring)."""
         return self._w.sonar_poses(self.index)
+
+    @property
+    def laser_pose(self) -> Pose:
+        """The laser's mount (x, y, heading) in the robot frame."""
+        return Pose(*self._w.laser_pose(self.index))
 
     def laser(
         self,

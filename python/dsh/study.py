@@ -130,10 +130,11 @@ def specs(
     timeout: float | None = None,
     odometry: str = "each_update",
     localize: str | None = None,
+    sonar: bool = True,
 ) -> list[RunSpec]:
     """The runs of a study: each map, each setting, ``runs`` scenarios each."""
     return [
-        RunSpec(m, i, seed, boxes, limit, setting, timeout, odometry, localize)
+        RunSpec(m, i, seed, boxes, limit, setting, timeout, odometry, localize, sonar)
         for m in maps
         for setting in settings
         for i in range(runs)

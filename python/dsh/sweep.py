@@ -67,6 +67,8 @@ class RunSpec:
     preset such as ``"worn_pioneer"``)."""
     localize: str | None = None
     """``"laser"`` or ``"sonar"``: the hierarchy steers by a ``Localize`` of that model."""
+    sonar: bool = True
+    """False: a robot with its laser and no sonar ring (the behaviours sense by the laser)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -185,7 +187,7 @@ def run(spec: RunSpec) -> RunResult:
     except Exception as e:  # a run that cannot be set up is reported, not the sweep's end
         return RunResult.failed(spec, error_text(e))
     heading = math.atan2(route[0][1] - start[1], route[0][0] - start[0])
-    robot = SimRobot(world.add_robot("p2dx", (start[0], start[1], heading)))
+    robot = SimRobot(world.add_robot("p2dx", (start[0], start[1], heading), sonar=spec.sonar))
     with dsh.Runtime(clock="virtual", seed=spec.seed) as rt:
         robot.attach(rt)
         for s in navigate_schemas(robot, planner, localize=spec.localize):

@@ -11,6 +11,7 @@ import math
 from typing import ClassVar
 
 import numpy as np
+import numpy.typing as npt
 
 from dsh import _core
 from dsh.robot import Robot, from_robot_frame, sonar_points, to_robot_frame
@@ -91,6 +92,40 @@ class EchoMemory:
         return np.vstack((remembered, scan))
 
 
+#: How far apart (m) the laser's echo points are kept, at least (``dsh-schemas``' ``points.rs``).
+LASER_SPACING = 0.05
+
+
+def laser_points(
+    ranges: npt.ArrayLike,
+    mount: tuple[float, float, float],
+    start: float,
+    step: float,
+    max_range: float = 4.9,
+) -> np.ndarray:
+    """The echo points (robot frame, an (M, 2) array) of a laser scan from ``mount``: ranges
+    from ``start`` (rad, laser frame) every ``step``; those at or beyond ``max_range`` (or not
+    finite) have none, and one within ``LASER_SPACING`` of the last one kept is left out (a
+    laser's beams are dense, and the guard tests every point at every pose it drives)."""
+    mx, my, mtheta = mount
+    out: list[tuple[float, float]] = []
+    for i, r in enumerate(np.asarray(ranges, dtype=np.float64).tolist()):
+        if not (math.isfinite(r) and r < max_range):
+            continue
+        a = mtheta + start + step * i
+        x, y = mx + r * math.cos(a), my + r * math.sin(a)
+        if out and math.hypot(x - out[-1][0], y - out[-1][1]) < LASER_SPACING:
+            continue
+        out.append((x, y))
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+def reads_laser(params: dict, sonar_discs: int) -> bool:
+    """Whether a collector reads the laser: its ``laser`` parameter, else when the robot has
+    no sonar ring to read."""
+    return bool(params["laser"]) if "laser" in params else sonar_discs == 0
+
+
 class RobotPerception(PerceptualSchema):
     """A perceptual schema that reads a robot's ``streams``: it attends to them while awake
     (``Robot.attend``), so a network robot receives them only then."""
@@ -110,7 +145,10 @@ class SonarEncoders(RobotPerception):
 
     Publishes ``sonar`` (ranges, m), ``points`` (the echo points of this scan and the new
     echoes of the last ``memory`` s, 1.0, in the robot frame: see ``EchoMemory``) and ``pose``
-    (odometry, [x, y, theta]). Bumpers have their own schema (``BumperContact``).
+    (odometry, [x, y, theta]). With ``laser`` (a parameter; by default when the robot has no
+    sonar ring) the points of the laser's latest scan within ``laser_range`` (4.9 m) come
+    after the sonar's (``laser_points``): a laser hears every face it sweeps, so they need no
+    memory. Bumpers have their own schema (``BumperContact``).
     """
 
     period = 0.1
@@ -121,17 +159,25 @@ class SonarEncoders(RobotPerception):
         self.robot = robot
         self._memory = EchoMemory()
 
+    def on_activate(self) -> None:
+        # The laser stream only for a collector that reads it: attention costs on the wire.
+        laser = reads_laser(self.params, len(self.robot.sonar_poses()))
+        self.robot.attend(self.name, (*self.streams, "laser") if laser else self.streams)
+
     def iteration(self) -> None:
         ranges = np.asarray(self.robot.sonar(), dtype=np.float64)
         x, y, theta = self.robot.odometry()
         pose = (float(x), float(y), float(theta))
+        mounts = np.asarray(self.robot.sonar_poses(), dtype=np.float64).reshape(-1, 3)
+        params = self.params
         points = self._memory.update(
-            self.now,
-            pose,
-            ranges,
-            np.asarray(self.robot.sonar_poses()),
-            float(self.params.get("memory", 1.0)),
+            self.now, pose, ranges, mounts, float(params.get("memory", 1.0))
         )
+        scan = self.robot.laser() if reads_laser(params, len(mounts)) else None
+        if scan is not None:
+            mount, start, step = self.robot.laser_geometry(len(scan))
+            max_range = float(params.get("laser_range", 4.9))
+            points = np.vstack((points, laser_points(scan, mount, start, step, max_range)))
         self.publish(sonar=ranges, points=points, pose=list(pose))
 
 
@@ -165,9 +211,8 @@ class ObstacleDistance(PerceptualSchema):
 
 
 def _body_radius(robot: Robot) -> float:
-    """The sonar ring sits on the body's edge: distances are measured from it."""
-    poses = np.asarray(robot.sonar_poses())
-    return float(np.hypot(poses[:, 0], poses[:, 1]).mean())
+    """Distances are measured from the body's edge (``Robot.body_radius``)."""
+    return robot.body_radius()
 
 
 class NativeSonarEncoders(PerceptualSchema):

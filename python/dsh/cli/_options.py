@@ -11,7 +11,7 @@ from dsh import sim
 ODOMETRY_CHOICES = ("each_update", "random_init", "none", *sim.ODOMETRY_PRESETS)
 
 
-def add_drift_options(p: argparse.ArgumentParser) -> None:
+def add_robot_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--odometry",
         default="each_update",
@@ -23,6 +23,12 @@ def add_drift_options(p: argparse.ArgumentParser) -> None:
         "--localize",
         choices=("laser", "sonar"),
         help="steer by Monte Carlo localization with the laser or the sonar alone",
+    )
+    p.add_argument(
+        "--no-sonar",
+        dest="sonar",
+        action="store_false",
+        help="a robot with its laser and no sonar ring: the behaviours sense by the laser",
     )
 
 

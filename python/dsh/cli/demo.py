@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from dsh.cli._options import add_drift_options
+from dsh.cli._options import add_robot_options
 from dsh.cli.view import add_view_options, open_view
 from dsh.demo import DEFAULT_GOAL, DemoResult, run_demo
 
@@ -51,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--record", metavar="FILE", help="record the run into an MCAP file (see dsh replay)"
     )
-    add_drift_options(p)
+    add_robot_options(p)
     add_view_options(p)
     p.set_defaults(func=_run)
 
@@ -81,6 +81,7 @@ def _run(args: argparse.Namespace) -> int:
             record=args.record,
             localize=args.localize,
             odometry=args.odometry,
+            sonar=args.sonar,
             unmapped=args.unmapped,
             **options,
         )

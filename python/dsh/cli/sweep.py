@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import IO
 
 from dsh import backends, study
-from dsh.cli._options import add_drift_options, bad_drift
+from dsh.cli._options import add_robot_options, bad_drift
 from dsh.sweep import RunResult, RunSpec, map_label
 
 CSV_FIELDS = (
@@ -65,7 +65,7 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         metavar="ADDR",
         help="with Ray: join the cluster at ADDR (default: start a local Ray for the sweep)",
     )
-    add_drift_options(p)
+    add_robot_options(p)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -221,6 +221,7 @@ def _plan(args: argparse.Namespace) -> tuple[list[RunSpec], list[str]]:
         timeout=args.timeout,
         odometry=args.odometry,
         localize=args.localize,
+        sonar=args.sonar,
     )
     return specs, keys
 

@@ -71,6 +71,7 @@ def _run(args: argparse.Namespace) -> int:
         timeout=args.timeout,
         odometry=args.odometry,
         localize=args.localize,
+        sonar=args.sonar,
     )
     grid = math.prod(len(d.values) for d in dims if not d.is_range)
     print(

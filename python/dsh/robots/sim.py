@@ -3,6 +3,7 @@ clock by a native schema of its own."""
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -55,13 +56,15 @@ class SimRobot(Robot):
         model: str = "p2dx",
         pose: tuple[float, float, float] | None = None,
         odometry_error: str = "each_update",
+        sonar: bool = True,
     ) -> SimRobot:
         """A new world (the built-in office, or an ARIA map file) with one robot in it;
-        ``odometry_error`` as ``dsh.sim.World``'s (a mode, or a preset: ``"worn_pioneer"``)."""
+        ``odometry_error`` as ``dsh.sim.World``'s (a mode, or a preset: ``"worn_pioneer"``);
+        ``sonar=False``: a robot with its laser and no sonar ring."""
         from dsh import sim
 
         world = sim.World(map, seed=seed, odometry_error=odometry_error)
-        return cls(world.add_robot(model, pose))
+        return cls(world.add_robot(model, pose, sonar=sonar))
 
     def attach(self, runtime: Pool) -> None:
         steppers = [s for s in runtime if isinstance(s, _Stepper)]
@@ -93,6 +96,9 @@ class SimRobot(Robot):
 
     def laser(self) -> npt.NDArray[np.float64] | None:
         return self.robot.laser()
+
+    def laser_geometry(self, readings: int) -> tuple[Pose, float, float]:
+        return Pose(*self.robot.laser_pose), -math.pi / 2, math.pi / max(1, readings - 1)
 
     def camera(self) -> npt.NDArray[np.uint8] | None:
         return self.robot.camera()

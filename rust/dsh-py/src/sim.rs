@@ -130,10 +130,11 @@ impl PySimWorld {
     }
 
     /// Adds a robot of ``model`` ("p2dx", "p3dx", "p3at") at ``pose`` (x, y, theta), or at the
-    /// map's home when None; returns its index.
-    #[pyo3(signature = (model="p2dx", pose=None))]
-    fn add_robot(&self, model: &str, pose: Option<(f64, f64, f64)>) -> PyResult<usize> {
+    /// map's home when None; without its sonar ring when not ``sonar``. Returns its index.
+    #[pyo3(signature = (model="p2dx", pose=None, sonar=true))]
+    fn add_robot(&self, model: &str, pose: Option<(f64, f64, f64)>, sonar: bool) -> PyResult<usize> {
         let model = model_named(model)?;
+        let model = if sonar { model } else { model.without_sonar() };
         self.with(|s| {
             let id = match pose {
                 Some((x, y, t)) => s.world.add_robot(model, Pose::new(x, y, t))?,
@@ -296,6 +297,14 @@ impl PySimWorld {
     /// The actual translational (m/s) and rotational (rad/s) speed.
     fn velocity(&self, robot: usize) -> PyResult<(f64, f64)> {
         self.robot(robot, |r| r.velocity())
+    }
+
+    /// The laser's mount (x, y, heading) in the robot frame.
+    fn laser_pose(&self, robot: usize) -> PyResult<(f64, f64, f64)> {
+        self.robot(robot, |r| {
+            let p = r.model().laser_pose;
+            (p.x, p.y, p.theta)
+        })
     }
 
     /// The commanded translational (m/s) and rotational (rad/s) speed; None while either

@@ -16,6 +16,38 @@ pub fn sonar_point(r: f64, mount: &Pose, max_range: f64) -> Option<[f64; 2]> {
     })
 }
 
+/// How far apart (m) the laser's echo points are kept, at least: a laser's beams are dense
+/// (1 degree: 1.7 cm at 1 m) and the guard tests every point against every pose it drives.
+pub const LASER_SPACING: f64 = 0.05;
+
+/// The echo points (robot frame) of a laser scan from `mount`: `ranges` from `start` (rad, in
+/// the laser's frame) every `step`; those at or beyond `max_range`, or not finite, have none,
+/// and a point within `LASER_SPACING` of the last one kept is left out.
+pub fn laser_points(
+    ranges: &[f64],
+    mount: &Pose,
+    start: f64,
+    step: f64,
+    max_range: f64,
+) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    for (i, &r) in ranges.iter().enumerate() {
+        if !(r.is_finite() && r < max_range) {
+            continue;
+        }
+        let a = mount.theta + start + step * i as f64;
+        let p = [mount.x + r * a.cos(), mount.y + r * a.sin()];
+        if out
+            .last()
+            .is_some_and(|q| (p[0] - q[0]).hypot(p[1] - q[1]) < LASER_SPACING)
+        {
+            continue;
+        }
+        out.push(p);
+    }
+    out
+}
+
 /// Free distance (m) from the robot's body along `direction` (robot frame, rad) within a
 /// corridor of `half_width`: how far the robot could drive that way; infinite when clear.
 pub fn distance_in_direction(
@@ -82,6 +114,26 @@ mod tests {
         assert!(points[1].is_none() && points[2].is_none());
         let [x, y] = points[0].expect("an echo at 1 m");
         assert!((x - 1.1).abs() < 1e-12 && y.abs() < 1e-12);
+    }
+
+    #[test]
+    fn laser_points_leave_out_no_echo_and_keep_their_spacing() {
+        let mount = Pose::new(0.1, 0.0, 0.0);
+        // A wall 1 m ahead, seen by 11 beams 1 degree apart, and one beam with nothing.
+        let step = 1f64.to_radians();
+        let mut ranges: Vec<f64> = (-5..=5)
+            .map(|k: i32| 1.0 / (f64::from(k) * step).cos())
+            .collect();
+        ranges.push(f64::INFINITY);
+        let points = laser_points(&ranges, &mount, -5.0 * step, step, 4.9);
+        assert!(points.len() < 11 && points.len() >= 3, "{points:?}");
+        assert!(points.iter().all(|p| (p[0] - 1.1).abs() < 1e-9));
+        assert!(
+            points
+                .windows(2)
+                .all(|w| (w[0][1] - w[1][1]).abs() >= LASER_SPACING)
+        );
+        assert!(laser_points(&[5.0, f64::NAN], &mount, 0.0, step, 4.9).is_empty());
     }
 
     #[test]

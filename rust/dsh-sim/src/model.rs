@@ -283,6 +283,14 @@ impl RobotModel {
         }
     }
 
+    /// The same robot with no sonar ring: a robot that senses by its laser alone, as most
+    /// robots do today.
+    pub fn without_sonar(mut self) -> Self {
+        self.sonar.clear();
+        self.sonar_arrays.clear();
+        self
+    }
+
     /// Radius of the circle about the centre of rotation that holds the whole body.
     pub fn bounding_radius(&self) -> f64 {
         self.body.iter().map(|v| v.length()).fold(0.0, f64::max)
@@ -298,6 +306,24 @@ impl Default for RobotModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_robot_without_sonar_hears_nothing_and_still_scans() {
+        let mut world = crate::World::office(crate::WorldConfig::default());
+        let id = world
+            .add_robot(
+                RobotModel::p3dx().without_sonar(),
+                crate::Pose::new(2.0, 6.0, 0.0),
+            )
+            .expect("a free spot");
+        world.step_n(50);
+        let robot = world.robot(id).expect("the robot");
+        assert!(robot.sonar_ranges().is_empty());
+        let scan = world
+            .laser_scan(id, &crate::LaserConfig::default())
+            .expect("a scan");
+        assert_eq!(scan.ranges.len(), 181);
+    }
 
     #[test]
     fn models_have_sixteen_sonar_inside_their_bodies() {
