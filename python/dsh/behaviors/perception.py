@@ -120,6 +120,81 @@ def laser_points(
     return np.array(out, dtype=np.float64).reshape(-1, 2)
 
 
+#: The laser memory (``LaserMemory``): how near the robot (m) points are kept, one a square
+#: of ``LASER_CELL`` m; a turn counts ``LASER_TURN_REACH`` m of motion a radian; a beam sees
+#: through a point at least ``LASER_SEE_THROUGH`` m short of what it met.
+LASER_REACH, LASER_CELL, LASER_TURN_REACH, LASER_SEE_THROUGH = 1.0, 0.05, 0.33, 0.1
+
+
+class LaserMemory:
+    """What the laser saw near the robot, remembered out of view (``dsh-schemas``'
+    ``laser_memory.rs``, which says why, operation for operation): the points of each scan
+    within ``LASER_REACH`` of the robot, in the odometry frame, forgotten once the robot has
+    moved ``memory`` m since (a turn counting as far as the body's corners swing) or once a
+    beam passes through where they lay."""
+
+    def __init__(self) -> None:
+        self._points: list[tuple[float, float, float]] = []  # (x, y, motion)
+        self._moved = 0.0
+        self._pose: tuple[float, float, float] | None = None
+
+    def update(
+        self,
+        pose: tuple[float, float, float],
+        seen: np.ndarray,
+        ranges: npt.ArrayLike,
+        geometry: tuple[tuple[float, float, float], float, float],
+        memory: float,
+    ) -> np.ndarray:
+        """The remembered points near the robot (the scan's among them), then the scan's
+        points ``seen`` beyond the reach, robot frame; ``geometry`` is the scan's (mount,
+        first bearing, step)."""
+        x, y, theta = pose
+        if self._pose is not None:
+            px, py, pt = self._pose
+            turned = math.atan2(math.sin(theta - pt), math.cos(theta - pt))
+            self._moved += math.hypot(x - px, y - py) + LASER_TURN_REACH * abs(turned)
+        self._pose = pose
+        s, c = math.sin(theta), math.cos(theta)
+        moved = self._moved
+        r = [float(v) for v in np.asarray(ranges, dtype=np.float64)]
+        (mx, my, mt), start, step = geometry
+
+        def robot(wx: float, wy: float) -> tuple[float, float]:
+            dx, dy = wx - x, wy - y
+            return c * dx + s * dy, -s * dx + c * dy
+
+        def see_through(p: tuple[float, float]) -> bool:
+            dx, dy = p[0] - mx, p[1] - my
+            b = math.atan2(dy, dx) - mt
+            k = round((math.atan2(math.sin(b), math.cos(b)) - start) / step)
+            if not 0 <= k < len(r):
+                return False
+            beam = r[k] if math.isfinite(r[k]) else math.inf
+            return math.hypot(dx, dy) < beam - LASER_SEE_THROUGH
+
+        self._points = [
+            q for q in self._points if moved - q[2] <= memory and not see_through(robot(q[0], q[1]))
+        ]
+        points = [(float(px), float(py)) for px, py in np.asarray(seen).reshape(-1, 2)]
+        near = [math.hypot(px, py) <= LASER_REACH for px, py in points]
+        if memory > 0.0:
+
+            def cell(wx: float, wy: float) -> tuple[int, int]:
+                return round(wx / LASER_CELL), round(wy / LASER_CELL)
+
+            for (px, py), n in zip(points, near, strict=True):
+                if not n:
+                    continue
+                wx, wy = x + c * px - s * py, y + s * px + c * py
+                key = cell(wx, wy)
+                self._points = [q for q in self._points if cell(q[0], q[1]) != key]
+                self._points.append((wx, wy, moved))
+        out = [robot(q[0], q[1]) for q in self._points]
+        out.extend(p for p, n in zip(points, near, strict=True) if memory <= 0.0 or not n)
+        return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
 def reads_laser(params: dict, sonar_discs: int) -> bool:
     """Whether a collector reads the laser: its ``laser`` parameter, else when the robot has
     no sonar ring to read."""
@@ -147,8 +222,9 @@ class SonarEncoders(RobotPerception):
     echoes of the last ``memory`` s, 1.0, in the robot frame: see ``EchoMemory``) and ``pose``
     (odometry, [x, y, theta]). With ``laser`` (a parameter; by default when the robot has no
     sonar ring) the points of the laser's latest scan within ``laser_range`` (4.9 m) come
-    after the sonar's (``laser_points``): a laser hears every face it sweeps, so they need no
-    memory. Bumpers have their own schema (``BumperContact``).
+    after the sonar's (``laser_points``), those near the robot remembered out of view for
+    ``laser_memory`` m of motion (1.0; ``LaserMemory``). Bumpers have their own schema
+    (``BumperContact``).
     """
 
     period = 0.1
@@ -158,6 +234,7 @@ class SonarEncoders(RobotPerception):
         super().__init__(name)
         self.robot = robot
         self._memory = EchoMemory()
+        self._laser = LaserMemory()
 
     def on_activate(self) -> None:
         # The laser stream only for a collector that reads it: attention costs on the wire.
@@ -177,7 +254,11 @@ class SonarEncoders(RobotPerception):
         if scan is not None:
             mount, start, step = self.robot.laser_geometry(len(scan))
             max_range = float(params.get("laser_range", 4.9))
-            points = np.vstack((points, laser_points(scan, mount, start, step, max_range)))
+            seen = laser_points(scan, mount, start, step, max_range)
+            memory = float(params.get("laser_memory", 1.0))
+            where = (float(mount[0]), float(mount[1]), float(mount[2]))
+            near = self._laser.update(pose, seen, scan, (where, start, step), memory)
+            points = np.vstack((points, near))
         self.publish(sonar=ranges, points=points, pose=list(pose))
 
 

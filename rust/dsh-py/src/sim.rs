@@ -132,7 +132,12 @@ impl PySimWorld {
     /// Adds a robot of ``model`` ("p2dx", "p3dx", "p3at") at ``pose`` (x, y, theta), or at the
     /// map's home when None; without its sonar ring when not ``sonar``. Returns its index.
     #[pyo3(signature = (model="p2dx", pose=None, sonar=true))]
-    fn add_robot(&self, model: &str, pose: Option<(f64, f64, f64)>, sonar: bool) -> PyResult<usize> {
+    fn add_robot(
+        &self,
+        model: &str,
+        pose: Option<(f64, f64, f64)>,
+        sonar: bool,
+    ) -> PyResult<usize> {
         let model = model_named(model)?;
         let model = if sonar { model } else { model.without_sonar() };
         self.with(|s| {

@@ -8,6 +8,7 @@ use dsh_core::{CallbackResult, Context, FloatArray, Schema, Value};
 use dsh_sim::{LaserConfig, Pose, RobotId};
 
 use crate::echoes::EchoMemory;
+use crate::laser_memory::{Beams, LaserMemory};
 use crate::points::{NO_ECHO, laser_points, sonar_point};
 use crate::{SimWorld, param_f64, read_robot};
 
@@ -15,13 +16,15 @@ use crate::{SimWorld, param_f64, read_robot};
 /// the last `memory` s, 1.0, in the robot frame: an M x 2 array; see `EchoMemory`) and `pose`
 /// (odometry, [x, y, theta]). With `laser` (a parameter; by default when the robot has no
 /// sonar ring) the points of the laser's latest scan within `laser_range` (4.9 m) come after
-/// the sonar's: a laser hears every face it sweeps, so they need no memory.
+/// the sonar's, those near the robot remembered out of view for `laser_memory` m of motion
+/// (1.0; see `LaserMemory`).
 pub struct SonarEncoders {
     sim: Arc<dyn SimWorld>,
     robot: RobotId,
     mounts: Vec<Pose>,
     laser_mount: Pose,
     memory: Mutex<EchoMemory>,
+    laser_memory: Mutex<LaserMemory>,
 }
 
 /// Whether `cx`'s collector reads the laser: its `laser` parameter, else when there is no
@@ -47,26 +50,33 @@ impl SonarEncoders {
             mounts,
             laser_mount,
             memory: Mutex::default(),
+            laser_memory: Mutex::default(),
         })
     }
 }
 
 impl SonarEncoders {
-    /// The echo points of a laser scan taken now.
-    fn laser(&self, max_range: f64) -> CallbackResult<Vec<[f64; 2]>> {
+    /// The echo points of a laser scan taken now, with those remembered near the robot.
+    fn laser(&self, pose: [f64; 3], max_range: f64, memory: f64) -> CallbackResult<Vec<[f64; 2]>> {
         let mut scan = Err(format!("no robot {} in the world", self.robot.0));
         self.sim.with_world(&mut |w| {
             scan = (w.laser_scan(self.robot, &LaserConfig::default())).map_err(|e| e.to_string());
         });
         let scan = scan.map_err(dsh_core::CallbackError::new)?;
-        let (start, step) = (scan.start_angle, scan.step_angle);
-        Ok(laser_points(
+        let beams = Beams {
+            ranges: &scan.ranges,
+            mount: self.laser_mount,
+            start: scan.start_angle,
+            step: scan.step_angle,
+        };
+        let seen = laser_points(
             &scan.ranges,
             &self.laser_mount,
-            start,
-            step,
+            beams.start,
+            beams.step,
             max_range,
-        ))
+        );
+        Ok(lock_ignoring_poison(&self.laser_memory).update(pose, &seen, &beams, memory))
     }
 }
 
@@ -86,7 +96,11 @@ impl Schema for SonarEncoders {
             param_f64(cx, "memory", 1.0),
         );
         if reads_laser(cx, self.mounts.len()) {
-            points.extend(self.laser(param_f64(cx, "laser_range", NO_ECHO))?);
+            let (range, memory) = (
+                param_f64(cx, "laser_range", NO_ECHO),
+                param_f64(cx, "laser_memory", 1.0),
+            );
+            points.extend(self.laser(pose, range, memory)?);
         }
         let points = FloatArray::matrix(points.len(), 2, points.into_iter().flatten().collect())
             .expect("two columns per point");

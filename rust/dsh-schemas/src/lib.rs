@@ -15,6 +15,7 @@ pub mod echoes;
 pub mod frames;
 mod gotopoint;
 pub mod guard;
+pub mod laser_memory;
 pub mod localize;
 pub mod motion;
 mod obstacle;
