@@ -192,3 +192,40 @@ def test_navigate_in_rust_reaches_a_goal_on_a_shared_map_past_unmapped_boxes(
     result = sweep.run(spec)
     assert result.result == "reached", result
     assert result.contacts == 0
+
+
+def _laser_run(native: bool) -> tuple[list[str], tuple]:
+    robot = SimRobot.create(seed=2, sonar=False)
+    assert len(robot.sonar_poses()) == 0
+    with dsh.Runtime(clock="virtual", seed=2) as rt:
+        robot.attach(rt)
+        for s in gotopoint_schemas(robot, native=native):
+            rt.add(s)
+        rt.start("gotopoint", target=[18.5, 6.0])
+        done = lambda: bool(getattr(rt["gotopoint"].stimulus("gotopoint", "done"), "value", 0))  # noqa: E731
+        rt.run(120.0, until=done)
+        assert done(), "a robot with a laser and no sonar reaches the goal"
+        return rt.trace_json(wall=False), tuple(robot.true_pose())
+
+
+def test_a_laser_robot_without_sonar_drives_the_same_in_rust_as_in_python() -> None:
+    rust, rust_pose = _laser_run(True)
+    python, python_pose = _laser_run(False)
+    assert rust_pose == python_pose
+    assert rust == python
+
+
+def test_the_laser_memory_keeps_what_went_out_of_view_and_forgets_what_a_beam_sees_through() -> (
+    None
+):
+    from dsh.behaviors.perception import LaserMemory
+
+    m = LaserMemory()
+    geometry = ((0.0, 0.0, 0.0), -math.pi / 2, math.pi / 180)
+    nothing = np.full(181, np.inf)
+    m.update((0.0, 0.0, 0.0), np.array([[0.0, 0.5]]), nothing, geometry, 1.0)
+    # Turned right: the point is behind, out of view, and kept while the robot stands.
+    behind = m.update((0.0, 0.0, -math.pi / 2), np.zeros((0, 2)), nothing, geometry, 1.0)
+    np.testing.assert_allclose(behind, [[-0.5, 0.0]], atol=1e-9)
+    # Turned back, the beam at its bearing meets nothing: it has gone.
+    assert len(m.update((0.0, 0.0, 0.0), np.zeros((0, 2)), nothing, geometry, 1.0)) == 0
