@@ -15,7 +15,7 @@ from dsh.robots import open_robot
 FREE_PORTS = ["--sim-port", "0", "--robot-port", "0", "--camera-port", "0"]
 
 
-def test_gotopoint_runs_unchanged_on_the_network_servers() -> None:
+def test_gotopoint_runs_unchanged_on_the_network_servers_in_rust() -> None:
     for served in serve_process(FREE_PORTS, 3):
         (rh, rp), (ch, cp) = served.addresses["robot"], served.addresses["camera"]
         robot = open_robot(f"otos://{rh}:{rp}+oculo://{ch}:{cp}")
@@ -24,7 +24,12 @@ def test_gotopoint_runs_unchanged_on_the_network_servers() -> None:
             target = (start.x + 2.0, start.y)  # down the office's corridor from home
             with dsh.Runtime(clock="wall") as rt:
                 robot.attach(rt)
-                for schema in gotopoint_schemas(robot):
+                pool = gotopoint_schemas(robot)
+                # The Rust behaviours read and drive the robot behind otos too; only the
+                # bumper schema, which estimates a stall from the encoders, is Python's.
+                python = [s.name for s in pool if s._native() is None]
+                assert python == ["bumpers"], python
+                for schema in pool:
                     rt.add(schema)
                 rt.start("gotopoint", target=list(target))
                 rt.run(5.0)

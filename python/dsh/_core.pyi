@@ -71,8 +71,10 @@ __all__ = [
     "native_localize_otos",
     "native_obstacle_distance",
     "native_sonar_encoders",
+    "native_sonar_encoders_otos",
     "native_stepper",
     "native_stop",
+    "otos_drive",
     "plan_astar",
     "plan_clear_line",
     "plan_prune",
@@ -193,6 +195,12 @@ class NativeDrive:
     """A robot's motors as the Rust motor schemas command them."""
 
 def sim_drive(world: SimWorld, robot: int) -> NativeDrive: ...
+def otos_drive(connection: OtosConnection) -> NativeDrive: ...
+def native_sonar_encoders_otos(
+    connection: OtosConnection,
+    robot_model: str = "p2dx",
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> NativeSchema: ...
 
 @final
 class NativeGuard:
@@ -611,6 +619,9 @@ class OtosConnection:
     @property
     def bytes_received(self) -> int: ...
     def drive(self, v_mm_s: float, w_deg_s: float) -> None: ...
+    def resend(self) -> None: ...
+    @property
+    def command(self) -> tuple[float, float, float]: ...
     def limp(self) -> None: ...
     def state(self, after: int = 0, timeout: float = 0.0) -> dict[str, Any]: ...
     def close(self) -> None: ...

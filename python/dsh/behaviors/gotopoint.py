@@ -33,6 +33,7 @@ from dsh.behaviors.perception import (
     NativeSonarEncoders,
     ObstacleDistance,
     SonarEncoders,
+    native_collector,
 )
 from dsh.conflict import ESCALATE, Conflict
 from dsh.conflict import Escalate as _Escalate  # the public type (dsh.Escalate)
@@ -193,22 +194,24 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones, and the
     motor schemas in Rust (``Stop``, ``FollowWall``, ``Advance``, ``BackOff`` and
     ``GoToPoint`` with ``native=True``); by default when the robot is the in-process
-    simulator, which they read and drive directly.
+    simulator or a robot behind the otos server, which they read and drive directly (there
+    bumper contact stays Python's: it estimates a stall from the encoders).
 
     With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex.
     followwall and advance drive the one body through one motion guard: which way it creeps
     to turn is the body's, whichever of them has control; and so are the echoes it holds by
     the body, which stop gives it too while the robot stands."""
     if native is None:
-        native = isinstance(robot, SimRobot)
+        native = native_collector(robot) and robot._native_drive() is not None
+    bumpers: Schema = (
+        NativeBumperContact(robot)
+        if native and isinstance(robot, SimRobot)
+        else BumperContact(robot)  # a network robot's stall is estimated in Python
+    )
     perception: list[Schema] = (
-        [
-            NativeSonarEncoders(robot),  # type: ignore[arg-type]
-            NativeObstacleDistance(robot),
-            NativeBumperContact(robot),  # type: ignore[arg-type]
-        ]
+        [NativeSonarEncoders(robot), NativeObstacleDistance(robot), bumpers]
         if native
-        else [SonarEncoders(robot), ObstacleDistance(robot), BumperContact(robot)]
+        else [SonarEncoders(robot), ObstacleDistance(robot), bumpers]
     )
     guard = Guard()
     return [

@@ -3,7 +3,8 @@ direction, bumper contact, laser, camera frames.
 
 ``SonarEncoders`` and ``ObstacleDistance`` are written in Python, as a user would write
 perception; ``NativeSonarEncoders`` and ``NativeObstacleDistance`` publish the same stimuli
-from Rust, with no Python call per iteration, for the in-process simulator."""
+from Rust, with no Python call per iteration, for the in-process simulator and a robot behind
+the otos server."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import numpy.typing as npt
 from dsh import _core
 from dsh.robot import Robot, from_robot_frame, sonar_points, to_robot_frame
 from dsh.robots import SimRobot
+from dsh.robots.network import NetworkRobot
 from dsh.schema import PerceptualSchema
 
 
@@ -297,22 +299,37 @@ def _body_radius(robot: Robot) -> float:
 
 
 class NativeSonarEncoders(PerceptualSchema):
-    """``SonarEncoders`` written in Rust: the same stimuli (``sonar``, ``points``, ``pose``),
-    with no Python call per iteration. For the in-process simulator (a ``SimRobot``)."""
+    """``SonarEncoders`` written in Rust: the same stimuli (``sonar``, ``points``, ``pose``)
+    and parameters, with no Python call per iteration. For the in-process simulator (a
+    ``SimRobot``) and a robot behind the otos server (a ``NetworkRobot``: it reads the
+    connection's latest readings, and attends to its streams while awake)."""
 
     period = 0.1
 
-    def __init__(self, robot: SimRobot, name: str = "sensors") -> None:
-        if not isinstance(robot, SimRobot):
+    def __init__(self, robot: Robot, name: str = "sensors") -> None:
+        if not native_collector(robot):
             raise TypeError(
-                f"NativeSonarEncoders reads the in-process simulator, not {robot!r}: "
-                "use SonarEncoders for other robots"
+                f"NativeSonarEncoders reads the in-process simulator or an otos server, not "
+                f"{robot!r}: use SonarEncoders for other robots"
             )
         super().__init__(name)
         self.robot = robot
 
     def _native(self) -> _core.NativeSchema:
-        return _core.native_sonar_encoders(self.robot.world._core, self.robot.robot.index)
+        robot = self.robot
+        if isinstance(robot, SimRobot):
+            return _core.native_sonar_encoders(robot.world._core, robot.robot.index)
+        assert isinstance(robot, NetworkRobot)
+        return _core.native_sonar_encoders_otos(
+            robot.otos,
+            robot.model,
+            tuple(robot.origin),  # type: ignore[arg-type]
+        )
+
+
+def native_collector(robot: Robot) -> bool:
+    """Whether the Rust collector reads ``robot`` (the simulator, or a robot behind otos)."""
+    return isinstance(robot, SimRobot | NetworkRobot)
 
 
 class NativeObstacleDistance(PerceptualSchema):

@@ -24,6 +24,7 @@ from collections.abc import Iterable
 import numpy as np
 import numpy.typing as npt
 
+from dsh import _core
 from dsh.robot import Pose, Robot, wrap
 
 #: JDE's motors schema resends its command every 100 ms; otos stops a silent commander.
@@ -93,8 +94,6 @@ class NetworkRobot(Robot):
         except BaseException:
             self.close()
             raise
-        self._command = (0.0, 0.0)
-        self._commanded_since = time.monotonic()
         self._samples: collections.deque[tuple[float, float, float]] = collections.deque(
             maxlen=round(2 * STALL_TIME / RESEND_PERIOD)
         )
@@ -156,11 +155,11 @@ class NetworkRobot(Robot):
         at least ``STALL_TIME`` but covering under a fifth of the commanded distance in the
         last ``STALL_TIME``."""
         now = time.monotonic()
+        v, _ = self.command()
+        unchanged_for = self.otos.command[2]
         with self._lock:
-            v, _ = self._command
-            since = self._commanded_since
             window = [s for s in self._samples if s[0] >= now - STALL_TIME]
-        if abs(v) < STALL_MIN_SPEED or now - since < STALL_TIME or len(window) < 2:
+        if abs(v) < STALL_MIN_SPEED or unchanged_for < STALL_TIME or len(window) < 2:
             return False
         (t0, x0, y0), (t1, x1, y1) = window[0], window[-1]
         moved = math.hypot(x1 - x0, y1 - y0) / 1000.0
@@ -179,27 +178,23 @@ class NetworkRobot(Robot):
         return np.ascontiguousarray(bgr[:, :, ::-1])
 
     def command(self) -> tuple[float, float]:
-        with self._lock:
-            return self._command
+        """The last command, whoever gave it: the connection keeps it (a Rust motor schema
+        drives through it too, ``_native_drive``)."""
+        v_mm, w_deg, _ = self.otos.command
+        return v_mm / 1000.0, math.radians(w_deg)
 
     def set_velocity(self, v: float, w: float) -> None:
-        with self._lock:
-            if (v, w) != self._command:
-                self._commanded_since = time.monotonic()
-            self._command = (v, w)
-        self._send()
-
-    def _send(self) -> None:
-        with self._lock:
-            v, w = self._command
         self.otos.drive(v * 1000.0, math.degrees(w))
+
+    def _native_drive(self) -> _core.NativeDrive:
+        return _core.otos_drive(self.otos)
 
     def _resend(self) -> None:
         """The motors cycle: resend the command every 100 ms, and sample the odometry for the
         stall estimate."""
         while not self._stop.wait(RESEND_PERIOD):
             try:
-                self._send()
+                self.otos.resend()
                 encoders = self._state()["encoders"]
             except (OSError, ValueError):
                 return

@@ -9,15 +9,17 @@ use dsh_base::lock_ignoring_poison;
 use dsh_core::Schema;
 use dsh_schemas::{
     Advance, BackOff, BumperContact, Drive, FollowWall, GoToPoint, Inputs, KnownWalls,
-    ObstacleDistance, SimDrive, SonarEncoders, Stepper, Stop, WallPoints,
+    ObstacleDistance, OtosDrive, OtosSource, SimDrive, SimSource, SonarEncoders, Stepper, Stop,
+    WallPoints,
 };
-use dsh_sim::RobotId;
+use dsh_sim::{Pose, RobotId, RobotModel};
 use numpy::{PyArray2, PyReadonlyArray2};
 
 use crate::behaviors::{PyGuard, points_arg, points_out};
 use pyo3::prelude::*;
 
 use crate::errors;
+use crate::servers::PyOtosConnection;
 use crate::sim::PySimWorld;
 
 /// A schema written in Rust, ready to be added to a runtime (a perceptual schema).
@@ -37,10 +39,42 @@ impl PyNative {
 /// The sonar and encoder collector of robot `robot` of `world`.
 #[pyfunction]
 fn native_sonar_encoders(world: &PySimWorld, robot: usize) -> PyResult<PyNative> {
-    let schema = SonarEncoders::new(world.shared(), RobotId(robot)).map_err(errors::no_robot)?;
+    let source = SimSource::new(world.shared(), RobotId(robot)).map_err(errors::no_robot)?;
     Ok(PyNative {
-        schema: Arc::new(schema),
+        schema: Arc::new(SonarEncoders::new(Arc::new(source))),
         what: "SonarEncoders",
+    })
+}
+
+/// The sonar and encoder collector of the robot behind an otos `connection`: a robot of
+/// `robot_model` (its sonar mounts), its odometry in the frame whose pose `origin` is its start.
+#[pyfunction]
+#[pyo3(signature = (connection, robot_model="p2dx", origin=(0.0, 0.0, 0.0)))]
+fn native_sonar_encoders_otos(
+    connection: &PyOtosConnection,
+    robot_model: &str,
+    origin: (f64, f64, f64),
+) -> PyResult<PyNative> {
+    let model = RobotModel::by_name(robot_model).ok_or_else(|| {
+        errors::invalid(format!(
+            "unknown robot model {robot_model:?} (p2dx, p3dx or p3at)"
+        ))
+    })?;
+    let mounts = model.sonar.iter().map(|d| d.pose).collect();
+    let origin = Pose::new(origin.0, origin.1, origin.2);
+    let source = OtosSource::new(connection.client()?, origin, mounts);
+    Ok(PyNative {
+        schema: Arc::new(SonarEncoders::new(Arc::new(source))),
+        what: "SonarEncoders",
+    })
+}
+
+/// The motors of the robot behind an otos `connection`.
+#[pyfunction]
+fn otos_drive(connection: &PyOtosConnection) -> PyResult<PyDrive> {
+    Ok(PyDrive {
+        drive: Arc::new(OtosDrive::new(connection.client()?)),
+        what: "otos".into(),
     })
 }
 
@@ -209,6 +243,8 @@ fn native_stepper(world: &PySimWorld, steps: u64) -> PyNative {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyNative>()?;
     m.add_function(wrap_pyfunction!(native_sonar_encoders, m)?)?;
+    m.add_function(wrap_pyfunction!(native_sonar_encoders_otos, m)?)?;
+    m.add_function(wrap_pyfunction!(otos_drive, m)?)?;
     m.add_function(wrap_pyfunction!(native_obstacle_distance, m)?)?;
     m.add_function(wrap_pyfunction!(native_bumper_contact, m)?)?;
     m.add_function(wrap_pyfunction!(native_stepper, m)?)?;

@@ -38,3 +38,22 @@ impl Drive for SimDrive {
         result.map_err(CallbackError::new)
     }
 }
+
+/// A robot behind an otos robot server: the command goes through its client, which keeps it
+/// for the resends otos needs.
+pub struct OtosDrive {
+    client: Arc<dsh_net::client::OtosClient>,
+}
+
+impl OtosDrive {
+    pub fn new(client: Arc<dsh_net::client::OtosClient>) -> OtosDrive {
+        OtosDrive { client }
+    }
+}
+
+impl Drive for OtosDrive {
+    fn set_velocity(&self, v: f64, w: f64) -> Result<(), CallbackError> {
+        (self.client.drive(v * 1000.0, w.to_degrees()))
+            .map_err(|e| CallbackError::new(format!("cannot command the robot server (otos): {e}")))
+    }
+}

@@ -21,16 +21,18 @@ pub mod motion;
 mod obstacle;
 pub mod planner;
 pub mod points;
+pub mod source;
 mod stepper;
 pub mod walls;
 
 pub use bumpers::BumperContact;
 pub use collector::SonarEncoders;
-pub use drive::{Drive, SimDrive};
+pub use drive::{Drive, OtosDrive, SimDrive};
 pub use gotopoint::GoToPoint;
 pub use localize::Localize;
 pub use motion::{Advance, BackOff, FollowWall, Inputs, SharedGuard, Stop};
 pub use obstacle::ObstacleDistance;
+pub use source::{OtosSource, SimSource, Source};
 pub use stepper::Stepper;
 pub use walls::{KnownWalls, SharedWalls, WallPoints};
 

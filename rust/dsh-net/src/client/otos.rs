@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, HashSet, VecDeque};
 use std::io;
 use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_proto::jde::{Message, Stream};
@@ -141,6 +141,9 @@ pub struct OtosClient {
     /// Held while the (un)subscriptions it decides are sent, so that two threads attending at
     /// once cannot send them out of order.
     attention: Mutex<Attention>,
+    /// The last motor command (mm/s, deg/s) and when it last changed: whoever drives (a
+    /// Python schema, a Rust one), the one command resent and estimated from.
+    command: Mutex<(f64, f64, Instant)>,
 }
 
 impl OtosClient {
@@ -156,6 +159,7 @@ impl OtosClient {
             connection,
             state,
             attention: Mutex::default(),
+            command: Mutex::new((0.0, 0.0, Instant::now())),
         })
     }
 
@@ -210,12 +214,36 @@ impl OtosClient {
         Ok(())
     }
 
-    /// Sends `22 v 0.0` and `23 w 0.0`: mm/s and deg/s, w counter-clockwise positive.
+    /// Sends `22 v 0.0` and `23 w 0.0`: mm/s and deg/s, w counter-clockwise positive; the
+    /// command is kept ([`Self::command`], [`Self::resend`]).
     pub fn drive(&self, v_mm_s: f64, w_deg_s: f64) -> io::Result<()> {
+        {
+            let mut c = lock_ignoring_poison(&self.command);
+            if (c.0, c.1) != (v_mm_s, w_deg_s) {
+                *c = (v_mm_s, w_deg_s, Instant::now());
+            }
+        }
+        self.send_drive(v_mm_s, w_deg_s)
+    }
+
+    fn send_drive(&self, v_mm_s: f64, w_deg_s: f64) -> io::Result<()> {
         self.connection
             .send(&Message::DriveSpeed { v_mm_s, acc: 0.0 })?;
         self.connection
             .send(&Message::SteerSpeed { w_deg_s, acc: 0.0 })
+    }
+
+    /// Sends the last command again: otos stops a commander that goes silent, and JDE's
+    /// motors schema resends every 100 ms.
+    pub fn resend(&self) -> io::Result<()> {
+        let (v, w, _) = *lock_ignoring_poison(&self.command);
+        self.send_drive(v, w)
+    }
+
+    /// The last command (mm/s, deg/s) and how long ago it last changed.
+    pub fn command(&self) -> (f64, f64, Duration) {
+        let (v, w, since) = *lock_ignoring_poison(&self.command);
+        (v, w, since.elapsed())
     }
 
     /// Bytes received from the server so far.

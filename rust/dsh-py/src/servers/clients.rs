@@ -148,6 +148,22 @@ impl PyOtosConnection {
             .with(|c| c.drive(v_mm_s, w_deg_s).map_err(errors::io("otos", None)))
     }
 
+    /// Sends the last command again (otos stops a silent commander).
+    fn resend(&self) -> PyResult<()> {
+        self.0
+            .with(|c| c.resend().map_err(errors::io("otos", None)))
+    }
+
+    /// The last command (mm/s, deg/s), whoever gave it (a Python schema or a Rust one), and
+    /// how many seconds ago it last changed.
+    #[getter]
+    fn command(&self) -> PyResult<(f64, f64, f64)> {
+        self.0.with(|c| {
+            let (v, w, since) = c.command();
+            Ok((v, w, since.as_secs_f64()))
+        })
+    }
+
     fn limp(&self) -> PyResult<()> {
         self.0.with(|c| c.limp().map_err(errors::io("otos", None)))
     }

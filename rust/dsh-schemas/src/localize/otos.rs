@@ -3,12 +3,10 @@
 //! copy of the state and no interpreter. The map does not come over the network: the caller
 //! gives it.
 
-use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
 
 use dsh_net::client::{Encoders, OtosClient, OtosState};
 use dsh_proto::jde::Stream;
-use dsh_sim::geometry::normalize_angle;
 use dsh_sim::{LaserScan, Map, Pose, RobotModel, SonarReading};
 
 use super::config::{LocalizeConfig, SensorModel, SonarCone};
@@ -19,10 +17,7 @@ use super::sensors::{Reading, Sensors};
 /// otos caps laser ranges at 8000 mm, which also means nothing seen (docs/servers.md).
 const LASER_MAX_RANGE: f64 = 8.0;
 
-/// The laser's first bearing and its step: otos's `r0` is the rightmost reading, 1 degree
-/// apart (JDE's `phi = -90 + i`).
-const LASER_START: f64 = -FRAC_PI_2;
-const LASER_STEP: f64 = std::f64::consts::PI / 180.0;
+use crate::source::{OTOS_LASER_START as LASER_START, OTOS_LASER_STEP as LASER_STEP};
 
 /// Robot time (s) a laser model waits after waking for a first scan before it calls the
 /// robot laserless: otos sends a scan after every SIP when there is one, and none at all from
@@ -66,13 +61,8 @@ impl OtosSensors {
         Tracker::with_sensors(map, include_points, model, config, sensors)
     }
 
-    fn pose(&self, (x_mm, y_mm, theta_deg, _): Encoders) -> Pose {
-        let local = Pose::new(
-            x_mm / 1000.0,
-            y_mm / 1000.0,
-            normalize_angle(theta_deg.to_radians()),
-        );
-        self.origin.compose(&local)
+    fn pose(&self, encoders: Encoders) -> Pose {
+        crate::source::otos_pose(&self.origin, encoders)
     }
 
     fn read_state(&mut self, s: &OtosState, mcl: &Mcl) -> Result<Option<Reading>, String> {
