@@ -260,9 +260,10 @@ class Guard:
         return v_out, w_out
 
 
-def seen(schema: Schema, source: str) -> np.ndarray:
-    """The ``points`` stimulus of ``source`` (an (M, 2) array), empty when it has none."""
-    got = schema.stimulus(source, "points")
+def seen(schema: Schema, source: str, key: str = "points") -> np.ndarray:
+    """The ``points`` stimulus (or ``key``) of ``source`` (an (M, 2) array), empty when it
+    has none."""
+    got = schema.stimulus(source, key)
     return np.zeros((0, 2)) if got is None else np.asarray(got.value, np.float64).reshape(-1, 2)
 
 

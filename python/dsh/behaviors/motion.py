@@ -43,6 +43,14 @@ def native_drive(robot: Robot, native: bool | None) -> _core.NativeDrive | None:
 NARROW = 0.6
 
 
+def faces(schema: MotorSchema, sensors: str, points: np.ndarray) -> np.ndarray:
+    """The faces the guard expects beyond the echoes heard: continued from the collector's
+    ``sonar_points`` (a laser hears a face all along, and its jagged walls, continued, came in
+    across the way), or from all ``points`` of a collector that does not tell them apart."""
+    sonar = schema.stimulus(sensors, "sonar_points")
+    return continued(points if sonar is None else seen(schema, sensors, "sonar_points"))
+
+
 def clamp(x: float, limit: float) -> float:
     return max(-limit, min(limit, x))
 
@@ -188,7 +196,7 @@ class Advance(MotorSchema):
         # body too: continued, those of a face the body has come along lie on beyond its end
         # (by a pillar's corner, they held examples/gotopoint.py's robot where it stood).
         echoes = guard_points(self, self.guard.hold(sensed, tuple(pose.value)))
-        self.robot.set_velocity(*self.guard(v, w, echoes, continued(sensed)))
+        self.robot.set_velocity(*self.guard(v, w, echoes, faces(self, self.sensors, sensed)))
 
 
 class FollowWall(MotorSchema):
@@ -232,7 +240,7 @@ class FollowWall(MotorSchema):
         pose = self.stimulus(self.sensors, "pose")
         held = points if pose is None else self.guard.hold(points, tuple(pose.value))
         echoes = guard_points(self, held)  # faces continued as advance does
-        self.robot.set_velocity(*self.guard(v, w, echoes, continued(points)))
+        self.robot.set_velocity(*self.guard(v, w, echoes, faces(self, self.sensors, points)))
 
 
 class BackOff(MotorSchema):

@@ -225,8 +225,9 @@ class SonarEncoders(RobotPerception):
     (odometry, [x, y, theta]). With ``laser`` (a parameter; by default when the robot has no
     sonar ring) the points of the laser's latest scan within ``laser_range`` (4.9 m) come
     after the sonar's (``laser_points``), those near the robot remembered out of view for
-    ``laser_memory`` m of motion (1.0; ``LaserMemory``). Bumpers have their own schema
-    (``BumperContact``).
+    ``laser_memory`` m of motion (1.0; ``LaserMemory``); ``sonar_points`` are the sonar's
+    alone (the first of ``points``: the guard continues their faces, not a laser's, which it
+    hears all along). Bumpers have their own schema (``BumperContact``).
     """
 
     period = 0.1
@@ -252,6 +253,7 @@ class SonarEncoders(RobotPerception):
         points = self._memory.update(
             self.now, pose, ranges, mounts, float(params.get("memory", 1.0))
         )
+        sonar_points = points  # the guard continues the faces of these only (see echoes.rs)
         scan = self.robot.laser() if reads_laser(params, len(mounts)) else None
         if scan is not None:
             mount, start, step = self.robot.laser_geometry(len(scan))
@@ -261,7 +263,7 @@ class SonarEncoders(RobotPerception):
             where = (float(mount[0]), float(mount[1]), float(mount[2]))
             near = self._laser.update(pose, seen, scan, (where, start, step), memory)
             points = np.vstack((points, near))
-        self.publish(sonar=ranges, points=points, pose=list(pose))
+        self.publish(sonar=ranges, points=points, sonar_points=sonar_points, pose=list(pose))
 
 
 class ObstacleDistance(PerceptualSchema):

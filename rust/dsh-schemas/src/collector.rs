@@ -19,7 +19,7 @@ use crate::source::Source;
 /// (odometry, [x, y, theta]). With `laser` (a parameter; by default when the robot has no
 /// sonar ring) the points of the laser's latest scan within `laser_range` (4.9 m) come after
 /// the sonar's, those near the robot remembered out of view for `laser_memory` m of motion
-/// (1.0; see `LaserMemory`).
+/// (1.0; see `LaserMemory`); `sonar_points` are the sonar's alone (the first of `points`).
 pub struct SonarEncoders {
     source: Arc<dyn Source>,
     mounts: Vec<Pose>,
@@ -77,6 +77,10 @@ impl Schema for SonarEncoders {
             &scan,
             param_f64(cx, "memory", 1.0),
         );
+        // The guard continues the faces of these only: a single-ray sonar hears a face where a
+        // ray meets it, a laser all along it (continued, a laser's jagged wall came in across
+        // the robot's way and held it: triangle.map, seed 424242, run 155).
+        let sonar_points = points.len();
         if let Some(s) = reading.laser {
             let max_range = param_f64(cx, "laser_range", NO_ECHO);
             let seen = laser_points(&s.ranges, &self.laser_mount, s.start, s.step, max_range);
@@ -91,8 +95,11 @@ impl Schema for SonarEncoders {
                 lock_ignoring_poison(&self.laser_memory).update(pose, &seen, &beams, memory),
             );
         }
-        let points = FloatArray::matrix(points.len(), 2, points.into_iter().flatten().collect())
-            .expect("two columns per point");
+        let matrix = |p: &[[f64; 2]]| {
+            FloatArray::matrix(p.len(), 2, p.iter().flatten().copied().collect())
+                .expect("two columns per point")
+        };
+        let (sonar, points) = (matrix(&points[..sonar_points]), matrix(&points));
         let pose = pose.map(Value::Float);
         cx.publish(vec![
             (
@@ -100,6 +107,7 @@ impl Schema for SonarEncoders {
                 Value::Array(FloatArray::vector(ranges).into()),
             ),
             ("points".into(), Value::Array(points.into())),
+            ("sonar_points".into(), Value::Array(sonar.into())),
             ("pose".into(), Value::List(pose.to_vec().into())),
         ]);
         Ok(())

@@ -85,9 +85,27 @@ impl Inputs {
     }
 
     fn points(&self, cx: &Context, schema: &str) -> CallbackResult<Vec<Point>> {
-        Ok((cx.stimulus(schema, "points")?)
-            .and_then(|(v, _)| points_of(&v))
-            .unwrap_or_default())
+        Ok(self.points_named(cx, schema, "points")?.unwrap_or_default())
+    }
+
+    fn points_named(
+        &self,
+        cx: &Context,
+        schema: &str,
+        key: &str,
+    ) -> CallbackResult<Option<Vec<Point>>> {
+        Ok(cx.stimulus(schema, key)?.and_then(|(v, _)| points_of(&v)))
+    }
+
+    /// The faces the guard expects beyond the echoes heard: continued from the sonar's points
+    /// (`sonar_points`, or all of them from a collector that does not tell them apart).
+    fn expected(&self, cx: &Context, points: &[Point]) -> CallbackResult<Vec<Point>> {
+        Ok(
+            match self.points_named(cx, &self.sensors, "sonar_points")? {
+                Some(sonar) => continued(&sonar, REACH, FACE),
+                None => continued(points, REACH, FACE),
+            },
+        )
     }
 
     /// The echoes the guard counts: `held` and the known walls' while someone keeps them
@@ -170,7 +188,7 @@ impl Schema for Advance {
         let sensed = self.inputs.points(cx, &self.inputs.sensors)?;
         // Faces are continued from what the collector gives, not from the echoes held by the
         // body too: continued, those of a face the body has come along lie on beyond its end.
-        let expected = continued(&sensed, REACH, FACE);
+        let expected = self.inputs.expected(cx, &sensed)?;
         let mut guard = lock_ignoring_poison(&self.guard);
         let echoes = self.inputs.with_walls(cx, guard.hold(&sensed, pose))?;
         let (v, w) = guard.command(v, w, &echoes, &expected);
@@ -211,7 +229,7 @@ impl Schema for FollowWall {
             param_f64(cx, "distance", 0.5),
             param_f64(cx, "speed", 0.3),
         );
-        let expected = continued(&points, REACH, FACE);
+        let expected = self.inputs.expected(cx, &points)?;
         let mut guard = lock_ignoring_poison(&self.guard);
         let held = match self.inputs.pose(cx)? {
             Some(pose) => guard.hold(&points, pose),
