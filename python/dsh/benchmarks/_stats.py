@@ -23,9 +23,9 @@ def row(label: str, ours: str, baseline: str = "", ratio: str = "") -> None:
     print(f"  {label:44s} {ours:>16s} {baseline:>16s} {ratio:>10s}", flush=True)
 
 
-def header(title: str, baseline: str = "baseline") -> None:
+def header(title: str, baseline: str = "baseline", ours: str = "dsh") -> None:
     print(f"\n{title}", flush=True)
-    row("", "dsh", baseline, "ratio")
+    row("", ours, baseline, "ratio")
 
 
 class Report:
@@ -38,9 +38,9 @@ class Report:
         if not as_json:
             print(title, flush=True)
 
-    def header(self, title: str, baseline: str = "baseline") -> None:
+    def header(self, title: str, baseline: str = "baseline", ours: str = "dsh") -> None:
         if not self.as_json:
-            header(title, baseline)
+            header(title, baseline, ours)
 
     def row(
         self,
