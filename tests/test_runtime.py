@@ -578,6 +578,63 @@ def test_ctrl_c_stops_every_schema_thread() -> None:
     assert not [t for t in os.listdir("/proc/self/task") if _thread_name(t).startswith("dsh:")]
 
 
+def test_a_wall_clock_run_sleeps_until_a_signal_a_failure_or_stop() -> None:
+    """Without ``until`` the calling thread does not wake on a timer (Ctrl-C wakes it through
+    Python's signal wakeup fd): a second's run costs it a couple of context switches, not one
+    every 200 ms; a failure in a callback is reported during the run, as it happens."""
+    import signal
+
+    def switches() -> int:
+        with open("/proc/thread-self/status") as f:
+            return next(int(line.split()[1]) for line in f if line.startswith("voluntary_ctxt"))
+
+    class Fails(dsh.PerceptualSchema):
+        def iteration(self) -> None:
+            raise ValueError("boom")
+
+    seen: list[float] = []
+    with dsh.Runtime(clock="wall", on_error=lambda e: seen.append(time.monotonic())) as rt:
+        rt.add(Leaf("leaf"))
+        rt.start("leaf")
+        rt.run(0.05)
+        before = switches()
+        rt.run(1.0)
+        assert switches() - before <= 3
+        assert signal.set_wakeup_fd(-1) == -1, "the run put the wakeup fd back"
+        # On another thread (which Python never runs signal handlers on) it sleeps too.
+        elsewhere = threading.Thread(target=rt.run, args=(0.2,))
+        elsewhere.start()
+        elsewhere.join(timeout=5.0)
+        assert not elsewhere.is_alive()
+        rt.add(Fails("fails"))
+        t0 = time.monotonic()
+        threading.Timer(0.05, lambda: rt.start("fails")).start()
+        rt.run(1.0)
+        assert len(seen) == 1 and seen[0] - t0 < 0.5
+
+
+def test_a_wakeup_fd_of_the_program_stays_and_ctrl_c_still_stops_the_run() -> None:
+    import signal
+    import socket
+
+    mine, other = socket.socketpair()
+    mine.setblocking(False)
+    previous = signal.set_wakeup_fd(mine.fileno())
+    try:
+        rt = dsh.Runtime(clock="wall")
+        rt.add(Leaf("leaf"))
+        rt.start("leaf")
+        threading.Timer(0.2, lambda: signal.raise_signal(signal.SIGINT)).start()
+        with pytest.raises(KeyboardInterrupt):
+            rt.run()
+        assert rt.stopped
+        assert other.recv(1) == bytes([signal.SIGINT]), "the program's fd heard of it"
+    finally:
+        assert signal.set_wakeup_fd(previous) == mine.fileno()
+        mine.close()
+        other.close()
+
+
 def _thread_name(tid: str) -> str:
     try:
         with open(f"/proc/self/task/{tid}/comm") as f:

@@ -43,7 +43,8 @@ class Observer(Protocol):
 
     polls: bool
     """Whether ``between_steps`` is to be called. One that watches from a thread of its own
-    needs no calls, and without them a wall-clock run wakes its caller only every 200 ms."""
+    needs no calls, and without them a wall-clock run wakes its caller only for a signal, a
+    callback's failure or ``stop()``."""
 
     def before_run(self) -> None:
         """A run is about to start (every ``run``), on the thread that called it."""

@@ -233,9 +233,11 @@ class Runtime:
         ``until`` is checked between steps (each time the virtual clock advances; every 10 ms
         under the wall clock). With neither, a wall-clock run goes on until ``stop()`` or
         Ctrl-C, and a virtual one until no schema has anything left to do. Ctrl-C stops the
-        runtime and raises KeyboardInterrupt (within 0.2 s under the wall clock: without
-        ``until`` the calling thread only wakes that often, so it costs the control loop
-        nothing).
+        runtime and raises KeyboardInterrupt. Under the wall clock without ``until`` the
+        calling thread sleeps until a signal (through Python's signal wakeup fd), a callback's
+        failure or ``stop()`` wakes it, so it costs the control loop nothing; if the program
+        has a wakeup fd of its own (``signal.set_wakeup_fd``: asyncio's), it keeps it and the
+        run looks for Ctrl-C every 0.2 s instead.
 
         Under the virtual clock the calling thread runs the schemas' turns itself.
         """

@@ -43,7 +43,7 @@ pub use error::{CallbackError, Error, Result};
 pub use host::{Host, NoHost, measure_reacquire};
 pub use observe::Observer;
 pub use pool::WakeOptions;
-pub use runtime::{Placement, Runtime};
+pub use runtime::{Placement, RunWaker, Runtime};
 pub use schema::{CallbackResult, Conflict, Decision, Region, Schema};
 pub use shared::{ClockKind, ErrorReport, Executor};
 pub use state::{Kind, State};

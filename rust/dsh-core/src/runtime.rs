@@ -3,7 +3,7 @@
 use std::any::Any;
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, Weak};
 use std::time::Duration;
 
 use crossbeam_utils::sync::Unparker;
@@ -214,16 +214,17 @@ impl Runtime {
     /// run ends early when `poll` returns true, when the runtime stops, or (virtual clock) when
     /// no schema has anything left to do.
     pub fn run(&self, duration: Option<Duration>, poll: &mut dyn FnMut() -> bool) -> Result<()> {
-        self.run_polling(duration, Duration::from_millis(10), poll)
+        self.run_polling(duration, Some(Duration::from_millis(10)), poll)
     }
 
     /// `run`, with `poll` called every `every` under the wall clock (each time the clock
     /// advances under the virtual clock). The calling thread takes the virtual clock's turns
-    /// itself; under the wall clock it only waits, with the host released.
+    /// itself; under the wall clock it only waits, with the host released. With `every` `None`
+    /// it polls only when woken: by `stop`, a callback's failure, or a `RunWaker`.
     pub fn run_polling(
         &self,
         duration: Option<Duration>,
-        every: Duration,
+        every: Option<Duration>,
         poll: &mut dyn FnMut() -> bool,
     ) -> Result<()> {
         let end = duration.map(|d| self.now() + d);
@@ -238,14 +239,21 @@ impl Runtime {
             let now = self.now();
             let step = match end {
                 Some(end) if now >= end => return Ok(()),
-                Some(end) => end.since(now).min(every),
+                Some(end) => Some(every.map_or(end.since(now), |e| end.since(now).min(e))),
                 None => every,
             };
             // `stop` unparks it, so a run ends as soon as the runtime stops.
             let parker = &mut parker;
-            self.shared
-                .block(true, &mut move || parker.park_timeout(step));
+            self.shared.block(true, &mut move || match step {
+                Some(step) => parker.park_timeout(step),
+                None => parker.park(),
+            });
         }
+    }
+
+    /// A handle that wakes this runtime's `run_polling` wherever it waits, from any thread.
+    pub fn run_waker(&self) -> RunWaker {
+        RunWaker(Arc::downgrade(&self.shared))
     }
 
     /// Stops every executor, waits for their threads and lets go of every user object.
@@ -272,9 +280,7 @@ impl Runtime {
         for u in unparkers {
             u.unpark();
         }
-        if let Some(master) = &*lock_ignoring_poison(&self.shared.master) {
-            master.unpark();
-        }
+        self.shared.wake_master();
         let threads = std::mem::take(&mut *lock_ignoring_poison(&self.shared.threads));
         let me = std::thread::current().id();
         for t in threads {
@@ -389,5 +395,19 @@ impl Runtime {
 impl Drop for Runtime {
     fn drop(&mut self) {
         self.stop();
+    }
+}
+
+/// Wakes the thread in `Runtime::run_polling`, which then polls at once: how a binding lets a
+/// run hear of what comes from outside the runtime (a signal) without polling for it. Holds
+/// the runtime weakly.
+#[derive(Clone)]
+pub struct RunWaker(Weak<Shared>);
+
+impl RunWaker {
+    pub fn wake(&self) {
+        if let Some(shared) = self.0.upgrade() {
+            shared.wake_master();
+        }
     }
 }

@@ -125,6 +125,13 @@ impl Shared {
         parker
     }
 
+    /// Wakes the thread running the clock (`Runtime::run`), if one waits.
+    pub fn wake_master(&self) {
+        if let Some(master) = &*lock_ignoring_poison(&self.master) {
+            master.unpark();
+        }
+    }
+
     pub fn set_virtual_now(&self, w: &mut World, t: Time) {
         w.now = t;
         self.virtual_now.store(t.0, Ordering::Release);
@@ -152,6 +159,8 @@ impl Shared {
             error,
         };
         lock_ignoring_poison(&self.errors).push(report);
+        // `run` reports failures as they happen: it need not poll for them.
+        self.wake_master();
     }
 
     /// A blocking wait, released from the host if the thread is hosted.

@@ -265,6 +265,58 @@ fn lanes_take_the_turns_of_many_schemas_on_one_thread() {
     );
 }
 
+/// A wall-clock run that does not poll on a timer still hears at once of a callback's
+/// failure and of its waker, and of nothing else: no periodic wake.
+fn a_run_without_a_poll_period_wakes_for_failures_and_its_waker(ex: Executor) {
+    let _serial = serial();
+    let rt = Arc::new(wall_rt(ex));
+    add(
+        &rt,
+        "fails",
+        Kind::Perceptual,
+        ms(50),
+        FnSchema::body(|_| Err(CallbackError::new("boom"))),
+    );
+    let (polled, polls) = std::sync::mpsc::channel();
+    let runner = {
+        let rt = rt.clone();
+        std::thread::spawn(move || {
+            let mut n = 0;
+            rt.run_polling(None, None, &mut || {
+                n += 1;
+                polled.send((n, rt.take_errors().len())).unwrap();
+                n == 3
+            })
+        })
+    };
+    let next = || polls.recv_timeout(Duration::from_secs(5)).expect("polled");
+    assert_eq!(next(), (1, 0), "a run polls once as it starts");
+    rt.start("fails", vec![]).unwrap();
+    assert_eq!(next(), (2, 1), "the failure woke it");
+    assert!(
+        polls.recv_timeout(ms(300)).is_err(),
+        "nothing else wakes it"
+    );
+    rt.run_waker().wake();
+    assert_eq!(next(), (3, 0));
+    runner.join().unwrap().unwrap();
+    // And `stop` ends such a run.
+    let (ended, end) = std::sync::mpsc::channel();
+    let runner = {
+        let rt = rt.clone();
+        std::thread::spawn(move || {
+            let result = rt.run_polling(None, None, &mut || false);
+            ended.send(()).unwrap();
+            result
+        })
+    };
+    std::thread::sleep(ms(20));
+    rt.stop();
+    end.recv_timeout(Duration::from_secs(5))
+        .expect("stop ended the run");
+    runner.join().unwrap().unwrap();
+}
+
 /// A region whose drop calls back into the runtime (as a Python finalizer may).
 struct CallsBackOnDrop(Context, Arc<AtomicUsize>);
 
@@ -317,6 +369,7 @@ fn a_dropped_region_may_call_the_runtime(ex: Executor) {
 
 under_both_executors!(
     a_dropped_region_may_call_the_runtime,
+    a_run_without_a_poll_period_wakes_for_failures_and_its_waker,
     never_two_active_motor_schemas_in_one_level_under_real_threads,
     start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods,
     slept_schemas_do_not_iterate

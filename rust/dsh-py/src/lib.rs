@@ -16,6 +16,7 @@ mod record;
 mod runtime;
 mod schema;
 mod servers;
+mod signals;
 mod sim;
 
 #[pymodule]

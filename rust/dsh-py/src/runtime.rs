@@ -15,6 +15,7 @@ use crate::errors::{self, to_py};
 use crate::host::PyHost;
 use crate::native::PyNative;
 use crate::schema::{Overrides, PyRegion, PySchema, SchemaHandle, period_arg};
+use crate::signals;
 
 #[pyclass(module = "dsh._core", name = "Runtime", frozen)]
 pub struct PyRuntime {
@@ -176,9 +177,11 @@ impl PyRuntime {
         self.rt.state(name).map(|s| s.as_str()).map_err(to_py)
     }
 
-    /// Runs the clock. `until()` is checked between steps (every 10 ms under the wall clock;
-    /// without `until`, every 200 ms for Ctrl-C and errors); `on_error(report)` receives each
-    /// callback failure as it happens. Ctrl-C stops the runtime and raises KeyboardInterrupt.
+    /// Runs the clock. `until()` is checked between steps (every 10 ms under the wall clock);
+    /// `on_error(report)` receives each callback failure as it happens. Ctrl-C stops the
+    /// runtime and raises KeyboardInterrupt: without `until` a wall-clock run wakes only for
+    /// it (or another signal), a failure or `stop` (`signals`), unless the program has a
+    /// signal wakeup fd of its own, when it looks every 200 ms.
     ///
     /// The calling thread keeps the interpreter: under the virtual clock it takes the Python
     /// schemas' turns itself; it lets go of it whenever it waits.
@@ -192,7 +195,17 @@ impl PyRuntime {
     ) -> PyResult<()> {
         let duration = duration.map(duration_arg).transpose()?;
         let mut failure: Option<PyErr> = None;
-        let every = Duration::from_millis(if until.is_some() { 10 } else { 200 });
+        // Failures and `stop` wake the run, and signals too while `watch` lives: only `until`
+        // needs a timer, or signals when the program has a wakeup fd of its own.
+        let watch =
+            (self.rt.clock() == ClockKind::Wall).then(|| signals::watch(py, self.rt.run_waker()));
+        let every = match &until {
+            Some(_) => Some(Duration::from_millis(10)),
+            None if watch.as_ref().is_some_and(signals::Watch::needs_polling) => {
+                Some(Duration::from_millis(200))
+            }
+            None => None,
+        };
         let mut poll = || {
             let step = || -> PyResult<bool> {
                 py.check_signals()?;
@@ -215,6 +228,7 @@ impl PyRuntime {
             })
         };
         let result = self.rt.run_polling(duration, every, &mut poll);
+        drop(watch);
         if let Some(e) = failure {
             if e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
                 self.stop(py);
