@@ -317,6 +317,44 @@ fn a_run_without_a_poll_period_wakes_for_failures_and_its_waker(ex: Executor) {
     runner.join().unwrap().unwrap();
 }
 
+/// Two 10 Hz schemas started 3 ms apart (a stepper attached before the behaviour starts)
+/// share the lane's wake each period: the later one is taken with the earlier, a little
+/// early, not 3 ms after it on a wake of its own.
+#[test]
+fn schemas_of_one_period_started_a_few_ms_apart_share_the_lanes_wakes() {
+    let _serial = serial();
+    let rt = wall_rt(Executor::Lanes);
+    for name in ["first", "second"] {
+        add(
+            &rt,
+            name,
+            Kind::Perceptual,
+            ms(100),
+            FnSchema::body(|_| Ok(())),
+        );
+    }
+    rt.start("first", vec![]).unwrap();
+    std::thread::sleep(ms(3));
+    rt.start("second", vec![]).unwrap();
+    rt.run(Some(ms(550)), &mut || false).unwrap();
+    let starts = |schema: &str| -> Vec<Time> {
+        rt.trace_since(0)
+            .into_iter()
+            .filter(|e| matches!(&e.kind, EventKind::Iteration { schema: s } if &**s == schema))
+            .map(|e| e.t)
+            .collect()
+    };
+    let (first, second) = (starts("first"), starts("second"));
+    rt.stop();
+    assert!(
+        first.len() >= 5 && second.len() >= 5,
+        "{first:?} {second:?}"
+    );
+    for (a, b) in first.iter().zip(&second).skip(1) {
+        assert!(b.since(*a) < ms(1), "{a:?} then {b:?}: a wake of its own");
+    }
+}
+
 /// A region whose drop calls back into the runtime (as a Python finalizer may).
 struct CallsBackOnDrop(Context, Arc<AtomicUsize>);
 

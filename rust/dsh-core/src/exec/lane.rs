@@ -17,12 +17,15 @@ use crate::shared::{ClockKind, Shared};
 use crate::time::Time;
 use crate::turn::HostUse;
 
-/// While the lane is awake anyway, a turn due within a twentieth of its period (at most 1 ms)
+/// While the lane is awake anyway, a turn due within a twentieth of its period (at most 5 ms)
 /// is taken at once: waiting for it would cost an OS timed wake (15-45 us of CPU on these
 /// machines, and the caches gone cold) to start it a moment later. Schemas of one period then
-/// share one wake per period, even when they were started apart.
+/// share one wake per period, even when they were started apart: a simulator's stepper
+/// attached before the behaviour's root is started, say, which a loaded machine or one GIL
+/// hand-off (Python switches every 5 ms) puts a few ms apart. With 1 ms, `dsh bench user`
+/// often found the lane waking twice per 10 Hz cycle, 1.3 ms apart.
 fn early(period: Duration) -> Duration {
-    (period / 20).min(Duration::from_millis(1))
+    (period / 20).min(Duration::from_millis(5))
 }
 
 enum Next {
