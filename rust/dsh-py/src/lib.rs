@@ -18,6 +18,7 @@ mod record;
 mod runtime;
 mod schema;
 mod servers;
+mod signals;
 mod sim;
 
 #[pymodule]
