@@ -1,0 +1,294 @@
+//! The client side of a ROS 2 robot (`open_robot("ros2")`): its laser and odometry read from
+//! `scan` and `odom` while someone attends to them, its motion commanded on `cmd_vel`.
+//!
+//! Each attended topic has a thread of its own that waits on the subscription ([`feed`]) and
+//! keeps the latest message, converted to what `dsh.robot.Robot` reads; readers copy that
+//! under a short lock. Nothing here holds or needs the Python interpreter.
+mod feed;
+mod motors;
+
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use dsh_base::lock_ignoring_poison;
+use dsh_ros2_msgs::{LaserScan, Odometry, Time};
+use ros2_client::{Context, Node};
+
+use crate::error::{Error, Result};
+use crate::participant::{Ros2Config, node};
+use crate::{qos, topics};
+use feed::Feed;
+use motors::{CmdPublisher, Motors};
+
+fn stamp_now() -> Time {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    Time::from_secs(secs)
+}
+
+/// How to reach the robot.
+#[derive(Debug, Clone)]
+pub struct ClientConfig {
+    pub ros2: Ros2Config,
+    /// The robot's namespace: "/" or "/robot0".
+    pub namespace: String,
+    /// Send `cmd_vel` as `TwistStamped` rather than `Twist`.
+    pub stamped_cmd_vel: bool,
+    /// How often a command that moves the robot is sent again.
+    pub resend: Duration,
+}
+
+impl Default for ClientConfig {
+    fn default() -> Self {
+        Self {
+            ros2: Ros2Config::default(),
+            namespace: "/".into(),
+            stamped_cmd_vel: false,
+            resend: Duration::from_millis(100),
+        }
+    }
+}
+
+/// The latest scan, as it came (ROS angles: counter-clockwise from the laser's x axis).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scan {
+    pub angle_min: f32,
+    pub angle_increment: f32,
+    pub range_min: f32,
+    pub range_max: f32,
+    pub ranges: Vec<f32>,
+    /// The header's stamp (s) and the laser's frame.
+    pub stamp: f64,
+    pub frame_id: String,
+}
+
+/// The latest odometry: the pose in the odometry frame and the twist.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OdometryReading {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub v: f64,
+    pub w: f64,
+    pub stamp: f64,
+}
+
+impl From<&Odometry> for OdometryReading {
+    fn from(o: &Odometry) -> Self {
+        let p = o.pose.pose;
+        Self {
+            x: p.position.x,
+            y: p.position.y,
+            theta: p.orientation.yaw(),
+            v: o.twist.twist.linear.x,
+            w: o.twist.twist.angular.z,
+            stamp: o.header.stamp.as_secs(),
+        }
+    }
+}
+
+/// What the client received and sent so far.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ClientStats {
+    pub scans: u64,
+    pub odometry: u64,
+    /// Samples that did not decode, or decoded to a non-finite pose.
+    pub dropped: u64,
+    pub commands_sent: u64,
+    pub commands_failed: u64,
+}
+
+#[derive(Default)]
+struct Latest {
+    scan: Option<Scan>,
+    odometry: Option<OdometryReading>,
+    stats: ClientStats,
+}
+
+type Shared = Arc<(Mutex<Latest>, Condvar)>;
+
+#[derive(Default)]
+struct Feeds {
+    scan: Option<Feed>,
+    odometry: Option<Feed>,
+}
+
+/// A ROS 2 robot seen from dsh. Dropping it ends its threads and its participant.
+pub struct RobotClient {
+    // Field order is drop order: the feeds and the motors end before the node and the
+    // participant they use.
+    feeds: Mutex<Feeds>,
+    motors: Motors,
+    node: Mutex<Node>,
+    _context: Context,
+    namespace: String,
+    latest: Shared,
+}
+
+impl RobotClient {
+    /// Opens a participant and the `cmd_vel` writer; subscribes nothing until [`attend`].
+    ///
+    /// [`attend`]: RobotClient::attend
+    pub fn open(config: &ClientConfig) -> Result<RobotClient> {
+        let ns = config.namespace.as_str();
+        if !ns.starts_with('/') {
+            return Err(Error::Config(format!(
+                "namespace {ns:?}: must start with '/' (\"/\" or \"/robot0\")"
+            )));
+        }
+        let context = config.ros2.context()?;
+        let mut node = node(&context, ns, &format!("dsh_robot_{}", std::process::id()))?;
+        let publisher = if config.stamped_cmd_vel {
+            CmdPublisher::Stamped(topics::publisher(&mut node, ns, "cmd_vel", qos::default())?)
+        } else {
+            CmdPublisher::Plain(topics::publisher(&mut node, ns, "cmd_vel", qos::default())?)
+        };
+        Ok(RobotClient {
+            feeds: Mutex::new(Feeds::default()),
+            motors: Motors::start(publisher, config.resend)?,
+            node: Mutex::new(node),
+            _context: context,
+            namespace: config.namespace.clone(),
+            latest: Arc::new((Mutex::new(Latest::default()), Condvar::new())),
+        })
+    }
+
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
+    /// Subscribes `scan` and `odom` while asked for, and lets go of them when not: a topic
+    /// nobody attends to costs the robot nothing. The latest message stays readable.
+    pub fn attend(&self, scan: bool, odometry: bool) -> Result<()> {
+        let mut feeds = lock_ignoring_poison(&self.feeds);
+        if !scan {
+            feeds.scan = None;
+        } else if feeds.scan.is_none() {
+            feeds.scan = Some(self.scan_feed()?);
+        }
+        if !odometry {
+            feeds.odometry = None;
+        } else if feeds.odometry.is_none() {
+            feeds.odometry = Some(self.odometry_feed()?);
+        }
+        Ok(())
+    }
+
+    /// Which of `scan` and `odom` are subscribed now.
+    pub fn attended(&self) -> (bool, bool) {
+        let feeds = lock_ignoring_poison(&self.feeds);
+        (feeds.scan.is_some(), feeds.odometry.is_some())
+    }
+
+    fn scan_feed(&self) -> Result<Feed> {
+        let sub = {
+            let mut node = lock_ignoring_poison(&self.node);
+            topics::subscription::<LaserScan>(&mut node, &self.namespace, "scan", qos::sensor_data())?
+        };
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        Feed::start(
+            "scan",
+            sub,
+            move |m: LaserScan| {
+                let scan = Scan {
+                    angle_min: m.angle_min,
+                    angle_increment: m.angle_increment,
+                    range_min: m.range_min,
+                    range_max: m.range_max,
+                    ranges: m.ranges,
+                    stamp: m.header.stamp.as_secs(),
+                    frame_id: m.header.frame_id,
+                };
+                let mut l = lock_ignoring_poison(&keep.0);
+                l.scan = Some(scan);
+                l.stats.scans += 1;
+            },
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )
+    }
+
+    fn odometry_feed(&self) -> Result<Feed> {
+        let sub = {
+            let mut node = lock_ignoring_poison(&self.node);
+            // Reliable, as ROS 2 robots publish it; a best-effort writer would not match, but
+            // none is known to publish odometry so.
+            topics::subscription::<Odometry>(&mut node, &self.namespace, "odom", qos::sensor_data())?
+        };
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        Feed::start(
+            "odom",
+            sub,
+            move |m: Odometry| {
+                let reading = OdometryReading::from(&m);
+                let (lock, wake) = &*keep;
+                let mut l = lock_ignoring_poison(lock);
+                if [reading.x, reading.y, reading.theta].iter().all(|v| v.is_finite()) {
+                    l.odometry = Some(reading);
+                    l.stats.odometry += 1;
+                    wake.notify_all();
+                } else {
+                    l.stats.dropped += 1;
+                }
+            },
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )
+    }
+
+    pub fn scan(&self) -> Option<Scan> {
+        lock_ignoring_poison(&self.latest.0).scan.clone()
+    }
+
+    pub fn odometry(&self) -> Option<OdometryReading> {
+        lock_ignoring_poison(&self.latest.0).odometry
+    }
+
+    /// Waits up to `timeout` for odometry messages beyond the first `after` received.
+    pub fn wait_odometry(&self, after: u64, timeout: Duration) -> Result<OdometryReading> {
+        let deadline = Instant::now() + timeout;
+        let (lock, wake) = &*self.latest;
+        let mut l = lock_ignoring_poison(lock);
+        loop {
+            if l.stats.odometry > after
+                && let Some(o) = l.odometry
+            {
+                return Ok(o);
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Err(Error::TimedOut(format!(
+                    "no odometry on {}odom within {:.1} s",
+                    topic_prefix(&self.namespace),
+                    timeout.as_secs_f64()
+                )));
+            }
+            l = wake
+                .wait_timeout(l, left)
+                .map_or_else(|p| p.into_inner().0, |(g, _)| g);
+        }
+    }
+
+    /// Commands forward `v` (m/s) and counter-clockwise `w` (rad/s); refuses non-finite ones.
+    pub fn drive(&self, v: f64, w: f64) -> Result<()> {
+        if !(v.is_finite() && w.is_finite()) {
+            return Err(Error::Config(format!("velocity ({v}, {w}) is not finite")));
+        }
+        self.motors.drive(v, w);
+        Ok(())
+    }
+
+    pub fn stats(&self) -> ClientStats {
+        let mut s = lock_ignoring_poison(&self.latest.0).stats;
+        (s.commands_sent, s.commands_failed) = self.motors.counts();
+        s
+    }
+}
+
+/// "/robot0" as "/robot0/", "/" as "/": what a topic name starts with.
+fn topic_prefix(ns: &str) -> String {
+    if ns.ends_with('/') {
+        ns.to_owned()
+    } else {
+        format!("{ns}/")
+    }
+}
