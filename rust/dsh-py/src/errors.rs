@@ -282,6 +282,8 @@ pub enum Error {
         path: Option<PathBuf>,
         listen: Option<SocketAddr>,
     },
+    /// The ROS 2 side (a setting, the middleware, a robot that sent nothing in time).
+    Ros2(dsh_ros2::Error),
     /// An argument out of range or malformed.
     Invalid(String),
     /// A server, port or connection used after it was stopped or closed.
@@ -304,6 +306,7 @@ impl fmt::Display for Error {
             // A format error names the file already; an io error's path is its filename.
             Error::Image { error, .. } => write!(f, "{error}"),
             Error::Io { what, error, .. } => write!(f, "{what}: {error}"),
+            Error::Ros2(e) => write!(f, "{e}"),
             Error::Invalid(m)
             | Error::Closed(m)
             | Error::Stopped(m)
@@ -322,6 +325,12 @@ impl From<dsh_core::Error> for Error {
 impl From<dsh_sim::SimError> for Error {
     fn from(e: dsh_sim::SimError) -> Error {
         Error::Sim(e)
+    }
+}
+
+impl From<dsh_ros2::Error> for Error {
+    fn from(e: dsh_ros2::Error) -> Error {
+        Error::Ros2(e)
     }
 }
 
@@ -473,6 +482,14 @@ impl Error {
                 path,
                 listen,
             } => io_raise(what, error, path.as_deref(), *listen),
+            Error::Ros2(e) => match e {
+                dsh_ros2::Error::Sim(e) => Error::Sim(e.clone()).classify(),
+                dsh_ros2::Error::Config(_) => Raise::new(Class::InvalidArgument, message),
+                // A participant or its sockets could not be made: the system's refusal.
+                dsh_ros2::Error::Dds(_) => Raise::new(Class::Os, message),
+                dsh_ros2::Error::Closed(_) => Raise::new(Class::Closed, message),
+                dsh_ros2::Error::TimedOut(_) => Raise::new(Class::TimedOut, message),
+            },
             Error::Invalid(_) => Raise::new(Class::InvalidArgument, message),
             Error::Closed(_) => Raise::new(Class::Closed, message),
             Error::Stopped(_) => Raise::new(Class::Stopped, message),

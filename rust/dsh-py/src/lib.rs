@@ -13,6 +13,7 @@ mod localize;
 mod native;
 mod pioneer;
 mod record;
+mod ros2;
 mod runtime;
 mod schema;
 mod servers;
@@ -32,5 +33,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     pioneer::register(m)?;
     record::register(m)?;
     servers::register(m)?;
+    ros2::register(m)?;
     Ok(())
 }

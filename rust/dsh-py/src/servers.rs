@@ -23,8 +23,9 @@ use crate::errors::{self, to_py};
 
 mod bench;
 mod clients;
+mod ros2;
 
-pub(crate) use clients::PyOtosConnection;
+pub(crate) use clients::{Open, PyOtosConnection};
 
 /// How long one GIL-free sleep of a `wait` lasts before signals are checked again.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
@@ -229,6 +230,7 @@ fn sim_camera(port: &PioneerPort) -> Box<dyn FrameSource> {
 #[derive(Default)]
 struct Running {
     sim: Option<PioneerPort>,
+    ros2: Option<dsh_ros2::SimBridge>,
     robot: Option<RobotServer>,
     camera: Option<CameraServer>,
 }
@@ -236,6 +238,9 @@ struct Running {
 impl Running {
     /// Clients first, the world last, so the robot is stopped through its link.
     fn stop(&mut self) {
+        if let Some(b) = self.ros2.as_mut() {
+            b.stop();
+        }
         if let Some(c) = self.camera.as_mut() {
             c.stop();
         }
@@ -284,12 +289,28 @@ impl PyServers {
             if let Some(s) = &r.camera {
                 d.set_item("camera", camera_stats(py, s)?)?;
             }
+            if let Some(b) = &r.ros2 {
+                d.set_item("ros2", ros2::stats(py, b)?)?;
+            }
             Ok(d)
         })
     }
 
-    /// The simulated robot's true pose ``(x, y, theta)`` (m, rad).
-    fn pose(&self) -> PyResult<(f64, f64, f64)> {
+    /// The ROS 2 namespace of each simulated robot (``["/"]``, or ``["/robot0", ...]``),
+    /// empty when ROS 2 is not served.
+    #[getter]
+    fn namespaces(&self) -> PyResult<Vec<String>> {
+        self.0.with(|r| {
+            Ok(r.ros2
+                .as_ref()
+                .map(|b| b.namespaces().to_vec())
+                .unwrap_or_default())
+        })
+    }
+
+    /// Simulated robot ``robot``'s true pose ``(x, y, theta)`` (m, rad).
+    #[pyo3(signature = (robot=0))]
+    fn pose(&self, robot: usize) -> PyResult<(f64, f64, f64)> {
         self.0.with(|r| {
             let sim = r
                 .sim
@@ -297,7 +318,7 @@ impl PyServers {
                 .ok_or_else(|| errors::invalid("no simulator is running here"))?;
             let world = sim.world();
             let world = lock_ignoring_poison(&world);
-            let p = world.robot(RobotId(0)).map_err(to_py)?.pose();
+            let p = world.robot(RobotId(robot)).map_err(to_py)?.pose();
             Ok((p.x, p.y, p.theta))
         })
     }
@@ -450,6 +471,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(serve_all, m)?)?;
     m.add_function(wrap_pyfunction!(serve_robot, m)?)?;
     m.add_function(wrap_pyfunction!(serve_camera, m)?)?;
+    m.add_function(wrap_pyfunction!(ros2::serve_ros2, m)?)?;
     m.add_class::<clients::PyOtosConnection>()?;
     m.add_class::<clients::PyOculoConnection>()?;
     Ok(())

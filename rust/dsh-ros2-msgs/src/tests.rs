@@ -152,6 +152,12 @@ fn type_names_are_the_interface_names() {
         (LaserScan::PACKAGE, LaserScan::NAME),
         ("sensor_msgs", "LaserScan")
     );
-    assert_eq!((TfMessage::PACKAGE, TfMessage::NAME), ("tf2_msgs", "TFMessage"));
-    assert_eq!((StringMsg::PACKAGE, StringMsg::NAME), ("std_msgs", "String"));
+    assert_eq!(
+        (TfMessage::PACKAGE, TfMessage::NAME),
+        ("tf2_msgs", "TFMessage")
+    );
+    assert_eq!(
+        (StringMsg::PACKAGE, StringMsg::NAME),
+        ("std_msgs", "String")
+    );
 }

@@ -142,17 +142,23 @@ mod tests {
         assert_eq!(cell(&grid, 2.0, 2.0), 0);
         assert_eq!(cell(&grid, -0.3, 2.0), 0);
         let occupied = grid.data.iter().filter(|&&c| c == 100).count();
-        assert!((4 * 80..4 * 84).contains(&occupied), "{occupied} cells on the walls");
+        assert!(
+            (4 * 80..4 * 84).contains(&occupied),
+            "{occupied} cells on the walls"
+        );
     }
 
     #[test]
     fn the_office_fits_and_an_empty_map_is_one_cell() {
         let office = dsh_sim::World::office(dsh_sim::WorldConfig::default());
         let grid = occupancy(office.map(), Time::default());
-        assert!(grid.data.iter().any(|&c| c == 100));
+        assert!(grid.data.contains(&100));
         assert!((grid.data.len() as f64) <= MAX_CELLS);
         let empty = occupancy(&Map::default(), Time::default());
-        assert_eq!(empty.data.len() as u32, empty.info.width * empty.info.height);
+        assert_eq!(
+            empty.data.len() as u32,
+            empty.info.width * empty.info.height
+        );
         assert!(empty.data.iter().all(|&c| c == 0));
     }
 }

@@ -69,7 +69,10 @@ impl Ros2Config {
                     ))
                 })?,
         };
-        let range = match var("ROS_AUTOMATIC_DISCOVERY_RANGE").as_deref().map(str::trim) {
+        let range = match var("ROS_AUTOMATIC_DISCOVERY_RANGE")
+            .as_deref()
+            .map(str::trim)
+        {
             None | Some("") => Range::default(),
             Some(s) if s.eq_ignore_ascii_case("SYSTEM_DEFAULT") => Range::default(),
             Some(s) if s.eq_ignore_ascii_case("OFF") => {
@@ -98,7 +101,9 @@ impl Ros2Config {
             Range::Localhost => builder.with_only_networks([Ipv4Addr::LOCALHOST]),
             Range::Subnet => builder,
         };
-        let participant = builder.build().map_err(dds("cannot create a participant"))?;
+        let participant = builder
+            .build()
+            .map_err(dds("cannot create a participant"))?;
         Context::from_domain_participant(participant).map_err(dds("cannot create a context"))
     }
 }

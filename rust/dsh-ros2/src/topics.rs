@@ -10,7 +10,8 @@ use crate::error::{Error, Result, dds};
 /// `namespace` ("/" or "/robot0") and a relative `topic` ("scan", "dsh/trace") as a ROS name:
 /// DDS topic `rt/robot0/scan`.
 fn name(namespace: &str, topic: &str) -> Result<Name> {
-    Name::new(namespace, topic).map_err(|e| Error::Config(format!("topic {namespace} {topic}: {e}")))
+    Name::new(namespace, topic)
+        .map_err(|e| Error::Config(format!("topic {namespace} {topic}: {e}")))
 }
 
 fn topic<M: Message>(

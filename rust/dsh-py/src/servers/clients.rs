@@ -15,24 +15,24 @@ use crate::errors;
 /// An open client shared by the Python threads that use it. Calls clone the `Arc` and release
 /// the mutex at once, so no thread waits for the mutex while holding the GIL or takes the GIL
 /// while holding the mutex (a blocking call releases the GIL inside).
-struct Open<T>(Mutex<Option<Arc<T>>>);
+pub(crate) struct Open<T>(Mutex<Option<Arc<T>>>);
 
 impl<T> Open<T> {
-    fn new(t: T) -> Self {
+    pub(crate) fn new(t: T) -> Self {
         Self(Mutex::new(Some(Arc::new(t))))
     }
 
-    fn get(&self) -> PyResult<Arc<T>> {
+    pub(crate) fn get(&self) -> PyResult<Arc<T>> {
         lock_ignoring_poison(&self.0)
             .clone()
             .ok_or_else(|| errors::closed("the connection is closed"))
     }
 
-    fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
+    pub(crate) fn with<R>(&self, f: impl FnOnce(&T) -> PyResult<R>) -> PyResult<R> {
         f(&*self.get()?)
     }
 
-    fn take(&self) -> Option<Arc<T>> {
+    pub(crate) fn take(&self) -> Option<Arc<T>> {
         lock_ignoring_poison(&self.0).take()
     }
 }

@@ -184,7 +184,12 @@ impl RobotClient {
     fn scan_feed(&self) -> Result<Feed> {
         let sub = {
             let mut node = lock_ignoring_poison(&self.node);
-            topics::subscription::<LaserScan>(&mut node, &self.namespace, "scan", qos::sensor_data())?
+            topics::subscription::<LaserScan>(
+                &mut node,
+                &self.namespace,
+                "scan",
+                qos::sensor_data(),
+            )?
         };
         let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
         Feed::start(
@@ -213,7 +218,12 @@ impl RobotClient {
             let mut node = lock_ignoring_poison(&self.node);
             // Reliable, as ROS 2 robots publish it; a best-effort writer would not match, but
             // none is known to publish odometry so.
-            topics::subscription::<Odometry>(&mut node, &self.namespace, "odom", qos::sensor_data())?
+            topics::subscription::<Odometry>(
+                &mut node,
+                &self.namespace,
+                "odom",
+                qos::sensor_data(),
+            )?
         };
         let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
         Feed::start(
@@ -223,7 +233,10 @@ impl RobotClient {
                 let reading = OdometryReading::from(&m);
                 let (lock, wake) = &*keep;
                 let mut l = lock_ignoring_poison(lock);
-                if [reading.x, reading.y, reading.theta].iter().all(|v| v.is_finite()) {
+                if [reading.x, reading.y, reading.theta]
+                    .iter()
+                    .all(|v| v.is_finite())
+                {
                     l.odometry = Some(reading);
                     l.stats.odometry += 1;
                     wake.notify_all();

@@ -2,8 +2,8 @@
 //! counter-clockwise angles, SI units) and REP 105 (`map` -> `odom` -> `base_link`, sensors
 //! fixed under `base_link`). Pure: the state in, the messages out.
 use dsh_ros2_msgs::{
-    Covariance, Header, LaserScan, Odometry, PoseWithCovariance, Range, Time, TfMessage,
-    Transform, TransformStamped, Twist, TwistWithCovariance,
+    Covariance, Header, LaserScan, Odometry, PoseWithCovariance, Range, TfMessage, Time, Transform,
+    TransformStamped, Twist, TwistWithCovariance,
 };
 use dsh_sim::{LaserConfig, Pose, RobotModel, SonarReading};
 
@@ -183,7 +183,10 @@ mod tests {
         let back = compose(map_odom, state.odometry);
         assert!((back.x - 5.0).abs() < 1e-9 && (back.y - 2.0).abs() < 1e-9);
         assert!((back.theta - 1.0).abs() < 1e-9);
-        assert_eq!(super::tf(&state, Time::default(), false).transforms.len(), 1);
+        assert_eq!(
+            super::tf(&state, Time::default(), false).transforms.len(),
+            1
+        );
     }
 
     #[test]
@@ -196,7 +199,10 @@ mod tests {
             &config,
             Time::default(),
         );
-        assert_eq!((s.angle_min, s.angle_max, s.angle_increment), (-1.0, 1.0, 1.0));
+        assert_eq!(
+            (s.angle_min, s.angle_max, s.angle_increment),
+            (-1.0, 1.0, 1.0)
+        );
         assert_eq!(s.ranges, [1.0, f32::INFINITY, f32::INFINITY]);
         assert_eq!(s.header.frame_id, "laser");
     }

@@ -201,7 +201,7 @@ fn serve(
             for r in &mut served.robots {
                 r.command(&mut w, now_i, config.watchdog, counters);
             }
-            (tick % TICKS_PER_CYCLE == 0).then(|| {
+            tick.is_multiple_of(TICKS_PER_CYCLE).then(|| {
                 served
                     .robots
                     .iter_mut()

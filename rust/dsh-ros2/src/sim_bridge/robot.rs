@@ -87,7 +87,10 @@ impl RobotTopics {
 
     /// The laser's and sonars' frames, once: the topic is latched.
     pub(super) fn publish_static(&self, stamp: Time, counters: &Counters) {
-        counters.sent(self.tf_static.publish(frames::tf_static(&self.model, stamp)));
+        counters.sent(
+            self.tf_static
+                .publish(frames::tf_static(&self.model, stamp)),
+        );
     }
 
     /// Takes every command that arrived and applies the last good one; stops the robot when

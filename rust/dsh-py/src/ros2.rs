@@ -1,0 +1,147 @@
+//! Bindings for a ROS 2 robot (`dsh.robots.Ros2Robot`): the connection to its topics, whose
+//! threads and participant are plain Rust (`dsh-ros2`). Blocking calls release the GIL.
+use std::time::Duration;
+
+use dsh_ros2::{ClientConfig, Range, RobotClient, Ros2Config};
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::{self, to_py};
+use crate::servers::{Open, secs};
+
+/// The environment's ROS 2 settings (`ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`), with
+/// `domain` and `range` (`"localhost"` or `"subnet"`) taking their place when given.
+pub(crate) fn ros2_config(domain: Option<u16>, range: Option<&str>) -> PyResult<Ros2Config> {
+    let mut config = Ros2Config::from_env().map_err(to_py)?;
+    if let Some(d) = domain {
+        if d > dsh_ros2::participant::MAX_DOMAIN_ID {
+            return Err(errors::invalid(format!(
+                "domain must be 0 to {}, not {d}",
+                dsh_ros2::participant::MAX_DOMAIN_ID
+            )));
+        }
+        config.domain = d;
+    }
+    if let Some(r) = range {
+        config.range = Range::parse(r).map_err(to_py)?;
+    }
+    Ok(config)
+}
+
+/// The topics of a ROS 2 robot in ``namespace`` (``"/"`` or ``"/robot0"``): ``scan`` and
+/// ``odom`` while attended (:meth:`attend`), ``cmd_vel`` (``TwistStamped`` if ``stamped``).
+/// Odometry as Python gets it: ``(x, y, theta, v, w, stamp)``.
+type Odometry = (f64, f64, f64, f64, f64, f64);
+
+fn odometry(o: dsh_ros2::OdometryReading) -> Odometry {
+    (o.x, o.y, o.theta, o.v, o.w, o.stamp)
+}
+
+#[pyclass(module = "dsh._core", name = "Ros2Connection", frozen)]
+pub struct PyRos2Connection(Open<RobotClient>);
+
+#[pymethods]
+impl PyRos2Connection {
+    #[new]
+    #[pyo3(signature = (namespace="/", *, stamped=false, domain=None, range=None))]
+    fn new(
+        py: Python<'_>,
+        namespace: &str,
+        stamped: bool,
+        domain: Option<u16>,
+        range: Option<&str>,
+    ) -> PyResult<Self> {
+        let config = ClientConfig {
+            ros2: ros2_config(domain, range)?,
+            namespace: namespace.to_owned(),
+            stamped_cmd_vel: stamped,
+            ..ClientConfig::default()
+        };
+        let client = py.detach(|| RobotClient::open(&config)).map_err(to_py)?;
+        Ok(Self(Open::new(client)))
+    }
+
+    #[getter]
+    fn namespace(&self) -> PyResult<String> {
+        self.0.with(|c| Ok(c.namespace().to_owned()))
+    }
+
+    /// Subscribe ``scan`` and ``odom`` while true; a topic let go of is unsubscribed.
+    fn attend(&self, py: Python<'_>, scan: bool, odom: bool) -> PyResult<()> {
+        let c = self.0.get()?;
+        py.detach(|| c.attend(scan, odom)).map_err(to_py)
+    }
+
+    /// ``(scan, odom)``: which are subscribed now.
+    #[getter]
+    fn attended(&self) -> PyResult<(bool, bool)> {
+        self.0.with(|c| Ok(c.attended()))
+    }
+
+    /// The latest scan as ``(angle_min, angle_increment, range_min, range_max, ranges,
+    /// stamp, frame_id)``, ranges a float32 array as received; None before the first.
+    #[allow(clippy::type_complexity)]
+    fn scan<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<(f32, f32, f32, f32, Bound<'py, PyArray1<f32>>, f64, String)>> {
+        let scan = self.0.with(|c| Ok(c.scan()))?;
+        Ok(scan.map(|s| {
+            (
+                s.angle_min,
+                s.angle_increment,
+                s.range_min,
+                s.range_max,
+                s.ranges.into_pyarray(py),
+                s.stamp,
+                s.frame_id,
+            )
+        }))
+    }
+
+    /// The latest odometry ``(x, y, theta, v, w, stamp)``; None before the first.
+    fn odometry(&self) -> PyResult<Option<Odometry>> {
+        self.0.with(|c| Ok(c.odometry().map(odometry)))
+    }
+
+    /// Waits (GIL released) up to ``timeout`` s for odometry beyond the first ``after``
+    /// messages; raises TimedOutError.
+    #[pyo3(signature = (after=0, timeout=5.0))]
+    fn wait_odometry(&self, py: Python<'_>, after: u64, timeout: f64) -> PyResult<Odometry> {
+        let c = self.0.get()?;
+        let timeout: Duration = secs(timeout, "timeout")?;
+        let o = py.detach(|| c.wait_odometry(after, timeout));
+        o.map(odometry).map_err(to_py)
+    }
+
+    /// Commands ``v`` (m/s forward) and ``w`` (rad/s counter-clockwise); resent every 100 ms
+    /// while it moves the robot.
+    fn drive(&self, v: f64, w: f64) -> PyResult<()> {
+        self.0.with(|c| c.drive(v, w).map_err(to_py))
+    }
+
+    /// Counters: ``scans``, ``odometry``, ``dropped``, ``commands_sent``, ``commands_failed``.
+    fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let s = self.0.with(|c| Ok(c.stats()))?;
+        let d = PyDict::new(py);
+        d.set_item("scans", s.scans)?;
+        d.set_item("odometry", s.odometry)?;
+        d.set_item("dropped", s.dropped)?;
+        d.set_item("commands_sent", s.commands_sent)?;
+        d.set_item("commands_failed", s.commands_failed)?;
+        Ok(d)
+    }
+
+    /// Ends the threads and the participant. Idempotent.
+    fn close(&self, py: Python<'_>) {
+        if let Some(c) = self.0.take() {
+            py.detach(move || drop(c));
+        }
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyRos2Connection>()?;
+    Ok(())
+}
