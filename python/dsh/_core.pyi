@@ -444,7 +444,10 @@ class Servers:
     @property
     def addresses(self) -> dict[str, tuple[str, int]]: ...
     def stats(self) -> dict[str, dict[str, Any]]: ...
-    def pose(self) -> tuple[float, float, float]: ...
+    @property
+    def namespaces(self) -> list[str]:
+        """The ROS 2 namespace of each simulated robot; empty when ROS 2 is not served."""
+    def pose(self, robot: int = 0) -> tuple[float, float, float]: ...
     def wait(self, timeout: float | None = None) -> bool: ...
     def stop(self) -> None: ...
     def __enter__(self) -> Self: ...
@@ -464,6 +467,24 @@ def serve_all(
     laser_181: bool = False,
     verbose: bool = False,
 ) -> Servers: ...
+def serve_ros2(
+    *,
+    map: str | os.PathLike[str] | None = None,
+    model: str = "p2dx",
+    robots: int = 1,
+    seed: int = 0,
+    bind: str = "127.0.0.1",
+    sim_port: int = 8101,
+    watchdog: float = 1.0,
+    domain: int | None = None,
+    range: str | None = None,
+    map_tf: bool = True,
+    stamped: bool = False,
+    verbose: bool = False,
+) -> Servers:
+    """The simulator (P2OS on ``sim_port`` + n) with every robot published over ROS 2:
+    docs/ros2.md. ``range`` is ``"localhost"`` (the default) or ``"subnet"``."""
+
 def serve_robot(
     robot: str,
     *,
@@ -483,6 +504,36 @@ def serve_camera(
 ) -> Servers: ...
 
 @final
+@final
+class Ros2Connection:
+    """The topics of a ROS 2 robot: ``scan`` and ``odom`` while attended, ``cmd_vel``."""
+
+    def __init__(
+        self,
+        namespace: str = "/",
+        *,
+        stamped: bool = False,
+        domain: int | None = None,
+        range: str | None = None,
+    ) -> None: ...
+    @property
+    def namespace(self) -> str: ...
+    def attend(self, scan: bool, odom: bool) -> None: ...
+    @property
+    def attended(self) -> tuple[bool, bool]: ...
+    def scan(
+        self,
+    ) -> tuple[float, float, float, float, npt.NDArray[np.float32], float, str] | None:
+        """``(angle_min, angle_increment, range_min, range_max, ranges, stamp, frame_id)``."""
+    def odometry(self) -> tuple[float, float, float, float, float, float] | None:
+        """``(x, y, theta, v, w, stamp)``."""
+    def wait_odometry(
+        self, after: int = 0, timeout: float = 5.0
+    ) -> tuple[float, float, float, float, float, float]: ...
+    def drive(self, v: float, w: float) -> None: ...
+    def stats(self) -> dict[str, int]: ...
+    def close(self) -> None: ...
+
 class OtosConnection:
     """A client of an otos server; readings in the protocol's units (mm, degrees, us, volts)."""
 

@@ -5,7 +5,13 @@
 real robot, and the camera server (oculo) fed by the simulated robot's camera; it prints the
 three addresses. ``dsh serve robot --robot tcp:HOST:PORT`` (or ``serial:/dev/ttyS0``) runs the
 robot server alone, ``dsh serve camera --source sim|FILE|pattern`` the camera server alone.
+``dsh serve --ros2`` serves the simulator over ROS 2 instead of otos and oculo: every robot
+(``--robots N``) publishes ``scan``, ``odom``, ``tf``, ``tf_static``, ``sonar`` and obeys
+``cmd_vel`` with the watchdog, at the root for one robot or under ``/robotN`` for several,
+with the world's ``map`` latched; the P2OS ports stay open beside it (docs/ros2.md).
 Everything binds 127.0.0.1 unless ``--bind`` says otherwise; a port of 0 picks a free one.
+The ROS 2 participant stays on the loopback interface unless ``--ros2-range subnet`` (or
+``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``); ``ROS_DOMAIN_ID`` picks the domain.
 The camera serves ``--rate`` frames per second (30; 0 answers every request at once) and the
 laser JDE's 180 readings (``--laser-181`` for all of them). Protocols and units:
 docs/servers.md.
@@ -60,6 +66,27 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="send all 181 laser readings (default 180: JDE clients keep int[180])",
     )
+    p.add_argument(
+        "--ros2",
+        action="store_true",
+        help="serve the simulator over ROS 2 (instead of otos and oculo): docs/ros2.md",
+    )
+    p.add_argument(
+        "--robots", type=int, default=1, help="simulated robots of --ros2 (1; each /robotN)"
+    )
+    p.add_argument(
+        "--ros2-range",
+        choices=("localhost", "subnet"),
+        help="ROS 2 discovery: the loopback interface (default) or the LAN",
+    )
+    p.add_argument(
+        "--ros2-stamped", action="store_true", help="read cmd_vel as TwistStamped, not Twist"
+    )
+    p.add_argument(
+        "--ros2-no-map-tf",
+        action="store_true",
+        help="do not publish the ground truth map -> odom (to run a localizer of your own)",
+    )
     p.add_argument("--verbose", action="store_true", help="log clients coming and going")
     p.set_defaults(func=_run)
 
@@ -74,6 +101,22 @@ _LABELS = {"sim": "sim ({model}, P2OS)", "robot": "robot (otos)", "camera": "cam
 def _start(args: argparse.Namespace):
     from dsh import _core
 
+    if args.ros2:
+        if args.part != "all":
+            raise ValueError("--ros2 serves the simulator: leave out 'robot' and 'camera'")
+        return _core.serve_ros2(
+            map=args.map,
+            model=args.model,
+            robots=args.robots,
+            seed=max(args.seed, 0),
+            bind=args.bind,
+            sim_port=args.sim_port,
+            watchdog=args.watchdog,
+            range=args.ros2_range,
+            map_tf=not args.ros2_no_map_tf,
+            stamped=args.ros2_stamped,
+            verbose=args.verbose,
+        )
     if args.part == "robot":
         if not args.robot:
             raise ValueError("'dsh serve robot' needs --robot tcp:HOST:PORT or serial:DEVICE")
@@ -128,6 +171,9 @@ def _run(args: argparse.Namespace) -> int:
         model = args.model if args.part == "all" else "p2dx"
         for part, (host, number) in servers.addresses.items():
             print(f"{_LABELS[part].format(model=model)}: {host}:{number}", flush=True)
+        for namespace in servers.namespaces:
+            domain = servers.stats()["ros2"]["domain"]
+            print(f"ros2 (domain {domain}): {namespace}", flush=True)
         print("serving; Ctrl-C to stop", flush=True)
         servers.wait()
     return 0

@@ -1,0 +1,189 @@
+"""The ROS 2 backend: any robot that speaks ROS 2 (a TurtleBot, a Gazebo model, ``dsh serve
+--ros2``) behind the same ``Robot`` interface as the simulator and the otos servers.
+
+``Ros2Robot`` reads ``scan`` (``sensor_msgs/LaserScan``, any angle range and beam count) and
+``odom`` (``nav_msgs/Odometry``) and commands ``cmd_vel`` (``geometry_msgs/Twist``, or
+``TwistStamped`` with ``stamped=True``) in its namespace, through ``dsh._core``'s
+``Ros2Connection``: a DDS participant and threads of plain Rust, which never hold the GIL.
+Topics are subscribed only while a perceptual schema attends to them. The participant stays
+on the loopback interface unless ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` (or
+``range="subnet"``); ``ROS_DOMAIN_ID`` picks the domain. docs/ros2.md has the details::
+
+    robot = open_robot("ros2")            # topics at the root: /scan, /odom, /cmd_vel
+    robot = open_robot("ros2:/robot1")    # /robot1/scan, ...
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable
+
+import numpy as np
+import numpy.typing as npt
+
+from dsh.robot import Pose, Robot, wrap
+
+#: The footprint of a robot nobody described: a disc of this radius (m), about a Pioneer's
+#: or a TurtleBot 4's, so clearances are not too optimistic for common platforms.
+DEFAULT_FOOTPRINT_RADIUS = 0.25
+#: The streams a ROS 2 robot offers to perceptual schemas, and the topic each stands for.
+STREAMS = {"laser": "scan", "encoders": "odom"}
+#: A commanded speed (m/s) the odometry must follow for STALL_TIME, or the robot is stalled.
+STALL_MIN_SPEED = 0.05
+STALL_TIME = 0.5
+#: Who attends to every stream until ``attach``: the program reading the robot directly.
+_DIRECT = "(read directly)"
+
+
+class Ros2Robot(Robot):
+    """A ROS 2 robot in ``namespace``.
+
+    ``footprint_radius`` (m) is the robot's size for the behaviours; ``laser_pose`` the
+    laser's (x, y, heading) on the robot, since ``scan`` is in the laser's frame. The
+    constructor waits up to ``timeout`` s for the first odometry, so readings are valid at
+    once. Odometry is in the robot's ``odom`` frame; ``origin`` (its start pose in a map
+    frame) puts it in that frame instead. The robot has no sonar (an empty array) and no
+    bumpers (never pressed) unless a subclass reads them.
+    """
+
+    def __init__(
+        self,
+        namespace: str = "/",
+        *,
+        stamped: bool = False,
+        footprint_radius: float = DEFAULT_FOOTPRINT_RADIUS,
+        laser_pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        origin: tuple[float, float, float] | None = None,
+        timeout: float = 5.0,
+        domain: int | None = None,
+        range: str | None = None,
+    ) -> None:
+        from dsh._core import Ros2Connection
+
+        if not footprint_radius > 0:
+            raise ValueError(f"footprint_radius must be positive, not {footprint_radius}")
+        self.footprint_radius = float(footprint_radius)
+        self.laser_pose = Pose(*laser_pose)
+        self.connection = Ros2Connection(namespace, stamped=stamped, domain=domain, range=range)
+        self._attention: dict[str, frozenset[str]] = {}
+        self._command = (0.0, 0.0)
+        self._moving_since: float | None = None
+        try:
+            self.attend(_DIRECT, STREAMS)
+            start = self.connection.wait_odometry(timeout=timeout)
+        except BaseException:
+            self.connection.close()
+            raise
+        # The odometry frame's pose in the map frame: the start pose composed with the
+        # inverse of the first odometry reading, so odometry() starts at ``origin``.
+        self._origin = _origin_frame(origin, start[:3]) if origin is not None else None
+
+    # Attention: the union of what the awake schemas read, as the otos connection keeps it.
+    def attach(self, runtime: object) -> None:
+        self.ignore(_DIRECT)
+
+    def attend(self, who: str, streams: Iterable[str]) -> None:
+        self._attention[who] = frozenset(s for s in streams if s in STREAMS)
+        self._apply()
+
+    def ignore(self, who: str) -> None:
+        self._attention.pop(who, None)
+        self._apply()
+
+    def _apply(self) -> None:
+        wanted = frozenset().union(*self._attention.values())
+        self.connection.attend("laser" in wanted, "encoders" in wanted)
+
+    @property
+    def subscribed(self) -> frozenset[str]:
+        """The topics subscribed now (``scan``, ``odom``)."""
+        scan, odom = self.connection.attended
+        return frozenset(t for t, on in (("scan", scan), ("odom", odom)) if on)
+
+    def sonar(self) -> npt.NDArray[np.float64]:
+        return np.zeros(0)
+
+    def sonar_poses(self) -> npt.NDArray[np.float64]:
+        return np.zeros((0, 3))
+
+    def odometry(self) -> Pose:
+        reading = self.connection.odometry()
+        if reading is None:  # pragma: no cover - the constructor waited for one
+            return Pose(0.0, 0.0, 0.0)
+        x, y, theta = reading[:3]
+        if self._origin is None:
+            return Pose(x, y, theta)
+        ox, oy, ot = self._origin
+        c, s = math.cos(ot), math.sin(ot)
+        return Pose(ox + c * x - s * y, oy + s * x + c * y, wrap(ot + theta))
+
+    def bumpers(self) -> npt.NDArray[np.bool_]:
+        return np.zeros(10, dtype=bool)
+
+    def stalled(self) -> bool:
+        """Commanded at least ``STALL_MIN_SPEED`` for ``STALL_TIME`` while the odometry's
+        twist shows under a fifth of it: what a robot pushing a wall looks like."""
+        v_cmd, _ = self._command
+        reading = self.connection.odometry()
+        if reading is None or abs(v_cmd) < STALL_MIN_SPEED or self._moving_since is None:
+            return False
+        slow = abs(reading[3]) < 0.2 * abs(v_cmd)
+        return slow and time.monotonic() - self._moving_since >= STALL_TIME
+
+    def laser(self) -> npt.NDArray[np.float64] | None:
+        """The latest scan's ranges (m) in the order received (ROS: counter-clockwise, so
+        right to left); a beam with no return (``inf``, NaN, outside the scan's
+        ``[range_min, range_max]``) reads ``range_max``. None before the first scan."""
+        scan = self.connection.scan()
+        if scan is None:
+            return None
+        _, _, lo, hi, ranges, _, _ = scan
+        r = ranges.astype(np.float64)
+        r[~np.isfinite(r) | (r < lo) | (r > hi)] = hi
+        return r
+
+    def laser_angles(self) -> npt.NDArray[np.float64] | None:
+        """The bearing (rad, robot frame) of each of ``laser()``'s beams."""
+        scan = self.connection.scan()
+        if scan is None:
+            return None
+        angle_min, step, _, _, ranges, _, _ = scan
+        return self.laser_pose.theta + angle_min + step * np.arange(len(ranges))
+
+    def camera(self) -> npt.NDArray[np.uint8] | None:
+        return None
+
+    def set_velocity(self, v: float, w: float) -> None:
+        v, w = float(v), float(w)
+        moving = abs(v) >= STALL_MIN_SPEED
+        if not moving:
+            self._moving_since = None
+        elif self._moving_since is None or (v, w) != self._command:
+            self._moving_since = time.monotonic()
+        self._command = (v, w)
+        self.connection.drive(v, w)
+
+    def command(self) -> tuple[float, float]:
+        return self._command
+
+    def close(self) -> None:
+        self.connection.close()
+
+    def __enter__(self) -> Ros2Robot:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _origin_frame(
+    origin: tuple[float, float, float], first: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """The pose of the odometry frame in the map frame, such that the first odometry reading
+    ``first`` lands on ``origin``."""
+    ox, oy, ot = origin
+    fx, fy, ft = first
+    theta = wrap(ot - ft)
+    c, s = math.cos(theta), math.sin(theta)
+    return (ox - (c * fx - s * fy), oy - (s * fx + c * fy), theta)

@@ -1,0 +1,322 @@
+"""ROS 2: the simulator as ROS 2 robots (``dsh serve --ros2``) and a ROS 2 robot behind
+``open_robot("ros2")``, each against Eclipse Cyclone DDS (``ros2_peer``), and the loopback
+default.
+
+No DDS participant may start outside a network namespace of its own. Run normally, this
+module has two tests: one re-runs the module inside ``loopback-netns`` (where the others
+run) and one runs ``ros2_probe.py`` under ``loopback-netns --probe`` and asserts that not one
+packet reached the probe interface. Inside the namespace (only ``lo``, and
+``DSH_ROS2_NETNS=1``) the real tests run. A missing tool or a machine where it cannot make a
+namespace skips the module, except under ``CI=true``, where it fails.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from ros2_peer import REPO, in_loopback_namespace, netns_tool
+
+INSIDE = in_loopback_namespace() and os.environ.get("DSH_ROS2_NETNS") == "1"
+HERE = Path(__file__).resolve()
+
+
+def _namespace_runner() -> list[str]:
+    """The command prefix that runs a command in a fresh loopback namespace."""
+    if os.environ.get("DSH_ROS2_NETNS") == "1":
+        pytest.fail("DSH_ROS2_NETNS=1 but this is no loopback-only namespace: not nesting")
+    tool = netns_tool()
+    problem = None
+    if tool is None:
+        problem = "loopback-netns is not found (../shared/tools or /work/shared/tools)"
+    elif os.geteuid() != 0:
+        problem = "loopback-netns needs root"
+    if problem is not None:
+        if os.environ.get("CI") == "true":
+            pytest.fail(f"{problem}: CI must run the ROS 2 tests")
+        pytest.skip(problem)
+    return ["bash", str(tool)]
+
+
+if not INSIDE:
+
+    @pytest.mark.timeout(600)
+    def test_the_ros2_suite_inside_a_loopback_namespace() -> None:
+        env = dict(os.environ, DSH_ROS2_NETNS="1")
+        command = [*_namespace_runner(), "--", sys.executable, "-m", "pytest", "-q"]
+        command += ["-p", "no:cacheprovider", str(HERE)]
+        r = subprocess.run(command, cwd=REPO, env=env, capture_output=True, text=True)
+        print(r.stdout[-20000:], r.stderr[-5000:])
+        assert r.returncode == 0, f"the ROS 2 tests failed inside the namespace:\n{r.stdout}"
+        assert re.search(r"\b(\d+) passed\b", r.stdout), r.stdout
+        assert " skipped" not in r.stdout, "no ROS 2 test may skip inside the namespace"
+
+    def _probe(*args: str) -> int:
+        """Packets ``ros2_probe.py`` sent to the probe interface."""
+        command = [*_namespace_runner(), "--probe", "--", sys.executable]
+        command += [str(HERE.parent / "ros2_probe.py"), *args]
+        r = subprocess.run(command, cwd=REPO, capture_output=True, text=True, timeout=100)
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert "odometry received" in r.stdout, r.stdout
+        sent = re.search(r"probe0 tx (\d+)", r.stderr)
+        assert sent, r.stderr
+        return int(sent.group(1))
+
+    @pytest.mark.timeout(200)
+    def test_the_loopback_default_sends_nothing_off_loopback() -> None:
+        assert _probe() == 0, "packets off loopback with the default settings"
+        # The control: on every interface, discovery does reach the probe.
+        assert _probe("subnet") > 0
+
+else:
+    import numpy as np
+    import ros2_peer as ros
+
+    import dsh
+    from dsh.robots import Ros2Robot, open_robot
+
+    @pytest.fixture
+    def peer() -> ros.Peer:
+        return ros.Peer()
+
+    def _serve(*extra: str) -> Iterator[subprocess.Popen[str]]:
+        """``dsh serve --ros2`` as a user runs it, until the test is over."""
+        command = [sys.executable, "-m", "dsh.cli", "serve", "--ros2", "--sim-port", "0"]
+        with subprocess.Popen(
+            [*command, "--watchdog", "0.5", *extra],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        ) as p:
+            assert p.stdout is not None
+            lines = []
+            for line in p.stdout:
+                lines.append(line)
+                if line.startswith("serving"):
+                    break
+            assert any(line.startswith("ros2 (domain 0)") for line in lines), lines
+            yield p
+            p.terminate()
+            rest, _ = p.communicate(timeout=10)
+            assert p.returncode in (0, -15), "".join(lines) + rest
+
+    @pytest.fixture
+    def served() -> Iterator[subprocess.Popen[str]]:
+        yield from _serve()
+
+    @pytest.fixture
+    def served_two() -> Iterator[subprocess.Popen[str]]:
+        yield from _serve("--robots", "2")
+
+    def _drive(writer: object, v: float, seconds: float, kind: type = ros.Twist) -> None:
+        """Sends ``v`` every 100 ms for ``seconds``, as a teleop node does."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            twist = ros.Twist(linear=ros.Vector3(x=v))
+            writer.write(twist if kind is ros.Twist else ros.TwistStamped(twist=twist))  # type: ignore[attr-defined]
+            time.sleep(0.1)
+
+    def _latest(reader: object, wait: float = 0.3) -> object:
+        """The newest sample within ``wait`` s."""
+        time.sleep(wait)
+        samples = reader.take(N=256)  # type: ignore[attr-defined]
+        assert samples, "nothing arrived"
+        return samples[-1]
+
+    def test_serve_publishes_scan_odom_tf_sonar_and_the_latched_map(served, peer) -> None:
+        scan = ros.wait_for(peer.reader("/scan", ros.LaserScan, ros.SENSOR_DATA))
+        assert len(scan.ranges) == 181 and scan.header.frame_id == "laser"
+        assert math.isclose(scan.angle_min, -math.pi / 2, abs_tol=1e-6)
+        assert math.isclose(scan.angle_max, math.pi / 2, abs_tol=1e-5)
+        walls = [r for r in scan.ranges if math.isfinite(r)]
+        assert walls and all(scan.range_min < r < scan.range_max for r in walls)
+        odom = ros.wait_for(peer.reader("/odom", ros.Odometry, ros.DEFAULT))
+        assert (odom.header.frame_id, odom.child_frame_id) == ("odom", "base_link")
+        assert len(odom.pose.covariance) == 36
+        tf = ros.wait_for(peer.reader("/tf", ros.TFMessage, ros.DEFAULT))
+        pairs = {(t.header.frame_id, t.child_frame_id) for t in tf.transforms}
+        assert pairs == {("odom", "base_link"), ("map", "odom")}
+        # Latched: readers that join now still get what was published at the start.
+        static = ros.wait_for(peer.reader("/tf_static", ros.TFMessage, ros.LATCHED))
+        children = {t.child_frame_id for t in static.transforms}
+        assert {"laser", "sonar_0", "sonar_7"} <= children
+        grid = ros.wait_for(peer.reader("/map", ros.OccupancyGrid, ros.LATCHED))
+        assert grid.header.frame_id == "map"
+        assert len(grid.data) == grid.info.width * grid.info.height > 10_000
+        assert 100 in grid.data and 0 in grid.data
+        assert math.isclose(grid.info.resolution, 0.05, rel_tol=1e-6)
+        sonar = ros.wait_for(peer.reader("/sonar", ros.Range, ros.SENSOR_DATA))
+        assert re.fullmatch(r"sonar_\d+", sonar.header.frame_id)
+        assert sonar.radiation_type == 0 and sonar.max_range > sonar.min_range > 0
+
+    def test_cmd_vel_drives_and_the_watchdog_stops_a_silent_commander(served, peer) -> None:
+        odom = peer.reader("/odom", ros.Odometry, ros.DEFAULT)
+        start = ros.wait_for(odom).pose.pose.position
+        cmd = peer.writer("/cmd_vel", ros.Twist, ros.DEFAULT)
+        _drive(cmd, 0.3, 1.5)
+        moving = _latest(odom, 0.15)
+        moved = math.hypot(moving.pose.pose.position.x - start.x, moving.pose.pose.position.y - start.y)
+        assert moved > 0.2, moved
+        assert moving.twist.twist.linear.x > 0.1
+        # Silence: the watchdog (0.5 s) stops the robot, and it stays stopped.
+        time.sleep(1.2)
+        stopped = _latest(odom, 0.1)
+        assert abs(stopped.twist.twist.linear.x) < 1e-6
+        later = _latest(odom, 0.4)
+        assert later.pose.pose.position.x == pytest.approx(stopped.pose.pose.position.x, abs=1e-6)
+
+    def test_two_robots_have_two_namespaces(served_two, peer) -> None:
+        odom0 = peer.reader("/robot0/odom", ros.Odometry, ros.DEFAULT)
+        odom1 = peer.reader("/robot1/odom", ros.Odometry, ros.DEFAULT)
+        root = peer.reader("/odom", ros.Odometry, ros.DEFAULT)
+        a0 = ros.wait_for(odom0).pose.pose.position
+        a1 = ros.wait_for(odom1).pose.pose.position
+        ros.wait_for(peer.reader("/robot1/scan", ros.LaserScan, ros.SENSOR_DATA))
+        ros.wait_for(peer.reader("/robot0/tf", ros.TFMessage, ros.DEFAULT))
+        _drive(peer.writer("/robot1/cmd_vel", ros.Twist, ros.DEFAULT), 0.3, 1.2)
+        b0 = _latest(odom0, 0.1).pose.pose.position
+        b1 = _latest(odom1, 0.1).pose.pose.position
+        assert math.hypot(b1.x - a1.x, b1.y - a1.y) > 0.15, "robot1 obeys /robot1/cmd_vel"
+        assert math.hypot(b0.x - a0.x, b0.y - a0.y) < 1e-3, "robot0 does not"
+        assert not root.take(N=16), "nothing at the root with two robots"
+
+    class CycloneRobot:
+        """A ROS 2 robot written with Cyclone: a disc with a 360-beam laser and no sonar,
+        publishing ``scan`` and ``odom`` at 20 Hz, reading ``cmd_vel``."""
+
+        BEAMS = 360
+
+        def __init__(self, peer: ros.Peer, namespace: str = "", stamped: bool = False) -> None:
+            self.scan = peer.writer(f"{namespace}/scan", ros.LaserScan, ros.SENSOR_DATA)
+            self.odom = peer.writer(f"{namespace}/odom", ros.Odometry, ros.DEFAULT)
+            kind = ros.TwistStamped if stamped else ros.Twist
+            self.cmd_vel = peer.reader(f"{namespace}/cmd_vel", kind, ros.DEFAULT)
+            ranges = [1.0 + 0.01 * k for k in range(self.BEAMS)]
+            ranges[10], ranges[11] = math.inf, math.nan
+            self.ranges = ranges
+            self.pose = (1.5, -0.5, 0.3)
+            self.stop = threading.Event()
+            self.thread = threading.Thread(target=self._run, daemon=True)
+            self.thread.start()
+
+        def _run(self) -> None:
+            x, y, theta = self.pose
+            q = ros.Quaternion(z=math.sin(theta / 2), w=math.cos(theta / 2))
+            pose = ros.Pose(position=ros.Point(x=x, y=y), orientation=q)
+            step = 2 * math.pi / self.BEAMS
+            while not self.stop.wait(0.05):
+                self.scan.write(
+                    ros.LaserScan(
+                        header=ros.Header(frame_id="laser"),
+                        angle_min=-math.pi,
+                        angle_max=math.pi - step,
+                        angle_increment=step,
+                        range_min=0.1,
+                        range_max=12.0,
+                        ranges=self.ranges,
+                    )
+                )
+                self.odom.write(
+                    ros.Odometry(
+                        header=ros.Header(frame_id="odom"),
+                        child_frame_id="base_link",
+                        pose=ros.PoseWithCovariance(pose=pose),
+                    )
+                )
+
+        def close(self) -> None:
+            self.stop.set()
+            self.thread.join()
+
+    def test_a_cyclone_robot_is_read_and_driven_through_open_robot(peer) -> None:
+        bot = CycloneRobot(peer)
+        robot = open_robot("ros2")
+        try:
+            assert isinstance(robot, Ros2Robot)
+            assert robot.odometry() == pytest.approx(bot.pose, abs=1e-9)
+            deadline = time.monotonic() + 3
+            while robot.laser() is None and time.monotonic() < deadline:
+                time.sleep(0.02)
+            ranges, angles = robot.laser(), robot.laser_angles()
+            assert ranges is not None and angles is not None
+            assert len(ranges) == len(angles) == 360
+            assert ranges[10] == ranges[11] == 12.0, "inf and NaN read as no return"
+            assert ranges[0] == pytest.approx(1.0) and ranges[359] == pytest.approx(4.59)
+            # float32 on the wire: angles to a few microradians.
+            assert angles[0] == pytest.approx(-math.pi, abs=1e-5)
+            assert angles[180] == pytest.approx(0.0, abs=1e-5)
+            assert len(robot.sonar()) == 0 and robot.sonar_poses().shape == (0, 3)
+            assert not robot.bumpers().any() and robot.camera() is None
+            robot.set_velocity(0.2, -0.1)
+            twist = ros.wait_for(bot.cmd_vel, accept=lambda t: t.linear.x > 0)
+            assert (twist.linear.x, twist.angular.z) == (0.2, -0.1)
+            robot.stop()
+            ros.wait_for(bot.cmd_vel, accept=lambda t: t.linear.x == 0)
+        finally:
+            robot.close()
+            bot.close()
+
+    def test_attention_subscribes_a_topic_only_while_someone_reads_it(peer) -> None:
+        bot = CycloneRobot(peer)
+        robot = Ros2Robot()
+        try:
+            assert robot.subscribed == {"scan", "odom"}, "everything until a runtime attaches"
+            robot.attach(None)
+            assert robot.subscribed == frozenset()
+            robot.attend("obstacle", ["laser", "sonar"])
+            robot.attend("sensors", ["encoders"])
+            assert robot.subscribed == {"scan", "odom"}
+            robot.ignore("obstacle")
+            assert robot.subscribed == {"odom"}
+            time.sleep(0.2)
+            scans = robot.connection.stats()["scans"]
+            odometry = robot.connection.stats()["odometry"]
+            time.sleep(0.4)
+            assert robot.connection.stats()["scans"] == scans, "no scans while ignored"
+            assert robot.connection.stats()["odometry"] > odometry + 3
+        finally:
+            robot.close()
+            bot.close()
+
+    def test_a_namespaced_robot_with_stamped_commands(peer) -> None:
+        bot = CycloneRobot(peer, "/bot1", stamped=True)
+        robot = Ros2Robot("/bot1", stamped=True)
+        try:
+            robot.set_velocity(0.1, 0.0)
+            cmd = ros.wait_for(bot.cmd_vel, accept=lambda t: t.twist.linear.x > 0)
+            assert cmd.header.frame_id == "base_link" and cmd.header.stamp.sec > 0
+        finally:
+            robot.close()
+            bot.close()
+
+    def test_no_robot_is_a_timeout_and_bad_names_are_refused() -> None:
+        with pytest.raises(dsh.TimedOutError):
+            Ros2Robot("/nobody", timeout=0.3)
+        with pytest.raises(dsh.InvalidArgumentError):
+            dsh._core.Ros2Connection("robot0")
+        with pytest.raises(dsh.InvalidArgumentError):
+            dsh._core.Ros2Connection(range="lan")
+
+    def test_commands_that_are_not_finite_are_dropped_and_counted(peer) -> None:
+        with dsh._core.serve_ros2(sim_port=0, watchdog=0.5) as servers:
+            odom = peer.reader("/odom", ros.Odometry, ros.DEFAULT)
+            ros.wait_for(odom)
+            start = servers.pose()
+            cmd = peer.writer("/cmd_vel", ros.Twist, ros.DEFAULT)
+            for _ in range(5):
+                cmd.write(ros.Twist(linear=ros.Vector3(x=math.nan)))
+                time.sleep(0.05)
+            time.sleep(0.3)
+            stats = servers.stats()["ros2"]
+            assert stats["rejected_commands"] >= 1 and stats["commands"] == 0
+            assert servers.pose() == start
+            assert np.isfinite(servers.pose()).all()
