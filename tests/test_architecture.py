@@ -130,7 +130,9 @@ def test_benchmark_code_lives_in_dsh_bench_only() -> None:
 
 
 def test_one_pose() -> None:
-    found = _offenders(r"\b(struct|type|enum)\s+Pose\b", ())
+    # Beside the one pose of the code, geometry_msgs/Pose's wire mirror (a quaternion, in
+    # ROS field order), converted from and to it at the edge of dsh-ros2 only.
+    found = _offenders(r"\b(struct|type|enum)\s+Pose\b", ("rust/dsh-ros2-msgs/src/geometry.rs",))
     assert [f.split(":")[0] for f in found] == ["rust/dsh-sim/src/geometry.rs"], found
 
 

@@ -10,7 +10,7 @@ mod motors;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use dsh_base::lock_ignoring_poison;
+use dsh_base::{ignoring_poison, lock_ignoring_poison};
 use dsh_ros2_msgs::{LaserScan, Odometry, Time};
 use ros2_client::{Context, Node};
 
@@ -275,9 +275,7 @@ impl RobotClient {
                     timeout.as_secs_f64()
                 )));
             }
-            l = wake
-                .wait_timeout(l, left)
-                .map_or_else(|p| p.into_inner().0, |(g, _)| g);
+            l = ignoring_poison(wake.wait_timeout(l, left)).0;
         }
     }
 

@@ -7,7 +7,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
-use dsh_base::lock_ignoring_poison;
+use dsh_base::{ignoring_poison, lock_ignoring_poison};
 use dsh_ros2_msgs::{Header, Twist, TwistStamped};
 use ros2_client::dds::Publisher;
 
@@ -89,9 +89,7 @@ fn run(publisher: &CmdPublisher, state: &(Mutex<State>, Condvar), period: Durati
     let mut s = lock_ignoring_poison(lock);
     loop {
         if !s.fresh && !s.stop {
-            s = wake
-                .wait_timeout(s, period)
-                .map_or_else(|p| p.into_inner().0, |(g, _)| g);
+            s = ignoring_poison(wake.wait_timeout(s, period)).0;
         }
         if s.stop {
             return;
