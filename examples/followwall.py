@@ -28,7 +28,9 @@ class WallFollower(FollowWall):
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--robot", default="sim", help="sim, sim:MAPFILE, otos://HOST:PORT or ros2[:/NAMESPACE]")
+    p.add_argument(
+        "--robot", default="sim", help="sim, sim:MAPFILE, otos://HOST:PORT or ros2[:/NAMESPACE]"
+    )
     p.add_argument("--side", choices=["left", "right"], default="left")
     p.add_argument("--clock", choices=["virtual", "wall"], help="default: virtual on sim")
     p.add_argument("--duration", type=float, default=60.0)

@@ -20,7 +20,9 @@ from dsh.robots import open_robot
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--robot", default="sim", help="sim, sim:MAPFILE, otos://HOST:PORT or ros2[:/NAMESPACE]")
+    p.add_argument(
+        "--robot", default="sim", help="sim, sim:MAPFILE, otos://HOST:PORT or ros2[:/NAMESPACE]"
+    )
     p.add_argument("--target", default="18.5,6.0", help="X,Y in metres (odometry frame)")
     p.add_argument("--clock", choices=["virtual", "wall"], help="default: virtual on sim")
     p.add_argument("--duration", type=float, default=120.0, help="give up after (s)")

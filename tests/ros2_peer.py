@@ -8,7 +8,6 @@ XCDR1 (``use_cdrv0_representation``); the QoS below are rmw's profiles. Nothing 
 outside the loopback namespace (``loopback-netns``): ``participant()`` refuses to.
 """
 
-
 import os
 import time
 from collections.abc import Callable

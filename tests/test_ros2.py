@@ -23,7 +23,6 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-
 from ros2_peer import REPO, in_loopback_namespace, netns_tool
 
 INSIDE = in_loopback_namespace() and os.environ.get("DSH_ROS2_NETNS") == "1"
@@ -164,7 +163,8 @@ else:
         cmd = peer.writer("/cmd_vel", ros.Twist, ros.DEFAULT)
         _drive(cmd, 0.3, 1.5)
         moving = _latest(odom, 0.15)
-        moved = math.hypot(moving.pose.pose.position.x - start.x, moving.pose.pose.position.y - start.y)
+        at = moving.pose.pose.position
+        moved = math.hypot(at.x - start.x, at.y - start.y)
         assert moved > 0.2, moved
         assert moving.twist.twist.linear.x > 0.1
         # Silence: the watchdog (0.5 s) stops the robot, and it stays stopped.

@@ -35,6 +35,7 @@ __all__ = [
     "PioneerPort",
     "PortInUseError",
     "Recorder",
+    "Ros2Connection",
     "Runtime",
     "SchemaBusyError",
     "SchemaHandle",
@@ -63,6 +64,7 @@ __all__ = [
     "serve_all",
     "serve_camera",
     "serve_robot",
+    "serve_ros2",
     "sim_bench",
 ]
 
@@ -504,18 +506,17 @@ def serve_camera(
 ) -> Servers: ...
 
 @final
-@final
 class Ros2Connection:
     """The topics of a ROS 2 robot: ``scan`` and ``odom`` while attended, ``cmd_vel``."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         namespace: str = "/",
         *,
         stamped: bool = False,
         domain: int | None = None,
         range: str | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def namespace(self) -> str: ...
     def attend(self, scan: bool, odom: bool) -> None: ...
@@ -534,6 +535,7 @@ class Ros2Connection:
     def stats(self) -> dict[str, int]: ...
     def close(self) -> None: ...
 
+@final
 class OtosConnection:
     """A client of an otos server; readings in the protocol's units (mm, degrees, us, volts)."""
 
