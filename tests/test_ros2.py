@@ -87,14 +87,16 @@ else:
     def peer() -> ros.Peer:
         return ros.Peer()
 
-    def _serve(*extra: str) -> Iterator[subprocess.Popen[str]]:
-        """``dsh serve --ros2`` as a user runs it, until the test is over."""
+    def _serve(*extra: str, domain: int = 0) -> Iterator[subprocess.Popen[str]]:
+        """``dsh serve --ros2`` as a user runs it (``ROS_DOMAIN_ID=domain``), until the test
+        is over."""
         command = [sys.executable, "-m", "dsh.cli", "serve", "--ros2", "--sim-port", "0"]
         with subprocess.Popen(
             [*command, "--watchdog", "0.5", *extra],
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             text=True,
+            env=dict(os.environ, ROS_DOMAIN_ID=str(domain)),
         ) as p:
             assert p.stdout is not None
             lines = []
@@ -102,7 +104,7 @@ else:
                 lines.append(line)
                 if line.startswith("serving"):
                     break
-            assert any(line.startswith("ros2 (domain 0)") for line in lines), lines
+            assert any(line.startswith(f"ros2 (domain {domain})") for line in lines), lines
             yield p
             p.terminate()
             rest, _ = p.communicate(timeout=10)
@@ -115,6 +117,10 @@ else:
     @pytest.fixture
     def served_two() -> Iterator[subprocess.Popen[str]]:
         yield from _serve("--robots", "2")
+
+    @pytest.fixture
+    def served_in_domain_7() -> Iterator[subprocess.Popen[str]]:
+        yield from _serve(domain=7)
 
     def _drive(writer: object, v: float, seconds: float, kind: type = ros.Twist) -> None:
         """Sends ``v`` every 100 ms for ``seconds``, as a teleop node does."""
@@ -188,6 +194,12 @@ else:
         assert math.hypot(b1.x - a1.x, b1.y - a1.y) > 0.15, "robot1 obeys /robot1/cmd_vel"
         assert math.hypot(b0.x - a0.x, b0.y - a0.y) < 1e-3, "robot0 does not"
         assert not root.take(N=16), "nothing at the root with two robots"
+
+    def test_ros_domain_id_is_honoured(served_in_domain_7) -> None:
+        ros.wait_for(ros.Peer(domain=7).reader("/odom", ros.Odometry, ros.DEFAULT))
+        elsewhere = ros.Peer(domain=0).reader("/odom", ros.Odometry, ros.DEFAULT)
+        with pytest.raises(TimeoutError):
+            ros.wait_for(elsewhere, timeout=1.0)
 
     class CycloneRobot:
         """A ROS 2 robot written with Cyclone: a disc with a 360-beam laser and no sonar,

@@ -51,7 +51,8 @@ class Robot(abc.ABC):
 
     @abc.abstractmethod
     def laser(self) -> npt.NDArray[np.float64] | None:
-        """A scan of ranges (m) from right to left over 180 degrees, or None without a laser."""
+        """A scan of ranges (m) from right to left, or None without a laser: the Pioneer's
+        over 180 degrees; ``laser_angles()`` gives each beam's bearing on any robot."""
 
     def laser_angles(self) -> npt.NDArray[np.float64] | None:
         """The bearing (rad, robot frame, counter-clockwise) of each of ``laser()``'s beams:

@@ -159,6 +159,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.watchdog <= 0:
         print("dsh serve: --watchdog must be positive", file=sys.stderr)
         return 2
+    if args.robots != 1 and not args.ros2:
+        print("dsh serve: --robots is for --ros2 (otos serves one robot)", file=sys.stderr)
+        return 2
     if not 0 <= args.rate <= 1000:
         print("dsh serve: --rate must be 0 (unpaced) to 1000 Hz", file=sys.stderr)
         return 2
