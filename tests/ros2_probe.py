@@ -11,8 +11,7 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from ros2_peer import interfaces  # noqa: E402
+from dsh.benchmarks._cyclone import interfaces  # noqa: E402
 
 if interfaces() != {"lo", "probe0", "probe1"}:
     sys.exit("ros2_probe.py runs only under loopback-netns --probe")

@@ -1,6 +1,6 @@
 """ROS 2: the simulator as ROS 2 robots (``dsh serve --ros2``) and a ROS 2 robot behind
-``open_robot("ros2")``, each against Eclipse Cyclone DDS (``ros2_peer``), and the loopback
-default.
+``open_robot("ros2")``, each against Eclipse Cyclone DDS (``dsh.benchmarks._cyclone``), the
+benchmark, and the loopback default.
 
 No DDS participant may start outside a network namespace of its own. Run normally, this
 module has two tests: one re-runs the module inside ``loopback-netns`` (where the others
@@ -23,7 +23,8 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from ros2_peer import REPO, in_loopback_namespace, netns_tool
+
+from dsh.benchmarks._cyclone import REPO, in_loopback_namespace, netns_tool
 
 INSIDE = in_loopback_namespace() and os.environ.get("DSH_ROS2_NETNS") == "1"
 HERE = Path(__file__).resolve()
@@ -78,9 +79,9 @@ if not INSIDE:
 
 else:
     import numpy as np
-    import ros2_peer as ros
 
     import dsh
+    import dsh.benchmarks._cyclone as ros
     from dsh.robots import Ros2Robot, open_robot
 
     @pytest.fixture
@@ -317,6 +318,14 @@ else:
             dsh._core.Ros2Connection("robot0")
         with pytest.raises(dsh.InvalidArgumentError):
             dsh._core.Ros2Connection(range="lan")
+
+    def test_the_benchmark_answers_every_scan_both_ways() -> None:
+        command = [sys.executable, "-m", "dsh.cli", "bench", "ros2", "--scans", "20"]
+        r = subprocess.run([*command, "--rate", "100"], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stdout + r.stderr
+        answered = re.search(r"answered\s+(\d+)\s+(\d+)", r.stdout)
+        assert answered and answered.groups() == ("20", "20"), r.stdout
+        assert re.search(r"p99\s+[\d.]+ ms\s+[\d.]+ ms", r.stdout), r.stdout
 
     def test_commands_that_are_not_finite_are_dropped_and_counted(peer) -> None:
         with dsh._core.serve_ros2(sim_port=0, watchdog=0.5) as servers:

@@ -1,7 +1,8 @@
-"""The other side of the ROS 2 tests: Eclipse Cyclone DDS (the library under ROS 2's
-``rmw_cyclonedds_cpp``) through its Python binding, with the ROS 2 message types written here
-from the ROS 2 interface definitions (common_interfaces, geometry2's tf2_msgs,
-rcl_interfaces' builtin_interfaces, as on Jazzy), never from dsh's Rust types.
+"""The other side of the ROS 2 tests and of ``dsh bench ros2``: Eclipse Cyclone DDS (the
+library under ROS 2's ``rmw_cyclonedds_cpp``) through its Python binding (``cyclonedds``, a
+test and benchmark dependency), with the ROS 2 message types written here from the ROS 2
+interface definitions (common_interfaces, geometry2's tf2_msgs, rcl_interfaces'
+builtin_interfaces, as on Jazzy), never from dsh's Rust types.
 
 ROS 2 names a type ``package::msg::dds_::Name_`` and a topic ``rt/`` + its name, and sends
 XCDR1 (``use_cdrv0_representation``); the QoS below are rmw's profiles. Nothing here may run
@@ -15,7 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-REPO = Path(__file__).resolve().parent.parent
+#: The repository root of an editable install (``python/dsh/benchmarks/`` is three below).
+REPO = Path(__file__).resolve().parents[3]
 
 #: Cyclone on the loopback interface only: with its default it picks the machine's other
 #: interface, where our loopback-only participant is not.
@@ -43,8 +45,11 @@ def in_loopback_namespace() -> bool:
 
 
 def netns_tool() -> Path | None:
-    """``loopback-netns``: beside the clone (CI: ``../shared/tools``), else the workplace's."""
+    """``loopback-netns``: ``$DSH_LOOPBACK_NETNS``, beside the clone (CI:
+    ``../shared/tools``), else the workplace's."""
+    named = os.environ.get("DSH_LOOPBACK_NETNS")
     for candidate in (
+        *([Path(named)] if named else []),
         REPO.parent / "shared" / "tools" / "loopback-netns",
         Path("/work/shared/tools/loopback-netns"),
     ):
