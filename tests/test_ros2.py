@@ -154,7 +154,7 @@ else:
         # Latched: readers that join now still get what was published at the start.
         static = ros.wait_for(peer.reader("/tf_static", ros.TFMessage, ros.LATCHED))
         children = {t.child_frame_id for t in static.transforms}
-        assert {"laser", "sonar_0", "sonar_7"} <= children
+        assert {"laser", "camera", "camera_optical", "sonar_0", "sonar_7"} <= children
         grid = ros.wait_for(peer.reader("/map", ros.OccupancyGrid, ros.LATCHED))
         assert grid.header.frame_id == "map"
         assert len(grid.data) == grid.info.width * grid.info.height > 10_000
@@ -163,6 +163,10 @@ else:
         sonar = ros.wait_for(peer.reader("/sonar", ros.Range, ros.SENSOR_DATA))
         assert re.fullmatch(r"sonar_\d+", sonar.header.frame_id)
         assert sonar.radiation_type == 0 and sonar.max_range > sonar.min_range > 0
+        image = ros.wait_for(peer.reader("/camera/image_raw", ros.Image, ros.SENSOR_DATA))
+        assert (image.height, image.width, image.encoding) == (240, 320, "rgb8")
+        assert image.step == 960 and len(image.data) == 240 * 960
+        assert image.header.frame_id == "camera_optical" and len(set(image.data)) > 4
 
     def test_cmd_vel_drives_and_the_watchdog_stops_a_silent_commander(served, peer) -> None:
         odom = peer.reader("/odom", ros.Odometry, ros.DEFAULT)
@@ -211,6 +215,7 @@ else:
         def __init__(self, peer: ros.Peer, namespace: str = "", stamped: bool = False) -> None:
             self.scan = peer.writer(f"{namespace}/scan", ros.LaserScan, ros.SENSOR_DATA)
             self.odom = peer.writer(f"{namespace}/odom", ros.Odometry, ros.DEFAULT)
+            self.camera = peer.writer(f"{namespace}/camera/image_raw", ros.Image, ros.SENSOR_DATA)
             kind = ros.TwistStamped if stamped else ros.Twist
             self.cmd_vel = peer.reader(f"{namespace}/cmd_vel", kind, ros.DEFAULT)
             ranges = [1.0 + 0.01 * k for k in range(self.BEAMS)]
@@ -236,6 +241,16 @@ else:
                         range_min=0.1,
                         range_max=12.0,
                         ranges=self.ranges,
+                    )
+                )
+                # Two rows of four BGR pixels, each row padded to 16 bytes.
+                self.camera.write(
+                    ros.Image(
+                        height=2,
+                        width=4,
+                        encoding="bgr8",
+                        step=16,
+                        data=[*range(12), 0, 0, 0, 0, *range(100, 112), 0, 0, 0, 0],
                     )
                 )
                 self.odom.write(
@@ -268,7 +283,13 @@ else:
             assert angles[0] == pytest.approx(-math.pi, abs=1e-5)
             assert angles[180] == pytest.approx(0.0, abs=1e-5)
             assert len(robot.sonar()) == 0 and robot.sonar_poses().shape == (0, 3)
-            assert not robot.bumpers().any() and robot.camera() is None
+            assert not robot.bumpers().any()
+            while robot.camera() is None and time.monotonic() < deadline:
+                time.sleep(0.02)
+            image = robot.camera()
+            assert image is not None and image.shape == (2, 4, 3)
+            assert image[0, 0].tolist() == [2, 1, 0], "BGR turned into RGB"
+            assert image[1, 3].tolist() == [111, 110, 109], "the row padding skipped"
             robot.set_velocity(0.2, -0.1)
             twist = ros.wait_for(bot.cmd_vel, accept=lambda t: t.linear.x > 0)
             assert (twist.linear.x, twist.angular.z) == (0.2, -0.1)
@@ -282,7 +303,8 @@ else:
         bot = CycloneRobot(peer)
         robot = Ros2Robot()
         try:
-            assert robot.subscribed == {"scan", "odom"}, "everything until a runtime attaches"
+            everything = {"scan", "odom", "camera/image_raw"}
+            assert robot.subscribed == everything, "everything until a runtime attaches"
             robot.attach(None)
             assert robot.subscribed == frozenset()
             robot.attend("obstacle", ["laser", "sonar"])

@@ -507,7 +507,8 @@ def serve_camera(
 
 @final
 class Ros2Connection:
-    """The topics of a ROS 2 robot: ``scan`` and ``odom`` while attended, ``cmd_vel``."""
+    """The topics of a ROS 2 robot: ``scan``, ``odom``, ``camera/image_raw`` while attended,
+    ``cmd_vel``."""
 
     def __new__(
         cls,
@@ -519,9 +520,11 @@ class Ros2Connection:
     ) -> Self: ...
     @property
     def namespace(self) -> str: ...
-    def attend(self, scan: bool, odom: bool) -> None: ...
+    def attend(self, scan: bool, odom: bool, camera: bool = False) -> None: ...
     @property
-    def attended(self) -> tuple[bool, bool]: ...
+    def attended(self) -> tuple[bool, bool, bool]: ...
+    def image(self) -> tuple[int, int, int, str, npt.NDArray[np.uint8]] | None:
+        """``(height, width, step, encoding, data)``, as received."""
     def scan(
         self,
     ) -> tuple[float, float, float, float, npt.NDArray[np.float32], float, str] | None:

@@ -222,6 +222,17 @@ class Range(IdlStruct, typename=_t("sensor_msgs", "Range")):
     variance: float32 = 0.0
 
 
+@dataclass
+class Image(IdlStruct, typename=_t("sensor_msgs", "Image")):
+    header: Header = field(default_factory=Header)
+    height: uint32 = 0
+    width: uint32 = 0
+    encoding: str = ""
+    is_bigendian: uint8 = 0
+    step: uint32 = 0
+    data: sequence[uint8] = field(default_factory=list)
+
+
 # rmw's QoS profiles, each with ROS 2's XCDR1.
 _XCDR1 = Policy.DataRepresentation(use_cdrv0_representation=True)
 SENSOR_DATA = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(5), _XCDR1)

@@ -6,7 +6,8 @@ real robot, and the camera server (oculo) fed by the simulated robot's camera; i
 three addresses. ``dsh serve robot --robot tcp:HOST:PORT`` (or ``serial:/dev/ttyS0``) runs the
 robot server alone, ``dsh serve camera --source sim|FILE|pattern`` the camera server alone.
 ``dsh serve --ros2`` serves the simulator over ROS 2 instead of otos and oculo: every robot
-(``--robots N``) publishes ``scan``, ``odom``, ``tf``, ``tf_static``, ``sonar`` and obeys
+(``--robots N``) publishes ``scan``, ``odom``, ``tf``, ``tf_static``, ``sonar``,
+``camera/image_raw`` and obeys
 ``cmd_vel`` with the watchdog, at the root for one robot or under ``/robotN`` for several,
 with the world's ``map`` latched; the P2OS ports stay open beside it (docs/ros2.md).
 Everything binds 127.0.0.1 unless ``--bind`` says otherwise; a port of 0 picks a free one.

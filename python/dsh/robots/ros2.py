@@ -1,8 +1,9 @@
 """The ROS 2 backend: any robot that speaks ROS 2 (a TurtleBot, a Gazebo model, ``dsh serve
 --ros2``) behind the same ``Robot`` interface as the simulator and the otos servers.
 
-``Ros2Robot`` reads ``scan`` (``sensor_msgs/LaserScan``, any angle range and beam count) and
-``odom`` (``nav_msgs/Odometry``) and commands ``cmd_vel`` (``geometry_msgs/Twist``, or
+``Ros2Robot`` reads ``scan`` (``sensor_msgs/LaserScan``, any angle range and beam count),
+``odom`` (``nav_msgs/Odometry``) and ``camera/image_raw`` (``sensor_msgs/Image``) and commands
+``cmd_vel`` (``geometry_msgs/Twist``, or
 ``TwistStamped`` with ``stamped=True``) in its namespace, through ``dsh._core``'s
 ``Ros2Connection``: a DDS participant and threads of plain Rust, which never hold the GIL.
 Topics are subscribed only while a perceptual schema attends to them. The participant stays
@@ -28,7 +29,7 @@ from dsh.robot import Pose, Robot, wrap
 #: or a TurtleBot 4's, so clearances are not too optimistic for common platforms.
 DEFAULT_FOOTPRINT_RADIUS = 0.25
 #: The streams a ROS 2 robot offers to perceptual schemas, and the topic each stands for.
-STREAMS = {"laser": "scan", "encoders": "odom"}
+STREAMS = {"laser": "scan", "encoders": "odom", "camera": "camera/image_raw"}
 #: A commanded speed (m/s) the odometry must follow for STALL_TIME, or the robot is stalled.
 STALL_MIN_SPEED = 0.05
 STALL_TIME = 0.5
@@ -44,7 +45,8 @@ class Ros2Robot(Robot):
     constructor waits up to ``timeout`` s for the first odometry, so readings are valid at
     once. Odometry is in the robot's ``odom`` frame; ``origin`` (its start pose in a map
     frame) puts it in that frame instead. The robot has no sonar (an empty array) and no
-    bumpers (never pressed) unless a subclass reads them.
+    bumpers (never pressed) unless a subclass reads them; ``camera()`` is the latest image of
+    ``camera/image_raw`` while someone attends to ``"camera"``.
     """
 
     def __init__(
@@ -93,13 +95,13 @@ class Ros2Robot(Robot):
 
     def _apply(self) -> None:
         wanted = frozenset().union(*self._attention.values())
-        self.connection.attend("laser" in wanted, "encoders" in wanted)
+        self.connection.attend("laser" in wanted, "encoders" in wanted, "camera" in wanted)
 
     @property
     def subscribed(self) -> frozenset[str]:
-        """The topics subscribed now (``scan``, ``odom``)."""
-        scan, odom = self.connection.attended
-        return frozenset(t for t, on in (("scan", scan), ("odom", odom)) if on)
+        """The topics subscribed now (``scan``, ``odom``, ``camera/image_raw``)."""
+        on = self.connection.attended
+        return frozenset(topic for topic, yes in zip(STREAMS.values(), on, strict=True) if yes)
 
     def sonar(self) -> npt.NDArray[np.float64]:
         return np.zeros(0)
@@ -152,7 +154,22 @@ class Ros2Robot(Robot):
         return self.laser_pose.theta + angle_min + step * np.arange(len(ranges))
 
     def camera(self) -> npt.NDArray[np.uint8] | None:
-        return None
+        """The latest image as (H, W, 3) RGB: ``rgb8``, ``bgr8`` and ``mono8`` images are
+        converted; None before the first image, or for another encoding."""
+        image = self.connection.image()
+        if image is None:
+            return None
+        height, width, step, encoding, data = image
+        channels = {"rgb8": 3, "bgr8": 3, "mono8": 1}.get(encoding)
+        if channels is None or step < width * channels:
+            return None
+        rows = data[: height * step].reshape(height, step)[:, : width * channels]
+        pixels = rows.reshape(height, width, channels)
+        if encoding == "bgr8":
+            pixels = pixels[:, :, ::-1]
+        elif encoding == "mono8":
+            pixels = np.repeat(pixels, 3, axis=2)
+        return np.ascontiguousarray(pixels)
 
     def set_velocity(self, v: float, w: float) -> None:
         v, w = float(v), float(w)

@@ -2,7 +2,7 @@
 //! threads and participant are plain Rust (`dsh-ros2`). Blocking calls release the GIL.
 use std::time::Duration;
 
-use dsh_ros2::{ClientConfig, Range, RobotClient, Ros2Config};
+use dsh_ros2::{Attention, ClientConfig, Range, RobotClient, Ros2Config};
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -29,8 +29,9 @@ pub(crate) fn ros2_config(domain: Option<u16>, range: Option<&str>) -> PyResult<
     Ok(config)
 }
 
-/// The topics of a ROS 2 robot in ``namespace`` (``"/"`` or ``"/robot0"``): ``scan`` and
-/// ``odom`` while attended (:meth:`attend`), ``cmd_vel`` (``TwistStamped`` if ``stamped``).
+/// The topics of a ROS 2 robot in ``namespace`` (``"/"`` or ``"/robot0"``): ``scan``,
+/// ``odom`` and ``camera/image_raw`` while attended (:meth:`attend`), ``cmd_vel``
+/// (``TwistStamped`` if ``stamped``).
 /// Odometry as Python gets it: ``(x, y, theta, v, w, stamp)``.
 type Odometry = (f64, f64, f64, f64, f64, f64);
 
@@ -67,16 +68,43 @@ impl PyRos2Connection {
         self.0.with(|c| Ok(c.namespace().to_owned()))
     }
 
-    /// Subscribe ``scan`` and ``odom`` while true; a topic let go of is unsubscribed.
-    fn attend(&self, py: Python<'_>, scan: bool, odom: bool) -> PyResult<()> {
+    /// Subscribe ``scan``, ``odom`` and ``camera/image_raw`` while true; a topic let go of
+    /// is unsubscribed.
+    #[pyo3(signature = (scan, odom, camera=false))]
+    fn attend(&self, py: Python<'_>, scan: bool, odom: bool, camera: bool) -> PyResult<()> {
         let c = self.0.get()?;
-        py.detach(|| c.attend(scan, odom)).map_err(to_py)
+        let attention = Attention {
+            scan,
+            odometry: odom,
+            camera,
+        };
+        py.detach(|| c.attend(attention)).map_err(to_py)
     }
 
-    /// ``(scan, odom)``: which are subscribed now.
+    /// ``(scan, odom, camera)``: which are subscribed now.
     #[getter]
-    fn attended(&self) -> PyResult<(bool, bool)> {
-        self.0.with(|c| Ok(c.attended()))
+    fn attended(&self) -> PyResult<(bool, bool, bool)> {
+        let a = self.0.with(|c| Ok(c.attended()))?;
+        Ok((a.scan, a.odometry, a.camera))
+    }
+
+    /// The latest image as ``(height, width, step, encoding, data)``, data a uint8 array as
+    /// received; None before the first.
+    #[allow(clippy::type_complexity)]
+    fn image<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<Option<(u32, u32, u32, String, Bound<'py, PyArray1<u8>>)>> {
+        let frame = self.0.with(|c| Ok(c.frame()))?;
+        Ok(frame.map(|f| {
+            (
+                f.height,
+                f.width,
+                f.step,
+                f.encoding,
+                f.data.into_pyarray(py),
+            )
+        }))
     }
 
     /// The latest scan as ``(angle_min, angle_increment, range_min, range_max, ranges,
@@ -127,6 +155,7 @@ impl PyRos2Connection {
         let d = PyDict::new(py);
         d.set_item("scans", s.scans)?;
         d.set_item("odometry", s.odometry)?;
+        d.set_item("images", s.images)?;
         d.set_item("dropped", s.dropped)?;
         d.set_item("commands_sent", s.commands_sent)?;
         d.set_item("commands_failed", s.commands_failed)?;

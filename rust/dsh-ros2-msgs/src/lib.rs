@@ -26,7 +26,7 @@ pub use geometry::{
     TwistWithCovariance, Vector3,
 };
 pub use nav::{MapMetaData, OccupancyGrid, Odometry};
-pub use sensor::{LaserScan, Range};
+pub use sensor::{Image, LaserScan, Range};
 pub use std_msgs::{Header, StringMsg};
 pub use tf2::TfMessage;
 

@@ -39,7 +39,23 @@ impl Range {
     pub const INFRARED: u8 = 1;
 }
 
+/// `sensor_msgs/msg/Image`: `height` rows of `step` bytes, in `header.frame_id` (an optical
+/// frame: z forward, x right, y down).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Image {
+    pub header: Header,
+    pub height: u32,
+    pub width: u32,
+    /// `rgb8`, `bgr8`, `mono8`, ... (`sensor_msgs/image_encodings.hpp`).
+    pub encoding: String,
+    pub is_bigendian: u8,
+    /// Bytes per row.
+    pub step: u32,
+    pub data: Vec<u8>,
+}
+
 crate::ros_name! {
     LaserScan => "sensor_msgs", "LaserScan";
     Range => "sensor_msgs", "Range";
+    Image => "sensor_msgs", "Image";
 }

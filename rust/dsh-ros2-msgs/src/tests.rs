@@ -83,6 +83,15 @@ fn every_message_round_trips() {
         range: 2.0,
         variance: 0.0,
     });
+    round_trip(&Image {
+        header: header("camera_optical"),
+        height: 2,
+        width: 1,
+        encoding: "rgb8".into(),
+        is_bigendian: 0,
+        step: 3,
+        data: vec![1, 2, 3, 4, 5, 6],
+    });
     round_trip(&TfMessage {
         transforms: vec![
             TransformStamped {

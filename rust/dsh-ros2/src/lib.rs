@@ -16,7 +16,7 @@ pub mod qos;
 mod sim_bridge;
 mod topics;
 
-pub use client::{ClientConfig, ClientStats, OdometryReading, RobotClient, Scan};
+pub use client::{Attention, ClientConfig, ClientStats, Frame, OdometryReading, RobotClient, Scan};
 pub use error::{Error, Result};
 pub use grid::occupancy;
 pub use participant::{Range, Ros2Config};

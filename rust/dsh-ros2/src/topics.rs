@@ -7,11 +7,11 @@ use serde::de::DeserializeOwned;
 
 use crate::error::{Error, Result, dds};
 
-/// `namespace` ("/" or "/robot0") and a relative `topic` ("scan", "dsh/trace") as a ROS name:
-/// DDS topic `rt/robot0/scan`.
+/// `namespace` ("/" or "/robot0") and a relative `topic` ("scan", "camera/image_raw") as an
+/// absolute ROS name: DDS topic `rt/robot0/camera/image_raw`.
 fn name(namespace: &str, topic: &str) -> Result<Name> {
-    Name::new(namespace, topic)
-        .map_err(|e| Error::Config(format!("topic {namespace} {topic}: {e}")))
+    let full = format!("{}/{topic}", namespace.trim_end_matches('/'));
+    Name::parse(&full).map_err(|e| Error::Config(format!("topic {full}: {e}")))
 }
 
 fn topic<M: Message>(
@@ -37,6 +37,26 @@ pub fn publisher<M: Message + Serialize>(
     let t = topic::<M>(node, namespace, name, &qos)?;
     node.create_publisher(&t, Some(qos))
         .map_err(dds("cannot create a publisher"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_join_the_namespace_and_may_have_slashes() {
+        let node = ros2_client::NodeName::new("/elsewhere", "n").unwrap();
+        let dds = |ns, t| name(ns, t).unwrap().to_dds_name("rt", &node, "");
+        assert_eq!(dds("/", "scan"), "rt/scan");
+        assert_eq!(dds("/robot0", "scan"), "rt/robot0/scan");
+        assert_eq!(
+            dds("/robot0/", "camera/image_raw"),
+            "rt/robot0/camera/image_raw"
+        );
+        assert_eq!(dds("/", "dsh/trace"), "rt/dsh/trace");
+        assert!(name("/", "bad name").is_err());
+        assert!(name("/robot-0", "scan").is_err());
+    }
 }
 
 pub fn subscription<M: Message + DeserializeOwned + 'static>(

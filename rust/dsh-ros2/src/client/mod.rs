@@ -1,5 +1,6 @@
-//! The client side of a ROS 2 robot (`open_robot("ros2")`): its laser and odometry read from
-//! `scan` and `odom` while someone attends to them, its motion commanded on `cmd_vel`.
+//! The client side of a ROS 2 robot (`open_robot("ros2")`): its laser, odometry and camera
+//! read from `scan`, `odom` and `camera/image_raw` while someone attends to them, its motion
+//! commanded on `cmd_vel`.
 //!
 //! Each attended topic has a thread of its own that waits on the subscription ([`feed`]) and
 //! keeps the latest message, converted to what `dsh.robot.Robot` reads; readers copy that
@@ -11,7 +12,7 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use dsh_base::{ignoring_poison, lock_ignoring_poison};
-use dsh_ros2_msgs::{LaserScan, Odometry, Time};
+use dsh_ros2_msgs::{Image, LaserScan, Odometry, Time};
 use ros2_client::{Context, Node};
 
 use crate::error::{Error, Result};
@@ -88,11 +89,30 @@ impl From<&Odometry> for OdometryReading {
     }
 }
 
+/// The latest camera image, as it came (`rgb8`, `bgr8`, `mono8` ... rows of `step` bytes).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub step: u32,
+    pub encoding: String,
+    pub data: Vec<u8>,
+}
+
+/// Which topics to subscribe.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Attention {
+    pub scan: bool,
+    pub odometry: bool,
+    pub camera: bool,
+}
+
 /// What the client received and sent so far.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct ClientStats {
     pub scans: u64,
     pub odometry: u64,
+    pub images: u64,
     /// Samples that did not decode, or decoded to a non-finite pose.
     pub dropped: u64,
     pub commands_sent: u64,
@@ -103,6 +123,7 @@ pub struct ClientStats {
 struct Latest {
     scan: Option<Scan>,
     odometry: Option<OdometryReading>,
+    frame: Option<Frame>,
     stats: ClientStats,
 }
 
@@ -112,6 +133,17 @@ type Shared = Arc<(Mutex<Latest>, Condvar)>;
 struct Feeds {
     scan: Option<Feed>,
     odometry: Option<Feed>,
+    camera: Option<Feed>,
+}
+
+/// Starts `slot`'s feed when `on` and it has none, ends it when not `on`.
+fn toggle(slot: &mut Option<Feed>, on: bool, start: impl FnOnce() -> Result<Feed>) -> Result<()> {
+    if !on {
+        *slot = None;
+    } else if slot.is_none() {
+        *slot = Some(start()?);
+    }
+    Ok(())
 }
 
 /// A ROS 2 robot seen from dsh. Dropping it ends its threads and its participant.
@@ -158,27 +190,26 @@ impl RobotClient {
         &self.namespace
     }
 
-    /// Subscribes `scan` and `odom` while asked for, and lets go of them when not: a topic
-    /// nobody attends to costs the robot nothing. The latest message stays readable.
-    pub fn attend(&self, scan: bool, odometry: bool) -> Result<()> {
+    /// Subscribes `scan`, `odom` and `camera/image_raw` while asked for, and lets go of them
+    /// when not: a topic nobody attends to costs the robot nothing. The latest message stays
+    /// readable.
+    pub fn attend(&self, attention: Attention) -> Result<()> {
         let mut feeds = lock_ignoring_poison(&self.feeds);
-        if !scan {
-            feeds.scan = None;
-        } else if feeds.scan.is_none() {
-            feeds.scan = Some(self.scan_feed()?);
-        }
-        if !odometry {
-            feeds.odometry = None;
-        } else if feeds.odometry.is_none() {
-            feeds.odometry = Some(self.odometry_feed()?);
-        }
-        Ok(())
+        toggle(&mut feeds.scan, attention.scan, || self.scan_feed())?;
+        toggle(&mut feeds.odometry, attention.odometry, || {
+            self.odometry_feed()
+        })?;
+        toggle(&mut feeds.camera, attention.camera, || self.camera_feed())
     }
 
-    /// Which of `scan` and `odom` are subscribed now.
-    pub fn attended(&self) -> (bool, bool) {
+    /// Which topics are subscribed now.
+    pub fn attended(&self) -> Attention {
         let feeds = lock_ignoring_poison(&self.feeds);
-        (feeds.scan.is_some(), feeds.odometry.is_some())
+        Attention {
+            scan: feeds.scan.is_some(),
+            odometry: feeds.odometry.is_some(),
+            camera: feeds.camera.is_some(),
+        }
     }
 
     fn scan_feed(&self) -> Result<Feed> {
@@ -246,6 +277,40 @@ impl RobotClient {
             },
             move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
         )
+    }
+
+    fn camera_feed(&self) -> Result<Feed> {
+        let sub = {
+            let mut node = lock_ignoring_poison(&self.node);
+            let ns = &self.namespace;
+            topics::subscription::<Image>(&mut node, ns, "camera/image_raw", qos::sensor_data())?
+        };
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        Feed::start(
+            "camera",
+            sub,
+            move |m: Image| {
+                let mut l = lock_ignoring_poison(&keep.0);
+                // Rows of `step` bytes: a message that does not hold them is dropped.
+                if (m.step as usize).saturating_mul(m.height as usize) <= m.data.len() {
+                    l.frame = Some(Frame {
+                        width: m.width,
+                        height: m.height,
+                        step: m.step,
+                        encoding: m.encoding,
+                        data: m.data,
+                    });
+                    l.stats.images += 1;
+                } else {
+                    l.stats.dropped += 1;
+                }
+            },
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )
+    }
+
+    pub fn frame(&self) -> Option<Frame> {
+        lock_ignoring_poison(&self.latest.0).frame.clone()
     }
 
     pub fn scan(&self) -> Option<Scan> {

@@ -2,8 +2,8 @@
 //! counter-clockwise angles, SI units) and REP 105 (`map` -> `odom` -> `base_link`, sensors
 //! fixed under `base_link`). Pure: the state in, the messages out.
 use dsh_ros2_msgs::{
-    Covariance, Header, LaserScan, Odometry, PoseWithCovariance, Range, TfMessage, Time, Transform,
-    TransformStamped, Twist, TwistWithCovariance,
+    Covariance, Header, Image, LaserScan, Odometry, PoseWithCovariance, Quaternion, Range,
+    TfMessage, Time, Transform, TransformStamped, Twist, TwistWithCovariance, Vector3,
 };
 use dsh_sim::{LaserConfig, Pose, RobotModel, SonarReading};
 
@@ -11,6 +11,10 @@ pub const ODOM: &str = "odom";
 pub const BASE_LINK: &str = "base_link";
 pub const MAP: &str = "map";
 pub const LASER: &str = "laser";
+pub const CAMERA: &str = "camera";
+/// The camera's optical frame (REP 103's `_optical`: z forward, x right, y down), which
+/// images are in.
+pub const CAMERA_OPTICAL: &str = "camera_optical";
 
 /// The frame of sonar disc `n`.
 pub fn sonar_frame(n: usize) -> String {
@@ -72,9 +76,30 @@ pub fn tf(state: &RobotState, stamp: Time, map_tf: bool) -> TfMessage {
     TfMessage { transforms }
 }
 
-/// `tf_static`: the laser and every sonar disc under `base_link`.
+/// `tf_static`: the laser, the camera (at its height, and its optical frame under it) and
+/// every sonar disc under `base_link`.
 pub fn tf_static(model: &RobotModel, stamp: Time) -> TfMessage {
-    let mut transforms = vec![transform(BASE_LINK, LASER, stamp, model.laser_pose)];
+    let mut camera = transform(BASE_LINK, CAMERA, stamp, model.camera_pose);
+    camera.transform.translation.z = model.camera_height;
+    let optical = TransformStamped {
+        header: Header::new(stamp, CAMERA),
+        child_frame_id: CAMERA_OPTICAL.into(),
+        // Roll -90 degrees, then yaw -90 degrees: x right, y down, z forward.
+        transform: Transform {
+            translation: Vector3::default(),
+            rotation: Quaternion {
+                x: -0.5,
+                y: 0.5,
+                z: -0.5,
+                w: 0.5,
+            },
+        },
+    };
+    let mut transforms = vec![
+        transform(BASE_LINK, LASER, stamp, model.laser_pose),
+        camera,
+        optical,
+    ];
     transforms.extend(
         model
             .sonar
@@ -117,6 +142,20 @@ pub fn scan(
             })
             .collect(),
         intensities: Vec::new(),
+    }
+}
+
+/// `camera/image_raw`: the simulated camera's RGB image, in the optical frame.
+pub fn image(image: dsh_sim::Image, stamp: Time) -> Image {
+    let as_u32 = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+    Image {
+        header: Header::new(stamp, CAMERA_OPTICAL),
+        height: as_u32(image.height),
+        width: as_u32(image.width),
+        encoding: "rgb8".into(),
+        is_bigendian: 0,
+        step: as_u32(image.width * 3),
+        data: image.data,
     }
 }
 
@@ -208,11 +247,41 @@ mod tests {
     }
 
     #[test]
+    fn the_optical_frame_looks_along_the_camera() {
+        // The optical z axis (0, 0, 1) rotated by the quaternion is the camera's x axis.
+        let q = tf_static(&RobotModel::default(), Time::default()).transforms[2]
+            .transform
+            .rotation;
+        let (x, y, z, w) = (q.x, q.y, q.z, q.w);
+        let forward = (
+            2.0 * (x * z + w * y),
+            2.0 * (y * z - w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        );
+        assert!(
+            (forward.0 - 1.0).abs() < 1e-12 && forward.1.abs() < 1e-12 && forward.2.abs() < 1e-12
+        );
+        // And optical y (down) is the camera's -z.
+        let down = (
+            2.0 * (x * y - w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z + w * x),
+        );
+        assert!(down.0.abs() < 1e-12 && down.1.abs() < 1e-12 && (down.2 + 1.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn static_frames_name_every_sonar_disc() {
         let model = RobotModel::default();
         let t = tf_static(&model, Time::default());
-        assert_eq!(t.transforms.len(), 1 + model.sonar.len());
-        assert!(t.transforms.iter().all(|t| t.header.frame_id == BASE_LINK));
-        assert_eq!(t.transforms[1].child_frame_id, "sonar_0");
+        assert_eq!(t.transforms.len(), 3 + model.sonar.len());
+        let under_base = t
+            .transforms
+            .iter()
+            .filter(|t| t.header.frame_id == BASE_LINK);
+        assert_eq!(under_base.count(), 2 + model.sonar.len());
+        assert_eq!(t.transforms[2].child_frame_id, CAMERA_OPTICAL);
+        assert_eq!(t.transforms[3].child_frame_id, "sonar_0");
+        assert_eq!(t.transforms[1].transform.translation.z, model.camera_height);
     }
 }

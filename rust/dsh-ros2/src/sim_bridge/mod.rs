@@ -38,6 +38,9 @@ use crate::{grid, qos, topics};
 const COMMAND_TICK: Duration = Duration::from_millis(10);
 /// Command ticks per publishing cycle (100 ms: [`frames::SCAN_PERIOD_S`]).
 const TICKS_PER_CYCLE: u32 = 10;
+/// Publishing cycles per camera image (2 Hz: an image is 230 kB and a quarter of a
+/// millisecond to render, under the world's lock).
+const CYCLES_PER_IMAGE: u32 = 5;
 
 /// How to publish the world.
 #[derive(Debug, Clone)]
@@ -202,10 +205,11 @@ fn serve(
                 r.command(&mut w, now_i, config.watchdog, counters);
             }
             tick.is_multiple_of(TICKS_PER_CYCLE).then(|| {
+                let camera = tick.is_multiple_of(TICKS_PER_CYCLE * CYCLES_PER_IMAGE);
                 served
                     .robots
                     .iter_mut()
-                    .map(|r| r.read(&w, &config.laser))
+                    .map(|r| r.read(&w, &config.laser, camera))
                     .collect::<Vec<_>>()
             })
         };

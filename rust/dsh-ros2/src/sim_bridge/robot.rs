@@ -1,8 +1,8 @@
 //! One simulated robot's topics: its publishers, its `cmd_vel` reader and its watchdog.
 use std::time::{Duration, Instant};
 
-use dsh_ros2_msgs::{LaserScan, Odometry, Range, TfMessage, Time, Twist, TwistStamped};
-use dsh_sim::{LaserShot, RobotId, RobotModel, SonarCursor, SonarReading, World};
+use dsh_ros2_msgs::{Image, LaserScan, Odometry, Range, TfMessage, Time, Twist, TwistStamped};
+use dsh_sim::{CameraConfig, LaserShot, RobotId, RobotModel, SonarCursor, SonarReading, World};
 use ros2_client::Node;
 use ros2_client::dds::{Publisher, Subscription};
 
@@ -42,6 +42,7 @@ pub(super) struct RobotTopics {
     tf: Publisher<TfMessage>,
     tf_static: Publisher<TfMessage>,
     sonar: Publisher<Range>,
+    camera: Publisher<Image>,
     cmd_vel: CmdVel,
     sonar_cursor: SonarCursor,
     /// When the last good command came; `None` once the watchdog stopped the robot (or before
@@ -54,6 +55,7 @@ pub(super) struct Reading {
     state: RobotState,
     shot: Option<LaserShot>,
     sonar: Vec<SonarReading>,
+    image: Option<dsh_sim::Image>,
 }
 
 impl RobotTopics {
@@ -77,6 +79,7 @@ impl RobotTopics {
             tf: topics::publisher(node, ns, "tf", qos::default())?,
             tf_static: topics::publisher(node, ns, "tf_static", qos::latched())?,
             sonar: topics::publisher(node, ns, "sonar", qos::sensor_data())?,
+            camera: topics::publisher(node, ns, "camera/image_raw", qos::sensor_data())?,
             cmd_vel,
             sonar_cursor: SonarCursor::default(),
             last_command: None,
@@ -131,8 +134,14 @@ impl RobotTopics {
         }
     }
 
-    /// Copies what this cycle publishes (cheap, under the lock).
-    pub(super) fn read(&mut self, world: &World, laser: &dsh_sim::LaserConfig) -> Reading {
+    /// Copies what this cycle publishes (cheap, under the lock; the laser is cast after it),
+    /// and renders the camera when `camera` (a quarter of a millisecond).
+    pub(super) fn read(
+        &mut self,
+        world: &World,
+        laser: &dsh_sim::LaserConfig,
+        camera: bool,
+    ) -> Reading {
         let robot = &world.robots()[self.id.0];
         Reading {
             state: RobotState {
@@ -142,6 +151,9 @@ impl RobotTopics {
             },
             shot: world.laser_shot(self.id, laser).ok(),
             sonar: robot.fresh_sonar(&mut self.sonar_cursor),
+            image: camera
+                .then(|| world.camera_image(self.id, &CameraConfig::default()).ok())
+                .flatten(),
         }
     }
 
@@ -165,6 +177,9 @@ impl RobotTopics {
         }
         for r in &reading.sonar {
             counters.sent(self.sonar.publish(frames::sonar(r, &self.model, stamp)));
+        }
+        if let Some(image) = reading.image {
+            counters.sent(self.camera.publish(frames::image(image, stamp)));
         }
     }
 }
