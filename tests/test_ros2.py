@@ -322,6 +322,32 @@ else:
             robot.close()
             bot.close()
 
+    def test_an_attached_runtime_publishes_its_hierarchy_and_trace(peer) -> None:
+        import json
+
+        from dsh.behaviors.perception import LaserScan
+
+        bot = CycloneRobot(peer, "/bot2")
+        robot = Ros2Robot("/bot2")
+        hierarchy = peer.reader("/bot2/dsh/hierarchy", ros.String, ros.LATCHED)
+        trace = peer.reader("/bot2/dsh/trace", ros.String, ros.DEFAULT)
+        try:
+            with dsh.Runtime(clock="wall") as rt:
+                rt.add(LaserScan(robot))
+                robot.attach(rt)
+                rt.start("laser")
+                rt.run(0.8)
+                h = ros.wait_for(hierarchy, accept=lambda m: "laser" in m.data)
+                names = [s["name"] for s in json.loads(h.data)["schemas"]]
+                assert names == ["laser"]
+                events = [json.loads(m.data) for m in trace.take(N=256)]
+                started = [e for e in events if e.get("type") == "state" and e["to"] == "ACTIVE"]
+                assert started and started[0]["schema"] == "laser", events
+                assert robot.subscribed == {"scan"}, "the laser schema attends to the scan"
+        finally:
+            robot.close()
+            bot.close()
+
     def test_a_namespaced_robot_with_stamped_commands(peer) -> None:
         bot = CycloneRobot(peer, "/bot1", stamped=True)
         robot = Ros2Robot("/bot1", stamped=True)

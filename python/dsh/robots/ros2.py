@@ -81,9 +81,16 @@ class Ros2Robot(Robot):
         # inverse of the first odometry reading, so odometry() starts at ``origin``.
         self._origin = _origin_frame(origin, start[:3]) if origin is not None else None
 
-    # Attention: the union of what the awake schemas read, as the otos connection keeps it.
     def attach(self, runtime: object) -> None:
+        """From now on, receive only what awake perceptual schemas attend to; and publish the
+        runtime's hierarchy and trace (JSON in ``std_msgs/String``) on ``dsh/hierarchy`` and
+        ``dsh/trace`` in the robot's namespace."""
         self.ignore(_DIRECT)
+        core = getattr(runtime, "_core", None)
+        if core is not None:
+            self.connection.publish_runtime(core)
+
+    # Attention: the union of what the awake schemas read, as the otos connection keeps it.
 
     def attend(self, who: str, streams: Iterable[str]) -> None:
         self._attention[who] = frozenset(s for s in streams if s in STREAMS)

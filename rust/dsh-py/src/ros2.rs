@@ -162,6 +162,13 @@ impl PyRos2Connection {
         Ok(d)
     }
 
+    /// Publishes ``runtime``'s hierarchy and trace (JSON) on ``dsh/hierarchy`` and
+    /// ``dsh/trace`` in the robot's namespace until it stops.
+    fn publish_runtime(&self, runtime: &crate::runtime::PyRuntime) -> PyResult<()> {
+        let watch = runtime.watch();
+        self.0.with(|c| c.publish_runtime(watch).map_err(to_py))
+    }
+
     /// Ends the threads and the participant. Idempotent.
     fn close(&self, py: Python<'_>) {
         if let Some(c) = self.0.take() {

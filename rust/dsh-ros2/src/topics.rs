@@ -39,6 +39,17 @@ pub fn publisher<M: Message + Serialize>(
         .map_err(dds("cannot create a publisher"))
 }
 
+pub fn subscription<M: Message + DeserializeOwned + 'static>(
+    node: &mut Node,
+    namespace: &str,
+    name: &str,
+    qos: QosProfile,
+) -> Result<Subscription<M>> {
+    let t = topic::<M>(node, namespace, name, &qos)?;
+    node.create_subscription(&t, Some(qos))
+        .map_err(dds("cannot create a subscription"))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -57,15 +68,4 @@ mod tests {
         assert!(name("/", "bad name").is_err());
         assert!(name("/robot-0", "scan").is_err());
     }
-}
-
-pub fn subscription<M: Message + DeserializeOwned + 'static>(
-    node: &mut Node,
-    namespace: &str,
-    name: &str,
-    qos: QosProfile,
-) -> Result<Subscription<M>> {
-    let t = topic::<M>(node, namespace, name, &qos)?;
-    node.create_subscription(&t, Some(qos))
-        .map_err(dds("cannot create a subscription"))
 }

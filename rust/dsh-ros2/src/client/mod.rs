@@ -7,6 +7,7 @@
 //! under a short lock. Nothing here holds or needs the Python interpreter.
 mod feed;
 mod motors;
+mod runtime_topics;
 
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -20,6 +21,7 @@ use crate::participant::{Ros2Config, node};
 use crate::{qos, topics};
 use feed::Feed;
 use motors::{CmdPublisher, Motors};
+use runtime_topics::RuntimeTopics;
 
 fn stamp_now() -> Time {
     let secs = SystemTime::now()
@@ -152,6 +154,7 @@ pub struct RobotClient {
     // participant they use.
     feeds: Mutex<Feeds>,
     motors: Motors,
+    runtime: Mutex<Option<Arc<RuntimeTopics>>>,
     node: Mutex<Node>,
     _context: Context,
     namespace: String,
@@ -179,6 +182,7 @@ impl RobotClient {
         Ok(RobotClient {
             feeds: Mutex::new(Feeds::default()),
             motors: Motors::start(publisher, config.resend)?,
+            runtime: Mutex::new(None),
             node: Mutex::new(node),
             _context: context,
             namespace: config.namespace.clone(),
@@ -188,6 +192,23 @@ impl RobotClient {
 
     pub fn namespace(&self) -> &str {
         &self.namespace
+    }
+
+    /// Publishes the hierarchy and the trace of `watch`'s runtime on `dsh/hierarchy` and
+    /// `dsh/trace` in the robot's namespace, until it stops or this client closes. A runtime
+    /// attached later takes the topics over.
+    pub fn publish_runtime(&self, watch: dsh_core::Watch) -> Result<()> {
+        let mut slot = lock_ignoring_poison(&self.runtime);
+        if slot.is_none() {
+            let mut node = lock_ignoring_poison(&self.node);
+            *slot = Some(Arc::new(RuntimeTopics::new(&mut node, &self.namespace)?));
+        }
+        let topics = slot.as_ref().map(Arc::clone);
+        drop(slot);
+        match topics {
+            Some(t) => RuntimeTopics::observe(&t, watch),
+            None => Ok(()),
+        }
     }
 
     /// Subscribes `scan`, `odom` and `camera/image_raw` while asked for, and lets go of them
