@@ -38,6 +38,7 @@ __all__ = [
     "PioneerPort",
     "PortInUseError",
     "Recorder",
+    "Ros2Connection",
     "Runtime",
     "SchemaBusyError",
     "SchemaHandle",
@@ -82,6 +83,7 @@ __all__ = [
     "serve_all",
     "serve_camera",
     "serve_robot",
+    "serve_ros2",
     "side_clearances",
     "sim_bench",
     "sim_drive",
@@ -564,7 +566,10 @@ class Servers:
     @property
     def addresses(self) -> dict[str, tuple[str, int]]: ...
     def stats(self) -> dict[str, dict[str, Any]]: ...
-    def pose(self) -> tuple[float, float, float]: ...
+    @property
+    def namespaces(self) -> list[str]:
+        """The ROS 2 namespace of each simulated robot; empty when ROS 2 is not served."""
+    def pose(self, robot: int = 0) -> tuple[float, float, float]: ...
     def wait(self, timeout: float | None = None) -> bool: ...
     def stop(self) -> None: ...
     def __enter__(self) -> Self: ...
@@ -584,6 +589,24 @@ def serve_all(
     laser_181: bool = False,
     verbose: bool = False,
 ) -> Servers: ...
+def serve_ros2(
+    *,
+    map: str | os.PathLike[str] | None = None,
+    model: str = "p2dx",
+    robots: int = 1,
+    seed: int = 0,
+    bind: str = "127.0.0.1",
+    sim_port: int = 8101,
+    watchdog: float = 1.0,
+    domain: int | None = None,
+    range: str | None = None,
+    map_tf: bool = True,
+    stamped: bool = False,
+    verbose: bool = False,
+) -> Servers:
+    """The simulator (P2OS on ``sim_port`` + n) with every robot published over ROS 2:
+    docs/ros2.md. ``range`` is ``"localhost"`` (the default) or ``"subnet"``."""
+
 def serve_robot(
     robot: str,
     *,
@@ -601,6 +624,41 @@ def serve_camera(
     rate: float = ...,
     verbose: bool = False,
 ) -> Servers: ...
+
+@final
+class Ros2Connection:
+    """The topics of a ROS 2 robot: ``scan``, ``odom``, ``camera/image_raw`` while attended,
+    ``cmd_vel``."""
+
+    def __new__(
+        cls,
+        namespace: str = "/",
+        *,
+        stamped: bool = False,
+        domain: int | None = None,
+        range: str | None = None,
+    ) -> Self: ...
+    @property
+    def namespace(self) -> str: ...
+    def attend(self, scan: bool, odom: bool, camera: bool = False) -> None: ...
+    @property
+    def attended(self) -> tuple[bool, bool, bool]: ...
+    def image(self) -> tuple[int, int, int, str, npt.NDArray[np.uint8]] | None:
+        """``(height, width, step, encoding, data)``, as received."""
+    def scan(
+        self,
+    ) -> tuple[float, float, float, float, npt.NDArray[np.float32], float, str] | None:
+        """``(angle_min, angle_increment, range_min, range_max, ranges, stamp, frame_id)``."""
+    def odometry(self) -> tuple[float, float, float, float, float, float] | None:
+        """``(x, y, theta, v, w, stamp)``."""
+    def wait_odometry(
+        self, after: int = 0, timeout: float = 5.0
+    ) -> tuple[float, float, float, float, float, float]: ...
+    def drive(self, v: float, w: float) -> None: ...
+    def stats(self) -> dict[str, int]: ...
+    def publish_runtime(self, runtime: Runtime) -> None:
+        """``runtime``'s hierarchy and trace as JSON on ``dsh/hierarchy``, ``dsh/trace``."""
+    def close(self) -> None: ...
 
 @final
 class OtosConnection:

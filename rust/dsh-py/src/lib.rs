@@ -15,6 +15,7 @@ mod native;
 mod pioneer;
 mod planner;
 mod record;
+mod ros2;
 mod runtime;
 mod schema;
 mod servers;
@@ -37,5 +38,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     pioneer::register(m)?;
     record::register(m)?;
     servers::register(m)?;
+    ros2::register(m)?;
     Ok(())
 }

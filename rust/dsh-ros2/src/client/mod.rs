@@ -1,0 +1,391 @@
+//! The client side of a ROS 2 robot (`open_robot("ros2")`): its laser, odometry and camera
+//! read from `scan`, `odom` and `camera/image_raw` while someone attends to them, its motion
+//! commanded on `cmd_vel`.
+//!
+//! Each attended topic has a thread of its own that waits on the subscription ([`feed`]) and
+//! keeps the latest message, converted to what `dsh.robot.Robot` reads; readers copy that
+//! under a short lock. Nothing here holds or needs the Python interpreter.
+mod feed;
+mod motors;
+mod runtime_topics;
+
+use std::sync::{Arc, Condvar, Mutex};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use dsh_base::{ignoring_poison, lock_ignoring_poison};
+use dsh_ros2_msgs::{Image, LaserScan, Odometry, Time};
+use ros2_client::{Context, Node};
+
+use crate::error::{Error, Result};
+use crate::participant::{Ros2Config, node};
+use crate::{qos, topics};
+use feed::Feed;
+use motors::{CmdPublisher, Motors};
+use runtime_topics::RuntimeTopics;
+
+fn stamp_now() -> Time {
+    let secs = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    Time::from_secs(secs)
+}
+
+/// How to reach the robot.
+#[derive(Debug, Clone)]
+pub struct ClientConfig {
+    pub ros2: Ros2Config,
+    /// The robot's namespace: "/" or "/robot0".
+    pub namespace: String,
+    /// Send `cmd_vel` as `TwistStamped` rather than `Twist`.
+    pub stamped_cmd_vel: bool,
+    /// How often a command that moves the robot is sent again.
+    pub resend: Duration,
+}
+
+impl Default for ClientConfig {
+    fn default() -> Self {
+        Self {
+            ros2: Ros2Config::default(),
+            namespace: "/".into(),
+            stamped_cmd_vel: false,
+            resend: Duration::from_millis(100),
+        }
+    }
+}
+
+/// The latest scan, as it came (ROS angles: counter-clockwise from the laser's x axis).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scan {
+    pub angle_min: f32,
+    pub angle_increment: f32,
+    pub range_min: f32,
+    pub range_max: f32,
+    pub ranges: Vec<f32>,
+    /// The header's stamp (s) and the laser's frame.
+    pub stamp: f64,
+    pub frame_id: String,
+}
+
+/// The latest odometry: the pose in the odometry frame and the twist.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OdometryReading {
+    pub x: f64,
+    pub y: f64,
+    pub theta: f64,
+    pub v: f64,
+    pub w: f64,
+    pub stamp: f64,
+}
+
+impl From<&Odometry> for OdometryReading {
+    fn from(o: &Odometry) -> Self {
+        let p = o.pose.pose;
+        Self {
+            x: p.position.x,
+            y: p.position.y,
+            theta: p.orientation.yaw(),
+            v: o.twist.twist.linear.x,
+            w: o.twist.twist.angular.z,
+            stamp: o.header.stamp.as_secs(),
+        }
+    }
+}
+
+/// The latest camera image, as it came (`rgb8`, `bgr8`, `mono8` ... rows of `step` bytes).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    pub step: u32,
+    pub encoding: String,
+    pub data: Vec<u8>,
+}
+
+/// Which topics to subscribe.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Attention {
+    pub scan: bool,
+    pub odometry: bool,
+    pub camera: bool,
+}
+
+/// What the client received and sent so far.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ClientStats {
+    pub scans: u64,
+    pub odometry: u64,
+    pub images: u64,
+    /// Samples that did not decode, or decoded to a non-finite pose.
+    pub dropped: u64,
+    pub commands_sent: u64,
+    pub commands_failed: u64,
+}
+
+#[derive(Default)]
+struct Latest {
+    scan: Option<Scan>,
+    odometry: Option<OdometryReading>,
+    frame: Option<Frame>,
+    stats: ClientStats,
+}
+
+type Shared = Arc<(Mutex<Latest>, Condvar)>;
+
+#[derive(Default)]
+struct Feeds {
+    scan: Option<Feed>,
+    odometry: Option<Feed>,
+    camera: Option<Feed>,
+}
+
+/// Starts `slot`'s feed when `on` and it has none, ends it when not `on`.
+fn toggle(slot: &mut Option<Feed>, on: bool, start: impl FnOnce() -> Result<Feed>) -> Result<()> {
+    if !on {
+        *slot = None;
+    } else if slot.is_none() {
+        *slot = Some(start()?);
+    }
+    Ok(())
+}
+
+/// A ROS 2 robot seen from dsh. Dropping it ends its threads and its participant.
+pub struct RobotClient {
+    // Field order is drop order: the feeds and the motors end before the node and the
+    // participant they use.
+    feeds: Mutex<Feeds>,
+    motors: Motors,
+    runtime: Mutex<Option<Arc<RuntimeTopics>>>,
+    node: Mutex<Node>,
+    _context: Context,
+    namespace: String,
+    latest: Shared,
+}
+
+impl RobotClient {
+    /// Opens a participant and the `cmd_vel` writer; subscribes nothing until [`attend`].
+    ///
+    /// [`attend`]: RobotClient::attend
+    pub fn open(config: &ClientConfig) -> Result<RobotClient> {
+        let ns = config.namespace.as_str();
+        if !ns.starts_with('/') {
+            return Err(Error::Config(format!(
+                "namespace {ns:?}: must start with '/' (\"/\" or \"/robot0\")"
+            )));
+        }
+        let context = config.ros2.context()?;
+        let mut node = node(&context, ns, &format!("dsh_robot_{}", std::process::id()))?;
+        let publisher = if config.stamped_cmd_vel {
+            CmdPublisher::Stamped(topics::publisher(&mut node, ns, "cmd_vel", qos::default())?)
+        } else {
+            CmdPublisher::Plain(topics::publisher(&mut node, ns, "cmd_vel", qos::default())?)
+        };
+        Ok(RobotClient {
+            feeds: Mutex::new(Feeds::default()),
+            motors: Motors::start(publisher, config.resend)?,
+            runtime: Mutex::new(None),
+            node: Mutex::new(node),
+            _context: context,
+            namespace: config.namespace.clone(),
+            latest: Arc::new((Mutex::new(Latest::default()), Condvar::new())),
+        })
+    }
+
+    pub fn namespace(&self) -> &str {
+        &self.namespace
+    }
+
+    /// Publishes the hierarchy and the trace of `watch`'s runtime on `dsh/hierarchy` and
+    /// `dsh/trace` in the robot's namespace, until it stops or this client closes. A runtime
+    /// attached later takes the topics over.
+    pub fn publish_runtime(&self, watch: dsh_core::Watch) -> Result<()> {
+        let mut slot = lock_ignoring_poison(&self.runtime);
+        if slot.is_none() {
+            let mut node = lock_ignoring_poison(&self.node);
+            *slot = Some(Arc::new(RuntimeTopics::new(&mut node, &self.namespace)?));
+        }
+        let topics = slot.as_ref().map(Arc::clone);
+        drop(slot);
+        match topics {
+            Some(t) => RuntimeTopics::observe(&t, watch),
+            None => Ok(()),
+        }
+    }
+
+    /// Subscribes `scan`, `odom` and `camera/image_raw` while asked for, and lets go of them
+    /// when not: a topic nobody attends to costs the robot nothing. The latest message stays
+    /// readable.
+    pub fn attend(&self, attention: Attention) -> Result<()> {
+        let mut feeds = lock_ignoring_poison(&self.feeds);
+        toggle(&mut feeds.scan, attention.scan, || self.scan_feed())?;
+        toggle(&mut feeds.odometry, attention.odometry, || {
+            self.odometry_feed()
+        })?;
+        toggle(&mut feeds.camera, attention.camera, || self.camera_feed())
+    }
+
+    /// Which topics are subscribed now.
+    pub fn attended(&self) -> Attention {
+        let feeds = lock_ignoring_poison(&self.feeds);
+        Attention {
+            scan: feeds.scan.is_some(),
+            odometry: feeds.odometry.is_some(),
+            camera: feeds.camera.is_some(),
+        }
+    }
+
+    fn scan_feed(&self) -> Result<Feed> {
+        let sub = {
+            let mut node = lock_ignoring_poison(&self.node);
+            topics::subscription::<LaserScan>(
+                &mut node,
+                &self.namespace,
+                "scan",
+                qos::sensor_data(),
+            )?
+        };
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        Feed::start(
+            "scan",
+            sub,
+            move |m: LaserScan| {
+                let scan = Scan {
+                    angle_min: m.angle_min,
+                    angle_increment: m.angle_increment,
+                    range_min: m.range_min,
+                    range_max: m.range_max,
+                    ranges: m.ranges,
+                    stamp: m.header.stamp.as_secs(),
+                    frame_id: m.header.frame_id,
+                };
+                let mut l = lock_ignoring_poison(&keep.0);
+                l.scan = Some(scan);
+                l.stats.scans += 1;
+            },
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )
+    }
+
+    fn odometry_feed(&self) -> Result<Feed> {
+        let sub = {
+            let mut node = lock_ignoring_poison(&self.node);
+            // Reliable, as ROS 2 robots publish it; a best-effort writer would not match, but
+            // none is known to publish odometry so.
+            topics::subscription::<Odometry>(
+                &mut node,
+                &self.namespace,
+                "odom",
+                qos::sensor_data(),
+            )?
+        };
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        Feed::start(
+            "odom",
+            sub,
+            move |m: Odometry| {
+                let reading = OdometryReading::from(&m);
+                let (lock, wake) = &*keep;
+                let mut l = lock_ignoring_poison(lock);
+                if [reading.x, reading.y, reading.theta]
+                    .iter()
+                    .all(|v| v.is_finite())
+                {
+                    l.odometry = Some(reading);
+                    l.stats.odometry += 1;
+                    wake.notify_all();
+                } else {
+                    l.stats.dropped += 1;
+                }
+            },
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )
+    }
+
+    fn camera_feed(&self) -> Result<Feed> {
+        let sub = {
+            let mut node = lock_ignoring_poison(&self.node);
+            let ns = &self.namespace;
+            topics::subscription::<Image>(&mut node, ns, "camera/image_raw", qos::sensor_data())?
+        };
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        Feed::start(
+            "camera",
+            sub,
+            move |m: Image| {
+                let mut l = lock_ignoring_poison(&keep.0);
+                // Rows of `step` bytes: a message that does not hold them is dropped.
+                if (m.step as usize).saturating_mul(m.height as usize) <= m.data.len() {
+                    l.frame = Some(Frame {
+                        width: m.width,
+                        height: m.height,
+                        step: m.step,
+                        encoding: m.encoding,
+                        data: m.data,
+                    });
+                    l.stats.images += 1;
+                } else {
+                    l.stats.dropped += 1;
+                }
+            },
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )
+    }
+
+    pub fn frame(&self) -> Option<Frame> {
+        lock_ignoring_poison(&self.latest.0).frame.clone()
+    }
+
+    pub fn scan(&self) -> Option<Scan> {
+        lock_ignoring_poison(&self.latest.0).scan.clone()
+    }
+
+    pub fn odometry(&self) -> Option<OdometryReading> {
+        lock_ignoring_poison(&self.latest.0).odometry
+    }
+
+    /// Waits up to `timeout` for odometry messages beyond the first `after` received.
+    pub fn wait_odometry(&self, after: u64, timeout: Duration) -> Result<OdometryReading> {
+        let deadline = Instant::now() + timeout;
+        let (lock, wake) = &*self.latest;
+        let mut l = lock_ignoring_poison(lock);
+        loop {
+            if l.stats.odometry > after
+                && let Some(o) = l.odometry
+            {
+                return Ok(o);
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Err(Error::TimedOut(format!(
+                    "no odometry on {}odom within {:.1} s",
+                    topic_prefix(&self.namespace),
+                    timeout.as_secs_f64()
+                )));
+            }
+            l = ignoring_poison(wake.wait_timeout(l, left)).0;
+        }
+    }
+
+    /// Commands forward `v` (m/s) and counter-clockwise `w` (rad/s); refuses non-finite ones.
+    pub fn drive(&self, v: f64, w: f64) -> Result<()> {
+        if !(v.is_finite() && w.is_finite()) {
+            return Err(Error::Config(format!("velocity ({v}, {w}) is not finite")));
+        }
+        self.motors.drive(v, w);
+        Ok(())
+    }
+
+    pub fn stats(&self) -> ClientStats {
+        let mut s = lock_ignoring_poison(&self.latest.0).stats;
+        (s.commands_sent, s.commands_failed) = self.motors.counts();
+        s
+    }
+}
+
+/// "/robot0" as "/robot0/", "/" as "/": what a topic name starts with.
+fn topic_prefix(ns: &str) -> String {
+    if ns.ends_with('/') {
+        ns.to_owned()
+    } else {
+        format!("{ns}/")
+    }
+}
