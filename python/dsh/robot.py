@@ -55,21 +55,22 @@ class Robot(abc.ABC):
         """A scan of ranges (m) from right to left, or None without a laser: the Pioneer's
         over 180 degrees; ``laser_angles()`` gives each beam's bearing on any robot."""
 
-    def laser_angles(self) -> npt.NDArray[np.float64] | None:
-        """The bearing (rad, robot frame, counter-clockwise) of each of ``laser()``'s beams:
-        by default the Pioneer's fan, evenly from -90 to +90 degrees. A backend whose laser
-        has another range or beam count (a ROS 2 robot) overrides it."""
-        scan = self.laser()
-        if scan is None:
-            return None
-        return np.linspace(-math.pi / 2, math.pi / 2, len(scan))
-
     def laser_geometry(self, readings: int) -> tuple[Pose, float, float]:
         """Where a scan of ``readings`` ranges (``laser()``) is taken from: the laser's mount
         (x, y, heading) in the robot frame, the bearing of the first range (rad, laser frame)
-        and the step between ranges. By default ARIA's: at the centre, right to left over 180
-        degrees."""
+        and the step between ranges. By default the Pioneer's: at the centre, right to left
+        over 180 degrees. A backend whose laser has another range or beam count (a ROS 2
+        robot) overrides it."""
         return Pose(0.0, 0.0, 0.0), -math.pi / 2, math.pi / max(1, readings - 1)
+
+    def laser_angles(self) -> npt.NDArray[np.float64] | None:
+        """The bearing (rad, robot frame, counter-clockwise) of each of ``laser()``'s beams
+        (from ``laser_geometry``)."""
+        scan = self.laser()
+        if scan is None:
+            return None
+        mount, start, step = self.laser_geometry(len(scan))
+        return mount.theta + start + step * np.arange(len(scan))
 
     def body_radius(self) -> float:
         """How far (m) the body reaches from the centre towards an obstacle ahead, which

@@ -152,13 +152,17 @@ class Ros2Robot(Robot):
         r[~np.isfinite(r) | (r < lo) | (r > hi)] = hi
         return r
 
-    def laser_angles(self) -> npt.NDArray[np.float64] | None:
-        """The bearing (rad, robot frame) of each of ``laser()``'s beams."""
+    def laser_geometry(self, readings: int) -> tuple[Pose, float, float]:
+        """The laser's mount (``laser_pose``) and the latest scan's ``angle_min`` and
+        ``angle_increment``: any range, any beam count."""
         scan = self.connection.scan()
         if scan is None:
-            return None
-        angle_min, step, _, _, ranges, _, _ = scan
-        return self.laser_pose.theta + angle_min + step * np.arange(len(ranges))
+            return super().laser_geometry(readings)
+        angle_min, step, *_ = scan
+        return self.laser_pose, float(angle_min), float(step)
+
+    def body_radius(self) -> float:
+        return self.footprint_radius
 
     def camera(self) -> npt.NDArray[np.uint8] | None:
         """The latest image as (H, W, 3) RGB: ``rgb8``, ``bgr8`` and ``mono8`` images are
