@@ -201,7 +201,7 @@ def otos_drive(connection: OtosConnection) -> NativeDrive: ...
 def native_sonar_encoders_otos(
     connection: OtosConnection,
     robot_model: str = "p2dx",
-    origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    origin: tuple[float, float, float] = ...,
 ) -> NativeSchema: ...
 
 @final
