@@ -197,6 +197,12 @@ fn start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods(ex:
         assert!(rt.is_stopped());
         assert!(matches!(rt.start("s1", vec![]), Err(Error::Stopped)));
     }
+    // A joined thread may still be listed in /proc for a moment after `join` returns (the
+    // kernel clears its tid before it reaps it), longer on a loaded machine: a leaked one stays.
+    let deadline = Instant::now() + Duration::from_secs(2);
+    while thread_count() != before && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(10));
+    }
     assert_eq!(
         thread_count(),
         before,
