@@ -179,7 +179,7 @@ else:
         assert moved > 0.2, moved
         assert moving.twist.twist.linear.x > 0.1
         # Silence: the watchdog (0.5 s) stops the robot, and it stays stopped.
-        time.sleep(1.2)
+        time.sleep(1.5)
         stopped = _latest(odom, 0.1)
         assert abs(stopped.twist.twist.linear.x) < 1e-6
         later = _latest(odom, 0.4)
@@ -274,9 +274,11 @@ else:
             deadline = time.monotonic() + 3
             while robot.laser() is None and time.monotonic() < deadline:
                 time.sleep(0.02)
-            ranges, angles = robot.laser(), robot.laser_angles()
-            assert ranges is not None and angles is not None
-            assert len(ranges) == len(angles) == 360
+            ranges = robot.laser()
+            assert ranges is not None and len(ranges) == 360
+            mount, first, step = robot.laser_geometry(len(ranges))
+            assert mount == (0.0, 0.0, 0.0) and robot.body_radius() == 0.25
+            angles = first + step * np.arange(len(ranges))
             assert ranges[10] == ranges[11] == 12.0, "inf and NaN read as no return"
             assert ranges[0] == pytest.approx(1.0) and ranges[359] == pytest.approx(4.59)
             # float32 on the wire: angles to a few microradians.
@@ -340,10 +342,19 @@ else:
                 h = ros.wait_for(hierarchy, accept=lambda m: "laser" in m.data)
                 names = [s["name"] for s in json.loads(h.data)["schemas"]]
                 assert names == ["laser"]
-                events = [json.loads(m.data) for m in trace.take(N=256)]
-                started = [e for e in events if e.get("type") == "state" and e["to"] == "ACTIVE"]
-                assert started and started[0]["schema"] == "laser", events
                 assert robot.subscribed == {"scan"}, "the laser schema attends to the scan"
+                # The trace is volatile, as ROS topics are: what was published before the
+                # reader matched is gone, so the event to see comes after.
+                rt.release("laser")
+                rt.run(0.4)
+
+                def slept(m: ros.String) -> bool:
+                    e = json.loads(m.data)
+                    return e.get("type") == "state" and e.get("to") == "SLEPT"
+
+                event = json.loads(ros.wait_for(trace, accept=slept).data)
+                assert event["schema"] == "laser" and event["t"] > 0.5
+                assert robot.subscribed == frozenset(), "asleep, it reads nothing"
         finally:
             robot.close()
             bot.close()

@@ -51,17 +51,7 @@ class Robot(abc.ABC):
 
     @abc.abstractmethod
     def laser(self) -> npt.NDArray[np.float64] | None:
-        """A scan of ranges (m) from right to left, or None without a laser: the Pioneer's
-        over 180 degrees; ``laser_angles()`` gives each beam's bearing on any robot."""
-
-    def laser_angles(self) -> npt.NDArray[np.float64] | None:
-        """The bearing (rad, robot frame, counter-clockwise) of each of ``laser()``'s beams:
-        by default the Pioneer's fan, evenly from -90 to +90 degrees. A backend whose laser
-        has another range or beam count (a ROS 2 robot) overrides it."""
-        scan = self.laser()
-        if scan is None:
-            return None
-        return np.linspace(-math.pi / 2, math.pi / 2, len(scan))
+        """A scan of ranges (m) from right to left over 180 degrees, or None without a laser."""
 
     @abc.abstractmethod
     def camera(self) -> npt.NDArray[np.uint8] | None:

@@ -152,13 +152,19 @@ class Ros2Robot(Robot):
         r[~np.isfinite(r) | (r < lo) | (r > hi)] = hi
         return r
 
-    def laser_angles(self) -> npt.NDArray[np.float64] | None:
-        """The bearing (rad, robot frame) of each of ``laser()``'s beams."""
+    def laser_geometry(self, readings: int) -> tuple[Pose, float, float]:
+        """Where ``laser()``'s scan is taken from: ``laser_pose`` on the robot, and the
+        scan's own ``angle_min`` and ``angle_increment`` (any range and beam count, as the
+        robot sends them); the Pioneer's fan before the first scan."""
         scan = self.connection.scan()
         if scan is None:
-            return None
-        angle_min, step, _, _, ranges, _, _ = scan
-        return self.laser_pose.theta + angle_min + step * np.arange(len(ranges))
+            return self.laser_pose, -math.pi / 2, math.pi / max(1, readings - 1)
+        angle_min, step = scan[0], scan[1]
+        return self.laser_pose, float(angle_min), float(step)
+
+    def body_radius(self) -> float:
+        """The footprint's radius: how far the body reaches towards an obstacle ahead."""
+        return self.footprint_radius
 
     def camera(self) -> npt.NDArray[np.uint8] | None:
         """The latest image as (H, W, 3) RGB: ``rgb8``, ``bgr8`` and ``mono8`` images are
