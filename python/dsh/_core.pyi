@@ -24,8 +24,11 @@ __all__ = [
     "DshError",
     "DshOSError",
     "DuplicateSchemaError",
+    "EchoMemory",
     "FileFormatError",
     "InvalidArgumentError",
+    "NativeDrive",
+    "NativeGuard",
     "NativeSchema",
     "NoSuchRobotError",
     "NotAllowedError",
@@ -44,7 +47,9 @@ __all__ = [
     "StoppedError",
     "TimedOutError",
     "UnknownSchemaError",
+    "WallPoints",
     "above",
+    "advance_command",
     "below",
     "bench_camera",
     "bench_decision",
@@ -53,19 +58,35 @@ __all__ = [
     "bench_timed_wait_floor",
     "bench_wake_latency",
     "between",
+    "continued",
+    "distance_in_direction",
+    "followwall_command",
     "holds",
+    "native_advance",
+    "native_backoff",
     "native_bumper_contact",
+    "native_followwall",
+    "native_gotopoint",
+    "native_known_walls",
     "native_localize",
     "native_localize_otos",
     "native_obstacle_distance",
     "native_sonar_encoders",
+    "native_sonar_encoders_otos",
     "native_stepper",
+    "native_stop",
+    "otos_drive",
+    "plan_astar",
+    "plan_clear_line",
+    "plan_prune",
     "record_channels",
     "serve_all",
     "serve_camera",
     "serve_robot",
     "serve_ros2",
+    "side_clearances",
     "sim_bench",
+    "sim_drive",
 ]
 
 __version__: str
@@ -170,6 +191,97 @@ def native_sonar_encoders(world: SimWorld, robot: int) -> NativeSchema: ...
 def native_obstacle_distance(sensors: str, body_radius: float) -> NativeSchema: ...
 def native_stepper(world: SimWorld, steps: int) -> NativeSchema: ...
 def native_bumper_contact(world: SimWorld, robot: int) -> NativeSchema: ...
+
+@final
+class NativeDrive:
+    """A robot's motors as the Rust motor schemas command them."""
+
+def sim_drive(world: SimWorld, robot: int) -> NativeDrive: ...
+def otos_drive(connection: OtosConnection) -> NativeDrive: ...
+def native_sonar_encoders_otos(
+    connection: OtosConnection,
+    robot_model: str = "p2dx",
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> NativeSchema: ...
+
+@final
+class NativeGuard:
+    """The motion guard of one body, shared by the Rust motor schemas that drive it."""
+
+    def __init__(self) -> None: ...
+    @property
+    def held(self) -> int: ...
+    def hold(
+        self, points: npt.NDArray[np.float64], pose: tuple[float, float, float]
+    ) -> npt.NDArray[np.float64]: ...
+    def command(
+        self,
+        v: float,
+        w: float,
+        points: npt.NDArray[np.float64],
+        expected: npt.NDArray[np.float64],
+    ) -> tuple[float, float]: ...
+
+@final
+class EchoMemory:
+    """The collector's short echo memory, as the Rust collector keeps it."""
+
+    def __init__(self) -> None: ...
+    def update(
+        self,
+        now: float,
+        pose: tuple[float, float, float],
+        ranges: npt.NDArray[np.float64],
+        mounts: npt.NDArray[np.float64],
+        memory: float,
+    ) -> npt.NDArray[np.float64]: ...
+
+def distance_in_direction(
+    points: npt.NDArray[np.float64], direction: float, half_width: float, body_radius: float
+) -> float: ...
+def side_clearances(points: npt.NDArray[np.float64], direction: float) -> tuple[float, float]: ...
+def advance_command(
+    theta: float, heading: float, free: float, speed: float = 0.5, clear: float = 1.5
+) -> tuple[float, float]: ...
+def followwall_command(
+    points: npt.NDArray[np.float64], left: bool = True, keep: float = 0.5, speed: float = 0.3
+) -> tuple[float, float]: ...
+def continued(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+def native_stop(
+    drive: NativeDrive, guard: NativeGuard | None = None, sensors: str = "sensors"
+) -> NativeSchema: ...
+def native_advance(
+    drive: NativeDrive,
+    guard: NativeGuard,
+    sensors: str = "sensors",
+    obstacle: str = "obstacle",
+    walls: str = "walls",
+) -> NativeSchema: ...
+def native_followwall(
+    drive: NativeDrive, guard: NativeGuard, sensors: str = "sensors", walls: str = "walls"
+) -> NativeSchema: ...
+def native_backoff(drive: NativeDrive, bumpers: str = "bumpers") -> NativeSchema: ...
+def native_gotopoint(drive: NativeDrive, sensors: str = "sensors") -> NativeSchema: ...
+
+@final
+class WallPoints:
+    """A map's wall points (and what was added), shared with the Rust known-walls schema."""
+
+    def __new__(cls, points: npt.NDArray[np.float64]) -> WallPoints: ...
+    def add(self, points: npt.NDArray[np.float64]) -> None: ...
+    def forget(self) -> None: ...
+    def near(self, x: float, y: float, radius: float) -> npt.NDArray[np.float64]: ...
+
+def native_known_walls(walls: WallPoints, sensors: str = "sensors") -> NativeSchema: ...
+def plan_astar(
+    blocked: npt.NDArray[np.bool_], start: tuple[int, int], goal: tuple[int, int]
+) -> list[tuple[int, int]] | None: ...
+def plan_prune(
+    blocked: npt.NDArray[np.bool_], route: list[tuple[int, int]]
+) -> list[tuple[int, int]]: ...
+def plan_clear_line(
+    blocked: npt.NDArray[np.bool_], a: tuple[int, int], b: tuple[int, int]
+) -> bool: ...
 def native_localize(
     world: SimWorld,
     robot: int,
@@ -252,6 +364,9 @@ class Runtime:
         self, name: str, kind: str, period: float, native: NativeSchema, own_thread: bool = False
     ) -> SchemaHandle: ...
     def start(self, name: str, **params: Any) -> None: ...
+    def fix_params(
+        self, name: str, params: dict[str, Any] | None, period: float | None = None
+    ) -> None: ...
     def release(self, name: str) -> None: ...
     def state(self, name: str) -> str: ...
     def run(
@@ -297,7 +412,10 @@ class SimWorld:
         include_points: bool = False,
     ) -> Self: ...
     def add_robot(
-        self, model: str = "p2dx", pose: tuple[float, float, float] | None = None
+        self,
+        model: str = "p2dx",
+        pose: tuple[float, float, float] | None = None,
+        sonar: bool = True,
     ) -> int: ...
     @property
     def robot_count(self) -> int: ...
@@ -334,6 +452,8 @@ class SimWorld:
     def odometry(self, robot: int) -> tuple[float, float, float]: ...
     def set_odometry(self, robot: int, x: float, y: float, theta: float) -> None: ...
     def velocity(self, robot: int) -> tuple[float, float]: ...
+    def command(self, robot: int) -> tuple[float, float] | None: ...
+    def laser_pose(self, robot: int) -> tuple[float, float, float]: ...
     def stall(self, robot: int) -> tuple[bool, bool]: ...
     def bumpers(self, robot: int) -> tuple[int, int]: ...
     def battery_voltage(self, robot: int) -> float: ...
@@ -557,6 +677,9 @@ class OtosConnection:
     @property
     def bytes_received(self) -> int: ...
     def drive(self, v_mm_s: float, w_deg_s: float) -> None: ...
+    def resend(self) -> None: ...
+    @property
+    def command(self) -> tuple[float, float, float]: ...
     def limp(self) -> None: ...
     def state(self, after: int = 0, timeout: float = 0.0) -> dict[str, Any]: ...
     def close(self) -> None: ...

@@ -100,6 +100,7 @@ class Runtime:
             raise ValueError(f'on_error must be "log", "raise" or a callable, not {on_error!r}')
         self._core = _core.Runtime(clock, seed, executor)
         self._schemas: dict[str, Schema] = {}
+        self._native: set[str] = set()  # the schemas that run in Rust
         self._on_error = on_error
         # Parameters held fixed per schema (fix_params): (params, period or None).
         self._fixed: dict[str, tuple[dict[str, Any], float | None]] = {}
@@ -154,6 +155,7 @@ class Runtime:
             schema._handle = self._core.add_native(
                 schema.name, schema.kind, schema._period, native, own_thread
             )
+            self._native.add(schema.name)
         else:
             schema._handle = self._core.add(
                 schema.name, schema.kind, schema._period, schema, own_thread=own_thread, **flags
@@ -175,10 +177,7 @@ class Runtime:
         """Wake a schema as a root of the hierarchy, with its modulation parameters (and
         those held fixed for it, ``fix_params``)."""
         target = name.name if isinstance(name, Schema) else name
-        held = self._fixed.get(target)
-        if held is not None:
-            params = {**params, **held[0]}
-        self._core.start(target, **params)
+        self._core.start(target, **params)  # the runtime merges the held ones (fix_params)
 
     def fix_params(self, name: str | Schema, **params: Any) -> None:
         """Hold parameters of a schema of the pool at a value, whoever wakes it: a parameter
@@ -202,6 +201,8 @@ class Runtime:
             self._schemas[target].period = period
         held.update(params)
         self._fixed[target] = (held, period)
+        # Held in the runtime, so a wake by a schema written in Rust carries them too.
+        self._core.fix_params(target, params, period)
 
     def fixed_params(self, name: str | Schema) -> dict[str, Any]:
         """The parameters held fixed for a schema (``fix_params``), its period among them."""
@@ -215,7 +216,7 @@ class Runtime:
         their parameters in Rust, are left out."""
         out: list[str] = []
         for name, (held, _) in self._fixed.items():
-            if type(self._schemas[name])._native is Schema._native:  # written in Python
+            if name not in self._native:  # written in Python
                 seen = self._looked_up.get(name, set())
                 out.extend(f"{name}.{k}" for k in held if k not in seen)
         return out
@@ -233,9 +234,11 @@ class Runtime:
         ``until`` is checked between steps (each time the virtual clock advances; every 10 ms
         under the wall clock). With neither, a wall-clock run goes on until ``stop()`` or
         Ctrl-C, and a virtual one until no schema has anything left to do. Ctrl-C stops the
-        runtime and raises KeyboardInterrupt (within 0.2 s under the wall clock: without
-        ``until`` the calling thread only wakes that often, so it costs the control loop
-        nothing).
+        runtime and raises KeyboardInterrupt. Under the wall clock without ``until`` the
+        calling thread sleeps until a signal (through Python's signal wakeup fd), a callback's
+        failure or ``stop()`` wakes it, so it costs the control loop nothing; if the program
+        has a wakeup fd of its own (``signal.set_wakeup_fd``: asyncio's), it keeps it and the
+        run looks for Ctrl-C every 0.2 s instead.
 
         Under the virtual clock the calling thread runs the schemas' turns itself.
         """

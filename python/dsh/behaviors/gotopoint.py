@@ -21,10 +21,11 @@ from __future__ import annotations
 
 import math
 
+from dsh import _core
 from dsh._core import NotAllowedError, above, below, holds
 from dsh.behaviors.guard import Guard
 from dsh.behaviors.localize import LOCALIZE, localized, map_pose, odometry_heading
-from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop
+from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop, native_drive, overridden
 from dsh.behaviors.perception import (
     BumperContact,
     NativeBumperContact,
@@ -32,6 +33,7 @@ from dsh.behaviors.perception import (
     NativeSonarEncoders,
     ObstacleDistance,
     SonarEncoders,
+    native_collector,
 )
 from dsh.conflict import ESCALATE, Conflict
 from dsh.conflict import Escalate as _Escalate  # the public type (dsh.Escalate)
@@ -62,9 +64,12 @@ class GoToPoint(MotorSchema):
 
     period = 0.1
 
-    def __init__(self, robot: Robot, name: str = "gotopoint") -> None:
+    def __init__(
+        self, robot: Robot, name: str = "gotopoint", *, native: bool | None = None
+    ) -> None:
         super().__init__(name)
         self.robot = robot
+        self._drive = native_drive(robot, native)
         self._target: tuple[float, float] | None = None
         self._best = math.inf  # closest distance to the target so far ...
         self._best_at = 0.0  # ... and when it was reached
@@ -73,6 +78,13 @@ class GoToPoint(MotorSchema):
         self._side = "left"
         self._resting = False
         self.stuck = False
+
+    def _native(self) -> _core.NativeSchema | None:
+        """In Rust (``dsh-schemas``' ``gotopoint.rs``) on a robot with a native drive: the
+        same parameters, stimuli, regions and decisions, with no Python call."""
+        if self._drive is None or overridden(self, GoToPoint):
+            return None
+        return _core.native_gotopoint(self._drive)
 
     def iteration(self) -> None:
         p = self.params
@@ -179,30 +191,34 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
     """The pool of the paper's gotopoint hierarchy, in the order to add them.
 
     ``native``: perception by the library's Rust schemas (``NativeSonarEncoders``,
-    ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones; by
-    default when the robot is the in-process simulator, which they read directly.
+    ``NativeObstacleDistance``, ``NativeBumperContact``) rather than the Python ones, and the
+    motor schemas in Rust (``Stop``, ``FollowWall``, ``Advance``, ``BackOff`` and
+    ``GoToPoint`` with ``native=True``); by default when the robot is the in-process
+    simulator or a robot behind the otos server, which they read and drive directly (there
+    bumper contact stays Python's: it estimates a stall from the encoders).
 
     With ``BackOff`` and a bumper schema in the pool, gotopoint's level has its reflex.
     followwall and advance drive the one body through one motion guard: which way it creeps
     to turn is the body's, whichever of them has control; and so are the echoes it holds by
     the body, which stop gives it too while the robot stands."""
     if native is None:
-        native = isinstance(robot, SimRobot)
+        native = native_collector(robot) and robot._native_drive() is not None
+    bumpers: Schema = (
+        NativeBumperContact(robot)
+        if native and isinstance(robot, SimRobot)
+        else BumperContact(robot)  # a network robot's stall is estimated in Python
+    )
     perception: list[Schema] = (
-        [
-            NativeSonarEncoders(robot),  # type: ignore[arg-type]
-            NativeObstacleDistance(robot),
-            NativeBumperContact(robot),  # type: ignore[arg-type]
-        ]
+        [NativeSonarEncoders(robot), NativeObstacleDistance(robot), bumpers]
         if native
-        else [SonarEncoders(robot), ObstacleDistance(robot), BumperContact(robot)]
+        else [SonarEncoders(robot), ObstacleDistance(robot), bumpers]
     )
     guard = Guard()
     return [
         *perception,
-        BackOff(robot),
-        Stop(robot, guard=guard),
-        FollowWall(robot, guard=guard),
-        Advance(robot, guard=guard),
-        GoToPoint(robot),
+        BackOff(robot, native=native),
+        Stop(robot, guard=guard, native=native),
+        FollowWall(robot, guard=guard, native=native),
+        Advance(robot, guard=guard, native=native),
+        GoToPoint(robot, native=native),
     ]

@@ -1,6 +1,10 @@
 """Motor schemas that command the robot: stop, advance, followwall, and the backoff reflex.
 
-Advance and followwall drive through the motion guard (``dsh.behaviors.guard``)."""
+Advance and followwall drive through the motion guard (``dsh.behaviors.guard``). On a robot
+with a native drive (``Robot._native_drive``: the in-process simulator) each runs in Rust
+(``dsh-schemas``' ``motion.rs``), with the same parameters, stimuli and trace and no Python
+call per iteration; ``native=False`` runs the Python ``iteration`` below, the reference the
+Rust one follows operation for operation."""
 
 from __future__ import annotations
 
@@ -8,13 +12,43 @@ import math
 
 import numpy as np
 
+from dsh import _core
 from dsh.behaviors.guard import Guard, continued, guard_points, seen
 from dsh.robot import Robot, wrap
 from dsh.schema import MotorSchema
 
+
+def overridden(schema: MotorSchema, cls: type) -> bool:
+    """Whether a subclass of the library class ``cls`` overrides a callback of ``schema``:
+    then its Python is what the user asked for, and the schema does not run in Rust."""
+    return not all(
+        getattr(type(schema), m) is getattr(cls, m)
+        for m in ("iteration", "on_activate", "on_deactivate", "precondition", "arbitrate")
+    )
+
+
+def native_drive(robot: Robot, native: bool | None) -> _core.NativeDrive | None:
+    """The drive a native motor schema commands ``robot`` through: the robot's when
+    ``native`` is None (and it has one) or True; None for the Python reference."""
+    if native is False:
+        return None
+    drive = robot._native_drive()
+    if drive is None and native:
+        raise TypeError(f"{robot!r} has no native drive: pass native=False (or None)")
+    return drive
+
+
 #: followwall goes through no gap narrower than this (m, the ranges of the nearest echoes on
 #: each side, beside or ahead): twice the planner's clearance.
 NARROW = 0.6
+
+
+def faces(schema: MotorSchema, sensors: str, points: np.ndarray) -> np.ndarray:
+    """The faces the guard expects beyond the echoes heard: continued from the collector's
+    ``sonar_points`` (a laser hears a face all along, and its jagged walls, continued, came in
+    across the way), or from all ``points`` of a collector that does not tell them apart."""
+    sonar = schema.stimulus(sensors, "sonar_points")
+    return continued(points if sonar is None else seen(schema, sensors, "sonar_points"))
 
 
 def clamp(x: float, limit: float) -> float:
@@ -28,10 +62,23 @@ class Stop(MotorSchema):
     period = 0.1
 
     def __init__(
-        self, robot: Robot, name: str = "stop", sensors: str = "sensors", guard: Guard | None = None
+        self,
+        robot: Robot,
+        name: str = "stop",
+        sensors: str = "sensors",
+        guard: Guard | None = None,
+        *,
+        native: bool | None = None,
     ) -> None:
         super().__init__(name)
         self.robot, self.sensors, self.guard = robot, sensors, guard
+        self._drive = native_drive(robot, native)
+
+    def _native(self) -> _core.NativeSchema | None:
+        if self._drive is None or overridden(self, Stop):
+            return None
+        guard = None if self.guard is None else self.guard._native()
+        return _core.native_stop(self._drive, guard, self.sensors)
 
     def on_activate(self) -> None:
         self.robot.stop()
@@ -49,7 +96,8 @@ def advance_command(
     """(v, w) towards ``heading`` from ``theta``: faster when the way is clear (``free`` m
     ahead; top ``speed`` at ``clear`` m or more), turning on the spot when facing away."""
     error = wrap(heading - theta)
-    v = speed * min(1.0, max(0.0, free / clear)) * max(0.0, math.cos(error)) ** 2
+    facing = max(0.0, math.cos(error))
+    v = speed * min(1.0, max(0.0, free / clear)) * (facing * facing)
     return v, clamp(1.5 * error, 1.2)
 
 
@@ -116,10 +164,18 @@ class Advance(MotorSchema):
         sensors: str = "sensors",
         obstacle: str = "obstacle",
         guard: Guard | None = None,
+        *,
+        native: bool | None = None,
     ) -> None:
         super().__init__(name)
         self.robot, self.sensors, self.obstacle = robot, sensors, obstacle
         self.guard = Guard() if guard is None else guard
+        self._drive = native_drive(robot, native)
+
+    def _native(self) -> _core.NativeSchema | None:
+        if self._drive is None or overridden(self, Advance):
+            return None
+        return _core.native_advance(self._drive, self.guard._native(), self.sensors, self.obstacle)
 
     def iteration(self) -> None:
         pose = self.stimulus(self.sensors, "pose")
@@ -140,7 +196,7 @@ class Advance(MotorSchema):
         # body too: continued, those of a face the body has come along lie on beyond its end
         # (by a pillar's corner, they held examples/gotopoint.py's robot where it stood).
         echoes = guard_points(self, self.guard.hold(sensed, tuple(pose.value)))
-        self.robot.set_velocity(*self.guard(v, w, echoes, continued(sensed)))
+        self.robot.set_velocity(*self.guard(v, w, echoes, faces(self, self.sensors, sensed)))
 
 
 class FollowWall(MotorSchema):
@@ -159,10 +215,18 @@ class FollowWall(MotorSchema):
         name: str = "followwall",
         sensors: str = "sensors",
         guard: Guard | None = None,
+        *,
+        native: bool | None = None,
     ) -> None:
         super().__init__(name)
         self.robot, self.sensors = robot, sensors
         self.guard = Guard() if guard is None else guard
+        self._drive = native_drive(robot, native)
+
+    def _native(self) -> _core.NativeSchema | None:
+        if self._drive is None or overridden(self, FollowWall):
+            return None
+        return _core.native_followwall(self._drive, self.guard._native(), self.sensors)
 
     def iteration(self) -> None:
         p = self.params
@@ -176,7 +240,7 @@ class FollowWall(MotorSchema):
         pose = self.stimulus(self.sensors, "pose")
         held = points if pose is None else self.guard.hold(points, tuple(pose.value))
         echoes = guard_points(self, held)  # faces continued as advance does
-        self.robot.set_velocity(*self.guard(v, w, echoes, continued(points)))
+        self.robot.set_velocity(*self.guard(v, w, echoes, faces(self, self.sensors, points)))
 
 
 class BackOff(MotorSchema):
@@ -189,11 +253,24 @@ class BackOff(MotorSchema):
 
     period = 0.1
 
-    def __init__(self, robot: Robot, name: str = "backoff", bumpers: str = "bumpers") -> None:
+    def __init__(
+        self,
+        robot: Robot,
+        name: str = "backoff",
+        bumpers: str = "bumpers",
+        *,
+        native: bool | None = None,
+    ) -> None:
         super().__init__(name)
         self.robot, self.bumpers = robot, bumpers
         self._since = 0.0
         self._front, self._left = True, False
+        self._drive = native_drive(robot, native)
+
+    def _native(self) -> _core.NativeSchema | None:
+        if self._drive is None or overridden(self, BackOff):
+            return None
+        return _core.native_backoff(self._drive, self.bumpers)
 
     def on_activate(self) -> None:
         self._since = self.now

@@ -3,7 +3,8 @@ direction, bumper contact, laser, camera frames.
 
 ``SonarEncoders`` and ``ObstacleDistance`` are written in Python, as a user would write
 perception; ``NativeSonarEncoders`` and ``NativeObstacleDistance`` publish the same stimuli
-from Rust, with no Python call per iteration, for the in-process simulator."""
+from Rust, with no Python call per iteration, for the in-process simulator and a robot behind
+the otos server."""
 
 from __future__ import annotations
 
@@ -11,10 +12,12 @@ import math
 from typing import ClassVar
 
 import numpy as np
+import numpy.typing as npt
 
 from dsh import _core
 from dsh.robot import Robot, from_robot_frame, sonar_points, to_robot_frame
 from dsh.robots import SimRobot
+from dsh.robots.network import NetworkRobot
 from dsh.schema import PerceptualSchema
 
 
@@ -91,6 +94,115 @@ class EchoMemory:
         return np.vstack((remembered, scan))
 
 
+#: How far apart (m) the laser's echo points are kept, at least (``dsh-schemas``' ``points.rs``).
+LASER_SPACING = 0.05
+
+
+def laser_points(
+    ranges: npt.ArrayLike,
+    mount: tuple[float, float, float],
+    start: float,
+    step: float,
+    max_range: float = 4.9,
+) -> np.ndarray:
+    """The echo points (robot frame, an (M, 2) array) of a laser scan from ``mount``: ranges
+    from ``start`` (rad, laser frame) every ``step``; those at or beyond ``max_range`` (or not
+    finite) have none, and one within ``LASER_SPACING`` of the last one kept is left out (a
+    laser's beams are dense, and the guard tests every point at every pose it drives)."""
+    mx, my, mtheta = mount
+    out: list[tuple[float, float]] = []
+    for i, r in enumerate(np.asarray(ranges, dtype=np.float64).tolist()):
+        if not (math.isfinite(r) and r < max_range):
+            continue
+        a = mtheta + start + step * i
+        x, y = mx + r * math.cos(a), my + r * math.sin(a)
+        if out and math.hypot(x - out[-1][0], y - out[-1][1]) < LASER_SPACING:
+            continue
+        out.append((x, y))
+    return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+#: The laser memory (``LaserMemory``): how near the robot (m) points are kept, one a square
+#: of ``LASER_CELL`` m; a turn counts ``LASER_TURN_REACH`` m of motion a radian; a beam sees
+#: through a point at least ``LASER_SEE_THROUGH`` m short of what it met.
+LASER_REACH, LASER_CELL, LASER_TURN_REACH, LASER_SEE_THROUGH = 1.0, 0.05, 0.33, 0.1
+
+
+class LaserMemory:
+    """What the laser saw near the robot, remembered out of view (``dsh-schemas``'
+    ``laser_memory.rs``, which says why, operation for operation): the points of each scan
+    within ``LASER_REACH`` of the robot, in the odometry frame, forgotten once the robot has
+    moved ``memory`` m since (a turn counting as far as the body's corners swing) or once a
+    beam passes through where they lay."""
+
+    def __init__(self) -> None:
+        self._points: list[tuple[float, float, float]] = []  # (x, y, motion)
+        self._moved = 0.0
+        self._pose: tuple[float, float, float] | None = None
+
+    def update(
+        self,
+        pose: tuple[float, float, float],
+        seen: np.ndarray,
+        ranges: npt.ArrayLike,
+        geometry: tuple[tuple[float, float, float], float, float],
+        memory: float,
+    ) -> np.ndarray:
+        """The remembered points near the robot (the scan's among them), then the scan's
+        points ``seen`` beyond the reach, robot frame; ``geometry`` is the scan's (mount,
+        first bearing, step)."""
+        x, y, theta = pose
+        if self._pose is not None:
+            px, py, pt = self._pose
+            turned = math.atan2(math.sin(theta - pt), math.cos(theta - pt))
+            self._moved += math.hypot(x - px, y - py) + LASER_TURN_REACH * abs(turned)
+        self._pose = pose
+        s, c = math.sin(theta), math.cos(theta)
+        moved = self._moved
+        r = [float(v) for v in np.asarray(ranges, dtype=np.float64)]
+        (mx, my, mt), start, step = geometry
+
+        def robot(wx: float, wy: float) -> tuple[float, float]:
+            dx, dy = wx - x, wy - y
+            return c * dx + s * dy, -s * dx + c * dy
+
+        def see_through(p: tuple[float, float]) -> bool:
+            dx, dy = p[0] - mx, p[1] - my
+            b = math.atan2(dy, dx) - mt
+            k = round((math.atan2(math.sin(b), math.cos(b)) - start) / step)
+            if not 0 <= k < len(r):
+                return False
+            beam = r[k] if math.isfinite(r[k]) else math.inf
+            return math.hypot(dx, dy) < beam - LASER_SEE_THROUGH
+
+        self._points = [
+            q for q in self._points if moved - q[2] <= memory and not see_through(robot(q[0], q[1]))
+        ]
+        points = [(float(px), float(py)) for px, py in np.asarray(seen).reshape(-1, 2)]
+        near = [math.hypot(px, py) <= LASER_REACH for px, py in points]
+        if memory > 0.0:
+
+            def cell(wx: float, wy: float) -> tuple[int, int]:
+                return round(wx / LASER_CELL), round(wy / LASER_CELL)
+
+            for (px, py), n in zip(points, near, strict=True):
+                if not n:
+                    continue
+                wx, wy = x + c * px - s * py, y + s * px + c * py
+                key = cell(wx, wy)
+                self._points = [q for q in self._points if cell(q[0], q[1]) != key]
+                self._points.append((wx, wy, moved))
+        out = [robot(q[0], q[1]) for q in self._points]
+        out.extend(p for p, n in zip(points, near, strict=True) if memory <= 0.0 or not n)
+        return np.array(out, dtype=np.float64).reshape(-1, 2)
+
+
+def reads_laser(params: dict, sonar_discs: int) -> bool:
+    """Whether a collector reads the laser: its ``laser`` parameter, else when the robot has
+    no sonar ring to read."""
+    return bool(params["laser"]) if "laser" in params else sonar_discs == 0
+
+
 class RobotPerception(PerceptualSchema):
     """A perceptual schema that reads a robot's ``streams``: it attends to them while awake
     (``Robot.attend``), so a network robot receives them only then."""
@@ -110,7 +222,12 @@ class SonarEncoders(RobotPerception):
 
     Publishes ``sonar`` (ranges, m), ``points`` (the echo points of this scan and the new
     echoes of the last ``memory`` s, 1.0, in the robot frame: see ``EchoMemory``) and ``pose``
-    (odometry, [x, y, theta]). Bumpers have their own schema (``BumperContact``).
+    (odometry, [x, y, theta]). With ``laser`` (a parameter; by default when the robot has no
+    sonar ring) the points of the laser's latest scan within ``laser_range`` (4.9 m) come
+    after the sonar's (``laser_points``), those near the robot remembered out of view for
+    ``laser_memory`` m of motion (1.0; ``LaserMemory``); ``sonar_points`` are the sonar's
+    alone (the first of ``points``: the guard continues their faces, not a laser's, which it
+    hears all along). Bumpers have their own schema (``BumperContact``).
     """
 
     period = 0.1
@@ -120,19 +237,33 @@ class SonarEncoders(RobotPerception):
         super().__init__(name)
         self.robot = robot
         self._memory = EchoMemory()
+        self._laser = LaserMemory()
+
+    def on_activate(self) -> None:
+        # The laser stream only for a collector that reads it: attention costs on the wire.
+        laser = reads_laser(self.params, len(self.robot.sonar_poses()))
+        self.robot.attend(self.name, (*self.streams, "laser") if laser else self.streams)
 
     def iteration(self) -> None:
         ranges = np.asarray(self.robot.sonar(), dtype=np.float64)
         x, y, theta = self.robot.odometry()
         pose = (float(x), float(y), float(theta))
+        mounts = np.asarray(self.robot.sonar_poses(), dtype=np.float64).reshape(-1, 3)
+        params = self.params
         points = self._memory.update(
-            self.now,
-            pose,
-            ranges,
-            np.asarray(self.robot.sonar_poses()),
-            float(self.params.get("memory", 1.0)),
+            self.now, pose, ranges, mounts, float(params.get("memory", 1.0))
         )
-        self.publish(sonar=ranges, points=points, pose=list(pose))
+        sonar_points = points  # the guard continues the faces of these only (see echoes.rs)
+        scan = self.robot.laser() if reads_laser(params, len(mounts)) else None
+        if scan is not None:
+            mount, start, step = self.robot.laser_geometry(len(scan))
+            max_range = float(params.get("laser_range", 4.9))
+            seen = laser_points(scan, mount, start, step, max_range)
+            memory = float(params.get("laser_memory", 1.0))
+            where = (float(mount[0]), float(mount[1]), float(mount[2]))
+            near = self._laser.update(pose, seen, scan, (where, start, step), memory)
+            points = np.vstack((points, near))
+        self.publish(sonar=ranges, points=points, sonar_points=sonar_points, pose=list(pose))
 
 
 class ObstacleDistance(PerceptualSchema):
@@ -165,28 +296,42 @@ class ObstacleDistance(PerceptualSchema):
 
 
 def _body_radius(robot: Robot) -> float:
-    """The sonar ring sits on the body's edge: distances are measured from it."""
-    poses = np.asarray(robot.sonar_poses())
-    return float(np.hypot(poses[:, 0], poses[:, 1]).mean())
+    """Distances are measured from the body's edge (``Robot.body_radius``)."""
+    return robot.body_radius()
 
 
 class NativeSonarEncoders(PerceptualSchema):
-    """``SonarEncoders`` written in Rust: the same stimuli (``sonar``, ``points``, ``pose``),
-    with no Python call per iteration. For the in-process simulator (a ``SimRobot``)."""
+    """``SonarEncoders`` written in Rust: the same stimuli (``sonar``, ``points``, ``pose``)
+    and parameters, with no Python call per iteration. For the in-process simulator (a
+    ``SimRobot``) and a robot behind the otos server (a ``NetworkRobot``: it reads the
+    connection's latest readings, and attends to its streams while awake)."""
 
     period = 0.1
 
-    def __init__(self, robot: SimRobot, name: str = "sensors") -> None:
-        if not isinstance(robot, SimRobot):
+    def __init__(self, robot: Robot, name: str = "sensors") -> None:
+        if not native_collector(robot):
             raise TypeError(
-                f"NativeSonarEncoders reads the in-process simulator, not {robot!r}: "
-                "use SonarEncoders for other robots"
+                f"NativeSonarEncoders reads the in-process simulator or an otos server, not "
+                f"{robot!r}: use SonarEncoders for other robots"
             )
         super().__init__(name)
         self.robot = robot
 
     def _native(self) -> _core.NativeSchema:
-        return _core.native_sonar_encoders(self.robot.world._core, self.robot.robot.index)
+        robot = self.robot
+        if isinstance(robot, SimRobot):
+            return _core.native_sonar_encoders(robot.world._core, robot.robot.index)
+        assert isinstance(robot, NetworkRobot)
+        return _core.native_sonar_encoders_otos(
+            robot.otos,
+            robot.model,
+            tuple(robot.origin),  # type: ignore[arg-type]
+        )
+
+
+def native_collector(robot: Robot) -> bool:
+    """Whether the Rust collector reads ``robot`` (the simulator, or a robot behind otos)."""
+    return isinstance(robot, SimRobot | NetworkRobot)
 
 
 class NativeObstacleDistance(PerceptualSchema):

@@ -3,6 +3,7 @@ clock by a native schema of its own."""
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -45,7 +46,6 @@ class SimRobot(Robot):
         self.step_period = step_period
         self.robot.set_odometry(self.robot.pose)
         self._poses = np.asarray(self.robot.sonar_poses(), dtype=np.float64)
-        self._command = (0.0, 0.0)
 
     @classmethod
     def create(
@@ -56,13 +56,15 @@ class SimRobot(Robot):
         model: str = "p2dx",
         pose: tuple[float, float, float] | None = None,
         odometry_error: str = "each_update",
+        sonar: bool = True,
     ) -> SimRobot:
         """A new world (the built-in office, or an ARIA map file) with one robot in it;
-        ``odometry_error`` as ``dsh.sim.World``'s (a mode, or a preset: ``"worn_pioneer"``)."""
+        ``odometry_error`` as ``dsh.sim.World``'s (a mode, or a preset: ``"worn_pioneer"``);
+        ``sonar=False``: a robot with its laser and no sonar ring."""
         from dsh import sim
 
         world = sim.World(map, seed=seed, odometry_error=odometry_error)
-        return cls(world.add_robot(model, pose))
+        return cls(world.add_robot(model, pose, sonar=sonar))
 
     def attach(self, runtime: Pool) -> None:
         steppers = [s for s in runtime if isinstance(s, _Stepper)]
@@ -95,12 +97,17 @@ class SimRobot(Robot):
     def laser(self) -> npt.NDArray[np.float64] | None:
         return self.robot.laser()
 
+    def laser_geometry(self, readings: int) -> tuple[Pose, float, float]:
+        return Pose(*self.robot.laser_pose), -math.pi / 2, math.pi / max(1, readings - 1)
+
     def camera(self) -> npt.NDArray[np.uint8] | None:
         return self.robot.camera()
 
     def set_velocity(self, v: float, w: float) -> None:
-        self._command = (float(v), float(w))
         self.robot.set_velocity(v, w)
 
-    def command(self) -> tuple[float, float]:
-        return self._command
+    def command(self) -> tuple[float, float] | None:
+        return self.robot.command()  # the world's: Rust motor schemas command it too
+
+    def _native_drive(self) -> _core.NativeDrive:
+        return _core.sim_drive(self.world._core, self.robot.index)

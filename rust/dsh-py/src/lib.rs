@@ -5,6 +5,7 @@
 use pyo3::prelude::*;
 
 mod area;
+mod behaviors;
 mod bench;
 mod convert;
 mod errors;
@@ -12,11 +13,13 @@ mod host;
 mod localize;
 mod native;
 mod pioneer;
+mod planner;
 mod record;
 mod ros2;
 mod runtime;
 mod schema;
 mod servers;
+mod signals;
 mod sim;
 
 #[pymodule]
@@ -29,6 +32,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     bench::register(m)?;
     sim::register(m)?;
     native::register(m)?;
+    behaviors::register(m)?;
+    planner::register(m)?;
     localize::register(m)?;
     pioneer::register(m)?;
     record::register(m)?;

@@ -1,15 +1,25 @@
 //! The Rust library schemas as Python values, added to a runtime with `Runtime.add_native`:
 //! they run with no Python call at all (on the lane with the interpreter released, or inline
-//! under the virtual clock).
+//! under the virtual clock). The motor schemas command a robot through a `NativeDrive` and
+//! share a body's `NativeGuard`.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
+use dsh_base::lock_ignoring_poison;
 use dsh_core::Schema;
-use dsh_schemas::{BumperContact, ObstacleDistance, SonarEncoders, Stepper};
-use dsh_sim::RobotId;
+use dsh_schemas::{
+    Advance, BackOff, BumperContact, Drive, FollowWall, GoToPoint, Inputs, KnownWalls,
+    ObstacleDistance, OtosDrive, OtosSource, SimDrive, SimSource, SonarEncoders, Stepper, Stop,
+    WallPoints,
+};
+use dsh_sim::{Pose, RobotId, RobotModel};
+use numpy::{PyArray2, PyReadonlyArray2};
+
+use crate::behaviors::{PyGuard, points_arg, points_out};
 use pyo3::prelude::*;
 
 use crate::errors;
+use crate::servers::PyOtosConnection;
 use crate::sim::PySimWorld;
 
 /// A schema written in Rust, ready to be added to a runtime (a perceptual schema).
@@ -29,10 +39,42 @@ impl PyNative {
 /// The sonar and encoder collector of robot `robot` of `world`.
 #[pyfunction]
 fn native_sonar_encoders(world: &PySimWorld, robot: usize) -> PyResult<PyNative> {
-    let schema = SonarEncoders::new(world.shared(), RobotId(robot)).map_err(errors::no_robot)?;
+    let source = SimSource::new(world.shared(), RobotId(robot)).map_err(errors::no_robot)?;
     Ok(PyNative {
-        schema: Arc::new(schema),
+        schema: Arc::new(SonarEncoders::new(Arc::new(source))),
         what: "SonarEncoders",
+    })
+}
+
+/// The sonar and encoder collector of the robot behind an otos `connection`: a robot of
+/// `robot_model` (its sonar mounts), its odometry in the frame whose pose `origin` is its start.
+#[pyfunction]
+#[pyo3(signature = (connection, robot_model="p2dx", origin=(0.0, 0.0, 0.0)))]
+fn native_sonar_encoders_otos(
+    connection: &PyOtosConnection,
+    robot_model: &str,
+    origin: (f64, f64, f64),
+) -> PyResult<PyNative> {
+    let model = RobotModel::by_name(robot_model).ok_or_else(|| {
+        errors::invalid(format!(
+            "unknown robot model {robot_model:?} (p2dx, p3dx or p3at)"
+        ))
+    })?;
+    let mounts = model.sonar.iter().map(|d| d.pose).collect();
+    let origin = Pose::new(origin.0, origin.1, origin.2);
+    let source = OtosSource::new(connection.client()?, origin, mounts);
+    Ok(PyNative {
+        schema: Arc::new(SonarEncoders::new(Arc::new(source))),
+        what: "SonarEncoders",
+    })
+}
+
+/// The motors of the robot behind an otos `connection`.
+#[pyfunction]
+fn otos_drive(connection: &PyOtosConnection) -> PyResult<PyDrive> {
+    Ok(PyDrive {
+        drive: Arc::new(OtosDrive::new(connection.client()?)),
+        what: "otos".into(),
     })
 }
 
@@ -59,6 +101,136 @@ fn native_obstacle_distance(sensors: &str, body_radius: f64) -> PyResult<PyNativ
     })
 }
 
+/// A robot's motors as the Rust motor schemas command them, with no interpreter.
+#[pyclass(module = "dsh._core", name = "NativeDrive", frozen)]
+pub struct PyDrive {
+    drive: Arc<dyn Drive>,
+    what: String,
+}
+
+#[pymethods]
+impl PyDrive {
+    fn __repr__(&self) -> String {
+        format!("<dsh._core.NativeDrive {}>", self.what)
+    }
+}
+
+/// The motors of robot `robot` of `world`.
+#[pyfunction]
+fn sim_drive(world: &PySimWorld, robot: usize) -> PyDrive {
+    PyDrive {
+        drive: Arc::new(SimDrive::new(world.shared(), RobotId(robot))),
+        what: format!("sim robot {robot}"),
+    }
+}
+
+fn inputs(sensors: &str, obstacle: &str, walls: &str, bumpers: &str) -> Inputs {
+    Inputs {
+        sensors: sensors.into(),
+        obstacle: obstacle.into(),
+        walls: walls.into(),
+        bumpers: bumpers.into(),
+    }
+}
+
+fn motor(schema: impl Schema, what: &'static str) -> PyNative {
+    PyNative {
+        schema: Arc::new(schema),
+        what,
+    }
+}
+
+/// Stop, giving `guard` the collector's echoes while the robot stands.
+#[pyfunction]
+#[pyo3(signature = (drive, guard=None, sensors="sensors"))]
+fn native_stop(drive: &PyDrive, guard: Option<&PyGuard>, sensors: &str) -> PyNative {
+    let inputs = inputs(sensors, "obstacle", "walls", "bumpers");
+    let guard = guard.map(|g| g.guard.clone());
+    motor(Stop::new(drive.drive.clone(), inputs, guard), "Stop")
+}
+
+/// Advance towards a heading through `guard`.
+#[pyfunction]
+#[pyo3(signature = (drive, guard, sensors="sensors", obstacle="obstacle", walls="walls"))]
+fn native_advance(
+    drive: &PyDrive,
+    guard: &PyGuard,
+    sensors: &str,
+    obstacle: &str,
+    walls: &str,
+) -> PyNative {
+    let inputs = inputs(sensors, obstacle, walls, "bumpers");
+    let schema = Advance::new(drive.drive.clone(), inputs, guard.guard.clone());
+    motor(schema, "Advance")
+}
+
+/// Followwall through `guard`.
+#[pyfunction]
+#[pyo3(signature = (drive, guard, sensors="sensors", walls="walls"))]
+fn native_followwall(drive: &PyDrive, guard: &PyGuard, sensors: &str, walls: &str) -> PyNative {
+    let inputs = inputs(sensors, "obstacle", walls, "bumpers");
+    let schema = FollowWall::new(drive.drive.clone(), inputs, guard.guard.clone());
+    motor(schema, "FollowWall")
+}
+
+/// The backoff reflex, on the latch of the bumper schema `bumpers`.
+#[pyfunction]
+#[pyo3(signature = (drive, bumpers="bumpers"))]
+fn native_backoff(drive: &PyDrive, bumpers: &str) -> PyNative {
+    let inputs = inputs("sensors", "obstacle", "walls", bumpers);
+    motor(BackOff::new(drive.drive.clone(), inputs), "BackOff")
+}
+
+/// The paper's gotopoint, reading the collector `sensors`.
+#[pyfunction]
+#[pyo3(signature = (drive, sensors="sensors"))]
+fn native_gotopoint(drive: &PyDrive, sensors: &str) -> PyNative {
+    motor(GoToPoint::new(drive.drive.clone(), sensors), "GoToPoint")
+}
+
+/// The points of a map's walls (and what was added on the way) that navigate's planner keeps,
+/// shared with the Rust known-walls schema that reads them.
+#[pyclass(module = "dsh._core", name = "WallPoints", frozen)]
+pub struct PyWallPoints {
+    walls: dsh_schemas::SharedWalls,
+}
+
+#[pymethods]
+impl PyWallPoints {
+    #[new]
+    fn new(points: PyReadonlyArray2<'_, f64>) -> PyResult<PyWallPoints> {
+        Ok(PyWallPoints {
+            walls: Arc::new(Mutex::new(WallPoints::new(points_arg(&points)?))),
+        })
+    }
+
+    /// Obstacles met on the way (map frame), an (M, 2) array.
+    fn add(&self, points: PyReadonlyArray2<'_, f64>) -> PyResult<()> {
+        lock_ignoring_poison(&self.walls).add(&points_arg(&points)?);
+        Ok(())
+    }
+
+    /// Back to the map's own walls.
+    fn forget(&self) {
+        lock_ignoring_poison(&self.walls).forget();
+    }
+
+    /// The points within `radius` m of (`x`, `y`), an (M, 2) array.
+    fn near<'py>(&self, py: Python<'py>, x: f64, y: f64, radius: f64) -> Bound<'py, PyArray2<f64>> {
+        points_out(py, lock_ignoring_poison(&self.walls).near(x, y, radius))
+    }
+}
+
+/// The known walls near the robot, read from `walls` at the pose of the collector `sensors`.
+#[pyfunction]
+#[pyo3(signature = (walls, sensors="sensors"))]
+fn native_known_walls(walls: &PyWallPoints, sensors: &str) -> PyNative {
+    PyNative {
+        schema: Arc::new(KnownWalls::new(walls.walls.clone(), sensors)),
+        what: "KnownWalls",
+    }
+}
+
 /// Steps `world` `steps` fixed steps per iteration.
 #[pyfunction]
 fn native_stepper(world: &PySimWorld, steps: u64) -> PyNative {
@@ -71,8 +243,19 @@ fn native_stepper(world: &PySimWorld, steps: u64) -> PyNative {
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyNative>()?;
     m.add_function(wrap_pyfunction!(native_sonar_encoders, m)?)?;
+    m.add_function(wrap_pyfunction!(native_sonar_encoders_otos, m)?)?;
+    m.add_function(wrap_pyfunction!(otos_drive, m)?)?;
     m.add_function(wrap_pyfunction!(native_obstacle_distance, m)?)?;
     m.add_function(wrap_pyfunction!(native_bumper_contact, m)?)?;
     m.add_function(wrap_pyfunction!(native_stepper, m)?)?;
+    m.add_class::<PyDrive>()?;
+    m.add_function(wrap_pyfunction!(sim_drive, m)?)?;
+    m.add_function(wrap_pyfunction!(native_stop, m)?)?;
+    m.add_function(wrap_pyfunction!(native_advance, m)?)?;
+    m.add_function(wrap_pyfunction!(native_followwall, m)?)?;
+    m.add_function(wrap_pyfunction!(native_backoff, m)?)?;
+    m.add_function(wrap_pyfunction!(native_gotopoint, m)?)?;
+    m.add_class::<PyWallPoints>()?;
+    m.add_function(wrap_pyfunction!(native_known_walls, m)?)?;
     Ok(())
 }

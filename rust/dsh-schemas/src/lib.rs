@@ -1,6 +1,7 @@
 //! Library schemas written in plain Rust, run by `dsh-core` with no interpreter: the paper's
 //! sonar and encoder collector and obstacle distance in a direction (section 4.1), bumper
-//! contact, the stepper that advances an in-process simulated world with the runtime's
+//! contact, the motor schemas of gotopoint's level with their motion guard ([`motion`],
+//! [`guard`]), the stepper that advances an in-process simulated world with the runtime's
 //! clock, and Monte Carlo localization against the map ([`localize`]).
 //!
 //! They publish the same stimuli, with the same meaning, as the Python versions in
@@ -8,17 +9,32 @@
 
 mod bumpers;
 mod collector;
+pub mod commands;
+pub mod drive;
 pub mod echoes;
+pub mod frames;
+mod gotopoint;
+pub mod guard;
+pub mod laser_memory;
 pub mod localize;
+pub mod motion;
 mod obstacle;
+pub mod planner;
 pub mod points;
+pub mod source;
 mod stepper;
+pub mod walls;
 
 pub use bumpers::BumperContact;
 pub use collector::SonarEncoders;
+pub use drive::{Drive, OtosDrive, SimDrive};
+pub use gotopoint::GoToPoint;
 pub use localize::Localize;
+pub use motion::{Advance, BackOff, FollowWall, Inputs, SharedGuard, Stop};
 pub use obstacle::ObstacleDistance;
+pub use source::{OtosSource, SimSource, Source};
 pub use stepper::Stepper;
+pub use walls::{KnownWalls, SharedWalls, WallPoints};
 
 /// Access to a simulated world shared with its other users (the Python API, the viewer).
 pub trait SimWorld: Send + Sync + 'static {
