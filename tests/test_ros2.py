@@ -386,6 +386,28 @@ else:
         assert answered and answered.groups() == ("20", "20"), r.stdout
         assert re.search(r"p99\s+[\d.]+ ms\s+[\d.]+ ms", r.stdout), r.stdout
 
+    @pytest.mark.timeout(150)
+    def test_gotopoint_drives_a_laser_only_ros2_robot_round_a_box(peer) -> None:
+        from ros2_disc_robot import RADIUS, DiscRobot
+
+        bot = DiscRobot(peer, (1.0, 2.0, 0.0))
+        example = [sys.executable, str(REPO / "examples" / "gotopoint.py"), "--robot", "ros2"]
+        try:
+            r = subprocess.run(
+                [*example, "--target", "5,2", "--duration", "90"],
+                capture_output=True,
+                text=True,
+                timeout=120,
+            )
+        finally:
+            bot.close()
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert r.stdout.startswith("reached"), r.stdout
+        x, y, _ = bot.pose
+        assert math.hypot(x - 5.0, y - 2.0) < 0.5, bot.pose
+        assert bot.contacts == 0 and bot.closest > RADIUS, (bot.contacts, bot.closest)
+        assert "followwall" in r.stdout, "the box in the way made it follow a wall"
+
     def test_commands_that_are_not_finite_are_dropped_and_counted(peer) -> None:
         with dsh._core.serve_ros2(sim_port=0, watchdog=0.5) as servers:
             odom = peer.reader("/odom", ros.Odometry, ros.DEFAULT)
