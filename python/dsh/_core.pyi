@@ -201,7 +201,8 @@ def otos_drive(connection: OtosConnection) -> NativeDrive: ...
 def native_sonar_encoders_otos(
     connection: OtosConnection,
     robot_model: str = "p2dx",
-    origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    # (0.0, 0.0, 0.0): pyo3 shows a tuple default as ``...``, which stubtest compares.
+    origin: tuple[float, float, float] = ...,
 ) -> NativeSchema: ...
 
 @final
