@@ -79,18 +79,7 @@ class DiscRobot:
 
     def _publish(self) -> None:
         x, y, theta = self.pose
-        step = 2 * math.pi / BEAMS
-        self.scan.write(
-            ros.LaserScan(
-                header=ros.Header(frame_id="laser"),
-                angle_min=-math.pi,
-                angle_max=math.pi - step,
-                angle_increment=step,
-                range_min=0.05,
-                range_max=RANGE_MAX,
-                ranges=cast(x, y, theta),
-            )
-        )
+        self.scan.write(ros.full_turn_scan(cast(x, y, theta), 0.05, RANGE_MAX))
         q = ros.Quaternion(z=math.sin(theta / 2), w=math.cos(theta / 2))
         v, w = self.command
         self.odom.write(

@@ -230,19 +230,8 @@ else:
             x, y, theta = self.pose
             q = ros.Quaternion(z=math.sin(theta / 2), w=math.cos(theta / 2))
             pose = ros.Pose(position=ros.Point(x=x, y=y), orientation=q)
-            step = 2 * math.pi / self.BEAMS
             while not self.stop.wait(0.05):
-                self.scan.write(
-                    ros.LaserScan(
-                        header=ros.Header(frame_id="laser"),
-                        angle_min=-math.pi,
-                        angle_max=math.pi - step,
-                        angle_increment=step,
-                        range_min=0.1,
-                        range_max=12.0,
-                        ranges=self.ranges,
-                    )
-                )
+                self.scan.write(ros.full_turn_scan(self.ranges, 0.1, 12.0))
                 # Two rows of four BGR pixels, each row padded to 16 bytes.
                 self.camera.write(
                     ros.Image(

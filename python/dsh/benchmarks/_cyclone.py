@@ -9,6 +9,7 @@ XCDR1 (``use_cdrv0_representation``); the QoS below are rmw's profiles. Nothing 
 outside the loopback namespace (``loopback-netns``): ``participant()`` refuses to.
 """
 
+import math
 import os
 import time
 from collections.abc import Callable
@@ -233,6 +234,20 @@ class Image(IdlStruct, typename=_t("sensor_msgs", "Image")):
     data: sequence[uint8] = field(default_factory=list)
 
 
+def full_turn_scan(ranges: list[float], range_min: float, range_max: float) -> LaserScan:
+    """A 360-degree scan in frame ``laser``, counter-clockwise from behind (-pi)."""
+    step = 2 * math.pi / len(ranges)
+    return LaserScan(
+        header=Header(frame_id="laser"),
+        angle_min=-math.pi,
+        angle_max=math.pi - step,
+        angle_increment=step,
+        range_min=range_min,
+        range_max=range_max,
+        ranges=ranges,
+    )
+
+
 # rmw's QoS profiles, each with ROS 2's XCDR1.
 _XCDR1 = Policy.DataRepresentation(use_cdrv0_representation=True)
 SENSOR_DATA = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(5), _XCDR1)
@@ -286,6 +301,4 @@ def wait_for(
 
 
 def yaw(q: Quaternion) -> float:
-    import math
-
     return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
