@@ -201,7 +201,6 @@ def otos_drive(connection: OtosConnection) -> NativeDrive: ...
 def native_sonar_encoders_otos(
     connection: OtosConnection,
     robot_model: str = "p2dx",
-    # (0.0, 0.0, 0.0): pyo3 shows a tuple default as ``...``, which stubtest compares.
     origin: tuple[float, float, float] = ...,
 ) -> NativeSchema: ...
 

@@ -153,17 +153,15 @@ class Ros2Robot(Robot):
         return r
 
     def laser_geometry(self, readings: int) -> tuple[Pose, float, float]:
-        """Where ``laser()``'s scan is taken from: ``laser_pose`` on the robot, and the
-        scan's own ``angle_min`` and ``angle_increment`` (any range and beam count, as the
-        robot sends them); the Pioneer's fan before the first scan."""
+        """The laser's mount (``laser_pose``) and the latest scan's ``angle_min`` and
+        ``angle_increment``: any range, any beam count."""
         scan = self.connection.scan()
         if scan is None:
-            return self.laser_pose, -math.pi / 2, math.pi / max(1, readings - 1)
-        angle_min, step = scan[0], scan[1]
+            return super().laser_geometry(readings)
+        angle_min, step, *_ = scan
         return self.laser_pose, float(angle_min), float(step)
 
     def body_radius(self) -> float:
-        """The footprint's radius: how far the body reaches towards an obstacle ahead."""
         return self.footprint_radius
 
     def camera(self) -> npt.NDArray[np.uint8] | None:
