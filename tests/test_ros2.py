@@ -179,7 +179,7 @@ else:
         assert moved > 0.2, moved
         assert moving.twist.twist.linear.x > 0.1
         # Silence: the watchdog (0.5 s) stops the robot, and it stays stopped.
-        time.sleep(1.2)
+        time.sleep(1.5)
         stopped = _latest(odom, 0.1)
         assert abs(stopped.twist.twist.linear.x) < 1e-6
         later = _latest(odom, 0.4)
@@ -230,19 +230,8 @@ else:
             x, y, theta = self.pose
             q = ros.Quaternion(z=math.sin(theta / 2), w=math.cos(theta / 2))
             pose = ros.Pose(position=ros.Point(x=x, y=y), orientation=q)
-            step = 2 * math.pi / self.BEAMS
             while not self.stop.wait(0.05):
-                self.scan.write(
-                    ros.LaserScan(
-                        header=ros.Header(frame_id="laser"),
-                        angle_min=-math.pi,
-                        angle_max=math.pi - step,
-                        angle_increment=step,
-                        range_min=0.1,
-                        range_max=12.0,
-                        ranges=self.ranges,
-                    )
-                )
+                self.scan.write(ros.full_turn_scan(self.ranges, 0.1, 12.0))
                 # Two rows of four BGR pixels, each row padded to 16 bytes.
                 self.camera.write(
                     ros.Image(
@@ -274,9 +263,11 @@ else:
             deadline = time.monotonic() + 3
             while robot.laser() is None and time.monotonic() < deadline:
                 time.sleep(0.02)
-            ranges, angles = robot.laser(), robot.laser_angles()
-            assert ranges is not None and angles is not None
-            assert len(ranges) == len(angles) == 360
+            ranges = robot.laser()
+            assert ranges is not None and len(ranges) == 360
+            mount, first, step = robot.laser_geometry(len(ranges))
+            assert mount == (0.0, 0.0, 0.0) and robot.body_radius() == 0.25
+            angles = first + step * np.arange(len(ranges))
             assert ranges[10] == ranges[11] == 12.0, "inf and NaN read as no return"
             assert ranges[0] == pytest.approx(1.0) and ranges[359] == pytest.approx(4.59)
             # float32 on the wire: angles to a few microradians.
@@ -340,10 +331,19 @@ else:
                 h = ros.wait_for(hierarchy, accept=lambda m: "laser" in m.data)
                 names = [s["name"] for s in json.loads(h.data)["schemas"]]
                 assert names == ["laser"]
-                events = [json.loads(m.data) for m in trace.take(N=256)]
-                started = [e for e in events if e.get("type") == "state" and e["to"] == "ACTIVE"]
-                assert started and started[0]["schema"] == "laser", events
                 assert robot.subscribed == {"scan"}, "the laser schema attends to the scan"
+                # The trace is volatile, as ROS topics are: what was published before the
+                # reader matched is gone, so the event to see comes after.
+                rt.release("laser")
+                rt.run(0.4)
+
+                def slept(m: ros.String) -> bool:
+                    e = json.loads(m.data)
+                    return e.get("type") == "state" and e.get("to") == "SLEPT"
+
+                event = json.loads(ros.wait_for(trace, accept=slept).data)
+                assert event["schema"] == "laser" and event["t"] > 0.5
+                assert robot.subscribed == frozenset(), "asleep, it reads nothing"
         finally:
             robot.close()
             bot.close()
@@ -374,6 +374,28 @@ else:
         answered = re.search(r"answered\s+(\d+)\s+(\d+)", r.stdout)
         assert answered and answered.groups() == ("20", "20"), r.stdout
         assert re.search(r"p99\s+[\d.]+ ms\s+[\d.]+ ms", r.stdout), r.stdout
+
+    @pytest.mark.timeout(150)
+    def test_gotopoint_drives_a_laser_only_ros2_robot_round_a_box(peer) -> None:
+        from ros2_disc_robot import RADIUS, DiscRobot
+
+        bot = DiscRobot(peer, (1.0, 2.0, 0.0))
+        example = [sys.executable, str(REPO / "examples" / "gotopoint.py"), "--robot", "ros2"]
+        try:
+            r = subprocess.run(
+                [*example, "--target", "5,2", "--duration", "90"],
+                capture_output=True,
+                text=True,
+                timeout=120,
+            )
+        finally:
+            bot.close()
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert r.stdout.startswith("reached"), r.stdout
+        x, y, _ = bot.pose
+        assert math.hypot(x - 5.0, y - 2.0) < 0.5, bot.pose
+        assert bot.contacts == 0 and bot.closest > RADIUS, (bot.contacts, bot.closest)
+        assert "followwall" in r.stdout, "the box in the way made it follow a wall"
 
     def test_commands_that_are_not_finite_are_dropped_and_counted(peer) -> None:
         with dsh._core.serve_ros2(sim_port=0, watchdog=0.5) as servers:
