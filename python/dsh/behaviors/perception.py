@@ -426,11 +426,13 @@ class LaserScan(RobotPerception):
             self.publish(ranges=scan)
 
 
-class CameraFrames(PerceptualSchema):
+class CameraFrames(RobotPerception):
     """Publishes ``frame`` (H x W x 3 RGB). Only while someone holds it: images cost, and
-    attention means nobody pays for stimuli nobody needs."""
+    attention means nobody pays for stimuli nobody needs (a ROS 2 robot subscribes to its
+    camera only then)."""
 
     period = 0.2
+    streams = ("camera",)
 
     def __init__(self, robot: Robot, name: str = "camera") -> None:
         super().__init__(name)
