@@ -23,7 +23,7 @@ from dsh import _core  # noqa: E402
 reach = sys.argv[1] if len(sys.argv) > 1 else None
 with _core.serve_ros2(sim_port=0, range=reach) as servers:
     client = _core.Ros2Connection(range=reach)
-    client.attend(True, True)
+    client.attend("probe", True, True)
     client.wait_odometry(timeout=5.0)
     client.drive(0.2, 0.0)
     time.sleep(1.5)

@@ -313,6 +313,33 @@ else:
             robot.close()
             bot.close()
 
+    def test_the_rust_behaviours_read_and_drive_a_ros2_robot(peer) -> None:
+        # gotopoint's Rust schemas (all but bumper contact, whose stall estimate is Python's)
+        # read the connection in place and command it; their attention is the connection's.
+        from dsh.behaviors import gotopoint_schemas
+
+        bot = CycloneRobot(peer)
+        robot = Ros2Robot()
+        try:
+            pool = gotopoint_schemas(robot)
+            assert [s.name for s in pool if s._native() is None] == ["bumpers"]
+            with dsh.Runtime(clock="wall") as rt:
+                robot.attach(rt)
+                for s in pool:
+                    rt.add(s)
+                start = robot.odometry()
+                rt.start("gotopoint", target=[start.x + 1.0, start.y])
+                rt.run(2.0)
+                assert not rt.errors, rt.errors
+                assert robot.subscribed >= {"scan", "odom"}, "the Rust collector attends"
+                assert robot.command() != (0.0, 0.0), "the Rust motor schemas drive"
+                rt.release("gotopoint")
+                rt.run(0.5)
+                assert robot.subscribed == frozenset()
+        finally:
+            robot.close()
+            bot.close()
+
     def test_an_attached_runtime_publishes_its_hierarchy_and_trace(peer) -> None:
         import json
 

@@ -73,6 +73,7 @@ __all__ = [
     "native_obstacle_distance",
     "native_sonar_encoders",
     "native_sonar_encoders_otos",
+    "native_sonar_encoders_ros2",
     "native_stepper",
     "native_stop",
     "otos_drive",
@@ -80,6 +81,7 @@ __all__ = [
     "plan_clear_line",
     "plan_prune",
     "record_channels",
+    "ros2_drive",
     "serve_all",
     "serve_camera",
     "serve_robot",
@@ -198,6 +200,12 @@ class NativeDrive:
 
 def sim_drive(world: SimWorld, robot: int) -> NativeDrive: ...
 def otos_drive(connection: OtosConnection) -> NativeDrive: ...
+def ros2_drive(connection: Ros2Connection) -> NativeDrive: ...
+def native_sonar_encoders_ros2(
+    connection: Ros2Connection,
+    laser_pose: tuple[float, float, float],
+    origin: tuple[float, float, float] | None = None,
+) -> NativeSchema: ...
 def native_sonar_encoders_otos(
     connection: OtosConnection,
     robot_model: str = "p2dx",
@@ -640,9 +648,12 @@ class Ros2Connection:
     ) -> Self: ...
     @property
     def namespace(self) -> str: ...
-    def attend(self, scan: bool, odom: bool, camera: bool = False) -> None: ...
+    def attend(self, who: str, scan: bool, odom: bool, camera: bool = False) -> None: ...
+    def ignore(self, who: str) -> None: ...
     @property
     def attended(self) -> tuple[bool, bool, bool]: ...
+    @property
+    def command(self) -> tuple[tuple[float, float], float | None]: ...
     def image(self) -> tuple[int, int, int, str, npt.NDArray[np.uint8]] | None:
         """``(height, width, step, encoding, data)``, as received."""
     def scan(

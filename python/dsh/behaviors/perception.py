@@ -18,6 +18,7 @@ from dsh import _core
 from dsh.robot import Robot, from_robot_frame, sonar_points, to_robot_frame
 from dsh.robots import SimRobot
 from dsh.robots.network import NetworkRobot
+from dsh.robots.ros2 import Ros2Robot
 from dsh.schema import PerceptualSchema
 
 
@@ -303,8 +304,9 @@ def _body_radius(robot: Robot) -> float:
 class NativeSonarEncoders(PerceptualSchema):
     """``SonarEncoders`` written in Rust: the same stimuli (``sonar``, ``points``, ``pose``)
     and parameters, with no Python call per iteration. For the in-process simulator (a
-    ``SimRobot``) and a robot behind the otos server (a ``NetworkRobot``: it reads the
-    connection's latest readings, and attends to its streams while awake)."""
+    ``SimRobot``), a robot behind the otos server (a ``NetworkRobot``) and a ROS 2 robot (a
+    ``Ros2Robot``): it reads the connection's latest readings, and attends to its streams
+    while awake."""
 
     period = 0.1
 
@@ -321,6 +323,10 @@ class NativeSonarEncoders(PerceptualSchema):
         robot = self.robot
         if isinstance(robot, SimRobot):
             return _core.native_sonar_encoders(robot.world._core, robot.robot.index)
+        if isinstance(robot, Ros2Robot):
+            mount = robot.laser_pose
+            where = (float(mount.x), float(mount.y), float(mount.theta))
+            return _core.native_sonar_encoders_ros2(robot.connection, where, robot._origin)
         assert isinstance(robot, NetworkRobot)
         return _core.native_sonar_encoders_otos(
             robot.otos,
@@ -330,8 +336,9 @@ class NativeSonarEncoders(PerceptualSchema):
 
 
 def native_collector(robot: Robot) -> bool:
-    """Whether the Rust collector reads ``robot`` (the simulator, or a robot behind otos)."""
-    return isinstance(robot, SimRobot | NetworkRobot)
+    """Whether the Rust collector reads ``robot``: the simulator, a robot behind otos, a ROS 2
+    robot."""
+    return isinstance(robot, SimRobot | NetworkRobot | Ros2Robot)
 
 
 class NativeObstacleDistance(PerceptualSchema):

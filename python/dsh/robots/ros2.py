@@ -17,12 +17,12 @@ on the loopback interface unless ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` (or
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Iterable
 
 import numpy as np
 import numpy.typing as npt
 
+from dsh import _core
 from dsh.robot import Pose, Robot, wrap
 
 #: The footprint of a robot nobody described: a disc of this radius (m), about a Pioneer's
@@ -68,9 +68,6 @@ class Ros2Robot(Robot):
         self.footprint_radius = float(footprint_radius)
         self.laser_pose = Pose(*laser_pose)
         self.connection = Ros2Connection(namespace, stamped=stamped, domain=domain, range=range)
-        self._attention: dict[str, frozenset[str]] = {}
-        self._command = (0.0, 0.0)
-        self._moving_since: float | None = None
         try:
             self.attend(_DIRECT, STREAMS)
             start = self.connection.wait_odometry(timeout=timeout)
@@ -90,19 +87,15 @@ class Ros2Robot(Robot):
         if core is not None:
             self.connection.publish_runtime(core)
 
-    # Attention: the union of what the awake schemas read, as the otos connection keeps it.
+    # Attention: the connection keeps what each reader attends to (Rust schemas reading it
+    # too) and subscribes the union, as the otos connection does.
 
     def attend(self, who: str, streams: Iterable[str]) -> None:
-        self._attention[who] = frozenset(s for s in streams if s in STREAMS)
-        self._apply()
+        wanted = frozenset(s for s in streams if s in STREAMS)
+        self.connection.attend(who, "laser" in wanted, "encoders" in wanted, "camera" in wanted)
 
     def ignore(self, who: str) -> None:
-        self._attention.pop(who, None)
-        self._apply()
-
-    def _apply(self) -> None:
-        wanted = frozenset().union(*self._attention.values())
-        self.connection.attend("laser" in wanted, "encoders" in wanted, "camera" in wanted)
+        self.connection.ignore(who)
 
     @property
     def subscribed(self) -> frozenset[str]:
@@ -133,12 +126,12 @@ class Ros2Robot(Robot):
     def stalled(self) -> bool:
         """Commanded at least ``STALL_MIN_SPEED`` for ``STALL_TIME`` while the odometry's
         twist shows under a fifth of it: what a robot pushing a wall looks like."""
-        v_cmd, _ = self._command
+        (v_cmd, _), unchanged_for = self.connection.command
         reading = self.connection.odometry()
-        if reading is None or abs(v_cmd) < STALL_MIN_SPEED or self._moving_since is None:
+        if reading is None or abs(v_cmd) < STALL_MIN_SPEED or unchanged_for is None:
             return False
         slow = abs(reading[3]) < 0.2 * abs(v_cmd)
-        return slow and time.monotonic() - self._moving_since >= STALL_TIME
+        return slow and unchanged_for >= STALL_TIME
 
     def laser(self) -> npt.NDArray[np.float64] | None:
         """The latest scan's ranges (m) in the order received (ROS: counter-clockwise, so
@@ -183,17 +176,15 @@ class Ros2Robot(Robot):
         return np.ascontiguousarray(pixels)
 
     def set_velocity(self, v: float, w: float) -> None:
-        v, w = float(v), float(w)
-        moving = abs(v) >= STALL_MIN_SPEED
-        if not moving:
-            self._moving_since = None
-        elif self._moving_since is None or (v, w) != self._command:
-            self._moving_since = time.monotonic()
-        self._command = (v, w)
-        self.connection.drive(v, w)
+        self.connection.drive(float(v), float(w))
 
     def command(self) -> tuple[float, float]:
-        return self._command
+        """The last command, whoever gave it: the connection keeps it (a Rust motor schema
+        drives through it too, ``_native_drive``)."""
+        return self.connection.command[0]
+
+    def _native_drive(self) -> _core.NativeDrive:
+        return _core.ros2_drive(self.connection)
 
     def close(self) -> None:
         self.connection.close()

@@ -19,8 +19,10 @@ use crate::behaviors::{PyGuard, points_arg, points_out};
 use pyo3::prelude::*;
 
 use crate::errors;
+use crate::ros2::PyRos2Connection;
 use crate::servers::PyOtosConnection;
 use crate::sim::PySimWorld;
+use dsh_ros2::{Ros2Drive, Ros2Source};
 
 /// A schema written in Rust, ready to be added to a runtime (a perceptual schema).
 #[pyclass(module = "dsh._core", name = "NativeSchema", frozen)]
@@ -69,6 +71,33 @@ fn native_sonar_encoders_otos(
     })
 }
 
+/// The sonar and encoder collector (here: the laser's and the odometry's) of the ROS 2 robot
+/// behind `connection`, its laser at `laser_pose`, its odometry put in the frame of `origin`.
+#[pyfunction]
+#[pyo3(signature = (connection, laser_pose, origin=None))]
+fn native_sonar_encoders_ros2(
+    connection: &PyRos2Connection,
+    laser_pose: (f64, f64, f64),
+    origin: Option<(f64, f64, f64)>,
+) -> PyResult<PyNative> {
+    let mount = Pose::new(laser_pose.0, laser_pose.1, laser_pose.2);
+    let origin = origin.map(|(x, y, t)| Pose::new(x, y, t));
+    let source = Ros2Source::new(connection.client()?, mount, origin);
+    Ok(PyNative {
+        schema: Arc::new(SonarEncoders::new(Arc::new(source))),
+        what: "SonarEncoders",
+    })
+}
+
+/// The `cmd_vel` of the ROS 2 robot behind `connection`.
+#[pyfunction]
+fn ros2_drive(connection: &PyRos2Connection) -> PyResult<PyDrive> {
+    Ok(PyDrive::new(
+        Arc::new(Ros2Drive(connection.client()?)),
+        "ros2".into(),
+    ))
+}
+
 /// The motors of the robot behind an otos `connection`.
 #[pyfunction]
 fn otos_drive(connection: &PyOtosConnection) -> PyResult<PyDrive> {
@@ -106,6 +135,12 @@ fn native_obstacle_distance(sensors: &str, body_radius: f64) -> PyResult<PyNativ
 pub struct PyDrive {
     drive: Arc<dyn Drive>,
     what: String,
+}
+
+impl PyDrive {
+    pub(crate) fn new(drive: Arc<dyn Drive>, what: String) -> PyDrive {
+        PyDrive { drive, what }
+    }
 }
 
 #[pymethods]
@@ -245,6 +280,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(native_sonar_encoders, m)?)?;
     m.add_function(wrap_pyfunction!(native_sonar_encoders_otos, m)?)?;
     m.add_function(wrap_pyfunction!(otos_drive, m)?)?;
+    m.add_function(wrap_pyfunction!(native_sonar_encoders_ros2, m)?)?;
+    m.add_function(wrap_pyfunction!(ros2_drive, m)?)?;
     m.add_function(wrap_pyfunction!(native_obstacle_distance, m)?)?;
     m.add_function(wrap_pyfunction!(native_bumper_contact, m)?)?;
     m.add_function(wrap_pyfunction!(native_stepper, m)?)?;

@@ -42,6 +42,13 @@ fn odometry(o: dsh_ros2::OdometryReading) -> Odometry {
 #[pyclass(module = "dsh._core", name = "Ros2Connection", frozen)]
 pub struct PyRos2Connection(Open<RobotClient>);
 
+impl PyRos2Connection {
+    /// The client, for the Rust schemas that read and drive the robot.
+    pub(crate) fn client(&self) -> PyResult<std::sync::Arc<RobotClient>> {
+        self.0.get()
+    }
+}
+
 #[pymethods]
 impl PyRos2Connection {
     #[new]
@@ -68,17 +75,31 @@ impl PyRos2Connection {
         self.0.with(|c| Ok(c.namespace().to_owned()))
     }
 
-    /// Subscribe ``scan``, ``odom`` and ``camera/image_raw`` while true; a topic let go of
-    /// is unsubscribed.
-    #[pyo3(signature = (scan, odom, camera=false))]
-    fn attend(&self, py: Python<'_>, scan: bool, odom: bool, camera: bool) -> PyResult<()> {
+    /// Attention: ``who`` reads ``scan``, ``odom`` and ``camera/image_raw`` where true from
+    /// now on; a topic is subscribed while anyone (a Python schema, or a Rust one reading this
+    /// connection) attends to it.
+    #[pyo3(signature = (who, scan, odom, camera=false))]
+    fn attend(
+        &self,
+        py: Python<'_>,
+        who: &str,
+        scan: bool,
+        odom: bool,
+        camera: bool,
+    ) -> PyResult<()> {
         let c = self.0.get()?;
         let attention = Attention {
             scan,
             odometry: odom,
             camera,
         };
-        py.detach(|| c.attend(attention)).map_err(to_py)
+        py.detach(|| c.attend(who, attention)).map_err(to_py)
+    }
+
+    /// ``who`` reads nothing any more.
+    fn ignore(&self, py: Python<'_>, who: &str) -> PyResult<()> {
+        let c = self.0.get()?;
+        py.detach(|| c.ignore(who)).map_err(to_py)
     }
 
     /// ``(scan, odom, camera)``: which are subscribed now.
@@ -147,6 +168,16 @@ impl PyRos2Connection {
     /// while it moves the robot.
     fn drive(&self, v: f64, w: f64) -> PyResult<()> {
         self.0.with(|c| c.drive(v, w).map_err(to_py))
+    }
+
+    /// The last command ``(v, w)``, whoever gave it (a Python schema, a Rust one), and how
+    /// many seconds ago it last changed (None: no command yet).
+    #[getter]
+    fn command(&self) -> PyResult<((f64, f64), Option<f64>)> {
+        self.0.with(|c| {
+            let (vw, since) = c.command();
+            Ok((vw, since.map(|d| d.as_secs_f64())))
+        })
     }
 
     /// Counters: ``scans``, ``odometry``, ``dropped``, ``commands_sent``, ``commands_failed``.

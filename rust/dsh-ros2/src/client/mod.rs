@@ -7,8 +7,10 @@
 //! under a short lock. Nothing here holds or needs the Python interpreter.
 mod feed;
 mod motors;
+pub mod native;
 mod runtime_topics;
 
+use std::collections::BTreeMap;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -136,6 +138,8 @@ struct Feeds {
     scan: Option<Feed>,
     odometry: Option<Feed>,
     camera: Option<Feed>,
+    /// What each reader (a schema, Python's or Rust's) attends to: the feeds are their union.
+    by: BTreeMap<String, Attention>,
 }
 
 /// Starts `slot`'s feed when `on` and it has none, ends it when not `on`.
@@ -211,16 +215,36 @@ impl RobotClient {
         }
     }
 
-    /// Subscribes `scan`, `odom` and `camera/image_raw` while asked for, and lets go of them
-    /// when not: a topic nobody attends to costs the robot nothing. The latest message stays
-    /// readable.
-    pub fn attend(&self, attention: Attention) -> Result<()> {
+    /// Attention: `who` reads what `attention` names from now on (instead of what it did
+    /// before). `scan`, `odom` and `camera/image_raw` are subscribed while anyone attends to
+    /// them and let go of when nobody does: a topic nobody reads costs the robot nothing. The
+    /// latest message stays readable.
+    pub fn attend(&self, who: &str, attention: Attention) -> Result<()> {
         let mut feeds = lock_ignoring_poison(&self.feeds);
-        toggle(&mut feeds.scan, attention.scan, || self.scan_feed())?;
-        toggle(&mut feeds.odometry, attention.odometry, || {
+        feeds.by.insert(who.to_owned(), attention);
+        self.apply(&mut feeds)
+    }
+
+    /// `who` reads nothing any more.
+    pub fn ignore(&self, who: &str) -> Result<()> {
+        let mut feeds = lock_ignoring_poison(&self.feeds);
+        if feeds.by.remove(who).is_none() {
+            return Ok(());
+        }
+        self.apply(&mut feeds)
+    }
+
+    fn apply(&self, feeds: &mut Feeds) -> Result<()> {
+        let wanted = (feeds.by.values()).fold(Attention::default(), |a, b| Attention {
+            scan: a.scan || b.scan,
+            odometry: a.odometry || b.odometry,
+            camera: a.camera || b.camera,
+        });
+        toggle(&mut feeds.scan, wanted.scan, || self.scan_feed())?;
+        toggle(&mut feeds.odometry, wanted.odometry, || {
             self.odometry_feed()
         })?;
-        toggle(&mut feeds.camera, attention.camera, || self.camera_feed())
+        toggle(&mut feeds.camera, wanted.camera, || self.camera_feed())
     }
 
     /// Which topics are subscribed now.
@@ -372,6 +396,12 @@ impl RobotClient {
         }
         self.motors.drive(v, w);
         Ok(())
+    }
+
+    /// The last command (m/s, rad/s), whoever gave it (a Python schema, a Rust one), and how
+    /// long ago it last changed.
+    pub fn command(&self) -> ((f64, f64), Option<Duration>) {
+        self.motors.command()
     }
 
     pub fn stats(&self) -> ClientStats {

@@ -77,6 +77,12 @@ impl Motors {
         wake.notify_one();
     }
 
+    /// The last command and how long ago it last changed (None: never given).
+    pub(super) fn command(&self) -> ((f64, f64), Option<Duration>) {
+        let s = lock_ignoring_poison(&self.state.0);
+        (s.command, s.changed.map(|at| at.elapsed()))
+    }
+
     /// Commands sent and sends that failed (a full window).
     pub(super) fn counts(&self) -> (u64, u64) {
         let s = lock_ignoring_poison(&self.state.0);
