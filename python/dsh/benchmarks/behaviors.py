@@ -111,13 +111,15 @@ def py_trees_cpu_per_cycle(seconds: float, native: bool = True) -> float | None:
     cb = GoToPointCallbacks(SimRobot.create(seed=0), TARGET, native)
 
     class Leaf(py_trees.behaviour.Behaviour):
-        def __init__(self, name: str, act: Callable[[], object], status: Any) -> None:
+        def __init__(self, name: str, act: Callable[[], object], result: Any) -> None:
             super().__init__(name)
-            self.act, self.status = act, status
+            # Not `status`: py_trees keeps a behaviour's own status there, and resets it when
+            # another branch takes over.
+            self.act, self.result = act, result
 
         def update(self) -> py_trees.common.Status:
             self.act()
-            return self.status
+            return self.result
 
     class When(py_trees.behaviour.Behaviour):
         def __init__(self, name: str, holds: Callable[[], bool]) -> None:
