@@ -79,9 +79,10 @@ impl PyEchoMemory {
                 mounts.shape()
             )));
         }
-        let scan: Vec<_> = (ranges.iter().zip(mounts.rows()))
-            .map(|(&r, m)| points::sonar_point(r, &Pose::new(m[0], m[1], m[2]), points::NO_ECHO))
+        let mounts: Vec<Pose> = (mounts.rows().into_iter())
+            .map(|m| Pose::new(m[0], m[1], m[2]))
             .collect();
+        let scan = points::sonar_scan(&ranges, &mounts);
         let out = lock_ignoring_poison(&self.memory).update(now, pose, &ranges, &scan, memory);
         Ok(points_out(py, out))
     }

@@ -9,8 +9,8 @@ use dsh_base::lock_ignoring_poison;
 use dsh_core::Schema;
 use dsh_schemas::{
     Advance, BackOff, BumperContact, Drive, FollowWall, GoToPoint, Inputs, KnownWalls,
-    ObstacleDistance, OtosDrive, OtosSource, SimDrive, SimSource, SonarEncoders, Stepper, Stop,
-    WallPoints,
+    ObstacleDistance, OtosDrive, OtosSource, SimDrive, SimSource, SonarEncoders, Source, Stepper,
+    Stop, WallPoints,
 };
 use dsh_sim::{Pose, RobotId, RobotModel};
 use numpy::{PyArray2, PyReadonlyArray2};
@@ -31,6 +31,15 @@ pub struct PyNative {
     pub what: &'static str,
 }
 
+impl PyNative {
+    fn new(schema: impl Schema, what: &'static str) -> PyNative {
+        PyNative {
+            schema: Arc::new(schema),
+            what,
+        }
+    }
+}
+
 #[pymethods]
 impl PyNative {
     fn __repr__(&self) -> String {
@@ -38,14 +47,16 @@ impl PyNative {
     }
 }
 
+/// The sonar and encoder collector of whatever robot `source` reads.
+fn collector(source: impl Source) -> PyNative {
+    PyNative::new(SonarEncoders::new(Arc::new(source)), "SonarEncoders")
+}
+
 /// The sonar and encoder collector of robot `robot` of `world`.
 #[pyfunction]
 fn native_sonar_encoders(world: &PySimWorld, robot: usize) -> PyResult<PyNative> {
     let source = SimSource::new(world.shared(), RobotId(robot)).map_err(errors::no_robot)?;
-    Ok(PyNative {
-        schema: Arc::new(SonarEncoders::new(Arc::new(source))),
-        what: "SonarEncoders",
-    })
+    Ok(collector(source))
 }
 
 /// The sonar and encoder collector of the robot behind an otos `connection`: a robot of
@@ -64,11 +75,11 @@ fn native_sonar_encoders_otos(
     })?;
     let mounts = model.sonar.iter().map(|d| d.pose).collect();
     let origin = Pose::new(origin.0, origin.1, origin.2);
-    let source = OtosSource::new(connection.client()?, origin, mounts);
-    Ok(PyNative {
-        schema: Arc::new(SonarEncoders::new(Arc::new(source))),
-        what: "SonarEncoders",
-    })
+    Ok(collector(OtosSource::new(
+        connection.client()?,
+        origin,
+        mounts,
+    )))
 }
 
 /// The sonar and encoder collector (here: the laser's and the odometry's) of the ROS 2 robot
@@ -82,11 +93,11 @@ fn native_sonar_encoders_ros2(
 ) -> PyResult<PyNative> {
     let mount = Pose::new(laser_pose.0, laser_pose.1, laser_pose.2);
     let origin = origin.map(|(x, y, t)| Pose::new(x, y, t));
-    let source = Ros2Source::new(connection.client()?, mount, origin);
-    Ok(PyNative {
-        schema: Arc::new(SonarEncoders::new(Arc::new(source))),
-        what: "SonarEncoders",
-    })
+    Ok(collector(Ros2Source::new(
+        connection.client()?,
+        mount,
+        origin,
+    )))
 }
 
 /// The `cmd_vel` of the ROS 2 robot behind `connection`.
@@ -101,19 +112,17 @@ fn ros2_drive(connection: &PyRos2Connection) -> PyResult<PyDrive> {
 /// The motors of the robot behind an otos `connection`.
 #[pyfunction]
 fn otos_drive(connection: &PyOtosConnection) -> PyResult<PyDrive> {
-    Ok(PyDrive {
-        drive: Arc::new(OtosDrive::new(connection.client()?)),
-        what: "otos".into(),
-    })
+    let drive = OtosDrive::new(connection.client()?);
+    Ok(PyDrive::new(Arc::new(drive), "otos".into()))
 }
 
 /// Bumper contact (and its latch) of robot `robot` of `world`.
 #[pyfunction]
 fn native_bumper_contact(world: &PySimWorld, robot: usize) -> PyNative {
-    PyNative {
-        schema: Arc::new(BumperContact::new(world.shared(), RobotId(robot))),
-        what: "BumperContact",
-    }
+    PyNative::new(
+        BumperContact::new(world.shared(), RobotId(robot)),
+        "BumperContact",
+    )
 }
 
 /// Obstacle distance in a direction, over the echo points of the Rust collector `sensors`.
@@ -124,10 +133,10 @@ fn native_obstacle_distance(sensors: &str, body_radius: f64) -> PyResult<PyNativ
             "body_radius must be a non-negative number of metres, not {body_radius}"
         )));
     }
-    Ok(PyNative {
-        schema: Arc::new(ObstacleDistance::new(sensors, body_radius)),
-        what: "ObstacleDistance",
-    })
+    Ok(PyNative::new(
+        ObstacleDistance::new(sensors, body_radius),
+        "ObstacleDistance",
+    ))
 }
 
 /// A robot's motors as the Rust motor schemas command them, with no interpreter.
@@ -153,35 +162,20 @@ impl PyDrive {
 /// The motors of robot `robot` of `world`.
 #[pyfunction]
 fn sim_drive(world: &PySimWorld, robot: usize) -> PyDrive {
-    PyDrive {
-        drive: Arc::new(SimDrive::new(world.shared(), RobotId(robot))),
-        what: format!("sim robot {robot}"),
-    }
-}
-
-fn inputs(sensors: &str, obstacle: &str, walls: &str, bumpers: &str) -> Inputs {
-    Inputs {
-        sensors: sensors.into(),
-        obstacle: obstacle.into(),
-        walls: walls.into(),
-        bumpers: bumpers.into(),
-    }
-}
-
-fn motor(schema: impl Schema, what: &'static str) -> PyNative {
-    PyNative {
-        schema: Arc::new(schema),
-        what,
-    }
+    let drive = SimDrive::new(world.shared(), RobotId(robot));
+    PyDrive::new(Arc::new(drive), format!("sim robot {robot}"))
 }
 
 /// Stop, giving `guard` the collector's echoes while the robot stands.
 #[pyfunction]
 #[pyo3(signature = (drive, guard=None, sensors="sensors"))]
 fn native_stop(drive: &PyDrive, guard: Option<&PyGuard>, sensors: &str) -> PyNative {
-    let inputs = inputs(sensors, "obstacle", "walls", "bumpers");
+    let inputs = Inputs {
+        sensors: sensors.into(),
+        ..Inputs::default()
+    };
     let guard = guard.map(|g| g.guard.clone());
-    motor(Stop::new(drive.drive.clone(), inputs, guard), "Stop")
+    PyNative::new(Stop::new(drive.drive.clone(), inputs, guard), "Stop")
 }
 
 /// Advance towards a heading through `guard`.
@@ -194,33 +188,45 @@ fn native_advance(
     obstacle: &str,
     walls: &str,
 ) -> PyNative {
-    let inputs = inputs(sensors, obstacle, walls, "bumpers");
+    let inputs = Inputs {
+        sensors: sensors.into(),
+        obstacle: obstacle.into(),
+        walls: walls.into(),
+        ..Inputs::default()
+    };
     let schema = Advance::new(drive.drive.clone(), inputs, guard.guard.clone());
-    motor(schema, "Advance")
+    PyNative::new(schema, "Advance")
 }
 
 /// Followwall through `guard`.
 #[pyfunction]
 #[pyo3(signature = (drive, guard, sensors="sensors", walls="walls"))]
 fn native_followwall(drive: &PyDrive, guard: &PyGuard, sensors: &str, walls: &str) -> PyNative {
-    let inputs = inputs(sensors, "obstacle", walls, "bumpers");
+    let inputs = Inputs {
+        sensors: sensors.into(),
+        walls: walls.into(),
+        ..Inputs::default()
+    };
     let schema = FollowWall::new(drive.drive.clone(), inputs, guard.guard.clone());
-    motor(schema, "FollowWall")
+    PyNative::new(schema, "FollowWall")
 }
 
 /// The backoff reflex, on the latch of the bumper schema `bumpers`.
 #[pyfunction]
 #[pyo3(signature = (drive, bumpers="bumpers"))]
 fn native_backoff(drive: &PyDrive, bumpers: &str) -> PyNative {
-    let inputs = inputs("sensors", "obstacle", "walls", bumpers);
-    motor(BackOff::new(drive.drive.clone(), inputs), "BackOff")
+    let inputs = Inputs {
+        bumpers: bumpers.into(),
+        ..Inputs::default()
+    };
+    PyNative::new(BackOff::new(drive.drive.clone(), inputs), "BackOff")
 }
 
 /// The paper's gotopoint, reading the collector `sensors`.
 #[pyfunction]
 #[pyo3(signature = (drive, sensors="sensors"))]
 fn native_gotopoint(drive: &PyDrive, sensors: &str) -> PyNative {
-    motor(GoToPoint::new(drive.drive.clone(), sensors), "GoToPoint")
+    PyNative::new(GoToPoint::new(drive.drive.clone(), sensors), "GoToPoint")
 }
 
 /// The points of a map's walls (and what was added on the way) that navigate's planner keeps,
@@ -260,19 +266,13 @@ impl PyWallPoints {
 #[pyfunction]
 #[pyo3(signature = (walls, sensors="sensors"))]
 fn native_known_walls(walls: &PyWallPoints, sensors: &str) -> PyNative {
-    PyNative {
-        schema: Arc::new(KnownWalls::new(walls.walls.clone(), sensors)),
-        what: "KnownWalls",
-    }
+    PyNative::new(KnownWalls::new(walls.walls.clone(), sensors), "KnownWalls")
 }
 
 /// Steps `world` `steps` fixed steps per iteration.
 #[pyfunction]
 fn native_stepper(world: &PySimWorld, steps: u64) -> PyNative {
-    PyNative {
-        schema: Arc::new(Stepper::new(world.shared(), steps)),
-        what: "Stepper",
-    }
+    PyNative::new(Stepper::new(world.shared(), steps), "Stepper")
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

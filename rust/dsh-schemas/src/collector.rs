@@ -11,7 +11,7 @@ use dsh_sim::Pose;
 use crate::echoes::EchoMemory;
 use crate::laser_memory::{Beams, LaserMemory};
 use crate::param_f64;
-use crate::points::{NO_ECHO, laser_points, sonar_point};
+use crate::points::{NO_ECHO, laser_points, sonar_scan};
 use crate::source::Source;
 
 /// Publishes `sonar` (ranges, m), `points` (the echo points of this scan and the new echoes of
@@ -66,9 +66,7 @@ impl Schema for SonarEncoders {
             return Ok(()); // no odometry yet
         };
         let ranges = reading.sonar;
-        let scan: Vec<_> = (ranges.iter().zip(&self.mounts))
-            .map(|(&r, m)| sonar_point(r, m, NO_ECHO))
-            .collect();
+        let scan = sonar_scan(&ranges, &self.mounts);
         let pose = reading.odometry;
         let mut points = lock_ignoring_poison(&self.memory).update(
             cx.now().as_secs_f64(),

@@ -11,6 +11,7 @@
 
 use dsh_sim::Pose;
 
+use crate::commands::wrap;
 use crate::guard::Point;
 
 /// How near the robot's centre (m) the points are remembered: what the body may meet in a
@@ -48,10 +49,6 @@ impl Beams<'_> {
         let r = if r.is_finite() { r } else { f64::INFINITY };
         dx.hypot(dy) < r - SEE_THROUGH_MARGIN
     }
-}
-
-fn wrap(a: f64) -> f64 {
-    a.sin().atan2(a.cos())
 }
 
 /// Laser points near the robot (odometry frame) with how far it had moved when each was seen.

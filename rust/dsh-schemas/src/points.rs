@@ -16,6 +16,14 @@ pub fn sonar_point(r: f64, mount: &Pose, max_range: f64) -> Option<[f64; 2]> {
     })
 }
 
+/// The echo point of each reading of a scan, `ranges[i]` from the disc at `mounts[i]` (None
+/// without an echo), as the collector and its echo memory take them.
+pub fn sonar_scan(ranges: &[f64], mounts: &[Pose]) -> Vec<Option<[f64; 2]>> {
+    (ranges.iter().zip(mounts))
+        .map(|(&r, m)| sonar_point(r, m, NO_ECHO))
+        .collect()
+}
+
 /// How far apart (m) the laser's echo points are kept, at least: a laser's beams are dense
 /// (1 degree: 1.7 cm at 1 m) and the guard tests every point against every pose it drives.
 pub const LASER_SPACING: f64 = 0.05;
