@@ -282,7 +282,20 @@ class MotorSchema(Schema):
         )
 
 
-def overrides(schema: Schema, method: str) -> bool:
-    """Whether the schema's class overrides a callback of its base class."""
-    base = MotorSchema if isinstance(schema, MotorSchema) else PerceptualSchema
+def overrides(schema: Schema, method: str, base: type | None = None) -> bool:
+    """Whether the schema's class overrides a callback of ``base`` (by default its kind's
+    base class, ``MotorSchema`` or ``PerceptualSchema``)."""
+    if base is None:
+        base = MotorSchema if isinstance(schema, MotorSchema) else PerceptualSchema
     return getattr(type(schema), method, None) is not getattr(base, method, None)
+
+
+#: The callbacks a schema class may override.
+CALLBACKS = ("iteration", "on_activate", "on_deactivate", "precondition", "arbitrate")
+
+
+def runs_own_callbacks(schema: Schema, library: type) -> bool:
+    """Whether ``schema``, an instance of the library class ``library``, comes from a
+    subclass that overrides one of its callbacks: then its Python is what the user asked for,
+    and it does not run as the library's Rust schema."""
+    return any(overrides(schema, m, library) for m in CALLBACKS if hasattr(library, m))

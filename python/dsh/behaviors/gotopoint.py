@@ -25,7 +25,7 @@ from dsh import _core
 from dsh._core import NotAllowedError, above, below, holds
 from dsh.behaviors.guard import Guard
 from dsh.behaviors.localize import LOCALIZE, localized, map_pose, odometry_heading
-from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop, native_drive, overridden
+from dsh.behaviors.motion import Advance, BackOff, FollowWall, Stop, native_drive
 from dsh.behaviors.perception import (
     BumperContact,
     NativeBumperContact,
@@ -39,7 +39,7 @@ from dsh.conflict import ESCALATE, Conflict
 from dsh.conflict import Escalate as _Escalate  # the public type (dsh.Escalate)
 from dsh.robot import Robot, wrap
 from dsh.robots import SimRobot
-from dsh.schema import MotorSchema, Schema
+from dsh.schema import MotorSchema, Schema, runs_own_callbacks
 from dsh.state import State
 
 #: gotopoint's level: the motor schemas it wakes.
@@ -82,7 +82,7 @@ class GoToPoint(MotorSchema):
     def _native(self) -> _core.NativeSchema | None:
         """In Rust (``dsh-schemas``' ``gotopoint.rs``) on a robot with a native drive: the
         same parameters, stimuli, regions and decisions, with no Python call."""
-        if self._drive is None or overridden(self, GoToPoint):
+        if self._drive is None or runs_own_callbacks(self, GoToPoint):
             return None
         return _core.native_gotopoint(self._drive)
 

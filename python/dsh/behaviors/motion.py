@@ -15,16 +15,7 @@ import numpy as np
 from dsh import _core
 from dsh.behaviors.guard import Guard, continued, guard_points, seen
 from dsh.robot import Robot, wrap
-from dsh.schema import MotorSchema
-
-
-def overridden(schema: MotorSchema, cls: type) -> bool:
-    """Whether a subclass of the library class ``cls`` overrides a callback of ``schema``:
-    then its Python is what the user asked for, and the schema does not run in Rust."""
-    return not all(
-        getattr(type(schema), m) is getattr(cls, m)
-        for m in ("iteration", "on_activate", "on_deactivate", "precondition", "arbitrate")
-    )
+from dsh.schema import MotorSchema, runs_own_callbacks
 
 
 def native_drive(robot: Robot, native: bool | None) -> _core.NativeDrive | None:
@@ -75,7 +66,7 @@ class Stop(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None or overridden(self, Stop):
+        if self._drive is None or runs_own_callbacks(self, Stop):
             return None
         guard = None if self.guard is None else self.guard._native()
         return _core.native_stop(self._drive, guard, self.sensors)
@@ -173,7 +164,7 @@ class Advance(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None or overridden(self, Advance):
+        if self._drive is None or runs_own_callbacks(self, Advance):
             return None
         return _core.native_advance(self._drive, self.guard._native(), self.sensors, self.obstacle)
 
@@ -224,7 +215,7 @@ class FollowWall(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None or overridden(self, FollowWall):
+        if self._drive is None or runs_own_callbacks(self, FollowWall):
             return None
         return _core.native_followwall(self._drive, self.guard._native(), self.sensors)
 
@@ -268,7 +259,7 @@ class BackOff(MotorSchema):
         self._drive = native_drive(robot, native)
 
     def _native(self) -> _core.NativeSchema | None:
-        if self._drive is None or overridden(self, BackOff):
+        if self._drive is None or runs_own_callbacks(self, BackOff):
             return None
         return _core.native_backoff(self._drive, self.bumpers)
 

@@ -13,7 +13,7 @@ from dsh import _core
 from dsh.behaviors.localize import LOCALIZE, localized, map_pose
 from dsh.behaviors.planner import GridPlanner
 from dsh.robot import to_robot_frame
-from dsh.schema import PerceptualSchema
+from dsh.schema import PerceptualSchema, runs_own_callbacks
 
 
 class KnownWalls(PerceptualSchema):
@@ -35,8 +35,8 @@ class KnownWalls(PerceptualSchema):
 
     def _native(self) -> _core.NativeSchema | None:
         """In Rust (``dsh-schemas``' ``walls.rs``) unless ``native=False`` or a subclass
-        overrides ``iteration``: the same stimulus, from the planner's points."""
-        if not self.native or type(self).iteration is not KnownWalls.iteration:
+        overrides a callback: the same stimulus, from the planner's points."""
+        if not self.native or runs_own_callbacks(self, KnownWalls):
             return None
         return _core.native_known_walls(self.planner.wall_points, self.sensors)
 
