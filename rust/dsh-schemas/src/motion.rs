@@ -48,23 +48,24 @@ impl Default for Inputs {
 /// Echo points from a stimulus value: an M x 2 array, or anything with an even count of
 /// numbers (a list of pairs, a flat list), as the Python version's `reshape(-1, 2)`.
 pub fn points_of(value: &Value) -> Option<Vec<Point>> {
-    let flat: Vec<f64> = match value {
-        Value::Array(a) => a.data.clone(),
+    let pairs = |flat: &[f64]| {
+        (flat.len().is_multiple_of(2)).then(|| flat.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
+    };
+    match value {
+        // The common case, every cycle: read in place, not copied first.
+        Value::Array(a) => pairs(&a.data),
         Value::List(items) => {
-            let mut out = Vec::with_capacity(items.len() * 2);
+            let mut flat = Vec::with_capacity(items.len() * 2);
             for item in items.iter() {
                 match item {
-                    Value::List(pair) => out.extend(pair.iter().filter_map(Value::as_f64)),
-                    other => out.push(other.as_f64()?),
+                    Value::List(pair) => flat.extend(pair.iter().filter_map(Value::as_f64)),
+                    other => flat.push(other.as_f64()?),
                 }
             }
-            out
+            pairs(&flat)
         }
-        _ => return None,
-    };
-    flat.len()
-        .is_multiple_of(2)
-        .then(|| flat.chunks_exact(2).map(|p| [p[0], p[1]]).collect())
+        _ => None,
+    }
 }
 
 /// A pose [x, y, theta] from a stimulus value (a list or an array of three numbers).
