@@ -71,6 +71,13 @@ impl Pose {
     }
 }
 
+/// `geometry_msgs/msg/PoseArray`: poses in `header.frame_id`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct PoseArray {
+    pub header: Header,
+    pub poses: Vec<Pose>,
+}
+
 /// `geometry_msgs/msg/PoseWithCovariance`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PoseWithCovariance {
@@ -145,6 +152,7 @@ crate::ros_name! {
     Point => "geometry_msgs", "Point";
     Quaternion => "geometry_msgs", "Quaternion";
     Pose => "geometry_msgs", "Pose";
+    PoseArray => "geometry_msgs", "PoseArray";
     PoseWithCovariance => "geometry_msgs", "PoseWithCovariance";
     Twist => "geometry_msgs", "Twist";
     TwistStamped => "geometry_msgs", "TwistStamped";

@@ -8,12 +8,22 @@
 //! field moved or retyped breaks every peer. The DDS type name of each is given by [`Message`]
 //! (`sensor_msgs::msg::dds_::LaserScan_` for `sensor_msgs/msg/LaserScan`).
 //!
-//! Nothing here opens a socket: serialization is serde's, and the DDS crate that sends these
-//! (`dsh-ros2`) chooses the encoder. The round-trip tests encode with `cdr-encoding`, the
-//! encoder RustDDS uses, and pin the byte layout of a few messages.
+//! Nothing here opens a socket. The DDS crate that sends these (`dsh-ros2`) serializes them
+//! with RustDDS's encoder, `cdr-encoding`; [`cdr`] is the same encoder with the payload's
+//! header, as a ROS 2 recording stores messages, [`definitions`] their `.msg` definitions as
+//! a recording's schemas carry them, and [`json`] a payload as JSON by its type name, for
+//! readers of recordings. [`frames`] and [`grid`] are the simulator's robots and map as these
+//! messages (REP 103 and 105), what `dsh serve --ros2` publishes and a recording writes. The
+//! tests pin the byte layout of a few messages and the field order of each against its
+//! definition.
 mod builtin;
+pub mod cdr;
 mod covariance;
+pub mod definitions;
+pub mod frames;
 mod geometry;
+pub mod grid;
+pub mod json;
 mod nav;
 mod sensor;
 mod std_msgs;
@@ -22,11 +32,11 @@ mod tf2;
 pub use builtin::{Clock, Duration, Time};
 pub use covariance::Covariance;
 pub use geometry::{
-    Point, Pose, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistStamped,
+    Point, Pose, PoseArray, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistStamped,
     TwistWithCovariance, Vector3,
 };
 pub use nav::{MapMetaData, OccupancyGrid, Odometry};
-pub use sensor::{Image, LaserScan, Range};
+pub use sensor::{CompressedImage, Image, LaserScan, Range};
 pub use std_msgs::{Header, StringMsg};
 pub use tf2::TfMessage;
 
@@ -34,6 +44,11 @@ pub use tf2::TfMessage;
 pub trait Message {
     const PACKAGE: &'static str;
     const NAME: &'static str;
+
+    /// `package/msg/Name`, as ROS 2 tools and bags name the type.
+    fn type_name() -> String {
+        format!("{}/msg/{}", Self::PACKAGE, Self::NAME)
+    }
 }
 
 /// Declares the ROS 2 name of message types: `ros_name!(Twist => "geometry_msgs", "Twist")`.

@@ -1,4 +1,4 @@
-//! `sensor_msgs`: the laser scan and the single-beam ranger (a sonar disc).
+//! `sensor_msgs`: the laser scan, the single-beam ranger (a sonar disc) and camera images.
 use serde::{Deserialize, Serialize};
 
 use crate::Header;
@@ -54,7 +54,17 @@ pub struct Image {
     pub data: Vec<u8>,
 }
 
+/// `sensor_msgs/msg/CompressedImage`: an image in `format` (`jpeg`, `png`), in
+/// `header.frame_id`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CompressedImage {
+    pub header: Header,
+    pub format: String,
+    pub data: Vec<u8>,
+}
+
 crate::ros_name! {
+    CompressedImage => "sensor_msgs", "CompressedImage";
     LaserScan => "sensor_msgs", "LaserScan";
     Range => "sensor_msgs", "Range";
     Image => "sensor_msgs", "Image";

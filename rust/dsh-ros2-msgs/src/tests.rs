@@ -170,3 +170,117 @@ fn type_names_are_the_interface_names() {
         ("std_msgs", "String")
     );
 }
+
+/// The top-level keys of a JSON object, in order.
+fn keys(json: &str) -> Vec<String> {
+    let (mut depth, mut in_string, mut escaped) = (0, false, false);
+    let (mut current, mut out) = (String::new(), Vec::new());
+    let mut after_key = false;
+    for c in json.chars() {
+        if in_string {
+            match c {
+                _ if escaped => escaped = false,
+                '\\' => escaped = true,
+                '"' => in_string = false,
+                _ if depth == 1 && !after_key => current.push(c),
+                _ => {}
+            }
+            continue;
+        }
+        match c {
+            '"' => in_string = true,
+            '{' | '[' => depth += 1,
+            '}' | ']' => depth -= 1,
+            ':' if depth == 1 => {
+                out.push(std::mem::take(&mut current));
+                after_key = true;
+            }
+            ',' if depth == 1 => after_key = false,
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The field names of a `.msg` definition, in order (constants left out).
+fn fields(text: &str) -> Vec<String> {
+    text.lines()
+        .filter_map(|l| {
+            let l = l.split('#').next().unwrap_or_default().trim();
+            let mut words = l.split_whitespace();
+            let (_ty, name) = (words.next()?, words.next()?);
+            (!l.contains('=')).then(|| name.to_string())
+        })
+        .collect()
+}
+
+fn check_fields<M: Message + Serialize + Default>() {
+    let text = definitions::msg(&M::type_name())
+        .unwrap_or_else(|| panic!("no definition of {}", M::type_name()));
+    let json = serde_json::to_string(&M::default()).expect("to JSON");
+    assert_eq!(keys(&json), fields(text), "{}", M::type_name());
+    assert!(definitions::full_text(&M::type_name()).is_some());
+}
+
+#[test]
+fn every_type_has_its_definition_with_its_fields_in_order() {
+    check_fields::<Time>();
+    check_fields::<Duration>();
+    check_fields::<Clock>();
+    check_fields::<Header>();
+    check_fields::<StringMsg>();
+    check_fields::<Vector3>();
+    check_fields::<Point>();
+    check_fields::<Quaternion>();
+    check_fields::<Pose>();
+    check_fields::<PoseArray>();
+    check_fields::<PoseWithCovariance>();
+    check_fields::<Twist>();
+    check_fields::<TwistStamped>();
+    check_fields::<TwistWithCovariance>();
+    check_fields::<Transform>();
+    check_fields::<TransformStamped>();
+    check_fields::<MapMetaData>();
+    check_fields::<OccupancyGrid>();
+    check_fields::<Odometry>();
+    check_fields::<CompressedImage>();
+    check_fields::<Image>();
+    check_fields::<LaserScan>();
+    check_fields::<Range>();
+    check_fields::<TfMessage>();
+}
+
+#[test]
+fn a_payload_has_the_little_endian_header_and_reads_back() {
+    let bytes = cdr::encode(&Twist::planar(1.0, 0.5)).unwrap();
+    assert_eq!(bytes[..4], cdr::CDR_LE);
+    assert_eq!(bytes.len(), 4 + 48);
+    assert_eq!(
+        cdr::decode::<Twist>(&bytes).unwrap(),
+        Twist::planar(1.0, 0.5)
+    );
+    // Alignment counts from after the header: the stamp's 8 bytes, "odom" (4 + 5), padded
+    // to 20 for the next string's length (the empty child frame: its NUL alone).
+    let odom = cdr::encode(&Odometry {
+        header: header("odom"),
+        ..Default::default()
+    })
+    .unwrap();
+    assert_eq!(odom[4 + 20..4 + 24], 1u32.to_le_bytes());
+    assert!(cdr::decode::<Twist>(&bytes[..10]).is_err());
+    assert!(cdr::decode::<Twist>(&[0, 0, 0, 0, 1]).is_err(), "big endian");
+    assert!(cdr::decode::<Twist>(&[0]).is_err());
+}
+
+#[test]
+fn a_payload_reads_as_json_by_its_type_name() {
+    let scan = LaserScan {
+        ranges: vec![1.5, f32::INFINITY],
+        ..Default::default()
+    };
+    let bytes = cdr::encode(&scan).unwrap();
+    let text = json::to_json("sensor_msgs/msg/LaserScan", &bytes).unwrap();
+    assert!(text.contains("\"ranges\":[1.5,null]"), "{text}");
+    assert!(json::to_json("sensor_msgs/LaserScan", &bytes).is_ok());
+    assert!(json::to_json("sensor_msgs/msg/Nothing", &bytes).is_err());
+}

@@ -10,7 +10,6 @@
 //! scan) that does not decode or is not finite is dropped and counted, never a panic.
 mod client;
 mod error;
-mod grid;
 pub mod participant;
 pub mod qos;
 mod sim_bridge;
@@ -19,6 +18,5 @@ mod topics;
 pub use client::native::{Ros2Drive, Ros2Source};
 pub use client::{Attention, ClientConfig, ClientStats, Frame, OdometryReading, RobotClient, Scan};
 pub use error::{Error, Result};
-pub use grid::occupancy;
 pub use participant::{Range, Ros2Config};
 pub use sim_bridge::{BridgeConfig, BridgeStats, SimBridge, namespace};

@@ -11,7 +11,6 @@
 //! robot is; with several, robot *n* is under `/robotN` (`/robot0/scan`, `/robot0/tf`, ...),
 //! the namespaced `tf` of Nav2's multi-robot bringup, with unprefixed frame names. The map is
 //! one for the world: `/map`, latched.
-mod frames;
 mod robot;
 mod stats;
 
@@ -21,7 +20,7 @@ use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use dsh_base::lock_ignoring_poison;
-use dsh_ros2_msgs::{OccupancyGrid, Time};
+use dsh_ros2_msgs::{OccupancyGrid, Time, grid};
 use dsh_sim::{LaserConfig, RobotId, World};
 use ros2_client::Node;
 use ros2_client::dds::Publisher;
@@ -32,11 +31,11 @@ use stats::Counters;
 
 use crate::error::{Error, Result};
 use crate::participant::{Ros2Config, node};
-use crate::{grid, qos, topics};
+use crate::{qos, topics};
 
 /// How often commands are taken and the watchdog checked.
 const COMMAND_TICK: Duration = Duration::from_millis(10);
-/// Command ticks per publishing cycle (100 ms: [`frames::SCAN_PERIOD_S`]).
+/// Command ticks per publishing cycle (100 ms: [`dsh_ros2_msgs::frames::SCAN_PERIOD_S`]).
 const TICKS_PER_CYCLE: u32 = 10;
 /// Publishing cycles per camera image (2 Hz: an image is 230 kB and a quarter of a
 /// millisecond to render, under the world's lock).

@@ -1,12 +1,12 @@
 //! One simulated robot's topics: its publishers, its `cmd_vel` reader and its watchdog.
 use std::time::{Duration, Instant};
 
+use dsh_ros2_msgs::frames::{self, RobotState};
 use dsh_ros2_msgs::{Image, LaserScan, Odometry, Range, TfMessage, Time, Twist, TwistStamped};
 use dsh_sim::{CameraConfig, LaserShot, RobotId, RobotModel, SonarCursor, SonarReading, World};
 use ros2_client::Node;
 use ros2_client::dds::{Publisher, Subscription};
 
-use super::frames::{self, RobotState};
 use super::stats::Counters;
 use crate::error::Result;
 use crate::{qos, topics};
@@ -176,7 +176,7 @@ impl RobotTopics {
             }
         }
         for r in &reading.sonar {
-            counters.sent(self.sonar.publish(frames::sonar(r, &self.model, stamp)));
+            counters.sent(self.sonar.publish(frames::sonar(r.disc, r.range, &self.model, stamp)));
         }
         if let Some(image) = reading.image {
             counters.sent(self.camera.publish(frames::image(image, stamp)));

@@ -1,11 +1,13 @@
 //! The ROS messages of one simulated robot's state, by REP 103 (x forward, y left, z up,
 //! counter-clockwise angles, SI units) and REP 105 (`map` -> `odom` -> `base_link`, sensors
-//! fixed under `base_link`). Pure: the state in, the messages out.
-use dsh_ros2_msgs::{
+//! fixed under `base_link`). Pure: the state in, the messages out. `dsh serve --ros2`
+//! publishes these, and a ROS 2 recording writes them.
+use dsh_sim::{LaserConfig, Pose, RobotModel};
+
+use crate::{
     Covariance, Header, Image, LaserScan, Odometry, PoseWithCovariance, Quaternion, Range,
     TfMessage, Time, Transform, TransformStamped, Twist, TwistWithCovariance, Vector3,
 };
-use dsh_sim::{LaserConfig, Pose, RobotModel, SonarReading};
 
 pub const ODOM: &str = "odom";
 pub const BASE_LINK: &str = "base_link";
@@ -50,7 +52,7 @@ pub fn odometry(state: &RobotState, stamp: Time) -> Odometry {
         header: Header::new(stamp, ODOM),
         child_frame_id: BASE_LINK.into(),
         pose: PoseWithCovariance {
-            pose: dsh_ros2_msgs::Pose::planar(o.x, o.y, o.theta),
+            pose: crate::Pose::planar(o.x, o.y, o.theta),
             covariance: Covariance::diagonal([1e-4, 1e-4, 1e6, 1e6, 1e6, 1e-3]),
         },
         twist: TwistWithCovariance {
@@ -162,19 +164,19 @@ pub fn image(image: dsh_sim::Image, stamp: Time) -> Image {
 /// The period of scans, odometry and tf (MobileSim's SIP cycle, 10 Hz).
 pub const SCAN_PERIOD_S: f64 = 0.1;
 
-/// `sonar`: one `Range` per fresh reading, in the disc's own frame. A reading at the
-/// model's maximum is no echo: `inf`, as REP 117 has it.
-pub fn sonar(reading: &SonarReading, model: &RobotModel, stamp: Time) -> Range {
+/// `sonar`: one `Range` per reading (`range` metres from disc `disc`), in the disc's own
+/// frame. A reading at the model's maximum is no echo: `inf`, as REP 117 has it.
+pub fn sonar(disc: usize, range: f64, model: &RobotModel, stamp: Time) -> Range {
     #[allow(clippy::cast_possible_truncation)]
     let f = |x: f64| x as f32;
     Range {
-        header: Header::new(stamp, sonar_frame(reading.disc)),
+        header: Header::new(stamp, sonar_frame(disc)),
         radiation_type: Range::ULTRASOUND,
         field_of_view: SONAR_FIELD_OF_VIEW,
         min_range: f(model.sonar_min_range),
         max_range: f(model.sonar_max_range),
-        range: if reading.range < model.sonar_max_range {
-            f(reading.range)
+        range: if range < model.sonar_max_range {
+            f(range)
         } else {
             f32::INFINITY
         },

@@ -1,7 +1,9 @@
 //! The simulator's map as a ROS occupancy grid: walls, boxes and laser points drawn into
-//! cells. Pure: no I/O, tested alone.
-use dsh_ros2_msgs::{Header, MapMetaData, OccupancyGrid, Pose, Time};
+//! cells. Pure: no I/O, tested alone. `dsh serve --ros2` latches it on `map`, and a ROS 2
+//! recording writes it once.
 use dsh_sim::{Map, Vec2};
+
+use crate::{Header, MapMetaData, OccupancyGrid, Pose, Time};
 
 /// Metres per cell unless the map is so large that the grid would pass [`MAX_CELLS`].
 pub const RESOLUTION: f64 = 0.05;
@@ -16,12 +18,24 @@ const FREE: i8 = 0;
 /// The occupancy grid of `map` in frame `map`: free inside its bounds, occupied where a wall,
 /// a box side or a point lies. An empty map gives one free cell at the origin.
 pub fn occupancy(map: &Map, stamp: Time) -> OccupancyGrid {
-    let bounds = map.bounds();
-    let (lo, hi) = if bounds.min.x <= bounds.max.x && bounds.min.y <= bounds.max.y {
-        (bounds.min, bounds.max)
-    } else {
-        (Vec2 { x: 0.0, y: 0.0 }, Vec2 { x: 0.0, y: 0.0 })
-    };
+    let lines: Vec<_> = map.lines.iter().map(|s| (s.a, s.b)).collect();
+    occupancy_of(&lines, &map.boxes(), &map.points, stamp)
+}
+
+/// The occupancy grid of a map given as its wall segments, its boxes' corners and its points
+/// (what a recording keeps of the world's map), as [`occupancy`] draws it.
+pub fn occupancy_of(
+    lines: &[(Vec2, Vec2)],
+    boxes: &[[Vec2; 4]],
+    points: &[Vec2],
+    stamp: Time,
+) -> OccupancyGrid {
+    let corners = lines
+        .iter()
+        .flat_map(|&(a, b)| [a, b])
+        .chain(boxes.iter().flatten().copied())
+        .chain(points.iter().copied());
+    let (lo, hi) = bounds(corners).unwrap_or((Vec2 { x: 0.0, y: 0.0 }, Vec2 { x: 0.0, y: 0.0 }));
     let (w_m, h_m) = (hi.x - lo.x + 2.0 * MARGIN, hi.y - lo.y + 2.0 * MARGIN);
     // Drawn at the float32 the message carries, so a reader finds the cells where we put them.
     #[allow(clippy::cast_possible_truncation)]
@@ -35,15 +49,15 @@ pub fn occupancy(map: &Map, stamp: Time) -> OccupancyGrid {
         h_m,
         resolution,
     );
-    for s in &map.lines {
-        raster.segment(s.a, s.b);
+    for &(a, b) in lines {
+        raster.segment(a, b);
     }
-    for q in map.boxes() {
+    for q in boxes {
         for k in 0..4 {
             raster.segment(q[k], q[(k + 1) % 4]);
         }
     }
-    for p in &map.points {
+    for p in points {
         raster.mark(*p);
     }
     OccupancyGrid {
@@ -58,6 +72,23 @@ pub fn occupancy(map: &Map, stamp: Time) -> OccupancyGrid {
         },
         data: raster.cells,
     }
+}
+
+/// The smallest box around `points` (low and high corners); None when there are none.
+fn bounds(points: impl Iterator<Item = Vec2>) -> Option<(Vec2, Vec2)> {
+    points.fold(None, |b, p| {
+        let (lo, hi) = b.unwrap_or((p, p));
+        Some((
+            Vec2 {
+                x: lo.x.min(p.x),
+                y: lo.y.min(p.y),
+            },
+            Vec2 {
+                x: hi.x.max(p.x),
+                y: hi.y.max(p.y),
+            },
+        ))
+    })
 }
 
 struct Raster {
