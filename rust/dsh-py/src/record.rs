@@ -9,8 +9,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_record::{
-    CHANNELS, MapGeometry, Options, Reading, RecordError, Recorder, SimSource, Source, Want,
-    world_map,
+    CHANNELS, MapGeometry, Options, Profile, Reading, RecordError, Recorder, SimSource, Source,
+    Want, world_map,
 };
 use dsh_schemas::SimWorld;
 use dsh_sim::{Image, Pose, RobotId};
@@ -110,6 +110,7 @@ impl PySource {
             camera: frame,
             others: Vec::new(),
             laser_shot: None,
+            velocity: None,
         })
     }
 }
@@ -159,9 +160,12 @@ impl PyRecorder {
     /// ``close``. The robot is robot ``robot`` of the
     /// simulated ``world`` when ``robot`` is an int (read in Rust), or else any object with
     /// the ``dsh.Robot`` methods (read with the interpreter); the map comes from ``world``.
-    /// Raises OSError when the file cannot be created, InvalidArgumentError for bad rates.
+    /// ``profile`` is ``"json"`` (Foxglove's JSON schemas) or ``"ros2"`` (CDR messages with
+    /// ``ros2msg`` schemas, as ``ros2 bag`` writes them).
+    /// Raises OSError when the file cannot be created, InvalidArgumentError for bad rates or
+    /// an unknown profile.
     #[new]
-    #[pyo3(signature = (path, runtime, robot, *, world=None, rate=10.0, laser_rate=None, hierarchy_rate=2.5, camera_rate=0.2, navigate="navigate", backlog=1000, jpeg_quality=80, metadata=BTreeMap::new()))]
+    #[pyo3(signature = (path, runtime, robot, *, world=None, rate=10.0, laser_rate=None, hierarchy_rate=2.5, camera_rate=0.2, navigate="navigate", backlog=1000, jpeg_quality=80, metadata=BTreeMap::new(), profile="json"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -177,7 +181,9 @@ impl PyRecorder {
         backlog: usize,
         jpeg_quality: u8,
         metadata: BTreeMap<String, String>,
+        profile: &str,
     ) -> PyResult<PyRecorder> {
+        let profile = Profile::parse(profile).map_err(|e| to_py(e, &path))?;
         let world = world.map(PySimWorld::shared);
         let source: Box<dyn Source> = match (robot.extract::<usize>(), &world) {
             (Ok(index), Some(w)) => Box::new(SimSource::new(w.clone(), RobotId(index))),
@@ -196,6 +202,7 @@ impl PyRecorder {
             backlog,
             jpeg_quality,
             metadata,
+            profile,
         };
         let watch = runtime.watch();
         let recorder = py
@@ -249,17 +256,37 @@ impl PyRecorder {
     }
 }
 
-/// The recording's channels: (topic, schema name, JSON schema text) each.
+/// The recording's channels in ``profile`` (``"json"`` or ``"ros2"``): (topic, schema name,
+/// schema text) each: a JSON schema, or a type's full ``ros2msg`` definition.
 #[pyfunction]
-fn record_channels() -> Vec<(&'static str, &'static str, &'static str)> {
-    CHANNELS
-        .iter()
-        .map(|c| (c.topic, c.schema, c.schema_json))
-        .collect()
+#[pyo3(signature = (profile="json"))]
+fn record_channels(profile: &str) -> PyResult<Vec<(&'static str, String, String)>> {
+    let profile = Profile::parse(profile).map_err(|e| errors::invalid(e.to_string()))?;
+    Ok(match profile {
+        Profile::Json => CHANNELS
+            .iter()
+            .map(|c| (c.topic, c.schema.to_string(), c.schema_json.to_string()))
+            .collect(),
+        Profile::Ros2 => dsh_record::profile::ros2::CHANNELS
+            .iter()
+            .map(|c| (c.topic, c.type_name(), c.definition()))
+            .collect(),
+    })
+}
+
+/// A ROS 2 message of type ``type_name`` (``sensor_msgs/msg/LaserScan``) from its CDR
+/// ``data`` (as a ``ros2`` recording stores it), as JSON text: fields named as in the
+/// definition, ``null`` for a float that is not finite. Raises InvalidArgumentError for a
+/// type dsh does not know or data that is not such a message.
+#[pyfunction]
+fn ros2_message_json(py: Python<'_>, type_name: &str, data: &[u8]) -> PyResult<String> {
+    py.detach(|| dsh_ros2_msgs::json::to_json(type_name, data))
+        .map_err(|e| errors::invalid(format!("{type_name}: {e}")))
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRecorder>()?;
     m.add_function(wrap_pyfunction!(record_channels, m)?)?;
+    m.add_function(wrap_pyfunction!(ros2_message_json, m)?)?;
     Ok(())
 }

@@ -23,7 +23,7 @@ pub const ROBOT: &str = "robot";
 const NO_ECHO: f64 = 4.9;
 
 /// The laser's field of view (rad): 181 readings from right to left.
-const LASER_FOV: f64 = std::f64::consts::PI;
+pub const LASER_FOV: f64 = std::f64::consts::PI;
 
 // The messages of a reading are written into one buffer that the writer keeps (`reading`):
 // each function appends one object to `out`.
@@ -84,7 +84,8 @@ fn laser(out: &mut String, t: f64, ranges: &[f64]) {
     out.push_str(",\"intensities\":[]}");
 }
 
-fn contact(out: &mut String, t: f64, bumpers: &[bool], stalled: bool) {
+/// The bumpers (front then rear segments) and the stall, as `dsh.Contact`.
+pub fn contact(out: &mut String, t: f64, bumpers: &[bool], stalled: bool) {
     out.push('{');
     number_field(out, "t", t);
     key(out, "bumpers");
@@ -103,20 +104,22 @@ fn velocity(out: &mut String, t: f64, (v, w): (f64, f64)) {
     out.push('}');
 }
 
-/// A compressed camera frame, written into `out` (its JPEG bytes through `jpeg`, a buffer the
-/// writer keeps); false when the image cannot be encoded.
-pub fn image(out: &mut String, jpeg: &mut Vec<u8>, t: f64, img: &Image, quality: u8) -> bool {
+/// A camera frame as JPEG, written into `jpeg` (a buffer the writer keeps); false when the
+/// image cannot be encoded.
+pub fn jpeg(jpeg: &mut Vec<u8>, img: &Image, quality: u8) -> bool {
     let (Ok(w), Ok(h)) = (u16::try_from(img.width), u16::try_from(img.height)) else {
         return false;
     };
     jpeg.clear();
-    let encoded = jpeg_encoder::Encoder::new(&mut *jpeg, quality).encode(
-        &img.data,
-        w,
-        h,
-        jpeg_encoder::ColorType::Rgb,
-    );
-    if encoded.is_err() {
+    jpeg_encoder::Encoder::new(&mut *jpeg, quality)
+        .encode(&img.data, w, h, jpeg_encoder::ColorType::Rgb)
+        .is_ok()
+}
+
+/// A compressed camera frame, written into `out` (its JPEG bytes through `jpeg`, a buffer the
+/// writer keeps); false when the image cannot be encoded.
+pub fn image(out: &mut String, jpeg: &mut Vec<u8>, t: f64, img: &Image, quality: u8) -> bool {
+    if !self::jpeg(jpeg, img, quality) {
         return false;
     }
     out.push('{');

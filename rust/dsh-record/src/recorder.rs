@@ -21,9 +21,9 @@ use std::time::Duration;
 use dsh_base::lock_ignoring_poison;
 use dsh_core::{ClockKind, Event, Observer, SchemaInfo, Time, Watch};
 
-use crate::channels::CHANNELS;
 use crate::error::RecordError;
 use crate::messages;
+use crate::profile::Profile;
 use crate::source::{Source, Want};
 use crate::writer::{Busy, Item, Queue, Sample, Stats, Writer};
 
@@ -48,6 +48,8 @@ pub struct Options {
     pub jpeg_quality: u8,
     /// Written once, as the file's `dsh` metadata record.
     pub metadata: BTreeMap<String, String>,
+    /// How the messages are encoded: JSON (the default) or ROS 2.
+    pub profile: Profile,
 }
 
 impl Default for Options {
@@ -61,6 +63,7 @@ impl Default for Options {
             backlog: 1000,
             jpeg_quality: 80,
             metadata: BTreeMap::new(),
+            profile: Profile::Json,
         }
     }
 }
@@ -169,8 +172,13 @@ impl Sampler {
         };
         if let Some(metadata) = self.metadata.take() {
             let mounts = self.source.sonar_mounts();
-            self.send(Item::Begin { metadata, mounts });
-            sample.map = self.source.map().map(|map| messages::map(t, &map));
+            let model = self.source.model().map(Box::new);
+            self.send(Item::Begin {
+                metadata,
+                mounts,
+                model,
+            });
+            sample.map = self.source.map();
         }
         if tick.is_multiple_of(self.hierarchy_every) {
             let mut schemas = self.watch.hierarchy();
@@ -278,6 +286,7 @@ impl Observer for Sampling {
 /// A run being recorded into an MCAP file.
 pub struct Recorder {
     path: PathBuf,
+    topics: Vec<&'static str>,
     sampler: Arc<Mutex<Sampler>>,
     queue: Arc<Queue>,
     stats: Arc<Stats>,
@@ -293,8 +302,9 @@ impl Recorder {
         options: Options,
     ) -> Result<Recorder, RecordError> {
         options.validate()?;
-        let stats = Arc::new(Stats::default());
-        let writer = Writer::create(path, options.jpeg_quality, stats.clone())?;
+        let topics = options.profile.topics();
+        let stats = Arc::new(Stats::new(topics.len()));
+        let writer = Writer::create(path, options.profile, options.jpeg_quality, stats.clone())?;
         let (items, received) = sync_channel(options.backlog);
         let queue = Arc::new(Queue::default());
         let for_writer = queue.clone();
@@ -333,6 +343,7 @@ impl Recorder {
         let sampler = Arc::new(Mutex::new(sampler));
         let recorder = Recorder {
             path: path.to_path_buf(),
+            topics,
             sampler: sampler.clone(),
             queue,
             stats,
@@ -351,10 +362,10 @@ impl Recorder {
 
     /// Messages written so far per topic.
     pub fn counts(&self) -> Vec<(&'static str, u64)> {
-        CHANNELS
+        self.topics
             .iter()
             .zip(&self.stats.written)
-            .map(|(c, n)| (c.topic, n.load(Ordering::Relaxed)))
+            .map(|(&topic, n)| (topic, n.load(Ordering::Relaxed)))
             .collect()
     }
 

@@ -8,7 +8,8 @@ use std::sync::Arc;
 use dsh_schemas::SimWorld;
 use dsh_sim::model::BUMPERS_PER_RING;
 use dsh_sim::{
-    CameraConfig, Image, LaserConfig, LaserShot, Pose, RobotId, RotCommand, TransCommand, Vec2,
+    CameraConfig, Image, LaserConfig, LaserShot, Pose, RobotId, RobotModel, RotCommand,
+    TransCommand, Vec2,
 };
 
 /// The robot at one instant: what its schemas could read.
@@ -29,17 +30,21 @@ pub struct Reading {
     pub stalled: bool,
     /// The last commanded (v, w), when the robot keeps it.
     pub command: Option<(f64, f64)>,
+    /// The robot's own (v, w), when the source knows it (odometry's twist).
+    pub velocity: Option<(f64, f64)>,
     /// Only when asked for.
     pub camera: Option<Image>,
     /// True poses of the world's other robots.
     pub others: Vec<Pose>,
 }
 
-/// The map's walls and boxes, recorded once.
+/// The map's walls, boxes and points, recorded once.
 #[derive(Clone, Debug, Default)]
 pub struct MapGeometry {
     pub lines: Vec<(Vec2, Vec2)>,
     pub boxes: Vec<[Vec2; 4]>,
+    /// The obstacle points of the map file's `DATA` section (in the ROS 2 profile's grid).
+    pub points: Vec<Vec2>,
 }
 
 /// Which of the costlier readings a sample takes (the recorder's rates decide).
@@ -58,6 +63,11 @@ pub trait Source: Send + 'static {
     fn sonar_mounts(&mut self) -> Vec<Pose>;
     /// The map, when the source knows it.
     fn map(&mut self) -> Option<MapGeometry>;
+    /// The robot's model (its sensors' mounts, for the ROS 2 profile's static frames), when
+    /// the source knows it.
+    fn model(&mut self) -> Option<RobotModel> {
+        None
+    }
 }
 
 /// Robot `robot` of an in-process simulated world.
@@ -120,6 +130,7 @@ impl Source for SimSource {
                 bumpers: bits(b.front).chain(bits(b.rear)).collect(),
                 stalled: r.stall().any(),
                 command: Some(commanded(r)),
+                velocity: Some(r.velocity()),
                 camera: if want.camera {
                     w.camera_image(id, &camera_config).ok()
                 } else {
@@ -151,9 +162,18 @@ impl Source for SimSource {
     fn map(&mut self) -> Option<MapGeometry> {
         world_map(&*self.world)
     }
+
+    fn model(&mut self) -> Option<RobotModel> {
+        let (mut out, id) = (None, self.robot);
+        self.world.with_world(&mut |w| {
+            out = w.robot(id).ok().map(|r| r.model().clone());
+        });
+        out
+    }
 }
 
-/// The walls and boxes of a simulated world (boxes dropped into it since it was built too).
+/// The walls, boxes and points of a simulated world (boxes dropped into it since it was built
+/// too).
 pub fn world_map(world: &dyn SimWorld) -> Option<MapGeometry> {
     let mut out = None;
     world.with_world(&mut |w| {
@@ -161,6 +181,7 @@ pub fn world_map(world: &dyn SimWorld) -> Option<MapGeometry> {
         out = Some(MapGeometry {
             lines: map.lines.iter().map(|s| (s.a, s.b)).collect(),
             boxes: map.boxes(),
+            points: map.points.clone(),
         });
     });
     out

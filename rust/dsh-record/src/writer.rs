@@ -1,5 +1,5 @@
-//! The writer's thread: turns what the sampler copied into messages (JSON, JPEG for camera
-//! frames) and writes them to the MCAP file, so that neither encoding nor a slow disk ever
+//! The writer's thread: turns what the sampler copied into messages (the profile's: JSON or
+//! CDR, JPEG for camera frames) and writes them to the MCAP file, so that neither encoding nor a slow disk ever
 //! delays a schema turn. A message that cannot be written is counted and the rest go on.
 //!
 //! Encoding here rather than on the lane is also cheaper: the lane runs the schemas' code
@@ -21,13 +21,12 @@ use std::time::Duration;
 use dsh_base::{ignoring_poison, lock_ignoring_poison};
 
 use dsh_core::{Event, SchemaInfo};
-use dsh_sim::Pose;
+use dsh_sim::{Pose, RobotModel};
 
-use crate::channels::{CHANNELS, Topic};
 use crate::error::RecordError;
 use crate::json::nanos;
-use crate::messages;
-use crate::source::Reading;
+use crate::profile::{Encode, Profile};
+use crate::source::{MapGeometry, Reading};
 
 /// What the sampler hands the writer.
 pub enum Item {
@@ -35,6 +34,8 @@ pub enum Item {
     Begin {
         metadata: BTreeMap<String, String>,
         mounts: Vec<Pose>,
+        /// The robot's model, when the source knows it.
+        model: Option<Box<RobotModel>>,
     },
     Sample(Box<Sample>),
 }
@@ -42,8 +43,8 @@ pub enum Item {
 /// What one sample copied at `t`, written here in this order.
 pub struct Sample {
     pub t: f64,
-    /// The map, encoded (the first sample only).
-    pub map: Option<String>,
+    /// The map (the first sample only).
+    pub map: Option<MapGeometry>,
     /// The trace's decisions since the last sample.
     pub events: Vec<Event>,
     /// The hierarchy, when one was due (parameters as the trace keeps them: no host object
@@ -101,10 +102,9 @@ impl Queue {
 }
 
 /// Counts shared with the recorder's owner.
-#[derive(Default)]
 pub struct Stats {
-    /// Messages written per channel (`CHANNELS` order).
-    pub written: [AtomicU64; CHANNELS.len()],
+    /// Messages written per channel (the profile's order).
+    pub written: Vec<AtomicU64>,
     /// Samples dropped because the writer fell behind.
     pub dropped: AtomicU64,
     /// Messages that could not be encoded or written.
@@ -114,6 +114,16 @@ pub struct Stats {
 }
 
 impl Stats {
+    /// Nothing counted yet, over `channels` channels.
+    pub fn new(channels: usize) -> Stats {
+        Stats {
+            written: (0..channels).map(|_| AtomicU64::new(0)).collect(),
+            dropped: AtomicU64::new(0),
+            errors: AtomicU64::new(0),
+            busy_ns: AtomicU64::new(0),
+        }
+    }
+
     /// Counts the thread's CPU time since `since` as recording's work.
     pub fn busy_since(&self, since: Busy) {
         let spent = since.elapsed();
@@ -148,16 +158,12 @@ impl Busy {
 
 pub struct Writer {
     sink: Sink,
-    mounts: Vec<Pose>,
-    jpeg_quality: u8,
-    /// The text of the message being encoded, and a camera frame's JPEG bytes: buffers kept
-    /// from message to message (growing them for each was a tenth of the writer's time).
-    text: String,
-    jpeg: Vec<u8>,
+    /// The profile's messages of a sample.
+    encoder: Box<dyn Encode>,
 }
 
 /// The file and its channels: where encoded messages go.
-struct Sink {
+pub(crate) struct Sink {
     mcap: mcap::Writer<BufWriter<File>>,
     channels: Vec<u16>,
     stats: Arc<Stats>,
@@ -169,9 +175,10 @@ struct Sink {
 const CHUNK_BYTES: u64 = 128 * 1024;
 
 impl Writer {
-    /// Creates `path` with every channel registered.
+    /// Creates `path` with every channel of `profile` registered.
     pub fn create(
         path: &std::path::Path,
+        profile: Profile,
         jpeg_quality: u8,
         stats: Arc<Stats>,
     ) -> Result<Writer, RecordError> {
@@ -184,41 +191,38 @@ impl Writer {
             .compression_level(1)
             .compression_threads(0)
             .chunk_size(Some(CHUNK_BYTES))
-            // Empty: not a ROS profile, messages are JSON with JSON schemas.
-            .profile("")
+            .profile(profile.header())
             .library(concat!("dsh ", env!("CARGO_PKG_VERSION")));
         let mut mcap = options
             .create(BufWriter::new(file))
             .map_err(RecordError::write)?;
-        let mut schemas: BTreeMap<&str, u16> = BTreeMap::new();
-        let mut channels = Vec::with_capacity(CHANNELS.len());
-        for c in CHANNELS {
-            let schema = match schemas.get(c.schema) {
+        let mut schemas: BTreeMap<String, u16> = BTreeMap::new();
+        let registrations = profile.channels();
+        let mut channels = Vec::with_capacity(registrations.len());
+        for c in &registrations {
+            let schema = match schemas.get(&c.schema_name) {
                 Some(&id) => id,
                 None => {
                     let id = mcap
-                        .add_schema(c.schema, "jsonschema", c.schema_json.as_bytes())
+                        .add_schema(&c.schema_name, c.schema_encoding, c.schema_data.as_bytes())
                         .map_err(RecordError::write)?;
-                    schemas.insert(c.schema, id);
+                    schemas.insert(c.schema_name.clone(), id);
                     id
                 }
             };
             let id = mcap
-                .add_channel(schema, c.topic, "json", &BTreeMap::new())
+                .add_channel(schema, c.topic, c.message_encoding, &BTreeMap::new())
                 .map_err(RecordError::write)?;
             channels.push(id);
         }
         Ok(Writer {
             sink: Sink {
                 mcap,
+                sequence: vec![0; channels.len()],
                 channels,
                 stats,
-                sequence: vec![0; CHANNELS.len()],
             },
-            mounts: Vec::new(),
-            jpeg_quality,
-            text: String::new(),
-            jpeg: Vec::new(),
+            encoder: profile.encoder(jpeg_quality),
         })
     }
 
@@ -250,62 +254,35 @@ impl Writer {
 
     fn write(&mut self, item: Item) {
         match item {
-            Item::Begin { metadata, mounts } => {
-                self.mounts = mounts;
+            Item::Begin {
+                metadata,
+                mounts,
+                model,
+            } => {
+                self.encoder.begin(mounts, model.map(|m| *m));
                 let record = mcap::records::Metadata {
                     name: "dsh".into(),
                     metadata,
                 };
                 if self.sink.mcap.write_metadata(&record).is_err() {
-                    self.sink.stats.errors.fetch_add(1, Ordering::Relaxed);
+                    self.sink.failed();
                 }
             }
-            Item::Sample(sample) => self.sample(*sample),
-        }
-    }
-
-    fn sample(&mut self, mut s: Sample) {
-        let t = s.t;
-        if let Some(map) = &s.map {
-            self.sink.emit(t, Topic::Map, map);
-        }
-        for e in &s.events {
-            self.text.clear();
-            e.write_json(&mut self.text);
-            self.sink.emit(t, Topic::Trace, &self.text);
-        }
-        if let Some(schemas) = &s.hierarchy {
-            self.text.clear();
-            messages::hierarchy(&mut self.text, t, schemas);
-            self.sink.emit(t, Topic::Hierarchy, &self.text);
-        }
-        if let Some(plan) = &s.plan {
-            self.sink.emit(t, Topic::Plan, plan);
-        }
-        let Some(reading) = &mut s.reading else {
-            return;
-        };
-        if let Some(shot) = reading.laser_shot.take() {
-            reading.laser = Some(shot.scan().ranges);
-        }
-        let sink = &mut self.sink;
-        messages::reading(t, reading, &self.mounts, &mut self.text, |topic, data| {
-            sink.emit(t, topic, data)
-        });
-        if let Some(img) = &reading.camera {
-            self.text.clear();
-            if messages::image(&mut self.text, &mut self.jpeg, t, img, self.jpeg_quality) {
-                self.sink.emit(t, Topic::Camera, &self.text);
-            } else {
-                self.sink.stats.errors.fetch_add(1, Ordering::Relaxed);
+            Item::Sample(mut sample) => {
+                if let Some(reading) = &mut sample.reading
+                    && let Some(shot) = reading.laser_shot.take()
+                {
+                    reading.laser = Some(shot.scan().ranges);
+                }
+                self.encoder.sample(*sample, &mut self.sink);
             }
         }
     }
 }
 
 impl Sink {
-    fn emit(&mut self, t: f64, topic: Topic, data: &str) {
-        let i = topic.index();
+    /// Writes `data` as the message at `t` of the profile's channel `i`.
+    pub(crate) fn emit(&mut self, t: f64, i: usize, data: &[u8]) {
         let ns = nanos(t);
         let header = mcap::records::MessageHeader {
             channel_id: self.channels[i],
@@ -314,9 +291,14 @@ impl Sink {
             publish_time: ns,
         };
         self.sequence[i] = self.sequence[i].wrapping_add(1);
-        match self.mcap.write_to_known_channel(&header, data.as_bytes()) {
+        match self.mcap.write_to_known_channel(&header, data) {
             Ok(()) => self.stats.written[i].fetch_add(1, Ordering::Relaxed),
             Err(_) => self.stats.errors.fetch_add(1, Ordering::Relaxed),
         };
+    }
+
+    /// A message that could not be encoded or written.
+    pub(crate) fn failed(&self) {
+        self.stats.errors.fetch_add(1, Ordering::Relaxed);
     }
 }

@@ -6,7 +6,8 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use dsh_core::{ClockKind, Kind, NoHost, Placement, Runtime};
-use dsh_record::{CHANNELS, Options, Recorder, SimSource, Source};
+use dsh_record::{CHANNELS, Options, Profile, Recorder, SimSource, Source};
+use dsh_ros2_msgs::{LaserScan, Odometry, Range, TfMessage, cdr};
 use dsh_schemas::{SimWorld, Stepper};
 use dsh_sim::{Pose, RobotId, World, WorldConfig};
 
@@ -197,5 +198,90 @@ fn the_laser_and_the_camera_go_at_their_own_rates() {
         err.contains("laser_rate must be between 0 and rate (10)"),
         "{err}"
     );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// (x, y, yaw) of `a` then `b` (b given in a's frame).
+fn compose(a: (f64, f64, f64), b: (f64, f64, f64)) -> (f64, f64, f64) {
+    let (s, c) = a.2.sin_cos();
+    (a.0 + c * b.0 - s * b.1, a.1 + s * b.0 + c * b.1, a.2 + b.2)
+}
+
+#[test]
+fn a_ros2_recording_has_cdr_messages_with_ros2msg_schemas_and_the_true_poses() {
+    let dir = scratch("ros2");
+    let path = dir.join("drive.mcap");
+    let (sim, id) = world();
+    let options = Options {
+        profile: Profile::Ros2,
+        ..Options::default()
+    };
+    let source = Box::new(SimSource::new(sim.clone(), id));
+    let poses = record(&path, 3.0, source, sim, id, options);
+    let bytes = std::fs::read(&path).unwrap();
+    let header = mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .find_map(|r| match r.unwrap() {
+            mcap::records::Record::Header(h) => Some(h),
+            _ => None,
+        })
+        .expect("a header");
+    assert_eq!(header.profile, "ros2");
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a summary");
+    assert_eq!(summary.channels.len(), Profile::Ros2.topics().len());
+    for c in summary.channels.values() {
+        assert_eq!(c.message_encoding, "cdr", "{}", c.topic);
+        let schema = c.schema.as_ref().expect("a schema");
+        assert_eq!(schema.encoding, "ros2msg");
+        assert!(schema.name.contains("/msg/"), "{}", schema.name);
+    }
+    let n = counts(&path);
+    for topic in ["/odom", "/tf", "/scan", "/dsh/contact", "/cmd_vel"] {
+        assert_eq!(n.get(topic), Some(&30), "{topic}");
+    }
+    assert_eq!(n.get("/sonar"), Some(&(30 * 16)), "a Range per disc");
+    for once in [
+        "/tf_static",
+        "/map",
+        "/dsh/map",
+        "/camera/image_raw/compressed",
+    ] {
+        assert_eq!(n.get(once), Some(&1), "{once}");
+    }
+    assert_eq!(n.get("/dsh/hierarchy"), Some(&8));
+    let mut checked = 0;
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let message = message.unwrap();
+        let data = &message.data[..];
+        match message.channel.topic.as_str() {
+            "/tf" => {
+                let tf: TfMessage = cdr::decode(data).unwrap();
+                let planar = |i: usize| {
+                    let t = &tf.transforms[i].transform;
+                    (t.translation.x, t.translation.y, t.rotation.yaw())
+                };
+                assert_eq!(tf.transforms[0].child_frame_id, "base_link");
+                assert_eq!(tf.transforms[1].header.frame_id, "map");
+                let (x, y, _) = compose(planar(1), planar(0));
+                let p = poses[&message.log_time];
+                assert!((x - p.x).abs() < 1e-9 && (y - p.y).abs() < 1e-9);
+                checked += 1;
+            }
+            "/odom" => {
+                let odom: Odometry = cdr::decode(data).unwrap();
+                assert_eq!(odom.header.frame_id, "odom");
+            }
+            "/scan" => {
+                let scan: LaserScan = cdr::decode(data).unwrap();
+                assert_eq!(scan.ranges.len(), 181);
+                assert_eq!(scan.header.frame_id, "laser");
+            }
+            "/sonar" => {
+                let _: Range = cdr::decode(data).unwrap();
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(checked, 30);
     std::fs::remove_dir_all(&dir).unwrap();
 }

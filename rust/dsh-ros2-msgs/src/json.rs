@@ -4,9 +4,9 @@
 //! byte arrays are arrays of numbers.
 use crate::cdr::{CdrError, decode};
 use crate::{
-    Clock, CompressedImage, Duration, Image, LaserScan, MapMetaData, OccupancyGrid, Odometry, Point, Pose,
-    PoseArray, PoseWithCovariance, Quaternion, Range, StringMsg, TfMessage, Time, Transform,
-    TransformStamped, Twist, TwistStamped, TwistWithCovariance, Vector3,
+    Clock, CompressedImage, Duration, Image, LaserScan, MapMetaData, OccupancyGrid, Odometry,
+    Point, Pose, PoseArray, PoseWithCovariance, Quaternion, Range, StringMsg, TfMessage, Time,
+    Transform, TransformStamped, Twist, TwistStamped, TwistWithCovariance, Vector3,
 };
 use crate::{Header, Message};
 
@@ -31,9 +31,31 @@ macro_rules! by_name {
 /// (`sensor_msgs/msg/LaserScan` or `sensor_msgs/LaserScan`) as a JSON object.
 pub fn to_json(type_name: &str, payload: &[u8]) -> Result<String, CdrError> {
     by_name!(
-        type_name, payload, Time, Duration, Clock, Header, StringMsg, Vector3, Point, Quaternion, Pose,
-        PoseArray, PoseWithCovariance, Twist, TwistStamped, TwistWithCovariance, Transform,
-        TransformStamped, MapMetaData, OccupancyGrid, Odometry, CompressedImage, Image,
-        LaserScan, Range, TfMessage,
+        type_name,
+        payload,
+        Time,
+        Duration,
+        Clock,
+        Header,
+        StringMsg,
+        Vector3,
+        Point,
+        Quaternion,
+        Pose,
+        PoseArray,
+        PoseWithCovariance,
+        Twist,
+        TwistStamped,
+        TwistWithCovariance,
+        Transform,
+        TransformStamped,
+        MapMetaData,
+        OccupancyGrid,
+        Odometry,
+        CompressedImage,
+        Image,
+        LaserScan,
+        Range,
+        TfMessage,
     )
 }

@@ -32,8 +32,8 @@ mod tf2;
 pub use builtin::{Clock, Duration, Time};
 pub use covariance::Covariance;
 pub use geometry::{
-    Point, Pose, PoseArray, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist, TwistStamped,
-    TwistWithCovariance, Vector3,
+    Point, Pose, PoseArray, PoseWithCovariance, Quaternion, Transform, TransformStamped, Twist,
+    TwistStamped, TwistWithCovariance, Vector3,
 };
 pub use nav::{MapMetaData, OccupancyGrid, Odometry};
 pub use sensor::{CompressedImage, Image, LaserScan, Range};

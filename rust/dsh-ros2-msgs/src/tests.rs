@@ -268,7 +268,10 @@ fn a_payload_has_the_little_endian_header_and_reads_back() {
     .unwrap();
     assert_eq!(odom[4 + 20..4 + 24], 1u32.to_le_bytes());
     assert!(cdr::decode::<Twist>(&bytes[..10]).is_err());
-    assert!(cdr::decode::<Twist>(&[0, 0, 0, 0, 1]).is_err(), "big endian");
+    assert!(
+        cdr::decode::<Twist>(&[0, 0, 0, 0, 1]).is_err(),
+        "big endian"
+    );
     assert!(cdr::decode::<Twist>(&[0]).is_err());
 }
 

@@ -176,7 +176,10 @@ impl RobotTopics {
             }
         }
         for r in &reading.sonar {
-            counters.sent(self.sonar.publish(frames::sonar(r.disc, r.range, &self.model, stamp)));
+            counters.sent(
+                self.sonar
+                    .publish(frames::sonar(r.disc, r.range, &self.model, stamp)),
+            );
         }
         if let Some(image) = reading.image {
             counters.sent(self.camera.publish(frames::image(image, stamp)));
