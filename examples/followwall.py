@@ -15,6 +15,7 @@ import math
 
 import dsh
 from dsh.behaviors import FollowWall, SonarEncoders
+from dsh.record import add_record_arguments
 from dsh.robots import open_robot
 
 
@@ -34,13 +35,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--side", choices=["left", "right"], default="left")
     p.add_argument("--clock", choices=["virtual", "wall"], help="default: virtual on sim")
     p.add_argument("--duration", type=float, default=60.0)
-    p.add_argument("--record", metavar="FILE", help="record the run (MCAP; dsh replay)")
+    add_record_arguments(p)
     args = p.parse_args(argv)
     robot = open_robot(args.robot)
     clock = args.clock or ("virtual" if args.robot.startswith("sim") else "wall")
     with dsh.Runtime(clock=clock) as rt:
         if args.record:
-            rt.record(args.record)
+            rt.record(args.record, profile=args.record_profile)
         robot.attach(rt)
         rt.add(SonarEncoders(robot))
         rt.add(WallFollower(robot, name="followwall"))

@@ -15,6 +15,7 @@ import argparse
 
 import dsh
 from dsh.behaviors import gotopoint_schemas
+from dsh.record import add_record_arguments
 from dsh.robots import open_robot
 
 
@@ -26,14 +27,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--target", default="18.5,6.0", help="X,Y in metres (odometry frame)")
     p.add_argument("--clock", choices=["virtual", "wall"], help="default: virtual on sim")
     p.add_argument("--duration", type=float, default=120.0, help="give up after (s)")
-    p.add_argument("--record", metavar="FILE", help="record the run (MCAP; dsh replay)")
+    add_record_arguments(p)
     args = p.parse_args(argv)
     target = [float(v) for v in args.target.split(",")]
     robot = open_robot(args.robot)
     clock = args.clock or ("virtual" if args.robot.startswith("sim") else "wall")
     with dsh.Runtime(clock=clock) as rt:
         if args.record:
-            rt.record(args.record)
+            rt.record(args.record, profile=args.record_profile)
         robot.attach(rt)
         for schema in gotopoint_schemas(robot):
             rt.add(schema)

@@ -19,6 +19,7 @@ import math
 import random
 
 import dsh
+from dsh.record import add_record_arguments
 
 
 class World(dsh.PerceptualSchema):
@@ -132,11 +133,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, default=60.0, help="seconds to run (60)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--trace", metavar="FILE", help="write the trace as JSON Lines")
-    parser.add_argument("--record", metavar="FILE", help="record the run (MCAP; dsh replay)")
+    add_record_arguments(parser)
     args = parser.parse_args(argv)
     with dsh.Runtime(clock=args.clock, seed=args.seed) as rt:
         if args.record:
-            rt.record(args.record)
+            rt.record(args.record, profile=args.record_profile)
         build(rt)
         if args.trace:
             rt.trace_to(args.trace)

@@ -15,6 +15,7 @@ import argparse
 import dsh
 from dsh.behaviors import GridPlanner, navigate_schemas
 from dsh.demo import parse_goal
+from dsh.record import add_record_arguments
 from dsh.robots import SimRobot
 
 
@@ -24,13 +25,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--goal", default="Far office", help="a Cairn name, or X,Y in metres")
     p.add_argument("--clock", choices=["virtual", "wall"], default="virtual")
     p.add_argument("--duration", type=float, default=300.0)
-    p.add_argument("--record", metavar="FILE", help="record the run (MCAP; dsh replay)")
+    add_record_arguments(p)
     args = p.parse_args(argv)
     robot = SimRobot.create(args.map)
     goal = parse_goal(robot.world, args.goal)
     with dsh.Runtime(clock=args.clock) as rt:
         if args.record:
-            rt.record(args.record)
+            rt.record(args.record, profile=args.record_profile)
         robot.attach(rt)
         for schema in navigate_schemas(robot, GridPlanner.from_world(robot.world)):
             rt.add(schema)

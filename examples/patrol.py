@@ -11,6 +11,7 @@ import argparse
 import dsh
 from dsh.behaviors import GridPlanner, Patrol, patrol_schemas
 from dsh.demo import parse_goal
+from dsh.record import add_record_arguments
 from dsh.robots import SimRobot
 
 
@@ -23,7 +24,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--loops", type=int, default=1, help="tours (1; 0 forever)")
     p.add_argument("--clock", choices=["virtual", "wall"], default="virtual")
     p.add_argument("--duration", type=float, default=900.0)
-    p.add_argument("--record", metavar="FILE", help="record the run (MCAP; dsh replay)")
+    add_record_arguments(p)
     args = p.parse_args(argv)
     robot = SimRobot.create(args.map)
     names = [g.strip() for g in args.goals.split(",") if g.strip()]
@@ -38,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
             goals.append(list(parse_goal(robot.world, name)))
     with dsh.Runtime(clock=args.clock) as rt:
         if args.record:
-            rt.record(args.record)
+            rt.record(args.record, profile=args.record_profile)
         robot.attach(rt)
         for schema in patrol_schemas(robot, GridPlanner.from_world(robot.world)):
             rt.add(schema)

@@ -81,6 +81,7 @@ __all__ = [
     "plan_clear_line",
     "plan_prune",
     "record_channels",
+    "ros2_message_json",
     "ros2_drive",
     "serve_all",
     "serve_camera",
@@ -522,6 +523,7 @@ class Recorder:
         backlog: int = 1000,
         jpeg_quality: int = 80,
         metadata: dict[str, str] = ...,
+        profile: str = "json",
     ) -> Self: ...
     @property
     def path(self) -> str: ...
@@ -534,7 +536,8 @@ class Recorder:
     def errors(self) -> int: ...
     def close(self) -> None: ...
 
-def record_channels() -> list[tuple[str, str, str]]: ...
+def record_channels(profile: str = "json") -> list[tuple[str, str, str]]: ...
+def ros2_message_json(type_name: str, data: bytes) -> str: ...
 
 @final
 class PioneerPort:

@@ -118,6 +118,7 @@ def run_demo(
     out: TextIO | None | bool = True,
     trace: str | None = None,
     record: str | None = None,
+    record_profile: str = "json",
     on_start: Callable[[dsh.Runtime, SimRobot], None] | None = None,
     pace: Callable[[], bool] | None = None,
     again: Callable[[DemoResult], bool] | None = None,
@@ -129,7 +130,8 @@ def run_demo(
 ) -> DemoResult:
     """Run the demo, printing progress to ``out`` (True: standard output; None: nowhere).
 
-    ``record`` is an MCAP file to record the run into (``Runtime.record``). ``odometry`` is
+    ``record`` is an MCAP file to record the run into (``Runtime.record``, in
+    ``record_profile``: "json" or "ros2"). ``odometry`` is
     the simulator's odometry error (a preset such as ``"worn_pioneer"`` drifts as a worn robot
     does); ``localize`` ("laser" or "sonar") steers by Monte Carlo localization;
     ``sonar=False`` drives a robot with its laser and no sonar ring.
@@ -165,7 +167,7 @@ def run_demo(
         if trace:
             rt.trace_to(trace)
         if record:
-            rt.record(record, robot)
+            rt.record(record, robot, profile=record_profile)
         robot.attach(rt)
         for schema in navigate_schemas(robot, planner, localize=localize):
             rt.add(schema)

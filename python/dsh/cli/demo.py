@@ -13,6 +13,7 @@ from typing import Any
 from dsh.cli._options import add_robot_options
 from dsh.cli.view import add_view_options, open_view
 from dsh.demo import DEFAULT_GOAL, DemoResult, run_demo
+from dsh.record import add_record_arguments
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -48,9 +49,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "crosses the route there",
     )
     p.add_argument("--trace", metavar="FILE", help="write the trace as JSON Lines")
-    p.add_argument(
-        "--record", metavar="FILE", help="record the run into an MCAP file (see dsh replay)"
-    )
+    add_record_arguments(p, help="record the run into an MCAP file (see dsh replay)")
     add_robot_options(p)
     add_view_options(p)
     p.set_defaults(func=_run)
@@ -79,6 +78,7 @@ def _run(args: argparse.Namespace) -> int:
             limit=args.limit,
             trace=args.trace,
             record=args.record,
+            record_profile=args.record_profile,
             localize=args.localize,
             odometry=args.odometry,
             sonar=args.sonar,

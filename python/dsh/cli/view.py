@@ -16,6 +16,7 @@ from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING, Any
 
 import dsh
+from dsh.record import add_record_arguments
 from dsh.robot import Robot, robot_of
 
 if TYPE_CHECKING:
@@ -56,10 +57,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--exit", action="store_true", help="a script: close the viewer when the script ends"
     )
-    p.add_argument(
-        "--record",
-        metavar="FILE",
-        help="record the first runtime to run into an MCAP file (see dsh replay)",
+    add_record_arguments(
+        p, help="record the first runtime to run into an MCAP file (see dsh replay)"
     )
     p.add_argument("target", metavar="TARGET", help="'demo' or a .py file")
     p.add_argument("args", nargs=argparse.REMAINDER, help="the target's own arguments")
@@ -71,14 +70,18 @@ def _run(args: argparse.Namespace) -> int:
         from dsh.cli import main
 
         viewer = ["--view-port", str(args.view_port), "--bind", args.bind]
-        record = [] if args.record is None else ["--record", args.record]
+        record = (
+            []
+            if args.record is None
+            else ["--record", args.record, "--record-profile", args.record_profile]
+        )
         return main(["demo", *viewer, *record, "--speed", str(args.speed), *args.args])
     views: list[Any] = []
 
     def open_for(rt: dsh.Runtime) -> View:
         robot = robot_of(rt)
         if args.record:
-            rt.record(args.record, robot)
+            rt.record(args.record, robot, profile=args.record_profile)
         return open_view(rt, robot, args)
 
     try:

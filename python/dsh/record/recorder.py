@@ -30,6 +30,9 @@ from dsh.robots import SimRobot
 if TYPE_CHECKING:
     from dsh.pool import Pool
 
+#: The encodings a recording is written in: JSON (the default), or the MCAP ``ros2`` profile.
+PROFILES = ("json", "ros2")
+
 
 class Recorder:
     """Records ``runtime`` and ``robot`` (by default the robot its schemas use) into ``path``.
@@ -37,9 +40,12 @@ class Recorder:
     ``rate`` (Hz) is how often the robot's readings are sampled (10: the Pioneer's cycle);
     laser scans go at ``laser_rate`` (None: ``rate``; 0: none), the hierarchy and navigate's
     plan at ``hierarchy_rate`` and camera frames (JPEG) at ``camera_rate`` (0: none). ``world``
-    (a ``dsh.sim.World``; by default the robot's) gives the map, written once. Raises OSError
-    when the file cannot be created and ValueError (``InvalidArgumentError``) for rates out of
-    range."""
+    (a ``dsh.sim.World``; by default the robot's) gives the map, written once. ``profile`` is
+    ``"json"`` (JSON messages, Foxglove's schemas) or ``"ros2"`` (the MCAP ``ros2`` profile:
+    CDR messages with ``ros2msg`` schemas on the topics of ``dsh serve --ros2``, which
+    ``ros2 bag`` and rosbags read; docs/recording.md). Raises OSError when the file cannot be
+    created and ValueError (``InvalidArgumentError``) for rates out of range or an unknown
+    profile."""
 
     def __init__(
         self,
@@ -54,8 +60,14 @@ class Recorder:
         camera_rate: float = 0.2,
         navigate: str = "navigate",
         backlog: int = 1000,
+        profile: str = "json",
     ) -> None:
+        if profile not in PROFILES:
+            raise _core.InvalidArgumentError(
+                f"profile must be one of {', '.join(PROFILES)}, not {profile!r}"
+            )
         self.path = os.fspath(path)
+        self.profile = profile
         self.runtime = runtime
         self._options: dict[str, Any] = dict(
             rate=rate,
@@ -64,6 +76,7 @@ class Recorder:
             camera_rate=camera_rate,
             navigate=navigate,
             backlog=backlog,
+            profile=profile,
         )
         self._robot, self._world = robot, world
         self._native: _core.Recorder | None = None
@@ -86,6 +99,7 @@ class Recorder:
             "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "sonar_poses": "null" if robot is None else json.dumps(robot.sonar_poses().tolist()),
             "true_pose": json.dumps(callable(getattr(robot, "true_pose", None))),
+            "profile": self.profile,
         }
         source: Any = robot
         if isinstance(robot, SimRobot) and (world is None or world is robot.world):

@@ -2,7 +2,10 @@
 
 Messages are read with the ``mcap`` package's reader (a file whose writer never finished, by a
 crash, is read as a stream up to where it ends) and kept per topic in time order; a replay
-asks for the state at any time (``snapshot_at``) with a binary search per topic.
+asks for the state at any time (``snapshot_at``) with a binary search per topic. Both profiles
+read: a channel's message encoding says how its messages decode (``json``, or ``cdr`` for the
+``ros2`` profile, decoded by ``dsh.record.ros2``); ``view`` has the JSON profile's topics
+either way, which is what replay reads.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
 from dsh.record import messages as m
+from dsh.record import ros2
 from dsh.state import SchemaInfo, State
 from dsh.viewer.snapshot import PANEL_EVENTS, Snapshot
 
@@ -48,63 +52,110 @@ class Topic:
         return self.messages[lo:hi]
 
 
+class NotARecordingError(ValueError):
+    """A file that is MCAP but in neither of dsh's profiles."""
+
+
+#: The MCAP header's profile of each of dsh's: none for JSON, ``ros2``.
+PROFILES = {"": "json", ros2.PROFILE: "ros2"}
+
+
 class Recording:
-    """The messages of the MCAP file ``path``. Raises OSError when it cannot be read, ValueError
-    when it is not a dsh recording."""
+    """The messages of the MCAP file ``path``, in either profile (``profile``: "json" or
+    "ros2"). Raises OSError when it cannot be read, ValueError when it is not a dsh recording
+    (``NotARecordingError`` when it is MCAP of some other kind)."""
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = os.fspath(path)
         self.topics: dict[str, Topic] = {}
+        """The file's own topics, each message decoded."""
         self.metadata: dict[str, str] = {}
+        self.profile = "json"
         self.complete = True
         """False when the file ends early (its writer did not finish)."""
         with open(self.path, "rb") as f:
             data = f.read()
         try:
             self._read_indexed(data)
+        except NotARecordingError:
+            raise
         except Exception:  # no summary at the end: read it as a stream, as far as it goes
             self.complete = False
             self.topics, self.metadata = {}, {}
             self._read_stream(data)
         if "/dsh/trace" not in self.topics and not self.metadata:
             raise ValueError(f"{self.path}: not a dsh recording (no dsh channels)")
+        self.view = self.topics
+        """The JSON profile's topics (the file's own, in that profile), as replay reads them."""
+        if self.profile == "ros2":
+            pairs = {name: (t.times, t.messages) for name, t in self.topics.items()}
+            self.view = {
+                name: Topic("", times, messages)
+                for name, (times, messages) in ros2.json_view(pairs).items()
+            }
         self.start = min((t.times[0] for t in self.topics.values() if t.times), default=0.0)
         self.end = max((t.times[-1] for t in self.topics.values() if t.times), default=0.0)
         poses = self.metadata.get("sonar_poses", "null")
         self.sonar_poses = None if poses == "null" else np.asarray(json.loads(poses))
         self.has_true_pose = self.metadata.get("true_pose") == "true"
 
-    def _add(self, topic: str, schema: str, log_time: int, data: bytes) -> None:
+    def _profile(self, profile: str) -> None:
+        if profile not in PROFILES:
+            raise NotARecordingError(
+                f"{self.path}: an MCAP file of profile {profile!r}, not a dsh recording "
+                "(dsh writes the json profile, whose header names none, and ros2)"
+            )
+        self.profile = PROFILES[profile]
+
+    def _add(self, topic: str, schema: str, encoding: str, log_time: int, data: bytes) -> None:
+        if encoding == "json":
+            message = json.loads(data)
+        elif encoding == ros2.ENCODING:
+            try:
+                message = ros2.decode(topic, schema, data)
+            except ValueError as e:
+                raise NotARecordingError(f"{self.path}: {topic} is not dsh's: {e}") from e
+        else:
+            raise NotARecordingError(
+                f"{self.path}: {topic} has messages in {encoding!r}: neither of dsh's "
+                "profiles (json, or ros2's cdr)"
+            )
         into = self.topics.setdefault(topic, Topic(schema))
         into.times.append(log_time * 1e-9)
-        into.messages.append(json.loads(data))
+        into.messages.append(message)
 
     def _read_indexed(self, data: bytes) -> None:
         reader = make_reader(io.BytesIO(data))
         if reader.get_summary() is None:
             raise ValueError("no summary")
+        self._profile(reader.get_header().profile)
         for meta in reader.iter_metadata():
             if meta.name == "dsh":
                 self.metadata.update(meta.metadata)
         for schema, channel, message in reader.iter_messages(log_time_order=True):
-            self._add(channel.topic, schema.name if schema else "", message.log_time, message.data)
+            name = schema.name if schema else ""
+            self._add(channel.topic, name, channel.message_encoding, message.log_time, message.data)
 
     def _read_stream(self, data: bytes) -> None:
-        from mcap.records import Channel, Message, Metadata, Schema
+        from mcap.records import Channel, Header, Message, Metadata, Schema
 
         schemas: dict[int, str] = {}
-        channels: dict[int, tuple[str, str]] = {}
+        channels: dict[int, tuple[str, str, str]] = {}
         try:
             for record in StreamReader(io.BytesIO(data), skip_magic=False).records:
-                if isinstance(record, Schema):
+                if isinstance(record, Header):
+                    self._profile(record.profile)
+                elif isinstance(record, Schema):
                     schemas[record.id] = record.name
                 elif isinstance(record, Channel):
-                    channels[record.id] = (record.topic, schemas.get(record.schema_id, ""))
+                    schema = schemas.get(record.schema_id, "")
+                    channels[record.id] = (record.topic, schema, record.message_encoding)
                 elif isinstance(record, Metadata) and record.name == "dsh":
                     self.metadata.update(record.metadata)
                 elif isinstance(record, Message) and record.channel_id in channels:
-                    topic, schema = channels[record.channel_id]
-                    self._add(topic, schema, record.log_time, record.data)
+                    self._add(*channels[record.channel_id], record.log_time, record.data)
+        except NotARecordingError:
+            raise
         except Exception:  # the cut: what came before it is kept
             pass
         for kept in self.topics.values():  # in time order, as the indexed reader gives them
@@ -127,7 +178,7 @@ class Recording:
 
     def arbitrations(self) -> collections.Counter[str]:
         """Arbitrations per level (the parent whose level was arbitrated)."""
-        trace = self.topics.get("/dsh/trace")
+        trace = self.view.get("/dsh/trace")
         events = [] if trace is None else trace.messages
         return collections.Counter(
             str(e.get("level")) for e in events if e.get("type") == "arbitration"
@@ -135,7 +186,7 @@ class Recording:
 
     def map_geometry(self) -> tuple[np.ndarray, np.ndarray] | None:
         """The recorded map's walls and boxes, or None without a map."""
-        topic = self.topics.get("/map")
+        topic = self.view.get("/map")
         return None if topic is None or not topic.messages else m.map_geometry(topic.messages[0])
 
     def snapshot_at(self, t: float, since: float | None = None, camera: bool = True) -> Snapshot:
@@ -169,29 +220,31 @@ class Recording:
         if plan is not None:
             snap.goal = None if plan["goal"] is None else tuple(plan["goal"])
             snap.route = None if plan["route"] is None else [tuple(p) for p in plan["route"]]
-        if since is not None and "/dsh/trace" in self.topics:
-            events = self.topics["/dsh/trace"].between(since, t)
+        if since is not None and "/dsh/trace" in self.view:
+            events = self.view["/dsh/trace"].between(since, t)
             snap.events = [e for e in events if e.get("type") in PANEL_EVENTS]
         return snap
 
     def _latest(self, t: float) -> Any:
         def get(topic: str) -> dict[str, Any] | None:
-            found = self.topics.get(topic)
+            found = self.view.get(topic)
             return None if found is None else found.at(t)
 
         return get
 
     def summary(self) -> str:
         """What is in the file, as ``dsh replay --summary`` prints it."""
+        wide = max([20, *map(len, self.topics)])
+        schema_wide = max([26, *(len(t.schema) for t in self.topics.values())])
         lines = [
             f"{self.path}: {self.duration:.1f} s recorded ({self.metadata.get('clock', '?')} "
-            f"clock, seed {self.metadata.get('seed', '?')})"
+            f"clock, seed {self.metadata.get('seed', '?')}, {self.profile} profile)"
             + ("" if self.complete else "; the file ends early (its run did not finish)"),
-            f"{'channel':<20} {'schema':<26} {'messages':>8}",
+            f"{'channel':<{wide}} {'schema':<{schema_wide}} {'messages':>8}",
         ]
         for name in sorted(self.topics):
             topic = self.topics[name]
-            lines.append(f"{name:<20} {topic.schema:<26} {len(topic.messages):>8}")
+            lines.append(f"{name:<{wide}} {topic.schema:<{schema_wide}} {len(topic.messages):>8}")
         arb = self.arbitrations()
         per_level = ", ".join(f"{k}: {v}" for k, v in sorted(arb.items())) or "none"
         lines.append(f"arbitrations per level: {per_level}")
