@@ -16,7 +16,7 @@ help:
 $(STAMP): pyproject.toml
 	python3 -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
-	$(PIP) install --quiet "maturin>=1.9.4,<2" "numpy>=2" "cyclonedds>=11" "pytest>=8" "pytest-timeout>=2" "ruff>=0.6" "mypy>=1.10" "viser>=1.1" "mcap>=1.2" "pillow>=10" "playwright>=1.40"
+	$(PIP) install --quiet "maturin>=1.9.4,<2" "numpy>=2" "cyclonedds>=11" "rosbags>=0.10" "pytest>=8" "pytest-timeout>=2" "ruff>=0.6" "mypy>=1.10" "viser>=1.1" "mcap>=1.2" "pillow>=10" "playwright>=1.40"
 	$(PIP) install --quiet "ray[tune]>=2.40" "matplotlib>=3.8"
 	touch $(STAMP)
 

@@ -257,14 +257,15 @@ def test_replay_summary_lists_channels_and_arbitrations(
 # --- the replay viewer in a real browser ---------------------------------------------------
 
 
-def test_replay_in_a_real_browser(tmp_path: Path) -> None:
+@pytest.mark.parametrize("profile", ["json", "ros2"])
+def test_replay_in_a_real_browser(tmp_path: Path, profile: str) -> None:
     sync_api = pytest.importorskip("playwright.sync_api")
     from test_viewer import ROBOT_XY, free_port, launch_chromium
 
     from dsh.viewer.replay import Replay
 
     path = tmp_path / "demo.mcap"
-    run_demo(out=None, record=str(path), limit=20.0)
+    run_demo(out=None, record=str(path), record_profile=profile, limit=20.0)
     recording = Recording(path)
     with Replay(recording, port=free_port(), paused=True) as replay:
         with sync_api.sync_playwright() as p:
