@@ -113,6 +113,11 @@ def test_rosbags_reads_every_message_with_its_jazzy_types(drive: tuple[Logger, P
                 assert 100 in msg.data and 0 in msg.data
             elif topic == "/camera/image_raw/compressed":
                 assert msg.format == "jpeg" and bytes(msg.data[:2]) == b"\xff\xd8"
+        # The QoS each topic was offered with, for `ros2 bag play`: the map stays latched.
+        qos = {c.topic: c.ext.offered_qos_profiles[0] for c in reader.connections}
+        assert qos["/map"].durability.name == qos["/tf_static"].durability.name == "TRANSIENT_LOCAL"
+        assert qos["/scan"].reliability.name == "BEST_EFFORT"
+        assert (qos["/odom"].reliability.name, qos["/odom"].depth) == ("RELIABLE", 10)
     samples = round(SECONDS * 10)
     for topic in ("/tf", "/odom", "/scan", "/cmd_vel", "/dsh/contact"):
         assert counts[topic] == samples, topic

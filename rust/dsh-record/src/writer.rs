@@ -211,7 +211,7 @@ impl Writer {
                 }
             };
             let id = mcap
-                .add_channel(schema, c.topic, c.message_encoding, &BTreeMap::new())
+                .add_channel(schema, c.topic, c.message_encoding, &c.metadata)
                 .map_err(RecordError::write)?;
             channels.push(id);
         }

@@ -10,6 +10,8 @@
 mod json;
 pub mod ros2;
 
+use std::collections::BTreeMap;
+
 use dsh_sim::{Pose, RobotModel};
 
 use crate::channels::CHANNELS;
@@ -33,6 +35,7 @@ pub(crate) struct Registration {
     pub schema_encoding: &'static str,
     pub schema_data: String,
     pub message_encoding: &'static str,
+    pub metadata: BTreeMap<String, String>,
 }
 
 /// The messages of one profile: what the writer's thread turns each sample into.
@@ -88,6 +91,7 @@ impl Profile {
                     schema_encoding: "jsonschema",
                     schema_data: c.schema_json.to_string(),
                     message_encoding: "json",
+                    metadata: BTreeMap::new(),
                 })
                 .collect(),
             Profile::Ros2 => ros2::CHANNELS
@@ -98,6 +102,10 @@ impl Profile {
                     schema_encoding: "ros2msg",
                     schema_data: c.definition(),
                     message_encoding: "cdr",
+                    metadata: BTreeMap::from([(
+                        "offered_qos_profiles".to_string(),
+                        c.offered_qos(),
+                    )]),
                 })
                 .collect(),
         }

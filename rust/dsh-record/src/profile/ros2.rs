@@ -20,12 +20,25 @@ use serde::Serialize;
 use crate::messages::{self, LASER_FOV};
 use crate::writer::{Sample, Sink};
 
-/// One channel: its topic and its message type.
+/// The QoS a channel's messages were offered with, as `dsh-ros2` publishes them: what
+/// `ros2 bag play` publishes them with again (a latched `/map` stays latched).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Qos {
+    /// Best effort, keep last 5 (ROS 2's sensor data profile).
+    Sensor,
+    /// Reliable, volatile, keep last 10.
+    Reliable,
+    /// Reliable, transient local, keep last 1: a late subscriber still gets the last one.
+    Latched,
+}
+
+/// One channel: its topic, its message type and its QoS.
 #[derive(Clone, Copy, Debug)]
 pub struct Channel {
     pub topic: &'static str,
     pub package: &'static str,
     pub name: &'static str,
+    pub qos: Qos,
 }
 
 impl Channel {
@@ -38,34 +51,52 @@ impl Channel {
     pub fn definition(&self) -> String {
         definitions::full_text(&self.type_name()).unwrap_or_default()
     }
+
+    /// The channel's `offered_qos_profiles` metadata, as rosbag2 (its version 9 names)
+    /// writes it; durations unspecified (zero), as in the default profiles.
+    pub fn offered_qos(&self) -> String {
+        let (reliability, durability, depth) = match self.qos {
+            Qos::Sensor => ("best_effort", "volatile", 5),
+            Qos::Reliable => ("reliable", "volatile", 10),
+            Qos::Latched => ("reliable", "transient_local", 1),
+        };
+        let unspecified = "\n    sec: 0\n    nsec: 0";
+        format!(
+            "- history: keep_last\n  depth: {depth}\n  reliability: {reliability}\n  \
+             durability: {durability}\n  deadline:{unspecified}\n  lifespan:{unspecified}\n  \
+             liveliness: automatic\n  liveliness_lease_duration:{unspecified}\n  \
+             avoid_ros_namespace_conventions: false"
+        )
+    }
 }
 
 macro_rules! channel {
-    ($topic:literal, $ty:ty) => {
+    ($topic:literal, $ty:ty, $qos:ident) => {
         Channel {
             topic: $topic,
             package: <$ty as Message>::PACKAGE,
             name: <$ty as Message>::NAME,
+            qos: Qos::$qos,
         }
     };
 }
 
 /// The topics, in the order they are registered (`Topic`'s).
 pub const CHANNELS: &[Channel] = &[
-    channel!("/map", OccupancyGrid),
-    channel!("/tf_static", TfMessage),
-    channel!("/tf", TfMessage),
-    channel!("/odom", Odometry),
-    channel!("/scan", LaserScan),
-    channel!("/sonar", Range),
-    channel!("/cmd_vel", Twist),
-    channel!("/camera/image_raw/compressed", CompressedImage),
-    channel!("/dsh/robots", PoseArray),
-    channel!("/dsh/contact", StringMsg),
-    channel!("/dsh/map", StringMsg),
-    channel!("/dsh/plan", StringMsg),
-    channel!("/dsh/trace", StringMsg),
-    channel!("/dsh/hierarchy", StringMsg),
+    channel!("/map", OccupancyGrid, Latched),
+    channel!("/tf_static", TfMessage, Latched),
+    channel!("/tf", TfMessage, Reliable),
+    channel!("/odom", Odometry, Reliable),
+    channel!("/scan", LaserScan, Sensor),
+    channel!("/sonar", Range, Sensor),
+    channel!("/cmd_vel", Twist, Reliable),
+    channel!("/camera/image_raw/compressed", CompressedImage, Sensor),
+    channel!("/dsh/robots", PoseArray, Reliable),
+    channel!("/dsh/contact", StringMsg, Reliable),
+    channel!("/dsh/map", StringMsg, Latched),
+    channel!("/dsh/plan", StringMsg, Latched),
+    channel!("/dsh/trace", StringMsg, Reliable),
+    channel!("/dsh/hierarchy", StringMsg, Latched),
 ];
 
 /// A channel by its index in `CHANNELS`.
@@ -257,5 +288,15 @@ mod tests {
             assert!(!text.is_empty(), "{} has no definition", c.type_name());
         }
         assert_eq!(CHANNELS[0].type_name(), "nav_msgs/msg/OccupancyGrid");
+        let latched = CHANNELS[0].offered_qos();
+        assert!(
+            latched.starts_with("- history: keep_last\n  depth: 1\n"),
+            "{latched}"
+        );
+        assert!(
+            latched.contains("\n  durability: transient_local\n"),
+            "{latched}"
+        );
+        assert!(latched.ends_with("\n  avoid_ros_namespace_conventions: false"));
     }
 }
