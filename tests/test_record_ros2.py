@@ -197,8 +197,13 @@ def test_replay_shows_a_ros2_recording_as_it_shows_the_json_one(
     assert main(["replay", str(path), "--summary"]) == 0
     out = capsys.readouterr().out
     assert "ros2 profile" in out and "sensor_msgs/msg/LaserScan" in out and "/scan" in out
-    assert main(["replay", str(path), "--diff", str(path)]) == 0
+    again = path.with_name("again-ros2.mcap")
+    record_drive(again, seconds=SECONDS, profile="ros2", camera_rate=1.0)  # type: ignore[arg-type]
+    assert main(["replay", str(path), "--diff", str(again)]) == 0, "the same run, the same file"
     assert "no difference" in capsys.readouterr().out
+    other = path.with_name("other-seed-ros2.mcap")
+    record_drive(other, seconds=SECONDS, seed=3, profile="ros2")  # type: ignore[arg-type]
+    assert main(["replay", str(path), "--diff", str(other)]) == 1
 
 
 def test_the_demo_records_the_ros2_profile_from_the_command_line(
