@@ -75,8 +75,8 @@ fn dependencies(text: &str, package: &str) -> BTreeSet<String> {
     text.lines()
         .filter_map(|line| {
             let line = line.trim_start();
-            let (word, rest) = line.split_once(char::is_whitespace)?;
-            let _ = rest;
+            // A field line has its type, then whitespace (the name follows).
+            let (word, _) = line.split_once(char::is_whitespace)?;
             let ty = word.split('[').next().unwrap_or(word);
             let ty = ty.split("<=").next().unwrap_or(ty);
             let valid = !ty.is_empty()
