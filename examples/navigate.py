@@ -6,44 +6,80 @@ navigate adds what the sonar sees to its map and plans again.
 
     python examples/navigate.py --goal "Far office"
     python examples/navigate.py --map ../shared/maps/AMROffice.map --goal room4
+    python examples/navigate.py --robot ros2 --map ROOM.map --start 1,1,0 --goal 7,1
+
+On a robot other than the simulator (``otos://...``, ``ros2``), ``--map`` is the map it is
+in and ``--start`` where it stands on it (x, y in metres, heading in radians): its odometry
+is moved into the map frame from there.
 """
 
 from __future__ import annotations
 
 import argparse
+from typing import Literal
 
 import dsh
-from dsh.behaviors import GridPlanner, navigate_schemas
+from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.demo import parse_goal
 from dsh.record import add_record_arguments
-from dsh.robots import SimRobot
+from dsh.robot import Robot
+from dsh.robots import SimRobot, open_robot
+from dsh.sim import World
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--map", help="an ARIA .map file (default: the built-in office)")
     p.add_argument("--goal", default="Far office", help="a Cairn name, or X,Y in metres")
-    p.add_argument("--clock", choices=["virtual", "wall"], default="virtual")
+    p.add_argument(
+        "--robot", default="sim", help="sim (default), otos://HOST:PORT or ros2[:/NAMESPACE]"
+    )
+    p.add_argument(
+        "--start", help="X,Y,THETA: where a robot other than the simulator stands on the map"
+    )
+    p.add_argument("--clock", choices=["virtual", "wall"], help="default: virtual on sim")
     p.add_argument("--duration", type=float, default=300.0)
     add_record_arguments(p)
     args = p.parse_args(argv)
-    robot = SimRobot.create(args.map)
-    goal = parse_goal(robot.world, args.goal)
-    with dsh.Runtime(clock=args.clock) as rt:
-        if args.record:
-            rt.record(args.record, profile=args.record_profile)
-        robot.attach(rt)
-        for schema in navigate_schemas(robot, GridPlanner.from_world(robot.world)):
-            rt.add(schema)
-        rt.start("navigate", goal=list(goal))
-        navigate = rt["navigate"]
-        rt.run(args.duration, until=lambda: navigate.result != "running")
-        escalations = sum(1 for e in rt.trace() if e["type"] == "arbitration" and e["escalated_by"])
-        print(
-            f"{navigate.result} after {rt.now:.1f} s, {navigate.replans} replans, "
-            f"{escalations} escalations; route had {len(navigate.route or [])} waypoints"
-        )
-        return 0 if navigate.result == "reached" else 1
+    robot: Robot
+    if args.robot == "sim":
+        sim = SimRobot.create(args.map)
+        robot, world = sim, sim.world
+    else:
+        if args.start is None:
+            p.error(f"--robot {args.robot} needs --start X,Y,THETA: where it stands on the map")
+        try:
+            x, y, theta = (float(v) for v in args.start.split(","))
+        except ValueError:
+            p.error(f"--start {args.start!r}: expected X,Y,THETA, three numbers")
+        world = World(args.map)  # the map the robot is in, for the planner and the goal names
+        robot = open_robot(args.robot, origin=(x, y, theta))
+    goal = parse_goal(world, args.goal)
+    clock: Literal["virtual", "wall"] = args.clock or ("virtual" if args.robot == "sim" else "wall")
+    try:
+        with dsh.Runtime(clock=clock) as rt:
+            if args.record:
+                rt.record(args.record, profile=args.record_profile)
+            robot.attach(rt)
+            for schema in navigate_schemas(robot, GridPlanner.from_world(world)):
+                rt.add(schema)
+            rt.start("navigate", goal=list(goal))
+            navigate = rt["navigate"]
+            assert isinstance(navigate, Navigate)
+            rt.run(args.duration, until=lambda: navigate.result != "running")
+            arbitrations = [e for e in rt.trace() if e["type"] == "arbitration"]
+            escalations = sum(1 for e in arbitrations if e["escalated_by"])
+            control = sorted({e["decision"] for e in arbitrations if e["level"] == "gotopoint"})
+            print(
+                f"{navigate.result} after {rt.now:.1f} s, {navigate.replans} replans, "
+                f"{escalations} escalations; route had {len(navigate.route or [])} waypoints; "
+                f"gotopoint's level gave control to {', '.join(control) or 'nobody'}"
+            )
+            return 0 if navigate.result == "reached" else 1
+    finally:
+        robot.close()
 
 
 if __name__ == "__main__":

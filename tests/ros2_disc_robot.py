@@ -1,12 +1,14 @@
 """A ROS 2 robot written with Cyclone DDS for the tests: a disc with a 360-beam laser and no
-sonar, in a room with a box, its motion integrated from ``cmd_vel``. It publishes ``scan``
-and ``odom`` (its true pose: no odometry error) and counts contacts: a command that would take
-the disc into a wall or the box is not carried out and is counted."""
+sonar, in a room with a box (or among any segments), its motion integrated from ``cmd_vel``.
+It publishes ``scan`` and ``odom`` (its true pose: no odometry error) and counts contacts: a
+command that would take the disc into a wall or the box is not carried out and is counted.
+``write_map`` writes segments as an ARIA map, for the planner of a test that navigates."""
 
 from __future__ import annotations
 
 import math
 import threading
+from pathlib import Path
 
 import numpy as np
 
@@ -21,21 +23,33 @@ BOX = [(2.6, 1.6, 3.4, 1.6), (3.4, 1.6, 3.4, 2.4), (3.4, 2.4, 2.6, 2.4), (2.6, 2
 SEGMENTS = np.array(ROOM + BOX, dtype=np.float64)
 
 
-def clearance(x: float, y: float) -> float:
-    """The distance from (x, y) to the nearest wall or box side."""
-    a, b = SEGMENTS[:, :2], SEGMENTS[:, 2:]
+def write_map(path: Path, segments: np.ndarray) -> Path:
+    """``segments`` (x1, y1, x2, y2 in m) as an ARIA ``.map`` file's lines (mm)."""
+    mm = np.round(np.asarray(segments, dtype=np.float64) * 1000).astype(int)
+    lines = "\n".join(" ".join(str(v) for v in row) for row in mm)
+    low, high = mm.reshape(-1, 2).min(0), mm.reshape(-1, 2).max(0)
+    path.write_text(
+        f"2D-Map\nLineMinPos: {low[0]} {low[1]}\nLineMaxPos: {high[0]} {high[1]}\n"
+        f"NumLines: {len(mm)}\nLINES\n{lines}\nDATA\n"
+    )
+    return path
+
+
+def clearance(x: float, y: float, segments: np.ndarray = SEGMENTS) -> float:
+    """The distance from (x, y) to the nearest of ``segments`` (the room's walls and box)."""
+    a, b = segments[:, :2], segments[:, 2:]
     d = b - a
     t = np.clip(((np.array([x, y]) - a) * d).sum(1) / (d * d).sum(1), 0.0, 1.0)
     nearest = a + t[:, None] * d
     return float(np.hypot(nearest[:, 0] - x, nearest[:, 1] - y).min())
 
 
-def cast(x: float, y: float, theta: float) -> list[float]:
+def cast(x: float, y: float, theta: float, segments: np.ndarray = SEGMENTS) -> list[float]:
     """The ranges of the laser at (x, y, theta), from -pi counter-clockwise; inf: nothing."""
     angles = theta - math.pi + 2 * math.pi / BEAMS * np.arange(BEAMS)
     dx, dy = np.cos(angles)[:, None], np.sin(angles)[:, None]
-    ax, ay = SEGMENTS[:, 0][None], SEGMENTS[:, 1][None]
-    ex, ey = (SEGMENTS[:, 2] - SEGMENTS[:, 0])[None], (SEGMENTS[:, 3] - SEGMENTS[:, 1])[None]
+    ax, ay = segments[:, 0][None], segments[:, 1][None]
+    ex, ey = (segments[:, 2] - segments[:, 0])[None], (segments[:, 3] - segments[:, 1])[None]
     denom = dx * ey - dy * ex
     with np.errstate(divide="ignore", invalid="ignore"):
         t = ((ax - x) * ey - (ay - y) * ex) / denom
@@ -46,7 +60,10 @@ def cast(x: float, y: float, theta: float) -> list[float]:
 
 
 class DiscRobot:
-    def __init__(self, peer: ros.Peer, pose: tuple[float, float, float]) -> None:
+    def __init__(
+        self, peer: ros.Peer, pose: tuple[float, float, float], segments: np.ndarray = SEGMENTS
+    ) -> None:
+        self.segments = np.asarray(segments, dtype=np.float64).reshape(-1, 4)
         self.scan = peer.writer("/scan", ros.LaserScan, ros.SENSOR_DATA)
         self.odom = peer.writer("/odom", ros.Odometry, ros.DEFAULT)
         self.cmd_vel = peer.reader("/cmd_vel", ros.Twist, ros.DEFAULT)
@@ -68,18 +85,18 @@ class DiscRobot:
             w = max(-2.0, min(2.0, self.command[1]))
             x, y, theta = self.pose
             nx, ny = x + v * math.cos(theta) * dt, y + v * math.sin(theta) * dt
-            if clearance(nx, ny) < RADIUS:
+            if clearance(nx, ny, self.segments) < RADIUS:
                 self.contacts += 1
                 nx, ny = x, y
             self.pose = (nx, ny, theta + w * dt)
-            self.closest = min(self.closest, clearance(nx, ny))
+            self.closest = min(self.closest, clearance(nx, ny, self.segments))
             tick += 1
             if tick % 5 == 0:  # 10 Hz
                 self._publish()
 
     def _publish(self) -> None:
         x, y, theta = self.pose
-        self.scan.write(ros.full_turn_scan(cast(x, y, theta), 0.05, RANGE_MAX))
+        self.scan.write(ros.full_turn_scan(cast(x, y, theta, self.segments), 0.05, RANGE_MAX))
         q = ros.Quaternion(z=math.sin(theta / 2), w=math.cos(theta / 2))
         v, w = self.command
         self.odom.write(

@@ -424,6 +424,53 @@ else:
         assert bot.contacts == 0 and bot.closest > RADIUS, (bot.contacts, bot.closest)
         assert "followwall" in r.stdout, "the box in the way made it follow a wall"
 
+    @pytest.mark.timeout(200)
+    def test_navigate_plans_a_ros2_robot_through_a_door_on_its_map(peer, tmp_path) -> None:
+        from ros2_disc_robot import RADIUS, DiscRobot, write_map
+
+        # Two rooms (4 x 4 m each) and the wall between them, with a 1.2 m door at its top:
+        # the goal straight across is reached only through it. The map is the robot's world.
+        rooms = np.array(
+            [(0, 0, 8, 0), (8, 0, 8, 4), (8, 4, 0, 4), (0, 4, 0, 0), (4, 0, 4, 2.8)],
+            dtype=np.float64,
+        )
+        path = write_map(tmp_path / "rooms.map", rooms)
+        bot = DiscRobot(peer, (1.0, 1.0, 0.0), rooms)
+        example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
+        highest = 0.0
+        done = threading.Event()
+
+        def watch() -> None:
+            nonlocal highest
+            while not done.wait(0.05):
+                highest = max(highest, bot.pose[1] if bot.pose[0] < 4.5 else 0.0)
+
+        watcher = threading.Thread(target=watch, daemon=True)
+        watcher.start()
+        try:
+            r = subprocess.run(
+                [*example, "--map", str(path), "--start", "1,1,0", "--goal", "7,1"]
+                + ["--duration", "120"],
+                capture_output=True,
+                text=True,
+                timeout=170,
+            )
+        finally:
+            done.set()
+            watcher.join()
+            bot.close()
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert r.stdout.startswith("reached"), r.stdout
+        x, y, _ = bot.pose
+        assert math.hypot(x - 7.0, y - 1.0) < 0.5, bot.pose
+        assert bot.contacts == 0 and bot.closest > RADIUS, (bot.contacts, bot.closest)
+        assert highest > 2.8, f"it went through the door (highest y by the wall: {highest})"
+
+    def test_the_navigate_example_needs_the_start_of_a_robot_on_a_map() -> None:
+        example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
+        r = subprocess.run(example, capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and "--start X,Y,THETA" in r.stderr, r.stderr
+
     def test_commands_that_are_not_finite_are_dropped_and_counted(peer) -> None:
         with dsh._core.serve_ros2(sim_port=0, watchdog=0.5) as servers:
             odom = peer.reader("/odom", ros.Odometry, ros.DEFAULT)
