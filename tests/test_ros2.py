@@ -290,6 +290,41 @@ else:
             robot.close()
             bot.close()
 
+    def test_a_compressed_camera_is_decoded_and_a_bad_file_counted(peer) -> None:
+        import io
+
+        from PIL import Image
+
+        # A PNG (lossless: every pixel must come back) of a 3 x 5 gradient, as
+        # image_transport's compressed publisher sends it; then a file that is not an image.
+        pixels = np.arange(45, dtype=np.uint8).reshape(3, 5, 3) * 5
+        png = io.BytesIO()
+        Image.fromarray(pixels).save(png, format="PNG")
+        topic = "/camera/image_raw/compressed"
+        writer = peer.writer(topic, ros.CompressedImage, ros.SENSOR_DATA)
+        bot = CycloneRobot(peer)
+        robot = Ros2Robot(camera="compressed")
+        try:
+            assert robot.subscribed == {"scan", "odom", topic[1:]}
+            file = list(png.getvalue())
+            deadline = time.monotonic() + 3
+            while robot.camera() is None and time.monotonic() < deadline:
+                writer.write(ros.CompressedImage(format="png", data=file))
+                time.sleep(0.05)
+            image = robot.camera()
+            assert image is not None and np.array_equal(image, pixels)
+            assert robot.camera() is image, "the same file is not decoded again"
+            while robot.images_dropped == 0 and time.monotonic() < deadline + 3:
+                writer.write(ros.CompressedImage(format="jpeg", data=list(b"not a jpeg")))
+                time.sleep(0.05)
+                robot.camera()
+            assert robot.images_dropped >= 1 and robot.camera() is None
+            with pytest.raises(ValueError, match="camera must be"):
+                Ros2Robot(camera="mjpeg")  # type: ignore[arg-type]
+        finally:
+            robot.close()
+            bot.close()
+
     def test_attention_subscribes_a_topic_only_while_someone_reads_it(peer) -> None:
         bot = CycloneRobot(peer)
         robot = Ros2Robot()

@@ -234,6 +234,13 @@ class Image(IdlStruct, typename=_t("sensor_msgs", "Image")):
     data: sequence[uint8] = field(default_factory=list)
 
 
+@dataclass
+class CompressedImage(IdlStruct, typename=_t("sensor_msgs", "CompressedImage")):
+    header: Header = field(default_factory=Header)
+    format: str = ""
+    data: sequence[uint8] = field(default_factory=list)
+
+
 def full_turn_scan(ranges: list[float], range_min: float, range_max: float) -> LaserScan:
     """A 360-degree scan in frame ``laser``, counter-clockwise from behind (-pi)."""
     step = 2 * math.pi / len(ranges)

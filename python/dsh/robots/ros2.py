@@ -2,7 +2,8 @@
 --ros2``) behind the same ``Robot`` interface as the simulator and the otos servers.
 
 ``Ros2Robot`` reads ``scan`` (``sensor_msgs/LaserScan``, any angle range and beam count),
-``odom`` (``nav_msgs/Odometry``) and ``camera/image_raw`` (``sensor_msgs/Image``) and commands
+``odom`` (``nav_msgs/Odometry``) and ``camera/image_raw`` (``sensor_msgs/Image``; or, with
+``camera="compressed"``, ``camera/image_raw/compressed``, JPEG or PNG) and commands
 ``cmd_vel`` (``geometry_msgs/Twist``, or
 ``TwistStamped`` with ``stamped=True``) in its namespace, through ``dsh._core``'s
 ``Ros2Connection``: a DDS participant and threads of plain Rust, which never hold the GIL.
@@ -16,8 +17,10 @@ on the loopback interface unless ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` (or
 
 from __future__ import annotations
 
+import io
 import math
 from collections.abc import Iterable
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -28,7 +31,8 @@ from dsh.robot import Pose, Robot, wrap
 #: The footprint of a robot nobody described: a disc of this radius (m), about a Pioneer's
 #: or a TurtleBot 4's, so clearances are not too optimistic for common platforms.
 DEFAULT_FOOTPRINT_RADIUS = 0.25
-#: The streams a ROS 2 robot offers to perceptual schemas, and the topic each stands for.
+#: The streams a ROS 2 robot offers to perceptual schemas, and the topic each stands for (the
+#: camera's is ``camera/image_raw/compressed`` with ``camera="compressed"``).
 STREAMS = {"laser": "scan", "encoders": "odom", "camera": "camera/image_raw"}
 #: A commanded speed (m/s) the odometry must follow for STALL_TIME, or the robot is stalled.
 STALL_MIN_SPEED = 0.05
@@ -46,7 +50,9 @@ class Ros2Robot(Robot):
     once. Odometry is in the robot's ``odom`` frame; ``origin`` (its start pose in a map
     frame) puts it in that frame instead. The robot has no sonar (an empty array) and no
     bumpers (never pressed) unless a subclass reads them; ``camera()`` is the latest image of
-    ``camera/image_raw`` while someone attends to ``"camera"``.
+    ``camera/image_raw`` while someone attends to ``"camera"`` (``camera="compressed"``:
+    of ``camera/image_raw/compressed``, decoded with Pillow; ``images_dropped`` counts the
+    files that did not decode).
     """
 
     def __init__(
@@ -60,6 +66,7 @@ class Ros2Robot(Robot):
         timeout: float = 5.0,
         domain: int | None = None,
         range: str | None = None,
+        camera: Literal["raw", "compressed"] = "raw",
     ) -> None:
         from dsh._core import Ros2Connection
 
@@ -67,7 +74,18 @@ class Ros2Robot(Robot):
             raise ValueError(f"footprint_radius must be positive, not {footprint_radius}")
         self.footprint_radius = float(footprint_radius)
         self.laser_pose = Pose(*laser_pose)
-        self.connection = Ros2Connection(namespace, stamped=stamped, domain=domain, range=range)
+        if camera not in ("raw", "compressed"):
+            raise ValueError(f"camera must be 'raw' or 'compressed', not {camera!r}")
+        self.images_dropped = 0
+        self._file: bytes = b""  # the last compressed image decoded, and what it decoded to
+        self._decoded_file: npt.NDArray[np.uint8] | None = None
+        self.connection = Ros2Connection(
+            namespace,
+            stamped=stamped,
+            domain=domain,
+            range=range,
+            compressed_camera=camera == "compressed",
+        )
         try:
             self.attend(_DIRECT, STREAMS)
             start = self.connection.wait_odometry(timeout=timeout)
@@ -99,9 +117,10 @@ class Ros2Robot(Robot):
 
     @property
     def subscribed(self) -> frozenset[str]:
-        """The topics subscribed now (``scan``, ``odom``, ``camera/image_raw``)."""
+        """The topics subscribed now (``scan``, ``odom``, the camera's)."""
+        topics = ("scan", "odom", self.connection.camera_topic)
         on = self.connection.attended
-        return frozenset(topic for topic, yes in zip(STREAMS.values(), on, strict=True) if yes)
+        return frozenset(topic for topic, yes in zip(topics, on, strict=True) if yes)
 
     def sonar(self) -> npt.NDArray[np.float64]:
         return np.zeros(0)
@@ -159,11 +178,14 @@ class Ros2Robot(Robot):
 
     def camera(self) -> npt.NDArray[np.uint8] | None:
         """The latest image as (H, W, 3) RGB: ``rgb8``, ``bgr8`` and ``mono8`` images are
-        converted; None before the first image, or for another encoding."""
+        converted, a compressed one decoded; None before the first image, or for another
+        encoding."""
         image = self.connection.image()
         if image is None:
             return None
-        height, width, step, encoding, data = image
+        height, width, step, encoding, data, compressed = image
+        if compressed:
+            return self._decoded(data)
         channels = {"rgb8": 3, "bgr8": 3, "mono8": 1}.get(encoding)
         if channels is None or step < width * channels:
             return None
@@ -174,6 +196,22 @@ class Ros2Robot(Robot):
         elif encoding == "mono8":
             pixels = np.repeat(pixels, 3, axis=2)
         return np.ascontiguousarray(pixels)
+
+    def _decoded(self, data: npt.NDArray[np.uint8]) -> npt.NDArray[np.uint8] | None:
+        """A JPEG or PNG file as (H, W, 3) RGB; None, counted, when it does not decode. The
+        same file read again is not decoded again (images come slower than schemas read)."""
+        from PIL import Image, UnidentifiedImageError
+
+        file = data.tobytes()
+        if file == self._file:
+            return self._decoded_file
+        self._file, self._decoded_file = file, None
+        try:
+            with Image.open(io.BytesIO(file)) as image:
+                self._decoded_file = np.asarray(image.convert("RGB"), dtype=np.uint8)
+        except (UnidentifiedImageError, OSError, ValueError):
+            self.images_dropped += 1
+        return self._decoded_file
 
     def set_velocity(self, v: float, w: float) -> None:
         self.connection.drive(float(v), float(w))

@@ -52,18 +52,20 @@ impl PyRos2Connection {
 #[pymethods]
 impl PyRos2Connection {
     #[new]
-    #[pyo3(signature = (namespace="/", *, stamped=false, domain=None, range=None))]
+    #[pyo3(signature = (namespace="/", *, stamped=false, domain=None, range=None, compressed_camera=false))]
     fn new(
         py: Python<'_>,
         namespace: &str,
         stamped: bool,
         domain: Option<u16>,
         range: Option<&str>,
+        compressed_camera: bool,
     ) -> PyResult<Self> {
         let config = ClientConfig {
             ros2: ros2_config(domain, range)?,
             namespace: namespace.to_owned(),
             stamped_cmd_vel: stamped,
+            compressed_camera,
             ..ClientConfig::default()
         };
         let client = py.detach(|| RobotClient::open(&config)).map_err(to_py)?;
@@ -102,6 +104,12 @@ impl PyRos2Connection {
         py.detach(|| c.ignore(who)).map_err(to_py)
     }
 
+    /// The camera's topic: ``camera/image_raw``, or ``camera/image_raw/compressed``.
+    #[getter]
+    fn camera_topic(&self) -> PyResult<&'static str> {
+        self.0.with(|c| Ok(c.camera_topic()))
+    }
+
     /// ``(scan, odom, camera)``: which are subscribed now.
     #[getter]
     fn attended(&self) -> PyResult<(bool, bool, bool)> {
@@ -109,13 +117,14 @@ impl PyRos2Connection {
         Ok((a.scan, a.odometry, a.camera))
     }
 
-    /// The latest image as ``(height, width, step, encoding, data)``, data a uint8 array as
-    /// received; None before the first.
+    /// The latest image as ``(height, width, step, encoding, data, compressed)``, data a
+    /// uint8 array as received (``compressed``: a whole JPEG or PNG file, ``encoding`` its
+    /// format, no size); None before the first.
     #[allow(clippy::type_complexity)]
     fn image<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<Option<(u32, u32, u32, String, Bound<'py, PyArray1<u8>>)>> {
+    ) -> PyResult<Option<(u32, u32, u32, String, Bound<'py, PyArray1<u8>>, bool)>> {
         let frame = self.0.with(|c| Ok(c.frame()))?;
         Ok(frame.map(|f| {
             (
@@ -124,6 +133,7 @@ impl PyRos2Connection {
                 f.step,
                 f.encoding,
                 f.data.into_pyarray(py),
+                f.compressed,
             )
         }))
     }

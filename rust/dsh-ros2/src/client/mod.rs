@@ -15,8 +15,10 @@ use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use dsh_base::{ignoring_poison, lock_ignoring_poison};
-use dsh_ros2_msgs::{Image, LaserScan, Odometry, Time};
+use dsh_ros2_msgs::Message;
+use dsh_ros2_msgs::{CompressedImage, Image, LaserScan, Odometry, Time};
 use ros2_client::{Context, Node};
+use serde::de::DeserializeOwned;
 
 use crate::error::{Error, Result};
 use crate::participant::{Ros2Config, node};
@@ -42,6 +44,9 @@ pub struct ClientConfig {
     pub stamped_cmd_vel: bool,
     /// How often a command that moves the robot is sent again.
     pub resend: Duration,
+    /// Read the camera from `camera/image_raw/compressed` (`sensor_msgs/CompressedImage`,
+    /// JPEG or PNG, as `image_transport` publishes it) instead of `camera/image_raw`.
+    pub compressed_camera: bool,
 }
 
 impl Default for ClientConfig {
@@ -51,6 +56,7 @@ impl Default for ClientConfig {
             namespace: "/".into(),
             stamped_cmd_vel: false,
             resend: Duration::from_millis(100),
+            compressed_camera: false,
         }
     }
 }
@@ -93,7 +99,9 @@ impl From<&Odometry> for OdometryReading {
     }
 }
 
-/// The latest camera image, as it came (`rgb8`, `bgr8`, `mono8` ... rows of `step` bytes).
+/// The latest camera image, as it came: rows of `step` bytes in `encoding` (`rgb8`, `bgr8`,
+/// `mono8` ...), or, `compressed`, a whole file in `encoding` (the `format` of a
+/// `CompressedImage`: `jpeg`, `png`, `rgb8; jpeg compressed bgr8` ...; no size until decoded).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Frame {
     pub width: u32,
@@ -101,6 +109,7 @@ pub struct Frame {
     pub step: u32,
     pub encoding: String,
     pub data: Vec<u8>,
+    pub compressed: bool,
 }
 
 /// Which topics to subscribe.
@@ -162,6 +171,7 @@ pub struct RobotClient {
     node: Mutex<Node>,
     _context: Context,
     namespace: String,
+    compressed_camera: bool,
     latest: Shared,
 }
 
@@ -190,6 +200,7 @@ impl RobotClient {
             node: Mutex::new(node),
             _context: context,
             namespace: config.namespace.clone(),
+            compressed_camera: config.compressed_camera,
             latest: Arc::new((Mutex::new(Latest::default()), Condvar::new())),
         })
     }
@@ -324,30 +335,65 @@ impl RobotClient {
         )
     }
 
+    /// The camera topic this client reads.
+    pub fn camera_topic(&self) -> &'static str {
+        if self.compressed_camera {
+            "camera/image_raw/compressed"
+        } else {
+            "camera/image_raw"
+        }
+    }
+
     fn camera_feed(&self) -> Result<Feed> {
+        if self.compressed_camera {
+            return self.camera_feed_of(|m: CompressedImage| {
+                // A file to decode: its size is not known here; an empty one is no image.
+                (!m.data.is_empty()).then(|| Frame {
+                    width: 0,
+                    height: 0,
+                    step: 0,
+                    encoding: m.format,
+                    data: m.data,
+                    compressed: true,
+                })
+            });
+        }
+        self.camera_feed_of(|m: Image| {
+            // Rows of `step` bytes: a message that does not hold them is dropped.
+            ((m.step as usize).saturating_mul(m.height as usize) <= m.data.len()).then(|| Frame {
+                width: m.width,
+                height: m.height,
+                step: m.step,
+                encoding: m.encoding,
+                data: m.data,
+                compressed: false,
+            })
+        })
+    }
+
+    /// The camera's feed of messages of type `M`, each made a frame by `frame` (None: dropped
+    /// and counted).
+    fn camera_feed_of<M>(&self, frame: fn(M) -> Option<Frame>) -> Result<Feed>
+    where
+        M: Message + DeserializeOwned + Send + 'static,
+    {
         let sub = {
             let mut node = lock_ignoring_poison(&self.node);
             let ns = &self.namespace;
-            topics::subscription::<Image>(&mut node, ns, "camera/image_raw", qos::sensor_data())?
+            topics::subscription::<M>(&mut node, ns, self.camera_topic(), qos::sensor_data())?
         };
         let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
         Feed::start(
             "camera",
             sub,
-            move |m: Image| {
+            move |m: M| {
                 let mut l = lock_ignoring_poison(&keep.0);
-                // Rows of `step` bytes: a message that does not hold them is dropped.
-                if (m.step as usize).saturating_mul(m.height as usize) <= m.data.len() {
-                    l.frame = Some(Frame {
-                        width: m.width,
-                        height: m.height,
-                        step: m.step,
-                        encoding: m.encoding,
-                        data: m.data,
-                    });
-                    l.stats.images += 1;
-                } else {
-                    l.stats.dropped += 1;
+                match frame(m) {
+                    Some(f) => {
+                        l.frame = Some(f);
+                        l.stats.images += 1;
+                    }
+                    None => l.stats.dropped += 1,
                 }
             },
             move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
