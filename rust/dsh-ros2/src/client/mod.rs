@@ -348,7 +348,7 @@ impl RobotClient {
         if self.compressed_camera {
             return self.camera_feed_of(|m: CompressedImage| {
                 // A file to decode: its size is not known here; an empty one is no image.
-                (!m.data.is_empty()).then(|| Frame {
+                (!m.data.is_empty()).then_some(Frame {
                     width: 0,
                     height: 0,
                     step: 0,
@@ -360,7 +360,7 @@ impl RobotClient {
         }
         self.camera_feed_of(|m: Image| {
             // Rows of `step` bytes: a message that does not hold them is dropped.
-            ((m.step as usize).saturating_mul(m.height as usize) <= m.data.len()).then(|| Frame {
+            ((m.step as usize).saturating_mul(m.height as usize) <= m.data.len()).then_some(Frame {
                 width: m.width,
                 height: m.height,
                 step: m.step,
