@@ -290,6 +290,44 @@ else:
             robot.close()
             bot.close()
 
+    def test_a_schema_that_follows_the_robot_takes_a_turn_per_scan(peer) -> None:
+        from dsh.behaviors.perception import LaserScan
+
+        class Counting(LaserScan):
+            period = 5.0  # alone: one turn in the second the test runs
+
+            def __init__(self, robot: Ros2Robot, name: str) -> None:
+                super().__init__(robot, name)
+                self.turns = 0
+
+            def iteration(self) -> None:
+                self.turns += 1
+                super().iteration()
+
+        class Following(Counting):
+            follows = ("robot",)
+
+        bot = CycloneRobot(peer)  # 20 scans a second
+        robot = Ros2Robot()
+        try:
+            with dsh.Runtime(clock="wall") as rt:
+                robot.attach(rt)
+                following = rt.add(Following(robot, "following"))
+                alone = rt.add(Counting(robot, "alone"))
+                rt.start("following")
+                rt.start("alone")
+                rt.run(1.0)
+                assert alone.turns == 1, alone.turns
+                assert following.turns >= 10, following.turns
+                rt.release("following")
+                rt.run(0.3)
+                slept = following.turns
+                rt.run(0.5)
+                assert following.turns == slept, "a slept schema is not woken by scans"
+        finally:
+            robot.close()
+            bot.close()
+
     def test_a_compressed_camera_is_decoded_and_a_bad_file_counted(peer) -> None:
         import io
 

@@ -908,3 +908,45 @@ def test_ctrl_c_in_a_schema_callback_stops_the_run() -> None:
             rt.run(100.0)
         assert rt.now < 1.5
         assert rt.stopped
+
+
+def test_a_follower_reacts_to_each_publication_and_a_bad_follow_is_refused() -> None:
+    class Sensor(dsh.PerceptualSchema):
+        period = 0.1
+
+        def iteration(self) -> None:
+            self.publish(n=1)
+
+    class React(dsh.MotorSchema):
+        period = 10.0
+        follows = ("sensor",)
+
+        def __init__(self) -> None:
+            super().__init__("react")
+            self.turns = 0
+
+        def iteration(self) -> None:
+            self.turns += 1
+
+    with dsh.Runtime(clock="virtual") as rt:
+        react = rt.add(React())  # before its publisher: linked when that is added
+        rt.add(Sensor("sensor"))
+        rt.start("sensor")
+        rt.start("react")
+        rt.run(5.0)
+        # A turn after each of the 50 publications (a 10 s period alone: one in 5 s).
+        assert 49 <= react.turns <= 52, react.turns
+
+    class Lost(dsh.MotorSchema):
+        follows = ("nosuch",)
+
+    with dsh.Runtime(clock="virtual") as rt:
+        rt.add(Lost("lost"))
+        with pytest.raises(dsh.UnknownSchemaError, match="follows 'nosuch'"):
+            rt.start("lost")
+
+    class Typo(dsh.MotorSchema):
+        follows = "sensor"  # type: ignore[assignment]  # a string, not a tuple
+
+    with dsh.Runtime(clock="virtual") as rt, pytest.raises(TypeError, match="tuple of schema"):
+        rt.add(Typo("typo"))

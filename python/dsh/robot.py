@@ -108,6 +108,12 @@ class Robot(abc.ABC):
         "bumpers", "laser"): a network backend receives a stream only while someone attends
         to it (the paper's attention, section 3.3). Called again, it replaces ``who``'s set."""
 
+    def trigger_on(self, who: str, trigger: _core.Trigger) -> None:  # noqa: B027 - untold
+        """``who`` (an awake perceptual schema that follows the robot, ``Schema.follows``)
+        is woken through ``trigger`` by each new reading of the streams it attends to, on a
+        robot that tells (a ROS 2 robot does); here it runs on its period, as before. Until
+        ``ignore``."""
+
     def ignore(self, who: str) -> None:  # noqa: B027 - free locally
         """``who`` went to sleep: it reads nothing any more."""
 

@@ -13,12 +13,22 @@ from typing import Any, Literal, TypeVar
 
 from dsh import _core
 from dsh.pool import Observer
-from dsh.schema import MotorSchema, PerceptualSchema, Schema, _check_period, overrides
+from dsh.schema import ROBOT, MotorSchema, PerceptualSchema, Schema, _check_period, overrides
 from dsh.state import SchemaInfo, State
 
 log = logging.getLogger("dsh")
 
 S = TypeVar("S", bound=Schema)
+
+
+def _follows(schema: Schema) -> tuple[str, ...]:
+    """What ``schema`` follows (``Schema.follows``), checked: names of schemas, or ``ROBOT``."""
+    follows = schema.follows
+    if isinstance(follows, str) or not all(isinstance(f, str) for f in follows):
+        raise TypeError(
+            f"schema {schema.name!r}: follows must be a tuple of schema names, not {follows!r}"
+        )
+    return tuple(follows)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,7 +174,17 @@ class Runtime:
             )
         schema._runtime = self
         self._schemas[schema.name] = schema
+        self._link_follows(schema)
         return schema
+
+    def _link_follows(self, schema: Schema) -> None:
+        """Tells the runtime who follows whom (``Schema.follows``), as soon as both are here."""
+        for publisher in _follows(schema):
+            if publisher in self._schemas and publisher != ROBOT:
+                self._core.follow(schema.name, publisher)
+        for other in self._schemas.values():
+            if other is not schema and schema.name in _follows(other):
+                self._core.follow(other.name, schema.name)
 
     def __getitem__(self, name: str) -> Schema:
         return self._schemas[name]
@@ -179,6 +199,14 @@ class Runtime:
         """Wake a schema as a root of the hierarchy, with its modulation parameters (and
         those held fixed for it, ``fix_params``)."""
         target = name.name if isinstance(name, Schema) else name
+        for schema in self._schemas.values():
+            missing = [p for p in _follows(schema) if p != ROBOT and p not in self._schemas]
+            if missing:
+                known = ", ".join(sorted(self._schemas))
+                raise _core.UnknownSchemaError(
+                    f"schema {schema.name!r} follows {missing[0]!r}, which is not in the pool "
+                    f"({known}; or {ROBOT!r}: the robot's readings)"
+                )
         self._core.start(target, **params)  # the runtime merges the held ones (fix_params)
 
     def fix_params(self, name: str | Schema, **params: Any) -> None:

@@ -34,6 +34,10 @@ class Stimulus(NamedTuple):
     """Seconds since it was published: large when its schema is SLEPT (outdated)."""
 
 
+#: What a perceptual schema follows to be woken by its robot's new readings (``Schema.follows``).
+ROBOT = "robot"
+
+
 def _check_period(value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
         raise ValueError(f"period must be a positive number of seconds, not {value!r}")
@@ -96,6 +100,11 @@ class Schema:
     kind: ClassVar[str] = ""
     own_thread: ClassVar[bool] = False
     """Run this schema's turns on an OS thread of its own (for callbacks that block)."""
+    follows: ClassVar[tuple[str, ...]] = ()
+    """Schemas whose publishing makes this one's next turn due at once, between its periodic
+    turns: it reacts to their stimuli as they come (``Runtime.follow``). ``"robot"``, for a
+    perceptual schema reading a robot: each new reading of the streams it attends to does the
+    same, on a robot that tells (a ROS 2 robot). Slept, it follows nothing."""
     _default_period: ClassVar[float] = 0.1
     period = _PERIOD
 

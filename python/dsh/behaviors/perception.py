@@ -19,7 +19,7 @@ from dsh.robot import Robot, from_robot_frame, sonar_points, to_robot_frame
 from dsh.robots import SimRobot
 from dsh.robots.network import NetworkRobot
 from dsh.robots.ros2 import Ros2Robot
-from dsh.schema import PerceptualSchema
+from dsh.schema import ROBOT, PerceptualSchema
 
 
 def distance_in_direction(
@@ -206,13 +206,17 @@ def reads_laser(params: dict, sonar_discs: int) -> bool:
 
 class RobotPerception(PerceptualSchema):
     """A perceptual schema that reads a robot's ``streams``: it attends to them while awake
-    (``Robot.attend``), so a network robot receives them only then."""
+    (``Robot.attend``), so a network robot receives them only then. With ``"robot"`` in its
+    ``follows``, each new reading of them makes its next turn due at once, on a robot that
+    tells (``Robot.trigger_on``: a ROS 2 robot)."""
 
     streams: ClassVar[tuple[str, ...]] = ()
     robot: Robot
 
     def on_activate(self) -> None:
         self.robot.attend(self.name, self.streams)
+        if ROBOT in self.follows:
+            self.robot.trigger_on(self.name, self._h.trigger())
 
     def on_deactivate(self) -> None:
         self.robot.ignore(self.name)

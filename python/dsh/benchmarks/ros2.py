@@ -7,8 +7,11 @@ of the scan it answers, and times each answer against its scan (one clock, one p
 reactor runs in a process of its own, so its CPU time is its alone:
 
 * dsh: ``Ros2Robot`` with a ``react`` motor schema that wakes the ``laser`` perceptual
-  schema, both at ``--period`` s, on the wall clock: a new scan is seen at the laser's next
-  turn and answered at react's next, so the latency is up to two periods plus the path;
+  schema, on the wall clock. By default (``--wake events``) the laser follows the robot and
+  react follows the laser (``Schema.follows``): each scan makes the laser's turn due at once,
+  and its stimulus react's, so the latency is the path's (their period, 1 s, only keeps them
+  alive between scans). With ``--wake period`` both poll every ``--period`` s instead: a new
+  scan is seen at the laser's next turn and answered at react's next, up to two periods;
 * plain: a Cyclone reader whose listener answers each scan on Cyclone's own thread, the
   quickest a Python node can be.
 
@@ -56,7 +59,15 @@ def run(argv: list[str]) -> int:
     p = argparse.ArgumentParser(prog="dsh bench ros2", description=__doc__)
     p.add_argument("--scans", type=int, default=300, help="scans per reactor (300)")
     p.add_argument("--rate", type=float, default=50.0, help="scans per second (50)")
-    p.add_argument("--period", type=float, default=0.001, help="dsh schemas' period (0.001)")
+    p.add_argument(
+        "--wake",
+        choices=("events", "period"),
+        default="events",
+        help="dsh schemas woken by each scan (events, default) or polling every --period",
+    )
+    p.add_argument(
+        "--period", type=float, default=0.001, help="with --wake period: the period (0.001)"
+    )
     p.add_argument("--react", choices=("dsh", "plain"), help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     try:
@@ -67,7 +78,7 @@ def run(argv: list[str]) -> int:
     if not _cyclone.in_loopback_namespace():
         return _in_namespace(argv, _cyclone.netns_tool())
     if args.react:
-        return _react(args.react, args.period)
+        return _react(args.react, args.period, args.wake == "events")
     if args.scans < 10 or not 0 < args.rate <= 1000 or not 0 < args.period <= 0.1:
         print("dsh bench ros2: --scans at least 10, --rate up to 1000, --period up to 0.1")
         return 2
@@ -86,12 +97,12 @@ def _in_namespace(argv: list[str], tool: Path | None) -> int:
     return subprocess.run([*command, *argv]).returncode
 
 
-def _react(kind: str, period: float) -> int:
+def _react(kind: str, period: float, events: bool) -> int:
     """The reactor process: answers scans until its stdin closes."""
     if kind == "plain":
         stop = _plain_node()
     else:
-        stop = _dsh_hierarchy(period)
+        stop = _dsh_hierarchy(period, events)
     print("ready", flush=True)
     sys.stdin.read()
     stop()
@@ -120,20 +131,28 @@ def _plain_node():
     return alive.clear
 
 
-def _dsh_hierarchy(period: float):
+def _dsh_hierarchy(period: float, events: bool):
     import dsh
     from dsh.behaviors.perception import LaserScan
     from dsh.robots import Ros2Robot
 
     robot = Ros2Robot()
+    if events:
+        period = 1.0  # a turn a second between scans; the scans wake them
+
+    class Laser(LaserScan):
+        follows = ("robot",) if events else ()
 
     class React(dsh.MotorSchema):
         """Answers each new scan once, with its number as the speed."""
 
+        follows = ("laser",) if events else ()
         answered: int | None = None
 
-        def iteration(self) -> None:
+        def on_activate(self) -> None:
             self.wake("laser", period=period)
+
+        def iteration(self) -> None:
             s = self.stimulus("laser", "ranges")
             if s is None or len(s.value) == 0:
                 return
@@ -144,7 +163,7 @@ def _dsh_hierarchy(period: float):
 
     rt = dsh.Runtime(clock="wall")
     robot.attach(rt)
-    laser = LaserScan(robot)
+    laser = Laser(robot)
     laser.period = period
     rt.add(laser)
     react = React("react")
@@ -199,7 +218,7 @@ def _measure(kind: str, args: argparse.Namespace) -> dict[str, float]:
     threading.Thread(target=odometry, daemon=True).start()
     command = [sys.executable, "-m", "dsh.cli", "bench", "ros2", "--react", kind]
     reactor = subprocess.Popen(
-        [*command, "--period", str(args.period)],
+        [*command, "--period", str(args.period), "--wake", args.wake],
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         text=True,
@@ -242,9 +261,13 @@ def _measure(kind: str, args: argparse.Namespace) -> dict[str, float]:
 
 def _report(results: dict[str, dict[str, float]], args: argparse.Namespace) -> None:
     ours, base = results["dsh"], results["plain"]
+    woken = (
+        "woken by each scan"
+        if args.wake == "events"
+        else f"polling every {args.period * 1000:g} ms"
+    )
     header(
-        f"scan -> cmd_vel, {args.scans} scans at {args.rate:g} Hz, dsh schemas every "
-        f"{args.period * 1000:g} ms",
+        f"scan -> cmd_vel, {args.scans} scans at {args.rate:g} Hz, dsh schemas {woken}",
         "plain Cyclone",
     )
     row("answered", f"{ours['answered']:.0f}", f"{base['answered']:.0f}")

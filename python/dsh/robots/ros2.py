@@ -112,6 +112,10 @@ class Ros2Robot(Robot):
         wanted = frozenset(s for s in streams if s in STREAMS)
         self.connection.attend(who, "laser" in wanted, "encoders" in wanted, "camera" in wanted)
 
+    def trigger_on(self, who: str, trigger: _core.Trigger) -> None:
+        # The connection's threads fire it as each message of `who`'s topics is in.
+        self.connection.trigger_on(who, trigger)
+
     def ignore(self, who: str) -> None:
         self.connection.ignore(who)
 

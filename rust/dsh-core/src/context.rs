@@ -127,6 +127,18 @@ impl Context {
             .board
             .publish(self.id, self.shared.now(), stimuli);
         drop(replaced); // no lock is held here: a finalizer may read stimuli
+        let followers = self.shared.follows.of(self.id);
+        if !followers.is_empty() {
+            let mut w = self.shared.lock();
+            for f in followers {
+                crate::trigger::due_now(&mut w, f);
+            }
+        }
+    }
+
+    /// A handle that makes this schema's next turn due at once when fired (`crate::trigger`).
+    pub fn trigger(&self) -> crate::Trigger {
+        crate::trigger::Trigger::new(&self.shared, self.id)
     }
 
     /// The last value of a stimulus and when it was produced; `None` if never published.

@@ -20,6 +20,7 @@ use crate::shared::{ClockKind, ErrorReport, Executor, Shared};
 use crate::state::{Kind, State};
 use crate::time::Time;
 use crate::trace::Event;
+use crate::trigger::Trigger;
 use crate::value::Value;
 use crate::watch::{SchemaInfo, Watch};
 /// How a schema's turns are run.
@@ -172,6 +173,29 @@ impl Runtime {
             shared: self.shared.clone(),
             id,
         })
+    }
+
+    /// A handle that makes `name`'s next turn due at once whenever it is fired, from any
+    /// thread (a robot's message arrived), while the schema is awake (`crate::trigger`).
+    pub fn trigger(&self, name: &str) -> Result<Trigger> {
+        let id = self.shared.lock().id(name)?;
+        Ok(Trigger::new(&self.shared, id))
+    }
+
+    /// `follower` takes a turn at once whenever `publisher` publishes, while it is awake
+    /// (between its periodic turns): it reacts to the stimuli as they come.
+    pub fn follow(&self, follower: &str, publisher: &str) -> Result<()> {
+        let (f, p) = {
+            let w = self.shared.lock();
+            (w.id(follower)?, w.id(publisher)?)
+        };
+        if f == p {
+            return Err(Error::Invalid(format!(
+                "schema {follower:?} cannot follow itself"
+            )));
+        }
+        self.shared.follows.add(p, f);
+        Ok(())
     }
 
     /// Wakes `name` as a root of the hierarchy, with its parameters.

@@ -16,6 +16,7 @@ use crate::observe::Watcher;
 use crate::pool::{World, push};
 use crate::time::Time;
 use crate::trace::{EventKind, Trace};
+use crate::trigger::Follows;
 
 /// Which clock drives the schedule.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
@@ -70,6 +71,8 @@ pub(crate) struct Shared {
     /// Virtual clock: turns granted so far; a worker that just finished spins on it briefly,
     /// which keeps its vCPU awake for the next worker.
     pub grants: AtomicU64,
+    /// Who follows whom: a publisher's followers take a turn at once (`crate::trigger`).
+    pub follows: Follows,
 }
 
 impl Shared {
@@ -90,6 +93,7 @@ impl Shared {
             turns_finished: AtomicU64::new(0),
             grants: AtomicU64::new(0),
             observers: Mutex::new(Vec::new()),
+            follows: Follows::default(),
         }
     }
 

@@ -28,6 +28,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     area::register(m)?;
     m.add_class::<runtime::PyRuntime>()?;
+    m.add_class::<runtime::PyTrigger>()?;
     m.add_class::<schema::SchemaHandle>()?;
     bench::register(m)?;
     sim::register(m)?;

@@ -98,6 +98,19 @@ impl PyRos2Connection {
         py.detach(|| c.attend(who, attention)).map_err(to_py)
     }
 
+    /// ``who`` takes a turn at once, through ``trigger``, when a message of a topic it attends
+    /// to arrives (a schema that follows the robot), until it is ignored.
+    fn trigger_on(
+        &self,
+        py: Python<'_>,
+        who: &str,
+        trigger: &crate::runtime::PyTrigger,
+    ) -> PyResult<()> {
+        let c = self.0.get()?;
+        let trigger = trigger.0.clone();
+        py.detach(|| c.trigger_on(who, trigger)).map_err(to_py)
+    }
+
     /// ``who`` reads nothing any more.
     fn ignore(&self, py: Python<'_>, who: &str) -> PyResult<()> {
         let c = self.0.get()?;

@@ -171,6 +171,16 @@ impl PyRuntime {
         self.rt.start(name, convert::params(params)?).map_err(to_py)
     }
 
+    /// A handle that makes `name`'s next turn due at once when fired, from any thread.
+    fn trigger(&self, name: &str) -> PyResult<PyTrigger> {
+        Ok(PyTrigger(self.rt.trigger(name).map_err(to_py)?))
+    }
+
+    /// `follower` takes a turn at once whenever `publisher` publishes, while awake.
+    fn follow(&self, follower: &str, publisher: &str) -> PyResult<()> {
+        self.rt.follow(follower, publisher).map_err(to_py)
+    }
+
     /// Holds parameters (and the period) of `name` whoever wakes it.
     #[pyo3(signature = (name, params, period=None))]
     fn fix_params(
@@ -381,4 +391,17 @@ fn error_to_py<'py>(py: Python<'py>, r: &dsh_core::ErrorReport) -> PyResult<Boun
     d.set_item("message", &r.error.message)?;
     d.set_item("traceback", &r.error.traceback)?;
     Ok(d)
+}
+
+/// Makes one schema's next turn due at once (`Runtime.trigger`); for the threads of a robot
+/// connection, which fire it when a message arrives.
+#[pyclass(module = "dsh._core", name = "Trigger", frozen)]
+pub struct PyTrigger(pub dsh_core::Trigger);
+
+#[pymethods]
+impl PyTrigger {
+    /// The schema's next turn is due now, if it is awake; True if so.
+    fn fire(&self, py: Python<'_>) -> bool {
+        py.detach(|| self.0.fire())
+    }
 }

@@ -198,6 +198,11 @@ impl SchemaHandle {
         self.cx()?.wake(name, opts).map_err(to_py)
     }
 
+    /// A trigger of this schema's turns (a robot's connection fires it on new readings).
+    fn trigger(&self) -> PyResult<crate::runtime::PyTrigger> {
+        Ok(crate::runtime::PyTrigger(self.cx()?.trigger()))
+    }
+
     fn release(&self, name: &str) -> PyResult<()> {
         self.cx()?.release(name).map_err(to_py)
     }

@@ -8,9 +8,9 @@
 mod feed;
 mod motors;
 pub mod native;
+mod readers;
 mod runtime_topics;
 
-use std::collections::BTreeMap;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
@@ -23,8 +23,10 @@ use serde::de::DeserializeOwned;
 use crate::error::{Error, Result};
 use crate::participant::{Ros2Config, node};
 use crate::{qos, topics};
+use dsh_core::Trigger;
 use feed::Feed;
 use motors::{CmdPublisher, Motors};
+use readers::{Readers, fire, to_fire};
 use runtime_topics::RuntimeTopics;
 
 fn stamp_now() -> Time {
@@ -138,6 +140,8 @@ struct Latest {
     odometry: Option<OdometryReading>,
     frame: Option<Frame>,
     stats: ClientStats,
+    /// The readers' triggers, with what each attends to (`Readers::wakes`).
+    wakes: Vec<(Attention, Trigger)>,
 }
 
 type Shared = Arc<(Mutex<Latest>, Condvar)>;
@@ -148,7 +152,7 @@ struct Feeds {
     odometry: Option<Feed>,
     camera: Option<Feed>,
     /// What each reader (a schema, Python's or Rust's) attends to: the feeds are their union.
-    by: BTreeMap<String, Attention>,
+    readers: Readers,
 }
 
 /// Starts `slot`'s feed when `on` and it has none, ends it when not `on`.
@@ -232,25 +236,30 @@ impl RobotClient {
     /// latest message stays readable.
     pub fn attend(&self, who: &str, attention: Attention) -> Result<()> {
         let mut feeds = lock_ignoring_poison(&self.feeds);
-        feeds.by.insert(who.to_owned(), attention);
+        feeds.readers.attend(who, attention);
         self.apply(&mut feeds)
     }
 
-    /// `who` reads nothing any more.
+    /// `who` (a schema that follows the robot) takes a turn at once, through `trigger`,
+    /// whenever a message of what it attends to arrives, until it is ignored.
+    pub fn trigger_on(&self, who: &str, trigger: Trigger) -> Result<()> {
+        let mut feeds = lock_ignoring_poison(&self.feeds);
+        feeds.readers.trigger_on(who, trigger);
+        self.apply(&mut feeds)
+    }
+
+    /// `who` reads nothing any more (and is woken by nothing).
     pub fn ignore(&self, who: &str) -> Result<()> {
         let mut feeds = lock_ignoring_poison(&self.feeds);
-        if feeds.by.remove(who).is_none() {
+        if !feeds.readers.ignore(who) {
             return Ok(());
         }
         self.apply(&mut feeds)
     }
 
     fn apply(&self, feeds: &mut Feeds) -> Result<()> {
-        let wanted = (feeds.by.values()).fold(Attention::default(), |a, b| Attention {
-            scan: a.scan || b.scan,
-            odometry: a.odometry || b.odometry,
-            camera: a.camera || b.camera,
-        });
+        lock_ignoring_poison(&self.latest.0).wakes = feeds.readers.wakes();
+        let wanted = feeds.readers.wanted();
         toggle(&mut feeds.scan, wanted.scan, || self.scan_feed())?;
         toggle(&mut feeds.odometry, wanted.odometry, || {
             self.odometry_feed()
@@ -292,9 +301,13 @@ impl RobotClient {
                     stamp: m.header.stamp.as_secs(),
                     frame_id: m.header.frame_id,
                 };
-                let mut l = lock_ignoring_poison(&keep.0);
-                l.scan = Some(scan);
-                l.stats.scans += 1;
+                let woken = {
+                    let mut l = lock_ignoring_poison(&keep.0);
+                    l.scan = Some(scan);
+                    l.stats.scans += 1;
+                    to_fire(&l.wakes, |a| a.scan)
+                };
+                fire(&woken);
             },
             move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
         )
@@ -327,6 +340,9 @@ impl RobotClient {
                     l.odometry = Some(reading);
                     l.stats.odometry += 1;
                     wake.notify_all();
+                    let woken = to_fire(&l.wakes, |a| a.odometry);
+                    drop(l);
+                    fire(&woken);
                 } else {
                     l.stats.dropped += 1;
                 }
@@ -392,6 +408,9 @@ impl RobotClient {
                     Some(f) => {
                         l.frame = Some(f);
                         l.stats.images += 1;
+                        let woken = to_fire(&l.wakes, |a| a.camera);
+                        drop(l);
+                        fire(&woken);
                     }
                     None => l.stats.dropped += 1,
                 }
