@@ -20,6 +20,10 @@ const INTER_BYTE_TIMEOUT: Duration = Duration::from_millis(100);
 const MAX_WAIT: Duration = Duration::from_millis(50);
 /// A client that does not take its SIPs for this long is dropped.
 const WRITE_TIMEOUT: Duration = Duration::from_secs(2);
+/// A connection that sends no byte at all for this long is dropped (a port probe, a client
+/// that died before its SYNC): ARIA sends SYNC0 the moment it connects. A newcomer takes the
+/// place of a silent connection even sooner (`crate::port`).
+pub(crate) const SILENT_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// Frees the robot's session slot when dropped, on every way out of a session (a panic
 /// included), so one broken session cannot leave the robot's port refusing clients for ever.
@@ -57,7 +61,8 @@ pub(crate) fn serve_client(
     let mut decoder = Decoder::new(Decoder::SERVER_MAX_COUNT);
     let mut seen = DecoderStats::default();
     let mut session = Session::new(robot, &subclass, &shared.config, Instant::now());
-    let mut last_byte = Instant::now();
+    let started = Instant::now();
+    let mut last_byte = started;
     let mut buf = [0u8; 1024];
     let mut out = Vec::new();
     let reason = loop {
@@ -83,6 +88,7 @@ pub(crate) fn serve_client(
             Ok(n) => {
                 decoder.push(&buf[..n]);
                 last_byte = Instant::now();
+                shared.silent[robot.0].store(false, Ordering::Release);
             }
             Err(e)
                 if matches!(
@@ -117,6 +123,12 @@ pub(crate) fn serve_client(
         }
         if flow == Flow::Close {
             break "client sent CLOSE";
+        }
+        if shared.silent[robot.0].load(Ordering::Acquire)
+            && now.duration_since(started) >= SILENT_TIMEOUT
+        {
+            crate::stats::Counters::bump(&stats.handshake_timeouts);
+            break "no byte within the handshake's first second";
         }
         if session.handshake_expired(now) {
             crate::stats::Counters::bump(&stats.handshake_timeouts);

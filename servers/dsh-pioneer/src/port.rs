@@ -1,12 +1,19 @@
 //! The running port: the shared world, its real-time clock thread, and one listening socket per
 //! robot with at most one client session at a time.
 //!
-//! A second client of a robot that already has one is accepted and closed at once, so it sees
-//! the connection end immediately. MobileSim closes its listening socket during a session (the
-//! client gets "connection refused"); keeping ours open keeps the port number ours, which matters
-//! for ephemeral ports. Either way the client is turned away, not queued.
-use std::io::ErrorKind;
-use std::net::{SocketAddr, TcpListener};
+//! A second client of a robot that already has one is accepted, told in one text line that the
+//! robot is busy, and closed at once, so it sees the connection end immediately. MobileSim
+//! closes its listening socket during a session (the client gets "connection refused"); keeping
+//! ours open keeps the port number ours, which matters for ephemeral ports. Either way the
+//! client is turned away, not queued.
+//!
+//! Except when the session holding the robot has not sent a byte yet (a port probe, a client
+//! that crashed before its SYNC, one whose close has not been read yet): then the newcomer
+//! takes its place at once, since a silent connection is no client (issue 24; MobileSim serves
+//! the next client as soon as the last one has gone). A silent session is also dropped after
+//! [`crate::connection::SILENT_TIMEOUT`].
+use std::io::{ErrorKind, Write};
+use std::net::{Shutdown, SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::{self, JoinHandle};
@@ -30,6 +37,8 @@ pub(crate) struct Shared {
     /// Per robot: a session holds it. Cleared by the session before it closes its socket, so a
     /// client that saw the close can reconnect at once.
     pub(crate) busy: Vec<AtomicBool>,
+    /// Per robot: the session has not received a byte yet (a newcomer may take its place).
+    pub(crate) silent: Vec<AtomicBool>,
     pub(crate) stop: AtomicBool,
 }
 
@@ -80,6 +89,7 @@ impl PioneerPort {
             world: Arc::new(Mutex::new(world)),
             stats: (0..robots).map(|_| Counters::default()).collect(),
             busy: (0..robots).map(|_| AtomicBool::new(false)).collect(),
+            silent: (0..robots).map(|_| AtomicBool::new(false)).collect(),
             config,
             stop: AtomicBool::new(false),
         });
@@ -146,12 +156,28 @@ impl Drop for PioneerPort {
     }
 }
 
+/// The session serving a robot: its thread and a handle on its socket, to end it early.
+struct Current {
+    thread: JoinHandle<()>,
+    socket: Option<TcpStream>,
+}
+
+impl Current {
+    /// Ends the session (its read sees the socket shut down at once) and waits for it.
+    fn end(self) {
+        if let Some(socket) = &self.socket {
+            socket.shutdown(Shutdown::Both).ok();
+        }
+        self.thread.join().ok();
+    }
+}
+
 /// Accepts clients of one robot until the port stops; one session at a time.
 fn accept_loop(listener: TcpListener, robot: RobotId, subclass: String, shared: Arc<Shared>) {
     let stats = &shared.stats[robot.0];
-    let mut session: Option<JoinHandle<()>> = None;
+    let mut session: Option<Current> = None;
     while !shared.stop.load(Ordering::Relaxed) {
-        let (stream, peer) = match listener.accept() {
+        let (mut stream, peer) = match listener.accept() {
             Ok(accepted) => accepted,
             Err(e) if e.kind() == ErrorKind::WouldBlock => {
                 thread::sleep(ACCEPT_POLL);
@@ -164,41 +190,58 @@ fn accept_loop(listener: TcpListener, robot: RobotId, subclass: String, shared: 
                 continue;
             }
         };
-        if shared.busy[robot.0].load(Ordering::Acquire) {
-            Counters::bump(&stats.refused);
-            dsh_base::log::info!(
-                "dsh-pioneer",
-                "robot {}: refused {peer}, a client is connected",
-                robot.0
-            );
-            continue;
+        let n = robot.0;
+        if shared.busy[n].load(Ordering::Acquire) {
+            if shared.silent[n].load(Ordering::Acquire) {
+                // A connection that never spoke is no client: the newcomer takes its place.
+                Counters::bump(&stats.preempted);
+                dsh_base::log::info!(
+                    "dsh-pioneer",
+                    "robot {n}: {peer} replaces a connection that sent nothing"
+                );
+                if let Some(current) = session.take() {
+                    current.end();
+                }
+            } else {
+                Counters::bump(&stats.refused);
+                dsh_base::log::info!(
+                    "dsh-pioneer",
+                    "robot {n}: refused {peer}, a client is connected"
+                );
+                // Best effort, on a fresh socket whose buffer is empty: one line, then close.
+                let line = format!(
+                    "dsh-pioneer: robot {n} is busy: another client is connected (one client at a time)\n"
+                );
+                let _ = stream.set_nonblocking(true);
+                let _ = stream.write_all(line.as_bytes());
+                let _ = stream.shutdown(Shutdown::Both);
+                continue;
+            }
         }
         if let Some(done) = session.take() {
-            done.join().ok();
+            done.thread.join().ok();
         }
         if stream.set_nonblocking(false).is_err() {
             continue;
         }
-        shared.busy[robot.0].store(true, Ordering::Release);
+        shared.silent[n].store(true, Ordering::Release);
+        shared.busy[n].store(true, Ordering::Release);
         Counters::bump(&stats.connections);
-        dsh_base::log::info!("dsh-pioneer", "robot {}: client {peer} connected", robot.0);
+        dsh_base::log::info!("dsh-pioneer", "robot {n}: client {peer} connected");
+        let socket = stream.try_clone().ok();
         let (for_client, subclass) = (Arc::clone(&shared), subclass.clone());
         let spawned = thread::Builder::new()
-            .name(format!("dsh-pioneer-{}-client", robot.0))
+            .name(format!("dsh-pioneer-{n}-client"))
             .spawn(move || serve_client(stream, robot, subclass, for_client));
         match spawned {
-            Ok(handle) => session = Some(handle),
+            Ok(thread) => session = Some(Current { thread, socket }),
             Err(e) => {
-                shared.busy[robot.0].store(false, Ordering::Release);
-                dsh_base::log::info!(
-                    "dsh-pioneer",
-                    "robot {}: cannot start a session: {e}",
-                    robot.0
-                );
+                shared.busy[n].store(false, Ordering::Release);
+                dsh_base::log::info!("dsh-pioneer", "robot {n}: cannot start a session: {e}");
             }
         }
     }
     if let Some(s) = session {
-        s.join().ok();
+        s.thread.join().ok();
     }
 }

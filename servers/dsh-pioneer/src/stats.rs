@@ -38,6 +38,8 @@ counters! {
     connections,
     /// Connections closed at once because the robot already had a client.
     refused,
+    /// Connections that never sent a byte, ended because a newcomer took their place.
+    preempted,
     /// Sessions that completed the SYNC handshake.
     handshakes,
     /// Sessions dropped because the handshake did not finish in time.
