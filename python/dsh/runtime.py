@@ -28,12 +28,14 @@ class SchemaError:
     t: float
     schema: str
     callback: str
-    """Which callback raised: iteration, precondition, region, arbitrate, on_activate ..."""
+    """Which callback raised: iteration, precondition, region, arbitrate, on_activate ...;
+    ``arbitration`` when arbitrate returned a child that cannot win (a warning)."""
     message: str
     traceback: str
 
     def __str__(self) -> str:
-        return f"schema {self.schema!r} {self.callback} raised at t={self.t:.3f}s: {self.message}"
+        what = "arbitration" if self.callback == "arbitration" else f"{self.callback} raised"
+        return f"schema {self.schema!r} {what} at t={self.t:.3f}s: {self.message}"
 
 
 class SchemaFailure(_core.DshError):
@@ -264,7 +266,8 @@ class Runtime:
         error = SchemaError(**report)
         self.errors.append(error)
         if self._on_error == "log":
-            log.error("%s\n%s", error, error.traceback.rstrip())
+            warn = error.callback == "arbitration"
+            (log.warning if warn else log.error)("%s\n%s", error, error.traceback.rstrip())
         elif callable(self._on_error):
             self._on_error(error)
 

@@ -23,6 +23,7 @@ mod exec;
 mod host;
 mod observe;
 mod pool;
+mod repeats;
 mod runtime;
 mod schedule;
 mod schema;

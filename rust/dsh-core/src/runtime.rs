@@ -250,7 +250,19 @@ impl Runtime {
     /// advances under the virtual clock). The calling thread takes the virtual clock's turns
     /// itself; under the wall clock it only waits, with the host released. With `every` `None`
     /// it polls only when woken: by `stop`, a callback's failure, or a `RunWaker`.
+    /// Repeated failures not reported yet are reported when it returns (`crate::repeats`).
     pub fn run_polling(
+        &self,
+        duration: Option<Duration>,
+        every: Option<Duration>,
+        poll: &mut dyn FnMut() -> bool,
+    ) -> Result<()> {
+        let result = self.run_until(duration, every, poll);
+        self.shared.flush_repeats();
+        result
+    }
+
+    fn run_until(
         &self,
         duration: Option<Duration>,
         every: Option<Duration>,

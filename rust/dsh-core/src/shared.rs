@@ -14,6 +14,7 @@ use crate::error::CallbackError;
 use crate::host::Host;
 use crate::observe::Watcher;
 use crate::pool::{World, push};
+use crate::repeats::{Repeats, Verdict};
 use crate::time::Time;
 use crate::trace::{EventKind, Trace};
 
@@ -61,6 +62,8 @@ pub(crate) struct Shared {
     virtual_now: AtomicU64,
     pub host: Arc<dyn Host>,
     pub errors: Mutex<Vec<ErrorReport>>,
+    /// Failures already reported, and their repeats since (`crate::repeats`).
+    repeats: Mutex<Repeats>,
     pub master: Mutex<Option<Unparker>>,
     /// Virtual clock: turns handed back to the time master, so it can spin on a counter for a
     /// short while instead of sleeping (waking a halted vCPU costs ~20 us on these machines).
@@ -86,6 +89,7 @@ impl Shared {
             virtual_now: AtomicU64::new(0),
             host,
             errors: Mutex::new(Vec::new()),
+            repeats: Mutex::new(Repeats::default()),
             master: Mutex::new(None),
             turns_finished: AtomicU64::new(0),
             grants: AtomicU64::new(0),
@@ -137,16 +141,40 @@ impl Shared {
         self.virtual_now.store(t.0, Ordering::Release);
     }
 
+    /// A callback of schema `id` failed: reported (into the trace and the error list, waking
+    /// `run`) the first time, counted when it is the same failure again (`crate::repeats`).
     pub fn record_error(&self, id: usize, callback: &'static str, error: CallbackError) {
         let (t, schema) = {
             let w = self.lock();
             (w.now, w.slots[id].name.clone())
         };
+        let verdict = lock_ignoring_poison(&self.repeats).judge(id, callback, error, t);
+        match verdict {
+            Verdict::Report(error) | Verdict::Summary(error) => {
+                self.report(t, schema.to_string(), callback, error);
+            }
+            Verdict::Counted => {}
+        }
+    }
+
+    /// Reports the repeats not reported yet (a run ends).
+    pub fn flush_repeats(&self) {
+        let (t, pending) = {
+            let t = self.lock().now;
+            (t, lock_ignoring_poison(&self.repeats).flush(t))
+        };
+        for (id, callback, error) in pending {
+            let schema = self.lock().slots[id].name.to_string();
+            self.report(t, schema, callback, error);
+        }
+    }
+
+    fn report(&self, t: Time, schema: String, callback: &'static str, error: CallbackError) {
         push(
             &self.trace,
             t,
             EventKind::Error {
-                schema: schema.clone(),
+                schema: schema.as_str().into(),
                 callback,
                 message: error.message.clone(),
                 traceback: error.traceback.clone(),
@@ -154,7 +182,7 @@ impl Shared {
         );
         let report = ErrorReport {
             t,
-            schema: schema.to_string(),
+            schema,
             callback,
             error,
         };

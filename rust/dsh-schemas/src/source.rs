@@ -157,7 +157,8 @@ impl Source for OtosSource {
 
     fn read(&self, laser: bool) -> CallbackResult<Option<Reading>> {
         self.client.with_state(|s| {
-            if !s.connected {
+            // During a cut (`!s.connected`) the readings age; only a closed client is an error.
+            if s.closed {
                 return Err(CallbackError::new(
                     "the robot server (otos) closed the connection",
                 ));

@@ -10,7 +10,7 @@ use std::sync::mpsc::{Receiver, channel};
 use std::thread;
 use std::time::Duration;
 
-use dsh_net::client::OtosClient;
+use dsh_net::client::{LinkOptions, OtosClient};
 use dsh_proto::jde::NAME_LEN;
 use dsh_schemas::localize::{LocalizeConfig, Mcl, OtosSensors, Reading, SensorModel, Sensors};
 use dsh_sim::Pose;
@@ -32,7 +32,12 @@ fn server() -> (Arc<OtosClient>, TcpStream, Receiver<String>) {
             let _ = sent.send(line);
         }
     });
-    let client = OtosClient::connect(addr, "test", WAIT).expect("connect");
+    // One connection, closed when the test closes it; the test writes readings when it likes.
+    let options = LinkOptions {
+        silence: Duration::from_secs(3600),
+        ..LinkOptions::once(WAIT)
+    };
+    let client = OtosClient::connect_with(addr, "test", options).expect("connect");
     (Arc::new(client), stream.recv().expect("stream"), lines)
 }
 
@@ -113,7 +118,7 @@ fn sonar_readings_are_placed_at_the_encoders_of_their_sip() {
     sensors.ignore("localize").expect("ignore");
     assert_eq!(lines(&heard, 2), ["12", "3"]);
     to.shutdown(Shutdown::Both).expect("close");
-    client.wait_for(WAIT, |s| !s.connected);
+    client.wait_for(WAIT, |s| s.closed);
     let err = sensors.read(&mcl).expect_err("closed");
     assert!(err.contains("closed"), "{err}");
 }

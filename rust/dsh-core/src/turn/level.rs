@@ -235,8 +235,10 @@ impl Turn<'_> {
                             "arbitrate returned {name:?}, which is not an awake child of {level_name:?}; \
                              the default rule decided instead"
                         );
+                        // Not a failure of arbitrate (it returned): a warning, once
+                        // (`crate::repeats`), under a name of its own.
                         self.shared
-                            .record_error(decider, "arbitrate", CallbackError::new(message));
+                            .record_error(decider, "arbitration", CallbackError::new(message));
                         w = self.shared.lock();
                         if !same_parent(&w, self.id, Some(parent)) {
                             return;

@@ -66,7 +66,7 @@ impl OtosSensors {
     }
 
     fn read_state(&mut self, s: &OtosState, mcl: &Mcl) -> Result<Option<Reading>, String> {
-        if !s.connected {
+        if s.closed {
             return Err("the robot server (otos) closed the connection".into());
         }
         let Some(latest) = &s.encoders else {
