@@ -10,7 +10,7 @@ protocols' or the simulator's own units where the docstrings say so.
 
 import os
 from collections.abc import Callable, Sequence
-from typing import Any, final
+from typing import Any, Literal, final
 
 import numpy as np
 import numpy.typing as npt
@@ -25,6 +25,7 @@ __all__ = [
     "DshOSError",
     "DuplicateSchemaError",
     "EchoMemory",
+    "FaultProxy",
     "FileFormatError",
     "InvalidArgumentError",
     "NativeDrive",
@@ -673,7 +674,9 @@ class Ros2Connection:
 
 @final
 class OtosConnection:
-    """A client of an otos server; readings in the protocol's units (mm, degrees, us, volts)."""
+    """A client of an otos server; readings in the protocol's units (mm, degrees, us, volts).
+    It reconnects when the link breaks: ``connected`` is False meanwhile and commands are
+    dropped and counted (``link_stats``), never raised or queued."""
 
     def __new__(cls, address: str, *, name: str = "dsh", timeout: float = 5.0) -> Self: ...
     def subscribe(self, streams: Sequence[str]) -> None: ...
@@ -687,6 +690,13 @@ class OtosConnection:
         """The streams attention has the server send now."""
     @property
     def bytes_received(self) -> int: ...
+    @property
+    def connected(self) -> bool:
+        """The link is up now."""
+    @property
+    def since_last_reading(self) -> float | None:
+        """Seconds since the last reading arrived (None before the first)."""
+    def link_stats(self) -> dict[str, Any]: ...
     def drive(self, v_mm_s: float, w_deg_s: float) -> None: ...
     def resend(self) -> None: ...
     @property
@@ -709,7 +719,32 @@ class OculoConnection:
     def pantilt_reading(
         self, after: int = 0, timeout: float = 1.0
     ) -> tuple[int, float, float] | None: ...
+    @property
+    def connected(self) -> bool: ...
+    def link_stats(self) -> dict[str, Any]: ...
     def close(self) -> None: ...
+
+@final
+class FaultProxy:
+    """A TCP proxy on 127.0.0.1 that cuts the link, or drops or delays one direction."""
+
+    def __new__(cls, upstream: str) -> Self: ...
+    @property
+    def address(self) -> tuple[str, int]: ...
+    def cut(self, seconds: float) -> None: ...
+    @property
+    def is_cut(self) -> bool: ...
+    def wait_listening(self, timeout: float = 10.0) -> bool: ...
+    def set_fault(
+        self,
+        direction: Literal["to_server", "to_client"],
+        fault: Literal["pass", "drop", "delay"],
+        delay: float = 0.0,
+    ) -> None: ...
+    def stats(self) -> dict[str, int]: ...
+    def stop(self) -> None: ...
+    def __enter__(self) -> Self: ...
+    def __exit__(self, *_exc: object) -> bool: ...
 
 def bench_servers(
     *,

@@ -94,6 +94,19 @@ class Robot(abc.ABC):
         """The last commanded (v, w); None when the backend does not keep it."""
         return None
 
+    @property
+    def connected(self) -> bool:
+        """The link to the robot is up. A network backend is False during a cut, while it
+        reconnects (its readings age and its commands are dropped meanwhile); a robot in the
+        process is always connected."""
+        return True
+
+    @property
+    def since_last_reading(self) -> float:
+        """Seconds since the robot's last reading arrived (``math.inf`` before the first); 0
+        for a robot in the process, whose readings are always current."""
+        return 0.0
+
     def _native_drive(self) -> _core.NativeDrive | None:
         """The robot's motors as the library's Rust motor schemas command them (no Python
         call per command); None when the backend has no native path, and they run in

@@ -10,6 +10,15 @@ configuration only::
     robot = open_robot("otos://127.0.0.1:3000+oculo://127.0.0.1:3001")  # dsh serve, or a robot
 
 Units on the wire are mm, degrees and microseconds; w is counter-clockwise positive.
+
+The links ride out a cut (issue 24): the connections notice a dead link at once (EOF, a write
+error, or silence while encoders are owed), reconnect with bounded backoff, subscribe again to
+what attention asks for, and go on. Meanwhile ``connected`` is False, ``since_last_reading``
+grows (readings age, nothing is republished as new), ``set_velocity`` drops its command
+(counted in ``link_stats()``, never raised into a schema, never queued: the server's watchdog
+has stopped the robot, and it stays stopped until the next command), and ``camera()`` gives
+None. Odometry stays continuous: a cut leaves the server's odometry running, and a restarted
+server's (which starts again from zero) is re-anchored at the last pose.
 """
 
 from __future__ import annotations
@@ -20,6 +29,7 @@ import math
 import threading
 import time
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -122,6 +132,24 @@ class NetworkRobot(Robot):
         """The otos streams the server sends now."""
         return frozenset(self.otos.subscribed)
 
+    @property
+    def connected(self) -> bool:
+        """The link to the robot server is up (False during a cut, while it reconnects)."""
+        return bool(self.otos.connected)
+
+    @property
+    def since_last_reading(self) -> float:
+        """Seconds since the robot server's last reading arrived (``math.inf`` before one)."""
+        age = self.otos.since_last_reading
+        return math.inf if age is None else float(age)
+
+    def link_stats(self) -> dict[str, dict[str, Any] | None]:
+        """What the links went through: ``robot`` (``OtosConnection.link_stats``: connections,
+        drops, silences, failed_attempts, dropped_messages, dropped_commands, reanchored) and
+        ``camera`` (None without one)."""
+        camera = self._oculo.link_stats() if self._oculo is not None else None
+        return {"robot": self.otos.link_stats(), "camera": camera}
+
     def _state(self) -> dict:
         return self.otos.state()
 
@@ -172,9 +200,13 @@ class NetworkRobot(Robot):
         return np.asarray(ranges, dtype=np.float64) / 1000.0
 
     def camera(self) -> npt.NDArray[np.uint8] | None:
-        if self._oculo is None:
+        """The next frame; None without a camera, and while the camera's link is down."""
+        if self._oculo is None or not self._oculo.connected:
             return None
-        _, bgr = self._oculo.image("sif")
+        try:
+            _, bgr = self._oculo.image("sif")
+        except _core.ConnectionFailedError:
+            return None  # the link broke during the request; it is reconnecting
         return np.ascontiguousarray(bgr[:, :, ::-1])
 
     def command(self) -> tuple[float, float]:
@@ -194,10 +226,13 @@ class NetworkRobot(Robot):
         stall estimate."""
         while not self._stop.wait(RESEND_PERIOD):
             try:
-                self.otos.resend()
-                encoders = self._state()["encoders"]
+                self.otos.resend()  # nothing while the link is down
+                state = self._state()
             except (OSError, ValueError):
-                return
+                return  # closed
+            encoders = state["encoders"]
+            if not state["connected"] or encoders is None:
+                continue
             with self._lock:
                 self._samples.append((time.monotonic(), encoders[0], encoders[1]))
 

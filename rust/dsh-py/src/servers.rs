@@ -1,7 +1,7 @@
 //! Bindings for the socket servers and their clients (`dsh serve`, `dsh.network`): one
 //! `Servers` object for otos or oculo alone or for the whole robot side over the simulator,
-//! the otos and oculo client connections (`servers/clients.rs`), and the servers benchmark
-//! (`servers/bench.rs`).
+//! the otos and oculo client connections (`servers/clients.rs`), the fault-injecting proxy of
+//! the link tests (`servers/fault.rs`), and the servers benchmark (`servers/bench.rs`).
 //! Blocking calls release the GIL.
 use std::net::SocketAddr;
 use std::path::Path;
@@ -23,6 +23,7 @@ use crate::errors::{self, to_py};
 
 mod bench;
 mod clients;
+mod fault;
 mod ros2;
 
 pub(crate) use clients::{Open, PyOtosConnection};
@@ -474,5 +475,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ros2::serve_ros2, m)?)?;
     m.add_class::<clients::PyOtosConnection>()?;
     m.add_class::<clients::PyOculoConnection>()?;
+    m.add_class::<fault::PyFaultProxy>()?;
     Ok(())
 }

@@ -3,7 +3,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use dsh_base::lock_ignoring_poison;
-use dsh_net::client::{OculoClient, OtosClient, parse_address};
+use dsh_net::client::{LinkStats, OculoClient, OtosClient, parse_address};
 use dsh_proto::jde::{ImageKind, Stream};
 use numpy::{IntoPyArray, PyArray3, ndarray::Array3};
 use pyo3::prelude::*;
@@ -37,6 +37,18 @@ impl<T> Open<T> {
     }
 }
 
+/// What a link went through, as a dict (the keys of `LinkStats`).
+fn link_stats_dict<'py>(py: Python<'py>, l: &LinkStats) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("connected", l.connected)?;
+    d.set_item("connections", l.connections)?;
+    d.set_item("drops", l.drops)?;
+    d.set_item("silences", l.silences)?;
+    d.set_item("failed_attempts", l.failed_attempts)?;
+    d.set_item("dropped_messages", l.dropped_messages)?;
+    Ok(d)
+}
+
 /// The otos streams by their Python names.
 const STREAMS: [(&str, Stream); 5] = [
     ("sonar", Stream::Sonar),
@@ -63,7 +75,9 @@ fn streams_by_name(names: &[String]) -> PyResult<Vec<Stream>> {
 }
 
 /// A client connection to an otos server (``HOST:PORT`` or ``otos://HOST:PORT``): a background
-/// thread keeps the latest readings, in the protocol's units (mm, degrees, µs, volts).
+/// thread keeps the latest readings, in the protocol's units (mm, degrees, µs, volts), and
+/// reconnects when the link breaks (``connected`` is False meanwhile, and commands are
+/// dropped and counted).
 #[pyclass(module = "dsh._core", name = "OtosConnection")]
 pub struct PyOtosConnection(Open<OtosClient>);
 
@@ -142,6 +156,31 @@ impl PyOtosConnection {
         self.0.with(|c| Ok(c.bytes_received()))
     }
 
+    /// The link is up now (False during a cut, until the client has reconnected).
+    #[getter]
+    fn connected(&self) -> PyResult<bool> {
+        self.0.with(|c| Ok(c.connected()))
+    }
+
+    /// Seconds since the last reading arrived (None before the first).
+    #[getter]
+    fn since_last_reading(&self) -> PyResult<Option<f64>> {
+        self.0
+            .with(|c| Ok(c.since_last_reading().map(|d| d.as_secs_f64())))
+    }
+
+    /// What the link went through: ``connected``, ``connections``, ``drops``, ``silences``,
+    /// ``failed_attempts``, ``dropped_messages``, and ``dropped_commands`` (motor commands
+    /// dropped while down), ``reanchored`` (times a restarted server's odometry was
+    /// re-anchored at the last pose).
+    fn link_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let c = self.0.get()?;
+        let d = link_stats_dict(py, &c.link_stats())?;
+        d.set_item("dropped_commands", c.dropped_commands())?;
+        d.set_item("reanchored", c.reanchored())?;
+        Ok(d)
+    }
+
     /// Sends ``22 v 0.0`` and ``23 w 0.0`` (mm/s, deg/s counter-clockwise positive).
     fn drive(&self, v_mm_s: f64, w_deg_s: f64) -> PyResult<()> {
         self.0
@@ -168,10 +207,10 @@ impl PyOtosConnection {
         self.0.with(|c| c.limp().map_err(errors::io("otos", None)))
     }
 
-    /// Waits (GIL released) until more than ``after`` readings have arrived; the latest
-    /// readings as a dict: ``sonar`` {disc: mm}, ``encoders`` (x, y, theta_deg, time_us),
-    /// ``bumpers`` [(segment, contact)], ``battery`` volts, ``laser`` [mm], ``updates``,
-    /// ``connected``; missing readings are None.
+    /// Waits (GIL released) until more than ``after`` readings have arrived (or the client is
+    /// closed); the latest readings as a dict: ``sonar`` {disc: mm}, ``encoders`` (x, y,
+    /// theta_deg, time_us), ``bumpers`` [(segment, contact)], ``battery`` volts, ``laser``
+    /// [mm], ``updates``, ``connected``, ``closed``; missing readings are None.
     #[pyo3(signature = (after=0, timeout=0.0))]
     fn state<'py>(
         &self,
@@ -185,7 +224,7 @@ impl PyOtosConnection {
             0.0
         });
         let s = self.0.with(|c| {
-            Ok(py.detach(|| c.wait_for(timeout, |s| s.updates > after || !s.connected)))
+            Ok(py.detach(|| c.wait_for(timeout, |s| s.updates > after || s.closed)))
         })?;
         let d = PyDict::new(py);
         let sonar = PyDict::new(py);
@@ -199,6 +238,7 @@ impl PyOtosConnection {
         d.set_item("laser", s.laser.map(|r| r.value))?;
         d.set_item("updates", s.updates)?;
         d.set_item("connected", s.connected)?;
+        d.set_item("closed", s.closed)?;
         Ok(d)
     }
 
@@ -223,7 +263,8 @@ fn image_kind(kind: &str) -> PyResult<ImageKind> {
     })
 }
 
-/// A client connection to an oculo server (``HOST:PORT`` or ``oculo://HOST:PORT``).
+/// A client connection to an oculo server (``HOST:PORT`` or ``oculo://HOST:PORT``); it
+/// reconnects when the link breaks, and ``image`` fails at once while it is down.
 #[pyclass(module = "dsh._core", name = "OculoConnection")]
 pub struct PyOculoConnection(Open<OculoClient>);
 
@@ -294,6 +335,17 @@ impl PyOculoConnection {
                 .detach(|| c.wait_pantilt(after, timeout))
                 .map(|r| (r.tag, r.pan_deg, r.tilt_deg)))
         })
+    }
+
+    /// The link is up now.
+    #[getter]
+    fn connected(&self) -> PyResult<bool> {
+        self.0.with(|c| Ok(c.connected()))
+    }
+
+    /// What the link went through (as ``OtosConnection.link_stats``, without the commands).
+    fn link_stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        link_stats_dict(py, &self.0.get()?.link_stats())
     }
 
     fn close(&self, py: Python<'_>) {
