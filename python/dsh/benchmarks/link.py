@@ -1,23 +1,25 @@
 """``dsh bench link``: how an otos client rides out a broken link (issue 24).
 
-The simulator's Pioneer port, a robot server on it, and dsh-net's fault-injecting proxy in
-front (all on 127.0.0.1, in this process); one ``OtosConnection`` through the proxy, attending
-to the encoders (10 Hz). ``--cuts`` times (20) the proxy cuts every connection for ``--cut``
-seconds (0.5) and refuses new ones meanwhile; from the moment it listens again, the figures
-are the time to the first fresh reading and to the first motor command the client sends
-rather than drops (p50, p99), beside the baseline: a new connection made from scratch to its
-first reading. Then one long cut (``--idle``, 3 s): the CPU share of the client's link thread
-while the link is down (its reconnection attempts; 100% = one core, read from
-``/proc/self/task``), beside the same thread's while the link is up.
+The simulator's Pioneer port, a robot server on it, and dsh-net's fault-injecting proxy in front
+(all on 127.0.0.1, in this process); one ``OtosConnection`` through the proxy, attending to the
+encoders (10 Hz). ``--cuts`` times (20) the proxy cuts every connection for ``--cut`` to twice
+``--cut`` seconds (0.5: uniform in 0.5..1 s, seeded, so that the return falls anywhere in the
+client's backoff) and refuses new ones meanwhile; from the moment it listens again, the figures
+are the time to the first fresh reading and to the first motor command the client sends rather
+than drops (p50, p99), beside the baseline: a new connection made from scratch to its first
+reading. Then one long cut (``--idle``, 3 s): the CPU share of the client's link thread while
+the link is down (its reconnection attempts; 100% = one core, read from ``/proc/self/task``),
+beside the same thread's while the link is up.
 
-Targets from the issue: recovery under 0.5 s after the server answers again; idle CPU while
-down under 1% of a core.
+Targets from the issue: recovery under 0.5 s after the server answers again; idle CPU while down
+under 1% of a core.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import random
 import time
 
 from dsh import _core
@@ -122,7 +124,8 @@ def run(argv: list[str]) -> int:
     try:
         conn.attend("bench", ["encoders"])
         conn.state(after=0, timeout=5.0)
-        runs = [_recovery(proxy, conn, args.cut) for _ in range(args.cuts)]
+        draw = random.Random(0)
+        runs = [_recovery(proxy, conn, args.cut * (1 + draw.random())) for _ in range(args.cuts)]
         fresh = [_fresh_connection(address) for _ in range(5)]
         up = _cpu_share(args.idle)
         proxy.cut(args.idle + 0.5)
@@ -142,12 +145,18 @@ def run(argv: list[str]) -> int:
     command = [c for _, c in runs]
     base = quantile(fresh, 0.5)
     header(
-        f"otos over a cut link: {args.cuts} cuts of {args.cut:g} s, encoders at 10 Hz",
+        f"otos over a cut link: {args.cuts} cuts of {args.cut:g}-{2 * args.cut:g} s, "
+        "encoders at 10 Hz",
         "new connection",
     )
     for q, name in ((0.5, "p50"), (0.99, "p99")):
         r = quantile(reading, q)
-        row(f"first fresh reading after the return, {name}", f"{r * 1e3:.0f} ms", f"{base * 1e3:.0f} ms", f"{r / base:.2f}")
+        row(
+            f"first fresh reading after the return, {name}",
+            f"{r * 1e3:.0f} ms",
+            f"{base * 1e3:.0f} ms",
+            f"{r / base:.2f}",
+        )
         c = quantile(command, q)
         row(f"first command sent after the return, {name}", f"{c * 1e3:.0f} ms")
     row("target recovery", f"< {RECOVERY_TARGET * 1e3:.0f} ms")

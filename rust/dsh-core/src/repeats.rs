@@ -133,7 +133,10 @@ mod tests {
         let e = || CallbackError::new("boom");
         assert_eq!(r.judge(1, "iteration", e(), at(0.0)), Verdict::Report(e()));
         for i in 1..100 {
-            assert_eq!(r.judge(1, "iteration", e(), at(f64::from(i) * 0.1)), Verdict::Counted);
+            assert_eq!(
+                r.judge(1, "iteration", e(), at(f64::from(i) * 0.1)),
+                Verdict::Counted
+            );
         }
         let Verdict::Summary(s) = r.judge(1, "iteration", e(), at(10.0)) else {
             panic!("no summary after 10 s");
@@ -151,10 +154,22 @@ mod tests {
     fn another_schema_callback_or_message_is_another_failure() {
         let mut r = Repeats::default();
         let e = |m: &str| CallbackError::new(m);
-        assert!(matches!(r.judge(1, "iteration", e("a"), at(0.0)), Verdict::Report(_)));
-        assert!(matches!(r.judge(2, "iteration", e("a"), at(0.0)), Verdict::Report(_)));
-        assert!(matches!(r.judge(1, "region", e("a"), at(0.0)), Verdict::Report(_)));
-        assert!(matches!(r.judge(1, "iteration", e("b"), at(0.0)), Verdict::Report(_)));
+        assert!(matches!(
+            r.judge(1, "iteration", e("a"), at(0.0)),
+            Verdict::Report(_)
+        ));
+        assert!(matches!(
+            r.judge(2, "iteration", e("a"), at(0.0)),
+            Verdict::Report(_)
+        ));
+        assert!(matches!(
+            r.judge(1, "region", e("a"), at(0.0)),
+            Verdict::Report(_)
+        ));
+        assert!(matches!(
+            r.judge(1, "iteration", e("b"), at(0.0)),
+            Verdict::Report(_)
+        ));
         assert_eq!(r.judge(2, "iteration", e("a"), at(1.0)), Verdict::Counted);
     }
 
@@ -163,7 +178,10 @@ mod tests {
         let mut r = Repeats::default();
         for i in 0..5000 {
             let e = CallbackError::new(format!("error {i}"));
-            assert!(matches!(r.judge(1, "iteration", e, at(f64::from(i))), Verdict::Report(_)));
+            assert!(matches!(
+                r.judge(1, "iteration", e, at(f64::from(i))),
+                Verdict::Report(_)
+            ));
         }
         assert!(r.seen.len() <= REMEMBERED);
     }

@@ -283,7 +283,10 @@ fn rebind(shared: &Shared) -> Option<TcpListener> {
 /// Connects `client` to the upstream and starts its two forwarding threads.
 fn forward(client: TcpStream, shared: &Arc<Shared>) -> Option<Vec<JoinHandle<()>>> {
     let Ok(server) = TcpStream::connect_timeout(&shared.upstream, Duration::from_secs(1)) else {
-        shared.counters.upstream_failures.fetch_add(1, Ordering::Relaxed);
+        shared
+            .counters
+            .upstream_failures
+            .fetch_add(1, Ordering::Relaxed);
         let _ = client.shutdown(Shutdown::Both);
         return None;
     };
@@ -336,7 +339,10 @@ fn pump(mut from: TcpStream, mut to: TcpStream, dir: Direction, shared: &Shared)
         let fault = lock_ignoring_poison(&shared.control).faults[dir as usize];
         match fault {
             Fault::Drop => {
-                shared.counters.bytes_dropped.fetch_add(n as u64, Ordering::Relaxed);
+                shared
+                    .counters
+                    .bytes_dropped
+                    .fetch_add(n as u64, Ordering::Relaxed);
                 continue;
             }
             Fault::Delay(d) => {

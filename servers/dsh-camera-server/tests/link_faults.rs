@@ -44,12 +44,20 @@ fn frames_flow_again_after_a_cut() {
     proxy.cut(Duration::from_secs(1));
     assert!(eventually(Duration::from_millis(500), || !c.connected()));
     let asked = Instant::now();
-    let err = c.image(ImageKind::Grey, 0, WAIT).expect_err("no frame during a cut");
+    let err = c
+        .image(ImageKind::Grey, 0, WAIT)
+        .expect_err("no frame during a cut");
     assert_eq!(err.kind(), std::io::ErrorKind::NotConnected, "{err}");
-    assert!(asked.elapsed() < Duration::from_millis(50), "a request during a cut waits");
+    assert!(
+        asked.elapsed() < Duration::from_millis(50),
+        "a request during a cut waits"
+    );
     assert!(proxy.wait_listening(Duration::from_secs(3)));
     let back = Instant::now();
-    assert!(eventually(Duration::from_secs(1), || c.connected()), "reconnected");
+    assert!(
+        eventually(Duration::from_secs(1), || c.connected()),
+        "reconnected"
+    );
     let after = frames(&c, 3);
     println!("first frame {:?} after the cut ended", back.elapsed());
     assert!(
@@ -71,7 +79,10 @@ fn a_server_silent_during_a_request_ends_the_link() {
     let err = c.image(ImageKind::Grey, 0, WAIT).expect_err("no frame");
     let took = asked.elapsed();
     assert_eq!(err.kind(), std::io::ErrorKind::ConnectionAborted, "{err}");
-    assert!(took < Duration::from_secs(2), "the silence was noticed after {took:?}");
+    assert!(
+        took < Duration::from_secs(2),
+        "the silence was noticed after {took:?}"
+    );
     assert_eq!(c.link_stats().silences, 1);
     proxy.set_fault(Direction::ToClient, Fault::Pass);
     assert!(eventually(Duration::from_secs(1), || c.connected()));

@@ -34,7 +34,10 @@ fn a_probe_that_closes_at_once_then_a_client_three_times() {
         probe.shutdown(Shutdown::Both).expect("close");
         drop(probe);
         let took = served_at_once(addr);
-        assert!(took < Duration::from_millis(100), "round {round}: served after {took:?}");
+        assert!(
+            took < Duration::from_millis(100),
+            "round {round}: served after {took:?}"
+        );
     }
     assert_eq!(port.stats(0).expect("stats").refused, 0);
 }
@@ -47,7 +50,10 @@ fn a_silent_probe_that_stays_does_not_hold_the_robot() {
         let _probe = TcpStream::connect(addr).expect("probe");
         std::thread::sleep(Duration::from_millis(30)); // the probe's session has started
         let took = served_at_once(addr);
-        assert!(took < Duration::from_millis(100), "round {round}: served after {took:?}");
+        assert!(
+            took < Duration::from_millis(100),
+            "round {round}: served after {took:?}"
+        );
     }
 }
 

@@ -83,11 +83,15 @@ fn a_three_second_cut_is_ridden_out() {
     let noticed = cut_at.elapsed();
     // Commands during the cut are dropped and counted, never an error, never kept.
     for _ in 0..5 {
-        c.drive(400.0, 10.0).expect("a command during a cut is no error");
+        c.drive(400.0, 10.0)
+            .expect("a command during a cut is no error");
     }
     assert_eq!(c.dropped_commands(), 5);
     assert_eq!(c.command().0, 0.0, "no command survives the cut");
-    assert!(c.subscribed().is_empty(), "nothing is subscribed while down");
+    assert!(
+        c.subscribed().is_empty(),
+        "nothing is subscribed while down"
+    );
     // The robot server saw its commander go (the proxy closed the connection) and stopped the
     // robot (without a FIN its watchdog does: `a_link_gone_silent...`).
     std::thread::sleep(WATCHDOG + Duration::from_millis(600));
@@ -105,24 +109,49 @@ fn a_three_second_cut_is_ridden_out() {
     );
     let took = fresh_reading(&c, Duration::from_secs(2)).expect("readings flow again");
     let recovery = back.elapsed();
-    println!("cut noticed in {noticed:?}, first fresh reading {recovery:?} after the cut ended ({took:?} after connected)");
-    assert!(recovery < Duration::from_millis(1000), "recovered in {recovery:?}");
+    println!(
+        "cut noticed in {noticed:?}, first fresh reading {recovery:?} after the cut ended ({took:?} after connected)"
+    );
+    assert!(
+        recovery < Duration::from_millis(1000),
+        "recovered in {recovery:?}"
+    );
     let mut now = c.subscribed();
     now.sort_by_key(|s| format!("{s:?}"));
-    assert_eq!(now, [Stream::Encoders, Stream::Sonar], "exactly what attention asked for");
+    assert_eq!(
+        now,
+        [Stream::Encoders, Stream::Sonar],
+        "exactly what attention asked for"
+    );
     let (tag_after, _) = encoders(&c);
-    assert!(tag_after > tag_before, "tags go on: {tag_before} then {tag_after}");
-    assert_eq!(c.reanchored(), 0, "the same server's odometry did not restart");
+    assert!(
+        tag_after > tag_before,
+        "tags go on: {tag_before} then {tag_after}"
+    );
+    assert_eq!(
+        c.reanchored(),
+        0,
+        "the same server's odometry did not restart"
+    );
     let stats = c.link_stats();
     // (A reconnection can land in the proxy's backlog as the cut begins, and end at once.)
-    assert!(stats.connected && stats.connections >= 2 && stats.drops >= 1, "{stats:?}");
+    assert!(
+        stats.connected && stats.connections >= 2 && stats.drops >= 1,
+        "{stats:?}"
+    );
     assert!(stats.failed_attempts >= 5, "refused meanwhile: {stats:?}");
     assert!(stats.failed_attempts <= 25, "no busy retry: {stats:?}");
     // The robot stays stopped until commanded again, then moves.
     std::thread::sleep(Duration::from_millis(300));
-    assert!(robot_state(&port).1.0.abs() < 1e-3, "an old command was replayed");
+    assert!(
+        robot_state(&port).1.0.abs() < 1e-3,
+        "an old command was replayed"
+    );
     c.drive(200.0, 0.0).expect("drive");
-    assert!(eventually(WAIT, || robot_state(&port).1.0 > 0.1), "commands work again");
+    assert!(
+        eventually(WAIT, || robot_state(&port).1.0 > 0.1),
+        "commands work again"
+    );
     drop(resender);
     c.close();
 }
@@ -151,11 +180,20 @@ fn a_server_restart_is_ridden_out_and_the_odometry_goes_on() {
     config.bind = at;
     config.watchdog = WATCHDOG;
     let restarted = RobotServer::start(config).expect("the server starts again on its port");
-    assert!(eventually(Duration::from_secs(3), || c.connected()), "reconnected");
+    assert!(
+        eventually(Duration::from_secs(3), || c.connected()),
+        "reconnected"
+    );
     assert!(fresh_reading(&c, WAIT).is_some(), "readings flow again");
-    assert!(eventually(WAIT, || c.reanchored() == 1), "the new odometry is re-anchored");
+    assert!(
+        eventually(WAIT, || c.reanchored() == 1),
+        "the new odometry is re-anchored"
+    );
     let (tag_after, (x, y, _, t)) = encoders(&c);
-    assert!(tag_after > tag_before, "tags go on: {tag_before} then {tag_after}");
+    assert!(
+        tag_after > tag_before,
+        "tags go on: {tag_before} then {tag_after}"
+    );
     assert!(t > t_before, "time goes on");
     assert!(
         (x - x_before).abs() < 20.0 && (y - y_before).abs() < 20.0,
@@ -176,7 +214,10 @@ fn a_link_gone_silent_is_noticed_and_reconnected() {
     c.attend("test", &[Stream::Encoders]).expect("attend");
     assert!(fresh_reading(&c, WAIT).is_some());
     c.drive(300.0, 0.0).expect("drive");
-    assert!(eventually(WAIT, || robot_state(&port).1.0 > 0.2), "the robot moves");
+    assert!(
+        eventually(WAIT, || robot_state(&port).1.0 > 0.2),
+        "the robot moves"
+    );
     // No FIN, no error: the bytes just stop coming, both ways.
     proxy.set_fault(Direction::ToClient, Fault::Drop);
     proxy.set_fault(Direction::ToServer, Fault::Drop);
@@ -199,7 +240,10 @@ fn a_link_gone_silent_is_noticed_and_reconnected() {
         "silence past the limit ends the link"
     );
     let noticed = started.elapsed();
-    assert!(noticed >= Duration::from_millis(900), "too soon: {noticed:?}");
+    assert!(
+        noticed >= Duration::from_millis(900),
+        "too soon: {noticed:?}"
+    );
     proxy.set_fault(Direction::ToClient, Fault::Pass);
     proxy.set_fault(Direction::ToServer, Fault::Pass);
     assert!(eventually(Duration::from_secs(2), || c.connected()));
@@ -216,9 +260,15 @@ fn a_delayed_link_stays_up() {
     let proxy = FaultProxy::start(server.address()).expect("proxy");
     let c = OtosClient::connect(proxy.address(), "slow", WAIT).expect("connect");
     c.attend("test", &[Stream::Encoders]).expect("attend");
-    proxy.set_fault(Direction::ToClient, Fault::Delay(Duration::from_millis(300)));
+    proxy.set_fault(
+        Direction::ToClient,
+        Fault::Delay(Duration::from_millis(300)),
+    );
     std::thread::sleep(Duration::from_secs(2));
-    assert!(c.connected() && c.link_stats().drops == 0, "a slow link is no dead link");
+    assert!(
+        c.connected() && c.link_stats().drops == 0,
+        "a slow link is no dead link"
+    );
     assert!(fresh_reading(&c, WAIT).is_some());
     c.close();
 }

@@ -237,8 +237,11 @@ impl Turn<'_> {
                         );
                         // Not a failure of arbitrate (it returned): a warning, once
                         // (`crate::repeats`), under a name of its own.
-                        self.shared
-                            .record_error(decider, "arbitration", CallbackError::new(message));
+                        self.shared.record_error(
+                            decider,
+                            "arbitration",
+                            CallbackError::new(message),
+                        );
                         w = self.shared.lock();
                         if !same_parent(&w, self.id, Some(parent)) {
                             return;

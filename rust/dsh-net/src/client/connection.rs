@@ -140,7 +140,10 @@ impl Link {
     /// the client was closed.
     pub(crate) fn send(&self, message: &Message) -> io::Result<bool> {
         if self.closing.load(Ordering::Acquire) {
-            return Err(io::Error::new(ErrorKind::NotConnected, "the client is closed"));
+            return Err(io::Error::new(
+                ErrorKind::NotConnected,
+                "the client is closed",
+            ));
         }
         let mut w = lock_ignoring_poison(&self.writer);
         let Some(stream) = w.as_mut() else {
@@ -188,7 +191,12 @@ pub(crate) struct Connection {
 }
 
 /// Connects within `timeout`, sends the name, and configures the socket.
-fn dial(addr: SocketAddr, name: &str, timeout: Duration, options: &LinkOptions) -> io::Result<TcpStream> {
+fn dial(
+    addr: SocketAddr,
+    name: &str,
+    timeout: Duration,
+    options: &LinkOptions,
+) -> io::Result<TcpStream> {
     let mut stream = TcpStream::connect_timeout(&addr, timeout)?;
     stream.set_nodelay(true)?;
     stream.set_write_timeout(Some(options.write_timeout))?;
@@ -320,8 +328,7 @@ fn run_link(
                 handler.down(true);
                 return;
             }
-            match dial(addr, name, attempt_timeout, &options)
-                .and_then(|s| Ok((s.try_clone()?, s)))
+            match dial(addr, name, attempt_timeout, &options).and_then(|s| Ok((s.try_clone()?, s)))
             {
                 Ok((writer, s)) => {
                     link.install(Some(writer));

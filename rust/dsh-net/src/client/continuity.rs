@@ -113,7 +113,10 @@ mod tests {
     fn odometry_that_restarts_is_re_anchored_at_the_last_pose() {
         let mut c = Continuity::default();
         let t0 = Instant::now();
-        assert_eq!(c.encoders((100.0, 0.0, 90.0, 5_000_000), t0), (100.0, 0.0, 90.0, 5_000_000));
+        assert_eq!(
+            c.encoders((100.0, 0.0, 90.0, 5_000_000), t0),
+            (100.0, 0.0, 90.0, 5_000_000)
+        );
         // The same server after a cut: unchanged.
         let same = c.encoders((100.0, 50.0, 90.0, 8_000_000), t0);
         assert_eq!(same, (100.0, 50.0, 90.0, 8_000_000));

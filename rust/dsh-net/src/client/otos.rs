@@ -156,7 +156,9 @@ impl Handler for OtosHandler {
     }
 
     fn down(&mut self, for_good: bool) {
-        lock_ignoring_poison(&self.shared.attention).subscribed.clear();
+        lock_ignoring_poison(&self.shared.attention)
+            .subscribed
+            .clear();
         {
             // The watchdog stops the robot; no command survives the cut to be resent later.
             let mut c = lock_ignoring_poison(&self.shared.command);

@@ -65,6 +65,11 @@ counters! {
     bytes_sent,
     /// Clients whose socket failed while a message was being written (vanished mid-message).
     write_errors,
+    /// Clients dropped because they took no byte for the write stall timeout while messages
+    /// waited for them (they stopped reading).
+    stalled,
+    /// Sessions ended because half a line then nothing came for the half-line timeout.
+    half_lines,
 }
 
 /// Adds one to a counter.

@@ -1,7 +1,9 @@
 //! A client's outgoing messages: a bounded queue drained by the client's own writer thread, so a
 //! client that reads slowly or never only fills its own queue. When the queue is full the new
-//! message is dropped and counted; the publisher never blocks.
-use std::io::Write;
+//! message is dropped and counted; the publisher never blocks. A write that makes no progress
+//! for the stall timeout (the client stopped reading and the socket's buffers are full) ends
+//! the client, counted `stalled`: no writer thread waits on it for ever.
+use std::io::{ErrorKind, Write};
 use std::net::{Shutdown, TcpStream};
 use std::sync::Arc;
 use std::sync::atomic::Ordering;
@@ -36,13 +38,16 @@ impl Outbox {
     }
 }
 
-/// Starts the writer thread of `stream` with a queue of `capacity` messages.
+/// Starts the writer thread of `stream` with a queue of `capacity` messages; a write that
+/// makes no progress for `stall` ends the client.
 pub(crate) fn start_writer(
     stream: TcpStream,
     capacity: usize,
+    stall: std::time::Duration,
     counters: Arc<ServerCounters>,
     name: String,
 ) -> std::io::Result<(Outbox, JoinHandle<()>)> {
+    stream.set_write_timeout(Some(stall))?;
     let (tx, rx) = mpsc::sync_channel(capacity.max(1));
     let writer_counters = Arc::clone(&counters);
     let handle = thread::Builder::new()
@@ -54,8 +59,13 @@ pub(crate) fn start_writer(
 
 fn write_all(mut stream: TcpStream, rx: Receiver<Arc<[u8]>>, counters: &ServerCounters) {
     for message in rx {
-        if stream.write_all(&message).is_err() {
-            bump(&counters.write_errors);
+        if let Err(e) = stream.write_all(&message) {
+            let stalled = matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut);
+            bump(if stalled {
+                &counters.stalled
+            } else {
+                &counters.write_errors
+            });
             // The reader sees the shutdown and ends the session.
             let _ = stream.shutdown(Shutdown::Both);
             return;

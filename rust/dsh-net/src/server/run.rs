@@ -63,6 +63,15 @@ pub struct ServerOptions {
     pub name_timeout: Duration,
     /// Connections beyond this many are closed at once (each client costs two threads).
     pub max_clients: usize,
+    /// A client that takes no byte for this long while messages wait for it is dropped
+    /// (counted `stalled`): it stopped reading, and its writer thread is not kept waiting.
+    pub write_stall: Duration,
+    /// A client that sends half a line, then nothing for this long, is dropped (counted
+    /// `half_lines`): it vanished mid-line.
+    pub half_line: Duration,
+    /// TCP keepalive after this much silence: a client that vanished without a FIN (its link
+    /// gone) is found out by the kernel three probe seconds later, and its session ends.
+    pub keepalive_idle: Duration,
     /// Thread names and log lines start with this.
     pub label: String,
 }
@@ -74,6 +83,9 @@ impl ServerOptions {
             outbox_capacity: 64,
             name_timeout: Duration::from_secs(5),
             max_clients: 512,
+            write_stall: Duration::from_secs(5),
+            half_line: Duration::from_secs(10),
+            keepalive_idle: Duration::from_secs(10),
             label: label.to_owned(),
         }
     }
@@ -193,6 +205,7 @@ fn admit<S: Service>(
     service: &Arc<S>,
 ) {
     bump(&shared.counters.connections);
+    crate::keepalive::keep_alive(&stream, shared.options.keepalive_idle);
     let registered = stream.set_nonblocking(false).is_ok()
         && stream.try_clone().is_ok_and(|clone| {
             let mut clients = shared.clients();

@@ -1,6 +1,7 @@
 //! One client's session: the 20-byte name, then lines cut by dsh-proto's `LineSplitter` and
 //! parsed by `Message::parse`, each bad one counted by kind and dropped, each good one handed
-//! to the service. The session ends on goodbye, EOF, a socket error or the server's stop.
+//! to the service. The session ends on goodbye, EOF, a socket error, half a line followed by
+//! silence (`ServerOptions::half_line`), or the server's stop.
 use std::io::{self, ErrorKind, Read};
 use std::net::{Shutdown, SocketAddr, TcpStream};
 use std::sync::atomic::Ordering;
@@ -41,6 +42,7 @@ pub(crate) fn run_session<S: Service>(
         start_writer(
             w,
             shared.options.outbox_capacity,
+            shared.options.write_stall,
             std::sync::Arc::clone(counters),
             format!("{label}-writer-{id}"),
         )
@@ -99,14 +101,25 @@ fn read_lines<S: Service>(
     let mut splitter = LineSplitter::new();
     let mut buf = [0u8; 4096];
     let mut overlong_seen = 0;
+    let mut last_byte = Instant::now();
     loop {
         if shared.stopping() {
             return false;
         }
         match stream.read(&mut buf) {
             Ok(0) => return false,
-            Ok(n) => splitter.push(&buf[..n]),
-            Err(e) if is_timeout(&e) => continue,
+            Ok(n) => {
+                splitter.push(&buf[..n]);
+                last_byte = Instant::now();
+            }
+            Err(e) if is_timeout(&e) => {
+                // Half a line, then silence: the client vanished mid-line.
+                if splitter.pending() > 0 && last_byte.elapsed() >= shared.options.half_line {
+                    bump(&counters.half_lines);
+                    return false;
+                }
+                continue;
+            }
             Err(_) => return false,
         }
         while let Some(line) = splitter.next_line() {

@@ -223,9 +223,9 @@ impl PyOtosConnection {
         } else {
             0.0
         });
-        let s = self.0.with(|c| {
-            Ok(py.detach(|| c.wait_for(timeout, |s| s.updates > after || s.closed)))
-        })?;
+        let s = self
+            .0
+            .with(|c| Ok(py.detach(|| c.wait_for(timeout, |s| s.updates > after || s.closed))))?;
         let d = PyDict::new(py);
         let sonar = PyDict::new(py);
         for (i, r) in &s.sonar {
