@@ -86,7 +86,7 @@ struct Shared {
 /// A running proxy. Dropping it stops it.
 pub struct FaultProxy {
     shared: Arc<Shared>,
-    accept: Option<JoinHandle<()>>,
+    accept: Mutex<Option<JoinHandle<()>>>,
 }
 
 /// How long a forwarding thread blocks in a read before it looks at the stop flag.
@@ -123,7 +123,7 @@ impl FaultProxy {
             .spawn(move || accept_loop(listener, &for_accept))?;
         Ok(FaultProxy {
             shared,
-            accept: Some(accept),
+            accept: Mutex::new(Some(accept)),
         })
     }
 
@@ -190,7 +190,7 @@ impl FaultProxy {
     }
 
     /// Closes every connection and the listener, and joins the threads. Idempotent.
-    pub fn stop(&mut self) {
+    pub fn stop(&self) {
         self.shared.stop.store(true, Ordering::Release);
         let live = std::mem::take(&mut lock_ignoring_poison(&self.shared.control).live);
         for (_, a, b) in live {
@@ -198,7 +198,8 @@ impl FaultProxy {
             let _ = b.shutdown(Shutdown::Both);
         }
         self.wake_accept();
-        if let Some(accept) = self.accept.take() {
+        let accept = lock_ignoring_poison(&self.accept).take();
+        if let Some(accept) = accept {
             let _ = accept.join();
         }
     }

@@ -1,28 +1,23 @@
 //! Binding of dsh-net's fault-injecting proxy (`dsh_net::fault`), for the tests and
 //! `dsh bench link`: 127.0.0.1 only.
-use std::sync::Mutex;
+use std::sync::Arc;
 
-use dsh_base::lock_ignoring_poison;
 use dsh_net::client::parse_address;
 use dsh_net::fault::{Direction, Fault, FaultProxy};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::secs;
+use super::{Slot, secs};
 use crate::errors;
 
 /// A TCP proxy on 127.0.0.1 in front of ``upstream`` (a loopback ``HOST:PORT``) that cuts
 /// the link or blackholes or delays one direction on request.
 #[pyclass(module = "dsh._core", name = "FaultProxy")]
-pub struct PyFaultProxy(Mutex<Option<FaultProxy>>);
+pub struct PyFaultProxy(Slot<Arc<FaultProxy>>);
 
 impl PyFaultProxy {
     fn with<R>(&self, f: impl FnOnce(&FaultProxy) -> R) -> PyResult<R> {
-        let proxy = lock_ignoring_poison(&self.0);
-        let proxy = proxy
-            .as_ref()
-            .ok_or_else(|| errors::closed("the proxy is stopped"))?;
-        Ok(f(proxy))
+        self.0.with(|p| Ok(f(p)))
     }
 }
 
@@ -43,7 +38,7 @@ impl PyFaultProxy {
         let proxy = py
             .detach(|| FaultProxy::start(parse_address(upstream)?))
             .map_err(errors::io(format!("cannot proxy {upstream}"), None))?;
-        Ok(Self(Mutex::new(Some(proxy))))
+        Ok(Self(Slot::new(Arc::new(proxy))))
     }
 
     /// Where clients connect: ``(host, port)``.
@@ -70,10 +65,8 @@ impl PyFaultProxy {
     #[pyo3(signature = (timeout=10.0))]
     fn wait_listening(&self, py: Python<'_>, timeout: f64) -> PyResult<bool> {
         let d = secs(timeout, "timeout")?;
-        let proxy = lock_ignoring_poison(&self.0);
-        let proxy = proxy
-            .as_ref()
-            .ok_or_else(|| errors::closed("the proxy is stopped"))?;
+        // Waits on a clone, so that no other call waits for the slot meanwhile.
+        let proxy = self.0.with(|p| Ok(Arc::clone(p)))?;
         Ok(py.detach(|| proxy.wait_listening(d)))
     }
 
@@ -112,8 +105,7 @@ impl PyFaultProxy {
 
     /// Closes every connection and the listener (idempotent).
     fn stop(&self, py: Python<'_>) {
-        let proxy = lock_ignoring_poison(&self.0).take();
-        if let Some(mut p) = proxy {
+        if let Some(p) = self.0.take() {
             py.detach(move || p.stop());
         }
     }
