@@ -331,6 +331,11 @@ fn run_link(
             match dial(addr, name, attempt_timeout, &options).and_then(|s| Ok((s.try_clone()?, s)))
             {
                 Ok((writer, s)) => {
+                    if link.closing() {
+                        let _ = s.shutdown(Shutdown::Both);
+                        handler.down(true);
+                        return;
+                    }
                     link.install(Some(writer));
                     bump(&link.counters.connections);
                     handler.up(link);
