@@ -54,6 +54,21 @@ pub struct ProxyStats {
     pub bytes_dropped: u64,
 }
 
+impl ProxyStats {
+    /// Every counter with its name, for bindings and logs.
+    pub fn named(&self) -> Vec<(&'static str, u64)> {
+        vec![
+            ("connections", self.connections),
+            ("upstream_failures", self.upstream_failures),
+            ("cuts", self.cuts),
+            ("cut_connections", self.cut_connections),
+            ("bytes_to_server", self.bytes_to_server),
+            ("bytes_to_client", self.bytes_to_client),
+            ("bytes_dropped", self.bytes_dropped),
+        ]
+    }
+}
+
 #[derive(Default)]
 struct Counters {
     connections: AtomicU64,

@@ -98,6 +98,19 @@ pub struct LinkStats {
     pub dropped_messages: u64,
 }
 
+impl LinkStats {
+    /// The counters with their names (`connected` apart), for bindings and logs.
+    pub fn named(&self) -> Vec<(&'static str, u64)> {
+        vec![
+            ("connections", self.connections),
+            ("drops", self.drops),
+            ("silences", self.silences),
+            ("failed_attempts", self.failed_attempts),
+            ("dropped_messages", self.dropped_messages),
+        ]
+    }
+}
+
 /// `HOST:PORT`, or `scheme://HOST:PORT` with the scheme ignored, resolved to one address.
 pub fn parse_address(spec: &str) -> io::Result<SocketAddr> {
     let rest = spec.split_once("://").map_or(spec, |(_, r)| r);

@@ -39,13 +39,8 @@ impl<T> Open<T> {
 
 /// What a link went through, as a dict (the keys of `LinkStats`).
 fn link_stats_dict<'py>(py: Python<'py>, l: &LinkStats) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
+    let d = super::stats_dict(py, l.named())?;
     d.set_item("connected", l.connected)?;
-    d.set_item("connections", l.connections)?;
-    d.set_item("drops", l.drops)?;
-    d.set_item("silences", l.silences)?;
-    d.set_item("failed_attempts", l.failed_attempts)?;
-    d.set_item("dropped_messages", l.dropped_messages)?;
     Ok(d)
 }
 

@@ -7,7 +7,7 @@ use dsh_net::fault::{Direction, Fault, FaultProxy};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::{Slot, secs};
+use super::{Slot, secs, stats_dict};
 use crate::errors;
 
 /// A TCP proxy on 127.0.0.1 in front of ``upstream`` (a loopback ``HOST:PORT``) that cuts
@@ -91,16 +91,7 @@ impl PyFaultProxy {
     /// The counters: connections, upstream_failures, cuts, cut_connections, bytes_to_server,
     /// bytes_to_client, bytes_dropped.
     fn stats<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let s = self.with(FaultProxy::stats)?;
-        let d = PyDict::new(py);
-        d.set_item("connections", s.connections)?;
-        d.set_item("upstream_failures", s.upstream_failures)?;
-        d.set_item("cuts", s.cuts)?;
-        d.set_item("cut_connections", s.cut_connections)?;
-        d.set_item("bytes_to_server", s.bytes_to_server)?;
-        d.set_item("bytes_to_client", s.bytes_to_client)?;
-        d.set_item("bytes_dropped", s.bytes_dropped)?;
-        Ok(d)
+        stats_dict(py, self.with(FaultProxy::stats)?.named())
     }
 
     /// Closes every connection and the listener (idempotent).
