@@ -349,12 +349,12 @@ def bench_localize(
     for a baseline to repeat (see ``dsh.benchmarks.localize``)."""
 
 @final
-@final
 class Trigger:
     """Makes one schema's next turn due at once, while it is awake (``Runtime.trigger``)."""
 
     def fire(self) -> bool: ...
 
+@final
 class Runtime:
     def __new__(cls, clock: str = "wall", seed: int = 0, executor: str = "lanes") -> Self: ...
     @property
