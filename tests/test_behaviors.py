@@ -592,10 +592,12 @@ def test_the_papers_thresholds_and_the_reflex_are_pinned() -> None:
     rt, _, _ = run_gotopoint(robot, (18.5, 6.0), limit=1.0)
     with rt:
         regions = {i.name: i.region for i in rt.hierarchy()}
-        assert regions["stop"] == "obstacle.distance < 0.2"
-        assert regions["followwall"] == "obstacle.distance < 1.0"
-        assert regions["advance"] == "obstacle.distance >= 1.0"
-        assert regions["backoff"] == "bumpers.recent"
+        # And stop alone while the robot's readings are stale (its link is down).
+        stale = "sensors.link_age >= 0.5"
+        assert regions["stop"] == f"obstacle.distance < 0.2 | {stale}"
+        assert regions["followwall"] == f"obstacle.distance < 1.0 & ~{stale}"
+        assert regions["advance"] == f"obstacle.distance >= 1.0 & ~{stale}"
+        assert regions["backoff"] == f"bumpers.recent & ~{stale}"
         assert {i.name: i.default for i in rt.hierarchy()}["stop"], "stop wins on absence"
 
 

@@ -163,3 +163,52 @@ def test_a_parent_naming_a_child_that_cannot_win_is_warned_once(
     assert "arbitrate raised" not in caplog.text
     assert len(caplog.records) == 4
     assert all(r.levelno == logging.WARNING for r in caplog.records)
+
+
+def test_gotopoint_hands_control_to_stop_while_the_link_is_cut_and_reaches_its_goal(
+    pioneer: _core.PioneerPort, capfd: pytest.CaptureFixture[str]
+) -> None:
+    from dsh.behaviors import gotopoint_schemas
+
+    sim = _spec(pioneer.addresses[0])
+    otos = _core.serve_robot(f"tcp:{sim}", port=0, watchdog=WATCHDOG)
+    proxy = _core.FaultProxy(_spec(otos.addresses["robot"]))
+    robot = NetworkRobot(f"otos://{_spec(proxy.address)}", camera=None)
+    try:
+        with dsh.Runtime() as rt:
+            robot.attach(rt)
+            for schema in gotopoint_schemas(robot):
+                rt.add(schema)
+            gotopoint = rt["gotopoint"]
+            rt.start("gotopoint", target=[3.0, 0.0])
+            rt.run(1.5)
+            proxy.cut(3.0)
+            cut_at = rt.now
+            rt.run(1.0)
+            stood = pioneer.pose(0)
+            rt.run(1.5)
+            assert math.dist(pioneer.pose(0)[:2], stood[:2]) < 0.01, "driven on old readings"
+
+            def done() -> bool:
+                s = gotopoint.stimulus("gotopoint", "done")
+                return bool(s is not None and s.value)
+
+            rt.run(20.0, until=done)
+            assert done(), "the goal is reached once the link is back"
+            active = [
+                (e["t"], e["schema"])
+                for e in rt.trace()
+                if e["type"] == "state" and e["to"] == "ACTIVE" and e["schema"] != "gotopoint"
+            ]
+            during = [s for t, s in active if cut_at < t < cut_at + 1.0]
+            after = [s for t, s in active if t > cut_at + 3.0]
+            assert "stop" in during, active
+            assert "advance" in after, active
+            assert rt.errors == [], rt.errors
+    finally:
+        robot.close()
+        proxy.stop()
+        otos.stop()
+    out = capfd.readouterr()
+    lines = (out.out + out.err).splitlines()
+    assert len(lines) < 10, "\n".join(lines)

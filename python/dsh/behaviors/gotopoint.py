@@ -46,6 +46,9 @@ from dsh.state import State
 LEVEL = ("stop", "followwall", "advance", "backoff")
 #: What gotopoint wakes below it (the collector aside, which it keeps while over the target).
 LEVEL_AND_INPUTS = (*LEVEL, "obstacle", "bumpers")
+#: How old (s) the robot's last reading (the collector's ``link_age``) may be before the
+#: level stops it: the otos server sends encoders at 10 Hz, a ROS 2 robot odometry faster.
+STALE_AFTER = 0.5
 
 
 class GoToPoint(MotorSchema):
@@ -57,7 +60,9 @@ class GoToPoint(MotorSchema):
     body off what lies outside it),
     ``stop_distance`` (0.2 m), ``speed`` (0.5 m/s),
     ``settle_time`` (0.5 s stopped before followwall may turn away), ``stuck_time`` (15 s
-    without getting 0.3 m closer: stuck).
+    without getting 0.3 m closer: stuck), ``stale_after`` (0.5 s: while the collector's
+    ``link_age`` is older, only stop's region holds: a robot whose link is down is not
+    driven on old readings, and control comes back when they are fresh).
 
     Publishes ``done``, ``distance`` (to the target, m) and ``stuck``.
     """
@@ -136,18 +141,23 @@ class GoToPoint(MotorSchema):
                 follow = min(follow, float(p.get("rejoin_distance", 0.25)))
         self.wake("obstacle", direction=relative, half_width=float(p.get("corridor", 0.25)))
         # The paper's activation regions, as areas of the stimulus space (evaluated in Rust).
-        self.wake("stop", region=below("obstacle", "distance", stop), default=True)
-        self.wake("followwall", region=below("obstacle", "distance", follow), side=self._side)
+        # While the robot's readings are stale (its link is down) control goes to stop by
+        # the regions themselves, and back when they are fresh: nobody drives on old news.
+        stale = above("sensors", "link_age", float(p.get("stale_after", STALE_AFTER)))
+        self.wake("stop", region=below("obstacle", "distance", stop) | stale, default=True)
+        self.wake(
+            "followwall", region=below("obstacle", "distance", follow) & ~stale, side=self._side
+        )
         self.wake(
             "advance",
-            region=above("obstacle", "distance", follow),
+            region=above("obstacle", "distance", follow) & ~stale,
             heading=odometry_heading(self, goal_angle, pose),  # advance turns by odometry
             speed=float(p.get("speed", 0.5)),
         )
         if "backoff" in self.runtime and "bumpers" in self.runtime:
             # The reflex: after a touch, back away and turn, whatever the others want.
             self.wake("bumpers")
-            self.wake("backoff", region=holds("bumpers", "recent"))
+            self.wake("backoff", region=holds("bumpers", "recent") & ~stale)
         self.publish(done=False, distance=distance, stuck=self.stuck)
 
     def _track_progress(self, distance: float, stuck_time: float) -> None:

@@ -268,7 +268,15 @@ class SonarEncoders(RobotPerception):
             where = (float(mount[0]), float(mount[1]), float(mount[2]))
             near = self._laser.update(pose, seen, scan, (where, start, step), memory)
             points = np.vstack((points, near))
-        self.publish(sonar=ranges, points=points, sonar_points=sonar_points, pose=list(pose))
+        # How old the robot's news is: infinite while its link is down (gotopoint stops it).
+        link_age = self.robot.since_last_reading if self.robot.connected else math.inf
+        self.publish(
+            sonar=ranges,
+            points=points,
+            sonar_points=sonar_points,
+            pose=list(pose),
+            link_age=float(link_age),
+        )
 
 
 class ObstacleDistance(PerceptualSchema):

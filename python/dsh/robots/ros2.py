@@ -112,6 +112,13 @@ class Ros2Robot(Robot):
         wanted = frozenset(s for s in streams if s in STREAMS)
         self.connection.attend(who, "laser" in wanted, "encoders" in wanted, "camera" in wanted)
 
+    @property
+    def since_last_reading(self) -> float:
+        """Seconds since the latest ``odom`` came in (ROS 2 tells of no link: a robot whose
+        odometry stopped is one whose link is down); ``math.inf`` before the first."""
+        age = self.connection.since_odometry
+        return math.inf if age is None else age
+
     def trigger_on(self, who: str, trigger: _core.Trigger) -> None:
         # The connection's threads fire it as each message of `who`'s topics is in.
         self.connection.trigger_on(who, trigger)

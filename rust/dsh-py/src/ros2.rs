@@ -117,6 +117,13 @@ impl PyRos2Connection {
         py.detach(|| c.ignore(who)).map_err(to_py)
     }
 
+    /// Seconds since the latest ``odom`` message came in; None before the first.
+    #[getter]
+    fn since_odometry(&self) -> PyResult<Option<f64>> {
+        self.0
+            .with(|c| Ok(c.since_odometry().map(|d| d.as_secs_f64())))
+    }
+
     /// The camera's topic: ``camera/image_raw``, or ``camera/image_raw/compressed``.
     #[getter]
     fn camera_topic(&self) -> PyResult<&'static str> {

@@ -20,6 +20,8 @@ use crate::source::Source;
 /// sonar ring) the points of the laser's latest scan within `laser_range` (4.9 m) come after
 /// the sonar's, those near the robot remembered out of view for `laser_memory` m of motion
 /// (1.0; see `LaserMemory`); `sonar_points` are the sonar's alone (the first of `points`).
+/// `link_age` is how long ago the robot's last reading came in, infinite while its link is
+/// down (0 for a robot in the process): gotopoint stops the robot when it is stale.
 pub struct SonarEncoders {
     source: Arc<dyn Source>,
     mounts: Vec<Pose>,
@@ -67,7 +69,7 @@ impl Schema for SonarEncoders {
         };
         let ranges = reading.sonar;
         let scan = sonar_scan(&ranges, &self.mounts);
-        let pose = reading.odometry;
+        let (pose, link_age) = (reading.odometry, reading.link_age);
         let mut points = lock_ignoring_poison(&self.memory).update(
             cx.now().as_secs_f64(),
             pose,
@@ -107,6 +109,7 @@ impl Schema for SonarEncoders {
             ("points".into(), Value::Array(points.into())),
             ("sonar_points".into(), Value::Array(sonar.into())),
             ("pose".into(), Value::List(pose.to_vec().into())),
+            ("link_age".into(), Value::Float(link_age)),
         ]);
         Ok(())
     }

@@ -2,7 +2,8 @@
 //! obstacles. A parent motor schema that wakes the collector and obstacle distance in the
 //! goal angle, and its level, with activation regions as areas of the stimulus space:
 //! obstacle closer than `follow_distance` -> followwall; closer than `stop_distance` -> stop
-//! (the default on absence); otherwise advance; after a touch, the backoff reflex.
+//! (the default on absence); otherwise advance; after a touch, the backoff reflex; and stop
+//! alone while the robot's readings are older than `stale_after` (its link is down).
 //! `dsh.behaviors.gotopoint` has the Python reference, operation for operation, and the
 //! documentation of every parameter.
 
@@ -21,6 +22,10 @@ use crate::param_f64;
 
 /// gotopoint's level and its inputs: what it lets go of while over the target (the
 /// collector aside, which it keeps so the pose stays fresh).
+/// How old (s) the robot's last reading may be before gotopoint's level stops it: the otos
+/// server sends encoders at 10 Hz, a ROS 2 robot its odometry at 10-50 Hz.
+pub const STALE_AFTER: f64 = 0.5;
+
 const LEVEL_AND_INPUTS: [&str; 6] = [
     "stop",
     "followwall",
@@ -169,13 +174,18 @@ impl dsh_core::Schema for GoToPoint {
         ];
         wake(cx, "obstacle", None, params)?;
         let distance_of = || Stimulus::new("obstacle", "distance");
+        // While the robot's readings are stale (its link is down), control goes to stop by
+        // the regions themselves, and back when they are fresh: nobody drives on old news.
+        let stale_after = param_f64(cx, "stale_after", STALE_AFTER);
+        let stale = || Area::Above(Stimulus::new(self.sensors.clone(), "link_age"), stale_after);
+        let fresh = || stale().not();
         let opts = WakeOptions {
-            region: Some(Arc::new(Area::Below(distance_of(), stop))),
+            region: Some(Arc::new(Area::Below(distance_of(), stop).or(stale()))),
             default: Some(true),
             ..WakeOptions::default()
         };
         cx.wake("stop", opts)?;
-        let region = Area::Below(distance_of(), follow);
+        let region = Area::Below(distance_of(), follow).and(fresh());
         wake(
             cx,
             "followwall",
@@ -190,13 +200,13 @@ impl dsh_core::Schema for GoToPoint {
         wake(
             cx,
             "advance",
-            Some(Area::Above(distance_of(), follow)),
+            Some(Area::Above(distance_of(), follow).and(fresh())),
             params,
         )?;
         if in_pool(cx, "backoff") && in_pool(cx, "bumpers") {
             // The reflex: after a touch, back away and turn, whatever the others want.
             wake(cx, "bumpers", None, vec![])?;
-            let recent = Area::Holds(Stimulus::new("bumpers", "recent"));
+            let recent = Area::Holds(Stimulus::new("bumpers", "recent")).and(fresh());
             wake(cx, "backoff", Some(recent), vec![])?;
         }
         publish(cx, false, distance, stuck);

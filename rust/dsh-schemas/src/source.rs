@@ -22,6 +22,9 @@ pub struct Reading {
     pub sonar: Vec<f64>,
     /// The laser's latest scan, when asked for and there is one.
     pub laser: Option<Scan>,
+    /// Seconds since the robot's last reading came in; infinite while its link is down (0 for
+    /// a robot in the process). The behaviours stop the robot when it grows stale.
+    pub link_age: f64,
 }
 
 /// A laser scan: ranges (m) from `start` (rad, laser frame) every `step`.
@@ -105,6 +108,7 @@ impl Source for SimSource {
                     odometry: [o.x, o.y, o.theta],
                     sonar: r.sonar_ranges(),
                     laser: scan,
+                    link_age: 0.0,
                 })
             })();
         });
@@ -178,10 +182,15 @@ impl Source for OtosSource {
                 start: OTOS_LASER_START,
                 step: OTOS_LASER_STEP,
             });
+            let link_age = match (s.connected, s.last_reading) {
+                (true, Some(at)) => at.elapsed().as_secs_f64(),
+                _ => f64::INFINITY, // a cut: the readings are old, however recent the last
+            };
             Ok(Some(Reading {
                 odometry: [o.x, o.y, o.theta],
                 sonar,
                 laser: scan,
+                link_age,
             }))
         })
     }

@@ -138,6 +138,8 @@ pub struct ClientStats {
 struct Latest {
     scan: Option<Scan>,
     odometry: Option<OdometryReading>,
+    /// When the latest odometry came in.
+    odometry_at: Option<Instant>,
     frame: Option<Frame>,
     stats: ClientStats,
     /// The readers' triggers, with what each attends to (`Readers::wakes`).
@@ -338,6 +340,7 @@ impl RobotClient {
                     .all(|v| v.is_finite())
                 {
                     l.odometry = Some(reading);
+                    l.odometry_at = Some(Instant::now());
                     l.stats.odometry += 1;
                     wake.notify_all();
                     let woken = to_fire(&l.wakes, |a| a.odometry);
@@ -417,6 +420,13 @@ impl RobotClient {
             },
             move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
         )
+    }
+
+    /// How long ago the latest odometry came in; None before the first.
+    pub fn since_odometry(&self) -> Option<Duration> {
+        lock_ignoring_poison(&self.latest.0)
+            .odometry_at
+            .map(|t| t.elapsed())
     }
 
     pub fn frame(&self) -> Option<Frame> {

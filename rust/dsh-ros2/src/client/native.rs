@@ -73,10 +73,13 @@ impl Source for Ros2Source {
                 step: f64::from(s.angle_increment),
             }
         });
+        // ROS 2 tells of no link: how long odometry has been silent is its age.
+        let link_age = (self.client.since_odometry()).map_or(f64::INFINITY, |d| d.as_secs_f64());
         Ok(Some(Reading {
             odometry,
             sonar: Vec::new(),
             laser: scan,
+            link_age,
         }))
     }
 
