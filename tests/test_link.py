@@ -212,3 +212,44 @@ def test_gotopoint_hands_control_to_stop_while_the_link_is_cut_and_reaches_its_g
     out = capfd.readouterr()
     lines = (out.out + out.err).splitlines()
     assert len(lines) < 10, "\n".join(lines)
+
+
+def test_navigate_over_otos_rides_out_a_cut_and_a_server_restart(
+    pioneer: _core.PioneerPort, capfd: pytest.CaptureFixture[str]
+) -> None:
+    from dsh.behaviors import GridPlanner, navigate_schemas
+    from dsh.sim import World
+
+    sim = _spec(pioneer.addresses[0])
+    otos = _core.serve_robot(f"tcp:{sim}", port=0, watchdog=WATCHDOG)
+    otos_port = otos.addresses["robot"][1]
+    proxy = _core.FaultProxy(_spec(otos.addresses["robot"]))
+    # The office's home is (1.5, 6.0); the Kitchen (2.5, 2.0) lies round a wall from it.
+    robot = NetworkRobot(f"otos://{_spec(proxy.address)}", camera=None, origin=pioneer.pose(0))
+    goal = (2.5, 2.0)
+    try:
+        with dsh.Runtime() as rt:
+            robot.attach(rt)
+            for schema in navigate_schemas(robot, GridPlanner.from_world(World(None))):
+                rt.add(schema)
+            navigate = rt["navigate"]
+            rt.start("navigate", goal=list(goal))
+            rt.run(2.0)
+            proxy.cut(3.0)
+            rt.run(4.0)
+            otos.stop()  # and the robot server restarts on its port, its odometry from zero
+            otos = _core.serve_robot(f"tcp:{sim}", port=otos_port, watchdog=WATCHDOG)
+            rt.run(60.0, until=lambda: getattr(navigate, "result", "") != "running")
+            assert getattr(navigate, "result", None) == "reached"
+            x, y, _ = pioneer.pose(0)
+            assert math.hypot(x - goal[0], y - goal[1]) < 0.4, (x, y)
+            assert rt.errors == [], rt.errors
+            stats = robot.link_stats()["robot"]
+            assert stats is not None and stats["drops"] >= 2, stats
+    finally:
+        robot.close()
+        proxy.stop()
+        otos.stop()
+    out = capfd.readouterr()
+    lines = (out.out + out.err).splitlines()
+    assert len(lines) < 10, "\n".join(lines)
