@@ -328,6 +328,48 @@ else:
             robot.close()
             bot.close()
 
+    def test_a_sonar_ring_is_read_in_its_frames_order_placed_by_tf_static(peer) -> None:
+        # Three discs, as a robot publishes them: each reading in its disc's frame on one
+        # topic, the mounts latched on tf_static under base_link; no echo is inf.
+        mounts = {"sonar_10": (0.1, -0.2, -1.0), "sonar_2": (0.2, 0.0, 0.0)}
+        mounts["sonar_9"] = (0.15, 0.1, 0.5)
+        static = peer.writer("/tf_static", ros.TFMessage, ros.LATCHED)
+        static.write(
+            ros.TFMessage(
+                transforms=[
+                    ros.TransformStamped(
+                        header=ros.Header(frame_id="base_link"),
+                        child_frame_id=frame,
+                        transform=ros.Transform(
+                            translation=ros.Vector3(x=x, y=y),
+                            rotation=ros.Quaternion(z=math.sin(t / 2), w=math.cos(t / 2)),
+                        ),
+                    )
+                    for frame, (x, y, t) in mounts.items()
+                ]
+            )
+        )
+        sonar = peer.writer("/sonar", ros.Range, ros.SENSOR_DATA)
+        readings = {"sonar_10": 1.25, "sonar_2": math.inf, "sonar_9": 0.5, "sonar_4": 2.0}
+        bot = CycloneRobot(peer)
+        robot = Ros2Robot()
+        try:
+            deadline = time.monotonic() + 3
+            while len(robot.sonar()) < 3 and time.monotonic() < deadline:
+                for frame, r in readings.items():
+                    sonar.write(
+                        ros.Range(header=ros.Header(frame_id=frame), max_range=5.0, range=r)
+                    )
+                time.sleep(0.05)
+            # sonar_4 has no mount: left out; the others in natural order, inf read as 5 m.
+            assert robot.sonar().tolist() == [5.0, 0.5, 1.25]
+            poses = robot.sonar_poses()
+            want = [mounts[f] for f in ("sonar_2", "sonar_9", "sonar_10")]
+            assert poses.shape == (3, 3) and np.allclose(poses, want, atol=1e-6)
+        finally:
+            robot.close()
+            bot.close()
+
     def test_a_compressed_camera_is_decoded_and_a_bad_file_counted(peer) -> None:
         import io
 
@@ -343,7 +385,7 @@ else:
         bot = CycloneRobot(peer)
         robot = Ros2Robot(camera="compressed")
         try:
-            assert robot.subscribed == {"scan", "odom", topic[1:]}
+            assert robot.subscribed == {"scan", "odom", topic[1:], "sonar", "tf_static"}
             file = list(png.getvalue())
             deadline = time.monotonic() + 3
             while robot.camera() is None and time.monotonic() < deadline:
@@ -367,13 +409,13 @@ else:
         bot = CycloneRobot(peer)
         robot = Ros2Robot()
         try:
-            everything = {"scan", "odom", "camera/image_raw"}
+            everything = {"scan", "odom", "camera/image_raw", "sonar", "tf_static"}
             assert robot.subscribed == everything, "everything until a runtime attaches"
             robot.attach(None)
             assert robot.subscribed == frozenset()
             robot.attend("obstacle", ["laser", "sonar"])
             robot.attend("sensors", ["encoders"])
-            assert robot.subscribed == {"scan", "odom"}
+            assert robot.subscribed == {"scan", "odom", "sonar", "tf_static"}
             robot.ignore("obstacle")
             assert robot.subscribed == {"odom"}
             time.sleep(0.2)

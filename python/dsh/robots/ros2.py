@@ -33,7 +33,7 @@ from dsh.robot import Pose, Robot, wrap
 DEFAULT_FOOTPRINT_RADIUS = 0.25
 #: The streams a ROS 2 robot offers to perceptual schemas, and the topic each stands for (the
 #: camera's is ``camera/image_raw/compressed`` with ``camera="compressed"``).
-STREAMS = {"laser": "scan", "encoders": "odom", "camera": "camera/image_raw"}
+STREAMS = {"laser": "scan", "encoders": "odom", "camera": "camera/image_raw", "sonar": "sonar"}
 #: A commanded speed (m/s) the odometry must follow for STALL_TIME, or the robot is stalled.
 STALL_MIN_SPEED = 0.05
 STALL_TIME = 0.5
@@ -48,8 +48,10 @@ class Ros2Robot(Robot):
     laser's (x, y, heading) on the robot, since ``scan`` is in the laser's frame. The
     constructor waits up to ``timeout`` s for the first odometry, so readings are valid at
     once. Odometry is in the robot's ``odom`` frame; ``origin`` (its start pose in a map
-    frame) puts it in that frame instead. The robot has no sonar (an empty array) and no
-    bumpers (never pressed) unless a subclass reads them; ``camera()`` is the latest image of
+    frame) puts it in that frame instead. ``sonar()`` reads ``sonar`` (``sensor_msgs/Range``,
+    each in its disc's frame, placed by ``tf_static``: empty for a robot without); it has no
+    bumpers (never pressed: ROS 2 has no standard type) unless a subclass reads them;
+    ``camera()`` is the latest image of
     ``camera/image_raw`` while someone attends to ``"camera"`` (``camera="compressed"``:
     of ``camera/image_raw/compressed``, decoded with Pillow; ``images_dropped`` counts the
     files that did not decode).
@@ -110,7 +112,13 @@ class Ros2Robot(Robot):
 
     def attend(self, who: str, streams: Iterable[str]) -> None:
         wanted = frozenset(s for s in streams if s in STREAMS)
-        self.connection.attend(who, "laser" in wanted, "encoders" in wanted, "camera" in wanted)
+        self.connection.attend(
+            who,
+            "laser" in wanted,
+            "encoders" in wanted,
+            "camera" in wanted,
+            "sonar" in wanted,
+        )
 
     @property
     def since_last_reading(self) -> float:
@@ -128,16 +136,22 @@ class Ros2Robot(Robot):
 
     @property
     def subscribed(self) -> frozenset[str]:
-        """The topics subscribed now (``scan``, ``odom``, the camera's)."""
-        topics = ("scan", "odom", self.connection.camera_topic)
-        on = self.connection.attended
-        return frozenset(topic for topic, yes in zip(topics, on, strict=True) if yes)
+        """The topics subscribed now (``scan``, ``odom``, the camera's, ``sonar`` with
+        ``tf_static`` for its discs' mounts)."""
+        scan, odom, camera, sonar = self.connection.attended
+        on = {"scan": scan, "odom": odom, self.connection.camera_topic: camera}
+        on |= {"sonar": sonar, "tf_static": sonar}
+        return frozenset(topic for topic, yes in on.items() if yes)
 
     def sonar(self) -> npt.NDArray[np.float64]:
-        return np.zeros(0)
+        """The latest range (m) of each disc known so far (``sonar``: ``sensor_msgs/Range``
+        in its disc's frame, no echo read as ``max_range``; its mount from ``tf_static``), in
+        frame order (``sonar_2`` before ``sonar_10``); empty for a robot without sonar."""
+        return self.connection.sonar()[0]
 
     def sonar_poses(self) -> npt.NDArray[np.float64]:
-        return np.zeros((0, 3))
+        """The mounts (x, y, heading) of the discs ``sonar()`` reads, in the same order."""
+        return self.connection.sonar()[1]
 
     def odometry(self) -> Pose:
         reading = self.connection.odometry()

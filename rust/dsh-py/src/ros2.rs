@@ -3,7 +3,8 @@
 use std::time::Duration;
 
 use dsh_ros2::{Attention, ClientConfig, Range, RobotClient, Ros2Config};
-use numpy::{IntoPyArray, PyArray1};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -80,7 +81,7 @@ impl PyRos2Connection {
     /// Attention: ``who`` reads ``scan``, ``odom`` and ``camera/image_raw`` where true from
     /// now on; a topic is subscribed while anyone (a Python schema, or a Rust one reading this
     /// connection) attends to it.
-    #[pyo3(signature = (who, scan, odom, camera=false))]
+    #[pyo3(signature = (who, scan, odom, camera=false, sonar=false))]
     fn attend(
         &self,
         py: Python<'_>,
@@ -88,12 +89,14 @@ impl PyRos2Connection {
         scan: bool,
         odom: bool,
         camera: bool,
+        sonar: bool,
     ) -> PyResult<()> {
         let c = self.0.get()?;
         let attention = Attention {
             scan,
             odometry: odom,
             camera,
+            sonar,
         };
         py.detach(|| c.attend(who, attention)).map_err(to_py)
     }
@@ -130,11 +133,28 @@ impl PyRos2Connection {
         self.0.with(|c| Ok(c.camera_topic()))
     }
 
-    /// ``(scan, odom, camera)``: which are subscribed now.
+    /// ``(scan, odom, camera, sonar)``: which are subscribed now (sonar: ``sonar`` and
+    /// ``tf_static``).
     #[getter]
-    fn attended(&self) -> PyResult<(bool, bool, bool)> {
+    fn attended(&self) -> PyResult<(bool, bool, bool, bool)> {
         let a = self.0.with(|c| Ok(c.attended()))?;
-        Ok((a.scan, a.odometry, a.camera))
+        Ok((a.scan, a.odometry, a.camera, a.sonar))
+    }
+
+    /// The sonar discs known so far, in frame order: ``(ranges, mounts)``, ranges (m) an (N,)
+    /// array, mounts an (N, 3) array of (x, y, heading) on the robot.
+    #[allow(clippy::type_complexity)]
+    fn sonar<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let discs = self.0.with(|c| Ok(c.sonar()))?;
+        let ranges: Vec<f64> = discs.iter().map(|d| d.range).collect();
+        let flat: Vec<f64> = discs.iter().flat_map(|d| d.mount).collect();
+        let mounts = Array2::from_shape_vec((discs.len(), 3), flat)
+            .expect("three numbers per mount")
+            .into_pyarray(py);
+        Ok((ranges.into_pyarray(py), mounts))
     }
 
     /// The latest image as ``(height, width, step, encoding, data, compressed)``, data a

@@ -10,13 +10,14 @@ mod motors;
 pub mod native;
 mod readers;
 mod runtime_topics;
+mod sonar;
 
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use dsh_base::{ignoring_poison, lock_ignoring_poison};
 use dsh_ros2_msgs::Message;
-use dsh_ros2_msgs::{CompressedImage, Image, LaserScan, Odometry, Time};
+use dsh_ros2_msgs::{CompressedImage, Image, LaserScan, Odometry, Range, TfMessage, Time};
 use ros2_client::{Context, Node};
 use serde::de::DeserializeOwned;
 
@@ -28,6 +29,8 @@ use feed::Feed;
 use motors::{CmdPublisher, Motors};
 use readers::{Readers, fire, to_fire};
 use runtime_topics::RuntimeTopics;
+pub use sonar::Disc;
+use sonar::Ring;
 
 fn stamp_now() -> Time {
     let secs = SystemTime::now()
@@ -120,6 +123,8 @@ pub struct Attention {
     pub scan: bool,
     pub odometry: bool,
     pub camera: bool,
+    /// `sonar` (`sensor_msgs/Range`) and the discs' mounts on `tf_static`.
+    pub sonar: bool,
 }
 
 /// What the client received and sent so far.
@@ -128,6 +133,7 @@ pub struct ClientStats {
     pub scans: u64,
     pub odometry: u64,
     pub images: u64,
+    pub ranges: u64,
     /// Samples that did not decode, or decoded to a non-finite pose.
     pub dropped: u64,
     pub commands_sent: u64,
@@ -141,6 +147,7 @@ struct Latest {
     /// When the latest odometry came in.
     odometry_at: Option<Instant>,
     frame: Option<Frame>,
+    ring: Ring,
     stats: ClientStats,
     /// The readers' triggers, with what each attends to (`Readers::wakes`).
     wakes: Vec<(Attention, Trigger)>,
@@ -153,12 +160,13 @@ struct Feeds {
     scan: Option<Feed>,
     odometry: Option<Feed>,
     camera: Option<Feed>,
+    sonar: Option<(Feed, Feed)>,
     /// What each reader (a schema, Python's or Rust's) attends to: the feeds are their union.
     readers: Readers,
 }
 
 /// Starts `slot`'s feed when `on` and it has none, ends it when not `on`.
-fn toggle(slot: &mut Option<Feed>, on: bool, start: impl FnOnce() -> Result<Feed>) -> Result<()> {
+fn toggle<F>(slot: &mut Option<F>, on: bool, start: impl FnOnce() -> Result<F>) -> Result<()> {
     if !on {
         *slot = None;
     } else if slot.is_none() {
@@ -266,7 +274,8 @@ impl RobotClient {
         toggle(&mut feeds.odometry, wanted.odometry, || {
             self.odometry_feed()
         })?;
-        toggle(&mut feeds.camera, wanted.camera, || self.camera_feed())
+        toggle(&mut feeds.camera, wanted.camera, || self.camera_feed())?;
+        toggle(&mut feeds.sonar, wanted.sonar, || self.sonar_feeds())
     }
 
     /// Which topics are subscribed now.
@@ -276,6 +285,7 @@ impl RobotClient {
             scan: feeds.scan.is_some(),
             odometry: feeds.odometry.is_some(),
             camera: feeds.camera.is_some(),
+            sonar: feeds.sonar.is_some(),
         }
     }
 
@@ -420,6 +430,49 @@ impl RobotClient {
             },
             move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
         )
+    }
+
+    /// The sonar readings (`sonar`) and the discs' mounts (`tf_static`), both subscribed
+    /// while someone attends to the sonar.
+    fn sonar_feeds(&self) -> Result<(Feed, Feed)> {
+        let (ranges, mounts) = {
+            let mut node = lock_ignoring_poison(&self.node);
+            let ns = &self.namespace;
+            (
+                topics::subscription::<Range>(&mut node, ns, "sonar", qos::sensor_data())?,
+                topics::subscription::<TfMessage>(&mut node, ns, "tf_static", qos::latched())?,
+            )
+        };
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        let readings = Feed::start(
+            "sonar",
+            ranges,
+            move |m: Range| {
+                let mut l = lock_ignoring_poison(&keep.0);
+                if l.ring.reading(&m) {
+                    l.stats.ranges += 1;
+                    let woken = to_fire(&l.wakes, |a| a.sonar);
+                    drop(l);
+                    fire(&woken);
+                } else {
+                    l.stats.dropped += 1;
+                }
+            },
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )?;
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        let mounts = Feed::start(
+            "tf_static",
+            mounts,
+            move |m: TfMessage| lock_ignoring_poison(&keep.0).ring.mounts(&m),
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )?;
+        Ok((readings, mounts))
+    }
+
+    /// The sonar discs known so far (a mount on `tf_static` and a reading each), in frame order.
+    pub fn sonar(&self) -> Vec<Disc> {
+        lock_ignoring_poison(&self.latest.0).ring.discs()
     }
 
     /// How long ago the latest odometry came in; None before the first.

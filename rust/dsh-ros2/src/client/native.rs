@@ -88,6 +88,7 @@ impl Source for Ros2Source {
             scan: laser,
             odometry: true,
             camera: false,
+            sonar: false, // the collector's mounts are fixed when it is made: the laser's
         };
         self.client.attend(who, attention).map_err(failed)
     }

@@ -34,6 +34,7 @@ impl Readers {
             scan: a.scan || b.scan,
             odometry: a.odometry || b.odometry,
             camera: a.camera || b.camera,
+            sonar: a.sonar || b.sonar,
         })
     }
 
