@@ -165,91 +165,107 @@ def test_a_parent_naming_a_child_that_cannot_win_is_warned_once(
     assert all(r.levelno == logging.WARNING for r in caplog.records)
 
 
-def test_gotopoint_hands_control_to_stop_while_the_link_is_cut_and_reaches_its_goal(
-    pioneer: _core.PioneerPort, capfd: pytest.CaptureFixture[str]
-) -> None:
-    from dsh.behaviors import gotopoint_schemas
+class Link:
+    """A robot server on the Pioneer port behind a fault proxy, and the network robot on it."""
 
-    sim = _spec(pioneer.addresses[0])
-    otos = _core.serve_robot(f"tcp:{sim}", port=0, watchdog=WATCHDOG)
-    proxy = _core.FaultProxy(_spec(otos.addresses["robot"]))
-    robot = NetworkRobot(f"otos://{_spec(proxy.address)}", camera=None)
+    def __init__(self, pioneer: _core.PioneerPort) -> None:
+        self.sim = _spec(pioneer.addresses[0])
+        self.otos = _core.serve_robot(f"tcp:{self.sim}", port=0, watchdog=WATCHDOG)
+        self.port = self.otos.addresses["robot"][1]
+        self.proxy = _core.FaultProxy(_spec(self.otos.addresses["robot"]))
+        self.robots: list[NetworkRobot] = []
+
+    def robot(self, **options: object) -> NetworkRobot:
+        robot = NetworkRobot(f"otos://{_spec(self.proxy.address)}", camera=None, **options)  # type: ignore[arg-type]
+        self.robots.append(robot)
+        return robot
+
+    def restart(self) -> None:
+        """The robot server restarts on its port: a new session, its odometry from zero."""
+        self.otos.stop()
+        self.otos = _core.serve_robot(f"tcp:{self.sim}", port=self.port, watchdog=WATCHDOG)
+
+    def close(self) -> None:
+        for robot in self.robots:
+            robot.close()
+        self.proxy.stop()
+        self.otos.stop()
+
+
+@pytest.fixture
+def link(pioneer: _core.PioneerPort, capfd: pytest.CaptureFixture[str]) -> Iterator[Link]:
+    """The link, closed after the test, whose output must stay short (one screenful)."""
+    it = Link(pioneer)
     try:
-        with dsh.Runtime() as rt:
-            robot.attach(rt)
-            for schema in gotopoint_schemas(robot):
-                rt.add(schema)
-            gotopoint = rt["gotopoint"]
-            rt.start("gotopoint", target=[3.0, 0.0])
-            rt.run(1.5)
-            proxy.cut(3.0)
-            cut_at = rt.now
-            rt.run(1.0)
-            stood = pioneer.pose(0)
-            rt.run(1.5)
-            assert math.dist(pioneer.pose(0)[:2], stood[:2]) < 0.01, "driven on old readings"
-
-            def done() -> bool:
-                s = gotopoint.stimulus("gotopoint", "done")
-                return bool(s is not None and s.value)
-
-            rt.run(20.0, until=done)
-            assert done(), "the goal is reached once the link is back"
-            active = [
-                (e["t"], e["schema"])
-                for e in rt.trace()
-                if e["type"] == "state" and e["to"] == "ACTIVE" and e["schema"] != "gotopoint"
-            ]
-            during = [s for t, s in active if cut_at < t < cut_at + 1.0]
-            after = [s for t, s in active if t > cut_at + 3.0]
-            assert "stop" in during, active
-            assert "advance" in after, active
-            assert rt.errors == [], rt.errors
+        yield it
     finally:
-        robot.close()
-        proxy.stop()
-        otos.stop()
+        it.close()
     out = capfd.readouterr()
     lines = (out.out + out.err).splitlines()
     assert len(lines) < 10, "\n".join(lines)
 
 
+def test_gotopoint_hands_control_to_stop_while_the_link_is_cut_and_reaches_its_goal(
+    pioneer: _core.PioneerPort, link: Link
+) -> None:
+    from dsh.behaviors import gotopoint_schemas
+
+    robot = link.robot()
+    with dsh.Runtime() as rt:
+        robot.attach(rt)
+        for schema in gotopoint_schemas(robot):
+            rt.add(schema)
+        gotopoint = rt["gotopoint"]
+        rt.start("gotopoint", target=[3.0, 0.0])
+        rt.run(1.5)
+        link.proxy.cut(3.0)
+        cut_at = rt.now
+        rt.run(1.0)
+        stood = pioneer.pose(0)
+        rt.run(1.5)
+        assert math.dist(pioneer.pose(0)[:2], stood[:2]) < 0.01, "driven on old readings"
+
+        def done() -> bool:
+            s = gotopoint.stimulus("gotopoint", "done")
+            return bool(s is not None and s.value)
+
+        rt.run(20.0, until=done)
+        assert done(), "the goal is reached once the link is back"
+        active = [
+            (e["t"], e["schema"])
+            for e in rt.trace()
+            if e["type"] == "state" and e["to"] == "ACTIVE" and e["schema"] != "gotopoint"
+        ]
+        during = [s for t, s in active if cut_at < t < cut_at + 1.0]
+        after = [s for t, s in active if t > cut_at + 3.0]
+        assert "stop" in during, active
+        assert "advance" in after, active
+        assert rt.errors == [], rt.errors
+
+
 def test_navigate_over_otos_rides_out_a_cut_and_a_server_restart(
-    pioneer: _core.PioneerPort, capfd: pytest.CaptureFixture[str]
+    pioneer: _core.PioneerPort, link: Link
 ) -> None:
     from dsh.behaviors import GridPlanner, navigate_schemas
     from dsh.sim import World
 
-    sim = _spec(pioneer.addresses[0])
-    otos = _core.serve_robot(f"tcp:{sim}", port=0, watchdog=WATCHDOG)
-    otos_port = otos.addresses["robot"][1]
-    proxy = _core.FaultProxy(_spec(otos.addresses["robot"]))
     # The office's home is (1.5, 6.0); the Kitchen (2.5, 2.0) lies round a wall from it.
-    robot = NetworkRobot(f"otos://{_spec(proxy.address)}", camera=None, origin=pioneer.pose(0))
+    robot = link.robot(origin=pioneer.pose(0))
     goal = (2.5, 2.0)
-    try:
-        with dsh.Runtime() as rt:
-            robot.attach(rt)
-            for schema in navigate_schemas(robot, GridPlanner.from_world(World(None))):
-                rt.add(schema)
-            navigate = rt["navigate"]
-            rt.start("navigate", goal=list(goal))
-            rt.run(2.0)
-            proxy.cut(3.0)
-            rt.run(4.0)
-            otos.stop()  # and the robot server restarts on its port, its odometry from zero
-            otos = _core.serve_robot(f"tcp:{sim}", port=otos_port, watchdog=WATCHDOG)
-            rt.run(60.0, until=lambda: getattr(navigate, "result", "") != "running")
-            assert getattr(navigate, "result", None) == "reached"
-            x, y, _ = pioneer.pose(0)
-            assert math.hypot(x - goal[0], y - goal[1]) < 0.4, (x, y)
-            assert rt.errors == [], rt.errors
-            stats = robot.link_stats()["robot"]
-            assert stats is not None and stats["drops"] >= 2, stats
-    finally:
-        robot.close()
-        proxy.stop()
-        otos.stop()
-    out = capfd.readouterr()
-    lines = (out.out + out.err).splitlines()
-    assert len(lines) < 10, "\n".join(lines)
+    with dsh.Runtime() as rt:
+        robot.attach(rt)
+        for schema in navigate_schemas(robot, GridPlanner.from_world(World(None))):
+            rt.add(schema)
+        navigate = rt["navigate"]
+        rt.start("navigate", goal=list(goal))
+        rt.run(2.0)
+        link.proxy.cut(3.0)
+        rt.run(4.0)
+        link.restart()
+        rt.run(60.0, until=lambda: getattr(navigate, "result", "") != "running")
+        assert getattr(navigate, "result", None) == "reached"
+        x, y, _ = pioneer.pose(0)
+        assert math.hypot(x - goal[0], y - goal[1]) < 0.4, (x, y)
+        assert rt.errors == [], rt.errors
+        stats = robot.link_stats()["robot"]
+        assert stats is not None and stats["drops"] >= 2, stats

@@ -517,9 +517,22 @@ else:
         assert answered and answered.groups() == ("20", "20"), r.stdout
         assert re.search(r"p99\s+[\d.]+ ms\s+[\d.]+ ms", r.stdout), r.stdout
 
+    def _reached_without_contact(
+        r: subprocess.CompletedProcess[str], bot: object, goal: tuple[float, float]
+    ) -> None:
+        """An example's run on the disc robot: it said reached, is there, touched nothing."""
+        from ros2_disc_robot import RADIUS
+
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert r.stdout.startswith("reached"), r.stdout
+        x, y, _ = bot.pose  # type: ignore[attr-defined]
+        assert math.hypot(x - goal[0], y - goal[1]) < 0.5, (x, y)
+        contacts, closest = bot.contacts, bot.closest  # type: ignore[attr-defined]
+        assert contacts == 0 and closest > RADIUS, (contacts, closest)
+
     @pytest.mark.timeout(150)
     def test_gotopoint_drives_a_laser_only_ros2_robot_round_a_box(peer) -> None:
-        from ros2_disc_robot import RADIUS, DiscRobot
+        from ros2_disc_robot import DiscRobot
 
         bot = DiscRobot(peer, (1.0, 2.0, 0.0))
         example = [sys.executable, str(REPO / "examples" / "gotopoint.py"), "--robot", "ros2"]
@@ -532,16 +545,12 @@ else:
             )
         finally:
             bot.close()
-        assert r.returncode == 0, r.stdout + r.stderr
-        assert r.stdout.startswith("reached"), r.stdout
-        x, y, _ = bot.pose
-        assert math.hypot(x - 5.0, y - 2.0) < 0.5, bot.pose
-        assert bot.contacts == 0 and bot.closest > RADIUS, (bot.contacts, bot.closest)
+        _reached_without_contact(r, bot, (5.0, 2.0))
         assert "followwall" in r.stdout, "the box in the way made it follow a wall"
 
     @pytest.mark.timeout(200)
     def test_navigate_plans_a_ros2_robot_through_a_door_on_its_map(peer, tmp_path) -> None:
-        from ros2_disc_robot import RADIUS, DiscRobot, write_map
+        from ros2_disc_robot import DiscRobot, write_map
 
         # Two rooms (4 x 4 m each) and the wall between them, with a 1.2 m door at its top:
         # the goal straight across is reached only through it. The map is the robot's world.
@@ -574,11 +583,7 @@ else:
             done.set()
             watcher.join()
             bot.close()
-        assert r.returncode == 0, r.stdout + r.stderr
-        assert r.stdout.startswith("reached"), r.stdout
-        x, y, _ = bot.pose
-        assert math.hypot(x - 7.0, y - 1.0) < 0.5, bot.pose
-        assert bot.contacts == 0 and bot.closest > RADIUS, (bot.contacts, bot.closest)
+        _reached_without_contact(r, bot, (7.0, 1.0))
         assert highest > 2.8, f"it went through the door (highest y by the wall: {highest})"
 
     def test_the_navigate_example_needs_the_start_of_a_robot_on_a_map() -> None:
