@@ -182,7 +182,12 @@ fn start_stop_cycles_leak_no_threads_and_stop_does_not_wait_for_long_periods(ex:
         }
         rt.run(Some(Duration::from_millis(5)), &mut || false)
             .unwrap();
-        // (A new thread names itself as it starts: counted once the run is under way.)
+        // (A new thread names itself as it starts, which on a loaded machine can come after
+        // the 5 ms run: waited for, a while, since the claim is that it runs, not how soon.)
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while thread_count() <= before && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         assert!(
             thread_count() > before,
             "the runtime runs threads of its own"
