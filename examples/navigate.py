@@ -22,40 +22,20 @@ import dsh
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.demo import parse_goal
 from dsh.record import add_record_arguments
-from dsh.robot import Robot
-from dsh.robots import SimRobot, open_robot
-from dsh.sim import World
+from dsh.robots import add_robot_arguments, robot_from_arguments
 
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(
         description=__doc__.splitlines()[0], formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    p.add_argument("--map", help="an ARIA .map file (default: the built-in office)")
+    add_robot_arguments(p)
     p.add_argument("--goal", default="Far office", help="a Cairn name, or X,Y in metres")
-    p.add_argument(
-        "--robot", default="sim", help="sim (default), otos://HOST:PORT or ros2[:/NAMESPACE]"
-    )
-    p.add_argument(
-        "--start", help="X,Y,THETA: where a robot other than the simulator stands on the map"
-    )
     p.add_argument("--clock", choices=["virtual", "wall"], help="default: virtual on sim")
     p.add_argument("--duration", type=float, default=300.0)
     add_record_arguments(p)
     args = p.parse_args(argv)
-    robot: Robot
-    if args.robot == "sim":
-        sim = SimRobot.create(args.map)
-        robot, world = sim, sim.world
-    else:
-        if args.start is None:
-            p.error(f"--robot {args.robot} needs --start X,Y,THETA: where it stands on the map")
-        try:
-            x, y, theta = (float(v) for v in args.start.split(","))
-        except ValueError:
-            p.error(f"--start {args.start!r}: expected X,Y,THETA, three numbers")
-        world = World(args.map)  # the map the robot is in, for the planner and the goal names
-        robot = open_robot(args.robot, origin=(x, y, theta))
+    robot, world = robot_from_arguments(p, args)
     goal = parse_goal(world, args.goal)
     clock: Literal["virtual", "wall"] = args.clock or ("virtual" if args.robot == "sim" else "wall")
     try:

@@ -21,6 +21,11 @@ RANGE_MAX = 8.0
 ROOM = [(0, 0, 6, 0), (6, 0, 6, 4), (6, 4, 0, 4), (0, 4, 0, 0)]
 BOX = [(2.6, 1.6, 3.4, 1.6), (3.4, 1.6, 3.4, 2.4), (3.4, 2.4, 2.6, 2.4), (2.6, 2.4, 2.6, 1.6)]
 SEGMENTS = np.array(ROOM + BOX, dtype=np.float64)
+#: Two rooms (4 x 4 m each) and the wall between them, with a 1.2 m door at its top: a goal
+#: straight across is reached only through it (a world for navigate, with ``write_map``).
+TWO_ROOMS = np.array(
+    [(0, 0, 8, 0), (8, 0, 8, 4), (8, 4, 0, 4), (0, 4, 0, 0), (4, 0, 4, 2.8)], dtype=np.float64
+)
 
 
 def write_map(path: Path, segments: np.ndarray) -> Path:

@@ -521,10 +521,14 @@ else:
         r: subprocess.CompletedProcess[str], bot: object, goal: tuple[float, float]
     ) -> None:
         """An example's run on the disc robot: it said reached, is there, touched nothing."""
-        from ros2_disc_robot import RADIUS
-
         assert r.returncode == 0, r.stdout + r.stderr
         assert r.stdout.startswith("reached"), r.stdout
+        _reached_without_contact_at(bot, goal)
+
+    def _reached_without_contact_at(bot: object, goal: tuple[float, float]) -> None:
+        """The disc robot is at ``goal`` and touched nothing on the way."""
+        from ros2_disc_robot import RADIUS
+
         x, y, _ = bot.pose  # type: ignore[attr-defined]
         assert math.hypot(x - goal[0], y - goal[1]) < 0.5, (x, y)
         contacts, closest = bot.contacts, bot.closest  # type: ignore[attr-defined]
@@ -550,16 +554,12 @@ else:
 
     @pytest.mark.timeout(200)
     def test_navigate_plans_a_ros2_robot_through_a_door_on_its_map(peer, tmp_path) -> None:
-        from ros2_disc_robot import DiscRobot, write_map
+        from ros2_disc_robot import TWO_ROOMS, DiscRobot, write_map
 
-        # Two rooms (4 x 4 m each) and the wall between them, with a 1.2 m door at its top:
-        # the goal straight across is reached only through it. The map is the robot's world.
-        rooms = np.array(
-            [(0, 0, 8, 0), (8, 0, 8, 4), (8, 4, 0, 4), (0, 4, 0, 0), (4, 0, 4, 2.8)],
-            dtype=np.float64,
-        )
-        path = write_map(tmp_path / "rooms.map", rooms)
-        bot = DiscRobot(peer, (1.0, 1.0, 0.0), rooms)
+        # The goal straight across the wall is reached only through the door; the map is the
+        # robot's own world.
+        path = write_map(tmp_path / "rooms.map", TWO_ROOMS)
+        bot = DiscRobot(peer, (1.0, 1.0, 0.0), TWO_ROOMS)
         example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
         highest = 0.0
         done = threading.Event()
@@ -585,6 +585,27 @@ else:
             bot.close()
         _reached_without_contact(r, bot, (7.0, 1.0))
         assert highest > 2.8, f"it went through the door (highest y by the wall: {highest})"
+
+    @pytest.mark.timeout(250)
+    def test_patrol_tours_two_goals_of_a_ros2_robot_on_its_map(peer, tmp_path) -> None:
+        from ros2_disc_robot import TWO_ROOMS, DiscRobot, write_map
+
+        path = write_map(tmp_path / "rooms.map", TWO_ROOMS)
+        bot = DiscRobot(peer, (1.0, 1.0, 0.0), TWO_ROOMS)
+        example = [sys.executable, str(REPO / "examples" / "patrol.py"), "--robot", "ros2"]
+        try:
+            r = subprocess.run(
+                [*example, "--map", str(path), "--start", "1,1,0", "--goals", "7,1,2,1"]
+                + ["--duration", "180"],
+                capture_output=True,
+                text=True,
+                timeout=220,
+            )
+        finally:
+            bot.close()
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert r.stdout.startswith("patrol: reached, reached"), r.stdout
+        _reached_without_contact_at(bot, (2.0, 1.0))
 
     def test_the_navigate_example_needs_the_start_of_a_robot_on_a_map() -> None:
         example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]

@@ -4,12 +4,23 @@ oculo servers, or a real robot behind them) and ``Ros2Robot`` (a ROS 2 robot).""
 
 from __future__ import annotations
 
+import argparse
+
+from dsh.sim import World
 from dsh.robot import Robot
 from dsh.robots.network import NetworkRobot
 from dsh.robots.ros2 import Ros2Robot
 from dsh.robots.sim import SimRobot
 
-__all__ = ["NetworkRobot", "Ros2Robot", "SimRobot", "open_robot"]
+__all__ = [
+    "NetworkRobot",
+    "Ros2Robot",
+    "SimRobot",
+    "add_robot_arguments",
+    "open_robot",
+    "open_robot_on_map",
+    "robot_from_arguments",
+]
 
 
 def open_robot(
@@ -32,3 +43,52 @@ def open_robot(
         f"robot {spec!r}: expected sim, sim:MAPFILE, otos://HOST:PORT[+oculo://HOST:PORT], "
         "ros2 or ros2:/NAMESPACE"
     )
+
+
+def open_robot_on_map(
+    spec: str,
+    map: str | None = None,
+    start: tuple[float, float, float] | None = None,
+    *,
+    seed: int = 0,
+) -> tuple[Robot, World]:
+    """A robot by configuration (``open_robot``'s ``spec``) and the world of its ``map`` (an
+    ARIA file; None: the built-in office), for a planner and the goals' names. ``"sim"`` is
+    the simulator on that map; any other robot stands at ``start`` (x, y, heading) on it, and
+    its odometry is moved into the map frame from there (``ValueError`` without one)."""
+    if spec == "sim":
+        robot = SimRobot.create(map, seed=seed)
+        return robot, robot.world
+    if start is None:
+        raise ValueError(f"robot {spec!r} needs its start on the map: (x, y, heading)")
+    world = World(map)  # the map the robot is in, read before anything connects
+    return open_robot(spec, seed=seed, origin=start), world
+
+
+def add_robot_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--map``, ``--robot`` and ``--start`` for a program that drives a robot on a map
+    (``robot_from_arguments`` reads them)."""
+    parser.add_argument("--map", help="an ARIA .map file (default: the built-in office)")
+    parser.add_argument(
+        "--robot", default="sim", help="sim (default), otos://HOST:PORT or ros2[:/NAMESPACE]"
+    )
+    parser.add_argument(
+        "--start", help="X,Y,THETA: where a robot other than the simulator stands on the map"
+    )
+
+
+def robot_from_arguments(
+    parser: argparse.ArgumentParser, args: argparse.Namespace
+) -> tuple[Robot, World]:
+    """The robot and its map's world from ``add_robot_arguments``' options; a bad or missing
+    ``--start`` is the parser's error (exit 2), as argparse reports one."""
+    start = None
+    if args.start is not None:
+        try:
+            x, y, theta = (float(v) for v in args.start.split(","))
+        except ValueError:
+            parser.error(f"--start {args.start!r}: expected X,Y,THETA, three numbers")
+        start = (x, y, theta)
+    if args.robot != "sim" and start is None:
+        parser.error(f"--robot {args.robot} needs --start X,Y,THETA: where it stands on the map")
+    return open_robot_on_map(args.robot, args.map, start)
