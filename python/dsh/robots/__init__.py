@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import argparse
 
-from dsh.sim import World
 from dsh.robot import Robot
 from dsh.robots.network import NetworkRobot
 from dsh.robots.ros2 import Ros2Robot
 from dsh.robots.sim import SimRobot
+from dsh.sim import World
 
 __all__ = [
     "NetworkRobot",
