@@ -123,10 +123,11 @@ fn a_three_second_cut_is_ridden_out() {
         [Stream::Encoders, Stream::Sonar],
         "exactly what attention asked for"
     );
-    let (tag_after, _) = encoders(&c);
+    // The first fresh update may be a sonar reading: the encoders' next one comes soon after.
     assert!(
-        tag_after > tag_before,
-        "tags go on: {tag_before} then {tag_after}"
+        eventually(Duration::from_secs(1), || encoders(&c).0 > tag_before),
+        "tags go on: {tag_before} then {}",
+        encoders(&c).0
     );
     assert_eq!(
         c.reanchored(),
