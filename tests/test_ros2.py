@@ -517,6 +517,11 @@ else:
         assert answered and answered.groups() == ("20", "20"), r.stdout
         assert re.search(r"p99\s+[\d.]+ ms\s+[\d.]+ ms", r.stdout), r.stdout
 
+    def _example_on_ros2(name: str, *args: str, timeout: float) -> subprocess.CompletedProcess[str]:
+        """``examples/NAME.py --robot ros2 ARGS``, as a user runs it."""
+        example = [sys.executable, str(REPO / "examples" / f"{name}.py"), "--robot", "ros2"]
+        return subprocess.run([*example, *args], capture_output=True, text=True, timeout=timeout)
+
     def _reached_without_contact(
         r: subprocess.CompletedProcess[str], bot: object, goal: tuple[float, float]
     ) -> None:
@@ -539,14 +544,8 @@ else:
         from ros2_disc_robot import DiscRobot
 
         bot = DiscRobot(peer, (1.0, 2.0, 0.0))
-        example = [sys.executable, str(REPO / "examples" / "gotopoint.py"), "--robot", "ros2"]
         try:
-            r = subprocess.run(
-                [*example, "--target", "5,2", "--duration", "90"],
-                capture_output=True,
-                text=True,
-                timeout=120,
-            )
+            r = _example_on_ros2("gotopoint", "--target", "5,2", "--duration", "90", timeout=120)
         finally:
             bot.close()
         _reached_without_contact(r, bot, (5.0, 2.0))
@@ -560,7 +559,6 @@ else:
         # robot's own world.
         path = write_map(tmp_path / "rooms.map", TWO_ROOMS)
         bot = DiscRobot(peer, (1.0, 1.0, 0.0), TWO_ROOMS)
-        example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
         highest = 0.0
         done = threading.Event()
 
@@ -572,12 +570,9 @@ else:
         watcher = threading.Thread(target=watch, daemon=True)
         watcher.start()
         try:
-            r = subprocess.run(
-                [*example, "--map", str(path), "--start", "1,1,0", "--goal", "7,1"]
-                + ["--duration", "120"],
-                capture_output=True,
-                text=True,
-                timeout=170,
+            where = ("--map", str(path), "--start", "1,1,0")
+            r = _example_on_ros2(
+                "navigate", *where, "--goal", "7,1", "--duration", "120", timeout=170
             )
         finally:
             done.set()
@@ -592,14 +587,10 @@ else:
 
         path = write_map(tmp_path / "rooms.map", TWO_ROOMS)
         bot = DiscRobot(peer, (1.0, 1.0, 0.0), TWO_ROOMS)
-        example = [sys.executable, str(REPO / "examples" / "patrol.py"), "--robot", "ros2"]
+        where = ("--map", str(path), "--start", "1,1,0")
         try:
-            r = subprocess.run(
-                [*example, "--map", str(path), "--start", "1,1,0", "--goals", "7,1,2,1"]
-                + ["--duration", "180"],
-                capture_output=True,
-                text=True,
-                timeout=220,
+            r = _example_on_ros2(
+                "patrol", *where, "--goals", "7,1,2,1", "--duration", "180", timeout=220
             )
         finally:
             bot.close()
@@ -608,8 +599,7 @@ else:
         _reached_without_contact_at(bot, (2.0, 1.0))
 
     def test_the_navigate_example_needs_the_start_of_a_robot_on_a_map() -> None:
-        example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
-        r = subprocess.run(example, capture_output=True, text=True, timeout=60)
+        r = _example_on_ros2("navigate", timeout=60)
         assert r.returncode == 2 and "--start X,Y,THETA" in r.stderr, r.stderr
 
     def test_commands_that_are_not_finite_are_dropped_and_counted(peer) -> None:
