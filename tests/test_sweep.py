@@ -33,10 +33,10 @@ def test_a_small_sweep_writes_a_row_per_run_and_its_last_line_counts_them(
         goal = (float(r["goal_x"]), float(r["goal_y"]))
         assert math.dist(start, goal) > 0.5
         # One box on the route, unless none fits there leaving a passage round it.
-        assert len(r["boxes"].split()) <= 1
+        assert len(r["box_positions"].split()) == int(r["boxes"]) <= 1
         if r["result"] == "reached":
             assert float(r["error_m"]) <= 0.5, "judged by the true pose"
-    assert any(r["boxes"] for r in rows), "boxes were dropped"
+    assert any(int(r["boxes"]) for r in rows), "boxes were dropped"
     assert "runs," in printed.err, "a progress bar on stderr"
     # Not a terminal: whole lines, no redraws, the last one at the end.
     assert "\r" not in printed.err

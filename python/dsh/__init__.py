@@ -17,8 +17,9 @@ and arbitration, with activation regions as areas of the stimulus space or as ca
 """
 
 from dsh import _core
-from dsh._core import (
-    Area,
+from dsh._core import Area, above, below, between, holds
+from dsh.conflict import ESCALATE, Conflict, Escalate
+from dsh.errors import (
     ClosedError,
     ConnectionFailedError,
     DshError,
@@ -26,6 +27,7 @@ from dsh._core import (
     DuplicateSchemaError,
     FileFormatError,
     InvalidArgumentError,
+    InvalidTypeError,
     NoSuchRobotError,
     NotAllowedError,
     NotFoundError,
@@ -33,18 +35,28 @@ from dsh._core import (
     SchemaBusyError,
     StoppedError,
     TimedOutError,
+    UnknownGoalError,
+    UnknownParameterError,
     UnknownSchemaError,
-    above,
-    below,
-    between,
-    holds,
+    WrongStateError,
 )
-from dsh.conflict import ESCALATE, Conflict, Escalate
 from dsh.runtime import Runtime, SchemaError, SchemaFailure, SchemaInfo
-from dsh.schema import Decision, MotorSchema, PerceptualSchema, Schema, Stimulus
-from dsh.state import State
+from dsh.schema import Decision, MotorSchema, Param, PerceptualSchema, Schema, Stimulus
+from dsh.state import Hierarchy, State
 
 __version__: str = _core.__version__
+
+#: The subpackages, imported when first named (``dsh.robots.SimRobot`` after ``import dsh``).
+_SUBMODULES = ("behaviors", "errors", "record", "robot", "robots", "servers", "sim", "viewer")
+
+
+def __getattr__(name: str) -> object:
+    if name in _SUBMODULES:
+        import importlib
+
+        return importlib.import_module(f"dsh.{name}")
+    raise AttributeError(f"module 'dsh' has no attribute {name!r}")
+
 
 __all__ = [
     "ESCALATE",
@@ -58,11 +70,14 @@ __all__ = [
     "DuplicateSchemaError",
     "Escalate",
     "FileFormatError",
+    "Hierarchy",
     "InvalidArgumentError",
+    "InvalidTypeError",
     "MotorSchema",
     "NoSuchRobotError",
     "NotAllowedError",
     "NotFoundError",
+    "Param",
     "PerceptualSchema",
     "PortInUseError",
     "Runtime",
@@ -75,7 +90,10 @@ __all__ = [
     "Stimulus",
     "StoppedError",
     "TimedOutError",
+    "UnknownGoalError",
+    "UnknownParameterError",
     "UnknownSchemaError",
+    "WrongStateError",
     "__version__",
     "above",
     "below",

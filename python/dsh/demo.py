@@ -22,6 +22,7 @@ from typing import TextIO
 import dsh
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.behaviors.gotopoint import LEVEL
+from dsh.errors import InvalidArgumentError
 from dsh.robot import Robot
 from dsh.robots import SimRobot
 from dsh.unmapped import Crosser, drop_boxes, place_crosser
@@ -67,6 +68,11 @@ class DemoResult:
     """Times each motor schema took control."""
     replans: int = 0
     """Times navigate planned again on the way."""
+    error: float = math.nan
+    """The distance (m) from the robot's true pose to the goal at the end."""
+    error_odometry: float = math.nan
+    """The same by its odometry: what it believes without localization (with it, navigate
+    steers by the map-frame estimate, and the two may differ by the drift)."""
 
     @property
     def reached(self) -> bool:
@@ -78,6 +84,8 @@ class DemoResult:
             [
                 f"result: {self.result} (goal at {self.goal[0]:.2f}, {self.goal[1]:.2f})",
                 f"simulated time: {self.simulated:.1f} s",
+                f"error to the goal: {self.error:.2f} m true, "
+                f"{self.error_odometry:.2f} m by odometry",
                 f"path length: {self.path_length:.2f} m",
                 f"collisions: {self.collisions}",
                 f"arbitrations per level: {per_level}",
@@ -95,7 +103,7 @@ def parse_goal(world: object, goal: str) -> tuple[float, float]:
         try:
             x, y = (float(v) for v in goal.split(","))
         except ValueError:
-            raise ValueError(f"goal {goal!r}: expected a name or X,Y in metres") from None
+            raise InvalidArgumentError(f"goal {goal!r}: expected a name or X,Y in metres") from None
         return (x, y)
     pose = world.goal(goal).pose  # type: ignore[attr-defined]
     return (pose.x, pose.y)
@@ -199,15 +207,15 @@ def run_demo(
                         if out is not None:
                             print(f"t={e['t']:6.1f} s  control: {e['schema']}", file=out)
                 if out is not None:
-                    x, y, _ = robot.odometry()
-                    goal_now = _goal_of(navigate, target)
-                    left = math.hypot(goal_now[0] - x, goal_now[1] - y)
+                    true, by_odometry = _errors(robot, _goal_of(navigate, target))
                     print(
-                        f"t={rt.now:6.1f} s  to goal {left:5.2f} m  active: {active_branch(rt)}",
+                        f"t={rt.now:6.1f} s  to goal {true:5.2f} m (odometry {by_odometry:5.2f} m)"
+                        f"  active: {active_branch(rt)}",
                         file=out,
                         flush=True,
                     )
             result = navigate.result
+            final, final_odometry = _errors(robot, _goal_of(navigate, target))
             summary = DemoResult(
                 result="timeout" if result == "running" else result,
                 goal=_goal_of(navigate, target),
@@ -218,6 +226,8 @@ def run_demo(
                 errors=len(rt.errors),
                 switches=dict(switches),
                 replans=navigate.replans,
+                error=final,
+                error_odometry=final_odometry,
             )
             if again is None or not again(summary):
                 return summary
@@ -225,6 +235,15 @@ def run_demo(
             # reports how the last one ended.
             navigate.result = "running"
             deadline = rt.now + limit
+
+
+def _errors(robot: SimRobot, goal: tuple[float, float]) -> tuple[float, float]:
+    """The distance to ``goal`` from the robot's true pose, and by its odometry."""
+    true, odometry = robot.true_pose(), robot.odometry()
+    return (
+        math.hypot(goal[0] - true.x, goal[1] - true.y),
+        math.hypot(goal[0] - odometry.x, goal[1] - odometry.y),
+    )
 
 
 def _goal_of(navigate: dsh.Schema, default: tuple[float, float]) -> tuple[float, float]:

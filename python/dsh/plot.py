@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from dsh.errors import DshError
 from dsh.sweep import RunResult, Value
 
 INSTALL = "pip install 'dsh-robotics[plot]'"
@@ -25,7 +26,7 @@ WIDTH = 11.0  # inches
 ROW_HEIGHT = 3.4  # inches, per parameter
 
 
-class PlotUnavailable(RuntimeError):
+class PlotUnavailable(DshError, RuntimeError):
     """matplotlib is missing; the message says how to install it."""
 
 

@@ -20,6 +20,16 @@ if TYPE_CHECKING:
     from dsh import _core
     from dsh.pool import Pool
 
+__all__ = [
+    "Pose",
+    "Robot",
+    "from_robot_frame",
+    "robot_of",
+    "sonar_points",
+    "to_robot_frame",
+    "wrap",
+]
+
 
 class Pose(NamedTuple):
     x: float
@@ -173,3 +183,28 @@ def robot_of(runtime: Pool) -> Robot | None:
         if isinstance(robot, Robot):
             return robot
     return None
+
+
+#: Names that lived here before the backends moved to ``dsh.robots`` (the import circles were
+#: broken): they still work from here, with a DeprecationWarning that names the new place.
+_MOVED = {
+    "SimRobot": "dsh.robots",
+    "NetworkRobot": "dsh.robots",
+    "Ros2Robot": "dsh.robots",
+    "open_robot": "dsh.robots",
+}
+
+
+def __getattr__(name: str) -> object:
+    if name in _MOVED:
+        import importlib
+        import warnings
+
+        new = _MOVED[name]
+        warnings.warn(
+            f"dsh.robot.{name} moved to {new}.{name}: import it from {new}",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(importlib.import_module(new), name)
+    raise AttributeError(f"module 'dsh.robot' has no attribute {name!r}")

@@ -12,9 +12,24 @@ from collections.abc import Callable, Iterator
 from typing import Any, Literal, TypeVar
 
 from dsh import _core
+from dsh.errors import (
+    InvalidArgumentError,
+    InvalidTypeError,
+    UnknownParameterError,
+    WrongStateError,
+    did_you_mean,
+)
 from dsh.pool import Observer
-from dsh.schema import ROBOT, MotorSchema, PerceptualSchema, Schema, _check_period, overrides
-from dsh.state import SchemaInfo, State
+from dsh.schema import (
+    ROBOT,
+    MotorSchema,
+    PerceptualSchema,
+    Schema,
+    Stimulus,
+    _check_period,
+    overrides,
+)
+from dsh.state import Hierarchy, SchemaInfo, State
 
 log = logging.getLogger("dsh")
 
@@ -25,7 +40,7 @@ def _follows(schema: Schema) -> tuple[str, ...]:
     """What ``schema`` follows (``Schema.follows``), checked: names of schemas, or ``ROBOT``."""
     follows = schema.follows
     if isinstance(follows, str) or not all(isinstance(f, str) for f in follows):
-        raise TypeError(
+        raise InvalidTypeError(
             f"schema {schema.name!r}: follows must be a tuple of schema names, not {follows!r}"
         )
     return tuple(follows)
@@ -109,7 +124,9 @@ class Runtime:
         on_error: Literal["log", "raise"] | Callable[[SchemaError], Any] = "log",
     ) -> None:
         if not (on_error in ("log", "raise") or callable(on_error)):
-            raise ValueError(f'on_error must be "log", "raise" or a callable, not {on_error!r}')
+            raise InvalidArgumentError(
+                f'on_error must be "log", "raise" or a callable, not {on_error!r}'
+            )
         self._core = _core.Runtime(clock, seed, executor)
         self._schemas: dict[str, Schema] = {}
         self._native: set[str] = set()  # the schemas that run in Rust
@@ -153,9 +170,9 @@ class Runtime:
     def add(self, schema: S) -> S:
         """Add a schema to the pool, SLEPT (no timer entry, no CPU). Returns the schema."""
         if not isinstance(schema, PerceptualSchema | MotorSchema):
-            raise TypeError(f"expected a PerceptualSchema or MotorSchema, not {schema!r}")
+            raise InvalidTypeError(f"expected a PerceptualSchema or MotorSchema, not {schema!r}")
         if schema._handle is not None:
-            raise ValueError(f"schema {schema.name!r} is already in a runtime")
+            raise InvalidArgumentError(f"schema {schema.name!r} is already in a runtime")
         flags = {m: overrides(schema, m) for m in ("on_activate", "on_deactivate")}
         # The base iteration does nothing: not calling it saves a Python call every period.
         flags["iteration"] = overrides(schema, "iteration") or "iteration" in vars(schema)
@@ -209,6 +226,8 @@ class Runtime:
                     f"schema {schema.name!r} follows {missing[0]!r}, which is not in the pool "
                     f"({known}; or {ROBOT!r}: the robot's readings)"
                 )
+        if target in self._schemas and params:
+            params = self._schemas[target].check_params(params)
         self._core.start(target, **params)  # the runtime merges the held ones (fix_params)
 
     def fix_params(self, name: str | Schema, **params: Any) -> None:
@@ -226,6 +245,9 @@ class Runtime:
             raise _core.UnknownSchemaError(
                 f"no schema {target!r} in the pool to fix parameters of ({known})"
             )
+        checked = {k: v for k, v in params.items() if k != "period"}
+        if checked:  # the names the schema declares, before any is held
+            params = {**params, **self._schemas[target].check_params(checked)}
         held, period = self._fixed.get(target, ({}, None))
         held = dict(held)
         if "period" in params:
@@ -252,6 +274,27 @@ class Runtime:
                 seen = self._looked_up.get(name, set())
                 out.extend(f"{name}.{k}" for k in held if k not in seen)
         return out
+
+    def stimulus(self, schema: str | Schema, key: str) -> Stimulus | None:
+        """The last value of a schema's stimulus, read from outside the schemas (a program
+        between runs, a test): ``Stimulus(value, time, age)``, or None if it was never
+        published. A schema not in the pool, or a key its class does not declare it publishes
+        (``Schema.publishes``), is an error rather than a None that would hide a typo."""
+        name = schema.name if isinstance(schema, Schema) else schema
+        if name not in self._schemas:
+            names = list(self._schemas)
+            raise _core.UnknownSchemaError(
+                f"no schema named {name!r} in the pool{did_you_mean(name, names)}"
+                f" ({', '.join(sorted(names)) or 'none'})"
+            )
+        keys = type(self._schemas[name]).publishes
+        if keys is not None and key not in keys:
+            raise UnknownParameterError(
+                f"schema {name!r} publishes no {key!r}{did_you_mean(key, keys)}"
+                f" (it publishes {', '.join(sorted(keys))})"
+            )
+        got = self._schemas[name]._h.stimulus(name, key)
+        return None if got is None else Stimulus(*got)
 
     def release(self, name: str | Schema) -> None:
         """Put a root back in the pool, with its whole subtree."""
@@ -326,16 +369,17 @@ class Runtime:
 
         busy = [o for o in self._observers if isinstance(o, Recorder)]
         if busy:
-            raise RuntimeError(f"this runtime already records to {busy[0].path}")
+            raise WrongStateError(f"this runtime already records to {busy[0].path}")
         return self.observe(Recorder(self, path, robot, **kwargs))
 
     @property
     def stopped(self) -> bool:
         return self._core.stopped
 
-    def hierarchy(self) -> list[SchemaInfo]:
-        """A snapshot of the awake schemas: roots first, each child under its parent."""
-        out = []
+    def hierarchy(self) -> Hierarchy:
+        """A snapshot of the awake schemas: roots first, each child under its parent. A list
+        of ``SchemaInfo``; printed, it is an indented tree, as the viewer shows it."""
+        out = Hierarchy()
         for d in self._core.hierarchy():
             d["state"] = State(d["state"])
             out.append(SchemaInfo(**d))

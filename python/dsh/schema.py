@@ -10,12 +10,21 @@ the interpreter), so that they do not hold up the other schemas' turns.
 
 from __future__ import annotations
 
+import dataclasses
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
 from dsh._core import Area
 from dsh.conflict import ESCALATE, Conflict, Escalate
+from dsh.errors import (
+    InvalidArgumentError,
+    InvalidTypeError,
+    UnknownParameterError,
+    UnknownSchemaError,
+    WrongStateError,
+    did_you_mean,
+)
 from dsh.state import State, state_named
 
 if TYPE_CHECKING:
@@ -40,7 +49,7 @@ ROBOT = "robot"
 
 def _check_period(value: object) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0:
-        raise ValueError(f"period must be a positive number of seconds, not {value!r}")
+        raise InvalidArgumentError(f"period must be a positive number of seconds, not {value!r}")
     return float(value)
 
 
@@ -94,6 +103,40 @@ class _Lookups(dict):
         return super().__contains__(key)
 
 
+@dataclasses.dataclass(frozen=True)
+class Param:
+    """One declared modulation parameter of a schema class (``Schema.parameters``): its
+    default (what the schema uses when its parent gives none; None when it has none), the
+    types a value may have, its unit and a line of documentation."""
+
+    default: Any = None
+    doc: str = ""
+    unit: str = ""
+    types: tuple[type, ...] = ()
+    """The types a value may have; empty: any. ``float`` takes an ``int`` too (never a
+    ``bool``)."""
+
+    def accepts(self, value: Any) -> bool:
+        if not self.types:
+            return True
+        if isinstance(value, bool) and bool not in self.types:
+            return False
+        if float in self.types and isinstance(value, int):
+            return True
+        return isinstance(value, self.types)
+
+    def describe(self) -> str:
+        """``0.5 m: what it is`` (the default, its unit and the doc)."""
+        default = "" if self.default is None else f"{self.default!r}"
+        unit = f" {self.unit}" if self.unit and default else self.unit
+        head = f"{default}{unit}"
+        return f"{head}: {self.doc}" if head and self.doc else head or self.doc
+
+
+def _type_names(types: tuple[type, ...]) -> str:
+    return " or ".join(t.__name__ for t in types)
+
+
 class Schema:
     """Common part of perceptual and motor schemas. Subclass one of those, not this."""
 
@@ -105,6 +148,14 @@ class Schema:
     turns: it reacts to their stimuli as they come (``Runtime.follow``). ``"robot"``, for a
     perceptual schema reading a robot: each new reading of the streams it attends to does the
     same, on a robot that tells (a ROS 2 robot). Slept, it follows nothing."""
+    publishes: ClassVar[tuple[str, ...] | None] = None
+    """The keys of the stimuli the class publishes, when it declares them: a region over a
+    key not among them is refused at ``wake``, and ``Runtime.stimulus`` refuses it too."""
+    parameters: ClassVar[Mapping[str, Param] | None] = None
+    """The modulation parameters the class declares, by name (``{"speed": dsh.Param(0.5,
+    "top speed", "m/s", (float,))}``). With them, ``start``, ``wake`` and ``fix_params``
+    refuse a name not declared (a typo) or a value of the wrong type at once, naming the
+    known ones; without (None) a schema takes any parameters, as a free-form dict."""
     _default_period: ClassVar[float] = 0.1
     period = _PERIOD
 
@@ -119,7 +170,9 @@ class Schema:
     def __init__(self, name: str | None = None, *, period: float | None = None) -> None:
         self.name: str = name if name is not None else _default_name(type(self))
         if not self.name or not isinstance(self.name, str):
-            raise ValueError(f"a schema name must be a non-empty string, not {self.name!r}")
+            raise InvalidArgumentError(
+                f"a schema name must be a non-empty string, not {self.name!r}"
+            )
         self._period: float = _check_period(period) if period is not None else self._default_period
         self._handle: _core.SchemaHandle | None = None
         self._runtime: Pool | None = None
@@ -143,12 +196,36 @@ class Schema:
         """The Rust schema that runs in this one's place, for the library's native schemas."""
         return None
 
+    def check_params(self, params: dict[str, Any]) -> dict[str, Any]:
+        """Called with the parameters given to this schema (``start``, ``wake``,
+        ``fix_params``) before they are: returns them, converted if need be, or raises a
+        ``dsh.DshError`` naming what is wrong. The base checks the names and types against
+        ``parameters`` when the class declares them; override it to check values too (call
+        ``super().check_params`` first)."""
+        declared = type(self).parameters
+        if declared is None:
+            return params
+        for key, value in params.items():
+            spec = declared.get(key)
+            if spec is None:
+                known = ", ".join(sorted(declared)) or "none"
+                raise UnknownParameterError(
+                    f"schema {self.name!r} has no parameter {key!r}"
+                    f"{did_you_mean(key, declared)}; its parameters: {known}"
+                )
+            if not spec.accepts(value):
+                raise UnknownParameterError(
+                    f"schema {self.name!r}: parameter {key!r} must be "
+                    f"{_type_names(spec.types)}, not {value!r}"
+                )
+        return params
+
     # -- what a schema does -----------------------------------------------------------------
 
     @property
     def _h(self) -> _core.SchemaHandle:
         if self._handle is None:
-            raise RuntimeError(
+            raise WrongStateError(
                 f"schema {self.name!r} is not in a runtime: call runtime.add() first"
             )
         return self._handle
@@ -157,7 +234,7 @@ class Schema:
     def runtime(self) -> Pool:
         """The runtime this schema was added to."""
         if self._runtime is None:
-            raise RuntimeError(
+            raise WrongStateError(
                 f"schema {self.name!r} is not in a runtime: call runtime.add() first"
             )
         return self._runtime
@@ -204,9 +281,14 @@ class Schema:
         """
         target = name.name if isinstance(name, Schema) else name
         if region is not None and not (isinstance(region, Area) or callable(region)):
-            raise TypeError(
+            raise InvalidTypeError(
                 f"region must be a dsh.Area or a callable with no arguments, not {region!r}"
             )
+        pool = self.runtime
+        if isinstance(region, Area):
+            _check_area(region, pool, f"{self.name!r} wakes {target!r} with region {region}")
+        if params and target in pool:
+            params = pool[target].check_params(params)
         # Parameters a study holds (Runtime.fix_params) are merged over these by the runtime.
         checked = None if period is None else _check_period(period)
         self._h.wake(target, region, default, checked, params)
@@ -236,6 +318,24 @@ class Schema:
     def state_of(self, name: str | Schema) -> State:
         """The state of another schema of the pool."""
         return state_named(self._h.state_of(name.name if isinstance(name, Schema) else name))
+
+
+def _check_area(area: Area, pool: Pool, where: str) -> None:
+    """Refuses an area that reads a schema not in ``pool`` (a typo would never be true), or a
+    key its schema does not declare it publishes (``Schema.publishes``)."""
+    for schema, key in area.stimuli:
+        if schema not in pool:
+            names = [s.name for s in pool]
+            raise UnknownSchemaError(
+                f"{where}: no schema named {schema!r} in the pool{did_you_mean(schema, names)}"
+                f" ({', '.join(sorted(names)) or 'none'})"
+            )
+        keys = type(pool[schema]).publishes
+        if keys is not None and key not in keys:
+            raise UnknownParameterError(
+                f"{where}: schema {schema!r} publishes no {key!r}{did_you_mean(key, keys)}"
+                f" (it publishes {', '.join(sorted(keys))})"
+            )
 
 
 Decision = str | Schema | None | Escalate
@@ -285,7 +385,7 @@ class MotorSchema(Schema):
             return ("winner", answer.name)
         if isinstance(answer, str):
             return ("winner", answer)
-        raise TypeError(
+        raise InvalidTypeError(
             f"{self.name}.arbitrate returned {answer!r}: "
             "return a child's name, None or dsh.ESCALATE"
         )

@@ -24,6 +24,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
+from dsh.errors import InvalidArgumentError, NoSuchRobotError, UnknownGoalError, did_you_mean
 
 __all__ = [
     "MODELS",
@@ -227,7 +228,7 @@ class World:
     def robot(self, index: int) -> Robot:
         """The robot with this index (IndexError if there is none)."""
         if not 0 <= index < len(self._robots):
-            raise IndexError(f"no robot {index}: the world has {len(self._robots)} robots")
+            raise NoSuchRobotError(f"no robot {index}: the world has {len(self._robots)} robots")
         return self._robots[index]
 
     def poses(self) -> npt.NDArray[np.float64]:
@@ -237,13 +238,13 @@ class World:
     def step(self, n: int = 1) -> None:
         """Advances ``n`` steps of :attr:`dt` seconds."""
         if n < 0:
-            raise ValueError(f"invalid step count: {n}")
+            raise InvalidArgumentError(f"invalid step count: {n}")
         self._core.step(n)
 
     def run(self, seconds: float) -> None:
         """Advances by ``seconds`` of simulated time (rounded to whole steps)."""
         if not math.isfinite(seconds) or seconds < 0:
-            raise ValueError(f"invalid duration: {seconds}")
+            raise InvalidArgumentError(f"invalid duration: {seconds}")
         self.step(round(seconds / self.dt))
 
     @property
@@ -280,7 +281,11 @@ class World:
         for g in self.goals():
             if g.name == name:
                 return g
-        raise KeyError(f"no goal named {name!r}; the map has {[g.name for g in self.goals()]}")
+        names = [g.name for g in self.goals()]
+        raise UnknownGoalError(
+            f"no goal named {name!r}{did_you_mean(name, names)}; the map has "
+            + (", ".join(repr(n) for n in names) or "none")
+        )
 
     def lines(self) -> npt.NDArray[np.float64]:
         """The map's wall segments, an (n, 4) array of (x1, y1, x2, y2)."""
@@ -464,7 +469,7 @@ def _pose_floats(pose: Pose | tuple[float, float, float]) -> tuple[float, float,
     """A pose-like triple as three floats (ValueError if it is not three numbers)."""
     values = tuple(float(v) for v in pose)
     if len(values) != 3:
-        raise ValueError(f"a pose needs (x, y, theta), got {pose!r}")
+        raise InvalidArgumentError(f"a pose needs (x, y, theta), got {pose!r}")
     return values[0], values[1], values[2]
 
 

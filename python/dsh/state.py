@@ -55,3 +55,45 @@ class SchemaInfo:
     overruns: int
     """Wall clock: iterations that took longer than the period (each an ``overrun`` event)."""
     depth: int
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    return repr(v) if isinstance(v, str) else str(v)
+
+
+class Hierarchy(list[SchemaInfo]):
+    """``Runtime.hierarchy()``: the awake schemas, each after its parent, as a list of
+    ``SchemaInfo``. Printed it is an indented tree, as the viewer's panel shows it: each
+    schema under its parent with its kind, state, period, parameters and region (and the
+    region's last value), ``*`` marking the branch in control (ACTIVE motor schemas whose
+    ancestors are ACTIVE)."""
+
+    def __str__(self) -> str:
+        by_name = {i.name: i for i in self}
+        lines = []
+        for info in self:
+            in_control = info.kind == "motor" and info.state is State.ACTIVE
+            parent = by_name.get(info.parent) if info.parent else None
+            while in_control and parent is not None:
+                in_control = parent.state is State.ACTIVE
+                parent = by_name.get(parent.parent) if parent.parent else None
+            head = f"{'  ' * info.depth}{'*' if in_control else ' '}{info.name}"
+            parts = [f"{head:<24}", f"{info.kind:<10}", f"{info.state.value:<8}"]
+            parts.append(f"{info.period:g} s")
+            if info.params:
+                parts.append(" ".join(f"{k}={_value(v)}" for k, v in info.params.items()))
+            if info.region is not None:
+                parts.append(f"region {info.region}: {str(info.region_value).lower()}")
+            if info.default:
+                parts.append("(default)")
+            if info.faulted:
+                parts.append("(faulted)")
+            lines.append("  ".join(parts))
+        return "\n".join(lines) if lines else "(no schema awake)"
+
+    def __repr__(self) -> str:
+        return f"<dsh.Hierarchy of {len(self)} awake schemas>\n{self}"

@@ -22,6 +22,7 @@ import re
 import statistics
 from collections.abc import Iterable, Sequence
 
+from dsh.errors import InvalidArgumentError, UnknownParameterError, did_you_mean
 from dsh.sweep import Params, RunResult, RunSpec, Value
 
 #: Whose parameter a bare name is.
@@ -66,7 +67,7 @@ def qualify(name: str) -> str:
     if len(parts) == 1:
         parts = [DEFAULT_SCHEMA, *parts]
     if len(parts) != 2 or not all(_NAME.match(p) for p in parts):
-        raise ValueError(f"a parameter is NAME or SCHEMA.NAME, not {name!r}")
+        raise InvalidArgumentError(f"a parameter is NAME or SCHEMA.NAME, not {name!r}")
     return ".".join(parts)
 
 
@@ -74,7 +75,7 @@ def split(text: str) -> tuple[str, str]:
     """``NAME=VALUES`` as ``(schema.name, VALUES)``."""
     name, eq, values = text.partition("=")
     if not eq or not values.strip():
-        raise ValueError(f"give a parameter as NAME=v1,v2,..., not {text!r}")
+        raise InvalidArgumentError(f"give a parameter as NAME=v1,v2,..., not {text!r}")
     return qualify(name), values
 
 
@@ -83,7 +84,7 @@ def parse(text: str) -> Param:
     key, values = split(text)
     parsed = tuple(parse_value(v) for v in values.split(",") if v.strip())
     if len(set(map(repr, parsed))) != len(parsed):
-        raise ValueError(f"{key}: a value is given twice in {values!r}")
+        raise InvalidArgumentError(f"{key}: a value is given twice in {values!r}")
     return Param(key, parsed)
 
 
@@ -92,31 +93,46 @@ def grid(params: Sequence[Param]) -> list[Params]:
     parameters (one setting: the behaviours' own)."""
     keys = [p.key for p in params]
     if len(set(keys)) != len(keys):
-        raise ValueError(f"a parameter is given twice: {', '.join(keys)}")
+        raise InvalidArgumentError(f"a parameter is given twice: {', '.join(keys)}")
     combos = itertools.product(*(p.values for p in params))
     return [tuple(zip(keys, combo, strict=True)) for combo in combos]
 
 
 @functools.cache
-def pool() -> tuple[str, ...]:
-    """The names of the schemas of a sweep's pool (navigate's hierarchy), built once on the
-    built-in office to read them."""
+def pool() -> dict[str, tuple[str, ...] | None]:
+    """The schemas of a sweep's pool (navigate's hierarchy), built once on the built-in office
+    to read them: each name with the parameters its class declares (None: undeclared)."""
     from dsh import sim
     from dsh.behaviors import GridPlanner, navigate_schemas
     from dsh.robots import SimRobot
 
     world = sim.World(None, seed=0)
     robot = SimRobot(world.add_robot("p2dx", (1.0, 1.0, 0.0)))
-    return tuple(s.name for s in navigate_schemas(robot, GridPlanner.from_world(world)))
+    schemas = navigate_schemas(robot, GridPlanner.from_world(world))
+    out: dict[str, tuple[str, ...] | None] = {}
+    for schema in schemas:
+        declared = type(schema).parameters
+        out[schema.name] = None if declared is None else tuple(declared)
+    return out
 
 
 def check(keys: Iterable[str]) -> None:
-    """ValueError unless each ``schema.name`` names a schema of the sweep's pool."""
-    names = pool()
+    """A ``dsh.DshError`` (a ValueError) unless each ``schema.name`` names a schema of the
+    sweep's pool and a parameter it declares (any, for a schema that declares none)."""
+    schemas = pool()
     for key in keys:
-        schema = key.split(".", 1)[0]
-        if schema not in names:
-            raise ValueError(f"{key}: no schema {schema!r} in the pool ({', '.join(names)})")
+        schema, _, name = key.partition(".")
+        if schema not in schemas:
+            raise InvalidArgumentError(
+                f"{key}: no schema {schema!r} in the pool{did_you_mean(schema, schemas)}"
+                f" ({', '.join(schemas)})"
+            )
+        declared = schemas[schema]
+        if declared is not None and name not in declared:
+            raise UnknownParameterError(
+                f"{key}: schema {schema!r} has no parameter {name!r}"
+                f"{did_you_mean(name, declared)}; its parameters: {', '.join(sorted(declared))}"
+            )
 
 
 def specs(

@@ -32,6 +32,7 @@ import dsh
 from dsh import sim
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.demo import Odometer
+from dsh.errors import WrongStateError
 from dsh.robots import SimRobot
 from dsh.unmapped import drop_boxes, route_length
 
@@ -140,7 +141,7 @@ def draw_pair(
         route = planner.plan(a, b)
         if route is not None and route_length(a, route) >= MIN_ROUTE:
             return a, b, route
-    raise RuntimeError(f"no start and goal {MIN_ROUTE} m apart found in {tries} draws")
+    raise WrongStateError(f"no start and goal {MIN_ROUTE} m apart found in {tries} draws")
 
 
 # Ctrl-C in a run lands in whichever schema callback is running, and the runtime takes it

@@ -27,6 +27,7 @@ from typing import Any
 from dsh import study
 from dsh.backends import attempt
 from dsh.backends.ray_tasks import session
+from dsh.errors import InvalidArgumentError
 from dsh.sweep import Params, RunSpec, Value, run
 
 
@@ -53,10 +54,10 @@ def parse(text: str) -> Dimension:
     lo, _, hi = spec.partition(":")
     low, high = study.parse_value(lo), study.parse_value(hi)
     if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (low, high)):
-        raise ValueError(f"{key}: a range is LOW:HIGH with numbers, not {spec!r}")
+        raise InvalidArgumentError(f"{key}: a range is LOW:HIGH with numbers, not {spec!r}")
     assert isinstance(low, int | float) and isinstance(high, int | float)
     if not low < high:
-        raise ValueError(f"{key}: a range needs LOW < HIGH, not {spec!r}")
+        raise InvalidArgumentError(f"{key}: a range needs LOW < HIGH, not {spec!r}")
     integer = isinstance(low, int) and isinstance(high, int)
     return Dimension(key, (), float(low), float(high), integer)
 

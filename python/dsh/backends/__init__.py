@@ -14,6 +14,7 @@ from collections.abc import Generator, Sequence
 from typing import Literal
 
 from dsh.backends.common import RETRIES, BackendUnavailable, RunFn, attempt, died
+from dsh.errors import InvalidArgumentError
 from dsh.sweep import RunResult, RunSpec, run
 
 __all__ = ["BACKENDS", "RETRIES", "Backend", "BackendUnavailable", "RunFn", "attempt", "died"]
@@ -33,7 +34,9 @@ def require(backend: Backend, address: str | None = None) -> None:
         if address:
             ray_tasks.answers(address)
     elif backend != "local":
-        raise ValueError(f"unknown backend {backend!r}: choose from {', '.join(BACKENDS)}")
+        raise InvalidArgumentError(
+            f"unknown backend {backend!r}: choose from {', '.join(BACKENDS)}"
+        )
 
 
 def results(
@@ -59,4 +62,4 @@ def results(
         from dsh.backends import ray_tasks
 
         return ray_tasks.results(specs, jobs, address, fn)
-    raise ValueError(f"unknown backend {backend!r}: choose from {', '.join(BACKENDS)}")
+    raise InvalidArgumentError(f"unknown backend {backend!r}: choose from {', '.join(BACKENDS)}")

@@ -7,6 +7,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 
+from dsh.errors import DshError
 from dsh.sweep import RunResult, RunSpec, error_text
 
 #: How many times a run whose worker died is tried again.
@@ -15,7 +16,7 @@ RETRIES = 1
 RunFn = Callable[[RunSpec], RunResult]
 
 
-class BackendUnavailable(RuntimeError):
+class BackendUnavailable(DshError, RuntimeError):
     """The backend cannot be used here; the message says how to get it."""
 
 

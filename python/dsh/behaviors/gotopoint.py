@@ -39,7 +39,7 @@ from dsh.conflict import ESCALATE, Conflict
 from dsh.conflict import Escalate as _Escalate  # the public type (dsh.Escalate)
 from dsh.robot import Robot, wrap
 from dsh.robots import SimRobot
-from dsh.schema import MotorSchema, Schema, runs_own_callbacks
+from dsh.schema import MotorSchema, Param, Schema, runs_own_callbacks
 from dsh.state import State
 
 #: gotopoint's level: the motor schemas it wakes.
@@ -68,6 +68,34 @@ class GoToPoint(MotorSchema):
     """
 
     period = 0.1
+
+    publishes = ("done", "distance", "stuck")
+    parameters = {
+        "target": Param(None, "where to go: [x, y], odometry (or map) frame", "", (list, tuple)),
+        "tolerance": Param(0.15, "how near the target counts as reaching it", "m", (float,)),
+        "follow_distance": Param(
+            1.0, "an obstacle nearer than this starts followwall", "m", (float,)
+        ),
+        "hysteresis": Param(
+            0.3, "more while followwall is ACTIVE, so a detour ends once", "m", (float,)
+        ),
+        "rejoin_time": Param(
+            2.0, "after a detour, only a near obstacle starts another", "s", (float,)
+        ),
+        "rejoin_distance": Param(0.25, "the near obstacle of rejoin_time", "m", (float,)),
+        "corridor": Param(
+            0.25, "half width of the way the obstacle schema looks along", "m", (float,)
+        ),
+        "stop_distance": Param(
+            0.2, "an obstacle nearer than this gives control to stop", "m", (float,)
+        ),
+        "speed": Param(0.5, "advance's top speed", "m/s", (float,)),
+        "settle_time": Param(
+            0.5, "stopped this long before followwall may turn away", "s", (float,)
+        ),
+        "stuck_time": Param(15.0, "without getting 0.3 m closer this long: stuck", "s", (float,)),
+        "stale_after": Param(0.5, "readings older than this give control to stop", "s", (float,)),
+    }
 
     def __init__(
         self, robot: Robot, name: str = "gotopoint", *, native: bool | None = None

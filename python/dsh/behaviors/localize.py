@@ -16,6 +16,7 @@ import os
 from typing import Any
 
 from dsh import _core, sim
+from dsh.errors import InvalidArgumentError, InvalidTypeError
 from dsh.robot import Robot, wrap
 from dsh.robots import NetworkRobot, SimRobot
 from dsh.schema import PerceptualSchema, Schema
@@ -56,17 +57,17 @@ class Localize(PerceptualSchema):
         seed: int = 0,
     ) -> None:
         if not isinstance(robot, (SimRobot, NetworkRobot)):
-            raise TypeError(
+            raise InvalidTypeError(
                 "Localize reads the in-process simulator or the otos robot server; "
                 f"a {type(robot).__name__} is not supported"
             )
         if isinstance(robot, NetworkRobot) and map is None:
-            raise ValueError(
+            raise InvalidArgumentError(
                 "a network robot does not carry the map: give Localize the map to localize "
                 "against (map=an ARIA map file or a dsh.sim.World)"
             )
         if model not in ("laser", "sonar"):
-            raise ValueError(f'model must be "laser" or "sonar", not {model!r}')
+            raise InvalidArgumentError(f'model must be "laser" or "sonar", not {model!r}')
         super().__init__(name)
         self.robot: SimRobot | NetworkRobot = robot
         self.model = model

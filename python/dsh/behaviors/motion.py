@@ -14,8 +14,9 @@ import numpy as np
 
 from dsh import _core
 from dsh.behaviors.guard import Guard, continued, guard_points, seen
+from dsh.errors import InvalidTypeError
 from dsh.robot import Robot, wrap
-from dsh.schema import MotorSchema, runs_own_callbacks
+from dsh.schema import MotorSchema, Param, runs_own_callbacks
 
 
 def native_drive(robot: Robot, native: bool | None) -> _core.NativeDrive | None:
@@ -25,7 +26,7 @@ def native_drive(robot: Robot, native: bool | None) -> _core.NativeDrive | None:
         return None
     drive = robot._native_drive()
     if drive is None and native:
-        raise TypeError(f"{robot!r} has no native drive: pass native=False (or None)")
+        raise InvalidTypeError(f"{robot!r} has no native drive: pass native=False (or None)")
     return drive
 
 
@@ -51,6 +52,8 @@ class Stop(MotorSchema):
     ``guard``, it gives it the collector's echoes while the robot stands (``Guard.hold``)."""
 
     period = 0.1
+
+    parameters = dict[str, Param]()  # none: it takes no parameter
 
     def __init__(
         self,
@@ -148,6 +151,12 @@ class Advance(MotorSchema):
 
     period = 0.1
 
+    parameters = {
+        "heading": Param(None, "the heading to move towards, odometry frame", "rad", (float,)),
+        "speed": Param(0.5, "the top speed", "m/s", (float,)),
+        "clear": Param(1.5, "at this free distance or more it goes at top speed", "m", (float,)),
+    }
+
     def __init__(
         self,
         robot: Robot,
@@ -200,6 +209,14 @@ class FollowWall(MotorSchema):
 
     period = 0.1
 
+    parameters = {
+        "side": Param(
+            "left", '"left" keeps the obstacle on the left, "right" on the right', "", (str,)
+        ),
+        "distance": Param(0.5, "the distance to keep from it", "m", (float,)),
+        "speed": Param(0.3, "the speed along it", "m/s", (float,)),
+    }
+
     def __init__(
         self,
         robot: Robot,
@@ -243,6 +260,12 @@ class BackOff(MotorSchema):
     """
 
     period = 0.1
+
+    parameters = {
+        "speed": Param(0.15, "the backing speed", "m/s", (float,)),
+        "turn": Param(0.8, "the turning rate after backing", "rad/s", (float,)),
+        "reverse_time": Param(0.8, "seconds of backing before turning", "s", (float,)),
+    }
 
     def __init__(
         self,

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import os
+from typing import Any
 
 import numpy as np
 
@@ -29,8 +30,9 @@ from dsh.behaviors.localize import LOCALIZE, Localize, localized, map_pose
 from dsh.behaviors.planner import GridPlanner
 from dsh.behaviors.walls import KnownWalls
 from dsh.conflict import Conflict
+from dsh.errors import InvalidArgumentError, UnknownGoalError, did_you_mean
 from dsh.robot import Robot, from_robot_frame
-from dsh.schema import MotorSchema, Schema
+from dsh.schema import MotorSchema, Param, Schema
 
 #: navigate keeps the robot's positions this far apart (m): the way back out of a pocket.
 TRAIL_STEP = 0.25
@@ -52,6 +54,26 @@ class Navigate(MotorSchema):
 
     period = 0.2
 
+    publishes = ("result", "waypoint", "waypoints_left", "replans")
+    parameters = {
+        "goal": Param(
+            None,
+            "where to go: [x, y] in the map frame, or a goal's name on the map",
+            "",
+            (list, tuple, str),
+        ),
+        "waypoint_tolerance": Param(0.4, "how near a waypoint counts as passing it", "m", (float,)),
+        "tolerance": Param(0.15, "how near the goal counts as reaching it", "m", (float,)),
+        "max_replans": Param(8, "replans for being stuck or a touch before giving up", "", (int,)),
+        "off_route": Param(1.0, "a detour this far off the route plans again", "m", (float,)),
+        "squeeze": Param(
+            0.25, "clearance of a way taken when none keeps the planner's", "m", (float,)
+        ),
+        "stuck_time": Param(
+            15.0, "seconds without progress before gotopoint is stuck", "s", (float,)
+        ),
+    }
+
     def __init__(self, robot: Robot, planner: GridPlanner, name: str = "navigate") -> None:
         super().__init__(name)
         self.robot = robot
@@ -70,6 +92,31 @@ class Navigate(MotorSchema):
         self._moved_from, self._moved_at = (math.inf, math.inf), 0.0  # the last 0.2 m on
         self.replans = 0
         self.result = "running"
+
+    def check_params(self, params: dict[str, Any]) -> dict[str, Any]:
+        """A goal by its name on the planner's map becomes its ``[x, y]``; a name the map does
+        not have, or a goal that is not two numbers, is refused here, where it is given."""
+        params = super().check_params(params)
+        goal = params.get("goal")
+        if isinstance(goal, str):
+            known = self.planner.goals
+            if goal not in known:
+                names = ", ".join(repr(n) for n in known) or "none"
+                raise UnknownGoalError(
+                    f"navigate: no goal named {goal!r} on the map{did_you_mean(goal, known)}"
+                    f" (its goals: {names})"
+                )
+            params = {**params, "goal": list(known[goal])}
+        elif goal is not None:
+            try:
+                x, y = (float(v) for v in goal)
+            except (TypeError, ValueError):
+                raise InvalidArgumentError(
+                    f"navigate: a goal is [x, y] in metres or a goal's name, not {goal!r}"
+                ) from None
+            if not (math.isfinite(x) and math.isfinite(y)):
+                raise InvalidArgumentError(f"navigate: goal {goal!r} is not a point")
+        return params
 
     def iteration(self) -> None:
         p = self.params

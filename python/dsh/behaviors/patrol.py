@@ -12,7 +12,7 @@ from typing import Any
 from dsh.behaviors.navigate import navigate_schemas
 from dsh.behaviors.planner import GridPlanner
 from dsh.robot import Robot
-from dsh.schema import MotorSchema, Schema
+from dsh.schema import MotorSchema, Param, Schema
 
 #: What navigate's ``result`` says when it has ended.
 ENDED = ("reached", "unreachable")
@@ -26,6 +26,12 @@ class Patrol(MotorSchema):
     """
 
     period = 0.5
+
+    publishes = ("state", "visited", "done")
+    parameters = {
+        "goals": Param(None, "the goals to tour, each [x, y] in the map frame", "", (list, tuple)),
+        "loops": Param(1, "tours to make; 0: forever", "", (int,)),
+    }
 
     def __init__(self, name: str = "patrol", navigate: str = "navigate") -> None:
         super().__init__(name)

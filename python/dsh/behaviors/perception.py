@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
+from dsh.errors import InvalidTypeError
 from dsh.robot import Robot, from_robot_frame, sonar_points, to_robot_frame
 from dsh.robots import SimRobot
 from dsh.robots.network import NetworkRobot
@@ -324,7 +325,7 @@ class NativeSonarEncoders(PerceptualSchema):
 
     def __init__(self, robot: Robot, name: str = "sensors") -> None:
         if not native_collector(robot):
-            raise TypeError(
+            raise InvalidTypeError(
                 f"NativeSonarEncoders reads the in-process simulator or an otos server, not "
                 f"{robot!r}: use SonarEncoders for other robots"
             )
@@ -421,7 +422,9 @@ class NativeBumperContact(PerceptualSchema):
 
     def __init__(self, robot: SimRobot, name: str = "bumpers") -> None:
         if not isinstance(robot, SimRobot):
-            raise TypeError(f"NativeBumperContact reads the in-process simulator, not {robot!r}")
+            raise InvalidTypeError(
+                f"NativeBumperContact reads the in-process simulator, not {robot!r}"
+            )
         super().__init__(name)
         self.robot = robot
 

@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
+from dsh.errors import InvalidArgumentError
 
 
 class GridPlanner:
@@ -33,9 +34,11 @@ class GridPlanner:
         pts = np.zeros((0, 2)) if points is None else np.asarray(points, np.float64).reshape(-1, 2)
         everything = np.vstack([seg[:, :2], seg[:, 2:], pts]) if len(seg) or len(pts) else None
         if everything is None or len(everything) == 0:
-            raise ValueError("a planner needs some map geometry (segments or points)")
+            raise InvalidArgumentError("a planner needs some map geometry (segments or points)")
         self.resolution = resolution
         self.clearance = clearance
+        self.goals: dict[str, tuple[float, float]] = {}
+        """The map's goals by name, (x, y) (``from_world``): navigate takes a goal by name."""
         self.origin = everything.min(axis=0) - margin
         size = np.ceil((everything.max(axis=0) + margin - self.origin) / resolution).astype(int) + 1
         self.shape = (int(size[1]), int(size[0]))  # rows = y, cols = x
@@ -68,7 +71,10 @@ class GridPlanner:
         lines = np.asarray(world.lines(), dtype=np.float64).reshape(-1, 4)  # type: ignore[attr-defined]
         boxes = np.asarray(world.boxes(), dtype=np.float64).reshape(-1, 4, 2)  # type: ignore[attr-defined]
         sides = [np.hstack([b, np.roll(b, -1, axis=0)]) for b in boxes]
-        return cls(np.vstack([lines, *sides]) if sides else lines, **kwargs)
+        planner = cls(np.vstack([lines, *sides]) if sides else lines, **kwargs)
+        for goal in getattr(world, "goals", list)():
+            planner.goals.setdefault(goal.name, (float(goal.pose.x), float(goal.pose.y)))
+        return planner
 
     def _cell(self, x: float, y: float) -> tuple[int, int]:
         c = int(round((x - self.origin[0]) / self.resolution))

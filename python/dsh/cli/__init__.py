@@ -11,12 +11,22 @@ import argparse
 import importlib
 import pkgutil
 import sys
+from typing import NoReturn
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, ``dsh demo: --seed: ...``, and exit
+    code 2 (every subcommand's parser is one: ``add_subparsers`` makes them of its class)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: {message} (see {self.prog} --help)\n")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="dsh", description="Dynamic Schema Hierarchies for robots."
-    )
+    from dsh import __version__
+
+    parser = Parser(prog="dsh", description="Dynamic Schema Hierarchies for robots.")
+    parser.add_argument("--version", action="version", version=f"dsh {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
     for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
         if info.name.startswith("_"):

@@ -4,6 +4,9 @@ whether the hierarchy localizes itself (``dsh demo``, ``dsh sweep``, ``dsh tune`
 from __future__ import annotations
 
 import argparse
+import math
+from collections.abc import Callable
+from pathlib import Path
 
 from dsh import sim
 
@@ -37,3 +40,41 @@ def bad_drift(args: argparse.Namespace) -> str | None:
     if args.odometry not in ODOMETRY_CHOICES:
         return f"--odometry must be one of {', '.join(ODOMETRY_CHOICES)}"
     return None
+
+
+def whole(minimum: int) -> Callable[[str], int]:
+    """An argparse ``type``: a whole number of at least ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, not {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be at least {minimum}, not {value}")
+        return value
+
+    parse.__name__ = "whole number"
+    return parse
+
+
+def seconds(text: str) -> float:
+    """An argparse ``type``: a positive, finite number of seconds."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected seconds, not {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, not {text}")
+    return value
+
+
+def map_file(text: str) -> str:
+    """An argparse ``type``: an ARIA map file that exists."""
+    if not Path(text).is_file():
+        raise argparse.ArgumentTypeError(f"no map file {text!r}")
+    return text
+
+
+#: A seed: what the simulator's and the runtime's generators take (64 bits, unsigned).
+seed = whole(0)

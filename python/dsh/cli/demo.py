@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from dsh.cli._options import add_robot_options
+from dsh.cli._options import add_robot_options, map_file, seconds, seed, whole
 from dsh.cli.view import add_view_options, open_view
 from dsh.demo import DEFAULT_GOAL, DemoResult, run_demo
 from dsh.record import add_record_arguments
@@ -23,7 +23,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Drive a simulated Pioneer from its home to a goal: navigate plans the "
         "route, gotopoint (stop, followwall, advance) makes the detours.",
     )
-    p.add_argument("--map", metavar="FILE", help="an ARIA .map file (default: the built-in office)")
+    p.add_argument(
+        "--map",
+        metavar="FILE",
+        type=map_file,
+        help="an ARIA .map file (default: the built-in office)",
+    )
     p.add_argument(
         "--goal",
         default=DEFAULT_GOAL,
@@ -38,11 +43,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default="virtual",
         help="virtual: as fast as possible (default); wall: real time",
     )
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--limit", type=float, default=300.0, help="simulated seconds to give up after")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the world and the runtime (0)")
+    p.add_argument(
+        "--limit", type=seconds, default=300.0, help="simulated seconds to give up after (300)"
+    )
     p.add_argument(
         "--unmapped",
-        type=int,
+        type=whole(0),
         metavar="N",
         help="crates dropped on the route that the planner's map does not know "
         "(default: 1 in the built-in office, 0 on a map file); a passer-by robot also "

@@ -24,6 +24,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from dsh.errors import InvalidArgumentError
+
 MODELS = ("p2dx", "p3dx", "p3at")
 
 
@@ -104,7 +106,9 @@ def _start(args: argparse.Namespace):
 
     if args.ros2:
         if args.part != "all":
-            raise ValueError("--ros2 serves the simulator: leave out 'robot' and 'camera'")
+            raise InvalidArgumentError(
+                "--ros2 serves the simulator: leave out 'robot' and 'camera'"
+            )
         return _core.serve_ros2(
             map=args.map,
             model=args.model,
@@ -120,7 +124,9 @@ def _start(args: argparse.Namespace):
         )
     if args.part == "robot":
         if not args.robot:
-            raise ValueError("'dsh serve robot' needs --robot tcp:HOST:PORT or serial:DEVICE")
+            raise InvalidArgumentError(
+                "'dsh serve robot' needs --robot tcp:HOST:PORT or serial:DEVICE"
+            )
         port = args.robot_port if args.port is None else args.port
         return _core.serve_robot(
             args.robot,

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import IO
 
 from dsh import backends, study
-from dsh.cli._options import add_robot_options, bad_drift
+from dsh.cli._options import add_robot_options, bad_drift, map_file, seconds, seed, whole
 from dsh.sweep import RunResult, RunSpec, map_label
 
 CSV_FIELDS = (
@@ -35,6 +35,7 @@ CSV_FIELDS = (
     "replans",
     "arbitrations",
     "boxes",
+    "box_positions",
 )
 #: Columns that are measurements of the machine, not of the run (they differ run to run).
 WALL_FIELDS = ("wall_s",)
@@ -46,17 +47,18 @@ def add_scenario_options(p: argparse.ArgumentParser) -> None:
         "--map",
         action="append",
         metavar="FILE",
+        type=map_file,
         help="an ARIA .map file; repeat for several (default: the built-in office)",
     )
-    p.add_argument("--runs", type=int, default=10, help="start/goal pairs per map (10)")
+    p.add_argument("--runs", type=whole(1), default=10, help="start/goal pairs per map (10)")
     p.add_argument(
-        "--boxes", type=int, default=0, help="boxes of 0.5 m dropped on each planned route (0)"
+        "--boxes", type=whole(0), default=0, help="boxes of 0.5 m dropped on each planned route (0)"
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the draws and the worlds (0)")
-    p.add_argument("--limit", type=float, default=600.0, help="simulated seconds per run (600)")
+    p.add_argument("--seed", type=seed, default=0, help="seed of the draws and the worlds (0)")
+    p.add_argument("--limit", type=seconds, default=600.0, help="simulated seconds per run (600)")
     p.add_argument(
         "--timeout",
-        type=float,
+        type=seconds,
         metavar="S",
         help="wall-clock seconds a run may take before it is a failed row (no limit)",
     )
@@ -84,7 +86,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--jobs",
-        type=int,
+        type=whole(1),
         help="local processes (1); with Ray, the CPUs of the local Ray (all cores)",
     )
     p.add_argument(
@@ -107,7 +109,8 @@ def maps_of(args: argparse.Namespace, command: str) -> list[str | None]:
     maps: list[str | None] = list(args.map) if args.map else [None]
     for m in maps:
         if m is not None and not Path(m).is_file():
-            raise SystemExit(f"dsh {command}: no map file {m!r}")
+            print(f"dsh {command}: no map file {m!r}", file=sys.stderr)
+            raise SystemExit(2)
     return maps
 
 
@@ -147,6 +150,7 @@ def _row(r: RunResult, keys: Sequence[str]) -> list[object]:
         f"{r.sim_time:.1f}",
         r.replans,
         r.arbitrations,
+        len(r.boxes),
         boxes,
         *(held.get(k, "") for k in keys),
         f"{r.wall:.3f}",

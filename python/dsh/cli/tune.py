@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 from dsh import backends, study
 from dsh.cli.sweep import add_scenario_options, bad_scenario, maps_of
+from dsh.errors import InvalidArgumentError
 
 if TYPE_CHECKING:
     from dsh import tuning
@@ -55,7 +56,7 @@ def _run(args: argparse.Namespace) -> int:
         dims = [tuning.parse(t) for t in args.param]
         keys = [d.key for d in dims]
         if len(set(keys)) != len(keys):
-            raise ValueError(f"a parameter is given twice: {', '.join(keys)}")
+            raise InvalidArgumentError(f"a parameter is given twice: {', '.join(keys)}")
         study.check(keys)
         backends.require("ray", args.address)
     except (ValueError, backends.BackendUnavailable) as e:

@@ -6,7 +6,17 @@ import argparse
 
 from dsh.record.recorder import PROFILES, Recorder
 
-__all__ = ["PROFILES", "Recorder", "add_record_arguments"]
+__all__ = ["PROFILES", "Recorder", "Recording", "add_record_arguments"]
+
+
+def __getattr__(name: str) -> object:
+    # ``Recording`` (reading a recording back, as ``dsh replay`` does) imports the viewer's
+    # snapshots: only when it is asked for, so that recording needs none of it.
+    if name == "Recording":
+        from dsh.record.recording import Recording
+
+        return Recording
+    raise AttributeError(f"module 'dsh.record' has no attribute {name!r}")
 
 
 def add_record_arguments(

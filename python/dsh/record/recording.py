@@ -23,6 +23,7 @@ import numpy as np
 from mcap.reader import make_reader
 from mcap.stream_reader import StreamReader
 
+from dsh.errors import FileFormatError, InvalidArgumentError
 from dsh.record import messages as m
 from dsh.record import ros2
 from dsh.state import SchemaInfo, State
@@ -52,7 +53,7 @@ class Topic:
         return self.messages[lo:hi]
 
 
-class NotARecordingError(ValueError):
+class NotARecordingError(FileFormatError):
     """A file that is MCAP but in neither of dsh's profiles."""
 
 
@@ -84,7 +85,7 @@ class Recording:
             self.topics, self.metadata = {}, {}
             self._read_stream(data)
         if "/dsh/trace" not in self.topics and not self.metadata:
-            raise ValueError(f"{self.path}: not a dsh recording (no dsh channels)")
+            raise InvalidArgumentError(f"{self.path}: not a dsh recording (no dsh channels)")
         self.view = self.topics
         """The JSON profile's topics (the file's own, in that profile), as replay reads them."""
         if self.profile == "ros2":
@@ -127,7 +128,7 @@ class Recording:
     def _read_indexed(self, data: bytes) -> None:
         reader = make_reader(io.BytesIO(data))
         if reader.get_summary() is None:
-            raise ValueError("no summary")
+            raise InvalidArgumentError("no summary")
         self._profile(reader.get_header().profile)
         for meta in reader.iter_metadata():
             if meta.name == "dsh":

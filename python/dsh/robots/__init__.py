@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 
+from dsh.errors import InvalidArgumentError
 from dsh.robot import Robot
 from dsh.robots.network import NetworkRobot
 from dsh.robots.ros2 import Ros2Robot
@@ -39,7 +40,7 @@ def open_robot(
         return NetworkRobot(robot=robot, camera=camera or None, origin=origin or (0.0, 0.0, 0.0))
     if spec == "ros2" or spec.startswith("ros2:"):
         return Ros2Robot(spec[5:] or "/", origin=origin)
-    raise ValueError(
+    raise InvalidArgumentError(
         f"robot {spec!r}: expected sim, sim:MAPFILE, otos://HOST:PORT[+oculo://HOST:PORT], "
         "ros2 or ros2:/NAMESPACE"
     )
@@ -60,7 +61,7 @@ def open_robot_on_map(
         robot = SimRobot.create(map, seed=seed)
         return robot, robot.world
     if start is None:
-        raise ValueError(f"robot {spec!r} needs its start on the map: (x, y, heading)")
+        raise InvalidArgumentError(f"robot {spec!r} needs its start on the map: (x, y, heading)")
     world = World(map)  # the map the robot is in, read before anything connects
     return open_robot(spec, seed=seed, origin=start), world
 

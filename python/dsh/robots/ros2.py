@@ -26,6 +26,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
+from dsh.errors import InvalidArgumentError
 from dsh.robot import Pose, Robot, wrap
 
 #: The footprint of a robot nobody described: a disc of this radius (m), about a Pioneer's
@@ -73,11 +74,11 @@ class Ros2Robot(Robot):
         from dsh._core import Ros2Connection
 
         if not footprint_radius > 0:
-            raise ValueError(f"footprint_radius must be positive, not {footprint_radius}")
+            raise InvalidArgumentError(f"footprint_radius must be positive, not {footprint_radius}")
         self.footprint_radius = float(footprint_radius)
         self.laser_pose = Pose(*laser_pose)
         if camera not in ("raw", "compressed"):
-            raise ValueError(f"camera must be 'raw' or 'compressed', not {camera!r}")
+            raise InvalidArgumentError(f"camera must be 'raw' or 'compressed', not {camera!r}")
         self.images_dropped = 0
         self._file: bytes = b""  # the last compressed image decoded, and what it decoded to
         self._decoded_file: npt.NDArray[np.uint8] | None = None

@@ -12,6 +12,8 @@ import os
 import numpy as np
 import numpy.typing as npt
 
+from dsh.errors import DshOSError
+
 MAX_BYTES = 64 * 1024 * 1024
 SECTIONS = ("LINES", "DATA")
 
@@ -24,7 +26,7 @@ def data_points(
     Raises OSError when the file cannot be read or is larger than ``MAX_BYTES``.
     """
     if os.path.getsize(path) > MAX_BYTES:
-        raise OSError(f"{os.fspath(path)}: map larger than {MAX_BYTES} bytes")
+        raise DshOSError(f"{os.fspath(path)}: map larger than {MAX_BYTES} bytes")
     points: list[tuple[float, float]] = []
     skipped = 0
     section = None

@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 import time
 
+from dsh.errors import InvalidArgumentError
 from dsh.runtime import Runtime
 
 MIN_SPEED = 0.05
@@ -104,7 +105,9 @@ def _check_speed(value: float) -> float:
     try:
         speed = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"speed must be a number, not {value!r}") from None
+        raise InvalidArgumentError(f"speed must be a number, not {value!r}") from None
     if not MIN_SPEED <= speed <= MAX_SPEED:
-        raise ValueError(f"speed must be between {MIN_SPEED} and {MAX_SPEED}, not {speed}")
+        raise InvalidArgumentError(
+            f"speed must be between {MIN_SPEED} and {MAX_SPEED}, not {speed}"
+        )
     return speed

@@ -16,6 +16,8 @@ import time
 from multiprocessing.connection import Listener
 from typing import Any, TypeVar
 
+from dsh.errors import DshOSError
+
 START_TIMEOUT = 60.0
 
 
@@ -49,10 +51,10 @@ class ServerProcess:
             self._conn = _accept(self._listener, self._proc)
             self._conn.send(config)
             if not self._conn.poll(START_TIMEOUT):
-                raise OSError("the viewer's server did not start")
+                raise DshOSError("the viewer's server did not start")
             kind, value = self._conn.recv()
             if kind != "ready":
-                raise OSError(value)
+                raise DshOSError(value)
             self.port = int(value)
         except BaseException:
             self.close()
@@ -109,7 +111,7 @@ def _accept(listener: Listener, proc: subprocess.Popen[bytes]) -> Any:
         thread.join(0.05)
     if not result:
         listener.close()  # ends the accept
-        raise OSError("the viewer's server process did not connect")
+        raise DshOSError("the viewer's server process did not connect")
     return result[0]
 
 

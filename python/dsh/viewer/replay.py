@@ -13,6 +13,7 @@ import threading
 import time
 from typing import Any
 
+from dsh.errors import InvalidArgumentError
 from dsh.record.recording import Recording
 from dsh.viewer.pacing import MAX_SPEED, MIN_SPEED
 from dsh.viewer.process import Served, ServerProcess
@@ -38,7 +39,9 @@ class Replay(Served):
         paused: bool = False,
     ) -> None:
         if not MIN_SPEED <= speed <= MAX_SPEED:
-            raise ValueError(f"speed must be between {MIN_SPEED} and {MAX_SPEED}, not {speed}")
+            raise InvalidArgumentError(
+                f"speed must be between {MIN_SPEED} and {MAX_SPEED}, not {speed}"
+            )
         self.recording = recording
         self.period = 1.0 / rate
         self.speed = speed

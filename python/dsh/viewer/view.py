@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from dsh.errors import InvalidArgumentError
 from dsh.robot import Robot
 from dsh.runtime import Runtime
 from dsh.viewer.mapfile import data_points
@@ -59,7 +60,7 @@ class View(Served):
         navigate: str = "navigate",
     ) -> None:
         if not 1.0 <= rate <= 120.0:
-            raise ValueError(f"rate must be between 1 and 120 Hz, not {rate}")
+            raise InvalidArgumentError(f"rate must be between 1 and 120 Hz, not {rate}")
         self.runtime = runtime
         self.robot = robot
         self.navigate = navigate
@@ -67,6 +68,15 @@ class View(Served):
         self.period = 1.0 / rate
         self.errors = 0
         """Updates that failed (logged on the dsh.viewer logger); the view goes on."""
+        self.headless = headless()
+        """``DSH_HEADLESS`` is set: the view serves nothing, paces nothing and waits for no
+        goal, so a program written with a viewer runs unattended (tests, CI, the docs)."""
+        if self.headless:
+            self.pacer.close()
+            self.world, self._clients = None, 0
+            self._new_goal, self._stop = threading.Event(), threading.Event()
+            self._stop.set()
+            return
         self.world, points = _load_map(robot, world)
         self._clients = 0
         self._new_goal = threading.Event()
@@ -96,9 +106,14 @@ class View(Served):
         self._thread = threading.Thread(target=self._loop, name="dsh-viewer", daemon=True)
         self._thread.start()
 
+    @property
+    def url(self) -> str:
+        """Where a browser sees it (``DSH_HEADLESS``: nowhere, and it says so)."""
+        return "(no viewer: DSH_HEADLESS is set)" if self.headless else self._server.url
+
     def until(self) -> bool:
         """For ``Runtime.run(until=...)``: paces a virtual-clock run (see ``Pacer``)."""
-        return self.pacer.until()
+        return False if self.headless else self.pacer.until()
 
     #: As the runtime's observer (``Runtime.observe(view)``): it paces every run.
     polls = True
@@ -108,7 +123,7 @@ class View(Served):
 
     def between_steps(self) -> bool:
         """As the runtime's observer: paces every run."""
-        return self.pacer.until()
+        return False if self.headless else self.pacer.until()
 
     def stopped(self) -> None:
         """As the runtime's observer: the view outlives the run (close it yourself)."""
@@ -117,15 +132,15 @@ class View(Served):
         """Send ``navigate`` to (x, y) in the map frame. ValueError when the point is not
         finite, is off the map, or navigate is not awake."""
         if not (math.isfinite(x) and math.isfinite(y)):
-            raise ValueError(f"goal ({x}, {y}) is not a point")
+            raise InvalidArgumentError(f"goal ({x}, {y}) is not a point")
         if self.world is not None:
             xy = self.world.lines().reshape(-1, 2)
             if len(xy):
                 lo, hi = xy.min(axis=0), xy.max(axis=0)
                 if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]):
-                    raise ValueError(f"goal ({x:.2f}, {y:.2f}) is off the map")
+                    raise InvalidArgumentError(f"goal ({x:.2f}, {y:.2f}) is off the map")
         if self.navigate not in self.runtime or self.runtime.state(self.navigate).value == "SLEPT":
-            raise ValueError(f"no {self.navigate!r} schema is running to take a goal")
+            raise InvalidArgumentError(f"no {self.navigate!r} schema is running to take a goal")
         self.runtime.start(self.navigate, goal=[float(x), float(y)])
         self._new_goal.set()
 
@@ -209,12 +224,19 @@ class View(Served):
         """Stop the update thread and the server; a paced run goes on at full speed."""
         self.pacer.close()
         self._stop.set()
+        if self.headless:
+            return
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=5.0)
         self._shutdown()
 
     def _shutdown(self) -> None:
         self._server.close()
+
+
+def headless() -> bool:
+    """Whether ``DSH_HEADLESS`` turns every viewer off (set, and not "0" or empty)."""
+    return os.environ.get("DSH_HEADLESS", "") not in ("", "0")
 
 
 def _load_map(robot: Robot | None, world: Any) -> tuple[Any, Any]:

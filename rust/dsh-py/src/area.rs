@@ -30,6 +30,27 @@ impl PyArea {
     fn __repr__(&self) -> String {
         format!("<dsh.Area {}>", self.0)
     }
+
+    /// The stimuli the area reads, as `(schema, key)` pairs in the order they appear.
+    #[getter]
+    fn stimuli(&self) -> Vec<(String, String)> {
+        let mut out = Vec::new();
+        stimuli_of(&self.0, &mut out);
+        out
+    }
+}
+
+fn stimuli_of(area: &Area, out: &mut Vec<(String, String)>) {
+    match area {
+        Area::Below(s, _) | Area::Above(s, _) | Area::Between(s, _, _) | Area::Holds(s) => {
+            out.push((s.schema.clone(), s.key.clone()));
+        }
+        Area::And(a, b) | Area::Or(a, b) => {
+            stimuli_of(a, out);
+            stimuli_of(b, out);
+        }
+        Area::Not(a) => stimuli_of(a, out),
+    }
 }
 
 fn number(what: &str, x: f64) -> PyResult<f64> {

@@ -140,6 +140,31 @@ impl Source for PySource {
     }
 }
 
+/// No robot: none was passed and no schema holds one (as `.robot`). The recording has the
+/// trace and the hierarchy (and the map of a world given); the one warning of the first
+/// sample says how to give the robot.
+struct NoRobot {
+    world: Option<Arc<dyn SimWorld>>,
+}
+
+impl Source for NoRobot {
+    fn read(&mut self, _want: Want) -> Result<Reading, String> {
+        Err(
+            "no robot found (no schema holds one as .robot): pass robot= to \
+             Runtime.record (or Recorder) to record its readings"
+                .to_string(),
+        )
+    }
+
+    fn sonar_mounts(&mut self) -> Vec<Pose> {
+        Vec::new()
+    }
+
+    fn map(&mut self) -> Option<MapGeometry> {
+        self.world.as_deref().and_then(world_map)
+    }
+}
+
 /// Records a runtime and a robot into an MCAP file (see `dsh.record.Recorder`).
 #[pyclass(module = "dsh._core", name = "Recorder", frozen)]
 pub struct PyRecorder {
@@ -188,6 +213,7 @@ impl PyRecorder {
         let source: Box<dyn Source> = match (robot.extract::<usize>(), &world) {
             (Ok(index), Some(w)) => Box::new(SimSource::new(w.clone(), RobotId(index))),
             (Ok(_), None) => return Err(errors::invalid("a robot index needs its world")),
+            (Err(_), _) if robot.is_none() => Box::new(NoRobot { world }),
             (Err(_), _) => Box::new(PySource {
                 robot: robot.unbind(),
                 world,
