@@ -13,11 +13,12 @@ help:
 	@grep -E '^\.PHONY: [a-z-]+  ## ' $(MAKEFILE_LIST) | sed -E 's/^\.PHONY: ([a-z-]+)  ## (.*)/  \1\t\2/'
 
 # The tools, and the cluster and plot extras: the sweep tests run a local Ray and draw a figure.
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml Makefile
 	python3 -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
 	$(PIP) install --quiet "maturin>=1.9.4,<2" "numpy>=2" "cyclonedds>=11" "rosbags>=0.10" "pytest>=8" "pytest-timeout>=2" "ruff>=0.6" "mypy>=1.10" "viser>=1.1" "mcap>=1.2" "pillow>=10" "playwright>=1.40"
 	$(PIP) install --quiet "ray[tune]>=2.40" "matplotlib>=3.8"
+	$(PIP) install --quiet "mkdocs>=1.6,<2" "mkdocs-material>=9.5" "mkdocstrings[python]>=0.26"
 	touch $(STAMP)
 
 .PHONY: venv  ## Create the local virtual environment with the build and test tools
@@ -55,6 +56,14 @@ lint: $(STAMP)
 .PHONY: stubtest  ## Check python/dsh/_core.pyi against dsh._core (mypy's stubtest; builds it first)
 stubtest: build
 	$(PY) -m mypy.stubtest dsh._core
+
+.PHONY: docs  ## Build the documentation site into site/ (mkdocs, strict: a broken link or reference fails)
+docs: build
+	DSH_HEADLESS=1 $(VENV)/bin/mkdocs build --strict --quiet --site-dir site
+
+.PHONY: docs-serve  ## Serve the documentation site at http://127.0.0.1:8000, rebuilt on each change
+docs-serve: build
+	DSH_HEADLESS=1 $(VENV)/bin/mkdocs serve --dev-addr 127.0.0.1:8000
 
 .PHONY: format  ## Format Rust and Python sources in place
 format: $(STAMP)
