@@ -48,8 +48,8 @@ test: test-rust test-python
 lint: $(STAMP)
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
-	$(VENV)/bin/ruff check python tests examples
-	$(VENV)/bin/ruff format --check python tests examples
+	$(VENV)/bin/ruff check python tests examples docs/_hooks
+	$(VENV)/bin/ruff format --check python tests examples docs/_hooks
 	$(VENV)/bin/mypy python/dsh
 	$(MAKE) --no-print-directory stubtest
 
@@ -59,16 +59,16 @@ stubtest: build
 
 .PHONY: docs  ## Build the documentation site into site/ (mkdocs, strict: a broken link or reference fails)
 docs: build
-	DSH_HEADLESS=1 $(VENV)/bin/mkdocs build --strict --quiet --site-dir site
+	DSH_HEADLESS=1 NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet --site-dir site
 
 .PHONY: docs-serve  ## Serve the documentation site at http://127.0.0.1:8000, rebuilt on each change
 docs-serve: build
-	DSH_HEADLESS=1 $(VENV)/bin/mkdocs serve --dev-addr 127.0.0.1:8000
+	DSH_HEADLESS=1 NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs serve --dev-addr 127.0.0.1:8000
 
 .PHONY: format  ## Format Rust and Python sources in place
 format: $(STAMP)
 	cargo fmt --all
-	$(VENV)/bin/ruff format python tests examples
+	$(VENV)/bin/ruff format python tests examples docs/_hooks
 
 .PHONY: bench  ## Run the benchmarks (release build); prints figures beside their baselines
 bench: build

@@ -9,6 +9,8 @@ exclude_docs: |
   _hooks/
 hooks:
   - docs/_hooks/cli.py
+  - docs/_hooks/parameters.py
+  - docs/_hooks/figures.py
 
 theme:
   name: material
@@ -44,7 +46,7 @@ plugins:
             show_source: false
             show_root_heading: true
             show_root_full_path: true
-            show_if_no_docstring: false
+            show_if_no_docstring: true
             members_order: source
             filters: ["!^_"]
             show_signature_annotations: true
@@ -87,11 +89,13 @@ nav:
   - Reference:
       - API:
           - dsh: reference/dsh.md
+          - dsh.robot: reference/robot.md
           - dsh.robots: reference/robots.md
           - dsh.behaviors: reference/behaviors.md
           - dsh.sim: reference/sim.md
           - dsh.record: reference/record.md
           - dsh.viewer: reference/viewer.md
+          - dsh.servers: reference/servers.md
           - dsh._core: reference/core.md
       - Command line: reference/cli.md
       - Errors: reference/errors.md

@@ -16,7 +16,14 @@ MARKER = "<!-- dsh-cli -->"
 
 def _sections(parser: argparse.ArgumentParser, depth: int) -> list[str]:
     os.environ["COLUMNS"] = "100"  # argparse wraps to the terminal's width: make it fixed
-    out = [f"{'#' * depth} `{parser.prog}`", "", "```text", parser.format_help().rstrip(), "```", ""]
+    out = [
+        f"{'#' * depth} `{parser.prog}`",
+        "",
+        "```text",
+        parser.format_help().rstrip(),
+        "```",
+        "",
+    ]
     for action in parser._actions:
         if isinstance(action, argparse._SubParsersAction):
             for name, sub in action.choices.items():
