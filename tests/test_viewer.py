@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import REPO
 
 import dsh
 from dsh import sim
@@ -43,6 +44,26 @@ def signed_volume(vertices: np.ndarray, faces: np.ndarray) -> float:
 
 
 # --- geometry -------------------------------------------------------------------------------
+
+
+@pytest.fixture(autouse=True)
+def _a_viewer_is_on(monkeypatch: pytest.MonkeyPatch) -> None:
+    """These tests open viewers: DSH_HEADLESS (which turns every viewer off) does not apply."""
+    monkeypatch.delenv("DSH_HEADLESS", raising=False)
+
+
+def test_dsh_headless_turns_a_view_off(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("DSH_HEADLESS", "1")
+    robot = SimRobot.create(seed=0)
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        with View(rt, robot, port=free_port()) as view:
+            assert view.headless and "DSH_HEADLESS" in view.url
+            assert view.until() is False and view.wait_for_goal() is False
+            assert not hasattr(view, "_server")  # no server process was started
+            rt.observe(view)
+            rt.run(1.0)  # not paced: a virtual second takes no wall-clock second
+    assert rt.now == pytest.approx(1.0)
 
 
 def test_walls_become_closed_boxes_of_the_right_size() -> None:
@@ -448,6 +469,10 @@ def test_demo_in_a_real_browser(tmp_path: Path) -> None:
                 out = tmp_path / "viewer.png"
                 page.screenshot(path=str(out))
                 assert out.stat().st_size > 10_000
+                if os.environ.get("DSH_UPDATE_SCREENSHOT") == "1":
+                    # The README's picture: `DSH_UPDATE_SCREENSHOT=1 pytest -k real_browser`,
+                    # then commit docs/img/viewer.png when the viewer changed.
+                    shutil.copyfile(out, REPO / "docs" / "img" / "viewer.png")
                 # A click on the floor sends navigate there: the view starts centred on the
                 # map, so the middle of the canvas is near the map's centre.
                 navigate = view.runtime["navigate"]
