@@ -183,6 +183,26 @@ def test_active_branch_and_states_in_the_panel() -> None:
     assert "region obstacle.distance &lt; 0.2: true" in hierarchy_html(infos, {})
 
 
+def test_the_panel_shows_the_declared_parameters_nobody_gave_at_their_defaults() -> None:
+    from dsh.behaviors import gotopoint_schemas
+    from dsh.viewer.snapshot import Reader
+
+    robot = SimRobot.create(seed=0)
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for schema in gotopoint_schemas(robot):
+            rt.add(schema)
+        rt.start("gotopoint", target=[3.0, 6.0], speed=0.3)
+        rt.run(0.5)
+        snap = Reader(rt, robot).take(hierarchy=True)
+    assert snap.hierarchy is not None
+    (gotopoint,) = [i for i in snap.hierarchy if i.name == "gotopoint"]
+    assert gotopoint.params["speed"] == 0.3 and "speed" not in gotopoint.defaults
+    assert gotopoint.defaults["follow_distance"] == 1.0 and "target" not in gotopoint.defaults
+    html = hierarchy_html(snap.hierarchy, {})
+    assert "defaults: tolerance=0.15" in html and "follow_distance=1" in html
+
+
 def test_timeline_spans_per_level() -> None:
     tl = Timeline(window=10.0)
     tl.learn(

@@ -55,6 +55,10 @@ class SchemaInfo:
     overruns: int
     """Wall clock: iterations that took longer than the period (each an ``overrun`` event)."""
     depth: int
+    defaults: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """The parameters its class declares (``Schema.parameters``) that nobody gave it, at their
+    defaults: what it runs with besides ``params`` (the viewer shows them; empty in
+    ``Runtime.hierarchy()``, filled by the viewer's snapshots)."""
 
 
 def _value(v: Any) -> str:

@@ -71,6 +71,7 @@ def hierarchy_html(infos: list[SchemaInfo], rates: dict[str, float]) -> str:
         rate = rates.get(i.name, math.nan)
         rate_text = "–" if math.isnan(rate) else f"{rate:.1f} Hz"
         params = ", ".join(f"{k}={_fmt(v)}" for k, v in i.params.items())
+        defaults = ", ".join(f"{k}={_fmt(v)}" for k, v in i.defaults.items())
         flags = (" default" if i.default else "") + (" FAULTED" if i.faulted else "")
         style = "font-weight:bold;background:#e8f5e9;" if i.name in branch else ""
         rows.append(
@@ -83,6 +84,12 @@ def hierarchy_html(infos: list[SchemaInfo], rates: dict[str, float]) -> str:
             + (
                 f'<div style="color:#666;margin-left:12px">{html.escape(params)}</div>'
                 if params
+                else ""
+            )
+            + (
+                f'<div class="dsh-defaults" style="color:#999;margin-left:12px">defaults: '
+                f"{html.escape(defaults)}</div>"
+                if defaults
                 else ""
             )
             + (

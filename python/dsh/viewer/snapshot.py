@@ -87,7 +87,11 @@ class Reader:
                 snap.events = [_event(e) for e in events if e["type"] in self.events]
         if hierarchy:
             snap.hierarchy = [
-                dataclasses.replace(i, params={k: _plain(v) for k, v in i.params.items()})
+                dataclasses.replace(
+                    i,
+                    params={k: _plain(v) for k, v in i.params.items()},
+                    defaults=_defaults(rt, i.name, i.params),
+                )
                 for i in rt.hierarchy()
             ]
             self._localization(snap)
@@ -156,3 +160,16 @@ def _point(value: object) -> tuple[float, float] | None:
         return (float(value[0]), float(value[1]))
     except (TypeError, ValueError):
         return None
+
+
+def _defaults(rt: Pool, name: str, given: dict[str, Any]) -> dict[str, Any]:
+    """The declared parameters of schema ``name`` (``Schema.parameters``) not in ``given``,
+    at their defaults (those with one)."""
+    declared = type(rt[name]).parameters if name in rt else None
+    if not declared:
+        return {}
+    return {
+        k: _plain(p.default)
+        for k, p in declared.items()
+        if k not in given and p.default is not None
+    }
