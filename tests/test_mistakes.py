@@ -340,3 +340,23 @@ def test_dsh_version_and_python_m_dsh() -> None:
             command = [str(Path(sys.executable).with_name("dsh"))]
         out = subprocess.run([*command, "--version"], capture_output=True, text=True, check=True)
         assert out.stdout.strip() == f"dsh {dsh.__version__}"
+
+
+# -- the demo's error to the goal -----------------------------------------------------------
+
+
+def test_the_demo_reports_the_true_error_beside_the_odometry_one() -> None:
+    import io
+
+    from dsh.demo import run_demo
+
+    out = io.StringIO()
+    result = run_demo(odometry="worn_pioneer", out=out, limit=120.0)
+    printed = out.getvalue()
+    assert result.reached
+    # The progress lines give both; the summary too, and the true error is the judge's.
+    assert "(odometry " in next(line for line in printed.splitlines() if "to goal" in line)
+    assert f"error to the goal: {result.error:.2f} m true" in result.summary()
+    assert result.error < 0.5 and result.error_odometry >= 0
+    # A worn Pioneer's odometry drifts: the two differ.
+    assert result.error != pytest.approx(result.error_odometry, abs=1e-3)
