@@ -50,7 +50,10 @@ def test_the_same_seed_draws_the_same_runs() -> None:
 
 
 def test_bad_options_are_refused(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["sweep", "--runs", "0"]) == 2
-    assert "--runs" in capsys.readouterr().out
-    with pytest.raises(SystemExit, match="no map file"):
+    # Usage errors: one line on stderr, exit code 2 (the parser's, as every usage error's).
+    with pytest.raises(SystemExit) as runs:
+        main(["sweep", "--runs", "0"])
+    assert runs.value.code == 2 and "--runs: must be at least 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as no_map:
         main(["sweep", "--map", "/nonexistent.map"])
+    assert no_map.value.code == 2 and "no map file" in capsys.readouterr().err

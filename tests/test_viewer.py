@@ -492,7 +492,14 @@ def test_demo_in_a_real_browser(tmp_path: Path) -> None:
                 if os.environ.get("DSH_UPDATE_SCREENSHOT") == "1":
                     # The README's picture: `DSH_UPDATE_SCREENSHOT=1 pytest -k real_browser`,
                     # then commit docs/img/viewer.png when the viewer changed.
-                    shutil.copyfile(out, REPO / "docs" / "img" / "viewer.png")
+                    # Without the browser's notice of software WebGL (a headless one's).
+                    page.evaluate(
+                        "() => document.querySelectorAll('.mantine-Notification-root')"
+                        ".forEach(n => { if (n.textContent.includes('WebGL')) "
+                        "n.style.display = 'none'; })"
+                    )
+                    time.sleep(1.0)
+                    page.screenshot(path=str(REPO / "docs" / "img" / "viewer.png"))
                 # A click on the floor sends navigate there: the view starts centred on the
                 # map, so the middle of the canvas is near the map's centre.
                 navigate = view.runtime["navigate"]
