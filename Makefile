@@ -58,8 +58,8 @@ stubtest: build
 	$(PY) -m mypy.stubtest dsh._core
 
 .PHONY: docs  ## Build the documentation site into site/ (mkdocs, strict: a broken link or reference fails)
-docs: build
-	DSH_HEADLESS=1 NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet --site-dir site
+docs: build  # not --quiet: it hides the warnings strict mode counts
+	DSH_HEADLESS=1 NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
 
 .PHONY: docs-serve  ## Serve the documentation site at http://127.0.0.1:8000, rebuilt on each change
 docs-serve: build

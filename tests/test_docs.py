@@ -223,3 +223,27 @@ def test_every_dsh_name_the_docs_name_resolves() -> None:
             except (ImportError, AttributeError) as e:
                 missing.append(f"{page.relative_to(REPO)}: {name} ({e})")
     assert missing == []
+
+
+def test_make_docs_fails_on_a_broken_link(tmp_path: Path) -> None:
+    """``make docs``'s own command, on a copy of the site's sources with one broken link:
+    strict mode refuses it (``--quiet`` would hide the warning from strict mode)."""
+    import shlex
+    import shutil
+
+    recipe = (REPO / "Makefile").read_text().split("\ndocs:", 1)[1].splitlines()[1].strip()
+    assert "--strict" in recipe and "--quiet" not in recipe
+    for name in ("docs", "examples"):
+        shutil.copytree(REPO / name, tmp_path / name)
+    shutil.copy(REPO / "mkdocs.yml", tmp_path)
+    (tmp_path / "python").symlink_to(REPO / "python")
+    with (tmp_path / "docs" / "concepts.md").open("a") as f:
+        f.write("\n[a page that is not there](nosuch.md)\n")
+    words = [
+        w for w in shlex.split(recipe.replace("$(VENV)", str(Path(sys.executable).parent.parent)))
+    ]
+    env = {**os.environ, **dict(w.split("=", 1) for w in words if "=" in w and "/" not in w[:3])}
+    command = [w for w in words if not ("=" in w and w.split("=", 1)[0].isupper())]
+    done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert done.returncode != 0
+    assert "nosuch.md" in done.stdout + done.stderr
