@@ -239,11 +239,11 @@ def test_make_docs_fails_on_a_broken_link(tmp_path: Path) -> None:
     (tmp_path / "python").symlink_to(REPO / "python")
     with (tmp_path / "docs" / "concepts.md").open("a") as f:
         f.write("\n[a page that is not there](nosuch.md)\n")
-    words = [
-        w for w in shlex.split(recipe.replace("$(VENV)", str(Path(sys.executable).parent.parent)))
-    ]
-    env = {**os.environ, **dict(w.split("=", 1) for w in words if "=" in w and "/" not in w[:3])}
-    command = [w for w in words if not ("=" in w and w.split("=", 1)[0].isupper())]
+    venv = str(Path(sys.executable).parent.parent)
+    words = shlex.split(recipe.replace("$(VENV)", venv))
+    assignments = [w for w in words if re.match(r"^[A-Z_0-9]+=", w)]  # DSH_HEADLESS=1 ...
+    command = words[len(assignments) :]
+    env = {**os.environ, **dict(w.split("=", 1) for w in assignments)}
     done = subprocess.run(command, cwd=tmp_path, env=env, capture_output=True, text=True)
     assert done.returncode != 0
     assert "nosuch.md" in done.stdout + done.stderr
