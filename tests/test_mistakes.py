@@ -360,3 +360,20 @@ def test_the_demo_reports_the_true_error_beside_the_odometry_one() -> None:
     assert result.error < 0.5 and result.error_odometry >= 0
     # A worn Pioneer's odometry drifts: the two differ.
     assert result.error != pytest.approx(result.error_odometry, abs=1e-3)
+
+
+def test_patrol_tours_goals_by_name() -> None:
+    from dsh.behaviors import Patrol, patrol_schemas
+
+    robot = SimRobot.create(seed=0)
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for schema in patrol_schemas(robot, GridPlanner.from_world(robot.world)):
+            rt.add(schema)
+        rt.start("patrol", goals=["Kitchen", "Dock"])
+        patrol = rt["patrol"]
+        assert isinstance(patrol, Patrol)
+        rt.run(300.0, until=lambda: len(patrol.visited) == 2)
+    assert patrol.visited == ["reached", "reached"]
+    dock = robot.world.goal("Dock").pose
+    assert abs(robot.true_pose().x - dock.x) < 0.5 and abs(robot.true_pose().y - dock.y) < 0.5

@@ -19,7 +19,8 @@ ENDED = ("reached", "unreachable")
 
 
 class Patrol(MotorSchema):
-    """Parameters: ``goals`` (a list of [x, y], map frame), ``loops`` (1 tour; 0: forever).
+    """Parameters: ``goals`` (a list of [x, y], map frame, or of the map's goal names),
+    ``loops`` (1 tour; 0: forever).
 
     Publishes ``state`` (the index of the goal being toured to), ``visited`` (the result of
     each goal so far, in order) and ``done``.
@@ -29,7 +30,12 @@ class Patrol(MotorSchema):
 
     publishes = ("state", "visited", "done")
     parameters = {
-        "goals": Param(None, "the goals to tour, each [x, y] in the map frame", "", (list, tuple)),
+        "goals": Param(
+            None,
+            "the goals to tour: each [x, y] in the map frame, or a goal's name",
+            "",
+            (list, tuple),
+        ),
         "loops": Param(1, "tours to make; 0: forever", "", (int,)),
     }
 
@@ -58,7 +64,9 @@ class Patrol(MotorSchema):
             self._entered = self.now
             return  # the next state wakes navigate with its goal at the next iteration
         goal = goals[self._state % len(goals)]
-        self.wake(self.navigate, goal=[float(goal[0]), float(goal[1])])
+        # A goal's name goes to navigate as it is: navigate finds it on its map.
+        where = goal if isinstance(goal, str) else [float(goal[0]), float(goal[1])]
+        self.wake(self.navigate, goal=where)
         self.publish(state=self._state, visited=list(self.visited), done=False)
 
 
