@@ -74,7 +74,8 @@ def test_runtime_errors_keep_their_standard_classes() -> None:
         with pytest.raises(dsh.UnknownSchemaError) as unknown:
             rt.start("nope")
         assert isinstance(unknown.value, KeyError)
-        assert str(unknown.value) == 'no schema named "nope" in the pool', "not quoted as a key"
+        message = str(unknown.value)  # with the known names (issue 26)
+        assert message == 'no schema named "nope" in the pool (a)', "not quoted as a key"
         with pytest.raises(dsh.DuplicateSchemaError, match="already in the pool") as duplicate:
             rt.add(Leaf("a"))
         assert isinstance(duplicate.value, ValueError)

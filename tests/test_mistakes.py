@@ -70,6 +70,21 @@ def test_a_parameter_of_the_wrong_type_is_refused() -> None:
             rt.start("gotopoint", target=[1.0, 1.0], tolerance="near")
 
 
+def test_a_mistyped_schema_name_in_start_and_wake_names_the_pool() -> None:
+    class Parent(dsh.MotorSchema):
+        def iteration(self) -> None:
+            self.wake("gotopont")
+
+    with dsh.Runtime(clock="virtual", on_error="raise") as rt:
+        navigate_runtime(rt)
+        with pytest.raises(dsh.UnknownSchemaError, match="did you mean 'navigate'"):
+            rt.start("navigat", goal="Kitchen")
+        rt.add(Parent("parent"))
+        rt.start("parent")
+        with pytest.raises(dsh.SchemaFailure, match="did you mean 'gotopoint'"):
+            rt.run(0.3)
+
+
 def test_fix_params_refuses_a_parameter_the_schema_does_not_declare() -> None:
     with dsh.Runtime(clock="virtual") as rt:
         navigate_runtime(rt)

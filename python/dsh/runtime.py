@@ -226,7 +226,13 @@ class Runtime:
                     f"schema {schema.name!r} follows {missing[0]!r}, which is not in the pool "
                     f"({known}; or {ROBOT!r}: the robot's readings)"
                 )
-        if target in self._schemas and params:
+        if target not in self._schemas:
+            names = list(self._schemas)
+            raise _core.UnknownSchemaError(
+                f'no schema named "{target}" in the pool{did_you_mean(target, names)}'
+                f" ({', '.join(sorted(names)) or 'none'})"
+            )
+        if params:
             params = self._schemas[target].check_params(params)
         self._core.start(target, **params)  # the runtime merges the held ones (fix_params)
 

@@ -287,7 +287,13 @@ class Schema:
         pool = self.runtime
         if isinstance(region, Area):
             _check_area(region, pool, f"{self.name!r} wakes {target!r} with region {region}")
-        if params and target in pool:
+        if target not in pool:
+            names = [s.name for s in pool]
+            raise UnknownSchemaError(
+                f"{self.name!r} wakes {target!r}: no schema of that name in the pool"
+                f"{did_you_mean(target, names)} ({', '.join(sorted(names)) or 'none'})"
+            )
+        if params:
             params = pool[target].check_params(params)
         # Parameters a study holds (Runtime.fix_params) are merged over these by the runtime.
         checked = None if period is None else _check_period(period)
