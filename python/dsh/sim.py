@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from collections.abc import Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -27,6 +28,7 @@ from dsh import _core
 
 __all__ = [
     "MODELS",
+    "Ball",
     "Bumpers",
     "Goal",
     "Pose",
@@ -114,8 +116,8 @@ class SonarReadings:
 
 @dataclass(frozen=True)
 class RayHit:
-    """The nearest thing a ray met: its distance (m), ``"wall"`` or ``"robot"``, and the index
-    of the wall segment or robot."""
+    """The nearest thing a ray met: its distance (m), ``"wall"``, ``"robot"`` or ``"ball"``,
+    and the index of the wall segment, robot or ball."""
 
     distance: float
     kind: str
@@ -296,6 +298,30 @@ class World:
         world before (``GridPlanner.from_world``) does not know it. ValueError on bad corners."""
         self._core.add_box(float(x1), float(y1), float(x2), float(y2))
 
+    def add_ball(
+        self,
+        x: float,
+        y: float,
+        *,
+        radius: float = 0.1,
+        color: tuple[int, int, int] = (230, 40, 30),
+        path: Sequence[tuple[float, float]] | None = None,
+        speed: float = 0.0,
+    ) -> Ball:
+        """Adds a coloured ball on the floor at (x, y) (m): the camera draws it (a shaded
+        sphere of ``color``, RGB), the sonar and laser hear it, the robots meet it. With
+        ``path`` (points, looped) and ``speed`` (m/s) it rolls from point to point, waiting
+        while a robot is in its way. ValueError on a bad radius (0.01 to 1 m), speed (0 to 10
+        m/s) or point."""
+        points = [(float(px), float(py)) for px, py in path or ()]
+        r, g, b = (int(c) for c in color)
+        index = self._core.add_ball(float(x), float(y), float(radius), (r, g, b), points, speed)
+        return Ball(self, index)
+
+    def balls(self) -> list[Ball]:
+        """The balls, in the order they were added."""
+        return [Ball(self, i) for i in range(len(self._core.balls()))]
+
     @property
     def segment_count(self) -> int:
         """Static segments the sensors see (walls, box sides, points)."""
@@ -308,7 +334,7 @@ class World:
         max_range: float = 30.0,
         exclude: Robot | None = None,
     ) -> RayHit | None:
-        """The nearest wall or robot on the ray from ``origin`` at heading ``theta`` within
+        """The nearest wall, robot or ball on the ray from ``origin`` at heading ``theta`` within
         ``max_range``, skipping ``exclude``; None when nothing is hit."""
         hit = self._core.cast_ray(
             float(origin[0]),
@@ -318,6 +344,33 @@ class World:
             None if exclude is None else exclude.index,
         )
         return None if hit is None else RayHit(*hit)
+
+
+class Ball:
+    """A ball of a :class:`World` (from :meth:`World.add_ball`)."""
+
+    def __init__(self, world: World, index: int) -> None:
+        self.world = world
+        self.index = index
+
+    def pose(self) -> tuple[float, float]:
+        """Where the ball truly is (m)."""
+        x, y, _, _ = self.world._core.balls()[self.index]
+        return (x, y)
+
+    @property
+    def radius(self) -> float:
+        """Its radius (m)."""
+        return self.world._core.balls()[self.index][2]
+
+    @property
+    def color(self) -> tuple[int, int, int]:
+        """Its colour (RGB)."""
+        return self.world._core.balls()[self.index][3]
+
+    def __repr__(self) -> str:
+        x, y = self.pose()
+        return f"<dsh.sim.Ball {self.index} at ({x:.2f}, {y:.2f})>"
 
 
 class Robot:

@@ -5,8 +5,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_sim::{
-    CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, Pose, RobotId, SimError,
-    SonarCursor, Vec2, World, WorldConfig,
+    BallSpec, CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, Pose, RobotId,
+    SimError, SonarCursor, Vec2, World, WorldConfig,
 };
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
@@ -449,7 +449,7 @@ impl PySimWorld {
     }
 
     /// The nearest hit of a ray from (x, y) at heading ``theta`` within ``max_range``: None, or
-    /// (distance, "wall" or "robot", segment or robot index). ``exclude`` skips one robot.
+    /// (distance, "wall", "robot" or "ball", segment, robot or ball index). ``exclude`` skips one robot.
     #[pyo3(signature = (x, y, theta, max_range=30.0, exclude=None))]
     fn cast_ray(
         &self,
@@ -474,6 +474,7 @@ impl PySimWorld {
         Ok(hit.map(|h| match h.target {
             HitTarget::Wall(s) => (h.distance, "wall", s),
             HitTarget::Robot(r) => (h.distance, "robot", r.0),
+            HitTarget::Ball(b) => (h.distance, "ball", b.0),
         }))
     }
 
@@ -511,6 +512,39 @@ impl PySimWorld {
     /// Drops a solid box with opposite corners (x1, y1), (x2, y2) into the world.
     fn add_box(&self, x1: f64, y1: f64, x2: f64, y2: f64) -> PyResult<()> {
         self.with(|s| s.world.add_box(x1, y1, x2, y2))
+    }
+
+    /// Adds a ball of ``radius`` and ``color`` (RGB) at (x, y), rolling along the looped
+    /// ``path`` at ``speed``; returns its index.
+    #[pyo3(signature = (x, y, radius, color, path, speed))]
+    fn add_ball(
+        &self,
+        x: f64,
+        y: f64,
+        radius: f64,
+        color: (u8, u8, u8),
+        path: Vec<(f64, f64)>,
+        speed: f64,
+    ) -> PyResult<usize> {
+        let spec = BallSpec {
+            radius,
+            colour: [color.0, color.1, color.2],
+            path: path.into_iter().map(|(x, y)| Vec2::new(x, y)).collect(),
+            speed,
+        };
+        self.with(|s| s.world.add_ball(Vec2::new(x, y), spec).map(|b| b.0))
+    }
+
+    /// The balls as a list of (x, y, radius, (r, g, b)).
+    fn balls(&self) -> Vec<(f64, f64, f64, (u8, u8, u8))> {
+        let state = self.lock();
+        let balls = state.world.balls().iter();
+        balls
+            .map(|b| {
+                let (c, [r, g, bl]) = (b.centre(), b.colour());
+                (c.x, c.y, b.radius(), (r, g, bl))
+            })
+            .collect()
     }
 
     /// The map's solid boxes as an (n, 4, 2) float array of corners.

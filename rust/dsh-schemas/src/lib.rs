@@ -2,7 +2,8 @@
 //! sonar and encoder collector and obstacle distance in a direction (section 4.1), bumper
 //! contact, the motor schemas of gotopoint's level with their motion guard ([`motion`],
 //! [`guard`]), the stepper that advances an in-process simulated world with the runtime's
-//! clock, and Monte Carlo localization against the map ([`localize`]).
+//! clock, Monte Carlo localization against the map ([`localize`]), and vision: a colour blob
+//! in the camera's image and a ball tracker on it ([`vision`]).
 //!
 //! They publish the same stimuli, with the same meaning, as the Python versions in
 //! `dsh.behaviors.perception` (which stay as examples of perception written by a user).
@@ -23,6 +24,7 @@ pub mod planner;
 pub mod points;
 pub mod source;
 mod stepper;
+pub mod vision;
 pub mod walls;
 
 pub use bumpers::BumperContact;
@@ -34,6 +36,7 @@ pub use motion::{Advance, BackOff, FollowWall, Inputs, SharedGuard, Stop};
 pub use obstacle::ObstacleDistance;
 pub use source::{OtosSource, SimSource, Source};
 pub use stepper::Stepper;
+pub use vision::{BallTracker, Camera, ColourBlob, SimCamera};
 pub use walls::{KnownWalls, SharedWalls, WallPoints};
 
 /// Access to a simulated world shared with its other users (the Python API, the viewer).

@@ -1,6 +1,8 @@
 //! A synthetic colour camera: one ray per image column over walls and robots, wall spans sized
-//! by perpendicular depth (no fisheye), floor and ceiling shaded by row, as an RGB buffer.
+//! by perpendicular depth (no fisheye), floor and ceiling shaded by row, as an RGB buffer; then
+//! the balls, one ray per pixel of each, as shaded spheres behind whatever is nearer.
 
+use crate::balls::Ball;
 use crate::error::SimError;
 use crate::geometry::Vec2;
 use crate::world::{RobotId, World};
@@ -91,6 +93,15 @@ impl Span {
 
     fn covers(&self, row: usize) -> bool {
         row >= self.top && row < self.bottom
+    }
+}
+
+impl Column {
+    /// What the column shows at `row` (nearest first), None for the floor or the ceiling.
+    fn at(&self, row: usize) -> Option<&Span> {
+        [&self.near[0], &self.near[1], &self.wall]
+            .into_iter()
+            .find(|s| s.covers(row))
     }
 }
 
@@ -218,20 +229,95 @@ impl World {
             let shade = 0.45 + 0.55 * dist_from_horizon;
             let background = scale(if (row as f64) < cy { CEILING } else { FLOOR }, shade);
             for (px, col) in line.chunks_exact_mut(3).zip(&columns) {
-                let colour = if col.near[0].covers(row) {
-                    col.near[0].colour
-                } else if col.near[1].covers(row) {
-                    col.near[1].colour
-                } else if col.wall.covers(row) {
-                    col.wall.colour
-                } else {
-                    background
-                };
-                px.copy_from_slice(&colour);
+                px.copy_from_slice(&col.at(row).map_or(background, |s| s.colour));
             }
+        }
+        let lens = Lens {
+            origin,
+            height: cam_h,
+            fwd,
+            left,
+            f,
+            cy,
+        };
+        // Farthest first, so a nearer ball is painted over one it hides.
+        let mut balls: Vec<&Ball> = self.balls().iter().collect();
+        balls.sort_by(|a, b| {
+            let d = |x: &Ball| (x.centre() - origin).length();
+            d(b).total_cmp(&d(a))
+        });
+        for ball in balls {
+            lens.draw(ball, &columns, image);
         }
         Ok(())
     }
+}
+
+/// The camera's geometry, for the balls' per-pixel rays.
+struct Lens {
+    origin: Vec2,
+    height: f64,
+    fwd: Vec2,
+    left: Vec2,
+    /// Focal length (pixels) and the horizon's row.
+    f: f64,
+    cy: f64,
+}
+
+impl Lens {
+    /// Paints `ball` into `image` where it is nearer than what `columns` show there: each
+    /// pixel of the box around its outline casts a ray at the sphere; a hit is shaded by a light
+    /// from above and one at the camera (so its colour's hue stays, only its value varies).
+    fn draw(&self, ball: &Ball, columns: &[Column], image: &mut Image) {
+        let (w, h) = (image.width, image.height);
+        let r = ball.radius();
+        let rel = ball.centre() - self.origin;
+        let (qx, qy, qz) = (rel.dot(self.fwd), rel.dot(self.left), r - self.height);
+        if qx <= r + 0.01 {
+            return; // behind the camera, or touching its lens
+        }
+        // The outline lies within the angle r / (depth - r) of the centre's projection.
+        let reach = self.f * r / (qx - r) + 2.0;
+        let (cu, cv) = (
+            w as f64 / 2.0 - self.f * qy / qx,
+            self.cy - self.f * qz / qx,
+        );
+        let cols = clamp_range(cu - reach, cu + reach, w);
+        let rows = clamp_range(cv - reach, cv + reach, h);
+        let q2 = qx * qx + qy * qy + qz * qz;
+        let colour = ball.colour().map(f64::from);
+        for row in rows {
+            let v = (self.cy - (row as f64 + 0.5)) / self.f;
+            for c in cols.clone() {
+                let u = (w as f64 / 2.0 - (c as f64 + 0.5)) / self.f;
+                // The ray (1, u, v) in (forward, left, up): where it enters the sphere.
+                let (d2, dq) = (1.0 + u * u + v * v, qx + u * qy + v * qz);
+                let disc = dq * dq - d2 * (q2 - r * r);
+                if disc < 0.0 {
+                    continue;
+                }
+                let s = (dq - disc.sqrt()) / d2;
+                // Horizontal distance of the hit, as the columns' spans measure theirs.
+                let distance = s * (1.0 + u * u).sqrt();
+                if s <= 0.0 || columns[c].at(row).is_some_and(|o| o.distance <= distance) {
+                    continue;
+                }
+                let n = [(s - qx) / r, (s * u - qy) / r, (s * v - qz) / r];
+                let toward_camera = -(n[0] + u * n[1] + v * n[2]) / d2.sqrt();
+                let shade = (0.3 + 0.4 * n[2].max(0.0) + 0.35 * toward_camera.max(0.0)).min(1.0)
+                    / (1.0 + 0.04 * distance);
+                let i = (row * w + c) * 3;
+                image.data[i..i + 3].copy_from_slice(&scale(colour, shade));
+            }
+        }
+    }
+}
+
+/// The whole pixels from `lo` to `hi` within `0..n`.
+fn clamp_range(lo: f64, hi: f64, n: usize) -> std::ops::Range<usize> {
+    let lo = lo.floor().clamp(0.0, n as f64) as usize;
+    let hi = hi.ceil().clamp(0.0, n as f64) as usize;
+    lo..hi.max(lo)
 }
 
 fn scale(c: [f64; 3], k: f64) -> [u8; 3] {

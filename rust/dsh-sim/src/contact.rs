@@ -11,8 +11,9 @@
 
 use parry2d::bounding_volume::BoundingVolume;
 use parry2d::math::Pose as Isometry;
-use parry2d::shape::{ConvexPolygon, Shape};
+use parry2d::shape::{Ball as Disc, ConvexPolygon, Shape};
 
+use crate::balls::Ball;
 use crate::bumpers::{BUMPER_SKIN, BumperRing, Bumpers};
 use crate::crowd::{Crowd, Near};
 use crate::geometry::{Pose, Vec2, normalize_angle};
@@ -42,6 +43,7 @@ pub(crate) struct Obstacle<'a> {
 enum ObstacleShape<'a> {
     Solid(Placed),
     Body(&'a ConvexPolygon),
+    Ball(Disc),
 }
 
 impl Obstacle<'_> {
@@ -49,6 +51,7 @@ impl Obstacle<'_> {
         match &self.shape {
             ObstacleShape::Solid(p) => p.convex(),
             ObstacleShape::Body(b) => Convex::Polygon(b),
+            ObstacleShape::Ball(d) => Convex::Disc(d),
         }
     }
 
@@ -56,6 +59,7 @@ impl Obstacle<'_> {
         match &self.shape {
             ObstacleShape::Solid(p) => p.shape(),
             ObstacleShape::Body(b) => *b,
+            ObstacleShape::Ball(d) => d,
         }
     }
 }
@@ -155,18 +159,46 @@ impl<'a> Move<'a> {
                 }
                 Near::Robot(_) => continue,
             };
-            let mut obstacle = obstacle;
-            obstacle.gap = separation_beyond(
-                &at_start,
-                Convex::Polygon(self.body),
-                &obstacle.pose,
-                obstacle.convex(),
-                reach,
-            )
-            .max(0.0);
-            if obstacle.gap <= reach {
-                out.push(obstacle);
+            self.keep_within(obstacle, reach, &at_start, out);
+        }
+    }
+
+    /// Adds the balls the body may come within the bumper skin of during the move to `out`.
+    pub(crate) fn gather_balls(&self, balls: &[Ball], out: &mut Vec<Obstacle<'a>>) {
+        let origin = self.start.position();
+        let reach = self.extent() + 2.0 * BUMPER_SKIN;
+        let at_start = self.local_at(0.0);
+        for ball in balls {
+            if (ball.centre() - origin).length() - ball.radius() > self.radius + reach {
+                continue;
             }
+            let obstacle = Obstacle {
+                pose: Isometry::from_translation(crate::shapes::vector(ball.centre(), origin)),
+                shape: ObstacleShape::Ball(Disc::new(ball.radius() as f32)),
+                gap: 0.0,
+            };
+            self.keep_within(obstacle, reach, &at_start, out);
+        }
+    }
+
+    /// Keeps `obstacle` in `out` when its gap to the body at the start is within `reach`.
+    fn keep_within(
+        &self,
+        mut obstacle: Obstacle<'a>,
+        reach: f64,
+        at_start: &Isometry,
+        out: &mut Vec<Obstacle<'a>>,
+    ) {
+        obstacle.gap = separation_beyond(
+            at_start,
+            Convex::Polygon(self.body),
+            &obstacle.pose,
+            obstacle.convex(),
+            reach,
+        )
+        .max(0.0);
+        if obstacle.gap <= reach {
+            out.push(obstacle);
         }
     }
 

@@ -1,8 +1,9 @@
 //! A SICK LMS-200 style laser: 181 readings over 180 degrees from the model's laser mount,
-//! seeing walls (`fan`) and other robots, with MobileSim's seeded range noise.
+//! seeing walls (`fan`), other robots and balls, with MobileSim's seeded range noise.
 
 use std::sync::Arc;
 
+use crate::balls::circle_ray_hit;
 use crate::crowd::Body;
 use crate::error::SimError;
 use crate::fan::Fan;
@@ -52,13 +53,15 @@ pub struct LaserScan {
 const LASER_STREAM: u64 = 0x004C_4153_4552;
 
 /// What a laser scan needs of the world at one instant: the walls (shared), copies of the
-/// other robots' bodies in reach, the laser's pose and the noise's seed. `scan` casts it,
+/// other robots' bodies in reach and of the balls' circles, the laser's pose and the noise's seed. `scan` casts it,
 /// whenever and on whatever thread: a recorder takes shots between schema turns and casts them
 /// on its own thread, in batches that find the casting code in the caches.
 #[derive(Clone, Debug)]
 pub struct LaserShot {
     scene: Arc<Scene>,
     others: Vec<Body>,
+    /// Centre and radius of each ball.
+    balls: Vec<(Vec2, f64)>,
     mount: Pose,
     seed: u64,
     time: f64,
@@ -97,6 +100,9 @@ impl World {
             others: self
                 .crowd()
                 .bodies_near(mount.position(), config.max_range, id.0),
+            balls: (self.balls().iter())
+                .map(|b| (b.centre(), b.radius()))
+                .collect(),
             mount,
             seed: mix_seed(&[self.config().seed, id.0 as u64, self.steps(), LASER_STREAM]),
             time: self.time(),
@@ -106,7 +112,7 @@ impl World {
 }
 
 impl LaserShot {
-    /// The scan: per ray, as `World::cast_ray` gives it, the nearest wall or other robot.
+    /// The scan: per ray, as `World::cast_ray` gives it, the nearest wall, other robot or ball.
     pub fn scan(&self) -> LaserScan {
         let config = &self.config;
         let mut rng = Rng::new(self.seed);
@@ -132,11 +138,13 @@ impl LaserShot {
                 .collect()
         });
         let robots = fan.bodies(&self.others, &walls);
-        let ranges = walls
-            .iter()
-            .zip(&robots)
-            .map(|(&wall, &robot)| {
+        let ranges = (walls.iter().zip(&robots).zip(&dirs))
+            .map(|((&wall, &robot), &dir)| {
                 let t = if robot < wall { robot } else { wall };
+                // A few balls at most: each tested on every ray.
+                let t = (self.balls.iter())
+                    .filter_map(|&(c, r)| circle_ray_hit(c, r, origin, dir))
+                    .fold(t, f64::min);
                 if t.is_finite() {
                     (t + rng.uniform(-config.noise, config.noise)).clamp(0.0, config.max_range)
                 } else {

@@ -11,6 +11,8 @@
 //!   reports its true pose, odometry (with seeded error), [`Stall`], [`Bumpers`] and sonar
 //!   ([`SonarReading`]s, fresh ones through a [`SonarCursor`]); the world renders laser scans
 //!   ([`World::laser_scan`]) and camera images ([`World::camera_image`]).
+//! - [`World::add_ball`] adds coloured [`Ball`]s that roll along looped paths: the camera
+//!   draws them as shaded spheres, the sonar and laser hear them, the robots meet them.
 //! - Shapes and contacts are parry2d's: robot bodies as convex polygons, boxes as cuboids,
 //!   walls as segments, in parry2d's BVH; a robot's move stops at its time of impact, so no step
 //!   jumps a wall. Sonar, laser and camera rays go through uniform grids over walls and robots
@@ -27,6 +29,7 @@
 //! assert!(robot.pose().x > 1.5);
 //! ```
 
+pub mod balls;
 #[doc(hidden)]
 pub mod bench_hooks;
 mod bumpers;
@@ -50,6 +53,7 @@ mod shapes;
 pub mod sonar;
 mod world;
 
+pub use balls::{Ball, BallId, BallSpec};
 pub use bumpers::Bumpers;
 pub use camera::{CameraConfig, Image};
 pub use drive::{RotCommand, TransCommand};

@@ -99,7 +99,8 @@ pub(crate) enum Convex<'a> {
     Polygon(&'a ConvexPolygon),
     Segment(&'a ParrySegment),
     Cuboid(&'a Cuboid),
-    Point(&'a Ball),
+    /// A disc (a ball; a point when its radius is 0).
+    Disc(&'a Ball),
 }
 
 impl Convex<'_> {
@@ -109,7 +110,7 @@ impl Convex<'_> {
             Convex::Polygon(p) => p.support_point_toward(pose, dir),
             Convex::Segment(s) => s.support_point_toward(pose, dir),
             Convex::Cuboid(c) => c.support_point_toward(pose, dir),
-            Convex::Point(b) => b.support_point_toward(pose, dir),
+            Convex::Disc(b) => b.support_point_toward(pose, dir),
         }
     }
 
@@ -127,7 +128,7 @@ impl Convex<'_> {
             Convex::Cuboid(_) => [Vector::X, Vector::Y, -Vector::X, -Vector::Y]
                 .into_iter()
                 .for_each(f),
-            Convex::Point(_) => {}
+            Convex::Disc(_) => {}
         }
     }
 }
@@ -256,7 +257,7 @@ enum Outline {
 impl Outline {
     fn convex(&self) -> Convex<'_> {
         match self {
-            Outline::Point(b) => Convex::Point(b),
+            Outline::Point(b) => Convex::Disc(b),
             Outline::Segment(s) => Convex::Segment(s),
             Outline::Polygon(p) => Convex::Polygon(p),
         }

@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use parry2d::math::Pose as Isometry;
 
+use crate::balls::{Ball, BallId, BallSpec};
 use crate::bumpers::Bumpers;
 use crate::contact::Move;
 use crate::crowd::Crowd;
@@ -59,6 +60,8 @@ pub enum HitTarget {
     Wall(usize),
     /// Another robot.
     Robot(RobotId),
+    /// A ball.
+    Ball(BallId),
 }
 
 /// The nearest hit of a ray.
@@ -79,6 +82,7 @@ pub struct World {
     scene: Arc<Scene>,
     robots: Vec<Robot>,
     crowd: Crowd,
+    balls: Vec<Ball>,
     steps: u64,
 }
 
@@ -103,6 +107,7 @@ impl World {
             scene,
             robots: Vec::new(),
             crowd: Crowd::empty(),
+            balls: Vec::new(),
             steps: 0,
         }
     }
@@ -173,6 +178,18 @@ impl World {
         });
         self.scene = Arc::new(Scene::new(&self.map, self.config.include_points));
         Ok(())
+    }
+
+    /// Adds a ball at `centre` (m) and returns its id: from the next step on the camera draws
+    /// it, the sonar and laser hear it, the robots meet it, and it rolls along its path.
+    pub fn add_ball(&mut self, centre: Vec2, spec: BallSpec) -> Result<BallId, SimError> {
+        self.balls.push(Ball::new(centre, spec)?);
+        Ok(BallId(self.balls.len() - 1))
+    }
+
+    /// The balls, indexed by `BallId.0`.
+    pub fn balls(&self) -> &[Ball] {
+        &self.balls
     }
 
     /// Adds a robot of `model` at `pose` and returns its id. A robot placed in contact with
@@ -314,6 +331,7 @@ impl World {
                 Rng::new(mix_seed(&[seed, i as u64])),
             );
         }
+        self.balls.iter_mut().for_each(Ball::reset);
         self.rebuild_crowd();
     }
 
@@ -344,13 +362,17 @@ impl World {
     }
 
     /// Advances the world by one step: every robot moves (in id order, each seeing the others
-    /// where they are at that moment) unless blocked, then the sonar discs due in this step fire
-    /// from the robots' new poses, stamped with their own firing times.
+    /// where they are at that moment) unless blocked, then the balls roll (each waiting while a
+    /// robot is in its way), then the sonar discs due in this step fire from the robots' new
+    /// poses, stamped with their own firing times.
     pub fn step(&mut self) {
         let dt = self.config.dt;
         self.regrid_crowd();
         for i in 0..self.robots.len() {
             self.move_robot(i, dt);
+        }
+        for ball in &mut self.balls {
+            ball.roll(dt, &self.crowd, self.robots.len());
         }
         self.steps += 1;
         let t_end = self.time();
@@ -375,14 +397,20 @@ impl World {
         let target = advance(&start, v * dt, w * dt);
         let (scene, crowd, r) = (&self.scene, &self.crowd, &self.robots[i]);
         let near = crowd.near(i);
+        // A ball within a metre of the body's reach is handed to the exact test.
+        let ball_near = self
+            .balls
+            .iter()
+            .any(|b| (b.centre() - start.position()).length() < r.radius + b.radius() + 1.0);
         // Fast path: the broad phase found nothing within reach; most robot-steps end here.
-        let (fraction, stalled, bumpers) = if near.is_empty() {
+        let (fraction, stalled, bumpers) = if near.is_empty() && !ball_near {
             (1.0, false, Bumpers::default())
         } else {
             let (_, body, _) = crowd.body(i);
             let motion = Move::new(start, &target, w * dt, body, r.radius);
             let mut obstacles = Vec::new();
             motion.gather(i, near, scene, crowd, &mut obstacles);
+            motion.gather_balls(&self.balls, &mut obstacles);
             let outcome = motion.resolve(&obstacles);
             let bumpers = if obstacles.is_empty() {
                 Bumpers::default()
@@ -471,6 +499,7 @@ impl World {
                 .crowd
                 .edge_near(r.0, point)
                 .map(|(a, b)| (b - a).perp()),
+            HitTarget::Ball(b) => self.balls.get(b.0).map(|b| point - b.centre()),
         };
         match normal {
             // |cos| of the angle between the ray and the normal, against the threshold's.
@@ -500,7 +529,7 @@ impl World {
     ) -> Option<RayHit> {
         let wall = self.scene.cast(origin, dir, max_t);
         let limit = wall.map_or(max_t, |(_, t)| t);
-        match self.crowd.cast(origin, dir, limit, exclude) {
+        let nearest = match self.crowd.cast(origin, dir, limit, exclude) {
             Some((j, t)) if wall.is_none_or(|(_, tw)| t < tw) => Some(RayHit {
                 distance: t,
                 target: HitTarget::Robot(RobotId(j)),
@@ -509,6 +538,18 @@ impl World {
                 distance: t,
                 target: HitTarget::Wall(s),
             }),
+        };
+        let limit = nearest.map_or(max_t, |h| h.distance);
+        let ball = (self.balls.iter().enumerate())
+            .filter_map(|(k, b)| Some((k, b.ray_hit(origin, dir)?)))
+            .filter(|&(_, t)| t < limit)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match ball {
+            Some((k, t)) => Some(RayHit {
+                distance: t,
+                target: HitTarget::Ball(BallId(k)),
+            }),
+            None => nearest,
         }
     }
 
