@@ -63,7 +63,7 @@ format: $(STAMP)
 
 .PHONY: bench  ## Run the benchmarks (release build); prints figures beside their baselines
 bench: build
-	$(PIP) install --quiet py_trees
+	$(PIP) install --quiet py_trees opencv-python-headless
 	$(VENV)/bin/dsh bench all
 
 FUZZ_SECONDS ?= 60

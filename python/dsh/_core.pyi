@@ -20,6 +20,7 @@ __all__ = [
     "__version__",
     "Area",
     "ClosedError",
+    "ColourClassifier",
     "ConnectionFailedError",
     "DshError",
     "DshOSError",
@@ -28,6 +29,7 @@ __all__ = [
     "FaultProxy",
     "FileFormatError",
     "InvalidArgumentError",
+    "NativeCamera",
     "NativeDrive",
     "NativeGuard",
     "NativeSchema",
@@ -66,7 +68,9 @@ __all__ = [
     "holds",
     "native_advance",
     "native_backoff",
+    "native_ball_tracker",
     "native_bumper_contact",
+    "native_colour_blob",
     "native_followwall",
     "native_gotopoint",
     "native_known_walls",
@@ -91,6 +95,7 @@ __all__ = [
     "serve_ros2",
     "side_clearances",
     "sim_bench",
+    "sim_camera",
     "sim_drive",
 ]
 
@@ -197,6 +202,33 @@ def native_sonar_encoders(world: SimWorld, robot: int) -> NativeSchema: ...
 def native_obstacle_distance(sensors: str, body_radius: float) -> NativeSchema: ...
 def native_stepper(world: SimWorld, steps: int) -> NativeSchema: ...
 def native_bumper_contact(world: SimWorld, robot: int) -> NativeSchema: ...
+
+@final
+class NativeCamera:
+    """A robot's camera as the Rust colour schemas read it."""
+
+    @property
+    def frames(self) -> int: ...
+
+def sim_camera(world: SimWorld, robot: int, pan: float = 0.0) -> NativeCamera: ...
+def native_colour_blob(camera: NativeCamera) -> NativeSchema: ...
+def native_ball_tracker(blob: str = "blob") -> NativeSchema: ...
+
+@final
+class ColourClassifier:
+    """A colour range ready to find its blob in RGB images."""
+
+    def __new__(
+        cls,
+        hue: float,
+        *,
+        hue_tolerance: float = 15.0,
+        min_saturation: float = 0.5,
+        min_value: float = 0.15,
+    ) -> ColourClassifier: ...
+    def blob(
+        self, image: npt.NDArray[np.uint8]
+    ) -> tuple[int, float, float, int, int, int, int] | None: ...
 
 @final
 class NativeDrive:
@@ -621,6 +653,9 @@ def serve_all(
     camera_rate: float = ...,
     laser_181: bool = False,
     verbose: bool = False,
+    balls: Sequence[
+        tuple[float, float, float, tuple[int, int, int], Sequence[tuple[float, float]], float]
+    ] = ...,
 ) -> Servers: ...
 def serve_ros2(
     *,

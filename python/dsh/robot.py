@@ -11,6 +11,7 @@ from __future__ import annotations
 import abc
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
@@ -83,6 +84,11 @@ class Robot(abc.ABC):
     def camera(self) -> npt.NDArray[np.uint8] | None:
         """An (H, W, 3) RGB image, or None without a camera."""
 
+    def camera_optics(self) -> CameraOptics:
+        """Where the camera sits and looks, and its field of view: by default the simulated
+        Pioneer's webcam (``CameraOptics()``). A backend with another camera overrides it."""
+        return CameraOptics()
+
     @abc.abstractmethod
     def set_velocity(self, v: float, w: float) -> None:
         """Command the translational (m/s) and rotational (rad/s, CCW positive) velocity."""
@@ -132,6 +138,22 @@ class Robot(abc.ABC):
 
     def close(self) -> None:  # noqa: B027 - most backends hold nothing
         """Release the connection, if any."""
+
+
+@dataclass(frozen=True)
+class CameraOptics:
+    """A camera's geometry: ``mount`` (robot frame, looking along its heading before the
+    pan), ``height`` (m above the floor), ``hfov`` (horizontal field of view, rad) and
+    ``pan`` (rad, counter-clockwise). The defaults are the simulator's P2-DX webcam."""
+
+    mount: Pose = Pose(0.19, 0.0, 0.0)
+    height: float = 0.40
+    hfov: float = math.radians(48.0)
+    pan: float = 0.0
+
+    def focal(self, width: int) -> float:
+        """The focal length (pixels) of an image ``width`` pixels wide."""
+        return (width / 2.0) / math.tan(self.hfov / 2.0)
 
 
 def wrap(angle: float) -> float:

@@ -42,6 +42,25 @@ def faces(schema: MotorSchema, sensors: str, points: np.ndarray) -> np.ndarray:
     return continued(points if sonar is None else seen(schema, sensors, "sonar_points"))
 
 
+def drive_guarded(
+    schema: MotorSchema,
+    robot: Robot,
+    guard: Guard,
+    sensors: str,
+    pose: tuple[float, float, float],
+    v: float,
+    w: float,
+) -> None:
+    """Commands ``robot`` with (v, w) through ``guard``, over the echoes of the collector
+    ``sensors`` (and those the body holds, at odometry ``pose``) that ``schema`` reads."""
+    sensed = seen(schema, sensors)
+    # Faces are continued from what the collector gives, not from the echoes held by the
+    # body too: continued, those of a face the body has come along lie on beyond its end
+    # (by a pillar's corner, they held examples/gotopoint.py's robot where it stood).
+    echoes = guard_points(schema, guard.hold(sensed, pose))
+    robot.set_velocity(*guard(v, w, echoes, faces(schema, sensors, sensed)))
+
+
 def clamp(x: float, limit: float) -> float:
     return max(-limit, min(limit, x))
 
@@ -182,12 +201,7 @@ class Advance(MotorSchema):
             float(p.get("speed", 0.5)),
             float(p.get("clear", 1.5)),
         )
-        sensed = seen(self, self.sensors)
-        # Faces are continued from what the collector gives, not from the echoes held by the
-        # body too: continued, those of a face the body has come along lie on beyond its end
-        # (by a pillar's corner, they held examples/gotopoint.py's robot where it stood).
-        echoes = guard_points(self, self.guard.hold(sensed, tuple(pose.value)))
-        self.robot.set_velocity(*self.guard(v, w, echoes, faces(self, self.sensors, sensed)))
+        drive_guarded(self, self.robot, self.guard, self.sensors, tuple(pose.value), v, w)
 
 
 class FollowWall(MotorSchema):

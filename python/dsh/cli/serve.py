@@ -14,8 +14,9 @@ Everything binds 127.0.0.1 unless ``--bind`` says otherwise; a port of 0 picks a
 The ROS 2 participant stays on the loopback interface unless ``--ros2-range subnet`` (or
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``); ``ROS_DOMAIN_ID`` picks the domain.
 The camera serves ``--rate`` frames per second (30; 0 answers every request at once) and the
-laser JDE's 180 readings (``--laser-181`` for all of them). Protocols and units:
-docs/servers.md.
+laser JDE's 180 readings (``--laser-181`` for all of them). ``--ball X,Y`` puts a red ball of
+0.1 m in the simulated world, ``--ball X,Y>X1,Y1>X2,Y2@SPEED`` one that rolls that looped path
+at SPEED m/s (repeatable). Protocols and units: docs/servers.md.
 """
 
 from __future__ import annotations
@@ -25,6 +26,25 @@ import sys
 from pathlib import Path
 
 MODELS = ("p2dx", "p3dx", "p3at")
+#: A served ball: x, y, radius, colour, path, speed (``_core.serve_all``'s ``balls``).
+Ball = tuple[float, float, float, tuple[int, int, int], list[tuple[float, float]], float]
+
+
+def parse_ball(text: str) -> Ball:
+    """``X,Y[>X,Y...][@SPEED]``: a red ball of 0.1 m at X,Y rolling the looped path at SPEED
+    (m/s, 0.2 when a path is given)."""
+
+    def point(p: str) -> tuple[float, float]:
+        x, y = (float(v) for v in p.split(","))
+        return x, y
+
+    try:
+        where, _, speed = text.partition("@")
+        start, *path = where.split(">")
+        x, y = point(start)
+        return (x, y, 0.1, (230, 40, 30), [point(p) for p in path], float(speed or 0.2))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a ball is X,Y[>X,Y...][@SPEED], not {text!r}") from None
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -88,6 +108,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         action="store_true",
         help="do not publish the ground truth map -> odom (to run a localizer of your own)",
     )
+    p.add_argument(
+        "--ball",
+        type=parse_ball,
+        action="append",
+        default=[],
+        metavar="X,Y[>X,Y...][@SPEED]",
+        help="a red ball in the simulated world, rolling a looped path (repeatable)",
+    )
     p.add_argument("--verbose", action="store_true", help="log clients coming and going")
     p.set_defaults(func=_run)
 
@@ -147,6 +175,7 @@ def _start(args: argparse.Namespace):
         camera_rate=args.rate,
         laser_181=args.laser_181,
         verbose=args.verbose,
+        balls=args.ball,
     )
 
 

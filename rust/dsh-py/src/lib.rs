@@ -21,6 +21,7 @@ mod schema;
 mod servers;
 mod signals;
 mod sim;
+mod vision;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -40,5 +41,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     record::register(m)?;
     servers::register(m)?;
     ros2::register(m)?;
+    vision::register(m)?;
     Ok(())
 }

@@ -32,7 +32,7 @@ pub struct PyNative {
 }
 
 impl PyNative {
-    fn new(schema: impl Schema, what: &'static str) -> PyNative {
+    pub(crate) fn new(schema: impl Schema, what: &'static str) -> PyNative {
         PyNative {
             schema: Arc::new(schema),
             what,

@@ -370,9 +370,10 @@ fn start(
 /// The whole robot side in one process: the simulator with its Pioneer port, otos connected to
 /// that port over TCP (the P2OS path a real robot uses), and oculo fed by the simulated
 /// robot's camera, which pans, at ``camera_rate`` frames/s (0: unpaced). ``laser_181`` sends
-/// all 181 laser readings instead of JDE's 180. Ports of 0 pick free ones.
+/// all 181 laser readings instead of JDE's 180. Ports of 0 pick free ones. ``balls`` are put
+/// in the world first: (x, y, radius, (r, g, b), path, speed) each, as ``SimWorld.add_ball``.
 #[pyfunction]
-#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, camera_rate=DEFAULT_RATE_HZ, laser_181=false, verbose=false))]
+#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, camera_rate=DEFAULT_RATE_HZ, laser_181=false, verbose=false, balls=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 fn serve_all(
     py: Python<'_>,
@@ -387,7 +388,12 @@ fn serve_all(
     camera_rate: f64,
     laser_181: bool,
     verbose: bool,
+    balls: Vec<crate::sim::BallArgs>,
 ) -> PyResult<PyServers> {
+    let balls = balls
+        .into_iter()
+        .map(crate::sim::ball_spec)
+        .collect::<Vec<_>>();
     let sim_bind = bind_addr(bind, sim_port)?;
     let robot_bind = bind_addr(bind, robot_port)?;
     let camera_config = camera_config(bind_addr(bind, camera_port)?, camera_rate, verbose)?;
@@ -395,6 +401,12 @@ fn serve_all(
         let sim = r
             .sim
             .insert(simulator(map, model, seed, sim_bind, verbose)?);
+        let world = sim.world();
+        let mut world = dsh_base::lock_ignoring_poison(&world);
+        for (at, spec) in &balls {
+            world.add_ball(*at, spec.clone()).map_err(errors::to_py)?;
+        }
+        drop(world);
         let at = sim.addresses()[0];
         // Through the loopback when serving on every address.
         let ip = if at.ip().is_unspecified() {

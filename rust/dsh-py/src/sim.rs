@@ -20,6 +20,23 @@ use crate::errors::{internal, to_py};
 
 use config::{model_named, odometry_config, sonar_config, sonar_mode_of, value_err};
 
+/// A ball as Python reads it: x, y, radius, colour.
+type BallRow = (f64, f64, f64, (u8, u8, u8));
+
+/// A ball as Python gives it: x, y, radius, colour, path, speed.
+pub(crate) type BallArgs = (f64, f64, f64, (u8, u8, u8), Vec<(f64, f64)>, f64);
+
+/// Where a ball given as `BallArgs` starts, and what it is.
+pub(crate) fn ball_spec((x, y, radius, color, path, speed): BallArgs) -> (Vec2, BallSpec) {
+    let spec = BallSpec {
+        radius,
+        colour: [color.0, color.1, color.2],
+        path: path.into_iter().map(|(x, y)| Vec2::new(x, y)).collect(),
+        speed,
+    };
+    (Vec2::new(x, y), spec)
+}
+
 fn pose_tuple(p: Pose) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
 }
@@ -526,17 +543,12 @@ impl PySimWorld {
         path: Vec<(f64, f64)>,
         speed: f64,
     ) -> PyResult<usize> {
-        let spec = BallSpec {
-            radius,
-            colour: [color.0, color.1, color.2],
-            path: path.into_iter().map(|(x, y)| Vec2::new(x, y)).collect(),
-            speed,
-        };
-        self.with(|s| s.world.add_ball(Vec2::new(x, y), spec).map(|b| b.0))
+        let (at, spec) = ball_spec((x, y, radius, color, path, speed));
+        self.with(|s| s.world.add_ball(at, spec).map(|b| b.0))
     }
 
     /// The balls as a list of (x, y, radius, (r, g, b)).
-    fn balls(&self) -> Vec<(f64, f64, f64, (u8, u8, u8))> {
+    fn balls(&self) -> Vec<BallRow> {
         let state = self.lock();
         let balls = state.world.balls().iter();
         balls

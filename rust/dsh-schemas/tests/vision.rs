@@ -22,6 +22,7 @@ impl SimWorld for Shared {
 
 const RED: [u8; 3] = [230, 40, 30];
 const BLUE: [u8; 3] = [30, 60, 220];
+const MAGENTA: [u8; 3] = [200, 40, 200];
 
 /// A room 8 m square with a short wall at x = 2.5 from y = 1 to 3, the robot at `pose`.
 fn room(pose: Pose) -> World {
@@ -75,6 +76,9 @@ fn the_blob_gives_each_balls_bearing_within_2_degrees_and_distance_within_15_per
         let blob = Classifier::new(ColourRange::around(colour))
             .blob(&image.data, image.width, image.height)
             .unwrap();
+        if colour == MAGENTA {
+            assert_eq!(blob.bottom, image.height, "cut by the bottom: {blob:?}");
+        }
         let s = locate(&blob, image.width, image.height, &optics, radius);
         let off = normalize_angle(s.bearing - b).abs().to_degrees();
         assert!(off < 2.0, "{colour:?}: bearing {} vs {b}", s.bearing);

@@ -1,4 +1,5 @@
-//! Pioneer world simulator: ARIA maps, differential drive, sonar, laser, bumpers, odometry, camera.
+//! Pioneer world simulator: ARIA maps, differential drive, sonar, laser, bumpers, odometry,
+//! camera, coloured balls.
 //!
 //! Plain Rust, no sockets; deterministic for a given seed; fixed step; SI units (metres,
 //! radians, seconds; x forward, y left, angles counter-clockwise).

@@ -22,33 +22,36 @@ pub struct Sighting {
     pub position: [f64; 2],
     /// Apparent diameter (pixels).
     pub size: f64,
-    /// Whether the blob is cut by the image's side: then the ball is at least that far round
-    /// and its distance is a guess from a chord of it (too far).
+    /// Whether the blob is cut by the image's side or a part of the ball is hidden: its
+    /// bearing is the centroid's of what is seen, no place to keep.
     pub cut: bool,
 }
 
 /// Locates the ball a `blob` of a `width` x `height` image shows. A sphere's outline spans the
 /// azimuths of its centre plus and minus asin(radius / horizontal distance) exactly, whatever
-/// its height in the image, so the blob's first and last columns give its bearing and its
-/// distance. A blob cut by the image's side is measured by its rows instead (the elevations
-/// of a sphere span asin(radius / range) about its centre's too, nearly).
+/// its height in the image, so a whole blob's first and last columns give its bearing and its
+/// distance (from its size). Its top row gives the distance too, as the tangent from the lens
+/// over a ball resting on the floor (`top_elevation`); that one stands when the width cannot:
+/// the image's side or bottom cuts the blob, or the two disagree by more than `AGREE` (a box
+/// or a wall hides a side of the ball). Then the sighting is `cut` when its bearing is in
+/// doubt too (the centroid of what is seen).
 pub fn locate(blob: &Blob, width: usize, height: usize, optics: &Optics, radius: f64) -> Sighting {
     let f = optics.focal(width);
     let (cx, cy) = (width as f64 / 2.0, height as f64 / 2.0);
     let azimuth = |x: f64| ((cx - x) / f).atan();
-    let cut = blob.left == 0 || blob.right >= width;
-    let (az, horizontal) = if !cut {
-        let (a0, a1) = (azimuth(blob.left as f64), azimuth(blob.right as f64));
-        let half = ((a0 - a1) / 2.0).max(1e-6);
-        ((a0 + a1) / 2.0, radius / half.sin())
-    } else {
-        let u = (cx - blob.centroid.0) / f;
-        let norm = (1.0 + u * u).sqrt();
-        let elevation = |y: f64| ((cy - y) / f / norm).atan();
-        let half = ((elevation(blob.top as f64) - elevation(blob.bottom as f64)) / 2.0).max(1e-6);
-        let range = radius / half.sin();
-        let drop = optics.height - radius;
-        (u.atan(), (range * range - drop * drop).max(0.0).sqrt())
+    let (a0, a1) = (azimuth(blob.left as f64), azimuth(blob.right as f64));
+    let by_size = radius / ((a0 - a1) / 2.0).max(1e-6).sin();
+    let whole_az = (a0 + a1) / 2.0;
+    let norm = (1.0 + whole_az.tan().powi(2)).sqrt();
+    let top = ((cy - blob.top as f64) / f / norm).atan();
+    let by_top = floor_distance(top, optics.height - radius, radius);
+    let side_cut = blob.left == 0 || blob.right >= width;
+    let hidden = (by_size - by_top).abs() > AGREE * by_top;
+    let cut = side_cut || (hidden && blob.bottom < height);
+    let (az, horizontal) = match (cut, blob.bottom >= height) {
+        (true, _) => (azimuth(blob.centroid.0), by_top),
+        (false, true) => (whole_az, by_top),
+        (false, false) => (whole_az, by_size),
     };
     let heading = optics.mount.theta + optics.pan + az;
     let position = [
@@ -62,6 +65,33 @@ pub fn locate(blob: &Blob, width: usize, height: usize, optics: &Optics, radius:
         size: (blob.right - blob.left).max(blob.bottom - blob.top) as f64,
         cut,
     }
+}
+
+/// How far (a share of the distance) the size's and the top row's estimates may differ in a
+/// whole view of a ball: a few pixels at 3 m, beyond what rounding to pixels does.
+const AGREE: f64 = 0.25;
+
+/// The elevation (rad) of the top of a ball of `radius` resting on the floor `horizontal` m
+/// from a lens `drop` m above the ball's centre: the centre's depression less the ball's
+/// angular radius. It grows with the distance, towards the horizon.
+pub fn top_elevation(horizontal: f64, drop: f64, radius: f64) -> f64 {
+    let range = horizontal.hypot(drop);
+    -(drop / horizontal).atan() + (radius / range).min(1.0).asin()
+}
+
+/// The horizontal distance at which a ball's top is seen at elevation `top`, by bisection
+/// between just off the lens and 50 m.
+fn floor_distance(top: f64, drop: f64, radius: f64) -> f64 {
+    let (mut lo, mut hi) = (radius + 0.01, 50.0);
+    for _ in 0..48 {
+        let mid = (lo + hi) / 2.0;
+        if top_elevation(mid, drop, radius) < top {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    (lo + hi) / 2.0
 }
 
 /// The colour range a parent asks for: `color` ([r, g, b]) or `hue` (degrees; red when

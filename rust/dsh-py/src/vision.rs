@@ -1,0 +1,133 @@
+//! Bindings for vision: a robot's camera as the Rust colour schemas read it, the colour blob
+//! and the ball tracker as native schemas, and the segmentation itself over a numpy image (for
+//! the benchmark, and to hold Python's own against it).
+
+use std::sync::Arc;
+
+use dsh_schemas::vision::{Camera, Classifier, ColourRange, SimCamera};
+use dsh_schemas::{BallTracker, ColourBlob};
+use dsh_sim::{CameraConfig, RobotId};
+use numpy::PyReadonlyArray3;
+use pyo3::prelude::*;
+
+use crate::errors;
+use crate::native::PyNative;
+use crate::sim::PySimWorld;
+
+/// A robot's camera for the Rust colour schemas; `frames` counts the images taken for them.
+#[pyclass(module = "dsh._core", name = "NativeCamera", frozen)]
+pub struct PyCamera {
+    camera: Arc<dyn Camera>,
+    what: String,
+}
+
+#[pymethods]
+impl PyCamera {
+    /// Frames taken (rendered, or received) for the schemas so far.
+    #[getter]
+    fn frames(&self) -> u64 {
+        self.camera.frames()
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<dsh._core.NativeCamera {}>", self.what)
+    }
+}
+
+/// The camera of robot `robot` of `world`, turned `pan` (rad) on its mount: each frame is
+/// rendered when a schema asks for it.
+#[pyfunction]
+#[pyo3(signature = (world, robot, pan=0.0))]
+fn sim_camera(world: &PySimWorld, robot: usize, pan: f64) -> PyResult<PyCamera> {
+    if !pan.is_finite() {
+        return Err(errors::invalid(format!(
+            "camera pan must be finite, not {pan}"
+        )));
+    }
+    let config = CameraConfig {
+        pan,
+        ..CameraConfig::default()
+    };
+    let camera =
+        SimCamera::new(world.shared(), RobotId(robot), config).map_err(errors::no_robot)?;
+    Ok(PyCamera {
+        camera: Arc::new(camera),
+        what: format!("sim robot {robot}"),
+    })
+}
+
+/// The colour blob over `camera`'s frames.
+#[pyfunction]
+fn native_colour_blob(camera: &PyCamera) -> PyNative {
+    PyNative::new(ColourBlob::new(camera.camera.clone()), "ColourBlob")
+}
+
+/// The ball tracker over the colour blob schema `blob`.
+#[pyfunction]
+#[pyo3(signature = (blob="blob"))]
+fn native_ball_tracker(blob: &str) -> PyNative {
+    PyNative::new(BallTracker::new(blob), "BallTracker")
+}
+
+/// A colour range (hue in degrees and its tolerance, minimum saturation and value, 0 to 1)
+/// ready to find its blob in RGB images.
+#[pyclass(module = "dsh._core", name = "ColourClassifier", frozen)]
+pub struct PyClassifier {
+    classifier: Classifier,
+}
+
+#[pymethods]
+impl PyClassifier {
+    #[new]
+    #[pyo3(signature = (hue, *, hue_tolerance=15.0, min_saturation=0.5, min_value=0.15))]
+    fn new(hue: f64, hue_tolerance: f64, min_saturation: f64, min_value: f64) -> PyResult<Self> {
+        if ![hue, hue_tolerance, min_saturation, min_value]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(errors::invalid("colour thresholds must be finite numbers"));
+        }
+        let range = ColourRange {
+            hue,
+            hue_tolerance,
+            min_saturation,
+            min_value,
+        };
+        Ok(PyClassifier {
+            classifier: Classifier::new(range),
+        })
+    }
+
+    /// The blob of the colour in ``image`` (a C-contiguous (height, width, 3) uint8 RGB
+    /// array): (pixels, centroid column, centroid row, left, top, right, bottom), or None.
+    #[allow(clippy::type_complexity)]
+    fn blob(
+        &self,
+        py: Python<'_>,
+        image: PyReadonlyArray3<'_, u8>,
+    ) -> PyResult<Option<(usize, f64, f64, usize, usize, usize, usize)>> {
+        let (height, width, channels) = image.as_array().dim();
+        let data = match image.as_slice() {
+            Ok(data) if channels == 3 => data,
+            _ => {
+                return Err(errors::invalid(
+                    "an image is a C-contiguous (height, width, 3) uint8 RGB array",
+                ));
+            }
+        };
+        let blob = py.detach(|| self.classifier.blob(data, width, height));
+        Ok(blob.map(|b| {
+            let (x, y) = b.centroid;
+            (b.pixels, x, y, b.left, b.top, b.right, b.bottom)
+        }))
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyCamera>()?;
+    m.add_class::<PyClassifier>()?;
+    m.add_function(wrap_pyfunction!(sim_camera, m)?)?;
+    m.add_function(wrap_pyfunction!(native_colour_blob, m)?)?;
+    m.add_function(wrap_pyfunction!(native_ball_tracker, m)?)?;
+    Ok(())
+}

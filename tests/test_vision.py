@@ -1,0 +1,169 @@
+"""Vision under the virtual clock: the colour blob's bearing and distance of balls at known
+places (Python's and Rust's), the two segmentations against each other, followball keeping a
+rolling ball in range without touching anything, and attention (no frame rendered while no
+schema that needs images is awake)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dsh
+from dsh import _core, sim
+from dsh.ballroom import Watch, ball_room
+from dsh.behaviors import (
+    BallTracker,
+    ColourBlob,
+    NativeBallTracker,
+    NativeColourBlob,
+    followball_schemas,
+)
+from dsh.behaviors.vision import RED, ColourRange, blob_of, colour_mask
+from dsh.robot import wrap
+from dsh.robots import SimRobot
+
+BLUE = (30, 60, 220)
+#: An 8 m square room with a short wall at x = 2.5 from y = 1 to 3.
+ROOM = """2D-Map
+LINES
+-4000 -4000 4000 -4000
+4000 -4000 4000 4000
+4000 4000 -4000 4000
+-4000 4000 -4000 -4000
+2500 1000 2500 3000
+"""
+POSE = (-1.0, -0.5, 0.3)
+#: (colour, radius, distance, bearing) of the balls in view.
+BALLS = ((RED, 0.1, 1.2, math.radians(15)), (BLUE, 0.15, 3.0, -0.26))
+
+
+def _room(tmp_path: Path, hidden: bool = True) -> SimRobot:
+    """The room with the robot at ``POSE``, the ``BALLS`` and (``hidden``) a red ball behind
+    the short wall, in view but for it."""
+    path = tmp_path / "room.map"
+    path.write_text(ROOM)
+    robot = SimRobot.create(str(path), pose=POSE, odometry_error="none")
+    x, y, theta = POSE
+    for colour, radius, d, b in BALLS:
+        robot.world.add_ball(
+            x + d * math.cos(theta + b), y + d * math.sin(theta + b), radius=radius, color=colour
+        )
+    if hidden:
+        robot.world.add_ball(3.2, 1.6, color=RED)
+    return robot
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_the_blob_gives_bearing_within_2_degrees_and_distance_within_15_percent(
+    tmp_path: Path, native: bool
+) -> None:
+    for colour, radius, d, b in BALLS:
+        robot = _room(tmp_path)
+        blob = NativeColourBlob(robot) if native else ColourBlob(robot)
+        with dsh.Runtime(clock="virtual") as rt:
+            robot.attach(rt)
+            rt.add(blob)
+            rt.start("blob", color=list(colour), radius=radius)
+            rt.run(0.35)
+            got = {k: rt["blob"].stimulus("blob", k) for k in ("seen", "bearing", "distance")}
+        assert got["seen"] is not None and got["seen"].value is True
+        assert abs(math.degrees(wrap(got["bearing"].value - b))) < 2.0, (colour, got)
+        assert abs(got["distance"].value - d) < 0.15 * d, (colour, got)
+    # The ball behind the wall adds not a pixel.
+    np.testing.assert_array_equal(_room(tmp_path).camera(), _room(tmp_path, False).camera())
+
+
+def test_pythons_segmentation_and_rusts_find_the_same_blob(tmp_path: Path) -> None:
+    image = _room(tmp_path).camera()
+    assert image is not None
+    for colour, _, _, _ in BALLS:
+        want = ColourRange.around(colour)
+        theirs = blob_of(colour_mask(image, want))
+        ours = _core.ColourClassifier(want.hue).blob(image)
+        assert theirs is not None and ours is not None
+        pixels, x, y, left, top, right, bottom = ours
+        # The Rust table quantizes colours to 5 bits a channel: a few rim pixels may differ.
+        assert abs(pixels - theirs.pixels) <= 0.03 * theirs.pixels, (ours, theirs)
+        assert abs(x - theirs.x) < 0.5 and abs(y - theirs.y) < 0.5
+        assert abs(left - theirs.left) <= 1 and abs(right - theirs.right) <= 1
+    with pytest.raises(ValueError, match="C-contiguous"):
+        _core.ColourClassifier(0.0).blob(image[:, ::2])
+
+
+def _follow(seconds: float, *, native: bool = True) -> tuple[Watch, list[tuple[float, bool]]]:
+    """followball in the ball room for ``seconds``: the score, and the tracker's ``seen``
+    every 0.1 s."""
+    robot, ball = ball_room()
+    watch = Watch(robot, ball)
+    seen: list[tuple[float, bool]] = []
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for schema in followball_schemas(robot, native=native):
+            rt.add(schema)
+        rt.start("followball")
+
+        def sample() -> bool:
+            if watch.next_at <= rt.now:
+                s = rt["tracker"].stimulus("tracker", "seen")
+                seen.append((rt.now, bool(s is not None and s.value)))
+            watch.sample(rt.now)
+            return False
+
+        rt.run(seconds, until=sample)
+        assert not rt.errors
+    return watch, seen
+
+
+def test_followball_keeps_a_rolling_ball_in_range_and_touches_nothing() -> None:
+    watch, seen = _follow(60.0)
+    assert watch.samples > 400
+    assert watch.share > 0.85, watch.share
+    assert watch.touches == 0
+    assert watch.nearest > 0.4
+    # The desk hid the ball at least once, for a while, and it was found again.
+    gaps, start = [], None
+    for t, s in seen:
+        if not s and start is None:
+            start = t
+        elif s and start is not None:
+            gaps.append(t - start)
+            start = None
+    assert any(g >= 0.5 for g in gaps), gaps
+
+
+def test_the_camera_renders_only_while_a_schema_that_needs_images_is_awake() -> None:
+    robot, _ = ball_room()
+    schemas = followball_schemas(robot)
+    blob = next(s for s in schemas if isinstance(s, NativeColourBlob))
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for schema in schemas:
+            rt.add(schema)
+        rt.start("sensors")
+        rt.run(2.0)
+        assert blob.camera.frames == 0, "the collector alone renders nothing"
+        rt.start("followball")
+        rt.run(2.0)
+        awake = blob.camera.frames
+        assert 15 <= awake <= 25, awake  # 10 Hz
+        rt.release("followball")
+        rt.run(2.0)
+        assert blob.camera.frames == awake, "asleep again: no frame"
+
+
+def test_a_ball_rolls_rays_meet_it_and_bad_balls_are_refused() -> None:
+    assert NativeBallTracker.follows == BallTracker.follows == ("blob",)
+    with pytest.raises(TypeError):
+        NativeColourBlob(object())  # type: ignore[arg-type]
+    world = sim.World()
+    with pytest.raises(ValueError, match="radius"):
+        world.add_ball(1.0, 1.0, radius=0.0)
+    with pytest.raises(ValueError, match="speed"):
+        world.add_ball(1.0, 1.0, speed=-1.0)
+    ball = world.add_ball(2.0, 6.0, path=[(3.0, 6.0)], speed=0.5)
+    world.run(1.0)
+    assert ball.pose() == pytest.approx((2.5, 6.0))
+    assert world.cast_ray((1.0, 6.0), 0.0).kind == "ball"  # type: ignore[union-attr]
