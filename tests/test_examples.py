@@ -57,6 +57,7 @@ def test_levels_main_runs_under_both_clocks(clock: str, capsys: pytest.CaptureFi
         ("gotopoint", [], "reached after"),
         ("followwall", ["--duration", "20"], "followed walls"),
         ("navigate", ["--goal", "Printer"], "reached after"),
+        ("followball", ["--duration", "30"], "touches 0"),
     ],
 )
 def test_robot_examples_run_on_the_simulator(

@@ -167,3 +167,69 @@ def test_a_ball_rolls_rays_meet_it_and_bad_balls_are_refused() -> None:
     world.run(1.0)
     assert ball.pose() == pytest.approx((2.5, 6.0))
     assert world.cast_ray((1.0, 6.0), 0.0).kind == "ball"  # type: ignore[union-attr]
+
+
+def test_followball_over_dsh_serve_sees_the_ball_and_asks_for_frames_only_awake() -> None:
+    # Under the wall clock, over otos and oculo: a ball rolls up and down the office's corridor
+    # ahead of the robot's home; the Python blob reads the camera server's frames.
+    from test_servers import serve_process
+
+    from dsh.robots import open_robot
+    from dsh.robots.network import NetworkRobot
+
+    ball = ["--ball", "3.3,6.0>5.0,6.0>3.3,6.0@0.2"]
+    distances: list[float] = []  # the tracker's, while fresh
+    for served in serve_process(
+        ["--sim-port", "0", "--robot-port", "0", "--camera-port", "0", *ball], 3
+    ):
+        (rh, rp), (ch, cp) = served.addresses["robot"], served.addresses["camera"]
+        robot = open_robot(f"otos://{rh}:{rp}+oculo://{ch}:{cp}")
+        assert isinstance(robot, NetworkRobot)
+        try:
+            with dsh.Runtime(clock="wall") as rt:
+                robot.attach(rt)
+                for schema in followball_schemas(robot):
+                    rt.add(schema)
+                rt.start("sensors")
+                rt.run(1.0)
+                assert robot.frames_received == 0, "nothing needs images: none is asked for"
+                rt.start("followball")
+
+                def sample() -> bool:
+                    d = rt["tracker"].stimulus("tracker", "distance")
+                    if d is not None and d.age < 0.3:
+                        distances.append(float(d.value))
+                    return False
+
+                rt.run(6.0, until=sample)
+                awake = robot.frames_received
+                assert 30 <= awake <= 70, awake  # 10 Hz for 6 s
+                assert distances and 0.4 < min(distances) and max(distances) < 2.5, distances
+                rt.release("followball")
+                rt.run(1.0)
+                assert robot.frames_received <= awake + 1, "asleep: no more requests"
+                assert not rt.errors, rt.errors
+        finally:
+            robot.close()
+
+
+def test_the_viewer_shows_the_balls_the_blob_and_the_tracked_ball() -> None:
+    from dsh.viewer.panels import with_blob
+    from dsh.viewer.snapshot import Reader
+
+    robot, ball = ball_room()
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for schema in followball_schemas(robot):
+            rt.add(schema)
+        rt.start("followball")
+        rt.run(1.0)
+        snap = Reader(rt, robot).take()
+    assert snap.balls == [(*ball.pose(), 0.1, RED)]
+    assert snap.blob is not None and snap.tracked is not None and snap.camera is not None
+    (left, top, right, bottom), bearing, distance = snap.blob
+    assert abs(distance - 1.2) < 0.2 and abs(bearing) < 0.2
+    assert math.dist(snap.tracked, ball.pose()) < 0.2
+    drawn = with_blob(snap.camera, snap.blob)
+    assert (drawn[int(top), int(left)] == (255, 230, 0)).all()
+    assert (drawn != snap.camera).any(axis=2).sum() < 2 * (right - left + bottom - top) + 4

@@ -43,6 +43,9 @@ __all__ = [
 #: Robot model names: the 2002 Saphira-era Pioneer 2-DX (default), the ARIA P3-DX and P3-AT.
 MODELS: tuple[str, ...] = ("p2dx", "p3dx", "p3at")
 
+#: The colour (RGB) a ball has unless told otherwise: a red that no wall of the maps has.
+BALL_COLOR = (230, 40, 30)
+
 #: Bumper segments per ring (front and rear).
 BUMPERS_PER_RING = 5
 
@@ -304,7 +307,7 @@ class World:
         y: float,
         *,
         radius: float = 0.1,
-        color: tuple[int, int, int] = (230, 40, 30),
+        color: tuple[int, int, int] = BALL_COLOR,
         path: Sequence[tuple[float, float]] | None = None,
         speed: float = 0.0,
     ) -> Ball:

@@ -20,9 +20,10 @@ from dsh import _core
 from dsh.robot import CameraOptics, Robot, wrap
 from dsh.robots import SimRobot
 from dsh.schema import PerceptualSchema
+from dsh.sim import BALL_COLOR
 
 #: The colour a ball of the library's examples has, and what a blob looks for by default.
-RED = (230, 40, 30)
+RED = BALL_COLOR
 #: The blob schema's name, which the tracker reads and follows.
 BLOB = "blob"
 
@@ -189,6 +190,9 @@ class ColourBlob(PerceptualSchema):
     ``x`` and ``y`` (the centroid, pixels) and ``box`` ([left, top, right, bottom])."""
 
     period = 0.1
+    # A camera over the network answers an image request with its next frame, up to a camera
+    # period later: the wait blocks, so it is this schema's thread that waits, not the lane.
+    own_thread = True
 
     def __init__(self, robot: Robot, name: str = BLOB) -> None:
         super().__init__(name)

@@ -25,6 +25,7 @@ from mcap.stream_reader import StreamReader
 
 from dsh.record import messages as m
 from dsh.record import ros2
+from dsh.sim import BALL_COLOR
 from dsh.state import SchemaInfo, State
 from dsh.viewer.snapshot import PANEL_EVENTS, Snapshot
 
@@ -210,6 +211,10 @@ class Recording:
         snap.command = None if cmd is None else (cmd["v"], cmd["w"])
         others = get("/world/robots")
         snap.others = [] if others is None else [m.planar(p) for p in others["poses"]]
+        balls = get("/world/balls")  # positions only: shown at the library's ball size
+        snap.balls = (
+            [] if balls is None else [(*m.planar(p)[:2], 0.1, BALL_COLOR) for p in balls["poses"]]
+        )
         if camera:
             image = get("/robot/camera")
             snap.camera = None if image is None else _decode_jpeg(image["data"])

@@ -125,6 +125,7 @@ def json_view(topics: dict[str, Messages]) -> dict[str, Messages]:
     each("/scan", "/robot/laser", lambda m: {"ranges": _ranges(m["ranges"], m["range_max"])})
     each("/cmd_vel", "/robot/cmd_vel", lambda m: {"v": m["linear"]["x"], "w": m["angular"]["z"]})
     each("/dsh/robots", "/world/robots", lambda m: {"frame_id": "map", "poses": m["poses"]})
+    each("/dsh/balls", "/world/balls", lambda m: {"frame_id": "map", "poses": m["poses"]})
     each(
         "/camera/image_raw/compressed",
         "/robot/camera",

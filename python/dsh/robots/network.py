@@ -89,6 +89,9 @@ class NetworkRobot(Robot):
         self.origin = Pose(*origin)
         self.otos = OtosConnection(robot, name=name, timeout=timeout)
         self._oculo = None
+        #: Frames received from the camera server: one per image request, made only while a
+        #: schema that needs images (a colour blob) is awake.
+        self.frames_received = 0
         try:
             # Everything until a runtime's schemas say what they read (``attach``, ``attend``).
             self.otos.attend(_DIRECT, list(STREAMS))
@@ -207,6 +210,7 @@ class NetworkRobot(Robot):
             _, bgr = self._oculo.image("sif")
         except _core.ConnectionFailedError:
             return None  # the link broke during the request; it is reconnecting
+        self.frames_received += 1
         return np.ascontiguousarray(bgr[:, :, ::-1])
 
     def command(self) -> tuple[float, float]:

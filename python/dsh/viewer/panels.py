@@ -6,6 +6,7 @@ Each panel keeps what it last sent and updates its GUI element only when that ch
 from __future__ import annotations
 
 import collections
+import math
 from collections.abc import Callable
 from typing import Any, Protocol
 
@@ -85,6 +86,7 @@ class Panels:
         self.camera_folder = gui.add_folder("Camera", visible=False)
         with self.camera_folder:
             self.camera = gui.add_image(np.zeros((240, 320, 3), dtype=np.uint8), label=None)
+            self.blob = gui.add_markdown("", visible=False)
         with gui.add_folder("Hierarchy"):
             self.hierarchy = gui.add_html("")
         with gui.add_folder("Arbitrations"):
@@ -131,4 +133,27 @@ class Panels:
         )
         if snap.camera is not None:
             self._set("camera", self.camera_folder, "visible", True)
-            self.camera.image = snap.camera
+            self.camera.image = with_blob(snap.camera, snap.blob)
+            self._set("blob", self.blob, "visible", snap.blob is not None)
+            if snap.blob is not None:
+                _, bearing, distance = snap.blob
+                side = "left" if bearing >= 0 else "right"
+                text = f"ball {abs(math.degrees(bearing)):.0f}° {side}, {distance:.2f} m"
+                self._set("blob text", self.blob, "content", text)
+
+
+def with_blob(
+    image: np.ndarray, blob: tuple[tuple[float, float, float, float], float, float] | None
+) -> np.ndarray:
+    """The camera image with the colour blob's box drawn on it, in yellow."""
+    if blob is None:
+        return image
+    h, w = image.shape[:2]
+    left, top, right, bottom = (int(v) for v in blob[0])
+    left, right = max(0, min(left, w - 1)), max(0, min(right - 1, w - 1))
+    top, bottom = max(0, min(top, h - 1)), max(0, min(bottom - 1, h - 1))
+    out = image.copy()
+    yellow = np.array([255, 230, 0], dtype=np.uint8)
+    out[top, left : right + 1] = out[bottom, left : right + 1] = yellow
+    out[top : bottom + 1, left] = out[top : bottom + 1, right] = yellow
+    return out

@@ -1,4 +1,5 @@
-"""The 3D scene in viser: the map, the robot and its ghost, sensors, trail, goal and route.
+"""The 3D scene in viser: the map, the robot and its ghost, sensors, trail, goal and route,
+balls and where the ball tracker keeps one.
 
 The map is sent once; each ``update`` sends only the nodes whose data changed since the last.
 """
@@ -50,6 +51,7 @@ class Scene:
         self._trail: list[tuple[float, float]] = []
         self._trail_nodes: list[Any] = []
         self._others: list[Any] = []
+        self._balls: list[Any] = []
         self.robot: Any = None
         self.ghost: Any = None
         self.sonar: Any = None
@@ -99,6 +101,15 @@ class Scene:
             colors=(20, 170, 60),
             thickness=3.0,
             thickness_units="screen",
+            visible=False,
+        )
+        # The tracker's estimate of the ball: a flat orange disc on the floor.
+        self.tracked = scene.add_cylinder(
+            "/vision/tracked",
+            radius=0.12,
+            height=0.02,
+            color=(250, 150, 20),
+            position=(0, 0, 0.01),
             visible=False,
         )
         self.route = scene.add_line_segments(
@@ -177,6 +188,12 @@ class Scene:
             self.laser.visible = len(pts) > 0
         if self._changed("others", [_rounded(p) for p in snap.others]):
             self._place_others(snap.others)
+        if self._changed("balls", [(round(x, 3), round(y, 3)) for x, y, _, _ in snap.balls]):
+            self._place_balls(snap.balls)
+        if self._changed("tracked", snap.tracked):
+            self.tracked.visible = snap.tracked is not None
+            if snap.tracked is not None:
+                self.tracked.position = (snap.tracked[0], snap.tracked[1], 0.01)
         if snap.hierarchy is None:  # goal, route and localization are read with the hierarchy
             return
         self._show_localization(snap)
@@ -237,6 +254,15 @@ class Scene:
             self._others.append(self._add_pioneer(f"/others/{k}", opacity=0.8, parts=("body",)))
         for handle, pose in zip(self._others, poses, strict=False):
             _place(handle, pose)
+
+    def _place_balls(self, balls: list[tuple[float, float, float, tuple[int, int, int]]]) -> None:
+        while len(self._balls) < len(balls):
+            k = len(self._balls)
+            _, _, radius, colour = balls[k]
+            sphere = self.server.scene.add_icosphere(f"/balls/{k}", radius=radius, color=colour)
+            self._balls.append(sphere)
+        for handle, (x, y, radius, _) in zip(self._balls, balls, strict=False):
+            handle.position = (x, y, radius)
 
 
 def _extent(lines: npt.ArrayLike | None) -> tuple[tuple[float, float, float], float]:

@@ -47,6 +47,15 @@ class Snapshot:
     ``particles`` (N x 3), when one is awake (read with the hierarchy)."""
     covariance: npt.NDArray[np.float64] | None = None
     particles: npt.NDArray[np.float64] | None = None
+    balls: list[tuple[float, float, float, tuple[int, int, int]]] = dataclasses.field(
+        default_factory=list
+    )
+    """The simulated world's balls: true x, y, radius and colour."""
+    blob: tuple[tuple[float, float, float, float], float, float] | None = None
+    """The colour blob schema's box (left, top, right, bottom: image pixels), bearing (rad)
+    and distance (m), while it is awake and sees its colour."""
+    tracked: tuple[float, float] | None = None
+    """Where the ball tracker keeps the ball (odometry frame), while it is awake."""
     stopped: bool = False
 
 
@@ -96,6 +105,7 @@ class Reader:
                 snap.goal = _point(nav.params.get("goal"))
                 route = getattr(rt[self.navigate], "route", None)
                 snap.route = None if route is None else [(float(x), float(y)) for x, y in route]
+        self._vision(snap)
         robot = self.robot
         if robot is not None and not snap.stopped:
             snap.odometry = tuple(robot.odometry())  # type: ignore[assignment]
@@ -114,7 +124,31 @@ class Reader:
             world = getattr(robot, "world", None)
             if world is not None and inner is not None:
                 snap.others = [tuple(r.pose) for r in world.robots if r.index != inner.index]
+            if world is not None:
+                snap.balls = [(b.pose() + (b.radius, b.color)) for b in world.balls()]
         return snap
+
+    def _vision(self, snap: Snapshot, blob: str = "blob", tracker: str = "tracker") -> None:
+        """The blob and the tracker's estimate, from their stimuli while they are awake."""
+        rt = self.runtime
+
+        def awake(name: str) -> bool:
+            return name in rt and rt.state(name) is not State.SLEPT
+
+        if awake(blob):
+            schema = rt[blob]
+            seen = schema.stimulus(blob, "seen")
+            box = schema.stimulus(blob, "box")
+            bearing = schema.stimulus(blob, "bearing")
+            distance = schema.stimulus(blob, "distance")
+            if seen is not None and seen.value and box and bearing and distance:
+                if box.time == seen.time:
+                    left, top, right, bottom = (float(v) for v in box.value)
+                    snap.blob = ((left, top, right, bottom), bearing.value, distance.value)
+        if awake(tracker):
+            at = rt[tracker].stimulus(tracker, "position")
+            if at is not None:
+                snap.tracked = (float(at.value[0]), float(at.value[1]))
 
     def _localization(self, snap: Snapshot, name: str = "localize") -> None:
         rt = self.runtime

@@ -109,6 +109,7 @@ impl PySource {
                 .map(|[v, w]| (v, w)),
             camera: frame,
             others: Vec::new(),
+            balls: Vec::new(),
             laser_shot: None,
             velocity: None,
         })

@@ -143,7 +143,8 @@ fn poses(out: &mut String, t: f64, list: &[Pose]) {
     out.push('}');
 }
 
-/// The messages of one reading (poses, transform, sonar, laser, contact, velocity, others),
+/// The messages of one reading (poses, transform, sonar, laser, contact, velocity, others,
+/// balls),
 /// each written into `buf` and handed to `emit`: one buffer for all, kept by the writer, so a
 /// sample allocates nothing here.
 pub fn reading(
@@ -182,6 +183,9 @@ pub fn reading(
     }
     if !r.others.is_empty() {
         one(Topic::Robots, &mut |o| poses(o, t, &r.others));
+    }
+    if !r.balls.is_empty() {
+        one(Topic::Balls, &mut |o| poses(o, t, &r.balls));
     }
 }
 

@@ -36,6 +36,8 @@ pub struct Reading {
     pub camera: Option<Image>,
     /// True poses of the world's other robots.
     pub others: Vec<Pose>,
+    /// True positions of the world's balls (heading 0).
+    pub balls: Vec<Pose>,
 }
 
 /// The map's walls, boxes and points, recorded once.
@@ -142,6 +144,9 @@ impl Source for SimSource {
                     .enumerate()
                     .filter(|&(i, _)| i != id.0)
                     .map(|(_, o)| o.pose())
+                    .collect(),
+                balls: (w.balls().iter())
+                    .map(|b| Pose::new(b.centre().x, b.centre().y, 0.0))
                     .collect(),
             });
         });

@@ -92,6 +92,7 @@ pub const CHANNELS: &[Channel] = &[
     channel!("/cmd_vel", Twist, Reliable),
     channel!("/camera/image_raw/compressed", CompressedImage, Sensor),
     channel!("/dsh/robots", PoseArray, Reliable),
+    channel!("/dsh/balls", PoseArray, Reliable),
     channel!("/dsh/contact", StringMsg, Reliable),
     channel!("/dsh/map", StringMsg, Latched),
     channel!("/dsh/plan", StringMsg, Latched),
@@ -111,6 +112,7 @@ enum Topic {
     CmdVel,
     Camera,
     Robots,
+    Balls,
     Contact,
     Scene,
     Plan,
@@ -230,16 +232,16 @@ impl super::Encode for Encoder {
         if let Some((v, w)) = r.command {
             self.put(sink, t, Topic::CmdVel, &Twist::planar(v, w));
         }
-        if !r.others.is_empty() {
-            let others = PoseArray {
-                header: Header::new(stamp, frames::MAP),
-                poses: r
-                    .others
-                    .iter()
-                    .map(|p| dsh_ros2_msgs::Pose::planar(p.x, p.y, p.theta))
-                    .collect(),
-            };
-            self.put(sink, t, Topic::Robots, &others);
+        for (topic, poses) in [(Topic::Robots, &r.others), (Topic::Balls, &r.balls)] {
+            if !poses.is_empty() {
+                let array = PoseArray {
+                    header: Header::new(stamp, frames::MAP),
+                    poses: (poses.iter())
+                        .map(|p| dsh_ros2_msgs::Pose::planar(p.x, p.y, p.theta))
+                        .collect(),
+                };
+                self.put(sink, t, topic, &array);
+            }
         }
         if let Some(img) = &r.camera {
             if messages::jpeg(&mut self.jpeg, img, self.jpeg_quality) {
@@ -273,6 +275,7 @@ mod tests {
             (Topic::CmdVel, "/cmd_vel"),
             (Topic::Camera, "/camera/image_raw/compressed"),
             (Topic::Robots, "/dsh/robots"),
+            (Topic::Balls, "/dsh/balls"),
             (Topic::Contact, "/dsh/contact"),
             (Topic::Scene, "/dsh/map"),
             (Topic::Plan, "/dsh/plan"),
