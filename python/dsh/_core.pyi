@@ -656,6 +656,7 @@ def serve_all(
     balls: Sequence[
         tuple[float, float, float, tuple[int, int, int], Sequence[tuple[float, float]], float]
     ] = ...,
+    camera: str | None = None,
 ) -> Servers: ...
 def serve_ros2(
     *,

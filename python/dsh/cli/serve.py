@@ -16,7 +16,10 @@ The ROS 2 participant stays on the loopback interface unless ``--ros2-range subn
 The camera serves ``--rate`` frames per second (30; 0 answers every request at once) and the
 laser JDE's 180 readings (``--laser-181`` for all of them). ``--ball X,Y`` puts a red ball of
 0.1 m in the simulated world, ``--ball X,Y>X1,Y1>X2,Y2@SPEED`` one that rolls that looped path
-at SPEED m/s (repeatable). Protocols and units: docs/servers.md.
+at SPEED m/s (repeatable). ``--camera /dev/video0`` serves a webcam instead of the simulated
+camera (through ffmpeg's V4L2 input), ``--camera 'cmd:COMMAND'`` the raw 320x240 RGB frames a
+program writes (``ffmpeg ... -f rawvideo -pix_fmt rgb24 -``), at the same pace; ``dsh serve
+camera --source`` takes the same. Protocols and units: docs/servers.md.
 """
 
 from __future__ import annotations
@@ -68,7 +71,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--sim-port", type=int, default=8101, help="Pioneer port (default 8101)")
     p.add_argument("--robot", help="robot link of 'robot': tcp:HOST:PORT or serial:DEVICE[:BAUD]")
     p.add_argument(
-        "--source", default="sim", help="frames of 'camera': sim, pattern or an image file"
+        "--source",
+        default="sim",
+        help="frames of 'camera': sim, pattern, an image file, /dev/videoN or 'cmd:COMMAND'",
     )
     p.add_argument("--map", type=Path, help="ARIA .map file (default: the built-in office)")
     p.add_argument("--model", choices=MODELS, default="p2dx", help="robot model (default p2dx)")
@@ -107,6 +112,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--ros2-no-map-tf",
         action="store_true",
         help="do not publish the ground truth map -> odom (to run a localizer of your own)",
+    )
+    p.add_argument(
+        "--camera",
+        metavar="SOURCE",
+        help="what oculo serves instead of the simulated camera: /dev/videoN (through ffmpeg), "
+        "'cmd:COMMAND' (raw 320x240 rgb24 frames on its stdout), pattern or an image file",
     )
     p.add_argument(
         "--ball",
@@ -176,6 +187,7 @@ def _start(args: argparse.Namespace):
         laser_181=args.laser_181,
         verbose=args.verbose,
         balls=args.ball,
+        camera=args.camera,
     )
 
 

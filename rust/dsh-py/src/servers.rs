@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_camera_server::{
-    Callback, CameraServer, CameraServerConfig, DEFAULT_RATE_HZ, Frame, FrameSource, Pattern,
-    Still, file,
+    Callback, CameraServer, CameraServerConfig, CommandSource, DEFAULT_RATE_HZ, Frame, FrameSource,
+    Pattern, Still, file,
 };
 use dsh_pioneer::{PioneerPort, PortConfig, SimSetup};
 use dsh_robot_server::{RobotLink, RobotServer, RobotServerConfig};
@@ -148,15 +148,38 @@ fn robot_stats<'py>(py: Python<'py>, s: &RobotServer) -> PyResult<Bound<'py, PyD
 
 /// A camera source by name: "pattern", an image file (PPM, PGM or PNG); "/dev/video*" is
 /// refused (no V4L2 without a system binding).
+/// The frames of a camera server: "pattern", "cmd:COMMAND" (raw 320x240 RGB frames from its
+/// standard output), a V4L2 device ("/dev/videoN", through ffmpeg's `-f v4l2`), or an image
+/// file.
 fn named_source(source: &str) -> PyResult<Box<dyn FrameSource>> {
     if source == "pattern" {
         return Ok(Box::new(Pattern::source()));
     }
+    let (w, h) = dsh_camera_server::SIF;
+    if let Some(command) = source.strip_prefix("cmd:") {
+        let spawned = CommandSource::spawn(command, w, h);
+        return Ok(Box::new(spawned.map_err(errors::io(
+            format!("starting the camera command {command:?}"),
+            None,
+        ))?));
+    }
     if source.starts_with("/dev/video") {
-        return Err(errors::invalid(
-            "V4L2 webcams are not supported in this build (they need ioctls); use a file or \
-             'pattern'",
-        ));
+        let device = Path::new(source);
+        if !device.exists() {
+            return Err(errors::io("opening the camera", Some(device))(
+                std::io::ErrorKind::NotFound.into(),
+            ));
+        }
+        // ffmpeg speaks V4L2 (its ioctls are not in std, and unsafe code is denied here).
+        let command = format!(
+            "exec ffmpeg -loglevel error -f v4l2 -i '{source}' -vf scale={w}:{h} \
+             -f rawvideo -pix_fmt rgb24 -"
+        );
+        let spawned = CommandSource::spawn(&command, w, h);
+        return Ok(Box::new(spawned.map_err(errors::io(
+            "starting ffmpeg for the camera",
+            Some(device),
+        ))?));
     }
     let path = Path::new(source);
     let frame = file::load(path).map_err(errors::image(path))?;
@@ -372,8 +395,10 @@ fn start(
 /// robot's camera, which pans, at ``camera_rate`` frames/s (0: unpaced). ``laser_181`` sends
 /// all 181 laser readings instead of JDE's 180. Ports of 0 pick free ones. ``balls`` are put
 /// in the world first: (x, y, radius, (r, g, b), path, speed) each, as ``SimWorld.add_ball``.
+/// ``camera`` serves another source than the simulated robot's camera (as ``serve_camera``'s
+/// ``source``: a webcam, a command, a file, the pattern).
 #[pyfunction]
-#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, camera_rate=DEFAULT_RATE_HZ, laser_181=false, verbose=false, balls=Vec::new()))]
+#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, camera_rate=DEFAULT_RATE_HZ, laser_181=false, verbose=false, balls=Vec::new(), camera=None))]
 #[allow(clippy::too_many_arguments)]
 fn serve_all(
     py: Python<'_>,
@@ -389,6 +414,7 @@ fn serve_all(
     laser_181: bool,
     verbose: bool,
     balls: Vec<crate::sim::BallArgs>,
+    camera: Option<String>,
 ) -> PyResult<PyServers> {
     let balls = balls
         .into_iter()
@@ -415,7 +441,10 @@ fn serve_all(
             at.ip()
         };
         let link = RobotLink::Tcp(SocketAddr::new(ip, at.port()).to_string());
-        let camera = sim_camera(sim);
+        let camera = match &camera {
+            None => sim_camera(sim),
+            Some(source) => named_source(source)?,
+        };
         let config = robot_config(link, robot_bind, watchdog, laser_181, verbose)?;
         let robot = RobotServer::start(config);
         r.robot = Some(robot.map_err(errors::listen("the robot server (otos)", robot_bind))?);

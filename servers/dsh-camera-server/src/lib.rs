@@ -9,9 +9,12 @@
 //! pan-tilt unit, 1001/1002 encoder subscriptions (1003), 1004 limits (1005) and 1006 absolute
 //! moves; 1000 goodbye. Sources:
 //! the simulator's camera through [`Callback`], image files ([`file::load`]: PPM, PGM, PNG),
-//! and the [`Pattern`]. A V4L2 webcam is not offered: it needs ioctls, which std does not have
-//! and this workspace's `unsafe_code = "deny"` rules out.
+//! the [`Pattern`], and any program writing raw RGB frames ([`CommandSource`]: ffmpeg or
+//! GStreamer in front of a webcam). A V4L2 webcam is opened through such a program (ffmpeg's
+//! `-f v4l2`): its ioctls are not in std, and this workspace's `unsafe_code = "deny"` rules
+//! them out here.
 mod camera;
+mod command;
 mod convert;
 pub mod file;
 mod pantilt;
@@ -22,6 +25,7 @@ mod source;
 mod stats;
 
 pub use camera::MAX_PENDING;
+pub use command::CommandSource;
 pub use convert::{Encoded, SIF, encode, encode_parts};
 pub use dsh_net::server::ServerStats;
 pub use server::{CameraServer, CameraServerConfig, DEFAULT_RATE_HZ, MAX_RATE_HZ};
