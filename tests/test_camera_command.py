@@ -67,7 +67,8 @@ def test_a_command_that_dies_is_told_and_the_robot_server_keeps_serving() -> Non
         finally:
             oculo.close()
             otos.close()
-        served.close()
+        served.proc.kill()
+        served.proc.wait(timeout=10)
         err = served.proc.stderr.read() if served.proc.stderr else ""
         assert "the camera command" in err and "stopped" in err, err
 

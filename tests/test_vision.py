@@ -233,3 +233,33 @@ def test_the_viewer_shows_the_balls_the_blob_and_the_tracked_ball() -> None:
     drawn = with_blob(snap.camera, snap.blob)
     assert (drawn[int(top), int(left)] == (255, 230, 0)).all()
     assert (drawn != snap.camera).any(axis=2).sum() < 2 * (right - left + bottom - top) + 4
+
+
+@pytest.mark.parametrize("profile", ["json", "ros2"])
+def test_a_recording_carries_the_balls_true_positions(tmp_path: Path, profile: str) -> None:
+    from dsh.record.recording import Recording
+
+    path = tmp_path / f"ball-{profile}.mcap"
+    robot, ball = ball_room()
+    truth: dict[float, tuple[float, float]] = {}
+    with dsh.Runtime(clock="virtual") as rt:
+        rt.record(str(path), profile=profile)
+        robot.attach(rt)
+        for schema in followball_schemas(robot):
+            rt.add(schema)
+        rt.start("followball")
+        for _ in range(20):
+            rt.run(0.1)
+            truth[round(rt.now, 3)] = ball.pose()
+    recording = Recording(path)
+    balls = recording["/world/balls" if profile == "json" else "/dsh/balls"]
+    assert len(balls.messages) >= 15
+    matched = 0
+    for t, message in zip(balls.times, balls.messages, strict=True):
+        p = message["poses"][0]["position"]
+        # A sample stamped t may be taken after the world's step at t, or before it.
+        near = [truth[k] for k in (round(t, 3), round(t + 0.1, 3)) if k in truth]
+        assert any(math.dist((p["x"], p["y"]), q) < 1e-3 for q in near), (t, p, near)
+        matched += bool(near)
+    assert matched >= 15
+    assert recording.snapshot_at(1.0).balls[0][2:] == (0.1, RED)

@@ -295,11 +295,21 @@ class World:
         """The map's solid boxes, an (n, 4, 2) array of corners (with those added since)."""
         return self._core.boxes()
 
-    def add_box(self, x1: float, y1: float, x2: float, y2: float) -> None:
+    def add_box(
+        self,
+        x1: float,
+        y1: float,
+        x2: float,
+        y2: float,
+        *,
+        color: tuple[int, int, int] | None = None,
+    ) -> None:
         """Drops a solid box with opposite corners (x1, y1) and (x2, y2) (m) into the world: the
-        sensors see it and the robots meet it from the next step on. A planner made from the
-        world before (``GridPlanner.from_world``) does not know it. ValueError on bad corners."""
-        self._core.add_box(float(x1), float(y1), float(x2), float(y2))
+        sensors see it and the robots meet it from the next step on; the camera draws it in
+        ``color`` (RGB; the boxes' green by default). A planner made from the world before
+        (``GridPlanner.from_world``) does not know it. ValueError on bad corners."""
+        rgb = None if color is None else (int(color[0]), int(color[1]), int(color[2]))
+        self._core.add_box(float(x1), float(y1), float(x2), float(y2), rgb)
 
     def add_ball(
         self,

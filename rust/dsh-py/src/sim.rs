@@ -526,9 +526,21 @@ impl PySimWorld {
         Ok(a.into_pyarray(py))
     }
 
-    /// Drops a solid box with opposite corners (x1, y1), (x2, y2) into the world.
-    fn add_box(&self, x1: f64, y1: f64, x2: f64, y2: f64) -> PyResult<()> {
-        self.with(|s| s.world.add_box(x1, y1, x2, y2))
+    /// Drops a solid box with opposite corners (x1, y1), (x2, y2) into the world, of ``color``
+    /// (RGB) in the camera image when given.
+    #[pyo3(signature = (x1, y1, x2, y2, color=None))]
+    fn add_box(
+        &self,
+        x1: f64,
+        y1: f64,
+        x2: f64,
+        y2: f64,
+        color: Option<(u8, u8, u8)>,
+    ) -> PyResult<()> {
+        self.with(|s| match color {
+            Some((r, g, b)) => s.world.add_coloured_box(x1, y1, x2, y2, [r, g, b]),
+            None => s.world.add_box(x1, y1, x2, y2),
+        })
     }
 
     /// Adds a ball of ``radius`` and ``color`` (RGB) at (x, y), rolling along the looped

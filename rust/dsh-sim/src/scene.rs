@@ -10,8 +10,8 @@ use crate::grid::{Grid, segment_meets_box};
 use crate::map::Map;
 use crate::shapes::{Solid, parry_aabb};
 
-/// The colour boxes have in the camera image.
-const BOX_COLOUR: [u8; 3] = [40, 170, 60];
+/// The colour boxes have in the camera image unless given one (`World::add_coloured_box`).
+pub(crate) const BOX_COLOUR: [u8; 3] = [40, 170, 60];
 /// The colour DATA points have in the camera image.
 const POINT_COLOUR: [u8; 3] = [150, 150, 150];
 
@@ -34,7 +34,8 @@ pub(crate) struct Scene {
 impl Scene {
     /// Builds the scene of `map`; with `include_points`, each DATA point becomes a small cross of
     /// the map's resolution (2 cm when none is given), as MobileSim treats points as obstacles.
-    pub(crate) fn new(map: &Map, include_points: bool) -> Self {
+    /// Box k of `map.boxes()` has colour `box_colours[k]`, `BOX_COLOUR` past its end.
+    pub(crate) fn new(map: &Map, include_points: bool, box_colours: &[[u8; 3]]) -> Self {
         let mut segments = Vec::new();
         let mut colours = Vec::new();
         let mut is_box = Vec::new();
@@ -45,11 +46,12 @@ impl Scene {
             is_box.push(false);
             solids.push(Solid::Wall(*s));
         }
-        for quad in map.boxes() {
-            solids.push(Solid::from_quad(&quad));
+        for (b, quad) in map.boxes().iter().enumerate() {
+            solids.push(Solid::from_quad(quad));
+            let colour = box_colours.get(b).copied().unwrap_or(BOX_COLOUR);
             for k in 0..4 {
                 segments.push(Segment::new(quad[k], quad[(k + 1) % 4]));
-                colours.push(BOX_COLOUR);
+                colours.push(colour);
                 is_box.push(true);
             }
         }

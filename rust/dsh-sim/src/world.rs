@@ -83,6 +83,8 @@ pub struct World {
     robots: Vec<Robot>,
     crowd: Crowd,
     balls: Vec<Ball>,
+    /// The camera colour of each of `map.boxes()`, as far as any was given.
+    box_colours: Vec<[u8; 3]>,
     steps: u64,
 }
 
@@ -100,7 +102,7 @@ impl World {
                 0.04
             };
         }
-        let scene = Arc::new(Scene::new(&map, config.include_points));
+        let scene = Arc::new(Scene::new(&map, config.include_points, &[]));
         Self {
             map,
             config,
@@ -108,6 +110,7 @@ impl World {
             robots: Vec::new(),
             crowd: Crowd::empty(),
             balls: Vec::new(),
+            box_colours: Vec::new(),
             steps: 0,
         }
     }
@@ -151,6 +154,19 @@ impl World {
     /// world, as a `Sim.BoxObstacle` of the map: the sensors see it and the robots meet it from
     /// the next step on. For obstacles that a plan made from the original map does not know.
     pub fn add_box(&mut self, x1: f64, y1: f64, x2: f64, y2: f64) -> Result<(), SimError> {
+        self.add_coloured_box(x1, y1, x2, y2, crate::scene::BOX_COLOUR)
+    }
+
+    /// [`World::add_box`] with the box's colour in the camera image (RGB), so that a colour
+    /// schema can tell it from the rest.
+    pub fn add_coloured_box(
+        &mut self,
+        x1: f64,
+        y1: f64,
+        x2: f64,
+        y2: f64,
+        colour: [u8; 3],
+    ) -> Result<(), SimError> {
         for (what, value) in [
             ("box x1", x1),
             ("box y1", y1),
@@ -176,7 +192,13 @@ impl World {
             label: String::new(),
             params: vec![x1, y1, x2, y2],
         });
-        self.scene = Arc::new(Scene::new(&self.map, self.config.include_points));
+        let boxes = self.map.boxes().len();
+        // The boxes before this one keep their colours (the map's have the default).
+        self.box_colours
+            .resize(boxes.saturating_sub(1), crate::scene::BOX_COLOUR);
+        self.box_colours.push(colour);
+        let scene = Scene::new(&self.map, self.config.include_points, &self.box_colours);
+        self.scene = Arc::new(scene);
         Ok(())
     }
 

@@ -176,3 +176,26 @@ fn a_ball_rolls_round_its_path_waits_for_a_robot_in_its_way_and_resets() {
     world.reset();
     assert_eq!(world.balls()[b.0].centre(), Vec2::default());
 }
+
+#[test]
+fn a_coloured_box_is_drawn_in_its_colour_and_the_others_keep_theirs() {
+    let mut world = World::new(common::wall_at(10.0), common::exact());
+    let id = world
+        .add_robot(RobotModel::p2dx_saphira(), Pose::new(0.0, 0.0, 0.0))
+        .unwrap();
+    world.add_box(2.0, 0.6, 2.4, 1.0).unwrap();
+    world
+        .add_coloured_box(2.0, -0.2, 2.4, 0.2, [240, 200, 20])
+        .unwrap();
+    let image = world.camera_image(id, &CameraConfig::default()).unwrap();
+    // Straight ahead, below the horizon: the yellow box's face, shaded but yellow.
+    let [r, g, b] = image.pixel(140, 160).unwrap().map(u16::from);
+    assert!(r > 3 * b && g > 3 * b && r > g, "{:?}", (r, g, b));
+    assert_eq!(
+        columns_of(&image, [240, 200, 20]).map(|(a, _)| a > 100),
+        Some(true)
+    );
+    // The first box, to the left, keeps the default green.
+    let [r, g, b] = image.pixel(140, 20).unwrap().map(u16::from);
+    assert!(g > 2 * r && g > 2 * b, "{:?}", (r, g, b));
+}
