@@ -169,9 +169,19 @@ def test_a_ball_rolls_rays_meet_it_and_bad_balls_are_refused() -> None:
     assert world.cast_ray((1.0, 6.0), 0.0).kind == "ball"  # type: ignore[union-attr]
 
 
-def test_followball_over_dsh_serve_sees_the_ball_and_asks_for_frames_only_awake() -> None:
+def _frames(blob: object, robot: object) -> int:
+    """The frames oculo sent for the blob: its Rust camera counts them, else the robot."""
+    if isinstance(blob, NativeColourBlob):
+        return blob.camera.frames
+    return robot.frames_received  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_followball_over_dsh_serve_sees_the_ball_and_asks_for_frames_only_awake(
+    native: bool,
+) -> None:
     # Under the wall clock, over otos and oculo: a ball rolls up and down the office's corridor
-    # ahead of the robot's home; the Python blob reads the camera server's frames.
+    # ahead of the robot's home; the Rust blob, or the Python one, asks oculo for its frames.
     from test_servers import serve_process
 
     from dsh.robots import open_robot
@@ -188,11 +198,15 @@ def test_followball_over_dsh_serve_sees_the_ball_and_asks_for_frames_only_awake(
         try:
             with dsh.Runtime(clock="wall") as rt:
                 robot.attach(rt)
-                for schema in followball_schemas(robot):
+                schemas = followball_schemas(robot, native=native)
+                for schema in schemas:
                     rt.add(schema)
+                blob = next(s for s in schemas if s.name == "blob")
+                assert isinstance(blob, NativeColourBlob if native else ColourBlob)
+
                 rt.start("sensors")
                 rt.run(1.0)
-                assert robot.frames_received == 0, "nothing needs images: none is asked for"
+                assert _frames(blob, robot) == 0, "nothing needs images: none is asked for"
                 rt.start("followball")
 
                 def sample() -> bool:
@@ -202,12 +216,12 @@ def test_followball_over_dsh_serve_sees_the_ball_and_asks_for_frames_only_awake(
                     return False
 
                 rt.run(6.0, until=sample)
-                awake = robot.frames_received
+                awake = _frames(blob, robot)
                 assert 30 <= awake <= 70, awake  # 10 Hz for 6 s
                 assert distances and 0.4 < min(distances) and max(distances) < 2.5, distances
                 rt.release("followball")
                 rt.run(1.0)
-                assert robot.frames_received <= awake + 1, "asleep: no more requests"
+                assert _frames(blob, robot) <= awake + 1, "asleep: no more requests"
                 assert not rt.errors, rt.errors
         finally:
             robot.close()

@@ -82,6 +82,7 @@ __all__ = [
     "native_sonar_encoders_ros2",
     "native_stepper",
     "native_stop",
+    "oculo_camera",
     "otos_drive",
     "plan_astar",
     "plan_clear_line",
@@ -211,6 +212,14 @@ class NativeCamera:
     def frames(self) -> int: ...
 
 def sim_camera(world: SimWorld, robot: int, pan: float = 0.0) -> NativeCamera: ...
+def oculo_camera(
+    connection: OculoConnection,
+    robot: OtosConnection,
+    origin: tuple[float, float, float],
+    mount: tuple[float, float, float],
+    height: float,
+    hfov: float,
+) -> NativeCamera: ...
 def native_colour_blob(camera: NativeCamera) -> NativeSchema: ...
 def native_ball_tracker(blob: str = "blob") -> NativeSchema: ...
 

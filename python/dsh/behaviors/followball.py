@@ -195,9 +195,9 @@ def followball_schemas(
     ``runtime.start("followball")`` (a ``color`` parameter there overrides ``color``).
 
     ``native``: the collector, obstacle distance, stop, advance and backoff in Rust, as
-    ``gotopoint_schemas`` has them (by default on a robot with a native drive), and on the
-    in-process simulator bumper contact, the colour blob and the tracker too; search, keep
-    and followball itself are Python's."""
+    ``gotopoint_schemas`` has them (by default on a robot with a native drive), and the
+    colour blob and the tracker too on the simulator and behind oculo (bumper contact on the
+    simulator); search, keep and followball itself are Python's."""
     if native is None:
         native = native_collector(robot) and robot._native_drive() is not None
     guard = Guard()
@@ -207,9 +207,14 @@ def followball_schemas(
         else [SonarEncoders(robot), ObstacleDistance(robot)]
     )
     if native and isinstance(robot, SimRobot):
-        perception += [NativeBumperContact(robot), NativeColourBlob(robot), NativeBallTracker()]
+        perception.append(NativeBumperContact(robot))
     else:
-        perception += [BumperContact(robot), ColourBlob(robot), BallTracker()]
+        perception.append(BumperContact(robot))  # a network robot's stall is Python's
+    camera = isinstance(robot, SimRobot) or getattr(robot, "_oculo", None) is not None
+    if native and camera:
+        perception += [NativeColourBlob(robot), NativeBallTracker()]
+    else:
+        perception += [ColourBlob(robot), BallTracker()]
     parent = FollowBall(robot, color=color)
     return [
         *perception,

@@ -19,6 +19,7 @@ import numpy.typing as npt
 from dsh import _core
 from dsh.robot import CameraOptics, Robot, wrap
 from dsh.robots import SimRobot
+from dsh.robots.network import NetworkRobot
 from dsh.schema import PerceptualSchema
 from dsh.sim import BALL_COLOR
 
@@ -237,17 +238,35 @@ class ColourBlob(PerceptualSchema):
 
 class NativeColourBlob(PerceptualSchema):
     """``ColourBlob`` written in Rust: the same parameters and stimuli, for the in-process
-    simulator (a ``SimRobot``), with the camera ``pan`` (rad). ``camera.frames`` counts the
-    images rendered for it."""
+    simulator (a ``SimRobot``, with the camera ``pan``, rad) and a robot behind the otos and
+    oculo servers (a ``NetworkRobot`` with a camera). ``camera.frames`` counts the images
+    rendered or received for it."""
 
     period = 0.1
+    # Over the network a frame is a request answered up to a camera period later: the wait
+    # blocks this schema's own thread, not the lane (on the simulator it costs a hand-off).
+    own_thread = True
 
-    def __init__(self, robot: SimRobot, name: str = BLOB, *, pan: float = 0.0) -> None:
-        if not isinstance(robot, SimRobot):
-            raise TypeError(f"NativeColourBlob reads the in-process simulator, not {robot!r}")
+    def __init__(self, robot: Robot, name: str = BLOB, *, pan: float = 0.0) -> None:
+        if isinstance(robot, SimRobot):
+            self.camera = _core.sim_camera(robot.world._core, robot.robot.index, pan)
+        elif isinstance(robot, NetworkRobot) and robot._oculo is not None:
+            o = robot.camera_optics()
+            self.camera = _core.oculo_camera(
+                robot._oculo,
+                robot.otos,
+                (float(robot.origin.x), float(robot.origin.y), float(robot.origin.theta)),
+                (float(o.mount.x), float(o.mount.y), float(o.mount.theta)),
+                o.height,
+                o.hfov,
+            )
+        else:
+            raise TypeError(
+                f"NativeColourBlob reads the in-process simulator or a camera behind oculo, not "
+                f"{robot!r}: use ColourBlob for other robots"
+            )
         super().__init__(name)
         self.robot = robot
-        self.camera = _core.sim_camera(robot.world._core, robot.robot.index, pan)
 
     def _native(self) -> _core.NativeSchema:
         return _core.native_colour_blob(self.camera)

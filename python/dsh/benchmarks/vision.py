@@ -12,6 +12,11 @@
   tracker's, followball's and its ACTIVE child's) per control cycle from the trace's wall
   durations (target < 2 ms); and the blob's share of the cycle, what attention saves while
   nobody needs images (asleep, the simulator renders nothing: tests/test_vision.py).
+- The same over the paper's servers under the wall clock (``--network``): otos, oculo and
+  the simulator in this process (``_core.serve_all``, a ball rolling down the office's
+  corridor), followball on a ``NetworkRobot`` against gotopoint alone: the process's CPU (the
+  servers' threads, the simulator and the schemas) and the bytes on the wire, otos's counted
+  by its client and oculo's as its frames of 230,400 bytes.
 """
 
 from __future__ import annotations
@@ -30,8 +35,11 @@ from dsh.ballroom import START, ball_room
 from dsh.behaviors import followball_schemas, gotopoint_schemas
 from dsh.behaviors.vision import ColourRange, blob_of, colour_mask
 from dsh.benchmarks._stats import Report, quantile
+from dsh.sim import BALL_COLOR
 
 BLUE = (30, 60, 220)
+#: Bytes of one 1017 frame's pixels: 320 x 240, B, G, R.
+SIF_BYTES = 320 * 240 * 3
 #: What gotopoint drives to from the ball room's start: across the room, round the desk.
 ACROSS = (14.2, 10.2)
 #: The schemas of the vision cycle: what renders and segments, tracks, decides and commands.
@@ -173,6 +181,64 @@ def _behaviour(report: Report, seconds: float) -> None:
     report.note(f"  frames rendered: {frames} in {seconds:g} s (robot at {START[:2]})")
 
 
+def _network_run(kind: str, seconds: float) -> tuple[float, float, float]:
+    """CPU share of a core, otos bytes/s and oculo bytes/s of ``kind`` (followball or
+    gotopoint) on a robot behind in-process servers, under the wall clock."""
+    from dsh.robots import open_robot
+    from dsh.robots.network import NetworkRobot
+
+    ball = (3.3, 6.0, 0.1, BALL_COLOR, [(5.0, 6.0), (3.3, 6.0)], 0.2)
+    servers = _core.serve_all(sim_port=0, robot_port=0, camera_port=0, balls=[ball])
+    try:
+        (rh, rp), (ch, cp) = servers.addresses["robot"], servers.addresses["camera"]
+        robot = open_robot(f"otos://{rh}:{rp}+oculo://{ch}:{cp}")
+        assert isinstance(robot, NetworkRobot)
+        try:
+            with dsh.Runtime(clock="wall") as rt:
+                robot.attach(rt)
+                schemas = (
+                    followball_schemas(robot) if kind == "followball" else gotopoint_schemas(robot)
+                )
+                for s in schemas:
+                    rt.add(s)
+                args = {"target": [robot.odometry().x + 3.0, 0.0]} if kind == "gotopoint" else {}
+                rt.start(kind, **args)
+                rt.run(1.0)
+                blob = next((s for s in schemas if hasattr(s, "camera")), None)
+                frames0 = 0 if blob is None else blob.camera.frames
+                bytes0, cpu0, t0 = robot.bytes_received, time.process_time(), time.perf_counter()
+                rt.run(seconds)
+                wall = time.perf_counter() - t0
+                cpu = (time.process_time() - cpu0) / wall
+                otos = (robot.bytes_received - bytes0) / wall
+                frames = 0 if blob is None else blob.camera.frames - frames0
+        finally:
+            robot.close()
+    finally:
+        servers.stop()
+    return cpu, otos, frames * SIF_BYTES / wall
+
+
+def _network(report: Report, seconds: float) -> None:
+    follow = _network_run("followball", seconds)
+    alone = _network_run("gotopoint", seconds)
+    report.header(f"over otos and oculo, {seconds:g} s (wall clock)", "gotopoint")
+    report.row(
+        "process CPU (servers, simulator, schemas)",
+        f"{follow[0]:.1%}",
+        f"{alone[0]:.1%}",
+        f"{follow[0] / alone[0]:.2f}",
+        figures={"net_followball_cpu": follow[0], "net_gotopoint_cpu": alone[0]},
+    )
+    report.row("otos bytes/s", f"{follow[1]:.0f}", f"{alone[1]:.0f}")
+    report.row(
+        "oculo bytes/s (frames x 230,400)",
+        f"{follow[2]:.0f}",
+        f"{alone[2]:.0f}",
+        figures={"net_followball_oculo_bps": follow[2], "net_gotopoint_oculo_bps": alone[2]},
+    )
+
+
 def run(argv: list[str]) -> int:
     """Parses ``argv`` (``[--budget 1] [--seconds 30] [--json]``), runs the benchmark and
     prints its figures."""
@@ -180,10 +246,13 @@ def run(argv: list[str]) -> int:
     p.add_argument("--budget", type=float, default=1.0, help="seconds per segmentation (1)")
     p.add_argument("--seconds", type=float, default=30.0, help="simulated seconds per run")
     p.add_argument("--json", action="store_true", help="one JSON object with every figure")
+    p.add_argument("--network", type=float, default=5.0, help="wall seconds over the servers")
     args = p.parse_args(argv)
     report = Report("dsh bench vision", args.json)
     if not _segmentation(report, args.budget):
         return 1
     _behaviour(report, args.seconds)
+    if args.network > 0:
+        _network(report, args.network)
     report.finish()
     return 0

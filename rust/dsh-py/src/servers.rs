@@ -26,7 +26,7 @@ mod clients;
 mod fault;
 mod ros2;
 
-pub(crate) use clients::{Open, PyOtosConnection};
+pub(crate) use clients::{Open, PyOculoConnection, PyOtosConnection};
 
 /// How long one GIL-free sleep of a `wait` lasts before signals are checked again.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);

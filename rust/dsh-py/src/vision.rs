@@ -4,14 +4,15 @@
 
 use std::sync::Arc;
 
-use dsh_schemas::vision::{Camera, Classifier, ColourRange, SimCamera};
+use dsh_schemas::vision::{Camera, Classifier, ColourRange, OculoCamera, Optics, SimCamera};
 use dsh_schemas::{BallTracker, ColourBlob};
-use dsh_sim::{CameraConfig, RobotId};
+use dsh_sim::{CameraConfig, Pose, RobotId};
 use numpy::PyReadonlyArray3;
 use pyo3::prelude::*;
 
 use crate::errors;
 use crate::native::PyNative;
+use crate::servers::{PyOculoConnection, PyOtosConnection};
 use crate::sim::PySimWorld;
 
 /// A robot's camera for the Rust colour schemas; `frames` counts the images taken for them.
@@ -53,6 +54,46 @@ fn sim_camera(world: &PySimWorld, robot: usize, pan: f64) -> PyResult<PyCamera> 
     Ok(PyCamera {
         camera: Arc::new(camera),
         what: format!("sim robot {robot}"),
+    })
+}
+
+/// The camera behind an oculo `connection` of a robot whose odometry its otos `robot`
+/// connection gives (in the frame whose pose `origin` is its start): its lens at `mount`
+/// (x, y, theta, robot frame), `height` m up, `hfov` wide (rad). A frame is asked for each
+/// time a schema grabs one.
+#[pyfunction]
+#[pyo3(signature = (connection, robot, origin, mount, height, hfov))]
+fn oculo_camera(
+    connection: &PyOculoConnection,
+    robot: &PyOtosConnection,
+    origin: (f64, f64, f64),
+    mount: (f64, f64, f64),
+    height: f64,
+    hfov: f64,
+) -> PyResult<PyCamera> {
+    let fine = |v: f64| v.is_finite();
+    if ![
+        origin.0, origin.1, origin.2, mount.0, mount.1, mount.2, height,
+    ]
+    .iter()
+    .all(|&v| fine(v))
+        || !(hfov.is_finite() && hfov > 0.0 && hfov < std::f64::consts::PI)
+    {
+        return Err(errors::invalid(
+            "camera geometry must be finite, its hfov in (0, pi)",
+        ));
+    }
+    let optics = Optics {
+        mount: Pose::new(mount.0, mount.1, mount.2),
+        height,
+        hfov,
+        pan: 0.0,
+    };
+    let origin = Pose::new(origin.0, origin.1, origin.2);
+    let camera = OculoCamera::new(connection.client()?, robot.client()?, origin, optics);
+    Ok(PyCamera {
+        camera: Arc::new(camera),
+        what: "oculo".into(),
     })
 }
 
@@ -127,6 +168,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCamera>()?;
     m.add_class::<PyClassifier>()?;
     m.add_function(wrap_pyfunction!(sim_camera, m)?)?;
+    m.add_function(wrap_pyfunction!(oculo_camera, m)?)?;
     m.add_function(wrap_pyfunction!(native_colour_blob, m)?)?;
     m.add_function(wrap_pyfunction!(native_ball_tracker, m)?)?;
     Ok(())

@@ -263,6 +263,13 @@ fn image_kind(kind: &str) -> PyResult<ImageKind> {
 #[pyclass(module = "dsh._core", name = "OculoConnection")]
 pub struct PyOculoConnection(Open<OculoClient>);
 
+impl PyOculoConnection {
+    /// The client, for the Rust schemas that read it (`crate::vision`).
+    pub(crate) fn client(&self) -> PyResult<Arc<OculoClient>> {
+        self.0.get()
+    }
+}
+
 #[pymethods]
 impl PyOculoConnection {
     #[new]
