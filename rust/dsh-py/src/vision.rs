@@ -71,14 +71,11 @@ fn oculo_camera(
     height: f64,
     hfov: f64,
 ) -> PyResult<PyCamera> {
-    let fine = |v: f64| v.is_finite();
-    if ![
+    let numbers = [
         origin.0, origin.1, origin.2, mount.0, mount.1, mount.2, height,
-    ]
-    .iter()
-    .all(|&v| fine(v))
-        || !(hfov.is_finite() && hfov > 0.0 && hfov < std::f64::consts::PI)
-    {
+    ];
+    let lens = hfov.is_finite() && hfov > 0.0 && hfov < std::f64::consts::PI;
+    if !lens || numbers.iter().any(|v| !v.is_finite()) {
         return Err(errors::invalid(
             "camera geometry must be finite, its hfov in (0, pi)",
         ));
