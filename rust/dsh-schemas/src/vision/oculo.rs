@@ -44,8 +44,11 @@ impl OculoCamera {
 }
 
 impl Camera for OculoCamera {
+    /// The pan is the pan-tilt unit's latest encoder reading (counter-clockwise), once the
+    /// client has subscribed to them; 0 before.
     fn optics(&self) -> Optics {
-        self.optics
+        let pan = self.oculo.pantilt().map_or(0.0, |p| p.pan_deg.to_radians());
+        Optics { pan, ..self.optics }
     }
 
     /// One `1017` request and its frame, B, G, R turned to R, G, B. A link that is down or a
