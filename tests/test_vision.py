@@ -277,3 +277,16 @@ def test_a_recording_carries_the_balls_true_positions(tmp_path: Path, profile: s
         matched += bool(near)
     assert matched >= 15
     assert recording.snapshot_at(1.0).balls[0][2:] == (0.1, RED)
+
+
+def test_dsh_serve_reads_a_ball_and_refuses_a_malformed_one() -> None:
+    import argparse
+
+    from dsh.cli.serve import parse_ball
+
+    assert parse_ball("3.3,6") == (3.3, 6.0, 0.1, RED, [], 0.2)
+    x, y, _, _, path, speed = parse_ball("1,2>3,2>3,4@0.5")
+    assert (x, y, path, speed) == (1.0, 2.0, [(3.0, 2.0), (3.0, 4.0)], 0.5)
+    for bad in ("3.3", "a,b", "1,2>3@1", "1,2@fast"):
+        with pytest.raises(argparse.ArgumentTypeError, match="X,Y"):
+            parse_ball(bad)

@@ -42,7 +42,7 @@ class ColourRange:
     @classmethod
     def around(cls, rgb: tuple[int, int, int]) -> ColourRange:
         """The range round the hue of ``rgb``."""
-        return cls(hue=hsv(np.array([[rgb]], dtype=np.uint8))[0][0, 0])
+        return cls(hue=float(hsv(np.array([[rgb]], dtype=np.uint8))[0][0, 0]))
 
     @classmethod
     def of(cls, params: dict[str, Any]) -> ColourRange:
