@@ -2,10 +2,10 @@
 
 followball wakes the colour blob (which colour, the ball's radius), the ball tracker built on
 it, and a level of motor schemas chosen by activation regions over the tracker's stimuli:
-search (turn towards where the ball was last) while it has not been seen lately, advance
-towards it while it is far, keep (face it, hold 0.8 m) while it is near, and stop and backoff
-for obstacles. In the built-in office's north-east room the ball rolls round the desk, which
-hides it for part of each lap.
+advance towards the ball while it is far, keep (face it, hold 1.2 m) while it is near; lost,
+advance to where it was last seen, then search (turn towards where it was last); followwall,
+stop and backoff for obstacles. In the built-in office's north-east room the ball rolls round
+the desk, which hides it at a corner of each lap.
 
     python examples/followball.py                 # in-process simulator, virtual clock
     dsh view examples/followball.py               # with the browser viewer

@@ -93,22 +93,31 @@ def test_pythons_segmentation_and_rusts_find_the_same_blob(tmp_path: Path) -> No
         _core.ColourClassifier(0.0).blob(image[:, ::2])
 
 
-def _follow(seconds: float, *, native: bool = True) -> tuple[Watch, list[tuple[float, bool]]]:
-    """followball in the ball room for ``seconds``: the score, and the tracker's ``seen``
-    every 0.1 s."""
+def _follow(seconds: float, *, native: bool = True) -> tuple[Watch, list[tuple[float, bool, bool]]]:
+    """followball in the ball room for ``seconds``: the score, and every 0.1 s the tracker's
+    ``seen`` and whether a box (the desk) stands between the camera and the ball."""
     robot, ball = ball_room()
     watch = Watch(robot, ball)
-    seen: list[tuple[float, bool]] = []
+    walls = len(robot.world.lines())  # ray hits past these segments are box sides
+    seen: list[tuple[float, bool, bool]] = []
     with dsh.Runtime(clock="virtual") as rt:
         robot.attach(rt)
         for schema in followball_schemas(robot, native=native):
             rt.add(schema)
         rt.start("followball")
 
+        def hidden() -> bool:
+            x, y, theta = robot.robot.pose
+            lens = (x + 0.19 * math.cos(theta), y + 0.19 * math.sin(theta))
+            bx, by = ball.pose()
+            to = math.atan2(by - lens[1], bx - lens[0])
+            hit = robot.world.cast_ray(lens, to, math.dist(lens, (bx, by)), exclude=robot.robot)
+            return hit is not None and hit.kind == "wall" and hit.index >= walls
+
         def sample() -> bool:
             if watch.next_at <= rt.now:
                 s = rt["tracker"].stimulus("tracker", "seen")
-                seen.append((rt.now, bool(s is not None and s.value)))
+                seen.append((rt.now, bool(s is not None and s.value), hidden()))
             watch.sample(rt.now)
             return False
 
@@ -123,15 +132,19 @@ def test_followball_keeps_a_rolling_ball_in_range_and_touches_nothing() -> None:
     assert watch.share > 0.85, watch.share
     assert watch.touches == 0
     assert watch.nearest > 0.4
-    # The desk hid the ball at least once, for a while, and it was found again.
-    gaps, start = [], None
-    for t, s in seen:
+    # The ball went behind the desk and was lost, for a while, then found again: a stretch of
+    # samples not seen, the desk in the line of sight in it or in the second before it, and
+    # seen again after it.
+    gaps: list[tuple[float, bool]] = []
+    start = None
+    for t, s, _ in seen:
         if not s and start is None:
             start = t
         elif s and start is not None:
-            gaps.append(t - start)
+            behind = any(h for u, _, h in seen if start - 1.0 <= u < t)
+            gaps.append((t - start, behind))
             start = None
-    assert any(g >= 0.5 for g in gaps), gaps
+    assert any(g >= 1.0 and behind for g, behind in gaps), gaps
 
 
 def test_the_camera_renders_only_while_a_schema_that_needs_images_is_awake() -> None:

@@ -1,7 +1,8 @@
 """The followball scene, shared by its example, its tests and its benchmark: the built-in
 office's north-east room (13-20 m by 7-12 m, its desk at 15-16 by 9-11), a red ball rolling
 round the desk on a loop 0.6 m or more from the walls, and the robot in the room, facing it.
-The desk hides the ball from the robot for part of each lap.
+The loop hugs the desk's east and north sides (0.4 m off), so the ball going round its
+north-east corner goes behind it for a robot following from the south.
 
 ``Watch`` keeps score of a run by the simulator's true poses: how long the ball was within
 the range followball keeps it in, the nearest the body came to it, and every touch."""
@@ -17,8 +18,8 @@ from dsh.robots import SimRobot
 
 #: The ball's loop round the desk (m), from where it starts, and where the robot starts (x, y,
 #: theta): east of the loop, facing the ball 1.2 m away.
-LOOP = ((17.4, 9.5), (17.4, 11.4), (14.0, 11.4), (14.0, 8.0), (17.4, 8.0))
-START = (18.6, 9.5, math.pi)
+LOOP = ((16.4, 9.0), (16.4, 11.4), (14.0, 11.4), (14.0, 8.0), (16.4, 8.0))
+START = (17.6, 9.0, math.pi)
 #: The range (m, centre to centre) followball is to keep the ball in.
 RANGE = (0.4, 2.0)
 

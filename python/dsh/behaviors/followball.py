@@ -3,10 +3,12 @@ ball with the camera.
 
 A parent motor schema that wakes the colour blob (modulated: which colour, the ball's radius)
 and the ball tracker on it, the collector and obstacle distance towards the ball, and a level
-of motor schemas chosen by activation regions over the tracker's stimuli: while the ball has
-not been seen whole for ``lost_after`` s, ``search`` turns on the spot towards where it was
-last; farther than ``near`` it is approached (``advance`` towards it, through the motion
-guard); nearer, ``keep`` faces it and holds ``distance`` from it. Something within 0.5 m on
+of motor schemas chosen by activation regions over the tracker's stimuli: farther than
+``near`` the ball is approached (``advance`` towards it, through the motion guard); nearer,
+``keep`` faces it and holds ``distance`` from it; not seen whole for ``lost_after`` s, it is
+gone after to where it was last seen (``advance`` again: the tracker keeps that place while
+the ball is out of view), and once there, or when that place is older than ``recall``,
+``search`` turns on the spot towards where it was last. Something within 0.5 m on
 the way to it makes a ``followwall`` detour; the existing ``stop`` (the default on absence)
 and ``backoff`` (after a touch) are gotopoint's, and the guard under every motor schema that
 drives keeps the body off everything the sonar or laser hears, the ball included.
@@ -108,7 +110,9 @@ class FollowBall(MotorSchema):
     """Parameters: ``color`` ([r, g, b], red), ``radius`` (0.1 m, the ball's), ``distance``
     (1.2 m, kept from it: the camera, 0.4 m up and looking level, loses a ball on the floor
     below its view within 0.8 m), ``near`` (1.6 m: nearer, keep; farther, advance), ``speed``
-    (0.4 m/s, advance's top speed), ``lost_after`` (1.5 s without a whole sighting: search),
+    (0.4 m/s, advance's top speed), ``lost_after`` (1.5 s without a whole sighting: the ball
+    is lost), ``recall`` (10 s: a lost ball's last place is worth going to for so long) and
+    ``arrive`` (0.8 m: that near it, search on the spot),
     ``follow_distance`` (0.5 m: something nearer on the way to the ball, followwall makes a
     detour), ``stop_distance`` (0.2 m). Publishes ``seen`` and ``distance`` (the tracker's)."""
 
@@ -131,24 +135,30 @@ class FollowBall(MotorSchema):
         bearing = self.stimulus("tracker", "bearing")
         toward = 0.0 if bearing is None else float(bearing.value)
         self.wake("obstacle", direction=toward, half_width=0.25)
-        # The activation regions, over the tracker's stimuli (evaluated in Rust): a ball not
-        # seen whole lately is searched for, a far one approached, a near one kept.
+        # The activation regions, over the tracker's stimuli (evaluated in Rust): a far ball is
+        # approached, a near one kept; one not seen whole lately is gone after to where it was
+        # last seen (a box or a corner hides it: it went on from there), and searched for on
+        # the spot once the robot is there, or when that place is too old to be worth it.
         fresh = below("tracker", "age", float(p.get("lost_after", 1.5)))
+        recalled = below("tracker", "age", float(p.get("recall", 10.0)))
+        there = below("tracker", "distance", float(p.get("arrive", 0.8)))
+        goto = ~fresh & recalled & ~there
         near = float(p.get("near", 1.6))
         # Obstacle distance looks towards the ball: with no ball to go to, nothing is in the
         # way of turning on the spot, which the guard sees to. Something in the way makes a
         # detour by the freer side; at stop's distance the two overlap and followwall, which
         # turns away on the spot, has it.
         stop = below("obstacle", "distance", float(p.get("stop_distance", 0.2)))
-        self.wake("stop", region=stop & fresh, default=True)
+        going = fresh | goto  # driving somewhere: what is in the way matters
+        self.wake("stop", region=stop & going, default=True)
         blocked = below("obstacle", "distance", float(p.get("follow_distance", 0.5)))
-        self.wake("followwall", region=blocked & fresh, side=self._detour_side())
-        self.wake("search", region=~fresh & ~blocked)
+        self.wake("followwall", region=blocked & going, side=self._detour_side())
+        self.wake("search", region=~fresh & ~goto & ~blocked)
         if pose is not None:
             # Advance turns by odometry: the heading of the ball's last place from here.
             self.wake(
                 "advance",
-                region=fresh & ~blocked & above("tracker", "distance", near),
+                region=~blocked & ((fresh & above("tracker", "distance", near)) | goto),
                 heading=float(pose.value[2]) + toward,
                 speed=float(p.get("speed", 0.4)),
             )
