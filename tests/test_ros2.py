@@ -616,3 +616,46 @@ else:
             assert stats["rejected_commands"] >= 1 and stats["commands"] == 0
             assert servers.pose() == start
             assert np.isfinite(servers.pose()).all()
+
+    @pytest.mark.timeout(120)
+    def test_followball_sees_a_ball_through_a_ros2_camera_only_while_awake() -> None:
+        # dsh serve --ros2 with a ball rolling down the corridor ahead of the robot: the Rust
+        # colour blob reads camera/image_raw, subscribed only while it is awake.
+        from dsh.behaviors import NativeColourBlob, followball_schemas
+
+        ball = ("--ball", "3.3,6.0>5.0,6.0>3.3,6.0@0.2")
+        for _ in _serve(*ball):
+            robot = Ros2Robot()
+            try:
+                with dsh.Runtime(clock="wall") as rt:
+                    robot.attach(rt)
+                    schemas = followball_schemas(robot)
+                    blob = next(s for s in schemas if s.name == "blob")
+                    assert isinstance(blob, NativeColourBlob)
+                    for schema in schemas:
+                        rt.add(schema)
+                    rt.start("sensors")
+                    rt.run(1.0)
+                    assert blob.camera.frames == 0, "nothing needs images: none is taken"
+                    rt.start("followball")
+                    distances = []
+
+                    def sample() -> bool:
+                        d = rt["tracker"].stimulus("tracker", "distance")
+                        if d is not None and d.age < 0.3:
+                            distances.append(float(d.value))
+                        return False
+
+                    rt.run(6.0, until=sample)
+                    awake = blob.camera.frames
+                    assert 30 <= awake <= 70, awake  # 10 Hz for 6 s
+                    assert distances and 0.4 < min(distances) and max(distances) < 2.5
+                    rt.release("followball")
+                    rt.run(1.0)  # the blob sleeps and the camera topic is left
+                    images = robot.connection.stats()["images"]
+                    rt.run(1.0)
+                    assert robot.connection.stats()["images"] == images, "asleep: no image"
+                    assert blob.camera.frames <= awake + 1
+                    assert not rt.errors, rt.errors
+            finally:
+                robot.close()

@@ -90,6 +90,7 @@ __all__ = [
     "record_channels",
     "ros2_message_json",
     "ros2_drive",
+    "ros2_camera",
     "serve_all",
     "serve_camera",
     "serve_robot",
@@ -216,6 +217,13 @@ def oculo_camera(
     connection: OculoConnection,
     robot: OtosConnection,
     origin: tuple[float, float, float],
+    mount: tuple[float, float, float],
+    height: float,
+    hfov: float,
+) -> NativeCamera: ...
+def ros2_camera(
+    connection: Ros2Connection,
+    origin: tuple[float, float, float] | None,
     mount: tuple[float, float, float],
     height: float,
     hfov: float,
@@ -688,6 +696,9 @@ def serve_ros2(
     map_tf: bool = True,
     stamped: bool = False,
     verbose: bool = False,
+    balls: Sequence[
+        tuple[float, float, float, tuple[int, int, int], Sequence[tuple[float, float]], float]
+    ] = ...,
 ) -> Servers:
     """The simulator (P2OS on ``sim_port`` + n) with every robot published over ROS 2:
     docs/ros2.md. ``range`` is ``"localhost"`` (the default) or ``"subnet"``."""

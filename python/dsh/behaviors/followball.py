@@ -40,6 +40,7 @@ from dsh.behaviors.vision import (
 from dsh.conflict import Conflict
 from dsh.robot import Robot
 from dsh.robots import SimRobot
+from dsh.robots.ros2 import Ros2Robot
 from dsh.schema import MotorSchema, Schema
 
 #: followball's level: the motor schemas it wakes.
@@ -220,7 +221,7 @@ def followball_schemas(
         perception.append(NativeBumperContact(robot))
     else:
         perception.append(BumperContact(robot))  # a network robot's stall is Python's
-    camera = isinstance(robot, SimRobot) or getattr(robot, "_oculo", None) is not None
+    camera = isinstance(robot, SimRobot | Ros2Robot) or getattr(robot, "_oculo", None) is not None
     if native and camera:
         perception += [NativeColourBlob(robot), NativeBallTracker()]
     else:

@@ -20,6 +20,7 @@ from dsh import _core
 from dsh.robot import CameraOptics, Robot, wrap
 from dsh.robots import SimRobot
 from dsh.robots.network import NetworkRobot
+from dsh.robots.ros2 import Ros2Robot
 from dsh.schema import PerceptualSchema
 from dsh.sim import BALL_COLOR
 
@@ -238,8 +239,9 @@ class ColourBlob(PerceptualSchema):
 
 class NativeColourBlob(PerceptualSchema):
     """``ColourBlob`` written in Rust: the same parameters and stimuli, for the in-process
-    simulator (a ``SimRobot``, with the camera ``pan``, rad) and a robot behind the otos and
-    oculo servers (a ``NetworkRobot`` with a camera). ``camera.frames`` counts the images
+    simulator (a ``SimRobot``, with the camera ``pan``, rad), a robot behind the otos and
+    oculo servers (a ``NetworkRobot`` with a camera) and a ROS 2 robot (a ``Ros2Robot``
+    sending raw images). ``camera.frames`` counts the images
     rendered or received for it."""
 
     period = 0.1
@@ -260,9 +262,18 @@ class NativeColourBlob(PerceptualSchema):
                 o.height,
                 o.hfov,
             )
+        elif isinstance(robot, Ros2Robot):
+            o = robot.camera_optics()
+            self.camera = _core.ros2_camera(
+                robot.connection,
+                robot._origin,
+                (float(o.mount.x), float(o.mount.y), float(o.mount.theta)),
+                o.height,
+                o.hfov,
+            )
         else:
             raise TypeError(
-                f"NativeColourBlob reads the in-process simulator or a camera behind oculo, not "
+                f"NativeColourBlob reads the in-process simulator, oculo or a ROS 2 camera, not "
                 f"{robot!r}: use ColourBlob for other robots"
             )
         super().__init__(name)

@@ -156,6 +156,7 @@ def _start(args: argparse.Namespace):
             map_tf=not args.ros2_no_map_tf,
             stamped=args.ros2_stamped,
             verbose=args.verbose,
+            balls=args.ball,
         )
     if args.part == "robot":
         if not args.robot:

@@ -230,6 +230,18 @@ fn simulator(
     dsh_pioneer::serve(&setup).map_err(errors::serve(bind, 1))
 }
 
+/// Puts `balls` (where each starts, and what it is) in a served world.
+fn add_balls(
+    world: &Mutex<dsh_sim::World>,
+    balls: &[(dsh_sim::Vec2, dsh_sim::BallSpec)],
+) -> PyResult<()> {
+    let mut world = lock_ignoring_poison(world);
+    for (at, spec) in balls {
+        world.add_ball(*at, spec.clone()).map_err(errors::to_py)?;
+    }
+    Ok(())
+}
+
 /// Robot 0's camera rendered from the shared world at the requested pan.
 fn sim_camera(port: &PioneerPort) -> Box<dyn FrameSource> {
     let world = port.world();
@@ -427,12 +439,7 @@ fn serve_all(
         let sim = r
             .sim
             .insert(simulator(map, model, seed, sim_bind, verbose)?);
-        let world = sim.world();
-        let mut world = dsh_base::lock_ignoring_poison(&world);
-        for (at, spec) in &balls {
-            world.add_ball(*at, spec.clone()).map_err(errors::to_py)?;
-        }
-        drop(world);
+        add_balls(&sim.world(), &balls)?;
         let at = sim.addresses()[0];
         // Through the loopback when serving on every address.
         let ip = if at.ip().is_unspecified() {

@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 
 use crate::errors;
 use crate::native::PyNative;
+use crate::ros2::PyRos2Connection;
 use crate::servers::{PyOculoConnection, PyOtosConnection};
 use crate::sim::PySimWorld;
 
@@ -71,26 +72,52 @@ fn oculo_camera(
     height: f64,
     hfov: f64,
 ) -> PyResult<PyCamera> {
-    let numbers = [
-        origin.0, origin.1, origin.2, mount.0, mount.1, mount.2, height,
-    ];
+    if ![origin.0, origin.1, origin.2].iter().all(|v| v.is_finite()) {
+        return Err(errors::invalid("the camera's origin must be finite"));
+    }
+    let optics = optics(mount, height, hfov)?;
+    let origin = Pose::new(origin.0, origin.1, origin.2);
+    let camera = OculoCamera::new(connection.client()?, robot.client()?, origin, optics);
+    Ok(PyCamera {
+        camera: Arc::new(camera),
+        what: "oculo".into(),
+    })
+}
+
+/// The camera of the ROS 2 robot behind `connection` (raw `camera/image_raw`), its odometry
+/// in the frame of `origin` when given, its lens as `oculo_camera`'s.
+#[pyfunction]
+#[pyo3(signature = (connection, origin, mount, height, hfov))]
+fn ros2_camera(
+    connection: &PyRos2Connection,
+    origin: Option<(f64, f64, f64)>,
+    mount: (f64, f64, f64),
+    height: f64,
+    hfov: f64,
+) -> PyResult<PyCamera> {
+    let optics = optics(mount, height, hfov)?;
+    let origin = origin.map(|(x, y, t)| Pose::new(x, y, t));
+    let camera = dsh_ros2::Ros2Camera::new(connection.client()?, origin, optics);
+    Ok(PyCamera {
+        camera: Arc::new(camera),
+        what: "ros2".into(),
+    })
+}
+
+/// A lens at `mount` (x, y, theta, robot frame), `height` m up, `hfov` wide (rad), checked.
+fn optics(mount: (f64, f64, f64), height: f64, hfov: f64) -> PyResult<Optics> {
+    let numbers = [mount.0, mount.1, mount.2, height];
     let lens = hfov.is_finite() && hfov > 0.0 && hfov < std::f64::consts::PI;
     if !lens || numbers.iter().any(|v| !v.is_finite()) {
         return Err(errors::invalid(
             "camera geometry must be finite, its hfov in (0, pi)",
         ));
     }
-    let optics = Optics {
+    Ok(Optics {
         mount: Pose::new(mount.0, mount.1, mount.2),
         height,
         hfov,
         pan: 0.0,
-    };
-    let origin = Pose::new(origin.0, origin.1, origin.2);
-    let camera = OculoCamera::new(connection.client()?, robot.client()?, origin, optics);
-    Ok(PyCamera {
-        camera: Arc::new(camera),
-        what: "oculo".into(),
     })
 }
 
@@ -166,6 +193,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyClassifier>()?;
     m.add_function(wrap_pyfunction!(sim_camera, m)?)?;
     m.add_function(wrap_pyfunction!(oculo_camera, m)?)?;
+    m.add_function(wrap_pyfunction!(ros2_camera, m)?)?;
     m.add_function(wrap_pyfunction!(native_colour_blob, m)?)?;
     m.add_function(wrap_pyfunction!(native_ball_tracker, m)?)?;
     Ok(())

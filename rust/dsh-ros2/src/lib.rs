@@ -15,7 +15,7 @@ pub mod qos;
 mod sim_bridge;
 mod topics;
 
-pub use client::native::{Ros2Drive, Ros2Source};
+pub use client::native::{Ros2Camera, Ros2Drive, Ros2Source};
 pub use client::{Attention, ClientConfig, ClientStats, Frame, OdometryReading, RobotClient, Scan};
 pub use error::{Error, Result};
 pub use participant::{Range, Ros2Config};

@@ -13,9 +13,10 @@ use crate::ros2::ros2_config;
 /// ROS 2 (topics and frames: docs/ros2.md). ``domain`` and ``range`` (``"localhost"``, the
 /// default, or ``"subnet"``) override ``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE``;
 /// ``watchdog`` stops a robot whose ``cmd_vel`` went silent; ``map_tf`` publishes the ground
-/// truth ``map`` -> ``odom``; ``stamped`` reads ``cmd_vel`` as ``TwistStamped``.
+/// truth ``map`` -> ``odom``; ``stamped`` reads ``cmd_vel`` as ``TwistStamped``; ``balls`` as
+/// ``serve_all``'s.
 #[pyfunction]
-#[pyo3(signature = (*, map=None, model="p2dx", robots=1, seed=0, bind="127.0.0.1", sim_port=8101, watchdog=1.0, domain=None, range=None, map_tf=true, stamped=false, verbose=false))]
+#[pyo3(signature = (*, map=None, model="p2dx", robots=1, seed=0, bind="127.0.0.1", sim_port=8101, watchdog=1.0, domain=None, range=None, map_tf=true, stamped=false, verbose=false, balls=Vec::new()))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn serve_ros2(
     py: Python<'_>,
@@ -31,7 +32,9 @@ pub(super) fn serve_ros2(
     map_tf: bool,
     stamped: bool,
     verbose: bool,
+    balls: Vec<crate::sim::BallArgs>,
 ) -> PyResult<PyServers> {
+    let balls: Vec<_> = balls.into_iter().map(crate::sim::ball_spec).collect();
     if !(1..=64).contains(&robots) {
         return Err(errors::invalid(format!(
             "robots must be 1 to 64, not {robots}"
@@ -61,6 +64,7 @@ pub(super) fn serve_ros2(
     start(py, move |r| {
         let sim = dsh_pioneer::serve(&setup).map_err(errors::serve(at, robots))?;
         let world = r.sim.insert(sim).world();
+        super::add_balls(&world, &balls)?;
         r.ros2 = Some(SimBridge::start(world, config).map_err(errors::to_py)?);
         Ok(())
     })
