@@ -624,6 +624,7 @@ else:
         from dsh.behaviors import NativeColourBlob, followball_schemas
 
         ball = ("--ball", "3.3,6.0>5.0,6.0>3.3,6.0@0.2")
+        distances: list[float] = []  # the tracker's, while fresh
         for _ in _serve(*ball):
             robot = Ros2Robot()
             try:
@@ -638,7 +639,6 @@ else:
                     rt.run(1.0)
                     assert blob.camera.frames == 0, "nothing needs images: none is taken"
                     rt.start("followball")
-                    distances = []
 
                     def sample() -> bool:
                         d = rt["tracker"].stimulus("tracker", "distance")
