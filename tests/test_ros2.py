@@ -648,7 +648,7 @@ else:
 
                     rt.run(6.0, until=sample)
                     awake = blob.camera.frames
-                    assert 30 <= awake <= 70, awake  # 10 Hz for 6 s
+                    assert 8 <= awake <= 16, awake  # each image once, at the bridge's 2 Hz
                     assert distances and 0.4 < min(distances) and max(distances) < 2.5
                     rt.release("followball")
                     rt.run(1.0)  # the blob sleeps and the camera topic is left

@@ -106,14 +106,17 @@ fn odometry(client: &RobotClient, origin: Option<Pose>) -> Option<[f64; 3]> {
     })
 }
 
-/// The robot's camera behind `client` for the colour schemas: the latest raw image
-/// (`rgb8` or `bgr8`) with the odometry then, the camera topic subscribed while a schema
-/// attends to it (attention: asleep, no image crosses the wire).
+/// The robot's camera behind `client` for the colour schemas: each new raw image (`rgb8` or
+/// `bgr8`) once, with the odometry then, the camera topic subscribed while a schema attends
+/// to it (attention: asleep, no image crosses the wire). An image already grabbed is no
+/// frame: placed by the odometry of later, it would put the ball where the robot has moved.
 pub struct Ros2Camera {
     client: Arc<RobotClient>,
     origin: Option<Pose>,
     optics: Optics,
     frames: AtomicU64,
+    /// The client's image count at the last grab.
+    seen: AtomicU64,
 }
 
 impl Ros2Camera {
@@ -123,6 +126,7 @@ impl Ros2Camera {
             origin,
             optics,
             frames: AtomicU64::new(0),
+            seen: AtomicU64::new(0),
         }
     }
 }
@@ -133,9 +137,13 @@ impl Camera for Ros2Camera {
     }
 
     fn grab(&self, image: &mut Image) -> CallbackResult<Option<[f64; 3]>> {
+        let images = self.client.stats().images;
         let Some(f) = self.client.frame() else {
             return Ok(None); // none in yet
         };
+        if self.seen.swap(images, Ordering::Relaxed) == images {
+            return Ok(None); // no new image since the last grab
+        }
         let swap = match f.encoding.as_str() {
             _ if f.compressed => {
                 return Err(CallbackError::new(format!(
