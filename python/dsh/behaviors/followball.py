@@ -43,6 +43,7 @@ from dsh.robots import SimRobot
 from dsh.robots.ros2 import Ros2Robot
 from dsh.schema import MotorSchema, Schema
 
+
 class Search(MotorSchema):
     """Turns on the spot, at ``turn`` rad/s (0.6), towards where the tracker last saw the ball
     (to the left when it never did), through the motion guard (which creeps off before
