@@ -190,18 +190,20 @@ def _frames(blob: object, robot: object) -> int:
 
 
 @pytest.mark.parametrize("native", [True, False])
-def test_followball_over_dsh_serve_sees_the_ball_and_asks_for_frames_only_awake(
+def test_followball_over_dsh_serve_keeps_the_ball_and_asks_for_frames_only_awake(
     native: bool,
 ) -> None:
-    # Under the wall clock, over otos and oculo: a ball rolls up and down the office's corridor
-    # ahead of the robot's home; the Rust blob, or the Python one, asks oculo for its frames.
+    # Under the wall clock, over otos and oculo: a ball rolls down the office's corridor ahead
+    # of the robot's home; the Rust blob, or the Python one, asks oculo for its frames, and
+    # followball keeps the ball 0.4-2.0 m away (by the tracker) touching nothing.
     from test_servers import serve_process
 
     from dsh.robots import open_robot
     from dsh.robots.network import NetworkRobot
 
-    ball = ["--ball", "3.3,6.0>5.0,6.0>3.3,6.0@0.2"]
+    ball = ["--ball", "2.8,6.0>5.0,6.0>2.8,6.0@0.2"]  # 1.3 m ahead of home, rolling away
     distances: list[float] = []  # the tracker's, while fresh
+    touched: list[bool] = []
     for served in serve_process(
         ["--sim-port", "0", "--robot-port", "0", "--camera-port", "0", *ball], 3
     ):
@@ -222,16 +224,19 @@ def test_followball_over_dsh_serve_sees_the_ball_and_asks_for_frames_only_awake(
                 assert _frames(blob, robot) == 0, "nothing needs images: none is asked for"
                 rt.start("followball")
 
-                def sample() -> bool:
+                def sample(robot: NetworkRobot = robot) -> bool:
                     d = rt["tracker"].stimulus("tracker", "distance")
                     if d is not None and d.age < 0.3:
                         distances.append(float(d.value))
+                    touched.append(bool(robot.bumpers().any()))
                     return False
 
-                rt.run(6.0, until=sample)
+                rt.run(10.0, until=sample)
                 awake = _frames(blob, robot)
-                assert 30 <= awake <= 70, awake  # 10 Hz for 6 s
-                assert distances and 0.4 < min(distances) and max(distances) < 2.5, distances
+                assert 60 <= awake <= 120, awake  # 10 Hz for 10 s
+                kept = sum(0.4 <= d <= 2.0 for d in distances) / max(1, len(distances))
+                assert len(distances) > 100 and kept > 0.9, (kept, distances[::50])
+                assert not any(touched), "a bumper touched something"
                 rt.release("followball")
                 rt.run(1.0)
                 assert _frames(blob, robot) <= awake + 1, "asleep: no more requests"
