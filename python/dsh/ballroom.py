@@ -10,7 +10,7 @@ the range followball keeps it in, the nearest the body came to it, and every tou
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from dsh import sim
 from dsh.behaviors.vision import RED
@@ -48,7 +48,6 @@ class Watch:
     in_range: int = 0
     nearest: float = math.inf
     touches: int = 0
-    distances: list[float] = field(default_factory=list)
 
     def sample(self, now: float) -> None:
         """Takes a sample at ``now`` (s) when one is due."""
@@ -62,7 +61,6 @@ class Watch:
         self.in_range += RANGE[0] <= d <= RANGE[1]
         self.nearest = min(self.nearest, d)
         self.touches += self.robot.robot.bumpers.any or self.robot.stalled()
-        self.distances.append(d)
 
     @property
     def share(self) -> float:
