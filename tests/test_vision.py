@@ -308,3 +308,21 @@ def test_dsh_serve_reads_a_ball_and_refuses_a_malformed_one() -> None:
     for bad in ("3.3", "a,b", "1,2>3@1", "1,2@fast"):
         with pytest.raises(argparse.ArgumentTypeError, match="X,Y"):
             parse_ball(bad)
+
+
+def test_followball_under_the_virtual_clock_traces_the_same_twice() -> None:
+    # The blob has a thread of its own; the virtual clock grants it its turns one at a time,
+    # so the run, balls and all, is the same run.
+    def run() -> tuple[list[str], tuple[float, float]]:
+        robot, ball = ball_room()
+        with dsh.Runtime(clock="virtual", seed=3) as rt:
+            robot.attach(rt)
+            for schema in followball_schemas(robot):
+                rt.add(schema)
+            rt.start("followball")
+            rt.run(20.0)
+            return rt.trace_json(wall=False), ball.pose()
+
+    first, again = run(), run()
+    assert len(first[0]) > 1000
+    assert first == again
