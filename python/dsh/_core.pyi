@@ -20,6 +20,7 @@ __all__ = [
     "__version__",
     "Area",
     "ClosedError",
+    "ColourClassifier",
     "ConnectionFailedError",
     "DshError",
     "DshOSError",
@@ -28,6 +29,7 @@ __all__ = [
     "FaultProxy",
     "FileFormatError",
     "InvalidArgumentError",
+    "NativeCamera",
     "NativeDrive",
     "NativeGuard",
     "NativeSchema",
@@ -66,7 +68,9 @@ __all__ = [
     "holds",
     "native_advance",
     "native_backoff",
+    "native_ball_tracker",
     "native_bumper_contact",
+    "native_colour_blob",
     "native_followwall",
     "native_gotopoint",
     "native_known_walls",
@@ -78,6 +82,7 @@ __all__ = [
     "native_sonar_encoders_ros2",
     "native_stepper",
     "native_stop",
+    "oculo_camera",
     "otos_drive",
     "plan_astar",
     "plan_clear_line",
@@ -85,12 +90,14 @@ __all__ = [
     "record_channels",
     "ros2_message_json",
     "ros2_drive",
+    "ros2_camera",
     "serve_all",
     "serve_camera",
     "serve_robot",
     "serve_ros2",
     "side_clearances",
     "sim_bench",
+    "sim_camera",
     "sim_drive",
 ]
 
@@ -200,6 +207,48 @@ def native_sonar_encoders(world: SimWorld, robot: int) -> NativeSchema: ...
 def native_obstacle_distance(sensors: str, body_radius: float) -> NativeSchema: ...
 def native_stepper(world: SimWorld, steps: int) -> NativeSchema: ...
 def native_bumper_contact(world: SimWorld, robot: int) -> NativeSchema: ...
+
+@final
+class NativeCamera:
+    """A robot's camera as the Rust colour schemas read it."""
+
+    @property
+    def frames(self) -> int: ...
+
+def sim_camera(world: SimWorld, robot: int, pan: float = 0.0) -> NativeCamera: ...
+def oculo_camera(
+    connection: OculoConnection,
+    robot: OtosConnection,
+    origin: tuple[float, float, float],
+    mount: tuple[float, float, float],
+    height: float,
+    hfov: float,
+) -> NativeCamera: ...
+def ros2_camera(
+    connection: Ros2Connection,
+    origin: tuple[float, float, float] | None,
+    mount: tuple[float, float, float],
+    height: float,
+    hfov: float,
+) -> NativeCamera: ...
+def native_colour_blob(camera: NativeCamera) -> NativeSchema: ...
+def native_ball_tracker(blob: str = "blob") -> NativeSchema: ...
+
+@final
+class ColourClassifier:
+    """A colour range ready to find its blob in RGB images."""
+
+    def __new__(
+        cls,
+        hue: float,
+        *,
+        hue_tolerance: float = 15.0,
+        min_saturation: float = 0.5,
+        min_value: float = 0.15,
+    ) -> ColourClassifier: ...
+    def blob(
+        self, image: npt.NDArray[np.uint8]
+    ) -> tuple[int, float, float, int, int, int, int] | None: ...
 
 @final
 class NativeDrive:
@@ -504,7 +553,24 @@ class SimWorld:
     def home(self) -> tuple[float, float, float]: ...
     def goals(self) -> list[tuple[str, float, float, float, bool]]: ...
     def lines(self) -> npt.NDArray[np.float64]: ...
-    def add_box(self, x1: float, y1: float, x2: float, y2: float) -> None: ...
+    def add_box(
+        self,
+        x1: float,
+        y1: float,
+        x2: float,
+        y2: float,
+        color: tuple[int, int, int] | None = None,
+    ) -> None: ...
+    def add_ball(
+        self,
+        x: float,
+        y: float,
+        radius: float,
+        color: tuple[int, int, int],
+        path: Sequence[tuple[float, float]],
+        speed: float,
+    ) -> int: ...
+    def balls(self) -> list[tuple[float, float, float, tuple[int, int, int]]]: ...
     def boxes(self) -> npt.NDArray[np.float64]: ...
 
 def sim_bench(
@@ -614,6 +680,10 @@ def serve_all(
     camera_rate: float = ...,
     laser_181: bool = False,
     verbose: bool = False,
+    balls: Sequence[
+        tuple[float, float, float, tuple[int, int, int], Sequence[tuple[float, float]], float]
+    ] = ...,
+    camera: str | None = None,
 ) -> Servers: ...
 def serve_ros2(
     *,
@@ -629,6 +699,9 @@ def serve_ros2(
     map_tf: bool = True,
     stamped: bool = False,
     verbose: bool = False,
+    balls: Sequence[
+        tuple[float, float, float, tuple[int, int, int], Sequence[tuple[float, float]], float]
+    ] = ...,
 ) -> Servers:
     """The simulator (P2OS on ``sim_port`` + n) with every robot published over ROS 2:
     docs/ros2.md. ``range`` is ``"localhost"`` (the default) or ``"subnet"``."""

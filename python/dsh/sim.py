@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -28,6 +29,7 @@ from dsh.errors import InvalidArgumentError, NoSuchRobotError, UnknownGoalError,
 
 __all__ = [
     "MODELS",
+    "Ball",
     "Bumpers",
     "Goal",
     "Pose",
@@ -41,6 +43,9 @@ __all__ = [
 
 #: Robot model names: the 2002 Saphira-era Pioneer 2-DX (default), the ARIA P3-DX and P3-AT.
 MODELS: tuple[str, ...] = ("p2dx", "p3dx", "p3at")
+
+#: The colour (RGB) a ball has unless told otherwise: a red that no wall of the maps has.
+BALL_COLOR = (230, 40, 30)
 
 #: Bumper segments per ring (front and rear).
 BUMPERS_PER_RING = 5
@@ -115,8 +120,8 @@ class SonarReadings:
 
 @dataclass(frozen=True)
 class RayHit:
-    """The nearest thing a ray met: its distance (m), ``"wall"`` or ``"robot"``, and the index
-    of the wall segment or robot."""
+    """The nearest thing a ray met: its distance (m), ``"wall"``, ``"robot"`` or ``"ball"``,
+    and the index of the wall segment, robot or ball."""
 
     distance: float
     kind: str
@@ -295,11 +300,45 @@ class World:
         """The map's solid boxes, an (n, 4, 2) array of corners (with those added since)."""
         return self._core.boxes()
 
-    def add_box(self, x1: float, y1: float, x2: float, y2: float) -> None:
+    def add_box(
+        self,
+        x1: float,
+        y1: float,
+        x2: float,
+        y2: float,
+        *,
+        color: tuple[int, int, int] | None = None,
+    ) -> None:
         """Drops a solid box with opposite corners (x1, y1) and (x2, y2) (m) into the world: the
-        sensors see it and the robots meet it from the next step on. A planner made from the
-        world before (``GridPlanner.from_world``) does not know it. ValueError on bad corners."""
-        self._core.add_box(float(x1), float(y1), float(x2), float(y2))
+        sensors see it and the robots meet it from the next step on; the camera draws it in
+        ``color`` (RGB; the boxes' green by default). A planner made from the world before
+        (``GridPlanner.from_world``) does not know it. ValueError on bad corners."""
+        rgb = None if color is None else (int(color[0]), int(color[1]), int(color[2]))
+        self._core.add_box(float(x1), float(y1), float(x2), float(y2), rgb)
+
+    def add_ball(
+        self,
+        x: float,
+        y: float,
+        *,
+        radius: float = 0.1,
+        color: tuple[int, int, int] = BALL_COLOR,
+        path: Sequence[tuple[float, float]] | None = None,
+        speed: float = 0.0,
+    ) -> Ball:
+        """Adds a coloured ball on the floor at (x, y) (m): the camera draws it (a shaded
+        sphere of ``color``, RGB), the sonar and laser hear it, the robots meet it. With
+        ``path`` (points, looped) and ``speed`` (m/s) it rolls from point to point, waiting
+        while a robot is in its way. ValueError on a bad radius (0.01 to 1 m), speed (0 to 10
+        m/s) or point."""
+        points = [(float(px), float(py)) for px, py in path or ()]
+        r, g, b = (int(c) for c in color)
+        index = self._core.add_ball(float(x), float(y), float(radius), (r, g, b), points, speed)
+        return Ball(self, index)
+
+    def balls(self) -> list[Ball]:
+        """The balls, in the order they were added."""
+        return [Ball(self, i) for i in range(len(self._core.balls()))]
 
     @property
     def segment_count(self) -> int:
@@ -313,7 +352,7 @@ class World:
         max_range: float = 30.0,
         exclude: Robot | None = None,
     ) -> RayHit | None:
-        """The nearest wall or robot on the ray from ``origin`` at heading ``theta`` within
+        """The nearest wall, robot or ball on the ray from ``origin`` at heading ``theta`` within
         ``max_range``, skipping ``exclude``; None when nothing is hit."""
         hit = self._core.cast_ray(
             float(origin[0]),
@@ -323,6 +362,33 @@ class World:
             None if exclude is None else exclude.index,
         )
         return None if hit is None else RayHit(*hit)
+
+
+class Ball:
+    """A ball of a :class:`World` (from :meth:`World.add_ball`)."""
+
+    def __init__(self, world: World, index: int) -> None:
+        self.world = world
+        self.index = index
+
+    def pose(self) -> tuple[float, float]:
+        """Where the ball truly is (m)."""
+        x, y, _, _ = self.world._core.balls()[self.index]
+        return (x, y)
+
+    @property
+    def radius(self) -> float:
+        """Its radius (m)."""
+        return self.world._core.balls()[self.index][2]
+
+    @property
+    def color(self) -> tuple[int, int, int]:
+        """Its colour (RGB)."""
+        return self.world._core.balls()[self.index][3]
+
+    def __repr__(self) -> str:
+        x, y = self.pose()
+        return f"<dsh.sim.Ball {self.index} at ({x:.2f}, {y:.2f})>"
 
 
 class Robot:

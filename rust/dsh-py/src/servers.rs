@@ -10,8 +10,8 @@ use std::time::{Duration, Instant};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_camera_server::{
-    Callback, CameraServer, CameraServerConfig, DEFAULT_RATE_HZ, Frame, FrameSource, Pattern,
-    Still, file,
+    Callback, CameraServer, CameraServerConfig, CommandSource, DEFAULT_RATE_HZ, Frame, FrameSource,
+    Pattern, Still, file,
 };
 use dsh_pioneer::{PioneerPort, PortConfig, SimSetup};
 use dsh_robot_server::{RobotLink, RobotServer, RobotServerConfig};
@@ -26,7 +26,7 @@ mod clients;
 mod fault;
 mod ros2;
 
-pub(crate) use clients::{Open, PyOtosConnection};
+pub(crate) use clients::{Open, PyOculoConnection, PyOtosConnection};
 
 /// How long one GIL-free sleep of a `wait` lasts before signals are checked again.
 const SIGNAL_POLL: Duration = Duration::from_millis(100);
@@ -148,15 +148,38 @@ fn robot_stats<'py>(py: Python<'py>, s: &RobotServer) -> PyResult<Bound<'py, PyD
 
 /// A camera source by name: "pattern", an image file (PPM, PGM or PNG); "/dev/video*" is
 /// refused (no V4L2 without a system binding).
+/// The frames of a camera server: "pattern", "cmd:COMMAND" (raw 320x240 RGB frames from its
+/// standard output), a V4L2 device ("/dev/videoN", through ffmpeg's `-f v4l2`), or an image
+/// file.
 fn named_source(source: &str) -> PyResult<Box<dyn FrameSource>> {
     if source == "pattern" {
         return Ok(Box::new(Pattern::source()));
     }
+    let (w, h) = dsh_camera_server::SIF;
+    if let Some(command) = source.strip_prefix("cmd:") {
+        let spawned = CommandSource::spawn(command, w, h);
+        return Ok(Box::new(spawned.map_err(errors::io(
+            format!("starting the camera command {command:?}"),
+            None,
+        ))?));
+    }
     if source.starts_with("/dev/video") {
-        return Err(errors::invalid(
-            "V4L2 webcams are not supported in this build (they need ioctls); use a file or \
-             'pattern'",
-        ));
+        let device = Path::new(source);
+        if !device.exists() {
+            return Err(errors::io("opening the camera", Some(device))(
+                std::io::ErrorKind::NotFound.into(),
+            ));
+        }
+        // ffmpeg speaks V4L2 (its ioctls are not in std, and unsafe code is denied here).
+        let command = format!(
+            "exec ffmpeg -loglevel error -f v4l2 -i '{source}' -vf scale={w}:{h} \
+             -f rawvideo -pix_fmt rgb24 -"
+        );
+        let spawned = CommandSource::spawn(&command, w, h);
+        return Ok(Box::new(spawned.map_err(errors::io(
+            "starting ffmpeg for the camera",
+            Some(device),
+        ))?));
     }
     let path = Path::new(source);
     let frame = file::load(path).map_err(errors::image(path))?;
@@ -205,6 +228,18 @@ fn simulator(
         ..SimSetup::default()
     };
     dsh_pioneer::serve(&setup).map_err(errors::serve(bind, 1))
+}
+
+/// Puts `balls` (where each starts, and what it is) in a served world.
+fn add_balls(
+    world: &Mutex<dsh_sim::World>,
+    balls: &[(dsh_sim::Vec2, dsh_sim::BallSpec)],
+) -> PyResult<()> {
+    let mut world = lock_ignoring_poison(world);
+    for (at, spec) in balls {
+        world.add_ball(*at, spec.clone()).map_err(errors::to_py)?;
+    }
+    Ok(())
 }
 
 /// Robot 0's camera rendered from the shared world at the requested pan.
@@ -370,9 +405,12 @@ fn start(
 /// The whole robot side in one process: the simulator with its Pioneer port, otos connected to
 /// that port over TCP (the P2OS path a real robot uses), and oculo fed by the simulated
 /// robot's camera, which pans, at ``camera_rate`` frames/s (0: unpaced). ``laser_181`` sends
-/// all 181 laser readings instead of JDE's 180. Ports of 0 pick free ones.
+/// all 181 laser readings instead of JDE's 180. Ports of 0 pick free ones. ``balls`` are put
+/// in the world first: (x, y, radius, (r, g, b), path, speed) each, as ``SimWorld.add_ball``.
+/// ``camera`` serves another source than the simulated robot's camera (as ``serve_camera``'s
+/// ``source``: a webcam, a command, a file, the pattern).
 #[pyfunction]
-#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, camera_rate=DEFAULT_RATE_HZ, laser_181=false, verbose=false))]
+#[pyo3(signature = (*, map=None, model="p2dx", seed=0, bind="127.0.0.1", sim_port=8101, robot_port=3000, camera_port=3001, watchdog=1.0, camera_rate=DEFAULT_RATE_HZ, laser_181=false, verbose=false, balls=Vec::new(), camera=None))]
 #[allow(clippy::too_many_arguments)]
 fn serve_all(
     py: Python<'_>,
@@ -387,7 +425,13 @@ fn serve_all(
     camera_rate: f64,
     laser_181: bool,
     verbose: bool,
+    balls: Vec<crate::sim::BallArgs>,
+    camera: Option<String>,
 ) -> PyResult<PyServers> {
+    let balls = balls
+        .into_iter()
+        .map(crate::sim::ball_spec)
+        .collect::<Vec<_>>();
     let sim_bind = bind_addr(bind, sim_port)?;
     let robot_bind = bind_addr(bind, robot_port)?;
     let camera_config = camera_config(bind_addr(bind, camera_port)?, camera_rate, verbose)?;
@@ -395,6 +439,7 @@ fn serve_all(
         let sim = r
             .sim
             .insert(simulator(map, model, seed, sim_bind, verbose)?);
+        add_balls(&sim.world(), &balls)?;
         let at = sim.addresses()[0];
         // Through the loopback when serving on every address.
         let ip = if at.ip().is_unspecified() {
@@ -403,7 +448,10 @@ fn serve_all(
             at.ip()
         };
         let link = RobotLink::Tcp(SocketAddr::new(ip, at.port()).to_string());
-        let camera = sim_camera(sim);
+        let camera = match &camera {
+            None => sim_camera(sim),
+            Some(source) => named_source(source)?,
+        };
         let config = robot_config(link, robot_bind, watchdog, laser_181, verbose)?;
         let robot = RobotServer::start(config);
         r.robot = Some(robot.map_err(errors::listen("the robot server (otos)", robot_bind))?);

@@ -5,8 +5,8 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_sim::{
-    CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, Pose, RobotId, SimError,
-    SonarCursor, Vec2, World, WorldConfig,
+    BallSpec, CameraConfig, HitTarget, LaserConfig, Map, MapError, MotionLimits, Pose, RobotId,
+    SimError, SonarCursor, Vec2, World, WorldConfig,
 };
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
@@ -19,6 +19,23 @@ pub(crate) mod config;
 use crate::errors::{internal, to_py};
 
 use config::{model_named, odometry_config, sonar_config, sonar_mode_of, value_err};
+
+/// A ball as Python reads it: x, y, radius, colour.
+type BallRow = (f64, f64, f64, (u8, u8, u8));
+
+/// A ball as Python gives it: x, y, radius, colour, path, speed.
+pub(crate) type BallArgs = (f64, f64, f64, (u8, u8, u8), Vec<(f64, f64)>, f64);
+
+/// Where a ball given as `BallArgs` starts, and what it is.
+pub(crate) fn ball_spec((x, y, radius, color, path, speed): BallArgs) -> (Vec2, BallSpec) {
+    let spec = BallSpec {
+        radius,
+        colour: [color.0, color.1, color.2],
+        path: path.into_iter().map(|(x, y)| Vec2::new(x, y)).collect(),
+        speed,
+    };
+    (Vec2::new(x, y), spec)
+}
 
 fn pose_tuple(p: Pose) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
@@ -449,7 +466,7 @@ impl PySimWorld {
     }
 
     /// The nearest hit of a ray from (x, y) at heading ``theta`` within ``max_range``: None, or
-    /// (distance, "wall" or "robot", segment or robot index). ``exclude`` skips one robot.
+    /// (distance, "wall", "robot" or "ball", segment, robot or ball index). ``exclude`` skips one robot.
     #[pyo3(signature = (x, y, theta, max_range=30.0, exclude=None))]
     fn cast_ray(
         &self,
@@ -474,6 +491,7 @@ impl PySimWorld {
         Ok(hit.map(|h| match h.target {
             HitTarget::Wall(s) => (h.distance, "wall", s),
             HitTarget::Robot(r) => (h.distance, "robot", r.0),
+            HitTarget::Ball(b) => (h.distance, "ball", b.0),
         }))
     }
 
@@ -508,9 +526,49 @@ impl PySimWorld {
         Ok(a.into_pyarray(py))
     }
 
-    /// Drops a solid box with opposite corners (x1, y1), (x2, y2) into the world.
-    fn add_box(&self, x1: f64, y1: f64, x2: f64, y2: f64) -> PyResult<()> {
-        self.with(|s| s.world.add_box(x1, y1, x2, y2))
+    /// Drops a solid box with opposite corners (x1, y1), (x2, y2) into the world, of ``color``
+    /// (RGB) in the camera image when given.
+    #[pyo3(signature = (x1, y1, x2, y2, color=None))]
+    fn add_box(
+        &self,
+        x1: f64,
+        y1: f64,
+        x2: f64,
+        y2: f64,
+        color: Option<(u8, u8, u8)>,
+    ) -> PyResult<()> {
+        self.with(|s| match color {
+            Some((r, g, b)) => s.world.add_coloured_box(x1, y1, x2, y2, [r, g, b]),
+            None => s.world.add_box(x1, y1, x2, y2),
+        })
+    }
+
+    /// Adds a ball of ``radius`` and ``color`` (RGB) at (x, y), rolling along the looped
+    /// ``path`` at ``speed``; returns its index.
+    #[pyo3(signature = (x, y, radius, color, path, speed))]
+    fn add_ball(
+        &self,
+        x: f64,
+        y: f64,
+        radius: f64,
+        color: (u8, u8, u8),
+        path: Vec<(f64, f64)>,
+        speed: f64,
+    ) -> PyResult<usize> {
+        let (at, spec) = ball_spec((x, y, radius, color, path, speed));
+        self.with(|s| s.world.add_ball(at, spec).map(|b| b.0))
+    }
+
+    /// The balls as a list of (x, y, radius, (r, g, b)).
+    fn balls(&self) -> Vec<BallRow> {
+        let state = self.lock();
+        let balls = state.world.balls().iter();
+        balls
+            .map(|b| {
+                let (c, [r, g, bl]) = (b.centre(), b.colour());
+                (c.x, c.y, b.radius(), (r, g, bl))
+            })
+            .collect()
     }
 
     /// The map's solid boxes as an (n, 4, 2) float array of corners.

@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use parry2d::math::Pose as Isometry;
 
+use crate::balls::{Ball, BallId, BallSpec};
 use crate::bumpers::Bumpers;
 use crate::contact::Move;
 use crate::crowd::Crowd;
@@ -59,6 +60,8 @@ pub enum HitTarget {
     Wall(usize),
     /// Another robot.
     Robot(RobotId),
+    /// A ball.
+    Ball(BallId),
 }
 
 /// The nearest hit of a ray.
@@ -79,6 +82,9 @@ pub struct World {
     scene: Arc<Scene>,
     robots: Vec<Robot>,
     crowd: Crowd,
+    balls: Vec<Ball>,
+    /// The camera colour of each of `map.boxes()`, as far as any was given.
+    box_colours: Vec<[u8; 3]>,
     steps: u64,
 }
 
@@ -96,13 +102,15 @@ impl World {
                 0.04
             };
         }
-        let scene = Arc::new(Scene::new(&map, config.include_points));
+        let scene = Arc::new(Scene::new(&map, config.include_points, &[]));
         Self {
             map,
             config,
             scene,
             robots: Vec::new(),
             crowd: Crowd::empty(),
+            balls: Vec::new(),
+            box_colours: Vec::new(),
             steps: 0,
         }
     }
@@ -146,6 +154,19 @@ impl World {
     /// world, as a `Sim.BoxObstacle` of the map: the sensors see it and the robots meet it from
     /// the next step on. For obstacles that a plan made from the original map does not know.
     pub fn add_box(&mut self, x1: f64, y1: f64, x2: f64, y2: f64) -> Result<(), SimError> {
+        self.add_coloured_box(x1, y1, x2, y2, crate::scene::BOX_COLOUR)
+    }
+
+    /// [`World::add_box`] with the box's colour in the camera image (RGB), so that a colour
+    /// schema can tell it from the rest.
+    pub fn add_coloured_box(
+        &mut self,
+        x1: f64,
+        y1: f64,
+        x2: f64,
+        y2: f64,
+        colour: [u8; 3],
+    ) -> Result<(), SimError> {
         for (what, value) in [
             ("box x1", x1),
             ("box y1", y1),
@@ -171,8 +192,26 @@ impl World {
             label: String::new(),
             params: vec![x1, y1, x2, y2],
         });
-        self.scene = Arc::new(Scene::new(&self.map, self.config.include_points));
+        let boxes = self.map.boxes().len();
+        // The boxes before this one keep their colours (the map's have the default).
+        self.box_colours
+            .resize(boxes.saturating_sub(1), crate::scene::BOX_COLOUR);
+        self.box_colours.push(colour);
+        let scene = Scene::new(&self.map, self.config.include_points, &self.box_colours);
+        self.scene = Arc::new(scene);
         Ok(())
+    }
+
+    /// Adds a ball at `centre` (m) and returns its id: from the next step on the camera draws
+    /// it, the sonar and laser hear it, the robots meet it, and it rolls along its path.
+    pub fn add_ball(&mut self, centre: Vec2, spec: BallSpec) -> Result<BallId, SimError> {
+        self.balls.push(Ball::new(centre, spec)?);
+        Ok(BallId(self.balls.len() - 1))
+    }
+
+    /// The balls, indexed by `BallId.0`.
+    pub fn balls(&self) -> &[Ball] {
+        &self.balls
     }
 
     /// Adds a robot of `model` at `pose` and returns its id. A robot placed in contact with
@@ -314,6 +353,7 @@ impl World {
                 Rng::new(mix_seed(&[seed, i as u64])),
             );
         }
+        self.balls.iter_mut().for_each(Ball::reset);
         self.rebuild_crowd();
     }
 
@@ -344,13 +384,17 @@ impl World {
     }
 
     /// Advances the world by one step: every robot moves (in id order, each seeing the others
-    /// where they are at that moment) unless blocked, then the sonar discs due in this step fire
-    /// from the robots' new poses, stamped with their own firing times.
+    /// where they are at that moment) unless blocked, then the balls roll (each waiting while a
+    /// robot is in its way), then the sonar discs due in this step fire from the robots' new
+    /// poses, stamped with their own firing times.
     pub fn step(&mut self) {
         let dt = self.config.dt;
         self.regrid_crowd();
         for i in 0..self.robots.len() {
             self.move_robot(i, dt);
+        }
+        for ball in &mut self.balls {
+            ball.roll(dt, &self.crowd, self.robots.len());
         }
         self.steps += 1;
         let t_end = self.time();
@@ -375,14 +419,20 @@ impl World {
         let target = advance(&start, v * dt, w * dt);
         let (scene, crowd, r) = (&self.scene, &self.crowd, &self.robots[i]);
         let near = crowd.near(i);
+        // A ball within a metre of the body's reach is handed to the exact test.
+        let ball_near = self
+            .balls
+            .iter()
+            .any(|b| (b.centre() - start.position()).length() < r.radius + b.radius() + 1.0);
         // Fast path: the broad phase found nothing within reach; most robot-steps end here.
-        let (fraction, stalled, bumpers) = if near.is_empty() {
+        let (fraction, stalled, bumpers) = if near.is_empty() && !ball_near {
             (1.0, false, Bumpers::default())
         } else {
             let (_, body, _) = crowd.body(i);
             let motion = Move::new(start, &target, w * dt, body, r.radius);
             let mut obstacles = Vec::new();
             motion.gather(i, near, scene, crowd, &mut obstacles);
+            motion.gather_balls(&self.balls, &mut obstacles);
             let outcome = motion.resolve(&obstacles);
             let bumpers = if obstacles.is_empty() {
                 Bumpers::default()
@@ -471,6 +521,7 @@ impl World {
                 .crowd
                 .edge_near(r.0, point)
                 .map(|(a, b)| (b - a).perp()),
+            HitTarget::Ball(b) => self.balls.get(b.0).map(|b| point - b.centre()),
         };
         match normal {
             // |cos| of the angle between the ray and the normal, against the threshold's.
@@ -500,7 +551,7 @@ impl World {
     ) -> Option<RayHit> {
         let wall = self.scene.cast(origin, dir, max_t);
         let limit = wall.map_or(max_t, |(_, t)| t);
-        match self.crowd.cast(origin, dir, limit, exclude) {
+        let nearest = match self.crowd.cast(origin, dir, limit, exclude) {
             Some((j, t)) if wall.is_none_or(|(_, tw)| t < tw) => Some(RayHit {
                 distance: t,
                 target: HitTarget::Robot(RobotId(j)),
@@ -509,6 +560,18 @@ impl World {
                 distance: t,
                 target: HitTarget::Wall(s),
             }),
+        };
+        let limit = nearest.map_or(max_t, |h| h.distance);
+        let ball = (self.balls.iter().enumerate())
+            .filter_map(|(k, b)| Some((k, b.ray_hit(origin, dir)?)))
+            .filter(|&(_, t)| t < limit)
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        match ball {
+            Some((k, t)) => Some(RayHit {
+                distance: t,
+                target: HitTarget::Ball(BallId(k)),
+            }),
+            None => nearest,
         }
     }
 
