@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
+from dsh.errors import InvalidTypeError
 from dsh.robot import CameraOptics, Robot, wrap
 from dsh.robots import SimRobot
 from dsh.robots.network import NetworkRobot
@@ -272,7 +273,7 @@ class NativeColourBlob(PerceptualSchema):
                 o.hfov,
             )
         else:
-            raise TypeError(
+            raise InvalidTypeError(
                 f"NativeColourBlob reads the in-process simulator, oculo or a ROS 2 camera, not "
                 f"{robot!r}: use ColourBlob for other robots"
             )
