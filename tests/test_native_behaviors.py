@@ -91,18 +91,21 @@ def test_the_echo_memory_in_rust_remembers_what_the_python_one_does() -> None:
     rng = np.random.default_rng(5)
     ranges = rng.uniform(0.2, 5.0, len(mounts))
     pose = (0.0, 0.0, 0.0)
-    for k in range(200):
-        now = 0.1 * k
-        # Some discs read something new, the others repeat their last reading.
+    for k in range(300):
+        # Some discs read something new (a little noise, or something else), the others
+        # repeat their last reading; the robot drives and turns, or stands a while.
         new = rng.random(len(ranges)) < 0.3
-        ranges = np.where(new, rng.uniform(0.2, 5.0, len(ranges)), ranges)
-        pose = (
-            pose[0] + 0.03 * math.cos(pose[2]),
-            pose[1] + 0.03 * math.sin(pose[2]),
-            pose[2] + 0.05,
-        )
-        got = ours.update(now, pose, ranges, mounts, 1.0)
-        want = theirs.update(now, pose, ranges, mounts, 1.0)
+        other = rng.random(len(ranges)) < 0.3
+        fresh = np.where(other, rng.uniform(0.2, 5.0, len(ranges)), ranges + rng.normal(0, 0.01))
+        ranges = np.where(new, fresh, ranges)
+        if (k // 40) % 2 == 0:
+            pose = (
+                pose[0] + 0.03 * math.cos(pose[2]),
+                pose[1] + 0.03 * math.sin(pose[2]),
+                pose[2] + 0.05,
+            )
+        got = ours.update(pose, ranges, mounts, 1.0)
+        want = theirs.update(pose, ranges, mounts, 1.0)
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
 
 

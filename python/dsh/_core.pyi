@@ -232,12 +232,11 @@ class NativeGuard:
 
 @final
 class EchoMemory:
-    """The collector's short echo memory, as the Rust collector keeps it."""
+    """The collector's echo memory, as the Rust collector keeps it (forgotten by motion)."""
 
     def __init__(self) -> None: ...
     def update(
         self,
-        now: float,
         pose: tuple[float, float, float],
         ranges: npt.NDArray[np.float64],
         mounts: npt.NDArray[np.float64],

@@ -23,9 +23,9 @@ from dsh.behaviors.perception import (
     NativeSonarEncoders,
     ObstacleDistance,
     SonarEncoders,
-    sonar_points,
 )
 from dsh.behaviors.planner import GridPlanner
+from dsh.robot import sonar_points
 
 __all__ = [
     "Advance",

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
-from dsh.robot import Robot, from_robot_frame, sonar_points, to_robot_frame
+from dsh.robot import Robot
 from dsh.robots import SimRobot
 from dsh.robots.network import NetworkRobot
 from dsh.robots.ros2 import Ros2Robot
@@ -56,43 +56,112 @@ def side_clearances(
     return left, right
 
 
-class EchoMemory:
-    """A short memory of sonar echoes in the odometry frame, as the Rust collector keeps
-    (``dsh-schemas``' ``echoes.rs``, which says why): single-ray sonars miss what lies between
-    their rays, but the rays swept over it a moment ago; and a disc's latest reading placed at
-    the current pose is off by as much as the robot moved since the disc fired."""
+#: How far (m) the body's corners swing per radian of turning on the spot: a turn counts as
+#: that much motion for the memories that forget by motion (``Odometer``).
+TURN_REACH = 0.33
+
+
+class Odometer:
+    """The way the robot has driven so far (m, turns counted by ``TURN_REACH``), from the poses
+    it is given (``dsh-schemas``' ``odometer.rs``, which says why)."""
 
     def __init__(self) -> None:
-        self._last: np.ndarray | None = None
-        self._heard: np.ndarray = np.zeros(0)  # when each disc last read something new
-        self._echoes: list[tuple[float, float, float]] = []  # (time, x, y), oldest first
+        self._moved = 0.0
+        self._pose: tuple[float, float, float] | None = None
+
+    def advance(self, pose: tuple[float, float, float]) -> float:
+        """Takes the robot's pose now (odometry) and gives the way driven so far."""
+        if self._pose is not None:
+            (x, y, theta), (px, py, pt) = pose, self._pose
+            turned = math.atan2(math.sin(theta - pt), math.cos(theta - pt))
+            self._moved += math.hypot(x - px, y - py) + TURN_REACH * abs(turned)
+        self._pose = pose
+        return self._moved
+
+
+#: The echo memory (``EchoMemory``): a new reading's ray sees through a remembered echo within
+#: ``ECHO_RAY_HALF_WIDTH`` m of it laterally and ``ECHO_SEE_THROUGH`` m short of what it met; a
+#: disc's new echo replaces those it heard within ``ECHO_SAME_PLACE`` m of motion.
+ECHO_RAY_HALF_WIDTH, ECHO_SEE_THROUGH, ECHO_SAME_PLACE = 0.04, 0.1, 0.01
+
+
+class EchoMemory:
+    """A memory of sonar echoes in the odometry frame, as the Rust collector keeps it
+    (``dsh-schemas``' ``echoes.rs``, which says why, operation for operation): single-ray sonars
+    miss what lies between their rays, but the rays swept over it a moment ago. An echo is
+    forgotten by motion, not by time: once the robot has moved ``memory`` m since it was heard,
+    or once a new reading's ray passes through where it lay; a disc's new echo replaces what it
+    heard from the same place."""
+
+    def __init__(self) -> None:
+        self._last: list[float] = []
+        self._heard: list[float | None] = []  # the way driven when each disc last read anew
+        self._echoes: list[tuple[float, float, int, float]] = []  # (x, y, disc, way driven)
+        self._odometer = Odometer()
 
     def update(
         self,
-        now: float,
         pose: tuple[float, float, float],
         ranges: np.ndarray,
         mounts: np.ndarray,
         memory: float,
         max_range: float = 4.9,
     ) -> np.ndarray:
-        """The remembered echoes younger than ``memory`` s (oldest first), then this scan's
-        echo points of the discs with nothing new within ``memory``, in the robot frame at
-        ``pose`` (a reading that differs from its disc's previous one is new)."""
-        self._echoes = [e for e in self._echoes if now - e[0] <= memory]
-        if len(self._heard) != len(ranges):
-            self._heard = np.full(len(ranges), -math.inf)
-        same = self._last is not None and len(self._last) == len(ranges)
-        new = ~(ranges == self._last) if same else np.ones(len(ranges), dtype=bool)
-        self._heard[new] = now
-        if memory > 0.0:
-            heard = sonar_points(np.where(new, ranges, np.inf), mounts, max_range)
-            self._echoes.extend((now, wx, wy) for wx, wy in from_robot_frame(heard, pose))
-        self._last = np.array(ranges, dtype=np.float64)
-        remembered = to_robot_frame([(e[1], e[2]) for e in self._echoes], pose)
-        quiet = (now - self._heard > memory) if memory > 0.0 else np.ones(len(ranges), dtype=bool)
-        scan = sonar_points(np.where(quiet, ranges, np.inf), mounts, max_range)
-        return np.vstack((remembered, scan))
+        """The remembered echoes (oldest first), then this scan's echo points of the discs
+        whose last new echo is forgotten, in the robot frame at ``pose`` (a reading that
+        differs from its disc's previous one is new); ``memory`` is how far (m) the robot
+        moves before it forgets an echo."""
+        moved = self._odometer.advance(pose)
+        x, y, theta = pose
+        s, c = math.sin(theta), math.cos(theta)
+        r = [float(v) for v in np.asarray(ranges, dtype=np.float64)]
+        discs = np.asarray(mounts, dtype=np.float64).reshape(-1, 3).tolist()
+        new = [i >= len(self._last) or self._last[i] != r[i] for i in range(len(r))]
+
+        def robot(wx: float, wy: float) -> tuple[float, float]:
+            dx, dy = wx - x, wy - y
+            return c * dx + s * dy, -s * dx + c * dy
+
+        def seen_through(px: float, py: float) -> bool:
+            for ri, (mx, my, mt), is_new in zip(r, discs, new, strict=True):
+                ms, mc = math.sin(mt), math.cos(mt)
+                dx, dy = px - mx, py - my
+                along, lateral = dx * mc + dy * ms, -dx * ms + dy * mc
+                if (
+                    is_new
+                    and 0.0 < along < ri - ECHO_SEE_THROUGH
+                    and abs(lateral) < ECHO_RAY_HALF_WIDTH
+                ):
+                    return True
+            return False
+
+        self._echoes = [
+            e for e in self._echoes if moved - e[3] <= memory and not seen_through(*robot(e[0], e[1]))
+        ]
+        self._heard = (self._heard + [None] * len(r))[: len(r)]
+        scan = [
+            (mx + ri * math.cos(mt), my + ri * math.sin(mt))
+            if math.isfinite(ri) and ri < max_range
+            else None
+            for ri, (mx, my, mt) in zip(r, discs, strict=True)
+        ]
+        for disc, p in enumerate(scan):
+            if not new[disc]:
+                continue
+            self._heard[disc] = moved
+            if memory > 0.0 and p is not None:
+                self._echoes = [
+                    e for e in self._echoes if e[2] != disc or moved - e[3] >= ECHO_SAME_PLACE
+                ]
+                self._echoes.append((x + c * p[0] - s * p[1], y + s * p[0] + c * p[1], disc, moved))
+        self._last = r
+        out = [robot(e[0], e[1]) for e in self._echoes]
+        out.extend(
+            p
+            for p, h in zip(scan, self._heard, strict=True)
+            if p is not None and (memory <= 0.0 or h is None or moved - h > memory)
+        )
+        return np.array(out, dtype=np.float64).reshape(-1, 2)
 
 
 #: How far apart (m) the laser's echo points are kept, at least (``dsh-schemas``' ``points.rs``).
@@ -124,9 +193,9 @@ def laser_points(
 
 
 #: The laser memory (``LaserMemory``): how near the robot (m) points are kept, one a square
-#: of ``LASER_CELL`` m; a turn counts ``LASER_TURN_REACH`` m of motion a radian; a beam sees
-#: through a point at least ``LASER_SEE_THROUGH`` m short of what it met.
-LASER_REACH, LASER_CELL, LASER_TURN_REACH, LASER_SEE_THROUGH = 1.0, 0.05, 0.33, 0.1
+#: of ``LASER_CELL`` m; a beam sees through a point at least ``LASER_SEE_THROUGH`` m short of
+#: what it met.
+LASER_REACH, LASER_CELL, LASER_SEE_THROUGH = 1.0, 0.05, 0.1
 
 
 class LaserMemory:
@@ -137,9 +206,8 @@ class LaserMemory:
     beam passes through where they lay."""
 
     def __init__(self) -> None:
-        self._points: list[tuple[float, float, float]] = []  # (x, y, motion)
-        self._moved = 0.0
-        self._pose: tuple[float, float, float] | None = None
+        self._points: list[tuple[float, float, float]] = []  # (x, y, way driven)
+        self._odometer = Odometer()
 
     def update(
         self,
@@ -152,14 +220,9 @@ class LaserMemory:
         """The remembered points near the robot (the scan's among them), then the scan's
         points ``seen`` beyond the reach, robot frame; ``geometry`` is the scan's (mount,
         first bearing, step)."""
+        moved = self._odometer.advance(pose)
         x, y, theta = pose
-        if self._pose is not None:
-            px, py, pt = self._pose
-            turned = math.atan2(math.sin(theta - pt), math.cos(theta - pt))
-            self._moved += math.hypot(x - px, y - py) + LASER_TURN_REACH * abs(turned)
-        self._pose = pose
         s, c = math.sin(theta), math.cos(theta)
-        moved = self._moved
         r = [float(v) for v in np.asarray(ranges, dtype=np.float64)]
         (mx, my, mt), start, step = geometry
 
@@ -222,8 +285,8 @@ class SonarEncoders(RobotPerception):
     """The paper's first perceptual schema: collects sonar and encoder data.
 
     Publishes ``sonar`` (ranges, m), ``points`` (the echo points of this scan and the new
-    echoes of the last ``memory`` s, 1.0, in the robot frame: see ``EchoMemory``) and ``pose``
-    (odometry, [x, y, theta]). With ``laser`` (a parameter; by default when the robot has no
+    echoes heard within the last ``memory`` m of motion, 1.0, in the robot frame: see
+    ``EchoMemory``) and ``pose`` (odometry, [x, y, theta]). With ``laser`` (a parameter; by default when the robot has no
     sonar ring) the points of the laser's latest scan within ``laser_range`` (4.9 m) come
     after the sonar's (``laser_points``), those near the robot remembered out of view for
     ``laser_memory`` m of motion (1.0; ``LaserMemory``); ``sonar_points`` are the sonar's
@@ -251,9 +314,7 @@ class SonarEncoders(RobotPerception):
         pose = (float(x), float(y), float(theta))
         mounts = np.asarray(self.robot.sonar_poses(), dtype=np.float64).reshape(-1, 3)
         params = self.params
-        points = self._memory.update(
-            self.now, pose, ranges, mounts, float(params.get("memory", 1.0))
-        )
+        points = self._memory.update(pose, ranges, mounts, float(params.get("memory", 1.0)))
         sonar_points = points  # the guard continues the faces of these only (see echoes.rs)
         scan = self.robot.laser() if reads_laser(params, len(mounts)) else None
         if scan is not None:

@@ -14,8 +14,8 @@ use crate::param_f64;
 use crate::points::{NO_ECHO, laser_points, sonar_scan};
 use crate::source::Source;
 
-/// Publishes `sonar` (ranges, m), `points` (the echo points of this scan and the new echoes of
-/// the last `memory` s, 1.0, in the robot frame: an M x 2 array; see `EchoMemory`) and `pose`
+/// Publishes `sonar` (ranges, m), `points` (the echo points of this scan and the new echoes
+/// heard within the last `memory` m of motion, 1.0, in the robot frame: an M x 2 array; see `EchoMemory`) and `pose`
 /// (odometry, [x, y, theta]). With `laser` (a parameter; by default when the robot has no
 /// sonar ring) the points of the laser's latest scan within `laser_range` (4.9 m) come after
 /// the sonar's, those near the robot remembered out of view for `laser_memory` m of motion
@@ -69,9 +69,9 @@ impl Schema for SonarEncoders {
         let scan = sonar_scan(&ranges, &self.mounts);
         let pose = reading.odometry;
         let mut points = lock_ignoring_poison(&self.memory).update(
-            cx.now().as_secs_f64(),
             pose,
             &ranges,
+            &self.mounts,
             &scan,
             param_f64(cx, "memory", 1.0),
         );

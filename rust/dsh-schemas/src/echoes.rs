@@ -1,65 +1,106 @@
-//! A short memory of sonar echoes, so that what one sonar saw a moment ago still counts.
+//! A memory of sonar echoes, so that what one sonar saw a moment ago still counts.
 //!
 //! A Pioneer's sonar discs are single rays 20-40 degrees apart (MobileSim's default), and each
 //! disc refreshes only every 320 ms: a box corner or a thin leg between two rays is invisible
 //! in one scan, yet the rays swept over it as the robot turned or drove up to it. Each new
 //! echo is placed in the odometry frame with the pose of the scan that first saw it, and given
-//! back in the robot's current frame for `memory` seconds. A disc's latest reading, placed at
-//! the current pose, would be wrong by as much as the robot moved since the disc fired (up to
-//! 20 cm while turning on the spot), so it is given only for a disc that has not fired anything
-//! new within `memory` (a robot standing still, with noiseless readings); this keeps a detour's
-//! obstacle in its place instead of smearing it into the goal's corridor.
+//! back in the robot's current frame.
+//!
+//! It is forgotten by motion, not by time: once the robot has moved `memory` m since it was
+//! heard (a turn counts as far as the body's corners swing: [`Odometer`]), or once a new
+//! reading's ray passes through where it lay (what made it has gone). A robot that waits
+//! keeps what it heard: a box's corner heard once beside the body stays there (a memory of one
+//! second forgot it, and the robot turned onto it). A disc that hears anew from where the
+//! robot stands replaces what it heard from there: a standing robot's noisy readings of one
+//! surface would otherwise pile up, and the nearest of them creep towards the body until the
+//! guard held the robot for good (the built-in office's pillar, seed 0).
+//!
+//! A disc's latest reading, placed at the current pose, would be wrong by as much as the robot
+//! moved since the disc fired (up to 20 cm while turning on the spot), so it is given only for
+//! a disc whose last new echo is forgotten; this keeps a detour's obstacle in its place instead
+//! of smearing it into the goal's corridor.
 
-use std::collections::VecDeque;
+use dsh_sim::Pose;
 
-/// Echoes in the odometry frame with the time they were heard.
+use crate::frames::Frame;
+use crate::guard::Point;
+use crate::odometer::Odometer;
+
+/// A ray sees through a remembered echo that lies within this (m) of it, laterally ...
+const RAY_HALF_WIDTH: f64 = 0.04;
+/// ... and at least this much (m) short of what the ray met: nearer echoes are the same surface.
+const SEE_THROUGH_MARGIN: f64 = 0.1;
+/// A disc's new echo replaces those it heard within this much motion (m): from the same place.
+const SAME_PLACE: f64 = 0.01;
+
+/// One remembered echo: where (odometry frame), by which disc, and the way driven then.
+#[derive(Clone, Copy, Debug)]
+struct Echo {
+    at: [f64; 2],
+    disc: usize,
+    moved: f64,
+}
+
+/// Sonar echoes in the odometry frame, with the way the robot had driven when each was heard.
 #[derive(Debug, Default)]
 pub struct EchoMemory {
     last_ranges: Vec<f64>,
+    /// The way driven when each disc last read something new.
     heard: Vec<Option<f64>>,
-    echoes: VecDeque<(f64, [f64; 2])>,
+    echoes: Vec<Echo>,
+    odometer: Odometer,
+}
+
+/// Whether the ray of a disc at `mount` that met something at `r` passes through `p` (robot
+/// frame).
+fn passes_through(mount: &Pose, r: f64, [px, py]: Point) -> bool {
+    let (s, c) = mount.theta.sin_cos();
+    let (dx, dy) = (px - mount.x, py - mount.y);
+    let along = dx * c + dy * s;
+    let lateral = -dx * s + dy * c;
+    along > 0.0 && along < r - SEE_THROUGH_MARGIN && lateral.abs() < RAY_HALF_WIDTH
 }
 
 impl EchoMemory {
     /// Takes one scan: `points` are its echo points (robot frame, None without an echo) and
-    /// `ranges` the readings they came from, one per disc (a reading that differs from the
-    /// disc's previous one is new: the simulator's and a real sonar's noise make a repeated
-    /// reading a stale one). Returns the remembered echoes younger than `memory` s, oldest
-    /// first, then the scan's points of the discs with nothing new within `memory`, in the
-    /// robot frame at `pose` ([x, y, theta], odometry).
+    /// `ranges` the readings they came from, one per disc at `mounts` (a reading that differs
+    /// from the disc's previous one is new: the simulator's and a real sonar's noise make a
+    /// repeated reading a stale one). Returns the remembered echoes (oldest first), then the
+    /// scan's points of the discs whose last new echo is forgotten, in the robot frame at
+    /// `pose` ([x, y, theta], odometry). `memory` is how far (m) the robot moves before it
+    /// forgets an echo; 0 remembers nothing.
     pub fn update(
         &mut self,
-        now: f64,
         pose: [f64; 3],
         ranges: &[f64],
-        points: &[Option<[f64; 2]>],
+        mounts: &[Pose],
+        points: &[Option<Point>],
         memory: f64,
-    ) -> Vec<[f64; 2]> {
-        let [x, y, theta] = pose;
-        let (s, c) = theta.sin_cos();
-        while self.echoes.front().is_some_and(|&(t, _)| now - t > memory) {
-            self.echoes.pop_front();
-        }
+    ) -> Vec<Point> {
+        let moved = self.odometer.advance(pose);
+        let frame = Frame::new(pose);
+        let new: Vec<bool> = (ranges.iter().enumerate())
+            .map(|(i, r)| self.last_ranges.get(i) != Some(r))
+            .collect();
+        self.echoes.retain(|e| {
+            let p = frame.to_robot(e.at);
+            let seen_through = (ranges.iter().zip(mounts).zip(&new))
+                .any(|((&r, m), &is_new)| is_new && passes_through(m, r, p));
+            moved - e.moved <= memory && !seen_through
+        });
         self.heard.resize(ranges.len(), None);
-        for (i, (&r, p)) in ranges.iter().zip(points).enumerate() {
-            if self.last_ranges.get(i).is_some_and(|&last| last == r) {
-                continue;
-            }
-            self.heard[i] = Some(now);
-            if let (true, Some([px, py])) = (memory > 0.0, p) {
-                self.echoes
-                    .push_back((now, [x + c * px - s * py, y + s * px + c * py]));
+        for (disc, p) in points.iter().enumerate().filter(|&(i, _)| new[i]) {
+            self.heard[disc] = Some(moved);
+            if let (true, Some(p)) = (memory > 0.0, p) {
+                (self.echoes).retain(|e| e.disc != disc || moved - e.moved >= SAME_PLACE);
+                let at = frame.from_robot(*p);
+                self.echoes.push(Echo { at, disc, moved });
             }
         }
         self.last_ranges.clear();
         self.last_ranges.extend_from_slice(ranges);
-        let mut out: Vec<[f64; 2]> = (self.echoes.iter())
-            .map(|&(_, [wx, wy])| {
-                let (dx, dy) = (wx - x, wy - y);
-                [c * dx + s * dy, -s * dx + c * dy]
-            })
-            .collect();
-        let quiet = |h: &Option<f64>| memory <= 0.0 || h.is_none_or(|t| now - t > memory);
+        let mut out: Vec<Point> = self.echoes.iter().map(|e| frame.to_robot(e.at)).collect();
+        let quiet = |h: &Option<f64>| memory <= 0.0 || h.is_none_or(|m| moved - m > memory);
         out.extend(
             (points.iter().zip(&self.heard))
                 .filter(|(_, h)| quiet(h))
@@ -67,52 +108,93 @@ impl EchoMemory {
         );
         out
     }
+
+    /// How many echoes it remembers.
+    pub fn len(&self) -> usize {
+        self.echoes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.echoes.is_empty()
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    const AHEAD: Pose = Pose {
+        x: 0.0,
+        y: 0.0,
+        theta: 0.0,
+    };
 
     #[test]
-    fn a_new_echo_stays_in_view_after_the_robot_turned_away_and_expires() {
+    fn a_new_echo_stays_in_view_after_the_robot_turned_away_until_it_drove_on() {
         let mut m = EchoMemory::default();
-        // An echo 1 m ahead, heard at t = 0 from the origin.
-        let out = m.update(0.0, [0.0, 0.0, 0.0], &[1.0], &[Some([1.0, 0.0])], 1.0);
+        // An echo 1 m ahead, heard from the origin.
+        let out = m.update([0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
         assert_eq!(out, vec![[1.0, 0.0]]);
-        // Turned left by 90 degrees, no echo now: the remembered one is on the right.
-        let out = m.update(
-            0.5,
-            [0.0, 0.0, std::f64::consts::FRAC_PI_2],
-            &[5.0],
-            &[None],
+        // Turned left by 90 degrees, nothing heard now: the remembered one is on the right,
+        // for as long as the robot stands there.
+        let left = [0.0, 0.0, FRAC_PI_2];
+        for _ in 0..100 {
+            let out = m.update(left, &[5.0], &[AHEAD], &[None], 1.0);
+            assert_eq!(out.len(), 1);
+            assert!(out[0][0].abs() < 1e-12 && (out[0][1] + 1.0).abs() < 1e-12);
+        }
+        // Driven 0.5 m on (the turn counted 0.52 m): forgotten.
+        let on = [0.0, 0.5, FRAC_PI_2];
+        assert!(m.update(on, &[5.0], &[AHEAD], &[None], 1.0).is_empty());
+    }
+
+    #[test]
+    fn what_a_new_reading_sees_through_is_forgotten() {
+        let mut m = EchoMemory::default();
+        m.update([0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
+        // Driven 5 cm back, the same ray meets something 3 m away: what was at 1 m has gone.
+        let back = [-0.05, 0.0, 0.0];
+        let out = m.update(back, &[3.0], &[AHEAD], &[Some([3.0, 0.0])], 1.0);
+        assert_eq!(out, vec![[3.0, 0.0]]);
+        // A ray 10 cm beside it does not see through it.
+        let mut m = EchoMemory::default();
+        let beside = Pose::new(0.0, 0.1, 0.0);
+        let discs = [AHEAD, beside];
+        m.update(
+            [0.0; 3],
+            &[1.0, 1.0],
+            &discs,
+            &[Some([1.0, 0.0]), None],
             1.0,
         );
-        assert_eq!(out.len(), 1);
-        assert!(out[0][0].abs() < 1e-12 && (out[0][1] + 1.0).abs() < 1e-12);
-        // Older than the memory: gone.
-        assert!(
-            m.update(1.2, [0.0, 0.0, 0.0], &[5.0], &[None], 1.0)
-                .is_empty()
-        );
+        let (ranges, scan) = ([1.0, 3.0], [Some([1.0, 0.0]), Some([3.0, 0.1])]);
+        assert_eq!(m.update(back, &ranges, &discs, &scan, 1.0).len(), 2);
+    }
+
+    #[test]
+    fn a_standing_robot_keeps_one_echo_a_disc_however_noisy_its_readings() {
+        let mut m = EchoMemory::default();
+        for k in 0..500 {
+            let r = 1.0 - 0.001 * f64::from(k % 7); // noise: every reading is new
+            let out = m.update([0.0; 3], &[r], &[AHEAD], &[Some([r, 0.0])], 1.0);
+            assert_eq!(out, vec![[r, 0.0]], "the latest reading only");
+        }
+        assert_eq!(m.len(), 1);
     }
 
     #[test]
     fn a_stale_reading_stays_where_it_was_heard() {
         let mut m = EchoMemory::default();
-        m.update(0.0, [0.0, 0.0, 0.0], &[1.0], &[Some([1.0, 0.0])], 1.0);
+        m.update([0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
         // The same reading again (stale) after driving 0.2 m: where it was heard, 0.8 m ahead.
-        let out = m.update(0.1, [0.2, 0.0, 0.0], &[1.0], &[Some([1.0, 0.0])], 1.0);
+        let out = m.update([0.2, 0.0, 0.0], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
         assert_eq!(out.len(), 1);
         assert!((out[0][0] - 0.8).abs() < 1e-12);
-        // Nothing new for longer than the memory (standing still): the latest reading counts.
-        let out = m.update(1.5, [0.2, 0.0, 0.0], &[1.0], &[Some([1.0, 0.0])], 1.0);
-        assert_eq!(out, vec![[1.0, 0.0]]);
         // No memory: the scan alone.
         let mut m = EchoMemory::default();
-        m.update(0.0, [0.0, 0.0, 0.0], &[1.0], &[Some([1.0, 0.0])], 0.0);
-        assert_eq!(
-            m.update(0.1, [0.0; 3], &[2.0], &[Some([2.0, 0.0])], 0.0),
-            vec![[2.0, 0.0]]
-        );
+        m.update([0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 0.0);
+        let out = m.update([0.0; 3], &[2.0], &[AHEAD], &[Some([2.0, 0.0])], 0.0);
+        assert_eq!(out, vec![[2.0, 0.0]]);
     }
 }

@@ -13,23 +13,43 @@ pub const LOCALIZE: &str = "localize";
 
 /// `points` (robot frame at `pose`) in the frame of the pose (odometry or map).
 pub fn from_robot_frame(points: &[Point], pose: [f64; 3]) -> Vec<Point> {
-    let [x, y, theta] = pose;
-    let (c, s) = (theta.cos(), theta.sin());
-    (points.iter())
-        .map(|&[px, py]| [x + c * px - s * py, y + s * px + c * py])
-        .collect()
+    let frame = Frame::new(pose);
+    points.iter().map(|&p| frame.from_robot(p)).collect()
 }
 
 /// `points` (odometry or map frame) in the frame of a robot at `pose`.
 pub fn to_robot_frame(points: &[Point], pose: [f64; 3]) -> Vec<Point> {
-    let [x, y, theta] = pose;
-    let (c, s) = (theta.cos(), theta.sin());
-    (points.iter())
-        .map(|&[px, py]| {
-            let (dx, dy) = (px - x, py - y);
-            [c * dx + s * dy, -s * dx + c * dy]
-        })
-        .collect()
+    let frame = Frame::new(pose);
+    points.iter().map(|&p| frame.to_robot(p)).collect()
+}
+
+/// A pose's frame: points between the robot's frame at the pose and the pose's own frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    x: f64,
+    y: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl Frame {
+    pub fn new([x, y, theta]: [f64; 3]) -> Frame {
+        let (sin, cos) = theta.sin_cos();
+        Frame { x, y, sin, cos }
+    }
+
+    /// `[px, py]` (robot frame) in the pose's frame.
+    pub fn from_robot(&self, [px, py]: [f64; 2]) -> [f64; 2] {
+        let (c, s) = (self.cos, self.sin);
+        [self.x + c * px - s * py, self.y + s * px + c * py]
+    }
+
+    /// `[wx, wy]` (the pose's frame) in the robot's frame.
+    pub fn to_robot(&self, [wx, wy]: [f64; 2]) -> [f64; 2] {
+        let (c, s) = (self.cos, self.sin);
+        let (dx, dy) = (wx - self.x, wy - self.y);
+        [c * dx + s * dy, -s * dx + c * dy]
+    }
 }
 
 /// `b` in the frame of `a`.
@@ -90,4 +110,23 @@ pub fn odometry_heading(
         Some(odo) => wrap(heading + odo[2] - pose[2]),
         None => heading,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn a_frame_takes_points_there_and_back() {
+        let f = Frame::new([1.0, 2.0, FRAC_PI_2]);
+        let [wx, wy] = f.from_robot([1.0, 0.0]);
+        assert!((wx - 1.0).abs() < 1e-12 && (wy - 3.0).abs() < 1e-12);
+        let [px, py] = f.to_robot([wx, wy]);
+        assert!((px - 1.0).abs() < 1e-12 && py.abs() < 1e-12);
+        assert_eq!(
+            from_robot_frame(&[[1.0, 0.0]], [1.0, 2.0, FRAC_PI_2]).len(),
+            1
+        );
+    }
 }

@@ -12,15 +12,15 @@
 use dsh_sim::Pose;
 
 use crate::commands::wrap;
+use crate::frames::Frame;
 use crate::guard::Point;
+use crate::odometer::Odometer;
 
 /// How near the robot's centre (m) the points are remembered: what the body may meet in a
 /// creep or a turn before the laser sees it again.
 pub const REACH: f64 = 1.0;
 /// One point is kept per square of this side (m), the spacing of the scan's points.
 const CELL: f64 = 0.05;
-/// How far (m) the body's corners swing per radian of turning on the spot.
-const TURN_REACH: f64 = 0.33;
 /// A beam sees through a remembered point that lies at least this much (m) short of what it met.
 const SEE_THROUGH_MARGIN: f64 = 0.1;
 
@@ -55,8 +55,7 @@ impl Beams<'_> {
 #[derive(Debug, Default)]
 pub struct LaserMemory {
     points: Vec<([f64; 2], f64)>,
-    moved: f64,
-    last_pose: Option<[f64; 3]>,
+    odometer: Odometer,
 }
 
 impl LaserMemory {
@@ -71,19 +70,10 @@ impl LaserMemory {
         beams: &Beams<'_>,
         memory: f64,
     ) -> Vec<Point> {
-        let [x, y, theta] = pose;
-        if let Some([px, py, pt]) = self.last_pose {
-            self.moved += (x - px).hypot(y - py) + TURN_REACH * wrap(theta - pt).abs();
-        }
-        self.last_pose = Some(pose);
-        let (s, c) = theta.sin_cos();
-        let to_robot = |[wx, wy]: [f64; 2]| {
-            let (dx, dy) = (wx - x, wy - y);
-            [c * dx + s * dy, -s * dx + c * dy]
-        };
-        let moved = self.moved;
+        let moved = self.odometer.advance(pose);
+        let frame = Frame::new(pose);
         self.points
-            .retain(|&(at, when)| moved - when <= memory && !beams.see_through(to_robot(at)));
+            .retain(|&(at, when)| moved - when <= memory && !beams.see_through(frame.to_robot(at)));
         let near = |p: &Point| p[0].hypot(p[1]) <= REACH;
         if memory > 0.0 {
             let cell = |p: [f64; 2]| {
@@ -91,12 +81,16 @@ impl LaserMemory {
                 (k(p[0]), k(p[1]))
             };
             for &[px, py] in seen.iter().filter(|p| near(p)) {
-                let at = [x + c * px - s * py, y + s * px + c * py];
+                let at = frame.from_robot([px, py]);
                 self.points.retain(|&(q, _)| cell(q) != cell(at));
                 self.points.push((at, moved));
             }
         }
-        let mut out: Vec<Point> = self.points.iter().map(|&(at, _)| to_robot(at)).collect();
+        let mut out: Vec<Point> = self
+            .points
+            .iter()
+            .map(|&(at, _)| frame.to_robot(at))
+            .collect();
         let rest = seen.iter().filter(|p| memory <= 0.0 || !near(p));
         out.extend(rest.copied());
         out

@@ -19,6 +19,7 @@ pub mod laser_memory;
 pub mod localize;
 pub mod motion;
 mod obstacle;
+pub mod odometer;
 pub mod planner;
 pub mod points;
 pub mod source;
