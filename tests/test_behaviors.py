@@ -562,23 +562,23 @@ def test_the_echo_memory_keeps_what_a_ray_saw_until_the_robot_drives_on() -> Non
 
     mounts = np.array([[0.2, 0.0, 0.0]])
     memory = EchoMemory()
-    out = memory.update((0.0, 0.0, 0.0), np.array([0.8]), mounts, 1.0)
+    out = memory.update(0.0, (0.0, 0.0, 0.0), np.array([0.8]), mounts, 1.0)
     assert np.allclose(out, [[1.0, 0.0]])
     # Turned by 90 degrees to the left, no echo: the remembered one is on the right, for as
     # long as the robot stands there (forgotten by motion, not by time).
     for _ in range(50):
-        out = memory.update((0.0, 0.0, math.pi / 2), np.array([5.0]), mounts, 1.0)
+        out = memory.update(0.0, (0.0, 0.0, math.pi / 2), np.array([5.0]), mounts, 1.0)
         assert np.allclose(out, [[0.0, -1.0]], atol=1e-9)
     # Driven half a metre on (the turn counted 0.52 m): forgotten.
-    assert len(memory.update((0.0, 0.5, math.pi / 2), np.array([5.0]), mounts, 1.0)) == 0
+    assert len(memory.update(0.0, (0.0, 0.5, math.pi / 2), np.array([5.0]), mounts, 1.0)) == 0
     # A standing robot's noisy readings of one surface do not pile up: one echo a disc.
     memory = EchoMemory()
     for k in range(100):
         r = 0.8 - 0.001 * (k % 7)
-        out = memory.update((0.0, 0.0, 0.0), np.array([r]), mounts, 1.0)
+        out = memory.update(0.0, (0.0, 0.0, 0.0), np.array([r]), mounts, 1.0)
         assert np.allclose(out, [[0.2 + r, 0.0]])
     # What a new reading's ray passes through has gone.
-    out = memory.update((-0.05, 0.0, 0.0), np.array([3.0]), mounts, 1.0)
+    out = memory.update(0.0, (-0.05, 0.0, 0.0), np.array([3.0]), mounts, 1.0)
     assert np.allclose(out, [[3.2, 0.0]])
 
 

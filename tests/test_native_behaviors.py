@@ -92,6 +92,7 @@ def test_the_echo_memory_in_rust_remembers_what_the_python_one_does() -> None:
     ranges = rng.uniform(0.2, 5.0, len(mounts))
     pose = (0.0, 0.0, 0.0)
     for k in range(300):
+        now = 0.1 * k
         # Some discs read something new (a little noise, or something else), the others
         # repeat their last reading; the robot drives and turns, or stands a while.
         new = rng.random(len(ranges)) < 0.3
@@ -104,9 +105,10 @@ def test_the_echo_memory_in_rust_remembers_what_the_python_one_does() -> None:
                 pose[1] + 0.03 * math.sin(pose[2]),
                 pose[2] + 0.05,
             )
-        got = ours.update(pose, ranges, mounts, 1.0)
-        want = theirs.update(pose, ranges, mounts, 1.0)
+        got = ours.update(now, pose, ranges, mounts, 1.0)
+        want = theirs.update(now, pose, ranges, mounts, 1.0)
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+        assert ours.recent_from == theirs.recent_from
 
 
 def _gotopoint_trace(native: bool, target: tuple[float, float], seed: int) -> tuple[list, tuple]:

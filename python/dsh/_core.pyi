@@ -237,11 +237,14 @@ class EchoMemory:
     def __init__(self) -> None: ...
     def update(
         self,
+        now: float,
         pose: tuple[float, float, float],
         ranges: npt.NDArray[np.float64],
         mounts: npt.NDArray[np.float64],
         memory: float,
     ) -> npt.NDArray[np.float64]: ...
+    @property
+    def recent_from(self) -> int: ...
 
 def distance_in_direction(
     points: npt.NDArray[np.float64], direction: float, half_width: float, body_radius: float

@@ -79,6 +79,11 @@ class Odometer:
         return self._moved
 
 
+#: How far (m) the robot moves before the echo memory forgets an echo, by default
+#: (``echoes.rs`` says why).
+ECHO_MEMORY = 0.5
+#: The echoes heard within this (s) are the recent ones, whose faces the guard continues.
+ECHO_RECENT = 1.0
 #: The echo memory (``EchoMemory``): a new reading's ray sees through a remembered echo within
 #: ``ECHO_RAY_HALF_WIDTH`` m of it laterally and ``ECHO_SEE_THROUGH`` m short of what it met; a
 #: disc's new echo replaces those it heard within ``ECHO_SAME_PLACE`` m of motion.
@@ -96,11 +101,15 @@ class EchoMemory:
     def __init__(self) -> None:
         self._last: list[float] = []
         self._heard: list[float | None] = []  # the way driven when each disc last read anew
-        self._echoes: list[tuple[float, float, int, float]] = []  # (x, y, disc, way driven)
+        self._echoes: list[tuple[float, float, int, float, float]] = []  # x, y, disc, way, time
         self._odometer = Odometer()
+        #: Where the echoes heard within the last ``ECHO_RECENT`` s begin in the last update's
+        #: points (the guard continues the faces of these only: ``echoes.rs`` says why).
+        self.recent_from = 0
 
     def update(
         self,
+        now: float,
         pose: tuple[float, float, float],
         ranges: np.ndarray,
         mounts: np.ndarray,
@@ -153,9 +162,11 @@ class EchoMemory:
                 self._echoes = [
                     e for e in self._echoes if e[2] != disc or moved - e[3] >= ECHO_SAME_PLACE
                 ]
-                self._echoes.append((x + c * p[0] - s * p[1], y + s * p[0] + c * p[1], disc, moved))
+                wx, wy = x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]
+                self._echoes.append((wx, wy, disc, moved, now))
         self._last = r
         out = [robot(e[0], e[1]) for e in self._echoes]
+        self.recent_from = sum(1 for e in self._echoes if now - e[4] > ECHO_RECENT)
         out.extend(
             p
             for p, h in zip(scan, self._heard, strict=True)
@@ -285,7 +296,7 @@ class SonarEncoders(RobotPerception):
     """The paper's first perceptual schema: collects sonar and encoder data.
 
     Publishes ``sonar`` (ranges, m), ``points`` (the echo points of this scan and the new
-    echoes heard within the last ``memory`` m of motion, 1.0, in the robot frame: see
+    echoes heard within the last ``memory`` m of motion, 0.5, in the robot frame: see
     ``EchoMemory``) and ``pose`` (odometry, [x, y, theta]). With ``laser`` (a parameter; by default when the robot has no
     sonar ring) the points of the laser's latest scan within ``laser_range`` (4.9 m) come
     after the sonar's (``laser_points``), those near the robot remembered out of view for
@@ -314,8 +325,10 @@ class SonarEncoders(RobotPerception):
         pose = (float(x), float(y), float(theta))
         mounts = np.asarray(self.robot.sonar_poses(), dtype=np.float64).reshape(-1, 3)
         params = self.params
-        points = self._memory.update(pose, ranges, mounts, float(params.get("memory", 1.0)))
-        sonar_points = points  # the guard continues the faces of these only (see echoes.rs)
+        memory = float(params.get("memory", ECHO_MEMORY))
+        points = self._memory.update(self.now, pose, ranges, mounts, memory)
+        # The guard continues the faces of the recent ones only (see echoes.rs).
+        sonar_points = points[self._memory.recent_from :]
         scan = self.robot.laser() if reads_laser(params, len(mounts)) else None
         if scan is not None:
             mount, start, step = self.robot.laser_geometry(len(scan))

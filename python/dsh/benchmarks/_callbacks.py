@@ -78,7 +78,7 @@ class GoToPointCallbacks:
         pose = (float(x), float(y), float(theta))
         ranges = np.ascontiguousarray(self.robot.sonar(), dtype=np.float64)
         points = np.ascontiguousarray(
-            self.f.memory.update(pose, ranges, self.mounts, 1.0)
+            self.f.memory.update(self.now, pose, ranges, self.mounts, 1.0)
         )
         if self.robot.bumpers().any() or self.robot.stalled():
             self.touched_at = self.now

@@ -60,10 +60,12 @@ impl PyEchoMemory {
 
     /// One scan of `ranges` from discs at `mounts` ((N, 3): x, y, heading), the robot at
     /// `pose` (odometry): the echo points to count now, robot frame, as the collector
-    /// publishes them; `memory` is how far (m) the robot moves before it forgets an echo.
+    /// publishes them; `memory` is how far (m) the robot moves before it forgets an echo,
+    /// and `now` (s) dates the echoes heard now.
     fn update<'py>(
         &self,
         py: Python<'py>,
+        now: f64,
         pose: [f64; 3],
         ranges: PyReadonlyArray1<'_, f64>,
         mounts: PyReadonlyArray2<'_, f64>,
@@ -82,8 +84,15 @@ impl PyEchoMemory {
             .map(|m| Pose::new(m[0], m[1], m[2]))
             .collect();
         let scan = points::sonar_scan(&ranges, &mounts);
-        let out = lock_ignoring_poison(&self.memory).update(pose, &ranges, &mounts, &scan, memory);
+        let out =
+            lock_ignoring_poison(&self.memory).update(now, pose, &ranges, &mounts, &scan, memory);
         Ok(points_out(py, out))
+    }
+
+    /// Where, in the points the last update gave, those heard within the last second begin.
+    #[getter]
+    fn recent_from(&self) -> usize {
+        lock_ignoring_poison(&self.memory).recent_from()
     }
 }
 

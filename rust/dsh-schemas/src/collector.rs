@@ -8,18 +8,19 @@ use dsh_base::lock_ignoring_poison;
 use dsh_core::{CallbackResult, Context, FloatArray, Schema, Value};
 use dsh_sim::Pose;
 
-use crate::echoes::EchoMemory;
+use crate::echoes::{ECHO_MEMORY, EchoMemory};
 use crate::laser_memory::{Beams, LaserMemory};
 use crate::param_f64;
 use crate::points::{NO_ECHO, laser_points, sonar_scan};
 use crate::source::Source;
 
 /// Publishes `sonar` (ranges, m), `points` (the echo points of this scan and the new echoes
-/// heard within the last `memory` m of motion, 1.0, in the robot frame: an M x 2 array; see `EchoMemory`) and `pose`
+/// heard within the last `memory` m of motion, 0.5, in the robot frame: an M x 2 array; see `EchoMemory`) and `pose`
 /// (odometry, [x, y, theta]). With `laser` (a parameter; by default when the robot has no
 /// sonar ring) the points of the laser's latest scan within `laser_range` (4.9 m) come after
 /// the sonar's, those near the robot remembered out of view for `laser_memory` m of motion
-/// (1.0; see `LaserMemory`); `sonar_points` are the sonar's alone (the first of `points`).
+/// (1.0; see `LaserMemory`); `sonar_points` are the sonar's echoes of the last second alone
+/// (the guard continues their faces).
 pub struct SonarEncoders {
     source: Arc<dyn Source>,
     mounts: Vec<Pose>,
@@ -68,17 +69,18 @@ impl Schema for SonarEncoders {
         let ranges = reading.sonar;
         let scan = sonar_scan(&ranges, &self.mounts);
         let pose = reading.odometry;
-        let mut points = lock_ignoring_poison(&self.memory).update(
-            pose,
-            &ranges,
-            &self.mounts,
-            &scan,
-            param_f64(cx, "memory", 1.0),
-        );
-        // The guard continues the faces of these only: a single-ray sonar hears a face where a
-        // ray meets it, a laser all along it (continued, a laser's jagged wall came in across
-        // the robot's way and held it: triangle.map, seed 424242, run 155).
-        let sonar_points = points.len();
+        let (mut points, recent) = {
+            let mut memory = lock_ignoring_poison(&self.memory);
+            let now = cx.now().as_secs_f64();
+            let memory_m = param_f64(cx, "memory", ECHO_MEMORY);
+            let points = memory.update(now, pose, &ranges, &self.mounts, &scan, memory_m);
+            (points, memory.recent_from())
+        };
+        // The guard continues the faces of the sonar's recent echoes only: a single-ray sonar
+        // hears a face where a ray meets it, a laser all along it (continued, a laser's jagged
+        // wall came in across the robot's way and held it: triangle.map, seed 424242, run
+        // 155); and older echoes, heard from other poses, pointed anywhere (echoes.rs).
+        let sonar_points = recent..points.len();
         if let Some(s) = reading.laser {
             let max_range = param_f64(cx, "laser_range", NO_ECHO);
             let seen = laser_points(&s.ranges, &self.laser_mount, s.start, s.step, max_range);
@@ -97,7 +99,7 @@ impl Schema for SonarEncoders {
             FloatArray::matrix(p.len(), 2, p.iter().flatten().copied().collect())
                 .expect("two columns per point")
         };
-        let (sonar, points) = (matrix(&points[..sonar_points]), matrix(&points));
+        let (sonar, points) = (matrix(&points[sonar_points]), matrix(&points));
         let pose = pose.map(Value::Float);
         cx.publish(vec![
             (

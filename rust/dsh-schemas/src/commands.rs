@@ -113,5 +113,11 @@ mod tests {
         let corner = [[0.4, 0.0], [0.3, 0.4]];
         let (v, w) = followwall_command(&corner, true, 0.5, 0.3);
         assert!(v < 0.05 && w <= -0.5, "{v} {w}");
+        // A corner by the nose, wide of the heading (0.59 rad) but in the body's way, blocks
+        // it too (alone it would be followed straight on).
+        let mut beside_the_nose = wall.clone();
+        beside_the_nose.push([0.27, -0.18]);
+        let (v, w) = followwall_command(&beside_the_nose, true, 0.5, 0.3);
+        assert!(v < 0.05 && w <= -0.5, "{v} {w}");
     }
 }

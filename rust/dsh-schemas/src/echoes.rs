@@ -15,6 +15,12 @@
 //! surface would otherwise pile up, and the nearest of them creep towards the body until the
 //! guard held the robot for good (the built-in office's pillar, seed 0).
 //!
+//! The guard continues the faces of the echoes heard within the last second only
+//! ([`ECHO_RECENT`]; [`EchoMemory::recent_from`]): a continued face is a guess from what the
+//! rays meet now (a face sliding in towards the way), and pairs among the many echoes a face
+//! leaves, heard from many poses, pointed anywhere: off a box's corner into the free floor
+//! beside the body, which held a robot sliding past it for good.
+//!
 //! A disc's latest reading, placed at the current pose, would be wrong by as much as the robot
 //! moved since the disc fired (up to 20 cm while turning on the spot), so it is given only for
 //! a disc whose last new echo is forgotten; this keeps a detour's obstacle in its place instead
@@ -26,6 +32,12 @@ use crate::frames::Frame;
 use crate::guard::Point;
 use crate::odometer::Odometer;
 
+/// How far (m) the robot moves before it forgets an echo, by default: about a second of driving
+/// at gotopoint's speeds, as a memory of a second was (a metre kept so many echoes of one face,
+/// heard from so many poses, that the guard's continued faces boxed the robot in beside a box).
+pub const ECHO_MEMORY: f64 = 0.5;
+/// The echoes heard within this (s) are the recent ones, whose faces the guard continues.
+pub const ECHO_RECENT: f64 = 1.0;
 /// A ray sees through a remembered echo that lies within this (m) of it, laterally ...
 const RAY_HALF_WIDTH: f64 = 0.04;
 /// ... and at least this much (m) short of what the ray met: nearer echoes are the same surface.
@@ -33,12 +45,13 @@ const SEE_THROUGH_MARGIN: f64 = 0.1;
 /// A disc's new echo replaces those it heard within this much motion (m): from the same place.
 const SAME_PLACE: f64 = 0.01;
 
-/// One remembered echo: where (odometry frame), by which disc, and the way driven then.
+/// One remembered echo: where (odometry frame), by which disc, the way driven then, and when.
 #[derive(Clone, Copy, Debug)]
 struct Echo {
     at: [f64; 2],
     disc: usize,
     moved: f64,
+    time: f64,
 }
 
 /// Sonar echoes in the odometry frame, with the way the robot had driven when each was heard.
@@ -49,6 +62,7 @@ pub struct EchoMemory {
     heard: Vec<Option<f64>>,
     echoes: Vec<Echo>,
     odometer: Odometer,
+    recent_from: usize,
 }
 
 /// Whether the ray of a disc at `mount` that met something at `r` passes through `p` (robot
@@ -68,9 +82,10 @@ impl EchoMemory {
     /// repeated reading a stale one). Returns the remembered echoes (oldest first), then the
     /// scan's points of the discs whose last new echo is forgotten, in the robot frame at
     /// `pose` ([x, y, theta], odometry). `memory` is how far (m) the robot moves before it
-    /// forgets an echo; 0 remembers nothing.
+    /// forgets an echo; 0 remembers nothing. `now` (s) dates the echoes heard now.
     pub fn update(
         &mut self,
+        now: f64,
         pose: [f64; 3],
         ranges: &[f64],
         mounts: &[Pose],
@@ -94,12 +109,22 @@ impl EchoMemory {
             if let (true, Some(p)) = (memory > 0.0, p) {
                 (self.echoes).retain(|e| e.disc != disc || moved - e.moved >= SAME_PLACE);
                 let at = frame.from_robot(*p);
-                self.echoes.push(Echo { at, disc, moved });
+                let time = now;
+                self.echoes.push(Echo {
+                    at,
+                    disc,
+                    moved,
+                    time,
+                });
             }
         }
         self.last_ranges.clear();
         self.last_ranges.extend_from_slice(ranges);
         let mut out: Vec<Point> = self.echoes.iter().map(|e| frame.to_robot(e.at)).collect();
+        // The echoes are in the order they were heard.
+        self.recent_from = (self.echoes.iter())
+            .filter(|e| now - e.time > ECHO_RECENT)
+            .count();
         let quiet = |h: &Option<f64>| memory <= 0.0 || h.is_none_or(|m| moved - m > memory);
         out.extend(
             (points.iter().zip(&self.heard))
@@ -107,6 +132,12 @@ impl EchoMemory {
                 .filter_map(|(p, _)| *p),
         );
         out
+    }
+
+    /// Where, in the points the last update gave, those heard within the last [`ECHO_RECENT`]
+    /// s begin (the scan's points after the remembered echoes count as recent).
+    pub fn recent_from(&self) -> usize {
+        self.recent_from
     }
 
     /// How many echoes it remembers.
@@ -134,34 +165,35 @@ mod tests {
     fn a_new_echo_stays_in_view_after_the_robot_turned_away_until_it_drove_on() {
         let mut m = EchoMemory::default();
         // An echo 1 m ahead, heard from the origin.
-        let out = m.update([0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
+        let out = m.update(0.0, [0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
         assert_eq!(out, vec![[1.0, 0.0]]);
         // Turned left by 90 degrees, nothing heard now: the remembered one is on the right,
         // for as long as the robot stands there.
         let left = [0.0, 0.0, FRAC_PI_2];
         for _ in 0..100 {
-            let out = m.update(left, &[5.0], &[AHEAD], &[None], 1.0);
+            let out = m.update(0.0, left, &[5.0], &[AHEAD], &[None], 1.0);
             assert_eq!(out.len(), 1);
             assert!(out[0][0].abs() < 1e-12 && (out[0][1] + 1.0).abs() < 1e-12);
         }
         // Driven 0.5 m on (the turn counted 0.52 m): forgotten.
         let on = [0.0, 0.5, FRAC_PI_2];
-        assert!(m.update(on, &[5.0], &[AHEAD], &[None], 1.0).is_empty());
+        assert!(m.update(0.0, on, &[5.0], &[AHEAD], &[None], 1.0).is_empty());
     }
 
     #[test]
     fn what_a_new_reading_sees_through_is_forgotten() {
         let mut m = EchoMemory::default();
-        m.update([0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
+        m.update(0.0, [0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
         // Driven 5 cm back, the same ray meets something 3 m away: what was at 1 m has gone.
         let back = [-0.05, 0.0, 0.0];
-        let out = m.update(back, &[3.0], &[AHEAD], &[Some([3.0, 0.0])], 1.0);
+        let out = m.update(0.0, back, &[3.0], &[AHEAD], &[Some([3.0, 0.0])], 1.0);
         assert_eq!(out, vec![[3.0, 0.0]]);
         // A ray 10 cm beside it does not see through it.
         let mut m = EchoMemory::default();
         let beside = Pose::new(0.0, 0.1, 0.0);
         let discs = [AHEAD, beside];
         m.update(
+            0.0,
             [0.0; 3],
             &[1.0, 1.0],
             &discs,
@@ -169,7 +201,7 @@ mod tests {
             1.0,
         );
         let (ranges, scan) = ([1.0, 3.0], [Some([1.0, 0.0]), Some([3.0, 0.1])]);
-        assert_eq!(m.update(back, &ranges, &discs, &scan, 1.0).len(), 2);
+        assert_eq!(m.update(0.0, back, &ranges, &discs, &scan, 1.0).len(), 2);
     }
 
     #[test]
@@ -177,24 +209,44 @@ mod tests {
         let mut m = EchoMemory::default();
         for k in 0..500 {
             let r = 1.0 - 0.001 * f64::from(k % 7); // noise: every reading is new
-            let out = m.update([0.0; 3], &[r], &[AHEAD], &[Some([r, 0.0])], 1.0);
+            let out = m.update(0.0, [0.0; 3], &[r], &[AHEAD], &[Some([r, 0.0])], 1.0);
             assert_eq!(out, vec![[r, 0.0]], "the latest reading only");
         }
         assert_eq!(m.len(), 1);
     }
 
     #[test]
+    fn the_echoes_of_the_last_second_are_the_recent_ones() {
+        let mut m = EchoMemory::default();
+        let discs = [AHEAD, Pose::new(0.0, 0.0, FRAC_PI_2)];
+        let (ahead, left) = (Some([1.0, 0.0]), Some([0.0, 1.0]));
+        m.update(0.0, [0.0; 3], &[1.0, 5.0], &discs, &[ahead, None], 1.0);
+        m.update(0.5, [0.0; 3], &[1.0, 1.0], &discs, &[ahead, left], 1.0);
+        assert_eq!(m.recent_from(), 0);
+        // Standing there: both kept; the first is over a second old.
+        let out = m.update(1.2, [0.0; 3], &[1.0, 1.0], &discs, &[ahead, left], 1.0);
+        assert_eq!((out.len(), m.recent_from()), (2, 1));
+    }
+
+    #[test]
     fn a_stale_reading_stays_where_it_was_heard() {
         let mut m = EchoMemory::default();
-        m.update([0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
+        m.update(0.0, [0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
         // The same reading again (stale) after driving 0.2 m: where it was heard, 0.8 m ahead.
-        let out = m.update([0.2, 0.0, 0.0], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 1.0);
+        let out = m.update(
+            0.0,
+            [0.2, 0.0, 0.0],
+            &[1.0],
+            &[AHEAD],
+            &[Some([1.0, 0.0])],
+            1.0,
+        );
         assert_eq!(out.len(), 1);
         assert!((out[0][0] - 0.8).abs() < 1e-12);
         // No memory: the scan alone.
         let mut m = EchoMemory::default();
-        m.update([0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 0.0);
-        let out = m.update([0.0; 3], &[2.0], &[AHEAD], &[Some([2.0, 0.0])], 0.0);
+        m.update(0.0, [0.0; 3], &[1.0], &[AHEAD], &[Some([1.0, 0.0])], 0.0);
+        let out = m.update(0.0, [0.0; 3], &[2.0], &[AHEAD], &[Some([2.0, 0.0])], 0.0);
         assert_eq!(out, vec![[2.0, 0.0]]);
     }
 }
