@@ -364,6 +364,7 @@ class Runtime:
         kind: str,
         period: float,
         obj: object,
+        iteration: bool = True,
         precondition: bool = False,
         arbitrate: bool = False,
         on_activate: bool = False,

@@ -145,6 +145,8 @@ class Runtime:
         if schema._handle is not None:
             raise ValueError(f"schema {schema.name!r} is already in a runtime")
         flags = {m: overrides(schema, m) for m in ("on_activate", "on_deactivate")}
+        # The base iteration does nothing: not calling it saves a Python call every period.
+        flags["iteration"] = overrides(schema, "iteration") or "iteration" in vars(schema)
         if isinstance(schema, MotorSchema):
             flags["precondition"] = overrides(schema, "precondition")
             flags["arbitrate"] = overrides(schema, "arbitrate")

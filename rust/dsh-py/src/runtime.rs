@@ -127,7 +127,7 @@ impl PyRuntime {
 
     /// Adds a Python schema object; `kind` is "perceptual" or "motor". `own_thread` gives it an
     /// OS thread of its own (for a schema that blocks), whatever the executor.
-    #[pyo3(signature = (name, kind, period, obj, precondition=false, arbitrate=false, on_activate=false, on_deactivate=false, own_thread=false))]
+    #[pyo3(signature = (name, kind, period, obj, iteration=true, precondition=false, arbitrate=false, on_activate=false, on_deactivate=false, own_thread=false))]
     #[allow(clippy::too_many_arguments)] // one flag per overridable callback, named at the call site
     fn add(
         &self,
@@ -135,6 +135,7 @@ impl PyRuntime {
         kind: &str,
         period: f64,
         obj: Py<PyAny>,
+        iteration: bool,
         precondition: bool,
         arbitrate: bool,
         on_activate: bool,
@@ -142,6 +143,7 @@ impl PyRuntime {
         own_thread: bool,
     ) -> PyResult<SchemaHandle> {
         let overrides = Overrides {
+            iteration,
             precondition,
             arbitrate,
             on_activate,

@@ -17,6 +17,9 @@ use crate::errors::{self, callback_error, to_py};
 /// Which optional callbacks the Python class overrides; the others are not called at all.
 #[derive(Clone, Copy, Default)]
 pub struct Overrides {
+    /// False for a schema whose iteration is the base class's, which does nothing (a parent
+    /// that only wakes its children): a Python call saved every period.
+    pub iteration: bool,
     pub precondition: bool,
     pub arbitrate: bool,
     pub on_activate: bool,
@@ -62,6 +65,9 @@ impl PySchema {
 
 impl Schema for PySchema {
     fn iteration(&self, _cx: &Context) -> CallbackResult<()> {
+        if !self.overrides.iteration {
+            return Ok(());
+        }
         Python::attach(|py| self.call(pyo3::intern!(py, "iteration")).map(drop))
     }
 
