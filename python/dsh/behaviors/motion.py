@@ -13,7 +13,7 @@ import math
 import numpy as np
 
 from dsh import _core
-from dsh.behaviors.guard import BODY, Guard, continued, guard_points, seen
+from dsh.behaviors.guard import Guard, continued, guard_points, seen
 from dsh.robot import Robot, wrap
 from dsh.schema import MotorSchema, runs_own_callbacks
 
@@ -100,15 +100,10 @@ def followwall_command(
     ``keep``, whose middle it takes (following the other side there would turn the robot back
     along it). The guard keeps the body off everything."""
     sign = 1.0 if left else -1.0
-    # The nearest echo ahead: within 0.5 rad of the heading, or in the way of the body's
-    # rectangle (a corner beside the nose lies wider than 0.5 rad, and driving on to it held
-    # the robot against it for good: the built-in office's pillar).
-    front = 9.0
+    front = 9.0  # the nearest echo within 0.5 rad of the heading, on either side
     ranges = np.hypot(points[:, 0], points[:, 1])
     if len(points):
-        ahead = (np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5) | (
-            (points[:, 0] > 0.0) & (np.abs(points[:, 1]) < BODY[1])
-        )
+        ahead = np.abs(np.arctan2(points[:, 1], points[:, 0])) < 0.5
         front = float(ranges[ahead].min(initial=9.0))
         # Follow the chosen side, and in a gap narrower than twice ``keep`` (beside or ahead)
         # keep to its middle. Only where the other side comes within 0.4 m in a gap too

@@ -200,10 +200,11 @@ class Navigate(MotorSchema):
         self.publish(result=result, replans=self.replans)
 
     def _note_obstacles(self, pose: tuple[float, float, float]) -> None:
-        """Put what the sonar sees now, and the map does not explain, on the plan's map, so
-        the new route avoids it. (Echoes of known walls, smeared by the sonar and odometry,
-        would grow the walls and close passages that are open.)"""
-        got = self.stimulus("sensors", "points")
+        """Put what the robot senses now (the collector's ``recent_points``), and the map does
+        not explain, on the plan's map, so the new route avoids it. (Echoes of known walls,
+        smeared by the sonar and odometry, would grow the walls and close passages that are
+        open; and so would the echoes the collector remembers, heard from many poses.)"""
+        got = self.stimulus("sensors", "recent_points") or self.stimulus("sensors", "points")
         if got is None:
             return
         points = np.asarray(got.value, dtype=np.float64).reshape(-1, 2)

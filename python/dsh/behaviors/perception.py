@@ -297,12 +297,14 @@ class SonarEncoders(RobotPerception):
 
     Publishes ``sonar`` (ranges, m), ``points`` (the echo points of this scan and the new
     echoes heard within the last ``memory`` m of motion, 0.5, in the robot frame: see
-    ``EchoMemory``) and ``pose`` (odometry, [x, y, theta]). With ``laser`` (a parameter; by default when the robot has no
-    sonar ring) the points of the laser's latest scan within ``laser_range`` (4.9 m) come
-    after the sonar's (``laser_points``), those near the robot remembered out of view for
-    ``laser_memory`` m of motion (1.0; ``LaserMemory``); ``sonar_points`` are the sonar's
-    alone (the first of ``points``: the guard continues their faces, not a laser's, which it
-    hears all along). Bumpers have their own schema (``BumperContact``).
+    ``EchoMemory``) and ``pose`` (odometry, [x, y, theta]). With ``laser`` (a parameter; by
+    default when the robot has no sonar ring) the points of the laser's latest scan within
+    ``laser_range`` (4.9 m) come after the sonar's (``laser_points``), those near the robot
+    remembered out of view for ``laser_memory`` m of motion (1.0; ``LaserMemory``).
+    ``sonar_points`` are the sonar's echoes of the last second alone (the guard continues
+    their faces, not a laser's, which it hears all along); ``recent_points`` are those and the
+    laser's (what the robot senses now: navigate marks them on its plan). Bumpers have their
+    own schema (``BumperContact``).
     """
 
     period = 0.1
@@ -330,6 +332,7 @@ class SonarEncoders(RobotPerception):
         # The guard continues the faces of the recent ones only (see echoes.rs).
         sonar_points = points[self._memory.recent_from :]
         scan = self.robot.laser() if reads_laser(params, len(mounts)) else None
+        recent = sonar_points  # what the robot senses now: these, and the laser's
         if scan is not None:
             mount, start, step = self.robot.laser_geometry(len(scan))
             max_range = float(params.get("laser_range", 4.9))
@@ -337,8 +340,14 @@ class SonarEncoders(RobotPerception):
             memory = float(params.get("laser_memory", 1.0))
             where = (float(mount[0]), float(mount[1]), float(mount[2]))
             near = self._laser.update(pose, seen, scan, (where, start, step), memory)
-            points = np.vstack((points, near))
-        self.publish(sonar=ranges, points=points, sonar_points=sonar_points, pose=list(pose))
+            points, recent = np.vstack((points, near)), np.vstack((sonar_points, near))
+        self.publish(
+            sonar=ranges,
+            points=points,
+            sonar_points=sonar_points,
+            recent_points=recent,
+            pose=list(pose),
+        )
 
 
 class ObstacleDistance(PerceptualSchema):

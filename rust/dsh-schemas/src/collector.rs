@@ -20,7 +20,8 @@ use crate::source::Source;
 /// sonar ring) the points of the laser's latest scan within `laser_range` (4.9 m) come after
 /// the sonar's, those near the robot remembered out of view for `laser_memory` m of motion
 /// (1.0; see `LaserMemory`); `sonar_points` are the sonar's echoes of the last second alone
-/// (the guard continues their faces).
+/// (the guard continues their faces), and `recent_points` those and the laser's (what the
+/// robot senses now, which navigate marks on its plan).
 pub struct SonarEncoders {
     source: Arc<dyn Source>,
     mounts: Vec<Pose>,
@@ -99,7 +100,12 @@ impl Schema for SonarEncoders {
             FloatArray::matrix(p.len(), 2, p.iter().flatten().copied().collect())
                 .expect("two columns per point")
         };
-        let (sonar, points) = (matrix(&points[sonar_points]), matrix(&points));
+        let sonar = &points[sonar_points.clone()];
+        let recent: Vec<[f64; 2]> = (sonar.iter())
+            .chain(&points[sonar_points.end..])
+            .copied()
+            .collect();
+        let (sonar, recent, points) = (matrix(sonar), matrix(&recent), matrix(&points));
         let pose = pose.map(Value::Float);
         cx.publish(vec![
             (
@@ -108,6 +114,7 @@ impl Schema for SonarEncoders {
             ),
             ("points".into(), Value::Array(points.into())),
             ("sonar_points".into(), Value::Array(sonar.into())),
+            ("recent_points".into(), Value::Array(recent.into())),
             ("pose".into(), Value::List(pose.to_vec().into())),
         ]);
         Ok(())

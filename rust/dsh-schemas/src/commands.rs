@@ -2,7 +2,7 @@
 //! towards a heading, followwall's along the nearest obstacle. `dsh.behaviors.motion` has the
 //! Python reference of each, operation for operation.
 
-use crate::guard::{BODY, Point};
+use crate::guard::Point;
 
 /// followwall goes through no gap narrower than this (m, the ranges of the nearest echoes on
 /// each side, beside or ahead): twice the planner's clearance.
@@ -35,14 +35,10 @@ pub fn followwall_command(points: &[Point], left: bool, keep: f64, speed: f64) -
     let range = |p: &Point| p[0].hypot(p[1]);
     let nearest = |ps: &mut dyn Iterator<Item = &Point>| ps.map(range).fold(9.0, f64::min);
     let mut keep = keep;
-    // The nearest echo ahead: within 0.5 rad of the heading, or in the way of the body's
-    // rectangle (dsh.behaviors.motion says why).
-    let ahead =
-        |p: &&Point| p[1].atan2(p[0]).abs() < 0.5 || (p[0] > 0.0 && p[1].abs() < BODY.half_width);
-    let mut front = 9.0;
+    let mut front = 9.0; // the nearest echo within 0.5 rad of the heading, either side
     let mut followed: Vec<Point> = points.to_vec();
     if !points.is_empty() {
-        front = nearest(&mut points.iter().filter(ahead));
+        front = nearest(&mut points.iter().filter(|p| p[1].atan2(p[0]).abs() < 0.5));
         // Follow the chosen side, and in a gap narrower than twice `keep` take its middle;
         // only where the other side comes within 0.4 m in a gap too narrow to go through does
         // it steer by the nearest echo of either side (dsh.behaviors.motion says why).
@@ -112,12 +108,6 @@ mod tests {
         // Blocked ahead: it turns away from the followed side.
         let corner = [[0.4, 0.0], [0.3, 0.4]];
         let (v, w) = followwall_command(&corner, true, 0.5, 0.3);
-        assert!(v < 0.05 && w <= -0.5, "{v} {w}");
-        // A corner by the nose, wide of the heading (0.59 rad) but in the body's way, blocks
-        // it too (alone it would be followed straight on).
-        let mut beside_the_nose = wall.clone();
-        beside_the_nose.push([0.27, -0.18]);
-        let (v, w) = followwall_command(&beside_the_nose, true, 0.5, 0.3);
         assert!(v < 0.05 && w <= -0.5, "{v} {w}");
     }
 }
