@@ -357,7 +357,9 @@ class ObstacleDistance(PerceptualSchema):
     sets it to the goal angle. Parameters: ``direction`` (0), ``half_width`` (0.3 m, the
     corridor the robot needs). Publishes ``distance`` (m, ``inf`` when clear), ``direction``,
     and ``left`` and ``right`` (``side_clearances``: the nearest echo on each side of the
-    direction, for a detour). Reads the collector's stimuli, and holds it.
+    direction, for a detour). Reads the collector's ``recent_points`` (or ``points``, from a
+    collector without them: what the robot senses now, so a detour ends when the way is
+    clear; the guard keeps the body off what the memory holds), and holds it.
     """
 
     period = 0.1
@@ -369,7 +371,8 @@ class ObstacleDistance(PerceptualSchema):
 
     def iteration(self) -> None:
         self.wake(self.sensors)
-        points = self.stimulus(self.sensors, "points")
+        sensors = self.sensors
+        points = self.stimulus(sensors, "recent_points") or self.stimulus(sensors, "points")
         if points is None:
             return
         direction = float(self.params.get("direction", 0.0))

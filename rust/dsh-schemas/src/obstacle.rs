@@ -9,7 +9,8 @@ use crate::points::{distance_in_direction, side_clearances};
 /// range of the nearest echo on each side of the direction (see `side_clearances`), which a
 /// detour uses to go round by the freer side. Its parent modulates
 /// `direction` (robot frame, rad; 0) and `half_width` (the corridor the robot needs; 0.3 m),
-/// as gotopoint sets it to the goal angle. Reads the collector's `points`, and holds it.
+/// as gotopoint sets it to the goal angle. Reads the collector's `recent_points` (or `points`
+/// from a collector without them), and holds it.
 pub struct ObstacleDistance {
     sensors: String,
     body_radius: f64,
@@ -27,7 +28,14 @@ impl ObstacleDistance {
 impl Schema for ObstacleDistance {
     fn iteration(&self, cx: &Context) -> CallbackResult<()> {
         cx.wake(&self.sensors, WakeOptions::default())?;
-        let points = match cx.stimulus(&self.sensors, "points")? {
+        // What the robot senses now: the regions of gotopoint's level follow it, so a detour
+        // ends when the way is clear (the guard keeps the body off what the memory holds).
+        let recent = cx.stimulus(&self.sensors, "recent_points")?;
+        let got = match recent {
+            Some(r) => Some(r),
+            None => cx.stimulus(&self.sensors, "points")?, // a collector that has no such key
+        };
+        let points = match got {
             None => return Ok(()), // the collector has not iterated yet
             Some((Value::Array(a), _)) if a.shape.len() == 2 && a.shape[1] == 2 => a,
             Some((other, _)) => {
