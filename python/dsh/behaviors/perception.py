@@ -145,7 +145,9 @@ class EchoMemory:
             return False
 
         self._echoes = [
-            e for e in self._echoes if moved - e[3] <= memory and not seen_through(*robot(e[0], e[1]))
+            e
+            for e in self._echoes
+            if moved - e[3] <= memory and not seen_through(*robot(e[0], e[1]))
         ]
         self._heard = (self._heard + [None] * len(r))[: len(r)]
         scan = [
