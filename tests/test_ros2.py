@@ -290,17 +290,132 @@ else:
             robot.close()
             bot.close()
 
+    def test_a_schema_that_follows_the_robot_takes_a_turn_per_scan(peer) -> None:
+        from dsh.behaviors.perception import LaserScan
+
+        class Counting(LaserScan):
+            period = 5.0  # alone: one turn in the second the test runs
+
+            def __init__(self, robot: Ros2Robot, name: str) -> None:
+                super().__init__(robot, name)
+                self.turns = 0
+
+            def iteration(self) -> None:
+                self.turns += 1
+                super().iteration()
+
+        class Following(Counting):
+            follows = ("robot",)
+
+        bot = CycloneRobot(peer)  # 20 scans a second
+        robot = Ros2Robot()
+        try:
+            with dsh.Runtime(clock="wall") as rt:
+                robot.attach(rt)
+                following = rt.add(Following(robot, "following"))
+                alone = rt.add(Counting(robot, "alone"))
+                rt.start("following")
+                rt.start("alone")
+                rt.run(1.0)
+                assert alone.turns == 1, alone.turns
+                assert following.turns >= 10, following.turns
+                rt.release("following")
+                rt.run(0.3)
+                slept = following.turns
+                rt.run(0.5)
+                assert following.turns == slept, "a slept schema is not woken by scans"
+        finally:
+            robot.close()
+            bot.close()
+
+    def test_a_sonar_ring_is_read_in_its_frames_order_placed_by_tf_static(peer) -> None:
+        # Three discs, as a robot publishes them: each reading in its disc's frame on one
+        # topic, the mounts latched on tf_static under base_link; no echo is inf.
+        mounts = {"sonar_10": (0.1, -0.2, -1.0), "sonar_2": (0.2, 0.0, 0.0)}
+        mounts["sonar_9"] = (0.15, 0.1, 0.5)
+        static = peer.writer("/tf_static", ros.TFMessage, ros.LATCHED)
+        static.write(
+            ros.TFMessage(
+                transforms=[
+                    ros.TransformStamped(
+                        header=ros.Header(frame_id="base_link"),
+                        child_frame_id=frame,
+                        transform=ros.Transform(
+                            translation=ros.Vector3(x=x, y=y),
+                            rotation=ros.Quaternion(z=math.sin(t / 2), w=math.cos(t / 2)),
+                        ),
+                    )
+                    for frame, (x, y, t) in mounts.items()
+                ]
+            )
+        )
+        sonar = peer.writer("/sonar", ros.Range, ros.SENSOR_DATA)
+        readings = {"sonar_10": 1.25, "sonar_2": math.inf, "sonar_9": 0.5, "sonar_4": 2.0}
+        bot = CycloneRobot(peer)
+        robot = Ros2Robot()
+        try:
+            deadline = time.monotonic() + 3
+            while len(robot.sonar()) < 3 and time.monotonic() < deadline:
+                for frame, r in readings.items():
+                    sonar.write(
+                        ros.Range(header=ros.Header(frame_id=frame), max_range=5.0, range=r)
+                    )
+                time.sleep(0.05)
+            # sonar_4 has no mount: left out; the others in natural order, inf read as 5 m.
+            assert robot.sonar().tolist() == [5.0, 0.5, 1.25]
+            poses = robot.sonar_poses()
+            want = [mounts[f] for f in ("sonar_2", "sonar_9", "sonar_10")]
+            assert poses.shape == (3, 3) and np.allclose(poses, want, atol=1e-6)
+        finally:
+            robot.close()
+            bot.close()
+
+    def test_a_compressed_camera_is_decoded_and_a_bad_file_counted(peer) -> None:
+        import io
+
+        from PIL import Image
+
+        # A PNG (lossless: every pixel must come back) of a 3 x 5 gradient, as
+        # image_transport's compressed publisher sends it; then a file that is not an image.
+        pixels = np.arange(45, dtype=np.uint8).reshape(3, 5, 3) * 5
+        png = io.BytesIO()
+        Image.fromarray(pixels).save(png, format="PNG")
+        topic = "/camera/image_raw/compressed"
+        writer = peer.writer(topic, ros.CompressedImage, ros.SENSOR_DATA)
+        bot = CycloneRobot(peer)
+        robot = Ros2Robot(camera="compressed")
+        try:
+            assert robot.subscribed == {"scan", "odom", topic[1:], "sonar", "tf_static"}
+            file = list(png.getvalue())
+            deadline = time.monotonic() + 3
+            while robot.camera() is None and time.monotonic() < deadline:
+                writer.write(ros.CompressedImage(format="png", data=file))
+                time.sleep(0.05)
+            image = robot.camera()
+            assert image is not None and np.array_equal(image, pixels)
+            assert robot.camera() is image, "the same file is not decoded again"
+            while robot.images_dropped == 0 and time.monotonic() < deadline + 3:
+                writer.write(ros.CompressedImage(format="jpeg", data=list(b"not a jpeg")))
+                time.sleep(0.05)
+                robot.camera()
+            assert robot.images_dropped >= 1 and robot.camera() is None
+            with pytest.raises(ValueError, match="camera must be"):
+                Ros2Robot(camera="mjpeg")  # type: ignore[arg-type]
+        finally:
+            robot.close()
+            bot.close()
+
     def test_attention_subscribes_a_topic_only_while_someone_reads_it(peer) -> None:
         bot = CycloneRobot(peer)
         robot = Ros2Robot()
         try:
-            everything = {"scan", "odom", "camera/image_raw"}
+            everything = {"scan", "odom", "camera/image_raw", "sonar", "tf_static"}
             assert robot.subscribed == everything, "everything until a runtime attaches"
             robot.attach(None)
             assert robot.subscribed == frozenset()
             robot.attend("obstacle", ["laser", "sonar"])
             robot.attend("sensors", ["encoders"])
-            assert robot.subscribed == {"scan", "odom"}
+            assert robot.subscribed == {"scan", "odom", "sonar", "tf_static"}
             robot.ignore("obstacle")
             assert robot.subscribed == {"odom"}
             time.sleep(0.2)
@@ -402,9 +517,22 @@ else:
         assert answered and answered.groups() == ("20", "20"), r.stdout
         assert re.search(r"p99\s+[\d.]+ ms\s+[\d.]+ ms", r.stdout), r.stdout
 
+    def _reached_without_contact(
+        r: subprocess.CompletedProcess[str], bot: object, goal: tuple[float, float]
+    ) -> None:
+        """An example's run on the disc robot: it said reached, is there, touched nothing."""
+        from ros2_disc_robot import RADIUS
+
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert r.stdout.startswith("reached"), r.stdout
+        x, y, _ = bot.pose  # type: ignore[attr-defined]
+        assert math.hypot(x - goal[0], y - goal[1]) < 0.5, (x, y)
+        contacts, closest = bot.contacts, bot.closest  # type: ignore[attr-defined]
+        assert contacts == 0 and closest > RADIUS, (contacts, closest)
+
     @pytest.mark.timeout(150)
     def test_gotopoint_drives_a_laser_only_ros2_robot_round_a_box(peer) -> None:
-        from ros2_disc_robot import RADIUS, DiscRobot
+        from ros2_disc_robot import DiscRobot
 
         bot = DiscRobot(peer, (1.0, 2.0, 0.0))
         example = [sys.executable, str(REPO / "examples" / "gotopoint.py"), "--robot", "ros2"]
@@ -417,12 +545,51 @@ else:
             )
         finally:
             bot.close()
-        assert r.returncode == 0, r.stdout + r.stderr
-        assert r.stdout.startswith("reached"), r.stdout
-        x, y, _ = bot.pose
-        assert math.hypot(x - 5.0, y - 2.0) < 0.5, bot.pose
-        assert bot.contacts == 0 and bot.closest > RADIUS, (bot.contacts, bot.closest)
+        _reached_without_contact(r, bot, (5.0, 2.0))
         assert "followwall" in r.stdout, "the box in the way made it follow a wall"
+
+    @pytest.mark.timeout(200)
+    def test_navigate_plans_a_ros2_robot_through_a_door_on_its_map(peer, tmp_path) -> None:
+        from ros2_disc_robot import DiscRobot, write_map
+
+        # Two rooms (4 x 4 m each) and the wall between them, with a 1.2 m door at its top:
+        # the goal straight across is reached only through it. The map is the robot's world.
+        rooms = np.array(
+            [(0, 0, 8, 0), (8, 0, 8, 4), (8, 4, 0, 4), (0, 4, 0, 0), (4, 0, 4, 2.8)],
+            dtype=np.float64,
+        )
+        path = write_map(tmp_path / "rooms.map", rooms)
+        bot = DiscRobot(peer, (1.0, 1.0, 0.0), rooms)
+        example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
+        highest = 0.0
+        done = threading.Event()
+
+        def watch() -> None:
+            nonlocal highest
+            while not done.wait(0.05):
+                highest = max(highest, bot.pose[1] if bot.pose[0] < 4.5 else 0.0)
+
+        watcher = threading.Thread(target=watch, daemon=True)
+        watcher.start()
+        try:
+            r = subprocess.run(
+                [*example, "--map", str(path), "--start", "1,1,0", "--goal", "7,1"]
+                + ["--duration", "120"],
+                capture_output=True,
+                text=True,
+                timeout=170,
+            )
+        finally:
+            done.set()
+            watcher.join()
+            bot.close()
+        _reached_without_contact(r, bot, (7.0, 1.0))
+        assert highest > 2.8, f"it went through the door (highest y by the wall: {highest})"
+
+    def test_the_navigate_example_needs_the_start_of_a_robot_on_a_map() -> None:
+        example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
+        r = subprocess.run(example, capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2 and "--start X,Y,THETA" in r.stderr, r.stderr
 
     def test_commands_that_are_not_finite_are_dropped_and_counted(peer) -> None:
         with dsh._core.serve_ros2(sim_port=0, watchdog=0.5) as servers:

@@ -10,7 +10,7 @@ protocols' or the simulator's own units where the docstrings say so.
 
 import os
 from collections.abc import Callable, Sequence
-from typing import Any, final
+from typing import Any, Literal, final
 
 import numpy as np
 import numpy.typing as npt
@@ -25,6 +25,7 @@ __all__ = [
     "DshOSError",
     "DuplicateSchemaError",
     "EchoMemory",
+    "FaultProxy",
     "FileFormatError",
     "InvalidArgumentError",
     "NativeDrive",
@@ -46,6 +47,7 @@ __all__ = [
     "SimWorld",
     "StoppedError",
     "TimedOutError",
+    "Trigger",
     "UnknownSchemaError",
     "WallPoints",
     "above",
@@ -158,6 +160,7 @@ class SchemaHandle:
         period: float | None = None,
         params: dict[str, Any] | None = None,
     ) -> None: ...
+    def trigger(self) -> Trigger: ...
     def release(self, name: str) -> None: ...
     def release_all(self) -> None: ...
     def params(self) -> dict[str, Any]: ...
@@ -348,6 +351,12 @@ def bench_localize(
     for a baseline to repeat (see ``dsh.benchmarks.localize``)."""
 
 @final
+class Trigger:
+    """Makes one schema's next turn due at once, while it is awake (``Runtime.trigger``)."""
+
+    def fire(self) -> bool: ...
+
+@final
 class Runtime:
     def __new__(cls, clock: str = "wall", seed: int = 0, executor: str = "lanes") -> Self: ...
     @property
@@ -376,6 +385,8 @@ class Runtime:
         self, name: str, kind: str, period: float, native: NativeSchema, own_thread: bool = False
     ) -> SchemaHandle: ...
     def start(self, name: str, **params: Any) -> None: ...
+    def trigger(self, name: str) -> Trigger: ...
+    def follow(self, follower: str, publisher: str) -> None: ...
     def fix_params(
         self, name: str, params: dict[str, Any] | None, period: float | None = None
     ) -> None: ...
@@ -651,17 +662,27 @@ class Ros2Connection:
         stamped: bool = False,
         domain: int | None = None,
         range: str | None = None,
+        compressed_camera: bool = False,
     ) -> Self: ...
     @property
     def namespace(self) -> str: ...
-    def attend(self, who: str, scan: bool, odom: bool, camera: bool = False) -> None: ...
+    @property
+    def camera_topic(self) -> str: ...
+    @property
+    def since_odometry(self) -> float | None: ...
+    def attend(
+        self, who: str, scan: bool, odom: bool, camera: bool = False, sonar: bool = False
+    ) -> None: ...
+    def trigger_on(self, who: str, trigger: Trigger) -> None: ...
     def ignore(self, who: str) -> None: ...
     @property
-    def attended(self) -> tuple[bool, bool, bool]: ...
+    def attended(self) -> tuple[bool, bool, bool, bool]: ...
+    def sonar(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """``(ranges, mounts)`` of the discs known so far, in frame order."""
     @property
     def command(self) -> tuple[tuple[float, float], float | None]: ...
-    def image(self) -> tuple[int, int, int, str, npt.NDArray[np.uint8]] | None:
-        """``(height, width, step, encoding, data)``, as received."""
+    def image(self) -> tuple[int, int, int, str, npt.NDArray[np.uint8], bool] | None:
+        """``(height, width, step, encoding, data, compressed)``, as received."""
     def scan(
         self,
     ) -> tuple[float, float, float, float, npt.NDArray[np.float32], float, str] | None:
@@ -679,7 +700,9 @@ class Ros2Connection:
 
 @final
 class OtosConnection:
-    """A client of an otos server; readings in the protocol's units (mm, degrees, us, volts)."""
+    """A client of an otos server; readings in the protocol's units (mm, degrees, us, volts).
+    It reconnects when the link breaks: ``connected`` is False meanwhile and commands are
+    dropped and counted (``link_stats``), never raised or queued."""
 
     def __new__(cls, address: str, *, name: str = "dsh", timeout: float = 5.0) -> Self: ...
     def subscribe(self, streams: Sequence[str]) -> None: ...
@@ -693,6 +716,13 @@ class OtosConnection:
         """The streams attention has the server send now."""
     @property
     def bytes_received(self) -> int: ...
+    @property
+    def connected(self) -> bool:
+        """The link is up now."""
+    @property
+    def since_last_reading(self) -> float | None:
+        """Seconds since the last reading arrived (None before the first)."""
+    def link_stats(self) -> dict[str, Any]: ...
     def drive(self, v_mm_s: float, w_deg_s: float) -> None: ...
     def resend(self) -> None: ...
     @property
@@ -715,7 +745,32 @@ class OculoConnection:
     def pantilt_reading(
         self, after: int = 0, timeout: float = 1.0
     ) -> tuple[int, float, float] | None: ...
+    @property
+    def connected(self) -> bool: ...
+    def link_stats(self) -> dict[str, Any]: ...
     def close(self) -> None: ...
+
+@final
+class FaultProxy:
+    """A TCP proxy on 127.0.0.1 that cuts the link, or drops or delays one direction."""
+
+    def __new__(cls, upstream: str) -> Self: ...
+    @property
+    def address(self) -> tuple[str, int]: ...
+    def cut(self, seconds: float) -> None: ...
+    @property
+    def is_cut(self) -> bool: ...
+    def wait_listening(self, timeout: float = 10.0) -> bool: ...
+    def set_fault(
+        self,
+        direction: Literal["to_server", "to_client"],
+        fault: Literal["pass", "drop", "delay"],
+        delay: float = 0.0,
+    ) -> None: ...
+    def stats(self) -> dict[str, int]: ...
+    def stop(self) -> None: ...
+    def __enter__(self) -> Self: ...
+    def __exit__(self, *_exc: object) -> bool: ...
 
 def bench_servers(
     *,

@@ -94,6 +94,19 @@ class Robot(abc.ABC):
         """The last commanded (v, w); None when the backend does not keep it."""
         return None
 
+    @property
+    def connected(self) -> bool:
+        """The link to the robot is up. A network backend is False during a cut, while it
+        reconnects (its readings age and its commands are dropped meanwhile); a robot in the
+        process is always connected."""
+        return True
+
+    @property
+    def since_last_reading(self) -> float:
+        """Seconds since the robot's last reading arrived (``math.inf`` before the first); 0
+        for a robot in the process, whose readings are always current."""
+        return 0.0
+
     def _native_drive(self) -> _core.NativeDrive | None:
         """The robot's motors as the library's Rust motor schemas command them (no Python
         call per command); None when the backend has no native path, and they run in
@@ -107,6 +120,12 @@ class Robot(abc.ABC):
         """``who`` (an awake perceptual schema) reads ``streams`` ("sonar", "encoders",
         "bumpers", "laser"): a network backend receives a stream only while someone attends
         to it (the paper's attention, section 3.3). Called again, it replaces ``who``'s set."""
+
+    def trigger_on(self, who: str, trigger: _core.Trigger) -> None:  # noqa: B027 - untold
+        """``who`` (an awake perceptual schema that follows the robot, ``Schema.follows``)
+        is woken through ``trigger`` by each new reading of the streams it attends to, on a
+        robot that tells (a ROS 2 robot does); here it runs on its period, as before. Until
+        ``ignore``."""
 
     def ignore(self, who: str) -> None:  # noqa: B027 - free locally
         """``who`` went to sleep: it reads nothing any more."""

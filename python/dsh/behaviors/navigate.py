@@ -134,7 +134,10 @@ class Navigate(MotorSchema):
             return self._finish("reached")
         if "walls" in self.runtime:
             self.wake("walls")  # the map's walls near the robot, for the motion guard
-        self.wake("gotopoint", target=list(waypoint), tolerance=tolerance)
+        # `plan`: after a replan gotopoint watches for being stuck afresh, even towards the same
+        # waypoint (a replan from where it stood stuck found the same route, and every
+        # escalation of the next turns counted as one more failed replan).
+        self.wake("gotopoint", target=list(waypoint), tolerance=tolerance, plan=self.replans)
         self.publish(
             result="running",
             waypoint=list(waypoint),

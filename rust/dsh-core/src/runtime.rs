@@ -20,6 +20,7 @@ use crate::shared::{ClockKind, ErrorReport, Executor, Shared};
 use crate::state::{Kind, State};
 use crate::time::Time;
 use crate::trace::Event;
+use crate::trigger::Trigger;
 use crate::value::Value;
 use crate::watch::{SchemaInfo, Watch};
 /// How a schema's turns are run.
@@ -174,6 +175,29 @@ impl Runtime {
         })
     }
 
+    /// A handle that makes `name`'s next turn due at once whenever it is fired, from any
+    /// thread (a robot's message arrived), while the schema is awake (`crate::trigger`).
+    pub fn trigger(&self, name: &str) -> Result<Trigger> {
+        let id = self.shared.lock().id(name)?;
+        Ok(Trigger::new(&self.shared, id))
+    }
+
+    /// `follower` takes a turn at once whenever `publisher` publishes, while it is awake
+    /// (between its periodic turns): it reacts to the stimuli as they come.
+    pub fn follow(&self, follower: &str, publisher: &str) -> Result<()> {
+        let (f, p) = {
+            let w = self.shared.lock();
+            (w.id(follower)?, w.id(publisher)?)
+        };
+        if f == p {
+            return Err(Error::Invalid(format!(
+                "schema {follower:?} cannot follow itself"
+            )));
+        }
+        self.shared.follows.add(p, f);
+        Ok(())
+    }
+
     /// Wakes `name` as a root of the hierarchy, with its parameters.
     pub fn start(&self, name: &str, params: Vec<(String, Value)>) -> Result<()> {
         let tr = &self.shared.trace;
@@ -250,7 +274,19 @@ impl Runtime {
     /// advances under the virtual clock). The calling thread takes the virtual clock's turns
     /// itself; under the wall clock it only waits, with the host released. With `every` `None`
     /// it polls only when woken: by `stop`, a callback's failure, or a `RunWaker`.
+    /// Repeated failures not reported yet are reported when it returns (`crate::repeats`).
     pub fn run_polling(
+        &self,
+        duration: Option<Duration>,
+        every: Option<Duration>,
+        poll: &mut dyn FnMut() -> bool,
+    ) -> Result<()> {
+        let result = self.run_until(duration, every, poll);
+        self.shared.flush_repeats();
+        result
+    }
+
+    fn run_until(
         &self,
         duration: Option<Duration>,
         every: Option<Duration>,

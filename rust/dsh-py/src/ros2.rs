@@ -3,7 +3,8 @@
 use std::time::Duration;
 
 use dsh_ros2::{Attention, ClientConfig, Range, RobotClient, Ros2Config};
-use numpy::{IntoPyArray, PyArray1};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -52,18 +53,20 @@ impl PyRos2Connection {
 #[pymethods]
 impl PyRos2Connection {
     #[new]
-    #[pyo3(signature = (namespace="/", *, stamped=false, domain=None, range=None))]
+    #[pyo3(signature = (namespace="/", *, stamped=false, domain=None, range=None, compressed_camera=false))]
     fn new(
         py: Python<'_>,
         namespace: &str,
         stamped: bool,
         domain: Option<u16>,
         range: Option<&str>,
+        compressed_camera: bool,
     ) -> PyResult<Self> {
         let config = ClientConfig {
             ros2: ros2_config(domain, range)?,
             namespace: namespace.to_owned(),
             stamped_cmd_vel: stamped,
+            compressed_camera,
             ..ClientConfig::default()
         };
         let client = py.detach(|| RobotClient::open(&config)).map_err(to_py)?;
@@ -78,7 +81,7 @@ impl PyRos2Connection {
     /// Attention: ``who`` reads ``scan``, ``odom`` and ``camera/image_raw`` where true from
     /// now on; a topic is subscribed while anyone (a Python schema, or a Rust one reading this
     /// connection) attends to it.
-    #[pyo3(signature = (who, scan, odom, camera=false))]
+    #[pyo3(signature = (who, scan, odom, camera=false, sonar=false))]
     fn attend(
         &self,
         py: Python<'_>,
@@ -86,14 +89,29 @@ impl PyRos2Connection {
         scan: bool,
         odom: bool,
         camera: bool,
+        sonar: bool,
     ) -> PyResult<()> {
         let c = self.0.get()?;
         let attention = Attention {
             scan,
             odometry: odom,
             camera,
+            sonar,
         };
         py.detach(|| c.attend(who, attention)).map_err(to_py)
+    }
+
+    /// ``who`` takes a turn at once, through ``trigger``, when a message of a topic it attends
+    /// to arrives (a schema that follows the robot), until it is ignored.
+    fn trigger_on(
+        &self,
+        py: Python<'_>,
+        who: &str,
+        trigger: &crate::runtime::PyTrigger,
+    ) -> PyResult<()> {
+        let c = self.0.get()?;
+        let trigger = trigger.0.clone();
+        py.detach(|| c.trigger_on(who, trigger)).map_err(to_py)
     }
 
     /// ``who`` reads nothing any more.
@@ -102,20 +120,51 @@ impl PyRos2Connection {
         py.detach(|| c.ignore(who)).map_err(to_py)
     }
 
-    /// ``(scan, odom, camera)``: which are subscribed now.
+    /// Seconds since the latest ``odom`` message came in; None before the first.
     #[getter]
-    fn attended(&self) -> PyResult<(bool, bool, bool)> {
-        let a = self.0.with(|c| Ok(c.attended()))?;
-        Ok((a.scan, a.odometry, a.camera))
+    fn since_odometry(&self) -> PyResult<Option<f64>> {
+        self.0
+            .with(|c| Ok(c.since_odometry().map(|d| d.as_secs_f64())))
     }
 
-    /// The latest image as ``(height, width, step, encoding, data)``, data a uint8 array as
-    /// received; None before the first.
+    /// The camera's topic: ``camera/image_raw``, or ``camera/image_raw/compressed``.
+    #[getter]
+    fn camera_topic(&self) -> PyResult<&'static str> {
+        self.0.with(|c| Ok(c.camera_topic()))
+    }
+
+    /// ``(scan, odom, camera, sonar)``: which are subscribed now (sonar: ``sonar`` and
+    /// ``tf_static``).
+    #[getter]
+    fn attended(&self) -> PyResult<(bool, bool, bool, bool)> {
+        let a = self.0.with(|c| Ok(c.attended()))?;
+        Ok((a.scan, a.odometry, a.camera, a.sonar))
+    }
+
+    /// The sonar discs known so far, in frame order: ``(ranges, mounts)``, ranges (m) an (N,)
+    /// array, mounts an (N, 3) array of (x, y, heading) on the robot.
+    #[allow(clippy::type_complexity)]
+    fn sonar<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let discs = self.0.with(|c| Ok(c.sonar()))?;
+        let ranges: Vec<f64> = discs.iter().map(|d| d.range).collect();
+        let flat: Vec<f64> = discs.iter().flat_map(|d| d.mount).collect();
+        let mounts = Array2::from_shape_vec((discs.len(), 3), flat)
+            .expect("three numbers per mount")
+            .into_pyarray(py);
+        Ok((ranges.into_pyarray(py), mounts))
+    }
+
+    /// The latest image as ``(height, width, step, encoding, data, compressed)``, data a
+    /// uint8 array as received (``compressed``: a whole JPEG or PNG file, ``encoding`` its
+    /// format, no size); None before the first.
     #[allow(clippy::type_complexity)]
     fn image<'py>(
         &self,
         py: Python<'py>,
-    ) -> PyResult<Option<(u32, u32, u32, String, Bound<'py, PyArray1<u8>>)>> {
+    ) -> PyResult<Option<(u32, u32, u32, String, Bound<'py, PyArray1<u8>>, bool)>> {
         let frame = self.0.with(|c| Ok(c.frame()))?;
         Ok(frame.map(|f| {
             (
@@ -124,6 +173,7 @@ impl PyRos2Connection {
                 f.step,
                 f.encoding,
                 f.data.into_pyarray(py),
+                f.compressed,
             )
         }))
     }

@@ -22,6 +22,8 @@ use crate::source::Source;
 /// (1.0; see `LaserMemory`); `sonar_points` are the sonar's echoes of the last second alone
 /// (the guard continues their faces), and `recent_points` those and the laser's (what the
 /// robot senses now, which navigate marks on its plan).
+/// `link_age` is how long ago the robot's last reading came in, infinite while its link is
+/// down (0 for a robot in the process): gotopoint stops the robot when it is stale.
 pub struct SonarEncoders {
     source: Arc<dyn Source>,
     mounts: Vec<Pose>,
@@ -69,7 +71,7 @@ impl Schema for SonarEncoders {
         };
         let ranges = reading.sonar;
         let scan = sonar_scan(&ranges, &self.mounts);
-        let pose = reading.odometry;
+        let (pose, link_age) = (reading.odometry, reading.link_age);
         let (mut points, recent) = {
             let mut memory = lock_ignoring_poison(&self.memory);
             let now = cx.now().as_secs_f64();
@@ -116,6 +118,7 @@ impl Schema for SonarEncoders {
             ("sonar_points".into(), Value::Array(sonar.into())),
             ("recent_points".into(), Value::Array(recent.into())),
             ("pose".into(), Value::List(pose.to_vec().into())),
+            ("link_age".into(), Value::Float(link_age)),
         ]);
         Ok(())
     }

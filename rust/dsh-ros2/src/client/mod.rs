@@ -8,22 +8,29 @@
 mod feed;
 mod motors;
 pub mod native;
+mod readers;
 mod runtime_topics;
+mod sonar;
 
-use std::collections::BTreeMap;
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use dsh_base::{ignoring_poison, lock_ignoring_poison};
-use dsh_ros2_msgs::{Image, LaserScan, Odometry, Time};
+use dsh_ros2_msgs::Message;
+use dsh_ros2_msgs::{CompressedImage, Image, LaserScan, Odometry, Range, TfMessage, Time};
 use ros2_client::{Context, Node};
+use serde::de::DeserializeOwned;
 
 use crate::error::{Error, Result};
 use crate::participant::{Ros2Config, node};
 use crate::{qos, topics};
+use dsh_core::Trigger;
 use feed::Feed;
 use motors::{CmdPublisher, Motors};
+use readers::{Readers, fire, to_fire};
 use runtime_topics::RuntimeTopics;
+pub use sonar::Disc;
+use sonar::Ring;
 
 fn stamp_now() -> Time {
     let secs = SystemTime::now()
@@ -42,6 +49,9 @@ pub struct ClientConfig {
     pub stamped_cmd_vel: bool,
     /// How often a command that moves the robot is sent again.
     pub resend: Duration,
+    /// Read the camera from `camera/image_raw/compressed` (`sensor_msgs/CompressedImage`,
+    /// JPEG or PNG, as `image_transport` publishes it) instead of `camera/image_raw`.
+    pub compressed_camera: bool,
 }
 
 impl Default for ClientConfig {
@@ -51,6 +61,7 @@ impl Default for ClientConfig {
             namespace: "/".into(),
             stamped_cmd_vel: false,
             resend: Duration::from_millis(100),
+            compressed_camera: false,
         }
     }
 }
@@ -93,7 +104,9 @@ impl From<&Odometry> for OdometryReading {
     }
 }
 
-/// The latest camera image, as it came (`rgb8`, `bgr8`, `mono8` ... rows of `step` bytes).
+/// The latest camera image, as it came: rows of `step` bytes in `encoding` (`rgb8`, `bgr8`,
+/// `mono8` ...), or, `compressed`, a whole file in `encoding` (the `format` of a
+/// `CompressedImage`: `jpeg`, `png`, `rgb8; jpeg compressed bgr8` ...; no size until decoded).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Frame {
     pub width: u32,
@@ -101,6 +114,7 @@ pub struct Frame {
     pub step: u32,
     pub encoding: String,
     pub data: Vec<u8>,
+    pub compressed: bool,
 }
 
 /// Which topics to subscribe.
@@ -109,6 +123,8 @@ pub struct Attention {
     pub scan: bool,
     pub odometry: bool,
     pub camera: bool,
+    /// `sonar` (`sensor_msgs/Range`) and the discs' mounts on `tf_static`.
+    pub sonar: bool,
 }
 
 /// What the client received and sent so far.
@@ -117,6 +133,7 @@ pub struct ClientStats {
     pub scans: u64,
     pub odometry: u64,
     pub images: u64,
+    pub ranges: u64,
     /// Samples that did not decode, or decoded to a non-finite pose.
     pub dropped: u64,
     pub commands_sent: u64,
@@ -127,8 +144,13 @@ pub struct ClientStats {
 struct Latest {
     scan: Option<Scan>,
     odometry: Option<OdometryReading>,
+    /// When the latest odometry came in.
+    odometry_at: Option<Instant>,
     frame: Option<Frame>,
+    ring: Ring,
     stats: ClientStats,
+    /// The readers' triggers, with what each attends to (`Readers::wakes`).
+    wakes: Vec<(Attention, Trigger)>,
 }
 
 type Shared = Arc<(Mutex<Latest>, Condvar)>;
@@ -138,12 +160,13 @@ struct Feeds {
     scan: Option<Feed>,
     odometry: Option<Feed>,
     camera: Option<Feed>,
+    sonar: Option<(Feed, Feed)>,
     /// What each reader (a schema, Python's or Rust's) attends to: the feeds are their union.
-    by: BTreeMap<String, Attention>,
+    readers: Readers,
 }
 
 /// Starts `slot`'s feed when `on` and it has none, ends it when not `on`.
-fn toggle(slot: &mut Option<Feed>, on: bool, start: impl FnOnce() -> Result<Feed>) -> Result<()> {
+fn toggle<F>(slot: &mut Option<F>, on: bool, start: impl FnOnce() -> Result<F>) -> Result<()> {
     if !on {
         *slot = None;
     } else if slot.is_none() {
@@ -162,6 +185,7 @@ pub struct RobotClient {
     node: Mutex<Node>,
     _context: Context,
     namespace: String,
+    compressed_camera: bool,
     latest: Shared,
 }
 
@@ -190,6 +214,7 @@ impl RobotClient {
             node: Mutex::new(node),
             _context: context,
             namespace: config.namespace.clone(),
+            compressed_camera: config.compressed_camera,
             latest: Arc::new((Mutex::new(Latest::default()), Condvar::new())),
         })
     }
@@ -221,30 +246,36 @@ impl RobotClient {
     /// latest message stays readable.
     pub fn attend(&self, who: &str, attention: Attention) -> Result<()> {
         let mut feeds = lock_ignoring_poison(&self.feeds);
-        feeds.by.insert(who.to_owned(), attention);
+        feeds.readers.attend(who, attention);
         self.apply(&mut feeds)
     }
 
-    /// `who` reads nothing any more.
+    /// `who` (a schema that follows the robot) takes a turn at once, through `trigger`,
+    /// whenever a message of what it attends to arrives, until it is ignored.
+    pub fn trigger_on(&self, who: &str, trigger: Trigger) -> Result<()> {
+        let mut feeds = lock_ignoring_poison(&self.feeds);
+        feeds.readers.trigger_on(who, trigger);
+        self.apply(&mut feeds)
+    }
+
+    /// `who` reads nothing any more (and is woken by nothing).
     pub fn ignore(&self, who: &str) -> Result<()> {
         let mut feeds = lock_ignoring_poison(&self.feeds);
-        if feeds.by.remove(who).is_none() {
+        if !feeds.readers.ignore(who) {
             return Ok(());
         }
         self.apply(&mut feeds)
     }
 
     fn apply(&self, feeds: &mut Feeds) -> Result<()> {
-        let wanted = (feeds.by.values()).fold(Attention::default(), |a, b| Attention {
-            scan: a.scan || b.scan,
-            odometry: a.odometry || b.odometry,
-            camera: a.camera || b.camera,
-        });
+        lock_ignoring_poison(&self.latest.0).wakes = feeds.readers.wakes();
+        let wanted = feeds.readers.wanted();
         toggle(&mut feeds.scan, wanted.scan, || self.scan_feed())?;
         toggle(&mut feeds.odometry, wanted.odometry, || {
             self.odometry_feed()
         })?;
-        toggle(&mut feeds.camera, wanted.camera, || self.camera_feed())
+        toggle(&mut feeds.camera, wanted.camera, || self.camera_feed())?;
+        toggle(&mut feeds.sonar, wanted.sonar, || self.sonar_feeds())
     }
 
     /// Which topics are subscribed now.
@@ -254,6 +285,7 @@ impl RobotClient {
             scan: feeds.scan.is_some(),
             odometry: feeds.odometry.is_some(),
             camera: feeds.camera.is_some(),
+            sonar: feeds.sonar.is_some(),
         }
     }
 
@@ -281,9 +313,13 @@ impl RobotClient {
                     stamp: m.header.stamp.as_secs(),
                     frame_id: m.header.frame_id,
                 };
-                let mut l = lock_ignoring_poison(&keep.0);
-                l.scan = Some(scan);
-                l.stats.scans += 1;
+                let woken = {
+                    let mut l = lock_ignoring_poison(&keep.0);
+                    l.scan = Some(scan);
+                    l.stats.scans += 1;
+                    to_fire(&l.wakes, |a| a.scan)
+                };
+                fire(&woken);
             },
             move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
         )
@@ -314,8 +350,12 @@ impl RobotClient {
                     .all(|v| v.is_finite())
                 {
                     l.odometry = Some(reading);
+                    l.odometry_at = Some(Instant::now());
                     l.stats.odometry += 1;
                     wake.notify_all();
+                    let woken = to_fire(&l.wakes, |a| a.odometry);
+                    drop(l);
+                    fire(&woken);
                 } else {
                     l.stats.dropped += 1;
                 }
@@ -324,34 +364,122 @@ impl RobotClient {
         )
     }
 
+    /// The camera topic this client reads.
+    pub fn camera_topic(&self) -> &'static str {
+        if self.compressed_camera {
+            "camera/image_raw/compressed"
+        } else {
+            "camera/image_raw"
+        }
+    }
+
     fn camera_feed(&self) -> Result<Feed> {
+        if self.compressed_camera {
+            return self.camera_feed_of(|m: CompressedImage| {
+                // A file to decode: its size is not known here; an empty one is no image.
+                (!m.data.is_empty()).then_some(Frame {
+                    width: 0,
+                    height: 0,
+                    step: 0,
+                    encoding: m.format,
+                    data: m.data,
+                    compressed: true,
+                })
+            });
+        }
+        self.camera_feed_of(|m: Image| {
+            // Rows of `step` bytes: a message that does not hold them is dropped.
+            ((m.step as usize).saturating_mul(m.height as usize) <= m.data.len()).then_some(Frame {
+                width: m.width,
+                height: m.height,
+                step: m.step,
+                encoding: m.encoding,
+                data: m.data,
+                compressed: false,
+            })
+        })
+    }
+
+    /// The camera's feed of messages of type `M`, each made a frame by `frame` (None: dropped
+    /// and counted).
+    fn camera_feed_of<M>(&self, frame: fn(M) -> Option<Frame>) -> Result<Feed>
+    where
+        M: Message + DeserializeOwned + Send + 'static,
+    {
         let sub = {
             let mut node = lock_ignoring_poison(&self.node);
             let ns = &self.namespace;
-            topics::subscription::<Image>(&mut node, ns, "camera/image_raw", qos::sensor_data())?
+            topics::subscription::<M>(&mut node, ns, self.camera_topic(), qos::sensor_data())?
         };
         let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
         Feed::start(
             "camera",
             sub,
-            move |m: Image| {
+            move |m: M| {
                 let mut l = lock_ignoring_poison(&keep.0);
-                // Rows of `step` bytes: a message that does not hold them is dropped.
-                if (m.step as usize).saturating_mul(m.height as usize) <= m.data.len() {
-                    l.frame = Some(Frame {
-                        width: m.width,
-                        height: m.height,
-                        step: m.step,
-                        encoding: m.encoding,
-                        data: m.data,
-                    });
-                    l.stats.images += 1;
+                match frame(m) {
+                    Some(f) => {
+                        l.frame = Some(f);
+                        l.stats.images += 1;
+                        let woken = to_fire(&l.wakes, |a| a.camera);
+                        drop(l);
+                        fire(&woken);
+                    }
+                    None => l.stats.dropped += 1,
+                }
+            },
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )
+    }
+
+    /// The sonar readings (`sonar`) and the discs' mounts (`tf_static`), both subscribed
+    /// while someone attends to the sonar.
+    fn sonar_feeds(&self) -> Result<(Feed, Feed)> {
+        let (ranges, mounts) = {
+            let mut node = lock_ignoring_poison(&self.node);
+            let ns = &self.namespace;
+            (
+                topics::subscription::<Range>(&mut node, ns, "sonar", qos::sensor_data())?,
+                topics::subscription::<TfMessage>(&mut node, ns, "tf_static", qos::latched())?,
+            )
+        };
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        let readings = Feed::start(
+            "sonar",
+            ranges,
+            move |m: Range| {
+                let mut l = lock_ignoring_poison(&keep.0);
+                if l.ring.reading(&m) {
+                    l.stats.ranges += 1;
+                    let woken = to_fire(&l.wakes, |a| a.sonar);
+                    drop(l);
+                    fire(&woken);
                 } else {
                     l.stats.dropped += 1;
                 }
             },
             move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
-        )
+        )?;
+        let (keep, drop_) = (Arc::clone(&self.latest), Arc::clone(&self.latest));
+        let mounts = Feed::start(
+            "tf_static",
+            mounts,
+            move |m: TfMessage| lock_ignoring_poison(&keep.0).ring.mounts(&m),
+            move || lock_ignoring_poison(&drop_.0).stats.dropped += 1,
+        )?;
+        Ok((readings, mounts))
+    }
+
+    /// The sonar discs known so far (a mount on `tf_static` and a reading each), in frame order.
+    pub fn sonar(&self) -> Vec<Disc> {
+        lock_ignoring_poison(&self.latest.0).ring.discs()
+    }
+
+    /// How long ago the latest odometry came in; None before the first.
+    pub fn since_odometry(&self) -> Option<Duration> {
+        lock_ignoring_poison(&self.latest.0)
+            .odometry_at
+            .map(|t| t.elapsed())
     }
 
     pub fn frame(&self) -> Option<Frame> {
