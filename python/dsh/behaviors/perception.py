@@ -88,6 +88,9 @@ ECHO_RECENT = 1.0
 #: ``ECHO_RAY_HALF_WIDTH`` m of it laterally and ``ECHO_SEE_THROUGH`` m short of what it met; a
 #: disc's new echo replaces those it heard within ``ECHO_SAME_PLACE`` m of motion.
 ECHO_RAY_HALF_WIDTH, ECHO_SEE_THROUGH, ECHO_SAME_PLACE = 0.04, 0.1, 0.01
+#: A robot that has stood this long (s), within ``ECHO_STILL`` m of motion, keeps only what
+#: it heard while standing (``echoes.rs`` says why).
+ECHO_STANDING_PATIENCE, ECHO_STILL = 3.0, 0.05
 
 
 class EchoMemory:
@@ -103,6 +106,7 @@ class EchoMemory:
         self._heard: list[float | None] = []  # the way driven when each disc last read anew
         self._echoes: list[tuple[float, float, int, float, float]] = []  # x, y, disc, way, time
         self._odometer = Odometer()
+        self._standing: tuple[float, float] | None = None  # way driven, standing since
         #: Where the echoes heard within the last ``ECHO_RECENT`` s begin in the last update's
         #: points (the guard continues the faces of these only: ``echoes.rs`` says why).
         self.recent_from = 0
@@ -121,6 +125,12 @@ class EchoMemory:
         differs from its disc's previous one is new); ``memory`` is how far (m) the robot
         moves before it forgets an echo."""
         moved = self._odometer.advance(pose)
+        start, since = moved, now
+        if self._standing is not None and moved - self._standing[0] < ECHO_STILL:
+            start, since = self._standing
+        self._standing = (start, since)
+        if now - since >= ECHO_STANDING_PATIENCE:
+            self._echoes = [e for e in self._echoes if e[3] >= start]
         x, y, theta = pose
         s, c = math.sin(theta), math.cos(theta)
         r = [float(v) for v in np.asarray(ranges, dtype=np.float64)]

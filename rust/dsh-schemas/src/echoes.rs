@@ -42,6 +42,14 @@ pub const ECHO_RECENT: f64 = 1.0;
 const RAY_HALF_WIDTH: f64 = 0.04;
 /// ... and at least this much (m) short of what the ray met: nearer echoes are the same surface.
 const SEE_THROUGH_MARGIN: f64 = 0.1;
+/// A robot that has stood this long (s) keeps only what it hears from where it stands: the
+/// echoes it heard on the way there go (the guard still holds those by the body). A guard
+/// that refuses every move of a standing robot would otherwise refuse them for good, since
+/// nothing it remembers is ever forgotten without motion (the one-second memory dissolved
+/// such a deadlock by forgetting; this does it only for a robot that stays put).
+pub const STANDING_PATIENCE: f64 = 3.0;
+/// Within this much motion (m) a robot stands.
+const STILL: f64 = 0.05;
 /// A disc's new echo replaces those it heard within this much motion (m): from the same place.
 const SAME_PLACE: f64 = 0.01;
 
@@ -63,6 +71,8 @@ pub struct EchoMemory {
     echoes: Vec<Echo>,
     odometer: Odometer,
     recent_from: usize,
+    /// The way driven when the robot began to stand, and since when it has stood.
+    standing: Option<(f64, f64)>,
 }
 
 /// Whether the ray of a disc at `mount` that met something at `r` passes through `p` (robot
@@ -94,6 +104,16 @@ impl EchoMemory {
     ) -> Vec<Point> {
         let moved = self.odometer.advance(pose);
         let frame = Frame::new(pose);
+        // Standing: within `STILL` of motion (a followwall that rocks its heading a hundredth
+        // of a radian at a time, blocked, stands as much as one that does not move).
+        let (from, since) = match self.standing {
+            Some((from, since)) if moved - from < STILL => (from, since),
+            _ => (moved, now),
+        };
+        self.standing = Some((from, since));
+        if now - since >= STANDING_PATIENCE {
+            self.echoes.retain(|e| e.moved >= from);
+        }
         let new: Vec<bool> = (ranges.iter().enumerate())
             .map(|(i, r)| self.last_ranges.get(i) != Some(r))
             .collect();
@@ -226,6 +246,41 @@ mod tests {
         // Standing there: both kept; the first is over a second old.
         let out = m.update(1.2, [0.0; 3], &[1.0, 1.0], &discs, &[ahead, left], 1.0);
         assert_eq!((out.len(), m.recent_from()), (2, 1));
+    }
+
+    #[test]
+    fn a_robot_that_stays_put_keeps_only_what_it_hears_from_there() {
+        let mut m = EchoMemory::default();
+        let discs = [AHEAD, Pose::new(0.0, 0.0, FRAC_PI_2)];
+        // Heard on the way: 1 m to the left, then the robot drove 0.3 m on and stopped.
+        m.update(
+            0.0,
+            [0.0; 3],
+            &[5.0, 1.0],
+            &discs,
+            &[None, Some([0.0, 1.0])],
+            1.0,
+        );
+        let here = [0.3, 0.0, 0.0];
+        for k in 1..30 {
+            let t = 0.1 * f64::from(k);
+            let out = m.update(t, here, &[2.0, 5.0], &discs, &[Some([2.0, 0.0]), None], 1.0);
+            assert_eq!(out.len(), 2, "kept while it waits a moment ({t} s)");
+        }
+        let out = m.update(
+            3.2,
+            here,
+            &[2.0, 5.0],
+            &discs,
+            &[Some([2.0, 0.0]), None],
+            1.0,
+        );
+        assert_eq!(
+            out.len(),
+            1,
+            "after 3 s standing, only what it hears from here"
+        );
+        assert!((out[0][0] - 2.0).abs() < 1e-9 && out[0][1].abs() < 1e-9);
     }
 
     #[test]
