@@ -222,16 +222,18 @@ class FollowWall(MotorSchema):
     def iteration(self) -> None:
         p = self.params
         points = seen(self, self.sensors)
+        expected = faces(self, self.sensors, points)
+        pose = self.stimulus(self.sensors, "pose")
+        held = points if pose is None else self.guard.hold(points, tuple(pose.value))
+        echoes = guard_points(self, held)  # faces continued as advance does
+        # Along what the guard keeps the body off (motion.rs says why).
         v, w = followwall_command(
-            points,
+            echoes,
             left=p.get("side", "left") == "left",
             keep=float(p.get("distance", 0.5)),
             speed=float(p.get("speed", 0.3)),
         )
-        pose = self.stimulus(self.sensors, "pose")
-        held = points if pose is None else self.guard.hold(points, tuple(pose.value))
-        echoes = guard_points(self, held)  # faces continued as advance does
-        self.robot.set_velocity(*self.guard(v, w, echoes, faces(self, self.sensors, points)))
+        self.robot.set_velocity(*self.guard(v, w, echoes, expected))
 
 
 class BackOff(MotorSchema):

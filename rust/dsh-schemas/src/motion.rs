@@ -224,12 +224,6 @@ impl Schema for FollowWall {
             Some(Value::Str(side)) => &*side == "left",
             Some(_) => false,
         };
-        let (v, w) = followwall_command(
-            &points,
-            left,
-            param_f64(cx, "distance", 0.5),
-            param_f64(cx, "speed", 0.3),
-        );
         let expected = self.inputs.expected(cx, &points)?;
         let mut guard = lock_ignoring_poison(&self.guard);
         let held = match self.inputs.pose(cx)? {
@@ -237,6 +231,14 @@ impl Schema for FollowWall {
             None => points,
         };
         let echoes = self.inputs.with_walls(cx, held)?;
+        // Along what the guard keeps the body off: an echo it holds, or a known wall, that
+        // followwall did not see stood the robot before it for good.
+        let (v, w) = followwall_command(
+            &echoes,
+            left,
+            param_f64(cx, "distance", 0.5),
+            param_f64(cx, "speed", 0.3),
+        );
         let (v, w) = guard.command(v, w, &echoes, &expected);
         drop(guard);
         self.drive.set_velocity(v, w)
