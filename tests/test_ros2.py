@@ -517,14 +517,23 @@ else:
         assert answered and answered.groups() == ("20", "20"), r.stdout
         assert re.search(r"p99\s+[\d.]+ ms\s+[\d.]+ ms", r.stdout), r.stdout
 
+    def _example_on_ros2(name: str, *args: str, timeout: float) -> subprocess.CompletedProcess[str]:
+        """``examples/NAME.py --robot ros2 ARGS``, as a user runs it."""
+        example = [sys.executable, str(REPO / "examples" / f"{name}.py"), "--robot", "ros2"]
+        return subprocess.run([*example, *args], capture_output=True, text=True, timeout=timeout)
+
     def _reached_without_contact(
         r: subprocess.CompletedProcess[str], bot: object, goal: tuple[float, float]
     ) -> None:
         """An example's run on the disc robot: it said reached, is there, touched nothing."""
-        from ros2_disc_robot import RADIUS
-
         assert r.returncode == 0, r.stdout + r.stderr
         assert r.stdout.startswith("reached"), r.stdout
+        _reached_without_contact_at(bot, goal)
+
+    def _reached_without_contact_at(bot: object, goal: tuple[float, float]) -> None:
+        """The disc robot is at ``goal`` and touched nothing on the way."""
+        from ros2_disc_robot import RADIUS
+
         x, y, _ = bot.pose  # type: ignore[attr-defined]
         assert math.hypot(x - goal[0], y - goal[1]) < 0.5, (x, y)
         contacts, closest = bot.contacts, bot.closest  # type: ignore[attr-defined]
@@ -535,14 +544,8 @@ else:
         from ros2_disc_robot import DiscRobot
 
         bot = DiscRobot(peer, (1.0, 2.0, 0.0))
-        example = [sys.executable, str(REPO / "examples" / "gotopoint.py"), "--robot", "ros2"]
         try:
-            r = subprocess.run(
-                [*example, "--target", "5,2", "--duration", "90"],
-                capture_output=True,
-                text=True,
-                timeout=120,
-            )
+            r = _example_on_ros2("gotopoint", "--target", "5,2", "--duration", "90", timeout=120)
         finally:
             bot.close()
         _reached_without_contact(r, bot, (5.0, 2.0))
@@ -550,17 +553,12 @@ else:
 
     @pytest.mark.timeout(200)
     def test_navigate_plans_a_ros2_robot_through_a_door_on_its_map(peer, tmp_path) -> None:
-        from ros2_disc_robot import DiscRobot, write_map
+        from ros2_disc_robot import TWO_ROOMS, DiscRobot, write_map
 
-        # Two rooms (4 x 4 m each) and the wall between them, with a 1.2 m door at its top:
-        # the goal straight across is reached only through it. The map is the robot's world.
-        rooms = np.array(
-            [(0, 0, 8, 0), (8, 0, 8, 4), (8, 4, 0, 4), (0, 4, 0, 0), (4, 0, 4, 2.8)],
-            dtype=np.float64,
-        )
-        path = write_map(tmp_path / "rooms.map", rooms)
-        bot = DiscRobot(peer, (1.0, 1.0, 0.0), rooms)
-        example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
+        # The goal straight across the wall is reached only through the door; the map is the
+        # robot's own world.
+        path = write_map(tmp_path / "rooms.map", TWO_ROOMS)
+        bot = DiscRobot(peer, (1.0, 1.0, 0.0), TWO_ROOMS)
         highest = 0.0
         done = threading.Event()
 
@@ -572,12 +570,9 @@ else:
         watcher = threading.Thread(target=watch, daemon=True)
         watcher.start()
         try:
-            r = subprocess.run(
-                [*example, "--map", str(path), "--start", "1,1,0", "--goal", "7,1"]
-                + ["--duration", "120"],
-                capture_output=True,
-                text=True,
-                timeout=170,
+            where = ("--map", str(path), "--start", "1,1,0")
+            r = _example_on_ros2(
+                "navigate", *where, "--goal", "7,1", "--duration", "120", timeout=170
             )
         finally:
             done.set()
@@ -586,9 +581,25 @@ else:
         _reached_without_contact(r, bot, (7.0, 1.0))
         assert highest > 2.8, f"it went through the door (highest y by the wall: {highest})"
 
+    @pytest.mark.timeout(250)
+    def test_patrol_tours_two_goals_of_a_ros2_robot_on_its_map(peer, tmp_path) -> None:
+        from ros2_disc_robot import TWO_ROOMS, DiscRobot, write_map
+
+        path = write_map(tmp_path / "rooms.map", TWO_ROOMS)
+        bot = DiscRobot(peer, (1.0, 1.0, 0.0), TWO_ROOMS)
+        where = ("--map", str(path), "--start", "1,1,0")
+        try:
+            r = _example_on_ros2(
+                "patrol", *where, "--goals", "7,1,2,1", "--duration", "180", timeout=220
+            )
+        finally:
+            bot.close()
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert r.stdout.startswith("patrol: reached, reached"), r.stdout
+        _reached_without_contact_at(bot, (2.0, 1.0))
+
     def test_the_navigate_example_needs_the_start_of_a_robot_on_a_map() -> None:
-        example = [sys.executable, str(REPO / "examples" / "navigate.py"), "--robot", "ros2"]
-        r = subprocess.run(example, capture_output=True, text=True, timeout=60)
+        r = _example_on_ros2("navigate", timeout=60)
         assert r.returncode == 2 and "--start X,Y,THETA" in r.stderr, r.stderr
 
     def test_commands_that_are_not_finite_are_dropped_and_counted(peer) -> None:
