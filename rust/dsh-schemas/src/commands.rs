@@ -2,7 +2,7 @@
 //! towards a heading, followwall's along the nearest obstacle. `dsh.behaviors.motion` has the
 //! Python reference of each, operation for operation.
 
-use crate::guard::Point;
+use crate::guard::{Point, BODY};
 
 /// followwall goes through no gap narrower than this (m, the ranges of the nearest echoes on
 /// each side, beside or ahead): twice the planner's clearance.
@@ -27,13 +27,34 @@ pub fn advance_command(theta: f64, heading: f64, free: f64, speed: f64, clear: f
     (v, clamp(1.5 * error, 1.2))
 }
 
+/// How far (m) the way ahead must open before followwall, turning away from an inside corner,
+/// drives on: beyond where it began to turn (0.5 m), so that a creep of the guard's does not
+/// end the turn.
+pub const CORNER_CLEAR: f64 = 0.6;
+
 /// (v, w) along the closest obstacle among the echo `points` (robot frame) on the left (or
 /// right) side, keeping it `keep` m away there: less in a gap narrower than twice `keep`,
-/// whose middle it takes. The guard keeps the body off everything.
-pub fn followwall_command(points: &[Point], left: bool, keep: f64, speed: f64) -> (f64, f64) {
+/// whose middle it takes. The guard keeps the body off everything. `cornering`: it was turning
+/// away from an inside corner last time; it goes on turning until the way ahead opens past
+/// `CORNER_CLEAR`, and says whether it still turns (the third value).
+pub fn followwall_command(
+    points: &[Point],
+    left: bool,
+    keep: f64,
+    speed: f64,
+    cornering: bool,
+) -> (f64, f64, bool) {
     let sign = if left { 1.0 } else { -1.0 };
     let range = |p: &Point| p[0].hypot(p[1]);
     let nearest = |ps: &mut dyn Iterator<Item = &Point>| ps.map(range).fold(9.0, f64::min);
+    // The first of the nearest, as numpy's argmin.
+    let closest_of = |ps: &mut dyn Iterator<Item = &Point>| {
+        ps.fold(None, |best: Option<Point>, p| match best {
+            Some(b) if range(&b) <= range(p) => Some(b),
+            _ => Some(*p),
+        })
+    };
+    let beside = |p: Option<Point>| p.is_some_and(|p| p[0].abs() <= BODY.half_length);
     let mut keep = keep;
     let mut front = 9.0; // the nearest echo within 0.5 rad of the heading, either side
     let mut followed: Vec<Point> = points.to_vec();
@@ -44,25 +65,25 @@ pub fn followwall_command(points: &[Point], left: bool, keep: f64, speed: f64) -
         // it steer by the nearest echo of either side (dsh.behaviors.motion says why).
         let own = |p: &&Point| p[1] * sign > -0.05;
         let near_own = nearest(&mut points.iter().filter(own));
-        let near_other = nearest(&mut points.iter().filter(|p| !own(p) && p[0] > -0.1));
-        if points.iter().any(|p| own(&p)) && (near_other > 0.4 || near_own + near_other > NARROW) {
+        let other = |p: &&Point| !own(p) && p[0] > -0.1;
+        let near_other = nearest(&mut points.iter().filter(other));
+        // Already inside a gap that narrow (the nearest echo of each side beside the body),
+        // it goes on along its side.
+        let inside = beside(closest_of(&mut points.iter().filter(own)))
+            && beside(closest_of(&mut points.iter().filter(other)));
+        if points.iter().any(|p| own(&p))
+            && (near_other > 0.4 || near_own + near_other > NARROW || inside)
+        {
             keep = keep.min((near_own + near_other) / 2.0);
             followed.retain(|p| own(&p));
         }
     }
-    // The first of the nearest, as numpy's argmin.
-    let Some(closest) = followed
-        .iter()
-        .fold(None, |best: Option<&Point>, p| match best {
-            Some(b) if range(b) <= range(p) => Some(b),
-            _ => Some(p),
-        })
-    else {
+    let Some(closest) = closest_of(&mut followed.iter()) else {
         // Nothing around: curve gently towards the side the wall was on to find it.
-        return (speed, if left { 0.3 } else { -0.3 });
+        return (speed, if left { 0.3 } else { -0.3 }, false);
     };
     let bearing = closest[1].atan2(closest[0]);
-    let gap = range(closest) - keep;
+    let gap = range(&closest) - keep;
     // The wall runs perpendicular to the bearing of its closest point: steer along it, and
     // towards or away from it to hold the distance.
     let quarter = std::f64::consts::FRAC_PI_2;
@@ -73,12 +94,18 @@ pub fn followwall_command(points: &[Point], left: bool, keep: f64, speed: f64) -
     };
     let correction = clamp(0.8 * gap, 0.6) * sign;
     let mut w = clamp(1.5 * wrap(along + correction), 1.0);
-    let v = speed * 1.0_f64.min(0.0_f64.max((front - 0.3) / 0.5)) * 0.0_f64.max(along.cos());
-    if front < 0.5 && v < 0.05 {
-        // Blocked ahead (an inside corner): turn away from the followed side, always.
+    let mut v = speed * 1.0_f64.min(0.0_f64.max((front - 0.3) / 0.5)) * 0.0_f64.max(along.cos());
+    let blocked = front < 0.5 && v < 0.05;
+    let turning = blocked || (cornering && front < CORNER_CLEAR);
+    if turning {
+        // Blocked ahead (an inside corner): turn away from the followed side, always, until
+        // the way opens (dsh.behaviors.motion says why).
         w = -sign * w.abs().max(0.5);
+        if !blocked {
+            v = 0.0;
+        }
     }
-    (v, w)
+    (v, w, turning)
 }
 
 #[cfg(test)]
@@ -98,16 +125,36 @@ mod tests {
     fn followwall_goes_along_a_wall_on_its_left() {
         // A wall 0.5 m to the left, parallel: straight on.
         let wall: Vec<Point> = (-3..=3).map(|i| [f64::from(i) * 0.2, 0.5]).collect();
-        let (v, w) = followwall_command(&wall, true, 0.5, 0.3);
-        assert!(v > 0.25 && w.abs() < 1e-9, "{v} {w}");
+        let (v, w, cornering) = followwall_command(&wall, true, 0.5, 0.3, false);
+        assert!(v > 0.25 && w.abs() < 1e-9 && !cornering, "{v} {w}");
         // Closer than it keeps: it steers away (right, negative).
         let near: Vec<Point> = wall.iter().map(|p| [p[0], 0.3]).collect();
-        assert!(followwall_command(&near, true, 0.5, 0.3).1 < 0.0);
+        assert!(followwall_command(&near, true, 0.5, 0.3, false).1 < 0.0);
         // Nothing around: it curves towards the side to find it.
-        assert_eq!(followwall_command(&[], false, 0.5, 0.3), (0.3, -0.3));
+        assert_eq!(
+            followwall_command(&[], false, 0.5, 0.3, false),
+            (0.3, -0.3, false)
+        );
         // Blocked ahead: it turns away from the followed side.
         let corner = [[0.4, 0.0], [0.3, 0.4]];
-        let (v, w) = followwall_command(&corner, true, 0.5, 0.3);
-        assert!(v < 0.05 && w <= -0.5, "{v} {w}");
+        let (v, w, cornering) = followwall_command(&corner, true, 0.5, 0.3, false);
+        assert!(v < 0.05 && w <= -0.5 && cornering, "{v} {w}");
+    }
+
+    #[test]
+    fn followwall_turning_out_of_a_corner_goes_on_until_the_way_opens() {
+        // A wall 0.5 m to the left and an echo 0.46 m ahead: not blocked enough to begin a
+        // turn...
+        let wall = (-3..=3).map(|i| [f64::from(i) * 0.2, 0.5]);
+        let corner: Vec<Point> = wall.clone().chain([[0.45, -0.1]]).collect();
+        let (v, _, cornering) = followwall_command(&corner, true, 0.5, 0.3, false);
+        assert!(v >= 0.05 && !cornering, "{v}");
+        // ...but one begun goes on (a creep back of the guard's had ended it, rocking).
+        let (v, w, cornering) = followwall_command(&corner, true, 0.5, 0.3, true);
+        assert!(v == 0.0 && w <= -0.5 && cornering, "{v} {w}");
+        // Open past CORNER_CLEAR: it drives on.
+        let open: Vec<Point> = wall.chain([[CORNER_CLEAR + 0.05, -0.1]]).collect();
+        let (v, _, cornering) = followwall_command(&open, true, 0.5, 0.3, true);
+        assert!(v > 0.05 && !cornering, "{v}");
     }
 }
