@@ -234,11 +234,12 @@ class Guard:
         """``points`` (the collector's, robot frame at the odometry ``pose``) and the echoes
         held by the body: one that came within ``HOLD`` of the rectangle is held, however
         long ago it was heard, until the body has left it (farther than ``HOLD``) or come
-        over it (deeper than ``MARGIN``: it is gone, or never was). Why: the collector
-        forgets an echo after its memory (1 s) even when nothing moved, and by the body no
-        ray may hear it again: the side rays are sparse, and a box's corner heard once, by a
-        ray that then read the face beside it, was forgotten by a robot that stood there for
-        a second; it drove off turning onto it (columbia.map, seed 147, one box, run 35)."""
+        over it (deeper than ``MARGIN``: it is gone, or never was). Why: by the body no ray
+        may hear an echo again (the side rays are sparse), and the collector lets it go
+        after its memory's motion, or when a ray sees through it, or, standing, after its
+        patience: a box's corner heard once, by a ray that then read the face beside it, was
+        forgotten by a robot that stood there (then after a second, by a memory of time); it
+        drove off turning onto it (columbia.map, seed 147, one box, run 35)."""
         held = to_robot_frame(self._held, pose)
         both = np.vstack((points, held))
         by_body = _by_body(both)

@@ -2,7 +2,7 @@
 //! towards a heading, followwall's along the nearest obstacle. `dsh.behaviors.motion` has the
 //! Python reference of each, operation for operation.
 
-use crate::guard::{Point, BODY};
+use crate::guard::{BODY, Point};
 
 /// followwall goes through no gap narrower than this (m, the ranges of the nearest echoes on
 /// each side, beside or ahead): twice the planner's clearance.
