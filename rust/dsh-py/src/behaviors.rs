@@ -126,23 +126,20 @@ fn advance_command(theta: f64, heading: f64, free: f64, speed: f64, clear: f64) 
     commands::advance_command(theta, heading, free, speed, clear)
 }
 
-/// followwall's (v, w) along the nearest obstacle on one side, and whether it turns out of
-/// an inside corner.
+/// followwall's (v, w) along the nearest obstacle on one side.
 #[pyfunction]
-#[pyo3(signature = (points, left=true, keep=0.5, speed=0.3, cornering=false))]
+#[pyo3(signature = (points, left=true, keep=0.5, speed=0.3))]
 fn followwall_command(
     points: PyReadonlyArray2<'_, f64>,
     left: bool,
     keep: f64,
     speed: f64,
-    cornering: bool,
-) -> PyResult<(f64, f64, bool)> {
+) -> PyResult<(f64, f64)> {
     Ok(commands::followwall_command(
         &points_arg(&points)?,
         left,
         keep,
         speed,
-        cornering,
     ))
 }
 
