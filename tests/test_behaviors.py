@@ -642,8 +642,14 @@ def test_followwall_turns_away_from_its_side_in_an_inside_corner() -> None:
     ahead = [[0.36, y] for y in np.linspace(-0.2, 0.2, 5)]
     for side, sign in (("left", 1.0), ("right", -1.0)):
         for behind in ([-0.15, sign * 0.25], [0.0, sign * 0.3], [0.1, sign * 0.32]):
-            v, w = followwall_command(np.array([*ahead, behind]), left=side == "left")
-            assert v < 0.05 and w * sign < 0, (side, behind, v, w)
+            v, w, cornering = followwall_command(np.array([*ahead, behind]), left=side == "left")
+            assert v < 0.05 and w * sign < 0 and cornering, (side, behind, v, w)
+            # Crept back 5 cm by the guard to swing clear: where a fresh look would drive on,
+            # the turn begun goes on (on the threshold, the two rocked a robot for good).
+            moved = np.array([*ahead, behind]) + [0.05, 0.0]
+            assert not followwall_command(moved, left=side == "left")[2]
+            v, w, cornering = followwall_command(moved, left=side == "left", cornering=True)
+            assert v == 0.0 and w * sign < 0 and cornering, (side, behind, v, w)
 
 
 def test_followwall_follows_its_own_side_through_a_gap_wide_enough() -> None:
@@ -660,7 +666,7 @@ def test_followwall_follows_its_own_side_through_a_gap_wide_enough() -> None:
     assert 0.35 + 0.3 > NARROW
     for scene in (tight, gap):
         for side, flip in (("right", 1.0), ("left", -1.0)):
-            v, w = followwall_command(np.array(scene) * [1.0, flip], left=side == "left")
+            v, w, _ = followwall_command(np.array(scene) * [1.0, flip], left=side == "left")
             assert v > 0.1, (scene, side, v, w)
 
 
@@ -674,11 +680,11 @@ def test_followwall_goes_on_through_a_narrow_gap_it_is_already_inside() -> None:
     own, other = [[x, 0.297] for x in xs], [[x, -0.293] for x in xs]
     assert 0.297 + 0.293 < NARROW
     for side, flip in (("left", 1.0), ("right", -1.0)):
-        v, w = followwall_command(np.array(own + other) * [1.0, flip], left=side == "left")
+        v, w, _ = followwall_command(np.array(own + other) * [1.0, flip], left=side == "left")
         assert v > 0.1 and abs(w) < 0.3, (side, v, w)
     # Not yet inside (the gap ahead): it still steers by the nearest echo, not straight in.
     ahead = np.array(own + other) + [0.6, 0.0]
-    v, w = followwall_command(ahead, left=True)
+    v, w, _ = followwall_command(ahead, left=True)
     assert abs(w) >= 0.5, (v, w)
 
 

@@ -69,8 +69,9 @@ def test_the_commands_and_obstacle_distance_in_rust_equal_the_python_reference()
     for cloud in _clouds(4, 300):
         left = bool(rng.random() < 0.5)
         keep = float(rng.uniform(0.3, 0.8))
-        assert _core.followwall_command(cloud, left, keep, 0.3) == followwall_command(
-            cloud, left, keep, 0.3
+        cornering = bool(rng.random() < 0.5)
+        assert _core.followwall_command(cloud, left, keep, 0.3, cornering) == followwall_command(
+            cloud, left, keep, 0.3, cornering
         )
         direction, half = float(rng.uniform(-3, 3)), float(rng.uniform(0.1, 0.4))
         assert _core.distance_in_direction(cloud, direction, half, 0.2) == distance_in_direction(

@@ -258,8 +258,12 @@ def advance_command(
     theta: float, heading: float, free: float, speed: float = 0.5, clear: float = 1.5
 ) -> tuple[float, float]: ...
 def followwall_command(
-    points: npt.NDArray[np.float64], left: bool = True, keep: float = 0.5, speed: float = 0.3
-) -> tuple[float, float]: ...
+    points: npt.NDArray[np.float64],
+    left: bool = True,
+    keep: float = 0.5,
+    speed: float = 0.3,
+    cornering: bool = False,
+) -> tuple[float, float, bool]: ...
 def continued(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
 def native_stop(
     drive: NativeDrive, guard: NativeGuard | None = None, sensors: str = "sensors"

@@ -92,13 +92,25 @@ def advance_command(
     return v, clamp(1.5 * error, 1.2)
 
 
+#: followwall turns away from an inside corner when the speed its rule gives falls under the
+#: first (m/s), and goes on turning until that speed comes over the second (see
+#: ``followwall_command``).
+CORNER_SPEEDS = (0.05, 0.1)
+
+
 def followwall_command(
-    points: np.ndarray, left: bool = True, keep: float = 0.5, speed: float = 0.3
-) -> tuple[float, float]:
+    points: np.ndarray,
+    left: bool = True,
+    keep: float = 0.5,
+    speed: float = 0.3,
+    cornering: bool = False,
+) -> tuple[float, float, bool]:
     """(v, w) along the closest obstacle among the echo ``points`` (robot frame) on the left
     (or right) side, keeping it ``keep`` m away there: less in a gap narrower than twice
     ``keep``, whose middle it takes (following the other side there would turn the robot back
-    along it). The guard keeps the body off everything."""
+    along it). The guard keeps the body off everything. ``cornering``: it was turning away
+    from an inside corner last time (``CORNER_SPEEDS``); the third value says whether it
+    turns so now."""
     sign = 1.0 if left else -1.0
     front = 9.0  # the nearest echo within 0.5 rad of the heading, on either side
     ranges = np.hypot(points[:, 0], points[:, 1])
@@ -130,7 +142,7 @@ def followwall_command(
             points, ranges = points[own], ranges[own]
     if len(points) == 0:
         # Nothing around: curve gently towards the side the wall was on to find it.
-        return speed, 0.3 if left else -0.3
+        return speed, 0.3 if left else -0.3, False
     i = int(np.argmin(ranges))
     bearing = math.atan2(points[i, 1], points[i, 0])
     gap = float(ranges[i]) - keep
@@ -140,12 +152,22 @@ def followwall_command(
     correction = clamp(0.8 * gap, 0.6) * sign
     w = clamp(1.5 * wrap(along + correction), 1.0)
     v = speed * min(1.0, max(0.0, (front - 0.3) / 0.5)) * max(0.0, math.cos(along))
-    if front < 0.5 and v < 0.05:
+    blocked = front < 0.5 and v < CORNER_SPEEDS[0]
+    turning = blocked or (cornering and front < 0.5 and v < CORNER_SPEEDS[1])
+    if turning:
         # Blocked ahead (an inside corner): turn away from the followed side, always. The
         # closest echo flips between the two walls as the robot turns, and steering along
-        # it would turn the robot back and forth on the spot.
+        # it would turn the robot back and forth on the spot. A turn begun goes on until the
+        # rule's speed comes over the band's top: the guard, to swing the body clear, creeps
+        # back first, and that creep opened the way just enough to drive on, into the corner
+        # again; rocking so on the threshold, a robot stood for good by a wall's corner
+        # (AMROffice.map, seed 767676, run 152). A turn that went on until the way opened
+        # wide kept a laser robot turning round in a pocket between two boxes (office.map,
+        # seed 787878, run 21).
         w = -sign * max(abs(w), 0.5)
-    return v, w
+        if not blocked:
+            v = 0.0
+    return v, w, turning
 
 
 class Advance(MotorSchema):
@@ -224,11 +246,15 @@ class FollowWall(MotorSchema):
         self.robot, self.sensors = robot, sensors
         self.guard = Guard() if guard is None else guard
         self._drive = native_drive(robot, native)
+        self._cornering = False  # turning away from an inside corner (followwall_command)
 
     def _native(self) -> _core.NativeSchema | None:
         if self._drive is None or runs_own_callbacks(self, FollowWall):
             return None
         return _core.native_followwall(self._drive, self.guard._native(), self.sensors)
+
+    def on_activate(self) -> None:
+        self._cornering = False
 
     def iteration(self) -> None:
         p = self.params
@@ -238,11 +264,12 @@ class FollowWall(MotorSchema):
         held = points if pose is None else self.guard.hold(points, tuple(pose.value))
         echoes = guard_points(self, held)  # faces continued as advance does
         # Along what the guard keeps the body off (motion.rs says why).
-        v, w = followwall_command(
+        v, w, self._cornering = followwall_command(
             echoes,
             left=p.get("side", "left") == "left",
             keep=float(p.get("distance", 0.5)),
             speed=float(p.get("speed", 0.3)),
+            cornering=self._cornering,
         )
         self.robot.set_velocity(*self.guard(v, w, echoes, expected))
 

@@ -40,7 +40,7 @@ class Functions:
             self.sides: Callable[..., tuple[float, float]] = _core.side_clearances
             self.continued: Callable[[np.ndarray], np.ndarray] = _core.continued
             self.advance: Callable[..., tuple[float, float]] = _core.advance_command
-            self.followwall: Callable[..., tuple[float, float]] = _core.followwall_command
+            self.followwall: Callable[..., tuple[float, float, bool]] = _core.followwall_command
         else:
             self.memory = reference_perception.EchoMemory()
             self.guard = reference_guard.Guard()
@@ -69,6 +69,7 @@ class GoToPointCallbacks:
         self.now = 0.0
         self.seen: dict[str, Any] = {}
         self.following = False
+        self.cornering = False  # followwall turning out of an inside corner
         self.touched_at = -math.inf
         self.backoff_since: float | None = None
 
@@ -118,8 +119,13 @@ class GoToPointCallbacks:
         self.f.guard.hold(self.seen["points"], self.seen["pose"])
 
     def followwall(self) -> None:
+        if not self.following:
+            self.cornering = False  # as followwall's on_activate
         self.following, self.backoff_since = True, None
-        self._drive(*self.f.followwall(self.seen["points"], self.seen["left"], 0.5, 0.3))
+        v, w, self.cornering = self.f.followwall(
+            self.seen["points"], self.seen["left"], 0.5, 0.3, self.cornering
+        )
+        self._drive(v, w)
 
     def advance(self) -> None:
         self.following, self.backoff_since = False, None

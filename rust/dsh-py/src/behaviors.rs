@@ -126,20 +126,23 @@ fn advance_command(theta: f64, heading: f64, free: f64, speed: f64, clear: f64) 
     commands::advance_command(theta, heading, free, speed, clear)
 }
 
-/// followwall's (v, w) along the nearest obstacle on one side.
+/// followwall's (v, w) along the nearest obstacle on one side, and whether it turns out of
+/// an inside corner.
 #[pyfunction]
-#[pyo3(signature = (points, left=true, keep=0.5, speed=0.3))]
+#[pyo3(signature = (points, left=true, keep=0.5, speed=0.3, cornering=false))]
 fn followwall_command(
     points: PyReadonlyArray2<'_, f64>,
     left: bool,
     keep: f64,
     speed: f64,
-) -> PyResult<(f64, f64)> {
+    cornering: bool,
+) -> PyResult<(f64, f64, bool)> {
     Ok(commands::followwall_command(
         &points_arg(&points)?,
         left,
         keep,
         speed,
+        cornering,
     ))
 }
 

@@ -27,10 +27,23 @@ pub fn advance_command(theta: f64, heading: f64, free: f64, speed: f64, clear: f
     (v, clamp(1.5 * error, 1.2))
 }
 
+/// followwall turns away from an inside corner when the speed its rule gives falls under the
+/// first (m/s), and goes on turning until that speed comes over the second: the band keeps
+/// a creep of the guard's from ending the turn (`dsh.behaviors.motion` says why).
+pub const CORNER_SPEEDS: (f64, f64) = (0.05, 0.1);
+
 /// (v, w) along the closest obstacle among the echo `points` (robot frame) on the left (or
 /// right) side, keeping it `keep` m away there: less in a gap narrower than twice `keep`,
-/// whose middle it takes. The guard keeps the body off everything.
-pub fn followwall_command(points: &[Point], left: bool, keep: f64, speed: f64) -> (f64, f64) {
+/// whose middle it takes. The guard keeps the body off everything. `cornering`: it was turning
+/// away from an inside corner last time (`CORNER_SPEEDS`); the third value says whether it
+/// turns so now.
+pub fn followwall_command(
+    points: &[Point],
+    left: bool,
+    keep: f64,
+    speed: f64,
+    cornering: bool,
+) -> (f64, f64, bool) {
     let sign = if left { 1.0 } else { -1.0 };
     let range = |p: &Point| p[0].hypot(p[1]);
     let nearest = |ps: &mut dyn Iterator<Item = &Point>| ps.map(range).fold(9.0, f64::min);
@@ -67,7 +80,7 @@ pub fn followwall_command(points: &[Point], left: bool, keep: f64, speed: f64) -
     }
     let Some(closest) = closest_of(&mut followed.iter()) else {
         // Nothing around: curve gently towards the side the wall was on to find it.
-        return (speed, if left { 0.3 } else { -0.3 });
+        return (speed, if left { 0.3 } else { -0.3 }, false);
     };
     let bearing = closest[1].atan2(closest[0]);
     let gap = range(&closest) - keep;
@@ -81,12 +94,18 @@ pub fn followwall_command(points: &[Point], left: bool, keep: f64, speed: f64) -
     };
     let correction = clamp(0.8 * gap, 0.6) * sign;
     let mut w = clamp(1.5 * wrap(along + correction), 1.0);
-    let v = speed * 1.0_f64.min(0.0_f64.max((front - 0.3) / 0.5)) * 0.0_f64.max(along.cos());
-    if front < 0.5 && v < 0.05 {
-        // Blocked ahead (an inside corner): turn away from the followed side, always.
+    let mut v = speed * 1.0_f64.min(0.0_f64.max((front - 0.3) / 0.5)) * 0.0_f64.max(along.cos());
+    let blocked = front < 0.5 && v < CORNER_SPEEDS.0;
+    let turning = blocked || (cornering && front < 0.5 && v < CORNER_SPEEDS.1);
+    if turning {
+        // Blocked ahead (an inside corner): turn away from the followed side, always, until
+        // the way opens (dsh.behaviors.motion says why).
         w = -sign * w.abs().max(0.5);
+        if !blocked {
+            v = 0.0;
+        }
     }
-    (v, w)
+    (v, w, turning)
 }
 
 #[cfg(test)]
@@ -106,32 +125,53 @@ mod tests {
     fn followwall_goes_along_a_wall_on_its_left() {
         // A wall 0.5 m to the left, parallel: straight on.
         let wall: Vec<Point> = (-3..=3).map(|i| [f64::from(i) * 0.2, 0.5]).collect();
-        let (v, w) = followwall_command(&wall, true, 0.5, 0.3);
-        assert!(v > 0.25 && w.abs() < 1e-9, "{v} {w}");
+        let (v, w, cornering) = followwall_command(&wall, true, 0.5, 0.3, false);
+        assert!(v > 0.25 && w.abs() < 1e-9 && !cornering, "{v} {w}");
         // Closer than it keeps: it steers away (right, negative).
         let near: Vec<Point> = wall.iter().map(|p| [p[0], 0.3]).collect();
-        assert!(followwall_command(&near, true, 0.5, 0.3).1 < 0.0);
+        assert!(followwall_command(&near, true, 0.5, 0.3, false).1 < 0.0);
         // Nothing around: it curves towards the side to find it.
-        assert_eq!(followwall_command(&[], false, 0.5, 0.3), (0.3, -0.3));
+        assert_eq!(
+            followwall_command(&[], false, 0.5, 0.3, false),
+            (0.3, -0.3, false)
+        );
         // Blocked ahead: it turns away from the followed side.
         let corner = [[0.4, 0.0], [0.3, 0.4]];
-        let (v, w) = followwall_command(&corner, true, 0.5, 0.3);
-        assert!(v < 0.05 && w <= -0.5, "{v} {w}");
+        let (v, w, cornering) = followwall_command(&corner, true, 0.5, 0.3, false);
+        assert!(v < 0.05 && w <= -0.5 && cornering, "{v} {w}");
+    }
+
+    #[test]
+    fn followwall_turning_out_of_a_corner_goes_on_until_the_way_opens() {
+        // A wall 0.5 m to the left and an echo 0.4 m ahead: not blocked enough to begin a
+        // turn (the rule's speed 0.06 m/s)...
+        let wall = (-3..=3).map(|i| [f64::from(i) * 0.2, 0.5]);
+        let corner: Vec<Point> = wall.clone().chain([[0.4, -0.1]]).collect();
+        let (v, _, cornering) = followwall_command(&corner, true, 0.5, 0.3, false);
+        assert!(
+            v >= CORNER_SPEEDS.0 && v < CORNER_SPEEDS.1 && !cornering,
+            "{v}"
+        );
+        // ...but one begun goes on (a creep back of the guard's had ended it, rocking).
+        let (v, w, cornering) = followwall_command(&corner, true, 0.5, 0.3, true);
+        assert!(v == 0.0 && w <= -0.5 && cornering, "{v} {w}");
+        // Open enough for the band's top speed: it drives on.
+        let open: Vec<Point> = wall.chain([[0.49, -0.1]]).collect();
+        let (v, _, cornering) = followwall_command(&open, true, 0.5, 0.3, true);
+        assert!(v > CORNER_SPEEDS.1 && !cornering, "{v}");
     }
 
     #[test]
     fn followwall_goes_on_through_a_narrow_gap_it_is_already_inside() {
         // 0.59 m between the two sides, the other 4 mm nearer (tests/test_behaviors.py).
         let xs = (0..6).map(|i| -0.25 + 0.1 * f64::from(i));
-        let gap: Vec<Point> = xs
-            .clone()
-            .map(|x| [x, 0.297])
+        let gap: Vec<Point> = (xs.clone().map(|x| [x, 0.297]))
             .chain(xs.map(|x| [x, -0.293]))
             .collect();
-        let (v, w) = followwall_command(&gap, true, 0.5, 0.3);
+        let (v, w, _) = followwall_command(&gap, true, 0.5, 0.3, false);
         assert!(v > 0.1 && w.abs() < 0.3, "{v} {w}");
         // Not yet inside: not straight in.
         let ahead: Vec<Point> = gap.iter().map(|p| [p[0] + 0.6, p[1]]).collect();
-        assert!(followwall_command(&ahead, true, 0.5, 0.3).1.abs() >= 0.5);
+        assert!(followwall_command(&ahead, true, 0.5, 0.3, false).1.abs() >= 0.5);
     }
 }

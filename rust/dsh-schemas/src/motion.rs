@@ -204,6 +204,8 @@ pub struct FollowWall {
     drive: Arc<dyn Drive>,
     inputs: Inputs,
     guard: SharedGuard,
+    /// Turning away from an inside corner (`followwall_command`'s `cornering`).
+    cornering: Mutex<bool>,
 }
 
 impl FollowWall {
@@ -212,11 +214,17 @@ impl FollowWall {
             drive,
             inputs,
             guard,
+            cornering: Mutex::new(false),
         }
     }
 }
 
 impl Schema for FollowWall {
+    fn on_activate(&self, _cx: &Context) -> CallbackResult<()> {
+        *lock_ignoring_poison(&self.cornering) = false;
+        Ok(())
+    }
+
     fn iteration(&self, cx: &Context) -> CallbackResult<()> {
         let points = self.inputs.points(cx, &self.inputs.sensors)?;
         let left = match cx.param("side") {
@@ -233,12 +241,16 @@ impl Schema for FollowWall {
         let echoes = self.inputs.with_walls(cx, held)?;
         // Along what the guard keeps the body off: an echo it holds, or a known wall, that
         // followwall did not see stood the robot before it for good.
-        let (v, w) = followwall_command(
+        let mut cornering = lock_ignoring_poison(&self.cornering);
+        let (v, w, turning) = followwall_command(
             &echoes,
             left,
             param_f64(cx, "distance", 0.5),
             param_f64(cx, "speed", 0.3),
+            *cornering,
         );
+        *cornering = turning;
+        drop(cornering);
         let (v, w) = guard.command(v, w, &echoes, &expected);
         drop(guard);
         self.drive.set_velocity(v, w)
