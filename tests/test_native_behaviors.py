@@ -69,8 +69,9 @@ def test_the_commands_and_obstacle_distance_in_rust_equal_the_python_reference()
     for cloud in _clouds(4, 300):
         left = bool(rng.random() < 0.5)
         keep = float(rng.uniform(0.3, 0.8))
-        assert _core.followwall_command(cloud, left, keep, 0.3) == followwall_command(
-            cloud, left, keep, 0.3
+        cornering = bool(rng.random() < 0.5)
+        assert _core.followwall_command(cloud, left, keep, 0.3, cornering) == followwall_command(
+            cloud, left, keep, 0.3, cornering
         )
         direction, half = float(rng.uniform(-3, 3)), float(rng.uniform(0.1, 0.4))
         assert _core.distance_in_direction(cloud, direction, half, 0.2) == distance_in_direction(
@@ -91,19 +92,24 @@ def test_the_echo_memory_in_rust_remembers_what_the_python_one_does() -> None:
     rng = np.random.default_rng(5)
     ranges = rng.uniform(0.2, 5.0, len(mounts))
     pose = (0.0, 0.0, 0.0)
-    for k in range(200):
+    for k in range(300):
         now = 0.1 * k
-        # Some discs read something new, the others repeat their last reading.
+        # Some discs read something new (a little noise, or something else), the others
+        # repeat their last reading; the robot drives and turns, or stands a while.
         new = rng.random(len(ranges)) < 0.3
-        ranges = np.where(new, rng.uniform(0.2, 5.0, len(ranges)), ranges)
-        pose = (
-            pose[0] + 0.03 * math.cos(pose[2]),
-            pose[1] + 0.03 * math.sin(pose[2]),
-            pose[2] + 0.05,
-        )
+        other = rng.random(len(ranges)) < 0.3
+        fresh = np.where(other, rng.uniform(0.2, 5.0, len(ranges)), ranges + rng.normal(0, 0.01))
+        ranges = np.where(new, fresh, ranges)
+        if (k // 40) % 2 == 0:
+            pose = (
+                pose[0] + 0.03 * math.cos(pose[2]),
+                pose[1] + 0.03 * math.sin(pose[2]),
+                pose[2] + 0.05,
+            )
         got = ours.update(now, pose, ranges, mounts, 1.0)
         want = theirs.update(now, pose, ranges, mounts, 1.0)
         np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+        assert ours.recent_from == theirs.recent_from
 
 
 def _gotopoint_trace(native: bool, target: tuple[float, float], seed: int) -> tuple[list, tuple]:

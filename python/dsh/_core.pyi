@@ -288,7 +288,7 @@ class NativeGuard:
 
 @final
 class EchoMemory:
-    """The collector's short echo memory, as the Rust collector keeps it."""
+    """The collector's echo memory, as the Rust collector keeps it (forgotten by motion)."""
 
     def __init__(self) -> None: ...
     def update(
@@ -299,6 +299,8 @@ class EchoMemory:
         mounts: npt.NDArray[np.float64],
         memory: float,
     ) -> npt.NDArray[np.float64]: ...
+    @property
+    def recent_from(self) -> int: ...
 
 def distance_in_direction(
     points: npt.NDArray[np.float64], direction: float, half_width: float, body_radius: float
@@ -308,8 +310,12 @@ def advance_command(
     theta: float, heading: float, free: float, speed: float = 0.5, clear: float = 1.5
 ) -> tuple[float, float]: ...
 def followwall_command(
-    points: npt.NDArray[np.float64], left: bool = True, keep: float = 0.5, speed: float = 0.3
-) -> tuple[float, float]: ...
+    points: npt.NDArray[np.float64],
+    left: bool = True,
+    keep: float = 0.5,
+    speed: float = 0.3,
+    cornering: bool = False,
+) -> tuple[float, float, bool]: ...
 def continued(points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
 def native_stop(
     drive: NativeDrive, guard: NativeGuard | None = None, sensors: str = "sensors"

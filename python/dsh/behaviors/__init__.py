@@ -25,7 +25,6 @@ from dsh.behaviors.perception import (
     NativeSonarEncoders,
     ObstacleDistance,
     SonarEncoders,
-    sonar_points,
 )
 from dsh.behaviors.planner import GridPlanner
 from dsh.behaviors.vision import (
@@ -34,6 +33,7 @@ from dsh.behaviors.vision import (
     NativeBallTracker,
     NativeColourBlob,
 )
+from dsh.robot import sonar_points
 
 __all__ = [
     "Advance",

@@ -95,6 +95,9 @@ class GoToPoint(MotorSchema):
         ),
         "stuck_time": Param(15.0, "without getting 0.3 m closer this long: stuck", "s", (float,)),
         "stale_after": Param(0.5, "readings older than this give control to stop", "s", (float,)),
+        "plan": Param(
+            0, "the parent's plan (a count): a new one restarts the stuck watch", "", (float,)
+        ),
     }
 
     def __init__(
@@ -104,6 +107,7 @@ class GoToPoint(MotorSchema):
         self.robot = robot
         self._drive = native_drive(robot, native)
         self._target: tuple[float, float] | None = None
+        self._plan = 0.0
         self._best = math.inf  # closest distance to the target so far ...
         self._best_at = 0.0  # ... and when it was reached
         self._stopped_since: float | None = None
@@ -125,8 +129,10 @@ class GoToPoint(MotorSchema):
             self.robot.stop()
             return
         target = (float(p["target"][0]), float(p["target"][1]))
-        if target != self._target:
+        plan = float(p.get("plan", 0.0))  # the parent's plan: a new one restarts the watch
+        if target != self._target or plan != self._plan:
             self._target, self._best, self._best_at, self.stuck = target, math.inf, self.now, False
+            self._plan = plan
         self.wake("sensors")
         if localized(self):
             self.wake(LOCALIZE)

@@ -60,7 +60,8 @@ impl PyEchoMemory {
 
     /// One scan of `ranges` from discs at `mounts` ((N, 3): x, y, heading), the robot at
     /// `pose` (odometry): the echo points to count now, robot frame, as the collector
-    /// publishes them.
+    /// publishes them; `memory` is how far (m) the robot moves before it forgets an echo,
+    /// and `now` (s) dates the echoes heard now.
     fn update<'py>(
         &self,
         py: Python<'py>,
@@ -83,8 +84,15 @@ impl PyEchoMemory {
             .map(|m| Pose::new(m[0], m[1], m[2]))
             .collect();
         let scan = points::sonar_scan(&ranges, &mounts);
-        let out = lock_ignoring_poison(&self.memory).update(now, pose, &ranges, &scan, memory);
+        let out =
+            lock_ignoring_poison(&self.memory).update(now, pose, &ranges, &mounts, &scan, memory);
         Ok(points_out(py, out))
+    }
+
+    /// Where, in the points the last update gave, those heard within the last second begin.
+    #[getter]
+    fn recent_from(&self) -> usize {
+        lock_ignoring_poison(&self.memory).recent_from()
     }
 }
 
@@ -118,20 +126,23 @@ fn advance_command(theta: f64, heading: f64, free: f64, speed: f64, clear: f64) 
     commands::advance_command(theta, heading, free, speed, clear)
 }
 
-/// followwall's (v, w) along the nearest obstacle on one side.
+/// followwall's (v, w) along the nearest obstacle on one side, and whether it turns out of
+/// an inside corner.
 #[pyfunction]
-#[pyo3(signature = (points, left=true, keep=0.5, speed=0.3))]
+#[pyo3(signature = (points, left=true, keep=0.5, speed=0.3, cornering=false))]
 fn followwall_command(
     points: PyReadonlyArray2<'_, f64>,
     left: bool,
     keep: f64,
     speed: f64,
-) -> PyResult<(f64, f64)> {
+    cornering: bool,
+) -> PyResult<(f64, f64, bool)> {
     Ok(commands::followwall_command(
         &points_arg(&points)?,
         left,
         keep,
         speed,
+        cornering,
     ))
 }
 

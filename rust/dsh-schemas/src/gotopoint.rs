@@ -45,6 +45,9 @@ pub struct GoToPoint {
 /// What gotopoint remembers between iterations.
 struct Progress {
     target: Option<(f64, f64)>,
+    /// The parent's plan (navigate's replans): a new one starts the watch for being stuck
+    /// again, even towards the same point.
+    plan: f64,
     /// The closest distance to the target so far, and when it was reached.
     best: f64,
     best_at: f64,
@@ -62,6 +65,7 @@ impl GoToPoint {
             sensors: sensors.into(),
             progress: Mutex::new(Progress {
                 target: None,
+                plan: 0.0,
                 best: f64::INFINITY,
                 best_at: 0.0,
                 stopped_since: None,
@@ -119,8 +123,10 @@ impl dsh_core::Schema for GoToPoint {
         let target = target_of(&target)?;
         let now = cx.now().as_secs_f64();
         let mut p = lock_ignoring_poison(&self.progress);
-        if p.target != Some(target) {
+        let plan = param_f64(cx, "plan", 0.0);
+        if p.target != Some(target) || p.plan != plan {
             (p.target, p.best, p.best_at, p.stuck) = (Some(target), f64::INFINITY, now, false);
+            p.plan = plan;
         }
         wake(cx, &self.sensors, None, vec![])?;
         if localized(cx) {
