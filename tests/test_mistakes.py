@@ -94,6 +94,26 @@ def test_fix_params_refuses_a_parameter_the_schema_does_not_declare() -> None:
         assert rt.fixed_params("gotopoint") == {"follow_distance": 0.5, "period": 0.2}
 
 
+def test_the_library_perceptual_schemas_declare_their_parameters_and_stimuli() -> None:
+    # The collector, the obstacle distance and bumper contact, Python and Rust alike: a typo
+    # in a parameter, and a region over a key they do not publish, are caught.
+    for native in (False, True):
+        with dsh.Runtime(clock="virtual", on_error="raise") as rt:
+            robot = SimRobot.create(seed=0)
+            robot.attach(rt)
+            for schema in navigate_schemas(
+                robot, GridPlanner.from_world(robot.world), native=native
+            ):
+                rt.add(schema)
+            with pytest.raises(dsh.UnknownParameterError, match="did you mean 'memory'"):
+                rt.fix_params("sensors", memroy=0.7)
+            with pytest.raises(dsh.UnknownParameterError, match="did you mean 'stall_time'"):
+                rt.fix_params("bumpers", stall_tme=0.7)
+            rt.fix_params("sensors", memory=0.7)
+            with pytest.raises(dsh.UnknownParameterError, match="publishes no 'distnce'"):
+                rt.stimulus("obstacle", "distnce")
+
+
 def test_an_undeclared_schema_keeps_its_free_form_parameters() -> None:
     class Free(dsh.MotorSchema):
         pass

@@ -20,7 +20,7 @@ from dsh.robot import Robot
 from dsh.robots import SimRobot
 from dsh.robots.network import NetworkRobot
 from dsh.robots.ros2 import Ros2Robot
-from dsh.schema import ROBOT, PerceptualSchema
+from dsh.schema import ROBOT, Param, PerceptualSchema
 
 
 def distance_in_direction(
@@ -291,6 +291,30 @@ def reads_laser(params: dict, sonar_discs: int) -> bool:
     return bool(params["laser"]) if "laser" in params else sonar_discs == 0
 
 
+#: The collector's parameters and stimuli (``SonarEncoders``, ``NativeSonarEncoders``).
+COLLECTOR_PARAMETERS = {
+    "memory": Param(ECHO_MEMORY, "the motion after which an echo is forgotten", "m", (float,)),
+    "laser": Param(None, "read the laser too (default: when the robot has no sonar)", "", (bool,)),
+    "laser_range": Param(4.9, "the farthest laser reading that makes a point", "m", (float,)),
+    "laser_memory": Param(
+        1.0, "the motion after which a laser point out of view is forgotten", "m", (float,)
+    ),
+}
+COLLECTOR_PUBLISHES = ("sonar", "points", "sonar_points", "recent_points", "pose", "link_age")
+#: The obstacle distance's (``ObstacleDistance``, ``NativeObstacleDistance``).
+OBSTACLE_PARAMETERS = {
+    "direction": Param(0.0, "where to look, robot frame", "rad", (float,)),
+    "half_width": Param(0.3, "half the width of the way looked along", "m", (float,)),
+}
+OBSTACLE_PUBLISHES = ("distance", "direction", "left", "right")
+#: Bumper contact's (``BumperContact``, ``NativeBumperContact``).
+BUMPER_PARAMETERS = {
+    "stall_time": Param(0.5, "a stall this long counts as a contact", "s", (float,)),
+    "memory": Param(1.5, "how long after a touch it is still recent", "s", (float,)),
+}
+BUMPER_PUBLISHES = ("contact", "segments", "front", "left", "recent")
+
+
 class RobotPerception(PerceptualSchema):
     """A perceptual schema that reads a robot's ``streams``: it attends to them while awake
     (``Robot.attend``), so a network robot receives them only then. With ``"robot"`` in its
@@ -325,6 +349,8 @@ class SonarEncoders(RobotPerception):
     """
 
     period = 0.1
+    parameters = COLLECTOR_PARAMETERS
+    publishes = COLLECTOR_PUBLISHES
     streams = ("sonar", "encoders")
 
     def __init__(self, robot: Robot, name: str = "sensors") -> None:
@@ -383,6 +409,8 @@ class ObstacleDistance(PerceptualSchema):
     """
 
     period = 0.1
+    parameters = OBSTACLE_PARAMETERS
+    publishes = OBSTACLE_PUBLISHES
 
     def __init__(self, robot: Robot, name: str = "obstacle", sensors: str = "sensors") -> None:
         super().__init__(name)
@@ -415,6 +443,8 @@ class NativeSonarEncoders(PerceptualSchema):
     while awake."""
 
     period = 0.1
+    parameters = COLLECTOR_PARAMETERS
+    publishes = COLLECTOR_PUBLISHES
 
     def __init__(self, robot: Robot, name: str = "sensors") -> None:
         if not native_collector(robot):
@@ -452,6 +482,8 @@ class NativeObstacleDistance(PerceptualSchema):
     points of a ``NativeSonarEncoders``."""
 
     period = 0.1
+    parameters = OBSTACLE_PARAMETERS
+    publishes = OBSTACLE_PUBLISHES
 
     def __init__(self, robot: Robot, name: str = "obstacle", sensors: str = "sensors") -> None:
         super().__init__(name)
@@ -471,6 +503,8 @@ class BumperContact(RobotPerception):
     encoders, which lag behind a command while the robot accelerates)."""
 
     period = 0.1
+    parameters = BUMPER_PARAMETERS
+    publishes = BUMPER_PUBLISHES
     streams = ("bumpers", "encoders")  # the network robot estimates a stall from its encoders
 
     def __init__(self, robot: Robot, name: str = "bumpers") -> None:
@@ -512,6 +546,8 @@ class NativeBumperContact(PerceptualSchema):
     simulator (a ``SimRobot``)."""
 
     period = 0.1
+    parameters = BUMPER_PARAMETERS
+    publishes = BUMPER_PUBLISHES
 
     def __init__(self, robot: SimRobot, name: str = "bumpers") -> None:
         if not isinstance(robot, SimRobot):
@@ -527,6 +563,8 @@ class NativeBumperContact(PerceptualSchema):
 
 class LaserScan(RobotPerception):
     """Publishes ``ranges`` (m, right to left over 180 degrees) when the robot has a laser."""
+
+    publishes = ("ranges",)
 
     period = 0.1
     streams = ("laser",)
@@ -545,6 +583,8 @@ class CameraFrames(RobotPerception):
     """Publishes ``frame`` (H x W x 3 RGB). Only while someone holds it: images cost, and
     attention means nobody pays for stimuli nobody needs (a ROS 2 robot subscribes to its
     camera only then)."""
+
+    publishes = ("frame",)
 
     period = 0.2
     streams = ("camera",)
