@@ -234,7 +234,7 @@ def test_rust_and_python_perception_publish_the_same_stimuli() -> None:
         for s in pairs.values():
             rt.add(s)
         for name in pairs:
-            rt.start(name, direction=0.3)
+            rt.start(name, **({"direction": 0.3} if "obstacle" in name else {}))
         robot.set_velocity(0.3, 0.0)
         seen_contact = False
         for _ in range(60):
