@@ -75,14 +75,36 @@ pub struct EchoMemory {
     standing: Option<(f64, f64)>,
 }
 
-/// Whether the ray of a disc at `mount` that met something at `r` passes through `p` (robot
-/// frame).
-fn passes_through(mount: &Pose, r: f64, [px, py]: Point) -> bool {
-    let (s, c) = mount.theta.sin_cos();
-    let (dx, dy) = (px - mount.x, py - mount.y);
-    let along = dx * c + dy * s;
-    let lateral = -dx * s + dy * c;
-    along > 0.0 && along < r - SEE_THROUGH_MARGIN && lateral.abs() < RAY_HALF_WIDTH
+/// A new reading's ray: its disc's position and heading's sine and cosine (robot frame), and
+/// its range.
+struct Ray {
+    x: f64,
+    y: f64,
+    sin: f64,
+    cos: f64,
+    range: f64,
+}
+
+impl Ray {
+    fn new(mount: &Pose, range: f64) -> Ray {
+        let (sin, cos) = mount.theta.sin_cos();
+        Ray {
+            x: mount.x,
+            y: mount.y,
+            sin,
+            cos,
+            range,
+        }
+    }
+
+    /// Whether it passes through `p` (robot frame) before what it met.
+    fn passes_through(&self, [px, py]: Point) -> bool {
+        let (s, c) = (self.sin, self.cos);
+        let (dx, dy) = (px - self.x, py - self.y);
+        let along = dx * c + dy * s;
+        let lateral = -dx * s + dy * c;
+        along > 0.0 && along < self.range - SEE_THROUGH_MARGIN && lateral.abs() < RAY_HALF_WIDTH
+    }
 }
 
 impl EchoMemory {
@@ -117,11 +139,14 @@ impl EchoMemory {
         let new: Vec<bool> = (ranges.iter().enumerate())
             .map(|(i, r)| self.last_ranges.get(i) != Some(r))
             .collect();
+        // Each new reading's ray, its heading's sine and cosine once (not once an echo).
+        let rays: Vec<Ray> = (ranges.iter().zip(mounts).zip(&new))
+            .filter(|&(_, &is_new)| is_new)
+            .map(|((&r, m), _)| Ray::new(m, r))
+            .collect();
         self.echoes.retain(|e| {
             let p = frame.to_robot(e.at);
-            let seen_through = (ranges.iter().zip(mounts).zip(&new))
-                .any(|((&r, m), &is_new)| is_new && passes_through(m, r, p));
-            moved - e.moved <= memory && !seen_through
+            moved - e.moved <= memory && !rays.iter().any(|ray| ray.passes_through(p))
         });
         self.heard.resize(ranges.len(), None);
         for (disc, p) in points.iter().enumerate().filter(|&(i, _)| new[i]) {
