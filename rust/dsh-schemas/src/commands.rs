@@ -64,16 +64,17 @@ pub fn followwall_command(
         // only where the other side comes within 0.4 m in a gap too narrow to go through does
         // it steer by the nearest echo of either side (dsh.behaviors.motion says why).
         let own = |p: &&Point| p[1] * sign > -0.05;
-        let near_own = nearest(&mut points.iter().filter(own));
         let other = |p: &&Point| !own(p) && p[0] > -0.1;
-        let near_other = nearest(&mut points.iter().filter(other));
+        let (closest_own, closest_other) = (
+            closest_of(&mut points.iter().filter(own)),
+            closest_of(&mut points.iter().filter(other)),
+        );
+        let near = |p: Option<Point>| p.map_or(9.0, |p| range(&p).min(9.0));
+        let (near_own, near_other) = (near(closest_own), near(closest_other));
         // Already inside a gap that narrow (the nearest echo of each side beside the body),
         // it goes on along its side.
-        let inside = beside(closest_of(&mut points.iter().filter(own)))
-            && beside(closest_of(&mut points.iter().filter(other)));
-        if points.iter().any(|p| own(&p))
-            && (near_other > 0.4 || near_own + near_other > NARROW || inside)
-        {
+        let inside = beside(closest_own) && beside(closest_other);
+        if closest_own.is_some() && (near_other > 0.4 || near_own + near_other > NARROW || inside) {
             keep = keep.min((near_own + near_other) / 2.0);
             followed.retain(|p| own(&p));
         }
@@ -99,7 +100,7 @@ pub fn followwall_command(
     let turning = blocked || (cornering && front < 0.5 && v < CORNER_SPEEDS.1);
     if turning {
         // Blocked ahead (an inside corner): turn away from the followed side, always, until
-        // the way opens (dsh.behaviors.motion says why).
+        // the rule's speed comes over the band's top (dsh.behaviors.motion says why).
         w = -sign * w.abs().max(0.5);
         if !blocked {
             v = 0.0;
