@@ -18,9 +18,9 @@ def test_bad_arguments_are_clear_errors() -> None:
     world = _core.SimWorld()
     world.add_robot("p2dx")
     with pytest.raises(_core.InvalidArgumentError, match="laser"):
-        _core.native_localize(world, 0, model="radar")
+        _core.LocalizeOptions(model="radar")
     with pytest.raises(_core.InvalidArgumentError, match="particles"):
-        _core.native_localize(world, 0, particles=(500, 10))
+        _core.LocalizeOptions(particles=(500, 10))
     with pytest.raises(_core.NoSuchRobotError):
         _core.native_localize(world, 3)
     with pytest.raises(_core.NotFoundError):
@@ -36,7 +36,8 @@ def test_the_native_schema_tracks_a_drifting_robot_and_publishes_its_belief() ->
     world.add_robot("p2dx", home)
     rt = _core.Runtime("virtual", seed=1)
     rt.add_native("stepper", "perceptual", 0.01, _core.native_stepper(world, 1))
-    native = _core.native_localize(world, 0, model="sonar", pose=home, spread=(0.1, 0.1, 0.05))
+    options = _core.LocalizeOptions(model="sonar", pose=home, spread=(0.1, 0.1, 0.05))
+    native = _core.native_localize(world, 0, options=options)
     handle = rt.add_native("localize", "perceptual", 0.1, native)
     rt.start("stepper")
     rt.start("localize")

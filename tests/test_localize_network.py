@@ -150,7 +150,7 @@ def test_bad_arguments_are_clear_errors(tmp_path: Path) -> None:
         with pytest.raises(dsh.InvalidArgumentError, match="robot model"):
             _core.native_localize_otos(robot.otos, office, robot_model="r2d2")
         with pytest.raises(dsh.InvalidArgumentError, match="laser"):
-            _core.native_localize_otos(robot.otos, office, model="radar")
+            _core.LocalizeOptions(model="radar")
         robot.close()
         with pytest.raises(dsh.ClosedError):
             _core.native_localize_otos(robot.otos, office)

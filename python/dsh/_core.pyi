@@ -29,6 +29,7 @@ __all__ = [
     "FaultProxy",
     "FileFormatError",
     "InvalidArgumentError",
+    "LocalizeOptions",
     "NativeCamera",
     "NativeDrive",
     "NativeGuard",
@@ -352,27 +353,41 @@ def plan_prune(
 def plan_clear_line(
     blocked: npt.NDArray[np.bool_], a: tuple[int, int], b: tuple[int, int]
 ) -> bool: ...
+@final
+class LocalizeOptions:
+    """The filter's settings for ``native_localize`` and ``native_localize_otos``: ``model``
+    ``"laser"`` or ``"sonar"``; ``particles`` (min, max) defaults to (100, 5000); ``pose`` the
+    map-frame start with Gaussian ``spread`` (default (0.3, 0.3, 0.2)), None to localize
+    globally; ``seed`` the filter's random stream; ``laser_beams`` the scan's readings an update
+    uses; ``sonar_cone`` a disc's cone width (rad) with ``sonar_cone_rays`` rays (0: continuous),
+    None for one ray. Raises InvalidArgumentError for settings that make no sense."""
+
+    def __new__(
+        cls,
+        *,
+        model: str = "laser",
+        particles: tuple[int, int] = ...,
+        pose: tuple[float, float, float] | None = None,
+        spread: tuple[float, float, float] = ...,
+        seed: int = 0,
+        laser_beams: int = ...,
+        sonar_cone: float | None = None,
+        sonar_cone_rays: int = 0,
+    ) -> LocalizeOptions: ...
+
 def native_localize(
     world: SimWorld,
     robot: int,
     *,
     map: str | os.PathLike[str] | SimWorld | None = None,
-    model: str = "laser",
-    particles: tuple[int, int] = ...,
-    pose: tuple[float, float, float] | None = None,
-    spread: tuple[float, float, float] = ...,
-    seed: int = 0,
-    laser_beams: int = 60,
-    sonar_cone: float | None = None,
-    sonar_cone_rays: int = 0,
+    options: LocalizeOptions | None = None,
 ) -> NativeSchema:
     """Monte Carlo localization of a simulated robot (rust/dsh-schemas/src/localize) against
-    the world's map, or ``map`` (an ARIA map file or another world's): stimuli ``pose``
-    [x, y, theta] (map frame), ``covariance`` (3 x 3), ``confidence`` (0..1), ``particles``
-    (N x 3), ``odometry`` (the odometry pose ``pose`` goes with), ``updates``; parameter
-    ``reset`` (a pose, or ``"global"``) with ``spread``. ``particles`` (min, max) defaults to
-    (100, 5000), ``spread`` to (0.3, 0.3, 0.2); ``pose=None`` localizes globally;
-    ``sonar_cone=None`` takes the simulator's sonar cone."""
+    the world's map, or ``map`` (an ARIA map file or another world's), with the settings of
+    ``options`` (``LocalizeOptions()`` when None): stimuli ``pose`` [x, y, theta] (map frame),
+    ``covariance`` (3 x 3), ``confidence`` (0..1), ``particles`` (N x 3), ``odometry`` (the
+    odometry pose ``pose`` goes with), ``updates``; parameter ``reset`` (a pose, or
+    ``"global"``) with the options' ``spread``."""
 
 def native_localize_otos(
     connection: OtosConnection,
@@ -380,20 +395,13 @@ def native_localize_otos(
     *,
     robot_model: str = "p2dx",
     origin: tuple[float, float, float] = ...,
-    model: str = "laser",
-    particles: tuple[int, int] = ...,
-    pose: tuple[float, float, float] | None = None,
-    spread: tuple[float, float, float] = ...,
-    seed: int = 0,
-    laser_beams: int = 60,
-    sonar_cone: float | None = None,
-    sonar_cone_rays: int = 0,
+    options: LocalizeOptions | None = None,
 ) -> NativeSchema:
     """``native_localize`` of the robot behind an otos ``connection``, a ``robot_model`` (the
     sensor mounts), against ``map`` (the map does not come over the network), its odometry put
     in the map frame by ``origin`` (default (0, 0, 0)). It reads the connection's latest
     readings in Rust, and has the encoders and the laser or sonar sent while it is awake (the
-    connection's attention). ``sonar_cone=None`` is one ray (the simulator's sonar)."""
+    connection's attention)."""
 
 def bench_localize(
     map: str | os.PathLike[str] | None = None,

@@ -86,13 +86,14 @@ class Localize(PerceptualSchema):
         )
 
     def _native(self) -> _core.NativeSchema:
-        options: dict[str, Any] = self._options
+        settings: dict[str, Any] = self._options
+        options = _core.LocalizeOptions(**settings)
         robot = self.robot
         if isinstance(robot, SimRobot):
             world, index = robot.world._core, robot.robot.index
-            return _core.native_localize(world, index, map=self._map, **options)
+            return _core.native_localize(world, index, map=self._map, options=options)
         return _core.native_localize_otos(
-            robot.otos, self._map, robot_model=robot.model, origin=robot.origin, **options
+            robot.otos, self._map, robot_model=robot.model, origin=robot.origin, options=options
         )
 
 

@@ -8,9 +8,10 @@
 //! errors they stand for are the variants of [`Error`], and `From<Error> for PyErr` is the one
 //! place that decides which class each becomes. Binding code never names a Python exception:
 //!
-//! - a Rust error of another crate (`dsh_core::Error`, `SimError`, `MapError`) goes through
-//!   [`to_py`], the Pioneer port's `ServeError` through [`serve`] (with where it was to listen)
-//!   and a camera image's `ImageError` through [`image`];
+//! - a Rust error of another crate (`dsh_core::Error`, `SimError`, `MapError`,
+//!   `LocalizeError`, `RecordError`) goes through [`to_py`], a recording's `RecordError`
+//!   through [`recording`] (with its file), the Pioneer port's `ServeError` through [`serve`]
+//!   (with where it was to listen) and a camera image's `ImageError` through [`image`];
 //! - a bad argument is [`invalid`], a use after `stop()`/`close()` is [`closed`], a missing robot
 //!   is [`no_robot`], a broken invariant of the bindings is [`internal`];
 //! - an I/O error gets its context with [`io`] (what was being done, and the file if any) or
@@ -284,6 +285,13 @@ pub enum Error {
     },
     /// The ROS 2 side (a setting, the middleware, a robot that sent nothing in time).
     Ros2(dsh_ros2::Error),
+    /// A recording (an option, its file, its threads); `path` is the file, when known.
+    Record {
+        error: dsh_record::RecordError,
+        path: Option<PathBuf>,
+    },
+    /// Localization's settings or its robot.
+    Localize(dsh_schemas::localize::LocalizeError),
     /// An argument out of range or malformed.
     Invalid(String),
     /// A server, port or connection used after it was stopped or closed.
@@ -307,6 +315,8 @@ impl fmt::Display for Error {
             Error::Image { error, .. } => write!(f, "{error}"),
             Error::Io { what, error, .. } => write!(f, "{what}: {error}"),
             Error::Ros2(e) => write!(f, "{e}"),
+            Error::Record { error, .. } => write!(f, "{error}"),
+            Error::Localize(e) => write!(f, "{e}"),
             Error::Invalid(m)
             | Error::Closed(m)
             | Error::Stopped(m)
@@ -331,6 +341,18 @@ impl From<dsh_sim::SimError> for Error {
 impl From<dsh_ros2::Error> for Error {
     fn from(e: dsh_ros2::Error) -> Error {
         Error::Ros2(e)
+    }
+}
+
+impl From<dsh_record::RecordError> for Error {
+    fn from(error: dsh_record::RecordError) -> Error {
+        Error::Record { error, path: None }
+    }
+}
+
+impl From<dsh_schemas::localize::LocalizeError> for Error {
+    fn from(e: dsh_schemas::localize::LocalizeError) -> Error {
+        Error::Localize(e)
     }
 }
 
@@ -429,6 +451,22 @@ fn map_raise(e: &dsh_sim::MapError, message: String) -> Raise {
     }
 }
 
+fn record_raise(e: &dsh_record::RecordError, path: Option<&Path>, message: String) -> Raise {
+    use dsh_record::RecordError;
+    match e {
+        RecordError::Invalid(_) => Raise::new(Class::InvalidArgument, message),
+        RecordError::Create(e) => io_raise("cannot create the recording", e, path, None),
+        RecordError::Thread(e) => io_raise("cannot start a recording thread", e, None, None),
+        // The writer's error arrives as text (the mcap crate's), its errno lost: a full disk or
+        // a file gone is the system's refusal all the same, not a bug of the bindings. The file
+        // goes in the message, as an OSError's filename shows only beside an errno.
+        RecordError::Write(_) => match path {
+            Some(path) => Raise::new(Class::Os, format!("{message} ({})", path.display())),
+            None => Raise::new(Class::Os, message),
+        },
+    }
+}
+
 impl Error {
     /// The one map: which class each error becomes, with what message and attributes.
     fn classify(&self) -> Raise {
@@ -489,6 +527,15 @@ impl Error {
                 dsh_ros2::Error::Dds(_) => Raise::new(Class::Os, message),
                 dsh_ros2::Error::Closed(_) => Raise::new(Class::Closed, message),
                 dsh_ros2::Error::TimedOut(_) => Raise::new(Class::TimedOut, message),
+            },
+            Error::Record { error, path } => record_raise(error, path.as_deref(), message),
+            Error::Localize(e) => match e {
+                dsh_schemas::localize::LocalizeError::NoRobot(_) => {
+                    Raise::new(Class::NoSuchRobot, message)
+                }
+                dsh_schemas::localize::LocalizeError::Invalid(_) => {
+                    Raise::new(Class::InvalidArgument, message)
+                }
             },
             Error::Invalid(_) => Raise::new(Class::InvalidArgument, message),
             Error::Closed(_) => Raise::new(Class::Closed, message),
@@ -603,6 +650,18 @@ pub fn serve(
             error,
             listen: Some(listen),
             robots,
+        }
+        .into()
+    }
+}
+
+/// A recording of the file at `path` that could not be made, written or finished.
+pub fn recording(path: &Path) -> impl FnOnce(dsh_record::RecordError) -> PyErr + use<> {
+    let path = path.to_path_buf();
+    move |error| {
+        Error::Record {
+            error,
+            path: Some(path),
         }
         .into()
     }

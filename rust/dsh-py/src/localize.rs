@@ -1,15 +1,16 @@
 //! Monte Carlo localization (`dsh_schemas::localize`) for Python: the `Localize` schema as a
 //! native schema, of a simulated robot (`native_localize`) or of one behind an otos robot
-//! server (`native_localize_otos`), and one filter update timed with its inputs for a
-//! baseline (`bench_localize`, for `dsh bench localize`).
+//! server (`native_localize_otos`), with its settings given once (`LocalizeOptions`), and
+//! one filter update timed with its inputs for a baseline (`bench_localize`, for `dsh bench
+//! localize`).
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use dsh_bench::localize::{BenchRun, bench_update};
 use dsh_schemas::Localize;
+use dsh_bench::localize::{BenchRun, bench_update};
 use dsh_schemas::localize::{
-    CONE_RAYS, LocalizeConfig, LocalizeError, OtosSensors, SensorModel, SonarCone, Start,
+    CONE_RAYS, LocalizeConfig, OtosSensors, SensorModel, SonarCone, Start,
 };
 use dsh_sim::{Map, Pose, RobotId, RobotModel};
 use numpy::IntoPyArray;
@@ -30,46 +31,79 @@ fn model_of(model: &str) -> PyResult<SensorModel> {
     })
 }
 
-fn to_py(e: LocalizeError) -> PyErr {
-    match e {
-        LocalizeError::NoRobot(_) => errors::no_robot(e.to_string()),
-        LocalizeError::Invalid(m) => errors::invalid(m),
+/// The filter's settings, given once for either `native_localize` function.
+#[pyclass(module = "dsh._core", name = "LocalizeOptions", frozen)]
+pub struct PyLocalizeOptions {
+    config: LocalizeConfig,
+}
+
+/// `particles` and `spread` when not given (also when no options are).
+const PARTICLES: (usize, usize) = (100, 5000);
+const SPREAD: (f64, f64, f64) = (0.3, 0.3, 0.2);
+const LASER_BEAMS: usize = 60;
+
+#[pymethods]
+impl PyLocalizeOptions {
+    /// The filter's settings: `model` "laser" or "sonar"; `particles` bounds the count KLD
+    /// sampling picks (min, max); `pose` is the map-frame start (x, y, theta) with Gaussian
+    /// `spread` (m, m, rad), or None for anywhere in the map (global localization); `seed`
+    /// fixes the filter's random stream. `laser_beams` is how many of the scan's readings an
+    /// update uses; `sonar_cone` the width (rad) of a disc's cone and `sonar_cone_rays` its
+    /// rays (0: a continuous cone), None for one ray. Raises InvalidArgumentError for
+    /// settings that make no sense.
+    #[new]
+    #[pyo3(signature = (*, model="laser", particles=PARTICLES, pose=None, spread=SPREAD, seed=0, laser_beams=LASER_BEAMS, sonar_cone=None, sonar_cone_rays=0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        model: &str,
+        particles: (usize, usize),
+        pose: Option<(f64, f64, f64)>,
+        spread: (f64, f64, f64),
+        seed: u64,
+        laser_beams: usize,
+        sonar_cone: Option<f64>,
+        sonar_cone_rays: usize,
+    ) -> PyResult<PyLocalizeOptions> {
+        let mut config = LocalizeConfig {
+            model: model_of(model)?,
+            min_particles: particles.0,
+            max_particles: particles.1,
+            start: match pose {
+                Some((x, y, theta)) => Start::Pose {
+                    pose: Pose::new(x, y, theta),
+                    spread: [spread.0, spread.1, spread.2],
+                },
+                None => Start::Global,
+            },
+            seed,
+            ..LocalizeConfig::default()
+        };
+        config.laser.max_beams = laser_beams;
+        config.sonar.cone = sonar_cone.map(|width| SonarCone {
+            width,
+            rays: sonar_cone_rays,
+        });
+        config.validate().map_err(errors::invalid)?;
+        Ok(PyLocalizeOptions { config })
     }
 }
 
-/// The filter's settings from the arguments both `native_localize` functions take.
-#[allow(clippy::too_many_arguments)]
-fn config(
-    model: &str,
-    particles: (usize, usize),
-    pose: Option<(f64, f64, f64)>,
-    spread: (f64, f64, f64),
-    seed: u64,
-    laser_beams: usize,
-    sonar_cone: Option<f64>,
-    sonar_cone_rays: usize,
-) -> PyResult<LocalizeConfig> {
-    let mut config = LocalizeConfig {
-        model: model_of(model)?,
-        min_particles: particles.0,
-        max_particles: particles.1,
-        start: match pose {
-            Some((x, y, theta)) => Start::Pose {
-                pose: Pose::new(x, y, theta),
-                spread: [spread.0, spread.1, spread.2],
-            },
-            None => Start::Global,
-        },
-        seed,
-        ..LocalizeConfig::default()
-    };
-    config.laser.max_beams = laser_beams;
-    config.sonar.cone = sonar_cone.map(|width| SonarCone {
-        width,
-        rays: sonar_cone_rays,
-    });
-    config.validate().map_err(errors::invalid)?;
-    Ok(config)
+/// The settings of `options`, or the defaults of `LocalizeOptions()` when None.
+fn config_of(options: Option<&PyLocalizeOptions>) -> PyResult<LocalizeConfig> {
+    match options {
+        Some(o) => Ok(o.config),
+        None => Ok(PyLocalizeOptions::new(
+            "laser",
+            PARTICLES,
+            None,
+            SPREAD,
+            0,
+            LASER_BEAMS,
+            None,
+            0,
+        )?
+        .config),
+    }
 }
 
 fn native(schema: Localize) -> PyNative {
@@ -80,42 +114,20 @@ fn native(schema: Localize) -> PyNative {
 }
 
 /// Monte Carlo localization of robot `robot` of `world` against the world's map (or `map`: a
-/// path or another `SimWorld`), with its laser (`model="laser"`) or its sonar alone
-/// (`"sonar"`); see `Localize` in dsh-schemas for the stimuli (`pose`, `covariance`,
-/// `confidence`, `particles`, `odometry`, `updates`) and the `reset` parameter.
-///
-/// `particles` bounds the count KLD sampling picks (min, max); `pose` is the map-frame
-/// start (x, y, theta) with Gaussian `spread` (m, m, rad), or None for anywhere in the map
-/// (global localization); `seed` fixes the filter's random stream. `laser_beams` is how many
-/// of the scan's 181 readings an update uses; `sonar_cone` the width (rad) of a disc's cone
-/// and `sonar_cone_rays` its rays (0: a continuous cone), None for the simulator's own.
+/// path or another `SimWorld`), with the settings of `options` (a `LocalizeOptions`: the laser
+/// or the sonar alone, the particles, the start ...; its defaults when None); see `Localize`
+/// in dsh-schemas for the stimuli (`pose`, `covariance`, `confidence`, `particles`,
+/// `odometry`, `updates`) and the `reset` parameter.
 #[pyfunction]
-#[pyo3(signature = (world, robot, *, map=None, model="laser", particles=(100, 5000), pose=None, spread=(0.3, 0.3, 0.2), seed=0, laser_beams=60, sonar_cone=None, sonar_cone_rays=0))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (world, robot, *, map=None, options=None))]
 fn native_localize(
     py: Python<'_>,
     world: &PySimWorld,
     robot: usize,
     map: Option<&Bound<'_, PyAny>>,
-    model: &str,
-    particles: (usize, usize),
-    pose: Option<(f64, f64, f64)>,
-    spread: (f64, f64, f64),
-    seed: u64,
-    laser_beams: usize,
-    sonar_cone: Option<f64>,
-    sonar_cone_rays: usize,
+    options: Option<&PyLocalizeOptions>,
 ) -> PyResult<PyNative> {
-    let config = config(
-        model,
-        particles,
-        pose,
-        spread,
-        seed,
-        laser_beams,
-        sonar_cone,
-        sonar_cone_rays,
-    )?;
+    let config = config_of(options)?;
     let (sim, robot) = (world.shared(), RobotId(robot));
     let schema = match map {
         Some(map) => {
@@ -124,7 +136,7 @@ fn native_localize(
         }
         None => Localize::new(sim, robot, config),
     };
-    Ok(native(schema.map_err(to_py)?))
+    Ok(native(schema.map_err(errors::to_py)?))
 }
 
 /// A map to localize against: an ARIA map file, or a `SimWorld`'s map (with its DATA points
@@ -155,37 +167,20 @@ fn map_of(py: Python<'_>, map: &Bound<'_, PyAny>) -> PyResult<(Map, bool)> {
 /// `map` (a path or a `SimWorld`: the map does not come over the network); its odometry is
 /// put in the map frame by `origin`, the robot's start pose there. It reads the client's
 /// latest readings in Rust, and subscribes to the encoders and the laser or sonar while it
-/// is awake (the connection's attention). `sonar_cone` None is one ray (the simulator's and
-/// MobileSim's sonar); the other arguments as for `native_localize`, except that otos sends
-/// 180 laser readings.
+/// is awake (the connection's attention). `options` as for `native_localize`, except that
+/// otos sends 180 laser readings and a `sonar_cone` of None is the simulator's and
+/// MobileSim's one ray.
 #[pyfunction]
-#[pyo3(signature = (connection, map, *, robot_model="p2dx", origin=(0.0, 0.0, 0.0), model="laser", particles=(100, 5000), pose=None, spread=(0.3, 0.3, 0.2), seed=0, laser_beams=60, sonar_cone=None, sonar_cone_rays=0))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (connection, map, *, robot_model="p2dx", origin=(0.0, 0.0, 0.0), options=None))]
 fn native_localize_otos(
     py: Python<'_>,
     connection: &PyOtosConnection,
     map: &Bound<'_, PyAny>,
     robot_model: &str,
     origin: (f64, f64, f64),
-    model: &str,
-    particles: (usize, usize),
-    pose: Option<(f64, f64, f64)>,
-    spread: (f64, f64, f64),
-    seed: u64,
-    laser_beams: usize,
-    sonar_cone: Option<f64>,
-    sonar_cone_rays: usize,
+    options: Option<&PyLocalizeOptions>,
 ) -> PyResult<PyNative> {
-    let config = config(
-        model,
-        particles,
-        pose,
-        spread,
-        seed,
-        laser_beams,
-        sonar_cone,
-        sonar_cone_rays,
-    )?;
+    let config = config_of(options)?;
     let robot = RobotModel::by_name(robot_model).ok_or_else(|| {
         errors::invalid(format!(
             "unknown robot model {robot_model:?} (p2dx, p3dx or p3at)"
@@ -197,7 +192,7 @@ fn native_localize_otos(
     // The distance field over a large map takes a while: other Python threads run meanwhile.
     let tracker = py
         .detach(|| sensors.tracker(&map, include_points, &robot, config))
-        .map_err(to_py)?;
+        .map_err(errors::to_py)?;
     Ok(native(Localize::with_tracker(tracker)))
 }
 
@@ -311,8 +306,9 @@ fn bench_localize<'py>(
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyLocalizeOptions>()?;
+    m.add_function(wrap_pyfunction!(bench_localize, m)?)?;
     m.add_function(wrap_pyfunction!(native_localize, m)?)?;
     m.add_function(wrap_pyfunction!(native_localize_otos, m)?)?;
-    m.add_function(wrap_pyfunction!(bench_localize, m)?)?;
     Ok(())
 }

@@ -9,7 +9,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_record::{
-    CHANNELS, MapGeometry, Options, Profile, Reading, RecordError, Recorder, SimSource, Source,
+    CHANNELS, MapGeometry, Options, Profile, Reading, Recorder, SimSource, Source,
     Want, world_map,
 };
 use dsh_schemas::SimWorld;
@@ -21,15 +21,6 @@ use pyo3::types::PyDict;
 use crate::errors;
 use crate::runtime::PyRuntime;
 use crate::sim::PySimWorld;
-
-fn to_py(e: RecordError, path: &std::path::Path) -> PyErr {
-    match e {
-        RecordError::Invalid(m) => errors::invalid(m),
-        RecordError::Create(e) => errors::io("cannot create the recording", Some(path))(e),
-        RecordError::Thread(e) => errors::io("cannot start a recording thread", None)(e),
-        RecordError::Write(m) => errors::internal("recording", m),
-    }
-}
 
 /// A robot object read through its Python methods.
 struct PySource {
@@ -209,7 +200,7 @@ impl PyRecorder {
         metadata: BTreeMap<String, String>,
         profile: &str,
     ) -> PyResult<PyRecorder> {
-        let profile = Profile::parse(profile).map_err(|e| to_py(e, &path))?;
+        let profile = Profile::parse(profile).map_err(errors::to_py)?;
         let world = world.map(PySimWorld::shared);
         let source: Box<dyn Source> = match (robot.extract::<usize>(), &world) {
             (Ok(index), Some(w)) => Box::new(SimSource::new(w.clone(), RobotId(index))),
@@ -234,7 +225,7 @@ impl PyRecorder {
         let watch = runtime.watch();
         let recorder = py
             .detach(|| Recorder::create(&path, watch, source, options))
-            .map_err(|e| to_py(e, &path))?;
+            .map_err(errors::recording(&path))?;
         Ok(PyRecorder {
             inner: Mutex::new(recorder),
             path,
@@ -279,7 +270,7 @@ impl PyRecorder {
     /// idempotent.
     fn close(&self, py: Python<'_>) -> PyResult<()> {
         py.detach(|| self.lock().close())
-            .map_err(|e| to_py(e, &self.path))
+            .map_err(errors::recording(&self.path))
     }
 }
 
@@ -288,7 +279,7 @@ impl PyRecorder {
 #[pyfunction]
 #[pyo3(signature = (profile="json"))]
 fn record_channels(profile: &str) -> PyResult<Vec<(&'static str, String, String)>> {
-    let profile = Profile::parse(profile).map_err(|e| errors::invalid(e.to_string()))?;
+    let profile = Profile::parse(profile).map_err(errors::to_py)?;
     Ok(match profile {
         Profile::Json => CHANNELS
             .iter()
