@@ -121,12 +121,19 @@ def _offenders(pattern: str, allowed: tuple[str, ...], **kw: bool) -> list[str]:
 
 
 def test_benchmark_code_lives_in_dsh_bench_only() -> None:
-    # dsh-py's bench modules are the Python bindings of dsh-bench's functions, nothing more.
-    allowed = ("rust/dsh-bench/", "rust/dsh-py/src/")
+    # dsh-py's one bench module (src/bench/) binds dsh-bench's functions, nothing more, and is
+    # compiled with its feature only.
+    allowed = ("rust/dsh-bench/", "rust/dsh-py/src/lib.rs")
     assert _offenders(r"^\s*(pub(\(\w+\))?\s+)?mod\s+bench(es|marks?)?\s*[;{]", allowed) == []
-    # The simulator's hidden hooks for it are the one exception, and they stay hidden.
+    py_lib = (REPO / "rust/dsh-py/src/lib.rs").read_text()
+    assert '#[cfg(feature = "bench")]\nmod bench;' in py_lib
+    # The simulator's hidden hooks for it are the one exception: hidden, and behind a feature.
     lib = (REPO / "rust/dsh-sim/src/lib.rs").read_text()
-    assert "#[doc(hidden)]\npub mod bench_hooks;" in lib
+    assert '#[cfg(feature = "bench_hooks")]\n#[doc(hidden)]\npub mod bench_hooks;' in lib
+    # ... which the shipped build turns on, so `dsh bench` works from an installed dsh.
+    py_toml = (REPO / "rust/dsh-py/Cargo.toml").read_text()
+    assert re.search(r'^bench = \["dep:dsh-bench"\]$', py_toml, flags=re.M)
+    assert re.search(r'^features = \["bench"\]$', (REPO / "pyproject.toml").read_text(), flags=re.M)
 
 
 def test_one_pose() -> None:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 
-from dsh import sim
+from dsh import _core
 
 
 def _ints(text: str) -> tuple[int, ...]:
@@ -31,8 +31,11 @@ def run(argv: list[str]) -> int:
     )
     args = p.parse_args(argv)
     try:
-        report = sim.bench(
-            args.map, budget=args.budget, robot_counts=args.robots, step_lengths=args.dt
+        report = _core.sim_bench(
+            args.map,
+            budget=args.budget,
+            robot_counts=list(args.robots),
+            step_lengths=list(args.dt),
         )
     except (OSError, ValueError) as e:
         print(f"dsh bench sim: {e}")

@@ -6,6 +6,9 @@ use pyo3::prelude::*;
 
 mod area;
 mod behaviors;
+// The benchmarks' bindings (`dsh bench`), apart from the library's: the feature is on in the
+// shipped build (pyproject.toml), so `dsh bench` works from an installed dsh.
+#[cfg(feature = "bench")]
 mod bench;
 mod convert;
 mod errors;
@@ -31,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<runtime::PyRuntime>()?;
     m.add_class::<runtime::PyTrigger>()?;
     m.add_class::<schema::SchemaHandle>()?;
+    #[cfg(feature = "bench")]
     bench::register(m)?;
     sim::register(m)?;
     native::register(m)?;

@@ -9,8 +9,7 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_record::{
-    CHANNELS, MapGeometry, Options, Profile, Reading, Recorder, SimSource, Source,
-    Want, world_map,
+    CHANNELS, MapGeometry, Options, Profile, Reading, Recorder, SimSource, Source, Want, world_map,
 };
 use dsh_schemas::SimWorld;
 use dsh_sim::{Image, Pose, RobotId};

@@ -1,8 +1,7 @@
 //! Bindings for the socket servers and their clients (`dsh serve`, `dsh.network`): one
 //! `Servers` object for otos or oculo alone or for the whole robot side over the simulator,
 //! the otos and oculo client connections (`servers/clients.rs`), the fault-injecting proxy of
-//! the link tests (`servers/fault.rs`), and the servers benchmark (`servers/bench.rs`).
-//! Blocking calls release the GIL.
+//! the link tests (`servers/fault.rs`). Blocking calls release the GIL.
 use std::net::SocketAddr;
 use std::path::Path;
 use std::sync::{Mutex, MutexGuard};
@@ -21,7 +20,6 @@ use pyo3::types::PyDict;
 
 use crate::errors::{self, to_py};
 
-mod bench;
 mod clients;
 mod fault;
 mod ros2;
@@ -207,7 +205,7 @@ fn camera_stats<'py>(py: Python<'py>, s: &CameraServer) -> PyResult<Bound<'py, P
 
 /// A simulator world of its own (one robot of `model` in the map or the built-in office),
 /// served on `bind:port` over P2OS.
-fn simulator(
+pub(crate) fn simulator(
     map: Option<std::path::PathBuf>,
     model: &str,
     seed: u64,
@@ -243,7 +241,7 @@ fn add_balls(
 }
 
 /// Robot 0's camera rendered from the shared world at the requested pan.
-fn sim_camera(port: &PioneerPort) -> Box<dyn FrameSource> {
+pub(crate) fn sim_camera(port: &PioneerPort) -> Box<dyn FrameSource> {
     let world = port.world();
     Box::new(Callback::new(
         move |device, pan_deg: f64| {
@@ -514,8 +512,6 @@ fn serve_camera(
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(bench::bench_servers, m)?)?;
-    m.add_function(wrap_pyfunction!(bench::bench_camera, m)?)?;
     m.add_class::<PyServers>()?;
     m.add_function(wrap_pyfunction!(serve_all, m)?)?;
     m.add_function(wrap_pyfunction!(serve_robot, m)?)?;

@@ -1,5 +1,5 @@
 //! Bindings for the simulator (`dsh.sim`): a world over an ARIA map or the built-in office, its
-//! robots, their commands and sensors (numpy arrays), and the simulator benchmark.
+//! robots, their commands and sensors (numpy arrays).
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -13,7 +13,6 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-mod bench;
 pub(crate) mod config;
 
 use crate::errors::{internal, to_py};
@@ -590,6 +589,5 @@ impl PySimWorld {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimWorld>()?;
-    m.add_function(wrap_pyfunction!(bench::sim_bench, m)?)?;
     Ok(())
 }

@@ -259,6 +259,7 @@ impl Crowd {
     }
 
     /// The same cast through the BVH over the robots' boxes (for the benchmark).
+    #[cfg(feature = "bench_hooks")]
     pub(crate) fn cast_bvh(
         &self,
         origin: Vec2,

@@ -31,6 +31,8 @@
 //! ```
 
 pub mod balls;
+// Not API: what dsh-bench measures of the private ray structures, with its feature only.
+#[cfg(feature = "bench_hooks")]
 #[doc(hidden)]
 pub mod bench_hooks;
 mod bumpers;

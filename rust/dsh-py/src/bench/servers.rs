@@ -6,8 +6,8 @@ use dsh_camera_server::{FrameSource, Pattern};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::{secs, sim_camera, simulator};
 use crate::errors;
+use crate::servers::{secs, sim_camera, simulator};
 
 /// The servers benchmark, measured in Rust: reading latency with ``clients`` encoder
 /// subscribers (``readings`` SIPs every ``period`` s), frames/s beside plain loopback TCP for

@@ -16,7 +16,7 @@ fn micros(samples: &[std::time::Duration]) -> Vec<f64> {
 /// `executor`, raw park/unpark).
 #[pyfunction]
 #[pyo3(signature = (rounds, executor="lanes"))]
-fn bench_wake_latency(
+pub(super) fn bench_wake_latency(
     py: Python<'_>,
     rounds: usize,
     executor: &str,
@@ -31,7 +31,7 @@ fn bench_wake_latency(
 
 /// (wakes, lateness in seconds) of bare threads sleeping periodically: the OS floor.
 #[pyfunction]
-fn bench_timed_wait_floor(
+pub(super) fn bench_timed_wait_floor(
     py: Python<'_>,
     threads: usize,
     period: f64,
@@ -50,13 +50,6 @@ fn bench_timed_wait_floor(
 
 /// Nanoseconds per level decision with `siblings` children.
 #[pyfunction]
-fn bench_decision(py: Python<'_>, siblings: usize, rounds: usize) -> f64 {
+pub(super) fn bench_decision(py: Python<'_>, siblings: usize, rounds: usize) -> f64 {
     py.detach(|| bench::decision_nanos(siblings.max(1), rounds.max(1)))
-}
-
-pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
-    m.add_function(wrap_pyfunction!(bench_wake_latency, m)?)?;
-    m.add_function(wrap_pyfunction!(bench_decision, m)?)?;
-    m.add_function(wrap_pyfunction!(bench_timed_wait_floor, m)?)?;
-    Ok(())
 }

@@ -6,8 +6,8 @@ use dsh_bench::sim::{BenchOptions, BenchReport};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::config::value_err;
 use crate::errors::to_py;
+use crate::sim::config::value_err;
 
 fn report_dict<'py>(py: Python<'py>, report: &BenchReport) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -75,7 +75,7 @@ fn report_dict<'py>(py: Python<'py>, report: &BenchReport) -> PyResult<Bound<'py
 /// wall-clock seconds per fast-path measurement.
 #[pyfunction]
 #[pyo3(signature = (map=None, *, budget=1.0, robot_counts=vec![1, 100, 1000], step_lengths=vec![0.01, 0.1]))]
-pub fn sim_bench<'py>(
+pub(super) fn sim_bench<'py>(
     py: Python<'py>,
     map: Option<PathBuf>,
     budget: f64,
