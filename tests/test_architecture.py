@@ -30,6 +30,26 @@ def test_the_crate_map_names_every_crate_with_its_description() -> None:
     assert table == crates
 
 
+def _our_dependencies(member: str) -> set[str]:
+    """The crates of ours in ``member``'s ``[dependencies]`` (not its dev-dependencies: a test
+    may use what the library must not)."""
+    toml = (REPO / member / "Cargo.toml").read_text()
+    section = re.search(r"^\[dependencies\]\n(.*?)(?=^\[|\Z)", toml, flags=re.M | re.S)
+    assert section, f"no [dependencies] in {member}/Cargo.toml"
+    return set(re.findall(r"^(dsh-[\w-]+)\b", section.group(1), flags=re.M))
+
+
+def test_the_crates_keep_their_one_way_edges() -> None:
+    # The core has no interpreter and no robot in it: the bottom crate alone.
+    assert _our_dependencies("rust/dsh-core") <= {"dsh-base"}
+    # A recording reads the simulator through its shared-world trait, not the library schemas.
+    assert "dsh-schemas" not in _our_dependencies("rust/dsh-record")
+    # Localization needs the network only for the otos robot server, behind its feature.
+    toml = (REPO / "rust/dsh-localize/Cargo.toml").read_text()
+    assert re.search(r"^dsh-net = \{.*optional = true", toml, flags=re.M)
+    assert re.search(r'^otos = \[.*"dep:dsh-net"', toml, flags=re.M)
+
+
 def _module_of(path: Path, root: Path) -> str:
     parts = list(path.relative_to(root).with_suffix("").parts)
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)

@@ -382,7 +382,7 @@ def native_localize(
     map: str | os.PathLike[str] | SimWorld | None = None,
     options: LocalizeOptions | None = None,
 ) -> NativeSchema:
-    """Monte Carlo localization of a simulated robot (rust/dsh-schemas/src/localize) against
+    """Monte Carlo localization of a simulated robot (rust/dsh-localize) against
     the world's map, or ``map`` (an ARIA map file or another world's), with the settings of
     ``options`` (``LocalizeOptions()`` when None): stimuli ``pose`` [x, y, theta] (map frame),
     ``covariance`` (3 x 3), ``confidence`` (0..1), ``particles`` (N x 3), ``odometry`` (the

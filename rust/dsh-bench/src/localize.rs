@@ -1,13 +1,14 @@
-//! Monte Carlo localization (`dsh_schemas::localize`), for `dsh bench localize`: one filter
+//! Monte Carlo localization (`dsh-localize`), for `dsh bench localize`: one filter
 //! update timed, for a robot in the built-in office (or a map) with a tracking cloud around
 //! it and its laser scan or its 16 sonar readings, and the data a baseline needs to repeat the
 //! same update (the likelihood field, the cone table, the particles, the beams).
 
 use std::time::Instant;
 
-use dsh_schemas::localize::{
-    CONE_RAYS, GridFrame, LaserBeams, LocalizeConfig, Mcl, Observation, OdometryStep, Sampler,
-    SensorModel, SonarBeam, SonarCone, Start, walls,
+use dsh_localize::bench_hooks::{CONE_RAYS, GridFrame, Sampler, walls};
+use dsh_localize::{
+    LaserBeams, LocalizeConfig, Mcl, Observation, OdometryStep, SensorModel, SonarBeam, SonarCone,
+    Start,
 };
 use dsh_sim::geometry::Segment;
 use dsh_sim::{Map, Pose, RobotModel, SonarTiming, World, WorldConfig};

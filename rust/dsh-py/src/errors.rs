@@ -291,7 +291,7 @@ pub enum Error {
         path: Option<PathBuf>,
     },
     /// Localization's settings or its robot.
-    Localize(dsh_schemas::localize::LocalizeError),
+    Localize(dsh_localize::LocalizeError),
     /// An argument out of range or malformed.
     Invalid(String),
     /// A server, port or connection used after it was stopped or closed.
@@ -350,8 +350,8 @@ impl From<dsh_record::RecordError> for Error {
     }
 }
 
-impl From<dsh_schemas::localize::LocalizeError> for Error {
-    fn from(e: dsh_schemas::localize::LocalizeError) -> Error {
+impl From<dsh_localize::LocalizeError> for Error {
+    fn from(e: dsh_localize::LocalizeError) -> Error {
         Error::Localize(e)
     }
 }
@@ -530,10 +530,8 @@ impl Error {
             },
             Error::Record { error, path } => record_raise(error, path.as_deref(), message),
             Error::Localize(e) => match e {
-                dsh_schemas::localize::LocalizeError::NoRobot(_) => {
-                    Raise::new(Class::NoSuchRobot, message)
-                }
-                dsh_schemas::localize::LocalizeError::Invalid(_) => {
+                dsh_localize::LocalizeError::NoRobot(_) => Raise::new(Class::NoSuchRobot, message),
+                dsh_localize::LocalizeError::Invalid(_) => {
                     Raise::new(Class::InvalidArgument, message)
                 }
             },

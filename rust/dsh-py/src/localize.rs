@@ -1,12 +1,11 @@
-//! Monte Carlo localization (`dsh_schemas::localize`) for Python: the `Localize` schema as a
+//! Monte Carlo localization (`dsh-localize`) for Python: the `Localize` schema as a
 //! native schema, of a simulated robot (`native_localize`) or of one behind an otos robot
 //! server (`native_localize_otos`), with its settings given once (`LocalizeOptions`).
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use dsh_schemas::Localize;
-use dsh_schemas::localize::{LocalizeConfig, OtosSensors, SensorModel, SonarCone, Start};
+use dsh_localize::{Localize, LocalizeConfig, OtosSensors, SensorModel, SonarCone, Start};
 use dsh_sim::{Map, Pose, RobotId, RobotModel};
 use pyo3::prelude::*;
 
@@ -104,7 +103,7 @@ fn native(schema: Localize) -> PyNative {
 /// Monte Carlo localization of robot `robot` of `world` against the world's map (or `map`: a
 /// path or another `SimWorld`), with the settings of `options` (a `LocalizeOptions`: the laser
 /// or the sonar alone, the particles, the start ...; its defaults when None); see `Localize`
-/// in dsh-schemas for the stimuli (`pose`, `covariance`, `confidence`, `particles`,
+/// in dsh-localize for the stimuli (`pose`, `covariance`, `confidence`, `particles`,
 /// `odometry`, `updates`) and the `reset` parameter.
 #[pyfunction]
 #[pyo3(signature = (world, robot, *, map=None, options=None))]

@@ -11,8 +11,7 @@ use dsh_base::lock_ignoring_poison;
 use dsh_record::{
     CHANNELS, MapGeometry, Options, Profile, Reading, Recorder, SimSource, Source, Want, world_map,
 };
-use dsh_schemas::SimWorld;
-use dsh_sim::{Image, Pose, RobotId};
+use dsh_sim::{Image, Pose, RobotId, SimWorld};
 use numpy::{PyReadonlyArray1, PyReadonlyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;

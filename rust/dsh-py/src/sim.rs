@@ -57,7 +57,7 @@ pub struct PySimWorld {
 /// The world as the Rust library schemas reach it.
 struct Shared(Arc<Mutex<State>>);
 
-impl dsh_schemas::SimWorld for Shared {
+impl dsh_sim::SimWorld for Shared {
     fn with_world(&self, f: &mut dyn FnMut(&mut World)) {
         f(&mut lock_ignoring_poison(&self.0).world)
     }
@@ -65,7 +65,7 @@ impl dsh_schemas::SimWorld for Shared {
 
 impl PySimWorld {
     /// A handle on the world for the Rust library schemas.
-    pub fn shared(&self) -> Arc<dyn dsh_schemas::SimWorld> {
+    pub fn shared(&self) -> Arc<dyn dsh_sim::SimWorld> {
         Arc::new(Shared(self.state.clone()))
     }
 

@@ -5,10 +5,9 @@
 
 use std::sync::Arc;
 
-use dsh_schemas::SimWorld;
 use dsh_sim::model::BUMPERS_PER_RING;
 use dsh_sim::{
-    CameraConfig, Image, LaserConfig, LaserShot, Pose, RobotId, RobotModel, RotCommand,
+    CameraConfig, Image, LaserConfig, LaserShot, Pose, RobotId, RobotModel, RotCommand, SimWorld,
     TransCommand, Vec2,
 };
 

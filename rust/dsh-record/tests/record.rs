@@ -8,8 +8,8 @@ use std::time::Duration;
 use dsh_core::{ClockKind, Kind, NoHost, Placement, Runtime};
 use dsh_record::{CHANNELS, Options, Profile, Recorder, SimSource, Source};
 use dsh_ros2_msgs::{LaserScan, Odometry, Range, TfMessage, cdr};
-use dsh_schemas::{SimWorld, Stepper};
-use dsh_sim::{Pose, RobotId, World, WorldConfig};
+use dsh_schemas::Stepper;
+use dsh_sim::{Pose, RobotId, SimWorld, World, WorldConfig};
 
 struct Shared(Mutex<World>);
 

@@ -6,7 +6,9 @@ use dsh_base::lock_ignoring_poison;
 use dsh_core::{CallbackResult, Context, Schema, Time, Value};
 use dsh_sim::RobotId;
 
-use crate::{SimWorld, param_f64, read_robot};
+use dsh_sim::SimWorld;
+
+use crate::{param_f64, read_robot};
 
 /// Segments per bumper ring (front, rear), as ARIA numbers them.
 const SEGMENTS: usize = 5;

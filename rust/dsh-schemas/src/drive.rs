@@ -7,7 +7,7 @@ use std::sync::Arc;
 use dsh_core::CallbackError;
 use dsh_sim::RobotId;
 
-use crate::SimWorld;
+use dsh_sim::SimWorld;
 
 /// A robot's motors.
 pub trait Drive: Send + Sync + 'static {

@@ -2,8 +2,8 @@
 //! sonar and encoder collector and obstacle distance in a direction (section 4.1), bumper
 //! contact, the motor schemas of gotopoint's level with their motion guard ([`motion`],
 //! [`guard`]), the stepper that advances an in-process simulated world with the runtime's
-//! clock, Monte Carlo localization against the map ([`localize`]), and vision: a colour blob
-//! in the camera's image and a ball tracker on it ([`vision`]).
+//! clock, and vision: a colour blob in the camera's image and a ball tracker on it
+//! ([`vision`]). Monte Carlo localization is a crate of its own, `dsh-localize`.
 //!
 //! They publish the same stimuli, with the same meaning, as the Python versions in
 //! `dsh.behaviors.perception` (which stay as examples of perception written by a user).
@@ -17,7 +17,6 @@ pub mod frames;
 mod gotopoint;
 pub mod guard;
 pub mod laser_memory;
-pub mod localize;
 pub mod motion;
 mod obstacle;
 pub mod odometer;
@@ -32,7 +31,6 @@ pub use bumpers::BumperContact;
 pub use collector::SonarEncoders;
 pub use drive::{Drive, OtosDrive, SimDrive};
 pub use gotopoint::GoToPoint;
-pub use localize::Localize;
 pub use motion::{Advance, BackOff, FollowWall, Inputs, SharedGuard, Stop};
 pub use obstacle::ObstacleDistance;
 pub use source::{OtosSource, SimSource, Source};
@@ -40,15 +38,9 @@ pub use stepper::Stepper;
 pub use vision::{BallTracker, Camera, ColourBlob, SimCamera};
 pub use walls::{KnownWalls, SharedWalls, WallPoints};
 
-/// Access to a simulated world shared with its other users (the Python API, the viewer).
-pub trait SimWorld: Send + Sync + 'static {
-    /// Runs `f` with the world locked.
-    fn with_world(&self, f: &mut dyn FnMut(&mut dsh_sim::World));
-}
-
 /// Reads robot `robot` of `sim` with `f`; an error naming it when it is not in the world.
 fn read_robot<T>(
-    sim: &dyn SimWorld,
+    sim: &dyn dsh_sim::SimWorld,
     robot: dsh_sim::RobotId,
     f: impl FnOnce(&dsh_sim::Robot) -> T,
 ) -> Result<T, dsh_core::CallbackError> {

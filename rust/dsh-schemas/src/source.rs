@@ -2,16 +2,12 @@
 //! place ([`SimSource`]), or a robot behind an otos server through its client's latest
 //! readings ([`OtosSource`]), with no interpreter either way; a ROS 2 robot the same way.
 
-use std::f64::consts::FRAC_PI_2;
 use std::sync::Arc;
 
 use dsh_core::{CallbackError, CallbackResult};
-use dsh_net::client::{Encoders, OtosClient};
+use dsh_net::client::{OTOS_LASER_START, OTOS_LASER_STEP, OtosClient, otos_pose};
 use dsh_proto::jde::Stream;
-use dsh_sim::geometry::normalize_angle;
-use dsh_sim::{LaserConfig, Pose, RobotId};
-
-use crate::SimWorld;
+use dsh_sim::{LaserConfig, Pose, RobotId, SimWorld};
 
 /// What one read gives the collector.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,21 +114,6 @@ impl Source for SimSource {
 
 /// The range (m) of a sonar disc not heard from yet: the Pioneer's 5 m.
 const SONAR_MAX_RANGE: f64 = 5.0;
-/// otos's laser: the rightmost reading first, 1 degree apart (JDE's `phi = -90 + i`).
-pub const OTOS_LASER_START: f64 = -FRAC_PI_2;
-pub const OTOS_LASER_STEP: f64 = std::f64::consts::PI / 180.0;
-
-/// The pose of otos's encoders (mm, degrees, in the robot's start frame) in the frame whose
-/// pose `origin` is the robot's start.
-pub fn otos_pose(origin: &Pose, (x_mm, y_mm, theta_deg, _): Encoders) -> Pose {
-    let local = Pose::new(
-        x_mm / 1000.0,
-        y_mm / 1000.0,
-        normalize_angle(theta_deg.to_radians()),
-    );
-    origin.compose(&local)
-}
-
 /// A robot behind an otos server, its odometry in the frame of `origin` (as `NetworkRobot`'s).
 pub struct OtosSource {
     client: Arc<OtosClient>,

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use dsh_core::{CallbackResult, Context, Schema};
 
-use crate::SimWorld;
+use dsh_sim::SimWorld;
 
 /// Steps the world `steps` fixed simulator steps per iteration.
 pub struct Stepper {

@@ -8,9 +8,11 @@ use std::time::Duration;
 
 use dsh_core::{ClockKind, Kind, NoHost, Placement, Runtime, Schema, Value};
 use dsh_schemas::vision::{Camera, Classifier, ColourRange, SimCamera, locate};
-use dsh_schemas::{BallTracker, ColourBlob, SimWorld, Stepper};
+use dsh_schemas::{BallTracker, ColourBlob, Stepper};
 use dsh_sim::geometry::normalize_angle;
-use dsh_sim::{BallSpec, CameraConfig, Image, Pose, RobotId, RobotModel, Vec2, World, parse_map};
+use dsh_sim::{
+    BallSpec, CameraConfig, Image, Pose, RobotId, RobotModel, SimWorld, Vec2, World, parse_map,
+};
 
 struct Shared(Mutex<World>);
 

@@ -53,6 +53,7 @@ pub mod rng;
 mod robot;
 mod scene;
 mod shapes;
+mod shared;
 pub mod sonar;
 mod world;
 
@@ -67,5 +68,6 @@ pub use map::{Goal, Map, MapError, MapObject, load_map, parse_map};
 pub use model::{ConversionFactors, MotionLimits, RobotModel, SonarDisc};
 pub use odometry::{OdometryConfig, OdometryErrorMode};
 pub use robot::{Robot, Stall};
+pub use shared::SimWorld;
 pub use sonar::{SonarConfig, SonarCursor, SonarMode, SonarReading, SonarTiming};
 pub use world::{HitTarget, RayHit, RobotId, World, WorldConfig};

@@ -9,4 +9,7 @@ mod watched;
 
 pub use connection::{LinkOptions, LinkStats, parse_address};
 pub use oculo::{Frame, OculoClient, PantiltReading};
-pub use otos::{Encoders, OtosClient, OtosState, RECENT_ENCODERS, Reading};
+pub use otos::{
+    Encoders, OTOS_LASER_START, OTOS_LASER_STEP, OtosClient, OtosState, RECENT_ENCODERS, Reading,
+    otos_pose,
+};

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use dsh_bench::localize::{BenchRun, bench_update};
-use dsh_schemas::localize::CONE_RAYS;
+use dsh_localize::bench_hooks::CONE_RAYS;
 use dsh_sim::Pose;
 use numpy::IntoPyArray;
 use numpy::ndarray::{Array1, Array2};

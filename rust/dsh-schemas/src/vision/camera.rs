@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use dsh_core::{CallbackError, CallbackResult};
 use dsh_sim::{CameraConfig, Image, Pose, RobotId};
 
-use crate::SimWorld;
+use dsh_sim::SimWorld;
 
 /// A camera's geometry.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -7,12 +7,11 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use dsh_core::CallbackResult;
-use dsh_net::client::{OculoClient, OtosClient};
+use dsh_net::client::{OculoClient, OtosClient, otos_pose};
 use dsh_proto::jde::ImageKind;
 use dsh_sim::{Image, Pose};
 
 use super::camera::{Camera, Optics};
-use crate::source::otos_pose;
 
 /// How long a grab waits for its frame: a few periods of the camera's 30 Hz.
 const WAIT: Duration = Duration::from_millis(500);

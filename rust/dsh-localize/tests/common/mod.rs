@@ -6,7 +6,7 @@ pub mod tours;
 
 use std::path::PathBuf;
 
-use dsh_schemas::localize::{LocalizeConfig, SensorModel, Tracker};
+use dsh_localize::{LocalizeConfig, SensorModel, Tracker};
 use dsh_sim::geometry::normalize_angle;
 use dsh_sim::{
     OdometryConfig, OdometryErrorMode, Pose, RobotId, RobotModel, SonarConfig, SonarMode, World,

@@ -6,7 +6,7 @@ use std::collections::VecDeque;
 
 use dsh_sim::{Map, Pose};
 
-use super::motion::Sampler;
+use crate::motion::Sampler;
 use dsh_sim::geometry::{Aabb, Segment, Vec2};
 
 /// The walls the filter localizes against: the map's lines, its solid boxes' sides, and its
@@ -28,20 +28,20 @@ const MAGIC: f32 = 12_582_912.0;
 
 /// `v` rounded (half to even) for `0 <= v < 2^22`, vectorizable.
 #[inline]
-pub fn round_u32(v: f32) -> u32 {
+pub(crate) fn round_u32(v: f32) -> u32 {
     (v + MAGIC).to_bits().wrapping_sub(MAGIC.to_bits())
 }
 
 /// `floor(v)` for `0 <= v < 2^22`, vectorizable (an exact integer may come out one less: the
 /// neighbouring cell). Negative or larger values give garbage: check the range first.
 #[inline]
-pub fn floor_u32(v: f32) -> u32 {
+pub(crate) fn floor_u32(v: f32) -> u32 {
     round_u32(v - 0.5)
 }
 
 /// `floor(v)` for `0 <= v < 2^22`, as an f32 (same caveat as `floor_u32`).
 #[inline]
-pub fn floor_f32(v: f32) -> f32 {
+pub(crate) fn floor_f32(v: f32) -> f32 {
     ((v - 0.5) + MAGIC) - MAGIC
 }
 
@@ -49,13 +49,13 @@ pub fn floor_f32(v: f32) -> f32 {
 /// one rounding for both, and no conversion (SSE2 converts only signed integers to floats,
 /// and an unsigned conversion takes several instructions).
 #[inline]
-pub fn floor_u32_f32(v: f32) -> (u32, f32) {
+pub(crate) fn floor_u32_f32(v: f32) -> (u32, f32) {
     let m = (v - 0.5) + MAGIC;
     (m.to_bits().wrapping_sub(MAGIC.to_bits()), m - MAGIC)
 }
 
 /// Largest grid accepted (cells): a 250 x 250 m building at 5 cm.
-pub const MAX_CELLS: usize = 25_000_000;
+pub(crate) const MAX_CELLS: usize = 25_000_000;
 
 /// A grid over the plane: cell (i, j) covers `[x0 + i res, x0 + (i+1) res)` and the same in y.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -119,7 +119,7 @@ impl GridFrame {
 
 /// Distance (m) from each cell centre to the nearest wall, exact up to `max`, `max` beyond.
 #[derive(Clone, Debug)]
-pub struct DistanceField {
+pub(crate) struct DistanceField {
     pub frame: GridFrame,
     pub max: f64,
     dist: Vec<f32>,
@@ -158,16 +158,11 @@ impl DistanceField {
     }
 
     /// The distance at (x, y): its cell's, or `max` off the grid.
-    #[inline]
+    #[cfg(test)]
     pub fn at(&self, x: f64, y: f64) -> f64 {
         self.frame
             .cell(x, y)
             .map_or(self.max, |k| self.dist[k] as f64)
-    }
-
-    /// The distances, row by row (y up), for a viewer or a baseline.
-    pub fn values(&self) -> &[f32] {
-        &self.dist
     }
 }
 
@@ -192,7 +187,13 @@ pub struct LikelihoodField {
 }
 
 impl LikelihoodField {
-    pub fn new(field: &DistanceField, sigma: f64, z_hit: f64, z_rand: f64, max_range: f64) -> Self {
+    pub(crate) fn new(
+        field: &DistanceField,
+        sigma: f64,
+        z_hit: f64,
+        z_rand: f64,
+        max_range: f64,
+    ) -> Self {
         let floor = z_rand / max_range;
         let p_max = z_hit + floor;
         let f = |d: f64| ((z_hit * (-d * d / (2.0 * sigma * sigma)).exp() + floor) / p_max).ln();
@@ -237,7 +238,7 @@ impl LikelihoodField {
 /// The cells a random particle may be put in: at least `clearance` from every wall, inside
 /// the map's bounds, and connected to `seed` (the start: so not outside the building).
 #[derive(Clone, Debug)]
-pub struct FreeSpace {
+pub(crate) struct FreeSpace {
     frame: GridFrame,
     cells: Vec<u32>,
 }
@@ -297,6 +298,7 @@ impl FreeSpace {
     }
 
     /// Free area (m^2).
+    #[cfg(test)]
     pub fn area(&self) -> f64 {
         self.cells.len() as f64 * self.frame.res * self.frame.res
     }

@@ -7,8 +7,10 @@ use std::time::Duration;
 use dsh_core::{
     CallbackResult, ClockKind, Context, Kind, NoHost, Placement, Runtime, Schema, Value,
 };
-use dsh_schemas::localize::{LocalizeConfig, LocalizeError, SensorModel, Start};
-use dsh_schemas::{Localize, SimWorld, Stepper};
+use dsh_localize::Localize;
+use dsh_localize::{LocalizeConfig, LocalizeError, SensorModel, Start};
+use dsh_schemas::Stepper;
+use dsh_sim::SimWorld;
 use dsh_sim::geometry::normalize_angle;
 use dsh_sim::{Pose, RobotId, RobotModel, World, WorldConfig};
 

@@ -6,15 +6,15 @@ use std::collections::HashSet;
 
 use dsh_sim::Pose;
 
-use super::bins::{Binning, key};
-use super::config::Kld;
-use super::motion::Sampler;
-use super::{fastmath, wide};
+use crate::bins::{Binning, key};
+use crate::config::Kld;
+use crate::motion::Sampler;
+use crate::{fastmath, wide};
 
 /// Particles needed for `k` occupied bins so that the KL distance stays under `epsilon` with
 /// the confidence whose normal quantile is `z` (the Wilson-Hilferty approximation of the
 /// chi-square quantile).
-pub fn kld_bound(k: usize, epsilon: f64, z: f64) -> usize {
+pub(crate) fn kld_bound(k: usize, epsilon: f64, z: f64) -> usize {
     if k <= 1 {
         return 1;
     }
@@ -120,7 +120,7 @@ impl Alias {
 
 /// Resampling's buffers, kept between updates.
 #[derive(Default)]
-pub struct Resampler {
+pub(crate) struct Resampler {
     alias: Alias,
     /// The particles' bins hit so far.
     seen: Vec<bool>,

@@ -7,7 +7,7 @@ mod common;
 
 use common::tours::*;
 use common::*;
-use dsh_schemas::localize::SensorModel;
+use dsh_localize::SensorModel;
 use dsh_sim::{SonarMode, World};
 
 #[test]

@@ -9,8 +9,11 @@
 //!   is the pose, its covariance and a confidence (`estimate`). Its update's loops are written
 //!   to vectorize (`fastmath`), and compiled a second time for AVX2 (`wide`).
 //! - [`Tracker`] feeds it from a robot's odometry, laser and sonar ([`Sensors`]: a simulated
-//!   world read directly, `sensors`, or an otos robot server's client, `otos`), and
-//!   [`Localize`] is the perceptual schema around it (`schema`).
+//!   world read directly, `sensors`, or an otos robot server's client, `otos`, with the `otos`
+//!   feature), and [`Localize`] is the perceptual schema around it (`schema`).
+//!
+//! The rest (the fields, tables and samplers) is the crate's own; dsh-bench reads some of it
+//! through `bench_hooks` (the `bench_hooks` feature) to time an update beside a baseline.
 
 mod beam;
 mod bins;
@@ -23,6 +26,7 @@ mod filter;
 mod kld;
 mod laser;
 mod motion;
+#[cfg(feature = "otos")]
 mod otos;
 mod schema;
 mod sensors;
@@ -30,18 +34,22 @@ mod validate;
 mod weights;
 mod wide;
 
-pub use beam::{BeamTable, SonarBeam, mixture};
-pub use cone::{ConeTable, RAYS as CONE_RAYS};
+// Not API: what dsh-bench's localization benchmark reads of the filter's inner tables, so a
+// baseline can repeat an update, with its feature only.
+#[cfg(feature = "bench_hooks")]
+#[doc(hidden)]
+pub mod bench_hooks;
+
+pub use beam::SonarBeam;
 pub use config::{
     Kld, LaserModel, LocalizeConfig, MotionNoise, Recovery, SensorModel, SonarCone, SonarModel,
     Start,
 };
-pub use estimate::{CLUSTER, Estimate};
-pub use field::{DistanceField, FreeSpace, GridFrame, LikelihoodField, walls};
+pub use estimate::Estimate;
 pub use filter::{Diagnostics, Mcl, Observation};
-pub use kld::kld_bound;
 pub use laser::LaserBeams;
-pub use motion::{OdometryStep, Sampler, sample_motion};
+pub use motion::OdometryStep;
+#[cfg(feature = "otos")]
 pub use otos::OtosSensors;
 pub use schema::{Localize, LocalizeError, Tracker};
 pub use sensors::{Reading, Sensors, SimSensors, WorldSensors};
@@ -50,7 +58,7 @@ use dsh_sim::Pose;
 use dsh_sim::geometry::normalize_angle;
 
 /// `b` in the frame of `a` (`a.compose(&relative(a, b)) == b`).
-pub fn relative(a: &Pose, b: &Pose) -> Pose {
+pub(crate) fn relative(a: &Pose, b: &Pose) -> Pose {
     let (s, c) = a.theta.sin_cos();
     let (dx, dy) = (b.x - a.x, b.y - a.y);
     Pose::new(

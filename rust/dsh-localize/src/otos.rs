@@ -5,19 +5,20 @@
 
 use std::sync::Arc;
 
-use dsh_net::client::{Encoders, OtosClient, OtosState};
+use dsh_net::client::{
+    Encoders, OTOS_LASER_START as LASER_START, OTOS_LASER_STEP as LASER_STEP, OtosClient,
+    OtosState, otos_pose,
+};
 use dsh_proto::jde::Stream;
 use dsh_sim::{LaserScan, Map, Pose, RobotModel, SonarReading};
 
-use super::config::{LocalizeConfig, SensorModel, SonarCone};
-use super::filter::Mcl;
-use super::schema::{LocalizeError, Tracker};
-use super::sensors::{Reading, Sensors};
+use crate::config::{LocalizeConfig, SensorModel, SonarCone};
+use crate::filter::Mcl;
+use crate::schema::{LocalizeError, Tracker};
+use crate::sensors::{Reading, Sensors};
 
 /// otos caps laser ranges at 8000 mm, which also means nothing seen (docs/servers.md).
 const LASER_MAX_RANGE: f64 = 8.0;
-
-use crate::source::{OTOS_LASER_START as LASER_START, OTOS_LASER_STEP as LASER_STEP};
 
 /// Robot time (s) a laser model waits after waking for a first scan before it calls the
 /// robot laserless: otos sends a scan after every SIP when there is one, and none at all from
@@ -62,7 +63,7 @@ impl OtosSensors {
     }
 
     fn pose(&self, encoders: Encoders) -> Pose {
-        crate::source::otos_pose(&self.origin, encoders)
+        otos_pose(&self.origin, encoders)
     }
 
     fn read_state(&mut self, s: &OtosState, mcl: &Mcl) -> Result<Option<Reading>, String> {

@@ -16,9 +16,9 @@
 use dsh_sim::World;
 use dsh_sim::geometry::{Aabb, Vec2};
 
-use super::config::SonarCone;
-use super::field::GridFrame;
-use super::wide;
+use crate::config::SonarCone;
+use crate::field::GridFrame;
+use crate::wide;
 
 /// Headings per cell (2.5 degrees apart).
 pub const RAYS: usize = 144;

@@ -5,7 +5,7 @@ mod common;
 
 use common::tours::*;
 use common::*;
-use dsh_schemas::localize::{LocalizeConfig, SensorModel, Start, Tracker};
+use dsh_localize::{LocalizeConfig, SensorModel, Start, Tracker};
 use dsh_sim::{Pose, RobotModel, SonarMode, World};
 
 #[test]

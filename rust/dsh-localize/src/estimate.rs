@@ -3,8 +3,8 @@
 
 use dsh_sim::Pose;
 
-use super::bins::Binning;
-use super::{fastmath, wide};
+use crate::bins::Binning;
+use crate::{fastmath, wide};
 
 /// The filter's belief after an update, in the map frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -34,7 +34,7 @@ impl Default for Estimate {
 }
 
 /// The window around the pose that makes the main cluster: 0.5 m and 0.5 rad.
-pub const CLUSTER: (f64, f64) = (0.5, 0.5);
+pub(crate) const CLUSTER: (f64, f64) = (0.5, 0.5);
 
 /// The particles as columns (position, heading, its sine and cosine; and their weights):
 /// the window's passes over columns vectorize, where over the particles' structs they do not.
@@ -206,7 +206,7 @@ fn moments(w: &[f64], [x, y, t]: [&[f64]; 3], pose: &Pose) -> [f64; 6] {
 /// the heaviest rather than a point between them.
 /// `trig` holds each particle's heading's sine and cosine.
 #[inline(always)]
-pub fn estimate(
+pub(crate) fn estimate(
     particles: &[Pose],
     trig: &[(f64, f64)],
     weights: &[f64],

@@ -5,16 +5,16 @@
 use dsh_sim::geometry::Aabb;
 use dsh_sim::{Map, Pose, World, WorldConfig};
 
-use super::beam::{self, BeamTable, SonarBeam};
-use super::bins::Binning;
-use super::cone::ConeTable;
-use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
-use super::estimate::{Estimate, estimate};
-use super::field::{DistanceField, FreeSpace, LikelihoodField, walls};
-use super::kld::Resampler;
-use super::laser::{self, LaserBeams};
-use super::motion::{OdometryStep, Sampler, sample_motion};
-use super::{fastmath, relative, weights, wide};
+use crate::beam::{self, BeamTable, SonarBeam};
+use crate::bins::Binning;
+use crate::cone::ConeTable;
+use crate::config::{LocalizeConfig, SensorModel, SonarCone, Start};
+use crate::estimate::{Estimate, estimate};
+use crate::field::{DistanceField, FreeSpace, LikelihoodField, walls};
+use crate::kld::Resampler;
+use crate::laser::{self, LaserBeams};
+use crate::motion::{OdometryStep, Sampler, sample_motion};
+use crate::{fastmath, relative, weights, wide};
 
 /// The readings of one update.
 #[derive(Clone, Copy, Debug)]
@@ -413,26 +413,14 @@ impl Mcl {
         &self.diag
     }
 
-    /// The laser's likelihood field and the distance field under it.
+    /// The laser's likelihood field.
     pub fn likelihood_field(&self) -> &LikelihoodField {
         &self.laser
     }
 
-    pub fn distance_field(&self) -> &DistanceField {
-        &self.field
-    }
-
-    /// The sonar's cone-range table and beam table.
+    /// The sonar's cone-range table.
     pub fn cone_table(&mut self) -> &mut ConeTable {
         &mut self.cones
-    }
-
-    pub fn beam_table(&self) -> &BeamTable {
-        &self.beams
-    }
-
-    pub fn free_space(&self) -> &FreeSpace {
-        &self.free
     }
 
     /// The log-likelihood of `observation` for each particle, without changing the filter
@@ -473,7 +461,7 @@ impl Mcl {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::localize::SensorModel;
+    use crate::SensorModel;
     use dsh_sim::{RobotModel, SonarConfig, SonarTiming};
 
     /// Updates through `wide::run` (AVX2 where the CPU has it) and compiled as built give the

@@ -8,10 +8,10 @@
 
 use dsh_sim::Pose;
 
-use super::cone::{ConeTable, RAYS};
-use super::config::SonarModel;
-use super::field::{floor_f32, floor_u32, floor_u32_f32, round_u32};
-use super::{fastmath, wide};
+use crate::cone::{ConeTable, RAYS};
+use crate::config::SonarModel;
+use crate::field::{floor_f32, floor_u32, floor_u32_f32, round_u32};
+use crate::{fastmath, wide};
 
 /// One sonar reading as the update uses it: the disc's pose in the robot's frame at the time
 /// of the update (its mount, moved by the odometry since it fired) and its range (m).
@@ -26,7 +26,7 @@ const AT_MAX: f64 = 0.01;
 
 /// The mixture's density of reading `z` when `expected` is the nearest surface (both m),
 /// with the `z_max` component as a point mass at the maximum (AMCL's `beam` model).
-pub fn mixture(m: &SonarModel, max_range: f64, z: f64, expected: f64) -> f64 {
+pub(crate) fn mixture(m: &SonarModel, max_range: f64, z: f64, expected: f64) -> f64 {
     let (z, e) = (z.clamp(0.0, max_range), expected.clamp(0.0, max_range));
     let hit = (-(z - e).powi(2) / (2.0 * m.sigma_hit * m.sigma_hit)).exp()
         / (m.sigma_hit * (2.0 * std::f64::consts::PI).sqrt());
@@ -42,7 +42,7 @@ pub fn mixture(m: &SonarModel, max_range: f64, z: f64, expected: f64) -> f64 {
 /// `ln(p / p_ref)` of the mixture tabulated over reading and expected range (1 cm steps),
 /// `p_ref` being a perfect hit's density.
 #[derive(Clone, Debug)]
-pub struct BeamTable {
+pub(crate) struct BeamTable {
     pub max_range: f64,
     step: f64,
     n: usize,
@@ -89,6 +89,7 @@ impl BeamTable {
     }
 
     /// `ln(p / p_ref)` of reading `z` when `expected` was expected.
+    #[cfg(test)]
     pub fn log_p(&self, z: f64, expected: f64) -> f32 {
         self.row(z)[self.index(expected)]
     }
@@ -101,7 +102,7 @@ const BELOW_RAYS: f32 = RAYS as f32 * (1.0 - f32::EPSILON / 2.0);
 /// heading in ray steps, the heading's sine and cosine), and per disc its cell, heading bin
 /// and fraction, range pair and step in the beam table; the particles' sums.
 #[derive(Default)]
-pub struct Buffers {
+pub(crate) struct Buffers {
     px: Vec<f32>,
     py: Vec<f32>,
     pt: Vec<f32>,
@@ -127,7 +128,7 @@ pub struct Buffers {
 /// integer division. `trig` holds each particle's heading's sine and cosine; `buffers` are
 /// any, reused.
 #[inline(always)]
-pub fn log_likelihoods(
+pub(crate) fn log_likelihoods(
     table: &BeamTable,
     cones: &mut ConeTable,
     particles: &[Pose],

@@ -1,8 +1,8 @@
 //! Importance weights: the measurement fit that augmented MCL averages, and the new weights,
 //! tempered when the likelihood is too sharp for the particle set.
 
-use super::fastmath::{self, sum};
-use super::wide;
+use crate::fastmath::{self, sum};
+use crate::wide;
 
 /// The mean over particles of their per-beam geometric-mean likelihood (relative to a perfect
 /// reading, so in (0, 1]), leaving out the particles drawn at random in the last resampling:
@@ -10,7 +10,7 @@ use super::wide;
 /// stays in a usable range whatever the number of beams (the product of 181 likelihoods
 /// does not). `scratch` is any buffer, reused.
 #[inline(always)]
-pub fn tracked_fit(
+pub(crate) fn tracked_fit(
     log_likelihood: &[f64],
     injected: &[bool],
     beams: usize,
@@ -40,7 +40,7 @@ pub fn tracked_fit(
 /// count asked for, it is taken with no other try (even where the full likelihood would
 /// leave a little more, up to those 3%).
 #[inline(always)]
-pub fn update(
+pub(crate) fn update(
     weights: &mut [f64],
     log_likelihood: &[f64],
     min_effective: f64,

@@ -4,8 +4,8 @@
 
 use dsh_sim::Pose;
 
-use super::field::{LikelihoodField, floor_f32, floor_u32 as cell_index};
-use super::wide;
+use crate::field::{LikelihoodField, floor_f32, floor_u32 as cell_index};
+use crate::wide;
 
 /// The end points of the beams an update uses, in the scanner's frame.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -62,7 +62,7 @@ impl LaserBeams {
 ///
 /// `trig` holds each particle's heading's sine and cosine.
 #[inline(always)]
-pub fn log_likelihoods(
+pub(crate) fn log_likelihoods(
     field: &LikelihoodField,
     particles: &[Pose],
     trig: &[(f64, f64)],
@@ -110,7 +110,7 @@ pub fn log_likelihoods(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::localize::field::DistanceField;
+    use crate::field::DistanceField;
     use dsh_sim::geometry::{Aabb, Segment, Vec2};
 
     #[test]

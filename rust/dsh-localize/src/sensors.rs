@@ -7,9 +7,9 @@ use std::sync::Arc;
 
 use dsh_sim::{LaserScan, Pose, RobotId, SonarCursor, SonarReading, World};
 
-use super::config::SensorModel;
-use super::filter::Mcl;
-use crate::SimWorld;
+use crate::config::SensorModel;
+use crate::filter::Mcl;
+use dsh_sim::SimWorld;
 
 /// What one read gives the tracker.
 #[derive(Clone, Debug, PartialEq)]

@@ -7,7 +7,7 @@
 
 use dsh_sim::Pose;
 
-use super::wide;
+use crate::wide;
 
 /// 1.5 * 2^52 (see `fastmath::round`).
 const ROUND: f64 = 6_755_399_441_055_744.0;
@@ -24,7 +24,7 @@ fn floor_bits(v: f64) -> u64 {
 
 /// The bin holding `p`, packed (21 bits a coordinate).
 #[inline(always)]
-pub fn key(p: &Pose, size: &[f64; 3]) -> u64 {
+pub(crate) fn key(p: &Pose, size: &[f64; 3]) -> u64 {
     let q = |v: f64, s: f64| floor_bits(v / s) & 0x1F_FFFF;
     q(p.x, size[0]) | q(p.y, size[1]) << 21 | q(p.theta, size[2]) << 42
 }
@@ -34,7 +34,7 @@ const EMPTY: u64 = u64::MAX;
 
 /// The bins a weighted particle set occupies.
 #[derive(Default)]
-pub struct Binning {
+pub(crate) struct Binning {
     /// Each particle's bin, numbered 0.. in order of first appearance.
     pub of: Vec<u32>,
     /// Each bin's key, and its weight and weighted sums of x, y and the headings' sine and

@@ -10,9 +10,9 @@ use std::sync::mpsc::{Receiver, channel};
 use std::thread;
 use std::time::Duration;
 
+use dsh_localize::{LocalizeConfig, Mcl, OtosSensors, Reading, SensorModel, Sensors};
 use dsh_net::client::{LinkOptions, OtosClient};
 use dsh_proto::jde::NAME_LEN;
-use dsh_schemas::localize::{LocalizeConfig, Mcl, OtosSensors, Reading, SensorModel, Sensors};
 use dsh_sim::Pose;
 
 const WAIT: Duration = Duration::from_secs(3);

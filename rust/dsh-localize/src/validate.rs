@@ -1,7 +1,7 @@
 //! Checks of a [`LocalizeConfig`]: every number finite and in its range, so that a bad
 //! parameter from Python is a clear error and never a panic or a NaN pose.
 
-use super::config::{LocalizeConfig, Start};
+use crate::config::{LocalizeConfig, Start};
 
 impl LocalizeConfig {
     /// An error naming the first setting that makes no sense.

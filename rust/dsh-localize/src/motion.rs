@@ -7,8 +7,8 @@ use dsh_sim::Pose;
 use dsh_sim::geometry::normalize_angle;
 use dsh_sim::rng::Rng;
 
-use super::config::MotionNoise;
-use super::fastmath;
+use crate::config::MotionNoise;
+use crate::fastmath;
 
 /// The filter's random numbers: dsh-sim's seeded xoshiro256**, and Gaussian samples from
 /// its bits through a tabulated inverse distribution function (`fastmath::Normal`), two
@@ -134,7 +134,7 @@ const CHUNK: usize = 64;
 /// then the moves, a loop with no branch or call, which vectorizes (`fastmath::sin_cos`,
 /// `fastmath::wrap_near`), then the rare heading that needs `normalize_angle` after all.
 #[inline(always)]
-pub fn sample_motion(
+pub(crate) fn sample_motion(
     particles: &mut [Pose],
     step: &OdometryStep,
     noise: &MotionNoise,

@@ -7,13 +7,13 @@ use dsh_core::{CallbackError, CallbackResult, Context, FloatArray, Schema, Value
 use dsh_sim::geometry::normalize_angle;
 use dsh_sim::{Map, Pose, RobotId, RobotModel, World};
 
-use super::beam::SonarBeam;
-use super::config::{LocalizeConfig, SensorModel, SonarCone, Start};
-use super::filter::{Mcl, Observation};
-use super::laser::LaserBeams;
-use super::relative;
-use super::sensors::{Reading, Sensors, SimSensors, WorldSensors};
-use crate::SimWorld;
+use crate::beam::SonarBeam;
+use crate::config::{LocalizeConfig, SensorModel, SonarCone, Start};
+use crate::filter::{Mcl, Observation};
+use crate::laser::LaserBeams;
+use crate::relative;
+use crate::sensors::{Reading, Sensors, SimSensors, WorldSensors};
+use dsh_sim::SimWorld;
 
 /// Why a [`Tracker`] or [`Localize`] could not be made.
 #[derive(Clone, Debug, PartialEq, Eq)]

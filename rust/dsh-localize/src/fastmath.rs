@@ -18,7 +18,7 @@ const TABLE: usize = 4096;
 /// other 20 the place in it (finer than the interpolation is exact), with no branch or
 /// conversion to an integer. The tails are cut where the end cells' middles are (3.67 sigma).
 #[derive(Clone, Copy, Debug)]
-pub struct Normal {
+pub(crate) struct Normal {
     ends: &'static [f64; TABLE + 1],
 }
 
@@ -48,7 +48,7 @@ impl Normal {
 /// `a` in (-pi, pi], as `normalize_angle` gives it (to a rounding), for `|a| < 3 pi`, with no
 /// branch (and so in a loop that vectorizes); beyond, a value out of that range.
 #[inline(always)]
-pub fn wrap_near(a: f64) -> f64 {
+pub(crate) fn wrap_near(a: f64) -> f64 {
     use std::f64::consts::PI;
     let tau = 2.0 * PI;
     if a > PI {
@@ -65,7 +65,7 @@ pub fn wrap_near(a: f64) -> f64 {
 /// for plain arithmetic) is hoisted out of the branch and run for every particle.
 #[cold]
 #[inline(never)]
-pub fn normalize_far(a: f64) -> f64 {
+pub(crate) fn normalize_far(a: f64) -> f64 {
     dsh_sim::geometry::normalize_angle(a)
 }
 
@@ -89,7 +89,7 @@ const SIN_COS_LIMIT: f64 = 1e5;
 /// `sin_cos_fix` puts it right). fdlibm's reduction by pi/2 in three parts and its kernels
 /// on [-pi/4, pi/4], the quadrant applied by swapping and sign bits.
 #[inline(always)]
-pub fn sin_cos(x: f64) -> (f64, f64) {
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     const PIO2_1: f64 = 1.570_796_326_734_125_6; // the first 33 bits of pi/2
     const PIO2_2: f64 = 6.077_100_506_303_966e-11; // the next 33 bits
     const PIO2_3: f64 = 2.022_266_248_711_166_5e-21; // the next
@@ -130,13 +130,13 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 
 /// Whether `sin_cos(a)` is right (`a` finite and within its range).
 #[inline]
-pub fn sin_cos_covers(a: f64) -> bool {
+pub(crate) fn sin_cos_covers(a: f64) -> bool {
     a.abs() <= SIN_COS_LIMIT
 }
 
 /// Recomputes with libm the entries of `out` (`sin_cos` of `angles`) whose angle is beyond
 /// `sin_cos`'s range: a pass apart, so that the loop filling `out` has no branch.
-pub fn sin_cos_fix(angles: impl Iterator<Item = f64>, out: &mut [(f64, f64)]) {
+pub(crate) fn sin_cos_fix(angles: impl Iterator<Item = f64>, out: &mut [(f64, f64)]) {
     for (a, o) in angles.zip(out) {
         if !sin_cos_covers(a) {
             *o = a.sin_cos();
@@ -148,7 +148,7 @@ pub fn sin_cos_fix(angles: impl Iterator<Item = f64>, out: &mut [(f64, f64)]) {
 /// above 709 (libm's: above 709.78). fdlibm's: `x = k ln 2 + r`, a rational approximation of `e^r` on
 /// [-ln 2 / 2, ln 2 / 2], scaled by `2^k` through the exponent bits.
 #[inline(always)]
-pub fn exp(x: f64) -> f64 {
+pub(crate) fn exp(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     const P: [f64; 5] = [
@@ -177,14 +177,14 @@ pub fn exp(x: f64) -> f64 {
 /// `v` if `keep`, else 0, through a bit mask: a select between floats is often made a
 /// branch, which stops a loop from vectorizing (or mispredicts).
 #[inline(always)]
-pub fn masked(v: f64, keep: bool) -> f64 {
+pub(crate) fn masked(v: f64, keep: bool) -> f64 {
     f64::from_bits(v.to_bits() & 0u64.wrapping_sub(keep as u64))
 }
 
 /// The sum of `xs`, in four running sums (a loop that vectorizes, where one running sum is a
 /// chain of additions, each waiting for the last).
 #[inline(always)]
-pub fn sum(xs: &[f64]) -> f64 {
+pub(crate) fn sum(xs: &[f64]) -> f64 {
     let mut lanes = [0.0; 4];
     let mut quads = xs.chunks_exact(4);
     for q in &mut quads {
@@ -198,7 +198,7 @@ pub fn sum(xs: &[f64]) -> f64 {
 
 /// The sum of `xs` and the sum of their squares, in four running sums each.
 #[inline(always)]
-pub fn sum_and_squares(xs: &[f64]) -> (f64, f64) {
+pub(crate) fn sum_and_squares(xs: &[f64]) -> (f64, f64) {
     let (mut lanes, mut squares) = ([0.0; 4], [0.0; 4]);
     let mut quads = xs.chunks_exact(4);
     for q in &mut quads {

@@ -1,6 +1,6 @@
 //! The tours the tests drive, the kidnappings, and the checks of a run.
 
-use dsh_schemas::localize::Tracker;
+use dsh_localize::Tracker;
 use dsh_sim::{Pose, RobotId, World};
 
 use super::{Outcome, Sample, distance};

@@ -19,7 +19,7 @@
 /// `f()`, compiled for AVX2 where the CPU has it (mark `f` `#[inline(always)]`).
 #[allow(unsafe_code)]
 #[inline(always)]
-pub fn run<R>(f: impl FnOnce() -> R) -> R {
+pub(crate) fn run<R>(f: impl FnOnce() -> R) -> R {
     #[cfg(target_arch = "x86_64")]
     if has_avx2() {
         // SAFETY: `avx2` only lets the compiler use AVX2 instructions in it, and the CPU has
@@ -38,7 +38,7 @@ fn avx2<R>(f: impl FnOnce() -> R) -> R {
 /// `out` set to `f` of each of `from`, in a plain loop: compiled into [`run`]'s copy, where
 /// `extend` and `collect` would call code compiled once, for SSE2.
 #[inline(always)]
-pub fn map_into<T, U: Copy + Default>(out: &mut Vec<U>, from: &[T], f: impl Fn(&T) -> U) {
+pub(crate) fn map_into<T, U: Copy + Default>(out: &mut Vec<U>, from: &[T], f: impl Fn(&T) -> U) {
     // Every item is written below: only a new length needs filling first.
     out.resize(from.len(), U::default());
     for (o, x) in out.iter_mut().zip(from) {
@@ -60,7 +60,7 @@ fn has_avx2() -> bool {
 /// lookup takes several). Every index must be within the table: the plain loop panics on
 /// one that is not, the gathers clamp it (so that no read leaves the table).
 #[allow(unsafe_code)]
-pub fn gather_add(table: &[u32], index: &[u32], plus: &[u32], out: &mut [u32]) {
+pub(crate) fn gather_add(table: &[u32], index: &[u32], plus: &[u32], out: &mut [u32]) {
     #[cfg(target_arch = "x86_64")]
     if table.len() <= i32::MAX as usize && has_avx2() {
         // SAFETY: the CPU has AVX2 (checked just above).
@@ -78,7 +78,7 @@ fn gather_add_plain(table: &[u32], index: &[u32], plus: &[u32], out: &mut [u32])
 /// Each `at[i]` replaced by `table[at[i]] | table[at[i] + 1] << 16`: as `gather_add` (both
 /// within the table), four bytes a lookup.
 #[allow(unsafe_code)]
-pub fn gather_pairs(table: &[u16], at: &mut [u32]) {
+pub(crate) fn gather_pairs(table: &[u16], at: &mut [u32]) {
     #[cfg(target_arch = "x86_64")]
     if table.len() <= i32::MAX as usize && has_avx2() {
         // SAFETY: the CPU has AVX2 (checked just above).
@@ -96,7 +96,7 @@ fn gather_pairs_plain(table: &[u16], at: &mut [u32]) {
 
 /// `sums[i] += table[index[i]]`: as `gather_add`.
 #[allow(unsafe_code)]
-pub fn gather_sum(table: &[f32], index: &[u32], sums: &mut [f32]) {
+pub(crate) fn gather_sum(table: &[f32], index: &[u32], sums: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     if table.len() <= i32::MAX as usize && has_avx2() {
         // SAFETY: the CPU has AVX2 (checked just above).
@@ -115,7 +115,7 @@ fn gather_sum_plain(table: &[f32], index: &[u32], sums: &mut [f32]) {
 /// the table must have three bytes of padding after the entries indexed (the gathers clamp
 /// an index to `table.len() - 4`).
 #[allow(unsafe_code)]
-pub fn sum_bytes(table: &[u8], index: &[u32]) -> u32 {
+pub(crate) fn sum_bytes(table: &[u8], index: &[u32]) -> u32 {
     #[cfg(target_arch = "x86_64")]
     if table.len() <= i32::MAX as usize && has_avx2() {
         // SAFETY: the CPU has AVX2 (checked just above).
