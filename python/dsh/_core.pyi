@@ -353,6 +353,7 @@ def plan_prune(
 def plan_clear_line(
     blocked: npt.NDArray[np.bool_], a: tuple[int, int], b: tuple[int, int]
 ) -> bool: ...
+
 @final
 class LocalizeOptions:
     """The filter's settings for ``native_localize`` and ``native_localize_otos``: ``model``
