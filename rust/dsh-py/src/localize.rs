@@ -29,7 +29,8 @@ pub struct PyLocalizeOptions {
     config: LocalizeConfig,
 }
 
-/// `particles` and `spread` when not given (also when no options are).
+/// The defaults of `LocalizeOptions()` that are not literals in its signature; no options at
+/// all mean `LocalizeOptions()` (`config_of`).
 const PARTICLES: (usize, usize) = (100, 5000);
 const SPREAD: (f64, f64, f64) = (0.3, 0.3, 0.2);
 const LASER_BEAMS: usize = 60;
