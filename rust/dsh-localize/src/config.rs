@@ -101,7 +101,7 @@ impl Default for LaserModel {
 pub struct SonarModel {
     /// The discs' maximum range (m): a reading at it heard nothing (the robot model's 5 m).
     pub max_range: f64,
-    /// A disc's cone; `None` is the sensor's own: the [`crate::localize::Tracker`] takes the
+    /// A disc's cone; `None` is the sensor's own: the [`crate::Tracker`] takes the
     /// simulator's sonar mode (one ray for MobileSim's "single" and "specular", the
     /// simulator's rays for "cone"), and a filter built without a world [`SonarCone::PIONEER`].
     /// The model must match the sonar: with a 15-degree cone over one-ray sonar, the

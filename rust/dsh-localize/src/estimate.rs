@@ -13,7 +13,7 @@ pub struct Estimate {
     /// Covariance of (x, y, theta) over the main cluster (m^2, m rad, rad^2), row-major.
     pub covariance: [[f64; 3]; 3],
     /// In [0, 1]: the share of the particles' weight within `CLUSTER` of the pose, times
-    /// `min(1, min(fit, w_fast) / w_slow)` (see [`crate::localize::Diagnostics`]): it falls
+    /// `min(1, min(fit, w_fast) / w_slow)` (see [`crate::Diagnostics`]): it falls
     /// as soon as the readings fit worse than they used to, and comes back once they have
     /// fitted well for a while.
     pub confidence: f64,
