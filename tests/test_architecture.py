@@ -30,6 +30,26 @@ def test_the_crate_map_names_every_crate_with_its_description() -> None:
     assert table == crates
 
 
+def _our_dependencies(member: str) -> set[str]:
+    """The crates of ours in ``member``'s ``[dependencies]`` (not its dev-dependencies: a test
+    may use what the library must not)."""
+    toml = (REPO / member / "Cargo.toml").read_text()
+    section = re.search(r"^\[dependencies\]\n(.*?)(?=^\[|\Z)", toml, flags=re.M | re.S)
+    assert section, f"no [dependencies] in {member}/Cargo.toml"
+    return set(re.findall(r"^(dsh-[\w-]+)\b", section.group(1), flags=re.M))
+
+
+def test_the_crates_keep_their_one_way_edges() -> None:
+    # The core has no interpreter and no robot in it: the bottom crate alone.
+    assert _our_dependencies("rust/dsh-core") <= {"dsh-base"}
+    # A recording reads the simulator through its shared-world trait, not the library schemas.
+    assert "dsh-schemas" not in _our_dependencies("rust/dsh-record")
+    # Localization needs the network only for the otos robot server, behind its feature.
+    toml = (REPO / "rust/dsh-localize/Cargo.toml").read_text()
+    assert re.search(r"^dsh-net = \{.*optional = true", toml, flags=re.M)
+    assert re.search(r'^otos = \[.*"dep:dsh-net"', toml, flags=re.M)
+
+
 def _module_of(path: Path, root: Path) -> str:
     parts = list(path.relative_to(root).with_suffix("").parts)
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
@@ -121,12 +141,19 @@ def _offenders(pattern: str, allowed: tuple[str, ...], **kw: bool) -> list[str]:
 
 
 def test_benchmark_code_lives_in_dsh_bench_only() -> None:
-    # dsh-py's bench modules are the Python bindings of dsh-bench's functions, nothing more.
-    allowed = ("rust/dsh-bench/", "rust/dsh-py/src/")
+    # dsh-py's one bench module (src/bench/) binds dsh-bench's functions, nothing more, and is
+    # compiled with its feature only.
+    allowed = ("rust/dsh-bench/", "rust/dsh-py/src/lib.rs")
     assert _offenders(r"^\s*(pub(\(\w+\))?\s+)?mod\s+bench(es|marks?)?\s*[;{]", allowed) == []
-    # The simulator's hidden hooks for it are the one exception, and they stay hidden.
+    py_lib = (REPO / "rust/dsh-py/src/lib.rs").read_text()
+    assert '#[cfg(feature = "bench")]\nmod bench;' in py_lib
+    # The simulator's hidden hooks for it are the one exception: hidden, and behind a feature.
     lib = (REPO / "rust/dsh-sim/src/lib.rs").read_text()
-    assert "#[doc(hidden)]\npub mod bench_hooks;" in lib
+    assert '#[cfg(feature = "bench_hooks")]\n#[doc(hidden)]\npub mod bench_hooks;' in lib
+    # ... which the shipped build turns on, so `dsh bench` works from an installed dsh.
+    py_toml = (REPO / "rust/dsh-py/Cargo.toml").read_text()
+    assert re.search(r'^bench = \["dep:dsh-bench"\]$', py_toml, flags=re.M)
+    assert re.search(r'^features = \["bench"\]$', (REPO / "pyproject.toml").read_text(), flags=re.M)
 
 
 def test_one_pose() -> None:

@@ -1,5 +1,5 @@
 //! Bindings for the simulator (`dsh.sim`): a world over an ARIA map or the built-in office, its
-//! robots, their commands and sensors (numpy arrays), and the simulator benchmark.
+//! robots, their commands and sensors (numpy arrays).
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -13,7 +13,6 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-mod bench;
 pub(crate) mod config;
 
 use crate::errors::{internal, to_py};
@@ -58,7 +57,7 @@ pub struct PySimWorld {
 /// The world as the Rust library schemas reach it.
 struct Shared(Arc<Mutex<State>>);
 
-impl dsh_schemas::SimWorld for Shared {
+impl dsh_sim::SimWorld for Shared {
     fn with_world(&self, f: &mut dyn FnMut(&mut World)) {
         f(&mut lock_ignoring_poison(&self.0).world)
     }
@@ -66,7 +65,7 @@ impl dsh_schemas::SimWorld for Shared {
 
 impl PySimWorld {
     /// A handle on the world for the Rust library schemas.
-    pub fn shared(&self) -> Arc<dyn dsh_schemas::SimWorld> {
+    pub fn shared(&self) -> Arc<dyn dsh_sim::SimWorld> {
         Arc::new(Shared(self.state.clone()))
     }
 
@@ -590,6 +589,5 @@ impl PySimWorld {
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PySimWorld>()?;
-    m.add_function(wrap_pyfunction!(bench::sim_bench, m)?)?;
     Ok(())
 }
