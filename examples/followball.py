@@ -16,8 +16,8 @@ from __future__ import annotations
 import argparse
 
 import dsh
-from dsh.ballroom import RANGE, Watch, ball_room
 from dsh.behaviors import followball_schemas
+from dsh.experiments.ballroom import RANGE, Watch, ball_room
 from dsh.record import add_record_arguments
 
 

@@ -16,7 +16,7 @@ import math
 import dsh
 from dsh.behaviors import FollowWall, SonarEncoders
 from dsh.record import add_record_arguments
-from dsh.robots import open_robot
+from dsh.robot import open_robot
 
 
 class WallFollower(FollowWall):

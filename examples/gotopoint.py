@@ -16,7 +16,7 @@ import argparse
 import dsh
 from dsh.behaviors import gotopoint_schemas
 from dsh.record import add_record_arguments
-from dsh.robots import open_robot
+from dsh.robot import open_robot
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -15,9 +15,9 @@ from typing import Literal
 
 import dsh
 from dsh.behaviors import GridPlanner, Patrol, patrol_schemas
-from dsh.demo import parse_goal
+from dsh.experiments.demo import parse_goal
 from dsh.record import add_record_arguments
-from dsh.robots import add_robot_arguments, robot_from_arguments
+from dsh.robot import add_robot_arguments, robot_from_arguments
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -10,8 +10,7 @@ import pytest
 
 import dsh
 from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
-from dsh.robot import from_robot_frame, to_robot_frame
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot, from_robot_frame, to_robot_frame
 
 LEVEL = ("stop", "followwall", "advance")
 
@@ -314,7 +313,7 @@ def test_navigate_squeezes_out_where_only_a_narrow_gap_leads(shared_maps: Path) 
     # columbia.map, seed 8, three boxes, run 48: the robot got past a box by a gap that the
     # planner's clearance closes, and the next box closes the corridor to the planner. With
     # no way out keeping the clearance, it ended unreachable.
-    from dsh.sweep import RunSpec, run
+    from dsh.experiments.sweep import RunSpec, run
 
     result = run(RunSpec(str(shared_maps / "columbia.map"), 48, seed=8, boxes=3))
     assert (result.result, result.contacts) == ("reached", 0), result

@@ -9,7 +9,7 @@ from typing import Any
 import pytest
 
 from dsh.benchmarks import user as bench
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 
 def counting() -> tuple[collections.Counter[str], bench.Make]:

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from dsh.cli import main
-from dsh.demo import DemoResult, run_demo
+from dsh.experiments.demo import DemoResult, run_demo
 
 
 def test_demo_headless_reaches_the_goal_with_a_summary(capsys: pytest.CaptureFixture[str]) -> None:

@@ -213,7 +213,7 @@ def resolve(dotted: str) -> object:
 
 
 def test_every_dsh_name_the_docs_name_resolves() -> None:
-    """A reader copies ``dsh.robots.SimRobot`` from the page: each such name imports (the
+    """A reader copies ``dsh.robot.SimRobot`` from the page: each such name imports (the
     README's old ``dsh.robot.SimRobot`` is named nowhere any more; it warns)."""
     missing = []
     for page in NAMED_IN:

@@ -17,7 +17,7 @@ import pytest
 
 import dsh
 from dsh import _core
-from dsh.robots import NetworkRobot
+from dsh.robot import NetworkRobot
 
 WATCHDOG = 0.5
 

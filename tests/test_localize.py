@@ -12,7 +12,7 @@ import dsh
 from dsh import sim
 from dsh.behaviors import GridPlanner, Localize, navigate_schemas
 from dsh.cli import main
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 GOALS = ("Far Away", "room1", "room2", "Outside")
 

@@ -16,7 +16,7 @@ import pytest
 import dsh
 from dsh import _core, sim
 from dsh.behaviors import GridPlanner, Localize, navigate_schemas
-from dsh.robots import NetworkRobot, open_robot
+from dsh.robot import NetworkRobot, open_robot
 
 #: From RobotHome (facing south) a quarter turn east, then about 5 m: a worn Pioneer's 5% of
 #: that turn alone puts its odometry half a metre off by the end.

@@ -25,7 +25,7 @@ from dsh.behaviors import (
 from dsh.behaviors.guard import Guard, continued
 from dsh.behaviors.motion import advance_command, followwall_command
 from dsh.behaviors.perception import EchoMemory, distance_in_direction, side_clearances
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 
 def _clouds(seed: int, count: int) -> list[np.ndarray]:
@@ -192,7 +192,7 @@ def test_a_copy_or_pickle_of_the_planner_knows_the_same_walls_and_keeps_its_own_
 def test_navigate_in_rust_reaches_a_goal_on_a_shared_map_past_unmapped_boxes(
     shared_maps: Path,
 ) -> None:
-    from dsh import sweep
+    from dsh.experiments import sweep
 
     spec = sweep.RunSpec(map=str(shared_maps / "office.map"), seed=11, index=2, boxes=2)
     result = sweep.run(spec)

@@ -10,7 +10,7 @@ from test_servers import serve_process
 
 import dsh
 from dsh.behaviors import gotopoint_schemas
-from dsh.robots import open_robot
+from dsh.robot import open_robot
 
 FREE_PORTS = ["--sim-port", "0", "--robot-port", "0", "--camera-port", "0"]
 

@@ -15,11 +15,10 @@ from mcap.reader import make_reader
 
 import dsh
 from dsh.cli import main
-from dsh.demo import run_demo
+from dsh.experiments.demo import run_demo
 from dsh.record import messages as m
 from dsh.record.recording import Recording, first_difference
-from dsh.robot import Pose, Robot, sonar_points
-from dsh.robots import SimRobot
+from dsh.robot import Pose, Robot, SimRobot, sonar_points
 
 
 class Logger(dsh.PerceptualSchema):

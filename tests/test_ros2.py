@@ -82,7 +82,7 @@ else:
 
     import dsh
     import dsh.benchmarks._cyclone as ros
-    from dsh.robots import Ros2Robot, open_robot
+    from dsh.robot import Ros2Robot, open_robot
 
     @pytest.fixture
     def peer() -> ros.Peer:

@@ -1,4 +1,4 @@
-"""``dsh serve`` as a subprocess and ``dsh.robots.NetworkRobot`` in-process, over loopback.
+"""``dsh serve`` as a subprocess and ``dsh.robot.NetworkRobot`` in-process, over loopback.
 
 Short wall-clock tests that check values (formats, units, signs, stops), not timing.
 """
@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from dsh import _core
-from dsh.robots import NetworkRobot, SimRobot, open_robot
+from dsh.robot import NetworkRobot, SimRobot, open_robot
 
 ADDRESS = re.compile(r"^(sim|robot|camera) \(.*\): ([\d.]+):(\d+)$")
 

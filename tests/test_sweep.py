@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from dsh.cli import main
-from dsh.sweep import RunSpec, run
+from dsh.experiments.sweep import RunSpec, run
 
 
 def test_a_small_sweep_writes_a_row_per_run_and_its_last_line_counts_them(

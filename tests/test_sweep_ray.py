@@ -14,10 +14,10 @@ from types import ModuleType
 
 import pytest
 
-from dsh import backends
 from dsh.cli import main
 from dsh.cli.sweep import WALL_FIELDS
-from dsh.sweep import RunSpec
+from dsh.experiments import runners
+from dsh.experiments.sweep import RunSpec
 
 
 def need(module: str) -> ModuleType:
@@ -35,7 +35,7 @@ def ray() -> Iterator[ModuleType]:
     """One local Ray of 2 CPUs for the module; the CLI uses it as it finds it."""
     if importlib.util.find_spec("ray") is None:
         need("ray")  # fails under CI, skips elsewhere
-    from dsh.backends.ray_tasks import session  # imports Ray for a local instance
+    from dsh.experiments.runners.ray_tasks import session  # imports Ray for a local instance
 
     with session(cpus=2) as ray:
         yield ray
@@ -62,7 +62,7 @@ def test_a_two_by_two_grid_on_ray_gives_four_groups_and_their_figure(
     need("matplotlib")
     from matplotlib import image
 
-    from dsh import plot
+    from dsh.experiments import plot
 
     out, png = tmp_path / "grid.csv", tmp_path / "grid.png"
     code = main(
@@ -98,7 +98,7 @@ def test_a_two_by_two_grid_on_ray_gives_four_groups_and_their_figure(
 def test_a_run_that_raises_on_ray_is_a_failed_row(ray: ModuleType) -> None:
     # No schema "nosuch" in the pool: the run raises when it holds the parameter.
     specs = [RunSpec(None, 0, 2), RunSpec(None, 0, 2, params=(("nosuch.speed", 1),))]
-    got = dict(backends.results(specs, backend="ray"))
+    got = dict(runners.results(specs, backend="ray"))
     assert got[1].result.startswith("error: UnknownSchemaError:") and "nosuch" in got[1].result
     assert got[1].params == (("nosuch.speed", 1),)
     assert not got[0].result.startswith("error"), "the other run is not lost with it"

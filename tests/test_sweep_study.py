@@ -19,9 +19,9 @@ from types import ModuleType
 import pytest
 
 import dsh
-from dsh import backends, study
 from dsh.cli import main
-from dsh.sweep import RunResult, RunSpec
+from dsh.experiments import runners, study
+from dsh.experiments.sweep import RunResult, RunSpec
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -115,17 +115,17 @@ def _dies(marks: Path, always: int, spec: RunSpec) -> RunResult:
 
 def test_a_run_that_raises_is_a_failed_row_with_its_error() -> None:
     specs = [RunSpec(None, i, 0) for i in range(3)]
-    got = dict(backends.results(specs, jobs=1, fn=_fake))
+    got = dict(runners.results(specs, jobs=1, fn=_fake))
     assert got[1].result == "error: RuntimeError: a bug in a run"
     assert got[0].ok and got[2].ok and got[0].wall >= 0
 
 
 def test_a_dead_worker_is_tried_again_once_alone(tmp_path: Path) -> None:
     specs = [RunSpec(None, i, 0) for i in range(4)]
-    got = dict(backends.results(specs, jobs=2, fn=functools.partial(_dies, tmp_path, -1)))
+    got = dict(runners.results(specs, jobs=2, fn=functools.partial(_dies, tmp_path, -1)))
     assert sorted(got) == [0, 1, 2, 3] and all(r.ok for r in got.values()), "1 died once"
     # Apart: a neighbour's death ends run 1's worker too, maybe before run 1's own.
-    got = dict(backends.results(specs[:3], jobs=2, fn=functools.partial(_dies, tmp_path, 2)))
+    got = dict(runners.results(specs[:3], jobs=2, fn=functools.partial(_dies, tmp_path, 2)))
     assert got[2].result.startswith("error: the worker died, and again on its retry")
     assert got[0].ok and got[1].ok, "its neighbours in flight are not charged"
 
@@ -164,7 +164,7 @@ def test_the_plot_is_a_png_of_the_size_it_says(tmp_path: Path) -> None:
     need("matplotlib")
     from matplotlib import image
 
-    from dsh import plot
+    from dsh.experiments import plot
 
     keys = ["followwall.distance", "gotopoint.speed"]
     results = [

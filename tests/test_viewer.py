@@ -17,9 +17,8 @@ from conftest import REPO
 
 import dsh
 from dsh import sim
-from dsh.demo import DemoResult, run_demo
-from dsh.robot import Pose, Robot
-from dsh.robots import SimRobot
+from dsh.experiments.demo import DemoResult, run_demo
+from dsh.robot import Pose, Robot, SimRobot
 from dsh.runtime import SchemaInfo
 from dsh.state import State
 from dsh.viewer import Pacer, View, geometry
@@ -185,7 +184,7 @@ def test_active_branch_and_states_in_the_panel() -> None:
 
 def test_the_panel_shows_the_declared_parameters_nobody_gave_at_their_defaults() -> None:
     from dsh.behaviors import gotopoint_schemas
-    from dsh.viewer.snapshot import Reader
+    from dsh.snapshot import Reader
 
     robot = SimRobot.create(seed=0)
     with dsh.Runtime(clock="virtual") as rt:
@@ -313,7 +312,7 @@ def test_dsh_view_runs_a_script_with_the_viewer(capsys: pytest.CaptureFixture[st
 
 
 def test_snapshots_see_the_other_robots_of_the_world(vrt: dsh.Runtime) -> None:
-    from dsh.viewer.snapshot import Reader
+    from dsh.snapshot import Reader
 
     robot = SimRobot.create()
     other = robot.world.add_robot(pose=(5.0, 5.0, 1.0))
@@ -357,9 +356,9 @@ class OdometryOnlyRobot(Robot):
 def test_a_robot_without_true_pose_or_map(vrt: dsh.Runtime) -> None:
     import viser
 
+    from dsh.snapshot import Reader
     from dsh.viewer.panels import Panels
     from dsh.viewer.scene import Scene
-    from dsh.viewer.snapshot import Reader
 
     robot = OdometryOnlyRobot()
     snap = Reader(vrt, robot).take()
@@ -533,10 +532,10 @@ def test_the_viewer_shows_localization_particles_and_estimate() -> None:
     import viser
 
     from dsh.behaviors import GridPlanner, navigate_schemas
+    from dsh.snapshot import Reader
     from dsh.viewer.geometry import estimate_marks
     from dsh.viewer.panels import Panels
     from dsh.viewer.scene import Scene
-    from dsh.viewer.snapshot import Reader
 
     # The ellipse is 2 sigma of the position: 0.2 m and 0.1 m for variances 0.01 and 0.0025.
     marks = estimate_marks((1.0, 2.0, 0.0), np.diag([0.01, 0.0025, 0.001]))

@@ -13,7 +13,6 @@ import pytest
 
 import dsh
 from dsh import _core, sim
-from dsh.ballroom import Watch, ball_room
 from dsh.behaviors import (
     BallTracker,
     ColourBlob,
@@ -22,8 +21,8 @@ from dsh.behaviors import (
     followball_schemas,
 )
 from dsh.behaviors.vision import RED, ColourRange, blob_of, colour_mask
-from dsh.robot import wrap
-from dsh.robots import SimRobot
+from dsh.experiments.ballroom import Watch, ball_room
+from dsh.robot import SimRobot, wrap
 
 BLUE = (30, 60, 220)
 #: An 8 m square room with a short wall at x = 2.5 from y = 1 to 3.
@@ -198,8 +197,7 @@ def test_followball_over_dsh_serve_keeps_the_ball_and_asks_for_frames_only_awake
     # followball keeps the ball 0.4-2.0 m away (by the tracker) touching nothing.
     from test_servers import serve_process
 
-    from dsh.robots import open_robot
-    from dsh.robots.network import NetworkRobot
+    from dsh.robot import NetworkRobot, open_robot
 
     ball = ["--ball", "2.8,6.0>5.0,6.0>2.8,6.0@0.2"]  # 1.3 m ahead of home, rolling away
     distances: list[float] = []  # the tracker's, while fresh
@@ -246,8 +244,8 @@ def test_followball_over_dsh_serve_keeps_the_ball_and_asks_for_frames_only_awake
 
 
 def test_the_viewer_shows_the_balls_the_blob_and_the_tracked_ball() -> None:
+    from dsh.snapshot import Reader
     from dsh.viewer.panels import with_blob
-    from dsh.viewer.snapshot import Reader
 
     robot, ball = ball_room()
     with dsh.Runtime(clock="virtual") as rt:

@@ -55,7 +55,7 @@ def _shape(kind: str, state: str, x: float, y: float, label: str) -> list[str]:
 def hierarchy() -> str:
     import dsh
     from dsh.behaviors import CameraFrames, GridPlanner, LaserScan, patrol_schemas
-    from dsh.robots import SimRobot
+    from dsh.robot import SimRobot
 
     robot = SimRobot.create(seed=0)
     with dsh.Runtime(clock="virtual", seed=0) as rt:
@@ -107,7 +107,7 @@ def arbitration() -> str:
     for name in ("first", "drive", "wander", "mission"):
         exec(compile(_section(program, name), "t2_levels.py", "exec"), namespace)
     import dsh
-    from dsh.robots import SimRobot
+    from dsh.robot import SimRobot
 
     robot = SimRobot.create(seed=0)
     samples: list[tuple[float, float]] = []

@@ -2,7 +2,7 @@
 
 # --8<-- [start:schemas]
 import dsh
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 
 class Front(dsh.PerceptualSchema):

@@ -5,7 +5,7 @@ and an escalation to the level above."""
 import collections
 
 import dsh
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 
 class Front(dsh.PerceptualSchema):

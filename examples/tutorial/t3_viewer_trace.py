@@ -5,7 +5,7 @@ import json
 
 import dsh
 import dsh.viewer
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 
 class Front(dsh.PerceptualSchema):

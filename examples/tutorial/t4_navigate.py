@@ -3,7 +3,7 @@
 # --8<-- [start:navigate]
 import dsh
 from dsh.behaviors import GridPlanner, navigate_schemas
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 robot = SimRobot.create(seed=0)
 planner = GridPlanner.from_world(robot.world)  # plans on the map's walls; knows its goals

@@ -2,7 +2,7 @@
 
 # --8<-- [start:one]
 import dsh
-from dsh import study, sweep
+from dsh.experiments import study, sweep
 
 spec = sweep.RunSpec(map=None, index=0, seed=7, boxes=1)  # the built-in office, one box
 result = sweep.run(spec)

@@ -4,7 +4,7 @@
 import dsh
 from dsh import servers
 from dsh.behaviors import gotopoint_schemas
-from dsh.robots import open_robot
+from dsh.robot import open_robot
 
 served = servers.serve_all(sim_port=0, robot_port=0, camera_port=0)  # free ports, 127.0.0.1
 print(served.addresses)

@@ -4,7 +4,7 @@
 import dsh
 from dsh.behaviors import GridPlanner, navigate_schemas
 from dsh.record import Recording
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 robot = SimRobot.create(seed=0)
 with dsh.Runtime(clock="virtual", seed=0) as rt:

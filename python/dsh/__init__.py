@@ -16,7 +16,7 @@ and arbitration, with activation regions as areas of the stimulus space or as ca
         ...
 """
 
-from dsh import _core
+from dsh import _core, _moved
 from dsh._core import Area, above, below, between, holds
 from dsh.conflict import ESCALATE, Conflict, Escalate
 from dsh.errors import (
@@ -46,8 +46,23 @@ from dsh.state import Hierarchy, State
 
 __version__: str = _core.__version__
 
-#: The subpackages, imported when first named (``dsh.robots.SimRobot`` after ``import dsh``).
-_SUBMODULES = ("behaviors", "errors", "record", "robot", "robots", "servers", "sim", "viewer")
+# The runtime API is this module's; the layers above it are subpackages, imported when first
+# named (``dsh.robot.SimRobot`` after ``import dsh``): the robot side (``robot``, ``sim``,
+# ``behaviors``, ``servers``), what watches a run (``record``, ``viewer``, ``snapshot``) and
+# the experiment tools (``experiments``).
+_SUBMODULES = (
+    "behaviors",
+    "errors",
+    "experiments",
+    "record",
+    "robot",
+    "robots",
+    "servers",
+    "sim",
+    "snapshot",
+    "viewer",
+)
+_moved.install()  # the old import paths (dsh.robots, dsh.sweep...), with a warning
 
 
 def __getattr__(name: str) -> object:

@@ -3,7 +3,7 @@ Python: the robot server (otos, TCP 3000) and the camera server (oculo, TCP 3001
 JDE message protocols, and the simulator's Pioneer port (P2OS, TCP 8101) they read.
 
     from dsh import servers
-    from dsh.robots import open_robot
+    from dsh.robot import open_robot
 
     with servers.serve_all(sim_port=0, robot_port=0, camera_port=0) as served:
         host, port = served.addresses["robot"]

@@ -11,34 +11,41 @@ counter-clockwise). The world advances in fixed steps and is deterministic for a
     world.run(2.0)                          # two simulated seconds
     print(robot.pose, robot.odometry, robot.sonar())
     image = robot.camera()                  # (240, 320, 3) uint8 RGB
+
+A ``World`` is the binding's ``dsh._core.SimWorld`` with SI-typed results and checked
+arguments; a ``Body`` is one robot in it, by index. ``dsh.robot.SimRobot`` puts a body
+behind the robot interface (``dsh.robot.Robot``) that behaviours use; ``Pose`` is that
+interface's.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
+from dsh._moved import warn
 from dsh.errors import InvalidArgumentError, NoSuchRobotError, UnknownGoalError, did_you_mean
+from dsh.robot.interface import Pose
 
 __all__ = [
     "MODELS",
     "Ball",
+    "Body",
     "Bumpers",
     "Goal",
     "Pose",
     "RayHit",
-    "Robot",
     "SonarReadings",
     "Stall",
     "World",
-    "bench",
 ]
 
 #: Robot model names: the 2002 Saphira-era Pioneer 2-DX (default), the ARIA P3-DX and P3-AT.
@@ -49,14 +56,6 @@ BALL_COLOR = (230, 40, 30)
 
 #: Bumper segments per ring (front and rear).
 BUMPERS_PER_RING = 5
-
-
-class Pose(NamedTuple):
-    """A planar pose: position (m) and heading (rad, counter-clockwise from +x)."""
-
-    x: float
-    y: float
-    theta: float
 
 
 @dataclass(frozen=True)
@@ -203,7 +202,13 @@ class World:
             odometry_slip=odometry_slip,
             include_points=include_points,
         )
-        self._robots: list[Robot] = []
+        self._robots: list[Body] = []
+
+    @property
+    def core(self) -> Any:
+        """The binding's world (``dsh._core.SimWorld``) this one wraps: what the library's
+        Rust schemas are given (``dsh.robot.native.SimSource``)."""
+        return self._core
 
     def __repr__(self) -> str:
         robots, segments = len(self._robots), self.segment_count
@@ -215,23 +220,23 @@ class World:
         pose: Pose | tuple[float, float, float] | None = None,
         *,
         sonar: bool = True,
-    ) -> Robot:
+    ) -> Body:
         """Adds a robot of ``model`` (one of :data:`MODELS`) at ``pose``, or at the map's home
         (first RobotHome, else Dock, else the origin) when None; ``sonar=False`` leaves out
         its sonar ring (a robot that senses by its laser alone)."""
         where = None if pose is None else tuple(_pose_floats(pose))
         index = self._core.add_robot(model, where, sonar)
-        robot = Robot(self, index)
+        robot = Body(self, index)
         self._robots.append(robot)
         return robot
 
     @property
-    def robots(self) -> list[Robot]:
+    def robots(self) -> list[Body]:
         """The robots, in the order they were added."""
         return list(self._robots)
 
-    def robot(self, index: int) -> Robot:
-        """The robot with this index (IndexError if there is none)."""
+    def robot(self, index: int) -> Body:
+        """The robot with this index (NoSuchRobotError, an IndexError, if there is none)."""
         if not 0 <= index < len(self._robots):
             raise NoSuchRobotError(f"no robot {index}: the world has {len(self._robots)} robots")
         return self._robots[index]
@@ -350,7 +355,7 @@ class World:
         origin: tuple[float, float],
         theta: float,
         max_range: float = 30.0,
-        exclude: Robot | None = None,
+        exclude: Body | None = None,
     ) -> RayHit | None:
         """The nearest wall, robot or ball on the ray from ``origin`` at heading ``theta`` within
         ``max_range``, skipping ``exclude``; None when nothing is hit."""
@@ -391,16 +396,17 @@ class Ball:
         return f"<dsh.sim.Ball {self.index} at ({x:.2f}, {y:.2f})>"
 
 
-class Robot:
-    """A robot of a :class:`World`: commands in, sensors out. Get one from
-    :meth:`World.add_robot`."""
+class Body:
+    """A robot's body in a :class:`World`: commands in, sensors out, and the ground truth.
+    Get one from :meth:`World.add_robot`; ``dsh.robot.SimRobot(body)`` is the robot
+    behaviours drive."""
 
     def __init__(self, world: World, index: int) -> None:
         self.world = world
         self.index = index
 
     def __repr__(self) -> str:
-        return f"<Robot {self.index} {self.model} at {self.pose}>"
+        return f"<Body {self.index} {self.model} at {self.pose}>"
 
     @property
     def _w(self) -> Any:
@@ -546,9 +552,14 @@ def bench(
     robot_counts: tuple[int, ...] = (1, 100, 1000),
     step_lengths: tuple[float, ...] = (0.01, 0.1),
 ) -> dict[str, Any]:
-    """Runs the simulator benchmark in Rust and returns its figures: ``rays``, ``steps`` and
-    ``cameras`` (lists of dicts, each with a brute-force baseline from the same run) and
-    ``text`` (the printed table). ``budget`` is the wall-clock seconds per measurement."""
+    """Deprecated: the simulator benchmark is no part of the simulator's API; run
+    ``dsh bench sim`` (``dsh.benchmarks.sim``). The same figures as ``_core.sim_bench``."""
+    warnings.warn(
+        "dsh.sim.bench is deprecated: the simulator benchmark moved to `dsh bench sim` "
+        "(dsh.benchmarks.sim, over dsh._core.sim_bench)",
+        DeprecationWarning,
+        stacklevel=2,
+    )
     return dict(
         _core.sim_bench(
             None if map is None else os.fspath(map),
@@ -557,3 +568,11 @@ def bench(
             step_lengths=list(step_lengths),
         )
     )
+
+
+def __getattr__(name: str) -> object:
+    # The body's old name, which made it a second Robot class beside dsh.robot.Robot.
+    if name == "Robot":
+        warn("dsh.sim.Robot", "dsh.sim.Body")
+        return Body
+    raise AttributeError(f"module 'dsh.sim' has no attribute {name!r}")

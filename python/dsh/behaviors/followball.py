@@ -28,6 +28,7 @@ from dsh.behaviors.perception import (
     NativeSonarEncoders,
     ObstacleDistance,
     SonarEncoders,
+    in_simulator,
     native_collector,
 )
 from dsh.behaviors.vision import (
@@ -36,11 +37,10 @@ from dsh.behaviors.vision import (
     ColourBlob,
     NativeBallTracker,
     NativeColourBlob,
+    native_camera,
 )
 from dsh.conflict import Conflict
 from dsh.robot import Robot
-from dsh.robots import SimRobot
-from dsh.robots.ros2 import Ros2Robot
 from dsh.schema import MotorSchema, Schema
 
 
@@ -214,12 +214,11 @@ def followball_schemas(
         if native
         else [SonarEncoders(robot), ObstacleDistance(robot)]
     )
-    if native and isinstance(robot, SimRobot):
+    if native and in_simulator(robot):
         perception.append(NativeBumperContact(robot))
     else:
         perception.append(BumperContact(robot))  # a network robot's stall is Python's
-    camera = isinstance(robot, SimRobot | Ros2Robot) or getattr(robot, "_oculo", None) is not None
-    if native and camera:
+    if native and native_camera(robot):
         perception += [NativeColourBlob(robot), NativeBallTracker()]
     else:
         perception += [ColourBlob(robot), BallTracker()]

@@ -33,12 +33,12 @@ from dsh.behaviors.perception import (
     NativeSonarEncoders,
     ObstacleDistance,
     SonarEncoders,
+    in_simulator,
     native_collector,
 )
 from dsh.conflict import ESCALATE, Conflict
 from dsh.conflict import Escalate as _Escalate  # the public type (dsh.Escalate)
 from dsh.robot import Robot, wrap
-from dsh.robots import SimRobot
 from dsh.schema import MotorSchema, Param, Schema, runs_own_callbacks
 from dsh.state import State
 
@@ -249,7 +249,7 @@ def gotopoint_schemas(robot: Robot, *, native: bool | None = None) -> list[Schem
         native = native_collector(robot) and robot._native_drive() is not None
     bumpers: Schema = (
         NativeBumperContact(robot)
-        if native and isinstance(robot, SimRobot)
+        if native and in_simulator(robot)
         else BumperContact(robot)  # a network robot's stall is estimated in Python
     )
     perception: list[Schema] = (

@@ -18,7 +18,7 @@ from typing import Any
 from dsh import _core, sim
 from dsh.errors import InvalidArgumentError, InvalidTypeError
 from dsh.robot import Robot, wrap
-from dsh.robots import NetworkRobot, SimRobot
+from dsh.robot.native import OtosSource, SimSource
 from dsh.schema import PerceptualSchema, Schema
 from dsh.state import State
 
@@ -56,12 +56,13 @@ class Localize(PerceptualSchema):
         spread: tuple[float, float, float] = (0.3, 0.3, 0.2),
         seed: int = 0,
     ) -> None:
-        if not isinstance(robot, (SimRobot, NetworkRobot)):
+        source = robot.native_source()
+        if not isinstance(source, SimSource | OtosSource):
             raise InvalidTypeError(
                 "Localize reads the in-process simulator or the otos robot server; "
                 f"a {type(robot).__name__} is not supported"
             )
-        if isinstance(robot, NetworkRobot) and map is None:
+        if isinstance(source, OtosSource) and map is None:
             raise InvalidArgumentError(
                 "a network robot does not carry the map: give Localize the map to localize "
                 "against (map=an ARIA map file or a dsh.sim.World)"
@@ -69,12 +70,12 @@ class Localize(PerceptualSchema):
         if model not in ("laser", "sonar"):
             raise InvalidArgumentError(f'model must be "laser" or "sonar", not {model!r}')
         super().__init__(name)
-        self.robot: SimRobot | NetworkRobot = robot
+        self.robot = robot
         self.model = model
         start = tuple(robot.odometry()) if pose is None else pose
         self._map: Any = None
         if isinstance(map, sim.World):
-            self._map = map._core
+            self._map = map.core
         elif map is not None:
             self._map = os.fspath(map)
         self._options = dict(
@@ -87,10 +88,12 @@ class Localize(PerceptualSchema):
 
     def _native(self) -> _core.NativeSchema:
         options: dict[str, Any] = self._options
-        robot = self.robot
-        if isinstance(robot, SimRobot):
-            world, index = robot.world._core, robot.robot.index
+        # The robot's native source: its world and index, or its otos, model and origin.
+        robot = self.robot.native_source()
+        if isinstance(robot, SimSource):
+            world, index = robot.world, robot.index
             return _core.native_localize(world, index, map=self._map, **options)
+        assert isinstance(robot, OtosSource)
         return _core.native_localize_otos(
             robot.otos, self._map, robot_model=robot.model, origin=robot.origin, **options
         )

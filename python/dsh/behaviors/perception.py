@@ -17,9 +17,7 @@ import numpy.typing as npt
 from dsh import _core
 from dsh.errors import InvalidTypeError
 from dsh.robot import Robot
-from dsh.robots import SimRobot
-from dsh.robots.network import NetworkRobot
-from dsh.robots.ros2 import Ros2Robot
+from dsh.robot.native import OtosSource, Ros2Source, SimSource
 from dsh.schema import ROBOT, Param, PerceptualSchema
 
 
@@ -456,25 +454,21 @@ class NativeSonarEncoders(PerceptualSchema):
         self.robot = robot
 
     def _native(self) -> _core.NativeSchema:
-        robot = self.robot
-        if isinstance(robot, SimRobot):
-            return _core.native_sonar_encoders(robot.world._core, robot.robot.index)
-        if isinstance(robot, Ros2Robot):
-            mount = robot.laser_pose
-            where = (float(mount.x), float(mount.y), float(mount.theta))
-            return _core.native_sonar_encoders_ros2(robot.connection, where, robot._origin)
-        assert isinstance(robot, NetworkRobot)
-        return _core.native_sonar_encoders_otos(
-            robot.otos,
-            robot.model,
-            tuple(robot.origin),  # type: ignore[arg-type]
-        )
+        source = self.robot.native_source()
+        if isinstance(source, SimSource):
+            return _core.native_sonar_encoders(source.world, source.index)
+        if isinstance(source, Ros2Source):
+            return _core.native_sonar_encoders_ros2(
+                source.connection, source.laser_mount, source.origin
+            )
+        assert isinstance(source, OtosSource)
+        return _core.native_sonar_encoders_otos(source.otos, source.model, source.origin)
 
 
 def native_collector(robot: Robot) -> bool:
-    """Whether the Rust collector reads ``robot``: the simulator, a robot behind otos, a ROS 2
-    robot."""
-    return isinstance(robot, SimRobot | NetworkRobot | Ros2Robot)
+    """Whether the Rust collector reads ``robot``: one with a native source (the simulator,
+    a robot behind otos, a ROS 2 robot)."""
+    return robot.native_source() is not None
 
 
 class NativeObstacleDistance(PerceptualSchema):
@@ -549,8 +543,8 @@ class NativeBumperContact(PerceptualSchema):
     parameters = BUMPER_PARAMETERS
     publishes = BUMPER_PUBLISHES
 
-    def __init__(self, robot: SimRobot, name: str = "bumpers") -> None:
-        if not isinstance(robot, SimRobot):
+    def __init__(self, robot: Robot, name: str = "bumpers") -> None:
+        if not in_simulator(robot):
             raise InvalidTypeError(
                 f"NativeBumperContact reads the in-process simulator, not {robot!r}"
             )
@@ -558,7 +552,14 @@ class NativeBumperContact(PerceptualSchema):
         self.robot = robot
 
     def _native(self) -> _core.NativeSchema:
-        return _core.native_bumper_contact(self.robot.world._core, self.robot.robot.index)
+        source = self.robot.native_source()
+        assert isinstance(source, SimSource)
+        return _core.native_bumper_contact(source.world, source.index)
+
+
+def in_simulator(robot: Robot) -> bool:
+    """Whether ``robot`` is read in the in-process simulator (its native source is a world)."""
+    return isinstance(robot.native_source(), SimSource)
 
 
 class LaserScan(RobotPerception):

@@ -19,9 +19,7 @@ import numpy.typing as npt
 from dsh import _core
 from dsh.errors import InvalidTypeError
 from dsh.robot import CameraOptics, Robot, wrap
-from dsh.robots import SimRobot
-from dsh.robots.network import NetworkRobot
-from dsh.robots.ros2 import Ros2Robot
+from dsh.robot.native import OtosSource, Ros2Source, SimSource
 from dsh.schema import PerceptualSchema
 from dsh.sim import BALL_COLOR
 
@@ -238,6 +236,15 @@ class ColourBlob(PerceptualSchema):
         self.publish(**stimuli)
 
 
+def native_camera(robot: Robot) -> bool:
+    """Whether the Rust colour blob reads ``robot``'s camera: the simulator's, oculo's behind
+    otos, a ROS 2 robot's."""
+    source = robot.native_source()
+    if isinstance(source, OtosSource):
+        return source.oculo is not None
+    return source is not None
+
+
 class NativeColourBlob(PerceptualSchema):
     """``ColourBlob`` written in Rust: the same parameters and stimuli, for the in-process
     simulator (a ``SimRobot``, with the camera ``pan``, rad), a robot behind the otos and
@@ -251,23 +258,24 @@ class NativeColourBlob(PerceptualSchema):
     own_thread = True
 
     def __init__(self, robot: Robot, name: str = BLOB, *, pan: float = 0.0) -> None:
-        if isinstance(robot, SimRobot):
-            self.camera = _core.sim_camera(robot.world._core, robot.robot.index, pan)
-        elif isinstance(robot, NetworkRobot) and robot._oculo is not None:
+        source = robot.native_source()
+        if isinstance(source, SimSource):
+            self.camera = _core.sim_camera(source.world, source.index, pan)
+        elif isinstance(source, OtosSource) and source.oculo is not None:
             o = robot.camera_optics()
             self.camera = _core.oculo_camera(
-                robot._oculo,
-                robot.otos,
-                (float(robot.origin.x), float(robot.origin.y), float(robot.origin.theta)),
+                source.oculo,
+                source.otos,
+                source.origin,
                 (float(o.mount.x), float(o.mount.y), float(o.mount.theta)),
                 o.height,
                 o.hfov,
             )
-        elif isinstance(robot, Ros2Robot):
+        elif isinstance(source, Ros2Source):
             o = robot.camera_optics()
             self.camera = _core.ros2_camera(
-                robot.connection,
-                robot._origin,
+                source.connection,
+                source.origin,
                 (float(o.mount.x), float(o.mount.y), float(o.mount.theta)),
                 o.height,
                 o.hfov,

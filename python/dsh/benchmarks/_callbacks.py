@@ -20,8 +20,7 @@ from dsh import _core
 from dsh.behaviors import guard as reference_guard
 from dsh.behaviors import motion as reference_motion
 from dsh.behaviors import perception as reference_perception
-from dsh.robot import wrap
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot, wrap
 
 #: gotopoint's defaults (dsh.behaviors.gotopoint.GoToPoint).
 STOP, FOLLOW, HYSTERESIS, CORRIDOR, TOLERANCE = 0.2, 1.0, 0.3, 0.25, 0.15

@@ -15,7 +15,7 @@ import dsh
 from dsh.behaviors import GridPlanner, Navigate, gotopoint_schemas, navigate_schemas
 from dsh.benchmarks._callbacks import FOLLOW, HYSTERESIS, STOP, GoToPointCallbacks
 from dsh.benchmarks._stats import Report
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 TARGET = (18.5, 6.0)  # down the corridor of the built-in office, past the crate and pillar
 

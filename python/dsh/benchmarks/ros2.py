@@ -134,7 +134,7 @@ def _plain_node():
 def _dsh_hierarchy(period: float, events: bool):
     import dsh
     from dsh.behaviors.perception import LaserScan
-    from dsh.robots import Ros2Robot
+    from dsh.robot import Ros2Robot
 
     robot = Ros2Robot()
     if events:

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import argparse
 
-from dsh import sim
+from dsh import _core
 
 
 def _ints(text: str) -> tuple[int, ...]:
@@ -31,7 +31,7 @@ def run(argv: list[str]) -> int:
     )
     args = p.parse_args(argv)
     try:
-        report = sim.bench(
+        report = _core.sim_bench(
             args.map, budget=args.budget, robot_counts=args.robots, step_lengths=args.dt
         )
     except (OSError, ValueError) as e:

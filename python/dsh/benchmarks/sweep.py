@@ -20,9 +20,10 @@ from collections.abc import Iterable
 from typing import Any
 
 import dsh
-from dsh import backends, study
 from dsh.benchmarks._stats import Report
-from dsh.sweep import RunResult
+from dsh.experiments import runners as backends
+from dsh.experiments import study
+from dsh.experiments.sweep import RunResult
 
 
 def _timed(stream: Iterable[tuple[int, RunResult]], workers: int) -> tuple[float, float, int]:
@@ -70,7 +71,7 @@ def run(argv: list[str]) -> int:
     except backends.BackendUnavailable as e:
         r.note(f"--backend ray: not measured ({e})")
         has_ray = False
-    from dsh.backends.ray_tasks import session
+    from dsh.experiments.runners.ray_tasks import session
 
     rates: dict[str, list[float]] = {"jobs1": [], "jobs2": [], "ray": []}
     starts: dict[str, list[float]] = {"jobs1": [], "jobs2": [], "ray": []}

@@ -24,7 +24,7 @@ import numpy as np
 
 import dsh
 from dsh.benchmarks._stats import Report
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 PERIOD = 0.1  # the control cycle, and the world's step period (SimRobot's default)
 

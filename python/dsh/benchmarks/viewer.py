@@ -17,7 +17,7 @@ import time
 from typing import Any
 
 from dsh.benchmarks._stats import header, quantile, row
-from dsh.demo import run_demo
+from dsh.experiments.demo import run_demo
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = [

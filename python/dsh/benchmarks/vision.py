@@ -31,10 +31,10 @@ import numpy.typing as npt
 
 import dsh
 from dsh import _core
-from dsh.ballroom import START, ball_room
 from dsh.behaviors import followball_schemas, gotopoint_schemas
 from dsh.behaviors.vision import ColourRange, blob_of, colour_mask
 from dsh.benchmarks._stats import Report, quantile
+from dsh.experiments.ballroom import START, ball_room
 from dsh.sim import BALL_COLOR
 
 BLUE = (30, 60, 220)
@@ -184,8 +184,7 @@ def _behaviour(report: Report, seconds: float) -> None:
 def _network_run(kind: str, seconds: float) -> tuple[float, float, float]:
     """CPU share of a core, otos bytes/s and oculo bytes/s of ``kind`` (followball or
     gotopoint) on a robot behind in-process servers, under the wall clock."""
-    from dsh.robots import open_robot
-    from dsh.robots.network import NetworkRobot
+    from dsh.robot import NetworkRobot, open_robot
 
     ball = (3.3, 6.0, 0.1, BALL_COLOR, [(5.0, 6.0), (3.3, 6.0)], 0.2)
     servers = _core.serve_all(sim_port=0, robot_port=0, camera_port=0, balls=[ball])

@@ -12,7 +12,7 @@ from typing import Any
 
 from dsh.cli._options import add_robot_options, map_file, seconds, seed, whole
 from dsh.cli.view import add_view_options, open_view
-from dsh.demo import DEFAULT_GOAL, DemoResult, run_demo
+from dsh.experiments.demo import DEFAULT_GOAL, DemoResult, run_demo
 from dsh.record import add_record_arguments
 
 

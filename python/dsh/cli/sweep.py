@@ -18,9 +18,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import IO
 
-from dsh import backends, study
 from dsh.cli._options import add_robot_options, bad_drift, map_file, seconds, seed, whole
-from dsh.sweep import RunResult, RunSpec, map_label
+from dsh.experiments import runners, study
+from dsh.experiments.sweep import RunResult, RunSpec, map_label
 
 CSV_FIELDS = (
     "map",
@@ -80,7 +80,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_scenario_options(p)
     p.add_argument(
         "--backend",
-        choices=backends.BACKENDS,
+        choices=runners.BACKENDS,
         default="local",
         help="local processes, or a Ray task per run (pip install 'dsh-robotics[cluster]')",
     )
@@ -235,14 +235,14 @@ def _run(args: argparse.Namespace) -> int:
     if bad or (args.jobs is not None and args.jobs < 1):
         print(f"dsh sweep: {bad or '--jobs must be >= 1'}")
         return 2
-    from dsh import plot
+    from dsh.experiments import plot
 
     try:
         specs, keys = _plan(args)
-        backends.require(args.backend, args.address)
+        runners.require(args.backend, args.address)
         if args.plot:
             plot.load()
-    except (ValueError, backends.BackendUnavailable, plot.PlotUnavailable) as e:
+    except (ValueError, runners.BackendUnavailable, plot.PlotUnavailable) as e:
         print(f"dsh {args.command}: {e}")
         return 2
     labels = ", ".join(dict.fromkeys(map_label(s.map) for s in specs))
@@ -293,7 +293,7 @@ def _sweep(
     started = time.monotonic()
     out = open(args.csv, "w", newline="") if args.csv else None  # noqa: SIM115
     rows = _Rows(out, keys)
-    stream = backends.results(specs, backend=args.backend, jobs=args.jobs, address=args.address)
+    stream = runners.results(specs, backend=args.backend, jobs=args.jobs, address=args.address)
     interrupted = False
     try:
         for index, r in stream:

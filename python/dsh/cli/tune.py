@@ -13,12 +13,12 @@ import argparse
 import math
 from typing import TYPE_CHECKING
 
-from dsh import backends, study
 from dsh.cli.sweep import add_scenario_options, bad_scenario, maps_of
 from dsh.errors import InvalidArgumentError
+from dsh.experiments import runners, study
 
 if TYPE_CHECKING:
-    from dsh import tuning
+    from dsh.experiments import tuning
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -46,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from dsh import tuning
+    from dsh.experiments import tuning
 
     bad = bad_scenario(args)
     if bad or (args.samples is not None and args.samples < 1):
@@ -58,8 +58,8 @@ def _run(args: argparse.Namespace) -> int:
         if len(set(keys)) != len(keys):
             raise InvalidArgumentError(f"a parameter is given twice: {', '.join(keys)}")
         study.check(keys)
-        backends.require("ray", args.address)
-    except (ValueError, backends.BackendUnavailable) as e:
+        runners.require("ray", args.address)
+    except (ValueError, runners.BackendUnavailable) as e:
         print(f"dsh tune: {e}")
         return 2
     samples = args.samples or (8 if any(d.is_range for d in dims) else 1)

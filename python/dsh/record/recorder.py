@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 from dsh import _core
 from dsh.robot import Robot, robot_of
-from dsh.robots import SimRobot
+from dsh.robot.native import SimSource
 
 if TYPE_CHECKING:
     from dsh.pool import Pool
@@ -102,13 +102,16 @@ class Recorder:
             "profile": self.profile,
         }
         source: Any = robot
-        if isinstance(robot, SimRobot) and (world is None or world is robot.world):
-            source, world = robot.robot.index, robot.world
+        core = None if world is None else world.core
+        # A robot of the simulator (of this world) is recorded in Rust, by its index.
+        native = None if robot is None else robot.native_source()
+        if isinstance(native, SimSource) and (core is None or core is native.world):
+            source, core = native.index, native.world
         self._native = _core.Recorder(
             self.path,
             self.runtime._core,  # type: ignore[attr-defined]
             source,
-            world=None if world is None else world._core,
+            world=core,
             metadata=metadata,
             **self._options,
         )

@@ -27,8 +27,8 @@ from dsh.errors import FileFormatError, InvalidArgumentError
 from dsh.record import messages as m
 from dsh.record import ros2
 from dsh.sim import BALL_COLOR
+from dsh.snapshot import PANEL_EVENTS, Snapshot
 from dsh.state import SchemaInfo, State
-from dsh.viewer.snapshot import PANEL_EVENTS, Snapshot
 
 #: Fields of a message that hold wall-clock measurements: they differ between two equal runs.
 WALL_FIELDS = ("wall", "overruns")

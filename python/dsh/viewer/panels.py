@@ -13,9 +13,9 @@ from typing import Any, Protocol
 import numpy as np
 import viser
 
+from dsh.snapshot import Snapshot
 from dsh.viewer.hierarchy import Rates, Timeline, arbitrations_html, hierarchy_html
 from dsh.viewer.pacing import MAX_SPEED, MIN_SPEED
-from dsh.viewer.snapshot import Snapshot
 
 ARBITRATIONS_SHOWN = 8
 

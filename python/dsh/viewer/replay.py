@@ -1,4 +1,5 @@
-"""``Replay``: a recorded run (``dsh.record.Recording``) in the browser viewer.
+"""``Replay``: a recorded run (``dsh.record.Recording``, or any ``dsh.snapshot.Recorded``) in
+the browser viewer.
 
 The same server process as a live ``View`` shows it; this side keeps the playback clock
 (play, pause, speed, step) and, at ``rate`` Hz while a browser is connected, sends the
@@ -14,7 +15,7 @@ import time
 from typing import Any
 
 from dsh.errors import InvalidArgumentError
-from dsh.record.recording import Recording
+from dsh.snapshot import Recorded
 from dsh.viewer.pacing import MAX_SPEED, MIN_SPEED
 from dsh.viewer.process import Served, ServerProcess
 from dsh.viewer.view import CAMERA_EVERY, PANELS_EVERY, initial_camera
@@ -30,7 +31,7 @@ class Replay(Served):
 
     def __init__(
         self,
-        recording: Recording,
+        recording: Recorded,
         *,
         port: int = 8080,
         host: str = "127.0.0.1",

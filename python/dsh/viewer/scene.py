@@ -13,8 +13,8 @@ import numpy as np
 import numpy.typing as npt
 import viser
 
+from dsh.snapshot import Snapshot
 from dsh.viewer import geometry
-from dsh.viewer.snapshot import Snapshot
 
 SONAR_MAX = 5.0
 _SOLID: dict[str, Any] = {"flat_shading": True, "cast_shadow": False, "receive_shadow": False}

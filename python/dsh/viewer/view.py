@@ -20,10 +20,10 @@ import numpy as np
 from dsh.errors import InvalidArgumentError
 from dsh.robot import Robot
 from dsh.runtime import Runtime
+from dsh.snapshot import PANEL_EVENTS, Reader
 from dsh.viewer.mapfile import data_points
 from dsh.viewer.pacing import Pacer
 from dsh.viewer.process import Served, ServerProcess
-from dsh.viewer.snapshot import PANEL_EVENTS, Reader
 
 log = logging.getLogger("dsh.viewer")
 

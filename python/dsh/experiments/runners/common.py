@@ -8,7 +8,7 @@ import time
 from collections.abc import Callable
 
 from dsh.errors import DshError
-from dsh.sweep import RunResult, RunSpec, error_text
+from dsh.experiments.sweep import RunResult, RunSpec, error_text
 
 #: How many times a run whose worker died is tried again.
 RETRIES = 1

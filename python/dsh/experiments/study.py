@@ -23,7 +23,7 @@ import statistics
 from collections.abc import Iterable, Sequence
 
 from dsh.errors import InvalidArgumentError, UnknownParameterError, did_you_mean
-from dsh.sweep import Params, RunResult, RunSpec, Value
+from dsh.experiments.sweep import Params, RunResult, RunSpec, Value
 
 #: Whose parameter a bare name is.
 DEFAULT_SCHEMA = "gotopoint"
@@ -104,7 +104,7 @@ def pool() -> dict[str, tuple[str, ...] | None]:
     to read them: each name with the parameters its class declares (None: undeclared)."""
     from dsh import sim
     from dsh.behaviors import GridPlanner, navigate_schemas
-    from dsh.robots import SimRobot
+    from dsh.robot import SimRobot
 
     world = sim.World(None, seed=0)
     robot = SimRobot(world.add_robot("p2dx", (1.0, 1.0, 0.0)))

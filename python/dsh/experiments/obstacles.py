@@ -98,8 +98,8 @@ class Crosser(PerceptualSchema):
 
     def __init__(
         self,
-        robot: sim.Robot,
-        watched: sim.Robot,
+        robot: sim.Body,
+        watched: sim.Body,
         crossing: tuple[float, float],
         to: tuple[float, float],
         trigger: float = 2.0,
@@ -135,7 +135,7 @@ def place_crosser(
     route: list[tuple[float, float]],
     at: float = 0.3,
     offset: float = 0.7,
-) -> tuple[sim.Robot, tuple[float, float], tuple[float, float]] | None:
+) -> tuple[sim.Body, tuple[float, float], tuple[float, float]] | None:
     """A robot parked ``offset`` m beside the route, about ``at`` of its length from the
     start, facing across it; with the crossing point and where it parks on the other side.
     None when no place near there has room across the route."""

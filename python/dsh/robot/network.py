@@ -2,7 +2,7 @@
 
 ``NetworkRobot`` speaks the JDE protocols through the Rust clients of ``dsh._core`` (a
 background thread per connection keeps the latest readings) and offers the same ``Robot``
-interface as the in-process simulator, in SI units. ``dsh.robots.open_robot`` picks the backend
+interface as the in-process simulator, in SI units. ``dsh.robot.open_robot`` picks the backend
 from a string, so a schema program switches between the simulator and the servers by
 configuration only::
 
@@ -35,7 +35,8 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
-from dsh.robot import Pose, Robot, wrap
+from dsh.robot.interface import Pose, Robot, wrap
+from dsh.robot.native import OtosSource
 
 #: JDE's motors schema resends its command every 100 ms; otos stops a silent commander.
 RESEND_PERIOD = 0.1
@@ -221,6 +222,10 @@ class NetworkRobot(Robot):
 
     def set_velocity(self, v: float, w: float) -> None:
         self.otos.drive(v * 1000.0, math.degrees(w))
+
+    def native_source(self) -> OtosSource:
+        x, y, theta = self.origin
+        return OtosSource(self.otos, self.model, (float(x), float(y), float(theta)), self._oculo)
 
     def _native_drive(self) -> _core.NativeDrive:
         return _core.otos_drive(self.otos)

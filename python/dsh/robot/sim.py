@@ -1,5 +1,5 @@
-"""``SimRobot``: a robot of the in-process simulator (``dsh.sim``), stepped with the runtime's
-clock by a native schema of its own."""
+"""``SimRobot``: a robot of the in-process simulator (``dsh.sim``: a ``Body`` of a ``World``),
+stepped with the runtime's clock by a native schema of its own."""
 
 from __future__ import annotations
 
@@ -10,7 +10,9 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
-from dsh.robot import Pose, Robot
+from dsh._moved import warn
+from dsh.robot.interface import Pose, Robot
+from dsh.robot.native import SimSource
 from dsh.schema import PerceptualSchema
 
 if TYPE_CHECKING:
@@ -28,7 +30,7 @@ class _Stepper(PerceptualSchema):
         self.steps = max(1, round(period / world.dt))
 
     def _native(self) -> _core.NativeSchema:
-        return _core.native_stepper(self.world._core, self.steps)
+        return _core.native_stepper(self.world.core, self.steps)
 
 
 class SimRobot(Robot):
@@ -40,12 +42,19 @@ class SimRobot(Robot):
     the period of the robot schemas, so each control iteration sees a world that moved on.
     """
 
-    def __init__(self, robot: sim.Robot, *, step_period: float = 0.1) -> None:
-        self.robot = robot
-        self.world = robot.world
+    def __init__(self, body: sim.Body, *, step_period: float = 0.1) -> None:
+        self.body = body
+        """The simulated body this robot is (its true pose, its limits, ``teleport``...)."""
+        self.world = body.world
         self.step_period = step_period
-        self.robot.set_odometry(self.robot.pose)
-        self._poses = np.asarray(self.robot.sonar_poses(), dtype=np.float64)
+        self.body.set_odometry(self.body.pose)
+        self._poses = np.asarray(self.body.sonar_poses(), dtype=np.float64)
+
+    @property
+    def robot(self) -> sim.Body:
+        """Deprecated: ``body``."""
+        warn("dsh.robot.SimRobot.robot", "dsh.robot.SimRobot.body")
+        return self.body
 
     @classmethod
     def create(
@@ -76,38 +85,41 @@ class SimRobot(Robot):
         runtime.start(stepper.name)
 
     def sonar(self) -> npt.NDArray[np.float64]:
-        return self.robot.sonar()
+        return self.body.sonar()
 
     def sonar_poses(self) -> npt.NDArray[np.float64]:
         return self._poses
 
     def odometry(self) -> Pose:
-        return Pose(*self.robot.odometry)
+        return Pose(*self.body.odometry)
 
     def true_pose(self) -> Pose:
-        return Pose(*self.robot.pose)
+        return Pose(*self.body.pose)
 
     def bumpers(self) -> npt.NDArray[np.bool_]:
-        b = self.robot.bumpers
+        b = self.body.bumpers
         return np.array(b.front + b.rear, dtype=bool)
 
     def stalled(self) -> bool:
-        return self.robot.stall.any
+        return self.body.stall.any
 
     def laser(self) -> npt.NDArray[np.float64] | None:
-        return self.robot.laser()
+        return self.body.laser()
 
     def laser_geometry(self, readings: int) -> tuple[Pose, float, float]:
-        return Pose(*self.robot.laser_pose), -math.pi / 2, math.pi / max(1, readings - 1)
+        return Pose(*self.body.laser_pose), -math.pi / 2, math.pi / max(1, readings - 1)
 
     def camera(self) -> npt.NDArray[np.uint8] | None:
-        return self.robot.camera()
+        return self.body.camera()
 
     def set_velocity(self, v: float, w: float) -> None:
-        self.robot.set_velocity(v, w)
+        self.body.set_velocity(v, w)
 
     def command(self) -> tuple[float, float] | None:
-        return self.robot.command()  # the world's: Rust motor schemas command it too
+        return self.body.command()  # the world's: Rust motor schemas command it too
+
+    def native_source(self) -> SimSource:
+        return SimSource(self.world.core, self.body.index)
 
     def _native_drive(self) -> _core.NativeDrive:
-        return _core.sim_drive(self.world._core, self.robot.index)
+        return _core.sim_drive(self.world.core, self.body.index)

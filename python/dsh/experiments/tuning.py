@@ -1,10 +1,11 @@
 """Parameter searches with Ray Tune: the settings of schema parameters that navigate best.
 
-A trial is one setting of the parameters (``dsh.study``'s ``schema.name`` keys) over the same
-scenarios for every trial (maps, seeded starts and goals, boxes), done one run after another
-in the trial's Ray worker; trials run side by side, one per CPU. A trial reports its success
-rate, the median time to goal of the runs that reached it, contacts, and ``score``: the
-success rate first, then the time (``dsh.study.score``), which Tune maximises.
+A trial is one setting of the parameters (``dsh.experiments.study``'s ``schema.name`` keys)
+over the same scenarios for every trial (maps, seeded starts and goals, boxes), done one run
+after another in the trial's Ray worker; trials run side by side, one per CPU. A trial
+reports its success rate, the median time to goal of the runs that reached it, contacts, and
+``score``: the success rate first, then the time (``dsh.experiments.study.score``), which
+Tune maximises.
 
 A dimension is a list of values (``followwall.distance=0.4,0.6,0.8``: a grid, every value
 tried) or a range (``gotopoint.speed=0.2:0.6``: drawn uniformly, ``--samples`` times; a range
@@ -24,11 +25,11 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from dsh import study
-from dsh.backends import attempt
-from dsh.backends.ray_tasks import session
 from dsh.errors import InvalidArgumentError
-from dsh.sweep import Params, RunSpec, Value, run
+from dsh.experiments import study
+from dsh.experiments.runners import attempt
+from dsh.experiments.runners.ray_tasks import session
+from dsh.experiments.sweep import Params, RunSpec, Value, run
 
 
 @dataclasses.dataclass(frozen=True)
@@ -91,7 +92,7 @@ class Trial:
     error: str = ""
     """Why the trial failed, if it did (its runs' failures are in ``reached``)."""
     unread: tuple[str, ...] = ()
-    """Parameters that no run of the trial looked up (``dsh.study.unread``)."""
+    """Parameters that no run of the trial looked up (``dsh.experiments.study.unread``)."""
 
     @property
     def success_rate(self) -> float:

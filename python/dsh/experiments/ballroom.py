@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from dsh import sim
 from dsh.behaviors.vision import RED
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 #: The ball's loop round the desk (m), from where it starts, and where the robot starts (x, y,
 #: theta): east of the loop, facing the ball 1.2 m away.

@@ -23,35 +23,11 @@ import dsh
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.behaviors.gotopoint import LEVEL
 from dsh.errors import InvalidArgumentError
-from dsh.robot import Robot
-from dsh.robots import SimRobot
-from dsh.unmapped import Crosser, drop_boxes, place_crosser
+from dsh.experiments.obstacles import Crosser, drop_boxes, place_crosser
+from dsh.experiments.odometer import Odometer
+from dsh.robot import SimRobot
 
 DEFAULT_GOAL = "Lab bench"
-
-
-class Odometer(dsh.PerceptualSchema):
-    """Watches the run: path length, contacts, and the ACTIVE branch of the hierarchy."""
-
-    period = 0.1
-
-    def __init__(self, robot: Robot) -> None:
-        super().__init__("odometer")
-        self.robot = robot
-        self.length = 0.0
-        self.contacts = 0
-        self._last: tuple[float, float] | None = None
-        self._touching = False
-
-    def iteration(self) -> None:
-        x, y, _ = self.robot.odometry()
-        if self._last is not None:
-            self.length += math.hypot(x - self._last[0], y - self._last[1])
-        self._last = (x, y)
-        touching = bool(self.robot.bumpers().any() or self.robot.stalled())
-        if touching and not self._touching:
-            self.contacts += 1
-        self._touching = touching
 
 
 @dataclasses.dataclass

@@ -13,9 +13,9 @@ from __future__ import annotations
 from collections.abc import Generator, Sequence
 from typing import Literal
 
-from dsh.backends.common import RETRIES, BackendUnavailable, RunFn, attempt, died
 from dsh.errors import InvalidArgumentError
-from dsh.sweep import RunResult, RunSpec, run
+from dsh.experiments.runners.common import RETRIES, BackendUnavailable, RunFn, attempt, died
+from dsh.experiments.sweep import RunResult, RunSpec, run
 
 __all__ = ["BACKENDS", "RETRIES", "Backend", "BackendUnavailable", "RunFn", "attempt", "died"]
 
@@ -28,7 +28,7 @@ def require(backend: Backend, address: str | None = None) -> None:
     here (on the cluster at ``address``, for Ray); ValueError for a backend that does not
     exist."""
     if backend == "ray":
-        from dsh.backends import ray_tasks
+        from dsh.experiments.runners import ray_tasks
 
         ray_tasks.load(local=not address)
         if address:
@@ -55,11 +55,11 @@ def results(
     Ray already initialised in this process is used as it is. ``fn`` must be importable by
     name where the runs are done (a module's function, not a lambda)."""
     if backend == "local":
-        from dsh.backends import processes
+        from dsh.experiments.runners import processes
 
         return processes.results(specs, jobs or 1, fn)
     if backend == "ray":
-        from dsh.backends import ray_tasks
+        from dsh.experiments.runners import ray_tasks
 
         return ray_tasks.results(specs, jobs, address, fn)
     raise InvalidArgumentError(f"unknown backend {backend!r}: choose from {', '.join(BACKENDS)}")

@@ -16,8 +16,8 @@ from concurrent.futures.process import BrokenProcessPool
 from multiprocessing import get_context
 from typing import Any
 
-from dsh.backends.common import RunFn, attempt, died
-from dsh.sweep import RunResult, RunSpec, error_text, interruptible
+from dsh.experiments.runners.common import RunFn, attempt, died
+from dsh.experiments.sweep import RunResult, RunSpec, error_text, interruptible
 
 Results = Generator[tuple[int, RunResult], None, None]
 

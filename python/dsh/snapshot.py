@@ -1,4 +1,8 @@
-"""What the viewer reads from the runtime and the robot at one instant, on its own thread.
+"""What the viewer shows and a recording replays: the runtime and the robot at one instant.
+
+It lives between ``dsh.record`` and ``dsh.viewer``, so that neither imports the other: the
+viewer reads snapshots from a live run (``Reader``) or from a recorded one (``Recorded``,
+which ``dsh.record.Recording`` is), and a recording rebuilds them from what it stored.
 
 A snapshot only copies: it never commands the robot or changes the runtime. Readings that a
 backend does not have (the true pose over the network, a laser) are None. It holds plain data
@@ -9,7 +13,7 @@ process.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -207,3 +211,22 @@ def _defaults(rt: Pool, name: str, given: dict[str, Any]) -> dict[str, Any]:
         for k, p in declared.items()
         if k not in given and p.default is not None
     }
+
+
+class Recorded(Protocol):
+    """A recorded run as the viewer replays it (``dsh.record.Recording`` is one)."""
+
+    start: float
+    """The first recorded time (s)."""
+    end: float
+    """The last recorded time (s)."""
+    sonar_poses: npt.NDArray[np.float64] | None
+    has_true_pose: bool
+
+    def map_geometry(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The recorded map's walls and boxes, or None without a map."""
+        ...
+
+    def snapshot_at(self, t: float, since: float | None = None, camera: bool = True) -> Snapshot:
+        """The snapshot at ``t``, with the panels' trace events after ``since``."""
+        ...

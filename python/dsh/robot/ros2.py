@@ -27,7 +27,8 @@ import numpy.typing as npt
 
 from dsh import _core
 from dsh.errors import InvalidArgumentError
-from dsh.robot import Pose, Robot, wrap
+from dsh.robot.interface import Pose, Robot, wrap
+from dsh.robot.native import Ros2Source
 
 #: The footprint of a robot nobody described: a disc of this radius (m), about a Pioneer's
 #: or a TurtleBot 4's, so clearances are not too optimistic for common platforms.
@@ -246,6 +247,10 @@ class Ros2Robot(Robot):
         """The last command, whoever gave it: the connection keeps it (a Rust motor schema
         drives through it too, ``_native_drive``)."""
         return self.connection.command[0]
+
+    def native_source(self) -> Ros2Source:
+        x, y, theta = self.laser_pose
+        return Ros2Source(self.connection, (float(x), float(y), float(theta)), self._origin)
 
     def _native_drive(self) -> _core.NativeDrive:
         return _core.ros2_drive(self.connection)

@@ -19,8 +19,8 @@ import sys
 from collections.abc import Generator, Iterator, Sequence
 from typing import Any
 
-from dsh.backends.common import RETRIES, BackendUnavailable, RunFn, attempt, died
-from dsh.sweep import RunResult, RunSpec, error_text
+from dsh.experiments.runners.common import RETRIES, BackendUnavailable, RunFn, attempt, died
+from dsh.experiments.sweep import RunResult, RunSpec, error_text
 
 INSTALL = "pip install 'dsh-robotics[cluster]'"
 

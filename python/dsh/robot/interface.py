@@ -1,5 +1,5 @@
-"""The one robot interface every backend offers (``dsh.robots``: the in-process simulator, or
-the network servers), and the robot-frame geometry that goes with it.
+"""The one robot interface every backend offers (``dsh.robot``'s: the in-process simulator,
+the network servers, a ROS 2 robot), and the robot-frame geometry that goes with it.
 
 Robot schemas only use this interface, so the same behaviour runs on the simulator in-process
 (virtual or wall clock), on the simulator behind the socket servers, or on a real robot.
@@ -20,6 +20,7 @@ import numpy.typing as npt
 if TYPE_CHECKING:
     from dsh import _core
     from dsh.pool import Pool
+    from dsh.robot.native import NativeSource
 
 __all__ = [
     "Pose",
@@ -33,6 +34,8 @@ __all__ = [
 
 
 class Pose(NamedTuple):
+    """A planar pose: position (m) and heading (rad, counter-clockwise from +x)."""
+
     x: float
     y: float
     theta: float
@@ -129,6 +132,12 @@ class Robot(abc.ABC):
         Python."""
         return None
 
+    def native_source(self) -> NativeSource | None:
+        """Where the library's Rust schemas read this robot from (``dsh.robot.native``: the
+        simulator's world, an otos connection, a ROS 2 one), so that they need no Python call
+        per reading; None when the backend has none, and its readers run in Python."""
+        return None
+
     def attach(self, runtime: Pool) -> None:  # noqa: B027 - most backends need nothing
         """Called when the robot is used in a runtime: a simulator follows its clock."""
 
@@ -205,28 +214,3 @@ def robot_of(runtime: Pool) -> Robot | None:
         if isinstance(robot, Robot):
             return robot
     return None
-
-
-#: Names that lived here before the backends moved to ``dsh.robots`` (the import circles were
-#: broken): they still work from here, with a DeprecationWarning that names the new place.
-_MOVED = {
-    "SimRobot": "dsh.robots",
-    "NetworkRobot": "dsh.robots",
-    "Ros2Robot": "dsh.robots",
-    "open_robot": "dsh.robots",
-}
-
-
-def __getattr__(name: str) -> object:
-    if name in _MOVED:
-        import importlib
-        import warnings
-
-        new = _MOVED[name]
-        warnings.warn(
-            f"dsh.robot.{name} moved to {new}.{name}: import it from {new}",
-            DeprecationWarning,
-            stacklevel=2,
-        )
-        return getattr(importlib.import_module(new), name)
-    raise AttributeError(f"module 'dsh.robot' has no attribute {name!r}")

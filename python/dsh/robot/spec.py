@@ -1,22 +1,18 @@
-"""The robot backends behind ``dsh.robot.Robot``, and ``open_robot`` to pick one by
-configuration: ``SimRobot`` (the in-process simulator), ``NetworkRobot`` (the otos and
-oculo servers, or a real robot behind them) and ``Ros2Robot`` (a ROS 2 robot)."""
+"""``open_robot``: a robot backend picked by configuration (``"sim"``, ``"otos://..."``,
+``"ros2"``), and the command-line options that name one."""
 
 from __future__ import annotations
 
 import argparse
 
 from dsh.errors import InvalidArgumentError
-from dsh.robot import Robot
-from dsh.robots.network import NetworkRobot
-from dsh.robots.ros2 import Ros2Robot
-from dsh.robots.sim import SimRobot
+from dsh.robot.interface import Robot
+from dsh.robot.network import NetworkRobot
+from dsh.robot.ros2 import Ros2Robot
+from dsh.robot.sim import SimRobot
 from dsh.sim import World
 
 __all__ = [
-    "NetworkRobot",
-    "Ros2Robot",
-    "SimRobot",
     "add_robot_arguments",
     "open_robot",
     "open_robot_on_map",

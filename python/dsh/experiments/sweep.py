@@ -6,7 +6,8 @@ Each run draws a start and a goal on a map (free, inside the building, a route o
 map does not know, runs the hierarchy until navigate ends or a time limit, and records the
 result, the error to the goal by the true pose, contacts (bumper or stall episodes), the
 simulated time, replans and arbitrations. ``dsh sweep`` is the command line over it; the
-backends that run many (``dsh.backends``) and parameter studies (``dsh.study``) build on it.
+runners that do many (``dsh.experiments.runners``) and parameter studies
+(``dsh.experiments.study``) build on it.
 
 A run is a pure function of its ``RunSpec``: the same spec gives the same result on any
 machine, process or backend (its wall time aside).
@@ -31,10 +32,10 @@ import numpy as np
 import dsh
 from dsh import sim
 from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
-from dsh.demo import Odometer
 from dsh.errors import WrongStateError
-from dsh.robots import SimRobot
-from dsh.unmapped import drop_boxes, route_length
+from dsh.experiments.obstacles import drop_boxes, route_length
+from dsh.experiments.odometer import Odometer
+from dsh.robot import SimRobot
 
 #: A run reached its goal when the true pose ends this close to it (m), with no contact.
 REACHED_WITHIN = 0.5
@@ -43,7 +44,7 @@ SPOT_CLEARANCE = 0.5
 #: The shortest route between a start and its goal (m).
 MIN_ROUTE = 3.0
 
-#: A parameter's value as a study gives it (``dsh.study.parse_value``).
+#: A parameter's value as a study gives it (``dsh.experiments.study.parse_value``).
 Value: TypeAlias = bool | int | float | str
 #: Parameters held for a run: ``(("followwall.distance", 0.8), ...)``, schema-qualified.
 Params: TypeAlias = tuple[tuple[str, Value], ...]

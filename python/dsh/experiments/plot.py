@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from dsh.errors import DshError
-from dsh.sweep import RunResult, Value
+from dsh.experiments.sweep import RunResult, Value
 
 INSTALL = "pip install 'dsh-robotics[plot]'"
 DPI = 100
