@@ -91,7 +91,6 @@ nav:
       - API:
           - dsh: reference/dsh.md
           - dsh.robot: reference/robot.md
-          - dsh.robots: reference/robots.md
           - dsh.behaviors: reference/behaviors.md
           - dsh.sim: reference/sim.md
           - dsh.record: reference/record.md

@@ -86,9 +86,9 @@ def test_stop_wins_when_an_obstacle_appears_within_20_cm() -> None:
         won = [e for e in arbs if e["decision"] == "stop" and e["decider"] == "gotopoint"]
         assert won and won[0]["situation"] == "overlap"
         assert {"stop", "followwall"} <= set(won[0]["candidates"])
-        v0 = robot.robot.velocity[0]
+        v0 = robot.body.velocity[0]
         rt.run(0.2)
-        assert robot.robot.velocity[0] < v0 - 0.05, "stop is braking the robot"
+        assert robot.body.velocity[0] < v0 - 0.05, "stop is braking the robot"
         # 0.62 m is too close to brake from 0.5 m/s: the bumper touches, and the reflex backs off
         # and turns. Once the robot stands still, followwall gets control to turn away on the spot.
         rt.run(3.0)
@@ -184,7 +184,7 @@ def test_a_schema_that_raises_stops_the_robot_and_the_run_ends_cleanly() -> None
         assert [e.callback for e in rt.errors] == ["iteration"]
         assert "motor driver fault" in rt.errors[0].traceback
         assert rt.state("stop") is dsh.State.ACTIVE, "stop wins on absence"
-        v, _ = robot.robot.velocity
+        v, _ = robot.body.velocity
         assert abs(v) < 0.05
     assert rt.stopped
 

@@ -43,7 +43,7 @@ def navigate(
                 for a in (k * math.pi / 12 for k in range(24))
                 if spots.free(p.x + 5 * math.cos(a), p.y + 5 * math.sin(a))
             )
-            robot.robot.teleport((*away, p.theta))
+            robot.body.teleport((*away, p.theta))
         rt.run(400, until=lambda: nav.result != "running")
         end = robot.true_pose()
         return nav.result, math.hypot(end.x - goal.x, end.y - goal.y)

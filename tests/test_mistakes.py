@@ -17,7 +17,7 @@ import dsh
 from dsh import sim
 from dsh.behaviors import GridPlanner, navigate_schemas
 from dsh.cli import main
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 
 def navigate_runtime(rt: dsh.Runtime) -> SimRobot:
@@ -264,20 +264,22 @@ def test_the_package_raises_no_bare_standard_exception() -> None:
 # -- the README's old names ----------------------------------------------------------------
 
 
-def test_dsh_robot_simrobot_works_with_a_warning_naming_its_new_place() -> None:
-    import dsh.robot
+def test_dsh_robots_simrobot_works_with_a_warning_naming_its_new_place() -> None:
+    # The backends went from dsh.robot to dsh.robots (issue 26) and back into the robot
+    # package (issue 27): the README's name is the right one again, and the other warns.
+    import dsh.robots
 
-    with pytest.warns(DeprecationWarning, match="moved to dsh.robots.SimRobot"):
-        old = dsh.robot.SimRobot  # type: ignore[attr-defined]
+    with pytest.warns(DeprecationWarning, match="moved to dsh.robot.SimRobot"):
+        old = dsh.robots.SimRobot
     assert old is SimRobot
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        from dsh.robots import SimRobot as new  # the new place: no warning
+        from dsh.robot import SimRobot as new  # the new place: no warning
     assert new is old
 
 
 def test_the_subpackages_are_reachable_after_import_dsh() -> None:
-    code = "import dsh; print(dsh.robots.SimRobot.__name__, dsh.viewer.View.__name__)"
+    code = "import dsh; print(dsh.robot.SimRobot.__name__, dsh.viewer.View.__name__)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["SimRobot", "View"]
 

@@ -176,6 +176,33 @@ def test_held_parameters_reach_the_children_of_a_rust_gotopoint() -> None:
         assert "heading" in info["advance"]
 
 
+def _obstacle_after_a_rust_wake(**held: float) -> tuple[dict, dsh.Stimulus | None]:
+    """The Rust obstacle distance's parameters (from the hierarchy) and ``direction``
+    stimulus after a Rust gotopoint woke it for a goal straight ahead, with ``held`` held."""
+    robot = SimRobot.create(seed=0, pose=(2.0, 6.0, 0.0))
+    with dsh.Runtime(clock="virtual") as rt:
+        robot.attach(rt)
+        for s in gotopoint_schemas(robot):
+            rt.add(s)
+        assert rt["gotopoint"].runs_in_rust and rt["obstacle"].runs_in_rust
+        if held:
+            rt.fix_params("obstacle", **held)
+        rt.start("gotopoint", target=[9.0, 6.0])
+        rt.run(1.0)
+        info = {s.name: s.params for s in rt.hierarchy()}
+        return info["obstacle"], rt.stimulus("obstacle", "direction")
+
+
+def test_a_held_parameter_of_a_rust_perceptual_schema_reaches_it_through_a_rust_wake() -> None:
+    # The core holds the parameters on the wake path (issue 27): gotopoint, in Rust, wakes
+    # the obstacle distance, in Rust, with the goal's direction; the held one wins.
+    params, direction = _obstacle_after_a_rust_wake()
+    assert direction is not None and abs(direction.value) < 0.2, "the goal is ahead"
+    params, direction = _obstacle_after_a_rust_wake(direction=1.0)
+    assert params["direction"] == 1.0, "the hierarchy shows the held value"
+    assert direction is not None and direction.value == 1.0, "and the schema looks there"
+
+
 def test_a_copy_or_pickle_of_the_planner_knows_the_same_walls_and_keeps_its_own_marks() -> None:
     robot = SimRobot.create(seed=0)
     planner = GridPlanner.from_world(robot.world)

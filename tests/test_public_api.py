@@ -8,9 +8,14 @@ removing or renaming one does: move it to ``MOVED`` below and keep it working fr
 from __future__ import annotations
 
 import importlib
+import re
 import warnings
 
 import pytest
+
+# Modules that moved (issue 27's layers): old path -> new. Each of the new module's public
+# names works from the old path, with a DeprecationWarning that names the new one.
+from dsh._moved import MODULES as MOVED_MODULES
 
 PUBLIC = {
     "dsh": [
@@ -31,12 +36,11 @@ PUBLIC = {
         "UnknownParameterError", "UnknownSchemaError", "WrongStateError", "did_you_mean",
     ],
     "dsh.robot": [
-        "Pose", "Robot", "from_robot_frame", "robot_of", "sonar_points", "to_robot_frame", "wrap",
+        "CameraOptics", "NetworkRobot", "Pose", "Robot", "Ros2Robot", "SimRobot",
+        "add_robot_arguments", "from_robot_frame", "open_robot", "open_robot_on_map",
+        "robot_from_arguments", "robot_of", "sonar_points", "to_robot_frame", "wrap",
     ],
-    "dsh.robots": [
-        "NetworkRobot", "Ros2Robot", "SimRobot", "add_robot_arguments", "open_robot",
-        "open_robot_on_map", "robot_from_arguments",
-    ],
+    "dsh.robot.native": ["NativeSource", "OtosSource", "Ros2Source", "SimSource"],
     "dsh.behaviors": [
         "Advance", "BackOff", "BumperContact", "CameraFrames", "FollowWall", "GoToPoint",
         "GridPlanner", "LaserScan", "Localize", "NativeBumperContact", "NativeObstacleDistance",
@@ -44,21 +48,34 @@ PUBLIC = {
         "gotopoint_schemas", "map_pose", "navigate_schemas", "patrol_schemas", "sonar_points",
     ],
     "dsh.sim": [
-        "Bumpers", "Goal", "MODELS", "Pose", "RayHit", "Robot", "SonarReadings", "Stall", "World",
-        "bench",
+        "Body", "Bumpers", "Goal", "MODELS", "Pose", "RayHit", "SonarReadings", "Stall", "World",
     ],
     "dsh.record": ["PROFILES", "Recorder", "Recording", "add_record_arguments"],
     "dsh.viewer": ["Pacer", "View"],
     "dsh.servers": ["PioneerPort", "Servers", "serve_all", "serve_camera", "serve_robot"],
 }  # fmt: skip
 
-#: Names that moved: (old module, name) -> new module. Each still works from the old place.
+#: Names that moved: (old module, name) -> the name's new place. Each still works from the
+#: old place, with a DeprecationWarning that names the new one.
 MOVED = {
-    ("dsh.robot", "SimRobot"): "dsh.robots",
-    ("dsh.robot", "NetworkRobot"): "dsh.robots",
-    ("dsh.robot", "Ros2Robot"): "dsh.robots",
-    ("dsh.robot", "open_robot"): "dsh.robots",
+    **{
+        ("dsh.robots", name): f"dsh.robot.{name}"
+        for name in (
+            "NetworkRobot",
+            "Ros2Robot",
+            "SimRobot",
+            "add_robot_arguments",
+            "open_robot",
+            "open_robot_on_map",
+            "robot_from_arguments",
+        )
+    },
+    ("dsh.sim", "Robot"): "dsh.sim.Body",  # the simulated body, not a second Robot class
 }
+
+#: Names that left the API: (module, name) -> where what they did is now. They still work,
+#: with a DeprecationWarning that says where.
+RETIRED = {("dsh.sim", "bench"): "dsh bench sim"}
 
 
 @pytest.mark.parametrize("module", sorted(PUBLIC))
@@ -74,9 +91,57 @@ def test_every_public_name_is_still_there(module: str) -> None:
 def test_a_moved_name_works_from_its_old_place_with_a_warning(old: str, name: str) -> None:
     new = MOVED[old, name]
     module = importlib.import_module(old)
-    with pytest.warns(DeprecationWarning, match=rf"{old}\.{name} moved to {new}\.{name}"):
+    with pytest.warns(DeprecationWarning, match=rf"{old}\.{name} moved to {re.escape(new)}"):
         got = getattr(module, name)
-    assert got is getattr(importlib.import_module(new), name)
+    place, _, new_name = new.rpartition(".")
+    assert got is getattr(importlib.import_module(place), new_name)
+
+
+@pytest.mark.parametrize(("module", "name"), sorted(RETIRED))
+def test_a_retired_name_still_works_with_a_warning_that_says_where(module: str, name: str) -> None:
+    with pytest.warns(DeprecationWarning, match=re.escape(RETIRED[module, name])):
+        got = getattr(importlib.import_module(module), name)
+    assert callable(got)
+
+
+def _public_names(module: object) -> list[str]:
+    """A module's ``__all__``, or else the public names it defines itself."""
+    names = getattr(module, "__all__", None)
+    if names is not None:
+        return list(names)
+    mine = getattr(module, "__name__", "")
+    return [
+        n
+        for n, v in vars(module).items()
+        if not n.startswith("_") and getattr(v, "__module__", None) == mine
+    ]
+
+
+@pytest.mark.parametrize("old", sorted(MOVED_MODULES))
+def test_a_moved_module_works_from_its_old_path_with_a_warning(old: str) -> None:
+    new = MOVED_MODULES[old]
+    target = importlib.import_module(new)
+    names = _public_names(target)
+    assert names, f"{new} has no public name to check"
+    module = importlib.import_module(old)
+    for name in names:
+        with pytest.warns(DeprecationWarning, match=rf"{old}\.{name} moved to {new}\.{name}"):
+            got = getattr(module, name)
+        assert got is getattr(target, name)
+
+
+def test_the_old_paths_import_as_they_did() -> None:
+    # The statements of programs written before the move, each warning once a name is used.
+    with pytest.warns(DeprecationWarning, match="dsh.robots.SimRobot moved to dsh.robot"):
+        from dsh.robots import SimRobot  # noqa: F401
+    with pytest.warns(DeprecationWarning, match="dsh.backends.processes.results moved to"):
+        from dsh.backends import processes
+
+        _ = processes.results
+    with pytest.warns(DeprecationWarning, match="dsh.study.parse moved to dsh.experiments"):
+        from dsh import study
+
+        _ = study.parse
 
 
 def test_an_unknown_name_is_still_an_attribute_error() -> None:

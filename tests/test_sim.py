@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dsh import sim
+from dsh import _core, sim
 from dsh.benchmarks import sim as sim_bench
 
 
@@ -251,7 +251,7 @@ def test_every_shared_map_loads(shared_maps: Path) -> None:
 
 
 def test_bench_figures_and_command(capsys: pytest.CaptureFixture[str]) -> None:
-    report = sim.bench(budget=0.01, robot_counts=(3,), step_lengths=(0.1,))
+    report = _core.sim_bench(budget=0.01, robot_counts=(3,), step_lengths=(0.1,))
     (rays,) = report["rays"]
     assert rays["rays_per_s"] > 0 and rays["brute_rays_per_s"] > 0 and rays["mismatches"] == 0
     assert rays["laser_scans_per_s"] > 0 and rays["laser_ray_by_ray_scans_per_s"] > 0
@@ -264,6 +264,14 @@ def test_bench_figures_and_command(capsys: pytest.CaptureFixture[str]) -> None:
     out = capsys.readouterr().out
     assert "brute" in out and "frames/s" in out
     assert sim_bench.run(["/nonexistent/map.map", "--budget", "0.01"]) == 1
+
+
+def test_the_simulator_s_api_has_no_benchmark_and_its_old_name_warns() -> None:
+    assert "bench" not in sim.__all__
+    with pytest.warns(DeprecationWarning, match="dsh bench sim"):
+        bench = sim.bench
+    report = bench(budget=0.01, robot_counts=(1,), step_lengths=(0.1,))
+    assert "rays/s" in report["text"]
 
 
 def test_missing_shared_maps_fail_under_ci(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -21,6 +21,7 @@ import pytest
 import dsh
 from dsh.cli import main
 from dsh.experiments import runners, study
+from dsh.experiments.reads import ParamReads
 from dsh.experiments.sweep import RunResult, RunSpec
 
 REPO = Path(__file__).resolve().parent.parent
@@ -58,6 +59,7 @@ def test_held_parameters_reach_a_child_over_its_parents_and_show_in_the_trace() 
         rt.add(Parent("parent"))
         rt.fix_params("child", speed=0.2, distance=0.8)  # one its parent sets, one it does not
         rt.fix_params("parent", period=0.05)
+        reads = ParamReads(rt, ["child", "parent"])
         rt.start("parent")
         rt.run(1.0)
         assert child.seen and child.seen[-1] == {"speed": 0.2, "distance": 0.8}
@@ -65,7 +67,9 @@ def test_held_parameters_reach_a_child_over_its_parents_and_show_in_the_trace() 
         assert rt.fixed_params("child") == {"speed": 0.2, "distance": 0.8}
         changes = {e["key"]: e["value"] for e in rt.trace() if e["type"] == "param"}
         assert changes == {"speed": 0.2, "distance": 0.8}, "held values travel as modulation"
-        assert rt.unread_params() == ["child.distance"], "Child never looks distance up"
+        assert reads.unread() == ["child.distance"], "Child never looks distance up"
+        assert type(child) is not Child and isinstance(child, Child), "noted by a subclass"
+        assert type(child).__name__ == "Child" and not hasattr(dsh.Runtime, "unread_params")
         with pytest.raises(KeyError, match="no schema 'nosuch'"):
             rt.fix_params("nosuch", x=1)
 

@@ -106,11 +106,11 @@ def _follow(seconds: float, *, native: bool = True) -> tuple[Watch, list[tuple[f
         rt.start("followball")
 
         def hidden() -> bool:
-            x, y, theta = robot.robot.pose
+            x, y, theta = robot.body.pose
             lens = (x + 0.19 * math.cos(theta), y + 0.19 * math.sin(theta))
             bx, by = ball.pose()
             to = math.atan2(by - lens[1], bx - lens[0])
-            hit = robot.world.cast_ray(lens, to, math.dist(lens, (bx, by)), exclude=robot.robot)
+            hit = robot.world.cast_ray(lens, to, math.dist(lens, (bx, by)), exclude=robot.body)
             return hit is not None and hit.kind == "wall" and hit.index >= walls
 
         def sample() -> bool:

@@ -17,9 +17,6 @@ from dsh.state import SchemaInfo, State
 class Pool(Protocol):
     """The runtime as its schemas and observers see it."""
 
-    _fixed: dict[str, tuple[dict[str, Any], float | None]]
-    _looked_up: dict[str, set[str]]
-
     @property
     def now(self) -> float: ...
     @property

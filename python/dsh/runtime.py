@@ -129,11 +129,10 @@ class Runtime:
             )
         self._core = _core.Runtime(clock, seed, executor)
         self._schemas: dict[str, Schema] = {}
-        self._native: set[str] = set()  # the schemas that run in Rust
         self._on_error = on_error
-        # Parameters held fixed per schema (fix_params): (params, period or None).
+        # Parameters held fixed per schema (fix_params): (params, period or None). The core
+        # holds and applies them; this copy answers fixed_params.
         self._fixed: dict[str, tuple[dict[str, Any], float | None]] = {}
-        self._looked_up: dict[str, set[str]] = {}  # by the schemas with parameters held
         self.errors: list[SchemaError] = []
         """Every callback failure so far."""
         self._observers: list[Observer] = []
@@ -186,7 +185,7 @@ class Runtime:
             schema._handle = self._core.add_native(
                 schema.name, schema.kind, schema._period, native, own_thread
             )
-            self._native.add(schema.name)
+            schema._in_rust = True
         else:
             schema._handle = self._core.add(
                 schema.name, schema.kind, schema._period, schema, own_thread=own_thread, **flags
@@ -268,18 +267,6 @@ class Runtime:
         """The parameters held fixed for a schema (``fix_params``), its period among them."""
         held, period = self._fixed.get(name.name if isinstance(name, Schema) else name, ({}, None))
         return {**held, **({} if period is None else {"period": period})}
-
-    def unread_params(self) -> list[str]:
-        """``schema.name`` of each held parameter (``fix_params``) that its schema never
-        looked up in its ``params`` so far: one it does not have (a typo, another schema's),
-        or that it did not need yet (backoff's before a touch). Rust schemas, which read
-        their parameters in Rust, are left out."""
-        out: list[str] = []
-        for name, (held, _) in self._fixed.items():
-            if name not in self._native:  # written in Python
-                seen = self._looked_up.get(name, set())
-                out.extend(f"{name}.{k}" for k in held if k not in seen)
-        return out
 
     def stimulus(self, schema: str | Schema, key: str) -> Stimulus | None:
         """The last value of a schema's stimulus, read from outside the schemas (a program

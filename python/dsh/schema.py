@@ -80,29 +80,6 @@ _PERIOD = property(
 )
 
 
-class _Lookups(dict):
-    """A schema's parameters that note the names it looks up, so that a parameter study can
-    tell a parameter the schema does not have (a typo) from one it reads."""
-
-    __slots__ = ("seen",)
-
-    def __init__(self, params: dict[str, Any], seen: set[str]) -> None:
-        super().__init__(params)
-        self.seen = seen
-
-    def __getitem__(self, key: str) -> Any:
-        self.seen.add(key)
-        return super().__getitem__(key)
-
-    def get(self, key: str, default: Any = None) -> Any:
-        self.seen.add(key)
-        return super().get(key, default)
-
-    def __contains__(self, key: object) -> bool:
-        self.seen.add(key)  # type: ignore[arg-type]
-        return super().__contains__(key)
-
-
 @dataclasses.dataclass(frozen=True)
 class Param:
     """One declared modulation parameter of a schema class (``Schema.parameters``): its
@@ -158,6 +135,7 @@ class Schema:
     known ones; without (None) a schema takes any parameters, as a free-form dict."""
     _default_period: ClassVar[float] = 0.1
     period = _PERIOD
+    _in_rust = False  # True once a runtime added it as a Rust schema (``runs_in_rust``)
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
@@ -246,11 +224,14 @@ class Schema:
     @property
     def params(self) -> dict[str, Any]:
         """The modulation parameters its parent set (a fresh copy each time)."""
-        rt = self._runtime
-        if rt is not None and rt._fixed and self.name in rt._fixed:
-            # Parameters held for it: note which it looks up (Runtime.unread_params).
-            return _Lookups(self._h.params(), rt._looked_up.setdefault(self.name, set()))
         return self._h.params()
+
+    @property
+    def runs_in_rust(self) -> bool:
+        """Whether it runs in Rust (a library schema's native twin, ``Native...``): its
+        iterations make no Python call and it reads its parameters there. Known once it is
+        added to a runtime; False before."""
+        return self._in_rust
 
     @property
     def now(self) -> float:

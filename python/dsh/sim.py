@@ -545,21 +545,14 @@ def _pose_floats(pose: Pose | tuple[float, float, float]) -> tuple[float, float,
     return values[0], values[1], values[2]
 
 
-def bench(
+def _bench(
     map: str | os.PathLike[str] | None = None,
     *,
     budget: float = 1.0,
     robot_counts: tuple[int, ...] = (1, 100, 1000),
     step_lengths: tuple[float, ...] = (0.01, 0.1),
 ) -> dict[str, Any]:
-    """Deprecated: the simulator benchmark is no part of the simulator's API; run
-    ``dsh bench sim`` (``dsh.benchmarks.sim``). The same figures as ``_core.sim_bench``."""
-    warnings.warn(
-        "dsh.sim.bench is deprecated: the simulator benchmark moved to `dsh bench sim` "
-        "(dsh.benchmarks.sim, over dsh._core.sim_bench)",
-        DeprecationWarning,
-        stacklevel=2,
-    )
+    """What ``dsh.sim.bench`` did: ``dsh._core.sim_bench``'s figures."""
     return dict(
         _core.sim_bench(
             None if map is None else os.fspath(map),
@@ -575,4 +568,13 @@ def __getattr__(name: str) -> object:
     if name == "Robot":
         warn("dsh.sim.Robot", "dsh.sim.Body")
         return Body
+    # The benchmark is no part of the simulator's API.
+    if name == "bench":
+        warnings.warn(
+            "dsh.sim.bench is deprecated: the simulator benchmark moved to `dsh bench sim` "
+            "(dsh.benchmarks.sim, over dsh._core.sim_bench)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return _bench
     raise AttributeError(f"module 'dsh.sim' has no attribute {name!r}")

@@ -54,13 +54,13 @@ class Watch:
         if now < self.next_at:
             return
         self.next_at = now + self.every
-        x, y, _ = self.robot.robot.pose
+        x, y, _ = self.robot.body.pose
         bx, by = self.ball.pose()
         d = math.hypot(bx - x, by - y)
         self.samples += 1
         self.in_range += RANGE[0] <= d <= RANGE[1]
         self.nearest = min(self.nearest, d)
-        self.touches += self.robot.robot.bumpers.any or self.robot.stalled()
+        self.touches += self.robot.body.bumpers.any or self.robot.stalled()
 
     @property
     def share(self) -> float:

@@ -146,7 +146,7 @@ def run_demo(
     if route and passerby:
         placed = place_crosser(robot.world, planner, (start.x, start.y), route)
         if placed is not None:
-            crosser = Crosser(placed[0], robot.robot, placed[1], placed[2])
+            crosser = Crosser(placed[0], robot.body, placed[1], placed[2])
     with dsh.Runtime(clock=clock, seed=seed) as rt:  # type: ignore[arg-type]
         if trace:
             rt.trace_to(trace)

@@ -35,6 +35,7 @@ from dsh.behaviors import GridPlanner, Navigate, navigate_schemas
 from dsh.errors import WrongStateError
 from dsh.experiments.obstacles import drop_boxes, route_length
 from dsh.experiments.odometer import Odometer
+from dsh.experiments.reads import ParamReads
 from dsh.robot import SimRobot
 
 #: A run reached its goal when the true pose ends this close to it (m), with no contact.
@@ -93,7 +94,7 @@ class RunResult:
     params: Params = ()
     """The parameters the study held (the spec's)."""
     unread: tuple[str, ...] = ()
-    """Those of ``params`` that their schema never looked up (``Runtime.unread_params``)."""
+    """Those of ``params`` that their schema never looked up (``reads.ParamReads``)."""
     wall: float = dataclasses.field(default=math.nan, compare=False)
     """Wall-clock seconds the run took where it ran: not part of what it computed."""
 
@@ -197,6 +198,7 @@ def run(spec: RunSpec) -> RunResult:
         for key, value in spec.params:
             schema, name = key.split(".", 1)
             rt.fix_params(schema, **{name: value})
+        reads = ParamReads(rt, (key.split(".", 1)[0] for key, _ in spec.params))
         watch = rt.add(Odometer(robot))  # the demo's watcher: contact episodes, path length
         rt.start(watch.name)
         rt.start("navigate", goal=list(goal))
@@ -247,5 +249,5 @@ def run(spec: RunSpec) -> RunResult:
             arbitrations,
             tuple((round(x, 3), round(y, 3)) for x, y in boxes),
             spec.params,
-            tuple(rt.unread_params()),
+            tuple(reads.unread()),
         )
