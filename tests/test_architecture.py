@@ -1,5 +1,6 @@
 """ARCHITECTURE.md's crate map stays true: every workspace crate, with its Cargo.toml
-description, and no crate that is gone."""
+description, and no crate that is gone; and so do the Python package's layers: which layer
+may import which, and no import circles."""
 
 from __future__ import annotations
 
@@ -35,9 +36,9 @@ def _module_of(path: Path, root: Path) -> str:
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def test_no_import_circles_in_the_python_package() -> None:
-    """Every import counts, also those under TYPE_CHECKING or inside a function: a circle of
-    modules that need each other is one a newcomer cannot read bottom-up."""
+def _import_graph() -> dict[str, set[str]]:
+    """Each module of the package and the modules of the package it imports. Every import
+    counts, also those under TYPE_CHECKING or inside a function."""
     import ast
 
     root = REPO / "python"
@@ -67,6 +68,12 @@ def test_no_import_circles_in_the_python_package() -> None:
                 if t and t != name and not (t == "dsh" and name.startswith("dsh.")):
                     deps.add(t)
         graph[name] = deps
+    return graph
+
+
+def test_no_import_circles_in_the_python_package() -> None:
+    """A circle of modules that need each other is one a newcomer cannot read bottom-up."""
+    graph = _import_graph()
     # A depth-first search for a back edge.
     state: dict[str, int] = {}
     stack: list[str] = []
@@ -86,6 +93,52 @@ def test_no_import_circles_in_the_python_package() -> None:
     for m in sorted(graph):
         if m not in state:
             visit(m)
+
+
+#: The Python package's layers (ARCHITECTURE.md), each a set of module prefixes: a module is
+#: in a layer when its name is one of them or starts with one and a dot.
+RUNTIME_API = ("dsh._core", "dsh.runtime", "dsh.schema", "dsh.state", "dsh.conflict",
+               "dsh.pool", "dsh.errors")  # fmt: skip
+ROBOT_SIDE = ("dsh.robot", "dsh.sim", "dsh.behaviors", "dsh.servers")
+WATCHING = ("dsh.record", "dsh.viewer", "dsh.snapshot")
+EXPERIMENTS = ("dsh.experiments",)
+
+
+def _in(module: str, layer: tuple[str, ...]) -> bool:
+    return any(module == p or module.startswith(p + ".") for p in layer)
+
+
+def _edges(source: tuple[str, ...], target: tuple[str, ...]) -> list[str]:
+    return [
+        f"{m} -> {d}"
+        for m, deps in sorted(_import_graph().items())
+        if _in(m, source)
+        for d in sorted(deps)
+        if _in(d, target)
+    ]
+
+
+def test_the_runtime_api_imports_nothing_of_the_layers_above_it() -> None:
+    # Runtime.record's Recorder (dsh.record, imported when called) is the one way up, to
+    # what watches a run: the recorder is typed against dsh.pool, not the runtime.
+    assert _edges(RUNTIME_API, ROBOT_SIDE + EXPERIMENTS) == []
+    assert _edges(RUNTIME_API, WATCHING) == ["dsh.runtime -> dsh.record"]
+
+
+def test_the_robot_side_knows_nothing_of_what_watches_it_or_experiments_with_it() -> None:
+    assert _edges(ROBOT_SIDE, WATCHING + EXPERIMENTS + ("dsh.cli", "dsh.benchmarks")) == []
+
+
+def test_record_and_viewer_do_not_import_each_other() -> None:
+    # What both need, the snapshot of a run, is dsh.snapshot's, which imports neither.
+    assert _edges(("dsh.record",), ("dsh.viewer",)) == []
+    assert _edges(("dsh.viewer",), ("dsh.record",)) == []
+    assert _edges(("dsh.snapshot",), ("dsh.record", "dsh.viewer")) == []
+
+
+def test_only_the_command_line_and_the_benchmarks_use_the_experiment_tools() -> None:
+    users = {e.split(" -> ")[0] for e in _edges(("dsh",), EXPERIMENTS)}
+    assert {u for u in users if not _in(u, EXPERIMENTS + ("dsh.cli", "dsh.benchmarks"))} == set()
 
 
 # --- One of each in the Rust crates -------------------------------------------------------

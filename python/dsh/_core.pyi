@@ -4,7 +4,7 @@ Every class and function of the module is here, with no ``__getattr__`` fallback
 lint`` checks the stub against the built module with ``python -m mypy.stubtest dsh._core``
 (names, parameters, defaults; it needs no allowlist). Defaults written ``...`` are computed in
 Rust (pi, the camera server's rate). User-facing documentation lives in the Python wrappers
-(``dsh.Runtime``, ``dsh.sim``, ``dsh.robots.network`` ...); these are the bindings they call, in the
+(``dsh.Runtime``, ``dsh.sim``, ``dsh.robot.network`` ...); these are the bindings they call, in the
 protocols' or the simulator's own units where the docstrings say so.
 """
 

@@ -159,7 +159,7 @@ def _row(r: RunResult, keys: Sequence[str]) -> list[object]:
 
 class _Rows:
     """The CSV, a row per run in the order of the specs whatever order runs finish in (so
-    two backends write the same file); each row is written once those before it are."""
+    two runners write the same file); each row is written once those before it are."""
 
     def __init__(self, out: IO[str] | None, keys: Sequence[str]) -> None:
         self.out, self.keys = out, keys
