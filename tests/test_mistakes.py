@@ -243,7 +243,11 @@ def test_a_schema_not_in_a_runtime_is_a_dsh_error_and_a_runtime_error() -> None:
     assert "call runtime.add() first" in str(caught.value)
 
 
-BUILTINS = {"ValueError", "TypeError", "RuntimeError", "KeyError", "IndexError", "OSError"}
+#: The standard exceptions a dsh class stands for (each dsh class is one of them too).
+BUILTINS = {
+    "ValueError", "TypeError", "RuntimeError", "KeyError", "IndexError", "OSError",
+    "FileNotFoundError", "TimeoutError", "ConnectionError",
+}  # fmt: skip
 
 
 def test_the_package_raises_no_bare_standard_exception() -> None:

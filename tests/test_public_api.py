@@ -134,7 +134,9 @@ def test_the_old_paths_import_as_they_did() -> None:
     # The statements of programs written before the move, each warning once a name is used.
     with pytest.warns(DeprecationWarning, match="dsh.robots.SimRobot moved to dsh.robot"):
         from dsh.robots import SimRobot  # noqa: F401
-    with pytest.warns(DeprecationWarning, match="dsh.backends.processes.results moved to"):
+    # The old submodule, or the name in it once the new one is loaded: either warns.
+    moved = r"dsh\.backends\.processes(\.results)? moved to dsh\.experiments\.runners\.processes"
+    with pytest.warns(DeprecationWarning, match=moved):
         from dsh.backends import processes
 
         _ = processes.results

@@ -35,6 +35,7 @@ import numpy as np
 import numpy.typing as npt
 
 from dsh import _core
+from dsh.errors import TimedOutError
 from dsh.robot.interface import Pose, Robot, wrap
 from dsh.robot.native import OtosSource
 
@@ -104,7 +105,7 @@ class NetworkRobot(Robot):
             while state["encoders"] is None and time.monotonic() < deadline:
                 state = self.otos.state(after=state["updates"], timeout=0.1)
             if state["encoders"] is None:
-                raise TimeoutError(f"no odometry from {robot} within {timeout} s")
+                raise TimedOutError(f"no odometry from {robot} within {timeout} s")
         except BaseException:
             self.close()
             raise
