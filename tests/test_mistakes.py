@@ -389,7 +389,7 @@ def test_dsh_version_and_python_m_dsh() -> None:
 def test_the_demo_reports_the_true_error_beside_the_odometry_one() -> None:
     import io
 
-    from dsh.demo import run_demo
+    from dsh.experiments.demo import run_demo
 
     out = io.StringIO()
     result = run_demo(odometry="worn_pioneer", out=out, limit=120.0)

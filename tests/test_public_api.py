@@ -40,7 +40,7 @@ PUBLIC = {
         "add_robot_arguments", "from_robot_frame", "open_robot", "open_robot_on_map",
         "robot_from_arguments", "robot_of", "sonar_points", "to_robot_frame", "wrap",
     ],
-    "dsh.robot.native": ["NativeSource", "OtosSource", "Ros2Source", "SimSource"],
+    "dsh.robot.native": ["NativeSource", "OtosSource", "Ros2Source", "SimSource", "source_of"],
     "dsh.behaviors": [
         "Advance", "BackOff", "BumperContact", "CameraFrames", "FollowWall", "GoToPoint",
         "GridPlanner", "LaserScan", "Localize", "NativeBumperContact", "NativeObstacleDistance",
@@ -164,3 +164,12 @@ def test_the_api_reference_documents_each_public_module() -> None:
     pages = "".join(p.read_text() for p in (REPO / "docs" / "reference").glob("*.md"))
     for module in PUBLIC:
         assert f"::: {module}\n" in pages, f"{module} has no page in the API reference"
+
+
+def test_the_sim_robot_s_body_is_body_and_its_old_name_warns() -> None:
+    from dsh.robot import SimRobot
+
+    robot = SimRobot.create(seed=0)
+    with pytest.warns(DeprecationWarning, match=r"SimRobot\.robot moved to .*SimRobot\.body"):
+        old = robot.robot
+    assert old is robot.body and type(old).__name__ == "Body"

@@ -128,7 +128,7 @@ class Reader:
             true_pose = getattr(robot, "true_pose", None)
             if callable(true_pose):
                 snap.true_pose = tuple(true_pose())
-            inner = getattr(robot, "robot", None)
+            inner = getattr(robot, "body", None)  # a SimRobot's, in its world
             world = getattr(robot, "world", None)
             if world is not None and inner is not None:
                 snap.others = [tuple(r.pose) for r in world.robots if r.index != inner.index]

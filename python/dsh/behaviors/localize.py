@@ -18,7 +18,7 @@ from typing import Any
 from dsh import _core, sim
 from dsh.errors import InvalidArgumentError, InvalidTypeError
 from dsh.robot import Robot, wrap
-from dsh.robot.native import OtosSource, SimSource
+from dsh.robot.native import OtosSource, SimSource, source_of
 from dsh.schema import PerceptualSchema, Schema
 from dsh.state import State
 
@@ -56,7 +56,7 @@ class Localize(PerceptualSchema):
         spread: tuple[float, float, float] = (0.3, 0.3, 0.2),
         seed: int = 0,
     ) -> None:
-        source = robot.native_source()
+        source = source_of(robot)
         if not isinstance(source, SimSource | OtosSource):
             raise InvalidTypeError(
                 "Localize reads the in-process simulator or the otos robot server; "

@@ -17,7 +17,7 @@ import numpy.typing as npt
 from dsh import _core
 from dsh.errors import InvalidTypeError
 from dsh.robot import Robot
-from dsh.robot.native import OtosSource, Ros2Source, SimSource
+from dsh.robot.native import OtosSource, Ros2Source, SimSource, source_of
 from dsh.schema import ROBOT, Param, PerceptualSchema
 
 
@@ -468,7 +468,7 @@ class NativeSonarEncoders(PerceptualSchema):
 def native_collector(robot: Robot) -> bool:
     """Whether the Rust collector reads ``robot``: one with a native source (the simulator,
     a robot behind otos, a ROS 2 robot)."""
-    return robot.native_source() is not None
+    return source_of(robot) is not None
 
 
 class NativeObstacleDistance(PerceptualSchema):
@@ -559,7 +559,7 @@ class NativeBumperContact(PerceptualSchema):
 
 def in_simulator(robot: Robot) -> bool:
     """Whether ``robot`` is read in the in-process simulator (its native source is a world)."""
-    return isinstance(robot.native_source(), SimSource)
+    return isinstance(source_of(robot), SimSource)
 
 
 class LaserScan(RobotPerception):

@@ -19,7 +19,7 @@ import numpy.typing as npt
 from dsh import _core
 from dsh.errors import InvalidTypeError
 from dsh.robot import CameraOptics, Robot, wrap
-from dsh.robot.native import OtosSource, Ros2Source, SimSource
+from dsh.robot.native import OtosSource, Ros2Source, SimSource, source_of
 from dsh.schema import PerceptualSchema
 from dsh.sim import BALL_COLOR
 
@@ -239,7 +239,7 @@ class ColourBlob(PerceptualSchema):
 def native_camera(robot: Robot) -> bool:
     """Whether the Rust colour blob reads ``robot``'s camera: the simulator's, oculo's behind
     otos, a ROS 2 robot's."""
-    source = robot.native_source()
+    source = source_of(robot)
     if isinstance(source, OtosSource):
         return source.oculo is not None
     return source is not None
@@ -258,7 +258,7 @@ class NativeColourBlob(PerceptualSchema):
     own_thread = True
 
     def __init__(self, robot: Robot, name: str = BLOB, *, pan: float = 0.0) -> None:
-        source = robot.native_source()
+        source = source_of(robot)
         if isinstance(source, SimSource):
             self.camera = _core.sim_camera(source.world, source.index, pan)
         elif isinstance(source, OtosSource) and source.oculo is not None:

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 from dsh import _core
 from dsh.robot import Robot, robot_of
-from dsh.robot.native import SimSource
+from dsh.robot.native import SimSource, source_of
 
 if TYPE_CHECKING:
     from dsh.pool import Pool
@@ -104,7 +104,7 @@ class Recorder:
         source: Any = robot
         core = None if world is None else world.core
         # A robot of the simulator (of this world) is recorded in Rust, by its index.
-        native = None if robot is None else robot.native_source()
+        native = source_of(robot)
         if isinstance(native, SimSource) and (core is None or core is native.world):
             source, core = native.index, native.world
         self._native = _core.Recorder(

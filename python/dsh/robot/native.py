@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, TypeAlias
 if TYPE_CHECKING:
     from dsh import _core
 
-__all__ = ["NativeSource", "OtosSource", "Ros2Source", "SimSource"]
+__all__ = ["NativeSource", "OtosSource", "Ros2Source", "SimSource", "source_of"]
 
 
 @dataclass(frozen=True)
@@ -45,3 +45,10 @@ class Ros2Source:
 
 #: Any of them.
 NativeSource: TypeAlias = SimSource | OtosSource | Ros2Source
+
+
+def source_of(robot: object) -> NativeSource | None:
+    """``robot.native_source()``; None for a robot without one, and for anything that is no
+    robot at all, which the schemas then refuse with a ``dsh`` error of their own."""
+    method = getattr(robot, "native_source", None)
+    return method() if callable(method) else None
