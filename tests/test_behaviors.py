@@ -10,8 +10,7 @@ import pytest
 
 import dsh
 from dsh.behaviors import GridPlanner, gotopoint_schemas, navigate_schemas
-from dsh.robot import from_robot_frame, to_robot_frame
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot, from_robot_frame, to_robot_frame
 
 LEVEL = ("stop", "followwall", "advance")
 
@@ -87,9 +86,9 @@ def test_stop_wins_when_an_obstacle_appears_within_20_cm() -> None:
         won = [e for e in arbs if e["decision"] == "stop" and e["decider"] == "gotopoint"]
         assert won and won[0]["situation"] == "overlap"
         assert {"stop", "followwall"} <= set(won[0]["candidates"])
-        v0 = robot.robot.velocity[0]
+        v0 = robot.body.velocity[0]
         rt.run(0.2)
-        assert robot.robot.velocity[0] < v0 - 0.05, "stop is braking the robot"
+        assert robot.body.velocity[0] < v0 - 0.05, "stop is braking the robot"
         # 0.62 m is too close to brake from 0.5 m/s: the bumper touches, and the reflex backs off
         # and turns. Once the robot stands still, followwall gets control to turn away on the spot.
         rt.run(3.0)
@@ -185,7 +184,7 @@ def test_a_schema_that_raises_stops_the_robot_and_the_run_ends_cleanly() -> None
         assert [e.callback for e in rt.errors] == ["iteration"]
         assert "motor driver fault" in rt.errors[0].traceback
         assert rt.state("stop") is dsh.State.ACTIVE, "stop wins on absence"
-        v, _ = robot.robot.velocity
+        v, _ = robot.body.velocity
         assert abs(v) < 0.05
     assert rt.stopped
 
@@ -314,7 +313,7 @@ def test_navigate_squeezes_out_where_only_a_narrow_gap_leads(shared_maps: Path) 
     # columbia.map, seed 8, three boxes, run 48: the robot got past a box by a gap that the
     # planner's clearance closes, and the next box closes the corridor to the planner. With
     # no way out keeping the clearance, it ended unreachable.
-    from dsh.sweep import RunSpec, run
+    from dsh.experiments.sweep import RunSpec, run
 
     result = run(RunSpec(str(shared_maps / "columbia.map"), 48, seed=8, boxes=3))
     assert (result.result, result.contacts) == ("reached", 0), result

@@ -12,7 +12,7 @@ import dsh
 from dsh import sim
 from dsh.behaviors import GridPlanner, Localize, navigate_schemas
 from dsh.cli import main
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 GOALS = ("Far Away", "room1", "room2", "Outside")
 
@@ -43,7 +43,7 @@ def navigate(
                 for a in (k * math.pi / 12 for k in range(24))
                 if spots.free(p.x + 5 * math.cos(a), p.y + 5 * math.sin(a))
             )
-            robot.robot.teleport((*away, p.theta))
+            robot.body.teleport((*away, p.theta))
         rt.run(400, until=lambda: nav.result != "running")
         end = robot.true_pose()
         return nav.result, math.hypot(end.x - goal.x, end.y - goal.y)

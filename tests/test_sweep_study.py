@@ -19,9 +19,10 @@ from types import ModuleType
 import pytest
 
 import dsh
-from dsh import backends, study
 from dsh.cli import main
-from dsh.sweep import RunResult, RunSpec
+from dsh.experiments import runners, study
+from dsh.experiments.reads import ParamReads
+from dsh.experiments.sweep import RunResult, RunSpec
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -58,6 +59,7 @@ def test_held_parameters_reach_a_child_over_its_parents_and_show_in_the_trace() 
         rt.add(Parent("parent"))
         rt.fix_params("child", speed=0.2, distance=0.8)  # one its parent sets, one it does not
         rt.fix_params("parent", period=0.05)
+        reads = ParamReads(rt, ["child", "parent"])
         rt.start("parent")
         rt.run(1.0)
         assert child.seen and child.seen[-1] == {"speed": 0.2, "distance": 0.8}
@@ -65,7 +67,9 @@ def test_held_parameters_reach_a_child_over_its_parents_and_show_in_the_trace() 
         assert rt.fixed_params("child") == {"speed": 0.2, "distance": 0.8}
         changes = {e["key"]: e["value"] for e in rt.trace() if e["type"] == "param"}
         assert changes == {"speed": 0.2, "distance": 0.8}, "held values travel as modulation"
-        assert rt.unread_params() == ["child.distance"], "Child never looks distance up"
+        assert reads.unread() == ["child.distance"], "Child never looks distance up"
+        assert type(child) is not Child and isinstance(child, Child), "noted by a subclass"
+        assert type(child).__name__ == "Child" and not hasattr(dsh.Runtime, "unread_params")
         with pytest.raises(KeyError, match="no schema 'nosuch'"):
             rt.fix_params("nosuch", x=1)
 
@@ -115,17 +119,17 @@ def _dies(marks: Path, always: int, spec: RunSpec) -> RunResult:
 
 def test_a_run_that_raises_is_a_failed_row_with_its_error() -> None:
     specs = [RunSpec(None, i, 0) for i in range(3)]
-    got = dict(backends.results(specs, jobs=1, fn=_fake))
+    got = dict(runners.results(specs, jobs=1, fn=_fake))
     assert got[1].result == "error: RuntimeError: a bug in a run"
     assert got[0].ok and got[2].ok and got[0].wall >= 0
 
 
 def test_a_dead_worker_is_tried_again_once_alone(tmp_path: Path) -> None:
     specs = [RunSpec(None, i, 0) for i in range(4)]
-    got = dict(backends.results(specs, jobs=2, fn=functools.partial(_dies, tmp_path, -1)))
+    got = dict(runners.results(specs, jobs=2, fn=functools.partial(_dies, tmp_path, -1)))
     assert sorted(got) == [0, 1, 2, 3] and all(r.ok for r in got.values()), "1 died once"
     # Apart: a neighbour's death ends run 1's worker too, maybe before run 1's own.
-    got = dict(backends.results(specs[:3], jobs=2, fn=functools.partial(_dies, tmp_path, 2)))
+    got = dict(runners.results(specs[:3], jobs=2, fn=functools.partial(_dies, tmp_path, 2)))
     assert got[2].result.startswith("error: the worker died, and again on its retry")
     assert got[0].ok and got[1].ok, "its neighbours in flight are not charged"
 
@@ -164,7 +168,7 @@ def test_the_plot_is_a_png_of_the_size_it_says(tmp_path: Path) -> None:
     need("matplotlib")
     from matplotlib import image
 
-    from dsh import plot
+    from dsh.experiments import plot
 
     keys = ["followwall.distance", "gotopoint.speed"]
     results = [

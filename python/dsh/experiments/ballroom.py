@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from dsh import sim
 from dsh.behaviors.vision import RED
-from dsh.robots import SimRobot
+from dsh.robot import SimRobot
 
 #: The ball's loop round the desk (m), from where it starts, and where the robot starts (x, y,
 #: theta): east of the loop, facing the ball 1.2 m away.
@@ -54,13 +54,13 @@ class Watch:
         if now < self.next_at:
             return
         self.next_at = now + self.every
-        x, y, _ = self.robot.robot.pose
+        x, y, _ = self.robot.body.pose
         bx, by = self.ball.pose()
         d = math.hypot(bx - x, by - y)
         self.samples += 1
         self.in_range += RANGE[0] <= d <= RANGE[1]
         self.nearest = min(self.nearest, d)
-        self.touches += self.robot.robot.bumpers.any or self.robot.stalled()
+        self.touches += self.robot.body.bumpers.any or self.robot.stalled()
 
     @property
     def share(self) -> float:
