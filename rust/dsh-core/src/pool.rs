@@ -4,7 +4,7 @@
 use std::any::Any;
 use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crossbeam_utils::sync::Unparker;
 
@@ -93,7 +93,11 @@ pub(crate) struct World {
     pub lane: Lane,
     pub virtual_clock: bool,
     pub stopping: bool,
-    pub now: Time,
+    /// Virtual clock: the time the master advanced to (`Shared::set_virtual_now`).
+    pub virtual_now: Time,
+    /// Wall clock: the runtime's time zero. Its time is read when asked (`now`), not at each
+    /// lock: most of a turn's locks never look at it, and each read is a `clock_gettime`.
+    pub origin: Instant,
     /// Threads to unpark once the lock is released (see `WorldGuard`), so a woken thread does
     /// not run straight into the lock its waker still holds.
     pub wakeups: Vec<Unparker>,
@@ -107,6 +111,15 @@ pub(crate) fn same_parent(w: &World, id: usize, parent: Option<usize>) -> bool {
 }
 
 impl World {
+    /// The runtime's time: the virtual clock's, or the wall clock's read now.
+    pub fn now(&self) -> Time {
+        if self.virtual_clock {
+            self.virtual_now
+        } else {
+            Time::wall_since(self.origin)
+        }
+    }
+
     /// Keeps `object` until the lock is released, then drops it (see `Garbage`).
     pub fn discard(&mut self, object: impl Any + Send) {
         self.garbage.push(Box::new(object));
@@ -135,7 +148,7 @@ impl World {
             to,
             by: self.name_of(by),
         };
-        push(tr, self.now, event);
+        push(tr, self.now(), event);
     }
 
     /// The children of `parent` that form its level, as seen by the level decision.
@@ -297,7 +310,7 @@ impl World {
                 by: self.name_of(by),
                 region: text.to_string(),
             };
-            push(tr, self.now, event);
+            push(tr, self.now(), event);
         }
         self.slots[target].region_text = text;
         if let Some(old) = self.slots[target].region.replace(region) {
@@ -323,7 +336,7 @@ impl World {
             key: key.clone(),
             value: value.for_trace(),
         };
-        push(tr, self.now, event);
+        push(tr, self.now(), event);
         if let Some(old) = self.slots[target].params.insert(key, value) {
             self.discard(old);
         }
@@ -346,13 +359,13 @@ impl World {
             by: self.name_of(by),
             period,
         };
-        push(tr, self.now, event);
+        push(tr, self.now(), event);
         let slot = &self.slots[target];
         if slot.state != State::Slept
             && !slot.granted
             && let (Some(due), Some(last)) = (slot.due, slot.last_start)
         {
-            let next = (last + period).max(self.now);
+            let next = (last + period).max(self.now());
             if next != due {
                 self.schedule_at(target, next);
             }

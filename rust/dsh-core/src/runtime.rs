@@ -4,7 +4,7 @@ use std::any::Any;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::{Arc, Weak};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crossbeam_utils::sync::Unparker;
 use dsh_base::lock_ignoring_poison;
@@ -68,7 +68,8 @@ impl Runtime {
             lane: Lane::new(),
             virtual_clock: clock == ClockKind::Virtual,
             stopping: false,
-            now: Time::ZERO,
+            virtual_now: Time::ZERO,
+            origin: Instant::now(),
             wakeups: Vec::new(),
             garbage: Vec::new(),
         };

@@ -64,7 +64,7 @@ pub(crate) fn next_due(
 impl World {
     /// Makes `id` take a turn now.
     pub fn schedule_now(&mut self, id: usize) {
-        let now = self.now;
+        let now = self.now();
         self.schedule_at(id, now);
     }
 

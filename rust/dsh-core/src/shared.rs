@@ -80,6 +80,7 @@ pub(crate) struct Shared {
 
 impl Shared {
     pub fn new(clock: ClockKind, executor: Executor, world: World, host: Arc<dyn Host>) -> Shared {
+        let origin = world.origin;
         Shared {
             world: Mutex::new(world),
             board: Board::default(),
@@ -88,7 +89,7 @@ impl Shared {
             clock,
             executor,
             threads: Mutex::new(Vec::new()),
-            origin: Instant::now(),
+            origin,
             virtual_now: AtomicU64::new(0),
             host,
             errors: Mutex::new(Vec::new()),
@@ -103,21 +104,15 @@ impl Shared {
 
     pub fn now(&self) -> Time {
         match self.clock {
-            ClockKind::Wall => {
-                Time(u64::try_from(self.origin.elapsed().as_nanos()).unwrap_or(u64::MAX))
-            }
+            ClockKind::Wall => Time::wall_since(self.origin),
             ClockKind::Virtual => Time(self.virtual_now.load(Ordering::Acquire)),
         }
     }
 
-    /// Locks the pool with its `now` brought up to date. A poisoned lock means a bug in the
-    /// runtime itself panicked; the pool is still consistent enough to shut down, so go on.
+    /// Locks the pool. A poisoned lock means a bug in the runtime itself panicked; the pool
+    /// is still consistent enough to shut down, so go on.
     pub fn lock(&self) -> WorldGuard<'_> {
-        let mut w = lock_ignoring_poison(&self.world);
-        if self.clock == ClockKind::Wall {
-            w.now = self.now();
-        }
-        WorldGuard(Some(w))
+        WorldGuard(Some(lock_ignoring_poison(&self.world)))
     }
 
     /// The pool if nobody holds its lock now (for the garbage collector, which must not wait).
@@ -141,7 +136,7 @@ impl Shared {
     }
 
     pub fn set_virtual_now(&self, w: &mut World, t: Time) {
-        w.now = t;
+        w.virtual_now = t;
         self.virtual_now.store(t.0, Ordering::Release);
     }
 
@@ -150,7 +145,7 @@ impl Shared {
     pub fn record_error(&self, id: usize, callback: &'static str, error: CallbackError) {
         let (t, schema) = {
             let w = self.lock();
-            (w.now, w.slots[id].name.clone())
+            (w.now(), w.slots[id].name.clone())
         };
         let verdict = lock_ignoring_poison(&self.repeats).judge(id, callback, error, t);
         match verdict {
@@ -164,7 +159,7 @@ impl Shared {
     /// Reports the repeats not reported yet (a run ends).
     pub fn flush_repeats(&self) {
         let (t, pending) = {
-            let t = self.lock().now;
+            let t = self.lock().now();
             (t, lock_ignoring_poison(&self.repeats).flush(t))
         };
         for (id, callback, error) in pending {

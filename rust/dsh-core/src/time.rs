@@ -1,6 +1,6 @@
 //! Runtime time: nanoseconds since the runtime started, the same type under both clocks.
 
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// A point in runtime time, in nanoseconds since the runtime was created.
 ///
@@ -18,6 +18,11 @@ impl Time {
 
     pub fn as_secs_f64(self) -> f64 {
         self.0 as f64 * 1e-9
+    }
+
+    /// The wall clock's time now, for a runtime whose time zero was `origin`.
+    pub fn wall_since(origin: Instant) -> Time {
+        Time(u64::try_from(origin.elapsed().as_nanos()).unwrap_or(u64::MAX))
     }
 
     /// The time span from `earlier` to `self`, zero if `earlier` is later.

@@ -17,7 +17,7 @@ use crate::state::State;
 
 /// Makes schema `id`'s next turn due now, if it is awake and not due sooner; true if so.
 pub(crate) fn due_now(w: &mut World, id: usize) -> bool {
-    let now = w.now;
+    let now = w.now();
     let s = &w.slots[id];
     let awake = s.state != State::Slept && !s.faulted;
     // A schema in its turn has no due time: this makes it take another right after.

@@ -54,7 +54,7 @@ pub(crate) fn main(shared: Arc<Shared>, mut parker: Parker) {
                 if w.stopping {
                     return;
                 }
-                let now = w.now;
+                let now = w.now();
                 let World { lane, slots, .. } = &mut *w;
                 lane.parked_until = None;
                 match next_due(&mut lane.queue, |id| slots[id].due) {

@@ -95,7 +95,7 @@ impl OwnThread {
                 }
                 let s = &w.slots[self.id];
                 match self.shared.clock {
-                    ClockKind::Virtual if s.granted => return Some((w.now, gil_wait)),
+                    ClockKind::Virtual if s.granted => return Some((w.now(), gil_wait)),
                     ClockKind::Virtual if !spun => {
                         spun = true;
                         Wait::Spin(Duration::from_micros(100))
@@ -103,8 +103,8 @@ impl OwnThread {
                     ClockKind::Virtual => Wait::Forever,
                     ClockKind::Wall => match s.due {
                         None => Wait::Forever,
-                        Some(t) if w.now >= t => return Some((t, gil_wait)),
-                        Some(t) => Wait::For(t.since(w.now)),
+                        Some(t) if w.now() >= t => return Some((t, gil_wait)),
+                        Some(t) => Wait::For(t.since(w.now())),
                     },
                 }
             };

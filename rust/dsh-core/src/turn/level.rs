@@ -276,6 +276,6 @@ impl Turn<'_> {
             decider: decided_by,
             escalated_by,
         };
-        push(tr, w.now, EventKind::Arbitration(Box::new(arbitration)));
+        push(tr, w.now(), EventKind::Arbitration(Box::new(arbitration)));
     }
 }

@@ -6,7 +6,7 @@
 //! runs its body. User callbacks never run under the pool lock.
 
 use std::panic::AssertUnwindSafe;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 mod level;
@@ -14,6 +14,7 @@ mod level;
 use crate::conflict::Situation;
 use crate::context::Context;
 use crate::error::CallbackError;
+use crate::pool::World;
 use crate::schema::Conflict;
 use crate::shared::{ClockKind, Shared};
 use crate::state::{Kind, State};
@@ -42,11 +43,12 @@ pub(crate) fn take(shared: &Arc<Shared>, id: usize, due: Time, gil_wait: Duratio
             hosted: host == HostUse::Holds,
         };
         let result = std::panic::catch_unwind(AssertUnwindSafe(|| turn.run(due, gil_wait)));
-        if let Err(payload) = result {
+        let ran = result.unwrap_or_else(|payload| {
             let message = format!("panic: {}", panic_message(&*payload));
             turn.fail(CallbackError::new(message), "iteration");
-        }
-        turn.finish();
+            None
+        });
+        turn.finish(ran);
     };
     if host == HostUse::LendsOut {
         shared.block(true, &mut || run());
@@ -68,6 +70,13 @@ pub(crate) struct Turn<'a> {
     id: usize,
     /// The thread holds the host: it lets go of it while the turn waits for a level's lock.
     hosted: bool,
+}
+
+/// A turn whose schema was awake: when it started and its wall-clock timing.
+#[derive(Copy, Clone)]
+struct Ran {
+    start: Time,
+    wall: WallTiming,
 }
 
 /// What the competition step decided for this turn.
@@ -97,65 +106,100 @@ impl Turn<'_> {
     }
 
     /// Schedules the next turn: one period after this one was due (so schemas woken together
-    /// stay in phase), or at once when a deactivation is pending.
-    fn finish(&mut self) {
-        let mut w = self.shared.lock();
-        let now = w.now;
-        let s = &w.slots[self.id];
-        if s.due.is_none() && s.pending_deactivate {
-            w.schedule_now(self.id); // a faulted schema still gets its `on_deactivate`
-        }
-        let s = &w.slots[self.id];
-        if s.due.is_none() && s.state != State::Slept && !s.faulted {
-            let next = s.last_start.unwrap_or(now) + s.period;
-            // Under the wall clock a late schema skips the missed iterations instead of bursting.
-            let next = if self.shared.clock == ClockKind::Wall {
-                next.max(now)
-            } else {
-                next
-            };
-            w.schedule_at(self.id, next);
+    /// stay in phase), or at once when a deactivation is pending. An iteration that ran is
+    /// counted and traced here too, in the same lock as the schedule (one lock fewer a turn).
+    fn finish(&mut self, ran: Option<Ran>) {
+        let clock = self.shared.clock;
+        let (iteration, overrun) = {
+            let mut w = self.shared.lock();
+            let s = &mut w.slots[self.id];
+            let overrun =
+                ran.is_some_and(|r| clock == ClockKind::Wall && r.wall.duration > s.period);
+            s.overruns += u64::from(overrun);
+            let traced = ran.map(|r| (r, s.name.clone(), s.period));
+            if s.due.is_none() && s.pending_deactivate {
+                w.schedule_now(self.id); // a faulted schema still gets its `on_deactivate`
+            }
+            let s = &w.slots[self.id];
+            if s.due.is_none() && s.state != State::Slept && !s.faulted {
+                let next = s.last_start.unwrap_or_else(|| w.now()) + s.period;
+                // Under the wall clock a late schema skips the missed iterations instead of
+                // bursting.
+                let next = if clock == ClockKind::Wall {
+                    next.max(w.now())
+                } else {
+                    next
+                };
+                w.schedule_at(self.id, next);
+            }
+            (traced, overrun)
+        };
+        let Some((ran, name, period)) = iteration else {
+            return;
+        };
+        if let Ok(mut tr) = self.shared.trace.lock() {
+            let schema = name.clone();
+            tr.push(ran.start, EventKind::Iteration { schema }, Some(ran.wall));
+            if overrun {
+                tr.push(
+                    ran.start,
+                    EventKind::Overrun {
+                        schema: name,
+                        period,
+                    },
+                    Some(ran.wall),
+                );
+            }
         }
     }
 
-    fn run(&mut self, due: Time, gil_wait: Duration) {
+    /// The turn's callbacks; what ran is returned for `finish` to count and trace.
+    fn run(&mut self, due: Time, gil_wait: Duration) -> Option<Ran> {
         let started = Instant::now();
-        let (start, kind, schema, deactivate, awake, region, parent) = {
+        let (start, kind, schema, deactivate, region, parent, level_lock, activate) = {
             let mut w = self.shared.lock();
-            let now = w.now;
-            let s = &mut w.slots[self.id];
+            let now = w.now();
+            let World { slots, .. } = &mut *w;
+            let s = &mut slots[self.id];
             s.due = None;
-            let awake = s.state != State::Slept && !s.faulted;
-            if awake {
-                // The due time, not the start: the schedule keeps its phase (virtual: equal).
-                s.last_start = Some(due);
-                s.iterations += 1;
+            if s.state == State::Slept || s.faulted {
+                // Asleep: only a pending `on_deactivate` is left to run.
+                let deactivate = std::mem::take(&mut s.pending_deactivate);
+                let schema = s.schema.clone();
+                drop(w);
+                if deactivate && let Err(e) = schema.on_deactivate(&self.cx(self.id)) {
+                    self.shared.record_error(self.id, "on_deactivate", e);
+                }
+                return None;
             }
+            // The due time, not the start: the schedule keeps its phase (virtual: equal).
+            s.last_start = Some(due);
+            s.iterations += 1;
             let deactivate = std::mem::take(&mut s.pending_deactivate);
+            // A perceptual schema's activation is taken here, in the same lock, unless an
+            // `on_deactivate` runs first (a wake during it belongs to this turn too).
+            let activate = (s.kind == Kind::Perceptual && !deactivate)
+                .then(|| std::mem::take(&mut s.pending_activate));
+            let (kind, schema, region, parent) =
+                (s.kind, s.schema.clone(), s.region.clone(), s.parent);
+            let level_lock = parent.map(|p| slots[p].level_lock.clone());
             (
-                now,
-                s.kind,
-                s.schema.clone(),
-                deactivate,
-                awake,
-                s.region.clone(),
-                s.parent,
+                now, kind, schema, deactivate, region, parent, level_lock, activate,
             )
         };
         let cx = self.cx(self.id);
         if deactivate && let Err(e) = schema.on_deactivate(&cx) {
             self.shared.record_error(self.id, "on_deactivate", e);
         }
-        if !awake {
-            return;
-        }
         match kind {
             Kind::Perceptual => {
-                if self.take_pending_activate() {
+                let activate = activate.unwrap_or_else(|| self.take_pending_activate());
+                if activate {
                     let result = schema.on_activate(&cx);
                     self.check(result, "on_activate");
                 }
-                if self.is_awake() {
+                // Awake as of the lock above; a callback since may have slept or faulted it.
+                if !(activate || deactivate) || self.is_awake() {
                     let result = schema.iteration(&cx);
                     self.check(result, "iteration");
                 }
@@ -177,7 +221,7 @@ impl Turn<'_> {
                         {
                             self.arbitrate(parent, conflict, candidates, situation);
                         }
-                        self.run_body(parent, &cx);
+                        self.run_body(parent, level_lock.as_deref(), &cx);
                     }
                     Err((e, callback)) => self.fail(e, callback),
                 }
@@ -193,27 +237,7 @@ impl Turn<'_> {
             duration: started.elapsed(),
             gil_wait,
         };
-        let (name, period, overrun) = {
-            let mut w = self.shared.lock();
-            let s = &mut w.slots[self.id];
-            let overrun = self.shared.clock == ClockKind::Wall && wall.duration > s.period;
-            s.overruns += u64::from(overrun);
-            (s.name.clone(), s.period, overrun)
-        };
-        if let Ok(mut tr) = self.shared.trace.lock() {
-            let schema = name.clone();
-            tr.push(start, EventKind::Iteration { schema }, Some(wall));
-            if overrun {
-                tr.push(
-                    start,
-                    EventKind::Overrun {
-                        schema: name,
-                        period,
-                    },
-                    Some(wall),
-                );
-            }
-        }
+        Some(Ran { start, wall })
     }
 
     fn is_awake(&self) -> bool {
@@ -239,9 +263,8 @@ impl Turn<'_> {
 
     /// Runs the body if this schema is ACTIVE, serialized with its siblings' bodies so a
     /// demoted sibling's last iteration never overlaps the winner's first.
-    fn run_body(&mut self, parent: Option<usize>, cx: &Context) {
-        let lock = parent.map(|p| self.shared.lock().slots[p].level_lock.clone());
-        let _guard = lock.as_ref().map(|l| self.lock_level(l));
+    fn run_body(&mut self, parent: Option<usize>, level_lock: Option<&Mutex<()>>, cx: &Context) {
+        let _guard = level_lock.map(|l| self.lock_level(l));
         let (active, activate, schema) = {
             let mut w = self.shared.lock();
             let s = &mut w.slots[self.id];
@@ -262,7 +285,7 @@ impl Turn<'_> {
 
     /// Takes a level's lock, released from the host while waiting for it (an own-thread
     /// sibling may hold it, and need the host to finish).
-    fn lock_level<'a>(&mut self, lock: &'a std::sync::Mutex<()>) -> std::sync::MutexGuard<'a, ()> {
+    fn lock_level<'a>(&mut self, lock: &'a Mutex<()>) -> std::sync::MutexGuard<'a, ()> {
         loop {
             if let Some(guard) = dsh_base::try_lock_ignoring_poison(lock) {
                 return guard;
