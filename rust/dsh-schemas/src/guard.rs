@@ -103,16 +103,19 @@ impl<'a> Echoes<'a> {
     }
 
     fn met(&self, poses: impl IntoIterator<Item = (f64, f64, f64)>) -> bool {
-        if self.points.is_empty() {
-            return false;
-        }
-        poses.into_iter().any(|(x, y, phi)| {
-            let (c, s) = (phi.cos(), phi.sin());
-            (self.points.iter().zip(&self.limits)).any(|(&[px, py], &limit)| {
-                let (dx, dy) = (px - x, py - y);
-                let there = self.body.depth(c * dx + s * dy, -s * dx + c * dy);
-                there > 0.0 && there > limit
-            })
+        poses
+            .into_iter()
+            .any(|pose| self.met_by(pose, 0..self.points.len()))
+    }
+
+    /// Whether, at `pose`, one of the echoes `ids` comes inside the body deeper than now.
+    fn met_by(&self, (x, y, phi): (f64, f64, f64), ids: impl Iterator<Item = usize>) -> bool {
+        let (c, s) = (phi.cos(), phi.sin());
+        ids.into_iter().any(|i| {
+            let ([px, py], limit) = (self.points[i], self.limits[i]);
+            let (dx, dy) = (px - x, py - y);
+            let there = self.body.depth(c * dx + s * dy, -s * dx + c * dy);
+            there > 0.0 && there > limit
         })
     }
 }
@@ -128,18 +131,38 @@ pub fn free_arc(points: &[Point], v: f64, w: f64, body: &Body, horizon: f64) -> 
     // numpy's arange(STEP, horizon + STEP / 2, STEP): start + i * step.
     let n = ((horizon + STEP / 2.0 - STEP) / STEP).ceil().max(0.0) as usize;
     let k = w / v; // the arc's curvature
-    let pose = |s: f64| {
-        if k.abs() < 1e-6 {
-            (s, 0.0, k * s)
-        } else {
-            ((k * s).sin() / k, (1.0 - (k * s).cos()) / k, k * s)
-        }
-    };
     let echoes = Echoes::new(points, body);
+    // An echo comes inside the body at a pose only if its distance from the robot is within
+    // the body's half diagonal of the pose's own: each step tests just that ring of echoes,
+    // found among the echoes sorted by squared distance (the same answer as testing all).
+    let mut by_range: Vec<(f64, usize)> = (points.iter().enumerate())
+        .map(|(i, &[x, y])| (x * x + y * y, i))
+        .collect();
+    by_range.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    let reach = body.half_length.hypot(body.half_width) * (1.0 + 1e-9) + 1e-9;
+    let ring = |(x, y, _): (f64, f64, f64)| {
+        let c = x.hypot(y);
+        let (near, far) = ((c - reach).max(0.0).powi(2), (c + reach).powi(2));
+        let lo = by_range.partition_point(|e| e.0 < near);
+        let hi = by_range.partition_point(|e| e.0 <= far);
+        by_range[lo..hi.max(lo)].iter().map(|e| e.1)
+    };
     (0..n)
         .map(|i| STEP + i as f64 * STEP)
-        .find(|&s| echoes.met([pose(s)]))
+        .find(|&s| {
+            let at = arc_pose(k, s);
+            echoes.met_by(at, ring(at))
+        })
         .map_or(f64::INFINITY, |s| s - STEP)
+}
+
+/// The pose (x, y, phi) after `s` m along an arc of curvature `k` from the origin.
+fn arc_pose(k: f64, s: f64) -> (f64, f64, f64) {
+    if k.abs() < 1e-6 {
+        (s, 0.0, k * s)
+    } else {
+        ((k * s).sin() / k, (1.0 - (k * s).cos()) / k, k * s)
+    }
 }
 
 /// The speed (m/s) from which the robot stops within `free` m (and 5 cm to spare).
@@ -415,6 +438,33 @@ mod tests {
         assert_eq!(free_arc(&[], 0.5, 0.0, &BODY, 2.0), f64::INFINITY);
         // Beyond the horizon: nothing met.
         assert_eq!(free_arc(&[[3.0, 0.0]], 0.5, 0.0, &BODY, 2.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn the_ring_of_echoes_each_step_tests_gives_what_testing_every_echo_does() {
+        let mut seed = 12345_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for _ in 0..300 {
+            let n = uniform(1.0, 80.0) as usize;
+            let points: Vec<Point> = (0..n)
+                .map(|_| [uniform(-1.0, 2.5), uniform(-1.5, 1.5)])
+                .collect();
+            let (v, w) = (uniform(0.05, 0.6), uniform(-1.5, 1.5));
+            let every = (0..40)
+                .map(|i| 0.05 + f64::from(i) * 0.05)
+                .find(|&s| met(&points, [arc_pose(w / v, s)], &BODY))
+                .map_or(f64::INFINITY, |s| s - 0.05);
+            assert_eq!(
+                free_arc(&points, v, w, &BODY, 2.0),
+                every,
+                "v {v} w {w} {points:?}"
+            );
+        }
     }
 
     #[test]
