@@ -69,7 +69,12 @@ def test_held_parameters_reach_a_child_over_its_parents_and_show_in_the_trace() 
         assert changes == {"speed": 0.2, "distance": 0.8}, "held values travel as modulation"
         assert reads.unread() == ["child.distance"], "Child never looks distance up"
         assert type(child) is not Child and isinstance(child, Child), "noted by a subclass"
-        assert type(child).__name__ == "Child" and not hasattr(dsh.Runtime, "unread_params")
+        assert type(child).__name__ == "Child"
+        with (
+            pytest.warns(DeprecationWarning, match="ParamReads"),
+            pytest.raises(dsh.NotAllowedError, match=r"ParamReads\(runtime, names\)"),
+        ):
+            rt.unread_params()
         with pytest.raises(KeyError, match="no schema 'nosuch'"):
             rt.fix_params("nosuch", x=1)
 

@@ -7,6 +7,7 @@ import dataclasses
 import json
 import logging
 import os
+import warnings
 import weakref
 from collections.abc import Callable, Iterator
 from typing import Any, Literal, TypeVar
@@ -15,6 +16,7 @@ from dsh import _core
 from dsh.errors import (
     InvalidArgumentError,
     InvalidTypeError,
+    NotAllowedError,
     UnknownParameterError,
     WrongStateError,
     did_you_mean,
@@ -267,6 +269,21 @@ class Runtime:
         """The parameters held fixed for a schema (``fix_params``), its period among them."""
         held, period = self._fixed.get(name.name if isinstance(name, Schema) else name, ({}, None))
         return {**held, **({} if period is None else {"period": period})}
+
+    def unread_params(self) -> list[str]:
+        """Deprecated: the study's bookkeeping left the runtime (issue 27). Use
+        ``dsh.experiments.reads.ParamReads(runtime, names)`` before the run, then its
+        ``unread()``: the reads cannot be told after the fact, so this raises."""
+        warnings.warn(
+            "Runtime.unread_params moved to dsh.experiments.reads.ParamReads",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        raise NotAllowedError(
+            "Runtime.unread_params() is gone: create "
+            "dsh.experiments.reads.ParamReads(runtime, names) before the run, then call its "
+            "unread()"
+        )
 
     def stimulus(self, schema: str | Schema, key: str) -> Stimulus | None:
         """The last value of a schema's stimulus, read from outside the schemas (a program

@@ -43,6 +43,8 @@ class Stimulus(NamedTuple):
     """Seconds since it was published: large when its schema is SLEPT (outdated)."""
 
 
+_tuple_new = tuple.__new__
+
 #: What a perceptual schema follows to be woken by its robot's new readings (``Schema.follows``).
 ROBOT = "robot"
 
@@ -300,7 +302,9 @@ class Schema:
         """The last value of another schema's stimulus, or None if it was never published."""
         name = schema_name.name if isinstance(schema_name, Schema) else schema_name
         got = self._h.stimulus(name, key)
-        return None if got is None else Stimulus(*got)
+        # tuple.__new__ makes the named tuple without running its Python __new__: regions
+        # read stimuli every period.
+        return None if got is None else _tuple_new(Stimulus, got)
 
     def state_of(self, name: str | Schema) -> State:
         """The state of another schema of the pool."""
