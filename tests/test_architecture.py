@@ -43,6 +43,10 @@ def _our_dependencies(member: str) -> set[str]:
 def test_the_crates_keep_their_one_way_edges() -> None:
     # The core has no interpreter and no robot in it: the bottom crate alone.
     assert _our_dependencies("rust/dsh-core") <= {"dsh-base"}
+    # The simulator and the network client stand on the bottom crate and the codecs alone: a
+    # program that talks to a robot pulls in no simulator (nor its geometry crates).
+    assert _our_dependencies("rust/dsh-sim") <= {"dsh-base"}
+    assert _our_dependencies("rust/dsh-net") <= {"dsh-base", "dsh-proto"}
     # A recording reads the simulator through its shared-world trait, not the library schemas.
     assert "dsh-schemas" not in _our_dependencies("rust/dsh-record")
     # Localization needs the network only for the otos robot server, behind its feature.

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use dsh_net::client::{
     Encoders, OTOS_LASER_START as LASER_START, OTOS_LASER_STEP as LASER_STEP, OtosClient,
-    OtosState, otos_pose,
+    OtosState, otos_odometry,
 };
 use dsh_proto::jde::Stream;
 use dsh_sim::{LaserScan, Map, Pose, RobotModel, SonarReading};
@@ -63,7 +63,8 @@ impl OtosSensors {
     }
 
     fn pose(&self, encoders: Encoders) -> Pose {
-        otos_pose(&self.origin, encoders)
+        let (x, y, theta) = otos_odometry(encoders);
+        self.origin.compose(&Pose::new(x, y, theta))
     }
 
     fn read_state(&mut self, s: &OtosState, mcl: &Mcl) -> Result<Option<Reading>, String> {

@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use dsh_core::{CallbackError, CallbackResult};
-use dsh_net::client::{OTOS_LASER_START, OTOS_LASER_STEP, OtosClient, otos_pose};
+use dsh_net::client::{OTOS_LASER_START, OTOS_LASER_STEP, OtosClient, otos_odometry};
 use dsh_proto::jde::Stream;
 use dsh_sim::{LaserConfig, Pose, RobotId, SimWorld};
 
@@ -151,7 +151,8 @@ impl Source for OtosSource {
             let Some(encoders) = &s.encoders else {
                 return Ok(None);
             };
-            let o = otos_pose(&self.origin, encoders.value);
+            let (x, y, theta) = otos_odometry(encoders.value);
+            let o = self.origin.compose(&Pose::new(x, y, theta));
             let mut sonar = vec![SONAR_MAX_RANGE; self.mounts.len()];
             for (&disc, r) in &s.sonar {
                 if let Some(slot) = sonar.get_mut(disc as usize) {

@@ -2,7 +2,6 @@
 //! (kept in f64 so readings are exact to the nanometre). Shapes and contacts are parry2d's
 //! ([`crate::shapes`]); [`convex_overlap`] is re-exported from there.
 
-use std::f64::consts::PI;
 use std::ops::{Add, Mul, Neg, Sub};
 
 /// A 2D vector or point in metres (x forward/right, y left/up).
@@ -154,14 +153,8 @@ impl Placement {
     }
 }
 
-/// Wraps an angle into (-pi, pi].
-pub fn normalize_angle(a: f64) -> f64 {
-    if a > -PI && a <= PI {
-        return a;
-    }
-    let r = a.rem_euclid(2.0 * PI);
-    if r > PI { r - 2.0 * PI } else { r }
-}
+/// Wraps an angle into (-pi, pi] (the one wrap, shared with the otos client's odometry).
+pub use dsh_base::normalize_angle;
 
 /// A line segment from `a` to `b`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -372,12 +365,5 @@ mod tests {
         assert!((t.unwrap() - 1.0).abs() < 1e-12);
         assert!(ray_convex_hit(&square, Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), 0.5).is_none());
         assert!(ray_convex_hit(&square, Vec2::new(0.0, 1.0), Vec2::new(1.0, 0.0), 10.0).is_none());
-    }
-
-    #[test]
-    fn angles_wrap_into_half_open_range() {
-        assert!((normalize_angle(3.0 * PI) - PI).abs() < 1e-12);
-        assert!((normalize_angle(-PI) - PI).abs() < 1e-12);
-        assert!((normalize_angle(0.25 - 4.0 * PI) - 0.25).abs() < 1e-12);
     }
 }

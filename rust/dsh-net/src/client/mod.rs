@@ -11,5 +11,5 @@ pub use connection::{LinkOptions, LinkStats, parse_address};
 pub use oculo::{Frame, OculoClient, PantiltReading};
 pub use otos::{
     Encoders, OTOS_LASER_START, OTOS_LASER_STEP, OtosClient, OtosState, RECENT_ENCODERS, Reading,
-    otos_pose,
+    otos_odometry,
 };

@@ -15,10 +15,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use dsh_base::lock_ignoring_poison;
+use dsh_base::{lock_ignoring_poison, normalize_angle};
 use dsh_proto::jde::{Message, Stream};
-use dsh_sim::Pose;
-use dsh_sim::geometry::normalize_angle;
 
 use super::connection::{Connection, Handler, Link, LinkOptions, LinkStats, Next};
 use super::continuity::{Continuity, TagStream};
@@ -40,15 +38,14 @@ pub type Encoders = (f64, f64, f64, u64);
 pub const OTOS_LASER_START: f64 = -std::f64::consts::FRAC_PI_2;
 pub const OTOS_LASER_STEP: f64 = std::f64::consts::PI / 180.0;
 
-/// The pose of otos's encoders (mm, degrees, in the robot's start frame) in the frame whose
-/// pose `origin` is the robot's start.
-pub fn otos_pose(origin: &Pose, (x_mm, y_mm, theta_deg, _): Encoders) -> Pose {
-    let local = Pose::new(
+/// otos's encoders (mm, degrees, in the robot's start frame) in metres and radians, the
+/// heading wrapped into (-pi, pi]: the odometry a reader then places in its own frame.
+pub fn otos_odometry((x_mm, y_mm, theta_deg, _): Encoders) -> (f64, f64, f64) {
+    (
         x_mm / 1000.0,
         y_mm / 1000.0,
         normalize_angle(theta_deg.to_radians()),
-    );
-    origin.compose(&local)
+    )
 }
 
 /// Encoder readings kept in [`OtosState::recent_encoders`]: 5 s of SIPs.
