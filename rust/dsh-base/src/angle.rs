@@ -4,6 +4,7 @@
 use std::f64::consts::PI;
 
 /// Wraps an angle into (-pi, pi].
+#[inline]
 pub fn normalize_angle(a: f64) -> f64 {
     if a > -PI && a <= PI {
         return a;
