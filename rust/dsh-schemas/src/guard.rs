@@ -145,7 +145,7 @@ pub fn free_arc(points: &[Point], v: f64, w: f64, body: &Body, horizon: f64) -> 
         let (near, far) = ((c - reach).max(0.0).powi(2), (c + reach).powi(2));
         let lo = by_range.partition_point(|e| e.0 < near);
         let hi = by_range.partition_point(|e| e.0 <= far);
-        by_range[lo..hi.max(lo)].iter().map(|e| e.1)
+        by_range[lo..hi].iter().map(|e| e.1) // near <= far, so lo <= hi
     };
     (0..n)
         .map(|i| STEP + i as f64 * STEP)

@@ -122,11 +122,12 @@ impl Turn<'_> {
             }
             let s = &w.slots[self.id];
             if s.due.is_none() && s.state != State::Slept && !s.faulted {
-                let next = s.last_start.unwrap_or_else(|| w.now()) + s.period;
+                let now = w.now(); // read once, and only to schedule
+                let next = s.last_start.unwrap_or(now) + s.period;
                 // Under the wall clock a late schema skips the missed iterations instead of
                 // bursting.
                 let next = if clock == ClockKind::Wall {
-                    next.max(w.now())
+                    next.max(now)
                 } else {
                     next
                 };
@@ -156,40 +157,36 @@ impl Turn<'_> {
     /// The turn's callbacks; what ran is returned for `finish` to count and trace.
     fn run(&mut self, due: Time, gil_wait: Duration) -> Option<Ran> {
         let started = Instant::now();
-        let (start, kind, schema, deactivate, region, parent, level_lock, activate) = {
+        let (start, kind, schema, deactivate, awake, region, parent, level_lock, activate) = {
             let mut w = self.shared.lock();
             let now = w.now();
             let World { slots, .. } = &mut *w;
             let s = &mut slots[self.id];
             s.due = None;
-            if s.state == State::Slept || s.faulted {
-                // Asleep: only a pending `on_deactivate` is left to run.
-                let deactivate = std::mem::take(&mut s.pending_deactivate);
-                let schema = s.schema.clone();
-                drop(w);
-                if deactivate && let Err(e) = schema.on_deactivate(&self.cx(self.id)) {
-                    self.shared.record_error(self.id, "on_deactivate", e);
-                }
-                return None;
+            let awake = s.state != State::Slept && !s.faulted;
+            if awake {
+                // The due time, not the start: the schedule keeps its phase (virtual: equal).
+                s.last_start = Some(due);
+                s.iterations += 1;
             }
-            // The due time, not the start: the schedule keeps its phase (virtual: equal).
-            s.last_start = Some(due);
-            s.iterations += 1;
             let deactivate = std::mem::take(&mut s.pending_deactivate);
             // A perceptual schema's activation is taken here, in the same lock, unless an
             // `on_deactivate` runs first (a wake during it belongs to this turn too).
-            let activate = (s.kind == Kind::Perceptual && !deactivate)
+            let activate = (awake && s.kind == Kind::Perceptual && !deactivate)
                 .then(|| std::mem::take(&mut s.pending_activate));
             let (kind, schema, region, parent) =
                 (s.kind, s.schema.clone(), s.region.clone(), s.parent);
             let level_lock = parent.map(|p| slots[p].level_lock.clone());
             (
-                now, kind, schema, deactivate, region, parent, level_lock, activate,
+                now, kind, schema, deactivate, awake, region, parent, level_lock, activate,
             )
         };
         let cx = self.cx(self.id);
         if deactivate && let Err(e) = schema.on_deactivate(&cx) {
             self.shared.record_error(self.id, "on_deactivate", e);
+        }
+        if !awake {
+            return None;
         }
         match kind {
             Kind::Perceptual => {
