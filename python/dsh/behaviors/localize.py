@@ -90,13 +90,12 @@ class Localize(PerceptualSchema):
         settings: dict[str, Any] = self._options
         options = _core.LocalizeOptions(**settings)
         # The robot's native source: its world and index, or its otos, model and origin.
-        robot = self.robot.native_source()
-        if isinstance(robot, SimSource):
-            world, index = robot.world, robot.index
-            return _core.native_localize(world, index, map=self._map, options=options)
-        assert isinstance(robot, OtosSource)
+        source = source_of(self.robot)
+        if isinstance(source, SimSource):
+            return _core.native_localize(source.world, source.index, map=self._map, options=options)
+        assert isinstance(source, OtosSource)
         return _core.native_localize_otos(
-            robot.otos, self._map, robot_model=robot.model, origin=robot.origin, options=options
+            source.otos, self._map, robot_model=source.model, origin=source.origin, options=options
         )
 
 
