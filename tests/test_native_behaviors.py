@@ -44,6 +44,11 @@ def _clouds(seed: int, count: int) -> list[np.ndarray]:
     return out
 
 
+def _rows(points: np.ndarray) -> np.ndarray:
+    """``points`` (M x 2) in the order of their coordinates."""
+    return points[np.lexsort((points[:, 1], points[:, 0]))]
+
+
 def test_the_guard_in_rust_commands_what_the_python_reference_does() -> None:
     ours, theirs = _core.NativeGuard(), Guard()
     rng = np.random.default_rng(1)
@@ -55,7 +60,8 @@ def test_the_guard_in_rust_commands_what_the_python_reference_does() -> None:
         held_ours, held_theirs = ours.hold(cloud, p), theirs.hold(cloud, p)
         np.testing.assert_array_equal(held_ours, held_theirs)
         expected = continued(cloud)
-        np.testing.assert_array_equal(_core.continued(cloud), expected)
+        # The same points: in another order, as the guard takes them as a set.
+        np.testing.assert_array_equal(_rows(_core.continued(cloud)), _rows(expected))
         v, w = float(rng.uniform(-0.1, 0.6)), float(rng.choice([0.0, rng.uniform(-1.2, 1.2)]))
         got = ours.command(v, w, held_ours, np.ascontiguousarray(expected))
         assert got == theirs(v, w, held_theirs, expected), (v, w)

@@ -2,12 +2,13 @@
 //! that schema's own lock, never the pool lock, so perception and the regions that read it do
 //! not wait for the hierarchy's bookkeeping (nor it for them).
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex, RwLock};
 
 use dsh_base::{ignoring_poison, lock_ignoring_poison};
 
 use crate::error::{Error, Result};
+use crate::names::ByName;
 use crate::time::Time;
 use crate::trace::Name;
 use crate::value::Value;
@@ -17,7 +18,7 @@ pub(crate) type Stimuli = BTreeMap<String, (Value, Time)>;
 
 #[derive(Default)]
 struct Index {
-    by_name: HashMap<Name, usize>,
+    by_name: ByName,
     boards: Vec<Arc<Mutex<Stimuli>>>,
 }
 

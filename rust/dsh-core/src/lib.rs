@@ -21,6 +21,7 @@ mod cpu_time;
 mod error;
 mod exec;
 mod host;
+mod names;
 mod observe;
 mod pool;
 mod repeats;

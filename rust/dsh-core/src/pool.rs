@@ -2,7 +2,7 @@
 //! schedules. Everything here runs under the runtime's one lock and never calls user code.
 
 use std::any::Any;
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -12,6 +12,7 @@ use crate::area;
 use crate::board::Board;
 use crate::conflict::Sibling;
 use crate::error::{Error, Result};
+use crate::names::ByName;
 use crate::schedule::{DueQueue, Lane, Runner};
 use crate::schema::{Region, Schema};
 use crate::state::{Kind, State};
@@ -86,7 +87,7 @@ pub struct WakeOptions {
 
 pub(crate) struct World {
     pub slots: Vec<Slot>,
-    pub by_name: HashMap<Name, usize>,
+    pub by_name: ByName,
     /// Virtual clock: every due turn, lanes' and own threads' alike.
     pub queue: DueQueue,
     /// Wall clock: the lane's due turns.

@@ -45,31 +45,38 @@ pub fn followwall_command(
     cornering: bool,
 ) -> (f64, f64, bool) {
     let sign = if left { 1.0 } else { -1.0 };
-    let range = |p: &Point| p[0].hypot(p[1]);
-    let nearest = |ps: &mut dyn Iterator<Item = &Point>| ps.map(range).fold(9.0, f64::min);
+    // Each echo's range once (it is compared again and again below).
+    let ranged: Vec<(Point, f64)> = (points.iter()).map(|&p| (p, p[0].hypot(p[1]))).collect();
     // The first of the nearest, as numpy's argmin.
-    let closest_of = |ps: &mut dyn Iterator<Item = &Point>| {
-        ps.fold(None, |best: Option<Point>, p| match best {
-            Some(b) if range(&b) <= range(p) => Some(b),
-            _ => Some(*p),
+    let closest_of = |ps: &mut dyn Iterator<Item = &(Point, f64)>| {
+        ps.fold(None, |best: Option<(Point, f64)>, &(p, r)| match best {
+            Some(b) if b.1 <= r => Some(b),
+            _ => Some((p, r)),
         })
     };
-    let beside = |p: Option<Point>| p.is_some_and(|p| p[0].abs() <= BODY.half_length);
+    let beside = |p: Option<(Point, f64)>| p.is_some_and(|(p, _)| p[0].abs() <= BODY.half_length);
     let mut keep = keep;
-    let mut front = 9.0; // the nearest echo within 0.5 rad of the heading, either side
-    let mut followed: Vec<Point> = points.to_vec();
+    // The nearest echo within 0.5 rad of the heading, either side: the bearing (an atan2) is
+    // taken only of an echo nearer than the nearest so far.
+    let front = (ranged.iter()).fold(9.0, |front: f64, &(p, r)| {
+        if r < front && p[1].atan2(p[0]).abs() < 0.5 {
+            r
+        } else {
+            front
+        }
+    });
+    let mut followed = ranged.clone();
     if !points.is_empty() {
-        front = nearest(&mut points.iter().filter(|p| p[1].atan2(p[0]).abs() < 0.5));
         // Follow the chosen side, and in a gap narrower than twice `keep` take its middle;
         // only where the other side comes within 0.4 m in a gap too narrow to go through does
         // it steer by the nearest echo of either side (dsh.behaviors.motion says why).
-        let own = |p: &&Point| p[1] * sign > -0.05;
-        let other = |p: &&Point| !own(p) && p[0] > -0.1;
+        let own = |p: &&(Point, f64)| p.0[1] * sign > -0.05;
+        let other = |p: &&(Point, f64)| !own(p) && p.0[0] > -0.1;
         let (closest_own, closest_other) = (
-            closest_of(&mut points.iter().filter(own)),
-            closest_of(&mut points.iter().filter(other)),
+            closest_of(&mut ranged.iter().filter(own)),
+            closest_of(&mut ranged.iter().filter(other)),
         );
-        let near = |p: Option<Point>| p.map_or(9.0, |p| range(&p).min(9.0));
+        let near = |p: Option<(Point, f64)>| p.map_or(9.0, |(_, r)| r.min(9.0));
         let (near_own, near_other) = (near(closest_own), near(closest_other));
         // Already inside a gap that narrow (the nearest echo of each side beside the body),
         // it goes on along its side.
@@ -79,12 +86,12 @@ pub fn followwall_command(
             followed.retain(|p| own(&p));
         }
     }
-    let Some(closest) = closest_of(&mut followed.iter()) else {
+    let Some((closest, closest_range)) = closest_of(&mut followed.iter()) else {
         // Nothing around: curve gently towards the side the wall was on to find it.
         return (speed, if left { 0.3 } else { -0.3 }, false);
     };
     let bearing = closest[1].atan2(closest[0]);
-    let gap = range(&closest) - keep;
+    let gap = closest_range - keep;
     // The wall runs perpendicular to the bearing of its closest point: steer along it, and
     // towards or away from it to hold the distance.
     let quarter = std::f64::consts::FRAC_PI_2;

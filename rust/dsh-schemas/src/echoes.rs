@@ -144,15 +144,23 @@ impl EchoMemory {
             .filter(|&(_, &is_new)| is_new)
             .map(|((&r, m), _)| Ray::new(m, r))
             .collect();
+        // A disc with a new echo forgets its own from about the same place (one pass for
+        // them all: each disc's new echo is its only one heard here, so none forgets it).
+        let renews = |disc: usize| {
+            memory > 0.0
+                && new.get(disc) == Some(&true)
+                && points.get(disc).is_some_and(Option::is_some)
+        };
         self.echoes.retain(|e| {
             let p = frame.to_robot(e.at);
-            moved - e.moved <= memory && !rays.iter().any(|ray| ray.passes_through(p))
+            moved - e.moved <= memory
+                && !rays.iter().any(|ray| ray.passes_through(p))
+                && !(renews(e.disc) && moved - e.moved < SAME_PLACE)
         });
         self.heard.resize(ranges.len(), None);
         for (disc, p) in points.iter().enumerate().filter(|&(i, _)| new[i]) {
             self.heard[disc] = Some(moved);
             if let (true, Some(p)) = (memory > 0.0, p) {
-                (self.echoes).retain(|e| e.disc != disc || moved - e.moved >= SAME_PLACE);
                 let at = frame.from_robot(*p);
                 let time = now;
                 self.echoes.push(Echo {

@@ -110,7 +110,11 @@ impl<'a> Echoes<'a> {
 
     /// Whether, at `pose`, one of the echoes `ids` comes inside the body deeper than now.
     fn met_by(&self, (x, y, phi): (f64, f64, f64), ids: impl Iterator<Item = usize>) -> bool {
-        let (c, s) = (phi.cos(), phi.sin());
+        self.met_at(x, y, phi.sin_cos(), ids)
+    }
+
+    /// `met_by` at (`x`, `y`) turned by the angle whose (sine, cosine) is `turned`.
+    fn met_at(&self, x: f64, y: f64, (s, c): (f64, f64), ids: impl Iterator<Item = usize>) -> bool {
         ids.into_iter().any(|i| {
             let ([px, py], limit) = (self.points[i], self.limits[i]);
             let (dx, dy) = (px - x, py - y);
@@ -131,16 +135,23 @@ pub fn free_arc(points: &[Point], v: f64, w: f64, body: &Body, horizon: f64) -> 
     // numpy's arange(STEP, horizon + STEP / 2, STEP): start + i * step.
     let n = ((horizon + STEP / 2.0 - STEP) / STEP).ceil().max(0.0) as usize;
     let k = w / v; // the arc's curvature
-    let echoes = Echoes::new(points, body);
-    // An echo comes inside the body at a pose only if its distance from the robot is within
-    // the body's half diagonal of the pose's own: each step tests just that ring of echoes,
-    // found among the echoes sorted by squared distance (the same answer as testing all).
-    let mut by_range: Vec<(f64, usize)> = (points.iter().enumerate())
+    // An echo comes inside the body at a pose only if it lies within the body's half diagonal
+    // of the pose's centre, so only the echoes that near the arc's path can ever be met: the
+    // rest are left out before any pose is tried (most calls then try none).
+    let reach = body.half_length.hypot(body.half_width) * (1.0 + 1e-9) + 1e-9;
+    let path = Path::new(k, n as f64 * STEP, reach);
+    let near: Vec<Point> = points.iter().copied().filter(|p| path.near(p)).collect();
+    if near.is_empty() {
+        return f64::INFINITY;
+    }
+    let echoes = Echoes::new(&near, body);
+    // Of those, each step tests just the ring whose distance from the robot is within the
+    // half diagonal of the pose's own, found among them sorted by squared distance.
+    let mut by_range: Vec<(f64, usize)> = (near.iter().enumerate())
         .map(|(i, &[x, y])| (x * x + y * y, i))
         .collect();
     by_range.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-    let reach = body.half_length.hypot(body.half_width) * (1.0 + 1e-9) + 1e-9;
-    let ring = |(x, y, _): (f64, f64, f64)| {
+    let ring = |x: f64, y: f64| {
         let c = x.hypot(y);
         let (near, far) = ((c - reach).max(0.0).powi(2), (c + reach).powi(2));
         let lo = by_range.partition_point(|e| e.0 < near);
@@ -150,10 +161,50 @@ pub fn free_arc(points: &[Point], v: f64, w: f64, body: &Body, horizon: f64) -> 
     (0..n)
         .map(|i| STEP + i as f64 * STEP)
         .find(|&s| {
-            let at = arc_pose(k, s);
-            echoes.met_by(at, ring(at))
+            let (x, y, phi) = arc_pose(k, s);
+            let turned = phi.sin_cos();
+            echoes.met_at(x, y, turned, ring(x, y))
         })
         .map_or(f64::INFINITY, |s| s - STEP)
+}
+
+/// The band around the path of an arc from the origin within which an echo may come inside
+/// the body at one of its poses: `reach` (the body's half diagonal) and a margin far above
+/// the rounding of the poses either side of the line or circle the arc follows, and no
+/// further from the origin than its length and `reach`.
+struct Path {
+    /// The circle's centre is (0, 1 / k); None for an arc taken as straight (as `arc_pose`).
+    inverse_k: Option<f64>,
+    band: f64,
+    farthest2: f64,
+}
+
+impl Path {
+    fn new(k: f64, length: f64, reach: f64) -> Path {
+        let band = reach + 1e-6;
+        Path {
+            inverse_k: (k.abs() >= 1e-6).then(|| 1.0 / k),
+            band,
+            farthest2: (length + band).powi(2),
+        }
+    }
+
+    fn near(&self, &[x, y]: &Point) -> bool {
+        let r2 = x * x + y * y;
+        if r2 > self.farthest2 {
+            return false;
+        }
+        match self.inverse_k {
+            None => y.abs() <= self.band && x >= -self.band,
+            // |p - c| - |1 / k| as (|p - c|^2 - 1 / k^2) / (|p - c| + |1 / k|), whose numerator
+            // x^2 + y^2 - 2 y / k has no cancellation of 1 / k^2 however straight the arc.
+            Some(inverse_k) => {
+                let radius = inverse_k.abs();
+                let to_centre = (x * x + (y - inverse_k).powi(2)).sqrt();
+                ((r2 - 2.0 * y * inverse_k) / (to_centre + radius)).abs() <= self.band
+            }
+        }
+    }
 }
 
 /// The pose (x, y, phi) after `s` m along an arc of curvature `k` from the origin.
@@ -303,7 +354,7 @@ fn unpinned(points: &[Point], body: &Body) -> Option<(f64, f64)> {
 /// single-ray sonar hears a face that crosses the robot's way only where a ray meets it
 /// (`dsh.behaviors.guard.continued` says more).
 pub fn continued(points: &[Point], reach: f64, near: f64) -> Vec<Point> {
-    let ahead: Vec<Point> = (points.iter())
+    let mut ahead: Vec<Point> = (points.iter())
         .filter(|p| p[0] > -BODY.half_length)
         .copied()
         .collect();
@@ -311,14 +362,19 @@ pub fn continued(points: &[Point], reach: f64, near: f64) -> Vec<Point> {
     if ahead.len() < 2 {
         return out;
     }
-    // Pairs plainly outside (0.04, near) are left out by their squared distance, with a
-    // margin far above rounding, before the exact test on hypot.
+    // Pairs plainly outside (0.04, near) are left out, with a margin far above rounding,
+    // before the exact test on hypot: those further apart in x than `near`, by walking only
+    // the window of the points sorted by x, and the rest by their squared distance. (Whoever
+    // reads the continued points takes them as a set: their order is of no account.)
     let (low, high) = (
         (0.04_f64 * (1.0 - 1e-6)).powi(2),
         (near * (1.0 + 1e-6)).powi(2),
     );
+    let apart = near * (1.0 + 1e-6);
+    ahead.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
     for pi in &ahead {
-        for pj in &ahead {
+        let from = ahead.partition_point(|p| p[0] < pi[0] - apart);
+        for pj in ahead[from..].iter().take_while(|p| p[0] <= pi[0] + apart) {
             let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
             let r2 = dx * dx + dy * dy;
             if r2 < low || r2 > high {
@@ -441,7 +497,9 @@ mod tests {
     }
 
     #[test]
-    fn the_ring_of_echoes_each_step_tests_gives_what_testing_every_echo_does() {
+    fn the_echoes_each_step_tests_give_what_testing_every_echo_does() {
+        // Free arc tests, at each step, only the echoes near the arc's path and, of those,
+        // the ring around the pose: both must leave out only echoes that cannot be met.
         let mut seed = 12345_u64;
         let mut uniform = |lo: f64, hi: f64| {
             seed = seed
@@ -449,12 +507,25 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
         };
-        for _ in 0..300 {
+        for cloud in 0..600 {
+            let (v, w) = match cloud % 3 {
+                0 => (uniform(0.05, 0.6), uniform(-1.5, 1.5)),
+                1 => (uniform(0.05, 0.6), uniform(-1e-6, 1e-6)), // about straight
+                _ => (uniform(0.05, 0.2), uniform(-3.0, 3.0)),   // tight
+            };
             let n = uniform(1.0, 80.0) as usize;
             let points: Vec<Point> = (0..n)
-                .map(|_| [uniform(-1.0, 2.5), uniform(-1.5, 1.5)])
+                .map(|i| {
+                    if i % 2 == 0 {
+                        [uniform(-1.0, 2.5), uniform(-1.5, 1.5)]
+                    } else {
+                        // Around the edge of the band the body sweeps.
+                        let (x, y, _) = arc_pose(w / v, uniform(0.0, 2.2));
+                        let (a, r) = (uniform(-3.2, 3.2), uniform(0.3, 0.34));
+                        [x + r * a.cos(), y + r * a.sin()]
+                    }
+                })
                 .collect();
-            let (v, w) = (uniform(0.05, 0.6), uniform(-1.5, 1.5));
             let every = (0..40)
                 .map(|i| 0.05 + f64::from(i) * 0.05)
                 .find(|&s| met(&points, [arc_pose(w / v, s)], &BODY))
@@ -531,6 +602,48 @@ mod tests {
         // Driven away 1 m: let go.
         assert!(g.hold(&[], [1.0, 0.0, 0.0]).is_empty());
         assert_eq!(g.held(), 0);
+    }
+
+    #[test]
+    fn the_window_of_pairs_continues_what_every_pair_does() {
+        // Every ordered pair, as the Python reference takes them, against the window.
+        let every = |points: &[Point]| {
+            let ahead: Vec<&Point> = points.iter().filter(|p| p[0] > -BODY.half_length).collect();
+            let mut out = Vec::new();
+            for pi in &ahead {
+                for pj in &ahead {
+                    let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
+                    let r = dx.hypot(dy);
+                    let p = [pj[0] + dx / r * REACH, pj[1] + dy / r * REACH];
+                    if r > 0.04 && r < 0.3 && p[1].abs() < pj[1].abs() - 0.5 * REACH && p[0] > 0.0 {
+                        out.push(p);
+                    }
+                }
+            }
+            out
+        };
+        let sorted = |mut v: Vec<Point>| {
+            v.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+            v
+        };
+        let mut seed = 777_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        let mut continued_any = 0;
+        for _ in 0..300 {
+            let n = uniform(2.0, 60.0) as usize;
+            let points: Vec<Point> = (0..n)
+                .map(|_| [uniform(-0.5, 1.5), uniform(-1.0, 1.0)])
+                .collect();
+            let got = continued(&points, REACH, 0.3);
+            continued_any += usize::from(!got.is_empty());
+            assert_eq!(sorted(got), sorted(every(&points)), "{points:?}");
+        }
+        assert!(continued_any > 100, "the clouds have faces to continue");
     }
 
     #[test]

@@ -90,7 +90,18 @@ pub const NO_ECHO_CLEARANCE: f64 = 5.0;
 /// goes round by the freer side.
 pub fn side_clearances(points: &[[f64; 2]], direction: f64) -> (f64, f64) {
     let (mut left, mut right) = (NO_ECHO_CLEARANCE, NO_ECHO_CLEARANCE);
-    for &[x, y] in points {
+    // Nearest first: from the first echo no nearer than either side's nearest, none changes
+    // either, and their bearings (two atan2s each) are left untaken. The squared test has a
+    // margin far above its rounding.
+    let mut by_range: Vec<(f64, [f64; 2])> = (points.iter())
+        .map(|&[x, y]| (x * x + y * y, [x, y]))
+        .collect();
+    by_range.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+    for (r2, [x, y]) in by_range {
+        let bound = left.max(right) * (1.0 + 1e-9);
+        if r2 > bound * bound {
+            break;
+        }
         let b = y.atan2(x) - direction;
         let bearing = b.sin().atan2(b.cos());
         let r = x.hypot(y);
@@ -142,6 +153,41 @@ mod tests {
                 .all(|w| (w[0][1] - w[1][1]).abs() >= LASER_SPACING)
         );
         assert!(laser_points(&[5.0, f64::NAN], &mount, 0.0, step, 4.9).is_empty());
+    }
+
+    #[test]
+    fn side_clearances_nearest_first_give_what_every_echo_does() {
+        let every = |points: &[[f64; 2]], direction: f64| {
+            let (mut left, mut right) = (NO_ECHO_CLEARANCE, NO_ECHO_CLEARANCE);
+            for &[x, y] in points {
+                let b = y.atan2(x) - direction;
+                let (bearing, r) = (b.sin().atan2(b.cos()), x.hypot(y));
+                if bearing > 0.0 && bearing < SIDE_SPREAD {
+                    left = left.min(r);
+                } else if bearing <= 0.0 && bearing > -SIDE_SPREAD {
+                    right = right.min(r);
+                }
+            }
+            (left, right)
+        };
+        let mut seed = 99_u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+        };
+        for _ in 0..500 {
+            let n = uniform(0.0, 50.0) as usize;
+            let points: Vec<[f64; 2]> = (0..n)
+                .map(|_| [uniform(-6.0, 6.0), uniform(-6.0, 6.0)])
+                .collect();
+            let direction = uniform(-4.0, 4.0);
+            assert_eq!(
+                side_clearances(&points, direction),
+                every(&points, direction)
+            );
+        }
     }
 
     #[test]

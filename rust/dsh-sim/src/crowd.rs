@@ -32,6 +32,10 @@ pub(crate) struct Crowd {
     poses: Vec<Pose>,
     shapes: Vec<ConvexPolygon>,
     grid: Grid,
+    /// The boxes and the pairs found of the last regrid: kept for their buffers, as are the
+    /// grid's.
+    boxes: Vec<Aabb>,
+    pairs: Vec<(usize, Near)>,
     bvh: Bvh,
     workspace: Workspace,
     steps_since_rebuild: u32,
@@ -93,6 +97,8 @@ impl Crowd {
             poses: Vec::new(),
             shapes: Vec::new(),
             grid: Grid::build(&[], CELL, |_, _| true),
+            boxes: Vec::new(),
+            pairs: Vec::new(),
             bvh: Bvh::new(),
             workspace: Workspace::default(),
             steps_since_rebuild: 0,
@@ -128,34 +134,36 @@ impl Crowd {
     /// bounds the body around the position including the step's motion, and finds what each
     /// may touch in the step: robots whose boxes meet, solids of `scene` whose boxes meet.
     pub(crate) fn regrid(&mut self, robots: impl Iterator<Item = (Vec2, f64)>, scene: &Scene) {
-        let boxes: Vec<Aabb> = robots
-            .map(|(c, reach)| Aabb {
-                min: c - Vec2::new(reach, reach),
-                max: c + Vec2::new(reach, reach),
-            })
-            .collect();
-        self.grid = Grid::build(&boxes, CELL, |_, _| true);
-        self.grid.set_brute_force(self.brute_force);
-        let leaves: Vec<ParryAabb> = boxes.iter().map(parry_aabb).collect();
+        let mut boxes = std::mem::take(&mut self.boxes);
+        boxes.clear();
+        boxes.extend(robots.map(|(c, reach)| Aabb {
+            min: c - Vec2::new(reach, reach),
+            max: c + Vec2::new(reach, reach),
+        }));
+        self.grid.rebuild(&boxes, CELL, |_, _| true);
         if self.steps_since_rebuild >= REBUILD_EVERY
-            || self.bvh.leaf_count() as usize != leaves.len()
+            || self.bvh.leaf_count() as usize != boxes.len()
         {
+            let leaves: Vec<ParryAabb> = boxes.iter().map(parry_aabb).collect();
             self.bvh = Bvh::from_leaves(BvhBuildStrategy::Binned, &leaves);
             self.steps_since_rebuild = 0;
         } else {
-            for (i, b) in leaves.iter().enumerate() {
-                self.bvh.insert_or_update_partially(*b, i as u32, 0.0);
+            for (i, b) in boxes.iter().enumerate() {
+                self.bvh
+                    .insert_or_update_partially(parry_aabb(b), i as u32, 0.0);
             }
             self.bvh.refit_without_opt();
             self.steps_since_rebuild += 1;
         }
+        self.boxes = boxes;
         self.find_near(scene);
     }
 
     /// Fills the per-robot lists of what may be touched this step.
     fn find_near(&mut self, scene: &Scene) {
         let n = self.bodies.len();
-        let mut pairs: Vec<(usize, Near)> = Vec::new();
+        let mut pairs = std::mem::take(&mut self.pairs);
+        pairs.clear();
         if self.brute_force {
             for i in 0..n {
                 pairs.extend((0..n).filter(|j| *j != i).map(|j| (i, Near::Robot(j))));
@@ -195,6 +203,7 @@ impl Crowd {
             }
             self.near_starts.push(self.near.len());
         }
+        self.pairs = pairs;
     }
 
     /// What robot `i` may touch in this step (robots and solids).

@@ -30,6 +30,23 @@ impl Grid {
     /// `boxes[i]`); `keep(i, cell_box)` may drop an item from a cell its box meets but it does
     /// not (e.g. a diagonal wall).
     pub fn build(boxes: &[Aabb], cell: f64, keep: impl Fn(usize, &Aabb) -> bool) -> Self {
+        let mut grid = Self {
+            bounds: Aabb::empty(),
+            cell,
+            nx: 0,
+            ny: 0,
+            starts: Vec::new(),
+            items: Vec::new(),
+            item_count: 0,
+            brute_force: false,
+        };
+        grid.rebuild(boxes, cell, keep);
+        grid
+    }
+
+    /// [`Grid::build`] again over new boxes, in the buffers of this one (the robots' grid is
+    /// rebuilt every step, and allocating it anew was most of that). Keeps brute force as set.
+    pub fn rebuild(&mut self, boxes: &[Aabb], cell: f64, keep: impl Fn(usize, &Aabb) -> bool) {
         let mut bounds = Aabb::empty();
         for b in boxes {
             bounds.union(b);
@@ -37,36 +54,31 @@ impl Grid {
         if !bounds.is_valid() {
             bounds = Aabb::from_points(&[Vec2::new(0.0, 0.0)]);
         }
-        let bounds = bounds.inflated(1e-6);
-        let (cell, nx, ny) = choose_cells(boxes, &bounds, cell);
-        let mut grid = Self {
-            bounds,
-            cell,
-            nx,
-            ny,
-            starts: vec![0; nx * ny + 1],
-            items: Vec::new(),
-            item_count: boxes.len(),
-            brute_force: false,
-        };
-        // Two passes (count, then fill) so the buckets are one flat array.
-        let mut counts = vec![0_u32; nx * ny];
-        grid.for_each_kept_cell(boxes, &keep, |c, _| counts[c] += 1);
-        let mut acc = 0_u32;
-        for (c, n) in counts.iter().enumerate() {
-            grid.starts[c] = acc;
-            acc += n;
+        self.bounds = bounds.inflated(1e-6);
+        (self.cell, self.nx, self.ny) = choose_cells(boxes, &self.bounds, cell);
+        self.item_count = boxes.len();
+        let cells = self.nx * self.ny;
+        // Two passes (count, then fill) so the buckets are one flat array. `starts[c + 1]`
+        // counts cell c's items, then (summed) is where cell c + 1 starts; filling moves each
+        // cell's start to its end, so one shift puts the starts back.
+        let mut starts = std::mem::take(&mut self.starts);
+        starts.clear();
+        starts.resize(cells + 1, 0);
+        self.for_each_kept_cell(boxes, &keep, |c, _| starts[c + 1] += 1);
+        for c in 0..cells {
+            starts[c + 1] += starts[c];
         }
-        grid.starts[nx * ny] = acc;
-        grid.items = vec![0; acc as usize];
-        let mut fill = grid.starts.clone();
-        let mut items = std::mem::take(&mut grid.items);
-        grid.for_each_kept_cell(boxes, &keep, |c, i| {
-            items[fill[c] as usize] = i as u32;
-            fill[c] += 1;
+        let mut items = std::mem::take(&mut self.items);
+        items.clear();
+        items.resize(starts[cells] as usize, 0);
+        self.for_each_kept_cell(boxes, &keep, |c, i| {
+            items[starts[c] as usize] = i as u32;
+            starts[c] += 1;
         });
-        grid.items = items;
-        grid
+        // Each cell's start moved to its end, which is the next cell's start.
+        starts.copy_within(0..cells, 1);
+        starts[0] = 0;
+        (self.starts, self.items) = (starts, items);
     }
 
     fn for_each_kept_cell(
@@ -265,9 +277,21 @@ mod tests {
             })
             .collect();
         let boxes: Vec<Aabb> = segs.iter().map(Segment::aabb).collect();
-        let grid = Grid::build(&boxes, 0.7, |i, c| {
-            segment_meets_box(segs[i].a, segs[i].b, c)
-        });
+        let keep = |i: usize, c: &Aabb| segment_meets_box(segs[i].a, segs[i].b, c);
+        let built = Grid::build(&boxes, 0.7, keep);
+        // A grid rebuilt over these boxes, in the buffers of one over fewer, bigger ones.
+        let mut rebuilt = Grid::build(&boxes[..40], 3.0, |_, _| true);
+        rebuilt.rebuild(&boxes, 0.7, keep);
+        assert_eq!(
+            (rebuilt.starts.clone(), rebuilt.items.clone()),
+            (built.starts.clone(), built.items.clone())
+        );
+        for grid in [built, rebuilt] {
+            cast_matches_brute_force(&grid, &segs, &mut rng);
+        }
+    }
+
+    fn cast_matches_brute_force(grid: &Grid, segs: &[Segment], rng: &mut crate::rng::Rng) {
         for _ in 0..2000 {
             let o = Vec2::new(rng.uniform(-12.0, 12.0), rng.uniform(-12.0, 12.0));
             let d = Vec2::from_angle(rng.uniform(-3.2, 3.2));
