@@ -90,28 +90,56 @@ pub const NO_ECHO_CLEARANCE: f64 = 5.0;
 /// goes round by the freer side.
 pub fn side_clearances(points: &[[f64; 2]], direction: f64) -> (f64, f64) {
     let (mut left, mut right) = (NO_ECHO_CLEARANCE, NO_ECHO_CLEARANCE);
-    // Nearest first: from the first echo no nearer than either side's nearest, none changes
-    // either, and their bearings (two atan2s each) are left untaken. The squared test has a
-    // margin far above its rounding.
-    let mut by_range: Vec<(f64, [f64; 2])> = (points.iter())
-        .map(|&[x, y]| (x * x + y * y, [x, y]))
-        .collect();
-    by_range.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-    for (r2, [x, y]) in by_range {
-        let bound = left.max(right) * (1.0 + 1e-9);
-        if r2 > bound * bound {
-            break;
+    let turned = direction.sin_cos();
+    // An echo no nearer than a side's nearest changes neither, and its range (a hypot) is left
+    // untaken; the squared tests have a margin far above their rounding.
+    let nearer = |r2: f64, than: f64| r2 <= (than * (1.0 + 1e-9)).powi(2);
+    for &[x, y] in points {
+        let r2 = x * x + y * y;
+        if !nearer(r2, left.max(right)) {
+            continue;
         }
-        let b = y.atan2(x) - direction;
-        let bearing = b.sin().atan2(b.cos());
-        let r = x.hypot(y);
-        if bearing > 0.0 && bearing < SIDE_SPREAD {
-            left = left.min(r);
-        } else if bearing <= 0.0 && bearing > -SIDE_SPREAD {
-            right = right.min(r);
+        match side_of(x, y, direction, turned) {
+            Some(Side::Left) if nearer(r2, left) => left = left.min(x.hypot(y)),
+            Some(Side::Right) if nearer(r2, right) => right = right.min(x.hypot(y)),
+            _ => {}
         }
     }
     (left, right)
+}
+
+enum Side {
+    Left,
+    Right,
+}
+
+/// Which side of `direction` (whose sine and cosine are `turned`) the echo (`x`, `y`) is on,
+/// within `SIDE_SPREAD` of it: its bearing wrapped to (-pi, pi] over (0, SIDE_SPREAD) is left,
+/// over (-SIDE_SPREAD, 0] right. The bearing (two atan2s) is taken only of an echo within a
+/// nanoradian of an edge: the rest are told apart by the echo turned into the direction's frame.
+fn side_of(x: f64, y: f64, direction: f64, (s, c): (f64, f64)) -> Option<Side> {
+    let (ahead, leftwards) = (x * c + y * s, -x * s + y * c);
+    let r = (x * x + y * y).sqrt();
+    let (margin, edge) = (1e-9 * r, SIDE_SPREAD.cos() * r);
+    if ahead > edge + margin {
+        if leftwards > margin {
+            return Some(Side::Left);
+        }
+        if leftwards < -margin {
+            return Some(Side::Right);
+        }
+    } else if ahead < edge - margin {
+        return None;
+    }
+    let b = y.atan2(x) - direction;
+    let bearing = b.sin().atan2(b.cos());
+    if bearing > 0.0 && bearing < SIDE_SPREAD {
+        Some(Side::Left)
+    } else if bearing <= 0.0 && bearing > -SIDE_SPREAD {
+        Some(Side::Right)
+    } else {
+        None
+    }
 }
 
 #[cfg(test)]
@@ -156,7 +184,7 @@ mod tests {
     }
 
     #[test]
-    fn side_clearances_nearest_first_give_what_every_echo_does() {
+    fn side_clearances_told_apart_in_the_direction_frame_give_what_bearings_do() {
         let every = |points: &[[f64; 2]], direction: f64| {
             let (mut left, mut right) = (NO_ECHO_CLEARANCE, NO_ECHO_CLEARANCE);
             for &[x, y] in points {
@@ -177,12 +205,22 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
         };
-        for _ in 0..500 {
+        for cloud in 0..1000 {
             let n = uniform(0.0, 50.0) as usize;
-            let points: Vec<[f64; 2]> = (0..n)
-                .map(|_| [uniform(-6.0, 6.0), uniform(-6.0, 6.0)])
-                .collect();
             let direction = uniform(-4.0, 4.0);
+            let points: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    if cloud % 2 == 0 || i % 3 == 0 {
+                        return [uniform(-6.0, 6.0), uniform(-6.0, 6.0)];
+                    }
+                    // On an edge (ahead, either spread, behind), or within rounding of it.
+                    let edges = [0.0, SIDE_SPREAD, -SIDE_SPREAD, std::f64::consts::PI];
+                    let a =
+                        direction + edges[i % 4] + uniform(-1e-12, 1e-12) * f64::from(i % 2 == 0);
+                    let r = uniform(0.0, 6.0);
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect();
             assert_eq!(
                 side_clearances(&points, direction),
                 every(&points, direction)

@@ -9,6 +9,10 @@ use crate::geometry::{Aabb, Vec2};
 const MAX_CELLS: usize = 1 << 22;
 /// Most (item, cell) entries a grid may hold, so many long walls cannot exhaust memory or time.
 const MAX_ENTRIES: usize = 1 << 23;
+/// Up to this many items a grid has no cells, and a cast tests every item: cheaper than
+/// building the cells (the robots' grid is rebuilt every step, and most worlds hold one robot)
+/// and walking them.
+const FEW: usize = 4;
 
 /// Items (by index) bucketed into square cells; a cell lists every item whose box meets it.
 #[derive(Clone, Debug)]
@@ -55,8 +59,15 @@ impl Grid {
             bounds = Aabb::from_points(&[Vec2::new(0.0, 0.0)]);
         }
         self.bounds = bounds.inflated(1e-6);
-        (self.cell, self.nx, self.ny) = choose_cells(boxes, &self.bounds, cell);
         self.item_count = boxes.len();
+        if self.item_count <= FEW {
+            (self.cell, self.nx, self.ny) = (f64::MAX, 1, 1);
+            self.starts.clear();
+            self.starts.extend([0, 0]);
+            self.items.clear();
+            return;
+        }
+        (self.cell, self.nx, self.ny) = choose_cells(boxes, &self.bounds, cell);
         let cells = self.nx * self.ny;
         // Two passes (count, then fill) so the buckets are one flat array. `starts[c + 1]`
         // counts cell c's items, then (summed) is where cell c + 1 starts; filling moves each
@@ -148,7 +159,7 @@ impl Grid {
         max_t: f64,
         mut hit: impl FnMut(usize) -> Option<f64>,
     ) -> Option<(usize, f64)> {
-        if self.brute_force {
+        if self.brute_force || self.item_count <= FEW {
             return (0..self.item_count)
                 .filter_map(|i| hit(i).filter(|t| *t <= max_t).map(|t| (i, t)))
                 .reduce(|a, b| if b.1 < a.1 { b } else { a });
@@ -289,6 +300,14 @@ mod tests {
         for grid in [built, rebuilt] {
             cast_matches_brute_force(&grid, &segs, &mut rng);
         }
+        // A few items have no cells, and a grid goes from few to many and back.
+        let mut few = Grid::build(&boxes[..FEW], 0.7, keep);
+        assert!(few.items.is_empty());
+        cast_matches_brute_force(&few, &segs[..FEW], &mut rng);
+        few.rebuild(&boxes, 0.7, keep);
+        cast_matches_brute_force(&few, &segs, &mut rng);
+        few.rebuild(&boxes[..2], 0.7, keep);
+        cast_matches_brute_force(&few, &segs[..2], &mut rng);
     }
 
     fn cast_matches_brute_force(grid: &Grid, segs: &[Segment], rng: &mut crate::rng::Rng) {
