@@ -328,12 +328,12 @@ fn turn(v: f64, w: f64, points: &[Point], body: &Body, creep: Creep) -> (f64, f6
 /// The small move that eases the body off echoes deeper than `TOUCH`, or None when none is
 /// that deep (moving along such an echo is no cure: the real body is wider further in).
 fn unpinned(points: &[Point], body: &Body) -> Option<(f64, f64)> {
+    if !(points.iter()).any(|&[x, y]| body.depth(x, y) > TOUCH) {
+        return None; // as almost always: nothing to split
+    }
     let (pinned, free): (Vec<Point>, Vec<Point>) =
         points.iter().partition(|&&[x, y]| body.depth(x, y) > TOUCH);
     let mut deepest = (pinned.iter()).fold(f64::NEG_INFINITY, |m, &[x, y]| m.max(body.depth(x, y)));
-    if pinned.is_empty() {
-        return None;
-    }
     let mut best = None;
     for (v, w, dx, dphi) in EASE {
         let (c, s) = (dphi.cos(), dphi.sin());
@@ -371,13 +371,23 @@ pub fn continued(points: &[Point], reach: f64, near: f64) -> Vec<Point> {
         (near * (1.0 + 1e-6)).powi(2),
     );
     let apart = near * (1.0 + 1e-6);
+    // A continued point comes in (|p.y| < |pj.y| - reach / 2) only beyond a `pj` further than
+    // reach / 2 from the way, along a line from `pi` that heads towards the way more steeply
+    // than 30 degrees (dy / r beyond 1/2): the pairs that cannot are left out before the hypot,
+    // as a wall alongside the robot's way is.
+    let off_the_way = 0.5 * reach * (1.0 - 1e-9);
+    let comes_in =
+        |pj: &Point, dx: f64, dy: f64| dy * pj[1] < 0.0 && 3.0 * dy * dy > dx * dx * (1.0 - 1e-6);
     ahead.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
     for pi in &ahead {
         let from = ahead.partition_point(|p| p[0] < pi[0] - apart);
         for pj in ahead[from..].iter().take_while(|p| p[0] <= pi[0] + apart) {
+            if pj[1].abs() <= off_the_way {
+                continue;
+            }
             let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
             let r2 = dx * dx + dy * dy;
-            if r2 < low || r2 > high {
+            if r2 < low || r2 > high || !comes_in(pj, dx, dy) {
                 continue;
             }
             let r = dx.hypot(dy);
@@ -634,16 +644,30 @@ mod tests {
             lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
         };
         let mut continued_any = 0;
-        for _ in 0..300 {
+        for cloud in 0..600 {
             let n = uniform(2.0, 60.0) as usize;
-            let points: Vec<Point> = (0..n)
+            let mut points: Vec<Point> = (0..n)
                 .map(|_| [uniform(-0.5, 1.5), uniform(-1.0, 1.0)])
                 .collect();
+            if cloud % 2 == 1 {
+                // Pairs whose line heads towards the way at about 30 degrees: the edge of
+                // what comes in.
+                for _ in 0..10 {
+                    let pj = [
+                        uniform(0.0, 1.5),
+                        uniform(0.06, 0.6) * uniform(-1.0, 1.0).signum(),
+                    ];
+                    let a = (30.0 + uniform(-1.0, 1.0)).to_radians();
+                    let (r, side) = (uniform(0.05, 0.29), pj[1].signum());
+                    points.push(pj);
+                    points.push([pj[0] - r * a.cos(), pj[1] + side * r * a.sin()]);
+                }
+            }
             let got = continued(&points, REACH, 0.3);
             continued_any += usize::from(!got.is_empty());
             assert_eq!(sorted(got), sorted(every(&points)), "{points:?}");
         }
-        assert!(continued_any > 100, "the clouds have faces to continue");
+        assert!(continued_any > 300, "the clouds have faces to continue");
     }
 
     #[test]
