@@ -132,8 +132,12 @@ impl Region for Area {
 }
 
 /// Whether two regions are the same declarative area (so a re-modulation that gives the same
-/// area again changes nothing). Callables are never the same: each call may differ.
+/// area again changes nothing). Two callables are never the same (each call may differ),
+/// unless they are one region given again.
 pub(crate) fn same(a: &dyn Region, b: &dyn Region) -> bool {
+    if std::ptr::addr_eq(a, b) {
+        return true; // the parent gave again the region its child has
+    }
     match (
         (a as &dyn Any).downcast_ref::<Area>(),
         (b as &dyn Any).downcast_ref::<Area>(),
@@ -171,12 +175,16 @@ mod tests {
     }
 
     #[test]
-    fn equal_areas_are_the_same_region_and_callables_never_are() {
+    fn equal_areas_are_the_same_region_and_callables_only_when_given_again() {
         let a = Area::Below(obstacle(), 1.0);
         assert!(same(&a, &Area::Below(obstacle(), 1.0)));
         assert!(!same(&a, &Area::Below(obstacle(), 1.5)));
         assert!(!same(&a, &Area::Above(obstacle(), 1.0)));
-        let f = |_: &Context| -> CallbackResult<bool> { Ok(true) };
-        assert!(!same(&f, &f));
+        // Regions live in Arcs: two of one closure are two regions, one given again is one.
+        let limit = 1.0;
+        let f = move |_: &Context| -> CallbackResult<bool> { Ok(limit > 0.0) };
+        let (one, two): (Arc<dyn Region>, Arc<dyn Region>) = (Arc::new(f), Arc::new(f));
+        assert!(!same(&*one, &*two));
+        assert!(same(&*one, &*one.clone()));
     }
 }

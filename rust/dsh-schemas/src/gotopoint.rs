@@ -11,8 +11,8 @@ use std::sync::{Arc, Mutex};
 
 use dsh_base::lock_ignoring_poison;
 use dsh_core::{
-    Area, CallbackError, CallbackResult, Conflict, Context, Decision, Error, Situation, State,
-    Stimulus, Value, WakeOptions,
+    Area, CallbackError, CallbackResult, Conflict, Context, Decision, Error, Region, Situation,
+    State, Stimulus, Value, WakeOptions,
 };
 
 use crate::commands::wrap;
@@ -40,6 +40,40 @@ pub struct GoToPoint {
     drive: Arc<dyn Drive>,
     sensors: String,
     progress: Mutex<Progress>,
+    regions: Mutex<Option<Regions>>,
+}
+
+/// The level's activation regions for one set of its limits. gotopoint wakes its level every
+/// iteration, nearly always with the limits of the last: it gives the regions the children
+/// already have (which the runtime knows at a glance) rather than building and dropping new
+/// ones each time.
+struct Regions {
+    /// stop_distance, follow_distance (as this iteration has it) and stale_after.
+    limits: [f64; 3],
+    stop: Arc<dyn Region>,
+    followwall: Arc<dyn Region>,
+    advance: Arc<dyn Region>,
+    backoff: Arc<dyn Region>,
+}
+
+impl Regions {
+    fn new(sensors: &str, limits: [f64; 3]) -> Regions {
+        let [stop, follow, stale_after] = limits;
+        let distance = || Stimulus::new("obstacle", "distance");
+        // While the robot's readings are stale (its link is down), control goes to stop by
+        // the regions themselves, and back when they are fresh: nobody drives on old news.
+        let stale = || Area::Above(Stimulus::new(sensors, "link_age"), stale_after);
+        let fresh = || stale().not();
+        let region = |a: Area| Arc::new(a) as Arc<dyn Region>;
+        Regions {
+            limits,
+            stop: region(Area::Below(distance(), stop).or(stale())),
+            followwall: region(Area::Below(distance(), follow).and(fresh())),
+            advance: region(Area::Above(distance(), follow).and(fresh())),
+            // The reflex: after a touch, back away and turn, whatever the others want.
+            backoff: region(Area::Holds(Stimulus::new("bumpers", "recent")).and(fresh())),
+        }
+    }
 }
 
 /// What gotopoint remembers between iterations.
@@ -74,6 +108,7 @@ impl GoToPoint {
                 resting: false,
                 stuck: false,
             }),
+            regions: Mutex::new(None),
         }
     }
 }
@@ -92,11 +127,11 @@ fn target_of(value: &Value) -> CallbackResult<(f64, f64)> {
 fn wake(
     cx: &Context,
     name: &str,
-    region: Option<Area>,
+    region: Option<&Arc<dyn Region>>,
     params: Vec<(&str, Value)>,
 ) -> CallbackResult<()> {
     let opts = WakeOptions {
-        region: region.map(|a| Arc::new(a) as Arc<dyn dsh_core::Region>),
+        region: region.cloned(),
         params: params.into_iter().map(|(k, v)| (k.to_owned(), v)).collect(),
         ..WakeOptions::default()
     };
@@ -179,41 +214,29 @@ impl dsh_core::Schema for GoToPoint {
             ("half_width", Value::Float(corridor)),
         ];
         wake(cx, "obstacle", None, params)?;
-        let distance_of = || Stimulus::new("obstacle", "distance");
-        // While the robot's readings are stale (its link is down), control goes to stop by
-        // the regions themselves, and back when they are fresh: nobody drives on old news.
-        let stale_after = param_f64(cx, "stale_after", STALE_AFTER);
-        let stale = || Area::Above(Stimulus::new(self.sensors.clone(), "link_age"), stale_after);
-        let fresh = || stale().not();
+        let limits = [stop, follow, param_f64(cx, "stale_after", STALE_AFTER)];
+        let mut regions = lock_ignoring_poison(&self.regions);
+        let regions = match &mut *regions {
+            Some(r) if r.limits == limits => r,
+            other => other.insert(Regions::new(&self.sensors, limits)),
+        };
         let opts = WakeOptions {
-            region: Some(Arc::new(Area::Below(distance_of(), stop).or(stale()))),
+            region: Some(regions.stop.clone()),
             default: Some(true),
             ..WakeOptions::default()
         };
         cx.wake("stop", opts)?;
-        let region = Area::Below(distance_of(), follow).and(fresh());
-        wake(
-            cx,
-            "followwall",
-            Some(region),
-            vec![("side", Value::Str(side.into()))],
-        )?;
+        let side = vec![("side", Value::Str(side.into()))];
+        wake(cx, "followwall", Some(&regions.followwall), side)?;
         let heading = odometry_heading(cx, goal_angle, pose, &self.sensors)?;
         let params = vec![
             ("heading", Value::Float(heading)),
             ("speed", Value::Float(param_f64(cx, "speed", 0.5))),
         ];
-        wake(
-            cx,
-            "advance",
-            Some(Area::Above(distance_of(), follow).and(fresh())),
-            params,
-        )?;
+        wake(cx, "advance", Some(&regions.advance), params)?;
         if in_pool(cx, "backoff") && in_pool(cx, "bumpers") {
-            // The reflex: after a touch, back away and turn, whatever the others want.
             wake(cx, "bumpers", None, vec![])?;
-            let recent = Area::Holds(Stimulus::new("bumpers", "recent")).and(fresh());
-            wake(cx, "backoff", Some(recent), vec![])?;
+            wake(cx, "backoff", Some(&regions.backoff), vec![])?;
         }
         publish(cx, false, distance, stuck);
         Ok(())
