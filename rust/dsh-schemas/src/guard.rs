@@ -510,13 +510,7 @@ mod tests {
     fn the_echoes_each_step_tests_give_what_testing_every_echo_does() {
         // Free arc tests, at each step, only the echoes near the arc's path and, of those,
         // the ring around the pose: both must leave out only echoes that cannot be met.
-        let mut seed = 12345_u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut uniform = crate::uniform(12345);
         for cloud in 0..600 {
             let (v, w) = match cloud % 3 {
                 0 => (uniform(0.05, 0.6), uniform(-1.5, 1.5)),
@@ -636,13 +630,7 @@ mod tests {
             v.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
             v
         };
-        let mut seed = 777_u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut uniform = crate::uniform(777);
         let mut continued_any = 0;
         for cloud in 0..600 {
             let n = uniform(2.0, 60.0) as usize;

@@ -57,3 +57,15 @@ fn read_robot<T>(
 fn param_f64(cx: &dsh_core::Context, key: &str, default: f64) -> f64 {
     cx.param(key).and_then(|v| v.as_f64()).unwrap_or(default)
 }
+
+/// A seeded stream of uniform numbers in [lo, hi), for the tests' random clouds (a 64-bit LCG:
+/// no dependency for it).
+#[cfg(test)]
+fn uniform(mut seed: u64) -> impl FnMut(f64, f64) -> f64 {
+    move |lo, hi| {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+    }
+}

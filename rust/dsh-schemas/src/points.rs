@@ -198,13 +198,7 @@ mod tests {
             }
             (left, right)
         };
-        let mut seed = 99_u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-        };
+        let mut uniform = crate::uniform(99);
         for cloud in 0..1000 {
             let n = uniform(0.0, 50.0) as usize;
             let direction = uniform(-4.0, 4.0);
