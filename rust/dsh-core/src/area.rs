@@ -181,6 +181,7 @@ mod tests {
         assert!(!same(&a, &Area::Below(obstacle(), 1.5)));
         assert!(!same(&a, &Area::Above(obstacle(), 1.0)));
         // Regions live in Arcs: two of one closure are two regions, one given again is one.
+        // (It captures a value: two closures of no size could share an address.)
         let limit = 1.0;
         let f = move |_: &Context| -> CallbackResult<bool> { Ok(limit > 0.0) };
         let (one, two): (Arc<dyn Region>, Arc<dyn Region>) = (Arc::new(f), Arc::new(f));

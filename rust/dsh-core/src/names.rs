@@ -1,8 +1,8 @@
 //! Schemas by name: the maps every `wake`, `stimulus` and `state_of` looks a name up in.
 //!
 //! std's SipHash guards a map against keys chosen to collide, which costs more than the rest of
-//! such a lookup; a pool's names are its own schemas', so a plain multiply-rotate hash (the
-//! one rustc uses for its own tables) serves.
+//! such a lookup; a pool's names are its own schemas', so a plain multiply-rotate hash (after
+//! rustc's FxHasher for its own tables) serves.
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};

@@ -215,28 +215,31 @@ impl dsh_core::Schema for GoToPoint {
         ];
         wake(cx, "obstacle", None, params)?;
         let limits = [stop, follow, param_f64(cx, "stale_after", STALE_AFTER)];
-        let mut regions = lock_ignoring_poison(&self.regions);
-        let regions = match &mut *regions {
-            Some(r) if r.limits == limits => r,
-            other => other.insert(Regions::new(&self.sensors, limits)),
+        let [stop_region, followwall, advance, backoff] = {
+            let mut regions = lock_ignoring_poison(&self.regions);
+            let r = match &mut *regions {
+                Some(r) if r.limits == limits => r,
+                other => other.insert(Regions::new(&self.sensors, limits)),
+            };
+            [&r.stop, &r.followwall, &r.advance, &r.backoff].map(Arc::clone)
         };
         let opts = WakeOptions {
-            region: Some(regions.stop.clone()),
+            region: Some(stop_region),
             default: Some(true),
             ..WakeOptions::default()
         };
         cx.wake("stop", opts)?;
         let side = vec![("side", Value::Str(side.into()))];
-        wake(cx, "followwall", Some(&regions.followwall), side)?;
+        wake(cx, "followwall", Some(&followwall), side)?;
         let heading = odometry_heading(cx, goal_angle, pose, &self.sensors)?;
         let params = vec![
             ("heading", Value::Float(heading)),
             ("speed", Value::Float(param_f64(cx, "speed", 0.5))),
         ];
-        wake(cx, "advance", Some(&regions.advance), params)?;
+        wake(cx, "advance", Some(&advance), params)?;
         if in_pool(cx, "backoff") && in_pool(cx, "bumpers") {
             wake(cx, "bumpers", None, vec![])?;
-            wake(cx, "backoff", Some(&regions.backoff), vec![])?;
+            wake(cx, "backoff", Some(&backoff), vec![])?;
         }
         publish(cx, false, distance, stuck);
         Ok(())

@@ -374,10 +374,17 @@ pub fn continued(points: &[Point], reach: f64, near: f64) -> Vec<Point> {
     // A continued point comes in (|p.y| < |pj.y| - reach / 2) only beyond a `pj` further than
     // reach / 2 from the way, along a line from `pi` that heads towards the way more steeply
     // than 30 degrees (dy / r beyond 1/2): the pairs that cannot are left out before the hypot,
-    // as a wall alongside the robot's way is.
-    let off_the_way = 0.5 * reach * (1.0 - 1e-9);
-    let comes_in =
-        |pj: &Point, dx: f64, dy: f64| dy * pj[1] < 0.0 && 3.0 * dy * dy > dx * dx * (1.0 - 1e-6);
+    // as a wall alongside the robot's way is. (So for a positive `reach`: any other gets every
+    // pair tested.)
+    let forward = reach > 0.0;
+    let off_the_way = if forward {
+        0.5 * reach * (1.0 - 1e-9)
+    } else {
+        f64::NEG_INFINITY
+    };
+    let comes_in = |pj: &Point, dx: f64, dy: f64| {
+        !forward || (dy * pj[1] < 0.0 && 3.0 * dy * dy > dx * dx * (1.0 - 1e-6))
+    };
     ahead.sort_unstable_by(|a, b| a[0].total_cmp(&b[0]));
     for pi in &ahead {
         let from = ahead.partition_point(|p| p[0] < pi[0] - apart);

@@ -117,18 +117,21 @@ enum Side {
 /// within `SIDE_SPREAD` of it: its bearing wrapped to (-pi, pi] over (0, SIDE_SPREAD) is left,
 /// over (-SIDE_SPREAD, 0] right. The bearing (two atan2s) is taken only of an echo within a
 /// nanoradian of an edge: the rest are told apart by the echo turned into the direction's frame.
+/// Not so an echo too near for its squares (under 1e-150 m), nor for a direction beyond a
+/// million radians, where the bearing's own rounding (of `atan2 - direction`) nears the margin.
 fn side_of(x: f64, y: f64, direction: f64, (s, c): (f64, f64)) -> Option<Side> {
     let (ahead, leftwards) = (x * c + y * s, -x * s + y * c);
     let r = (x * x + y * y).sqrt();
     let (margin, edge) = (1e-9 * r, SIDE_SPREAD.cos() * r);
-    if ahead > edge + margin {
+    let quick = r > 1e-150 && direction.abs() <= 1e6;
+    if quick && ahead > edge + margin {
         if leftwards > margin {
             return Some(Side::Left);
         }
         if leftwards < -margin {
             return Some(Side::Right);
         }
-    } else if ahead < edge - margin {
+    } else if quick && ahead < edge - margin {
         return None;
     }
     let b = y.atan2(x) - direction;
@@ -201,17 +204,22 @@ mod tests {
         let mut uniform = crate::uniform(99);
         for cloud in 0..1000 {
             let n = uniform(0.0, 50.0) as usize;
-            let direction = uniform(-4.0, 4.0);
+            let direction = match cloud % 5 {
+                // Beyond the quick test's reach.
+                4 => uniform(-1.0, 1.0).signum() * [1e6, 1e7, 1e8][cloud % 3],
+                _ => uniform(-4.0, 4.0),
+            };
             let points: Vec<[f64; 2]> = (0..n)
                 .map(|i| {
                     if cloud % 2 == 0 || i % 3 == 0 {
                         return [uniform(-6.0, 6.0), uniform(-6.0, 6.0)];
                     }
                     // On an edge (ahead, either spread, behind), or within rounding of it.
-                    let edges = [0.0, SIDE_SPREAD, -SIDE_SPREAD, std::f64::consts::PI];
+                    let edges = [0.0, SIDE_SPREAD, -SIDE_SPREAD, std::f64::consts::FRAC_PI_2];
                     let a =
                         direction + edges[i % 4] + uniform(-1e-12, 1e-12) * f64::from(i % 2 == 0);
-                    let r = uniform(0.0, 6.0);
+                    // Some too near for their squares.
+                    let r = uniform(0.0, 6.0) * if i % 7 == 0 { 1e-170 } else { 1.0 };
                     [r * a.cos(), r * a.sin()]
                 })
                 .collect();

@@ -17,6 +17,9 @@ use crate::shapes::{body_polygon, parry_aabb};
 /// at most four cells.
 const CELL: f64 = 1.0;
 
+/// Up to this many robots their grid has no cells, and a ray tests each robot (`Grid::uncelled`).
+const FEW: usize = 4;
+
 /// Steps between full BVH rebuilds; in between the tree is only refitted to the moved boxes,
 /// which is cheap but slowly loosens the tree as robots wander.
 const REBUILD_EVERY: u32 = 50;
@@ -140,7 +143,11 @@ impl Crowd {
             min: c - Vec2::new(reach, reach),
             max: c + Vec2::new(reach, reach),
         }));
-        self.grid.rebuild(&boxes, CELL, |_, _| true);
+        if boxes.len() <= FEW {
+            self.grid.uncelled(boxes.len());
+        } else {
+            self.grid.rebuild(&boxes, CELL, |_, _| true);
+        }
         if self.steps_since_rebuild >= REBUILD_EVERY
             || self.bvh.leaf_count() as usize != boxes.len()
         {

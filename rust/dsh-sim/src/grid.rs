@@ -9,10 +9,6 @@ use crate::geometry::{Aabb, Vec2};
 const MAX_CELLS: usize = 1 << 22;
 /// Most (item, cell) entries a grid may hold, so many long walls cannot exhaust memory or time.
 const MAX_ENTRIES: usize = 1 << 23;
-/// Up to this many items a grid has no cells, and a cast tests every item: cheaper than
-/// building the cells (the robots' grid is rebuilt every step, and most worlds hold one robot)
-/// and walking them.
-const FEW: usize = 4;
 
 /// Items (by index) bucketed into square cells; a cell lists every item whose box meets it.
 #[derive(Clone, Debug)]
@@ -25,6 +21,8 @@ pub struct Grid {
     starts: Vec<u32>,
     items: Vec<u32>,
     item_count: usize,
+    /// No cells: every cast visits every item ([`Grid::uncelled`]).
+    uncelled: bool,
     /// Benchmark baseline: ignore the cells and visit every item.
     brute_force: bool,
 }
@@ -42,6 +40,7 @@ impl Grid {
             starts: Vec::new(),
             items: Vec::new(),
             item_count: 0,
+            uncelled: false,
             brute_force: false,
         };
         grid.rebuild(boxes, cell, keep);
@@ -60,13 +59,7 @@ impl Grid {
         }
         self.bounds = bounds.inflated(1e-6);
         self.item_count = boxes.len();
-        if self.item_count <= FEW {
-            (self.cell, self.nx, self.ny) = (f64::MAX, 1, 1);
-            self.starts.clear();
-            self.starts.extend([0, 0]);
-            self.items.clear();
-            return;
-        }
+        self.uncelled = false;
         (self.cell, self.nx, self.ny) = choose_cells(boxes, &self.bounds, cell);
         let cells = self.nx * self.ny;
         // Two passes (count, then fill) so the buckets are one flat array. `starts[c + 1]`
@@ -144,6 +137,15 @@ impl Grid {
         &self.items[self.starts[c] as usize..self.starts[c + 1] as usize]
     }
 
+    /// Makes it a grid of `count` items with no cells, whose casts test every item (in index
+    /// order: of items hit at exactly the same distance, the first wins, where the walk takes
+    /// the one it meets first). For a few items that is cheaper than building cells and
+    /// walking them: the robots' grid, rebuilt every step, holds one robot in most worlds.
+    pub fn uncelled(&mut self, count: usize) {
+        self.item_count = count;
+        self.uncelled = true;
+    }
+
     /// Switches to visiting every item on every query and cast: the baseline the grid is
     /// measured against.
     pub fn set_brute_force(&mut self, on: bool) {
@@ -159,7 +161,7 @@ impl Grid {
         max_t: f64,
         mut hit: impl FnMut(usize) -> Option<f64>,
     ) -> Option<(usize, f64)> {
-        if self.brute_force || self.item_count <= FEW {
+        if self.brute_force || self.uncelled {
             return (0..self.item_count)
                 .filter_map(|i| hit(i).filter(|t| *t <= max_t).map(|t| (i, t)))
                 .reduce(|a, b| if b.1 < a.1 { b } else { a });
@@ -300,13 +302,13 @@ mod tests {
         for grid in [built, rebuilt] {
             cast_matches_brute_force(&grid, &segs, &mut rng);
         }
-        // A few items have no cells, and a grid goes from few to many and back.
-        let mut few = Grid::build(&boxes[..FEW], 0.7, keep);
-        assert!(few.items.is_empty());
-        cast_matches_brute_force(&few, &segs[..FEW], &mut rng);
+        // A grid without cells, and one that goes from none to cells and back.
+        let mut few = Grid::build(&boxes[..4], 0.7, keep);
+        few.uncelled(4);
+        cast_matches_brute_force(&few, &segs[..4], &mut rng);
         few.rebuild(&boxes, 0.7, keep);
         cast_matches_brute_force(&few, &segs, &mut rng);
-        few.rebuild(&boxes[..2], 0.7, keep);
+        few.uncelled(2);
         cast_matches_brute_force(&few, &segs[..2], &mut rng);
     }
 

@@ -19,20 +19,40 @@ fn the_echoes_each_step_tests_give_what_testing_every_echo_does() {
     // Free arc tests, at each step, only the echoes near the arc's path and, of those,
     // the ring around the pose: both must leave out only echoes that cannot be met.
     let mut uniform = crate::uniform(12345);
-    for cloud in 0..600 {
-        let (v, w) = match cloud % 3 {
+    for cloud in 0..800 {
+        let (v, w) = match cloud % 4 {
             0 => (uniform(0.05, 0.6), uniform(-1.5, 1.5)),
             1 => (uniform(0.05, 0.6), uniform(-1e-6, 1e-6)), // about straight
-            _ => (uniform(0.05, 0.2), uniform(-3.0, 3.0)),   // tight
+            2 => (uniform(0.05, 0.2), uniform(-3.0, 3.0)),   // tight
+            _ => (
+                uniform(0.002, 0.02),
+                uniform(1.0, 3.0) * uniform(-1.0, 1.0).signum(),
+            ),
         };
-        let n = uniform(1.0, 80.0) as usize;
+        let k = w / v;
+        let corners = cloud % 4 == 3;
+        let n = if corners {
+            uniform(1.0, 4.0)
+        } else {
+            uniform(1.0, 80.0)
+        } as usize;
         let points: Vec<Point> = (0..n)
             .map(|i| {
-                if i % 2 == 0 {
+                if corners {
+                    // Just inside a corner of the body at one of its poses on an arc turning
+                    // almost on the spot: as far from the path as an echo that is met can be.
+                    let (x, y, phi) = arc_pose(k, 0.05 * uniform(1.0, 41.0).floor());
+                    let (lx, ly) = (
+                        BODY.half_length * (1.0 - 1e-7) * uniform(-1.0, 1.0).signum(),
+                        BODY.half_width * (1.0 - 1e-7) * uniform(-1.0, 1.0).signum(),
+                    );
+                    let (sin, cos) = phi.sin_cos();
+                    [x + cos * lx - sin * ly, y + sin * lx + cos * ly]
+                } else if i % 2 == 0 {
                     [uniform(-1.0, 2.5), uniform(-1.5, 1.5)]
                 } else {
                     // Around the edge of the band the body sweeps.
-                    let (x, y, _) = arc_pose(w / v, uniform(0.0, 2.2));
+                    let (x, y, _) = arc_pose(k, uniform(0.0, 2.2));
                     let (a, r) = (uniform(-3.2, 3.2), uniform(0.3, 0.34));
                     [x + r * a.cos(), y + r * a.sin()]
                 }
@@ -119,15 +139,15 @@ fn echoes_by_the_body_are_held_until_it_leaves_them() {
 #[test]
 fn the_window_of_pairs_continues_what_every_pair_does() {
     // Every ordered pair, as the Python reference takes them, against the window.
-    let every = |points: &[Point]| {
+    let every = |points: &[Point], reach: f64| {
         let ahead: Vec<&Point> = points.iter().filter(|p| p[0] > -BODY.half_length).collect();
         let mut out = Vec::new();
         for pi in &ahead {
             for pj in &ahead {
                 let (dx, dy) = (pj[0] - pi[0], pj[1] - pi[1]);
                 let r = dx.hypot(dy);
-                let p = [pj[0] + dx / r * REACH, pj[1] + dy / r * REACH];
-                if r > 0.04 && r < 0.3 && p[1].abs() < pj[1].abs() - 0.5 * REACH && p[0] > 0.0 {
+                let p = [pj[0] + dx / r * reach, pj[1] + dy / r * reach];
+                if r > 0.04 && r < 0.3 && p[1].abs() < pj[1].abs() - 0.5 * reach && p[0] > 0.0 {
                     out.push(p);
                 }
             }
@@ -146,14 +166,18 @@ fn the_window_of_pairs_continues_what_every_pair_does() {
             .map(|_| [uniform(-0.5, 1.5), uniform(-1.0, 1.0)])
             .collect();
         if cloud % 2 == 1 {
-            // Pairs whose line heads towards the way at about 30 degrees: the edge of
-            // what comes in.
-            for _ in 0..10 {
-                let pj = [
-                    uniform(0.0, 1.5),
-                    uniform(0.06, 0.6) * uniform(-1.0, 1.0).signum(),
-                ];
-                let a = (30.0 + uniform(-1.0, 1.0)).to_radians();
+            // Pairs whose line heads towards the way at about 30 degrees, the edge of what
+            // comes in: within a degree, within a microradian, and (sin a = 1/2 + 10 d) beyond
+            // a `pj` d over reach / 2 from the way, the corner of what comes in.
+            for k in 0..12 {
+                let d = 10f64.powf(uniform(-7.0, -4.0));
+                let off = [uniform(0.06, 0.6), uniform(0.06, 0.6), 0.5 * REACH + d][k % 3];
+                let pj = [uniform(0.0, 1.5), off * uniform(-1.0, 1.0).signum()];
+                let a = [
+                    (30.0 + uniform(-1.0, 1.0)).to_radians(),
+                    30f64.to_radians() + uniform(-1e-6, 1e-6),
+                    (0.5 + 10.0 * d).asin(),
+                ][k % 3];
                 let (r, side) = (uniform(0.05, 0.29), pj[1].signum());
                 points.push(pj);
                 points.push([pj[0] - r * a.cos(), pj[1] + side * r * a.sin()]);
@@ -161,7 +185,10 @@ fn the_window_of_pairs_continues_what_every_pair_does() {
         }
         let got = continued(&points, REACH, 0.3);
         continued_any += usize::from(!got.is_empty());
-        assert_eq!(sorted(got), sorted(every(&points)), "{points:?}");
+        assert_eq!(sorted(got), sorted(every(&points, REACH)), "{points:?}");
+        // A reach backwards has nothing left out.
+        let back = continued(&points, -REACH, 0.3);
+        assert_eq!(sorted(back), sorted(every(&points, -REACH)), "{points:?}");
     }
     assert!(continued_any > 300, "the clouds have faces to continue");
 }
