@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use dsh_core::{CallbackError, CallbackResult};
-use dsh_net::client::{OTOS_LASER_START, OTOS_LASER_STEP, OtosClient, otos_odometry};
+use dsh_net::client::{Encoders, OTOS_LASER_START, OTOS_LASER_STEP, OtosClient, otos_odometry};
 use dsh_proto::jde::Stream;
 use dsh_sim::{LaserConfig, Pose, RobotId, SimWorld};
 
@@ -114,6 +114,13 @@ impl Source for SimSource {
 
 /// The range (m) of a sonar disc not heard from yet: the Pioneer's 5 m.
 const SONAR_MAX_RANGE: f64 = 5.0;
+/// The pose of otos's encoders in the frame whose pose `origin` is the robot's start, as this
+/// crate's otos readers (the source, the camera) place them.
+pub fn otos_pose(origin: &Pose, encoders: Encoders) -> Pose {
+    let (x, y, theta) = otos_odometry(encoders);
+    origin.compose(&Pose::new(x, y, theta))
+}
+
 /// A robot behind an otos server, its odometry in the frame of `origin` (as `NetworkRobot`'s).
 pub struct OtosSource {
     client: Arc<OtosClient>,
@@ -151,8 +158,7 @@ impl Source for OtosSource {
             let Some(encoders) = &s.encoders else {
                 return Ok(None);
             };
-            let (x, y, theta) = otos_odometry(encoders.value);
-            let o = self.origin.compose(&Pose::new(x, y, theta));
+            let o = otos_pose(&self.origin, encoders.value);
             let mut sonar = vec![SONAR_MAX_RANGE; self.mounts.len()];
             for (&disc, r) in &s.sonar {
                 if let Some(slot) = sonar.get_mut(disc as usize) {

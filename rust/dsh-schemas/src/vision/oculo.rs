@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 use dsh_core::CallbackResult;
-use dsh_net::client::{OculoClient, OtosClient, otos_odometry};
+use dsh_net::client::{OculoClient, OtosClient};
 use dsh_proto::jde::ImageKind;
 use dsh_sim::{Image, Pose};
 
@@ -72,8 +72,7 @@ impl Camera for OculoCamera {
             .otos
             .with_state(|s| s.encoders.as_ref().map(|e| e.value));
         Ok(encoders.map(|e| {
-            let (x, y, theta) = otos_odometry(e);
-            let p = self.origin.compose(&Pose::new(x, y, theta));
+            let p = crate::source::otos_pose(&self.origin, e);
             [p.x, p.y, p.theta]
         }))
     }
