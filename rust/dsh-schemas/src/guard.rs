@@ -161,8 +161,7 @@ pub fn free_arc(points: &[Point], v: f64, w: f64, body: &Body, horizon: f64) -> 
     (0..n)
         .map(|i| STEP + i as f64 * STEP)
         .find(|&s| {
-            let (x, y, phi) = arc_pose(k, s);
-            let turned = phi.sin_cos();
+            let ((x, y, _), turned) = arc_pose(k, s);
             echoes.met_at(x, y, turned, ring(x, y))
         })
         .map_or(f64::INFINITY, |s| s - STEP)
@@ -207,13 +206,17 @@ impl Path {
     }
 }
 
-/// The pose (x, y, phi) after `s` m along an arc of curvature `k` from the origin.
-fn arc_pose(k: f64, s: f64) -> (f64, f64, f64) {
-    if k.abs() < 1e-6 {
-        (s, 0.0, k * s)
+/// The pose (x, y, phi) after `s` m along an arc of curvature `k` from the origin, and its
+/// heading's (sine, cosine), taken once for both.
+fn arc_pose(k: f64, s: f64) -> ((f64, f64, f64), (f64, f64)) {
+    let phi = k * s;
+    let (sin, cos) = phi.sin_cos();
+    let at = if k.abs() < 1e-6 {
+        (s, 0.0, phi)
     } else {
-        ((k * s).sin() / k, (1.0 - (k * s).cos()) / k, k * s)
-    }
+        (sin / k, (1.0 - cos) / k, phi)
+    };
+    (at, (sin, cos))
 }
 
 /// The speed (m/s) from which the robot stops within `free` m (and 5 cm to spare).

@@ -99,7 +99,7 @@ pub fn side_clearances(points: &[[f64; 2]], direction: f64) -> (f64, f64) {
         if !nearer(r2, left.max(right)) {
             continue;
         }
-        match side_of(x, y, direction, turned) {
+        match side_of(x, y, r2, direction, turned) {
             Some(Side::Left) if nearer(r2, left) => left = left.min(x.hypot(y)),
             Some(Side::Right) if nearer(r2, right) => right = right.min(x.hypot(y)),
             _ => {}
@@ -113,15 +113,15 @@ enum Side {
     Right,
 }
 
-/// Which side of `direction` (whose sine and cosine are `turned`) the echo (`x`, `y`) is on,
-/// within `SIDE_SPREAD` of it: its bearing wrapped to (-pi, pi] over (0, SIDE_SPREAD) is left,
-/// over (-SIDE_SPREAD, 0] right. The bearing (two atan2s) is taken only of an echo within a
+/// Which side of `direction` (whose sine and cosine are `turned`) the echo (`x`, `y`), its
+/// range squared `r2`, is on, within `SIDE_SPREAD` of it: its bearing wrapped to (-pi, pi]
+/// over (0, SIDE_SPREAD) is left, over (-SIDE_SPREAD, 0] right. The bearing (two atan2s) is taken only of an echo within a
 /// nanoradian of an edge: the rest are told apart by the echo turned into the direction's frame.
 /// Not so an echo too near for its squares (under 1e-150 m), nor for a direction beyond a
 /// million radians, where the bearing's own rounding (of `atan2 - direction`) nears the margin.
-fn side_of(x: f64, y: f64, direction: f64, (s, c): (f64, f64)) -> Option<Side> {
+fn side_of(x: f64, y: f64, r2: f64, direction: f64, (s, c): (f64, f64)) -> Option<Side> {
     let (ahead, leftwards) = (x * c + y * s, -x * s + y * c);
-    let r = (x * x + y * y).sqrt();
+    let r = r2.sqrt();
     let (margin, edge) = (1e-9 * r, SIDE_SPREAD.cos() * r);
     let quick = r > 1e-150 && direction.abs() <= 1e6;
     if quick && ahead > edge + margin {
@@ -214,7 +214,7 @@ mod tests {
                     if cloud % 2 == 0 || i % 3 == 0 {
                         return [uniform(-6.0, 6.0), uniform(-6.0, 6.0)];
                     }
-                    // On an edge (ahead, either spread, behind), or within rounding of it.
+                    // On an edge (ahead, either spread, abeam), or within rounding of it.
                     let edges = [0.0, SIDE_SPREAD, -SIDE_SPREAD, std::f64::consts::FRAC_PI_2];
                     let a =
                         direction + edges[i % 4] + uniform(-1e-12, 1e-12) * f64::from(i % 2 == 0);

@@ -41,7 +41,7 @@ fn the_echoes_each_step_tests_give_what_testing_every_echo_does() {
                 if corners {
                     // Just inside a corner of the body at one of its poses on an arc turning
                     // almost on the spot: as far from the path as an echo that is met can be.
-                    let (x, y, phi) = arc_pose(k, 0.05 * uniform(1.0, 41.0).floor());
+                    let ((x, y, phi), _) = arc_pose(k, 0.05 * uniform(1.0, 41.0).floor());
                     let (lx, ly) = (
                         BODY.half_length * (1.0 - 1e-7) * uniform(-1.0, 1.0).signum(),
                         BODY.half_width * (1.0 - 1e-7) * uniform(-1.0, 1.0).signum(),
@@ -52,7 +52,7 @@ fn the_echoes_each_step_tests_give_what_testing_every_echo_does() {
                     [uniform(-1.0, 2.5), uniform(-1.5, 1.5)]
                 } else {
                     // Around the edge of the band the body sweeps.
-                    let (x, y, _) = arc_pose(k, uniform(0.0, 2.2));
+                    let ((x, y, _), _) = arc_pose(k, uniform(0.0, 2.2));
                     let (a, r) = (uniform(-3.2, 3.2), uniform(0.3, 0.34));
                     [x + r * a.cos(), y + r * a.sin()]
                 }
@@ -60,7 +60,7 @@ fn the_echoes_each_step_tests_give_what_testing_every_echo_does() {
             .collect();
         let every = (0..40)
             .map(|i| 0.05 + f64::from(i) * 0.05)
-            .find(|&s| met(&points, [arc_pose(w / v, s)], &BODY))
+            .find(|&s| met(&points, [arc_pose(w / v, s).0], &BODY))
             .map_or(f64::INFINITY, |s| s - 0.05);
         assert_eq!(
             free_arc(&points, v, w, &BODY, 2.0),
